@@ -1,0 +1,6 @@
+export * from './version.ts';
+export * from './error-codes.ts';
+export * from './values.ts';
+export * from './messages.ts';
+export * from './parse.ts';
+export * from './rosbridge.ts';
