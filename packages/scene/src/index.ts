@@ -1,0 +1,15 @@
+export type { CameraModel, Ellipse, PlanarKind, RenderedFrame, ScenePlanar, TruthCircleGrid, TruthMarker, Vec2, Vec3 } from './types.ts';
+export {
+  validateCamera, makeCamera, distortNormalized, projectPoint, undistortNormalized, undistortPixel, maxValidRadius, undistortionGrid,
+} from './camera.ts';
+export { renderScene, castRay, objectBBox, floorTextureValue, type RenderOptions } from './render.ts';
+export { prepareObject, circleGridLayout, DEFAULT_INNER_DIAMETER_M, DEFAULT_OUTER_DIAMETER_M } from './objects.ts';
+export { polygonMomentEllipse } from './truth.ts';
+export { createRng, type Rng } from './random.ts';
+export { rotationFromTiltYaw, rotationFromTiltYaw as poseFromAngles, facingCamera, lookAt, alignZ, axisAngle, mat3Mul, column } from './pose.ts';
+export {
+  encodePNG, decodePNG, writePNG, encodeJPEG, decodeJPEG, jpegRoundTrip, writeJPEG,
+  y4mHeader, y4mFileSize, writeY4M, Y4MWriter, writeTruthJSON, type Y4MOptions,
+} from './io.ts';
+export { gaussianBlur, lineMotionBlur } from './degrade.ts';
+export { randomMarkerScene, randomMarkerScene as randomScene, type RandomSceneOptions, type RandomScene } from './random-scene.ts';

@@ -1,0 +1,109 @@
+export type Vec2 = [number, number];
+export type Vec3 = [number, number, number];
+
+/** OpenCV pinhole camera with 5-coefficient distortion; pixel centres at integer (u, v), origin top-left. */
+export interface CameraModel {
+  width: number; height: number;
+  fx: number; fy: number; cx: number; cy: number;
+  k1: number; k2: number; p1: number; p2: number; k3: number;
+}
+
+/** Ellipse in pixels: semi-axes a >= b, angle of the a axis from +u toward +v, radians in (-pi/2, pi/2]. */
+export interface Ellipse { cx: number; cy: number; a: number; b: number; angle: number }
+
+export type PlanarKind =
+  | 'roundel' | 'ring' | 'disc' | 'holedSquare' | 'strokes' | 'circleGrid' | 'occluder' | 'paper' | 'checker';
+
+/**
+ * A planar object posed in the CAMERA frame. `R` is 3x3 row-major; its columns are the plane's x axis,
+ * y axis and normal. With R = identity the plane faces the camera, plane x = image right, plane y = image down.
+ */
+export interface ScenePlanar {
+  kind: PlanarKind;
+  /** Centre of the object in the camera frame, metres. */
+  position: Vec3;
+  /** 3x3 row-major rotation; columns = plane x axis, plane y axis, plane normal (camera frame). */
+  R: number[];
+  /** Grey level of black ink for this object (overrides the scene's `ink`). */
+  ink?: number;
+  /** Grey level of white paper for this object (overrides the scene's `paper`). */
+  paper?: number;
+  /** roundel / ring: outer diameter of the black annulus, m (roundel default 0.122). disc: diameter. */
+  outerDiameterM?: number;
+  /** roundel / ring: inner diameter of the black annulus (= white disc), m (roundel default 0.050). */
+  innerDiameterM?: number;
+  /** roundel: side of the white paper square (default 1.3 x outer); ring / disc / holedSquare / strokes: optional paper square or margin (0 = none, transparent around the ink). */
+  paperM?: number;
+  /** holedSquare: side of the black square, m (default 0.1). */
+  sideM?: number;
+  /** holedSquare: 'round' (default) or 'square' white hole. */
+  holeShape?: 'round' | 'square';
+  /** holedSquare: hole diameter or side, m (default 0.5 x sideM). */
+  holeSizeM?: number;
+  /** strokes: characters from "OCDeo80|-/ " (default "OCDeo80"). */
+  text?: string;
+  /** strokes: letter height, m (default 0.04). */
+  letterHeightM?: number;
+  /** strokes: stroke width, m (default 0.15 x letterHeightM). */
+  strokeWidthM?: number;
+  /** circleGrid: rows and columns of the OpenCV asymmetric circles grid (default 4 x 11). */
+  rows?: number; cols?: number;
+  /** circleGrid: OpenCV spacing s (dot (i, j) at ((2j + i%2) s, i s)), m (default 0.02). */
+  spacingM?: number;
+  /** circleGrid: dot diameter, m (default 0.5 x spacingM); must be < 1.41 x spacingM. */
+  dotDiameterM?: number;
+  /** circleGrid: white margin around the outermost dots, m (default spacingM). */
+  marginM?: number;
+  /** occluder / paper / checker: rectangle size, m (default 0.1 x 0.1). */
+  widthM?: number; heightM?: number;
+  /** occluder: grey level (default 70). paper: grey level (default = paper). */
+  grey?: number;
+  /** checker: square side, m (default 0.02). */
+  squareM?: number;
+}
+
+export interface TruthMarker {
+  /** Index of this roundel in `objects`. */
+  index: number;
+  /** Distorted pixel projection of the TRUE 3D circle centre. */
+  centrePx: Vec2;
+  /** Circle centre in the camera frame, m. */
+  position: Vec3;
+  /** Unit plane normal pointing from the marker toward the camera (normal . position < 0). */
+  normal: Vec3;
+  outerDiameterM: number; innerDiameterM: number;
+  distanceM: number;
+  /** Whole outer circle inside the frame (pixel centres 0..W-1, 0..H-1) and not occluded. */
+  visible: boolean;
+  /** Whole outer circle inside the frame. */
+  inFrame: boolean;
+  /** Fraction of sampled ring/boundary points hidden by a nearer object (0 = unoccluded). */
+  occludedFraction: number;
+  /** sqrt(area / pi) of the distorted projected outer circle, px. */
+  outerRadiusPx: number;
+  /** Moment ellipse of the distorted projected outer / inner circle regions (centroid ≠ centrePx under perspective). */
+  outerEllipsePx: Ellipse;
+  innerEllipsePx: Ellipse;
+}
+
+export interface TruthCircleGrid {
+  index: number; rows: number; cols: number; spacingM: number; dotDiameterM: number;
+  /** OpenCV object points ((2j + i%2) s, i s, 0) in row-major order (i = row, j = col). */
+  objectPointsM: Vec3[];
+  /** Distorted pixel projections of the dot centres, same order. */
+  imagePointsPx: Vec2[];
+  /** Dot centres in the camera frame, m, same order. */
+  pointsCam: Vec3[];
+  /** All dots inside the frame. */
+  inFrame: boolean;
+}
+
+export interface RenderedFrame {
+  width: number; height: number;
+  /** Row-major grey image, stride = width. */
+  luma: Uint8Array;
+  /** One entry per 'roundel' object, in object order. */
+  truth: TruthMarker[];
+  /** One entry per 'circleGrid' object. */
+  grids: TruthCircleGrid[];
+}
