@@ -1,0 +1,101 @@
+import {
+  Calibration, DEFAULT_DETECTOR_SETTINGS, DEFAULT_FUSION_SETTINGS, DEFAULT_HANDOFF_SETTINGS, DeviceId, GridConfig, HubSettings,
+  Pose3, SlotId, WorldFrame, withDefaults,
+  type Calibration as CalibrationT, type GridConfig as GridConfigT, type HubSettings as HubSettingsT, type Pose3 as Pose3T, type WorldFrame as WorldFrameT,
+} from '@roundel/protocol';
+import type { Logger } from './log.ts';
+import { JsonStore } from './store.ts';
+import { TOKEN_PATTERN, randomToken } from './tokens.ts';
+
+/** Everything the hub keeps in its data directory, one JSON file per field (see server/README.md "Data directory"). */
+export interface PersistedState {
+  grid: GridConfigT;
+  /** deviceId → slot. */
+  slots: Record<string, string>;
+  /** deviceId → "WIDTHxHEIGHT" → calibration uploaded by that phone. */
+  calibrations: Record<string, Record<string, CalibrationT>>;
+  /** slot → measured camera pose in the world (4-marker or automatic registration); overrides the grid offsets. */
+  registrations: Record<string, Pose3T>;
+  worldFrame: WorldFrameT;
+  settings: HubSettingsT;
+  /** deviceId → what the hub last heard about a phone (name, last connection). */
+  devices: Record<string, { name?: string; lastSeenMs?: number }>;
+  tokens: { adminToken: string; readToken: string; joinSecret: string };
+}
+
+export const FILES = {
+  grid: 'grid.json',
+  slots: 'slots.json',
+  calibrations: 'calibrations.json',
+  registrations: 'registrations.json',
+  worldFrame: 'world-frame.json',
+  settings: 'settings.json',
+  devices: 'devices.json',
+  tokens: 'tokens.json',
+} as const satisfies Record<keyof PersistedState, string>;
+
+export const DEFAULT_GRID: GridConfigT = { rows: 2, cols: 2, spacingM: [1, 1] };
+
+function record<V>(raw: unknown, what: string, key: (k: string) => void, value: (v: unknown) => V): Record<string, V> {
+  if (typeof raw !== 'object' || raw === null || Array.isArray(raw)) throw new Error(`${what}: expected an object`);
+  const out: Record<string, V> = {};
+  for (const [k, v] of Object.entries(raw)) {
+    key(k);
+    out[k] = value(v);
+  }
+  return out;
+}
+
+const firstIssue = (e: unknown) => (e instanceof Error ? e.message.slice(0, 300) : String(e));
+function parseWith<T>(schema: { parse(v: unknown): T }, v: unknown, where: string): T {
+  try {
+    return schema.parse(v);
+  } catch (e) {
+    throw new Error(`${where}: ${firstIssue(e).replace(/\s+/g, ' ')}`);
+  }
+}
+
+/** Loads every file (a corrupt one is moved aside and replaced by its defaults) and fills tokens on first start. */
+export function loadState(store: JsonStore, log: Logger): PersistedState {
+  const grid = store.load(FILES.grid, (v) => parseWith(GridConfig, v, 'grid'), () => ({ ...DEFAULT_GRID }));
+  const slots = store.load(FILES.slots, (v) => record(v, 'slots', (k) => parseWith(DeviceId, k, 'deviceId'), (s) => parseWith(SlotId, s, 'slot')), () => ({}));
+  const calibrations = store.load(
+    FILES.calibrations,
+    (v) => record(v, 'calibrations', (k) => parseWith(DeviceId, k, 'deviceId'), (per) =>
+      record(per, 'calibrations.<device>', (k) => { if (!/^\d+x\d+$/.test(k)) throw new Error(`resolution key ${k} is not WIDTHxHEIGHT`); }, (c) => parseWith(Calibration, c, 'calibration'))),
+    () => ({}),
+  );
+  const registrations = store.load(FILES.registrations, (v) => record(v, 'registrations', (k) => parseWith(SlotId, k, 'slot'), (p) => parseWith(Pose3, p, 'pose')), () => ({}));
+  const worldFrame = store.load(FILES.worldFrame, (v) => parseWith(WorldFrame, v, 'worldFrame'), (): WorldFrameT => ({ source: 'originCamera', originSlot: 'r0c0' }));
+  const settings = store.load(FILES.settings, (v) => {
+    const o = (v ?? {}) as Partial<HubSettingsT>;
+    if (typeof v !== 'object' || v === null) throw new Error('settings: expected an object');
+    // Fields added to the protocol after the file was written take their defaults.
+    return parseWith(HubSettings, {
+      detector: withDefaults(DEFAULT_DETECTOR_SETTINGS, o.detector),
+      handoff: withDefaults(DEFAULT_HANDOFF_SETTINGS, o.handoff),
+      fusion: withDefaults(DEFAULT_FUSION_SETTINGS, o.fusion),
+    }, 'settings');
+  }, () => ({ detector: { ...DEFAULT_DETECTOR_SETTINGS }, handoff: { ...DEFAULT_HANDOFF_SETTINGS }, fusion: { ...DEFAULT_FUSION_SETTINGS } }));
+  const devices = store.load(FILES.devices, (v) => record(v, 'devices', (k) => parseWith(DeviceId, k, 'deviceId'), (d) => {
+    if (typeof d !== 'object' || d === null) throw new Error('devices.<device>: expected an object');
+    const o = d as { name?: unknown; lastSeenMs?: unknown };
+    return { name: typeof o.name === 'string' ? o.name.slice(0, 128) : undefined, lastSeenMs: typeof o.lastSeenMs === 'number' ? o.lastSeenMs : undefined };
+  }), () => ({}));
+  let fresh = false;
+  const tokens = store.load(FILES.tokens, (v) => {
+    const o = v as Record<string, unknown>;
+    for (const k of ['adminToken', 'readToken', 'joinSecret']) {
+      if (typeof o?.[k] !== 'string' || !TOKEN_PATTERN.test(o[k] as string)) throw new Error(`tokens.${k} missing or malformed`);
+    }
+    return { adminToken: o.adminToken as string, readToken: o.readToken as string, joinSecret: o.joinSecret as string };
+  }, () => {
+    fresh = true;
+    return { adminToken: randomToken(), readToken: randomToken(), joinSecret: randomToken() };
+  });
+  if (fresh) {
+    store.save(FILES.tokens, tokens);
+    log.debug('made new admin and read tokens and a join secret');
+  }
+  return { grid, slots, calibrations, registrations, worldFrame, settings, devices, tokens };
+}

@@ -1,0 +1,26 @@
+import { createHmac, randomBytes, timingSafeEqual } from 'node:crypto';
+
+/** 32 random bytes as base64url (43 characters). */
+export function randomToken(bytes = 32): string {
+  return randomBytes(bytes).toString('base64url');
+}
+
+/** The join token of one slot: HMAC-SHA256(secret, slotId), base64url, first 128 bits (22 characters, short enough for a small QR). */
+export function joinToken(secret: string, slotId: string): string {
+  return createHmac('sha256', secret).update('join:' + slotId).digest().subarray(0, 16).toString('base64url');
+}
+
+/** Constant-time comparison of two token strings (false for different lengths without leaking where they differ). */
+export function tokenEquals(given: unknown, expected: string): boolean {
+  if (typeof given !== 'string' || expected.length === 0) return false;
+  const a = Buffer.from(given, 'utf8');
+  const b = Buffer.from(expected, 'utf8');
+  if (a.length !== b.length) {
+    timingSafeEqual(b, b);
+    return false;
+  }
+  return timingSafeEqual(a, b);
+}
+
+/** Tokens a user may pass by hand: 16–256 characters from the URL-safe set. */
+export const TOKEN_PATTERN = /^[A-Za-z0-9._~-]{16,256}$/;
