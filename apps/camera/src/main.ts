@@ -1,0 +1,558 @@
+// The phone page: join the hub, run the camera into the detector worker, send detections, show the tracking screen.
+import './style.css';
+import { detectorWasmUrl } from '@roundel/detector';
+import {
+  Calibration,
+  DEFAULT_DETECTOR_SETTINGS,
+  DEFAULT_HANDOFF_SETTINGS,
+  type Battery,
+  type CameraSettings,
+  type Calibration as CalibrationT,
+  type Detections,
+  type HubToCamera,
+  type Welcome,
+} from '@roundel/protocol';
+import { startCapture, type Capture } from './capture.ts';
+import { HubConnection, type ConnectionState } from './hub-connection.ts';
+import { drawOverlay } from './overlay.ts';
+import { batteryMonitor, keepScreenOn } from './power.ts';
+import * as store from './storage.ts';
+import { parseJoinInput } from './join.ts';
+import { levelText, watchLevel } from './level.ts';
+import type { DetectorPatch, FrameResult, FrameTimings, LocateSettings, PageToWorker, WorkerCounters, WorkerToPage } from './worker/messages.ts';
+
+/** Frame rate asked for while the hub has this camera paused, fps (saves battery; resume restores the full rate). */
+const PAUSED_FPS = 5;
+/** Detections are not sent while this many bytes wait in the socket (slow Wi-Fi): newest data matters, not old. */
+const MAX_BUFFERED_BYTES = 256 * 1024;
+
+const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
+
+interface TimingSample extends FrameTimings { sendMs: number; frameId: number; atMs: number }
+
+/** Test and debugging hooks (window.__roundel). */
+interface RoundelHooks {
+  deviceId: string;
+  connection: ConnectionState['kind'];
+  slot: string | null;
+  state: 'active' | 'paused' | 'searching';
+  paused: boolean;
+  /** Frames the worker processed / read / skipped (from its counters). */
+  counters: WorkerCounters;
+  processed: number;
+  detectionsSent: number;
+  capture: { width: number; height: number; fps: number; path: string; pixelFormat: string } | null;
+  lastTimings: TimingSample | null;
+  /** The last 600 per-frame timings. */
+  timings: TimingSample[];
+  lastResult: FrameResult | null;
+  settings: CameraSettings;
+  uncalibrated: boolean;
+  errors: string[];
+  /** performance.now() when the last resume arrived and when the next frame after it was processed. */
+  resumeAtMs: number | null;
+  firstFrameAfterResumeMs: number | null;
+  wakeLock: boolean;
+  battery: Battery | undefined;
+  /** Results of the last "Measure this phone" run. */
+  deviceReport: { width: number; height: number; fps: number; msPerFrame: number }[] | null;
+}
+
+const settings0: CameraSettings = store.savedSettings() ?? { detector: { ...DEFAULT_DETECTOR_SETTINGS }, handoff: { ...DEFAULT_HANDOFF_SETTINGS } };
+const hooks: RoundelHooks = {
+  deviceId: store.deviceId(),
+  connection: 'connecting',
+  slot: null,
+  state: 'searching',
+  paused: false,
+  counters: { framesRead: 0, processed: 0, skippedStale: 0, skippedPaused: 0, sourceDropped: 0, paused: false },
+  processed: 0,
+  detectionsSent: 0,
+  capture: null,
+  lastTimings: null,
+  timings: [],
+  lastResult: null,
+  settings: settings0,
+  uncalibrated: true,
+  errors: [],
+  resumeAtMs: null,
+  firstFrameAfterResumeMs: null,
+  wakeLock: false,
+  battery: undefined,
+  deviceReport: null,
+};
+(window as unknown as { __roundel: RoundelHooks }).__roundel = hooks;
+
+function reportError(text: string): void {
+  hooks.errors.push(text);
+  if (hooks.errors.length > 50) hooks.errors.shift();
+  console.warn(text);
+}
+
+// ---------------------------------------------------------------- join
+
+const join = parseJoinInput(location.href, location) ?? store.lastJoin();
+if (!join) showJoinForm();
+else {
+  store.saveJoin(join);
+  void startTracking(join);
+}
+
+function showJoinForm(): void {
+  $('join').hidden = false;
+  $('join-form').addEventListener('submit', (ev) => {
+    ev.preventDefault();
+    const url = ($('join-url') as HTMLInputElement).value.trim();
+    const token = ($('join-token') as HTMLInputElement).value.trim();
+    const target = joinTarget(url, token);
+    if (!target) {
+      const err = $('join-error');
+      err.hidden = false;
+      err.textContent = 'That is neither a join link (…/camera/?slot=…&token=…) nor a hub address with a token.';
+      return;
+    }
+    location.href = target;
+  });
+}
+
+/** The page URL to open for a pasted join link, or a hub address plus a token. */
+function joinTarget(input: string, token: string): string | null {
+  let text = input;
+  if (!/^https?:\/\//i.test(text)) text = `https://${text}`;
+  let u: URL;
+  try {
+    u = new URL(text);
+  } catch {
+    return null;
+  }
+  if (u.searchParams.get('token')) return u.href;
+  if (!token) return null;
+  return `https://${u.host}/camera/?token=${encodeURIComponent(token)}`;
+}
+
+// ---------------------------------------------------------------- tracking
+
+async function startTracking(j: store.JoinInfo): Promise<void> {
+  $('track').hidden = false;
+  let settings = settings0;
+  let capture: Capture | null = null;
+  let paused = false;
+  let calibration: CalibrationT | null = null;
+  let lastFrame: FrameResult | null = null;
+  let lastFrameAt = 0;
+  const recent: { atMs: number; totalMs: number }[] = [];
+
+  const worker = new Worker(new URL('./worker/detector-worker.ts', import.meta.url), { type: 'module', name: 'roundel-detector' });
+  const toWorker = (m: PageToWorker, transfer: Transferable[] = []) => worker.postMessage(m, transfer);
+  const detectorPatch = (s: CameraSettings): DetectorPatch => ({
+    outerDiameterM: s.detector.outerDiameterM,
+    innerDiameterM: s.detector.innerDiameterM,
+    maxTargets: s.detector.maxTargets,
+    track: s.detector.track,
+    fullScanEvery: s.detector.fullScanEvery,
+    minOuterPixels: s.detector.minOuterPixels,
+  });
+  const locate = (s: CameraSettings): LocateSettings => ({
+    outerDiameterM: s.detector.outerDiameterM,
+    innerDiameterM: s.detector.innerDiameterM,
+    pixelNoisePx: s.detector.pixelNoisePx,
+  });
+
+  worker.onmessage = (ev: MessageEvent<WorkerToPage>) => {
+    const m = ev.data;
+    switch (m.type) {
+      case 'ready':
+        return;
+      case 'counters':
+        hooks.counters = m.counters;
+        return;
+      case 'frame':
+        hooks.counters = m.counters;
+        return onFrame(m.result, m.counters);
+      case 'error':
+        reportError(m.message);
+        if (m.fatal) notice(`The detector could not start: ${m.message}`);
+        return;
+      case 'bitmapDone':
+        return;
+    }
+  };
+  worker.onerror = (ev) => {
+    reportError(`worker error: ${ev.message}`);
+    notice(`The detector worker failed: ${ev.message}`);
+  };
+  toWorker({ type: 'init', wasmUrl: detectorWasmUrl.href, detector: detectorPatch(settings), locate: locate(settings) });
+
+  // ---- hub link
+  const hub = new HubConnection({
+    wsUrl: j.wsUrl,
+    token: j.token,
+    deviceId: hooks.deviceId,
+    slot: j.slot,
+    name: deviceName(),
+    onState: (s) => {
+      hooks.connection = s.kind;
+      if (s.kind === 'open') hooks.slot = s.slot;
+      renderConnection(s);
+    },
+    onWelcome: (w: Welcome) => {
+      hooks.slot = w.slot ?? null;
+      // a (re)joined camera searches until the hub decides otherwise
+      setPaused(false);
+      if (w.settings) applySettings(w.settings);
+      if (w.calibration) useCalibration(w.calibration, false);
+      else if (calibration) hub.send({ type: 'calibration', calibration });
+      sendStatus();
+      hub.send({ type: 'ping', clientTimeMs: Date.now() });
+    },
+    onMessage: (m: HubToCamera) => onHubMessage(m),
+  });
+  hub.start();
+
+  function onHubMessage(m: HubToCamera): void {
+    switch (m.type) {
+      case 'pause':
+        setPaused(true);
+        return;
+      case 'resume':
+        setPaused(false);
+        return;
+      case 'settings':
+        applySettings(m.settings);
+        return;
+      case 'error':
+        reportError(`hub: ${m.code} ${m.message}`);
+        if (m.code === 'badToken' || m.code === 'unknownSlot' || m.code === 'clientTooOld' || m.code === 'serverTooOld') {
+          notice(`The hub refused this camera (${m.code}): ${m.message}. Scan the slot's QR code again.`);
+        }
+        return;
+      case 'slotAssigned':
+        hooks.slot = m.slot;
+        return;
+      case 'welcome':
+      case 'pong':
+      case 'ack':
+        return;
+    }
+  }
+
+  function setPaused(p: boolean): void {
+    if (p === paused) return;
+    paused = p;
+    hooks.paused = p;
+    if (!p) {
+      hooks.resumeAtMs = performance.now();
+      hooks.firstFrameAfterResumeMs = null;
+    }
+    // the worker first, so the next frame that arrives is processed, then the camera's rate
+    toWorker({ type: 'setPaused', paused: p });
+    const cap = capture;
+    if (cap) void cap.setFrameRate(p ? PAUSED_FPS : settings.detector.maxFps).then(() => toWorker({ type: 'frameRate', fps: cap.fps }));
+    sendStatus();
+  }
+
+  function applySettings(s: CameraSettings): void {
+    const before = settings;
+    settings = s;
+    hooks.settings = s;
+    store.saveSettings(s);
+    toWorker({ type: 'settings', detector: detectorPatch(s), locate: locate(s) });
+    const userRes = store.savedResolution();
+    const sizeChanged = !userRes && (before.detector.idealWidth !== s.detector.idealWidth || before.detector.idealHeight !== s.detector.idealHeight);
+    if (sizeChanged || before.detector.maxFps !== s.detector.maxFps) void restartCapture();
+  }
+
+  function useCalibration(c: CalibrationT, upload: boolean): void {
+    store.saveCalibration(c);
+    if (capture && (c.width !== capture.width || c.height !== capture.height)) {
+      const scaled = Math.abs(capture.height / c.height - capture.width / c.width) < 1e-3;
+      if (!scaled) return;
+    }
+    calibration = c;
+    toWorker({ type: 'camera', camera: c });
+    if (upload) hub.send({ type: 'calibration', calibration: c });
+  }
+
+  // ---- frames
+  function onFrame(r: FrameResult, counters: WorkerCounters): void {
+    hooks.processed = counters.processed;
+    hooks.lastResult = r;
+    hooks.uncalibrated = r.uncalibrated;
+    if (hooks.capture) hooks.capture.pixelFormat = r.pixelFormat;
+    if (hooks.resumeAtMs !== null && hooks.firstFrameAfterResumeMs === null) hooks.firstFrameAfterResumeMs = performance.now();
+    lastFrame = r;
+    lastFrameAt = performance.now();
+    const t0 = performance.now();
+    let sent = false;
+    if (!paused && hub.bufferedAmount < MAX_BUFFERED_BYTES) {
+      const msg: Detections = {
+        type: 'detections',
+        frameId: r.frameId,
+        captureTimeMs: r.captureTimeMs,
+        frameWidth: r.width,
+        frameHeight: r.height,
+        processingMs: r.timings.totalMs,
+        targets: r.targets,
+      };
+      sent = hub.send(msg);
+      if (sent) hooks.detectionsSent++;
+    }
+    const sample: TimingSample = { ...r.timings, sendMs: sent ? performance.now() - t0 : 0, frameId: r.frameId, atMs: t0 };
+    hooks.lastTimings = sample;
+    hooks.timings.push(sample);
+    if (hooks.timings.length > 600) hooks.timings.shift();
+    recent.push({ atMs: t0, totalMs: r.timings.totalMs + sample.sendMs });
+    const newState = paused ? 'paused' : r.targets.length > 0 ? 'active' : 'searching';
+    if (newState !== hooks.state) {
+      hooks.state = newState;
+      sendStatus();
+    }
+  }
+
+  function rates(): { fps: number; msPerFrame: number } {
+    const now = performance.now();
+    while (recent.length && recent[0].atMs < now - 2000) recent.shift();
+    if (recent.length < 2) return { fps: 0, msPerFrame: recent[0]?.totalMs ?? 0 };
+    const span = (recent[recent.length - 1].atMs - recent[0].atMs) / 1000;
+    // median: one slow frame (GC, a full scan) should not hide what a frame usually costs
+    const ms = recent.map((x) => x.totalMs).sort((a, b) => a - b)[recent.length >> 1];
+    return { fps: span > 0 ? (recent.length - 1) / span : 0, msPerFrame: ms };
+  }
+
+  let battery: () => Battery | undefined = () => undefined;
+  void batteryMonitor().then((b) => (battery = b));
+
+  function sendStatus(): void {
+    if (paused) hooks.state = 'paused';
+    else if (hooks.state === 'paused') hooks.state = 'searching';
+    const { fps, msPerFrame } = rates();
+    hooks.battery = battery();
+    hub.send({
+      type: 'status',
+      state: hooks.state,
+      fps: paused ? 0 : fps,
+      msPerFrame,
+      resolution: { width: capture?.width ?? settings.detector.idealWidth, height: capture?.height ?? settings.detector.idealHeight },
+      ...(hooks.battery ? { battery: hooks.battery } : {}),
+    });
+  }
+  setInterval(sendStatus, 1000);
+  setInterval(() => hub.send({ type: 'ping', clientTimeMs: Date.now() }), 10_000);
+
+  // ---- camera
+  const video = $<HTMLVideoElement>('preview');
+  let restarting: Promise<void> | null = null;
+  async function restartCapture(): Promise<void> {
+    if (restarting) await restarting;
+    restarting = (async () => {
+      capture?.stop();
+      capture = null;
+      const res = store.savedResolution() ?? { width: settings.detector.idealWidth, height: settings.detector.idealHeight };
+      try {
+        const forceBitmap = new URLSearchParams(location.search).get('path') === 'bitmap';
+        capture = await startCapture({ width: res.width, height: res.height, fps: settings.detector.maxFps }, video, worker, { forceBitmap });
+        if (paused) await capture.setFrameRate(PAUSED_FPS);
+        hooks.capture = { width: capture.width, height: capture.height, fps: capture.fps, path: capture.path, pixelFormat: '' };
+        toWorker({ type: 'frameRate', fps: capture.fps });
+        const cal = store.savedCalibration(capture.width, capture.height) ?? calibration;
+        if (cal) useCalibration(cal, false);
+        else toWorker({ type: 'camera', camera: null });
+        hideNotice();
+      } catch (err) {
+        const text = err instanceof Error ? `${err.name}: ${err.message}` : String(err);
+        reportError(`camera: ${text}`);
+        notice(`The camera did not start (${text}). Allow camera access for this page, then reload.`);
+      }
+    })();
+    await restarting;
+    restarting = null;
+  }
+  await restartCapture();
+
+  let releaseWakeLock = keepScreenOn((held) => (hooks.wakeLock = held));
+  window.addEventListener('pagehide', () => {
+    releaseWakeLock();
+    releaseWakeLock = () => {};
+  });
+
+  // ---- menu
+  const resSel = $<HTMLSelectElement>('resolution');
+  const userRes = store.savedResolution();
+  resSel.value = userRes ? `${userRes.width}x${userRes.height}` : 'hub';
+  resSel.addEventListener('change', () => {
+    const v = resSel.value;
+    const m = /^(\d+)x(\d+)$/.exec(v);
+    store.saveResolution(m ? { width: Number(m[1]), height: Number(m[2]) } : null);
+    void restartCapture();
+  });
+  $('menu-button').addEventListener('click', () => {
+    $('menu').hidden = false;
+    $('menu-info').textContent = `device ${hooks.deviceId} · ${capture ? `${capture.width}×${capture.height} @ ${capture.fps.toFixed(0)} fps via ${capture.path}` : 'no camera'} · ${calibration ? `calibrated (RMS ${calibration.rms.toFixed(3)} px, ${calibration.views} views)` : 'uncalibrated (default 60° lens model)'} · wake lock ${hooks.wakeLock ? 'on' : 'off'}${hooks.battery ? ` · battery ${(hooks.battery.level * 100).toFixed(0)}%${hooks.battery.charging ? ' charging' : ''}` : ''}`;
+  });
+  $('menu-close').addEventListener('click', () => ($('menu').hidden = true));
+  $('reconnect').addEventListener('click', () => hub.reconnectNow());
+  $('bench-button').addEventListener('click', () => void deviceReport());
+  let stopLevel: (() => void) | null = null;
+  $('level-button').addEventListener('click', async () => {
+    const el = $('level');
+    if (stopLevel) {
+      stopLevel();
+      stopLevel = null;
+      el.hidden = true;
+      return;
+    }
+    stopLevel = await watchLevel((t) => {
+      const l = levelText(t);
+      el.hidden = false;
+      el.textContent = l.text;
+      el.className = l.level ? 'level ok' : 'level';
+    });
+    if (!stopLevel) notice('This browser gives no orientation sensor to the page.', 3000);
+  });
+  $('cal-import').addEventListener('click', () => $<HTMLInputElement>('cal-file').click());
+  $<HTMLInputElement>('cal-file').addEventListener('change', async (ev) => {
+    const file = (ev.target as HTMLInputElement).files?.[0];
+    if (!file) return;
+    try {
+      const r = Calibration.safeParse(JSON.parse(await file.text()));
+      if (!r.success) throw new Error(r.error.issues.map((i) => `${i.path.join('.')}: ${i.message}`).join('; '));
+      useCalibration(r.data, true);
+      notice(`Calibration for ${r.data.width}×${r.data.height} imported (RMS ${r.data.rms.toFixed(3)} px).`, 3000);
+    } catch (err) {
+      notice(`Not a calibration file: ${err instanceof Error ? err.message : String(err)}`, 6000);
+    }
+  });
+  $('cal-export').addEventListener('click', () => {
+    if (!calibration) return notice('No calibration on this phone yet.', 3000);
+    const a = document.createElement('a');
+    a.href = URL.createObjectURL(new Blob([JSON.stringify(calibration, null, 2)], { type: 'application/json' }));
+    a.download = `roundel-calibration-${calibration.width}x${calibration.height}.json`;
+    a.click();
+    setTimeout(() => URL.revokeObjectURL(a.href), 1000);
+  });
+
+  /** Device report: fps and ms per frame at each resolution the camera gives, sent to the hub as `deviceReport`. */
+  let benchmarking = false;
+  async function deviceReport(): Promise<void> {
+    if (benchmarking) return;
+    if (paused) return notice('The hub has paused this camera; measure while it is searching or active.', 4000);
+    benchmarking = true;
+    $('menu').hidden = true;
+    const userRes = store.savedResolution();
+    const results: { width: number; height: number; fps: number; msPerFrame: number }[] = [];
+    try {
+      for (const [w, h] of [[640, 480], [1280, 720], [1920, 1080]]) {
+        notice(`Measuring ${w}×${h}…`);
+        store.saveResolution({ width: w, height: h });
+        await restartCapture();
+        const cap = capture as Capture | null;
+        if (!cap || results.some((r) => r.width === cap.width && r.height === cap.height)) continue;
+        await new Promise((r) => setTimeout(r, 1000));
+        recent.length = 0;
+        await new Promise((r) => setTimeout(r, 3000));
+        results.push({ width: cap.width, height: cap.height, ...rates() });
+      }
+    } finally {
+      store.saveResolution(userRes);
+      await restartCapture();
+      benchmarking = false;
+    }
+    hooks.deviceReport = results;
+    hub.send({ type: 'deviceReport', results, userAgent: navigator.userAgent.slice(0, 512) });
+    notice(results.map((r) => `${r.width}×${r.height}: ${r.fps.toFixed(1)} fps, ${r.msPerFrame.toFixed(1)} ms/frame`).join(' · ') + ' — sent to the hub.', 10000);
+  }
+
+  // ---- screen
+  const canvas = $<HTMLCanvasElement>('overlay');
+  const where = $('where'), stateEl = $('state'), perf = $('perf'), list = $('targets');
+  // tap the list to fold it to a count when it covers markers
+  let listCollapsed = false;
+  list.addEventListener('click', () => (listCollapsed = !listCollapsed));
+  /** Redraws only when something changed: a new result, pause/resume, settings, or the data going stale. */
+  let drawnKey = '';
+  function render(): void {
+    const stale = paused || performance.now() - lastFrameAt > 500;
+    const size = lastFrame ?? capture;
+    const key = `${lastFrame?.frameId ?? -1}|${stale}|${settings.handoff.edgeThreshold}|${canvas.clientWidth}x${canvas.clientHeight}|${size?.width}`;
+    if (size && key !== drawnKey) {
+      drawnKey = key;
+      drawOverlay(canvas, {
+        width: size.width,
+        height: size.height,
+        targets: lastFrame && !(stale && !paused) ? lastFrame.targets : [],
+        edgeThreshold: settings.handoff.edgeThreshold,
+        stale,
+      });
+    }
+    requestAnimationFrame(render);
+  }
+  requestAnimationFrame(render);
+
+  setInterval(() => {
+    if (hub.state.kind === 'waiting') renderConnection(hub.state);
+    const state = paused ? 'paused' : hooks.state;
+    stateEl.textContent = state.toUpperCase();
+    stateEl.className = `state state-${state}`;
+    const { fps, msPerFrame } = rates();
+    const t = hooks.lastTimings;
+    perf.textContent = paused
+      ? `paused · ${capture?.width ?? '–'}×${capture?.height ?? '–'}`
+      : `${fps.toFixed(1)} fps · ${msPerFrame.toFixed(1)} ms` + (t ? ` (${t.grabMs.toFixed(1)}+${t.detectMs.toFixed(1)}+${t.locateMs.toFixed(1)})` : '');
+    where.textContent = `${j.hubLabel} · slot ${hooks.slot ?? j.slot ?? '?'}${hooks.uncalibrated ? ' · uncalibrated' : ''}`;
+    const targets = paused ? [] : lastFrame?.targets ?? [];
+    if (listCollapsed) {
+      const li = document.createElement('li');
+      li.textContent = targets.length ? `${targets.length} target${targets.length > 1 ? 's' : ''} ▸` : '';
+      list.replaceChildren(...(targets.length ? [li] : []));
+      return;
+    }
+    list.replaceChildren(...targets.slice(0, 6).map((tg, i) => {
+      const li = document.createElement('li');
+      const p = tg.positionCam;
+      li.textContent = `#${tg.id ?? i}  ` + (p ? `x ${p[0].toFixed(3)}  y ${p[1].toFixed(3)}  z ${p[2].toFixed(3)} m` : `u ${tg.u.toFixed(1)} v ${tg.v.toFixed(1)}`);
+      return li;
+    }));
+  }, 250);
+}
+
+// ---------------------------------------------------------------- small UI helpers
+
+let noticeTimer: ReturnType<typeof setTimeout> | null = null;
+function notice(text: string, hideAfterMs = 0): void {
+  const el = $('notice');
+  el.hidden = false;
+  el.textContent = text;
+  if (noticeTimer) clearTimeout(noticeTimer);
+  if (hideAfterMs > 0) noticeTimer = setTimeout(hideNotice, hideAfterMs);
+}
+function hideNotice(): void {
+  $('notice').hidden = true;
+}
+
+function renderConnection(s: ConnectionState): void {
+  const el = $('conn');
+  el.className = `pill ${s.kind}`;
+  if (s.kind === 'open') el.textContent = 'connected';
+  else if (s.kind === 'connecting') el.textContent = s.attempt ? `reconnecting (try ${s.attempt + 1})` : 'connecting…';
+  else if (s.kind === 'waiting') el.textContent = `hub unreachable · retry in ${Math.max(0, Math.round((s.retryAtMs - Date.now()) / 1000))} s`;
+  else el.textContent = `refused: ${s.code}`;
+  if (s.kind === 'refused') notice(`The hub refused this camera (${s.code}): ${s.message}`);
+}
+
+function deviceName(): string {
+  const ua = navigator.userAgent;
+  const m = /\(([^;)]+);?[^)]*\)/.exec(ua);
+  return (m?.[1] ?? 'browser').slice(0, 60);
+}
+
+// ---------------------------------------------------------------- offline install (only where the hub's certificate is trusted)
+
+if ('serviceWorker' in navigator && import.meta.env.PROD) {
+  navigator.serviceWorker.register(`${import.meta.env.BASE_URL}sw.js`, { scope: import.meta.env.BASE_URL }).catch((err: unknown) => {
+    // Chromium refuses service workers on a certificate the phone does not trust; everything else still works online
+    reportError(`service worker not registered: ${String(err)}`);
+    const el = $('menu-info');
+    if (el) el.dataset.trust = 'untrusted';
+    if (join) notice('Works online. To install this app and use it offline, trust the hub’s certificate: open Settings ⚙ → “Trust this hub”.', 8000);
+  });
+}

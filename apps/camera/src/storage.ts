@@ -1,0 +1,68 @@
+// What the phone keeps across reloads: its device id, the last join, its calibrations and its settings.
+import { Calibration, CameraSettings, type Calibration as CalibrationT, type CameraSettings as CameraSettingsT } from '@roundel/protocol';
+
+const KEY = {
+  deviceId: 'roundel.deviceId',
+  join: 'roundel.join',
+  settings: 'roundel.settings',
+  resolution: 'roundel.resolution',
+  calibration: (w: number, h: number) => `roundel.calibration.${w}x${h}`,
+};
+
+function read(key: string): unknown {
+  try {
+    const t = localStorage.getItem(key);
+    return t === null ? null : JSON.parse(t);
+  } catch {
+    return null;
+  }
+}
+
+function write(key: string, v: unknown): void {
+  try {
+    localStorage.setItem(key, JSON.stringify(v));
+  } catch {
+    // private mode or full storage: keep working without persistence
+  }
+}
+
+function randomId(): string {
+  if (typeof crypto.randomUUID === 'function') return crypto.randomUUID();
+  const b = crypto.getRandomValues(new Uint8Array(16));
+  return Array.from(b, (x) => x.toString(16).padStart(2, '0')).join('');
+}
+
+/** Stable per-browser device id, so a reconnect gets this phone's slot and calibration back. */
+export function deviceId(): string {
+  const v = read(KEY.deviceId);
+  if (typeof v === 'string' && v.length > 0 && v.length <= 128) return v;
+  const id = `cam-${randomId()}`;
+  write(KEY.deviceId, id);
+  return id;
+}
+
+export interface JoinInfo { token: string; slot?: string; wsUrl: string; hubLabel: string }
+
+export function lastJoin(): JoinInfo | null {
+  const v = read(KEY.join) as JoinInfo | null;
+  return v && typeof v.token === 'string' && typeof v.wsUrl === 'string' ? v : null;
+}
+export const saveJoin = (j: JoinInfo) => write(KEY.join, j);
+
+export function savedSettings(): CameraSettingsT | null {
+  const r = CameraSettings.safeParse(read(KEY.settings));
+  return r.success ? r.data : null;
+}
+export const saveSettings = (s: CameraSettingsT) => write(KEY.settings, s);
+
+export function savedCalibration(w: number, h: number): CalibrationT | null {
+  const r = Calibration.safeParse(read(KEY.calibration(w, h)));
+  return r.success ? r.data : null;
+}
+export const saveCalibration = (c: CalibrationT) => write(KEY.calibration(c.width, c.height), c);
+
+export function savedResolution(): { width: number; height: number } | null {
+  const v = read(KEY.resolution) as { width?: unknown; height?: unknown } | null;
+  return v && Number.isInteger(v.width) && Number.isInteger(v.height) ? { width: v.width as number, height: v.height as number } : null;
+}
+export const saveResolution = (r: { width: number; height: number } | null) => write(KEY.resolution, r);

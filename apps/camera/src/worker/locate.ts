@@ -1,0 +1,78 @@
+// Detector targets → protocol targets: true-centre pixel, camera-frame pose and edge distances. No DOM, runs in the worker.
+import type { Target } from '@roundel/detector';
+import { ellipseToPose, type CameraModel } from '@roundel/geometry';
+import type { DetectedTarget } from '@roundel/protocol';
+import type { LocateSettings } from './messages.ts';
+
+/** Horizontal field of view assumed for an uncalibrated phone camera, degrees (typical rear cameras: 60-70). */
+export const DEFAULT_HFOV_DEG = 60;
+
+/** A distortion-free camera model with the principal point at the image centre, for phones without a calibration. */
+export function defaultCamera(width: number, height: number, hfovDeg = DEFAULT_HFOV_DEG): CameraModel {
+  if (!(hfovDeg > 1 && hfovDeg < 179)) throw new Error(`hfovDeg must be in (1, 179) degrees, got ${hfovDeg}`);
+  const f = width / 2 / Math.tan((hfovDeg * Math.PI) / 360);
+  return { width, height, fx: f, fy: f, cx: (width - 1) / 2, cy: (height - 1) / 2, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0 };
+}
+
+/**
+ * The calibration to use for a width x height frame: the calibrated model itself, or a uniformly scaled copy when the
+ * aspect ratio matches (same sensor crop); null when it cannot apply.
+ */
+export function cameraForFrame(cal: CameraModel | null, width: number, height: number): CameraModel | null {
+  if (!cal) return null;
+  if (cal.width === width && cal.height === height) return cal;
+  const s = width / cal.width;
+  if (Math.abs(height / cal.height - s) > 1e-3) return null;
+  // pixel centres at integers: u' + 0.5 = s (u + 0.5)
+  return { ...cal, width, height, fx: cal.fx * s, fy: cal.fy * s, cx: (cal.cx + 0.5) * s - 0.5, cy: (cal.cy + 0.5) * s - 0.5 };
+}
+
+/** Distance from the ellipse's axis-aligned extent to each frame edge, px (negative where it crosses the edge). */
+export function edgeDistances(e: { cx: number; cy: number; a: number; b: number; angle: number }, width: number, height: number) {
+  const c = Math.cos(e.angle), s = Math.sin(e.angle);
+  const hw = Math.sqrt(e.a * e.a * c * c + e.b * e.b * s * s);
+  const hh = Math.sqrt(e.a * e.a * s * s + e.b * e.b * c * c);
+  // frame edges at u = -0.5 and u = width - 0.5 (pixel centres at integers)
+  return { left: e.cx - hw + 0.5, right: width - 0.5 - (e.cx + hw), top: e.cy - hh + 0.5, bottom: height - 0.5 - (e.cy + hh) };
+}
+
+const clampAngle = (a: number) => {
+  let x = a;
+  while (x <= -Math.PI / 2) x += Math.PI;
+  while (x > Math.PI / 2) x -= Math.PI;
+  return x;
+};
+
+/** One protocol target per detector target; a pose failure leaves positionCam/normalCam/stdM null and u, v at the ellipse centre. */
+export function locateTargets(targets: Target[], cam: CameraModel, s: LocateSettings, width: number, height: number): DetectedTarget[] {
+  const out: DetectedTarget[] = [];
+  for (const t of targets) {
+    const o = t.outer;
+    const ellipse = { cx: o.cx, cy: o.cy, a: Math.max(o.a, o.b), b: Math.min(o.a, o.b), angle: clampAngle(o.a >= o.b ? o.angle : o.angle + Math.PI / 2) };
+    const d: DetectedTarget = {
+      ellipse,
+      u: o.cx,
+      v: o.cy,
+      positionCam: null,
+      normalCam: null,
+      stdM: null,
+      edgeDistances: edgeDistances(ellipse, width, height),
+      score: Math.min(1, Math.max(0, t.score)),
+    };
+    if (t.id !== undefined) d.id = t.id;
+    try {
+      const p = ellipseToPose(cam, ellipse, s.outerDiameterM, { inner: t.inner, innerDiameterM: s.innerDiameterM, pixelNoisePx: s.pixelNoisePx });
+      if (p.position.every(Number.isFinite) && p.centrePx.every(Number.isFinite)) {
+        d.u = p.centrePx[0];
+        d.v = p.centrePx[1];
+        d.positionCam = p.position;
+        d.normalCam = p.normal;
+        d.stdM = p.stdM.every((x) => Number.isFinite(x) && x >= 0) ? p.stdM : null;
+      }
+    } catch {
+      // degenerate ellipse: keep the 2D detection without a pose
+    }
+    out.push(d);
+  }
+  return out;
+}
