@@ -48,7 +48,8 @@ function importsOf(text: string): string[] {
   return specs;
 }
 
-const isTestOnly = (file: string) => /\.test\.ts$|[/\\]bench(\.ts|[/\\])|\.bench\.ts$/.test(file);
+/** Tests, benchmarks and test helpers (src/testing/, test-utils.ts) run only in Node and may use it. */
+const isTestOnly = (file: string) => /\.test\.ts$|[/\\]bench(\.ts|[/\\])|\.bench\.ts$|[/\\]testing[/\\]|test-utils\.ts$/.test(file);
 
 describe('package boundaries', () => {
   for (const [folder, may] of Object.entries(allowed)) {

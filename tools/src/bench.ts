@@ -1,0 +1,129 @@
+// `npm run bench`: detector speed on rendered cluttered frames (Node + wasm, one core), as a table of medians and p95s.
+import { readFileSync } from 'node:fs';
+import { performance } from 'node:perf_hooks';
+import { createDetector, detectorWasmUrl } from '@roundel/detector';
+import { createRng, facingCamera, makeCamera, renderScene, type CameraModel, type ScenePlanar, type Vec3 } from '@roundel/scene';
+import { locateTargets } from './locate.ts';
+
+const OUTER = 0.122, INNER = 0.05;
+const resolutions: [number, number][] = [[640, 480], [1280, 720], [1920, 1080]];
+const counts = [0, 1, 20, 50];
+const SEQUENCE = 4; // frames per scene; markers move a few pixels between them
+const args = new Set(process.argv.slice(2));
+const quick = args.has('--quick');
+const ROUNDS = quick ? 5 : 25; // passes over each sequence
+
+function quantile(xs: number[], q: number): number {
+  const s = [...xs].sort((a, b) => a - b);
+  return s[Math.min(s.length - 1, Math.floor(q * s.length))];
+}
+
+/** A cluttered frame sequence with `count` markers spread over a grid of cells and distractors in the rest. */
+function sequence(cam: CameraModel, count: number, seed: number) {
+  const rng = createRng(seed);
+  const cols = Math.max(1, Math.ceil(Math.sqrt((count || 1) * (cam.width / cam.height))));
+  const rows = Math.max(1, Math.ceil((count || 1) / cols));
+  const cellW = cam.width / cols, cellH = cam.height / rows;
+  // Apparent outer radius ≈ 28 % of the smaller cell side, so markers never overlap.
+  const radiusPx = Math.min(0.28 * Math.min(cellW, cellH), 120);
+  const z = (OUTER / 2) * cam.fx / radiusPx;
+  const place = (u: number, v: number, depth: number): Vec3 => [((u - cam.cx) / cam.fx) * depth, ((v - cam.cy) / cam.fy) * depth, depth];
+  const markers: { u: number; v: number; tilt: number; axis: number; du: number; dv: number }[] = [];
+  for (let i = 0; i < count; i++) {
+    const r = Math.floor(i / cols), c = i % cols;
+    markers.push({
+      u: (c + 0.5) * cellW + (rng() - 0.5) * 0.2 * cellW,
+      v: (r + 0.5) * cellH + (rng() - 0.5) * 0.2 * cellH,
+      tilt: rng() * 0.7,
+      axis: rng() * Math.PI,
+      du: (rng() - 0.5) * 6,
+      dv: (rng() - 0.5) * 6,
+    });
+  }
+  // Distractors: round letters, wrong-ratio rings and discs scattered at the same scale.
+  const distractors: ScenePlanar[] = [];
+  const nd = 12;
+  for (let i = 0; i < nd; i++) {
+    const p = place(rng() * cam.width, rng() * cam.height, z * 1.3);
+    const kind = i % 3;
+    if (kind === 0) distractors.push({ kind: 'strokes', position: p, R: facingCamera(p, 0.2, i, 0), text: 'OCe8', letterHeightM: 0.05, paperM: 0 });
+    else if (kind === 1) distractors.push({ kind: 'ring', position: p, R: facingCamera(p, 0.3, i, 0), outerDiameterM: 0.09, innerDiameterM: 0.055, paperM: 0 });
+    else distractors.push({ kind: 'disc', position: p, R: facingCamera(p, 0.3, i, 0), outerDiameterM: 0.06, paperM: 0 });
+  }
+  const frames = [];
+  for (let f = 0; f < SEQUENCE; f++) {
+    const objects: ScenePlanar[] = [...distractors];
+    for (const m of markers) {
+      const p = place(m.u + m.du * f, m.v + m.dv * f, z);
+      objects.push({ kind: 'roundel', position: p, R: facingCamera(p, m.tilt, m.axis, 0), outerDiameterM: OUTER, innerDiameterM: INNER });
+    }
+    frames.push(renderScene({ camera: cam, objects, floorTexture: true, noiseSigma: 2, supersample: 2, seed: seed * 10 + f }));
+  }
+  return frames;
+}
+
+async function main() {
+  const wasm = readFileSync(detectorWasmUrl);
+  const rows: string[][] = [];
+  const header = ['resolution', 'markers', 'mode', 'found', 'median ms', 'p95 ms', 'fps', 'cpu median ms', '+locate ms', 'Mpx visited'];
+  process.stderr.write('rendering frames and timing; this takes a minute or two\n');
+  for (const [w, h] of resolutions) {
+    const cam = makeCamera(w, h, { hfovDeg: 62 });
+    for (const count of counts) {
+      const frames = sequence(cam, count, w + count);
+      for (const mode of ['cold', 'tracking'] as const) {
+        const det = await createDetector(wasm, { outerDiameterM: OUTER, innerDiameterM: INNER, track: mode === 'tracking' });
+        const times: number[] = [];
+        const locateTimes: number[] = [];
+        const cpuTimes: number[] = [];
+        let found = 0, visited = 0, n = 0;
+        // Warm up: the first pass of each mode is not timed (it also establishes the tracking state).
+        for (const f of frames) det.detect(f.luma, f.width, f.height);
+        for (let round = 0; round < ROUNDS; round++) {
+          for (const f of frames) {
+            if (mode === 'cold') det.reset();
+            const c0 = process.cpuUsage();
+            const t0 = performance.now();
+            const r = det.detect(f.luma, f.width, f.height);
+            const t1 = performance.now();
+            const c1 = process.cpuUsage(c0);
+            cpuTimes.push((c1.user + c1.system) / 1000);
+            locateTargets(cam, r.targets, OUTER, INNER);
+            const t2 = performance.now();
+            times.push(t1 - t0);
+            locateTimes.push(t2 - t1);
+            found += r.targets.length;
+            visited += r.stats.pixelsVisited;
+            n++;
+          }
+        }
+        const med = quantile(times, 0.5);
+        rows.push([
+          `${w}x${h}`,
+          String(count),
+          mode,
+          `${(found / n).toFixed(1)}/${count}`,
+          med.toFixed(3),
+          quantile(times, 0.95).toFixed(3),
+          (1000 / med).toFixed(0),
+          quantile(cpuTimes, 0.5).toFixed(3),
+          quantile(locateTimes, 0.5).toFixed(3),
+          (visited / n / 1e6).toFixed(3),
+        ]);
+        process.stderr.write('.');
+      }
+    }
+  }
+  process.stderr.write('\n');
+  const widths = header.map((hd, i) => Math.max(hd.length, ...rows.map((r) => r[i].length)));
+  const line = (cells: string[]) => '| ' + cells.map((c, i) => c.padStart(widths[i])).join(' | ') + ' |';
+  console.log(line(header));
+  console.log('|' + widths.map((wd) => '-'.repeat(wd + 2)).join('|') + '|');
+  for (const r of rows) console.log(line(r));
+  console.log(`\nNode ${process.version}, one thread; ${ROUNDS} rounds × ${SEQUENCE} frames per row; times are detect() only (wall clock; "cpu" is this process's CPU time, steadier on a busy machine), "+locate" is ellipse → pose for all targets.`);
+}
+
+main().catch((e) => {
+  console.error(e);
+  process.exitCode = 1;
+});

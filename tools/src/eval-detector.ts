@@ -1,0 +1,199 @@
+// `npm run eval:detector [-- --frames N --seed S --out DIR --dump-falses DIR]`: recall, precision and accuracy of detect + locate on a freshly
+// rendered, randomised data set (clean, cluttered-degraded and marker-free frames), printed as a table against the targets.
+import { mkdirSync, readFileSync } from 'node:fs';
+import { join } from 'node:path';
+import { createDetector, detectorWasmUrl } from '@roundel/detector';
+import {
+  createRng,
+  facingCamera,
+  makeCamera,
+  renderScene,
+  writePNG,
+  writeTruthJSON,
+  type CameraModel,
+  type RenderOptions,
+  type Rng,
+  type ScenePlanar,
+  type TruthMarker,
+  type Vec3,
+} from '@roundel/scene';
+import { locateTargets, type Located } from './locate.ts';
+
+const OUTER = 0.122, INNER = 0.05;
+const argv = process.argv.slice(2);
+const opt = (name: string, dflt: string) => {
+  const i = argv.indexOf(name);
+  return i >= 0 && i + 1 < argv.length ? argv[i + 1] : dflt;
+};
+const FRAMES = Number(opt('--frames', '60'));
+const OUT = argv.includes('--out') ? opt('--out', '') : '';
+const SEED = Number(opt('--seed', '2026'));
+const DUMP = argv.includes('--dump-falses') ? opt('--dump-falses', '') : '';
+
+function randomCamera(rng: Rng): CameraModel {
+  const res = [[640, 480], [1280, 720], [1920, 1080]][Math.floor(rng() * 3)];
+  return makeCamera(res[0], res[1], {
+    hfovDeg: 55 + rng() * 20,
+    cx: (res[0] - 1) / 2 + (rng() - 0.5) * 20,
+    cy: (res[1] - 1) / 2 + (rng() - 0.5) * 20,
+    k1: -0.2 + rng() * 0.25,
+    k2: rng() * 0.1,
+    p1: (rng() - 0.5) * 0.002,
+    p2: (rng() - 0.5) * 0.002,
+  });
+}
+
+const at = (cam: CameraModel, u: number, v: number, z: number): Vec3 => [((u - cam.cx) / cam.fx) * z, ((v - cam.cy) / cam.fy) * z, z];
+
+/** Places `n` markers (0.5–4 m, tilt ≤ 60°) whose projected discs do not overlap and stay inside the frame. */
+function placeMarkers(cam: CameraModel, rng: Rng, n: number): ScenePlanar[] {
+  const placed: { u: number; v: number; r: number }[] = [];
+  const objects: ScenePlanar[] = [];
+  for (let tries = 0; objects.length < n && tries < 400; tries++) {
+    const z = 0.5 + rng() * 3.5;
+    const r = ((OUTER / 2) * cam.fx) / z * 1.35;
+    if (2 * r > cam.height * 0.9) continue;
+    const u = r + rng() * (cam.width - 2 * r), v = r + rng() * (cam.height - 2 * r);
+    if (placed.some((p) => Math.hypot(p.u - u, p.v - v) < p.r + r)) continue;
+    placed.push({ u, v, r });
+    const p = at(cam, u, v, z);
+    objects.push({ kind: 'roundel', position: p, R: facingCamera(p, rng() * 60 * (Math.PI / 180), rng() * Math.PI, rng() * Math.PI) });
+  }
+  return objects;
+}
+
+function distractors(cam: CameraModel, rng: Rng, n: number): ScenePlanar[] {
+  const out: ScenePlanar[] = [];
+  for (let i = 0; i < n; i++) {
+    const z = 0.6 + rng() * 3;
+    const p = at(cam, rng() * cam.width, rng() * cam.height, z);
+    const R = facingCamera(p, rng() * 0.9, rng() * Math.PI, rng() * Math.PI);
+    const k = Math.floor(rng() * 6);
+    if (k === 0) out.push({ kind: 'ring', position: p, R, outerDiameterM: OUTER, innerDiameterM: OUTER * (rng() < 0.5 ? 0.3 : 0.6), paperM: 0.16 });
+    else if (k === 1) out.push({ kind: 'disc', position: p, R, outerDiameterM: 0.04 + rng() * 0.1, paperM: 0 });
+    else if (k === 2) out.push({ kind: 'holedSquare', position: p, R, sideM: 0.1, holeShape: rng() < 0.5 ? 'round' : 'square', holeSizeM: 0.04, paperM: 0.14 });
+    else if (k === 3) out.push({ kind: 'strokes', position: p, R, text: 'OCDeo80', letterHeightM: 0.03 + rng() * 0.05, paperM: 0 });
+    else if (k === 4) out.push({ kind: 'ring', position: p, R, outerDiameterM: 0.05 + rng() * 0.1, innerDiameterM: 0.02 + rng() * 0.02, paperM: 0 });
+    else out.push({ kind: 'checker', position: p, R, widthM: 0.12, heightM: 0.12, squareM: 0.02 });
+  }
+  return out;
+}
+
+function degradation(rng: Rng): Partial<RenderOptions> {
+  const d: Partial<RenderOptions> = { noiseSigma: 1 + rng() * 3 };
+  const pick = Math.floor(rng() * 7);
+  if (pick === 0) d.gradient = { fromGain: 0.25 + rng() * 0.3, toGain: 1.0 + rng() * 0.2, angleRad: rng() * 6.28 };
+  if (pick === 1) d.blurSigmaPx = 0.8 + rng() * 1.2;
+  if (pick === 2) d.jpegQuality = 35 + Math.floor(rng() * 40);
+  if (pick === 3) d.contrast = 0.3 + rng() * 0.3;
+  if (pick === 4) d.gain = 0.2 + rng() * 0.2;
+  if (pick === 5) d.motionBlur = { dxPx: (rng() - 0.5) * 10, dyPx: (rng() - 0.5) * 10 };
+  if (pick === 6) Object.assign(d, { radialLight: { centreGain: 1.2, edgeGain: 0.3 + rng() * 0.2 }, vignette: 0.4 });
+  if (rng() < 0.3) d.jpegQuality = 60 + Math.floor(rng() * 30);
+  return d;
+}
+
+interface Tally {
+  frames: number; visible: number; found: number; detections: number; falses: number;
+  centreErr: number[]; relErr: number[];
+}
+const tally = (): Tally => ({ frames: 0, visible: 0, found: 0, detections: 0, falses: 0, centreErr: [], relErr: [] });
+
+function score(t: Tally, truth: TruthMarker[], located: Located[]): Located[] {
+  t.frames++;
+  t.detections += located.length;
+  const used = new Set<number>();
+  for (const tr of truth) {
+    let best = -1, bestD = Infinity;
+    located.forEach((l, i) => {
+      const d = Math.hypot(l.u - tr.centrePx[0], l.v - tr.centrePx[1]);
+      if (!used.has(i) && d < bestD) (bestD = d), (best = i);
+    });
+    const hit = best >= 0 && bestD < Math.max(2, 0.3 * tr.outerRadiusPx);
+    if (hit) used.add(best);
+    if (!tr.visible) continue;
+    t.visible++;
+    if (!hit) continue;
+    t.found++;
+    const l = located[best];
+    t.centreErr.push(bestD);
+    t.relErr.push(Math.hypot(l.position[0] - tr.position[0], l.position[1] - tr.position[1], l.position[2] - tr.position[2]) / tr.distanceM);
+  }
+  t.falses += located.length - used.size;
+  return located.filter((_, i) => !used.has(i));
+}
+
+const q = (xs: number[], p: number) => {
+  if (!xs.length) return NaN;
+  const s = [...xs].sort((a, b) => a - b);
+  return s[Math.min(s.length - 1, Math.floor(p * s.length))];
+};
+
+async function main() {
+  const det = await createDetector(readFileSync(detectorWasmUrl), { outerDiameterM: OUTER, innerDiameterM: INNER, track: false });
+  const rng = createRng(SEED);
+  const sets = { clean: tally(), cluttered: tally(), empty: tally() };
+  if (OUT) for (const s of Object.keys(sets)) mkdirSync(join(OUT, s), { recursive: true });
+  for (let i = 0; i < FRAMES; i++) {
+    for (const kind of Object.keys(sets) as (keyof typeof sets)[]) {
+      const cam = randomCamera(rng);
+      const markers = kind === 'empty' ? [] : placeMarkers(cam, rng, 1 + Math.floor(rng() * 4));
+      const clutter = kind === 'clean' ? [] : distractors(cam, rng, 4 + Math.floor(rng() * 8));
+      // Distractors first so markers (listed later) are drawn on top only where nearer; truth marks occluded ones.
+      const frame = renderScene({
+        camera: cam,
+        objects: [...clutter, ...markers],
+        floorTexture: kind !== 'clean',
+        supersample: 3,
+        seed: SEED + i * 3 + kind.length,
+        ...(kind === 'clean' ? { noiseSigma: 1 } : degradation(rng)),
+      });
+      det.reset();
+      const located = locateTargets(cam, det.detect(frame.luma, frame.width, frame.height).targets, OUTER, INNER);
+      const falses = score(sets[kind], frame.truth, located);
+      for (const f of falses) {
+        const e = f.target.outer;
+        process.stderr.write(`false detection: ${kind} frame ${i} (${frame.width}x${frame.height}) at (${e.cx.toFixed(1)}, ${e.cy.toFixed(1)}) a=${e.a.toFixed(1)} b=${e.b.toFixed(1)} score=${f.target.score.toFixed(3)}\n`);
+        if (DUMP) {
+          mkdirSync(DUMP, { recursive: true });
+          writePNG(join(DUMP, `${kind}-${i}.png`), frame);
+        }
+      }
+      if (OUT) {
+        const name = `${String(i).padStart(4, '0')}`;
+        writePNG(join(OUT, kind, `${name}.png`), frame);
+        writeTruthJSON(join(OUT, kind, `${name}.json`), { camera: cam, truth: frame.truth });
+      }
+    }
+    if (i % 10 === 9) process.stderr.write(`${i + 1}/${FRAMES}\n`);
+  }
+  const rows = [
+    ['set', 'frames', 'recall', 'precision', 'false/frame', 'centre med px', 'centre p95 px', '3D med %', '3D p95 %', 'target'],
+  ];
+  const fmt = (v: number, d = 3) => (Number.isFinite(v) ? v.toFixed(d) : '-');
+  const targets = { clean: 'recall ≥ 99.5 %, 3D med ≤ 0.10 %', cluttered: 'recall ≥ 95 %, precision ≥ 99 %', empty: '≤ 0.02 false/frame' };
+  for (const [name, t] of Object.entries(sets)) {
+    rows.push([
+      name,
+      String(t.frames),
+      t.visible ? `${((100 * t.found) / t.visible).toFixed(2)} %` : '-',
+      t.detections ? `${((100 * (t.detections - t.falses)) / t.detections).toFixed(2)} %` : '-',
+      fmt(t.falses / t.frames, 3),
+      fmt(q(t.centreErr, 0.5)),
+      fmt(q(t.centreErr, 0.95)),
+      fmt(q(t.relErr, 0.5) * 100),
+      fmt(q(t.relErr, 0.95) * 100),
+      targets[name as keyof typeof targets],
+    ]);
+  }
+  const w = rows[0].map((_, i) => Math.max(...rows.map((r) => r[i].length)));
+  for (const [k, r] of rows.entries()) {
+    console.log('| ' + r.map((c, i) => c.padEnd(w[i])).join(' | ') + ' |');
+    if (k === 0) console.log('|' + w.map((x) => '-'.repeat(x + 2)).join('|') + '|');
+  }
+}
+
+main().catch((e) => {
+  console.error(e);
+  process.exitCode = 1;
+});
