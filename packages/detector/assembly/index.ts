@@ -1,0 +1,1428 @@
+// Roundel detector core: queue flood fill with on-demand thresholding, ring candidate tests and
+// sub-pixel ellipse refinement. The TS wrapper owns every offset; this module never allocates.
+
+// ---- record layouts (f64 fields), shared with src/layout.ts ----
+const RF: i32 = 32; // per target
+const BF: i32 = 16; // per blob
+const MAXRAYS: i32 = 256;
+
+// parameter slots (f64 at parP), shared with src/layout.ts
+const P_RATIO: i32 = 0;
+const P_RATIO_TOL: i32 = 1;
+const P_MIN_OUTER: i32 = 2;
+const P_MAX_OUTER: i32 = 3;
+const P_MIN_CONTRAST: i32 = 4;
+const P_MIN_ROUND: i32 = 5;
+const P_CIRC_TOL: i32 = 6;
+const P_CONC_TOL: i32 = 7;
+const P_RAYS: i32 = 8;
+const P_MAX_RMS: i32 = 9;
+const P_MIN_INLIERS: i32 = 10;
+const P_BLOCK_RADIUS: i32 = 11;
+const P_MIN_SCORE: i32 = 12;
+const P_BLUR_CORR: i32 = 13;
+const P_MAX_DIRTY: i32 = 14;
+
+// scratch layout (bytes from scrP)
+const S_COS: i32 = 0; // f64[MAXRAYS]
+const S_SIN: i32 = S_COS + MAXRAYS * 8;
+const S_EX: i32 = S_SIN + MAXRAYS * 8; // edge x
+const S_EY: i32 = S_EX + MAXRAYS * 8; // edge y
+const S_EV: i32 = S_EY + MAXRAYS * 8; // valid / inlier flags (f64 weight, 0 = out)
+const S_ED: i32 = S_EV + MAXRAYS * 8; // residuals
+const S_TMP: i32 = S_ED + MAXRAYS * 8; // sort buffer
+const S_ES: i32 = S_TMP + MAXRAYS * 8; // edge width (sigma) estimates
+const S_ES2: i32 = S_ES + MAXRAYS * 8;
+const S_STATS: i32 = S_ES2 + MAXRAYS * 8; // i32 counters [64]
+export const SCRATCH_BYTES: i32 = S_STATS + 64 * 4;
+
+let W: i32 = 0;
+let H: i32 = 0;
+let lumaP: usize = 0;
+let labelP: usize = 0;
+let queueP: usize = 0;
+let blkP: usize = 0;
+let BW: i32 = 0;
+let BH: i32 = 0;
+let BN: i32 = 0;
+let resP: usize = 0;
+let resCap: i32 = 0;
+let resCount: i32 = 0;
+let blobP: usize = 0;
+let blobCap: i32 = 0;
+let blobCount: i32 = 0;
+let parP: usize = 0;
+let scrP: usize = 0;
+let labelBase: i32 = 1;
+let nextLabel: i32 = 1;
+let raysN: i32 = 0;
+
+// fill accumulators
+let fN: i32 = 0;
+let fSx: i64 = 0;
+let fSy: i64 = 0;
+let fSxx: i64 = 0;
+let fSyy: i64 = 0;
+let fSxy: i64 = 0;
+let fSI: i64 = 0;
+let fX0: i32 = 0;
+let fY0: i32 = 0;
+let fX1: i32 = 0;
+let fY1: i32 = 0;
+let fLeak: bool = false;
+
+// fit outputs
+let eCx: f64 = 0;
+let eCy: f64 = 0;
+let eA: f64 = 0;
+let eB: f64 = 0;
+let eAng: f64 = 0;
+let eRms: f64 = 0;
+let eInl: i32 = 0;
+let eValid: i32 = 0;
+let eSigma: f64 = 0;
+
+// ---- stats counters ----
+const ST_FILLED: i32 = 0; // pixels labelled
+const ST_VISITED: i32 = 1; // pixels classified by fills
+const ST_SEEDS: i32 = 2; // dark fills started
+const ST_CAND: i32 = 3; // candidates reaching the inner fill
+const ST_REFINED: i32 = 4; // candidates reaching refinement
+const ST_ACCEPT: i32 = 5;
+const ST_REJ0: i32 = 8; // rejection reasons 8..31
+
+@inline function stAdd(i: i32, v: i32): void {
+  const p = scrP + S_STATS + (<usize>i << 2);
+  store<i32>(p, load<i32>(p) + v);
+}
+
+@inline function par(i: i32): f64 {
+  return load<f64>(parP + (<usize>i << 3));
+}
+
+@inline function pix(i: i32): i32 {
+  return <i32>load<u8>(lumaP + <usize>i);
+}
+
+@inline function lab(i: i32): i32 {
+  return load<i32>(labelP + (<usize>i << 2));
+}
+
+@inline function setLab(i: i32, v: i32): void {
+  store<i32>(labelP + (<usize>i << 2), v);
+}
+
+export function scratchBytes(): i32 {
+  return SCRATCH_BYTES;
+}
+
+export function heapBase(): usize {
+  return __heap_base;
+}
+
+export function recordFields(): i32 {
+  return RF;
+}
+
+export function blobFields(): i32 {
+  return BF;
+}
+
+/** Sets the frame geometry and the regions the wrapper reserved; clears the label buffer. */
+export function setLayout(w: i32, h: i32, luma: usize, label: usize, queue: usize, blk: usize, res: usize, rescap: i32,
+  blob: usize, blobcap: i32, params: usize, scratch: usize): void {
+  W = w;
+  H = h;
+  lumaP = luma;
+  labelP = label;
+  queueP = queue;
+  blkP = blk;
+  BW = (w + 15) >> 4;
+  BH = (h + 15) >> 4;
+  BN = BW * BH;
+  resP = res;
+  resCap = rescap;
+  blobP = blob;
+  blobCap = blobcap;
+  parP = params;
+  scrP = scratch;
+  memory.fill(labelP, 0, <usize>w * <usize>h * 4);
+  nextLabel = 1;
+  labelBase = 1;
+  raysN = 0;
+}
+
+/** Starts a frame: new label epoch, results and counters cleared. */
+export function beginFrame(): void {
+  const n = W * H;
+  if (nextLabel > 0x7ff00000 - n - 16) {
+    memory.fill(labelP, 0, <usize>n * 4);
+    nextLabel = 1;
+  }
+  labelBase = nextLabel;
+  resCount = 0;
+  blobCount = 0;
+  memory.fill(scrP + S_STATS, 0, 64 * 4);
+}
+
+export function resultCount(): i32 {
+  return resCount;
+}
+
+export function blobResultCount(): i32 {
+  return blobCount;
+}
+
+export function labelEpoch(): i32 {
+  return labelBase;
+}
+
+/** Converts packed RGBA (width*4 bytes per row) at rgba into the luma plane, BT.601 (77R+150G+29B)>>8. */
+export function lumaFromRGBA(rgba: usize): void {
+  const n = W * H;
+  let i = 0;
+  for (; i < n; i++) {
+    const p = rgba + (<usize>i << 2);
+    const r = <u32>load<u8>(p);
+    const g = <u32>load<u8>(p, 1);
+    const b = <u32>load<u8>(p, 2);
+    store<u8>(lumaP + <usize>i, <u8>((77 * r + 150 * g + 29 * b) >> 8));
+  }
+}
+
+/** Replaces luma v by 255 - v (used to find bright blobs with the dark-blob code). */
+export function invertLuma(): void {
+  const n = W * H;
+  const ones = i8x16.splat(-1);
+  let i = 0;
+  for (; i + 16 <= n; i += 16) {
+    const p = lumaP + <usize>i;
+    v128.store(p, v128.xor(v128.load(p), ones));
+  }
+  for (; i < n; i++) store<u8>(lumaP + <usize>i, <u8>(255 - pix(i)));
+}
+
+// ---- block statistics: per 16x16 block min/max, then min/max over (2r+1)^2 blocks ----
+
+@inline function hmin(v: v128): i32 {
+  let m = i8x16.min_u(v, i8x16.shuffle(v, v, 8, 9, 10, 11, 12, 13, 14, 15, 0, 1, 2, 3, 4, 5, 6, 7));
+  m = i8x16.min_u(m, i8x16.shuffle(m, m, 4, 5, 6, 7, 0, 1, 2, 3, 4, 5, 6, 7, 0, 1, 2, 3));
+  m = i8x16.min_u(m, i8x16.shuffle(m, m, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1));
+  m = i8x16.min_u(m, i8x16.shuffle(m, m, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0));
+  return <i32>i8x16.extract_lane_u(m, 0);
+}
+
+@inline function hmax(v: v128): i32 {
+  let m = i8x16.max_u(v, i8x16.shuffle(v, v, 8, 9, 10, 11, 12, 13, 14, 15, 0, 1, 2, 3, 4, 5, 6, 7));
+  m = i8x16.max_u(m, i8x16.shuffle(m, m, 4, 5, 6, 7, 0, 1, 2, 3, 4, 5, 6, 7, 0, 1, 2, 3));
+  m = i8x16.max_u(m, i8x16.shuffle(m, m, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1));
+  m = i8x16.max_u(m, i8x16.shuffle(m, m, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0));
+  return <i32>i8x16.extract_lane_u(m, 0);
+}
+
+// block planes: 0 min, 1 max, 2 tmp min, 3 tmp max, 4 threshold, 5 contrast
+@inline function bp(plane: i32, b: i32): usize {
+  return blkP + <usize>(plane * BN + b);
+}
+
+/** Computes the coarse local threshold map: threshold = (min+max)/2 and contrast = max-min over (2r+1)^2 blocks. */
+export function blockStats(): void {
+  const r = <i32>par(P_BLOCK_RADIUS);
+  const fullBW = W >> 4;
+  for (let by = 0; by < BH; by++) {
+    const y0 = by << 4;
+    const y1 = min(y0 + 16, H);
+    for (let bx = 0; bx < fullBW; bx++) {
+      let mn = i8x16.splat(-1);
+      let mx = i8x16.splat(0);
+      let p = lumaP + <usize>(y0 * W + (bx << 4));
+      for (let y = y0; y < y1; y++) {
+        const v = v128.load(p);
+        mn = i8x16.min_u(mn, v);
+        mx = i8x16.max_u(mx, v);
+        p += <usize>W;
+      }
+      const b = by * BW + bx;
+      store<u8>(bp(0, b), <u8>hmin(mn));
+      store<u8>(bp(1, b), <u8>hmax(mx));
+    }
+    if (fullBW < BW) {
+      let mn = 255;
+      let mx = 0;
+      for (let y = y0; y < y1; y++) {
+        for (let x = fullBW << 4; x < W; x++) {
+          const v = pix(y * W + x);
+          mn = min(mn, v);
+          mx = max(mx, v);
+        }
+      }
+      const b = by * BW + fullBW;
+      store<u8>(bp(0, b), <u8>mn);
+      store<u8>(bp(1, b), <u8>mx);
+    }
+  }
+  // separable (2r+1) min/max: horizontal into planes 2/3, vertical into 4/5
+  for (let by = 0; by < BH; by++) {
+    for (let bx = 0; bx < BW; bx++) {
+      let mn = 255;
+      let mx = 0;
+      const xa = max(0, bx - r);
+      const xb = min(BW - 1, bx + r);
+      for (let x = xa; x <= xb; x++) {
+        mn = min(mn, <i32>load<u8>(bp(0, by * BW + x)));
+        mx = max(mx, <i32>load<u8>(bp(1, by * BW + x)));
+      }
+      store<u8>(bp(2, by * BW + bx), <u8>mn);
+      store<u8>(bp(3, by * BW + bx), <u8>mx);
+    }
+  }
+  for (let by = 0; by < BH; by++) {
+    for (let bx = 0; bx < BW; bx++) {
+      let mn = 255;
+      let mx = 0;
+      const ya = max(0, by - r);
+      const yb = min(BH - 1, by + r);
+      for (let y = ya; y <= yb; y++) {
+        mn = min(mn, <i32>load<u8>(bp(2, y * BW + bx)));
+        mx = max(mx, <i32>load<u8>(bp(3, y * BW + bx)));
+      }
+      store<u8>(bp(4, by * BW + bx), <u8>((mn + mx + 1) >> 1));
+      store<u8>(bp(5, by * BW + bx), <u8>(mx - mn));
+    }
+  }
+  // plane 2: threshold each pixel is classified with (0 = flat block, use the seed's threshold)
+  const minC = <i32>par(P_MIN_CONTRAST);
+  for (let b = 0; b < BN; b++) {
+    const c = <i32>load<u8>(bp(5, b));
+    store<u8>(bp(2, b), c >= minC ? load<u8>(bp(4, b)) : <u8>0);
+  }
+}
+
+/** Threshold for pixel (x, y): its block's local threshold, or t where the block is flat. */
+@inline function effThr(x: i32, y: i32, t: i32): i32 {
+  const e = <i32>load<u8>(blkP + <usize>(2 * BN + (y >> 4) * BW + (x >> 4)));
+  return e == 0 ? t : e;
+}
+
+export function blockGridWidth(): i32 {
+  return BW;
+}
+
+export function blockGridHeight(): i32 {
+  return BH;
+}
+
+// ---- flood fill ----
+
+/** When set, fills classify each pixel with its own block's threshold (effThr); else with the seed's. */
+let fillUseMap: bool = false;
+
+/** Whether pixel i at (x, y) is unlabelled this frame and on the fill's side of its threshold. */
+@inline function qual(x: i32, y: i32, i: i32, thr: i32, dark: bool, useMap: bool): bool {
+  if (lab(i) >= labelBase) return false;
+  return (pix(i) < (useMap ? effThr(x, y, thr) : thr)) == dark;
+}
+
+@inline function sumSq(n: i64): i64 {
+  return (n * (n + 1) * (2 * n + 1)) / 6;
+}
+
+/**
+ * Span flood fill of the 4-connected set of unlabelled pixels with (v < threshold) == dark from (sx, sy),
+ * inside [cx0, cx1] x [cy0, cy1]; each pixel is classified when the fill first reaches it (the block's
+ * local threshold with fillUseMap, else thr). Moments are summed relative to (rx, ry) in i64. With
+ * stopAtBorder, a run touching the confining border or a count above maxCount sets fLeak and stops.
+ * Returns the pixel count.
+ */
+function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32, ry: i32,
+  cx0: i32, cy0: i32, cx1: i32, cy1: i32, stopAtBorder: bool, maxCount: i32): i32 {
+  const useMap = fillUseMap;
+  let n = 0;
+  let sX: i64 = 0, sY: i64 = 0, sXX: i64 = 0, sYY: i64 = 0, sXY: i64 = 0, sI: i64 = 0;
+  let x0 = sx, y0 = sy, x1 = sx, y1 = sy;
+  let sp = 0;
+  const cap = W * H;
+  let visited = 0;
+  fLeak = false;
+  store<u32>(queueP, <u32>sx | (<u32>sy << 16));
+  sp = 1;
+  while (sp > 0) {
+    sp--;
+    const q = load<u32>(queueP + (<usize>sp << 2));
+    const x = <i32>(q & 0xffff);
+    const y = <i32>(q >> 16);
+    const row = y * W;
+    if (lab(row + x) >= labelBase) continue;
+    // extend the run left and right, labelling as we go (the popped pixel qualified when pushed)
+    let si: i64 = <i64>pix(row + x);
+    setLab(row + x, label);
+    const tRow = blkP + <usize>(2 * BN + (y >> 4) * BW);
+    let xl = x;
+    while (xl > cx0) {
+      const j = row + xl - 1;
+      if (lab(j) >= labelBase) break;
+      const v = pix(j);
+      let t = thr;
+      if (useMap) {
+        const e = <i32>load<u8>(tRow + <usize>((xl - 1) >> 4));
+        if (e != 0) t = e;
+      }
+      if ((v < t) != dark) break;
+      setLab(j, label);
+      si += <i64>v;
+      xl--;
+    }
+    let xr = x;
+    while (xr < cx1) {
+      const j = row + xr + 1;
+      if (lab(j) >= labelBase) break;
+      const v = pix(j);
+      let t = thr;
+      if (useMap) {
+        const e = <i32>load<u8>(tRow + <usize>((xr + 1) >> 4));
+        if (e != 0) t = e;
+      }
+      if ((v < t) != dark) break;
+      setLab(j, label);
+      si += <i64>v;
+      xr++;
+    }
+    visited += xr - xl + 3;
+    const len = xr - xl + 1;
+    n += len;
+    const da = <i64>(xl - rx);
+    const db = <i64>(xr - rx);
+    const sd = ((da + db) * <i64>len) >> 1;
+    const dy = <i64>(y - ry);
+    sX += sd;
+    sXX += sumSq(db) - sumSq(da - 1);
+    sY += dy * <i64>len;
+    sYY += dy * dy * <i64>len;
+    sXY += dy * sd;
+    sI += si;
+    if (xl < x0) x0 = xl;
+    if (xr > x1) x1 = xr;
+    if (y < y0) y0 = y;
+    if (y > y1) y1 = y;
+    if (stopAtBorder && (xl == cx0 || xr == cx1 || y == cy0 || y == cy1 || n > maxCount)) {
+      fLeak = true;
+      break;
+    }
+    // seed runs in the rows above and below
+    for (let side = 0; side < 2; side++) {
+      const ny = side == 0 ? y - 1 : y + 1;
+      if (ny < cy0 || ny > cy1) continue;
+      const nrow = ny * W;
+      let xx = xl;
+      while (xx <= xr) {
+        visited++;
+        if (qual(xx, ny, nrow + xx, thr, dark, useMap)) {
+          if (sp >= cap) {
+            fLeak = true;
+            break;
+          }
+          store<u32>(queueP + (<usize>sp << 2), <u32>xx | (<u32>ny << 16));
+          sp++;
+          xx++;
+          while (xx <= xr && qual(xx, ny, nrow + xx, thr, dark, useMap)) xx++;
+        } else {
+          xx++;
+        }
+      }
+    }
+  }
+  stAdd(ST_FILLED, n);
+  stAdd(ST_VISITED, visited);
+  fN = n;
+  fSx = sX;
+  fSy = sY;
+  fSxx = sXX;
+  fSyy = sYY;
+  fSxy = sXY;
+  fSI = sI;
+  fX0 = x0;
+  fY0 = y0;
+  fX1 = x1;
+  fY1 = y1;
+  return n;
+}
+
+// ---- geometry helpers ----
+
+let mCx: f64 = 0;
+let mCy: f64 = 0;
+let mA: f64 = 0;
+let mB: f64 = 0;
+let mAng: f64 = 0;
+
+/** Ellipse from pixel moments (sums relative to (rx, ry)): centre, semi-axes 2*sqrt(eigenvalue), angle. */
+function momentsEllipse(n: f64, sx: f64, sy: f64, sxx: f64, syy: f64, sxy: f64, rx: f64, ry: f64): void {
+  const mx = sx / n;
+  const my = sy / n;
+  const cxx = sxx / n - mx * mx;
+  const cyy = syy / n - my * my;
+  const cxy = sxy / n - mx * my;
+  const tr = cxx + cyy;
+  const df = Math.sqrt(Math.max(0.0, (cxx - cyy) * (cxx - cyy) + 4 * cxy * cxy));
+  const l1 = 0.5 * (tr + df);
+  const l2 = Math.max(0.0, 0.5 * (tr - df));
+  mCx = rx + mx;
+  mCy = ry + my;
+  mA = 2 * Math.sqrt(l1);
+  mB = 2 * Math.sqrt(l2);
+  mAng = normAngle(0.5 * Math.atan2(2 * cxy, cxx - cyy));
+}
+
+@inline function normAngle(a: f64): f64 {
+  while (a > Math.PI / 2) a -= Math.PI;
+  while (a <= -Math.PI / 2) a += Math.PI;
+  return a;
+}
+
+/** Distance from (ox, oy) along unit (dx, dy) to the ellipse boundary (ox, oy assumed inside); -1 if none. */
+function rayEllipse(ox: f64, oy: f64, dx: f64, dy: f64, ecx: f64, ecy: f64, a: f64, b: f64, ang: f64): f64 {
+  return rayEllipseCS(ox, oy, dx, dy, ecx, ecy, a, b, Math.cos(ang), Math.sin(ang));
+}
+
+/** rayEllipse with the ellipse angle given as its cosine and sine. */
+@inline function rayEllipseCS(ox: f64, oy: f64, dx: f64, dy: f64, ecx: f64, ecy: f64, a: f64, b: f64, c: f64, s: f64): f64 {
+  const px = ox - ecx;
+  const py = oy - ecy;
+  const pu = (px * c + py * s) / a;
+  const pv = (-px * s + py * c) / b;
+  const du = (dx * c + dy * s) / a;
+  const dv = (-dx * s + dy * c) / b;
+  const qa = du * du + dv * dv;
+  const qb = 2 * (pu * du + pv * dv);
+  const qc = pu * pu + pv * pv - 1;
+  const disc = qb * qb - 4 * qa * qc;
+  if (disc < 0) return -1;
+  return (-qb + Math.sqrt(disc)) / (2 * qa);
+}
+
+/** Bilinear luma at (x, y) in the pixel-centre convention; -1 outside the frame. */
+@inline function sample(x: f64, y: f64): f64 {
+  const xf = Math.floor(x);
+  const yf = Math.floor(y);
+  const ix = <i32>xf;
+  const iy = <i32>yf;
+  if (ix < 0 || iy < 0 || ix >= W - 1 || iy >= H - 1) return -1;
+  const fx = x - xf;
+  const fy = y - yf;
+  const p = lumaP + <usize>(iy * W + ix);
+  const a = <f64>load<u8>(p);
+  const b = <f64>load<u8>(p, 1);
+  const c = <f64>load<u8>(p + <usize>W);
+  const d = <f64>load<u8>(p + <usize>W, 1);
+  const top = a + (b - a) * fx;
+  const bot = c + (d - c) * fx;
+  return top + (bot - top) * fy;
+}
+
+function ensureRays(n: i32): void {
+  if (n == raysN) return;
+  for (let k = 0; k < n; k++) {
+    const t = (2 * Math.PI * <f64>k) / <f64>n;
+    store<f64>(scrP + S_COS + (<usize>k << 3), Math.cos(t));
+    store<f64>(scrP + S_SIN + (<usize>k << 3), Math.sin(t));
+  }
+  raysN = n;
+}
+
+@inline function sf(off: i32, k: i32): f64 {
+  return load<f64>(scrP + <usize>off + (<usize>k << 3));
+}
+
+@inline function ssf(off: i32, k: i32, v: f64): void {
+  store<f64>(scrP + <usize>off + (<usize>k << 3), v);
+}
+
+/** Minimum of n samples evenly spaced on the ray between r0 and r1; -1 if any is outside the frame. */
+function rayMin(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64, n: i32): f64 {
+  let m: f64 = 1e9;
+  const st = (r1 - r0) / <f64>(n - 1);
+  for (let j = 0; j < n; j++) {
+    const r = r0 + st * <f64>j;
+    const v = sample(ox + dx * r, oy + dy * r);
+    if (v < 0) return -1;
+    if (v < m) m = v;
+  }
+  return m;
+}
+
+/** Maximum of n samples evenly spaced on the ray between r0 and r1 (their minimum goes to rayLastMin); -1 if any is outside the frame. */
+let rayLastMin: f64 = 0;
+function rayMax(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64, n: i32): f64 {
+  let m: f64 = -1;
+  let mn: f64 = 1e9;
+  const st = (r1 - r0) / <f64>(n - 1);
+  for (let j = 0; j < n; j++) {
+    const r = r0 + st * <f64>j;
+    const v = sample(ox + dx * r, oy + dy * r);
+    if (v < 0) return -1;
+    if (v > m) m = v;
+    if (v < mn) mn = v;
+  }
+  rayLastMin = mn;
+  return m;
+}
+
+let crossR: f64 = 0;
+let usePaperFromDisc: bool = true;
+export function setPaperFromDisc(v: i32): void { usePaperFromDisc = v != 0; }
+let crossS: f64 = 0;
+
+/**
+ * Finds where the luma along the ray (ox, oy) + r (dx, dy), r in [r0, r1], crosses level; rising = the
+ * profile goes from below to above the level with increasing r. Picks the crossing nearest rGuess.
+ * Also estimates the edge width (sigma of the gradient) around it into crossS. Returns false when none.
+ */
+function findCrossing(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64, level: f64, rising: bool, rGuess: f64): bool {
+  const step = 0.5;
+  let best: f64 = -1;
+  let bestD: f64 = 1e30;
+  let r = r0;
+  let prev = sample(ox + dx * r, oy + dy * r);
+  if (prev < 0) return false;
+  let fp = rising ? prev - level : level - prev;
+  while (r < r1) {
+    const rn = r + step;
+    const v = sample(ox + dx * rn, oy + dy * rn);
+    if (v < 0) return false;
+    const fv = rising ? v - level : level - v;
+    if (fp < 0 && fv >= 0) {
+      const t = fp / (fp - fv);
+      const rc = r + t * step;
+      const d = Math.abs(rc - rGuess);
+      if (d < bestD) {
+        bestD = d;
+        best = rc;
+      }
+    }
+    fp = fv;
+    r = rn;
+  }
+  if (best < 0) return false;
+  crossR = best;
+  return true;
+}
+
+// ---- sampled ray profiles ----
+
+const PROF = memory.data(128 * 8);
+let profN: i32 = 0;
+let profR0: f64 = 0;
+const PSTEP: f64 = 0.5;
+
+/** Samples the ray (ox, oy) + r (dx, dy) for r = r0, r0 + 0.5, ... <= r1 (at most 128) into PROF; false if it leaves the frame. */
+function profile(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64): bool {
+  let n = <i32>((r1 - r0) / PSTEP) + 1;
+  if (n > 128) n = 128;
+  if (n < 2) return false;
+  const rl = r0 + PSTEP * <f64>(n - 1);
+  const xa = ox + dx * r0, ya = oy + dy * r0, xb = ox + dx * rl, yb = oy + dy * rl;
+  const lim = <f64>(W - 1);
+  const limy = <f64>(H - 1);
+  if (!(xa >= 0 && ya >= 0 && xb >= 0 && yb >= 0 && xa < lim && xb < lim && ya < limy && yb < limy)) return false;
+  // both ends inside, so every sample is: bilinear without per-sample checks
+  let x = xa, y = ya;
+  const sx = dx * PSTEP, sy = dy * PSTEP;
+  for (let j = 0; j < n; j++) {
+    const xf = Math.floor(x);
+    const yf = Math.floor(y);
+    const fx = x - xf;
+    const fy = y - yf;
+    const p = lumaP + <usize>(<i32>yf * W + <i32>xf);
+    const a = <f64>load<u8>(p);
+    const b = <f64>load<u8>(p, 1);
+    const c = <f64>load<u8>(p + <usize>W);
+    const d = <f64>load<u8>(p + <usize>W, 1);
+    const top = a + (b - a) * fx;
+    store<f64>(PROF + (<usize>j << 3), top + (c + (d - c) * fx - top) * fy);
+    x += sx;
+    y += sy;
+  }
+  profN = n;
+  profR0 = r0;
+  return true;
+}
+
+/** Crossing of level in PROF nearest rGuess (rising: from below to above with increasing r) into crossR. */
+function profCross(level: f64, rising: bool, rGuess: f64): bool {
+  let best: f64 = -1;
+  let bestD: f64 = 1e30;
+  let prev = load<f64>(PROF);
+  let fp = rising ? prev - level : level - prev;
+  for (let j = 1; j < profN; j++) {
+    const v = load<f64>(PROF + (<usize>j << 3));
+    const fv = rising ? v - level : level - v;
+    if (fp < 0 && fv >= 0) {
+      const rc = profR0 + PSTEP * (<f64>(j - 1) + fp / (fp - fv));
+      const d = Math.abs(rc - rGuess);
+      if (d < bestD) {
+        bestD = d;
+        best = rc;
+      }
+    }
+    fp = fv;
+  }
+  if (best < 0) return false;
+  crossR = best;
+  return true;
+}
+
+/** Mean of 3 samples at r0, (r0+r1)/2, r1 along the ray, plus max/min into lvMax/lvMin; -1 if outside. */
+let lvMax: f64 = 0;
+let lvMin: f64 = 0;
+function level3(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64): f64 {
+  const a = sample(ox + dx * r0, oy + dy * r0);
+  const rm = 0.5 * (r0 + r1);
+  const b = sample(ox + dx * rm, oy + dy * rm);
+  const c = sample(ox + dx * r1, oy + dy * r1);
+  if (a < 0 || b < 0 || c < 0) return -1;
+  lvMax = Math.max(a, Math.max(b, c));
+  lvMin = Math.min(a, Math.min(b, c));
+  return (a + b + c) / 3;
+}
+
+// ---- ellipse fit: conic with A + C = 1, Sampson reweighting, robust rejection ----
+
+const NE: i32 = 5;
+let sol0: f64 = 0;
+let sol1: f64 = 0;
+let sol2: f64 = 0;
+let sol3: f64 = 0;
+let sol4: f64 = 0;
+
+// 5x5 normal equations in scratch-free static storage
+const NM = memory.data(5 * 6 * 8);
+
+@inline function nm(r: i32, c: i32): f64 {
+  return load<f64>(NM + (<usize>(r * 6 + c) << 3));
+}
+
+@inline function snm(r: i32, c: i32, v: f64): void {
+  store<f64>(NM + (<usize>(r * 6 + c) << 3), v);
+}
+
+function solve5(): bool {
+  for (let c = 0; c < NE; c++) {
+    let piv = c;
+    let best = Math.abs(nm(c, c));
+    for (let r = c + 1; r < NE; r++) {
+      const v = Math.abs(nm(r, c));
+      if (v > best) {
+        best = v;
+        piv = r;
+      }
+    }
+    if (best < 1e-14) return false;
+    if (piv != c) {
+      for (let k = 0; k < 6; k++) {
+        const t = nm(c, k);
+        snm(c, k, nm(piv, k));
+        snm(piv, k, t);
+      }
+    }
+    const d = nm(c, c);
+    for (let r = c + 1; r < NE; r++) {
+      const f = nm(r, c) / d;
+      if (f == 0) continue;
+      for (let k = c; k < 6; k++) snm(r, k, nm(r, k) - f * nm(c, k));
+    }
+  }
+  for (let r = NE - 1; r >= 0; r--) {
+    let s = nm(r, 5);
+    for (let k = r + 1; k < NE; k++) s -= nm(r, k) * nm(k, 5);
+    snm(r, 5, s / nm(r, r));
+  }
+  sol0 = nm(0, 5);
+  sol1 = nm(1, 5);
+  sol2 = nm(2, 5);
+  sol3 = nm(3, 5);
+  sol4 = nm(4, 5);
+  return true;
+}
+
+/** k-th smallest of the first n values at S_TMP (quickselect; reorders them). */
+function selectTmp(n: i32, k: i32): f64 {
+  let lo = 0;
+  let hi = n - 1;
+  while (lo < hi) {
+    const pv = sf(S_TMP, (lo + hi) >> 1);
+    let i = lo;
+    let j = hi;
+    while (i <= j) {
+      while (sf(S_TMP, i) < pv) i++;
+      while (sf(S_TMP, j) > pv) j--;
+      if (i <= j) {
+        const t = sf(S_TMP, i);
+        ssf(S_TMP, i, sf(S_TMP, j));
+        ssf(S_TMP, j, t);
+        i++;
+        j--;
+      }
+    }
+    if (k <= j) hi = j;
+    else if (k >= i) lo = i;
+    else break;
+  }
+  return sf(S_TMP, k);
+}
+
+/** Median (upper median for even n) of the first n values at S_TMP. */
+function medianTmp(n: i32): f64 {
+  if (n == 0) return 0;
+  return selectTmp(n, n >> 1);
+}
+
+/**
+ * Fits an ellipse to the n edge points at S_EX/S_EY whose S_EV flag is non-zero; flags become the inlier
+ * set. Outputs eCx..eAng (pixels), eRms (px), eInl. Returns false on a degenerate fit.
+ */
+function fitEllipse(n: i32, minResPx: f64): bool {
+  let cnt = 0;
+  let mx: f64 = 0, my: f64 = 0;
+  for (let k = 0; k < n; k++) {
+    if (sf(S_EV, k) > 0) {
+      mx += sf(S_EX, k);
+      my += sf(S_EY, k);
+      cnt++;
+    }
+  }
+  eValid = cnt;
+  if (cnt < 6) return false;
+  mx /= <f64>cnt;
+  my /= <f64>cnt;
+  let ss: f64 = 0;
+  for (let k = 0; k < n; k++) {
+    if (sf(S_EV, k) > 0) {
+      const ux = sf(S_EX, k) - mx;
+      const uy = sf(S_EY, k) - my;
+      ss += ux * ux + uy * uy;
+    }
+  }
+  const s = Math.sqrt(ss / (2 * <f64>cnt));
+  if (!(s > 1e-6)) return false;
+  const inv = 1 / s;
+  // S_ED holds weights for the current iteration; S_EV holds validity (1 = valid edge point).
+  // inlier flags are kept in the sign of S_ED weights: weight 0 = excluded.
+  for (let k = 0; k < n; k++) ssf(S_ED, k, sf(S_EV, k) > 0 ? 1.0 : 0.0);
+  let A: f64 = 0, B: f64 = 0, C: f64 = 0, D: f64 = 0, E: f64 = 0, F: f64 = 0;
+  let inl = 0;
+  let rms: f64 = 0;
+  let cut: f64 = 1e30;
+  for (let iter = 0; iter < 4; iter++) {
+    for (let r = 0; r < 5; r++) for (let c = 0; c < 6; c++) snm(r, c, 0);
+    let used = 0;
+    for (let k = 0; k < n; k++) {
+      const w = sf(S_ED, k);
+      if (w <= 0) continue;
+      used++;
+      const u = (sf(S_EX, k) - mx) * inv;
+      const v = (sf(S_EY, k) - my) * inv;
+      const r0 = u * u - v * v, r1 = u * v, r2 = u, r3 = v, r4: f64 = 1, rhs = -v * v;
+      // accumulate upper triangle + rhs
+      snm(0, 0, nm(0, 0) + w * r0 * r0);
+      snm(0, 1, nm(0, 1) + w * r0 * r1);
+      snm(0, 2, nm(0, 2) + w * r0 * r2);
+      snm(0, 3, nm(0, 3) + w * r0 * r3);
+      snm(0, 4, nm(0, 4) + w * r0 * r4);
+      snm(0, 5, nm(0, 5) + w * r0 * rhs);
+      snm(1, 1, nm(1, 1) + w * r1 * r1);
+      snm(1, 2, nm(1, 2) + w * r1 * r2);
+      snm(1, 3, nm(1, 3) + w * r1 * r3);
+      snm(1, 4, nm(1, 4) + w * r1 * r4);
+      snm(1, 5, nm(1, 5) + w * r1 * rhs);
+      snm(2, 2, nm(2, 2) + w * r2 * r2);
+      snm(2, 3, nm(2, 3) + w * r2 * r3);
+      snm(2, 4, nm(2, 4) + w * r2 * r4);
+      snm(2, 5, nm(2, 5) + w * r2 * rhs);
+      snm(3, 3, nm(3, 3) + w * r3 * r3);
+      snm(3, 4, nm(3, 4) + w * r3 * r4);
+      snm(3, 5, nm(3, 5) + w * r3 * rhs);
+      snm(4, 4, nm(4, 4) + w * r4 * r4);
+      snm(4, 5, nm(4, 5) + w * r4 * rhs);
+    }
+    if (used < 6) return false;
+    for (let r = 1; r < 5; r++) for (let c = 0; c < r; c++) snm(r, c, nm(c, r));
+    if (!solve5()) return false;
+    A = sol0;
+    B = sol1;
+    C = 1 - sol0;
+    D = sol2;
+    E = sol3;
+    F = sol4;
+    if (4 * A * C - B * B <= 0) return false;
+    // robust cut from the median residual (first iterations only)
+    if (iter < 3) {
+      let m = 0;
+      for (let k = 0; k < n; k++) {
+        if (sf(S_EV, k) <= 0) continue;
+        const u = (sf(S_EX, k) - mx) * inv;
+        const v = (sf(S_EY, k) - my) * inv;
+        const q = A * u * u + B * u * v + C * v * v + D * u + E * v + F;
+        const gx = 2 * A * u + B * v + D;
+        const gy = B * u + 2 * C * v + E;
+        ssf(S_TMP, m, Math.abs(q) / (Math.sqrt(gx * gx + gy * gy) + 1e-300) * s);
+        m++;
+      }
+      cut = Math.max(minResPx, 3.5 * 1.4826 * medianTmp(m));
+    }
+    inl = 0;
+    rms = 0;
+    for (let k = 0; k < n; k++) {
+      if (sf(S_EV, k) <= 0) {
+        ssf(S_ED, k, 0);
+        continue;
+      }
+      const u = (sf(S_EX, k) - mx) * inv;
+      const v = (sf(S_EY, k) - my) * inv;
+      const q = A * u * u + B * u * v + C * v * v + D * u + E * v + F;
+      const gx = 2 * A * u + B * v + D;
+      const gy = B * u + 2 * C * v + E;
+      const g2 = gx * gx + gy * gy + 1e-300;
+      const d = Math.abs(q) / Math.sqrt(g2) * s;
+      if (d <= cut) {
+        ssf(S_ED, k, 1 / g2);
+        inl++;
+        rms += d * d;
+      } else {
+        ssf(S_ED, k, 0);
+      }
+    }
+  }
+  eInl = inl;
+  eRms = inl > 0 ? Math.sqrt(rms / <f64>inl) : 1e9;
+  // conic -> ellipse (normalized coords)
+  const det = 4 * A * C - B * B;
+  const xc = (B * E - 2 * C * D) / det;
+  const yc = (B * D - 2 * A * E) / det;
+  const f0 = A * xc * xc + B * xc * yc + C * yc * yc + D * xc + E * yc + F;
+  const tr = A + C;
+  const df = Math.sqrt((A - C) * (A - C) + B * B);
+  const lmax = 0.5 * (tr + df);
+  const lmin = 0.5 * (tr - df);
+  if (!(lmin > 0) || !(f0 < 0)) return false;
+  eA = Math.sqrt(-f0 / lmin) * s;
+  eB = Math.sqrt(-f0 / lmax) * s;
+  eAng = normAngle(0.5 * Math.atan2(B, A - C) + Math.PI / 2);
+  eCx = mx + xc * s;
+  eCy = my + yc * s;
+  return true;
+}
+
+// ---- ring refinement ----
+
+let rawSim: f64 = 1;
+let rClipped: bool = false; // levels saturated on many rays: edges biased, ratio test relaxed
+let rO_cx: f64 = 0, rO_cy: f64 = 0, rO_a: f64 = 0, rO_b: f64 = 0, rO_ang: f64 = 0, rO_rms: f64 = 0, rO_inl: f64 = 0;
+let rI_cx: f64 = 0, rI_cy: f64 = 0, rI_a: f64 = 0, rI_b: f64 = 0, rI_ang: f64 = 0, rI_rms: f64 = 0, rI_inl: f64 = 0;
+
+/**
+ * Casts rays from the coarse centre; per ray, samples the disc, ring and paper levels and short profiles
+ * across the inner and outer edges, finds the level crossings at (ring+paper)/2 and (ring+disc)/2, and
+ * fits both ellipses; then corrects both for blur. Returns a rejection code (0 = ok).
+ */
+function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy: f64, ia: f64, ib: f64, iang: f64): i32 {
+  const n = <i32>par(P_RAYS);
+  ensureRays(n);
+  const minC = par(P_MIN_CONTRAST) * 0.5;
+  let nOut = 0;
+  let nIn = 0;
+  let sigN = 0;
+  let dirty = 0;
+  let clipped = 0;
+  const oc = Math.cos(oang), os = Math.sin(oang), ic = Math.cos(iang), is = Math.sin(iang);
+  for (let k = 0; k < n; k++) {
+    const dx = sf(S_COS, k);
+    const dy = sf(S_SIN, k);
+    ssf(S_EV, k, 0);
+    ssf(S_ES, k, 0);
+    const ro = rayEllipseCS(cx, cy, dx, dy, cx, cy, oa, ob, oc, os);
+    const ri = rayEllipseCS(cx, cy, dx, dy, icx, icy, ia, ib, ic, is);
+    if (ro <= 0 || ri <= 0 || ro - ri < 1.0) continue;
+    const w = ro - ri;
+    const ring = rayMin(cx, cy, dx, dy, ri + 0.3 * w, ri + 0.7 * w, 3);
+    if (ring < 0) continue;
+    const disc = rayMax(cx, cy, dx, dy, ri * 0.2, ri * 0.6, 3);
+    const po = Math.max(2.0, 0.4 * w);
+    let paper = rayMax(cx, cy, dx, dy, ro + 1, ro + po, 4);
+    // the paper margin just outside the ring must be clear (text next to a bold "o" is not)
+    const mg = rayMax(cx, cy, dx, dy, ro + 1.2, ro + Math.max(2.2, 0.25 * ro), 5);
+    if (mg >= 0 && rayLastMin - ring < 0.6 * (Math.max(paper, disc) - ring)) dirty++;
+    if (paper >= 250 || disc >= 250 || ring <= 3) clipped++;
+    const hw = 2.0 + 0.1 * w;
+    // outer edge
+    if (paper >= 0) {
+      if (usePaperFromDisc && disc > paper) paper = Math.min(disc, paper + 0.25 * (paper - ring));
+      if (paper - ring >= minC && profile(cx, cy, dx, dy, Math.max(ri + 0.5 * w, ro - hw), ro + Math.min(hw, po))) {
+        if (profCross(0.5 * (ring + paper), true, ro)) {
+          const r50 = crossR;
+          ssf(S_EX, k, cx + dx * r50);
+          ssf(S_EY, k, cy + dy * r50);
+          ssf(S_EV, k, 1);
+          nOut++;
+          if (profCross(ring + 0.2 * (paper - ring), true, r50)) {
+            const r20 = crossR;
+            if (profCross(ring + 0.8 * (paper - ring), true, r50) && crossR > r20) {
+              ssf(S_ES2, sigN, crossR - r20);
+              sigN++;
+            }
+          }
+        }
+      }
+    }
+    // inner edge (stored in S_ES as radius; coordinates recomputed below)
+    if (disc >= 0 && disc - ring >= minC && profile(cx, cy, dx, dy, Math.max(ri * 0.3, ri - hw), Math.min(ri + hw, ri + 0.5 * w))) {
+      if (profCross(0.5 * (ring + disc), false, ri)) {
+        const r50 = crossR;
+        ssf(S_ES, k, r50);
+        nIn++;
+        if (sigN < MAXRAYS && profCross(disc - 0.2 * (disc - ring), false, r50)) {
+          const r20 = crossR;
+          if (profCross(disc - 0.8 * (disc - ring), false, r50) && crossR > r20) {
+            ssf(S_ES2, sigN, crossR - r20);
+            sigN++;
+          }
+        }
+      }
+    }
+  }
+  if (nOut < (n >> 1)) return 20;
+  if (<f64>dirty > par(P_MAX_DIRTY) * <f64>n) return 24;
+  rClipped = clipped * 3 > n;
+  if (!fitEllipse(n, 0.3)) return 21;
+  rO_cx = eCx;
+  rO_cy = eCy;
+  rO_a = eA;
+  rO_b = eB;
+  rO_ang = eAng;
+  rO_rms = eRms;
+  rO_inl = <f64>eInl / <f64>n;
+  if (nIn < (n >> 1)) return 22;
+  for (let k = 0; k < n; k++) {
+    const r = sf(S_ES, k);
+    ssf(S_EV, k, r > 0 ? 1.0 : 0.0);
+    ssf(S_EX, k, cx + sf(S_COS, k) * r);
+    ssf(S_EY, k, cy + sf(S_SIN, k) * r);
+  }
+  if (!fitEllipse(n, 0.3)) return 23;
+  rI_cx = eCx;
+  rI_cy = eCy;
+  rI_a = eA;
+  rI_b = eB;
+  rI_ang = eAng;
+  rI_rms = eRms;
+  rI_inl = <f64>eInl / <f64>n;
+  rawSim = innerRoundness(rO_a, rO_b, rO_ang, rI_a, rI_b, rI_ang);
+  // blur: the 50% level set of a blurred convex edge moves inward by sigma^2 * curvature / 2
+  eSigma = 0;
+  if (sigN >= 8) {
+    for (let k = 0; k < sigN; k++) ssf(S_TMP, k, sf(S_ES2, k));
+    const sg = medianTmp(sigN) / 1.6832;
+    eSigma = sg;
+    const k0 = par(P_BLUR_CORR);
+    if (k0 >= 0) {
+      const s2 = Math.max(0.0, sg * sg - k0);
+      const oa2 = rO_a, ob2 = rO_b;
+      rO_a = oa2 + 0.5 * s2 * oa2 / (ob2 * ob2);
+      rO_b = ob2 + 0.5 * s2 * ob2 / (oa2 * oa2);
+      const ia2 = rI_a, ib2 = rI_b;
+      rI_a = ia2 + 0.5 * s2 * ia2 / (ib2 * ib2);
+      rI_b = ib2 + 0.5 * s2 * ib2 / (ia2 * ia2);
+    }
+  }
+  return 0;
+}
+
+/** b'/a' of the inner ellipse mapped by the affine map that turns the outer ellipse into a unit circle. */
+function innerRoundness(oa: f64, ob: f64, oang: f64, ia: f64, ib: f64, iang: f64): f64 {
+  // M_i = R_i diag(1/ia^2, 1/ib^2) R_i^T ; N = D R_o^T M_i R_o D with D = diag(oa, ob)
+  const d = iang - oang;
+  const c = Math.cos(d);
+  const s = Math.sin(d);
+  const p = 1 / (ia * ia);
+  const q = 1 / (ib * ib);
+  // R_o^T M_i R_o = R(d) diag(p, q) R(d)^T
+  const m00 = c * c * p + s * s * q;
+  const m01 = c * s * (p - q);
+  const m11 = s * s * p + c * c * q;
+  const n00 = oa * oa * m00;
+  const n01 = oa * ob * m01;
+  const n11 = ob * ob * m11;
+  const tr = n00 + n11;
+  const df = Math.sqrt((n00 - n11) * (n00 - n11) + 4 * n01 * n01);
+  const lmax = 0.5 * (tr + df);
+  const lmin = 0.5 * (tr - df);
+  if (!(lmin > 0)) return 0;
+  return Math.sqrt(lmin / lmax);
+}
+
+// ---- ring candidate ----
+
+let confX0: i32 = 0;
+let confY0: i32 = 0;
+let confX1: i32 = 0;
+let confY1: i32 = 0;
+
+@inline function reject(code: i32): bool {
+  stAdd(ST_REJ0 + code, 1);
+  return false;
+}
+
+/** Fills the dark segment at (sx, sy) with threshold thr and, if it is a roundel, appends a record. */
+function tryRing(sx: i32, sy: i32, thr: i32): bool {
+  stAdd(ST_SEEDS, 1);
+  const ringLabel = nextLabel++;
+  const nR = fill(sx, sy, thr, true, ringLabel, sx, sy, confX0, confY0, confX1, confY1, false, 0x7fffffff);
+  if (<f64>nR < par(P_MIN_OUTER)) return reject(0);
+  if (<f64>nR > par(P_MAX_OUTER)) return reject(1);
+  const bx0 = fX0, by0 = fY0, bx1 = fX1, by1 = fY1;
+  // a segment cut by a tracking window (not the frame) is left to the full scan
+  if ((bx0 == confX0 && confX0 > 0) || (by0 == confY0 && confY0 > 0) || (bx1 == confX1 && confX1 < W - 1) || (by1 == confY1 && confY1 < H - 1)) {
+    return reject(19);
+  }
+  const bw = bx1 - bx0 + 1;
+  const bh = by1 - by0 + 1;
+  if (bw < 5 || bh < 5) return reject(2);
+  if (<f64>min(bw, bh) < par(P_MIN_ROUND) * <f64>max(bw, bh)) return reject(2);
+  const rSx = fSx, rSy = fSy, rSxx = fSxx, rSyy = fSyy, rSxy = fSxy, rSI = fSI;
+  // the ring's centroid should lie in the white disc
+  const rcx = <f64>sx + <f64>rSx / <f64>nR;
+  const rcy = <f64>sy + <f64>rSy / <f64>nR;
+  const ix = <i32>Math.round(rcx);
+  const iy = <i32>Math.round(rcy);
+  if (ix <= bx0 || ix >= bx1 || iy <= by0 || iy >= by1) return reject(3);
+  const ci = iy * W + ix;
+  if (lab(ci) >= labelBase || pix(ci) < thr) return reject(3);
+  stAdd(ST_CAND, 1);
+  const discLabel = nextLabel++;
+  const nD = fill(ix, iy, thr, false, discLabel, sx, sy, bx0, by0, bx1, by1, true, nR);
+  if (fLeak) return reject(4);
+  const dSx = fSx, dSy = fSy, dSxx = fSxx, dSyy = fSyy, dSxy = fSxy, dSI = fSI;
+  const nT = nR + nD;
+  const ratio = <f64>nD / <f64>nT;
+  const expect = par(P_RATIO);
+  const tol = par(P_RATIO_TOL);
+  if (Math.abs(ratio / expect - 1) > Math.min(0.6, 2 * tol)) return reject(5);
+  const ringB = <f64>rSI / <f64>nR;
+  const discB = <f64>dSI / <f64>nD;
+  if (discB - ringB < par(P_MIN_CONTRAST)) return reject(6);
+  // combined (outer) moments
+  momentsEllipse(<f64>nT, <f64>(rSx + dSx), <f64>(rSy + dSy), <f64>(rSxx + dSxx), <f64>(rSyy + dSyy), <f64>(rSxy + dSxy), <f64>sx, <f64>sy);
+  const ocx = mCx, ocy = mCy, oa = mA, ob = mB, oang = mAng;
+  if (!(ob > 1)) return reject(7);
+  const circ = <f64>nT / (Math.PI * oa * ob);
+  const ctol = par(P_CIRC_TOL);
+  if (Math.abs(circ - 1) > ctol) return reject(7);
+  momentsEllipse(<f64>nD, <f64>dSx, <f64>dSy, <f64>dSxx, <f64>dSyy, <f64>dSxy, <f64>sx, <f64>sy);
+  const icx = mCx, icy = mCy;
+  let ia = mA, ib = mB;
+  const iang = mAng;
+  if (nD < 12) {
+    // tiny disc: moments are coarse, take the expected size
+    const sc = Math.sqrt(expect);
+    ia = oa * sc;
+    ib = ob * sc;
+  }
+  if (!(ib > 0.5)) return reject(8);
+  const circI = <f64>nD / (Math.PI * ia * ib);
+  if (nD >= 12 && Math.abs(circI - 1) > 2 * ctol + 6 / Math.sqrt(<f64>nD)) return reject(8);
+  const conc = Math.sqrt((icx - ocx) * (icx - ocx) + (icy - ocy) * (icy - ocy));
+  if (conc > par(P_CONC_TOL) * oa + 1.0) return reject(9);
+  stAdd(ST_REFINED, 1);
+  const code = refineRing(ocx, ocy, oa, ob, oang, icx, icy, ia, ib, iang);
+  if (code != 0) return reject(code);
+  // refined checks
+  const minInl = par(P_MIN_INLIERS);
+  if (rO_inl < minInl) return reject(10);
+  if (rI_inl < minInl) return reject(11);
+  const ro = Math.sqrt(rO_a * rO_b);
+  const ri = Math.sqrt(rI_a * rI_b);
+  const maxRms = par(P_MAX_RMS);
+  if (rO_rms > maxRms * ro + 0.15) return reject(12);
+  if (rI_rms > maxRms * ri + 0.15) return reject(13);
+  const rr = (ri * ri) / (ro * ro);
+  const rerr = Math.abs(rr / expect - 1);
+  // the refined ratio is good to ~1% on resolved rings: the tolerance shrinks with the inner radius
+  const tolR = rClipped ? tol : Math.min(tol, 0.015 + 0.2 / ri);
+  if (rerr > tolR) return reject(14);
+  const concR = Math.sqrt((rI_cx - rO_cx) * (rI_cx - rO_cx) + (rI_cy - rO_cy) * (rI_cy - rO_cy));
+  if (concR > par(P_CONC_TOL) * rO_a + 0.5) return reject(15);
+  // shapes should agree: similar axis ratio
+  const eo = rO_b / rO_a;
+  const ei = rI_b / rI_a;
+  // the inner ellipse seen in the outer ellipse's unit-circle frame should be a circle
+  const similar = innerRoundness(rO_a, rO_b, rO_ang, rI_a, rI_b, rI_ang);
+  // projected concentric circles: mapped into the outer ellipse's unit-circle frame, the inner edge is
+  // a circle (a bold "o" of constant stroke width is not); judged before the blur correction
+  if (1 - rawSim > (rClipped ? 0.1 : 0.015) + 0.25 / ri) return reject(16);
+  if (Math.abs(circ - 1) > ctol) return reject(7);
+  const sRatio = 1 - rerr / tolR;
+  const sFit = Math.max(0.0, 1 - (rO_rms / (maxRms * ro + 0.15) + rI_rms / (maxRms * ri + 0.15)) * 0.5);
+  const sInl = Math.min(rO_inl, rI_inl);
+  const sConc = Math.max(0.0, 1 - concR / (par(P_CONC_TOL) * rO_a + 0.5));
+  const score = Math.pow(Math.max(1e-6, sRatio * sFit * sInl * sConc), 0.25);
+  if (score < par(P_MIN_SCORE)) return reject(17);
+  if (resCount >= resCap) return reject(18);
+  const p = resP + (<usize>(resCount * RF) << 3);
+  store<f64>(p, rO_cx);
+  store<f64>(p, rO_cy, 8);
+  store<f64>(p, rO_a, 16);
+  store<f64>(p, rO_b, 24);
+  store<f64>(p, rO_ang, 32);
+  store<f64>(p, rI_cx, 40);
+  store<f64>(p, rI_cy, 48);
+  store<f64>(p, rI_a, 56);
+  store<f64>(p, rI_b, 64);
+  store<f64>(p, rI_ang, 72);
+  store<f64>(p, <f64>nR, 80);
+  store<f64>(p, <f64>nD, 88);
+  store<f64>(p, ringB, 96);
+  store<f64>(p, discB, 104);
+  store<f64>(p, <f64>thr, 112);
+  store<f64>(p, score, 120);
+  store<f64>(p, <f64>bx0, 128);
+  store<f64>(p, <f64>by0, 136);
+  store<f64>(p, <f64>bx1, 144);
+  store<f64>(p, <f64>by1, 152);
+  store<f64>(p, rO_inl, 160);
+  store<f64>(p, rI_inl, 168);
+  store<f64>(p, rO_rms, 176);
+  store<f64>(p, rI_rms, 184);
+  store<f64>(p, rr, 192);
+  store<f64>(p, ocx, 200);
+  store<f64>(p, ocy, 208);
+  store<f64>(p, <f64>ringLabel, 216);
+  store<f64>(p, eSigma, 224);
+  store<f64>(p, similar, 232);
+  store<f64>(p, rawSim, 240);
+  resCount++;
+  stAdd(ST_ACCEPT, 1);
+  return true;
+}
+
+// ---- scans ----
+
+/** Full-frame ring scan with the local threshold map (blockStats must have run). Returns records added. */
+export function scanFull(): i32 {
+  const start = resCount;
+  fillUseMap = true;
+  confX0 = 0;
+  confY0 = 0;
+  confX1 = W - 1;
+  confY1 = H - 1;
+  const minC = <i32>par(P_MIN_CONTRAST);
+  const fullBW = W >> 4;
+  for (let y = 0; y < H; y++) {
+    const by = y >> 4;
+    const row = y * W;
+    for (let bx = 0; bx < BW; bx++) {
+      const b = by * BW + bx;
+      if (<i32>load<u8>(bp(5, b)) < minC) continue;
+      const t = <i32>load<u8>(bp(4, b));
+      const x0 = bx << 4;
+      let m: i32;
+      if (bx < fullBW) {
+        m = i8x16.bitmask(i8x16.lt_u(v128.load(lumaP + <usize>(row + x0)), i8x16.splat(<i8>t)));
+      } else {
+        m = 0;
+        for (let x = x0; x < W; x++) if (pix(row + x) < t) m |= 1 << (x - x0);
+      }
+      while (m != 0) {
+        const i = ctz(m);
+        m &= m - 1;
+        const x = x0 + i;
+        if (lab(row + x) >= labelBase) continue;
+        tryRing(x, y, t);
+        if (resCount >= resCap) return resCount - start;
+      }
+    }
+  }
+  return resCount - start;
+}
+
+/** Ring scan of the rectangle [x0, x1] x [y0, y1] with one threshold (tracked target). Returns records added. */
+export function searchRegion(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32): i32 {
+  const start = resCount;
+  x0 = max(0, x0);
+  y0 = max(0, y0);
+  x1 = min(W - 1, x1);
+  y1 = min(H - 1, y1);
+  fillUseMap = false;
+  confX0 = x0;
+  confY0 = y0;
+  confX1 = x1;
+  confY1 = y1;
+  const tv = i8x16.splat(<i8>thr);
+  for (let y = y0; y <= y1; y++) {
+    const row = y * W;
+    for (let x = x0; x <= x1; x += 16) {
+      let m = i8x16.bitmask(i8x16.lt_u(v128.load(lumaP + <usize>(row + x)), tv));
+      const rem = x1 - x + 1;
+      if (rem < 16) m &= (1 << rem) - 1;
+      while (m != 0) {
+        const i = ctz(m);
+        m &= m - 1;
+        const xx = x + i;
+        if (lab(row + xx) >= labelBase) continue;
+        tryRing(xx, y, thr);
+        if (resCount >= resCap) return resCount - start;
+      }
+    }
+  }
+  return resCount - start;
+}
+
+/**
+ * Tracked target: walks from its last centre (cx, cy) up, down, left and right for at most reach pixels
+ * to the first pixel darker than thr and tries it as a ring seed, fills confined to [x0, x1] x [y0, y1].
+ * Returns records added (0 or 1).
+ */
+export function searchTrack(cx: f64, cy: f64, reach: i32, x0: i32, y0: i32, x1: i32, y1: i32, thr: i32): i32 {
+  x0 = max(0, x0);
+  y0 = max(0, y0);
+  x1 = min(W - 1, x1);
+  y1 = min(H - 1, y1);
+  if (resCount >= resCap || x0 >= x1 || y0 >= y1) return 0;
+  fillUseMap = false;
+  confX0 = x0;
+  confY0 = y0;
+  confX1 = x1;
+  confY1 = y1;
+  const ix = <i32>Math.round(cx);
+  const iy = <i32>Math.round(cy);
+  if (ix < x0 || ix > x1 || iy < y0 || iy > y1) return 0;
+  const start = resCount;
+  for (let d = 0; d < 4; d++) {
+    const sx = d == 2 ? -1 : d == 3 ? 1 : 0;
+    const sy = d == 0 ? -1 : d == 1 ? 1 : 0;
+    let x = ix, y = iy;
+    for (let k = 0; k <= reach; k++) {
+      if (x < x0 || x > x1 || y < y0 || y > y1) break;
+      const i = y * W + x;
+      if (lab(i) >= labelBase) break;
+      if (pix(i) < thr) {
+        if (tryRing(x, y, thr)) return resCount - start;
+        break;
+      }
+      x += sx;
+      y += sy;
+    }
+  }
+  return resCount - start;
+}
+
+// ---- blobs (calibration dots) ----
+
+/** Refines a dark blob's boundary by rays + ellipse fit; returns true and sets eCx.. on success. */
+function refineBlob(cx: f64, cy: f64, a: f64, b: f64, ang: f64): bool {
+  const n = 48;
+  ensureRays(n);
+  const minC = par(P_MIN_CONTRAST) * 0.5;
+  const ac = Math.cos(ang), as = Math.sin(ang);
+  let cnt = 0;
+  for (let k = 0; k < n; k++) {
+    const dx = sf(S_COS, k);
+    const dy = sf(S_SIN, k);
+    ssf(S_EV, k, 0);
+    const re = rayEllipseCS(cx, cy, dx, dy, cx, cy, a, b, ac, as);
+    if (re <= 0) continue;
+    const inside = 0.5 * (sample(cx + dx * re * 0.2, cy + dy * re * 0.2) + sample(cx + dx * re * 0.4, cy + dy * re * 0.4));
+    const po = Math.max(2.0, 0.5 * re);
+    const o1 = sample(cx + dx * (re + po), cy + dy * (re + po));
+    const o2 = sample(cx + dx * (re + po + 0.5), cy + dy * (re + po + 0.5));
+    if (o1 < 0 || o2 < 0 || inside < 0) continue;
+    const outside = 0.5 * (o1 + o2);
+    if (outside - inside < minC) continue;
+    if (!findCrossing(cx, cy, dx, dy, re * 0.5, re + po, 0.5 * (inside + outside), true, re)) continue;
+    ssf(S_EX, k, cx + dx * crossR);
+    ssf(S_EY, k, cy + dy * crossR);
+    ssf(S_EV, k, 1);
+    cnt++;
+  }
+  raysN = n;
+  if (cnt < 24) return false;
+  if (!fitEllipse(n, 0.3)) return false;
+  if (eInl < 30) return false;
+  const r = Math.sqrt(eA * eB);
+  if (eRms > 0.1 * r + 0.3) return false;
+  return true;
+}
+
+function tryBlob(sx: i32, sy: i32, thr: i32, minPix: i32, maxPix: i32): void {
+  const label = nextLabel++;
+  const n = fill(sx, sy, thr, true, label, sx, sy, 0, 0, W - 1, H - 1, false, 0x7fffffff);
+  if (n < minPix || n > maxPix) return;
+  if (blobCount >= blobCap) return;
+  momentsEllipse(<f64>n, <f64>fSx, <f64>fSy, <f64>fSxx, <f64>fSyy, <f64>fSxy, <f64>sx, <f64>sy);
+  const x0 = fX0, y0 = fY0, x1 = fX1, y1 = fY1;
+  const mean = <f64>fSI / <f64>n;
+  if (<f64>thr - mean < 0.5 * par(P_MIN_CONTRAST)) return; // noise cluster in a flat region
+  let cx = mCx, cy = mCy, a = mA, b = mB, ang = mAng;
+  let refined: f64 = 0;
+  if (n >= 12 && mB > 1.5 && refineBlob(mCx, mCy, mA, mB, mAng)) {
+    cx = eCx;
+    cy = eCy;
+    a = eA;
+    b = eB;
+    ang = eAng;
+    refined = 1;
+  }
+  const p = blobP + (<usize>(blobCount * BF) << 3);
+  store<f64>(p, cx);
+  store<f64>(p, cy, 8);
+  store<f64>(p, <f64>n, 16);
+  store<f64>(p, a, 24);
+  store<f64>(p, b, 32);
+  store<f64>(p, ang, 40);
+  store<f64>(p, mean, 48);
+  store<f64>(p, <f64>x0, 56);
+  store<f64>(p, <f64>y0, 64);
+  store<f64>(p, <f64>x1, 72);
+  store<f64>(p, <f64>y1, 80);
+  store<f64>(p, refined, 88);
+  store<f64>(p, <f64>thr, 96);
+  blobCount++;
+}
+
+/** Finds dark blobs: local threshold map when thr < 0 (blockStats must have run), else the global threshold. */
+export function scanBlobs(thr: i32, minPix: i32, maxPix: i32): i32 {
+  fillUseMap = thr < 0;
+  const minC = <i32>par(P_MIN_CONTRAST);
+  const fullBW = W >> 4;
+  for (let y = 0; y < H; y++) {
+    const by = y >> 4;
+    const row = y * W;
+    for (let bx = 0; bx < BW; bx++) {
+      let t = thr;
+      if (thr < 0) {
+        const b = by * BW + bx;
+        if (<i32>load<u8>(bp(5, b)) < minC) continue;
+        t = <i32>load<u8>(bp(4, b));
+      }
+      const x0 = bx << 4;
+      let m: i32;
+      if (bx < fullBW) {
+        m = i8x16.bitmask(i8x16.lt_u(v128.load(lumaP + <usize>(row + x0)), i8x16.splat(<i8>t)));
+      } else {
+        m = 0;
+        for (let x = x0; x < W; x++) if (pix(row + x) < t) m |= 1 << (x - x0);
+      }
+      while (m != 0) {
+        const i = ctz(m);
+        m &= m - 1;
+        const x = x0 + i;
+        if (lab(row + x) >= labelBase) continue;
+        tryBlob(x, y, t, minPix, maxPix);
+        if (blobCount >= blobCap) return blobCount;
+      }
+    }
+  }
+  return blobCount;
+}
+
+export function statsPtr(): usize {
+  return scrP + S_STATS;
+}
