@@ -1,0 +1,798 @@
+// The hub's coordination logic: camera → world mapping, hand-off (which cameras pause/resume), fusion and tracking.
+// Pure: no sockets, no timers; the caller passes receive times and calls tick() periodically.
+import type {
+  CameraModel, Detections, GridConfig, HandoffEvent, HandoffEventKind, Pause, Pose, Resume, Status, WorldFrame,
+} from '@roundel/protocol';
+import { ClockSync, type ClockSample } from './clock-sync.ts';
+import { buildSlots, type Edge, EDGES, pose2To3, ringDistance, type Slot, validateGrid } from './grid.ts';
+import { initState, positionCovariance, predict, update, type CvState } from './kalman.ts';
+import { fuseGaussian, type Pose3, rotateVariance, transformPoint, type Vec3 } from './math.ts';
+import { type CoordinatorSettings, type CoordinatorSettingsPatch, DEFAULT_COORDINATOR_SETTINGS, mergeSettings } from './settings.ts';
+
+/** A message for one camera; send `message` as is. */
+export interface CameraCommand { cameraId: string; message: Pause | Resume }
+
+/** A decision or camera change. Wire form: toHandoffEvent(e). */
+export interface CoordEvent {
+  timeMs: number;
+  kind: HandoffEventKind;
+  cameraId: string;
+  /** Slot of the camera (null when it has none in the current grid). */
+  slot: string | null;
+  reason: string;
+  /** Targets the decision is about (may be empty). */
+  targets: string[];
+}
+
+export interface StepResult { poses: Pose[]; commands: CameraCommand[]; events: CoordEvent[] }
+
+export type CoordCameraState = 'searching' | 'active' | 'paused' | 'offline';
+
+export interface CameraStatus {
+  deviceId: string;
+  slot: string | null;
+  /** 'searching' = running with no target in view; 'active' = running with a target; 'paused'; 'offline' = silent for offlineTimeoutMs. */
+  state: CoordCameraState;
+  /** What the coordinator last told the camera (or what it reported). */
+  commanded: 'active' | 'paused';
+  /** State the camera itself last reported in `status`. */
+  reportedState: Status['state'] | null;
+  connected: boolean;
+  fps?: number;
+  msPerFrame?: number;
+  battery?: Status['battery'];
+  resolution?: Status['resolution'];
+  worldFromCamera: Pose3 | null;
+  targetsInView: number;
+  targetIds: string[];
+  /** Consecutive frames without a target. */
+  misses: number;
+  lastSeenMs: number | null;
+  clockOffsetMs: number;
+}
+
+export interface TrackInfo {
+  targetId: string;
+  confirmed: boolean;
+  lost: boolean;
+  hits: number;
+  timeMs: number;
+  position: Vec3;
+  velocity: Vec3;
+  covariance: number[];
+  lastCamera: string;
+  lastSeenMs: number;
+}
+
+export interface CoordinatorOptions {
+  grid: GridConfig;
+  settings?: CoordinatorSettingsPatch;
+  /** Hub clock, ms (default Date.now); used by addCamera/removeCamera/setters for event times. */
+  now?: () => number;
+}
+
+/** An error the transport maps to a protocol error code. */
+export class CoordinatorError extends Error {
+  constructor(readonly code: 'unknownCamera' | 'unknownSlot' | 'slotTaken' | 'badGrid' | 'badSettings' | 'badWorldFrame', message: string) {
+    super(message);
+    this.name = 'CoordinatorError';
+  }
+}
+
+interface InView {
+  /** Last edge distances in px, newest last, at most approachFrames + 1 each. */
+  history: Record<Edge, number[]>;
+  frameWidth: number;
+  frameHeight: number;
+}
+
+interface Camera {
+  cameraId: string;
+  slotId: string;
+  model?: CameraModel;
+  commanded: 'active' | 'paused';
+  reportedState: Status['state'] | null;
+  online: boolean;
+  misses: number;
+  lastMessageMs: number | null;
+  inView: Map<Track, InView>;
+  clock: ClockSync;
+  fullClockSamples: boolean;
+  status?: Status;
+  lastCommandMs: number;
+  /** Pixel-only targets in the last frame. */
+  pixelInView: number;
+}
+
+/** One detection of the current frame while it is processed. */
+interface Det { z: Vec3 | null; r: Vec3; id?: number; u: number; v: number; track?: Track; duplicate?: boolean }
+
+interface Measurement { cameraId: string; slotId: string; z: Vec3; r: Vec3; timeMs: number }
+
+interface Track {
+  /** Public id once confirmed (t1, t2, … or m<markerId>), internal id before. */
+  id: string;
+  markerId?: number;
+  confirmed: boolean;
+  hits: number;
+  base: CvState | undefined;
+  state: CvState;
+  group: { timeMs: number; meas: Measurement[] };
+  lastReceiveMs: number;
+  lastCameraId: string;
+  lastSlotId: string;
+  lost: boolean;
+  lostAtMs: number;
+  /** Recovery ring reached so far (0 = none). */
+  ring: number;
+  /** A target seen only in pixels by one camera (no calibration, no positionCam): used for hand-off only, never published. */
+  pixelOnly?: boolean;
+}
+
+/** Pixel-only targets of consecutive frames are the same when their centres are closer than this fraction of the frame width. */
+const PIXEL_MATCH_FRACTION = 0.1;
+
+function pixelTrack(id: string): Track {
+  return {
+    id, confirmed: false, hits: 0, base: undefined, state: initState(0, [0, 0, 0], [1, 1, 1]), group: { timeMs: 0, meas: [] },
+    lastReceiveMs: 0, lastCameraId: '', lastSlotId: '', lost: false, lostAtMs: 0, ring: 0, pixelOnly: true,
+  };
+}
+
+/** After a command, a camera's status that disagrees is assumed to predate it for this long, ms. */
+const STATUS_GRACE_MS = 1000;
+
+const OPPOSITE: Record<Edge, Edge> = { left: 'right', right: 'left', top: 'bottom', bottom: 'top' };
+
+function pushLimited(xs: number[], x: number, max: number): void {
+  xs.push(x);
+  while (xs.length > max) xs.shift();
+}
+
+function edgeLimitPx(iv: InView, e: Edge, edgeThreshold: number): number {
+  return edgeThreshold * (e === 'left' || e === 'right' ? iv.frameWidth : iv.frameHeight);
+}
+
+/** The target's latest distance to edge `e` is below the threshold. */
+function isNear(iv: InView, e: Edge, edgeThreshold: number): boolean {
+  const hs = iv.history[e];
+  return hs.length > 0 && hs[hs.length - 1] < edgeLimitPx(iv, e, edgeThreshold);
+}
+
+/** The distance to edge `e` shrank over each of the last `frames` frames. */
+function isApproaching(iv: InView, e: Edge, frames: number): boolean {
+  const hs = iv.history[e];
+  if (hs.length < frames + 1) return false;
+  for (let i = hs.length - frames; i < hs.length; i++) if (!(hs[i] < hs[i - 1])) return false;
+  return true;
+}
+
+const emptyResult = (): StepResult => ({ poses: [], commands: [], events: [] });
+
+/** Wire form of an event (@roundel/protocol HandoffEvent). */
+export function toHandoffEvent(e: CoordEvent): HandoffEvent {
+  const out: HandoffEvent = { timeMs: e.timeMs, kind: e.kind, camera: e.slot ?? e.cameraId, reason: e.reason.slice(0, 500) };
+  if (e.targets.length) out.targetId = e.targets[0];
+  return out;
+}
+
+export class Coordinator {
+  private settingsValue: CoordinatorSettings;
+  private gridValue: GridConfig;
+  private worldFromGrid: Pose3 | undefined;
+  private worldFrameValue: WorldFrame | undefined;
+  private registered = new Map<string, Pose3>();
+  private slots: Map<string, Slot>;
+  private cameras = new Map<string, Camera>();
+  private cameraBySlot = new Map<string, Camera>();
+  private trackList: Track[] = [];
+  /** Tracks by the slot that saw them last (association only looks at a camera's slot and the 8 around it). */
+  private tracksBySlot = new Map<string, Set<Track>>();
+  private tracksByMarker = new Map<number, Track>();
+  private nextTrackNumber = 1;
+  private nextTentative = 1;
+  private nextPixelTrack = 1;
+  /** Sum of pixelInView over online running cameras (a pixel-only target counts as found for start-up search). */
+  private pixelTargets = 0;
+  private readonly now: () => number;
+
+  constructor(options: CoordinatorOptions) {
+    if (!options || typeof options !== 'object') throw new Error('Coordinator options must be { grid, settings?, now? }');
+    this.now = options.now ?? Date.now;
+    this.settingsValue = this.checkedSettings(DEFAULT_COORDINATOR_SETTINGS, options.settings);
+    this.gridValue = this.checkedGrid(options.grid);
+    this.slots = buildSlots(this.gridValue);
+  }
+
+  // ------------------------------------------------------------------ configuration
+
+  get settings(): CoordinatorSettings { return mergeSettings(this.settingsValue, undefined); }
+  get grid(): GridConfig { return this.gridValue; }
+
+  /** Change any subset of settings; throws CoordinatorError('badSettings') naming the bad value (nothing changes then). */
+  setSettings(patch: CoordinatorSettingsPatch): CoordinatorSettings {
+    this.settingsValue = this.checkedSettings(this.settingsValue, patch);
+    return this.settings;
+  }
+
+  /** Replace the grid; cameras keep their slot ids (a camera whose slot is gone stays connected but unplaced). */
+  setGrid(grid: GridConfig): void {
+    const g = this.checkedGrid(grid);
+    this.slots = buildSlots(g, this.worldFromGrid, this.registered);
+    this.gridValue = g;
+  }
+
+  /** World frame: `transform` maps the origin camera's floor frame into the world (identity when absent). */
+  setWorldFrame(worldFrame: WorldFrame): void {
+    if (!worldFrame || typeof worldFrame !== 'object') throw new CoordinatorError('badWorldFrame', 'worldFrame must be an object');
+    const t = worldFrame.transform;
+    if (t && ![t.theta, t.tx, t.ty].every(Number.isFinite)) throw new CoordinatorError('badWorldFrame', 'worldFrame.transform must have finite theta, tx, ty');
+    this.worldFromGrid = t ? pose2To3(t) : undefined;
+    this.worldFrameValue = worldFrame;
+    this.slots = buildSlots(this.gridValue, this.worldFromGrid, this.registered);
+  }
+
+  get worldFrame(): WorldFrame | undefined { return this.worldFrameValue; }
+
+  /** Registered pose `world ← camera` of a slot (4 markers in view or automatic registration); null returns it to the grid layout. */
+  setSlotPose(slotId: string, worldFromCamera: Pose3 | null): void {
+    if (!this.slots.has(slotId)) throw new CoordinatorError('unknownSlot', `slot ${slotId} is not in the ${this.gridValue.rows} × ${this.gridValue.cols} grid`);
+    const registered = new Map(this.registered);
+    if (worldFromCamera) registered.set(slotId, worldFromCamera);
+    else registered.delete(slotId);
+    try {
+      this.slots = buildSlots(this.gridValue, this.worldFromGrid, registered);
+    } catch (e) {
+      throw new CoordinatorError('badWorldFrame', (e as Error).message);
+    }
+    this.registered = registered;
+  }
+
+  slotPose(slotId: string): Pose3 | null { return this.slots.get(slotId)?.worldFromCamera ?? null; }
+
+  // ------------------------------------------------------------------ cameras
+
+  /** A camera joined (or reconnected) in `slotId`; it starts running (searching). */
+  addCamera(cameraId: string, slotId: string, cameraModel?: CameraModel): StepResult {
+    if (typeof cameraId !== 'string' || !cameraId) throw new Error('addCamera: cameraId must be a non-empty string');
+    if (!this.slots.has(slotId)) throw new CoordinatorError('unknownSlot', `slot ${slotId} is not in the ${this.gridValue.rows} × ${this.gridValue.cols} grid`);
+    const holder = this.cameraBySlot.get(slotId);
+    if (holder && holder.cameraId !== cameraId) throw new CoordinatorError('slotTaken', `slot ${slotId} is held by camera ${holder.cameraId}`);
+    const old = this.cameras.get(cameraId);
+    if (old) { this.clearView(old); this.cameraBySlot.delete(old.slotId); }
+    const cam: Camera = {
+      cameraId, slotId, model: cameraModel ?? old?.model, commanded: 'active', reportedState: null, online: true, misses: 0,
+      lastMessageMs: this.now(), inView: new Map(), clock: old?.clock ?? new ClockSync(), fullClockSamples: old?.fullClockSamples ?? false, lastCommandMs: -Infinity, pixelInView: 0,
+    };
+    this.cameras.set(cameraId, cam);
+    this.cameraBySlot.set(slotId, cam);
+    const out = emptyResult();
+    this.event(out, this.now(), 'join', cam, old ? `reconnected in ${slotId}` : `joined in ${slotId}`, []);
+    return out;
+  }
+
+  /** A camera left (socket closed or moved away). */
+  removeCamera(cameraId: string): StepResult {
+    const cam = this.cameras.get(cameraId);
+    const out = emptyResult();
+    if (!cam) return out;
+    const seen = this.seenTracks(cam);
+    this.clearView(cam);
+    this.cameras.delete(cameraId);
+    if (this.cameraBySlot.get(cam.slotId) === cam) this.cameraBySlot.delete(cam.slotId);
+    this.event(out, this.now(), 'leave', cam, 'disconnected', seen);
+    this.coverFor(cam, seen, this.now(), out, 'disconnected');
+    return out;
+  }
+
+  /** Calibration from the phone; used to map detections without positionCam to the floor. */
+  setCameraModel(cameraId: string, model: CameraModel | null): void {
+    this.camera(cameraId).model = model ?? undefined;
+  }
+
+  /** Clock of a camera, for the transport's ping handling. */
+  clockOf(cameraId: string): ClockSync { return this.camera(cameraId).clock; }
+
+  /** A full ping exchange (camera send/receive times from the camera, hub times from the hub). */
+  addClockSample(cameraId: string, sample: ClockSample): { offsetMs: number; rttMs: number } {
+    const cam = this.camera(cameraId);
+    cam.fullClockSamples = true;
+    return cam.clock.addSample(sample);
+  }
+
+  /** A camera `ping` received at hub time `receiveTimeMs` (one-way bound on the offset until full samples exist). */
+  onPing(cameraId: string, clientTimeMs: number, receiveTimeMs: number): StepResult {
+    const cam = this.camera(cameraId);
+    const out = emptyResult();
+    this.touch(cam, receiveTimeMs, out);
+    if (!cam.fullClockSamples) cam.clock.addOneWay(clientTimeMs, receiveTimeMs);
+    return out;
+  }
+
+  onStatus(cameraId: string, status: Status, receiveTimeMs: number): StepResult {
+    const cam = this.camera(cameraId);
+    const out = emptyResult();
+    this.touch(cam, receiveTimeMs, out);
+    cam.status = status;
+    cam.reportedState = status.state;
+    const running = status.state !== 'paused';
+    // A status sent before our last command arrived says nothing about the camera now.
+    if (receiveTimeMs - cam.lastCommandMs < STATUS_GRACE_MS) return out;
+    if (running && cam.commanded === 'paused') {
+      cam.commanded = 'active';
+      cam.misses = 0;
+      this.event(out, receiveTimeMs, 'resume', cam, 'camera reports it is running', []);
+    } else if (!running && cam.commanded === 'active') {
+      cam.commanded = 'paused';
+      this.clearView(cam);
+      this.event(out, receiveTimeMs, 'pause', cam, 'camera reports it is paused', []);
+    }
+    return out;
+  }
+
+  // ------------------------------------------------------------------ detections
+
+  onDetections(cameraId: string, msg: Detections, receiveTimeMs: number): StepResult {
+    const cam = this.camera(cameraId);
+    const out = emptyResult();
+    this.touch(cam, receiveTimeMs, out);
+    const slot = this.slots.get(cam.slotId);
+    const s = this.settingsValue;
+    if (!cam.fullClockSamples) cam.clock.addOneWay(msg.captureTimeMs + msg.processingMs, receiveTimeMs);
+    const captureMs = cam.clock.toHubTime(msg.captureTimeMs);
+    const latencyMs = Math.max(0, receiveTimeMs - captureMs);
+
+    // World measurements.
+    const dets: Det[] = [];
+    for (const t of msg.targets) {
+      let z: Vec3 | null = null;
+      let r: Vec3 = [0, 0, 0];
+      if (slot) {
+        const std = t.stdM ?? [s.tracking.defaultStdM, s.tracking.defaultStdM, s.tracking.defaultStdM];
+        const varCam: Vec3 = [Math.max(std[0] ** 2, 1e-10), Math.max(std[1] ** 2, 1e-10), Math.max(std[2] ** 2, 1e-10)];
+        if (t.positionCam) z = transformPoint(slot.worldFromCamera, t.positionCam as Vec3);
+        else if (cam.model) z = this.floorPoint(slot, cam.model, t.u, t.v);
+        r = rotateVariance(slot.worldFromCamera.R, varCam);
+      }
+      dets.push({ z, r, id: t.id, u: t.u, v: t.v });
+    }
+
+    // Association: marker ids first, then greedy nearest neighbour inside the gate.
+    this.associate(dets, captureMs, slot);
+
+    // Fusion + filter, births, recoveries.
+    const q = s.fusion.accelNoiseMps2 ** 2;
+    for (const d of dets) {
+      if (!d.z || !slot || d.duplicate) continue;
+      let track = d.track;
+      const m: Measurement = { cameraId, slotId: cam.slotId, z: d.z, r: d.r, timeMs: captureMs };
+      if (!track) {
+        track = {
+          id: `tentative${this.nextTentative++}`, markerId: d.id, confirmed: false, hits: 0, base: undefined,
+          state: initState(captureMs, d.z, d.r), group: { timeMs: captureMs, meas: [] }, lastReceiveMs: receiveTimeMs,
+          lastCameraId: cameraId, lastSlotId: '', lost: false, lostAtMs: 0, ring: 0,
+        };
+        this.trackList.push(track);
+        if (d.id !== undefined) this.tracksByMarker.set(d.id, track);
+      }
+      if (track.lost) {
+        // Restart the filter where the target reappeared.
+        track.base = undefined;
+        track.group = { timeMs: captureMs, meas: [] };
+      }
+      if (!this.addMeasurement(track, m, q)) continue;
+      track.hits++;
+      track.lastReceiveMs = receiveTimeMs;
+      track.lastCameraId = cameraId;
+      this.moveTrack(track, cam.slotId);
+      d.track = track;
+      if (!track.confirmed && track.hits >= s.tracking.confirmHits) {
+        track.confirmed = true;
+        track.id = track.markerId !== undefined ? `m${track.markerId}` : `t${this.nextTrackNumber++}`;
+      }
+      if (track.lost) {
+        track.lost = false;
+        track.ring = 0;
+        this.event(out, receiveTimeMs, 'recovered', cam, `${track.id} found again by ${cam.slotId}`, [track.id]);
+      }
+      if (track.confirmed) {
+        const st = track.state;
+        out.poses.push({
+          targetId: track.id,
+          position: [st.position[0], st.position[1], st.position[2]],
+          velocity: [st.velocity[0], st.velocity[1], st.velocity[2]],
+          covariance: positionCovariance(st),
+          cameras: track.group.meas.length === 1 ? [track.group.meas[0].slotId] : [...new Set(track.group.meas.map((x) => x.slotId))],
+          latencyMs,
+          timeMs: st.timeMs,
+        });
+      }
+    }
+
+    // Hand-off for this camera.
+    if (slot) this.handoff(cam, slot, msg, dets, receiveTimeMs, out);
+    return out;
+  }
+
+  /** Timeouts: offline cameras, lost targets (recovery rings), dropped tracks. Call every ~50–100 ms. */
+  tick(nowMs: number): StepResult {
+    const out = emptyResult();
+    const s = this.settingsValue;
+    for (const cam of this.cameras.values())
+      if (cam.online && cam.lastMessageMs !== null && nowMs - cam.lastMessageMs > s.tracking.offlineTimeoutMs) {
+        cam.online = false;
+        const seen = this.seenTracks(cam);
+        this.clearView(cam);
+        this.event(out, nowMs, 'leave', cam, `offline: no message for ${Math.round(nowMs - cam.lastMessageMs)} ms`, seen);
+        this.coverFor(cam, seen, nowMs, out, 'went offline');
+      }
+    const keep: Track[] = [];
+    for (const t of this.trackList) {
+      const age = nowMs - t.lastReceiveMs;
+      if (!t.confirmed) {
+        if (age <= s.tracking.tentativeTimeoutMs) keep.push(t);
+        else this.forgetTrack(t);
+        continue;
+      }
+      if (age > s.fusion.dropTrackAfterMs) {
+        this.eventRaw(out, nowMs, 'lost', t.lastCameraId, t.lastSlotId, `${t.id} dropped: unseen for ${Math.round(age)} ms`, [t.id]);
+        this.forgetTrack(t);
+        continue;
+      }
+      keep.push(t);
+      if (!t.lost && age > s.handoff.lostTimeoutMs) {
+        t.lost = true;
+        t.lostAtMs = nowMs;
+        t.ring = 0;
+        this.eventRaw(out, nowMs, 'lost', t.lastCameraId, t.lastSlotId, `${t.id} unseen by every camera for ${Math.round(age)} ms`, [t.id]);
+      }
+      if (t.lost) {
+        const ring = 1 + (s.handoff.recoverWidenMs > 0 ? Math.floor((nowMs - t.lostAtMs) / s.handoff.recoverWidenMs) : 1000);
+        if (ring > t.ring) {
+          for (let k = t.ring + 1; k <= ring && k <= 64; k++) this.resumeRing(t, k, nowMs, out);
+          t.ring = ring;
+        }
+      }
+    }
+    this.trackList = keep;
+    return out;
+  }
+
+  // ------------------------------------------------------------------ state
+
+  cameraStates(): CameraStatus[] {
+    const out: CameraStatus[] = [];
+    for (const cam of this.cameras.values()) {
+      const st = cam.status;
+      const targetIds = [...cam.inView.keys()].filter((t) => t.confirmed).map((t) => t.id);
+      out.push({
+        deviceId: cam.cameraId,
+        slot: this.slots.has(cam.slotId) ? cam.slotId : null,
+        state: !cam.online ? 'offline' : cam.commanded === 'paused' ? 'paused' : cam.inView.size ? 'active' : 'searching',
+        commanded: cam.commanded,
+        reportedState: cam.reportedState,
+        connected: cam.online,
+        fps: st?.fps, msPerFrame: st?.msPerFrame, battery: st?.battery, resolution: st?.resolution,
+        worldFromCamera: this.slots.get(cam.slotId)?.worldFromCamera ?? null,
+        targetsInView: cam.inView.size,
+        targetIds,
+        misses: cam.misses,
+        lastSeenMs: cam.lastMessageMs,
+        clockOffsetMs: cam.clock.offsetMs,
+      });
+    }
+    return out;
+  }
+
+  tracks(): TrackInfo[] {
+    return this.trackList.map((t) => ({
+      targetId: t.id, confirmed: t.confirmed, lost: t.lost, hits: t.hits, timeMs: t.state.timeMs,
+      position: [...t.state.position] as Vec3, velocity: [...t.state.velocity] as Vec3, covariance: positionCovariance(t.state),
+      lastCamera: t.lastSlotId, lastSeenMs: t.lastReceiveMs,
+    }));
+  }
+
+  /** Number of cameras that are online and running. */
+  activeCount(): number {
+    let n = 0;
+    for (const c of this.cameras.values()) if (c.online && c.commanded === 'active') n++;
+    return n;
+  }
+
+  // ------------------------------------------------------------------ internals
+
+  private camera(cameraId: string): Camera {
+    const cam = this.cameras.get(cameraId);
+    if (!cam) throw new CoordinatorError('unknownCamera', `camera ${cameraId} was not added (call addCamera first)`);
+    return cam;
+  }
+
+  private checkedSettings(base: CoordinatorSettings, patch: CoordinatorSettingsPatch | undefined): CoordinatorSettings {
+    try {
+      return mergeSettings(base, patch);
+    } catch (e) {
+      throw new CoordinatorError('badSettings', (e as Error).message);
+    }
+  }
+
+  private checkedGrid(grid: GridConfig): GridConfig {
+    try {
+      validateGrid(grid);
+    } catch (e) {
+      throw new CoordinatorError('badGrid', (e as Error).message);
+    }
+    return structuredClone(grid);
+  }
+
+  private touch(cam: Camera, timeMs: number, out: StepResult): void {
+    cam.lastMessageMs = timeMs;
+    if (!cam.online) {
+      cam.online = true;
+      this.event(out, timeMs, 'join', cam, 'back online', []);
+    }
+  }
+
+  private event(out: StepResult, timeMs: number, kind: HandoffEventKind, cam: Camera, reason: string, targets: string[]): void {
+    this.eventRaw(out, timeMs, kind, cam.cameraId, cam.slotId, reason, targets);
+  }
+
+  private eventRaw(out: StepResult, timeMs: number, kind: HandoffEventKind, cameraId: string, slotId: string, reason: string, targets: string[]): void {
+    out.events.push({ timeMs, kind, cameraId, slot: this.slots.has(slotId) ? slotId : null, reason, targets });
+  }
+
+  private command(out: StepResult, timeMs: number, cam: Camera, type: 'pause' | 'resume', reason: string, targets: string[]): void {
+    cam.commanded = type === 'pause' ? 'paused' : 'active';
+    cam.lastCommandMs = timeMs;
+    cam.misses = 0;
+    if (type === 'pause') this.clearView(cam);
+    out.commands.push({ cameraId: cam.cameraId, message: { type, reason } });
+    this.event(out, timeMs, type, cam, reason, targets);
+  }
+
+  /** Confirmed targets in the camera's last frame. */
+  private seenTracks(cam: Camera): string[] {
+    const ids: string[] = [];
+    for (const t of cam.inView.keys()) if (t.confirmed) ids.push(t.id);
+    return ids;
+  }
+
+  /** A camera that had targets in view left: its neighbours take over at once (recovery would, but only after lostTimeoutMs). */
+  private coverFor(cam: Camera, targets: string[], nowMs: number, out: StepResult, why: string): void {
+    if (!targets.length) return;
+    const slot = this.slots.get(cam.slotId);
+    if (!slot) return;
+    const nh = this.settingsValue.handoff.neighbourhood;
+    for (const other of this.cameras.values()) {
+      const os = this.slots.get(other.slotId);
+      if (other === cam || !os || !other.online || other.commanded === 'active' || ringDistance(slot, os, nh) !== 1) continue;
+      this.command(out, nowMs, other, 'resume', `${cam.slotId} ${why} with ${targets.join(', ')} in view`, targets);
+    }
+  }
+
+  private clearView(cam: Camera): void {
+    cam.inView.clear();
+    this.pixelTargets -= cam.pixelInView;
+    cam.pixelInView = 0;
+  }
+
+  private forgetTrack(t: Track): void {
+    for (const cam of this.cameras.values()) cam.inView.delete(t);
+    this.tracksBySlot.get(t.lastSlotId)?.delete(t);
+    if (t.markerId !== undefined && this.tracksByMarker.get(t.markerId) === t) this.tracksByMarker.delete(t.markerId);
+  }
+
+  private moveTrack(t: Track, slotId: string): void {
+    if (t.lastSlotId === slotId) return;
+    this.tracksBySlot.get(t.lastSlotId)?.delete(t);
+    t.lastSlotId = slotId;
+    let set = this.tracksBySlot.get(slotId);
+    if (!set) this.tracksBySlot.set(slotId, (set = new Set()));
+    set.add(t);
+  }
+
+  /** Ray through pixel (u, v) (no distortion correction) to the floor z = 0 of the world. */
+  private floorPoint(slot: Slot, model: CameraModel, u: number, v: number): Vec3 | null {
+    const dir: Vec3 = [(u - model.cx) / model.fx, (v - model.cy) / model.fy, 1];
+    const R = slot.worldFromCamera.R, t = slot.worldFromCamera.t;
+    const dz = R[6] * dir[0] + R[7] * dir[1] + R[8] * dir[2];
+    if (Math.abs(dz) < 1e-9) return null;
+    const k = -t[2] / dz;
+    if (k <= 0) return null;
+    return transformPoint(slot.worldFromCamera, [dir[0] * k, dir[1] * k, k]);
+  }
+
+  private associate(dets: Det[], captureMs: number, slot: Slot | undefined): void {
+    if (!dets.length) return;
+    const gate = this.settingsValue.fusion.matchRadiusM;
+    const gate2 = gate * gate;
+    const used = new Set<Track>();
+    const pairs: { d: number; det: number; track: Track }[] = [];
+    for (let i = 0; i < dets.length; i++) {
+      const det = dets[i];
+      if (!det.z) continue; // followed in pixels by handoff()
+      if (det.id !== undefined) {
+        const t = this.tracksByMarker.get(det.id);
+        if (t && used.has(t)) det.duplicate = true; // the same id twice in one frame: keep the first
+        else if (t) { det.track = t; used.add(t); }
+        continue;
+      }
+      const z = det.z;
+      const consider = (t: Track) => {
+        if (t.markerId !== undefined) return;
+        const st = t.state;
+        const dt = Math.max(0, (captureMs - st.timeMs) / 1000);
+        const px = st.position[0] + st.velocity[0] * dt - z[0];
+        const py = st.position[1] + st.velocity[1] * dt - z[1];
+        const pz = st.position[2] + st.velocity[2] * dt - z[2];
+        const d2 = px * px + py * py + pz * pz;
+        if (d2 <= gate2) pairs.push({ d: d2, det: i, track: t });
+      };
+      if (!slot) for (const t of this.trackList) consider(t);
+      else for (const id of slot.around) {
+        const set = this.tracksBySlot.get(id);
+        if (set) for (const t of set) consider(t);
+      }
+    }
+    pairs.sort((a, b) => a.d - b.d);
+    for (const p of pairs) {
+      const det = dets[p.det];
+      if (det.track || used.has(p.track)) continue;
+      det.track = p.track;
+      used.add(p.track);
+    }
+    // Recovery: a detection nothing explains goes to the nearest lost track (the target reappeared elsewhere).
+    for (const det of dets) {
+      if (det.track || !det.z || det.id !== undefined) continue;
+      let best: Track | undefined;
+      let bestD = Infinity;
+      for (const t of this.trackList) {
+        if (!t.lost || used.has(t) || t.markerId !== undefined) continue;
+        const d = Math.hypot(t.state.position[0] - det.z[0], t.state.position[1] - det.z[1], t.state.position[2] - det.z[2]);
+        if (d < bestD) { bestD = d; best = t; }
+      }
+      if (best) { det.track = best; used.add(best); }
+    }
+  }
+
+  /** Adds a measurement to the track's current moment (fusing simultaneous cameras by inverse variance) and refilters. */
+  private addMeasurement(track: Track, m: Measurement, q: number): boolean {
+    const win = this.settingsValue.fusion.simultaneityMs;
+    let g = track.group;
+    const sameMoment = g.meas.length > 0 && Math.abs(m.timeMs - g.timeMs) <= win && !g.meas.some((x) => x.cameraId === m.cameraId);
+    if (!sameMoment) {
+      if (g.meas.length) {
+        if (m.timeMs < track.state.timeMs - win) return false; // stale frame, older than the current estimate
+        track.base = track.state;
+      }
+      g = track.group = { timeMs: m.timeMs, meas: [] };
+    }
+    g.meas.push(m);
+    const vel = track.base ? track.base.velocity : [0, 0, 0];
+    let z = m.z, r = m.r;
+    if (g.meas.length > 1) {
+      const means: Vec3[] = g.meas.map((x) => {
+        const dt = (x.timeMs - g.timeMs) / 1000;
+        return [x.z[0] - vel[0] * dt, x.z[1] - vel[1] * dt, x.z[2] - vel[2] * dt];
+      });
+      const f = fuseGaussian(means, g.meas.map((x) => x.r));
+      z = f.mean;
+      r = f.variance;
+    }
+    track.state = track.base ? update(predict(track.base, g.timeMs, q), z, r) : initState(g.timeMs, z, r);
+    return true;
+  }
+
+  private handoff(cam: Camera, slot: Slot, msg: Detections, dets: Det[], nowMs: number, out: StepResult): void {
+    const h = this.settingsValue.handoff;
+    const keepLen = h.approachFrames + 1;
+    cam.misses = msg.targets.length ? 0 : cam.misses + 1;
+    if (cam.commanded === 'paused') {
+      this.clearView(cam);
+      return;
+    }
+    // Targets without a world position: follow them in pixels so hand-off works for uncalibrated cameras too.
+    let pixelCount = 0;
+    const gatePx = PIXEL_MATCH_FRACTION * msg.frameWidth;
+    const taken = new Set<Track>();
+    for (const d of dets) {
+      if (d.track || d.duplicate) continue;
+      let best: Track | undefined;
+      let bestD = gatePx;
+      for (const [t, iv] of cam.inView) {
+        if (!t.pixelOnly || taken.has(t)) continue;
+        const dd = Math.hypot(iv.history.left[iv.history.left.length - 1] - d.u, iv.history.top[iv.history.top.length - 1] - d.v);
+        if (dd < bestD) { bestD = dd; best = t; }
+      }
+      d.track = best ?? pixelTrack(`${cam.slotId}_px${this.nextPixelTrack++}`);
+      taken.add(d.track);
+      pixelCount++;
+    }
+    this.pixelTargets += pixelCount - cam.pixelInView;
+    cam.pixelInView = pixelCount;
+    const next = new Map<Track, InView>();
+    for (const d of dets) {
+      if (!d.track || next.has(d.track)) continue;
+      const iv = cam.inView.get(d.track) ?? { history: { left: [], right: [], top: [], bottom: [] }, frameWidth: 0, frameHeight: 0 };
+      iv.frameWidth = msg.frameWidth;
+      iv.frameHeight = msg.frameHeight;
+      pushLimited(iv.history.left, d.u, keepLen);
+      pushLimited(iv.history.right, msg.frameWidth - 1 - d.u, keepLen);
+      pushLimited(iv.history.top, d.v, keepLen);
+      pushLimited(iv.history.bottom, msg.frameHeight - 1 - d.v, keepLen);
+      next.set(d.track, iv);
+    }
+    cam.inView = next;
+
+    // Resume neighbours a target approaches.
+    for (const [track, iv] of next) {
+      const label = track.confirmed ? track.id : track.pixelOnly ? 'a target (pixels only)' : 'a new target';
+      const about = track.pixelOnly ? [] : [track.id];
+      for (const e of EDGES) {
+        const nb = slot.edgeNeighbours[e];
+        if (!nb || !isNear(iv, e, h.edgeThreshold) || !isApproaching(iv, e, h.approachFrames)) continue;
+        const hs = iv.history[e];
+        this.resumeSlot(nb, nowMs, out, `${label} approaching the ${e} edge of ${slot.slotId} (${hs[hs.length - 1].toFixed(1)} px < ${edgeLimitPx(iv, e, h.edgeThreshold).toFixed(1)} px)`, about);
+      }
+      if (h.neighbourhood === 8)
+        for (const c of slot.corners) {
+          if (isNear(iv, c.vertical, h.edgeThreshold) && isNear(iv, c.horizontal, h.edgeThreshold) &&
+            (isApproaching(iv, c.vertical, h.approachFrames) || isApproaching(iv, c.horizontal, h.approachFrames)))
+            this.resumeSlot(c.slotId, nowMs, out, `${label} approaching the ${c.vertical}-${c.horizontal} corner of ${slot.slotId}`, about);
+        }
+    }
+
+    // Pause this camera after enough empty frames.
+    if (cam.misses < h.pauseAfterMisses) return;
+    let confirmed = 0;
+    for (const t of this.trackList) if (t.confirmed) confirmed++;
+    if ((confirmed === 0 && this.pixelTargets === 0) || confirmed < this.settingsValue.tracking.expectedTargets) return; // start-up search
+    if (this.activeCount() - 1 < h.minActiveCameras) return; // never pause the last active camera(s)
+    if (this.isWanted(slot)) return;
+    for (const t of this.trackList) if (t.lost && t.confirmed && this.inRecoveryRange(t, slot)) return;
+    this.command(out, nowMs, cam, 'pause', `no target for ${cam.misses} frames`, []);
+  }
+
+  private resumeSlot(slotId: string, nowMs: number, out: StepResult, reason: string, targets: string[]): void {
+    const cam = this.cameraBySlot.get(slotId);
+    if (!cam || !cam.online || cam.commanded === 'active') return;
+    this.command(out, nowMs, cam, 'resume', reason, targets);
+  }
+
+  /** A neighbour currently sees a target within the edge threshold of the edge it shares with `slot`. */
+  private isWanted(slot: Slot): boolean {
+    const h = this.settingsValue.handoff;
+    const sees = (nbSlot: string, e1: Edge, e2: Edge | null) => {
+      const nb = this.cameraBySlot.get(nbSlot);
+      if (!nb || !nb.online || nb.commanded !== 'active') return false;
+      for (const iv of nb.inView.values())
+        if (isNear(iv, e1, h.edgeThreshold) && (e2 === null || isNear(iv, e2, h.edgeThreshold))) return true;
+      return false;
+    };
+    for (const e of EDGES) {
+      const nb = slot.edgeNeighbours[e];
+      if (nb && sees(nb, OPPOSITE[e], null)) return true;
+    }
+    if (h.neighbourhood === 8)
+      for (const c of slot.corners) if (sees(c.slotId, OPPOSITE[c.vertical], OPPOSITE[c.horizontal])) return true;
+    return false;
+  }
+
+  private inRecoveryRange(t: Track, slot: Slot): boolean {
+    const last = this.slots.get(t.lastSlotId);
+    if (!last) return true;
+    return ringDistance(last, slot, this.settingsValue.handoff.neighbourhood) <= t.ring;
+  }
+
+  private resumeRing(t: Track, ring: number, nowMs: number, out: StepResult): void {
+    const last = this.slots.get(t.lastSlotId);
+    const nh = this.settingsValue.handoff.neighbourhood;
+    for (const cam of this.cameras.values()) {
+      const slot = this.slots.get(cam.slotId);
+      if (!slot || !cam.online || cam.commanded === 'active') continue;
+      const d = last ? ringDistance(last, slot, nh) : 0;
+      if (last && d > ring) continue;
+      const why = ring === 1 ? `recovering ${t.id}: neighbour of ${t.lastSlotId}, where it was last seen` : `recovering ${t.id}: widening to ring ${ring} around ${t.lastSlotId}`;
+      this.command(out, nowMs, cam, 'resume', why, [t.id]);
+    }
+  }
+}

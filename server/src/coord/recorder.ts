@@ -1,0 +1,225 @@
+// Records every published pose to CSV and to MCAP (JSON messages with JSON schemas, so Foxglove opens the file).
+import { open, type FileHandle, mkdir, stat } from 'node:fs/promises';
+import { join } from 'node:path';
+import { McapWriter, type IWritable } from '@mcap/core';
+import type { Pose } from '@roundel/protocol';
+
+export interface RecorderOptions {
+  /** Directory for the files (created if missing). */
+  dir: string;
+  /** File name without extension (default `roundel-<ISO time>`). */
+  baseName?: string;
+  /** Default both. */
+  formats?: ('csv' | 'mcap')[];
+  /** Hub clock, ms (default Date.now). */
+  now?: () => number;
+}
+
+export interface RecordingSummary {
+  csvPath: string | null;
+  mcapPath: string | null;
+  /** Pose rows written (one per target per publish). */
+  poses: number;
+  csvBytes: number;
+  mcapBytes: number;
+  startMs: number;
+  endMs: number;
+  durationMs: number;
+}
+
+export const CSV_HEADER = 'time_ms,target,x,y,z,vx,vy,vz,cov_xx,cov_xy,cov_xz,cov_yx,cov_yy,cov_yz,cov_zx,cov_zy,cov_zz,cameras,latency_ms';
+
+/** Topic with every pose as published on the wire (roundel.Poses). */
+export const MCAP_POSES_TOPIC = '/roundel/poses';
+/** Per-target topic with a foxglove.PoseInFrame, for Foxglove's 3D and plot panels. */
+export const mcapTargetTopic = (targetId: string) => `/roundel/${targetId}/pose`;
+
+const POSES_SCHEMA = {
+  title: 'roundel.Poses',
+  type: 'object',
+  properties: {
+    timeMs: { type: 'number', description: 'hub clock, ms since the epoch' },
+    targets: {
+      type: 'array',
+      items: {
+        type: 'object',
+        properties: {
+          targetId: { type: 'string' },
+          position: { type: 'array', items: { type: 'number' }, description: 'world, m' },
+          velocity: { type: 'array', items: { type: 'number' }, description: 'world, m/s' },
+          covariance: { type: 'array', items: { type: 'number' }, description: '3x3 row-major, m²' },
+          cameras: { type: 'array', items: { type: 'string' } },
+          latencyMs: { type: 'number' },
+          timeMs: { type: 'number' },
+        },
+      },
+    },
+  },
+};
+
+const POSE_IN_FRAME_SCHEMA = {
+  title: 'foxglove.PoseInFrame',
+  type: 'object',
+  properties: {
+    timestamp: { type: 'object', properties: { sec: { type: 'integer' }, nsec: { type: 'integer' } } },
+    frame_id: { type: 'string' },
+    pose: {
+      type: 'object',
+      properties: {
+        position: { type: 'object', properties: { x: { type: 'number' }, y: { type: 'number' }, z: { type: 'number' } } },
+        orientation: { type: 'object', properties: { x: { type: 'number' }, y: { type: 'number' }, z: { type: 'number' }, w: { type: 'number' } } },
+      },
+    },
+  },
+};
+
+class FileWritable implements IWritable {
+  private pos = 0n;
+  constructor(private readonly fh: FileHandle) {}
+  async write(buffer: Uint8Array): Promise<unknown> {
+    await this.fh.write(buffer);
+    this.pos += BigInt(buffer.byteLength);
+    return undefined;
+  }
+  position(): bigint { return this.pos; }
+}
+
+const enc = new TextEncoder();
+const csvNum = (x: number) => (Number.isFinite(x) ? String(x) : '');
+
+export function poseToCsvRow(p: Pose, timeMs: number): string {
+  const c = p.covariance;
+  return [
+    csvNum(p.timeMs ?? timeMs), p.targetId,
+    ...p.position.map(csvNum), ...p.velocity.map(csvNum), ...Array.from({ length: 9 }, (_, i) => csvNum(c[i] ?? NaN)),
+    p.cameras.join(';'), csvNum(p.latencyMs),
+  ].join(',');
+}
+
+export class Recorder {
+  private readonly opts: RecorderOptions;
+  private readonly now: () => number;
+  private chain: Promise<unknown> = Promise.resolve();
+  private failure: Error | undefined;
+  private csv: FileHandle | undefined;
+  private mcapFile: FileHandle | undefined;
+  private mcap: McapWriter | undefined;
+  private mcapWritable: FileWritable | undefined;
+  private poseChannel = 0;
+  private poseSchema = 0;
+  private targetChannels = new Map<string, number>();
+  private seq = 0;
+  private count = 0;
+  private startMs = 0;
+  private csvPath: string | null = null;
+  private mcapPath: string | null = null;
+  private csvBytes = 0;
+
+  constructor(opts: RecorderOptions) {
+    if (!opts || typeof opts.dir !== 'string' || !opts.dir) throw new Error('Recorder: options.dir must be a directory path');
+    const formats = opts.formats ?? ['csv', 'mcap'];
+    if (!formats.length || formats.some((f) => f !== 'csv' && f !== 'mcap')) throw new Error(`Recorder: formats must be a non-empty subset of ['csv', 'mcap']`);
+    this.opts = { ...opts, formats };
+    this.now = opts.now ?? Date.now;
+  }
+
+  get active(): boolean { return this.csv !== undefined || this.mcap !== undefined; }
+
+  async start(): Promise<{ csvPath: string | null; mcapPath: string | null }> {
+    if (this.active) throw new Error('Recorder: already recording; stop() first');
+    await mkdir(this.opts.dir, { recursive: true });
+    this.startMs = this.now();
+    const base = this.opts.baseName ?? `roundel-${new Date(this.startMs).toISOString().replace(/[:.]/g, '-')}`;
+    const formats = this.opts.formats!;
+    this.count = 0;
+    this.csvBytes = 0;
+    this.failure = undefined;
+    this.targetChannels.clear();
+    if (formats.includes('csv')) {
+      this.csvPath = join(this.opts.dir, `${base}.csv`);
+      this.csv = await open(this.csvPath, 'w');
+      const head = CSV_HEADER + '\n';
+      await this.csv.write(head);
+      this.csvBytes = head.length;
+    } else this.csvPath = null;
+    if (formats.includes('mcap')) {
+      this.mcapPath = join(this.opts.dir, `${base}.mcap`);
+      this.mcapFile = await open(this.mcapPath, 'w');
+      this.mcapWritable = new FileWritable(this.mcapFile);
+      this.mcap = new McapWriter({ writable: this.mcapWritable });
+      await this.mcap.start({ profile: '', library: 'roundel hub' });
+      const schemaId = await this.mcap.registerSchema({ name: 'roundel.Poses', encoding: 'jsonschema', data: enc.encode(JSON.stringify(POSES_SCHEMA)) });
+      this.poseChannel = await this.mcap.registerChannel({ schemaId, topic: MCAP_POSES_TOPIC, messageEncoding: 'json', metadata: new Map() });
+      this.poseSchema = await this.mcap.registerSchema({ name: 'foxglove.PoseInFrame', encoding: 'jsonschema', data: enc.encode(JSON.stringify(POSE_IN_FRAME_SCHEMA)) });
+    } else this.mcapPath = null;
+    return { csvPath: this.csvPath, mcapPath: this.mcapPath };
+  }
+
+  /** Queue one publish (all targets of a `poses` message); writes happen in order in the background. */
+  record(timeMs: number, poses: readonly Pose[]): void {
+    if (!this.active || poses.length === 0) return;
+    this.count += poses.length;
+    const rows = poses.map((p) => poseToCsvRow(p, timeMs)).join('\n') + '\n';
+    this.csvBytes += Buffer.byteLength(rows);
+    const snapshot = poses.map((p) => ({ ...p }));
+    this.enqueue(async () => {
+      if (this.csv) await this.csv.write(rows);
+      if (this.mcap) await this.writeMcap(timeMs, snapshot);
+    });
+  }
+
+  /** Current size and duration (MCAP bytes are those written so far; chunks are flushed as they fill). */
+  status(): { active: boolean; poses: number; csvBytes: number; mcapBytes: number; durationMs: number } {
+    return {
+      active: this.active, poses: this.count, csvBytes: this.csvBytes, mcapBytes: Number(this.mcapWritable?.position() ?? 0n),
+      durationMs: this.active ? this.now() - this.startMs : 0,
+    };
+  }
+
+  async stop(): Promise<RecordingSummary> {
+    if (!this.active) throw new Error('Recorder: not recording');
+    const endMs = this.now();
+    await this.chain;
+    const csv = this.csv, mcap = this.mcap, mcapFile = this.mcapFile;
+    this.csv = undefined;
+    this.mcap = undefined;
+    this.mcapFile = undefined;
+    this.mcapWritable = undefined;
+    if (mcap) await mcap.end();
+    await csv?.close();
+    await mcapFile?.close();
+    if (this.failure) throw new Error(`Recorder: writing failed: ${this.failure.message}`);
+    return {
+      csvPath: this.csvPath, mcapPath: this.mcapPath, poses: this.count,
+      csvBytes: this.csvPath ? (await stat(this.csvPath)).size : 0,
+      mcapBytes: this.mcapPath ? (await stat(this.mcapPath)).size : 0,
+      startMs: this.startMs, endMs, durationMs: endMs - this.startMs,
+    };
+  }
+
+  private enqueue(fn: () => Promise<void>): void {
+    this.chain = this.chain.then(fn).catch((e: Error) => { this.failure ??= e; });
+  }
+
+  private async writeMcap(timeMs: number, poses: Pose[]): Promise<void> {
+    const mcap = this.mcap!;
+    const logTime = BigInt(Math.round(timeMs * 1e6));
+    await mcap.addMessage({ channelId: this.poseChannel, sequence: this.seq++, logTime, publishTime: logTime, data: enc.encode(JSON.stringify({ timeMs, targets: poses })) });
+    for (const p of poses) {
+      let ch = this.targetChannels.get(p.targetId);
+      if (ch === undefined) {
+        ch = await mcap.registerChannel({ schemaId: this.poseSchema, topic: mcapTargetTopic(p.targetId), messageEncoding: 'json', metadata: new Map() });
+        this.targetChannels.set(p.targetId, ch);
+      }
+      const t = p.timeMs ?? timeMs;
+      const yaw = p.yaw ?? 0;
+      const msg = {
+        timestamp: { sec: Math.floor(t / 1000), nsec: Math.round((t % 1000) * 1e6) },
+        frame_id: 'world',
+        pose: { position: { x: p.position[0], y: p.position[1], z: p.position[2] }, orientation: { x: 0, y: 0, z: Math.sin(yaw / 2), w: Math.cos(yaw / 2) } },
+      };
+      const pt = BigInt(Math.round(t * 1e6));
+      await mcap.addMessage({ channelId: ch, sequence: this.seq++, logTime, publishTime: pt, data: enc.encode(JSON.stringify(msg)) });
+    }
+  }
+}

@@ -1,0 +1,213 @@
+// Virtual cameras in a grid looking straight down at targets moving on the floor; each produces what a phone would send.
+import type { CameraModel, Detections, DetectedTarget, GridConfig, Pause, Resume, Status } from '@roundel/protocol';
+import { mulberry32, type Path } from './paths.ts';
+
+export interface SimTarget {
+  path: Path;
+  /** Marker id the phone would decode (omit for plain roundels). */
+  id?: number;
+}
+
+export interface SimOptions {
+  rows: number;
+  cols: number;
+  /** Distance between neighbouring cameras [x, y], metres (default [2.2, 1.6]: 0.36 m / 0.32 m overlap with the default camera). */
+  spacingM?: [number, number];
+  /** Camera height above the floor, metres (default 2). */
+  heightM?: number;
+  /** Camera model of every camera (default 640 × 480, f = 500 px, no distortion: 2.56 m × 1.92 m footprint at 2 m). */
+  camera?: CameraModel;
+  targets: SimTarget[];
+  /** Frames per second of each running camera (default 30). */
+  fps?: number;
+  /** 1-sigma pixel noise on the centre (default 0.1 px). */
+  noisePx?: number;
+  /** Marker outer diameter, metres (default 0.122). */
+  outerDiameterM?: number;
+  /** Per-frame probability that a visible target is missed (default 0). */
+  missRate?: number;
+  /** Camera clocks are offset from the hub by up to ± this, ms (default 0 = synchronised). */
+  clockOffsetSpreadMs?: number;
+  /** Frames of different cameras are captured at random phases within a frame (default true). */
+  randomPhase?: boolean;
+  /** Processing time per frame, ms (default 5), and network delay camera → hub, ms (default 1). */
+  processingMs?: number;
+  networkMs?: number;
+  /** Paused cameras send `status` this often, ms (default 1000). */
+  statusIntervalMs?: number;
+  /** Hub clock at t = 0, ms (default 1_000_000). */
+  startTimeMs?: number;
+  seed?: number;
+  /** Cameras report no camera-frame position (positionCam/stdM null), as an uncalibrated phone does (default false). */
+  uncalibrated?: boolean;
+  /** Cameras start paused instead of searching (default false). */
+  startPaused?: boolean;
+  /** Slots left empty (no camera). */
+  omitSlots?: string[];
+}
+
+export interface SimCamera {
+  cameraId: string;
+  slotId: string;
+  row: number;
+  col: number;
+  /** World position of the camera centre; the camera looks straight down (image u = world x, image v = world −y). */
+  positionM: [number, number, number];
+  model: CameraModel;
+  paused: boolean;
+  clockOffsetMs: number;
+  phaseMs: number;
+  frameId: number;
+  lastStatusMs: number;
+  statusDue: boolean;
+}
+
+/** One message a virtual camera sends, with the hub time at which the hub receives it. */
+export interface SimMessage { cameraId: string; slotId: string; receiveTimeMs: number; message: Detections | Status }
+
+export const DEFAULT_SIM_CAMERA: CameraModel = Object.freeze({ width: 640, height: 480, fx: 500, fy: 500, cx: 319.5, cy: 239.5, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0 });
+
+export class SimWorld {
+  readonly cameras: SimCamera[] = [];
+  readonly fps: number;
+  readonly frameMs: number;
+  readonly startTimeMs: number;
+  readonly heightM: number;
+  readonly spacingM: [number, number];
+  private readonly opts: SimOptions;
+  private readonly rand: () => number;
+  private frame = 0;
+  private byId = new Map<string, SimCamera>();
+
+  constructor(opts: SimOptions) {
+    for (const k of ['rows', 'cols'] as const)
+      if (!Number.isInteger(opts[k]) || opts[k] < 1 || opts[k] > 32) throw new Error(`sim: ${k} must be an integer in [1, 32], got ${opts[k]}`);
+    this.opts = opts;
+    this.fps = opts.fps ?? 30;
+    if (!(this.fps > 0 && this.fps <= 240)) throw new Error(`sim: fps must be in (0, 240], got ${this.fps}`);
+    this.frameMs = 1000 / this.fps;
+    this.startTimeMs = opts.startTimeMs ?? 1_000_000;
+    this.heightM = opts.heightM ?? 2;
+    this.spacingM = opts.spacingM ?? [2.2, 1.6];
+    this.rand = mulberry32(opts.seed ?? 1);
+    const model = opts.camera ?? DEFAULT_SIM_CAMERA;
+    const omit = new Set(opts.omitSlots ?? []);
+    for (let r = 0; r < opts.rows; r++)
+      for (let c = 0; c < opts.cols; c++) {
+        const slotId = `r${r}c${c}`;
+        if (omit.has(slotId)) continue;
+        const spread = opts.clockOffsetSpreadMs ?? 0;
+        const cam: SimCamera = {
+          cameraId: `sim-${slotId}`, slotId, row: r, col: c,
+          positionM: [c * this.spacingM[0], -r * this.spacingM[1], this.heightM], model,
+          paused: opts.startPaused ?? false,
+          clockOffsetMs: spread ? (this.rand() * 2 - 1) * spread : 0,
+          phaseMs: (opts.randomPhase ?? true) ? this.rand() * this.frameMs : 0,
+          frameId: 0, lastStatusMs: -Infinity, statusDue: true,
+        };
+        this.cameras.push(cam);
+        this.byId.set(cam.cameraId, cam);
+      }
+  }
+
+  /** The grid to give the Coordinator / hub. */
+  grid(): GridConfig {
+    return { rows: this.opts.rows, cols: this.opts.cols, spacingM: [...this.spacingM], cameraHeightM: this.heightM };
+  }
+
+  camera(cameraId: string): SimCamera {
+    const c = this.byId.get(cameraId);
+    if (!c) throw new Error(`sim: no camera ${cameraId}`);
+    return c;
+  }
+
+  /** Hub time of the start of the current frame. */
+  get timeMs(): number { return this.startTimeMs + this.frame * this.frameMs; }
+  get frameIndex(): number { return this.frame; }
+
+  /** True target positions at hub time `timeMs` (null = hidden). */
+  truth(timeMs: number): ([number, number] | null)[] {
+    return this.opts.targets.map((t) => t.path((timeMs - this.startTimeMs) / 1000));
+  }
+
+  /** A camera obeys a hub command (from its next frame on); it reports its new state in a status message. */
+  apply(cameraId: string, message: Pause | Resume | { type: string }): void {
+    const cam = this.camera(cameraId);
+    if (message.type === 'pause' && !cam.paused) { cam.paused = true; cam.statusDue = true; }
+    if (message.type === 'resume' && cam.paused) { cam.paused = false; cam.statusDue = true; }
+  }
+
+  /** Advance one frame period; returns every message sent in it, sorted by hub receive time. */
+  step(): SimMessage[] {
+    const out: SimMessage[] = [];
+    const t0 = this.timeMs;
+    const statusEvery = this.opts.statusIntervalMs ?? 1000;
+    const proc = this.opts.processingMs ?? 5;
+    const net = this.opts.networkMs ?? 1;
+    for (const cam of this.cameras) {
+      const captureHubMs = t0 + cam.phaseMs;
+      if (cam.statusDue || captureHubMs - cam.lastStatusMs >= statusEvery) {
+        cam.statusDue = false;
+        cam.lastStatusMs = captureHubMs;
+        out.push({ cameraId: cam.cameraId, slotId: cam.slotId, receiveTimeMs: captureHubMs + net, message: this.status(cam) });
+      }
+      if (cam.paused) continue;
+      out.push({ cameraId: cam.cameraId, slotId: cam.slotId, receiveTimeMs: captureHubMs + proc + net, message: this.detect(cam, captureHubMs, proc) });
+    }
+    this.frame++;
+    out.sort((a, b) => a.receiveTimeMs - b.receiveTimeMs);
+    return out;
+  }
+
+  private status(cam: SimCamera): Status {
+    return {
+      type: 'status', state: cam.paused ? 'paused' : 'active', fps: cam.paused ? 0 : this.fps, msPerFrame: cam.paused ? 0 : (this.opts.processingMs ?? 5),
+      resolution: { width: cam.model.width, height: cam.model.height }, battery: { level: 0.8, charging: false },
+    };
+  }
+
+  private gauss(): number {
+    const u = 1 - this.rand(), v = this.rand();
+    return Math.sqrt(-2 * Math.log(u)) * Math.cos(2 * Math.PI * v);
+  }
+
+  /** What the phone in `cam` would report for a frame captured at hub time `captureHubMs`. */
+  detect(cam: SimCamera, captureHubMs: number, processingMs: number): Detections {
+    const m = cam.model;
+    const noise = this.opts.noisePx ?? 0.1;
+    const radiusM = (this.opts.outerDiameterM ?? 0.122) / 2;
+    const targets: DetectedTarget[] = [];
+    const truth = this.truth(captureHubMs);
+    truth.forEach((p, i) => {
+      if (!p) return;
+      // Camera frame of a downward camera: x = world x − cx, y = −(world y − cy), z = height (marker on the floor).
+      const x = p[0] - cam.positionM[0], y = -(p[1] - cam.positionM[1]), z = cam.positionM[2];
+      const rPx = (m.fx * radiusM) / z;
+      const u0 = (m.fx * x) / z + m.cx, v0 = (m.fy * y) / z + m.cy;
+      const margin = 2;
+      if (u0 - rPx - margin < -0.5 || u0 + rPx + margin > m.width - 0.5 || v0 - rPx - margin < -0.5 || v0 + rPx + margin > m.height - 0.5) return;
+      if (this.opts.missRate && this.rand() < this.opts.missRate) return;
+      const u = u0 + noise * this.gauss(), v = v0 + noise * this.gauss();
+      const sLat = (z * Math.max(noise, 1e-3)) / m.fx;
+      const sZ = (z * Math.max(noise, 1e-3)) / rPx;
+      const zN = z + sZ * this.gauss();
+      const t: DetectedTarget = {
+        ellipse: { cx: u, cy: v, a: rPx, b: rPx, angle: 0 },
+        u, v,
+        positionCam: [((u - m.cx) * zN) / m.fx, ((v - m.cy) * zN) / m.fy, zN],
+        normalCam: [0, 0, -1],
+        stdM: [sLat, sLat, sZ],
+        edgeDistances: { left: u, right: m.width - 1 - u, top: v, bottom: m.height - 1 - v },
+        score: 0.95,
+      };
+      if (this.opts.uncalibrated) { t.positionCam = null; t.stdM = null; t.normalCam = null; }
+      const id = this.opts.targets[i].id;
+      if (id !== undefined) t.id = id;
+      targets.push(t);
+    });
+    return {
+      type: 'detections', frameId: cam.frameId++, captureTimeMs: captureHubMs + cam.clockOffsetMs,
+      frameWidth: m.width, frameHeight: m.height, processingMs, targets,
+    };
+  }
+}
