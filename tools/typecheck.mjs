@@ -6,7 +6,7 @@ import { createRequire } from 'node:module';
 const tsc = createRequire(import.meta.url).resolve('typescript/bin/tsc');
 const projects = ['packages/protocol', 'packages/geometry', 'packages/detector', 'packages/scene', 'packages/client',
   'packages/calibration', 'packages/sheets', 'server', 'tools', 'tests', 'apps/camera', 'apps/dashboard'];
-const extra = ['tsconfig.tests.json'];
+const extra = ['tsconfig.tests.json', 'packages/calibration/tsconfig.test.json'];
 let failed = 0;
 for (const p of [...projects, ...extra]) {
   const file = p.endsWith('.json') ? p : `${p}/tsconfig.json`;

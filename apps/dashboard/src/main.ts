@@ -1,0 +1,516 @@
+// The laptop dashboard: admin-token gate, live map, setup, cameras, hand-off timeline, recording and actionable warnings.
+import type { CameraInfo, Config, HandoffEvent, HubToConsumer, Poses } from '@roundel/protocol';
+import { DashboardConnection, type Link } from './connection.ts';
+import { defaultCameraModel, floorFootprint } from './footprint.ts';
+import { MapView, TRAIL_S, type MapCamera } from './map-view.ts';
+import { BACKGROUND, FOOTPRINT_FILL_ALPHA, STATE_COLOURS, TARGET_COLOUR } from './palette.ts';
+import { Timeline } from './timeline.ts';
+import './style.css';
+
+const TOKEN_KEY = 'roundel.dashboard.adminToken';
+const $ = <T extends HTMLElement = HTMLElement>(id: string) => document.getElementById(id) as T;
+const esc = (s: string) => s.replace(/[&<>"']/g, (c) => `&#${c.charCodeAt(0)};`);
+const hooks: Record<string, unknown> = { authenticated: false, gate: null };
+(globalThis as unknown as { __roundelDashboard: unknown }).__roundelDashboard = hooks;
+
+/** Takes the admin token from ?token= (then removes it from the address bar) or from this tab's session storage. */
+function takeToken(): string | null {
+  const url = new URL(location.href);
+  const t = url.searchParams.get('token');
+  if (t) {
+    sessionStorage.setItem(TOKEN_KEY, t);
+    url.searchParams.delete('token');
+    history.replaceState(null, '', url.pathname + url.search + url.hash);
+  }
+  return sessionStorage.getItem(TOKEN_KEY);
+}
+
+function showGate(message: string): void {
+  document.getElementById('app')?.remove();
+  $('gate-message').textContent = message;
+  $('gate').hidden = false;
+  hooks.gate = message;
+  hooks.authenticated = false;
+}
+
+const token = takeToken();
+if (!token) {
+  showGate('This page needs the hub\'s admin token, and this tab has none.');
+} else {
+  let app: App | null = null;
+  const wsUrl = `${location.protocol === 'http:' ? 'ws' : 'wss'}://${location.host}/ws`;
+  const conn: DashboardConnection = new DashboardConnection({
+    url: wsUrl,
+    token,
+    onLink(l: Link) {
+      if (l.kind === 'refused') {
+        sessionStorage.removeItem(TOKEN_KEY);
+        app = null;
+        const why = l.code === 'badToken' || l.code === 'notAuthenticated'
+          ? 'The hub did not accept this admin token (it may be from another hub, or the hub\'s tokens were reset).'
+          : `The hub refused this dashboard: ${l.code} — ${l.message}`;
+        showGate(why);
+        return;
+      }
+      if (l.kind === 'open' && !app) {
+        $('gate').hidden = true;
+        app = new App(conn, token);
+        hooks.gate = null;
+      }
+      if (!app) showGate(l.kind === 'connecting' ? 'Connecting to the hub…' : `Waiting for the hub (${l.kind === 'waiting' ? l.reason : ''})…`);
+      app?.setLink(l);
+    },
+    onMessage(m) { app?.onMessage(m); },
+  });
+  conn.start();
+}
+
+// ------------------------------------------------------------------------------------------------ the app
+
+interface Banner { key: string; level: 'error' | 'warn'; text: string; action: string }
+
+class App {
+  private map: MapView;
+  private timeline: Timeline;
+  private config: Config | null = null;
+  private cameras: CameraInfo[] = [];
+  private camerasTimeMs = 0;
+  /** hub clock − local clock, ms (from the newest hub timestamp). */
+  private hubOffsetMs = 0;
+  private latencyBySlot = new Map<string, number>();
+  private events: HandoffEvent[] = [];
+  private qr = new Map<string, Promise<{ url: string; svg: string }>>();
+  private qrKey = '';
+  private requestSeq = 0;
+  private recordingSinceMs: number | null = null;
+  private posesReceived = 0;
+
+  constructor(private conn: DashboardConnection, private token: string) {
+    const tpl = $('app-template') as HTMLTemplateElement;
+    document.body.prepend(tpl.content.cloneNode(true));
+    this.map = new MapView($<HTMLCanvasElement>('map'));
+    this.timeline = new Timeline($<HTMLCanvasElement>('timeline'));
+    $('tl-window').textContent = String(this.timeline.windowMs / 1000);
+    $('legend').innerHTML = Object.entries(STATE_COLOURS).map(([k, c]) => `<span><i style="background:${c}"></i>${k}</span>`).join('') +
+      `<span><i style="background:${TARGET_COLOUR};border-radius:50%"></i>target</span>`;
+    $('fit').onclick = () => this.map.fit(true);
+    this.wireSetup();
+    this.wireRecording();
+    this.probeFiles();
+    setInterval(() => this.tick(), 500);
+    this.installHooks();
+  }
+
+  private hubNow(): number { return Date.now() + this.hubOffsetMs; }
+
+  setLink(l: Link): void {
+    const el = $('conn');
+    el.textContent = l.kind === 'open' ? 'connected' : l.kind === 'waiting' ? `reconnecting (${l.reason})…` : l.kind;
+    el.dataset.kind = l.kind;
+  }
+
+  onMessage(m: HubToConsumer): void {
+    switch (m.type) {
+      case 'welcome': this.hubOffsetMs = m.serverTimeMs - Date.now(); break;
+      case 'config': this.onConfig(m); break;
+      case 'cameras': this.onCameras(m.cameras, m.timeMs); break;
+      case 'poses': this.onPoses(m); break;
+      case 'event': this.onEvent(m.event); break;
+      case 'ack': this.toast(`${m.ref} applied`, false); break;
+      case 'error': this.toast(`${m.ref ? m.ref + ': ' : ''}${m.code} — ${m.message}`, true); break;
+      case 'pong': break;
+    }
+  }
+
+  private toast(text: string, error: boolean): void {
+    const el = $('toast');
+    el.textContent = text;
+    el.dataset.error = String(error);
+    clearTimeout((el as unknown as { _t?: number })._t);
+    (el as unknown as { _t?: number })._t = window.setTimeout(() => (el.textContent = ''), 5000);
+  }
+
+  // ---------------------------------------------------------------------------------------------- messages
+
+  private onConfig(c: Config): void {
+    const first = this.config === null;
+    this.config = c;
+    this.map.staleAfterMs = c.settings.handoff.lostTimeoutMs;
+    this.map.slots = c.slots.map((s) => ({ slot: s.slot, positionM: s.worldFromCamera ? [s.worldFromCamera.t[0], s.worldFromCamera.t[1]] : s.offsetM, empty: s.deviceId === null }));
+    this.fillForms(c);
+    this.renderSlots();
+    this.renderQr();
+    this.renderRecording();
+    if (first) this.map.fit();
+    this.map.invalidate();
+  }
+
+  private onCameras(cams: CameraInfo[], timeMs: number): void {
+    this.cameras = cams;
+    this.camerasTimeMs = timeMs;
+    this.hubOffsetMs = timeMs - Date.now();
+    const hadNone = this.map.cameras.length === 0;
+    const list: MapCamera[] = [];
+    for (const c of cams) {
+      if (!c.slot || !c.worldFromCamera) continue;
+      const res = c.resolution ?? c.calibration ?? { width: 1280, height: 720 };
+      const model = c.calibration ?? defaultCameraModel(res.width, res.height);
+      const distorted = model.k1 !== 0 || model.k2 !== 0 || model.k3 !== 0 || model.p1 !== 0 || model.p2 !== 0;
+      const footprint = floorFootprint(model, c.worldFromCamera, distorted ? 12 : 1);
+      const corners = distorted ? floorFootprint(model, c.worldFromCamera, 1) : footprint;
+      const state = c.calibration === null && c.state === 'uncalibrated' ? 'uncalibrated' : c.state;
+      list.push({ slot: c.slot, label: c.name ? `${c.slot} · ${c.name}` : c.slot, state, footprint, corners, positionM: [c.worldFromCamera.t[0], c.worldFromCamera.t[1]] });
+      this.timeline.cameraState(c.slot, c.state, c.targetsInView, timeMs);
+    }
+    this.map.cameras = list;
+    if (hadNone) this.map.fit();
+    this.map.invalidate();
+    this.renderCameras();
+    this.renderSlots();
+    this.renderQr();
+    this.renderBanners();
+  }
+
+  private onPoses(m: Poses): void {
+    this.posesReceived++;
+    const map = this.map;
+    map.hubNowMs = Math.max(map.hubNowMs, m.timeMs);
+    for (const p of m.targets) {
+      const t = p.timeMs ?? m.timeMs;
+      let tr = map.tracks.get(p.targetId);
+      if (!tr) map.tracks.set(p.targetId, (tr = { id: p.targetId, pose: p, lastMs: t, trail: [] }));
+      tr.pose = p;
+      tr.lastMs = t;
+      tr.trail.push([t, p.position[0], p.position[1]]);
+      const cut = m.timeMs - TRAIL_S * 1000;
+      let k = 0;
+      while (k < tr.trail.length && tr.trail[k][0] < cut) k++;
+      if (k > 0) tr.trail.splice(0, k);
+      for (const slot of p.cameras) {
+        const prev = this.latencyBySlot.get(slot);
+        this.latencyBySlot.set(slot, prev === undefined ? p.latencyMs : prev + 0.1 * (p.latencyMs - prev));
+      }
+    }
+    map.invalidate();
+  }
+
+  private onEvent(e: HandoffEvent): void {
+    this.events.push(e);
+    if (this.events.length > 500) this.events.splice(0, 250);
+    this.timeline.event(e);
+  }
+
+  /** Twice a second: drop tracks the hub has dropped, extend the timeline, refresh ages and warnings. */
+  private tick(): void {
+    const now = this.hubNow();
+    const drop = (this.config?.settings.fusion.dropTrackAfterMs ?? 5000) + 1000;
+    let removed = false;
+    for (const [id, t] of this.map.tracks) if (now - t.lastMs > drop) { this.map.tracks.delete(id); removed = true; }
+    if (removed) this.map.invalidate();
+    const fresh = [...this.map.tracks.values()].filter((t) => now - t.lastMs <= this.map.staleAfterMs).length;
+    this.timeline.nowMs = now;
+    this.timeline.targetCount(fresh, now);
+    for (const c of this.cameras) if (c.slot) this.timeline.cameraState(c.slot, c.state, c.targetsInView, now);
+    this.timeline.draw();
+    $('tl-window').textContent = String(this.timeline.windowMs / 1000);
+    $('summary').textContent = `${this.cameras.filter((c) => c.connected).length} cameras · ${fresh} targets`;
+    this.renderCameras();
+    this.renderBanners();
+    this.renderRecording();
+  }
+
+  // ---------------------------------------------------------------------------------------------- panels
+
+  private send(m: Parameters<DashboardConnection['send']>[0]): void {
+    if (!this.conn.send(m)) this.toast('not connected to the hub; try again in a moment', true);
+  }
+
+  private nextId(prefix: string): string { return `${prefix}${++this.requestSeq}`; }
+
+  private wireSetup(): void {
+    const grid = $<HTMLFormElement>('grid-form');
+    grid.onsubmit = (e) => {
+      e.preventDefault();
+      const f = new FormData(grid);
+      const n = (k: string) => Number(f.get(k));
+      const g: { rows: number; cols: number; spacingM: [number, number]; cameraHeightM?: number } = { rows: n('rows'), cols: n('cols'), spacingM: [n('sx'), n('sy')] };
+      if (String(f.get('height') ?? '').trim() !== '') g.cameraHeightM = n('height');
+      this.send({ type: 'setGrid', requestId: this.nextId('g'), grid: g });
+    };
+    const ho = $<HTMLFormElement>('handoff-form');
+    ho.onsubmit = (e) => e.preventDefault();
+    ho.addEventListener('change', (e) => {
+      const input = e.target as HTMLInputElement;
+      const v = Number(input.value);
+      if (input.value.trim() === '' || !input.checkValidity() || !Number.isFinite(v)) {
+        this.toast(`${input.name} must be between ${input.min} and ${input.max}`, true);
+        return;
+      }
+      this.send({ type: 'setSettings', requestId: this.nextId('s'), handoff: { [input.name]: v } });
+    });
+    $('slots').addEventListener('change', (e) => {
+      const sel = e.target as HTMLSelectElement;
+      if (!sel.dataset.device || !sel.value) return;
+      this.send({ type: 'moveCamera', requestId: this.nextId('m'), deviceId: sel.dataset.device, slot: sel.value });
+    });
+    $('print-qr').onclick = () => this.printQr();
+    const wf = $<HTMLFormElement>('world-form');
+    wf.onsubmit = (e) => {
+      e.preventDefault();
+      const f = new FormData(wf);
+      const source = String(f.get('source')) === 'fourMarkers' ? 'fourMarkers' : 'originCamera';
+      const originSlot = String(f.get('originSlot') || 'r0c0');
+      if (source === 'originCamera') { this.send({ type: 'setWorldFrame', requestId: this.nextId('w'), worldFrame: { source, originSlot } }); return; }
+      const ids = String(f.get('ids') ?? '').trim().split(/[\s,]+/).filter(Boolean);
+      const size = String(f.get('size') ?? '').trim().split(/[\s,]+/).map(Number);
+      if (ids.length !== 4) { this.toast('Markers: give four target ids, for (0,0) (1,0) (0,1) (1,1)', true); return; }
+      if (size.length !== 2 || !size.every((x) => x > 0)) { this.toast('Size: give the rectangle\'s width and height in metres, e.g. 2.0 1.5', true); return; }
+      this.send({ type: 'setWorldFrame', requestId: this.nextId('w'), worldFrame: { source, originSlot, targetIds: [ids[0], ids[1], ids[2], ids[3]], sizeM: [size[0], size[1]] } });
+    };
+  }
+
+  private fillForms(c: Config): void {
+    const set = (form: HTMLFormElement, name: string, v: number | undefined) => {
+      const el = form.elements.namedItem(name) as HTMLInputElement | null;
+      if (el && document.activeElement !== el) el.value = v === undefined ? '' : String(v);
+    };
+    const g = $<HTMLFormElement>('grid-form');
+    set(g, 'rows', c.grid.rows);
+    set(g, 'cols', c.grid.cols);
+    set(g, 'sx', c.grid.spacingM?.[0]);
+    set(g, 'sy', c.grid.spacingM?.[1]);
+    set(g, 'height', c.grid.cameraHeightM);
+    const wf = $<HTMLFormElement>('world-form');
+    const os = wf.elements.namedItem('originSlot') as HTMLSelectElement;
+    const src = wf.elements.namedItem('source') as HTMLSelectElement;
+    if (document.activeElement !== src) src.value = c.worldFrame.source === 'fourMarkers' ? 'fourMarkers' : 'originCamera';
+    if (document.activeElement !== os) {
+      os.innerHTML = c.slots.map((s) => `<option value="${s.slot}">${s.slot}</option>`).join('');
+      os.value = c.worldFrame.originSlot;
+    }
+    const tr = c.worldFrame.transform;
+    $('world-now').textContent = `now: ${c.worldFrame.source === 'fourMarkers' ? `four markers ${c.worldFrame.targetIds?.join(' ') ?? ''}` : c.worldFrame.source === 'manual' ? 'manual' : `${c.worldFrame.originSlot}'s floor`}` +
+      (tr ? `, offset ${tr.tx.toFixed(2)}, ${tr.ty.toFixed(2)} m, ${(tr.theta * 180 / Math.PI).toFixed(1)}°` : '');
+    const h = $<HTMLFormElement>('handoff-form');
+    for (const k of ['edgeThreshold', 'approachFrames', 'pauseAfterMisses', 'lostTimeoutMs'] as const) set(h, k, c.settings.handoff[k]);
+  }
+
+  private renderSlots(): void {
+    const c = this.config;
+    if (!c) return;
+    const byDevice = new Map(this.cameras.map((x) => [x.deviceId, x]));
+    const options = c.slots.map((s) => s.slot);
+    const html = c.slots.map((s) => {
+      const cam = s.deviceId ? byDevice.get(s.deviceId) : undefined;
+      const who = s.deviceId ? `${esc(cam?.name ?? s.deviceId)} <small>${esc(s.deviceId)}</small> <span class="state" style="color:${STATE_COLOURS[cam?.state ?? 'offline']}">${cam?.state ?? 'offline'}</span>` : '<em>empty</em>';
+      const sel = s.deviceId
+        ? `<select data-device="${esc(s.deviceId)}" aria-label="Move ${esc(s.deviceId)} to another slot"><option value="">—</option>${options.filter((o) => o !== s.slot).map((o) => `<option value="${o}">${o}</option>`).join('')}</select>`
+        : '';
+      return `<tr data-slot="${s.slot}"><td>${s.slot}</td><td>${who}</td><td>${sel}</td></tr>`;
+    }).join('');
+    const tbody = $('slots').querySelector('tbody')!;
+    if (tbody.dataset.html !== html && !tbody.contains(document.activeElement)) { tbody.innerHTML = html; tbody.dataset.html = html; }
+  }
+
+  private joinInfo(slot: string): Promise<{ url: string; svg: string }> {
+    let p = this.qr.get(slot);
+    if (!p) {
+      p = fetch(`/api/join/${encodeURIComponent(slot)}?token=${encodeURIComponent(this.token)}`).then(async (r) => {
+        if (!r.ok) throw new Error(`join link for ${slot}: HTTP ${r.status}`);
+        return (await r.json()) as { url: string; svg: string };
+      });
+      p.catch(() => this.qr.delete(slot));
+      this.qr.set(slot, p);
+    }
+    return p;
+  }
+
+  /** SVG markup from the hub, reduced to the <svg> element (no scripts or handlers can come along). */
+  private safeSvg(svg: string): SVGElement | null {
+    const doc = new DOMParser().parseFromString(svg, 'image/svg+xml');
+    const el = doc.documentElement;
+    if (el.nodeName !== 'svg') return null;
+    el.querySelectorAll('script,foreignObject').forEach((n) => n.remove());
+    return document.importNode(el, true) as unknown as SVGElement;
+  }
+
+  private renderQr(): void {
+    const c = this.config;
+    if (!c) return;
+    const empty = c.slots.filter((s) => s.deviceId === null).map((s) => s.slot);
+    const key = empty.join(',') + '|' + c.slots.map((s) => s.slot).join(',');
+    if (key === this.qrKey) return;
+    if (this.qrKey.split('|')[1] !== key.split('|')[1]) this.qr.clear();
+    this.qrKey = key;
+    const box = $('qr-codes');
+    box.innerHTML = empty.length ? '' : '<p class="hint">Every slot has a phone. Add rows or columns to the grid to join more.</p>';
+    for (const slot of empty) {
+      const fig = document.createElement('figure');
+      fig.className = 'qr';
+      fig.dataset.slot = slot;
+      fig.innerHTML = `<div class="qr-img">…</div><figcaption><b>${slot}</b> <a class="join-url" target="_blank" rel="noopener">join link</a></figcaption>`;
+      box.append(fig);
+      this.joinInfo(slot).then((j) => {
+        const svg = this.safeSvg(j.svg);
+        const img = fig.querySelector('.qr-img')!;
+        img.textContent = '';
+        if (svg) img.append(svg);
+        const a = fig.querySelector<HTMLAnchorElement>('.join-url')!;
+        a.href = j.url;
+        a.title = j.url;
+        fig.dataset.url = j.url;
+      }, (e: Error) => { fig.querySelector('.qr-img')!.textContent = e.message; });
+    }
+  }
+
+  private async printQr(): Promise<void> {
+    const c = this.config;
+    if (!c) return;
+    const sheet = $('print-sheet');
+    sheet.innerHTML = '<h1>Roundel — join a camera slot</h1><p>Scan with the phone\'s camera app, mount the phone at the slot, landscape, looking down.</p>';
+    const grid = document.createElement('div');
+    grid.className = 'print-grid';
+    sheet.append(grid);
+    const slots = c.slots.filter((s) => s.deviceId === null).map((s) => s.slot);
+    for (const slot of slots.length ? slots : c.slots.map((s) => s.slot)) {
+      const j = await this.joinInfo(slot);
+      const fig = document.createElement('figure');
+      fig.dataset.slot = slot;
+      const svg = this.safeSvg(j.svg);
+      if (svg) fig.append(svg);
+      const cap = document.createElement('figcaption');
+      cap.innerHTML = `<b>${slot}</b><br><small>${esc(j.url)}</small>`;
+      fig.append(cap);
+      grid.append(fig);
+    }
+    hooks.printSheetReady = true;
+    if (!(hooks as { noPrintDialog?: boolean }).noPrintDialog) window.print();
+  }
+
+  private async probeFiles(): Promise<void> {
+    const names = ['markers-a4.pdf', 'calibration-a4.pdf', 'markers-letter.pdf', 'calibration-letter.pdf', 'markers-a4.svg', 'calibration-a4.svg'];
+    const found: string[] = [];
+    await Promise.all(names.map(async (n) => {
+      try { if ((await fetch(`/${n}`, { method: 'HEAD' })).ok) found.push(n); } catch { /* not served */ }
+    }));
+    const ul = $('files');
+    const li = document.createElement('li');
+    li.innerHTML = found.length
+      ? 'Printable sheets: ' + found.sort().map((n) => `<a href="/${n}" download>${n}</a>`).join(' · ')
+      : 'No printable marker or calibration sheets on this hub yet: run <code>npm run sheets -- --out public</code> and reload.';
+    ul.append(li);
+  }
+
+  private renderCameras(): void {
+    const now = this.hubNow();
+    const ago = (t: number | null) => (t === null ? '—' : `${Math.max(0, (now - t) / 1000).toFixed(1)} s ago`);
+    const f = (x: number | undefined, d = 1) => (x === undefined ? '—' : x.toFixed(d));
+    const rows = [...this.cameras].sort((a, b) => (a.slot ?? '~').localeCompare(b.slot ?? '~')).map((c) => {
+      const cal = c.calibration ? `yes, RMS ${c.calibration.rms.toFixed(2)} px (${c.calibration.views} views)` : '<span class="warn">none</span>';
+      const bat = c.battery ? `${Math.round(c.battery.level * 100)} %${c.battery.charging ? ' ⚡' : ''}` : '—';
+      const lat = c.connected && c.slot && this.latencyBySlot.has(c.slot) ? `${this.latencyBySlot.get(c.slot)!.toFixed(0)} ms` : '—';
+      return `<tr data-device="${esc(c.deviceId)}"><td>${c.slot ?? '—'}</td><td>${esc(c.name ?? c.deviceId)}</td>` +
+        `<td><span class="state" style="color:${STATE_COLOURS[c.state]}">${c.state}</span></td>` +
+        `<td>${c.resolution ? `${c.resolution.width}×${c.resolution.height}` : '—'}</td><td>${f(c.fps)}</td><td>${f(c.msPerFrame)}</td>` +
+        `<td>${bat}</td><td>${lat}</td><td>${cal}</td><td>${c.connected ? ago(c.lastSeenMs) : `offline, ${ago(c.lastSeenMs)}`}</td></tr>`;
+    }).join('');
+    $('cameras').querySelector('tbody')!.innerHTML = rows || '<tr><td colspan="10" class="hint">No camera has joined yet: scan a QR code under Setup with a phone.</td></tr>';
+  }
+
+  private banners(): Banner[] {
+    const out: Banner[] = [];
+    const now = this.hubNow();
+    const uncalibrated: string[] = [];
+    for (const c of this.cameras) {
+      const name = c.slot ? `${c.slot}${c.name ? ` (${c.name})` : ''}` : c.deviceId;
+      if (!c.connected && c.slot) {
+        out.push({ key: `offline-${c.deviceId}`, level: 'error', text: `Camera ${name} is offline${c.lastSeenMs ? ` since ${new Date(c.lastSeenMs).toLocaleTimeString()}` : ''}.`,
+          action: 'Check the phone: the Roundel page open, screen on, same Wi-Fi as the hub. If it still does not reconnect, scan its slot\'s QR code again.' });
+      } else if (c.connected && (c.state === 'uncalibrated' || c.calibration === null)) uncalibrated.push(c.slot ?? c.deviceId);
+    }
+    if (uncalibrated.length) {
+      out.push({ key: `uncalibrated-${uncalibrated.join('-')}`, level: 'warn',
+        text: `${uncalibrated.length === 1 ? 'Camera' : `${uncalibrated.length} cameras`} ${uncalibrated.join(', ')} ${uncalibrated.length === 1 ? 'has' : 'have'} no calibration at its resolution: map outlines use a default lens.`,
+        action: 'On each phone open the menu → Calibrate and film the printed calibration sheet from several angles.' });
+    }
+    const lostAfter = this.config?.settings.handoff.lostTimeoutMs ?? 1000;
+    for (const t of this.map.tracks.values()) {
+      const age = now - t.lastMs;
+      if (age > Math.max(lostAfter, 1000)) {
+        const p = t.pose.position;
+        out.push({ key: `lost-${t.id}`, level: 'warn', text: `Target ${t.id} not seen for ${(age / 1000).toFixed(0)} s (last at x ${p[0].toFixed(2)} m, y ${p[1].toFixed(2)} m).`,
+          action: 'Is the marker covered, flipped or outside every camera\'s view? Move it under a camera; the hub resumes the neighbouring cameras to find it.' });
+      }
+    }
+    return out;
+  }
+
+  private renderBanners(): void {
+    const list = this.banners();
+    const html = list.map((b) => `<div class="banner ${b.level}" data-key="${esc(b.key)}"><b>${esc(b.text)}</b> ${esc(b.action)}</div>`).join('');
+    const el = $('banners');
+    if (el.dataset.html !== html) { el.innerHTML = html; el.dataset.html = html; }
+    hooks.banners = list;
+  }
+
+  private wireRecording(): void {
+    $('rec-button').onclick = () => {
+      const active = this.config?.recording.active ?? false;
+      this.send({ type: 'recording', requestId: this.nextId('r'), action: active ? 'stop' : 'start' });
+    };
+  }
+
+  private renderRecording(): void {
+    const r = this.config?.recording;
+    if (!r) return;
+    if (r.active && this.recordingSinceMs === null) this.recordingSinceMs = Date.now();
+    if (!r.active) this.recordingSinceMs = null;
+    $('rec-button').textContent = r.active ? 'Stop recording' : 'Start recording';
+    $('rec-button').dataset.active = String(r.active);
+    $('rec-state').textContent = r.active ? `● recording ${r.formats.join(' + ')} for ${Math.round((Date.now() - (this.recordingSinceMs ?? Date.now())) / 1000)} s` : 'not recording';
+    $('rec-files').textContent = r.path
+      ? `Files are written on the hub: ${r.path.replace(/\.(csv|mcap)$/, '')}.csv / .mcap (the hub has no download route yet; copy them from its data directory's recordings/ folder).`
+      : 'Recordings go to the hub\'s data directory, recordings/ (CSV and MCAP).';
+  }
+
+  // ---------------------------------------------------------------------------------------------- test hooks
+
+  private installHooks(): void {
+    const map = this.map;
+    const q = (xs: number[], p: number) => {
+      if (!xs.length) return NaN;
+      const s = [...xs].sort((a, b) => a - b);
+      return s[Math.min(s.length - 1, Math.floor(p * s.length))];
+    };
+    Object.assign(hooks, {
+      authenticated: true,
+      gate: null,
+      worldToScreen: (x: number, y: number) => map.worldToScreen(x, y),
+      screenToWorld: (x: number, y: number) => map.screenToWorld(x, y),
+      drawn: () => map.drawn,
+      targets: () => Object.fromEntries([...map.tracks.values()].map((t) => [t.id, { position: t.pose.position, timeMs: t.lastMs }])),
+      cameras: () => this.cameras,
+      camerasTimeMs: () => this.camerasTimeMs,
+      config: () => this.config,
+      posesReceived: () => this.posesReceived,
+      timeline: () => this.timeline.drawn,
+      frameStats: () => {
+        const s = map.stats;
+        return { frames: s.frames, drawMs: { median: q(s.drawMs, 0.5), p95: q(s.drawMs, 0.95), max: q(s.drawMs, 1) }, intervalMs: { median: q(s.intervalsMs, 0.5), p95: q(s.intervalsMs, 0.95), max: q(s.intervalsMs, 1) } };
+      },
+      resetFrameStats: () => map.resetStats(),
+      setContinuous: (on: boolean) => { map.continuous = on; map.invalidate(); },
+      fit: () => map.fit(true),
+      /** Median colour of the (2r+1)² CSS-pixel patch around (x, y) of the map canvas, [r, g, b]. */
+      pixelAt: (x: number, y: number, r = 0) => {
+        const ctx = map.canvas.getContext('2d')!;
+        const dpr = map.canvas.width / map.canvas.getBoundingClientRect().width;
+        const d = ctx.getImageData(Math.round((x - r) * dpr), Math.round((y - r) * dpr), Math.round((2 * r + 1) * dpr), Math.round((2 * r + 1) * dpr)).data;
+        const ch = [0, 1, 2].map((k) => { const v: number[] = []; for (let i = k; i < d.length; i += 4) v.push(d[i]); return q(v, 0.5); });
+        return ch;
+      },
+      palette: { states: STATE_COLOURS, target: TARGET_COLOUR, background: BACKGROUND, fillAlpha: FOOTPRINT_FILL_ALPHA },
+    });
+  }
+}
+

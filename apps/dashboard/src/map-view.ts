@@ -1,0 +1,345 @@
+// The live map: world frame (metres, x right, y up on screen), camera footprints by state, targets with trails,
+// covariance ellipses and velocity arrows. Draws in requestAnimationFrame only when something changed.
+import type { CameraState, Pose } from '@roundel/protocol';
+import { BACKGROUND, FOOTPRINT_FILL_ALPHA, STATE_COLOURS, TARGET_COLOUR } from './palette.ts';
+
+export interface MapCamera {
+  slot: string;
+  label: string;
+  state: CameraState;
+  /** Floor polygon, world metres (corners first when drawn from the four image corners). */
+  footprint: [number, number][];
+  /** Floor points of the image corners top-left, top-right, bottom-right, bottom-left, world metres. */
+  corners: [number, number][];
+  /** Camera centre projected on the floor, world metres. */
+  positionM: [number, number];
+}
+
+export interface MapSlot { slot: string; positionM: [number, number]; empty: boolean }
+
+export interface Track {
+  id: string;
+  pose: Pose;
+  /** Hub-clock time of the last estimate, ms. */
+  lastMs: number;
+  /** [hub ms, x, y] of recent estimates, oldest first. */
+  trail: [number, number, number][];
+}
+
+export interface FrameStats { frames: number; drawMs: number[]; intervalsMs: number[] }
+
+/** Seconds of trail kept behind each target. */
+export const TRAIL_S = 3;
+/** Covariance ellipses are drawn at this many standard deviations. */
+const ELLIPSE_SIGMA = 2;
+/** Velocity arrows show where a target will be in this many seconds. */
+const ARROW_S = 1;
+const TARGET_RADIUS_PX = 6;
+
+export class MapView {
+  readonly canvas: HTMLCanvasElement;
+  private ctx: CanvasRenderingContext2D;
+  /** World point at the canvas centre and pixels per metre. */
+  view = { cx: 0, cy: 0, scale: 120 };
+  userMoved = false;
+  cameras: MapCamera[] = [];
+  slots: MapSlot[] = [];
+  tracks = new Map<string, Track>();
+  /** Hub time of the newest poses (trails fade relative to it), ms. */
+  hubNowMs = 0;
+  /** A target older than this is drawn hollow (not seen lately), ms. */
+  staleAfterMs = 1000;
+  /** Redraw every animation frame (for measurements), not only on change. */
+  continuous = false;
+  drawn = { targets: {} as Record<string, { x: number; y: number; timeMs: number }>, cameras: {} as Record<string, { state: CameraState; colour: string; centre: [number, number]; corners: [number, number][] }> };
+  stats: FrameStats = { frames: 0, drawMs: [], intervalsMs: [] };
+  private dirty = true;
+  private scheduled = false;
+  private lastFrameAt = 0;
+  private widthPx = 0;
+  private heightPx = 0;
+  private dpr = 1;
+
+  constructor(canvas: HTMLCanvasElement) {
+    this.canvas = canvas;
+    const ctx = canvas.getContext('2d', { alpha: false });
+    if (!ctx) throw new Error('map: this browser has no 2D canvas');
+    this.ctx = ctx;
+    new ResizeObserver(() => this.resize()).observe(canvas);
+    this.resize();
+    this.attachPanZoom();
+  }
+
+  worldToScreen(x: number, y: number): [number, number] {
+    return [this.widthPx / 2 + (x - this.view.cx) * this.view.scale, this.heightPx / 2 - (y - this.view.cy) * this.view.scale];
+  }
+
+  screenToWorld(sx: number, sy: number): [number, number] {
+    return [this.view.cx + (sx - this.widthPx / 2) / this.view.scale, this.view.cy - (sy - this.heightPx / 2) / this.view.scale];
+  }
+
+  invalidate(): void {
+    this.dirty = true;
+    if (!this.scheduled) {
+      this.scheduled = true;
+      requestAnimationFrame((t) => this.frame(t));
+    }
+  }
+
+  /** Fits every camera footprint and slot in view (unless the user has panned or zoomed, or `force`). */
+  fit(force = false): void {
+    if (this.userMoved && !force) return;
+    if (force) this.userMoved = false;
+    const pts: [number, number][] = [...this.cameras.flatMap((c) => c.footprint), ...this.slots.map((s) => s.positionM)];
+    for (const t of this.tracks.values()) pts.push([t.pose.position[0], t.pose.position[1]]);
+    if (pts.length === 0 || this.widthPx === 0) return;
+    let x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
+    for (const [x, y] of pts) { x0 = Math.min(x0, x); x1 = Math.max(x1, x); y0 = Math.min(y0, y); y1 = Math.max(y1, y); }
+    const w = Math.max(x1 - x0, 0.5), h = Math.max(y1 - y0, 0.5);
+    this.view = { cx: (x0 + x1) / 2, cy: (y0 + y1) / 2, scale: Math.min((this.widthPx - 60) / w, (this.heightPx - 60) / h) };
+    this.invalidate();
+  }
+
+  private resize(): void {
+    const r = this.canvas.getBoundingClientRect();
+    this.dpr = window.devicePixelRatio || 1;
+    // exact CSS size (often fractional) so screen coordinates match pointer events
+    this.widthPx = Math.max(1, r.width);
+    this.heightPx = Math.max(1, r.height);
+    this.canvas.width = Math.max(1, Math.round(this.widthPx * this.dpr));
+    this.canvas.height = Math.max(1, Math.round(this.heightPx * this.dpr));
+    this.fit();
+    this.invalidate();
+  }
+
+  private attachPanZoom(): void {
+    let drag: { x: number; y: number; cx: number; cy: number } | null = null;
+    this.canvas.addEventListener('pointerdown', (e) => {
+      drag = { x: e.clientX, y: e.clientY, cx: this.view.cx, cy: this.view.cy };
+      this.canvas.setPointerCapture(e.pointerId);
+    });
+    this.canvas.addEventListener('pointermove', (e) => {
+      if (!drag) return;
+      this.view.cx = drag.cx - (e.clientX - drag.x) / this.view.scale;
+      this.view.cy = drag.cy + (e.clientY - drag.y) / this.view.scale;
+      this.userMoved = true;
+      this.invalidate();
+    });
+    const end = () => { drag = null; };
+    this.canvas.addEventListener('pointerup', end);
+    this.canvas.addEventListener('pointercancel', end);
+    this.canvas.addEventListener('wheel', (e) => {
+      e.preventDefault();
+      const r = this.canvas.getBoundingClientRect();
+      const sx = e.clientX - r.left, sy = e.clientY - r.top;
+      const [wx, wy] = this.screenToWorld(sx, sy);
+      const k = Math.exp(-e.deltaY * 0.0015);
+      this.view.scale = Math.min(5000, Math.max(5, this.view.scale * k));
+      // keep the world point under the pointer fixed
+      this.view.cx = wx - (sx - this.widthPx / 2) / this.view.scale;
+      this.view.cy = wy + (sy - this.heightPx / 2) / this.view.scale;
+      this.userMoved = true;
+      this.invalidate();
+    }, { passive: false });
+  }
+
+  private frame(t: number): void {
+    this.scheduled = false;
+    if (!this.dirty && !this.continuous) return;
+    this.dirty = false;
+    const t0 = performance.now();
+    this.draw();
+    const s = this.stats;
+    s.frames++;
+    s.drawMs.push(performance.now() - t0);
+    if (this.lastFrameAt) s.intervalsMs.push(t - this.lastFrameAt);
+    this.lastFrameAt = t;
+    if (s.drawMs.length > 2000) { s.drawMs.splice(0, 1000); s.intervalsMs.splice(0, 1000); }
+    if (this.continuous) this.invalidate();
+  }
+
+  resetStats(): void {
+    this.stats = { frames: 0, drawMs: [], intervalsMs: [] };
+    this.lastFrameAt = 0;
+  }
+
+  private draw(): void {
+    const ctx = this.ctx;
+    ctx.setTransform(this.canvas.width / this.widthPx, 0, 0, this.canvas.height / this.heightPx, 0, 0);
+    ctx.fillStyle = BACKGROUND;
+    ctx.fillRect(0, 0, this.widthPx, this.heightPx);
+    this.drawGrid();
+    this.drawCameras();
+    this.drawTargets();
+    this.drawScaleBar();
+  }
+
+  /** Grid step in metres: 1, 2 or 5 × 10^k, about 80 px on screen. */
+  private gridStepM(): number {
+    const raw = 80 / this.view.scale;
+    const p = Math.pow(10, Math.floor(Math.log10(raw)));
+    for (const m of [1, 2, 5, 10]) if (m * p >= raw) return m * p;
+    return 10 * p;
+  }
+
+  private drawGrid(): void {
+    const ctx = this.ctx;
+    const step = this.gridStepM();
+    const [x0, y1] = this.screenToWorld(0, 0);
+    const [x1, y0] = this.screenToWorld(this.widthPx, this.heightPx);
+    ctx.lineWidth = 1;
+    ctx.strokeStyle = '#1c252e';
+    ctx.beginPath();
+    for (let x = Math.ceil(x0 / step) * step; x <= x1; x += step) {
+      const sx = Math.round(this.worldToScreen(x, 0)[0]) + 0.5;
+      ctx.moveTo(sx, 0); ctx.lineTo(sx, this.heightPx);
+    }
+    for (let y = Math.ceil(y0 / step) * step; y <= y1; y += step) {
+      const sy = Math.round(this.worldToScreen(0, y)[1]) + 0.5;
+      ctx.moveTo(0, sy); ctx.lineTo(this.widthPx, sy);
+    }
+    ctx.stroke();
+    // axes: x red, y green, 1 grid step long arrows from the origin
+    const [ox, oy] = this.worldToScreen(0, 0);
+    ctx.lineWidth = 2;
+    ctx.strokeStyle = '#d9534f';
+    ctx.beginPath(); ctx.moveTo(ox, oy); ctx.lineTo(ox + step * this.view.scale, oy); ctx.stroke();
+    ctx.strokeStyle = '#5cb85c';
+    ctx.beginPath(); ctx.moveTo(ox, oy); ctx.lineTo(ox, oy - step * this.view.scale); ctx.stroke();
+    ctx.fillStyle = '#8a96a3';
+    ctx.font = '11px system-ui, sans-serif';
+    ctx.fillText('x', ox + step * this.view.scale + 4, oy + 4);
+    ctx.fillText('y', ox - 3, oy - step * this.view.scale - 6);
+  }
+
+  private drawScaleBar(): void {
+    const ctx = this.ctx;
+    const step = this.gridStepM();
+    const px = step * this.view.scale;
+    const x = 16, y = this.heightPx - 18;
+    ctx.fillStyle = 'rgba(15,20,25,0.8)';
+    ctx.fillRect(x - 6, y - 18, px + 60, 28);
+    ctx.strokeStyle = '#e6edf3';
+    ctx.lineWidth = 2;
+    ctx.beginPath(); ctx.moveTo(x, y - 5); ctx.lineTo(x, y); ctx.lineTo(x + px, y); ctx.lineTo(x + px, y - 5); ctx.stroke();
+    ctx.fillStyle = '#e6edf3';
+    ctx.font = '12px system-ui, sans-serif';
+    ctx.fillText(step >= 1 ? `${step} m` : `${Math.round(step * 1000)} mm`, x + px + 6, y);
+  }
+
+  private drawCameras(): void {
+    const ctx = this.ctx;
+    const drawn: MapView['drawn']['cameras'] = {};
+    ctx.font = '12px system-ui, sans-serif';
+    ctx.textAlign = 'center';
+    for (const s of this.slots) {
+      if (!s.empty) continue;
+      const [sx, sy] = this.worldToScreen(s.positionM[0], s.positionM[1]);
+      ctx.strokeStyle = '#4a5561';
+      ctx.setLineDash([4, 4]);
+      ctx.lineWidth = 1;
+      ctx.strokeRect(sx - 14, sy - 10, 28, 20);
+      ctx.setLineDash([]);
+      ctx.fillStyle = '#6b7785';
+      ctx.fillText(`${s.slot} (empty)`, sx, sy + 24);
+    }
+    for (const c of this.cameras) {
+      const colour = STATE_COLOURS[c.state];
+      const pts = c.footprint.map(([x, y]) => this.worldToScreen(x, y));
+      ctx.beginPath();
+      pts.forEach(([x, y], i) => (i ? ctx.lineTo(x, y) : ctx.moveTo(x, y)));
+      ctx.closePath();
+      ctx.globalAlpha = FOOTPRINT_FILL_ALPHA;
+      ctx.fillStyle = colour;
+      ctx.fill();
+      ctx.globalAlpha = 1;
+      ctx.strokeStyle = colour;
+      ctx.lineWidth = 2;
+      ctx.stroke();
+      const centre = this.worldToScreen(c.positionM[0], c.positionM[1]);
+      ctx.fillStyle = colour;
+      ctx.beginPath(); ctx.arc(centre[0], centre[1], 3, 0, 2 * Math.PI); ctx.fill();
+      ctx.fillStyle = '#e6edf3';
+      ctx.fillText(c.label, centre[0], centre[1] - 8);
+      ctx.fillStyle = colour;
+      ctx.fillText(c.state, centre[0], centre[1] + 16);
+      drawn[c.slot] = { state: c.state, colour, centre, corners: c.corners.map(([x, y]) => this.worldToScreen(x, y)) };
+    }
+    ctx.textAlign = 'start';
+    this.drawn.cameras = drawn;
+  }
+
+  private drawTargets(): void {
+    const ctx = this.ctx;
+    const drawn: Record<string, { x: number; y: number; timeMs: number }> = {};
+    const now = this.hubNowMs;
+    const s = this.view.scale;
+    // trails: a few strokes per target with rising opacity, oldest first
+    const BUCKETS = 5;
+    ctx.lineWidth = 2;
+    ctx.strokeStyle = TARGET_COLOUR;
+    for (let b = 0; b < BUCKETS; b++) {
+      const from = now - TRAIL_S * 1000 * (1 - b / BUCKETS), to = now - TRAIL_S * 1000 * (1 - (b + 1) / BUCKETS);
+      ctx.globalAlpha = 0.1 + 0.5 * (b / (BUCKETS - 1));
+      ctx.beginPath();
+      for (const t of this.tracks.values()) {
+        let started = false;
+        for (const p of t.trail) {
+          if (p[0] < from - 40) continue;
+          if (p[0] > to) break;
+          const [x, y] = this.worldToScreen(p[1], p[2]);
+          if (started) ctx.lineTo(x, y); else { ctx.moveTo(x, y); started = true; }
+        }
+      }
+      ctx.stroke();
+    }
+    ctx.globalAlpha = 1;
+    ctx.font = '11px system-ui, sans-serif';
+    for (const t of this.tracks.values()) {
+      const p = t.pose.position;
+      const [x, y] = this.worldToScreen(p[0], p[1]);
+      const stale = now - t.lastMs > this.staleAfterMs;
+      // covariance ellipse from the xy block: eigen-decomposition of [[a, b], [b, c]]
+      const cv = t.pose.covariance;
+      const a = cv[0], b = (cv[1] + cv[3]) / 2, c = cv[4];
+      const tr = (a + c) / 2, d = Math.sqrt(Math.max(0, ((a - c) / 2) ** 2 + b * b));
+      const l1 = Math.max(0, tr + d), l2 = Math.max(0, tr - d);
+      const ang = Math.atan2(l1 - a, b || 1e-300);
+      const ra = ELLIPSE_SIGMA * Math.sqrt(l1) * s, rb = ELLIPSE_SIGMA * Math.sqrt(l2) * s;
+      if (ra > 1) {
+        ctx.strokeStyle = 'rgba(255,225,77,0.7)';
+        ctx.lineWidth = 1;
+        ctx.beginPath();
+        ctx.ellipse(x, y, ra, Math.max(rb, 0.5), b === 0 ? (a >= c ? 0 : Math.PI / 2) : -ang, 0, 2 * Math.PI);
+        ctx.stroke();
+      }
+      // velocity arrow (screen y is flipped)
+      const vx = t.pose.velocity[0] * ARROW_S * s, vy = -t.pose.velocity[1] * ARROW_S * s;
+      const vl = Math.hypot(vx, vy);
+      if (vl > TARGET_RADIUS_PX + 2) {
+        const ux = vx / vl, uy = vy / vl;
+        ctx.strokeStyle = '#ff8c42';
+        ctx.lineWidth = 2;
+        ctx.beginPath();
+        ctx.moveTo(x, y); ctx.lineTo(x + vx, y + vy);
+        ctx.moveTo(x + vx, y + vy); ctx.lineTo(x + vx - 7 * ux + 4 * uy, y + vy - 7 * uy - 4 * ux);
+        ctx.moveTo(x + vx, y + vy); ctx.lineTo(x + vx - 7 * ux - 4 * uy, y + vy - 7 * uy + 4 * ux);
+        ctx.stroke();
+      }
+      ctx.beginPath();
+      ctx.arc(x, y, TARGET_RADIUS_PX, 0, 2 * Math.PI);
+      if (stale) {
+        ctx.strokeStyle = TARGET_COLOUR;
+        ctx.lineWidth = 2;
+        ctx.stroke();
+      } else {
+        ctx.fillStyle = TARGET_COLOUR;
+        ctx.fill();
+      }
+      ctx.fillStyle = '#e6edf3';
+      ctx.fillText(t.id, x + TARGET_RADIUS_PX + 3, y - TARGET_RADIUS_PX);
+      drawn[t.id] = { x, y, timeMs: t.lastMs };
+    }
+    this.drawn.targets = drawn;
+  }
+}
