@@ -1,10 +1,10 @@
-export type { CameraModel, Ellipse, PlanarKind, RenderedFrame, ScenePlanar, TruthCircleGrid, TruthMarker, Vec2, Vec3 } from './types.ts';
+export type { CameraModel, Ellipse, PlanarKind, RenderedFrame, RoundelCode, ScenePlanar, TruthCircleGrid, TruthMarker, Vec2, Vec3 } from './types.ts';
 export {
   validateCamera, makeCamera, distortNormalized, projectPoint, undistortNormalized, undistortPixel, maxValidRadius, undistortionGrid,
 } from './camera.ts';
 export { renderScene, castRay, objectBBox, floorTextureValue, type RenderOptions } from './render.ts';
-export { prepareObject, circleGridLayout, DEFAULT_INNER_DIAMETER_M, DEFAULT_OUTER_DIAMETER_M } from './objects.ts';
-export { polygonMomentEllipse } from './truth.ts';
+export { prepareObject, prepareCode, canonicalRotation, circleGridLayout, DEFAULT_INNER_DIAMETER_M, DEFAULT_OUTER_DIAMETER_M } from './objects.ts';
+export { polygonMomentEllipse, planeYaw } from './truth.ts';
 export { createRng, type Rng } from './random.ts';
 export { rotationFromTiltYaw, rotationFromTiltYaw as poseFromAngles, facingCamera, lookAt, alignZ, axisAngle, mat3Mul, column } from './pose.ts';
 export {

@@ -1,4 +1,4 @@
-import type { ScenePlanar, Vec3 } from './types.ts';
+import type { RoundelCode, ScenePlanar, Vec3 } from './types.ts';
 import { GLYPHS, GLYPH_ADVANCE, glyphInk } from './glyphs.ts';
 
 /** Returns the reflectance (grey level) at plane coordinates (x, y) in metres, or -1 where the object is transparent. */
@@ -62,6 +62,57 @@ export function circleGridLayout(rows: number, cols: number, s: number): { local
   return { local, object, ox, oy };
 }
 
+/** Canonical (minimal) rotation of an n-bit code and the rotation r giving it: result bit j = value bit (j + r) mod n. */
+export function canonicalRotation(value: number, bits: number): { canonical: number; rotation: number } {
+  const mask = (1 << bits) - 1;
+  let best = Infinity, rotation = 0;
+  for (let r = 0; r < bits; r++) {
+    const v = r === 0 ? value : ((value >>> r) | (value << (bits - r))) & mask;
+    if (v < best) { best = v; rotation = r; }
+  }
+  return { canonical: best, rotation };
+}
+
+/** Validated code of a coded roundel: band radii, the white-segment test and the segment corners. */
+export function prepareCode(code: RoundelCode, ri: number, ro: number, index: number): {
+  bits: number; value: number; phaseRad: number; bandInnerM: number; bandOuterM: number; featureM: number;
+  vertices: [number, number][]; white: (x: number, y: number, r2: number) => boolean;
+} {
+  if (code === null || typeof code !== 'object') throw new Error(`objects[${index}].code: expected { bits, value, ... }`);
+  const bits = code.bits;
+  if (!Number.isInteger(bits) || bits < 3 || bits > 16) throw new Error(`objects[${index}].code.bits: expected an integer in 3..16, got ${String(bits)}`);
+  const value = code.value;
+  if (!Number.isInteger(value) || value < 0 || value >= 1 << bits) throw new Error(`objects[${index}].code.value: expected an integer in 0..${(1 << bits) - 1}, got ${String(value)}`);
+  const phaseRad = code.phaseRad ?? 0;
+  if (!Number.isFinite(phaseRad)) throw new Error(`objects[${index}].code.phaseRad: expected a finite angle (rad), got ${String(code.phaseRad)}`);
+  const w = ro - ri;
+  const b0 = code.bandInnerM ?? ri + 0.44 * w, b1 = code.bandOuterM ?? ri + 0.56 * w;
+  if (!(b0 >= ri && b0 < b1 && b1 <= ro)) throw new Error(`objects[${index}].code.bandInnerM/bandOuterM: expected ${ri} <= bandInnerM < bandOuterM <= ${ro} (m), got ${b0}, ${b1}`);
+  const segs = 2 * bits, segAngle = (2 * Math.PI) / segs;
+  const white = new Uint8Array(segs);
+  for (let k = 0; k < bits; k++) {
+    const b = (value >>> k) & 1;
+    white[2 * k] = 1 - b; white[2 * k + 1] = b;
+  }
+  const vertices: [number, number][] = [];
+  for (let s = 0; s < segs; s++) {
+    const a = phaseRad + s * segAngle;
+    vertices.push([b0 * Math.cos(a), b0 * Math.sin(a)], [b1 * Math.cos(a), b1 * Math.sin(a)]);
+  }
+  const b02 = b0 * b0, b12 = b1 * b1, twoPi = 2 * Math.PI;
+  return {
+    bits, value, phaseRad, bandInnerM: b0, bandOuterM: b1, vertices,
+    featureM: Math.min(b1 - b0, b0 * segAngle, Math.max(b0 - ri, 1e-9), Math.max(ro - b1, 1e-9)),
+    white: (x, y, r2) => {
+      if (r2 < b02 || r2 > b12) return false;
+      let t = (Math.atan2(y, x) - phaseRad) % twoPi;
+      if (t < 0) t += twoPi;
+      const s = Math.min(segs - 1, Math.floor(t / segAngle));
+      return white[s] === 1;
+    },
+  };
+}
+
 export function prepareObject(o: ScenePlanar, index: number, inkDefault: number, paperDefault: number): PreparedObject {
   if (o === null || typeof o !== 'object' || !KINDS.has(o.kind)) {
     throw new Error(`objects[${index}].kind: expected one of ${[...KINDS].join(', ')}, got ${String(o?.kind)}`);
@@ -92,6 +143,19 @@ export function prepareObject(o: ScenePlanar, index: number, inkDefault: number,
       halfW = halfH = paperM > 0 ? hp : outer / 2;
       featureM = Math.min((outer - inner) / 2, inner > 0 ? inner : Infinity, paperM > 0 ? Math.max((paperM - outer) / 2, 1e-9) : Infinity);
       rect(hp, hp);
+      if (isRoundel && o.code !== undefined) {
+        const cd = prepareCode(o.code, inner / 2, outer / 2, index);
+        featureM = Math.min(featureM, cd.featureM);
+        vertices.push(...cd.vertices);
+        const inBand = cd.white;
+        pattern = (x, y) => {
+          if (paperM > 0 && (x > hp || x < -hp || y > hp || y < -hp)) return -1;
+          const r2 = x * x + y * y;
+          if (r2 > ro2) return paperM > 0 ? paper : -1;
+          return r2 >= ri2 && !inBand(x, y, r2) ? ink : paper;
+        };
+        break;
+      }
       pattern = paperM > 0
         ? (x, y) => {
             if (x > hp || x < -hp || y > hp || y < -hp) return -1;

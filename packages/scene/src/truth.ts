@@ -1,6 +1,6 @@
 import type { CameraModel, Ellipse, ScenePlanar, TruthCircleGrid, TruthMarker, Vec2, Vec3 } from './types.ts';
 import { projectPoint } from './camera.ts';
-import { castRay, circleGridLayout, planeToCamera, DEFAULT_INNER_DIAMETER_M, DEFAULT_OUTER_DIAMETER_M, type PreparedObject } from './objects.ts';
+import { canonicalRotation, castRay, circleGridLayout, planeToCamera, prepareCode, DEFAULT_INNER_DIAMETER_M, DEFAULT_OUTER_DIAMETER_M, type PreparedObject } from './objects.ts';
 
 /** Area, centroid and moment ellipse (same second moments as a uniform ellipse) of a closed polygon in pixels. */
 export function polygonMomentEllipse(pts: Vec2[]): { area: number; ellipse: Ellipse } {
@@ -33,6 +33,30 @@ function circlePoints(o: PreparedObject, radiusM: number, n: number): Vec3[] {
 
 const BOUNDARY_POINTS = 720;
 
+/** Yaw of a camera-frame direction d lying in a plane with normal n (toward the camera): frame x' = camera x projected on the plane, y' = x' × n. */
+export function planeYaw(d: Vec3, n: Vec3): number {
+  const xd = n[0];
+  let x: Vec3 = [1 - xd * n[0], -xd * n[1], -xd * n[2]];
+  let l = Math.hypot(x[0], x[1], x[2]);
+  if (l < 1e-9) { const yd = n[1]; x = [-yd * n[0], 1 - yd * n[1], -yd * n[2]]; l = Math.hypot(x[0], x[1], x[2]); }
+  x = [x[0] / l, x[1] / l, x[2] / l];
+  const y: Vec3 = [x[1] * n[2] - x[2] * n[1], x[2] * n[0] - x[0] * n[2], x[0] * n[1] - x[1] * n[0]];
+  return Math.atan2(d[0] * y[0] + d[1] * y[1] + d[2] * y[2], d[0] * x[0] + d[1] * x[1] + d[2] * x[2]);
+}
+
+function codeTruth(cam: CameraModel, o: PreparedObject, src: ScenePlanar, innerD: number, outerD: number, n: Vec3, centrePx: Vec2, k: number): Partial<TruthMarker> {
+  const code = prepareCode(src.code!, innerD / 2, outerD / 2, k);
+  const { canonical, rotation } = canonicalRotation(code.value, code.bits);
+  const phi = code.phaseRad + (rotation * 2 * Math.PI) / code.bits;
+  const d: Vec3 = [Math.cos(phi) * o.ex[0] + Math.sin(phi) * o.ey[0], Math.cos(phi) * o.ex[1] + Math.sin(phi) * o.ey[1], Math.cos(phi) * o.ex[2] + Math.sin(phi) * o.ey[2]];
+  const mid = (code.bandInnerM + code.bandOuterM) / 2;
+  const zeroPhasePx = projectPoint(cam, planeToCamera(o, mid * Math.cos(phi), mid * Math.sin(phi)));
+  return {
+    id: src.code!.id ?? null, codeValue: canonical, zeroPhaseDirCam: d, yawRad: planeYaw(d, n),
+    imageYawRad: Math.atan2(zeroPhasePx[1] - centrePx[1], zeroPhasePx[0] - centrePx[0]), zeroPhasePx,
+  };
+}
+
 export function computeTruth(cam: CameraModel, objects: ScenePlanar[], prepared: PreparedObject[]): { truth: TruthMarker[]; grids: TruthCircleGrid[] } {
   const truth: TruthMarker[] = [], grids: TruthCircleGrid[] = [];
   const W = cam.width, H = cam.height;
@@ -62,12 +86,15 @@ export function computeTruth(cam: CameraModel, objects: ScenePlanar[], prepared:
       const nanE: Ellipse = { cx: NaN, cy: NaN, a: NaN, b: NaN, angle: NaN };
       const outerM = finite ? polygonMomentEllipse(outerPx) : { area: NaN, ellipse: nanE };
       const innerM = finite ? polygonMomentEllipse(innerPx) : { area: NaN, ellipse: nanE };
-      truth.push({
-        index: k, centrePx: projectPoint(cam, c), position: [c[0], c[1], c[2]], normal: n,
+      const centrePx = projectPoint(cam, c);
+      const t: TruthMarker = {
+        index: k, centrePx, position: [c[0], c[1], c[2]], normal: n,
         outerDiameterM: outerD, innerDiameterM: innerD, distanceM: Math.hypot(c[0], c[1], c[2]),
         visible: inFrame && occludedFraction === 0, inFrame, occludedFraction,
         outerRadiusPx: Math.sqrt(outerM.area / Math.PI), outerEllipsePx: outerM.ellipse, innerEllipsePx: innerM.ellipse,
-      });
+      };
+      if (src.code !== undefined) Object.assign(t, codeTruth(cam, o, src, innerD, outerD, n, centrePx, k));
+      truth.push(t);
     } else if (src.kind === 'circleGrid') {
       const rows = src.rows ?? 4, cols = src.cols ?? 11, s = src.spacingM ?? 0.02;
       const lay = circleGridLayout(rows, cols, s);

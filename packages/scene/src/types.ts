@@ -18,6 +18,24 @@ export type PlanarKind =
  * A planar object posed in the CAMERA frame. `R` is 3x3 row-major; its columns are the plane's x axis,
  * y axis and normal. With R = identity the plane faces the camera, plane x = image right, plane y = image down.
  */
+/**
+ * Identity code of a roundel: n bits, Manchester coded as 2n segments in a band inside the black ring; the band's
+ * white segments are paper. Segment k covers plane angles [k, k+1)·2π/2n from the plane's x axis (toward +y),
+ * rotated by `phaseRad`; bit k (LSB first) → segments 2k, 2k+1 = (black, white) for 1, (white, black) for 0.
+ */
+export interface RoundelCode {
+  /** Bit count n, 3..16. */
+  bits: number;
+  /** Code value, 0..2^n − 1, any rotation (truth yaw refers to its canonical = minimal rotation). */
+  value: number;
+  /** Echoed as truth `id` (the scene does not number codes). */
+  id?: number;
+  /** Rotation of the code in the plane, rad (default 0). */
+  phaseRad?: number;
+  /** Band radii, m (default: [0.44, 0.56] of the ring width from the inner edge). */
+  bandInnerM?: number; bandOuterM?: number;
+}
+
 export interface ScenePlanar {
   kind: PlanarKind;
   /** Centre of the object in the camera frame, metres. */
@@ -34,6 +52,8 @@ export interface ScenePlanar {
   innerDiameterM?: number;
   /** roundel: side of the white paper square (default 1.3 x outer); ring / disc / holedSquare / strokes: optional paper square or margin (0 = none, transparent around the ink). */
   paperM?: number;
+  /** roundel: optional identity code in the ring (absent = plain roundel, rendering unchanged). */
+  code?: RoundelCode;
   /** holedSquare: side of the black square, m (default 0.1). */
   sideM?: number;
   /** holedSquare: 'round' (default) or 'square' white hole. */
@@ -84,6 +104,21 @@ export interface TruthMarker {
   /** Moment ellipse of the distorted projected outer / inner circle regions (centroid ≠ centrePx under perspective). */
   outerEllipsePx: Ellipse;
   innerEllipsePx: Ellipse;
+  /** Coded roundels only: `code.id` (null when not given). */
+  id?: number | null;
+  /** Coded roundels only: canonical (minimal-rotation) code value. */
+  codeValue?: number;
+  /** Coded roundels only: camera-frame unit vector in the marker plane toward the canonical code's zero phase (start of its bit 0). */
+  zeroPhaseDirCam?: Vec3;
+  /**
+   * Coded roundels only: yaw of that direction in the marker plane, rad, in the frame x' = camera x projected
+   * onto the plane (normalized), y' = x' × normal (normal toward the camera); identity R and phase 0 → 0.
+   */
+  yawRad?: number;
+  /** Coded roundels only: image direction (atan2(dv, du) from centrePx) of the zero phase at the band's mid radius, rad. */
+  imageYawRad?: number;
+  /** Coded roundels only: distorted pixel of the zero phase at the band's mid radius. */
+  zeroPhasePx?: Vec2;
 }
 
 export interface TruthCircleGrid {

@@ -2,3 +2,4 @@ export { type Page, type Shape, type PaperName, papers, pageMarginMm, scaleBar, 
 export { markerSheet, calibrationSheet, defaultMarkerSheet, defaultCalibrationSheet, cutGapMm, type MarkerSheetOptions, type CalibrationSheetOptions } from './sheets.ts';
 export { pageToSVG } from './svg.ts';
 export { pagesToPDF, ptPerMm, kappa } from './pdf.ts';
+export { idMarkerSheet, idCodes, codeSectors, defaultIdMarkerSheet, type IdMarkerSheetOptions } from './idsheets.ts';

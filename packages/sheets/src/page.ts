@@ -6,6 +6,8 @@ export type Shape =
   | { kind: 'disc'; cx: number; cy: number; r: number; white?: boolean }
   /** Black annulus between rInner and rOuter (the paper shows through the hole). */
   | { kind: 'annulus'; cx: number; cy: number; rOuter: number; rInner: number }
+  /** Annular sector between radii r0 < r1, angles a0 < a1 (rad, from +x toward +y, i.e. clockwise on the page); white unless `black`. */
+  | { kind: 'sector'; cx: number; cy: number; r0: number; r1: number; a0: number; a1: number; black?: boolean }
   /** Filled black rectangle. */
   | { kind: 'bar'; x: number; y: number; w: number; h: number }
   /** Stroked rectangle (cut line), optionally dashed; grey 0..1. */

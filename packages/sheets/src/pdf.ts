@@ -41,6 +41,23 @@ function contentStream(page: Page): string {
     switch (s.kind) {
       case 'disc': ops.push(s.white ? '1 g' : '0 g', circle(s.cx, s.cy, s.r), 'f', '0 g'); break;
       case 'annulus': ops.push(circle(s.cx, s.cy, s.rOuter), circle(s.cx, s.cy, s.rInner), 'f*'); break;
+      case 'sector': {
+        // arcs as Bézier pieces of at most 45°, handle length 4/3·tan(Δ/4) radii
+        const pieces = Math.max(1, Math.ceil((s.a1 - s.a0) / (Math.PI / 4)));
+        const P = (r: number, a: number) => `${X(s.cx + r * Math.cos(a))} ${Y(s.cy + r * Math.sin(a))}`;
+        const arc = (r: number, from: number, to: number): string[] => {
+          const out: string[] = [], d = (to - from) / pieces, k = (4 / 3) * Math.tan(d / 4) * r;
+          for (let i = 0; i < pieces; i++) {
+            const p = from + i * d, q = p + d;
+            const c1 = `${X(s.cx + r * Math.cos(p) - k * Math.sin(p))} ${Y(s.cy + r * Math.sin(p) + k * Math.cos(p))}`;
+            const c2 = `${X(s.cx + r * Math.cos(q) + k * Math.sin(q))} ${Y(s.cy + r * Math.sin(q) - k * Math.cos(q))}`;
+            out.push(`${c1} ${c2} ${P(r, q)} c`);
+          }
+          return out;
+        };
+        ops.push(s.black ? '0 g' : '1 g', `${P(s.r1, s.a0)} m`, ...arc(s.r1, s.a0, s.a1), `${P(s.r0, s.a1)} l`, ...arc(s.r0, s.a1, s.a0), 'h', 'f', '0 g');
+        break;
+      }
       case 'bar': ops.push(`${X(s.x)} ${Y(s.y + s.h)} ${n(s.w * ptPerMm)} ${n(s.h * ptPerMm)} re`, 'f'); break;
       case 'frame':
         ops.push('q', `${n(s.grey)} G`, `${n(s.strokeMm * ptPerMm)} w`, s.dashMm ? `[${n(s.dashMm * ptPerMm)} ${n(s.dashMm * ptPerMm)}] 0 d` : '[] 0 d',

@@ -18,6 +18,12 @@ export function pageToSVG(page: Page): string {
         out.push(`<circle cx="${fmt(s.cx)}" cy="${fmt(s.cy)}" r="${fmt(s.rOuter)}" fill="#000"/>`);
         out.push(`<circle cx="${fmt(s.cx)}" cy="${fmt(s.cy)}" r="${fmt(s.rInner)}" fill="#fff"/>`);
         break;
+      case 'sector': {
+        const pt = (r: number, a: number) => `${fmt(s.cx + r * Math.cos(a))} ${fmt(s.cy + r * Math.sin(a))}`;
+        const large = s.a1 - s.a0 > Math.PI ? 1 : 0;
+        out.push(`<path d="M ${pt(s.r1, s.a0)} A ${fmt(s.r1)} ${fmt(s.r1)} 0 ${large} 1 ${pt(s.r1, s.a1)} L ${pt(s.r0, s.a1)} A ${fmt(s.r0)} ${fmt(s.r0)} 0 ${large} 0 ${pt(s.r0, s.a0)} Z" fill="${s.black ? '#000' : '#fff'}"/>`);
+        break;
+      }
       case 'bar': out.push(`<rect x="${fmt(s.x)}" y="${fmt(s.y)}" width="${fmt(s.w)}" height="${fmt(s.h)}" fill="#000"/>`); break;
       case 'frame': {
         const g = Math.round(s.grey * 255);
