@@ -8,3 +8,8 @@ export { buildSlots, DOWNWARD_R, type Edge, parseSlot, type Slot, slotName, vali
 export { invertPose, type Pose3, transformPoint, type Vec3 } from './math.ts';
 export { createCoordinatorPort, type PortInit, type PortOutput } from './port.ts';
 export { Recorder, type RecorderOptions, type RecordingSummary } from './recorder.ts';
+export {
+  type CameraRegistration, type FloorPose, floorPoseOf, floorPointOfDetection, type OverlapProgress, pose3Of, Registration,
+  type RegistrationOptions, type RegistrationResult,
+} from './registration.ts';
+export { createRegistrationControl, RegistrationNotReadyError, RegistrationSession, toRegistrationMessage } from './registration-session.ts';

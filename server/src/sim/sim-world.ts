@@ -44,6 +44,20 @@ export interface SimOptions {
   startPaused?: boolean;
   /** Slots left empty (no camera). */
   omitSlots?: string[];
+  /**
+   * Unknown placement errors: each camera's TRUE pose differs from the nominal grid by a yaw (about the vertical) and a
+   * floor offset; detections are rendered from the true poses while grid() stays nominal. Random (own seed) unless
+   * `perSlot` gives them.
+   */
+  placementErrors?: { maxYawDeg?: number; maxPositionM?: number; seed?: number; perSlot?: Record<string, { yawDeg: number; dxM: number; dyM: number }> };
+  /**
+   * 'simple' (default): centre pixel noise `noisePx`, range noise from the marker's size. 'geometry': the detector's
+   * predicted-error model (@roundel/geometry ellipseToPose stdM) with `edgeNoisePx` per edge pixel — range and bearing
+   * errors grow with the distance, so off-centre (oblique) views are worse; stdM reports the same prediction.
+   */
+  noiseModel?: 'simple' | 'geometry';
+  /** 1-σ noise of each edge pixel for noiseModel 'geometry' (default 0.3 px). */
+  edgeNoisePx?: number;
 }
 
 export interface SimCamera {
@@ -51,8 +65,12 @@ export interface SimCamera {
   slotId: string;
   row: number;
   col: number;
-  /** World position of the camera centre; the camera looks straight down (image u = world x, image v = world −y). */
+  /** TRUE world position of the camera centre; the camera looks straight down (image u = world x, image v = world −y, rotated by yawRad). */
   positionM: [number, number, number];
+  /** TRUE yaw about the vertical, radians (0 = nominal orientation). */
+  yawRad: number;
+  /** Position the grid (the hub) assumes. */
+  nominalPositionM: [number, number, number];
   model: CameraModel;
   paused: boolean;
   clockOffsetMs: number;
@@ -92,14 +110,23 @@ export class SimWorld {
     this.rand = mulberry32(opts.seed ?? 1);
     const model = opts.camera ?? DEFAULT_SIM_CAMERA;
     const omit = new Set(opts.omitSlots ?? []);
+    const pe = opts.placementErrors;
+    const peRand = mulberry32(((pe?.seed ?? opts.seed ?? 1) ^ 0x5bd1e995) >>> 0);
     for (let r = 0; r < opts.rows; r++)
       for (let c = 0; c < opts.cols; c++) {
         const slotId = `r${r}c${c}`;
         if (omit.has(slotId)) continue;
         const spread = opts.clockOffsetSpreadMs ?? 0;
+        const nominal: [number, number, number] = [c * this.spacingM[0], -r * this.spacingM[1], this.heightM];
+        let err = { yawDeg: 0, dxM: 0, dyM: 0 };
+        if (pe?.perSlot?.[slotId]) err = pe.perSlot[slotId];
+        else if (pe) {
+          const maxYaw = pe.maxYawDeg ?? 1, maxPos = (pe.maxPositionM ?? 0.01) / Math.SQRT2;
+          err = { yawDeg: (peRand() * 2 - 1) * maxYaw, dxM: (peRand() * 2 - 1) * maxPos, dyM: (peRand() * 2 - 1) * maxPos };
+        }
         const cam: SimCamera = {
           cameraId: `sim-${slotId}`, slotId, row: r, col: c,
-          positionM: [c * this.spacingM[0], -r * this.spacingM[1], this.heightM], model,
+          positionM: [nominal[0] + err.dxM, nominal[1] + err.dyM, nominal[2]], yawRad: (err.yawDeg * Math.PI) / 180, nominalPositionM: nominal, model,
           paused: opts.startPaused ?? false,
           clockOffsetMs: spread ? (this.rand() * 2 - 1) * spread : 0,
           phaseMs: (opts.randomPhase ?? true) ? this.rand() * this.frameMs : 0,
@@ -113,6 +140,29 @@ export class SimWorld {
   /** The grid to give the Coordinator / hub. */
   grid(): GridConfig {
     return { rows: this.opts.rows, cols: this.opts.cols, spacingM: [...this.spacingM], cameraHeightM: this.heightM };
+  }
+
+  /** TRUE `world ← camera` pose of a camera (R row-major, camera optical frame: x right, y down, z forward). */
+  trueWorldFromCamera(cameraId: string): { R: number[]; t: [number, number, number] } {
+    const cam = this.camera(cameraId);
+    const c = Math.cos(cam.yawRad), s = Math.sin(cam.yawRad);
+    // Rz(yaw) · diag(1, −1, −1)
+    return { R: [c, s, 0, s, -c, 0, 0, 0, -1], t: [...cam.positionM] };
+  }
+
+  /**
+   * True target positions in the hub's frame: the floor frame of the origin camera (`originSlot`, default r0c0) as it
+   * really is, placed at its nominal position (the hub fixes the origin camera at its nominal pose).
+   */
+  truthInOriginFrame(timeMs: number, originSlot = 'r0c0'): ([number, number] | null)[] {
+    const o = this.cameras.find((c) => c.slotId === originSlot);
+    if (!o) throw new Error(`sim: no camera in ${originSlot}`);
+    const c = Math.cos(o.yawRad), s = Math.sin(o.yawRad);
+    return this.truth(timeMs).map((p) => {
+      if (!p) return null;
+      const dx = p[0] - o.positionM[0], dy = p[1] - o.positionM[1];
+      return [c * dx + s * dy + o.nominalPositionM[0], -s * dx + c * dy + o.nominalPositionM[1]];
+    });
   }
 
   camera(cameraId: string): SimCamera {
@@ -171,6 +221,37 @@ export class SimWorld {
     return Math.sqrt(-2 * Math.log(u)) * Math.cos(2 * Math.PI * v);
   }
 
+  /**
+   * A detection with the geometry package's error model: σ_range = d·2σ/(a·√N) along the line of sight, σ_lat = d·σ·√(2/N)/f
+   * across it (σ = edgeNoisePx, a = radius px, N = perimeter px, d = distance); stdM = √diag of that covariance.
+   */
+  private geometryTarget(cam: SimCamera, P: [number, number, number], rPx: number, index: number): DetectedTarget {
+    const m = cam.model;
+    const sigma = this.opts.edgeNoisePx ?? 0.3;
+    const d = Math.hypot(P[0], P[1], P[2]);
+    const N = Math.max(8, 2 * Math.PI * rPx);
+    const sRange = (d * 2 * sigma) / (rPx * Math.sqrt(N));
+    const sLat = (d * sigma * Math.sqrt(2 / N)) / Math.sqrt(m.fx * m.fy);
+    const u: [number, number, number] = [P[0] / d, P[1] / d, P[2] / d];
+    // Two unit vectors across the line of sight.
+    const e1n = Math.hypot(u[2], u[0]);
+    const e1: [number, number, number] = [u[2] / e1n, 0, -u[0] / e1n];
+    const e2: [number, number, number] = [u[1] * e1[2] - u[2] * e1[1], u[2] * e1[0] - u[0] * e1[2], u[0] * e1[1] - u[1] * e1[0]];
+    const g0 = this.gauss() * sRange, g1 = this.gauss() * sLat, g2 = this.gauss() * sLat;
+    const pos: [number, number, number] = [0, 1, 2].map((k) => P[k] + g0 * u[k] + g1 * e1[k] + g2 * e2[k]) as [number, number, number];
+    const std = [0, 1, 2].map((k) => Math.sqrt(sRange ** 2 * u[k] ** 2 + sLat ** 2 * (1 - u[k] ** 2))) as [number, number, number];
+    const uu = (m.fx * pos[0]) / pos[2] + m.cx, vv = (m.fy * pos[1]) / pos[2] + m.cy;
+    const t: DetectedTarget = {
+      ellipse: { cx: uu, cy: vv, a: rPx, b: rPx, angle: 0 }, u: uu, v: vv,
+      positionCam: pos, normalCam: [0, 0, -1], stdM: std,
+      edgeDistances: { left: uu, right: m.width - 1 - uu, top: vv, bottom: m.height - 1 - vv }, score: 0.95,
+    };
+    if (this.opts.uncalibrated) { t.positionCam = null; t.stdM = null; t.normalCam = null; }
+    const id = this.opts.targets[index].id;
+    if (id !== undefined) t.id = id;
+    return t;
+  }
+
   /** What the phone in `cam` would report for a frame captured at hub time `captureHubMs`. */
   detect(cam: SimCamera, captureHubMs: number, processingMs: number): Detections {
     const m = cam.model;
@@ -180,13 +261,19 @@ export class SimWorld {
     const truth = this.truth(captureHubMs);
     truth.forEach((p, i) => {
       if (!p) return;
-      // Camera frame of a downward camera: x = world x − cx, y = −(world y − cy), z = height (marker on the floor).
-      const x = p[0] - cam.positionM[0], y = -(p[1] - cam.positionM[1]), z = cam.positionM[2];
+      // Camera frame of a downward camera yawed by yawRad: x = c·dx + s·dy, y = s·dx − c·dy, z = height (marker on the floor).
+      const dx = p[0] - cam.positionM[0], dy = p[1] - cam.positionM[1];
+      const cy = Math.cos(cam.yawRad), sy = Math.sin(cam.yawRad);
+      const x = cy * dx + sy * dy, y = sy * dx - cy * dy, z = cam.positionM[2];
       const rPx = (m.fx * radiusM) / z;
       const u0 = (m.fx * x) / z + m.cx, v0 = (m.fy * y) / z + m.cy;
       const margin = 2;
       if (u0 - rPx - margin < -0.5 || u0 + rPx + margin > m.width - 0.5 || v0 - rPx - margin < -0.5 || v0 + rPx + margin > m.height - 0.5) return;
       if (this.opts.missRate && this.rand() < this.opts.missRate) return;
+      if (this.opts.noiseModel === 'geometry') {
+        targets.push(this.geometryTarget(cam, [x, y, z], rPx, i));
+        return;
+      }
       const u = u0 + noise * this.gauss(), v = v0 + noise * this.gauss();
       const sLat = (z * Math.max(noise, 1e-3)) / m.fx;
       const sZ = (z * Math.max(noise, 1e-3)) / rPx;
