@@ -238,6 +238,21 @@ describe.each([
     if (width === 1280) await page.screenshot({ path: '/tmp/roundel-camera-tracking.png' });
   });
 
+  maybe(!controls)('overlap check: every edge shows a marker seen whole near it', async () => {
+    await page.click('#menu-button');
+    await page.click('#overlap-button');
+    const o = await until('all four edges confirmed', async () => {
+      const x = await page.evaluate(() => (globalThis as unknown as { __roundel: { overlap: Record<string, boolean> | null } }).__roundel.overlap);
+      return x && x.left && x.right && x.top && x.bottom ? x : null;
+    }, 5000);
+    expect(o).toEqual({ left: true, right: true, top: true, bottom: true });
+    expect(await page.textContent('#ov-left')).toContain('marker whole near left edge');
+    await page.screenshot({ path: '/tmp/roundel-camera-overlap.png' });
+    await page.click('#menu-button');
+    await page.click('#overlap-button');
+    expect(await page.evaluate(() => (globalThis as unknown as { __roundel: { overlap: unknown } }).__roundel.overlap)).toBeNull();
+  });
+
   maybe(!controls)('"Measure this phone" reports fps and ms per frame for each resolution the camera gives', async () => {
     await page.click('#menu-button');
     await page.click('#bench-button');
@@ -252,6 +267,15 @@ describe.each([
       expect(r.msPerFrame).toBeGreaterThan(0);
     }
     expect(await page.evaluate(() => (globalThis as unknown as { __roundel: { capture: { width: number } } }).__roundel.capture.width)).toBe(width); // restored
+    // recorded frames: the worker timed on synthetic 5-ring frames at every size, camera or not
+    const frames = await until('the recorded-frames report', () =>
+      page.evaluate(() => (globalThis as unknown as { __roundel: { deviceReportFrames: { width: number; height: number; fps: number; msPerFrame: number }[] | null } }).__roundel.deviceReportFrames), 20_000);
+    console.log(`device report on recorded frames: ${JSON.stringify(frames)}`);
+    expect((frames ?? []).map((r) => `${r.width}x${r.height}`)).toEqual(['640x480', '1280x720', '1920x1080']);
+    for (const r of frames ?? []) {
+      expect(r.msPerFrame).toBeGreaterThan(0);
+      expect((r as { targets?: number }).targets).toBe(5);
+    }
   }, 60_000);
 
   maybe(controls)('pause stops processing (frames still read), resume restores it within one frame', async () => {

@@ -1,5 +1,6 @@
 // Builds the phone app into dist/, served by the hub at /camera/. Imports no workspace TS source (Vite cannot load it here).
 import { defineConfig } from 'vite';
+import { fileURLToPath } from 'node:url';
 import { VitePWA } from 'vite-plugin-pwa';
 
 /** Hub that `npm run dev` proxies /ws, /trust and /api to (start it with `npm start` at the root). */
@@ -15,6 +16,11 @@ export default defineConfig({
     assetsInlineLimit: (file) => (file.endsWith('.wasm') ? false : undefined),
   },
   worker: { format: 'es' },
+  resolve: {
+    // opencv.js (11 MB UMD) is loaded by the calibration worker as a classic script from its asset URL
+    // (calibration-screen.ts imports it with ?url); the package's own dynamic import of it gets this stub instead
+    alias: [{ find: /^@techstark\/opencv-js$/, replacement: fileURLToPath(new URL('./src/worker/opencv-global.ts', import.meta.url)) }],
+  },
   server: {
     proxy: {
       '/ws': { target: hub, ws: true, secure: false },

@@ -82,7 +82,7 @@ export async function startCapture(req: CaptureRequest, video: HTMLVideoElement,
 }
 
 /** Fallback: one ImageBitmap per new video frame, at most one in flight; frames that arrive while the worker is busy are skipped. */
-function bitmapPump(video: HTMLVideoElement, worker: Worker): () => void {
+export function bitmapPump(video: HTMLVideoElement, worker: Worker): () => void {
   let busy = false;
   let stopped = false;
   const onDone = (ev: MessageEvent<{ type: string }>) => {

@@ -19,6 +19,7 @@ import { batteryMonitor, keepScreenOn } from './power.ts';
 import * as store from './storage.ts';
 import { parseJoinInput } from './join.ts';
 import { levelText, watchLevel } from './level.ts';
+import { newCalibrationHooks, openCalibration, type CalibrationHooks } from './calibration-screen.ts';
 import type { DetectorPatch, FrameResult, FrameTimings, LocateSettings, PageToWorker, WorkerCounters, WorkerToPage } from './worker/messages.ts';
 
 /** Frame rate asked for while the hub has this camera paused, fps (saves battery; resume restores the full rate). */
@@ -56,6 +57,12 @@ interface RoundelHooks {
   battery: Battery | undefined;
   /** Results of the last "Measure this phone" run. */
   deviceReport: { width: number; height: number; fps: number; msPerFrame: number }[] | null;
+  /** Device report on recorded (synthetic) frames: detect + locate in the worker, no camera. */
+  deviceReportFrames: { width: number; height: number; fps: number; msPerFrame: number; targets: number }[] | null;
+  /** Calibration screen state (see calibration-screen.ts). */
+  calibration: CalibrationHooks;
+  /** Overlap check: per frame edge, whether a marker is seen whole near it (null while the check is off). */
+  overlap: { left: boolean; right: boolean; top: boolean; bottom: boolean } | null;
 }
 
 const settings0: CameraSettings = store.savedSettings() ?? { detector: { ...DEFAULT_DETECTOR_SETTINGS }, handoff: { ...DEFAULT_HANDOFF_SETTINGS } };
@@ -80,6 +87,9 @@ const hooks: RoundelHooks = {
   wakeLock: false,
   battery: undefined,
   deviceReport: null,
+  deviceReportFrames: null,
+  calibration: newCalibrationHooks(),
+  overlap: null,
 };
 (window as unknown as { __roundel: RoundelHooks }).__roundel = hooks;
 
@@ -137,6 +147,8 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
   let settings = settings0;
   let capture: Capture | null = null;
   let paused = false;
+  /** The calibration screen is open: the detector worker stays paused whatever the hub says. */
+  let calibrating = false;
   let calibration: CalibrationT | null = null;
   let lastFrame: FrameResult | null = null;
   let lastFrameAt = 0;
@@ -175,8 +187,13 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
         return;
       case 'bitmapDone':
         return;
+      case 'benchResult':
+        benchResolve?.(m.results);
+        benchResolve = null;
+        return;
     }
   };
+  let benchResolve: ((r: { width: number; height: number; fps: number; msPerFrame: number; targets: number }[]) => void) | null = null;
   worker.onerror = (ev) => {
     reportError(`worker error: ${ev.message}`);
     notice(`The detector worker failed: ${ev.message}`);
@@ -203,7 +220,7 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
       if (w.calibration) useCalibration(w.calibration, false);
       else if (calibration) hub.send({ type: 'calibration', calibration });
       sendStatus();
-      hub.send({ type: 'ping', clientTimeMs: Date.now() });
+      sendPing();
     },
     onMessage: (m: HubToCamera) => onHubMessage(m),
   });
@@ -229,8 +246,11 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
       case 'slotAssigned':
         hooks.slot = m.slot;
         return;
-      case 'welcome':
       case 'pong':
+        // The hub answered our ping: the next ping carries all four timestamps (SPEC.md, ping.lastPong).
+        if (m.clientTimeMs === lastPingMs) lastPong = { clientSendMs: m.clientTimeMs, serverTimeMs: m.serverTimeMs, clientReceiveMs: Date.now() };
+        return;
+      case 'welcome':
       case 'ack':
         return;
     }
@@ -245,7 +265,7 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
       hooks.firstFrameAfterResumeMs = null;
     }
     // the worker first, so the next frame that arrives is processed, then the camera's rate
-    toWorker({ type: 'setPaused', paused: p });
+    toWorker({ type: 'setPaused', paused: p || calibrating });
     const cap = capture;
     if (cap) void cap.setFrameRate(p ? PAUSED_FPS : settings.detector.maxFps).then(() => toWorker({ type: 'frameRate', fps: cap.fps }));
     sendStatus();
@@ -264,6 +284,7 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
 
   function useCalibration(c: CalibrationT, upload: boolean): void {
     store.saveCalibration(c);
+    void store.storeCalibration(hooks.deviceId, c).catch(() => {});
     if (capture && (c.width !== capture.width || c.height !== capture.height)) {
       const scaled = Math.abs(capture.height / c.height - capture.width / c.width) < 1e-3;
       if (!scaled) return;
@@ -337,7 +358,13 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
     });
   }
   setInterval(sendStatus, 1000);
-  setInterval(() => hub.send({ type: 'ping', clientTimeMs: Date.now() }), 10_000);
+  let lastPingMs = NaN;
+  let lastPong: { clientSendMs: number; serverTimeMs: number; clientReceiveMs: number } | undefined;
+  function sendPing(): void {
+    lastPingMs = Date.now();
+    hub.send(lastPong ? { type: 'ping', clientTimeMs: lastPingMs, lastPong } : { type: 'ping', clientTimeMs: lastPingMs });
+  }
+  setInterval(sendPing, 10_000);
 
   // ---- camera
   const video = $<HTMLVideoElement>('preview');
@@ -354,7 +381,7 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
         if (paused) await capture.setFrameRate(PAUSED_FPS);
         hooks.capture = { width: capture.width, height: capture.height, fps: capture.fps, path: capture.path, pixelFormat: '' };
         toWorker({ type: 'frameRate', fps: capture.fps });
-        const cal = store.savedCalibration(capture.width, capture.height) ?? calibration;
+        const cal = store.savedCalibration(capture.width, capture.height) ?? (await store.loadCalibration(hooks.deviceId, capture.width, capture.height)) ?? calibration;
         if (cal) useCalibration(cal, false);
         else toWorker({ type: 'camera', camera: null });
         hideNotice();
@@ -368,6 +395,37 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
     restarting = null;
   }
   await restartCapture();
+
+  // ---- calibration screen (its own worker; tracking is paused locally while it is open)
+  let closeCalibration: (() => void) | null = null;
+  function startCalibration(): void {
+    const cap = capture;
+    if (closeCalibration) return;
+    if (!cap) return notice('The camera is not running.', 3000);
+    $('menu').hidden = true;
+    calibrating = true;
+    toWorker({ type: 'setPaused', paused: true });
+    $('overlay').hidden = true;
+    $('track').classList.add('calibrating');
+    closeCalibration = openCalibration({
+      track: cap.track,
+      width: cap.width,
+      height: cap.height,
+      onCalibrated: async (c) => {
+        await store.storeCalibration(hooks.deviceId, c).catch((err: unknown) => reportError(`IndexedDB: ${String(err)}`));
+        useCalibration(c, true);
+      },
+      onClose: () => {
+        closeCalibration = null;
+        calibrating = false;
+        $('overlay').hidden = false;
+        $('track').classList.remove('calibrating');
+        toWorker({ type: 'setPaused', paused });
+      },
+    }, hooks.calibration);
+  }
+  $('cal-open').addEventListener('click', startCalibration);
+  if (new URLSearchParams(location.search).get('calibrate') === '1') startCalibration();
 
   let releaseWakeLock = keepScreenOn((held) => (hooks.wakeLock = held));
   window.addEventListener('pagehide', () => {
@@ -392,6 +450,12 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
   $('menu-close').addEventListener('click', () => ($('menu').hidden = true));
   $('reconnect').addEventListener('click', () => hub.reconnectNow());
   $('bench-button').addEventListener('click', () => void deviceReport());
+  $('overlap-button').addEventListener('click', () => {
+    const el = $('overlap');
+    el.hidden = !el.hidden;
+    hooks.overlap = el.hidden ? null : { left: false, right: false, top: false, bottom: false };
+    $('menu').hidden = true;
+  });
   let stopLevel: (() => void) | null = null;
   $('level-button').addEventListener('click', async () => {
     const el = $('level');
@@ -458,8 +522,18 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
       benchmarking = false;
     }
     hooks.deviceReport = results;
-    hub.send({ type: 'deviceReport', results, userAgent: navigator.userAgent.slice(0, 512) });
-    notice(results.map((r) => `${r.width}×${r.height}: ${r.fps.toFixed(1)} fps, ${r.msPerFrame.toFixed(1)} ms/frame`).join(' · ') + ' — sent to the hub.', 10000);
+    hub.send({ type: 'deviceReport', results, userAgent: navigator.userAgent.slice(0, 480) });
+    // recorded frames: the worker alone on synthetic frames (5 rings) at every size, without the camera's own cost
+    notice('Measuring the detector on recorded frames…');
+    const frames = await new Promise<{ width: number; height: number; fps: number; msPerFrame: number; targets: number }[]>((resolve) => {
+      benchResolve = resolve;
+      toWorker({ type: 'benchFrames', sizes: [[640, 480], [1280, 720], [1920, 1080]], frames: 30 });
+    });
+    hooks.deviceReportFrames = frames;
+    // the protocol has no source field yet: the user agent says which mode the rows are from
+    hub.send({ type: 'deviceReport', results: frames.map(({ width, height, fps, msPerFrame }) => ({ width, height, fps, msPerFrame })), userAgent: `${navigator.userAgent.slice(0, 480)} [recorded frames]` });
+    const fmt = (r: { width: number; height: number; fps: number; msPerFrame: number }) => `${r.width}×${r.height}: ${r.fps.toFixed(1)} fps, ${r.msPerFrame.toFixed(1)} ms/frame`;
+    notice(`Camera: ${results.map(fmt).join(' · ')}. Recorded frames: ${frames.map(fmt).join(' · ')} — sent to the hub.`, 10000);
   }
 
   // ---- screen
@@ -500,6 +574,7 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
       : `${fps.toFixed(1)} fps · ${msPerFrame.toFixed(1)} ms` + (t ? ` (${t.grabMs.toFixed(1)}+${t.detectMs.toFixed(1)}+${t.locateMs.toFixed(1)})` : '');
     where.textContent = `${j.hubLabel} · slot ${hooks.slot ?? j.slot ?? '?'}${hooks.uncalibrated ? ' · uncalibrated' : ''}`;
     const targets = paused ? [] : lastFrame?.targets ?? [];
+    if (hooks.overlap && lastFrame) updateOverlap(lastFrame, performance.now() - lastFrameAt > 500 ? [] : lastFrame.targets);
     if (listCollapsed) {
       const li = document.createElement('li');
       li.textContent = targets.length ? `${targets.length} target${targets.length > 1 ? 's' : ''} ▸` : '';
@@ -513,6 +588,20 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
       return li;
     }));
   }, 250);
+
+  /** Per edge: a marker fully inside the frame (all its edge distances >= 1 px) and within the near-edge band of that edge. */
+  function updateOverlap(f: FrameResult, targets: FrameResult['targets']): void {
+    const band = Math.max(settings.handoff.edgeThreshold, 0.25);
+    const whole = targets.filter((t) => Math.min(t.edgeDistances.left, t.edgeDistances.right, t.edgeDistances.top, t.edgeDistances.bottom) >= 1);
+    const near = (e: 'left' | 'right' | 'top' | 'bottom') => whole.some((t) => t.edgeDistances[e] <= band * (e === 'left' || e === 'right' ? f.width : f.height));
+    const o = { left: near('left'), right: near('right'), top: near('top'), bottom: near('bottom') };
+    hooks.overlap = o;
+    for (const e of ['left', 'right', 'top', 'bottom'] as const) {
+      const el = $(`ov-${e}`);
+      el.className = `ov ov-${e}${o[e] ? ' ok' : ''}`;
+      el.textContent = o[e] ? `✓ marker whole near ${e} edge` : `no whole marker near ${e} edge`;
+    }
+  }
 }
 
 // ---------------------------------------------------------------- small UI helpers
@@ -547,7 +636,8 @@ function deviceName(): string {
 
 // ---------------------------------------------------------------- offline install (only where the hub's certificate is trusted)
 
-if ('serviceWorker' in navigator && import.meta.env.PROD) {
+// MODE, not PROD: PROD follows NODE_ENV, which test runners set to 'test' around `vite build`
+if ('serviceWorker' in navigator && import.meta.env.MODE === 'production') {
   navigator.serviceWorker.register(`${import.meta.env.BASE_URL}sw.js`, { scope: import.meta.env.BASE_URL }).catch((err: unknown) => {
     // Chromium refuses service workers on a certificate the phone does not trust; everything else still works online
     reportError(`service worker not registered: ${String(err)}`);

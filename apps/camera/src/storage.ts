@@ -66,3 +66,49 @@ export function savedResolution(): { width: number; height: number } | null {
   return v && Number.isInteger(v.width) && Number.isInteger(v.height) ? { width: v.width as number, height: v.height as number } : null;
 }
 export const saveResolution = (r: { width: number; height: number } | null) => write(KEY.resolution, r);
+
+// ---------------------------------------------------------------- IndexedDB: calibrations per device and resolution
+
+const DB = 'roundel-camera', STORE = 'calibrations';
+
+function openDb(): Promise<IDBDatabase> {
+  return new Promise((resolve, reject) => {
+    if (typeof indexedDB === 'undefined') return reject(new Error('no IndexedDB'));
+    const req = indexedDB.open(DB, 1);
+    req.onupgradeneeded = () => req.result.createObjectStore(STORE);
+    req.onsuccess = () => resolve(req.result);
+    req.onerror = () => reject(req.error);
+  });
+}
+
+const calKey = (device: string, w: number, h: number) => `${device}/${w}x${h}`;
+
+/** Stores a calibration under device id + resolution (and in localStorage, which startup reads synchronously). */
+export async function storeCalibration(device: string, c: CalibrationT): Promise<void> {
+  saveCalibration(c);
+  const db = await openDb();
+  await new Promise<void>((resolve, reject) => {
+    const tx = db.transaction(STORE, 'readwrite');
+    tx.objectStore(STORE).put(c, calKey(device, c.width, c.height));
+    tx.oncomplete = () => resolve();
+    tx.onerror = () => reject(tx.error);
+  });
+  db.close();
+}
+
+/** The calibration this device saved at this resolution, or null. */
+export async function loadCalibration(device: string, w: number, h: number): Promise<CalibrationT | null> {
+  try {
+    const db = await openDb();
+    const v = await new Promise<unknown>((resolve, reject) => {
+      const req = db.transaction(STORE, 'readonly').objectStore(STORE).get(calKey(device, w, h));
+      req.onsuccess = () => resolve(req.result);
+      req.onerror = () => reject(req.error);
+    });
+    db.close();
+    const r = Calibration.safeParse(v);
+    return r.success ? r.data : null;
+  } catch {
+    return null;
+  }
+}

@@ -36,7 +36,9 @@ export type PageToWorker =
   /** Calibrated intrinsics, or null for the default model built from the frame size. */
   | { type: 'camera'; camera: CameraModel | null }
   /** Stops reading the current stream (camera restart). */
-  | { type: 'stopStream' };
+  | { type: 'stopStream' }
+  /** Device report on recorded frames: times detect + locate on `frames` synthetic frames (5 rings) at each size. */
+  | { type: 'benchFrames'; sizes: [number, number][]; frames: number };
 
 /** Per-frame wall time in the worker, ms. */
 export interface FrameTimings {
@@ -91,5 +93,77 @@ export type WorkerToPage =
   /** Sent twice a second so the page sees reads and skips while paused. */
   | { type: 'counters'; counters: WorkerCounters }
   /** Fallback path: the worker is free for the next bitmap. */
+  | { type: 'bitmapDone' }
+  | { type: 'error'; message: string; fatal: boolean }
+  /** Answer to benchFrames: median ms per frame (detect + locate) and the fps that allows. */
+  | { type: 'benchResult'; results: { width: number; height: number; fps: number; msPerFrame: number; targets: number }[] };
+
+// ---------------------------------------------------------------- calibration worker (worker/calibration-worker.ts)
+
+/** One accepted view of the calibration sheet, as kept by the calibration worker. */
+export interface CalViewSummary {
+  /** Grid centre, px; grid size (sqrt of the outer quadrilateral's area), px; sheet tilt, degrees. */
+  centrePx: [number, number];
+  sizePx: number;
+  tiltDeg: number;
+  blurPx: number;
+}
+
+export interface CalCoverageCell { x0: number; y0: number; x1: number; y1: number; views: number; covered: boolean }
+
+export interface CalCoverage {
+  cells: CalCoverageCell[];
+  tilts: Record<'frontal' | 'left' | 'right' | 'up' | 'down', number>;
+  missing: string[];
+  complete: boolean;
+}
+
+export interface CalResult {
+  camera: CameraModel;
+  rms: number;
+  /** Views the solve used, and those it dropped as outliers (with the reason). */
+  viewsUsed: number;
+  dropped: { index: number; reason: string }[];
+  std: { fx: number; fy: number; cx: number; cy: number };
+  /** Wall time of the solve and of the opencv.js load (fetch + init, usually done in the background at the 3rd view), ms. */
+  solveMs: number;
+  loadMs: number;
+}
+
+export type PageToCalWorker =
+  /** wasmUrl: detector wasm (its findBlobs finds the dots); opencvUrl: opencv.js as a classic script, loaded on first need. */
+  | { type: 'init'; wasmUrl: string; opencvUrl: string; grid: { cols: number; rows: number; spacingM: number }; maxBlurPx: number }
+  | { type: 'stream'; readable: ReadableStream<VideoFrame> }
+  | { type: 'bitmap'; bitmap: ImageBitmap; captureTimeMs: number }
+  | { type: 'stopStream' }
+  /** Auto-capture of sharp views in new poses on or off. */
+  | { type: 'autoCapture'; on: boolean }
+  /** Accept the current view now if the grid is found (even in a pose close to a captured one). */
+  | { type: 'captureNow' }
+  | { type: 'reset' }
+  | { type: 'compute' };
+
+export type CalWorkerToPage =
+  | { type: 'ready' }
+  /** Every processed frame: the grid or why not, and the views so far. */
+  | {
+      type: 'grid';
+      width: number; height: number;
+      ok: boolean;
+      /** Sentence for the user when not ok ('' when ok), and the stable code. */
+      reason: string; code: string;
+      /** Dots found (all of them when ok, in grid order), px. */
+      points: [number, number][];
+      cols: number;
+      blurPx: number | null;
+      /** Why a found grid was not captured: 'blurred', 'moving', 'samePose', '' (captured or auto-capture off). */
+      skip: string;
+      captured: boolean;
+      views: CalViewSummary[];
+      coverage: CalCoverage;
+      gridMs: number;
+    }
+  | { type: 'computing' }
+  | { type: 'result'; result: CalResult }
   | { type: 'bitmapDone' }
   | { type: 'error'; message: string; fatal: boolean };
