@@ -33,14 +33,22 @@ async function until<T>(what: string, f: () => T | Promise<T>, timeoutMs = 15_00
   }
 }
 
-function get(url: string): Promise<{ status: number; body: string }> {
+function get(url: string): Promise<{ status: number; body: string; bytes: Buffer; headers: Record<string, string | string[] | undefined> }> {
   return new Promise((resolve, reject) => {
     https.get(url, { rejectUnauthorized: false, family: 4 }, (res) => {
-      let body = '';
-      res.on('data', (c) => (body += c));
-      res.on('end', () => resolve({ status: res.statusCode ?? 0, body }));
+      const chunks: Buffer[] = [];
+      res.on('data', (c: Buffer) => chunks.push(c));
+      res.on('end', () => { const bytes = Buffer.concat(chunks); resolve({ status: res.statusCode ?? 0, body: bytes.toString('utf8'), bytes, headers: res.headers }); });
     }).on('error', reject);
   });
+}
+
+/** Decodes the QR code drawn by an <svg> on the page. */
+async function decodeQr(svg: ReturnType<Page['locator']>): Promise<string> {
+  const png = PNG.sync.read(await svg.screenshot());
+  const code = jsQR(new Uint8ClampedArray(png.data.buffer, png.data.byteOffset, png.data.length), png.width, png.height);
+  expect(code, 'jsQR decodes the QR code').not.toBeNull();
+  return code!.data;
 }
 
 type Rgb = [number, number, number];
@@ -57,6 +65,7 @@ interface Hooks {
   pixelAt(x: number, y: number, r?: number): Rgb;
   palette: { states: Record<string, string>; target: string; background: string; fillAlpha: number };
   banners: { key: string; level: string; text: string }[];
+  cameras(): { deviceId: string; slot: string | null; worldFromCamera: { t: number[] } | null; clock?: { offsetMs: number; rttMs: number | null; driftMsPerMin: number | null; samples: number } }[];
   noPrintDialog?: boolean; printSheetReady?: boolean;
 }
 const H = 'globalThis.__roundelDashboard';
@@ -162,7 +171,8 @@ describe('dashboard against the real hub and simulated cameras', () => {
   test('without a valid admin token the page shows only a message (no map, no config)', async () => {
     for (const [url, text] of [[`${hub.url}/dashboard/`, 'needs the hub'], [`${hub.url}/dashboard/?token=not-the-admin-token-123456`, 'did not accept']] as const) {
       const p = await openDashboard(url);
-      await until('the gate message', () => call<string | null>(p, 'h.gate'));
+      // (not the interim "Connecting…" / "Waiting…" while the hub has not answered yet)
+      await until('the gate message', async () => { const g = await call<string | null>(p, 'h.gate'); return g && !/^(Connecting|Waiting)/.test(g); });
       expect(await p.textContent('#gate-message')).toContain(text);
       expect(await p.isVisible('#gate')).toBe(true);
       expect(await p.locator('canvas').count()).toBe(0);
@@ -304,8 +314,35 @@ describe('dashboard against the real hub and simulated cameras', () => {
     await page.selectOption('select[data-device="sim-r0c1"]', 'r1c1');
     await until('sim-r0c1 in r1c1', async () => (await slotsOf()).find((s) => s.slot === 'r1c1')?.deviceId === 'sim-r0c1');
     await until('the page shows it', async () => (await call<ReturnType<Hooks['config']>>(page, 'h.config()'))?.slots.find((s) => s.slot === 'r1c1')?.deviceId === 'sim-r0c1');
+    // drag its centre handle on the map back onto r0c1 (where qr-check now sits)
+    await until('sim-r0c1 drawn in r1c1', async () => (await call<Hooks['cameras']>(page, 'h.cameras()')).find((c) => c.deviceId === 'sim-r0c1')?.slot === 'r1c1' &&
+      (await call<Drawn>(page, 'h.drawn()')).cameras.r1c1 !== undefined && (await call<Drawn>(page, 'h.drawn()')).cameras.r0c1 !== undefined);
+    const box = (await page.locator('#map').boundingBox())!;
+    const d = await call<Drawn>(page, 'h.drawn()');
+    const [fx, fy] = d.cameras.r1c1.centre, [tx, ty] = d.cameras.r0c1.centre;
+    await page.mouse.move(box.x + fx, box.y + fy);
+    await page.mouse.down();
+    await page.mouse.move(box.x + (fx + tx) / 2, box.y + (fy + ty) / 2, { steps: 3 });
+    await page.mouse.move(box.x + tx + 5, box.y + ty + 5, { steps: 3 });
+    await page.mouse.up();
+    await until('map drag: sim-r0c1 back in r0c1', async () => (await slotsOf()).find((s) => s.slot === 'r0c1')?.deviceId === 'sim-r0c1');
+    expect(dist((await call<Drawn>(page, 'h.drawn()')).cameras.r0c1.centre, d.cameras.r0c1.centre)).toBeLessThan(1); // the drag did not pan the map
+    // HTML5 drag and drop in the slot table: r0c1's row onto r1c1's row, then back with the select
+    await until('table shows sim-r0c1 in r0c1', async () => (await page.getAttribute('#slots tr[data-slot="r0c1"]', 'data-device')) === 'sim-r0c1');
+    await page.dragAndDrop('#slots tr[data-slot="r0c1"] td:nth-child(2)', '#slots tr[data-slot="r1c1"] td:nth-child(1)');
+    await until('table drag: sim-r0c1 in r1c1', async () => (await slotsOf()).find((s) => s.slot === 'r1c1')?.deviceId === 'sim-r0c1');
+    await until('select shown for the move back', async () => (await page.locator('select[data-device="sim-r0c1"] option[value="r0c1"]').count()) === 1);
     await page.selectOption('select[data-device="sim-r0c1"]', 'r0c1');
     await until('sim-r0c1 back in r0c1', async () => (await slotsOf()).find((s) => s.slot === 'r0c1')?.deviceId === 'sim-r0c1');
+  });
+
+  test('the "trust this hub" QR code decodes to the hub\'s /trust page', async () => {
+    const url = new URL(await decodeQr(page.locator('#trust-qr svg')));
+    expect(url.pathname).toBe('/trust');
+    const res = await get(`${hub.url}/trust`);
+    expect(res.status).toBe(200);
+    expect(res.body).toContain('Trust');
+    expect(await page.getAttribute('#trust-qr a.trust-url', 'href')).toBe(url.toString());
   });
 
   test('a hand-off threshold change reaches a camera socket as settings', async () => {
@@ -328,6 +365,72 @@ describe('dashboard against the real hub and simulated cameras', () => {
     await until('offline banner', async () => (await call<Hooks['banners']>(page, 'h.banners')).some((b) => b.key === 'offline-qr-check'), 5000);
   });
 
+  test('the cameras panel shows the device report and clock; banners name a second phone, a lost calibration and a clock that jumps', async () => {
+    const OFFSET_MS = 3000;
+    /** Wall clock with sub-millisecond resolution, so loopback round trips are not all 0 ms. */
+    const nowUs = () => performance.timeOrigin + performance.now();
+    const cam = new WebSocket(hub.wsUrl, { rejectUnauthorized: false });
+    const pongs: { clientTimeMs: number; serverTimeMs: number; receivedMs: number }[] = [];
+    await new Promise<void>((resolve, reject) => {
+      cam.on('open', () => cam.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: hub.joinToken('r1c1'), slot: 'r1c1', deviceId: 'qr-check', name: 'QR phone' })));
+      cam.on('message', (d) => {
+        const m = JSON.parse(String(d));
+        if (m.type === 'welcome') resolve();
+        if (m.type === 'pong') pongs.push({ ...m, receivedMs: nowUs() });
+      });
+      cam.on('error', reject);
+    });
+    const send = (m: unknown) => cam.send(JSON.stringify(m));
+    send({ type: 'status', state: 'searching', fps: 30, msPerFrame: 3.5, resolution: { width: 640, height: 480 } });
+    send({ type: 'deviceReport', results: [{ width: 640, height: 480, fps: 30, msPerFrame: 2.1 }, { width: 1280, height: 720, fps: 24.5, msPerFrame: 9.8 }] });
+    send({ type: 'calibration', calibration: { width: 640, height: 480, fx: 500, fy: 500, cx: 319.5, cy: 239.5, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0, rms: 0.31, views: 12, createdAt: new Date().toISOString() } });
+    // four-timestamp pings from a phone whose clock runs 3 s ahead of the hub's
+    /** n exchanges with the phone's clock at hub + offsetMs; fakeRttMs claims a faster round trip than the real one. */
+    const ping = async (offsetMs: number, n: number, fakeRttMs?: number) => {
+      let last: { clientSendMs: number; serverTimeMs: number; clientReceiveMs: number } | undefined;
+      for (let i = 0; i < n; i++) {
+        const sent = nowUs() + offsetMs;
+        const before = pongs.length;
+        send(last ? { type: 'ping', clientTimeMs: sent, lastPong: last } : { type: 'ping', clientTimeMs: sent });
+        await until('pong', () => pongs.length > before, 3000);
+        last = { clientSendMs: sent, serverTimeMs: pongs[pongs.length - 1].serverTimeMs, clientReceiveMs: fakeRttMs === undefined ? pongs[pongs.length - 1].receivedMs + offsetMs : sent + fakeRttMs };
+      }
+      send({ type: 'ping', clientTimeMs: Date.now() + offsetMs, lastPong: last });
+    };
+    await ping(OFFSET_MS, 6);
+    const row = '#cameras tr[data-device="qr-check"]';
+    await until('device report in the cameras panel', async () => ((await page.textContent(`${row} .device-report`).catch(() => '')) ?? '').includes('1280×720: 25 fps'));
+    expect(await page.textContent(`${row} .device-report`)).toContain('640×480: 30 fps');
+    await until('clock in the cameras panel', async () => /^-(299\d|300\d) ms, RTT \d+\.\d ms/.test((await page.textContent(`${row} .clock`).catch(() => '')) ?? '')).catch(async (e) => {
+      throw new Error(`${e.message}: the panel says "${await page.textContent(row)}"`);
+    });
+    const info = (await call<Hooks['cameras']>(page, 'h.cameras()')).find((c) => c.deviceId === 'qr-check')!;
+    expect(Math.abs(info.clock!.offsetMs + OFFSET_MS)).toBeLessThan(5);
+    console.log(`qr-check clock at the hub: ${JSON.stringify(info.clock)}; panel says "${await page.textContent(`${row} .clock`)}"`);
+    // a second phone scans r1c1's code: the hub refuses it and the dashboard says which phone to move
+    const intruder = new WebSocket(hub.wsUrl, { rejectUnauthorized: false });
+    intruder.on('open', () => intruder.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: hub.joinToken('r1c1'), slot: 'r1c1', deviceId: 'second-phone', name: 'Second phone' })));
+    intruder.on('error', () => {});
+    const two = await until('two-phones banner', async () => (await call<Hooks['banners']>(page, 'h.banners')).find((b) => b.key === 'rejected-second-phone-r1c1'), 5000);
+    expect(two.text).toContain('Two phones for slot r1c1');
+    expect(two.text).toContain('qr-check');
+    // the phone switches to a resolution it has no calibration for
+    send({ type: 'status', state: 'searching', fps: 30, msPerFrame: 3.5, resolution: { width: 1280, height: 720 } });
+    const lost = await until('calibration-lost banner', async () => (await call<Hooks['banners']>(page, 'h.banners')).find((b) => b.key === 'calibration-lost-qr-check'), 5000);
+    expect(lost.text).toContain('lost its calibration');
+    // its clock jumps by 120 ms (with faster round trips, so the hub's estimate follows)
+    await ping(OFFSET_MS - 120, 6, 0.001);
+    const jump = await until('clock banner', async () => (await call<Hooks['banners']>(page, 'h.banners')).find((b) => b.key === 'clock-qr-check'), 5000).catch(async (e) => {
+      throw new Error(`${e.message}: clock ${JSON.stringify((await call<Hooks['cameras']>(page, 'h.cameras()')).find((c) => c.deviceId === 'qr-check')?.clock)}`);
+    });
+    expect(jump.text).toMatch(/clock (jumped|drifts)/);
+    await page.locator('#map-view').screenshot({ path: '/tmp/roundel-dashboard-banners.png' });
+    await page.locator('#cameras-panel').screenshot({ path: '/tmp/roundel-dashboard-cameras.png' });
+    intruder.close();
+    cam.close();
+    await until('offline banner again', async () => (await call<Hooks['banners']>(page, 'h.banners')).some((b) => b.key === 'offline-qr-check'), 5000);
+  });
+
   test('recording starts and stops from the dashboard; the hub writes CSV and MCAP', async () => {
     await page.click('#rec-button');
     await until('recording', async () => (await call<ReturnType<Hooks['config']>>(page, 'h.config()'))?.recording.active === true);
@@ -335,15 +438,29 @@ describe('dashboard against the real hub and simulated cameras', () => {
     await sleep(1500);
     await page.click('#rec-button');
     await until('stopped', async () => (await call<ReturnType<Hooks['config']>>(page, 'h.config()'))?.recording.active === false).catch(async (e) => {
-      throw new Error(`${e.message}; the page says "${await page.textContent('#toast')}"`);
+      throw new Error(`${e.message}; the page said ${JSON.stringify(await call(page, 'h.toasts'))}; hub: ${(await get(`${hub.url}/api/config?token=${ADMIN}`)).body.match(/"recording":\{[^}]*\}/)?.[0]}`);
     });
     const dir = join(dataDir, 'recordings');
     const files = readdirSync(dir);
     const csv = files.find((f) => f.endsWith('.csv')), mcap = files.find((f) => f.endsWith('.mcap'));
     expect(csv && mcap).toBeTruthy();
-    const lines = readFileSync(join(dir, csv!), 'utf8').trim().split('\n');
+    // the page lists it with duration and size, and its download links go through the hub's /api/recordings route
+    const recRow = `#recordings-list tr[data-name="${csv!.replace(/\.csv$/, '')}"]`;
+    await until('download links', async () => (await page.locator(`${recRow} a.download`).count()) === 2, 5000);
+    const shownDuration = await page.textContent(`${recRow} .duration`);
+    expect(shownDuration).toMatch(/^\d+(\.\d)? s$/);
+    expect(Number(shownDuration!.split(' ')[0])).toBeGreaterThan(0.8);
+    expect(await page.textContent(`${recRow} .size`)).toMatch(/\d+(\.\d)? (B|KB|MB)$/);
+    const href = async (f: string) => new URL((await page.getAttribute(`${recRow} a.download[data-format="${f}"]`, 'href'))!, hub.url).toString();
+    const csvRes = await get(await href('csv'));
+    const mcapRes = await get(await href('mcap'));
+    expect(csvRes.status).toBe(200);
+    expect(csvRes.headers['content-disposition']).toBe(`attachment; filename="${csv}"`);
+    expect(mcapRes.headers['content-disposition']).toBe(`attachment; filename="${mcap}"`);
+    expect(csvRes.bytes.equals(readFileSync(join(dir, csv!)))).toBe(true);
+    const lines = csvRes.body.trim().split('\n');
     expect(lines.length).toBeGreaterThan(20);
-    const bytes = readFileSync(join(dir, mcap!));
+    const bytes = mcapRes.bytes;
     expect(bytes.subarray(0, 8).toString('latin1')).toBe('\x89MCAP0\r\n');
     expect(bytes.subarray(bytes.length - 8).toString('latin1')).toBe('\x89MCAP0\r\n');
     const reader = new McapStreamReader();
@@ -366,6 +483,26 @@ describe('dashboard against the real hub and simulated cameras', () => {
     expect(tl.spans).toBeGreaterThanOrEqual(4);
     await page.locator('#timeline-view').screenshot({ path: '/tmp/roundel-dashboard-timeline.png' });
     await page.screenshot({ path: '/tmp/roundel-dashboard-full.png' });
+  });
+
+  test('per-slot offsets from the grid form reach the hub and move the slot on the map', async () => {
+    await page.fill('#grid-form textarea[name="offsets"]', 'r1c1 2.5 -1.9');
+    await page.click('#grid-form button[type="submit"]');
+    const cfg = await until('offsets at the hub', async () => {
+      const c = JSON.parse((await get(`${hub.url}/api/config?token=${ADMIN}`)).body);
+      return c.grid.offsetsM?.r1c1 ? c : null;
+    }, 5000);
+    expect(cfg.grid.offsetsM).toEqual({ r1c1: [2.5, -1.9] });
+    expect(cfg.grid.spacingM).toEqual(SPACING);
+    expect(cfg.slots.find((s: { slot: string }) => s.slot === 'r1c1').offsetM).toEqual([2.5, -1.9]);
+    expect(cfg.slots.find((s: { slot: string }) => s.slot === 'r0c1').offsetM).toEqual([SPACING[0], 0]);
+    const c = await until('the map draws r1c1 there', async () => {
+      const x = (await call<Hooks['cameras']>(page, 'h.cameras()')).find((k) => k.slot === 'r1c1');
+      return x?.worldFromCamera && Math.abs(x.worldFromCamera.t[0] - 2.5) < 1e-6 ? x : null;
+    }, 5000);
+    expect(c.worldFromCamera!.t[1]).toBeCloseTo(-1.9, 6);
+    await until('the form shows them', async () => (await page.inputValue('#grid-form textarea[name="offsets"]')) === 'r1c1 2.5 -1.9');
+    await page.locator('#setup').screenshot({ path: '/tmp/roundel-dashboard-setup-offsets.png' });
   });
 
   test('50 targets at 30 Hz: median frame (draw) time <= 16 ms', async () => {

@@ -1,5 +1,5 @@
 import type { Calibration, Detections, GridConfig, HandoffEvent, HubSettings, Pause, Pose, Pose3, Resume, Status, WorldFrame } from '@roundel/protocol';
-import { buildSlots, createCoordinatorPort, toHandoffEvent, type StepResult } from './coord/index.ts';
+import { buildSlots, createCoordinatorPort, toHandoffEvent, type ClockSample, type StepResult } from './coord/index.ts';
 
 /** What one coordinator call asks the hub to do: publish poses, send pause/resume to cameras (by slot), log events. */
 export interface CoordOutput {
@@ -18,8 +18,12 @@ export interface CoordinatorPort {
   tick(nowMs: number): CoordOutput;
   /** A camera `ping` (clock sync, one-way bound until full samples exist). */
   onPing?(slot: string, clientTimeMs: number, receiveTimeMs: number): void;
+  /** A full four-timestamp ping exchange of the camera in `slot` (from `ping.lastPong`). */
+  onClockSample?(slot: string, sample: ClockSample): void;
   /** A camera `status` (its reported state, fps, battery). */
   onStatus?(slot: string, status: Status, receiveTimeMs: number): CoordOutput;
+  /** A camera-clock capture time of the camera in `slot` in hub clock (automatic registration pairs frames by it). */
+  captureHubTime?(slot: string, captureTimeMs: number): number;
   /** A calibration uploaded by the camera in `slot`. */
   setCalibration?(slot: string, calibration: Calibration | null): void;
   /** The world frame changed (transform maps the origin camera's floor frame into the world); throws to reject it. */
@@ -59,7 +63,9 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
     setSettings: port.setSettings,
     tick: port.tick,
     onPing: (slot, clientTimeMs, receiveTimeMs) => c.onPing(slot, clientTimeMs, receiveTimeMs),
+    onClockSample: (slot, sample) => void c.addClockSample(slot, sample),
     onStatus: (slot, status, receiveTimeMs) => wire(c.onStatus(slot, status, receiveTimeMs)),
+    captureHubTime: (slot, captureTimeMs) => c.clockOf(slot).toHubTime(captureTimeMs),
     setCalibration: (slot, calibration) => c.setCameraModel(slot, calibration),
     setWorldFrame: (wf) => c.setWorldFrame(wf),
     slotPose: (slot) => c.slotPose(slot),

@@ -5,6 +5,7 @@ import QRCode from 'qrcode';
 import { SlotId } from '@roundel/protocol';
 import { indexPage, placeholderPage, trustPage } from './pages.ts';
 import { listDir, sendStatic } from './static-files.ts';
+import { listRecordings, sendRecording } from './recordings.ts';
 
 /** What the HTTP routes need from the hub. */
 export interface RouteContext {
@@ -17,6 +18,10 @@ export interface RouteContext {
   /** Grid, slots, world frame, settings and calibrations (admin only). */
   configSnapshot(): unknown;
   health(): unknown;
+  /** Where recordings are written, and the file being written now (null when not recording). */
+  recordings?: { dir: string; activePath(): string | null };
+  /** The /trust page's URLs on the given base URL (LAN addresses first), for its QR code. */
+  trustUrls?(host: string | null): string[];
 }
 
 const SECURITY_HEADERS = {
@@ -85,7 +90,25 @@ export async function handleRequest(req: IncomingMessage, res: ServerResponse, c
       return json(res, 200, { ...info, svg });
     }
     if (path === '/api/config') return json(res, 200, ctx.configSnapshot());
-    return json(res, 404, { error: 'unknownType', message: `no API route ${path}; routes: /api/join/<slot|any>, /api/config` });
+    if (ctx.recordings && (path === '/api/recordings' || path === '/api/recordings/')) {
+      return json(res, 200, { recordings: listRecordings(ctx.recordings.dir, ctx.recordings.activePath()) });
+    }
+    const rec = /^\/api\/recordings\/([^/]+)$/.exec(path);
+    if (ctx.recordings && rec) {
+      const r = sendRecording(res, ctx.recordings.dir, rec[1], method, ctx.recordings.activePath());
+      if (r.status !== 200) return json(res, r.status, { error: r.status === 404 ? 'notFound' : 'badMessage', message: r.message });
+      return;
+    }
+    if (path === '/api/trust' && ctx.trustUrls) {
+      const host = url.searchParams.get('host');
+      if (host !== null && !/^[A-Za-z0-9.:[\]-]{1,255}$/.test(host)) return json(res, 400, { error: 'badMessage', message: 'host must be a host name or address, optionally with :port' });
+      const urls = ctx.trustUrls(host);
+      const format = url.searchParams.get('format') ?? 'json';
+      if (format === 'svg') return send(res, 200, 'image/svg+xml', await QRCode.toString(urls[0], { type: 'svg', margin: 2 }));
+      if (format !== 'json') return json(res, 400, { error: 'badMessage', message: `format must be json or svg, got ${JSON.stringify(format)}` });
+      return json(res, 200, { url: urls[0], urls, svg: await QRCode.toString(urls[0], { type: 'svg', margin: 2 }) });
+    }
+    return json(res, 404, { error: 'unknownType', message: `no API route ${path}; routes: /api/join/<slot|any>, /api/config, /api/recordings[/<file>], /api/trust` });
   }
 
   for (const app of ['camera', 'dashboard'] as const) {

@@ -23,6 +23,8 @@ import { JsonStore } from './store.ts';
 import { joinToken, tokenEquals } from './tokens.ts';
 import { resolveWorldFrame } from './world-frame.ts';
 import { Recorder } from './coord/index.ts';
+import { createRegistrationControl } from './coord/registration-session.ts';
+import { CameraClocks, DeviceReports, JoinRejections, lastPongProblem } from './camera-health.ts';
 import { join as joinPath } from 'node:path';
 
 export interface CreateHubOptions extends HubOptions {
@@ -78,6 +80,8 @@ interface Session {
   helloTimer: NodeJS.Timeout | null;
   /** Consumers: which targets' poses, and which streams. */
   targets: 'all' | Set<string>;
+  /** The subscribed target ids, sorted and joined: consumers with the same key share one serialised message. */
+  targetsKey: string;
   streams: Set<'poses' | 'cameras' | 'events'>;
   closing: boolean;
 }
@@ -91,6 +95,12 @@ interface CameraRuntime {
 }
 
 const MAX_EVENTS = 500;
+/** Pending poses are sent at the latest this long after the first of them, even while the event loop is busy. */
+const FLUSH_AFTER_MS = 2;
+/** `config` after camera joins and leaves is sent this long after the first of a burst. */
+const CONFIG_DEBOUNCE_MS = 50;
+/** slots.json after camera joins is written this long after the first of a burst. */
+const SLOTS_SAVE_DELAY_MS = 200;
 const HEARTBEAT_MS = 15_000;
 
 function errorText(err: unknown): string {
@@ -107,6 +117,16 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   const adminToken = o.adminToken ?? state.tokens.adminToken;
   const readToken = o.readToken ?? state.tokens.readToken;
   const joinSecret = state.tokens.joinSecret;
+  /** Join tokens by slot (an HMAC each; the secret never changes while the hub runs). */
+  const joinTokens = new Map<string, string>();
+  const slotJoinToken = (slot: string): string => {
+    let t = joinTokens.get(slot);
+    if (t === undefined) {
+      t = joinToken(joinSecret, slot);
+      if (joinTokens.size < 20_000) joinTokens.set(slot, t);
+    }
+    return t;
+  };
 
   let tlsMaterial: TlsMaterial | null = null;
   if (o.tls) {
@@ -133,6 +153,10 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   const stats: HubStats = { connections: 0, messagesIn: 0, errorsSent: {}, posesSent: 0, droppedPoses: 0, internalErrors: 0 };
   const recording = { active: false, formats: [] as ('csv' | 'mcap')[], path: undefined as string | undefined, recorder: null as Recorder | null };
   const startedMs = now();
+  /** Device reports, four-timestamp clock estimates and refused joins, for the dashboard (server/src/camera-health.ts). */
+  const clocks = new CameraClocks();
+  const deviceReports = new DeviceReports();
+  const rejections = new JoinRejections();
 
   const lastSaved = new Map<string, string>();
   /** Writes one data file now, unless it holds exactly this content already. */
@@ -150,14 +174,20 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   let saveTimer: NodeJS.Timeout | null = null;
   /** Coalesces frequent, unimportant writes (last-seen times) into one per second. */
   let stopped = false;
-  const saveSoon = (key: keyof typeof FILES) => {
+  let saveDuePerf = Infinity;
+  const saveSoon = (key: keyof typeof FILES, delayMs = 1000) => {
     if (stopped) return;
     pendingSaves.add(key);
-    saveTimer ??= setTimeout(flushSaves, 1000);
+    const due = performance.now() + delayMs;
+    if (saveTimer && due >= saveDuePerf) return;
+    if (saveTimer) clearTimeout(saveTimer);
+    saveDuePerf = due;
+    saveTimer = setTimeout(flushSaves, delayMs);
   };
   const flushSaves = () => {
     if (saveTimer) clearTimeout(saveTimer);
     saveTimer = null;
+    saveDuePerf = Infinity;
     for (const k of pendingSaves) save(k);
     pendingSaves.clear();
   };
@@ -165,6 +195,8 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   // ------------------------------------------------------------------ sending
 
   const sendJson = (s: Session, msg: unknown) => {
+    // Keeps the order consumers saw before poses were coalesced: poses computed earlier go out first.
+    if (pendingPoses.size > 0 && s.role !== 'camera') flushPoses();
     if (s.ws.readyState === s.ws.OPEN) s.ws.send(JSON.stringify(msg));
   };
   const sendError = (s: Session, code: ErrorCode, message: string, ref?: string) => {
@@ -185,34 +217,83 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   const consumerSessions = new Set<Session>();
   const dashboards = () => [...consumerSessions].filter((s) => s.role === 'dashboard');
 
+  // Automatic registration (wanding): every camera runs while collecting; accepted poses become the slots' registrations.
+  const registration = createRegistrationControl({
+    grid: () => state.grid,
+    registrations: () => state.registrations,
+    worldTransform: () => state.worldFrame.transform,
+    cameraSlots: () => [...cameraSessions.values()].flatMap((cs) => (cs.slot ? [cs.slot] : [])),
+    now,
+    broadcast: (m) => { for (const d of dashboards()) sendJson(d, m); },
+    holdCameras: (on) => {
+      coordinator.setSettings(on ? { ...state.settings, handoff: { ...state.settings.handoff, minActiveCameras: 10_000 } } : state.settings);
+      if (on) for (const cs of cameraSessions.values()) sendJson(cs, { type: 'resume', reason: 'automatic registration: every camera runs' });
+    },
+    store: (poses) => {
+      Object.assign(state.registrations, poses);
+      coordinator.setGrid(state.grid, state.registrations);
+      save('registrations');
+      broadcastConfig();
+    },
+    captureHubTime: (slot, t) => coordinator.captureHubTime?.(slot, t) ?? t,
+  });
+
+  // Poses are coalesced: each coordinator output marks its targets pending, and one `poses` message per consumer
+  // carries every pending target at the end of the event-loop turn (setImmediate), or sooner when it has waited
+  // FLUSH_AFTER_MS, when a target would be overwritten before being sent, or before any other message to a consumer.
+  const pendingPoses = new Map<string, Pose>();
+  let pendingSincePerf = 0;
+  let flushImmediate: NodeJS.Immediate | null = null;
+
   function publishPoses(poses: Pose[], timeMs: number): void {
     if (poses.length === 0) return;
-    let allJson: string | undefined;
+    // Not before start() has resolved: the MCAP channels are registered by then.
+    if (recording.active) recording.recorder?.record(timeMs, poses);
+    for (const p of poses) {
+      // Every estimate is sent: a second one for the same target first flushes the one waiting.
+      if (pendingPoses.has(p.targetId)) flushPoses();
+      if (pendingPoses.size === 0) pendingSincePerf = performance.now();
+      pendingPoses.set(p.targetId, p);
+    }
+    if (performance.now() - pendingSincePerf >= FLUSH_AFTER_MS) flushPoses();
+    else flushImmediate ??= setImmediate(flushPoses);
+  }
+
+  /** Sends the pending poses: serialised once per distinct subscription, not once per consumer. */
+  function flushPoses(): void {
+    if (flushImmediate) clearImmediate(flushImmediate);
+    flushImmediate = null;
+    if (pendingPoses.size === 0) return;
+    const poses = [...pendingPoses.values()];
+    pendingPoses.clear();
+    const timeMs = now();
+    const jsonByKey = new Map<string, string | null>();
     for (const s of consumerSessions) {
       if (!s.streams.has('poses')) continue;
       if (s.ws.bufferedAmount > o.maxBufferedBytes) {
         stats.droppedPoses++;
         continue;
       }
-      if (s.targets === 'all') {
-        allJson ??= JSON.stringify({ type: 'poses', timeMs, targets: poses });
-        s.ws.send(allJson);
-      } else {
+      const key = s.targets === 'all' ? '*' : s.targetsKey;
+      let json = jsonByKey.get(key);
+      if (json === undefined) {
         const wanted = s.targets;
-        const mine = poses.filter((p) => wanted.has(p.targetId));
-        if (mine.length === 0) continue;
-        s.ws.send(JSON.stringify({ type: 'poses', timeMs, targets: mine }));
+        const mine = wanted === 'all' ? poses : poses.filter((p) => wanted.has(p.targetId));
+        json = mine.length === 0 ? null : JSON.stringify({ type: 'poses', timeMs, targets: mine });
+        jsonByKey.set(key, json);
       }
+      if (json === null) continue;
+      s.ws.send(json);
       stats.posesSent++;
     }
     rosbridge.publish(poses, timeMs);
-    recording.recorder?.record(timeMs, poses);
   }
 
   function logEvent(e: HandoffEvent): void {
     events.push(e);
     if (events.length > MAX_EVENTS) events.splice(0, events.length - MAX_EVENTS);
     const json = JSON.stringify({ type: 'event', event: e });
+    flushPoses();
     for (const s of consumerSessions) if (s.role === 'dashboard' && s.streams.has('events') && s.ws.readyState === s.ws.OPEN) s.ws.send(json);
   }
 
@@ -286,8 +367,18 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         info.resolution = rt.status.resolution;
         if (rt.status.battery) info.battery = rt.status.battery;
       }
+      const report = deviceReports.get(deviceId);
+      if (report) info.deviceReport = report;
+      const clock = clocks.info(deviceId);
+      if (clock) info.clock = clock;
+      if (calibration === null && rt?.status && state.calibrations[deviceId] && Object.keys(state.calibrations[deviceId]).length > 0) info.calibrationLost = true;
       return info;
     });
+  }
+
+  function camerasMessage(): { type: 'cameras'; timeMs: number; cameras: CameraInfo[]; rejected?: ReturnType<JoinRejections['recent']> } {
+    const rejected = rejections.recent(now());
+    return rejected.length ? { type: 'cameras', timeMs: now(), cameras: cameraInfos(), rejected } : { type: 'cameras', timeMs: now(), cameras: cameraInfos() };
   }
 
   let camerasDirty = false;
@@ -302,7 +393,8 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       camerasDirty = false;
       const ds = dashboards().filter((s) => s.streams.has('cameras'));
       if (ds.length === 0) return;
-      const json = JSON.stringify({ type: 'cameras', timeMs: now(), cameras: cameraInfos() });
+      const json = JSON.stringify(camerasMessage());
+      flushPoses();
       for (const s of ds) if (s.ws.readyState === s.ws.OPEN) s.ws.send(json);
     }, 200);
   }
@@ -313,28 +405,40 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
 
   function joinUrlFor(slot: string, base?: string): string {
     const b = (base ?? lanBase()).replace(/\/$/, '');
-    const q = slot === 'any' ? `token=${joinToken(joinSecret, 'any')}` : `slot=${slot}&token=${joinToken(joinSecret, slot)}`;
+    const q = slot === 'any' ? `token=${slotJoinToken('any')}` : `slot=${slot}&token=${slotJoinToken(slot)}`;
     return `${b}/camera/?${q}`;
   }
 
   function configMessage(): Config {
     const poses = currentSlotPoses();
+    const base = lanBase();
     const slotInfos: SlotInfo[] = gridSlotIds(state.grid).map((slot) => ({
       slot,
       offsetM: slotOffsetM(state.grid, slot),
       worldFromCamera: poses.get(slot) ?? null,
       deviceId: slots.ownerOf(slot),
-      joinUrl: joinUrlFor(slot),
+      joinUrl: joinUrlFor(slot, base),
     }));
     const rec: Config['recording'] = { active: recording.active, formats: recording.formats };
     if (recording.path) rec.path = recording.path;
     return { type: 'config', grid: state.grid, slots: slotInfos, worldFrame: state.worldFrame, settings: state.settings, recording: rec };
   }
 
+  let configTimer: NodeJS.Timeout | null = null;
+  /** Joins and leaves come in bursts (a room of phones starting): one `config` for the burst, CONFIG_DEBOUNCE_MS after its first. */
+  function broadcastConfigSoon(): void {
+    // `closed` is set by hub.close(); sockets closing after that need no config.
+    if (stopped || closed) return;
+    configTimer ??= setTimeout(broadcastConfig, CONFIG_DEBOUNCE_MS);
+  }
+
   function broadcastConfig(): void {
+    if (configTimer) clearTimeout(configTimer);
+    configTimer = null;
     const ds = dashboards();
     if (ds.length === 0) return;
     const json = JSON.stringify(configMessage());
+    flushPoses();
     for (const s of ds) if (s.ws.readyState === s.ws.OPEN) s.ws.send(json);
   }
 
@@ -356,7 +460,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       consumerSessions.add(s);
       sendJson(s, { ...base, role: 'dashboard' });
       sendJson(s, configMessage());
-      sendJson(s, { type: 'cameras', timeMs: now(), cameras: cameraInfos() });
+      sendJson(s, camerasMessage());
       for (const e of events.slice(-100)) sendJson(s, { type: 'event', event: e });
       return;
     }
@@ -371,8 +475,8 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       return;
     }
     // camera
-    const slotToken = hello.slot !== undefined && tokenEquals(hello.token, joinToken(joinSecret, hello.slot));
-    const anyToken = tokenEquals(hello.token, joinToken(joinSecret, 'any'));
+    const slotToken = hello.slot !== undefined && tokenEquals(hello.token, slotJoinToken(hello.slot));
+    const anyToken = tokenEquals(hello.token, slotJoinToken('any'));
     if (!isAdmin && !slotToken && !anyToken) {
       return refuse(s, 'badToken', hello.slot ? `the token is not the join token of slot ${hello.slot}` : 'a camera needs a join token (scan a join QR code on the dashboard)');
     }
@@ -385,7 +489,12 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       old.ws.close(4000, 'replaced by a newer connection of the same device');
     }
     const joined = slots.join(deviceId, hello.slot, isAdmin);
-    if (!joined.ok) return refuse(s, joined.code, joined.message);
+    if (!joined.ok) {
+      rejections.add({ deviceId, slot: hello.slot, name: hello.name, code: joined.code, message: joined.message, timeMs: now(), heldBy: hello.slot ? slots.ownerOf(hello.slot) : undefined });
+      markCamerasDirty();
+      return refuse(s, joined.code, joined.message);
+    }
+    rejections.clear(deviceId);
     // A device that lost its slot to a forced join gets another one.
     for (const [d, other] of cameraSessions) {
       if (d !== deviceId && slots.slotOf(d) === null) reassign(other);
@@ -399,7 +508,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     cameraRuntime.set(deviceId, { deviceId, name: hello.name, status: null, targetsInView: 0, lastSeenMs: now() });
     state.devices[deviceId] = { name: hello.name ?? state.devices[deviceId]?.name, lastSeenMs: now() };
     state.slots = slots.toJSON();
-    save('slots');
+    saveSoon('slots', SLOTS_SAVE_DELAY_MS);
     saveSoon('devices');
     const welcome: Welcome = { ...base, role: 'camera', slot: joined.slot, settings: cameraSettings() };
     const cal = latestCalibration(deviceId);
@@ -407,7 +516,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     sendJson(s, welcome);
     log.info(`camera ${deviceId} joined slot ${joined.slot}${joined.previous && joined.previous !== joined.slot ? ` (was ${joined.previous})` : ''}`);
     coord('onCameraJoin', () => coordinator.onCameraJoin(joined.slot, { deviceId, calibration: cal }, now()));
-    broadcastConfig();
+    broadcastConfigSoon();
     markCamerasDirty();
   }
 
@@ -439,7 +548,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     if (slot) {
       coord('onCameraLeave', () => coordinator.onCameraLeave(slot, now()));
     }
-    broadcastConfig();
+    broadcastConfigSoon();
     markCamerasDirty();
   }
 
@@ -456,6 +565,13 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         sendJson(s, { type: 'pong', clientTimeMs: m.clientTimeMs, serverTimeMs: now() });
         const slot = s.slot;
         if (slot && coordinator.onPing) coord('onPing', () => coordinator.onPing?.(slot, m.clientTimeMs, receiveMs));
+        if (m.lastPong) {
+          const problem = lastPongProblem(m.lastPong, receiveMs);
+          if (problem) return sendError(s, 'badMessage', `ping: ${problem}`, 'ping');
+          const lp = m.lastPong;
+          clocks.add(deviceId, lp);
+          if (slot && coordinator.onClockSample) coord('onClockSample', () => coordinator.onClockSample?.(slot, { clientSendMs: lp.clientSendMs, serverReceiveMs: lp.serverTimeMs, serverSendMs: lp.serverTimeMs, clientReceiveMs: lp.clientReceiveMs }));
+        }
         return;
       }
       case 'detections': {
@@ -463,6 +579,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         const slot = s.slot;
         if (!slot) return;
         coord('onDetections', () => coordinator.onDetections(slot, m, receiveMs));
+        if (registration.active) coord('registration', () => registration.onDetections(slot, m));
         return;
       }
       case 'status':
@@ -502,6 +619,8 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         return;
       }
       case 'deviceReport':
+        deviceReports.set(deviceId, m, receiveMs);
+        markCamerasDirty();
         return ack(s, 'deviceReport');
     }
   }
@@ -516,6 +635,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         return sendJson(s, { type: 'pong', clientTimeMs: m.clientTimeMs, serverTimeMs: now() });
       case 'subscribe':
         s.targets = m.targets === 'all' ? 'all' : new Set(m.targets);
+        s.targetsKey = s.targets === 'all' ? '*' : JSON.stringify([...s.targets].sort());
         if (m.streams) s.streams = new Set(s.role === 'dashboard' ? m.streams : m.streams.filter((x) => x === 'poses'));
         return ack(s, 'subscribe');
       case 'setGrid':
@@ -575,6 +695,12 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         return setWorldFrame(s, m.worldFrame, m.requestId);
       case 'recording':
         return void onRecording(s, m.action, m.formats ?? ['csv', 'mcap'], m.requestId);
+      case 'startRegistration':
+      case 'acceptRegistration':
+      case 'cancelRegistration': {
+        const problem = registration.handle(m);
+        return problem ? sendError(s, 'badMessage', problem, m.type) : ack(s, m.type, m.requestId);
+      }
     }
   }
 
@@ -613,6 +739,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       return sendError(s, 'badGrid', errorText(err), 'setGrid');
     }
     state.grid = grid;
+    registration.cancel();
     slots.setGrid(grid);
     const keep = new Set(gridSlotIds(grid));
     for (const k of Object.keys(state.registrations)) if (!keep.has(k)) delete state.registrations[k];
@@ -714,7 +841,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   wss.on('connection', (ws: WebSocket) => {
     const s: Session = {
       id: randomUUID(), ws, role: null, admin: false, deviceId: null, slot: null, limiter: null, helloTimer: null,
-      targets: 'all', streams: new Set(), closing: false,
+      targets: 'all', targetsKey: '*', streams: new Set(), closing: false,
     };
     sessions.add(s);
     stats.connections++;
@@ -772,10 +899,16 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       const scheme = o.tls ? 'https' : 'http';
       const bases = host ? [`${scheme}://${host.includes(':') && !host.startsWith('[') ? host : `${host}:${boundPort}`}`] : hubUrls(scheme, o.host, boundPort);
       const urls = bases.map((b) => joinUrlFor(slot, b));
-      return { slot, url: urls[0], urls, token: joinToken(joinSecret, slot) };
+      return { slot, url: urls[0], urls, token: slotJoinToken(slot) };
     },
     configSnapshot: () => ({ ...configMessage(), calibrations: state.calibrations, registrations: state.registrations, cameras: cameraInfos() }),
     health: () => ({ ok: true, protocolVersion: PROTOCOL_VERSION, uptimeS: Math.round((now() - startedMs) / 1000) }),
+    recordings: { dir: joinPath(o.dataDir, 'recordings'), activePath: () => (recording.active ? recording.path ?? null : null) },
+    trustUrls: (host: string | null) => {
+      const scheme = o.tls ? 'https' : 'http';
+      const bases = host ? [`${scheme}://${host.includes(':') && !host.startsWith('[') ? host : `${host}:${boundPort}`}`] : hubUrls(scheme, o.host, boundPort);
+      return bases.map((b) => `${b.replace(/\/$/, '')}/trust`);
+    },
   };
 
   const requestHandler = (req: IncomingMessage, res: import('node:http').ServerResponse) => {
@@ -850,7 +983,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     dataDir: o.dataDir,
     caCert: tlsMaterial?.caCert ?? null,
     tls: o.tls,
-    joinToken: (slot) => joinToken(joinSecret, slot),
+    joinToken: (slot) => slotJoinToken(slot),
     joinUrl: (slot, base) => joinUrlFor(slot, base),
     adminUrl: (base) => `${(base ?? lanBase()).replace(/\/$/, '')}/dashboard/?token=${adminToken}`,
     stats,
@@ -860,8 +993,13 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       closed = true;
       clearInterval(tickTimer);
       clearInterval(heartbeatTimer);
+      if (flushImmediate) clearImmediate(flushImmediate);
+      flushImmediate = null;
+      pendingPoses.clear();
       if (recording.recorder) await recording.recorder.stop().catch(() => undefined);
       if (camerasTimer) clearTimeout(camerasTimer);
+      if (configTimer) clearTimeout(configTimer);
+      configTimer = null;
       for (const s of sessions) {
         if (s.helloTimer) clearTimeout(s.helloTimer);
         s.ws.terminate();

@@ -1,5 +1,5 @@
 // The laptop dashboard: admin-token gate, live map, setup, cameras, hand-off timeline, recording and actionable warnings.
-import type { CameraInfo, Config, HandoffEvent, HubToConsumer, Poses } from '@roundel/protocol';
+import type { CameraInfo, Cameras, Config, GridConfig, HandoffEvent, HubToConsumer, Poses } from '@roundel/protocol';
 import { DashboardConnection, type Link } from './connection.ts';
 import { defaultCameraModel, floorFootprint } from './footprint.ts';
 import { MapView, TRAIL_S, type MapCamera } from './map-view.ts';
@@ -84,6 +84,14 @@ class App {
   private requestSeq = 0;
   private recordingSinceMs: number | null = null;
   private posesReceived = 0;
+  private rejected: NonNullable<Cameras['rejected']> = [];
+  /** Devices seen with a calibration in this tab (to tell "lost its calibration" from "never calibrated"). */
+  private everCalibrated = new Set<string>();
+  /** Clock offset per device when first seen and its newest value, ms (to spot drift the hub has not fitted yet). */
+  private firstOffsetMs = new Map<string, number>();
+  private recordings: RecordingEntry[] = [];
+  private recordingsFetchedMs = 0;
+  private lastRecordingActive: boolean | null = null;
 
   constructor(private conn: DashboardConnection, private token: string) {
     const tpl = $('app-template') as HTMLTemplateElement;
@@ -97,6 +105,8 @@ class App {
     this.wireSetup();
     this.wireRecording();
     this.probeFiles();
+    this.renderTrustQr();
+    this.map.onCameraDrop = (fromSlot, toSlot) => this.moveSlotOwner(fromSlot, toSlot);
     setInterval(() => this.tick(), 500);
     this.installHooks();
   }
@@ -113,7 +123,7 @@ class App {
     switch (m.type) {
       case 'welcome': this.hubOffsetMs = m.serverTimeMs - Date.now(); break;
       case 'config': this.onConfig(m); break;
-      case 'cameras': this.onCameras(m.cameras, m.timeMs); break;
+      case 'cameras': this.rejected = m.rejected ?? []; this.onCameras(m.cameras, m.timeMs); break;
       case 'poses': this.onPoses(m); break;
       case 'event': this.onEvent(m.event); break;
       case 'ack': this.toast(`${m.ref} applied`, false); break;
@@ -123,6 +133,9 @@ class App {
   }
 
   private toast(text: string, error: boolean): void {
+    const log = ((hooks.toasts as string[] | undefined) ??= []);
+    log.push(`${error ? 'error' : 'info'}: ${text}`);
+    if (log.length > 20) log.shift();
     const el = $('toast');
     el.textContent = text;
     el.dataset.error = String(error);
@@ -147,6 +160,10 @@ class App {
 
   private onCameras(cams: CameraInfo[], timeMs: number): void {
     this.cameras = cams;
+    for (const c of cams) {
+      if (c.calibration) this.everCalibrated.add(c.deviceId);
+      if (c.clock && c.clock.samples > 0 && !this.firstOffsetMs.has(c.deviceId)) this.firstOffsetMs.set(c.deviceId, c.clock.offsetMs);
+    }
     this.camerasTimeMs = timeMs;
     this.hubOffsetMs = timeMs - Date.now();
     const hadNone = this.map.cameras.length === 0;
@@ -233,8 +250,11 @@ class App {
       e.preventDefault();
       const f = new FormData(grid);
       const n = (k: string) => Number(f.get(k));
-      const g: { rows: number; cols: number; spacingM: [number, number]; cameraHeightM?: number } = { rows: n('rows'), cols: n('cols'), spacingM: [n('sx'), n('sy')] };
+      const g: GridConfig = { rows: n('rows'), cols: n('cols'), spacingM: [n('sx'), n('sy')] };
       if (String(f.get('height') ?? '').trim() !== '') g.cameraHeightM = n('height');
+      const offsets = parseOffsets(String(f.get('offsets') ?? ''), g.rows, g.cols);
+      if (typeof offsets === 'string') { this.toast(offsets, true); return; }
+      if (offsets) g.offsetsM = offsets;
       this.send({ type: 'setGrid', requestId: this.nextId('g'), grid: g });
     };
     const ho = $<HTMLFormElement>('handoff-form');
@@ -253,6 +273,7 @@ class App {
       if (!sel.dataset.device || !sel.value) return;
       this.send({ type: 'moveCamera', requestId: this.nextId('m'), deviceId: sel.dataset.device, slot: sel.value });
     });
+    this.wireSlotDrag();
     $('print-qr').onclick = () => this.printQr();
     const wf = $<HTMLFormElement>('world-form');
     wf.onsubmit = (e) => {
@@ -280,6 +301,8 @@ class App {
     set(g, 'sx', c.grid.spacingM?.[0]);
     set(g, 'sy', c.grid.spacingM?.[1]);
     set(g, 'height', c.grid.cameraHeightM);
+    const off = g.elements.namedItem('offsets') as HTMLTextAreaElement | null;
+    if (off && document.activeElement !== off) off.value = Object.entries(c.grid.offsetsM ?? {}).map(([k, v]) => `${k} ${v[0]} ${v[1]}`).join('\n');
     const wf = $<HTMLFormElement>('world-form');
     const os = wf.elements.namedItem('originSlot') as HTMLSelectElement;
     const src = wf.elements.namedItem('source') as HTMLSelectElement;
@@ -306,7 +329,7 @@ class App {
       const sel = s.deviceId
         ? `<select data-device="${esc(s.deviceId)}" aria-label="Move ${esc(s.deviceId)} to another slot"><option value="">—</option>${options.filter((o) => o !== s.slot).map((o) => `<option value="${o}">${o}</option>`).join('')}</select>`
         : '';
-      return `<tr data-slot="${s.slot}"><td>${s.slot}</td><td>${who}</td><td>${sel}</td></tr>`;
+      return `<tr data-slot="${s.slot}"${s.deviceId ? ` draggable="true" data-device="${esc(s.deviceId)}"` : ''}><td>${s.slot}</td><td>${who}</td><td>${sel}</td></tr>`;
     }).join('');
     const tbody = $('slots').querySelector('tbody')!;
     if (tbody.dataset.html !== html && !tbody.contains(document.activeElement)) { tbody.innerHTML = html; tbody.dataset.html = html; }
@@ -332,6 +355,66 @@ class App {
     if (el.nodeName !== 'svg') return null;
     el.querySelectorAll('script,foreignObject').forEach((n) => n.remove());
     return document.importNode(el, true) as unknown as SVGElement;
+  }
+
+  /** Moves the phone in `fromSlot` to `toSlot` (the hub swaps with a phone already there). */
+  private moveSlotOwner(fromSlot: string, toSlot: string): void {
+    const deviceId = this.config?.slots.find((s) => s.slot === fromSlot)?.deviceId;
+    if (!deviceId) { this.toast(`slot ${fromSlot} has no phone to move`, true); return; }
+    this.send({ type: 'moveCamera', requestId: this.nextId('m'), deviceId, slot: toSlot });
+    this.toast(`moving ${deviceId} from ${fromSlot} to ${toSlot}…`, false);
+  }
+
+  /** HTML5 drag and drop in the slot table: drag a phone's row onto another slot's row. */
+  private wireSlotDrag(): void {
+    const table = $('slots');
+    const rowOf = (e: Event) => (e.target as HTMLElement).closest?.('tr[data-slot]') as HTMLTableRowElement | null;
+    const clear = () => table.querySelectorAll('.drop-target').forEach((r) => r.classList.remove('drop-target'));
+    table.addEventListener('dragstart', (e) => {
+      const row = rowOf(e);
+      if (!row?.dataset.device || !e.dataTransfer) return;
+      e.dataTransfer.setData('application/x-roundel-slot', row.dataset.slot!);
+      e.dataTransfer.setData('text/plain', row.dataset.slot!);
+      e.dataTransfer.effectAllowed = 'move';
+    });
+    table.addEventListener('dragover', (e) => {
+      const row = rowOf(e);
+      if (!row) return;
+      e.preventDefault();
+      if (e.dataTransfer) e.dataTransfer.dropEffect = 'move';
+      clear();
+      row.classList.add('drop-target');
+    });
+    table.addEventListener('dragleave', clear);
+    table.addEventListener('dragend', clear);
+    table.addEventListener('drop', (e) => {
+      const row = rowOf(e);
+      clear();
+      if (!row || !e.dataTransfer) return;
+      e.preventDefault();
+      const from = e.dataTransfer.getData('application/x-roundel-slot') || e.dataTransfer.getData('text/plain');
+      if (from && from !== row.dataset.slot) this.moveSlotOwner(from, row.dataset.slot!);
+    });
+  }
+
+  /** QR code of the hub's /trust page (LAN address), from the hub's own QR route. */
+  private async renderTrustQr(): Promise<void> {
+    const fig = $('trust-qr');
+    try {
+      const r = await fetch(`/api/trust?token=${encodeURIComponent(this.token)}`);
+      if (!r.ok) throw new Error(`trust QR: HTTP ${r.status}`);
+      const j = (await r.json()) as { url: string; svg: string };
+      const img = fig.querySelector('.qr-img')!;
+      img.textContent = '';
+      const svg = this.safeSvg(j.svg);
+      if (svg) img.append(svg);
+      const a = fig.querySelector<HTMLAnchorElement>('.trust-url')!;
+      a.href = j.url;
+      a.title = j.url;
+      fig.dataset.url = j.url;
+    } catch (e) {
+      fig.querySelector('.qr-img')!.textContent = (e as Error).message;
+    }
   }
 
   private renderQr(): void {
@@ -409,20 +492,49 @@ class App {
       const cal = c.calibration ? `yes, RMS ${c.calibration.rms.toFixed(2)} px (${c.calibration.views} views)` : '<span class="warn">none</span>';
       const bat = c.battery ? `${Math.round(c.battery.level * 100)} %${c.battery.charging ? ' ⚡' : ''}` : '—';
       const lat = c.connected && c.slot && this.latencyBySlot.has(c.slot) ? `${this.latencyBySlot.get(c.slot)!.toFixed(0)} ms` : '—';
+      const clock = c.clock
+        ? `<span class="clock${clockTrouble(c) ? ' warn' : ''}" title="hub − phone clock; round trip of the best ping; drift">${c.clock.offsetMs >= 0 ? '+' : ''}${c.clock.offsetMs.toFixed(0)} ms` +
+          `${c.clock.rttMs !== null ? `, RTT ${c.clock.rttMs.toFixed(1)} ms` : ''}${c.clock.driftMsPerMin !== null ? `, ${c.clock.driftMsPerMin.toFixed(1)} ms/min` : ''}</span>`
+        : '—';
+      const report = c.deviceReport?.results.length
+        ? `<span class="device-report">${c.deviceReport.results.map((r) => `${r.width}×${r.height}: ${r.fps.toFixed(0)} fps (${r.msPerFrame.toFixed(1)} ms)`).join('<br>')}</span>`
+        : '—';
+      const calCell = c.calibrationLost || (c.calibration === null && this.everCalibrated.has(c.deviceId)) ? '<span class="warn">lost (none at this resolution)</span>' : cal;
       return `<tr data-device="${esc(c.deviceId)}"><td>${c.slot ?? '—'}</td><td>${esc(c.name ?? c.deviceId)}</td>` +
         `<td><span class="state" style="color:${STATE_COLOURS[c.state]}">${c.state}</span></td>` +
         `<td>${c.resolution ? `${c.resolution.width}×${c.resolution.height}` : '—'}</td><td>${f(c.fps)}</td><td>${f(c.msPerFrame)}</td>` +
-        `<td>${bat}</td><td>${lat}</td><td>${cal}</td><td>${c.connected ? ago(c.lastSeenMs) : `offline, ${ago(c.lastSeenMs)}`}</td></tr>`;
+        `<td>${bat}</td><td>${lat}</td><td>${clock}</td><td>${calCell}</td><td>${report}</td><td>${c.connected ? ago(c.lastSeenMs) : `offline, ${ago(c.lastSeenMs)}`}</td></tr>`;
     }).join('');
-    $('cameras').querySelector('tbody')!.innerHTML = rows || '<tr><td colspan="10" class="hint">No camera has joined yet: scan a QR code under Setup with a phone.</td></tr>';
+    $('cameras').querySelector('tbody')!.innerHTML = rows || '<tr><td colspan="12" class="hint">No camera has joined yet: scan a QR code under Setup with a phone.</td></tr>';
   }
 
   private banners(): Banner[] {
     const out: Banner[] = [];
     const now = this.hubNow();
     const uncalibrated: string[] = [];
+    for (const r of this.rejected) {
+      if (now - r.timeMs > 120_000) continue;
+      const who = `${r.name ? `${r.name} (${r.deviceId})` : r.deviceId}`;
+      if (r.code === 'slotTaken') {
+        out.push({ key: `rejected-${r.deviceId}-${r.slot ?? ''}`, level: 'error', text: `Two phones for slot ${r.slot}: the hub refused ${who} because ${r.heldBy ?? 'another phone'} holds it.`,
+          action: `Scan the QR code of an empty slot with ${who} (or drag ${r.heldBy ?? 'the holder'} to another slot first); if ${r.heldBy ?? 'the holder'} was replaced, close its page.` });
+      } else {
+        out.push({ key: `rejected-${r.deviceId}-${r.slot ?? ''}`, level: 'error', text: `The hub refused camera ${who}${r.slot ? ` for slot ${r.slot}` : ''}: ${r.code} — ${r.message}.`,
+          action: r.code === 'noFreeSlot' ? 'Every slot has a phone: add rows or columns to the grid, then scan the new slot\'s QR code.' : 'Scan a current QR code from Setup.' });
+      }
+    }
     for (const c of this.cameras) {
       const name = c.slot ? `${c.slot}${c.name ? ` (${c.name})` : ''}` : c.deviceId;
+      if (c.connected && (c.calibrationLost || (c.calibration === null && this.everCalibrated.has(c.deviceId)))) {
+        out.push({ key: `calibration-lost-${c.deviceId}`, level: 'error', text: `Camera ${name} lost its calibration${c.resolution ? ` (it now streams ${c.resolution.width}×${c.resolution.height}, which has none)` : ''}: its positions use a default lens.`,
+          action: 'Set the phone back to the resolution it was calibrated at (menu → Settings), or calibrate it again at this one (menu → Calibrate).' });
+      }
+      const trouble = c.connected ? clockTrouble(c, this.firstOffsetMs.get(c.deviceId)) : null;
+      if (trouble) {
+        out.push({ key: `clock-${c.deviceId}`, level: 'warn', text: `Camera ${name}'s clock ${trouble}: latencies and fusion of its detections are off.`,
+          action: 'Keep the phone on the same Wi-Fi close to the access point, turn off battery saver and automatic time changes, or reload its page to resync.' });
+      }
+      if (c.connected && (c.calibrationLost || (c.calibration === null && this.everCalibrated.has(c.deviceId)))) continue;
       if (!c.connected && c.slot) {
         out.push({ key: `offline-${c.deviceId}`, level: 'error', text: `Camera ${name} is offline${c.lastSeenMs ? ` since ${new Date(c.lastSeenMs).toLocaleTimeString()}` : ''}.`,
           action: 'Check the phone: the Roundel page open, screen on, same Wi-Fi as the hub. If it still does not reconnect, scan its slot\'s QR code again.' });
@@ -468,9 +580,34 @@ class App {
     $('rec-button').textContent = r.active ? 'Stop recording' : 'Start recording';
     $('rec-button').dataset.active = String(r.active);
     $('rec-state').textContent = r.active ? `● recording ${r.formats.join(' + ')} for ${Math.round((Date.now() - (this.recordingSinceMs ?? Date.now())) / 1000)} s` : 'not recording';
-    $('rec-files').textContent = r.path
-      ? `Files are written on the hub: ${r.path.replace(/\.(csv|mcap)$/, '')}.csv / .mcap (the hub has no download route yet; copy them from its data directory's recordings/ folder).`
-      : 'Recordings go to the hub\'s data directory, recordings/ (CSV and MCAP).';
+    $('rec-files').textContent = r.active && r.path
+      ? `Writing ${r.path.replace(/^.*[\\/]/, '').replace(/\.(csv|mcap)$/, '')} (${r.formats.join(' + ')}) on the hub; download it here when it stops.`
+      : 'Recordings are kept in the hub\'s data directory (recordings/); download them below (CSV for spreadsheets, MCAP for Foxglove).';
+    const due = Date.now() - this.recordingsFetchedMs > (r.active ? 2000 : 30_000);
+    if (this.lastRecordingActive !== r.active || due) {
+      this.lastRecordingActive = r.active;
+      this.recordingsFetchedMs = Date.now();
+      void this.fetchRecordings();
+    }
+  }
+
+  private async fetchRecordings(): Promise<void> {
+    try {
+      const res = await fetch(`/api/recordings?token=${encodeURIComponent(this.token)}`);
+      if (!res.ok) throw new Error(`HTTP ${res.status}`);
+      this.recordings = ((await res.json()) as { recordings: RecordingEntry[] }).recordings;
+    } catch (e) {
+      this.toast(`could not list recordings: ${(e as Error).message}`, true);
+      return;
+    }
+    const tok = encodeURIComponent(this.token);
+    const rows = this.recordings.slice(0, 20).map((e) => {
+      const links = e.active ? '<em>recording…</em>' : e.files.map((f) => `<a class="download" data-format="${f.format}" href="/api/recordings/${encodeURIComponent(f.name)}?token=${tok}" download="${esc(f.name)}">${f.format.toUpperCase()}</a> <small>${formatBytes(f.bytes)}</small>`).join(' · ');
+      return `<tr data-name="${esc(e.name)}"><td>${esc(e.name.replace(/^roundel-/, ''))}</td><td class="duration">${e.durationMs === null ? '—' : formatDuration(e.durationMs)}</td>` +
+        `<td>${e.rows ?? '—'}</td><td class="size">${formatBytes(e.bytes)}</td><td>${links}</td></tr>`;
+    }).join('');
+    $('recordings-list').querySelector('tbody')!.innerHTML = rows || '<tr><td colspan="5" class="hint">No recordings yet.</td></tr>';
+    hooks.recordings = this.recordings;
   }
 
   // ---------------------------------------------------------------------------------------------- test hooks
@@ -514,3 +651,54 @@ class App {
   }
 }
 
+
+// ------------------------------------------------------------------------------------------------ helpers
+
+interface RecordingEntry {
+  name: string; files: { format: 'csv' | 'mcap'; name: string; bytes: number }[]; bytes: number;
+  durationMs: number | null; rows: number | null; modifiedMs: number; active: boolean;
+}
+
+function formatBytes(n: number): string {
+  return n < 1024 ? `${n} B` : n < 1024 * 1024 ? `${(n / 1024).toFixed(1)} KB` : `${(n / 1024 / 1024).toFixed(1)} MB`;
+}
+
+function formatDuration(ms: number): string {
+  const s = ms / 1000;
+  return s < 60 ? `${s.toFixed(1)} s` : `${Math.floor(s / 60)} min ${Math.round(s % 60)} s`;
+}
+
+/** Round trip above this (ms) makes the offset uncertain by half of it. */
+const CLOCK_RTT_WARN_MS = 100;
+/** Offset drift above this (ms per minute), or a change of more than CLOCK_STEP_WARN_MS since first seen. */
+const CLOCK_DRIFT_WARN_MS_PER_MIN = 2;
+const CLOCK_STEP_WARN_MS = 50;
+
+/** What is wrong with a camera's clock, in words, or null. */
+function clockTrouble(c: CameraInfo, firstOffsetMs?: number): string | null {
+  const k = c.clock;
+  if (!k || k.samples === 0) return null;
+  if (k.driftMsPerMin !== null && Math.abs(k.driftMsPerMin) > CLOCK_DRIFT_WARN_MS_PER_MIN) return `drifts by ${k.driftMsPerMin.toFixed(1)} ms per minute against the hub's`;
+  if (firstOffsetMs !== undefined && Math.abs(k.offsetMs - firstOffsetMs) > CLOCK_STEP_WARN_MS) return `jumped by ${(k.offsetMs - firstOffsetMs).toFixed(0)} ms since it joined`;
+  if (k.rttMs !== null && k.rttMs > CLOCK_RTT_WARN_MS) return `cannot be synchronised well (ping round trip ${k.rttMs.toFixed(0)} ms)`;
+  return null;
+}
+
+/**
+ * Parses the per-slot offsets box: one `slot x y` per line (metres). Returns undefined when empty, or the error text.
+ * Slots without a line keep their spacing position, so the whole table is filled from the spacing first.
+ */
+function parseOffsets(text: string, rows: number, cols: number): Record<string, [number, number]> | undefined | string {
+  const lines = text.split('\n').map((l) => l.trim()).filter(Boolean);
+  if (!lines.length) return undefined;
+  const out: Record<string, [number, number]> = {};
+  for (const l of lines) {
+    const m = /^(r(\d{1,2})c(\d{1,2}))[\s,:]+(-?[\d.]+)[\s,]+(-?[\d.]+)$/.exec(l);
+    if (!m) return `Per-slot offsets: "${l}" is not "slot x y", e.g. r0c1 2.2 0`;
+    if (Number(m[2]) >= rows || Number(m[3]) >= cols) return `Per-slot offsets: ${m[1]} is outside the ${rows} × ${cols} grid`;
+    const x = Number(m[4]), y = Number(m[5]);
+    if (!Number.isFinite(x) || !Number.isFinite(y)) return `Per-slot offsets: ${m[1]} needs numbers for x and y`;
+    out[m[1]] = [x, y];
+  }
+  return out;
+}

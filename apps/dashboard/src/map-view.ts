@@ -35,6 +35,9 @@ const ELLIPSE_SIGMA = 2;
 /** Velocity arrows show where a target will be in this many seconds. */
 const ARROW_S = 1;
 const TARGET_RADIUS_PX = 6;
+/** A camera's drag handle: the ring around its centre dot, CSS px; drops snap to a slot within DROP_RADIUS_PX. */
+const HANDLE_RADIUS_PX = 9;
+const DROP_RADIUS_PX = 60;
 
 export class MapView {
   readonly canvas: HTMLCanvasElement;
@@ -112,21 +115,52 @@ export class MapView {
     this.invalidate();
   }
 
+  /** Set by the app: a camera's centre handle was dragged onto another slot. */
+  onCameraDrop: ((fromSlot: string, toSlot: string) => void) | null = null;
+  /** A camera being dragged to another slot: its slot and the pointer, CSS px. */
+  cameraDrag: { slot: string; x: number; y: number } | null = null;
+
+  /** The slot (occupied or empty) whose position is within `radiusPx` of the screen point, nearest first. */
+  slotAt(x: number, y: number, radiusPx: number): string | null {
+    let best: string | null = null, bestD = radiusPx;
+    const pts = [...this.slots.map((s) => [s.slot, s.positionM] as const), ...this.cameras.map((c) => [c.slot, c.positionM] as const)];
+    for (const [slot, p] of pts) {
+      const [sx, sy] = this.worldToScreen(p[0], p[1]);
+      const d = Math.hypot(sx - x, sy - y);
+      if (d <= bestD) { bestD = d; best = slot; }
+    }
+    return best;
+  }
+
   private attachPanZoom(): void {
     let drag: { x: number; y: number; cx: number; cy: number } | null = null;
+    const local = (e: PointerEvent): [number, number] => { const r = this.canvas.getBoundingClientRect(); return [e.clientX - r.left, e.clientY - r.top]; };
     this.canvas.addEventListener('pointerdown', (e) => {
-      drag = { x: e.clientX, y: e.clientY, cx: this.view.cx, cy: this.view.cy };
       this.canvas.setPointerCapture(e.pointerId);
+      // Pressing a camera's centre handle (the dot under its name) drags the camera instead of the view.
+      const [x, y] = local(e);
+      const hit = this.onCameraDrop ? this.cameras.find((c) => { const [sx, sy] = this.worldToScreen(c.positionM[0], c.positionM[1]); return Math.hypot(sx - x, sy - y) <= HANDLE_RADIUS_PX; }) : undefined;
+      if (hit) { this.cameraDrag = { slot: hit.slot, x, y }; this.invalidate(); return; }
+      drag = { x: e.clientX, y: e.clientY, cx: this.view.cx, cy: this.view.cy };
     });
     this.canvas.addEventListener('pointermove', (e) => {
+      if (this.cameraDrag) { const [x, y] = local(e); this.cameraDrag = { ...this.cameraDrag, x, y }; this.invalidate(); return; }
       if (!drag) return;
       this.view.cx = drag.cx - (e.clientX - drag.x) / this.view.scale;
       this.view.cy = drag.cy + (e.clientY - drag.y) / this.view.scale;
       this.userMoved = true;
       this.invalidate();
     });
-    const end = () => { drag = null; };
-    this.canvas.addEventListener('pointerup', end);
+    const end = () => { drag = null; if (this.cameraDrag) { this.cameraDrag = null; this.invalidate(); } };
+    this.canvas.addEventListener('pointerup', (e) => {
+      const cd = this.cameraDrag;
+      if (cd) {
+        const [x, y] = local(e);
+        const to = this.slotAt(x, y, DROP_RADIUS_PX);
+        if (to && to !== cd.slot) this.onCameraDrop?.(cd.slot, to);
+      }
+      end();
+    });
     this.canvas.addEventListener('pointercancel', end);
     this.canvas.addEventListener('wheel', (e) => {
       e.preventDefault();
@@ -172,6 +206,17 @@ export class MapView {
     this.drawCameras();
     this.drawTargets();
     this.drawScaleBar();
+    const cd = this.cameraDrag;
+    const from = cd && this.cameras.find((c) => c.slot === cd.slot);
+    if (cd && from) {
+      const [fx, fy] = this.worldToScreen(from.positionM[0], from.positionM[1]);
+      const to = this.slotAt(cd.x, cd.y, DROP_RADIUS_PX);
+      ctx.strokeStyle = to && to !== cd.slot ? '#79b8ff' : '#8a96a3';
+      ctx.setLineDash([6, 4]); ctx.lineWidth = 2;
+      ctx.beginPath(); ctx.moveTo(fx, fy); ctx.lineTo(cd.x, cd.y); ctx.stroke(); ctx.setLineDash([]);
+      ctx.fillStyle = '#e6edf3'; ctx.font = '12px system-ui, sans-serif';
+      ctx.fillText(to && to !== cd.slot ? `move ${cd.slot} → ${to}` : `drop on a slot to move ${cd.slot}`, cd.x + 10, cd.y - 10);
+    }
   }
 
   /** Grid step in metres: 1, 2 or 5 × 10^k, about 80 px on screen. */
@@ -259,6 +304,7 @@ export class MapView {
       const centre = this.worldToScreen(c.positionM[0], c.positionM[1]);
       ctx.fillStyle = colour;
       ctx.beginPath(); ctx.arc(centre[0], centre[1], 3, 0, 2 * Math.PI); ctx.fill();
+      if (this.onCameraDrop) { ctx.strokeStyle = colour; ctx.lineWidth = 1; ctx.beginPath(); ctx.arc(centre[0], centre[1], HANDLE_RADIUS_PX - 2, 0, 2 * Math.PI); ctx.stroke(); }
       ctx.fillStyle = '#e6edf3';
       ctx.fillText(c.label, centre[0], centre[1] - 8);
       ctx.fillStyle = colour;

@@ -19,6 +19,7 @@ import {
   SlotId,
   SlotInfo,
   TargetId,
+  Vec2,
   Vec3,
   WorldFrame,
 } from './values.ts';
@@ -50,6 +51,8 @@ export const Ping = z.object({
   type: z.literal('ping'),
   /** Sender's clock, ms. */
   clientTimeMs: timeMs(),
+  /** The sender's previous ping exchange: its send time, the pong's serverTimeMs and its receive time (sender clock), so the hub gets all four NTP timestamps. */
+  lastPong: z.object({ clientSendMs: timeMs(), serverTimeMs: timeMs(), clientReceiveMs: timeMs() }).optional(),
 });
 export type Ping = z.infer<typeof Ping>;
 
@@ -171,6 +174,24 @@ export const Recording = z.object({
 });
 export type Recording = z.infer<typeof Recording>;
 
+/** Automatic registration ("wanding"): start collecting simultaneous views of a marker in the overlaps. */
+export const StartRegistration = z.object({
+  type: z.literal('startRegistration'),
+  requestId: requestId(),
+  /** Slots to register (default every slot with a camera); the origin camera r0c0 stays fixed. */
+  slots: z.array(SlotId).max(1024).optional(),
+  minPairs: z.number().int().min(3).max(1_000_000).optional(),
+  minSpreadM: z.number().min(0).max(100).optional(),
+});
+export type StartRegistration = z.infer<typeof StartRegistration>;
+
+/** Store the current registration result as the slots' registered poses. */
+export const AcceptRegistration = z.object({ type: z.literal('acceptRegistration'), requestId: requestId() });
+export type AcceptRegistration = z.infer<typeof AcceptRegistration>;
+
+export const CancelRegistration = z.object({ type: z.literal('cancelRegistration'), requestId: requestId() });
+export type CancelRegistration = z.infer<typeof CancelRegistration>;
+
 // ---------------------------------------------------------------- hub → any client
 
 export const Welcome = z.object({
@@ -223,7 +244,16 @@ export const Poses = z.object({
 });
 export type Poses = z.infer<typeof Poses>;
 
-export const Cameras = z.object({ type: z.literal('cameras'), timeMs: timeMs(), cameras: z.array(CameraInfo).max(4096) });
+export const Cameras = z.object({
+  type: z.literal('cameras'),
+  timeMs: timeMs(),
+  cameras: z.array(CameraInfo).max(4096),
+  /** Recent camera joins the hub refused (slotTaken, noFreeSlot, unknownSlot), newest last, so the dashboard can say which phone to move. */
+  rejected: z
+    .array(z.object({ deviceId: DeviceId, slot: SlotId.optional(), name: z.string().max(128).optional(), code: ErrorCode, message: z.string().max(2000), timeMs: timeMs(), heldBy: DeviceId.nullable().optional() }))
+    .max(100)
+    .optional(),
+});
 export type Cameras = z.infer<typeof Cameras>;
 
 export const EventMessage = z.object({ type: z.literal('event'), event: HandoffEvent });
@@ -239,6 +269,43 @@ export const Config = z.object({
 });
 export type Config = z.infer<typeof Config>;
 
+const RegistrationOverlap = z.object({
+  a: SlotId,
+  b: SlotId,
+  pairs: z.number().int().min(0),
+  inliers: z.number().int().min(0),
+  /** RMS distance of the pair points from their centroid, m. */
+  spreadM: z.number().min(0),
+  residualRmsM: z.number().min(0).nullable(),
+  yawStdDeg: z.number().min(0).nullable(),
+  ready: z.boolean(),
+  reason: z.string().max(500),
+});
+
+const RegistrationCamera = z.object({
+  slot: SlotId,
+  registered: z.boolean(),
+  deltaYawDeg: z.number(),
+  deltaM: Vec2,
+  residualRmsM: z.number().min(0).nullable(),
+  pairs: z.number().int().min(0),
+  /** Proposed `world ← camera` pose. */
+  worldFromCamera: Pose3,
+});
+
+/** Progress and result of automatic registration (dashboard). */
+export const RegistrationMessage = z.object({
+  type: z.literal('registration'),
+  timeMs: timeMs(),
+  state: z.enum(['collecting', 'accepted', 'cancelled']),
+  originSlot: SlotId,
+  ready: z.boolean(),
+  outliers: z.number().int().min(0),
+  overlaps: z.array(RegistrationOverlap).max(4096),
+  cameras: z.array(RegistrationCamera).max(1024),
+});
+export type RegistrationMessage = z.infer<typeof RegistrationMessage>;
+
 // ---------------------------------------------------------------- unions by direction
 
 export const CameraToHub = z.discriminatedUnion('type', [Hello, Detections, Status, CalibrationMessage, DeviceReport, Ping]);
@@ -247,20 +314,23 @@ export type CameraToHub = z.infer<typeof CameraToHub>;
 export const HubToCamera = z.discriminatedUnion('type', [Welcome, ErrorMessage, Pause, Resume, Settings, Pong, SlotAssigned, Ack]);
 export type HubToCamera = z.infer<typeof HubToCamera>;
 
-export const ConsumerToHub = z.discriminatedUnion('type', [Hello, Subscribe, Ping, SetGrid, MoveCamera, SetSettings, SetWorldFrame, Recording]);
+export const ConsumerToHub = z.discriminatedUnion('type', [
+  Hello, Subscribe, Ping, SetGrid, MoveCamera, SetSettings, SetWorldFrame, Recording, StartRegistration, AcceptRegistration, CancelRegistration,
+]);
 export type ConsumerToHub = z.infer<typeof ConsumerToHub>;
 
-export const HubToConsumer = z.discriminatedUnion('type', [Welcome, ErrorMessage, Pong, Ack, Poses, Cameras, EventMessage, Config]);
+export const HubToConsumer = z.discriminatedUnion('type', [Welcome, ErrorMessage, Pong, Ack, Poses, Cameras, EventMessage, Config, RegistrationMessage]);
 export type HubToConsumer = z.infer<typeof HubToConsumer>;
 
 /** Everything a client may send, for the hub's first read before the role is known. */
 export const ClientToHub = z.discriminatedUnion('type', [
   Hello, Ping, Detections, Status, CalibrationMessage, DeviceReport, Subscribe, SetGrid, MoveCamera, SetSettings, SetWorldFrame, Recording,
+  StartRegistration, AcceptRegistration, CancelRegistration,
 ]);
 export type ClientToHub = z.infer<typeof ClientToHub>;
 
 /** Consumer messages only the dashboard (admin token) may send; a robot sending one gets `forbidden`. */
-export const ADMIN_MESSAGE_TYPES = ['setGrid', 'moveCamera', 'setSettings', 'setWorldFrame', 'recording'] as const;
+export const ADMIN_MESSAGE_TYPES = ['setGrid', 'moveCamera', 'setSettings', 'setWorldFrame', 'recording', 'startRegistration', 'acceptRegistration', 'cancelRegistration'] as const;
 export type AdminMessageType = (typeof ADMIN_MESSAGE_TYPES)[number];
 export function isAdminMessage(m: { type: string }): boolean {
   return (ADMIN_MESSAGE_TYPES as readonly string[]).includes(m.type);
@@ -280,6 +350,9 @@ export const MESSAGE_SCHEMAS = {
   setSettings: SetSettings,
   setWorldFrame: SetWorldFrame,
   recording: Recording,
+  startRegistration: StartRegistration,
+  acceptRegistration: AcceptRegistration,
+  cancelRegistration: CancelRegistration,
   welcome: Welcome,
   error: ErrorMessage,
   pong: Pong,
@@ -292,6 +365,7 @@ export const MESSAGE_SCHEMAS = {
   cameras: Cameras,
   event: EventMessage,
   config: Config,
+  registration: RegistrationMessage,
 } as const;
 export type MessageType = keyof typeof MESSAGE_SCHEMAS;
 

@@ -1,5 +1,6 @@
 import type { z } from 'zod';
 import type { ErrorCode } from './error-codes.ts';
+import { fastParseDetections } from './fast-detections.ts';
 import { CameraToHub, ClientToHub, ConsumerToHub, HubToCamera, HubToConsumer } from './messages.ts';
 import { checkProtocolVersion, PROTOCOL_VERSION } from './version.ts';
 
@@ -70,6 +71,11 @@ export function parseMessage<D extends Direction>(
       const check = type === 'hello' ? checkProtocolVersion(theirs, ours) : checkProtocolVersion(ours, theirs);
       if (!check.ok) return { ok: false, code: check.code, message: check.message, ref };
     }
+  }
+  if (type === 'detections') {
+    // The hot path (30 Hz per camera): a hand-written check with the schema's limits; Zod only when it declines.
+    const fast = fastParseDetections(value);
+    if (fast) return { ok: true, message: fast as MessageOf<D> };
   }
   const result = union.safeParse(value);
   if (!result.success) return { ok: false, code: 'badMessage', message: formatIssue(result.error.issues), ref };

@@ -305,6 +305,25 @@ export const CameraInfo = z.object({
   targetsInView: z.number().int().min(0),
   /** Hub-clock time of the last message from this camera, ms since the epoch. */
   lastSeenMs: finite().nullable(),
+  /** Its last `deviceReport`: fps and ms per frame by resolution. */
+  deviceReport: z
+    .object({
+      results: z.array(z.object({ width: z.number().int().min(1), height: z.number().int().min(1), fps: nonNegative(), msPerFrame: nonNegative() })).max(64),
+      userAgent: z.string().max(512).optional(),
+      receivedMs: finite(),
+    })
+    .optional(),
+  /** Clock sync: offset = hub − camera clock (ms), round trip of the best sample (ms, null with one-way bounds only), drift of the offset (ms per minute, null until known). */
+  clock: z
+    .object({
+      offsetMs: finite(),
+      rttMs: nonNegative().nullable(),
+      driftMsPerMin: finite().nullable(),
+      samples: z.number().int().min(0),
+    })
+    .optional(),
+  /** It had a calibration (at some resolution) but has none at the one it streams now. */
+  calibrationLost: z.boolean().optional(),
 });
 export type CameraInfo = z.infer<typeof CameraInfo>;
 

@@ -1,28 +1,68 @@
 // The hub under test, alone in its own process so its CPU and memory are measured apart from the load generator.
-// Its coordinator is the real one wrapped to time each detections message from the moment the hub hands it over
-// (after JSON parse + safeParse) to the end of the message handler (poses serialised and written to every consumer).
+// Added latency = a detections message's receipt (the ws 'message' event of the camera socket) → the ws.send of the
+// first `poses` message to the all-targets robot after it (which carries its pose: that robot gets every target).
+// The hooks wrap ws's WebSocket prototype and the coordinator port, so they time any hub version the same way:
+// BENCH_HUB_DIR=<another checkout> runs that checkout's hub (the bench's --baseline).
 import { mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
-import { join } from 'node:path';
+import { join, resolve } from 'node:path';
 import { monitorEventLoopDelay } from 'node:perf_hooks';
-import { createCoordinator, type CoordinatorInit, type CoordinatorPort } from '../coordination.ts';
-import { createHub } from '../index.ts';
+import { fileURLToPath, pathToFileURL } from 'node:url';
+import WebSocket from 'ws';
+import type { CoordinatorInit, CoordinatorPort } from '../coordination.ts';
+import type { createHub as CreateHub } from '../index.ts';
+
+const hubDir = resolve(process.env.BENCH_HUB_DIR ?? fileURLToPath(new URL('../../..', import.meta.url)));
+const { createHub } = (await import(pathToFileURL(join(hubDir, 'server/src/index.ts')).href)) as { createHub: typeof CreateHub };
+const { createCoordinator } = (await import(pathToFileURL(join(hubDir, 'server/src/coordination.ts')).href)) as { createCoordinator: (i: CoordinatorInit) => CoordinatorPort };
 
 const dataDir = mkdtempSync(join(tmpdir(), 'roundel-bench-'));
 const adminToken = 'bench-admin-token-0123456789';
 const readToken = 'bench-read-token-0123456789';
 
-let handlerMs: number[] = [];
+let addedMs: number[] = [];
+let messages0 = 0;
 let measuring = false;
+/** performance.now() of the ws 'message' event being handled right now. */
+let receivedPerf = 0;
+/** Receipt times of detections that produced poses not yet sent to the tracked robot. */
+const unsent: number[] = [];
+let trackedRobot: WebSocket | null = null;
+const seen = new WeakSet<WebSocket>();
+
+type Proto = { emit(this: WebSocket, event: string | symbol, ...args: unknown[]): boolean; send(this: WebSocket, data: unknown, ...rest: unknown[]): void };
+const proto = WebSocket.prototype as unknown as Proto;
+const emit0 = proto.emit;
+proto.emit = function (event, ...args) {
+  if (event === 'message') {
+    receivedPerf = performance.now();
+    if (!seen.has(this)) {
+      // The first message of a socket is its hello: the first robot is the bench's all-targets robot.
+      seen.add(this);
+      try {
+        if (trackedRobot === null && (JSON.parse(String(args[0])) as { role?: string }).role === 'robot') trackedRobot = this;
+      } catch { /* not JSON: the hub will refuse it */ }
+    }
+  }
+  return emit0.call(this, event, ...args);
+};
+const send0 = proto.send;
+proto.send = function (data, ...rest) {
+  if (this === trackedRobot && unsent.length > 0 && typeof data === 'string' && data.startsWith('{"type":"poses"')) {
+    const t = performance.now();
+    if (measuring) for (const r of unsent) addedMs.push(t - r);
+    unsent.length = 0;
+  }
+  return send0.call(this, data, ...rest);
+};
 
 function timed(init: CoordinatorInit): CoordinatorPort {
   const inner = createCoordinator(init);
   return {
     ...inner,
     onDetections(slot, msg, receiveTimeMs) {
-      const t0 = performance.now();
       const out = inner.onDetections(slot, msg, receiveTimeMs);
-      if (measuring && out.poses.length) queueMicrotask(() => handlerMs.push(performance.now() - t0));
+      if (out.poses.length) unsent.push(receivedPerf);
       return out;
     },
   };
@@ -42,7 +82,9 @@ createHub({
       if (m.type === 'mark') {
         cpu0 = process.cpuUsage();
         t0 = process.hrtime.bigint();
-        handlerMs = [];
+        addedMs = [];
+        messages0 = hub.stats.messagesIn;
+        unsent.length = 0;
         measuring = true;
         loop.reset();
         loop.enable();
@@ -53,9 +95,9 @@ createHub({
         const cpu = process.cpuUsage(cpu0);
         const wallUs = Number(process.hrtime.bigint() - t0) / 1000;
         const mem = process.memoryUsage();
-        const h = handlerMs.sort((a, b) => a - b);
+        const h = addedMs.sort((a, b) => a - b);
         process.send!({
-          type: 'usage', cpuPct: (100 * (cpu.user + cpu.system)) / wallUs, rss: mem.rss, heapUsed: mem.heapUsed, stats: hub.stats,
+          type: 'usage', cpuPct: (100 * (cpu.user + cpu.system)) / wallUs, cpuUsPerMessage: (cpu.user + cpu.system) / Math.max(1, hub.stats.messagesIn - messages0), messages: hub.stats.messagesIn - messages0, rss: mem.rss, heapUsed: mem.heapUsed, stats: hub.stats,
           handlerP50: pct(h, 50), handlerP99: pct(h, 99), handlerCount: h.length,
           loopP50: loop.percentile(50) / 1e6, loopP99: loop.percentile(99) / 1e6,
         });

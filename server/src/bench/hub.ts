@@ -1,8 +1,10 @@
-// npm run bench:hub [-- --sizes 100,500,1000 --seconds 10 --mode both|hub|coord --plain]
+// npm run bench:hub [-- --sizes 100,500,1000 --seconds 10 --mode both|hub|coord --plain --baseline DIR]
 // N virtual cameras at 30 Hz, each seeing one moving roundel, with consumers attached. Two modes:
 //  hub:   the real hub (createHub, port 0, TLS) in a child process; cameras and consumers on real sockets in this one.
 //         Latency = camera socket send → pose received by a robot consumer (includes both ws stacks on loopback,
-//         so it bounds the hub's receipt → send from above). CPU and memory are the hub process's alone.
+//         so it bounds the hub's receipt → send from above). CPU and memory are the hub process's alone. Added latency =
+//         receipt (ws 'message') → ws.send of the poses carrying it, timed inside the hub process (hub-child.ts).
+//         --baseline DIR runs each size first against the hub of another checkout (same load, same run) for ratios.
 //  coord: the Coordinator in-process, fed the same messages; latency = onDetections + JSON of the poses message.
 import { fork } from 'node:child_process';
 import { cpus, loadavg } from 'node:os';
@@ -20,7 +22,7 @@ const HEIGHT_M = 2;
 const SPACING: [number, number] = [2.2, 1.6];
 const CAM = { width: 640, height: 480, fx: 500, fy: 500, cx: 319.5, cy: 239.5 };
 
-interface Row { mode: string; cameras: number; cpuPct: number; p50: number; p99: number; max: number; loopLagP99: number; e2eP50: number; e2eP99: number; rssMB: number; heapMB: number; poses: number; notes: string }
+interface Row { mode: string; cameras: number; cpuPct: number; usPerMsg: number; p50: number; p99: number; max: number; loopLagP99: number; e2eP50: number; e2eP99: number; rssMB: number; heapMB: number; poses: number; notes: string }
 
 function gridFor(n: number): GridConfig {
   const cols = Math.min(32, Math.ceil(Math.sqrt(n)));
@@ -87,7 +89,7 @@ function runCoordinator(n: number, seconds: number): Row {
   const lat = full.lat.sort((a, b) => a - b);
   const mem = process.memoryUsage();
   return {
-    mode: 'coordinator only', cameras: n, cpuPct: (100 * Math.max(0, full.cpuMs - baseline.cpuMs)) / (seconds * 1000), p50: percentile(lat, 50), p99: percentile(lat, 99), max: lat[lat.length - 1],
+    mode: 'coordinator only', cameras: n, cpuPct: (100 * Math.max(0, full.cpuMs - baseline.cpuMs)) / (seconds * 1000), usPerMsg: (1000 * Math.max(0, full.cpuMs - baseline.cpuMs)) / Math.max(1, full.lat.length), p50: percentile(lat, 50), p99: percentile(lat, 99), max: lat[lat.length - 1],
     loopLagP99: NaN, e2eP50: NaN, e2eP99: NaN,
     rssMB: mem.rss / 2 ** 20, heapMB: mem.heapUsed / 2 ** 20, poses: full.poses,
     notes: `${coord.tracks().length} tracks; ${seconds} s of frames replayed as fast as possible; CPU = (run − message building) / ${seconds} s; latency = onDetections + JSON of the poses message; no sockets`,
@@ -127,9 +129,9 @@ function request<T>(child: ReturnType<typeof fork>, msg: object, reply: string):
 
 const debug = (s: string) => { if (process.env.BENCH_DEBUG) console.error(`[bench] ${s}`); };
 
-async function runHub(n: number, seconds: number): Promise<Row> {
+async function runHub(n: number, seconds: number, hubDir?: string): Promise<Row> {
   const grid = gridFor(n);
-  const child = fork(fileURLToPath(new URL('./hub-child.ts', import.meta.url)), [], { execArgv: ['--import', 'tsx', ...(process.env.BENCH_PROF ? ['--cpu-prof', `--cpu-prof-dir=${process.env.BENCH_PROF}`] : [])], stdio: ['ignore', 'inherit', 'inherit', 'ipc'] });
+  const child = fork(fileURLToPath(new URL('./hub-child.ts', import.meta.url)), [], { execArgv: ['--import', 'tsx', ...(process.env.BENCH_PROF ? ['--cpu-prof', `--cpu-prof-dir=${process.env.BENCH_PROF}`] : [])], stdio: ['ignore', 'inherit', 'inherit', 'ipc'], env: { ...process.env, ...(hubDir ? { BENCH_HUB_DIR: hubDir } : {}) } });
   child.on('exit', (code, sig) => debug(`hub process exited: ${code} ${sig}`));
   const ready = await new Promise<Ready>((resolve, reject) => {
     child.once('message', (m: Ready | { type: 'failed'; message: string }) => (m.type === 'ready' ? resolve(m) : reject(new Error(m.message))));
@@ -248,7 +250,7 @@ async function runHub(n: number, seconds: number): Promise<Row> {
     const loadCpu = process.cpuUsage(loadCpu0);
     debug('run done');
     const usage = await request<{
-      cpuPct: number; rss: number; heapUsed: number; stats: { droppedPoses: number; internalErrors: number };
+      cpuPct: number; cpuUsPerMessage: number; messages: number; rss: number; heapUsed: number; stats: { droppedPoses: number; internalErrors: number };
       handlerP50: number; handlerP99: number; handlerCount: number; loopP50: number; loopP99: number;
     }>(child, { type: 'usage' }, 'usage');
     // NaN crosses the IPC channel as null.
@@ -257,10 +259,10 @@ async function runHub(n: number, seconds: number): Promise<Row> {
     lat.sort((a, b) => a - b);
     const loadPct = (100 * (loadCpu.user + loadCpu.system)) / ((WARMUP_MS / 1000 + seconds) * 1e6);
     return {
-      mode: `real hub, ${process.env.BENCH_TLS === '0' ? 'ws' : 'wss'} sockets`, cameras: n, cpuPct: usage.cpuPct, p50: usage.handlerP50, p99: usage.handlerP99, max: NaN,
+      mode: `${hubDir ? `baseline hub (${hubDir})` : 'real hub'}, ${process.env.BENCH_TLS === '0' ? 'ws' : 'wss'} sockets`, cameras: n, cpuPct: usage.cpuPct, usPerMsg: usage.cpuUsPerMessage, p50: usage.handlerP50, p99: usage.handlerP99, max: NaN,
       loopLagP99: Math.max(0, usage.loopP99 - 1), e2eP50: percentile(lat, 50), e2eP99: percentile(lat, 99),
       rssMB: usage.rss / 2 ** 20, heapMB: usage.heapUsed / 2 ** 20, poses: usage.handlerCount,
-      notes: `${sent} frames sent, ${received} poses matched at the robot (${unmatched} not), ${usage.stats.droppedPoses} poses dropped, ${lateSends} late sends, load generator ${loadPct.toFixed(0)}% CPU, machine load avg ${load0.toFixed(1)}`,
+      notes: `${sent} frames sent, ${usage.messages} messages received by the hub, ${received} poses matched at the robot (${unmatched} not), ${usage.stats.droppedPoses} poses dropped, ${lateSends} late sends, load generator ${loadPct.toFixed(0)}% CPU, machine load avg ${load0.toFixed(1)}`,
     };
   } finally {
     const exited = new Promise((r) => (child.exitCode !== null ? r(null) : child.once('exit', r)));
@@ -270,7 +272,7 @@ async function runHub(n: number, seconds: number): Promise<Row> {
 }
 
 async function main(): Promise<void> {
-  const { values } = parseArgs({ options: { sizes: { type: 'string' }, seconds: { type: 'string' }, mode: { type: 'string' }, plain: { type: 'boolean' } } });
+  const { values } = parseArgs({ options: { sizes: { type: 'string' }, seconds: { type: 'string' }, mode: { type: 'string' }, plain: { type: 'boolean' }, baseline: { type: 'string' } } });
   // --plain: the hub without TLS (ws://), to separate TLS cost from the hub's own.
   if (values.plain) process.env.BENCH_TLS = '0';
   const sizes = (values.sizes ?? '100,500,1000').split(',').map(Number);
@@ -289,25 +291,27 @@ async function main(): Promise<void> {
   const rows: Row[] = [];
   for (const n of sizes) {
     if (mode !== 'hub') { rows.push(runCoordinator(n, seconds)); report(rows[rows.length - 1]); }
+    // --baseline DIR: the same run against another checkout's hub first (e.g. a copy made before a change), for ratios.
+    if (mode !== 'coord' && values.baseline) { rows.push(await runHub(n, seconds, values.baseline)); report(rows[rows.length - 1]); }
     if (mode !== 'coord') { rows.push(await runHub(n, seconds)); report(rows[rows.length - 1]); }
   }
   console.log(`\nmachine: ${cpus().length} cores; before the runs ${idleLag}; load average at the end ${loadavg().map((x) => x.toFixed(1)).join(' ')} (1/5/15 min)`);
   console.log(`\nhub bench: ${seconds} s per run at ${FPS} Hz per camera, one target per camera, 1 dashboard + 2 robots attached (hub mode)\n`);
   const f = (x: number, d = 3) => (Number.isFinite(x) ? x.toFixed(d) : 'n/a');
-  console.log('| mode | cameras | hub CPU % (1 core = 100) | added p50 ms | added p99 ms | event-loop lag p99 ms | end-to-end p50 ms | end-to-end p99 ms | RSS MB | heap MB | poses | notes |');
-  console.log('|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|');
+  console.log('| mode | cameras | hub CPU % (1 core = 100) | hub CPU µs per message | added p50 ms | added p99 ms | event-loop lag p99 ms | end-to-end p50 ms | end-to-end p99 ms | RSS MB | heap MB | poses | notes |');
+  console.log('|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|');
   for (const r of rows)
-    console.log(`| ${r.mode} | ${r.cameras} | ${r.cpuPct.toFixed(1)} | ${f(r.p50)} | ${f(r.p99)} | ${f(r.loopLagP99, 1)} | ${f(r.e2eP50, 1)} | ${f(r.e2eP99, 1)} | ${r.rssMB.toFixed(0)} | ${r.heapMB.toFixed(0)} | ${r.poses} | ${r.notes} |`);
+    console.log(`| ${r.mode} | ${r.cameras} | ${r.cpuPct.toFixed(1)} | ${f(r.usPerMsg, 0)} | ${f(r.p50)} | ${f(r.p99)} | ${f(r.loopLagP99, 1)} | ${f(r.e2eP50, 1)} | ${f(r.e2eP99, 1)} | ${r.rssMB.toFixed(0)} | ${r.heapMB.toFixed(0)} | ${r.poses} | ${r.notes} |`);
   console.log(`
 Goal: 500 cameras with p99 ≤ 5 ms on one core.
-added = coordinator entry (after JSON parse + safeParse) → end of the hub's message handler (poses serialised and written to
-every consumer); in coordinator-only mode onDetections + JSON of the poses message. Waiting before the handler runs shows
+added (hub mode) = receipt of a detections message in the hub (ws 'message' event) → ws.send of the poses message carrying
+its pose to the all-targets robot, measured in the hub process; in coordinator-only mode onDetections + JSON of the poses message. Waiting before the handler runs shows
 as event-loop lag (monitorEventLoopDelay p99 minus its 1 ms resolution). end-to-end = camera socket send → robot
 receives the pose, both in the load-generator process (includes its own scheduling and both ws/TLS stacks).`);
 }
 
 function report(r: Row): void {
-  console.error(`${r.mode} ${r.cameras}: cpu ${r.cpuPct.toFixed(1)}% added p50 ${r.p50.toFixed(3)} p99 ${r.p99.toFixed(3)} ms, loop lag p99 ${r.loopLagP99.toFixed(1)} ms, e2e p50 ${r.e2eP50.toFixed(1)} p99 ${r.e2eP99.toFixed(1)} ms, rss ${r.rssMB.toFixed(0)} MB (${r.notes})`);
+  console.error(`${r.mode} ${r.cameras}: cpu ${r.cpuPct.toFixed(1)}% (${r.usPerMsg.toFixed(0)} µs/message) added p50 ${r.p50.toFixed(3)} p99 ${r.p99.toFixed(3)} ms, loop lag p99 ${r.loopLagP99.toFixed(1)} ms, e2e p50 ${r.e2eP50.toFixed(1)} p99 ${r.e2eP99.toFixed(1)} ms, rss ${r.rssMB.toFixed(0)} MB (${r.notes})`);
 }
 
 main().then(() => process.exit(0), (e: Error) => {
