@@ -22,6 +22,10 @@ const P_BLOCK_RADIUS: i32 = 11;
 const P_MIN_SCORE: i32 = 12;
 const P_BLUR_CORR: i32 = 13;
 const P_MAX_DIRTY: i32 = 14;
+const P_TRACK_RAYS: i32 = 15;
+
+/** Set while searching tracked windows: the refinement then uses P_TRACK_RAYS rays. */
+let trackMode: bool = false;
 
 // scratch layout (bytes from scrP)
 const S_COS: i32 = 0; // f64[MAXRAYS]
@@ -33,7 +37,8 @@ const S_ED: i32 = S_EV + MAXRAYS * 8; // residuals
 const S_TMP: i32 = S_ED + MAXRAYS * 8; // sort buffer
 const S_ES: i32 = S_TMP + MAXRAYS * 8; // edge width (sigma) estimates
 const S_ES2: i32 = S_ES + MAXRAYS * 8;
-const S_STATS: i32 = S_ES2 + MAXRAYS * 8; // i32 counters [64]
+const S_RES: i32 = S_ES2 + MAXRAYS * 8; // fit residuals (px)
+const S_STATS: i32 = S_RES + MAXRAYS * 8; // i32 counters [64]
 export const SCRATCH_BYTES: i32 = S_STATS + 64 * 4;
 
 let W: i32 = 0;
@@ -104,12 +109,13 @@ const ST_REJ0: i32 = 8; // rejection reasons 8..31
   return <i32>load<u8>(lumaP + <usize>i);
 }
 
+// label plane: one byte per pixel holding the frame epoch (labelBase, 1..255) when filled this frame
 @inline function lab(i: i32): i32 {
-  return load<i32>(labelP + (<usize>i << 2));
+  return <i32>load<u8>(labelP + <usize>i);
 }
 
 @inline function setLab(i: i32, v: i32): void {
-  store<i32>(labelP + (<usize>i << 2), v);
+  store<u8>(labelP + <usize>i, <u8>labelBase);
 }
 
 export function scratchBytes(): i32 {
@@ -146,20 +152,21 @@ export function setLayout(w: i32, h: i32, luma: usize, label: usize, queue: usiz
   blobCap = blobcap;
   parP = params;
   scrP = scratch;
-  memory.fill(labelP, 0, <usize>w * <usize>h * 4);
+  memory.fill(labelP, 0, <usize>w * <usize>h + 16);
   nextLabel = 1;
-  labelBase = 1;
+  labelBase = 0;
   raysN = 0;
 }
 
 /** Starts a frame: new label epoch, results and counters cleared. */
 export function beginFrame(): void {
   const n = W * H;
-  if (nextLabel > 0x7ff00000 - n - 16) {
-    memory.fill(labelP, 0, <usize>n * 4);
-    nextLabel = 1;
+  if (nextLabel > 0x7ff00000 - n - 16) nextLabel = 1;
+  labelBase++;
+  if (labelBase > 255) {
+    memory.fill(labelP, 0, <usize>n + 16);
+    labelBase = 1;
   }
-  labelBase = nextLabel;
   resCount = 0;
   blobCount = 0;
   memory.fill(scrP + S_STATS, 0, 64 * 4);
@@ -334,15 +341,31 @@ let fillUseMap: bool = false;
  * stopAtBorder, a run touching the confining border or a count above maxCount sets fLeak and stops.
  * Returns the pixel count.
  */
+// LOMASK + 16 k: lanes below k set (k = 0..16)
+const LOMASK = memory.data<u8>([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 255, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 255, 255, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 255, 255, 255, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 255, 255, 255, 255, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 255, 255, 255, 255, 255, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 255, 255, 255, 255, 255, 255, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 255, 255, 255, 255, 255, 255, 255, 0, 0, 0, 0, 0, 0, 0, 0, 0, 255, 255, 255, 255, 255, 255, 255, 255, 0, 0, 0, 0, 0, 0, 0, 0, 255, 255, 255, 255, 255, 255, 255, 255, 255, 0, 0, 0, 0, 0, 0, 0, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 0, 0, 0, 0, 0, 0, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 0, 0, 0, 0, 0, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 0, 0, 0, 0, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 0, 0, 0, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 0, 0, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 0, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255], 16);
+
+@inline function loMask(k: i32): v128 {
+  return v128.load(LOMASK + (<usize>k << 4));
+}
+
+/** Qualifying lanes (bit l = pixel c0 + l of the row at offset row) of an aligned 16-pixel chunk: unlabelled and on the fill's side of t. */
+@inline function chunkQual(row: i32, c0: i32, t: i32, dark: bool): i32 {
+  let q = i8x16.bitmask(i8x16.lt_u(v128.load(lumaP + <usize>(row + c0)), i8x16.splat(<i8>t)));
+  if (!dark) q = ~q & 0xffff;
+  return q & ~i8x16.bitmask(i8x16.eq(v128.load(labelP + <usize>(row + c0)), i8x16.splat(<i8>labelBase)));
+}
+
 function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32, ry: i32,
   cx0: i32, cy0: i32, cx1: i32, cy1: i32, stopAtBorder: bool, maxCount: i32): i32 {
   const useMap = fillUseMap;
   let n = 0;
   let sX: i64 = 0, sY: i64 = 0, sXX: i64 = 0, sYY: i64 = 0, sXY: i64 = 0, sI: i64 = 0;
+  let vsum = i32x4.splat(0);
   let x0 = sx, y0 = sy, x1 = sx, y1 = sy;
   let sp = 0;
   const cap = W * H;
   let visited = 0;
+  const epochV = i8x16.splat(<i8>labelBase);
   fLeak = false;
   store<u32>(queueP, <u32>sx | (<u32>sy << 16));
   sp = 1;
@@ -353,7 +376,7 @@ function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32, ry: i
     const y = <i32>(q >> 16);
     const row = y * W;
     if (lab(row + x) >= labelBase) continue;
-    // extend the run left and right, labelling as we go (the popped pixel qualified when pushed)
+    // extend the run left (scalar, usually short) and right (16 pixels at a time), labelling as we go
     let si: i64 = <i64>pix(row + x);
     setLab(row + x, label);
     const tRow = blkP + <usize>(2 * BN + (y >> 4) * BW);
@@ -374,18 +397,24 @@ function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32, ry: i
     }
     let xr = x;
     while (xr < cx1) {
-      const j = row + xr + 1;
-      if (lab(j) >= labelBase) break;
-      const v = pix(j);
+      const xs = xr + 1;
+      const c0 = xs & ~15;
+      const lane = xs - c0;
       let t = thr;
       if (useMap) {
-        const e = <i32>load<u8>(tRow + <usize>((xr + 1) >> 4));
+        const e = <i32>load<u8>(tRow + <usize>(c0 >> 4));
         if (e != 0) t = e;
       }
-      if ((v < t) != dark) break;
-      setLab(j, label);
-      si += <i64>v;
-      xr++;
+      const qm = chunkQual(row, c0, t, dark) >> lane;
+      let len = <i32>ctz(~qm);
+      if (len > cx1 - xs + 1) len = cx1 - xs + 1;
+      if (len <= 0) break;
+      const rm = v128.andnot(loMask(lane + len), loMask(lane));
+      const lp = labelP + <usize>(row + c0);
+      v128.store(lp, v128.bitselect(epochV, v128.load(lp), rm));
+      vsum = i32x4.add(vsum, i32x4.extadd_pairwise_i16x8_u(i16x8.extadd_pairwise_i8x16_u(v128.and(v128.load(lumaP + <usize>(row + c0)), rm))));
+      xr = xs + len - 1;
+      if (lane + len < 16) break;
     }
     visited += xr - xl + 3;
     const len = xr - xl + 1;
@@ -408,29 +437,39 @@ function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32, ry: i
       fLeak = true;
       break;
     }
-    // seed runs in the rows above and below
+    // push the first pixel of every qualifying run in the rows above and below, 16 pixels at a time
     for (let side = 0; side < 2; side++) {
       const ny = side == 0 ? y - 1 : y + 1;
       if (ny < cy0 || ny > cy1) continue;
       const nrow = ny * W;
-      let xx = xl;
-      while (xx <= xr) {
-        visited++;
-        if (qual(xx, ny, nrow + xx, thr, dark, useMap)) {
+      const tnRow = blkP + <usize>(2 * BN + (ny >> 4) * BW);
+      visited += xr - xl + 1;
+      let prev = 0; // whether the pixel left of the chunk qualified (and is in range)
+      for (let c0 = xl & ~15; c0 <= xr; c0 += 16) {
+        let t = thr;
+        if (useMap) {
+          const e = <i32>load<u8>(tnRow + <usize>(c0 >> 4));
+          if (e != 0) t = e;
+        }
+        let qm = chunkQual(nrow, c0, t, dark);
+        if (c0 < xl) qm &= ~((1 << (xl - c0)) - 1);
+        if (xr - c0 < 15) qm &= (1 << (xr - c0 + 1)) - 1;
+        let st = qm & ~((qm << 1) | prev);
+        prev = (qm >> 15) & 1;
+        while (st != 0) {
+          const l = ctz(st);
+          st &= st - 1;
           if (sp >= cap) {
             fLeak = true;
             break;
           }
-          store<u32>(queueP + (<usize>sp << 2), <u32>xx | (<u32>ny << 16));
+          store<u32>(queueP + (<usize>sp << 2), <u32>(c0 + l) | (<u32>ny << 16));
           sp++;
-          xx++;
-          while (xx <= xr && qual(xx, ny, nrow + xx, thr, dark, useMap)) xx++;
-        } else {
-          xx++;
         }
       }
     }
   }
+  sI += <i64>(i32x4.extract_lane(vsum, 0) + i32x4.extract_lane(vsum, 1) + i32x4.extract_lane(vsum, 2) + i32x4.extract_lane(vsum, 3));
   stAdd(ST_FILLED, n);
   stAdd(ST_VISITED, visited);
   fN = n;
@@ -537,34 +576,53 @@ function ensureRays(n: i32): void {
   store<f64>(scrP + <usize>off + (<usize>k << 3), v);
 }
 
-/** Minimum of n samples evenly spaced on the ray between r0 and r1; -1 if any is outside the frame. */
-function rayMin(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64, n: i32): f64 {
-  let m: f64 = 1e9;
+let rsMin: f64 = 0;
+let rsMax: f64 = 0;
+
+/** Min and max (into rsMin / rsMax) of n >= 2 bilinear samples evenly spaced on the ray between r0 and r1; false if they leave the frame. */
+function rayStats(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64, n: i32): bool {
+  const xa = ox + dx * r0, ya = oy + dy * r0, xb = ox + dx * r1, yb = oy + dy * r1;
+  const lim = <f64>(W - 1);
+  const limy = <f64>(H - 1);
+  if (!(xa >= 0 && ya >= 0 && xb >= 0 && yb >= 0 && xa < lim && xb < lim && ya < limy && yb < limy)) return false;
   const st = (r1 - r0) / <f64>(n - 1);
+  let xq = <i32>Math.round(xa * 65536.0), yq = <i32>Math.round(ya * 65536.0);
+  const sxq = <i32>Math.round(dx * st * 65536.0), syq = <i32>Math.round(dy * st * 65536.0);
+  const w = W;
+  let mn: i64 = 0x7fffffffffff;
+  let mx: i64 = -1;
   for (let j = 0; j < n; j++) {
-    const r = r0 + st * <f64>j;
-    const v = sample(ox + dx * r, oy + dy * r);
-    if (v < 0) return -1;
-    if (v < m) m = v;
+    const fx = xq & 0xffff;
+    const fy = <i64>(yq & 0xffff);
+    const p = lumaP + <usize>((yq >> 16) * w + (xq >> 16));
+    const a = <i32>load<u8>(p);
+    const b = <i32>load<u8>(p, 1);
+    const c = <i32>load<u8>(p + <usize>w);
+    const d = <i32>load<u8>(p + <usize>w, 1);
+    const top = (a << 16) + (b - a) * fx;
+    const bot = (c << 16) + (d - c) * fx;
+    const v = (<i64>top << 16) + <i64>(bot - top) * fy;
+    if (v < mn) mn = v;
+    if (v > mx) mx = v;
+    xq += sxq;
+    yq += syq;
   }
-  return m;
+  rsMin = <f64>mn * (1.0 / 4294967296.0);
+  rsMax = <f64>mx * (1.0 / 4294967296.0);
+  return true;
+}
+
+/** Minimum of n samples evenly spaced on the ray between r0 and r1; -1 if any is outside the frame. */
+@inline function rayMin(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64, n: i32): f64 {
+  return rayStats(ox, oy, dx, dy, r0, r1, n) ? rsMin : -1;
 }
 
 /** Maximum of n samples evenly spaced on the ray between r0 and r1 (their minimum goes to rayLastMin); -1 if any is outside the frame. */
 let rayLastMin: f64 = 0;
-function rayMax(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64, n: i32): f64 {
-  let m: f64 = -1;
-  let mn: f64 = 1e9;
-  const st = (r1 - r0) / <f64>(n - 1);
-  for (let j = 0; j < n; j++) {
-    const r = r0 + st * <f64>j;
-    const v = sample(ox + dx * r, oy + dy * r);
-    if (v < 0) return -1;
-    if (v > m) m = v;
-    if (v < mn) mn = v;
-  }
-  rayLastMin = mn;
-  return m;
+@inline function rayMax(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64, n: i32): f64 {
+  if (!rayStats(ox, oy, dx, dy, r0, r1, n)) return -1;
+  rayLastMin = rsMin;
+  return rsMax;
 }
 
 let crossR: f64 = 0;
@@ -624,23 +682,23 @@ function profile(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64): bool {
   const lim = <f64>(W - 1);
   const limy = <f64>(H - 1);
   if (!(xa >= 0 && ya >= 0 && xb >= 0 && yb >= 0 && xa < lim && xb < lim && ya < limy && yb < limy)) return false;
-  // both ends inside, so every sample is: bilinear without per-sample checks
-  let x = xa, y = ya;
-  const sx = dx * PSTEP, sy = dy * PSTEP;
+  // both ends inside, so every sample is: bilinear without per-sample checks, positions in 16.16 fixed point
+  let xq = <i32>Math.round(xa * 65536.0), yq = <i32>Math.round(ya * 65536.0);
+  const sxq = <i32>Math.round(dx * PSTEP * 65536.0), syq = <i32>Math.round(dy * PSTEP * 65536.0);
+  const w = W;
   for (let j = 0; j < n; j++) {
-    const xf = Math.floor(x);
-    const yf = Math.floor(y);
-    const fx = x - xf;
-    const fy = y - yf;
-    const p = lumaP + <usize>(<i32>yf * W + <i32>xf);
-    const a = <f64>load<u8>(p);
-    const b = <f64>load<u8>(p, 1);
-    const c = <f64>load<u8>(p + <usize>W);
-    const d = <f64>load<u8>(p + <usize>W, 1);
-    const top = a + (b - a) * fx;
-    store<f64>(PROF + (<usize>j << 3), top + (c + (d - c) * fx - top) * fy);
-    x += sx;
-    y += sy;
+    const fx = xq & 0xffff;
+    const fy = yq & 0xffff;
+    const p = lumaP + <usize>((yq >> 16) * w + (xq >> 16));
+    const a = <i32>load<u8>(p);
+    const b = <i32>load<u8>(p, 1);
+    const c = <i32>load<u8>(p + <usize>w);
+    const d = <i32>load<u8>(p + <usize>w, 1);
+    const top = (a << 16) + (b - a) * fx;
+    const bot = (c << 16) + (d - c) * fx;
+    store<f64>(PROF + (<usize>j << 3), (<f64>top + <f64>(bot - top) * (<f64>fy * (1.0 / 65536.0))) * (1.0 / 65536.0));
+    xq += sxq;
+    yq += syq;
   }
   profN = n;
   profR0 = r0;
@@ -812,8 +870,14 @@ function fitEllipse(n: i32, minResPx: f64): bool {
   let inl = 0;
   let rms: f64 = 0;
   let cut: f64 = 1e30;
+  let pA: f64 = 0, pB: f64 = 0, pD: f64 = 0, pE: f64 = 0, pF: f64 = 0;
+  let pInl = -1;
   for (let iter = 0; iter < 4; iter++) {
-    for (let r = 0; r < 5; r++) for (let c = 0; c < 6; c++) snm(r, c, 0);
+    let a00: f64 = 0, a01: f64 = 0, a02: f64 = 0, a03: f64 = 0, a04: f64 = 0, a05: f64 = 0;
+    let a11: f64 = 0, a12: f64 = 0, a13: f64 = 0, a14: f64 = 0, a15: f64 = 0;
+    let a22: f64 = 0, a23: f64 = 0, a24: f64 = 0, a25: f64 = 0;
+    let a33: f64 = 0, a34: f64 = 0, a35: f64 = 0;
+    let a44: f64 = 0, a45: f64 = 0;
     let used = 0;
     for (let k = 0; k < n; k++) {
       const w = sf(S_ED, k);
@@ -821,29 +885,19 @@ function fitEllipse(n: i32, minResPx: f64): bool {
       used++;
       const u = (sf(S_EX, k) - mx) * inv;
       const v = (sf(S_EY, k) - my) * inv;
-      const r0 = u * u - v * v, r1 = u * v, r2 = u, r3 = v, r4: f64 = 1, rhs = -v * v;
-      // accumulate upper triangle + rhs
-      snm(0, 0, nm(0, 0) + w * r0 * r0);
-      snm(0, 1, nm(0, 1) + w * r0 * r1);
-      snm(0, 2, nm(0, 2) + w * r0 * r2);
-      snm(0, 3, nm(0, 3) + w * r0 * r3);
-      snm(0, 4, nm(0, 4) + w * r0 * r4);
-      snm(0, 5, nm(0, 5) + w * r0 * rhs);
-      snm(1, 1, nm(1, 1) + w * r1 * r1);
-      snm(1, 2, nm(1, 2) + w * r1 * r2);
-      snm(1, 3, nm(1, 3) + w * r1 * r3);
-      snm(1, 4, nm(1, 4) + w * r1 * r4);
-      snm(1, 5, nm(1, 5) + w * r1 * rhs);
-      snm(2, 2, nm(2, 2) + w * r2 * r2);
-      snm(2, 3, nm(2, 3) + w * r2 * r3);
-      snm(2, 4, nm(2, 4) + w * r2 * r4);
-      snm(2, 5, nm(2, 5) + w * r2 * rhs);
-      snm(3, 3, nm(3, 3) + w * r3 * r3);
-      snm(3, 4, nm(3, 4) + w * r3 * r4);
-      snm(3, 5, nm(3, 5) + w * r3 * rhs);
-      snm(4, 4, nm(4, 4) + w * r4 * r4);
-      snm(4, 5, nm(4, 5) + w * r4 * rhs);
+      const r0 = u * u - v * v, r1 = u * v, r2 = u, r3 = v, rhs = -v * v;
+      const w0 = w * r0, w1 = w * r1, w2 = w * r2, w3 = w * r3;
+      a00 += w0 * r0; a01 += w0 * r1; a02 += w0 * r2; a03 += w0 * r3; a04 += w0; a05 += w0 * rhs;
+      a11 += w1 * r1; a12 += w1 * r2; a13 += w1 * r3; a14 += w1; a15 += w1 * rhs;
+      a22 += w2 * r2; a23 += w2 * r3; a24 += w2; a25 += w2 * rhs;
+      a33 += w3 * r3; a34 += w3; a35 += w3 * rhs;
+      a44 += w; a45 += w * rhs;
     }
+    snm(0, 0, a00); snm(0, 1, a01); snm(0, 2, a02); snm(0, 3, a03); snm(0, 4, a04); snm(0, 5, a05);
+    snm(1, 1, a11); snm(1, 2, a12); snm(1, 3, a13); snm(1, 4, a14); snm(1, 5, a15);
+    snm(2, 2, a22); snm(2, 3, a23); snm(2, 4, a24); snm(2, 5, a25);
+    snm(3, 3, a33); snm(3, 4, a34); snm(3, 5, a35);
+    snm(4, 4, a44); snm(4, 5, a45);
     if (used < 6) return false;
     for (let r = 1; r < 5; r++) for (let c = 0; c < r; c++) snm(r, c, nm(c, r));
     if (!solve5()) return false;
@@ -854,28 +908,10 @@ function fitEllipse(n: i32, minResPx: f64): bool {
     E = sol3;
     F = sol4;
     if (4 * A * C - B * B <= 0) return false;
-    // robust cut from the median residual (first iterations only)
-    if (iter < 3) {
-      let m = 0;
-      for (let k = 0; k < n; k++) {
-        if (sf(S_EV, k) <= 0) continue;
-        const u = (sf(S_EX, k) - mx) * inv;
-        const v = (sf(S_EY, k) - my) * inv;
-        const q = A * u * u + B * u * v + C * v * v + D * u + E * v + F;
-        const gx = 2 * A * u + B * v + D;
-        const gy = B * u + 2 * C * v + E;
-        ssf(S_TMP, m, Math.abs(q) / (Math.sqrt(gx * gx + gy * gy) + 1e-300) * s);
-        m++;
-      }
-      cut = Math.max(minResPx, 3.5 * 1.4826 * medianTmp(m));
-    }
-    inl = 0;
-    rms = 0;
+    // residuals once; robust cut from their median (first iterations only)
+    let m = 0;
     for (let k = 0; k < n; k++) {
-      if (sf(S_EV, k) <= 0) {
-        ssf(S_ED, k, 0);
-        continue;
-      }
+      if (sf(S_EV, k) <= 0) continue;
       const u = (sf(S_EX, k) - mx) * inv;
       const v = (sf(S_EY, k) - my) * inv;
       const q = A * u * u + B * u * v + C * v * v + D * u + E * v + F;
@@ -883,14 +919,31 @@ function fitEllipse(n: i32, minResPx: f64): bool {
       const gy = B * u + 2 * C * v + E;
       const g2 = gx * gx + gy * gy + 1e-300;
       const d = Math.abs(q) / Math.sqrt(g2) * s;
+      ssf(S_RES, k, d);
+      ssf(S_ED, k, 1 / g2);
+      if (iter < 3) ssf(S_TMP, m, d);
+      m++;
+    }
+    if (iter < 3) cut = Math.max(minResPx, 3.5 * 1.4826 * medianTmp(m));
+    inl = 0;
+    rms = 0;
+    for (let k = 0; k < n; k++) {
+      if (sf(S_EV, k) <= 0) {
+        ssf(S_ED, k, 0);
+        continue;
+      }
+      const d = sf(S_RES, k);
       if (d <= cut) {
-        ssf(S_ED, k, 1 / g2);
         inl++;
         rms += d * d;
       } else {
         ssf(S_ED, k, 0);
       }
     }
+    // converged: same inliers and (almost) the same conic, further reweighting changes nothing measurable
+    if (iter >= 1 && inl == pInl && Math.abs(A - pA) + Math.abs(B - pB) + Math.abs(D - pD) + Math.abs(E - pE) + Math.abs(F - pF) < 1e-7) break;
+    pA = A; pB = B; pD = D; pE = E; pF = F;
+    pInl = inl;
   }
   eInl = inl;
   eRms = inl > 0 ? Math.sqrt(rms / <f64>inl) : 1e9;
@@ -915,6 +968,8 @@ function fitEllipse(n: i32, minResPx: f64): bool {
 // ---- ring refinement ----
 
 let rawSim: f64 = 1;
+let rRingLevel: f64 = 0; // mean ring / disc levels seen by the rays
+let rDiscLevel: f64 = 0;
 let rClipped: bool = false; // levels saturated on many rays: edges biased, ratio test relaxed
 let rO_cx: f64 = 0, rO_cy: f64 = 0, rO_a: f64 = 0, rO_b: f64 = 0, rO_ang: f64 = 0, rO_rms: f64 = 0, rO_inl: f64 = 0;
 let rI_cx: f64 = 0, rI_cy: f64 = 0, rI_a: f64 = 0, rI_b: f64 = 0, rI_ang: f64 = 0, rI_rms: f64 = 0, rI_inl: f64 = 0;
@@ -925,16 +980,21 @@ let rI_cx: f64 = 0, rI_cy: f64 = 0, rI_a: f64 = 0, rI_b: f64 = 0, rI_ang: f64 = 
  * fits both ellipses; then corrects both for blur. Returns a rejection code (0 = ok).
  */
 function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy: f64, ia: f64, ib: f64, iang: f64): i32 {
-  const n = <i32>par(P_RAYS);
+  const n = <i32>par(trackMode ? P_TRACK_RAYS : P_RAYS);
   ensureRays(n);
   const minC = par(P_MIN_CONTRAST) * 0.5;
   let nOut = 0;
   let nIn = 0;
+  let lvN = 0;
+  let ringSum: f64 = 0, discSum: f64 = 0;
   let sigN = 0;
   let dirty = 0;
   let clipped = 0;
   const oc = Math.cos(oang), os = Math.sin(oang), ic = Math.cos(iang), is = Math.sin(iang);
+  // edge widths for the blur estimate: 16+ rays are plenty for its median
+  const sigMask = n >= 64 ? 1 : 0;
   for (let k = 0; k < n; k++) {
+    const doSig = (k & sigMask) == 0;
     const dx = sf(S_COS, k);
     const dy = sf(S_SIN, k);
     ssf(S_EV, k, 0);
@@ -946,10 +1006,15 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
     const ring = rayMin(cx, cy, dx, dy, ri + 0.3 * w, ri + 0.7 * w, 3);
     if (ring < 0) continue;
     const disc = rayMax(cx, cy, dx, dy, ri * 0.2, ri * 0.6, 3);
+    if (disc >= 0) {
+      ringSum += ring;
+      discSum += disc;
+      lvN++;
+    }
     const po = Math.max(2.0, 0.4 * w);
     let paper = rayMax(cx, cy, dx, dy, ro + 1, ro + po, 4);
     // the paper margin just outside the ring must be clear (text next to a bold "o" is not)
-    const mg = rayMax(cx, cy, dx, dy, ro + 1.2, ro + Math.max(2.2, 0.25 * ro), 5);
+    const mg = rayMax(cx, cy, dx, dy, ro + 1.2, ro + Math.max(2.2, 0.2 * ro), 5);
     if (mg >= 0 && rayLastMin - ring < 0.6 * (Math.max(paper, disc) - ring)) dirty++;
     if (paper >= 250 || disc >= 250 || ring <= 3) clipped++;
     const hw = 2.0 + 0.1 * w;
@@ -963,7 +1028,7 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
           ssf(S_EY, k, cy + dy * r50);
           ssf(S_EV, k, 1);
           nOut++;
-          if (profCross(ring + 0.2 * (paper - ring), true, r50)) {
+          if (doSig && profCross(ring + 0.2 * (paper - ring), true, r50)) {
             const r20 = crossR;
             if (profCross(ring + 0.8 * (paper - ring), true, r50) && crossR > r20) {
               ssf(S_ES2, sigN, crossR - r20);
@@ -979,7 +1044,7 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
         const r50 = crossR;
         ssf(S_ES, k, r50);
         nIn++;
-        if (sigN < MAXRAYS && profCross(disc - 0.2 * (disc - ring), false, r50)) {
+        if (doSig && sigN < MAXRAYS && profCross(disc - 0.2 * (disc - ring), false, r50)) {
           const r20 = crossR;
           if (profCross(disc - 0.8 * (disc - ring), false, r50) && crossR > r20) {
             ssf(S_ES2, sigN, crossR - r20);
@@ -989,6 +1054,8 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
       }
     }
   }
+  rRingLevel = lvN > 0 ? ringSum / <f64>lvN : 0;
+  rDiscLevel = lvN > 0 ? discSum / <f64>lvN : 0;
   if (nOut < (n >> 1)) return 20;
   if (<f64>dirty > par(P_MAX_DIRTY) * <f64>n) return 24;
   rClipped = clipped * 3 > n;
@@ -1066,6 +1133,11 @@ let confY0: i32 = 0;
 let confX1: i32 = 0;
 let confY1: i32 = 0;
 
+@inline function rejectIf(count: bool, code: i32): bool {
+  if (count) stAdd(ST_REJ0 + code, 1);
+  return false;
+}
+
 @inline function reject(code: i32): bool {
   stAdd(ST_REJ0 + code, 1);
   return false;
@@ -1131,25 +1203,46 @@ function tryRing(sx: i32, sy: i32, thr: i32): bool {
   if (nD >= 12 && Math.abs(circI - 1) > 2 * ctol + 6 / Math.sqrt(<f64>nD)) return reject(8);
   const conc = Math.sqrt((icx - ocx) * (icx - ocx) + (icy - ocy) * (icy - ocy));
   if (conc > par(P_CONC_TOL) * oa + 1.0) return reject(9);
+  if (isDuplicate(ocx, ocy, oa)) return reject(25);
   stAdd(ST_REFINED, 1);
   const code = refineRing(ocx, ocy, oa, ob, oang, icx, icy, ia, ib, iang);
   if (code != 0) return reject(code);
+  if (Math.abs(circ - 1) > ctol) return reject(7);
+  return acceptRefined(<f64>nR, <f64>nD, ringB, discB, thr, bx0, by0, bx1, by1, ocx, ocy, ringLabel, true);
+}
+
+/** Whether a record of this frame already has (about) this centre and size (a tracked target found without fills). */
+function isDuplicate(cx: f64, cy: f64, a: f64): bool {
+  for (let r = 0; r < resCount; r++) {
+    const p = resP + (<usize>(r * RF) << 3);
+    const dx = load<f64>(p) - cx, dy = load<f64>(p, 8) - cy;
+    const ra = load<f64>(p, 16) / a;
+    if (dx * dx + dy * dy < (0.2 * a + 1) * (0.2 * a + 1) && ra > 0.7 && ra < 1.4) return true;
+  }
+  return false;
+}
+
+/** Refined tests on the rO_/rI_ ellipses; appends the record when they pass. countRej: record rejections in the stats. */
+function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32, bx0: i32, by0: i32, bx1: i32, by1: i32,
+  ocx: f64, ocy: f64, ringLabel: i32, countRej: bool): bool {
+  const expect = par(P_RATIO);
+  const tol = par(P_RATIO_TOL);
   // refined checks
   const minInl = par(P_MIN_INLIERS);
-  if (rO_inl < minInl) return reject(10);
-  if (rI_inl < minInl) return reject(11);
+  if (rO_inl < minInl) return rejectIf(countRej, 10);
+  if (rI_inl < minInl) return rejectIf(countRej, 11);
   const ro = Math.sqrt(rO_a * rO_b);
   const ri = Math.sqrt(rI_a * rI_b);
   const maxRms = par(P_MAX_RMS);
-  if (rO_rms > maxRms * ro + 0.15) return reject(12);
-  if (rI_rms > maxRms * ri + 0.15) return reject(13);
+  if (rO_rms > maxRms * ro + 0.15) return rejectIf(countRej, 12);
+  if (rI_rms > maxRms * ri + 0.15) return rejectIf(countRej, 13);
   const rr = (ri * ri) / (ro * ro);
   const rerr = Math.abs(rr / expect - 1);
   // the refined ratio is good to ~1% on resolved rings: the tolerance shrinks with the inner radius
   const tolR = rClipped ? tol : Math.min(tol, 0.015 + 0.2 / ri);
-  if (rerr > tolR) return reject(14);
+  if (rerr > tolR) return rejectIf(countRej, 14);
   const concR = Math.sqrt((rI_cx - rO_cx) * (rI_cx - rO_cx) + (rI_cy - rO_cy) * (rI_cy - rO_cy));
-  if (concR > par(P_CONC_TOL) * rO_a + 0.5) return reject(15);
+  if (concR > par(P_CONC_TOL) * rO_a + 0.5) return rejectIf(countRej, 15);
   // shapes should agree: similar axis ratio
   const eo = rO_b / rO_a;
   const ei = rI_b / rI_a;
@@ -1157,15 +1250,14 @@ function tryRing(sx: i32, sy: i32, thr: i32): bool {
   const similar = innerRoundness(rO_a, rO_b, rO_ang, rI_a, rI_b, rI_ang);
   // projected concentric circles: mapped into the outer ellipse's unit-circle frame, the inner edge is
   // a circle (a bold "o" of constant stroke width is not); judged before the blur correction
-  if (1 - rawSim > (rClipped ? 0.1 : 0.015) + 0.25 / ri) return reject(16);
-  if (Math.abs(circ - 1) > ctol) return reject(7);
+  if (1 - rawSim > (rClipped ? 0.1 : 0.015) + 0.25 / ri) return rejectIf(countRej, 16);
   const sRatio = 1 - rerr / tolR;
   const sFit = Math.max(0.0, 1 - (rO_rms / (maxRms * ro + 0.15) + rI_rms / (maxRms * ri + 0.15)) * 0.5);
   const sInl = Math.min(rO_inl, rI_inl);
   const sConc = Math.max(0.0, 1 - concR / (par(P_CONC_TOL) * rO_a + 0.5));
   const score = Math.pow(Math.max(1e-6, sRatio * sFit * sInl * sConc), 0.25);
-  if (score < par(P_MIN_SCORE)) return reject(17);
-  if (resCount >= resCap) return reject(18);
+  if (score < par(P_MIN_SCORE)) return rejectIf(countRej, 17);
+  if (resCount >= resCap) return rejectIf(countRej, 18);
   const p = resP + (<usize>(resCount * RF) << 3);
   store<f64>(p, rO_cx);
   store<f64>(p, rO_cy, 8);
@@ -1177,8 +1269,8 @@ function tryRing(sx: i32, sy: i32, thr: i32): bool {
   store<f64>(p, rI_a, 56);
   store<f64>(p, rI_b, 64);
   store<f64>(p, rI_ang, 72);
-  store<f64>(p, <f64>nR, 80);
-  store<f64>(p, <f64>nD, 88);
+  store<f64>(p, nR, 80);
+  store<f64>(p, nD, 88);
   store<f64>(p, ringB, 96);
   store<f64>(p, discB, 104);
   store<f64>(p, <f64>thr, 112);
@@ -1209,6 +1301,7 @@ function tryRing(sx: i32, sy: i32, thr: i32): bool {
 export function scanFull(): i32 {
   const start = resCount;
   fillUseMap = true;
+  trackMode = false;
   confX0 = 0;
   confY0 = 0;
   confX1 = W - 1;
@@ -1226,6 +1319,7 @@ export function scanFull(): i32 {
       let m: i32;
       if (bx < fullBW) {
         m = i8x16.bitmask(i8x16.lt_u(v128.load(lumaP + <usize>(row + x0)), i8x16.splat(<i8>t)));
+        if (m != 0) m &= ~i8x16.bitmask(i8x16.eq(v128.load(labelP + <usize>(row + x0)), i8x16.splat(<i8>labelBase)));
       } else {
         m = 0;
         for (let x = x0; x < W; x++) if (pix(row + x) < t) m |= 1 << (x - x0);
@@ -1251,6 +1345,7 @@ export function searchRegion(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32): i32 
   x1 = min(W - 1, x1);
   y1 = min(H - 1, y1);
   fillUseMap = false;
+  trackMode = true;
   confX0 = x0;
   confY0 = y0;
   confX1 = x1;
@@ -1287,6 +1382,7 @@ export function searchTrack(cx: f64, cy: f64, reach: i32, x0: i32, y0: i32, x1: 
   y1 = min(H - 1, y1);
   if (resCount >= resCap || x0 >= x1 || y0 >= y1) return 0;
   fillUseMap = false;
+  trackMode = true;
   confX0 = x0;
   confY0 = y0;
   confX1 = x1;
@@ -1312,6 +1408,29 @@ export function searchTrack(cx: f64, cy: f64, reach: i32, x0: i32, y0: i32, x1: 
     }
   }
   return resCount - start;
+}
+
+/**
+ * Tracked target, fast path: refines straight from last frame's outer and inner ellipses (no fills, nothing
+ * labelled) and applies the refined tests. Returns records added (0 or 1); on 0 the caller falls back to
+ * searchTrack. Full scans skip the ring again through isDuplicate.
+ */
+export function trackFast(ocx: f64, ocy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy: f64, ia: f64, ib: f64, iang: f64, thr: i32): i32 {
+  if (resCount >= resCap) return 0;
+  if (!(ob > 2) || !(ib > 1) || ocx - oa < 2 || ocy - oa < 2 || ocx + oa > <f64>(W - 3) || ocy + oa > <f64>(H - 3)) return 0;
+  if (isDuplicate(ocx, ocy, oa)) return 0;
+  trackMode = true;
+  if (refineRing(ocx, ocy, oa, ob, oang, icx, icy, ia, ib, iang) != 0) return 0;
+  // the ellipse may not have moved far from the prediction (else the short profiles saw the wrong edges)
+  const dc = Math.sqrt((rO_cx - ocx) * (rO_cx - ocx) + (rO_cy - ocy) * (rO_cy - ocy));
+  if (dc > 0.1 * oa + 1.5 || Math.abs(rO_a / oa - 1) > 0.15 || Math.abs(rO_b / ob - 1) > 0.15) return 0;
+  const nD = Math.PI * rI_a * rI_b;
+  const nR = Math.PI * rO_a * rO_b - nD;
+  const ex = Math.sqrt(rO_a * rO_a * Math.cos(rO_ang) * Math.cos(rO_ang) + rO_b * rO_b * Math.sin(rO_ang) * Math.sin(rO_ang));
+  const ey = Math.sqrt(rO_a * rO_a * Math.sin(rO_ang) * Math.sin(rO_ang) + rO_b * rO_b * Math.cos(rO_ang) * Math.cos(rO_ang));
+  const bx0 = <i32>Math.floor(rO_cx - ex + 0.5), by0 = <i32>Math.floor(rO_cy - ey + 0.5);
+  const bx1 = <i32>Math.floor(rO_cx + ex + 0.5), by1 = <i32>Math.floor(rO_cy + ey + 0.5);
+  return acceptRefined(Math.round(nR), Math.round(nD), rRingLevel, rDiscLevel, thr, bx0, by0, bx1, by1, ocx, ocy, 0, false) ? 1 : 0;
 }
 
 // ---- blobs (calibration dots) ----

@@ -104,7 +104,7 @@ export const maxFramePixels = 8192 * 8192;
 const RF = 32;
 const BF = 16;
 const P = { ratio: 0, ratioTol: 1, minOuter: 2, maxOuter: 3, minContrast: 4, minRound: 5, circTol: 6, concTol: 7, rays: 8,
-  maxRms: 9, minInliers: 10, blockRadius: 11, minScore: 12, blurCorr: 13, maxDirty: 14 } as const;
+  maxRms: 9, minInliers: 10, blockRadius: 11, minScore: 12, blurCorr: 13, maxDirty: 14, trackRays: 15 } as const;
 const BISECT = [128, 64, 192, 32, 96, 160, 224, 16, 48, 80, 112, 144, 176, 208, 240];
 const MAX_BLOBS = 4096;
 
@@ -116,7 +116,9 @@ interface Exports {
   beginFrame(): void; resultCount(): number; blobResultCount(): number; labelEpoch(): number;
   lumaFromRGBA(rgba: number): void; invertLuma(): void; blockStats(): void;
   blockGridWidth(): number; blockGridHeight(): number;
-  scanFull(): number; searchTrack(cx: number, cy: number, reach: number, x0: number, y0: number, x1: number, y1: number, thr: number): number;
+  scanFull(): number;
+  trackFast(ocx: number, ocy: number, oa: number, ob: number, oang: number, icx: number, icy: number, ia: number, ib: number, iang: number, thr: number): number;
+  searchTrack(cx: number, cy: number, reach: number, x0: number, y0: number, x1: number, y1: number, thr: number): number;
   searchRegion(x0: number, y0: number, x1: number, y1: number, thr: number): number;
   scanBlobs(thr: number, minPix: number, maxPix: number): number; statsPtr(): number;
 }
@@ -132,6 +134,8 @@ interface Track {
   cx: number; cy: number; a: number;
   x0: number; y0: number; x1: number; y1: number;
   threshold: number; misses: number;
+  /** Last refined ellipses (found tracks only): the fast path refines straight from them. */
+  outer?: Ellipse; inner?: Ellipse;
 }
 
 const now: () => number = (() => {
@@ -222,7 +226,7 @@ class RoundelDetector implements Detector {
     const bn = ((w + 15) >> 4) * ((h + 15) >> 4);
     const blkP = p; p = align(p + 6 * bn);
     const lumaP = p; p = align(p + n + 64);
-    const labelP = p; p = align(p + 4 * n);
+    const labelP = p; p = align(p + n + 32);
     const queueP = p; p = align(p + 4 * n + 16);
     const rgbaP = p; if (rgba) p = align(p + 4 * n + 16);
     const need = p;
@@ -261,6 +265,7 @@ class RoundelDetector implements Detector {
     f[b + P.minScore] = o.minScore;
     f[b + P.blurCorr] = o.blurCorrection ? 0.22 : -1;
     f[b + P.maxDirty] = o.maxDirtyMargin;
+    f[b + P.trackRays] = o.trackEdgeRays;
   }
 
   private prepare(width: number, height: number, rgba: boolean): void {
@@ -303,6 +308,8 @@ class RoundelDetector implements Detector {
     // 1. tracked windows, each with its own threshold
     const tracks = o.track ? this.tracks : [];
     for (const t of tracks) {
+      const te = t.misses === 0 ? t.outer : undefined, ti = t.inner;
+      if (te && ti && ex.trackFast(te.cx, te.cy, te.a, te.b, te.angle, ti.cx, ti.cy, ti.a, ti.b, ti.angle, t.threshold) > 0) continue;
       const mw = Math.ceil((t.x1 - t.x0 + 1) * o.trackMargin) + 4;
       const mh = Math.ceil((t.y1 - t.y0 + 1) * o.trackMargin) + 4;
       const x0 = t.x0 - mw, y0 = t.y0 - mh, x1 = t.x1 + mw, y1 = t.y1 + mh;
@@ -329,7 +336,7 @@ class RoundelDetector implements Detector {
     this.frame++;
     const st = this.i32, sp = ex.statsPtr() >> 2;
     const rejections: Record<number, number> = {};
-    for (let k = 0; k < 24; k++) if (st[sp + 8 + k] > 0) rejections[k] = st[sp + 8 + k];
+    for (let k = 0; k < 26; k++) if (st[sp + 8 + k] > 0) rejections[k] = st[sp + 8 + k];
     const stats: DetectionStats = {
       width: W, height: H, pixelsVisited: st[sp + 1], pixelsFilled: st[sp], segments: st[sp + 2], candidates: st[sp + 3], refined: st[sp + 4],
       timingsMs: { total: t4 - t0, copy: t1 - t0, track: t2 - t1, prescan: t3 - t2, scan: t4 - t3 },
@@ -361,7 +368,7 @@ class RoundelDetector implements Detector {
   private updateTracks(old: Track[], found: boolean[], targets: Target[]): void {
     const next: Track[] = targets.map((t) => ({
       cx: t.outer.cx, cy: t.outer.cy, a: t.outer.a, x0: t.bbox.x0, y0: t.bbox.y0, x1: t.bbox.x1, y1: t.bbox.y1,
-      threshold: Math.round(0.5 * (t.ringBrightness + t.discBrightness)), misses: 0,
+      threshold: Math.round(0.5 * (t.ringBrightness + t.discBrightness)), misses: 0, outer: t.outer, inner: t.inner,
     }));
     old.forEach((t, i) => {
       if (found[i]) return;
@@ -393,8 +400,8 @@ class RoundelDetector implements Detector {
     const n = this.w * this.h;
     const labelled = new Uint8Array(n);
     const epoch = this.ex.labelEpoch();
-    const lab = this.i32, lb = this.labelP >> 2;
-    for (let i = 0; i < n; i++) labelled[i] = lab[lb + i] >= epoch ? 1 : 0;
+    const lab = this.u8, lb = this.labelP;
+    for (let i = 0; i < n; i++) labelled[i] = lab[lb + i] === epoch ? 1 : 0;
     return {
       thresholdMap: fullScan ? this.u8.slice(this.blkP + 4 * bn, this.blkP + 5 * bn) : new Uint8Array(bn),
       contrastMap: fullScan ? this.u8.slice(this.blkP + 5 * bn, this.blkP + 6 * bn) : new Uint8Array(bn),

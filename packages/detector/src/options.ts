@@ -32,11 +32,13 @@ export interface DetectorOptions {
   concentricityTolerance: number;
   /** Rays cast from the centre for sub-pixel edge points (8..256). Default 64. More rays = lower noise in the ellipse, linear cost per target. */
   edgeRays: number;
+  /** Rays per edge when refining a tracked target (8..256). Default 64; 32 halves the tracking cost but tracked answers then differ from cold ones by ~0.02 px. */
+  trackEdgeRays: number;
   /** Maximum RMS distance of edge inliers from the fitted ellipse, as a fraction of its radius (+0.15 px). Default 0.02 (real rings stay under 0.01). Rejects squares, letters, damaged rings. */
   maxEdgeRms: number;
   /** Minimum fraction of rays whose edge point fits the ellipse (outer and inner). Default 0.8. Lower accepts partly occluded markers, and more false positives. */
   minEdgeInliers: number;
-  /** Largest fraction of rays allowed to see something dark in the paper margin just outside the ring (within ~0.25 outer radii). Default 0.03 (2 of 64 rays). Rejects letters such as a bold "o" inside text; raise it for markers printed without a white margin. */
+  /** Largest fraction of rays allowed to see something dark in the paper margin just outside the ring (within ~0.2 outer radii). Default 0.03 (2 of 64 rays). Rejects letters such as a bold "o" inside text; raise it for markers printed without a white margin. */
   maxDirtyMargin: number;
   /** Correct the inward shift of blurred curved edges (sigma^2 * curvature / 2, sigma measured from the edge profile). Default true; free. */
   blurCorrection: boolean;
@@ -63,6 +65,7 @@ export const defaultOptions: Readonly<DetectorOptions> = Object.freeze({
   circularityTolerance: 0.15,
   concentricityTolerance: 0.1,
   edgeRays: 64,
+  trackEdgeRays: 64,
   maxEdgeRms: 0.02,
   minEdgeInliers: 0.8,
   maxDirtyMargin: 0.03,
@@ -90,6 +93,7 @@ const rules: Record<keyof DetectorOptions, Rule> = {
   circularityTolerance: { min: 0.01, max: 1 },
   concentricityTolerance: { min: 0, max: 1 },
   edgeRays: { min: 8, max: 256, integer: true },
+  trackEdgeRays: { min: 8, max: 256, integer: true },
   maxEdgeRms: { min: 0.001, max: 1 },
   minEdgeInliers: { min: 0.1, max: 1 },
   maxDirtyMargin: { min: 0, max: 1 },
