@@ -60,6 +60,20 @@ describe('HTTP routes', () => {
     for (const os of ['Android', 'iOS', 'Certificate Trust Settings', 'macOS', 'Windows', 'Linux']) expect(html).toContain(os);
   });
 
+  it('/sheets/ makes the printable marker and calibration sheets on demand, with options from the query', async () => {
+    const pdf = await get('/sheets/markers-a4.pdf');
+    expect(pdf.status).toBe(200);
+    expect(pdf.type).toBe('application/pdf');
+    expect(pdf.body.subarray(0, 5).toString()).toBe('%PDF-');
+    expect(pdf.headers['content-disposition']).toContain('markers-a4.pdf');
+    const svg = await get('/sheets/calibration-a4.svg?spacing=0.018');
+    expect(svg.type).toBe('image/svg+xml');
+    expect(svg.body.toString()).toMatch(/18 mm/);
+    const bad = await get('/sheets/markers-letter.pdf?outer=x');
+    expect(bad.status).toBe(400);
+    expect(bad.body.toString()).toMatch(/outer must be a number/);
+  });
+
   it('/healthz answers without a token and reveals no configuration', async () => {
     const r = await get('/healthz');
     expect(r.status).toBe(200);

@@ -6,6 +6,7 @@ import { SlotId } from '@roundel/protocol';
 import { indexPage, placeholderPage, trustPage } from './pages.ts';
 import { listDir, sendStatic } from './static-files.ts';
 import { listRecordings, sendRecording } from './recordings.ts';
+import { sheetResponse } from './sheets-route.ts';
 
 /** What the HTTP routes need from the hub. */
 export interface RouteContext {
@@ -30,7 +31,7 @@ const SECURITY_HEADERS = {
   'X-Frame-Options': 'DENY',
 };
 
-function send(res: ServerResponse, status: number, type: string, body: string | Buffer, extra: Record<string, string> = {}): void {
+function send(res: ServerResponse, status: number, type: string, body: string | Uint8Array, extra: Record<string, string> = {}): void {
   res.writeHead(status, { 'Content-Type': type, 'Content-Length': Buffer.byteLength(body), 'Cache-Control': 'no-store', ...extra });
   res.end(body);
 }
@@ -68,6 +69,9 @@ export async function handleRequest(req: IncomingMessage, res: ServerResponse, c
     return send(res, 200, 'application/x-x509-ca-cert', ctx.caCert, { 'Content-Disposition': 'attachment; filename="roundel-ca.crt"' });
   }
   if (path === '/trust' || path === '/trust/') return send(res, 200, 'text/html; charset=utf-8', trustPage(ctx.caFingerprint));
+  // Printable sheets made on demand (other /sheets/ paths fall through to public/).
+  const sheet = path.startsWith('/sheets/') ? sheetResponse(path, url.searchParams) : null;
+  if (sheet) return send(res, sheet.status, sheet.type, sheet.body, sheet.filename ? { 'Content-Disposition': `attachment; filename="${sheet.filename}"` } : {});
 
   if (path.startsWith('/api/')) {
     const token = requestToken(req, url);

@@ -113,7 +113,11 @@ function score(t: Tally, truth: TruthMarker[], located: Located[]): Located[] {
     if (hit) used.add(best);
     if (!tr.visible) continue;
     t.visible++;
-    if (!hit) continue;
+    if (!hit) {
+      const tiltDeg = (Math.acos(Math.min(1, Math.abs(tr.normal[2]))) * 180) / Math.PI;
+      process.stderr.write(`missed: at (${tr.centrePx[0].toFixed(1)}, ${tr.centrePx[1].toFixed(1)}) radius ${tr.outerRadiusPx.toFixed(1)} px, ${tr.distanceM.toFixed(2)} m, tilt ${tiltDeg.toFixed(0)}° to the optical axis\n`);
+      continue;
+    }
     t.found++;
     const l = located[best];
     t.centreErr.push(bestD);

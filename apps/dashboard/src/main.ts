@@ -471,16 +471,17 @@ class App {
   }
 
   private async probeFiles(): Promise<void> {
-    const names = ['markers-a4.pdf', 'calibration-a4.pdf', 'markers-letter.pdf', 'calibration-letter.pdf', 'markers-a4.svg', 'calibration-a4.svg'];
+    // The hub generates the sheets on demand (/sheets/…); marker diameters follow the hub's detector settings.
+    const names = ['markers-a4.pdf', 'markers-letter.pdf', 'calibration-a4.pdf', 'calibration-letter.pdf', 'markers-a4.svg', 'calibration-a4.svg'];
     const found: string[] = [];
     await Promise.all(names.map(async (n) => {
-      try { if ((await fetch(`/${n}`, { method: 'HEAD' })).ok) found.push(n); } catch { /* not served */ }
+      try { if ((await fetch(`/sheets/${n}`, { method: 'HEAD' })).ok) found.push(n); } catch { /* not served */ }
     }));
     const ul = $('files');
     const li = document.createElement('li');
     li.innerHTML = found.length
-      ? 'Printable sheets: ' + found.sort().map((n) => `<a href="/${n}" download>${n}</a>`).join(' · ')
-      : 'No printable marker or calibration sheets on this hub yet: run <code>npm run sheets -- --out public</code> and reload.';
+      ? 'Printable sheets (print at 100 %, check the 100 mm scale bar): ' + names.filter((n) => found.includes(n)).map((n) => `<a href="/sheets/${n}" download>${n}</a>`).join(' · ')
+      : 'This hub does not serve printable sheets; run <code>npm run sheets -- --out DIR</code> on the laptop instead.';
     ul.append(li);
   }
 
