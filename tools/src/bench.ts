@@ -1,6 +1,7 @@
 // `npm run bench`: detector speed on rendered cluttered frames (Node + wasm, one core), as a table of medians and p95s.
 import { readFileSync } from 'node:fs';
 import { performance } from 'node:perf_hooks';
+import { pathToFileURL } from 'node:url';
 import { createDetector, detectorWasmUrl } from '@roundel/detector';
 import { createRng, facingCamera, makeCamera, renderScene, type CameraModel, type ScenePlanar, type Vec3 } from '@roundel/scene';
 import { locateTargets } from './locate.ts';
@@ -8,7 +9,7 @@ import { locateTargets } from './locate.ts';
 const OUTER = 0.122, INNER = 0.05;
 const resolutions: [number, number][] = [[640, 480], [1280, 720], [1920, 1080]];
 const counts = [0, 1, 20, 50];
-const SEQUENCE = 4; // frames per scene; markers move a few pixels between them
+const SEQUENCE = 5; // frames per scene (coprime with the periodic full scan); markers move a few pixels between them
 const args = new Set(process.argv.slice(2));
 const quick = args.has('--quick');
 const ROUNDS = quick ? 5 : 25; // passes over each sequence
@@ -19,7 +20,7 @@ function quantile(xs: number[], q: number): number {
 }
 
 /** A cluttered frame sequence with `count` markers spread over a grid of cells and distractors in the rest. */
-function sequence(cam: CameraModel, count: number, seed: number) {
+export function sequence(cam: CameraModel, count: number, seed: number) {
   const rng = createRng(seed);
   const cols = Math.max(1, Math.ceil(Math.sqrt((count || 1) * (cam.width / cam.height))));
   const rows = Math.max(1, Math.ceil((count || 1) / cols));
@@ -123,7 +124,9 @@ async function main() {
   console.log(`\nNode ${process.version}, one thread; ${ROUNDS} rounds × ${SEQUENCE} frames per row; times are detect() only (wall clock; "cpu" is this process's CPU time, steadier on a busy machine), "+locate" is ellipse → pose for all targets.`);
 }
 
-main().catch((e) => {
-  console.error(e);
-  process.exitCode = 1;
-});
+if (process.argv[1] && import.meta.url === pathToFileURL(process.argv[1]).href) {
+  main().catch((e) => {
+    console.error(e);
+    process.exitCode = 1;
+  });
+}

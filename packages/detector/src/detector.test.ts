@@ -183,6 +183,22 @@ describe('tracking', () => {
     expect(d.detect(frame(400, 150), W, H).stats.fullScan).toBe(true);
   });
 
+  it('follows a marker moving 7 px per frame on the fill-free fast path (constant-velocity prediction)', async () => {
+    const d = await createDetector(wasm, { fullScanEvery: 100 });
+    const W = 640, H = 480;
+    const frame = (x: number) => render(W, H, [ring(affine(x, 240, 20), RATIO, { paper: 1.3 })], { background: 120, blurSigma: 0.8, noiseSigma: 2, supersample: 2 });
+    const visited: number[] = [];
+    for (let f = 0; f < 8; f++) {
+      const x = 150 + 7 * f;
+      const r = d.detect(frame(x), W, H);
+      expect(r.targets.length, `frame ${f}`).toBe(1);
+      expect(nearest(r.targets, x, 240).d, `frame ${f}`).toBeLessThan(0.05);
+      visited.push(r.stats.pixelsVisited);
+    }
+    // from the third frame on the motion is known: no flood fill at all, only the refinement rays
+    expect(Math.max(...visited.slice(2))).toBe(0);
+  });
+
   it('runs a full scan every fullScanEvery frames to pick up new markers', async () => {
     const d = await createDetector(wasm, { fullScanEvery: 3 });
     const W = 320, H = 240;

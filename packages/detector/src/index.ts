@@ -136,6 +136,8 @@ interface Track {
   threshold: number; misses: number;
   /** Last refined ellipses (found tracks only): the fast path refines straight from them. */
   outer?: Ellipse; inner?: Ellipse;
+  /** Image motion of the centre over the last frame, px (constant-velocity prediction for the fast path). */
+  vx: number; vy: number;
 }
 
 const now: () => number = (() => {
@@ -309,7 +311,9 @@ class RoundelDetector implements Detector {
     const tracks = o.track ? this.tracks : [];
     for (const t of tracks) {
       const te = t.misses === 0 ? t.outer : undefined, ti = t.inner;
-      if (te && ti && ex.trackFast(te.cx, te.cy, te.a, te.b, te.angle, ti.cx, ti.cy, ti.a, ti.b, ti.angle, t.threshold) > 0) continue;
+      // predicted ellipses: last ones moved by last frame's motion (the fast path only looks a few pixels around them)
+      const vx = t.vx, vy = t.vy;
+      if (te && ti && ex.trackFast(te.cx + vx, te.cy + vy, te.a, te.b, te.angle, ti.cx + vx, ti.cy + vy, ti.a, ti.b, ti.angle, t.threshold) > 0) continue;
       const mw = Math.ceil((t.x1 - t.x0 + 1) * o.trackMargin) + 4;
       const mh = Math.ceil((t.y1 - t.y0 + 1) * o.trackMargin) + 4;
       const x0 = t.x0 - mw, y0 = t.y0 - mh, x1 = t.x1 + mw, y1 = t.y1 + mh;
@@ -366,16 +370,25 @@ class RoundelDetector implements Detector {
   }
 
   private updateTracks(old: Track[], found: boolean[], targets: Target[]): void {
-    const next: Track[] = targets.map((t) => ({
-      cx: t.outer.cx, cy: t.outer.cy, a: t.outer.a, x0: t.bbox.x0, y0: t.bbox.y0, x1: t.bbox.x1, y1: t.bbox.y1,
-      threshold: Math.round(0.5 * (t.ringBrightness + t.discBrightness)), misses: 0, outer: t.outer, inner: t.inner,
-    }));
+    const next: Track[] = targets.map((t) => {
+      // motion since last frame, from the nearest track that was seen then (none: a new or re-acquired target)
+      let vx = 0, vy = 0, best = Infinity;
+      for (const o of old) {
+        if (o.misses > 0) continue;
+        const d = Math.hypot(t.outer.cx - o.cx, t.outer.cy - o.cy);
+        if (d < 2 * o.a + 8 && d < best) (best = d), (vx = t.outer.cx - o.cx), (vy = t.outer.cy - o.cy);
+      }
+      return {
+        cx: t.outer.cx, cy: t.outer.cy, a: t.outer.a, x0: t.bbox.x0, y0: t.bbox.y0, x1: t.bbox.x1, y1: t.bbox.y1,
+        threshold: Math.round(0.5 * (t.ringBrightness + t.discBrightness)), misses: 0, outer: t.outer, inner: t.inner, vx, vy,
+      };
+    });
     old.forEach((t, i) => {
       if (found[i]) return;
       // a full scan may have re-acquired it elsewhere; it is then among `next` already
       const again = targets.some((g) => Math.hypot(g.outer.cx - t.cx, g.outer.cy - t.cy) < 2 * t.a + 8);
       if (again || t.misses >= this.opts.keepLostFrames) return;
-      next.push({ ...t, misses: t.misses + 1, threshold: BISECT[t.misses % BISECT.length] });
+      next.push({ ...t, misses: t.misses + 1, threshold: BISECT[t.misses % BISECT.length], vx: 0, vy: 0 });
     });
     this.tracks = next;
   }
