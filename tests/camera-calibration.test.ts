@@ -11,6 +11,7 @@ import { chromium, type BrowserContext, type Page } from 'playwright-core';
 import { afterAll, beforeAll, describe, expect, test } from 'vitest';
 import { createRng, projectPoint, renderScene, rotationFromTiltYaw, Y4MWriter, type CameraModel, type Vec3 } from '@roundel/scene';
 import { createHub, createLogger, type Hub } from '@roundel/server';
+import { sleep, until } from './browser-helpers.ts';
 
 const root = fileURLToPath(new URL('..', import.meta.url));
 const CHROMIUM = '/usr/bin/chromium';
@@ -94,18 +95,9 @@ function getJson(url: string, ca: string | null): Promise<unknown> {
   });
 }
 
-const sleep = (ms: number) => new Promise((r) => setTimeout(r, ms));
-async function until<T>(what: string, f: () => T | Promise<T>, timeoutMs = 15_000): Promise<T> {
-  const end = Date.now() + timeoutMs;
-  for (;;) {
-    const v = await f();
-    if (v) return v;
-    if (Date.now() > end) throw new Error(`timed out waiting for ${what}`);
-    await sleep(100);
-  }
-}
 
 interface CalHooks {
+  outcomes?: Record<string, number>; blurPx?: number;
   open: boolean; frames: number; found: boolean; reason: string; views: number; computing: boolean; saved: boolean; errors: string[];
   verdict: string | null;
   coverage: { complete: boolean; missing: string[]; tilts: Record<string, number> } | null;

@@ -12,6 +12,7 @@ import { afterAll, beforeAll, describe, expect, test } from 'vitest';
 import { PROTOCOL_VERSION, type Detections, type Pause, type Resume, type Status } from '@roundel/protocol';
 import { facingCamera, makeCamera, renderScene, Y4MWriter, type CameraModel, type ScenePlanar, type Vec3 } from '@roundel/scene';
 import { createHub, createLogger, type CoordinatorPort, type CoordOutput, type Hub } from '@roundel/server';
+import { sleep, until } from './browser-helpers.ts';
 
 const root = fileURLToPath(new URL('..', import.meta.url));
 const FPS = 30;
@@ -133,17 +134,6 @@ function getJson(url: string, ca: string | null): Promise<unknown> {
 /** Registers the test only where it applies (no skipped entries in the report). */
 const maybe = (applies: boolean): typeof test => (applies ? test : ((() => {}) as unknown as typeof test));
 
-const sleep = (ms: number) => new Promise((r) => setTimeout(r, ms));
-
-async function until<T>(what: string, f: () => T | Promise<T>, timeoutMs = 15_000): Promise<T> {
-  const end = Date.now() + timeoutMs;
-  for (;;) {
-    const v = await f();
-    if (v) return v;
-    if (Date.now() > end) throw new Error(`timed out waiting for ${what}`);
-    await sleep(50);
-  }
-}
 
 type Hooks = {
   processed: number; connection: string; paused: boolean; state: string; errors: string[];

@@ -15,23 +15,13 @@ import { afterAll, beforeAll, describe, expect, test } from 'vitest';
 import { PROTOCOL_VERSION, type Pose } from '@roundel/protocol';
 import { createHub, createLogger, type Hub } from '@roundel/server';
 import { playRealtime, randomWalkPath, SimWorld, stillPath, waypointsPath, WsCamera } from '@roundel/server/sim';
+import { sleep, until, CHROMIUM_ARGS } from './browser-helpers.ts';
 
 const root = fileURLToPath(new URL('..', import.meta.url));
 const ADMIN = 'dashboard-e2e-admin-token-0123456789';
-const CHROMIUM_ARGS = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync'];
 const HALF_W_M = 1.28, HALF_H_M = 0.96; // sim camera footprint at 2 m: 640 × 480, f = 500 px
 const SPACING: [number, number] = [2.2, 1.6];
 
-const sleep = (ms: number) => new Promise((r) => setTimeout(r, ms));
-async function until<T>(what: string, f: () => T | Promise<T>, timeoutMs = 15_000): Promise<T> {
-  const end = Date.now() + timeoutMs;
-  for (;;) {
-    const v = await f();
-    if (v) return v;
-    if (Date.now() > end) throw new Error(`timed out waiting for ${what}`);
-    await sleep(100);
-  }
-}
 
 function get(url: string): Promise<{ status: number; body: string; bytes: Buffer; headers: Record<string, string | string[] | undefined> }> {
   return new Promise((resolve, reject) => {
@@ -315,7 +305,7 @@ describe('dashboard against the real hub and simulated cameras', () => {
     await until('sim-r0c1 in r1c1', async () => (await slotsOf()).find((s) => s.slot === 'r1c1')?.deviceId === 'sim-r0c1');
     await until('the page shows it', async () => (await call<ReturnType<Hooks['config']>>(page, 'h.config()'))?.slots.find((s) => s.slot === 'r1c1')?.deviceId === 'sim-r0c1');
     // drag its centre handle on the map back onto r0c1 (where qr-check now sits)
-    await until('sim-r0c1 drawn in r1c1', async () => (await call<Hooks['cameras']>(page, 'h.cameras()')).find((c) => c.deviceId === 'sim-r0c1')?.slot === 'r1c1' &&
+    await until('sim-r0c1 drawn in r1c1', async () => (await call<ReturnType<Hooks['cameras']>>(page, 'h.cameras()')).find((c) => c.deviceId === 'sim-r0c1')?.slot === 'r1c1' &&
       (await call<Drawn>(page, 'h.drawn()')).cameras.r1c1 !== undefined && (await call<Drawn>(page, 'h.drawn()')).cameras.r0c1 !== undefined);
     const box = (await page.locator('#map').boundingBox())!;
     const d = await call<Drawn>(page, 'h.drawn()');
@@ -404,7 +394,7 @@ describe('dashboard against the real hub and simulated cameras', () => {
     await until('clock in the cameras panel', async () => /^-(299\d|300\d) ms, RTT \d+\.\d ms/.test((await page.textContent(`${row} .clock`).catch(() => '')) ?? '')).catch(async (e) => {
       throw new Error(`${e.message}: the panel says "${await page.textContent(row)}"`);
     });
-    const info = (await call<Hooks['cameras']>(page, 'h.cameras()')).find((c) => c.deviceId === 'qr-check')!;
+    const info = (await call<ReturnType<Hooks['cameras']>>(page, 'h.cameras()')).find((c) => c.deviceId === 'qr-check')!;
     expect(Math.abs(info.clock!.offsetMs + OFFSET_MS)).toBeLessThan(5);
     console.log(`qr-check clock at the hub: ${JSON.stringify(info.clock)}; panel says "${await page.textContent(`${row} .clock`)}"`);
     // a second phone scans r1c1's code: the hub refuses it and the dashboard says which phone to move
@@ -421,7 +411,7 @@ describe('dashboard against the real hub and simulated cameras', () => {
     // its clock jumps by 120 ms (with faster round trips, so the hub's estimate follows)
     await ping(OFFSET_MS - 120, 6, 0.001);
     const jump = await until('clock banner', async () => (await call<Hooks['banners']>(page, 'h.banners')).find((b) => b.key === 'clock-qr-check'), 5000).catch(async (e) => {
-      throw new Error(`${e.message}: clock ${JSON.stringify((await call<Hooks['cameras']>(page, 'h.cameras()')).find((c) => c.deviceId === 'qr-check')?.clock)}`);
+      throw new Error(`${e.message}: clock ${JSON.stringify((await call<ReturnType<Hooks['cameras']>>(page, 'h.cameras()')).find((c) => c.deviceId === 'qr-check')?.clock)}`);
     });
     expect(jump.text).toMatch(/clock (jumped|drifts)/);
     await page.locator('#map-view').screenshot({ path: '/tmp/roundel-dashboard-banners.png' });
@@ -497,7 +487,7 @@ describe('dashboard against the real hub and simulated cameras', () => {
     expect(cfg.slots.find((s: { slot: string }) => s.slot === 'r1c1').offsetM).toEqual([2.5, -1.9]);
     expect(cfg.slots.find((s: { slot: string }) => s.slot === 'r0c1').offsetM).toEqual([SPACING[0], 0]);
     const c = await until('the map draws r1c1 there', async () => {
-      const x = (await call<Hooks['cameras']>(page, 'h.cameras()')).find((k) => k.slot === 'r1c1');
+      const x = (await call<ReturnType<Hooks['cameras']>>(page, 'h.cameras()')).find((k) => k.slot === 'r1c1');
       return x?.worldFromCamera && Math.abs(x.worldFromCamera.t[0] - 2.5) < 1e-6 ? x : null;
     }, 5000);
     expect(c.worldFromCamera!.t[1]).toBeCloseTo(-1.9, 6);
