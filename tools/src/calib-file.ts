@@ -1,6 +1,6 @@
 // Reads the calibration files `--calib` takes: a JSON object or a list of them, each with the camera's eleven numbers.
 import { readFileSync } from 'node:fs';
-import type { CameraModel } from '@roundel/geometry';
+import { idealCamera, type CameraModel } from '@roundel/geometry';
 
 const keys = ['width', 'height', 'fx', 'fy', 'cx', 'cy', 'k1', 'k2', 'p1', 'p2', 'k3'] as const;
 
@@ -42,5 +42,5 @@ export function loadCalibrationFile(path: string): CameraModel[] {
 
 /** A camera for images without a calibration: no distortion, principal point at the centre, ~53° horizontal field of view. */
 export function defaultCamera(width: number, height: number): CameraModel {
-  return { width, height, fx: width, fy: width, cx: (width - 1) / 2, cy: (height - 1) / 2, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0 };
+  return idealCamera(width, height, width);
 }

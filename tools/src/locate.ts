@@ -1,8 +1,7 @@
 // Turns the detector's ellipses into true-centre pixels and camera-frame positions, and maps markers onto a measured floor rectangle.
 import {
-  applyHomography,
   ellipseToPose,
-  homographyDLT,
+  planeFromFourMarkers,
   undistortPixelToPixel,
   type CameraModel,
   type Vec2,
@@ -30,29 +29,18 @@ export function locateTargets(cam: CameraModel, targets: readonly Target[], oute
 }
 
 /**
- * Floor coordinates of every marker from the four outermost ones spanning a W × H rectangle: the marker maximising
- * −u+v is (0,0), +u+v is (W,0), −u−v is (0,H) and +u−v is (W,H). The homography is fitted on undistorted pixels.
+ * Floor coordinates of every marker from the four outermost ones spanning a W × H rectangle (geometry's
+ * planeFromFourMarkers: −u+v is (0,0), +u+v is (W,0), −u−v is (0,H), +u−v is (W,H)), fitted on undistorted pixels.
  * Returns a reason string when the image does not have four distinct reference markers.
  */
 export function floorCoordinates(cam: CameraModel, located: readonly Located[], widthM: number, heightM: number): Vec2[] | string {
   if (located.length < 4) return `--plane needs at least 4 markers in the image, found ${located.length}`;
   const pts = located.map((l) => undistortPixelToPixel(cam, l.u, l.v));
-  const pick = (su: number, sv: number) => {
-    let best = 0;
-    for (let i = 1; i < pts.length; i++) if (su * pts[i][0] + sv * pts[i][1] > su * pts[best][0] + sv * pts[best][1]) best = i;
-    return best;
-  };
-  const refs = [pick(-1, 1), pick(1, 1), pick(-1, -1), pick(1, -1)];
-  if (new Set(refs).size < 4) return '--plane: the four outermost markers are not distinct (markers must span a quadrilateral)';
-  const floor: Vec2[] = [
-    [0, 0],
-    [widthM, 0],
-    [0, heightM],
-    [widthM, heightM],
-  ];
-  const H = homographyDLT(
-    refs.map((i) => pts[i]),
-    floor,
-  );
-  return pts.map((p) => applyHomography(H, p));
+  let plane;
+  try {
+    plane = planeFromFourMarkers(pts, widthM, heightM);
+  } catch {
+    return '--plane: the four outermost markers are not distinct (markers must span a quadrilateral)';
+  }
+  return pts.map(plane.toFloor);
 }

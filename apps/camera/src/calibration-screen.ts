@@ -3,6 +3,7 @@ import { detectorWasmUrl } from '@roundel/detector';
 import type { Calibration } from '@roundel/protocol';
 import opencvUrl from '@techstark/opencv-js/dist/opencv.js?url';
 import { bitmapPump } from './capture.ts';
+import { clearOverlay } from './overlay.ts';
 import type { CalCoverage, CalResult, CalViewSummary, CalWorkerToPage, PageToCalWorker } from './worker/messages.ts';
 
 /** Views after which the solve starts by itself. */
@@ -192,17 +193,9 @@ export function openCalibration(ctx: CalibrationContext, hooks: CalibrationHooks
 
   function draw(m: Extract<CalWorkerToPage, { type: 'grid' }>): void {
     const W = m.width, H = m.height;
-    const screenPx = Math.max(1, canvas.clientWidth, canvas.clientHeight * (W / H)) * (window.devicePixelRatio || 1);
-    const k = Math.min(1, screenPx / W);
-    const cw = Math.max(1, Math.round(W * k)), ch = Math.max(1, Math.round(H * k));
-    if (canvas.width !== cw || canvas.height !== ch) {
-      canvas.width = cw;
-      canvas.height = ch;
-    }
-    const g = canvas.getContext('2d');
-    if (!g) return;
-    g.setTransform(1, 0, 0, 1, 0, 0);
-    g.clearRect(0, 0, cw, ch);
+    const c = clearOverlay(canvas, W, H);
+    if (!c) return;
+    const { ctx: g, k } = c;
     g.setTransform(k, 0, 0, k, 0, 0);
     const lw = 1 / k;
     // 3×3 coverage: covered cells tinted green with their view count, missing ones outlined amber

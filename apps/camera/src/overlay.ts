@@ -15,11 +15,10 @@ export interface OverlayFrame {
 const cu = (u: number) => u + 0.5;
 
 /**
- * Draws `f` on `canvas` (which CSS shows with object-fit: contain over the video). The canvas keeps the frame's aspect
- * but only as many pixels as the screen shows, so drawing stays cheap at 1080p.
+ * Sizes an overlay canvas for a W × H frame to as many pixels as the screen shows (at most the frame's) and clears
+ * it; returns its context with an identity transform, the canvas size and the frame → canvas scale k.
  */
-export function drawOverlay(canvas: HTMLCanvasElement, f: OverlayFrame): void {
-  const { width: W, height: H } = f;
+export function clearOverlay(canvas: HTMLCanvasElement, W: number, H: number): { ctx: CanvasRenderingContext2D; cw: number; ch: number; k: number } | null {
   const screenPx = Math.max(1, canvas.clientWidth, canvas.clientHeight * (W / H)) * (window.devicePixelRatio || 1);
   const k = Math.min(1, screenPx / W);
   const cw = Math.max(1, Math.round(W * k)), ch = Math.max(1, Math.round(H * k));
@@ -28,9 +27,21 @@ export function drawOverlay(canvas: HTMLCanvasElement, f: OverlayFrame): void {
     canvas.height = ch;
   }
   const ctx = canvas.getContext('2d');
-  if (!ctx) return;
+  if (!ctx) return null;
   ctx.setTransform(1, 0, 0, 1, 0, 0);
   ctx.clearRect(0, 0, cw, ch);
+  return { ctx, cw, ch, k };
+}
+
+/**
+ * Draws `f` on `canvas` (which CSS shows with object-fit: contain over the video). The canvas keeps the frame's aspect
+ * but only as many pixels as the screen shows, so drawing stays cheap at 1080p.
+ */
+export function drawOverlay(canvas: HTMLCanvasElement, f: OverlayFrame): void {
+  const { width: W, height: H } = f;
+  const c = clearOverlay(canvas, W, H);
+  if (!c) return;
+  const { ctx, cw, ch } = c;
   ctx.setTransform(cw / W, 0, 0, ch / H, 0, 0);
   // line widths and text in screen pixels
   const scale = W / cw;

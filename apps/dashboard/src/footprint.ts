@@ -1,13 +1,12 @@
 // A camera's field of view on the floor: image border rays through its model and world pose, cut with z = 0.
-import { transformDirection, undistortPixel, type CameraModel, type Pose3, type Vec3 } from '@roundel/geometry';
+import { idealCamera, transformDirection, undistortPixel, type CameraModel, type Pose3, type Vec3 } from '@roundel/geometry';
 
 /** Horizontal focal length as a fraction of the width when a camera has no calibration (≈ 65° field of view, a typical phone). */
 export const DEFAULT_FOCAL_PER_WIDTH = 0.78125;
 
 /** Pinhole model without distortion for a camera that has no calibration yet. */
 export function defaultCameraModel(width: number, height: number): CameraModel {
-  const f = width * DEFAULT_FOCAL_PER_WIDTH;
-  return { width, height, fx: f, fy: f, cx: (width - 1) / 2, cy: (height - 1) / 2, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0 };
+  return idealCamera(width, height, width * DEFAULT_FOCAL_PER_WIDTH);
 }
 
 /** Furthest a ray that barely reaches the floor is drawn, metres from the camera. */

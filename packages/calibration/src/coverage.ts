@@ -1,5 +1,5 @@
 import type { CameraModel, Vec2, Vec3 } from './types.ts';
-import { homographyDLT } from '@roundel/geometry';
+import { homographyDLT, idealCamera } from '@roundel/geometry';
 
 export type TiltDirection = 'frontal' | 'left' | 'right' | 'up' | 'down';
 
@@ -56,7 +56,7 @@ const TILT_HINT: Record<TiltDirection, string> = {
  */
 export function calibrationCoverage(views: { imagePoints: Vec2[]; objectPoints: Vec3[] }[], width: number, height: number, options: Partial<CoverageOptions> = {}): Coverage {
   const o: CoverageOptions = { frontalDeg: 10, minTiltDeg: 20, minViews: 10, ...options };
-  const cam = o.camera ?? { width, height, fx: 0.8 * Math.max(width, height), fy: 0.8 * Math.max(width, height), cx: (width - 1) / 2, cy: (height - 1) / 2, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0 };
+  const cam = o.camera ?? idealCamera(width, height, 0.8 * Math.max(width, height));
   const cells: CoverageCell[] = [];
   for (let r = 0; r < 3; r++) for (let c = 0; c < 3; c++) {
     cells.push({ row: r, col: c, x0: (c * width) / 3, y0: (r * height) / 3, x1: ((c + 1) * width) / 3, y1: ((r + 1) * height) / 3, views: 0, covered: false });

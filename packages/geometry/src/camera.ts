@@ -3,6 +3,11 @@ import type { CameraModel, Vec2, Vec3 } from './types.ts';
 
 const FIELDS = ['width', 'height', 'fx', 'fy', 'cx', 'cy', 'k1', 'k2', 'p1', 'p2', 'k3'] as const;
 
+/** A distortion-free camera of focal length `fPx` with the principal point at the image centre: the stand-in for an uncalibrated camera. */
+export function idealCamera(width: number, height: number, fPx: number): CameraModel {
+  return { width, height, fx: fPx, fy: fPx, cx: (width - 1) / 2, cy: (height - 1) / 2, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0 };
+}
+
 /** Checks every field of a camera model and returns it unchanged; throws an Error naming the first bad field. */
 export function validateCamera(c: CameraModel): CameraModel {
   if (c === null || typeof c !== 'object') {

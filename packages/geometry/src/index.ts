@@ -1,6 +1,7 @@
 export type { CameraModel, Ellipse, Vec2, Vec3 } from './types.ts';
 export {
   validateCamera,
+  idealCamera,
   projectPoint,
   distortNormalized,
   normalizedToPixel,

@@ -3,6 +3,7 @@
 import { calibrateCamera, calibrationCoverage, findCircleGrid, loadOpenCV, type CalibrationView, type GridResult } from '@roundel/calibration';
 import { createDetector, type Detector } from '@roundel/detector';
 import { homographyDLT } from '@roundel/geometry';
+import { compileWasm } from './compile-wasm.ts';
 import type { CalCoverage, CalResult, CalViewSummary, CalWorkerToPage, PageToCalWorker } from './messages.ts';
 
 const scope = self as unknown as DedicatedWorkerGlobalScope;
@@ -40,13 +41,7 @@ async function init(m: Extract<PageToCalWorker, { type: 'init' }>): Promise<void
     grid = m.grid;
     maxBlurPx = m.maxBlurPx;
     opencvUrl = m.opencvUrl;
-    let module: WebAssembly.Module;
-    try {
-      module = await WebAssembly.compileStreaming(fetch(m.wasmUrl));
-    } catch {
-      module = await WebAssembly.compile(await (await fetch(m.wasmUrl)).arrayBuffer());
-    }
-    detector = await createDetector(module, { track: false });
+    detector = await createDetector(await compileWasm(m.wasmUrl), { track: false });
     post({ type: 'ready' });
     for (const e of early.splice(0)) handle(e);
   } catch (err) {

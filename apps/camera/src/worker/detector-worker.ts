@@ -2,6 +2,7 @@
 import { createDetector, type Detector, type DetectionResult } from '@roundel/detector';
 import type { CameraModel } from '@roundel/geometry';
 import { cameraForFrame, defaultCamera, locateTargets } from './locate.ts';
+import { compileWasm } from './compile-wasm.ts';
 import type { DetectorPatch, FrameResult, LocateSettings, PageToWorker, WorkerCounters, WorkerToPage } from './messages.ts';
 
 const scope = self as unknown as DedicatedWorkerGlobalScope;
@@ -26,15 +27,7 @@ scope.onmessage = (ev: MessageEvent<PageToWorker>) => {
 async function init(m: Extract<PageToWorker, { type: 'init' }>): Promise<void> {
   try {
     locate = m.locate;
-    const res = fetch(m.wasmUrl);
-    let module: WebAssembly.Module;
-    try {
-      module = await WebAssembly.compileStreaming(res);
-    } catch {
-      // wrong Content-Type (some static servers): compile from the bytes instead
-      module = await WebAssembly.compile(await (await fetch(m.wasmUrl)).arrayBuffer());
-    }
-    detector = await createDetector(module, detectorOptions(m.detector));
+    detector = await createDetector(await compileWasm(m.wasmUrl), detectorOptions(m.detector));
     post({ type: 'ready' });
     for (const e of early.splice(0)) handle(e);
   } catch (err) {

@@ -1,7 +1,7 @@
 // Detector targets → protocol targets: true-centre pixel, camera-frame pose and edge distances. No DOM, runs in the worker.
 import type { Target } from '@roundel/detector';
-import { ellipseToPose, type CameraModel } from '@roundel/geometry';
-import type { DetectedTarget } from '@roundel/protocol';
+import { ellipseToPose, idealCamera, type CameraModel } from '@roundel/geometry';
+import { computeEdgeDistances, type DetectedTarget } from '@roundel/protocol';
 import type { LocateSettings } from './messages.ts';
 
 /** Horizontal field of view assumed for an uncalibrated phone camera, degrees (typical rear cameras: 60-70). */
@@ -10,8 +10,7 @@ export const DEFAULT_HFOV_DEG = 60;
 /** A distortion-free camera model with the principal point at the image centre, for phones without a calibration. */
 export function defaultCamera(width: number, height: number, hfovDeg = DEFAULT_HFOV_DEG): CameraModel {
   if (!(hfovDeg > 1 && hfovDeg < 179)) throw new Error(`hfovDeg must be in (1, 179) degrees, got ${hfovDeg}`);
-  const f = width / 2 / Math.tan((hfovDeg * Math.PI) / 360);
-  return { width, height, fx: f, fy: f, cx: (width - 1) / 2, cy: (height - 1) / 2, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0 };
+  return idealCamera(width, height, width / 2 / Math.tan((hfovDeg * Math.PI) / 360));
 }
 
 /**
@@ -27,14 +26,8 @@ export function cameraForFrame(cal: CameraModel | null, width: number, height: n
   return { ...cal, width, height, fx: cal.fx * s, fy: cal.fy * s, cx: (cal.cx + 0.5) * s - 0.5, cy: (cal.cy + 0.5) * s - 0.5 };
 }
 
-/** Distance from the ellipse's axis-aligned extent to each frame edge, px (negative where it crosses the edge). */
-export function edgeDistances(e: { cx: number; cy: number; a: number; b: number; angle: number }, width: number, height: number) {
-  const c = Math.cos(e.angle), s = Math.sin(e.angle);
-  const hw = Math.sqrt(e.a * e.a * c * c + e.b * e.b * s * s);
-  const hh = Math.sqrt(e.a * e.a * s * s + e.b * e.b * c * c);
-  // frame edges at u = -0.5 and u = width - 0.5 (pixel centres at integers)
-  return { left: e.cx - hw + 0.5, right: width - 0.5 - (e.cx + hw), top: e.cy - hh + 0.5, bottom: height - 0.5 - (e.cy + hh) };
-}
+/** Distance from the ellipse's axis-aligned extent to each frame edge, px: the protocol's definition. */
+export const edgeDistances = computeEdgeDistances;
 
 const clampAngle = (a: number) => {
   let x = a;
