@@ -2,8 +2,8 @@
 import { readFileSync } from 'node:fs';
 import { performance } from 'node:perf_hooks';
 import { pathToFileURL } from 'node:url';
-import { createDetector, detectorWasmUrl } from '@roundel/detector';
-import { createRng, facingCamera, makeCamera, renderScene, type CameraModel, type ScenePlanar, type Vec3 } from '@roundel/scene';
+import { createDetector, decodeIds, defaultIdOptions, detectorWasmUrl, makeIdSet, type Target } from '@roundel/detector';
+import { createRng, facingCamera, makeCamera, randomMarkerScene, renderScene, type CameraModel, type ScenePlanar, type Vec3 } from '@roundel/scene';
 import { locateTargets } from './locate.ts';
 
 const OUTER = 0.122, INNER = 0.05;
@@ -121,7 +121,50 @@ async function main() {
   console.log(line(header));
   console.log('|' + widths.map((wd) => '-'.repeat(wd + 2)).join('|') + '|');
   for (const r of rows) console.log(line(r));
-  console.log(`\nNode ${process.version}, one thread; ${ROUNDS} rounds × ${SEQUENCE} frames per row; times are detect() only (wall clock; "cpu" is this process's CPU time, steadier on a busy machine), "+locate" is ellipse → pose for all targets.`);
+  console.log(`\nNode ${process.version}, one thread; ${ROUNDS} rounds × ${SEQUENCE} frames per row; times are detect() only (wall clock; "cpu" is this process's CPU time, steadier on a busy machine; ID decoding is on by default and included — these markers are plain, so it stops at its contrast check), "+locate" is ellipse → pose for all targets.`);
+  console.log('\n' + (await benchIdDecoding(wasm)));
+}
+
+/**
+ * Marker-ID decoding cost per target (README-ids.md), in the JS wrapper: coded markers at 20–60 px radius
+ * (tilts ≤ 50°, blur, noise), and plain roundels (which stop at the band-contrast check).
+ */
+export async function benchIdDecoding(wasm: Uint8Array): Promise<string> {
+  const W = 960, H = 540;
+  const cam = makeCamera(W, H, { hfovDeg: 58 });
+  const set = makeIdSet(8, 1);
+  const det = await createDetector(wasm, { track: false, ids: { enabled: false } });
+  const rows: string[][] = [];
+  for (const coded of [true, false]) {
+    const targets: { luma: Uint8Array; t: Target[] }[] = [];
+    let n = 0;
+    for (let f = 0; f < 6; f++) {
+      const scene = randomMarkerScene({ camera: cam, count: 14, maxTiltDeg: 50, seed: 40 + f, distanceRangeM: [0.9, 2.2] });
+      let q = 0;
+      if (coded) for (const o of scene.objects) if (o.kind === 'roundel') { const id = (f * 5 + q++) % set.codes.length; o.code = { bits: 8, value: set.codes[id], id, phaseRad: q }; }
+      const frame = renderScene({ camera: cam, objects: scene.objects, supersample: 2, blurSigmaPx: 0.8, noiseSigma: 2, seed: f });
+      const t = det.detect(frame.luma, W, H).targets;
+      targets.push({ luma: frame.luma, t });
+      n += t.length;
+    }
+    const reps = quick ? 20 : 100;
+    const wall: number[] = [], cpu: number[] = [];
+    let decoded = 0;
+    for (let r = 0; r < 5; r++) {
+      const c0 = process.cpuUsage(), t0 = performance.now();
+      for (let k = 0; k < reps; k++) for (const { luma, t } of targets) decodeIds(luma, W, H, t, defaultIdOptions, { innerDiameterM: INNER, outerDiameterM: OUTER });
+      const c = process.cpuUsage(c0);
+      wall.push(((performance.now() - t0) * 1000) / (reps * n));
+      cpu.push((c.user + c.system) / (reps * n));
+    }
+    for (const { t } of targets) decoded += t.filter((g) => typeof g.id === 'number').length;
+    rows.push([coded ? 'coded (8 bits)' : 'plain roundel', String(n), `${decoded}/${n}`, quantile(wall, 0.5).toFixed(1), quantile(cpu, 0.5).toFixed(1)]);
+  }
+  const header = ['ID decoding, 960x540', 'targets', 'decoded', 'µs/target wall', 'µs/target cpu'];
+  const widths = header.map((hd, i) => Math.max(hd.length, ...rows.map((r) => r[i].length)));
+  const line = (cells: string[]) => '| ' + cells.map((c, i) => c.padStart(widths[i])).join(' | ') + ' |';
+  return [line(header), '|' + widths.map((wd) => '-'.repeat(wd + 2)).join('|') + '|', ...rows.map(line),
+    '\nPer target, JS (src/decode.ts): ~630 bilinear samples on three ellipses through the code band, phase from the 2n-th harmonic, lookup; medians of 5 runs.'].join('\n');
 }
 
 if (process.argv[1] && import.meta.url === pathToFileURL(process.argv[1]).href) {

@@ -5,6 +5,7 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { beforeAll, describe, expect, test } from 'vitest';
+import { codeOfId, makeIdSet } from '@roundel/detector';
 import { facingCamera, makeCamera, renderScene, writeJPEG, writePNG, type RenderedFrame, type ScenePlanar, type Vec3 } from '@roundel/scene';
 
 const root = fileURLToPath(new URL('../..', import.meta.url));
@@ -75,12 +76,12 @@ describe('npm run detect', () => {
     expect(r.stderr).toMatch(/a-one\.png: no calibration matches the image size 640x480 \(calibrations: 1280x720\)/);
   });
 
-  test('--track over consecutive frames gives the same answers', () => {
+  test('--track over consecutive frames gives the same markers (the tracked refinement, with fewer rays, within 0.05 px)', () => {
     const r = run(['--track', '--calib', join(dir, 'calib.json'), join(dir, 'a-one.png'), join(dir, 'a-one.png')]);
     expect(r.lines[1].detections).toHaveLength(r.lines[0].detections.length);
     r.lines[0].detections.forEach((d: Record<string, number>, i: number) => {
       const e = r.lines[1].detections[i];
-      expect(Math.hypot(d.u - e.u, d.v - e.v)).toBeLessThan(0.01);
+      expect(Math.hypot(d.u - e.u, d.v - e.v)).toBeLessThan(0.05);
     });
   });
 
@@ -105,5 +106,30 @@ describe('npm run detect', () => {
     expect(r.stderr).toMatch(/missing\.png: no such file/);
     expect(r.lines.map((l) => l.image)).toEqual(['a-one.png']);
     expect(r.code).toBe(1);
+  });
+});
+
+describe('npm run detect on coded markers', () => {
+  test('each coded marker gets its id, the read confidence and a yaw; plain markers none', () => {
+    const set = makeIdSet(8, 1);
+    const d = mkdtempSync(join(tmpdir(), 'roundel-detect-ids-'));
+    const objects: ScenePlanar[] = [[170, 240, 3], [470, 240, 17]].map(([u, v, id]) => {
+      const p = at(u, v, 0.6);
+      return { kind: 'roundel', position: p, R: facingCamera(p, 0.3, id, 0), code: { bits: 8, value: codeOfId(set, id), id } };
+    });
+    const plain = at(320, 400, 1.2);
+    objects.push({ kind: 'roundel', position: plain, R: facingCamera(plain, 0.2, 0, 0) });
+    writePNG(join(d, 'coded.png'), renderScene({ camera: cam, objects, noiseSigma: 1, seed: 5 }));
+    writeFileSync(join(d, 'calib.json'), JSON.stringify(cam));
+    const r = run(['--calib', join(d, 'calib.json'), join(d, 'coded.png')]);
+    expect(r.code).toBe(0);
+    const dets = r.lines[0].detections as { u: number; id?: number; idConfidence?: number; yaw?: number }[];
+    expect(dets).toHaveLength(3);
+    const byU = [...dets].sort((a, b) => a.u - b.u);
+    expect(byU.map((x) => x.id)).toEqual([3, undefined, 17]);
+    for (const x of [byU[0], byU[2]]) {
+      expect(x.idConfidence).toBeGreaterThan(0.5);
+      expect(Number.isFinite(x.yaw)).toBe(true);
+    }
   });
 });

@@ -93,6 +93,12 @@ function outputDetection(l: Located, floor: [number, number] | null) {
     d.wx = round(floor[0], 6);
     d.wy = round(floor[1], 6);
   }
+  // coded markers (packages/detector/README-ids.md): the ID, the read's confidence and the yaw in the marker plane
+  if (typeof l.target.id === 'number') {
+    d.id = l.target.id;
+    d.idConfidence = round(l.target.idConfidence ?? 0, 4);
+    if (l.yawRad !== undefined) d.yaw = round(l.yawRad, 6);
+  }
   return d;
 }
 

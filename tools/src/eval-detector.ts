@@ -1,4 +1,4 @@
-// `npm run eval:detector [-- --frames N --seed S --out DIR --dump-falses DIR]`: recall, precision and accuracy of detect + locate on a freshly
+// `npm run eval:detector [-- --frames N --seed S --sets clean,cluttered,empty --out DIR --dump-falses DIR --dump-misses DIR]`: recall, precision and accuracy of detect + locate on a freshly
 // rendered, randomised data set (clean, cluttered-degraded and marker-free frames), printed as a table against the targets.
 import { mkdirSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
@@ -29,6 +29,10 @@ const FRAMES = Number(opt('--frames', '60'));
 const OUT = argv.includes('--out') ? opt('--out', '') : '';
 const SEED = Number(opt('--seed', '2026'));
 const DUMP = argv.includes('--dump-falses') ? opt('--dump-falses', '') : '';
+const DUMP_MISSES = argv.includes('--dump-misses') ? opt('--dump-misses', '') : '';
+const SETS = opt('--sets', 'clean,cluttered,empty').split(',');
+for (const s of SETS) if (!['clean', 'cluttered', 'empty'].includes(s)) throw new Error(`--sets: unknown set "${s}" (choose from clean, cluttered, empty)`);
+let missedInFrame = false;
 
 function randomCamera(rng: Rng): CameraModel {
   const res = [[640, 480], [1280, 720], [1920, 1080]][Math.floor(rng() * 3)];
@@ -73,7 +77,11 @@ function distractors(cam: CameraModel, rng: Rng, n: number): ScenePlanar[] {
     else if (k === 1) out.push({ kind: 'disc', position: p, R, outerDiameterM: 0.04 + rng() * 0.1, paperM: 0 });
     else if (k === 2) out.push({ kind: 'holedSquare', position: p, R, sideM: 0.1, holeShape: rng() < 0.5 ? 'round' : 'square', holeSizeM: 0.04, paperM: 0.14 });
     else if (k === 3) out.push({ kind: 'strokes', position: p, R, text: 'OCDeo80', letterHeightM: 0.03 + rng() * 0.05, paperM: 0 });
-    else if (k === 4) out.push({ kind: 'ring', position: p, R, outerDiameterM: 0.05 + rng() * 0.1, innerDiameterM: 0.02 + rng() * 0.02, paperM: 0 });
+    else if (k === 4) {
+      // a bare ring of any size and any ratio except the marker's own (0.41 ± 20 %: that ring would be a marker)
+      const outer = 0.05 + rng() * 0.1, ratio = rng() < 0.5 ? 0.15 + rng() * 0.18 : 0.5 + rng() * 0.25;
+      out.push({ kind: 'ring', position: p, R, outerDiameterM: outer, innerDiameterM: outer * ratio, paperM: 0 });
+    }
     else out.push({ kind: 'checker', position: p, R, widthM: 0.12, heightM: 0.12, squareM: 0.02 });
   }
   return out;
@@ -99,7 +107,7 @@ interface Tally {
 }
 const tally = (): Tally => ({ frames: 0, visible: 0, found: 0, detections: 0, falses: 0, centreErr: [], relErr: [] });
 
-function score(t: Tally, truth: TruthMarker[], located: Located[]): Located[] {
+function score(t: Tally, truth: TruthMarker[], located: Located[], where: string): Located[] {
   t.frames++;
   t.detections += located.length;
   const used = new Set<number>();
@@ -114,8 +122,9 @@ function score(t: Tally, truth: TruthMarker[], located: Located[]): Located[] {
     if (!tr.visible) continue;
     t.visible++;
     if (!hit) {
+      missedInFrame = true;
       const tiltDeg = (Math.acos(Math.min(1, Math.abs(tr.normal[2]))) * 180) / Math.PI;
-      process.stderr.write(`missed: at (${tr.centrePx[0].toFixed(1)}, ${tr.centrePx[1].toFixed(1)}) radius ${tr.outerRadiusPx.toFixed(1)} px, ${tr.distanceM.toFixed(2)} m, tilt ${tiltDeg.toFixed(0)}° to the optical axis\n`);
+      process.stderr.write(`missed: ${where} at (${tr.centrePx[0].toFixed(1)}, ${tr.centrePx[1].toFixed(1)}) radius ${tr.outerRadiusPx.toFixed(1)} px, ${tr.distanceM.toFixed(2)} m, tilt ${tiltDeg.toFixed(0)}° to the optical axis\n`);
       continue;
     }
     t.found++;
@@ -140,6 +149,7 @@ async function main() {
   if (OUT) for (const s of Object.keys(sets)) mkdirSync(join(OUT, s), { recursive: true });
   for (let i = 0; i < FRAMES; i++) {
     for (const kind of Object.keys(sets) as (keyof typeof sets)[]) {
+      if (!SETS.includes(kind)) continue;
       const cam = randomCamera(rng);
       const markers = kind === 'empty' ? [] : placeMarkers(cam, rng, 1 + Math.floor(rng() * 4));
       const clutter = kind === 'clean' ? [] : distractors(cam, rng, 4 + Math.floor(rng() * 8));
@@ -154,7 +164,13 @@ async function main() {
       });
       det.reset();
       const located = locateTargets(cam, det.detect(frame.luma, frame.width, frame.height).targets, OUTER, INNER);
-      const falses = score(sets[kind], frame.truth, located);
+      missedInFrame = false;
+      const falses = score(sets[kind], frame.truth, located, `${kind} frame ${i} (${frame.width}x${frame.height})`);
+      if (DUMP_MISSES && missedInFrame) {
+        mkdirSync(DUMP_MISSES, { recursive: true });
+        writePNG(join(DUMP_MISSES, `${kind}-${i}.png`), frame);
+        writeTruthJSON(join(DUMP_MISSES, `${kind}-${i}.json`), { camera: cam, truth: frame.truth });
+      }
       for (const f of falses) {
         const e = f.target.outer;
         process.stderr.write(`false detection: ${kind} frame ${i} (${frame.width}x${frame.height}) at (${e.cx.toFixed(1)}, ${e.cy.toFixed(1)}) a=${e.a.toFixed(1)} b=${e.b.toFixed(1)} score=${f.target.score.toFixed(3)}\n`);
@@ -177,10 +193,11 @@ async function main() {
   const fmt = (v: number, d = 3) => (Number.isFinite(v) ? v.toFixed(d) : '-');
   const targets = { clean: 'recall ≥ 99.5 %, 3D med ≤ 0.10 %', cluttered: 'recall ≥ 95 %, precision ≥ 99 %', empty: '≤ 0.02 false/frame' };
   for (const [name, t] of Object.entries(sets)) {
+    if (!SETS.includes(name)) continue;
     rows.push([
       name,
       String(t.frames),
-      t.visible ? `${((100 * t.found) / t.visible).toFixed(2)} %` : '-',
+      t.visible ? `${((100 * t.found) / t.visible).toFixed(2)} % (${t.found}/${t.visible})` : '-',
       t.detections ? `${((100 * (t.detections - t.falses)) / t.detections).toFixed(2)} %` : '-',
       fmt(t.falses / t.frames, 3),
       fmt(q(t.centreErr, 0.5)),

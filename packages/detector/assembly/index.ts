@@ -297,11 +297,24 @@ export function blockStats(): void {
       store<u8>(bp(5, by * BW + bx), <u8>(mx - mn));
     }
   }
-  // plane 2: threshold each pixel is classified with (0 = flat block, use the seed's threshold)
+  // plane 2: threshold each pixel is classified with (0 = flat block, use the seed's threshold). A block is
+  // also flat when its contrast is under half of a neighbour's: the middle of a wide black ring (or of any
+  // large dark area) only sees its own noise, and a threshold set in that noise would shred the ring's fill.
   const minC = <i32>par(P_MIN_CONTRAST);
-  for (let b = 0; b < BN; b++) {
-    const c = <i32>load<u8>(bp(5, b));
-    store<u8>(bp(2, b), c >= minC ? load<u8>(bp(4, b)) : <u8>0);
+  for (let by = 0; by < BH; by++) {
+    for (let bx = 0; bx < BW; bx++) {
+      const b = by * BW + bx;
+      const c = <i32>load<u8>(bp(5, b));
+      let flat = c < minC;
+      if (!flat) {
+        let cm = c;
+        for (let y = max(0, by - 1); y <= min(BH - 1, by + 1); y++) {
+          for (let x = max(0, bx - 1); x <= min(BW - 1, bx + 1); x++) cm = max(cm, <i32>load<u8>(bp(5, y * BW + x)));
+        }
+        flat = 2 * c < cm;
+      }
+      store<u8>(bp(2, b), flat ? <u8>0 : load<u8>(bp(4, b)));
+    }
   }
 }
 
@@ -674,17 +687,24 @@ const PSTEP: f64 = 0.5;
 
 /** Samples the ray (ox, oy) + r (dx, dy) for r = r0, r0 + 0.5, ... <= r1 (at most 128) into PROF; false if it leaves the frame. */
 function profile(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64): bool {
-  let n = <i32>((r1 - r0) / PSTEP) + 1;
+  return profileStep(ox, oy, dx, dy, r0, r1, PSTEP);
+}
+
+let profStep: f64 = PSTEP;
+
+/** profile() with a chosen sample spacing (px). */
+function profileStep(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64, step: f64): bool {
+  let n = <i32>((r1 - r0) / step) + 1;
   if (n > 128) n = 128;
   if (n < 2) return false;
-  const rl = r0 + PSTEP * <f64>(n - 1);
+  const rl = r0 + step * <f64>(n - 1);
   const xa = ox + dx * r0, ya = oy + dy * r0, xb = ox + dx * rl, yb = oy + dy * rl;
   const lim = <f64>(W - 1);
   const limy = <f64>(H - 1);
   if (!(xa >= 0 && ya >= 0 && xb >= 0 && yb >= 0 && xa < lim && xb < lim && ya < limy && yb < limy)) return false;
   // both ends inside, so every sample is: bilinear without per-sample checks, positions in 16.16 fixed point
   let xq = <i32>Math.round(xa * 65536.0), yq = <i32>Math.round(ya * 65536.0);
-  const sxq = <i32>Math.round(dx * PSTEP * 65536.0), syq = <i32>Math.round(dy * PSTEP * 65536.0);
+  const sxq = <i32>Math.round(dx * step * 65536.0), syq = <i32>Math.round(dy * step * 65536.0);
   const w = W;
   for (let j = 0; j < n; j++) {
     const fx = xq & 0xffff;
@@ -702,6 +722,11 @@ function profile(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64): bool {
   }
   profN = n;
   profR0 = r0;
+  profStep = step;
+  profOx = ox;
+  profOy = oy;
+  profDx = dx;
+  profDy = dy;
   return true;
 }
 
@@ -715,7 +740,7 @@ function profCross(level: f64, rising: bool, rGuess: f64): bool {
     const v = load<f64>(PROF + (<usize>j << 3));
     const fv = rising ? v - level : level - v;
     if (fp < 0 && fv >= 0) {
-      const rc = profR0 + PSTEP * (<f64>(j - 1) + fp / (fp - fv));
+      const rc = profR0 + profStep * (<f64>(j - 1) + fp / (fp - fv));
       const d = Math.abs(rc - rGuess);
       if (d < bestD) {
         bestD = d;
@@ -726,6 +751,36 @@ function profCross(level: f64, rising: bool, rGuess: f64): bool {
   }
   if (best < 0) return false;
   crossR = best;
+  return true;
+}
+
+let profOx: f64 = 0, profOy: f64 = 0, profDx: f64 = 0, profDy: f64 = 0;
+
+/**
+ * profCross on a coarse profile (profileStep, 1 px), then one more sample halfway across the bracketing
+ * interval, so the crossing is interpolated over half a pixel as in the 0.5 px profiles (a straight line
+ * over a whole pixel is off by up to ~0.05 px on a sharp, bilinearly sampled edge).
+ */
+function profCrossFine(level: f64, rising: bool, rGuess: f64): bool {
+  if (!profCross(level, rising, rGuess)) return false;
+  const x = (crossR - profR0) / profStep;
+  const j = <i32>Math.floor(x);
+  if (j < 0 || j + 1 >= profN) return true;
+  const rm = profR0 + profStep * (<f64>j + 0.5);
+  // inside the frame: both ends of the profile are
+  const xq = <i32>(( profOx + profDx * rm) * 65536.0 + 0.5), yq = <i32>((profOy + profDy * rm) * 65536.0 + 0.5);
+  const fx = xq & 0xffff, fy = yq & 0xffff;
+  const pp = lumaP + <usize>((yq >> 16) * W + (xq >> 16));
+  const a = <i32>load<u8>(pp), b = <i32>load<u8>(pp, 1), c = <i32>load<u8>(pp + <usize>W), d = <i32>load<u8>(pp + <usize>W, 1);
+  const top = (a << 16) + (b - a) * fx, bot = (c << 16) + (d - c) * fx;
+  const vm = (<f64>top + <f64>(bot - top) * (<f64>fy * (1.0 / 65536.0))) * (1.0 / 65536.0);
+  const sg: f64 = rising ? 1 : -1;
+  const f0 = sg * (load<f64>(PROF + (<usize>j << 3)) - level);
+  const fm = sg * (vm - level);
+  const f1 = sg * (load<f64>(PROF + (<usize>(j + 1) << 3)) - level);
+  const h = 0.5 * profStep;
+  if (f0 < 0 && fm >= 0) crossR = profR0 + profStep * <f64>j + h * (f0 / (f0 - fm));
+  else if (fm < 0 && f1 >= 0) crossR = rm + h * (fm / (fm - f1));
   return true;
 }
 
@@ -838,6 +893,9 @@ function medianTmp(n: i32): f64 {
  * Fits an ellipse to the n edge points at S_EX/S_EY whose S_EV flag is non-zero; flags become the inlier
  * set. Outputs eCx..eAng (pixels), eRms (px), eInl. Returns false on a degenerate fit.
  */
+let fitIters = 4; // reweighting iterations (refineFast: 2, starting from an ellipse known to within a pixel)
+let fitCutIters = 3; // iterations that recompute the robust cut from the residuals' median
+
 function fitEllipse(n: i32, minResPx: f64): bool {
   let cnt = 0;
   let mx: f64 = 0, my: f64 = 0;
@@ -872,7 +930,7 @@ function fitEllipse(n: i32, minResPx: f64): bool {
   let cut: f64 = 1e30;
   let pA: f64 = 0, pB: f64 = 0, pD: f64 = 0, pE: f64 = 0, pF: f64 = 0;
   let pInl = -1;
-  for (let iter = 0; iter < 4; iter++) {
+  for (let iter = 0; iter < fitIters; iter++) {
     let a00: f64 = 0, a01: f64 = 0, a02: f64 = 0, a03: f64 = 0, a04: f64 = 0, a05: f64 = 0;
     let a11: f64 = 0, a12: f64 = 0, a13: f64 = 0, a14: f64 = 0, a15: f64 = 0;
     let a22: f64 = 0, a23: f64 = 0, a24: f64 = 0, a25: f64 = 0;
@@ -921,10 +979,10 @@ function fitEllipse(n: i32, minResPx: f64): bool {
       const d = Math.abs(q) / Math.sqrt(g2) * s;
       ssf(S_RES, k, d);
       ssf(S_ED, k, 1 / g2);
-      if (iter < 3) ssf(S_TMP, m, d);
+      if (iter < fitCutIters) ssf(S_TMP, m, d);
       m++;
     }
-    if (iter < 3) cut = Math.max(minResPx, 3.5 * 1.4826 * medianTmp(m));
+    if (iter < fitCutIters) cut = Math.max(minResPx, 3.5 * 1.4826 * medianTmp(m));
     inl = 0;
     rms = 0;
     for (let k = 0; k < n; k++) {
@@ -991,8 +1049,8 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
   let dirty = 0;
   let clipped = 0;
   const oc = Math.cos(oang), os = Math.sin(oang), ic = Math.cos(iang), is = Math.sin(iang);
-  // edge widths for the blur estimate: 16+ rays are plenty for its median
-  const sigMask = n >= 64 ? 1 : 0;
+  // edge widths for the blur estimate: 16+ rays are plenty for its median (every other ray from 32 rays on)
+  const sigMask = n >= 32 ? 1 : 0;
   for (let k = 0; k < n; k++) {
     const doSig = (k & sigMask) == 0;
     const dx = sf(S_COS, k);
@@ -1014,7 +1072,9 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
     const po = Math.max(2.0, 0.4 * w);
     let paper = rayMax(cx, cy, dx, dy, ro + 1, ro + po, 4);
     // the paper margin just outside the ring must be clear (text next to a bold "o" is not)
-    const mg = rayMax(cx, cy, dx, dy, ro + 1.2, ro + Math.max(2.2, 0.2 * ro), 5);
+    // (its window scales down on small rings, whose printed margin — 0.3 of the radius on our sheets — is only 2 px wide)
+    // (not judged where the ring is under 6 px from the centre: its ~2 px margin is then mostly the blur of the ring's own edge and of the paper's)
+    const mg = ro >= 6 ? rayMax(cx, cy, dx, dy, ro + Math.max(0.9, Math.min(1.2, 0.15 * ro)), ro + Math.max(1.3, 0.2 * ro), 5) : -1;
     if (mg >= 0 && rayLastMin - ring < 0.6 * (Math.max(paper, disc) - ring)) dirty++;
     if (paper >= 250 || disc >= 250 || ring <= 3) clipped++;
     const hw = 2.0 + 0.1 * w;
@@ -1054,10 +1114,15 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
       }
     }
   }
+  if (nOut >= (n >> 1) && <f64>dirty > par(P_MAX_DIRTY) * <f64>n) return 24;
+  return fitBoth(n, nOut, nIn, lvN, ringSum, discSum, clipped, sigN, cx, cy, 1);
+}
+
+/** Shared end of refineRing / refineFast: fits the outer and inner edge points, corrects both for blur. */
+function fitBoth(n: i32, nOut: i32, nIn: i32, lvN: i32, ringSum: f64, discSum: f64, clipped: i32, sigN: i32, cx: f64, cy: f64, innerStride: i32): i32 {
   rRingLevel = lvN > 0 ? ringSum / <f64>lvN : 0;
   rDiscLevel = lvN > 0 ? discSum / <f64>lvN : 0;
   if (nOut < (n >> 1)) return 20;
-  if (<f64>dirty > par(P_MAX_DIRTY) * <f64>n) return 24;
   rClipped = clipped * 3 > n;
   if (!fitEllipse(n, 0.3)) return 21;
   rO_cx = eCx;
@@ -1067,7 +1132,8 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
   rO_ang = eAng;
   rO_rms = eRms;
   rO_inl = <f64>eInl / <f64>n;
-  if (nIn < (n >> 1)) return 22;
+  const nInner = n / innerStride;
+  if (nIn < (nInner >> 1)) return 22;
   for (let k = 0; k < n; k++) {
     const r = sf(S_ES, k);
     ssf(S_EV, k, r > 0 ? 1.0 : 0.0);
@@ -1081,7 +1147,7 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
   rI_b = eB;
   rI_ang = eAng;
   rI_rms = eRms;
-  rI_inl = <f64>eInl / <f64>n;
+  rI_inl = <f64>eInl / <f64>nInner;
   rawSim = innerRoundness(rO_a, rO_b, rO_ang, rI_a, rI_b, rI_ang);
   // blur: the 50% level set of a blurred convex edge moves inward by sigma^2 * curvature / 2
   eSigma = 0;
@@ -1101,6 +1167,89 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
     }
   }
   return 0;
+}
+
+/** Sample spacing (px) of the tracked refinement's edge profiles. */
+const FAST_STEP: f64 = 1.0;
+
+/**
+ * Tracked refinement (refineRing's cheap twin, for trackFast): the previous frame's ellipses are within
+ * a pixel or two, so each ray samples only one short profile across each edge, 1 px apart, and takes the
+ * ring, paper and disc levels from the profile's own ends (no separate level samples, no margin test:
+ * the target passed every cold test when it was first found). Same outputs and codes as refineRing.
+ */
+function refineFast(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy: f64, ia: f64, ib: f64, iang: f64): i32 {
+  const n = <i32>par(P_TRACK_RAYS);
+  ensureRays(n);
+  const minC = par(P_MIN_CONTRAST) * 0.5;
+  let nOut = 0, nIn = 0, lvN = 0, sigN = 0, clipped = 0;
+  let ringSum: f64 = 0, discSum: f64 = 0;
+  const oc = Math.cos(oang), os = Math.sin(oang), ic = Math.cos(iang), is = Math.sin(iang);
+  for (let k = 0; k < n; k++) {
+    const dx = sf(S_COS, k);
+    const dy = sf(S_SIN, k);
+    ssf(S_EV, k, 0);
+    ssf(S_ES, k, 0);
+    const ro = rayEllipseCS(cx, cy, dx, dy, cx, cy, oa, ob, oc, os);
+    const ri = rayEllipseCS(cx, cy, dx, dy, icx, icy, ia, ib, ic, is);
+    if (ro <= 0 || ri <= 0 || ro - ri < 1.0) continue;
+    const w = ro - ri;
+    const hw = Math.min(2.0 + 0.06 * w, 0.5 * w);
+    // outer edge: ring at the start of the profile, paper at its end
+    let ringO: f64 = -1, paper: f64 = -1;
+    if (profileStep(cx, cy, dx, dy, ro - hw, ro + hw + 1, FAST_STEP)) {
+      const q = profN / 3;
+      ringO = 1e9;
+      paper = -1;
+      for (let j = 0; j <= q; j++) ringO = Math.min(ringO, load<f64>(PROF + (<usize>j << 3)));
+      for (let j = profN - 1 - q; j < profN; j++) paper = Math.max(paper, load<f64>(PROF + (<usize>j << 3)));
+      if (paper - ringO >= minC && profCrossFine(0.5 * (ringO + paper), true, ro)) {
+        const r50 = crossR;
+        ssf(S_EX, k, cx + dx * r50);
+        ssf(S_EY, k, cy + dy * r50);
+        ssf(S_EV, k, 1);
+        nOut++;
+        if ((k & 3) == 0 && profCrossFine(ringO + 0.2 * (paper - ringO), true, r50)) {
+          const r20 = crossR;
+          if (profCrossFine(ringO + 0.8 * (paper - ringO), true, r50) && crossR > r20) {
+            ssf(S_ES2, sigN, crossR - r20);
+            sigN++;
+          }
+        }
+      }
+    }
+    // inner edge, on every other ray (it checks the ratio and resolves the pose ambiguity; the outer edge gives the pose)
+    if ((k & 1) == 0 && profileStep(cx, cy, dx, dy, ri - hw - 1, ri + hw, FAST_STEP)) {
+      const q = profN / 3;
+      let disc: f64 = -1, ringI: f64 = 1e9;
+      for (let j = 0; j <= q; j++) disc = Math.max(disc, load<f64>(PROF + (<usize>j << 3)));
+      for (let j = profN - 1 - q; j < profN; j++) ringI = Math.min(ringI, load<f64>(PROF + (<usize>j << 3)));
+      if (ringO >= 0) {
+        ringSum += 0.5 * (ringO + ringI);
+        discSum += disc;
+        lvN++;
+        if (paper >= 250 || disc >= 250 || ringI <= 3) clipped++;
+      }
+      if (disc - ringI >= minC && profCrossFine(0.5 * (ringI + disc), false, ri)) {
+        const r50 = crossR;
+        ssf(S_ES, k, r50);
+        nIn++;
+        if ((k & 3) == 0 && profCrossFine(disc - 0.2 * (disc - ringI), false, r50)) {
+          const r20 = crossR;
+          if (profCrossFine(disc - 0.8 * (disc - ringI), false, r50) && crossR > r20) {
+            ssf(S_ES2, sigN, crossR - r20);
+            sigN++;
+          }
+        }
+      }
+    }
+  }
+  fitIters = 2;
+  fitCutIters = 1;
+  const code = fitBoth(n, nOut, nIn, lvN, ringSum, discSum, clipped, sigN, cx, cy, 2);
+  fitIters = 4;
+  fitCutIters = 3;
+  return code;
 }
 
 /** b'/a' of the inner ellipse mapped by the affine map that turns the outer ellipse into a unit circle. */
@@ -1237,9 +1386,13 @@ function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32, bx0: 
   if (rO_rms > maxRms * ro + 0.15) return rejectIf(countRej, 12);
   if (rI_rms > maxRms * ri + 0.15) return rejectIf(countRej, 13);
   const rr = (ri * ri) / (ro * ro);
-  const rerr = Math.abs(rr / expect - 1);
+  const rsigned = rr / expect - 1;
+  const rerr = Math.abs(rsigned);
   // the refined ratio is good to ~1% on resolved rings: the tolerance shrinks with the inner radius
-  const tolR = rClipped ? tol : Math.min(tol, 0.015 + 0.2 / ri);
+  // Heavy blur on a small ring leaves the disc too small even after the blur correction (first-order in
+  // (sigma / r_in)^2): a too-small ratio is allowed that much more, a too-large one (a thin letter "o") is not.
+  const bl = eSigma / ri;
+  const tolR = rClipped ? tol : Math.min(tol, 0.015 + 0.2 / ri + (rsigned < 0 ? 0.6 * bl * bl : 0));
   if (rerr > tolR) return rejectIf(countRej, 14);
   const concR = Math.sqrt((rI_cx - rO_cx) * (rI_cx - rO_cx) + (rI_cy - rO_cy) * (rI_cy - rO_cy));
   if (concR > par(P_CONC_TOL) * rO_a + 0.5) return rejectIf(countRej, 15);
@@ -1420,10 +1573,19 @@ export function trackFast(ocx: f64, ocy: f64, oa: f64, ob: f64, oang: f64, icx: 
   if (!(ob > 2) || !(ib > 1) || ocx - oa < 2 || ocy - oa < 2 || ocx + oa > <f64>(W - 3) || ocy + oa > <f64>(H - 3)) return 0;
   if (isDuplicate(ocx, ocy, oa)) return 0;
   trackMode = true;
-  if (refineRing(ocx, ocy, oa, ob, oang, icx, icy, ia, ib, iang) != 0) return 0;
+  if (refineFast(ocx, ocy, oa, ob, oang, icx, icy, ia, ib, iang) != 0) return 0;
   // the ellipse may not have moved far from the prediction (else the short profiles saw the wrong edges)
-  const dc = Math.sqrt((rO_cx - ocx) * (rO_cx - ocx) + (rO_cy - ocy) * (rO_cy - ocy));
+  let dc = Math.sqrt((rO_cx - ocx) * (rO_cx - ocx) + (rO_cy - ocy) * (rO_cy - ocy));
   if (dc > 0.1 * oa + 1.5 || Math.abs(rO_a / oa - 1) > 0.15 || Math.abs(rO_b / ob - 1) > 0.15) return 0;
+  if (dc > 0.5) {
+    // the prediction was off by more than half a pixel: the profiles' ends may have reached into the edges,
+    // so sample again around the refined ellipses
+    const dx = rI_cx - rO_cx, dy = rI_cy - rO_cy;
+    const ncx = rO_cx, ncy = rO_cy, na = rO_a, nb = rO_b, nang = rO_ang, nia = rI_a, nib = rI_b, niang = rI_ang;
+    if (refineFast(ncx, ncy, na, nb, nang, ncx + dx, ncy + dy, nia, nib, niang) != 0) return 0;
+    dc = Math.sqrt((rO_cx - ocx) * (rO_cx - ocx) + (rO_cy - ocy) * (rO_cy - ocy));
+    if (dc > 0.1 * oa + 1.5 || Math.abs(rO_a / oa - 1) > 0.15 || Math.abs(rO_b / ob - 1) > 0.15) return 0;
+  }
   const nD = Math.PI * rI_a * rI_b;
   const nR = Math.PI * rO_a * rO_b - nD;
   const ex = Math.sqrt(rO_a * rO_a * Math.cos(rO_ang) * Math.cos(rO_ang) + rO_b * rO_b * Math.sin(rO_ang) * Math.sin(rO_ang));

@@ -66,7 +66,7 @@ function referenceLoopMs(): number {
 }
 
 /** Times the tracking path: one cold frame, then `reps` detect() calls on the same size with tracking on. */
-export async function benchTracking(wasm: Uint8Array, img: Uint8Array, w: number, h: number, reps = 200, fullScanEvery = 8): Promise<{ msPerFrame: number; msTrackedOnly: number; cpuMsTrackedOnly: number; found: number }> {
+export async function benchTracking(wasm: Uint8Array, img: Uint8Array, w: number, h: number, reps = 200, fullScanEvery = 8): Promise<{ msPerFrame: number; msTrackedOnly: number; cpuMsTrackedOnly: number; msInPlace: number; cpuMsInPlace: number; found: number }> {
   const det = await createDetector(wasm, { fullScanEvery });
   det.detect(img, w, h);
   const all = time(det, img, w, h, reps);
@@ -74,7 +74,11 @@ export async function benchTracking(wasm: Uint8Array, img: Uint8Array, w: number
   det2.detect(img, w, h);
   const tracked = time(det2, img, w, h, reps);
   if (tracked.full > 0) throw new Error(`tracking bench: ${tracked.full} of ${reps} frames fell back to a full scan`);
-  return { msPerFrame: all.ms, msTrackedOnly: tracked.ms, cpuMsTrackedOnly: tracked.cpuMs, found: tracked.n };
+  // the frame already in the detector's own plane (frameBuffer, as the camera worker does): no copy
+  const plane = det2.frameBuffer(w, h);
+  plane.set(img.subarray(0, w * h));
+  const inPlace = time(det2, plane, w, h, reps);
+  return { msPerFrame: all.ms, msTrackedOnly: tracked.ms, cpuMsTrackedOnly: tracked.cpuMs, msInPlace: inPlace.ms, cpuMsInPlace: inPlace.cpuMs, found: tracked.n };
 }
 
 async function main(): Promise<void> {
@@ -105,7 +109,7 @@ async function main(): Promise<void> {
     const W = 1280, H = 720;
     const img = render(W, H, [...clutter(W, H, 30, 5), ...markers(W, H, 20, 3, 12, 40)], { background: 110, blurSigma: 0.8, noiseSigma: 2, supersample: 2 });
     const t = await benchTracking(wasm, img, W, H, 400);
-    rows.push(`tracking 20 markers 1280x720          : ${t.msTrackedOnly.toFixed(3)} ms wall, ${t.cpuMsTrackedOnly.toFixed(3)} ms cpu tracked-only (found ${t.found}); ${t.msPerFrame.toFixed(3)} ms with a full scan every 8 frames`);
+    rows.push(`tracking 20 markers 1280x720          : ${t.msTrackedOnly.toFixed(3)} ms wall, ${t.cpuMsTrackedOnly.toFixed(3)} ms cpu tracked-only (found ${t.found}); in place (frameBuffer, no copy) ${t.msInPlace.toFixed(3)} ms wall, ${t.cpuMsInPlace.toFixed(3)} ms cpu; ${t.msPerFrame.toFixed(3)} ms with a full scan every 8 frames`);
   }
   console.log(rows.join('\n'));
 }

@@ -65,7 +65,31 @@ export interface DecodeResult {
   poseIndex?: number;
   /** RMS misfit of each candidate's predicted transitions, px at the band radius. */
   poseResidualsPx?: number[];
+  /** Where the code was read (decoded codes only): what choosePoseByCode and codeYawInPlane need, without the image. */
+  geometry?: CodeGeometry;
 }
+
+/**
+ * A decoded code's image geometry: the band's mid-radius ellipse (centre, semi-axes along the outer ellipse's axes,
+ * axis angle), the zero phase, and the measured Manchester transitions. Plain numbers, so it can be kept on a
+ * Target and posted between threads.
+ */
+export interface CodeGeometry {
+  /** Band mid-radius ellipse: centre (px), semi-axes (px) along the outer ellipse's a and b axes, and the a axis angle (rad). */
+  cx: number; cy: number; A: number; B: number; angle: number;
+  /** Bits of the code (2·bits segments). */
+  bits: number;
+  /** Band mid radius on the marker, m. */
+  midM: number;
+  /** Zero phase (start of the canonical code's bit 0): pixel at the mid radius and ellipse parameter, rad. */
+  zeroPhasePx: [number, number];
+  /** Measured transitions: segment boundary k (0 = the zero phase, counting toward the plane's +y) and its ellipse parameter t, rad. */
+  transitionK: number[];
+  transitionT: number[];
+}
+
+/** Pose candidate for choosePoseByCode / codeYawInPlane: camera-frame centre (m) and unit normal toward the camera. */
+export interface PlanePose { position: ArrayLike<number>; normal: ArrayLike<number> }
 
 let defaultSet: IdSet | null = null;
 
@@ -122,10 +146,25 @@ const unknown = (reason: DecodeReason, confidence = 0, rawCode = -1): DecodeResu
  * picks the bit alignment with the most mid-bit transitions, reads the bits and looks the code up.
  */
 export function decodeTarget(luma: Uint8Array, width: number, height: number, target: DecodeTarget, options: Partial<DecodeOptions> = {}): DecodeResult {
+  const o = completeDecodeOptions(options);
+  checkFrame(luma, width, height, o.stride ?? width);
+  return decodeChecked(luma, width, height, target, o);
+}
+
+/** Defaults filled in and validated (a clear Error names a bad option): reuse it for many decodeChecked calls. */
+export function completeDecodeOptions(options: Partial<DecodeOptions> = {}): DecodeOptions {
   const o: DecodeOptions = { ...defaultDecodeOptions, idSet: options.idSet ?? (defaultSet ??= makeIdSet(DEFAULT_CODE_BITS, 1)), ...options } as DecodeOptions;
   checkOptions(o);
-  const stride = o.stride ?? width;
+  return o;
+}
+
+function checkFrame(luma: Uint8Array, width: number, height: number, stride: number): void {
   if (luma.length < stride * (height - 1) + width) throw new Error(`luma: expected at least ${stride * (height - 1) + width} bytes for ${width}x${height} (stride ${stride}), got ${luma.length}`);
+}
+
+/** decodeTarget with options from completeDecodeOptions and a luma plane already checked for width x height (stride o.stride). */
+export function decodeChecked(luma: Uint8Array, width: number, height: number, target: DecodeTarget, o: DecodeOptions): DecodeResult {
+  const stride = o.stride ?? width;
   const { outer, inner } = target;
   const rOutPx = Math.sqrt(outer.a * outer.b);
   if (!(rOutPx >= o.minOuterRadiusPx)) return unknown('small');
@@ -137,6 +176,27 @@ export function decodeTarget(luma: Uint8Array, width: number, height: number, ta
   const ca = Math.cos(outer.angle), sa = Math.sin(outer.angle);
   const ka = outer.a / rOutPx, kb = outer.b / rOutPx;
   const mid = (b0 + b1) / 2;
+  const uMax = width - 1, vMax = height - 1;
+  const tab = tables(n, S);
+  // quick exit for plain roundels, before anything is allocated: 2 samples per segment on the mid ellipse see
+  // no band (peak-to-peak < 6 % of the ring/disc contrast)
+  const ringB0 = target.ringBrightness, discB0 = target.discBrightness;
+  if (ringB0 !== undefined && discB0 !== undefined && discB0 > ringB0) {
+    const fm = (mid - ri) / w, sm = (sIn + fm * (sOut - sIn)) * mid;
+    const mcx = inner.cx + fm * (outer.cx - inner.cx), mcy = inner.cy + fm * (outer.cy - inner.cy), mA = ka * sm, mB = kb * sm;
+    const step = Math.max(1, S >> 1);
+    let lo = Infinity, hi = -Infinity;
+    for (let j = 0; j < N; j += step) {
+      const u = mcx + ca * mA * tab.cosU[j] - sa * mB * tab.sinU[j], vv = mcy + sa * mA * tab.cosU[j] + ca * mB * tab.sinU[j];
+      if (!(u >= 0 && vv >= 0 && u < uMax && vv < vMax)) return unknown('outside');
+      const iu = u | 0, iv = vv | 0, fu = u - iu, fv = vv - iv, p = iv * stride + iu;
+      const top = luma[p] + (luma[p + 1] - luma[p]) * fu, bot = luma[p + stride] + (luma[p + stride + 1] - luma[p + stride]) * fu;
+      const l = top + (bot - top) * fv;
+      if (l < lo) lo = l;
+      if (l > hi) hi = l;
+    }
+    if (hi - lo < 0.06 * (discB0 - ringB0)) return unknown('lowContrast');
+  }
   const radii = [mid - 0.25 * (b1 - b0), mid, mid + 0.25 * (b1 - b0)];
   // per radius: centre and the two scaled axes
   const frames = radii.map((rho) => {
@@ -145,7 +205,6 @@ export function decodeTarget(luma: Uint8Array, width: number, height: number, ta
   });
   const F = new Float64Array(12);
   for (let q = 0; q < 3; q++) { const fr = frames[q]; F[4 * q] = fr.cx; F[4 * q + 1] = fr.cy; F[4 * q + 2] = fr.A; F[4 * q + 3] = fr.B; }
-  const uMax = width - 1, vMax = height - 1;
   let outside = false;
   const sampleCS = (c: number, s: number): number => {
     let sum = 0;
@@ -161,7 +220,6 @@ export function decodeTarget(luma: Uint8Array, width: number, height: number, ta
     return sum * (1 / 3);
   };
   // segment grid phase from the 2n-th harmonic of |Δx|: every transition sits on the grid t_g + m·π/n
-  const tab = tables(n, S);
   const x = new Float64Array(N);
   for (let j = 0; j < N; j++) x[j] = sampleCS(tab.cosU[j], tab.sinU[j]);
   if (outside) return unknown('outside');
@@ -210,65 +268,91 @@ export function decodeTarget(luma: Uint8Array, width: number, height: number, ta
   const fr = frames[1], c = Math.cos(t0), s = Math.sin(t0);
   const zu = fr.cx + ca * fr.A * c - sa * fr.B * s, zv = fr.cy + sa * fr.A * c + ca * fr.B * s;
   const imageYawRad = Math.atan2(zv - fr.cy, zu - fr.cx);
+  // measured transitions: sub-sample crossings of the mid level near each grid boundary with a real transition
+  const m0 = al + 2 * hit.rotation;
+  const transitionK: number[] = [], transitionT: number[] = [];
+  for (let m = 0; m < segs; m++) {
+    const va = v[(m + segs - 1) % segs], vb = v[m];
+    if (Math.abs(vb - va) < 0.5 * amp) continue;
+    const level = 0.5 * (va + vb), tb = tg + m * dSeg, jc = Math.round((tb * N) / (2 * Math.PI));
+    let best = Infinity, tm = NaN;
+    for (let j = jc - (S >> 1); j < jc + (S >> 1); j++) {
+      const xa = x[((j % N) + N) % N] - level, xb = x[(((j + 1) % N) + N) % N] - level;
+      if ((xa < 0) === (xb < 0) || xa === xb) continue;
+      const tc = ((j + xa / (xa - xb)) * 2 * Math.PI) / N;
+      if (Math.abs(tc - tb) < best) { best = Math.abs(tc - tb); tm = tc; }
+    }
+    if (Number.isFinite(tm)) { transitionK.push((((m - m0) % segs) + segs) % segs); transitionT.push(tm); }
+  }
+  const geometry: CodeGeometry = { cx: fr.cx, cy: fr.cy, A: fr.A, B: fr.B, angle: outer.angle, bits: n, midM: mid, zeroPhasePx: [zu, zv], transitionK, transitionT };
   const cam = o.camera;
   const un = o.unproject ?? (cam ? (u: number, vv: number): [number, number] => [(u - cam.cx) / cam.fx, (vv - cam.cy) / cam.fy] : undefined);
   const pr = o.project ?? (cam ? (p: Vec3): [number, number] => [cam.cx + (cam.fx * p[0]) / p[2], cam.cy + (cam.fy * p[1]) / p[2]] : undefined);
-  /** Unit direction of the zero phase in the plane of a pose, from the zero-phase pixel. */
-  const zeroDir = (pose: { position: ArrayLike<number>; normal: ArrayLike<number> }): Vec3 | null => {
-    if (!un) return null;
-    const P = pose.position, nn = pose.normal;
-    const [rx, ry] = un(zu, zv);
-    const den = nn[0] * rx + nn[1] * ry + nn[2];
-    if (Math.abs(den) < 1e-12) return null;
-    const t = (nn[0] * P[0] + nn[1] * P[1] + nn[2] * P[2]) / den;
-    const d: Vec3 = [t * rx - P[0], t * ry - P[1], t - P[2]], l = Math.hypot(d[0], d[1], d[2]);
-    return l > 0 ? [d[0] / l, d[1] / l, d[2] / l] : null;
-  };
   let poseIndex: number | undefined, poseResidualsPx: number[] | undefined;
   let pose = o.pose;
   if (o.poseCandidates && o.poseCandidates.length > 0 && un && pr) {
-    // measured transitions: sub-sample crossings of the mid level near each grid boundary with a real transition
-    const m0 = al + 2 * hit.rotation, meas: { m: number; t: number }[] = [];
-    for (let m = 0; m < segs; m++) {
-      const va = v[(m + segs - 1) % segs], vb = v[m];
-      if (Math.abs(vb - va) < 0.5 * amp) continue;
-      const level = 0.5 * (va + vb), tb = tg + m * dSeg, jc = Math.round((tb * N) / (2 * Math.PI));
-      let best = Infinity, tm = NaN;
-      for (let j = jc - (S >> 1); j < jc + (S >> 1); j++) {
-        const xa = x[((j % N) + N) % N] - level, xb = x[(((j + 1) % N) + N) % N] - level;
-        if ((xa < 0) === (xb < 0) || xa === xb) continue;
-        const tc = ((j + xa / (xa - xb)) * 2 * Math.PI) / N;
-        if (Math.abs(tc - tb) < best) { best = Math.abs(tc - tb); tm = tc; }
-      }
-      if (Number.isFinite(tm)) meas.push({ m, t: tm });
-    }
-    const fm = frames[1], rMid = Math.sqrt(fm.A * fm.B);
-    poseResidualsPx = o.poseCandidates.map((cand) => {
-      const e0 = zeroDir(cand);
-      if (!e0 || meas.length < 4) return Infinity;
-      const nn = cand.normal, P = cand.position;
-      const e1: Vec3 = [-(nn[1] * e0[2] - nn[2] * e0[1]), -(nn[2] * e0[0] - nn[0] * e0[2]), -(nn[0] * e0[1] - nn[1] * e0[0])];
-      const res: number[] = [];
-      for (const { m, t } of meas) {
-        const th = (m - m0) * dSeg, c = Math.cos(th) * mid, sn = Math.sin(th) * mid;
-        const [pu, pv] = pr([P[0] + c * e0[0] + sn * e1[0], P[1] + c * e0[1] + sn * e1[1], P[2] + c * e0[2] + sn * e1[2]]);
-        const du = pu - fm.cx, dv = pv - fm.cy;
-        const tp = Math.atan2((-sa * du + ca * dv) / fm.B, (ca * du + sa * dv) / fm.A);
-        res.push(((tp - t + 3 * Math.PI) % (2 * Math.PI)) - Math.PI);
-      }
-      const mean = res.reduce((q, r) => q + r, 0) / res.length;
-      return Math.sqrt(res.reduce((q, r) => q + (r - mean) ** 2, 0) / res.length) * rMid;
-    });
-    poseIndex = 0;
-    for (let i = 1; i < poseResidualsPx.length; i++) if (poseResidualsPx[i] < 0.95 * poseResidualsPx[poseIndex]) poseIndex = i;
+    const c = choosePoseByCode(geometry, o.poseCandidates, pr, un);
+    poseIndex = c.index; poseResidualsPx = c.residualsPx;
     pose = o.poseCandidates[poseIndex];
   }
-  let yawRad: number | null = null;
-  if (pose) {
-    const d = zeroDir(pose);
-    if (d) yawRad = planeYaw(d, pose.normal);
-  }
-  const out: DecodeResult = { id: hit.id, code: hit.canonical, rawCode: read, confidence, yawRad, imageYawRad, zeroPhasePx: [zu, zv], reason: 'ok' };
+  const yawRad = pose && un ? codeYawInPlane(geometry, pose, un) : null;
+  const out: DecodeResult = { id: hit.id, code: hit.canonical, rawCode: read, confidence, yawRad, imageYawRad, zeroPhasePx: [zu, zv], reason: 'ok', geometry };
   if (poseIndex !== undefined) { out.poseIndex = poseIndex; out.poseResidualsPx = poseResidualsPx; }
   return out;
+}
+
+/** Unit direction (camera frame) from the centre of `pose` toward the code's zero phase: its pixel back-projected onto the plane. */
+export function codeZeroDirection(g: CodeGeometry, pose: PlanePose, unproject: (u: number, v: number) => [number, number]): Vec3 | null {
+  const P = pose.position, nn = pose.normal;
+  const [rx, ry] = unproject(g.zeroPhasePx[0], g.zeroPhasePx[1]);
+  const den = nn[0] * rx + nn[1] * ry + nn[2];
+  if (!(Math.abs(den) >= 1e-12)) return null;
+  const t = (nn[0] * P[0] + nn[1] * P[1] + nn[2] * P[2]) / den;
+  const d: Vec3 = [t * rx - P[0], t * ry - P[1], t - P[2]], l = Math.hypot(d[0], d[1], d[2]);
+  return l > 0 ? [d[0] / l, d[1] / l, d[2] / l] : null;
+}
+
+/** Yaw of the code's zero phase in the plane of `pose` (frame as planeYaw / TruthMarker.yawRad), rad; null when the ray misses the plane. */
+export function codeYawInPlane(g: CodeGeometry, pose: PlanePose, unproject: (u: number, v: number) => [number, number]): number | null {
+  const d = codeZeroDirection(g, pose, unproject);
+  return d ? planeYaw(d, pose.normal) : null;
+}
+
+/**
+ * RMS misfit, px at the band's mid radius, between the measured transitions and where each candidate pose puts the
+ * band's segment boundaries (anchored at the zero phase, common rotation removed); Infinity with < 4 transitions.
+ */
+export function codePoseResiduals(g: CodeGeometry, candidates: PlanePose[], project: (p: Vec3) => [number, number], unproject: (u: number, v: number) => [number, number]): number[] {
+  const segs = 2 * g.bits, dSeg = Math.PI / g.bits, ca = Math.cos(g.angle), sa = Math.sin(g.angle), rMid = Math.sqrt(g.A * g.B);
+  const nT = g.transitionK.length;
+  return candidates.map((cand) => {
+    const e0 = codeZeroDirection(g, cand, unproject);
+    if (!e0 || nT < 4) return Infinity;
+    const nn = cand.normal, P = cand.position;
+    // e1 = n × e0: the plane's direction of increasing code angle (toward the plane's +y)
+    const e1: Vec3 = [-(nn[1] * e0[2] - nn[2] * e0[1]), -(nn[2] * e0[0] - nn[0] * e0[2]), -(nn[0] * e0[1] - nn[1] * e0[0])];
+    let sum = 0, sum2 = 0;
+    for (let i = 0; i < nT; i++) {
+      const th = (g.transitionK[i] % segs) * dSeg, c = Math.cos(th) * g.midM, sn = Math.sin(th) * g.midM;
+      const [pu, pv] = project([P[0] + c * e0[0] + sn * e1[0], P[1] + c * e0[1] + sn * e1[1], P[2] + c * e0[2] + sn * e1[2]]);
+      const du = pu - g.cx, dv = pv - g.cy;
+      const tp = Math.atan2((-sa * du + ca * dv) / g.B, (ca * du + sa * dv) / g.A);
+      const r = ((((tp - g.transitionT[i] + 3 * Math.PI) % (2 * Math.PI)) + 2 * Math.PI) % (2 * Math.PI)) - Math.PI;
+      sum += r; sum2 += r * r;
+    }
+    const mean = sum / nT;
+    return Math.sqrt(Math.max(0, sum2 / nT - mean * mean)) * rMid;
+  });
+}
+
+/**
+ * The pose solution the code's transitions agree with: candidate i replaces the current choice when its residual is
+ * below `margin` × the current one's (so index 0 — e.g. ellipseToPose's own choice — wins ties). Needs ≥ 4 transitions.
+ */
+export function choosePoseByCode(g: CodeGeometry, candidates: PlanePose[], project: (p: Vec3) => [number, number], unproject: (u: number, v: number) => [number, number], margin = 0.95): { index: number; residualsPx: number[] } {
+  if (!(margin > 0 && margin <= 1)) throw new Error(`margin: expected a number in (0, 1], got ${margin}`);
+  const residualsPx = codePoseResiduals(g, candidates, project, unproject);
+  let index = 0;
+  for (let i = 1; i < residualsPx.length; i++) if (residualsPx[i] < margin * residualsPx[index]) index = i;
+  return { index, residualsPx };
 }

@@ -1,6 +1,11 @@
-import { defaultOptions, mergeOptions, type DetectorOptions } from './options.ts';
+import { defaultOptions, mergeOptions, type DetectorOptions, type DetectorOptionsPatch } from './options.ts';
+import { decodeIds, type IdFields } from './ids.ts';
 
-export { defaultOptions, type DetectorOptions } from './options.ts';
+export { defaultOptions, type DetectorOptions, type DetectorOptionsPatch } from './options.ts';
+// Marker IDs (README-ids.md): code sets, decoding, and the pose/yaw helpers that use a decoded code.
+export * from './idcode.ts';
+export * from './decode.ts';
+export * from './ids.ts';
 
 /** URL of the compiled detector (build with `npm run build:wasm`); Node reads it with readFileSync, the browser fetches it. */
 export const detectorWasmUrl = new URL('../build/detector.wasm', import.meta.url);
@@ -8,7 +13,8 @@ export const detectorWasmUrl = new URL('../build/detector.wasm', import.meta.url
 /** Ellipse in pixels: semi-axes a >= b > 0, angle of the a axis from +u toward +v, radians in (-pi/2, pi/2]. */
 export interface Ellipse { cx: number; cy: number; a: number; b: number; angle: number }
 
-export interface Target {
+/** One detected marker; with options.ids (default on) also id (number | null = unknown), idConfidence, idReason, yaw, code. */
+export interface Target extends IdFields {
   /** Sub-pixel ellipse of the black ring's outer edge (OpenCV pixel convention: pixel column i is centred at u = i). */
   outer: Ellipse;
   /** Sub-pixel ellipse of the white inner disc. */
@@ -27,7 +33,6 @@ export interface Target {
   bbox: { x0: number; y0: number; x1: number; y1: number };
   /** Edge blur estimate (Gaussian sigma equivalent of the 20-80% edge width), px. */
   blurSigmaPx: number;
-  id?: number;
 }
 
 export interface DetectionStats {
@@ -38,8 +43,8 @@ export interface DetectionStats {
   pixelsFilled: number;
   /** Dark segments filled / reaching the inner-disc test / reaching refinement. */
   segments: number; candidates: number; refined: number;
-  /** Per-stage wall time, ms: copy (frame into wasm), track (tracked windows), prescan (threshold map), scan (full scan incl. refinement), total. */
-  timingsMs: { total: number; copy: number; track: number; prescan: number; scan: number };
+  /** Per-stage wall time, ms: copy (frame into wasm), track (tracked windows), prescan (threshold map), scan (full scan incl. refinement), ids (ID decoding), total. */
+  timingsMs: { total: number; copy: number; track: number; prescan: number; scan: number; ids: number };
   /** Whether the full-frame scan ran this frame. */
   fullScan: boolean;
   /** Tracks searched / found in their windows. */
@@ -89,12 +94,18 @@ export interface Detector {
   /** Dark (or bright) connected segments, e.g. the dots of a calibration grid. Does not touch tracking state. */
   findBlobs(luma: Uint8Array, width: number, height: number, stride?: number, opts?: FindBlobsOptions): Blob[];
   /** Validates and applies options without re-creating the detector. */
-  setOptions(o: Partial<DetectorOptions>): void;
+  setOptions(o: DetectorOptionsPatch): void;
   readonly options: DetectorOptions;
   /** Forgets tracking state (the next frame is a cold full scan). */
   reset(): void;
   /** Bytes of wasm memory in use (grows only when the resolution does). */
   readonly memoryBytes: number;
+  /**
+   * The detector's own luma plane for a width x height frame (stride = width), inside wasm memory. Write a
+   * frame there (e.g. `VideoFrame.copyTo`) and pass this view to detect() to skip its copy. A later call with
+   * another size, or an option that resizes memory, replaces the plane: ask again then.
+   */
+  frameBuffer(width: number, height: number): Uint8Array;
 }
 
 /** Hard cap on frame size (8192 x 8192 pixels). */
@@ -166,7 +177,7 @@ function checkBuffer(name: string, buf: unknown, width: number, height: number, 
 }
 
 /** Instantiates the detector from wasm bytes or a compiled module. */
-export async function createDetector(wasm: ArrayBuffer | ArrayBufferView | object, options?: Partial<DetectorOptions>): Promise<Detector> {
+export async function createDetector(wasm: ArrayBuffer | ArrayBufferView | object, options?: DetectorOptionsPatch): Promise<Detector> {
   const WA = (globalThis as unknown as { WebAssembly: WasmApi }).WebAssembly;
   let module: object;
   if (wasm instanceof ArrayBuffer || ArrayBuffer.isView(wasm)) module = await WA.compile(wasm as ArrayBuffer);
@@ -200,10 +211,10 @@ class RoundelDetector implements Detector {
     this.opts = opts;
   }
 
-  get options(): DetectorOptions { return { ...this.opts }; }
+  get options(): DetectorOptions { return { ...this.opts, ids: { ...this.opts.ids } }; }
   get memoryBytes(): number { return this.ex.memory.buffer.byteLength; }
 
-  setOptions(o: Partial<DetectorOptions>): void {
+  setOptions(o: DetectorOptionsPatch): void {
     const next = mergeOptions(this.opts, o);
     const capChanged = next.maxTargets !== this.opts.maxTargets;
     this.opts = next;
@@ -274,7 +285,14 @@ class RoundelDetector implements Detector {
     if (width !== this.w || height !== this.h || (rgba && this.capRGBA === 0)) this.layout(width, height, rgba || this.capRGBA > 0);
   }
 
+  frameBuffer(width: number, height: number): Uint8Array {
+    checkSize(width, height);
+    this.prepare(width, height, false);
+    return new Uint8Array(this.ex.memory.buffer, this.lumaP, width * height);
+  }
+
   private copyLuma(luma: Uint8Array, width: number, height: number, stride: number): void {
+    if (luma.buffer === this.ex.memory.buffer && luma.byteOffset === this.lumaP && stride === width) return; // frameBuffer(): already in place
     if (stride === width) this.u8.set(luma.subarray(0, width * height), this.lumaP);
     else for (let y = 0; y < height; y++) this.u8.set(luma.subarray(y * stride, y * stride + width), this.lumaP + y * width);
   }
@@ -337,13 +355,16 @@ class RoundelDetector implements Detector {
     const t4 = now();
     const targets = this.readTargets(count);
     if (o.track) this.updateTracks(tracks, found, targets);
+    const tIds = now();
+    if (o.ids.enabled) decodeIds(this.u8.subarray(this.lumaP, this.lumaP + W * H), W, H, targets, o.ids, o);
+    const t5 = o.ids.enabled ? now() : tIds;
     this.frame++;
     const st = this.i32, sp = ex.statsPtr() >> 2;
     const rejections: Record<number, number> = {};
     for (let k = 0; k < 26; k++) if (st[sp + 8 + k] > 0) rejections[k] = st[sp + 8 + k];
     const stats: DetectionStats = {
       width: W, height: H, pixelsVisited: st[sp + 1], pixelsFilled: st[sp], segments: st[sp + 2], candidates: st[sp + 3], refined: st[sp + 4],
-      timingsMs: { total: t4 - t0, copy: t1 - t0, track: t2 - t1, prescan: t3 - t2, scan: t4 - t3 },
+      timingsMs: { total: t5 - t0, copy: t1 - t0, track: t2 - t1, prescan: t3 - t2, scan: t4 - t3, ids: t5 - tIds },
       fullScan, tracked: tracks.length, trackedFound, rejections,
     };
     const result: DetectionResult = { targets, stats };

@@ -1,3 +1,5 @@
+import { defaultIdOptions, mergeIdOptions, type IdOptions } from './ids.ts';
+
 /** Detector tunables; each has a default, an effect and a cost (see README.md for the table). */
 export interface DetectorOptions {
   /** Diameter of the white inner disc (inner edge of the black ring), m. Default 0.050. Only the ratio to outerDiameterM matters to the detector. */
@@ -30,15 +32,19 @@ export interface DetectorOptions {
   circularityTolerance: number;
   /** Allowed distance between the inner and outer ellipse centres, as a fraction of the outer semi-major axis (+0.5 px). Default 0.1. */
   concentricityTolerance: number;
-  /** Rays cast from the centre for sub-pixel edge points (8..256). Default 64. More rays = lower noise in the ellipse, linear cost per target. */
+  /** Rays cast from the centre for sub-pixel edge points (8..256). Default 48 (3D error ~0.05 % of the range, median; 64 gives ~0.04 % for a third more refinement time). More rays = lower noise in the ellipse, linear cost per target. */
   edgeRays: number;
-  /** Rays per edge when refining a tracked target (8..256). Default 64; 32 halves the tracking cost but tracked answers then differ from cold ones by ~0.02 px. */
+  /**
+   * Rays cast when refining a tracked target from last frame's ellipses (16..256; the inner edge uses every
+   * other one). Default 24: about 0.7 µs per ray per target here; tracked distances are then ~0.05 % of the
+   * range off (median) where the cold pass is ~0.03–0.05 %; 48 matches the cold pass at twice the cost.
+   */
   trackEdgeRays: number;
   /** Maximum RMS distance of edge inliers from the fitted ellipse, as a fraction of its radius (+0.15 px). Default 0.02 (real rings stay under 0.01). Rejects squares, letters, damaged rings. */
   maxEdgeRms: number;
   /** Minimum fraction of rays whose edge point fits the ellipse (outer and inner). Default 0.8. Lower accepts partly occluded markers, and more false positives. */
   minEdgeInliers: number;
-  /** Largest fraction of rays allowed to see something dark in the paper margin just outside the ring (within ~0.2 outer radii). Default 0.03 (2 of 64 rays). Rejects letters such as a bold "o" inside text; raise it for markers printed without a white margin. */
+  /** Largest fraction of rays allowed to see something dark in the paper margin just outside the ring (within ~0.2 outer radii). Default 0.1 (5 of 48 rays): a neighbouring letter covers more of an "o" in text than a cable or a robot's edge touching one side of a marker does. Raise it for markers printed without a white margin. */
   maxDirtyMargin: number;
   /** Correct the inward shift of blurred curved edges (sigma^2 * curvature / 2, sigma measured from the edge profile). Default true; free. */
   blurCorrection: boolean;
@@ -46,6 +52,8 @@ export interface DetectorOptions {
   minScore: number;
   /** Return intermediate buffers (threshold map, contrast map, labels) in the result. Default false; costs copies of the buffers. */
   debug: boolean;
+  /** Marker ID decoding (README-ids.md): on by default (8 bits, Hamming 1 = 30 IDs, radius ≥ 20 px); a patch may give any subset, e.g. { bits: 8, minHamming: 2 }. */
+  ids: IdOptions;
 }
 
 export const defaultOptions: Readonly<DetectorOptions> = Object.freeze({
@@ -64,19 +72,23 @@ export const defaultOptions: Readonly<DetectorOptions> = Object.freeze({
   areaRatioTolerance: 0.25,
   circularityTolerance: 0.15,
   concentricityTolerance: 0.1,
-  edgeRays: 64,
-  trackEdgeRays: 64,
+  edgeRays: 48,
+  trackEdgeRays: 24,
   maxEdgeRms: 0.02,
   minEdgeInliers: 0.8,
-  maxDirtyMargin: 0.03,
+  maxDirtyMargin: 0.1,
   blurCorrection: true,
   minScore: 0,
   debug: false,
+  ids: defaultIdOptions,
 });
+
+/** What createDetector / setOptions accept: any subset of the options, and any subset of `ids`. */
+export type DetectorOptionsPatch = Partial<Omit<DetectorOptions, 'ids'>> & { ids?: Partial<IdOptions> };
 
 type Rule = { min: number; max: number; integer?: boolean } | 'boolean';
 
-const rules: Record<keyof DetectorOptions, Rule> = {
+const rules: Record<Exclude<keyof DetectorOptions, 'ids'>, Rule> = {
   innerDiameterM: { min: 1e-6, max: 100 },
   outerDiameterM: { min: 1e-6, max: 100 },
   maxTargets: { min: 1, max: 100000, integer: true },
@@ -93,7 +105,7 @@ const rules: Record<keyof DetectorOptions, Rule> = {
   circularityTolerance: { min: 0.01, max: 1 },
   concentricityTolerance: { min: 0, max: 1 },
   edgeRays: { min: 8, max: 256, integer: true },
-  trackEdgeRays: { min: 8, max: 256, integer: true },
+  trackEdgeRays: { min: 16, max: 256, integer: true },
   maxEdgeRms: { min: 0.001, max: 1 },
   minEdgeInliers: { min: 0.1, max: 1 },
   maxDirtyMargin: { min: 0, max: 1 },
@@ -103,15 +115,19 @@ const rules: Record<keyof DetectorOptions, Rule> = {
 };
 
 /** Merges `patch` into `base`, throwing an Error naming the option and its allowed range on bad input. */
-export function mergeOptions(base: DetectorOptions, patch: Partial<DetectorOptions> | undefined): DetectorOptions {
-  const out: DetectorOptions = { ...base };
+export function mergeOptions(base: DetectorOptions, patch: DetectorOptionsPatch | undefined): DetectorOptions {
+  const out: DetectorOptions = { ...base, ids: { ...base.ids } };
   if (patch === undefined || patch === null) return out;
   if (typeof patch !== 'object') throw new Error('detector options must be an object');
   for (const key of Object.keys(patch) as (keyof DetectorOptions)[]) {
     const value = patch[key];
     if (value === undefined) continue;
+    if (key === 'ids') {
+      out.ids = mergeIdOptions(out.ids, value);
+      continue;
+    }
     const rule = rules[key];
-    if (rule === undefined) throw new Error(`unknown detector option "${String(key)}"; known: ${Object.keys(rules).join(', ')}`);
+    if (rule === undefined) throw new Error(`unknown detector option "${String(key)}"; known: ${Object.keys(rules).join(', ')}, ids`);
     if (rule === 'boolean') {
       if (typeof value !== 'boolean') throw new Error(`detector option ${key} must be a boolean, got ${String(value)}`);
     } else {
