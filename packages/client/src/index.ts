@@ -5,3 +5,4 @@ export type { MinimalSocket, WebSocketLike, WebSocketCtor, WebSocketCtorOptions 
 export { backoffDelayMs, resolveBackoff, DEFAULT_BACKOFF } from './backoff.ts';
 export type { BackoffOptions } from './backoff.ts';
 export { Emitter } from './emitter.ts';
+export { markerTargetId, markerIdOf, MAX_MARKER_ID } from './marker-id.ts';

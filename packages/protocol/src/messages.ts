@@ -97,8 +97,11 @@ export const DetectedTarget = z.object({
   stdM: z.tuple([z.number().min(0), z.number().min(0), z.number().min(0)]).nullable(),
   edgeDistances: EdgeDistances,
   score: z.number().min(0).max(1),
+  /** Decoded marker ID (absent = unknown or not decoded). */
   id: z.number().int().min(0).max(1_000_000).optional(),
+  /** Confidence of the ID read, 0..1. */
   idConfidence: z.number().min(0).max(1).optional(),
+  /** Direction of the code's zero phase in the marker plane, rad, from x' = camera x projected onto the plane toward y' = x' × normalCam (normalCam toward the camera); image angle atan2(dv, du) when normalCam is null. */
   yaw: z.number().optional(),
 });
 export type DetectedTarget = z.infer<typeof DetectedTarget>;

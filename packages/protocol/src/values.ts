@@ -281,8 +281,12 @@ export const Pose = z.object({
   cameras: z.array(SlotId).max(1024),
   /** Capture (hub clock) → publication, milliseconds. */
   latencyMs: nonNegative(),
-  /** Heading about world z, radians (later, with id markers). */
+  /** Heading about world z, radians: direction of the coded marker's zero phase (start of its canonical bit 0) in the world xy plane, from +x toward +y. Only for tracks with a decoded marker ID. */
   yaw: finite().optional(),
+  /** Decoded marker ID of the track, voted by the hub over recent frames and cameras (targetId is then `m<markerId>`). */
+  markerId: z.number().int().min(0).max(1_000_000).optional(),
+  /** Share of the track's recent ID votes (confidence-weighted) that agree with markerId, 0..1. */
+  idConfidence: z.number().min(0).max(1).optional(),
   /** Hub-clock time of the estimate, ms since the epoch (defaults to the message's timeMs). */
   timeMs: finite().optional(),
 });

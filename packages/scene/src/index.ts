@@ -13,3 +13,5 @@ export {
 } from './io.ts';
 export { gaussianBlur, lineMotionBlur } from './degrade.ts';
 export { randomMarkerScene, randomMarkerScene as randomScene, type RandomSceneOptions, type RandomScene } from './random-scene.ts';
+export * from './multicam.ts';
+export * from './robots-sequence.ts';

@@ -4,6 +4,7 @@ import type {
   CameraModel, Detections, GridConfig, HandoffEvent, HandoffEventKind, Pause, Pose, Resume, Status, WorldFrame,
 } from '@roundel/protocol';
 import { ClockSync, type ClockSample } from './clock-sync.ts';
+import { IdVote } from './id-vote.ts';
 import { buildSlots, type Edge, EDGES, pose2To3, ringDistance, type Slot, validateGrid } from './grid.ts';
 import { initState, positionCovariance, predict, update, type CvState } from './kalman.ts';
 import { fuseGaussian, type Pose3, rotateVariance, transformPoint, type Vec3 } from './math.ts';
@@ -53,6 +54,8 @@ export interface CameraStatus {
 
 export interface TrackInfo {
   targetId: string;
+  /** Hub-voted marker ID (undefined: none confirmed yet, or a plain marker). */
+  markerId?: number;
   confirmed: boolean;
   lost: boolean;
   hits: number;
@@ -104,15 +107,45 @@ interface Camera {
   pixelInView: number;
 }
 
-/** One detection of the current frame while it is processed. */
-interface Det { z: Vec3 | null; r: Vec3; id?: number; u: number; v: number; track?: Track; duplicate?: boolean }
+/** One detection of the current frame while it is processed; yawWorld: the code's zero phase about world z, rad. */
+interface Det { z: Vec3 | null; r: Vec3; id?: number; conf?: number; yawWorld?: number; u: number; v: number; track?: Track; duplicate?: boolean }
 
-interface Measurement { cameraId: string; slotId: string; z: Vec3; r: Vec3; timeMs: number }
+/** yaw: world heading of this view when its ID read agreed with the track's marker ID. */
+interface Measurement { cameraId: string; slotId: string; z: Vec3; r: Vec3; timeMs: number; yaw?: number }
+
+/** Association cost of an ID read that agrees (−) or disagrees (+) with a track, in units of (distance / gate)². */
+const ID_WEIGHT = 0.1;
+
+/** A published yaw without a new reading is held this long, ms. */
+const YAW_HOLD_MS = 500;
+
+/** Heading about world z of a detection's zero-phase direction (DetectedTarget.yaw in its marker plane). */
+function worldYaw(R: number[], yawPlane: number, normalCam: readonly number[] | null): number | undefined {
+  // plane normal toward the camera; without one, the floor's (world +z) seen from the camera
+  const n = normalCam ?? [R[6], R[7], R[8]];
+  const ln = Math.hypot(n[0], n[1], n[2]);
+  if (!(ln > 0)) return undefined;
+  const n0 = n[0] / ln, n1 = n[1] / ln, n2 = n[2] / ln;
+  let x0 = 1 - n0 * n0, x1 = -n0 * n1, x2 = -n0 * n2;
+  const lx = Math.hypot(x0, x1, x2);
+  if (lx < 1e-9) return undefined;
+  x0 /= lx; x1 /= lx; x2 /= lx;
+  const y0 = x1 * n2 - x2 * n1, y1 = x2 * n0 - x0 * n2, y2 = x0 * n1 - x1 * n0;
+  const c = Math.cos(yawPlane), sn = Math.sin(yawPlane);
+  const d = [c * x0 + sn * y0, c * x1 + sn * y1, c * x2 + sn * y2];
+  const wx = R[0] * d[0] + R[1] * d[1] + R[2] * d[2], wy = R[3] * d[0] + R[4] * d[1] + R[5] * d[2];
+  return Math.hypot(wx, wy) > 1e-6 ? Math.atan2(wy, wx) : undefined;
+}
 
 interface Track {
   /** Public id once confirmed (t1, t2, … or m<markerId>), internal id before. */
   id: string;
+  /** The ID the track's vote settled on; changes only on overwhelming contrary evidence (IdVote.decide). */
   markerId?: number;
+  vote: IdVote;
+  /** Last published heading, rad, and the capture time of its reading. */
+  yaw?: number;
+  yawTimeMs: number;
   confirmed: boolean;
   hits: number;
   base: CvState | undefined;
@@ -134,7 +167,7 @@ const PIXEL_MATCH_FRACTION = 0.1;
 
 function pixelTrack(id: string): Track {
   return {
-    id, confirmed: false, hits: 0, base: undefined, state: initState(0, [0, 0, 0], [1, 1, 1]), group: { timeMs: 0, meas: [] },
+    id, confirmed: false, hits: 0, vote: new IdVote(), yawTimeMs: -Infinity, base: undefined, state: initState(0, [0, 0, 0], [1, 1, 1]), group: { timeMs: 0, meas: [] },
     lastReceiveMs: 0, lastCameraId: '', lastSlotId: '', lost: false, lostAtMs: 0, ring: 0, pixelOnly: true,
   };
 }
@@ -354,10 +387,12 @@ export class Coordinator {
         else if (cam.model) z = this.floorPoint(slot, cam.model, t.u, t.v);
         r = rotateVariance(slot.worldFromCamera.R, varCam);
       }
-      dets.push({ z, r, id: t.id, u: t.u, v: t.v });
+      const det: Det = { z, r, id: t.id, conf: t.idConfidence ?? 1, u: t.u, v: t.v };
+      if (t.id !== undefined && t.yaw !== undefined && slot) det.yawWorld = worldYaw(slot.worldFromCamera.R, t.yaw, t.normalCam);
+      dets.push(det);
     }
 
-    // Association: marker ids first, then greedy nearest neighbour inside the gate.
+    // Association: greedy nearest neighbour inside the gate, marker IDs weighed in; then by ID beyond it.
     this.associate(dets, captureMs, slot);
 
     // Fusion + filter, births, recoveries.
@@ -368,25 +403,37 @@ export class Coordinator {
       const m: Measurement = { cameraId, slotId: cam.slotId, z: d.z, r: d.r, timeMs: captureMs };
       if (!track) {
         track = {
-          id: `tentative${this.nextTentative++}`, markerId: d.id, confirmed: false, hits: 0, base: undefined,
+          id: `tentative${this.nextTentative++}`, confirmed: false, hits: 0, vote: new IdVote(), yawTimeMs: -Infinity, base: undefined,
           state: initState(captureMs, d.z, d.r), group: { timeMs: captureMs, meas: [] }, lastReceiveMs: receiveTimeMs,
           lastCameraId: cameraId, lastSlotId: '', lost: false, lostAtMs: 0, ring: 0,
         };
         this.trackList.push(track);
-        if (d.id !== undefined) this.tracksByMarker.set(d.id, track);
       }
       if (track.lost) {
         // Restart the filter where the target reappeared.
         track.base = undefined;
         track.group = { timeMs: captureMs, meas: [] };
       }
+      if (d.id !== undefined && d.id === track.markerId && d.yawWorld !== undefined) m.yaw = d.yawWorld;
       if (!this.addMeasurement(track, m, q)) continue;
       track.hits++;
       track.lastReceiveMs = receiveTimeMs;
       track.lastCameraId = cameraId;
       this.moveTrack(track, cam.slotId);
       d.track = track;
-      if (!track.confirmed && track.hits >= s.tracking.confirmHits) {
+      if (d.id !== undefined) {
+        track.vote.add(d.id, d.conf ?? 1, captureMs, s.tracking);
+        const voted = track.vote.decide(s.tracking, (id) => {
+          const holder = this.tracksByMarker.get(id);
+          return !!holder && holder !== track && !holder.lost;
+        });
+        if (voted !== track.markerId && voted !== undefined) {
+          this.setMarker(track, voted);
+          if (d.yawWorld !== undefined) m.yaw = d.yawWorld;
+        }
+      }
+      const waitForId = track.markerId === undefined && track.vote.reads > 0 && track.hits < s.tracking.confirmHits + s.tracking.idWaitHits;
+      if (!track.confirmed && track.hits >= s.tracking.confirmHits && !waitForId) {
         track.confirmed = true;
         track.id = track.markerId !== undefined ? `m${track.markerId}` : `t${this.nextTrackNumber++}`;
       }
@@ -397,7 +444,7 @@ export class Coordinator {
       }
       if (track.confirmed) {
         const st = track.state;
-        out.poses.push({
+        const pose: Pose = {
           targetId: track.id,
           position: [st.position[0], st.position[1], st.position[2]],
           velocity: [st.velocity[0], st.velocity[1], st.velocity[2]],
@@ -405,7 +452,16 @@ export class Coordinator {
           cameras: track.group.meas.length === 1 ? [track.group.meas[0].slotId] : [...new Set(track.group.meas.map((x) => x.slotId))],
           latencyMs,
           timeMs: st.timeMs,
-        });
+        };
+        if (track.markerId !== undefined) {
+          pose.markerId = track.markerId;
+          pose.idConfidence = track.vote.share(track.markerId);
+          let sx = 0, sy = 0;
+          for (const x of track.group.meas) if (x.yaw !== undefined) { sx += Math.cos(x.yaw); sy += Math.sin(x.yaw); }
+          if (sx !== 0 || sy !== 0) { track.yaw = Math.atan2(sy, sx); track.yawTimeMs = track.group.timeMs; }
+          if (track.yaw !== undefined && st.timeMs - track.yawTimeMs <= YAW_HOLD_MS) pose.yaw = track.yaw;
+        }
+        out.poses.push(pose);
       }
     }
 
@@ -486,7 +542,7 @@ export class Coordinator {
 
   tracks(): TrackInfo[] {
     return this.trackList.map((t) => ({
-      targetId: t.id, confirmed: t.confirmed, lost: t.lost, hits: t.hits, timeMs: t.state.timeMs,
+      targetId: t.id, markerId: t.markerId, confirmed: t.confirmed, lost: t.lost, hits: t.hits, timeMs: t.state.timeMs,
       position: [...t.state.position] as Vec3, velocity: [...t.state.velocity] as Vec3, covariance: positionCovariance(t.state),
       lastCamera: t.lastSlotId, lastSeenMs: t.lastReceiveMs,
     }));
@@ -601,31 +657,49 @@ export class Coordinator {
     return transformPoint(slot.worldFromCamera, [dir[0] * k, dir[1] * k, k]);
   }
 
+  /** The marker ID a track stands for in association: its voted one, else its leading read (undefined: none). */
+  private trackMarker(t: Track): number | undefined {
+    return t.markerId ?? t.vote.leader()?.id;
+  }
+
+  /** Gives a track its (new) marker ID; a lost track that held that ID is merged away (this one is the marker now). */
+  private setMarker(track: Track, id: number): void {
+    const holder = this.tracksByMarker.get(id);
+    if (holder && holder !== track) {
+      this.forgetTrack(holder);
+      this.trackList = this.trackList.filter((x) => x !== holder);
+      if (holder.confirmed) track.confirmed = true; // the marker's published name carries on
+    }
+    if (track.markerId !== undefined && this.tracksByMarker.get(track.markerId) === track) this.tracksByMarker.delete(track.markerId);
+    track.markerId = id;
+    this.tracksByMarker.set(id, track);
+    if (track.confirmed) track.id = `m${id}`;
+  }
+
   private associate(dets: Det[], captureMs: number, slot: Slot | undefined): void {
     if (!dets.length) return;
     const gate = this.settingsValue.fusion.matchRadiusM;
     const gate2 = gate * gate;
     const used = new Set<Track>();
+    // cost = (d / gate)² in [0, 1], ∓ ID_WEIGHT·confidence when the read ID matches / contradicts the track's: the ID
+    // decides between tracks that are nearly equally close (crossing robots), geometry decides otherwise (so a
+    // misread still updates its own track).
     const pairs: { d: number; det: number; track: Track }[] = [];
     for (let i = 0; i < dets.length; i++) {
       const det = dets[i];
       if (!det.z) continue; // followed in pixels by handoff()
-      if (det.id !== undefined) {
-        const t = this.tracksByMarker.get(det.id);
-        if (t && used.has(t)) det.duplicate = true; // the same id twice in one frame: keep the first
-        else if (t) { det.track = t; used.add(t); }
-        continue;
-      }
       const z = det.z;
       const consider = (t: Track) => {
-        if (t.markerId !== undefined) return;
         const st = t.state;
         const dt = Math.max(0, (captureMs - st.timeMs) / 1000);
         const px = st.position[0] + st.velocity[0] * dt - z[0];
         const py = st.position[1] + st.velocity[1] * dt - z[1];
         const pz = st.position[2] + st.velocity[2] * dt - z[2];
         const d2 = px * px + py * py + pz * pz;
-        if (d2 <= gate2) pairs.push({ d: d2, det: i, track: t });
+        if (d2 > gate2) return;
+        const tm = det.id === undefined ? undefined : this.trackMarker(t);
+        const w = ID_WEIGHT * Math.min(1, Math.max(0, det.conf ?? 1));
+        pairs.push({ d: d2 / gate2 + (tm === undefined ? 0 : tm === det.id ? -w : w), det: i, track: t });
       };
       if (!slot) for (const t of this.trackList) consider(t);
       else for (const id of slot.around) {
@@ -640,13 +714,24 @@ export class Coordinator {
       det.track = p.track;
       used.add(p.track);
     }
+    // By ID beyond the gate: the track of that marker, when it was lost or is within a few gates (a jump at hand-off).
+    for (const det of dets) {
+      if (det.track || !det.z || det.id === undefined) continue;
+      const t = this.tracksByMarker.get(det.id);
+      if (!t || used.has(t)) continue;
+      const d = Math.hypot(t.state.position[0] - det.z[0], t.state.position[1] - det.z[1], t.state.position[2] - det.z[2]);
+      if (t.lost || d < 5 * gate) { det.track = t; used.add(t); }
+    }
     // Recovery: a detection nothing explains goes to the nearest lost track (the target reappeared elsewhere).
     for (const det of dets) {
-      if (det.track || !det.z || det.id !== undefined) continue;
+      if (det.track || !det.z) continue;
       let best: Track | undefined;
       let bestD = Infinity;
       for (const t of this.trackList) {
-        if (!t.lost || used.has(t) || t.markerId !== undefined) continue;
+        if (!t.lost || used.has(t)) continue;
+        // a lost marker track is recovered only by its own ID (above); unread detections recover unmarked tracks
+        const tm = this.trackMarker(t);
+        if (tm !== undefined && tm !== det.id) continue;
         const d = Math.hypot(t.state.position[0] - det.z[0], t.state.position[1] - det.z[1], t.state.position[2] - det.z[2]);
         if (d < bestD) { bestD = d; best = t; }
       }

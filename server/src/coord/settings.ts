@@ -1,8 +1,9 @@
 // Run-time settings of the Coordinator: the wire's `handoff` and `fusion` groups (@roundel/protocol HandoffSettings /
 // FusionSettings, same names, ranges and defaults) plus a hub-local `tracking` group that is not on the wire.
 import type { FusionSettings, FusionSettingsPatch, HandoffSettings, HandoffSettingsPatch } from '@roundel/protocol';
+import { DEFAULT_ID_VOTE_SETTINGS, type IdVoteSettings } from './id-vote.ts';
 
-export interface TrackingSettings {
+export interface TrackingSettings extends IdVoteSettings {
   /** A camera that sent nothing (detections or status) for this long is offline and no longer counts as active. Default 5000 ms. */
   offlineTimeoutMs: number;
   /** Pausing starts only once this many tracks are confirmed (0 = at least one); until then every camera searches. Default 0. */
@@ -13,6 +14,8 @@ export interface TrackingSettings {
   tentativeTimeoutMs: number;
   /** 1-sigma position noise assumed when a detection has no stdM, metres. Default 0.01. */
   defaultStdM: number;
+  /** A new track that has had marker-ID reads but no confirmed ID yet waits this many hits beyond confirmHits before it is published without one (as t<n>). Default 15. */
+  idWaitHits: number;
 }
 
 export interface CoordinatorSettings { handoff: HandoffSettings; fusion: FusionSettings; tracking: TrackingSettings }
@@ -21,7 +24,7 @@ export interface CoordinatorSettingsPatch { handoff?: HandoffSettingsPatch; fusi
 export const DEFAULT_COORDINATOR_SETTINGS: CoordinatorSettings = Object.freeze({
   handoff: Object.freeze({ edgeThreshold: 0.15, approachFrames: 3, pauseAfterMisses: 15, lostTimeoutMs: 1000, recoverWidenMs: 2000, neighbourhood: 8 as 4 | 8, minActiveCameras: 1 }),
   fusion: Object.freeze({ matchRadiusM: 0.15, simultaneityMs: 20, accelNoiseMps2: 2, dropTrackAfterMs: 5000 }),
-  tracking: Object.freeze({ offlineTimeoutMs: 5000, expectedTargets: 0, confirmHits: 3, tentativeTimeoutMs: 300, defaultStdM: 0.01 }),
+  tracking: Object.freeze({ offlineTimeoutMs: 5000, expectedTargets: 0, confirmHits: 3, tentativeTimeoutMs: 300, defaultStdM: 0.01, idWaitHits: 15, ...DEFAULT_ID_VOTE_SETTINGS }),
 });
 
 type Rule = { min: number; max: number; integer?: boolean; oneOf?: number[] };
@@ -48,6 +51,11 @@ const RULES: { [G in keyof CoordinatorSettings]: Record<keyof CoordinatorSetting
     confirmHits: { min: 1, max: 1000, integer: true },
     tentativeTimeoutMs: { min: 1, max: 600_000 },
     defaultStdM: { min: 1e-6, max: 10 },
+    idWaitHits: { min: 0, max: 100_000, integer: true },
+    idVoteHalfLifeMs: { min: 1, max: 3_600_000 },
+    idConfirmVotes: { min: 0.01, max: 10_000 },
+    idLeadRatio: { min: 1, max: 1000 },
+    idSwitchRatio: { min: 1, max: 1_000_000 },
   },
 };
 
