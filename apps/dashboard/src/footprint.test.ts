@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { defaultCameraModel, floorFootprint } from './footprint.ts';
+import { clipConvex, defaultCameraModel, floorFootprint, polygonArea } from './footprint.ts';
 
 const DOWN = { R: [1, 0, 0, 0, -1, 0, 0, 0, -1], t: [1, 2, 2] as [number, number, number] };
 
@@ -26,5 +26,25 @@ describe('floorFootprint', () => {
     const p = floorFootprint(defaultCameraModel(640, 480), tilted);
     for (const q of p) expect(Math.hypot(q[0], q[1])).toBeLessThanOrEqual(30 + 1e-9);
     expect(Math.max(...p.map((q) => q[1]))).toBeGreaterThan(5);
+  });
+});
+
+describe('clipConvex', () => {
+  const rect = (x0: number, y0: number, x1: number, y1: number): [number, number][] => [[x0, y0], [x1, y0], [x1, y1], [x0, y1]];
+
+  it('two neighbouring footprints overlap in the strip between them, whatever their orientation', () => {
+    const a = rect(-1.28, -0.96, 1.28, 0.96), b = rect(2.2 - 1.28, -0.96, 2.2 + 1.28, 0.96);
+    for (const [s, c] of [[a, b], [b, [...a].reverse()], [[...b].reverse(), a]]) {
+      const o = clipConvex(s, c);
+      expect(polygonArea(o)).toBeCloseTo(0.36 * 1.92, 9);
+      for (const [x] of o) { expect(x).toBeGreaterThanOrEqual(2.2 - 1.28 - 1e-9); expect(x).toBeLessThanOrEqual(1.28 + 1e-9); }
+    }
+  });
+
+  it('footprints that do not touch have no overlap; a rotated square is cut along the clip edges', () => {
+    expect(clipConvex(rect(0, 0, 1, 1), rect(2, 0, 3, 1))).toEqual([]);
+    const diamond: [number, number][] = [[1, 0], [2, 1], [1, 2], [0, 1]];
+    expect(polygonArea(clipConvex(rect(0, 0, 2, 2), diamond))).toBeCloseTo(2, 9);
+    expect(polygonArea(clipConvex(rect(1, 0, 3, 2), diamond))).toBeCloseTo(1, 9);
   });
 });

@@ -1,9 +1,14 @@
-// The laptop dashboard: admin-token gate, live map, setup, cameras, hand-off timeline, recording and actionable warnings.
-import type { CameraInfo, Cameras, Config, GridConfig, HandoffEvent, HubToConsumer, Poses } from '@roundel/protocol';
+// The laptop dashboard: admin-token gate, live map, setup, registration (wanding), targets, cameras, hand-off timeline,
+// recording and actionable warnings.
+import type { CameraInfo, CameraModel, Cameras, Config, ConsumerToHub, GridConfig, HandoffEvent, HubToConsumer, Pose3, Poses, RegistrationMessage } from '@roundel/protocol';
 import { DashboardConnection, type Link } from './connection.ts';
-import { defaultCameraModel, floorFootprint } from './footprint.ts';
-import { MapView, TRAIL_S, type MapCamera } from './map-view.ts';
-import { BACKGROUND, FOOTPRINT_FILL_ALPHA, STATE_COLOURS, TARGET_COLOUR } from './palette.ts';
+import { clipConvex, defaultCameraModel, floorFootprint } from './footprint.ts';
+import { HEADING_PX, MapView, TRAIL_S, type MapCamera, type MapRegistration } from './map-view.ts';
+import {
+  BACKGROUND, FOOTPRINT_FILL_ALPHA, HEADING_COLOUR, ID_BADGE_FILL, ID_BADGE_TEXT, OVERLAP_FILL_ALPHA, PROPOSED_COLOUR, STATE_COLOURS, TARGET_COLOUR, VELOCITY_COLOUR,
+} from './palette.ts';
+import { guidance, neededOf, offsetFromTape, OVERLAP_COLOURS, overlapColour, overlapFraction, overlapKey, type Needed } from './registration.ts';
+import { headingDeg, headingOf, idConfidenceOf, idLabel, markerIdOf } from './targets.ts';
 import { Timeline } from './timeline.ts';
 import './style.css';
 
@@ -92,6 +97,12 @@ class App {
   private recordings: RecordingEntry[] = [];
   private recordingsFetchedMs = 0;
   private lastRecordingActive: boolean | null = null;
+  /** Newest `registration` message from the hub (null before any). */
+  private registration: RegistrationMessage | null = null;
+  /** Thresholds this page sent with its last startRegistration (null: started elsewhere, read from the hub's reasons). */
+  private regSent: Needed | null = null;
+  /** Last registration request refused by the hub (or by this page's checks), in words. */
+  private regError: string | null = null;
 
   constructor(private conn: DashboardConnection, private token: string) {
     const tpl = $('app-template') as HTMLTemplateElement;
@@ -99,11 +110,12 @@ class App {
     this.map = new MapView($<HTMLCanvasElement>('map'));
     this.timeline = new Timeline($<HTMLCanvasElement>('timeline'));
     $('tl-window').textContent = String(this.timeline.windowMs / 1000);
-    $('legend').innerHTML = Object.entries(STATE_COLOURS).map(([k, c]) => `<span><i style="background:${c}"></i>${k}</span>`).join('') +
-      `<span><i style="background:${TARGET_COLOUR};border-radius:50%"></i>target</span>`;
+    $('legend').innerHTML = legendHtml();
     $('fit').onclick = () => this.map.fit(true);
     this.wireSetup();
     this.wireRecording();
+    this.wireRegistration();
+    this.wireTooltip();
     this.probeFiles();
     this.renderTrustQr();
     this.map.onCameraDrop = (fromSlot, toSlot) => this.moveSlotOwner(fromSlot, toSlot);
@@ -121,13 +133,28 @@ class App {
 
   onMessage(m: HubToConsumer): void {
     switch (m.type) {
-      case 'welcome': this.hubOffsetMs = m.serverTimeMs - Date.now(); break;
+      case 'welcome':
+        this.hubOffsetMs = m.serverTimeMs - Date.now();
+        // after a reconnect a run may have ended with the hub (restart): wait for its next progress message instead
+        if (this.registration?.state === 'collecting') { this.registration = null; this.regSent = null; this.renderRegistration(); }
+        break;
       case 'config': this.onConfig(m); break;
       case 'cameras': this.rejected = m.rejected ?? []; this.onCameras(m.cameras, m.timeMs); break;
       case 'poses': this.onPoses(m); break;
       case 'event': this.onEvent(m.event); break;
-      case 'ack': this.toast(`${m.ref} applied`, false); break;
-      case 'error': this.toast(`${m.ref ? m.ref + ': ' : ''}${m.code} — ${m.message}`, true); break;
+      case 'registration': this.onRegistration(m); break;
+      case 'ack':
+        if (REGISTRATION_REQUESTS.has(m.ref)) { this.regError = null; this.renderRegistration(); }
+        this.toast(`${m.ref} applied`, false);
+        break;
+      case 'error':
+        if (m.ref && REGISTRATION_REQUESTS.has(m.ref)) {
+          const why = m.message.startsWith(`${m.ref}: `) ? m.message.slice(m.ref.length + 2) : m.message;
+          this.regError = `The hub refused ${m.ref}: ${why} (${m.code}).`;
+          this.renderRegistration();
+        }
+        this.toast(`${m.ref ? m.ref + ': ' : ''}${m.code} — ${m.message}`, true);
+        break;
       case 'pong': break;
     }
   }
@@ -170,11 +197,7 @@ class App {
     const list: MapCamera[] = [];
     for (const c of cams) {
       if (!c.slot || !c.worldFromCamera) continue;
-      const res = c.resolution ?? c.calibration ?? { width: 1280, height: 720 };
-      const model = c.calibration ?? defaultCameraModel(res.width, res.height);
-      const distorted = model.k1 !== 0 || model.k2 !== 0 || model.k3 !== 0 || model.p1 !== 0 || model.p2 !== 0;
-      const footprint = floorFootprint(model, c.worldFromCamera, distorted ? 12 : 1);
-      const corners = distorted ? floorFootprint(model, c.worldFromCamera, 1) : footprint;
+      const { footprint, corners } = outline(modelOf(c), c.worldFromCamera);
       const state = c.calibration === null && c.state === 'uncalibrated' ? 'uncalibrated' : c.state;
       list.push({ slot: c.slot, label: c.name ? `${c.slot} · ${c.name}` : c.slot, state, footprint, corners, positionM: [c.worldFromCamera.t[0], c.worldFromCamera.t[1]] });
       this.timeline.cameraState(c.slot, c.state, c.targetsInView, timeMs);
@@ -186,6 +209,7 @@ class App {
     this.renderSlots();
     this.renderQr();
     this.renderBanners();
+    if (this.registration?.state === 'collecting') this.renderRegistration();
   }
 
   private onPoses(m: Poses): void {
@@ -232,6 +256,7 @@ class App {
     $('tl-window').textContent = String(this.timeline.windowMs / 1000);
     $('summary').textContent = `${this.cameras.filter((c) => c.connected).length} cameras · ${fresh} targets`;
     this.renderCameras();
+    this.renderTargets();
     this.renderBanners();
     this.renderRecording();
   }
@@ -485,6 +510,161 @@ class App {
     ul.append(li);
   }
 
+  // ---------------------------------------------------------------------------------------------- registration
+
+  private onRegistration(m: RegistrationMessage): void {
+    this.registration = m;
+    if (m.state !== 'collecting') this.regSent = null;
+    this.renderRegistration();
+  }
+
+  private wireRegistration(): void {
+    const form = $<HTMLFormElement>('reg-form');
+    form.onsubmit = (e) => {
+      e.preventDefault();
+      for (const input of form.querySelectorAll('input')) {
+        const v = Number(input.value);
+        if (input.value.trim() === '' || !input.checkValidity() || !Number.isFinite(v)) {
+          const label = input.closest('label')?.firstChild?.textContent?.trim() ?? input.name;
+          this.regError = `${label} must be ${input.step === '1' ? 'a whole number ' : ''}between ${input.min} and ${input.max}.`;
+          this.renderRegistration();
+          return;
+        }
+      }
+      const f = new FormData(form);
+      const need: Needed = { pairs: Number(f.get('minPairs')), spreadM: Number(f.get('minSpreadMm')) / 1000 };
+      this.regError = null;
+      if (this.sendChecked({ type: 'startRegistration', requestId: this.nextId('reg'), minPairs: need.pairs, minSpreadM: need.spreadM })) this.regSent = need;
+      this.renderRegistration();
+    };
+    $('reg-accept').onclick = () => { this.sendChecked({ type: 'acceptRegistration', requestId: this.nextId('reg') }); };
+    $('reg-cancel').onclick = () => { this.sendChecked({ type: 'cancelRegistration', requestId: this.nextId('reg') }); };
+  }
+
+  /** Sends a registration request; when the socket is down says so in the panel. */
+  private sendChecked(m: ConsumerToHub): boolean {
+    if (this.conn.send(m)) return true;
+    this.regError = `Not connected to the hub: ${m.type} was not sent. Wait until the bar says "connected" and try again.`;
+    this.renderRegistration();
+    return false;
+  }
+
+  /** The panel (state, guidance, overlaps, cameras, buttons) and the map's overlaps and dashed proposed outlines. */
+  private renderRegistration(): void {
+    const m = this.registration;
+    const collecting = m?.state === 'collecting';
+    const accept = $<HTMLButtonElement>('reg-accept'), cancel = $<HTMLButtonElement>('reg-cancel'), start = $<HTMLButtonElement>('reg-start');
+    accept.disabled = !(collecting && m.ready);
+    cancel.disabled = !collecting;
+    start.textContent = collecting ? 'Start again' : 'Start';
+    start.title = collecting ? 'Discard what was collected and start over' : 'Collect simultaneous views of a marker in every overlap';
+    const err = $('reg-error');
+    err.hidden = this.regError === null;
+    err.textContent = this.regError ?? '';
+    if (!m) {
+      $('reg-state').textContent = 'Not running.';
+      $('reg-state').dataset.state = 'none';
+      $('reg-guidance').textContent = 'Press Start, then move a marker slowly through each overlap (shown on the map), across it, not in one spot.';
+      $('reg-overlaps').querySelector('tbody')!.innerHTML = '';
+      $('reg-cameras').querySelector('tbody')!.innerHTML = '';
+      this.map.registration = null;
+      this.map.invalidate();
+      return;
+    }
+    const need = neededOf(m, this.regSent);
+    const g = guidance(m, need);
+    const readyOverlaps = m.overlaps.filter((o) => o.ready).length;
+    const registered = m.cameras.filter((c) => c.registered).length;
+    const time = new Date(m.timeMs).toLocaleTimeString();
+    const state = $('reg-state');
+    state.dataset.state = m.state;
+    state.textContent = (m.state === 'collecting' ? `Collecting (${time})` : m.state === 'accepted' ? `Accepted at ${time}` : `Cancelled at ${time}`) +
+      `: ${readyOverlaps} of ${m.overlaps.length} overlaps ready, ${registered} of ${m.cameras.length} cameras registered` +
+      `${m.outliers ? `, ${m.outliers} outlier views rejected` : ''}. Each overlap needs ${need.pairs} views spread ${(need.spreadM * 1000).toFixed(0)} mm.`;
+    $('reg-guidance').textContent = g.text;
+    const mm = (x: number | null) => (x === null ? '—' : `${(x * 1000).toFixed(1)} mm`);
+    const overlaps = m.overlaps.map((o) => {
+      const key = overlapKey(o), colour = overlapColour(o, need), frac = overlapFraction(o, need);
+      const short = o.ready ? 'ready' : o.pairs < need.pairs ? 'needs views' : o.spreadM < need.spreadM ? 'needs spread' : /residual/.test(o.reason) ? 'residual high' : 'collecting';
+      return `<tr data-overlap="${esc(key)}"${key === g.overlap && collecting ? ' class="guided"' : ''} data-ready="${o.ready}">` +
+        `<td>${esc(o.a)} ↔ ${esc(o.b)}</td>` +
+        `<td class="views"><span class="progress"><i style="width:${(frac * 100).toFixed(0)}%;background:${colour}"></i></span>${o.pairs} / ${need.pairs}${o.inliers !== o.pairs ? ` (${o.inliers})` : ''}</td>` +
+        `<td class="spread">${(o.spreadM * 1000).toFixed(0)} / ${(need.spreadM * 1000).toFixed(0)} mm</td>` +
+        `<td class="residual" title="${o.yawStdDeg === null ? 'not fitted yet' : `predicted yaw error ${o.yawStdDeg.toFixed(3)}° (1σ)`}">${mm(o.residualRmsM)}</td>` +
+        `<td class="state ${o.ready ? 'ok' : 'wait'}" title="${esc(o.reason || 'ready')}">${short}</td></tr>`;
+    }).join('');
+    $('reg-overlaps').querySelector('tbody')!.innerHTML = overlaps || '<tr><td colspan="5" class="hint">No two registered slots are neighbours: add cameras next to r0c0.</td></tr>';
+    const sign = (x: number, d: number) => `${x >= 0 ? '+' : '−'}${Math.abs(x).toFixed(d)}`;
+    const slotInfo = new Map((this.config?.slots ?? []).map((x) => [x.slot, x]));
+    $('reg-cameras').querySelector('tbody')!.innerHTML = m.cameras.map((c) => {
+      const origin = c.slot === m.originSlot;
+      const t = c.worldFromCamera.t;
+      // offset from the tape grid (the hub reports the change from its starting pose, which is a previous registration when there is one)
+      const info = slotInfo.get(c.slot);
+      const d = info ? offsetFromTape(c.worldFromCamera, info.offsetM, this.config?.worldFrame.transform) : { dxM: c.deltaM[0], dyM: c.deltaM[1], dyawDeg: c.deltaYawDeg };
+      const title = `proposed centre x ${t[0].toFixed(3)} m, y ${t[1].toFixed(3)} m; change from the starting pose ${sign(c.deltaM[0] * 1000, 1)}, ${sign(c.deltaM[1] * 1000, 1)} mm, ${sign(c.deltaYawDeg, 2)}°`;
+      return `<tr data-slot="${esc(c.slot)}" data-registered="${c.registered}" title="${esc(title)}"><td>${esc(c.slot)}</td>` +
+        `<td class="${c.registered ? 'ok' : 'wait'}">${origin ? 'origin (fixed)' : c.registered ? 'registered' : 'not yet'}</td>` +
+        `<td><span class="dx">${sign(d.dxM * 1000, 1)}</span>, <span class="dy">${sign(d.dyM * 1000, 1)}</span> mm</td>` +
+        `<td class="dyaw">${sign(d.dyawDeg, 2)}°</td><td class="residual">${mm(c.residualRmsM)}</td><td>${c.pairs}</td></tr>`;
+    }).join('');
+    $('reg-overlaps').classList.toggle('ended', !collecting);
+    $('reg-cameras').classList.toggle('ended', !collecting);
+    // the map: overlaps of the cameras' current outlines coloured by progress, proposed outlines dashed
+    if (!collecting) { this.map.registration = null; this.map.invalidate(); return; }
+    const bySlot = new Map(this.map.cameras.map((c) => [c.slot, c]));
+    const camBySlot = new Map(this.cameras.filter((c) => c.slot).map((c) => [c.slot!, c]));
+    const reg: MapRegistration = { overlaps: [], proposed: [] };
+    for (const o of m.overlaps) {
+      const a = bySlot.get(o.a), b = bySlot.get(o.b);
+      if (!a || !b) continue;
+      const label = o.ready ? 'ready' : `${o.pairs}/${need.pairs}`;
+      reg.overlaps.push({ key: overlapKey(o), polygon: clipConvex(a.corners, b.corners), colour: overlapColour(o, need), label, guided: overlapKey(o) === g.overlap });
+    }
+    for (const c of m.cameras) {
+      const info = camBySlot.get(c.slot);
+      if (!info || c.slot === m.originSlot) continue;
+      reg.proposed.push({ slot: c.slot, ...outline(modelOf(info), c.worldFromCamera) });
+    }
+    this.map.registration = reg;
+    this.map.invalidate();
+  }
+
+  // ---------------------------------------------------------------------------------------------- targets
+
+  private renderTargets(): void {
+    const now = this.hubNow();
+    const rows = [...this.map.tracks.values()].sort((a, b) => a.id.localeCompare(b.id, undefined, { numeric: true })).slice(0, 200).map((t) => {
+      const p = t.pose;
+      const id = markerIdOf(p), conf = idConfidenceOf(p), yaw = headingOf(p);
+      const idCell = id === undefined ? '—' : `<span class="id-badge">${idLabel(id)}</span>${conf === undefined ? '' : ` ${Math.round(conf * 100)} %`}`;
+      return `<tr data-target="${esc(t.id)}"><td>${esc(t.id)}</td><td class="marker-id">${idCell}</td><td>${p.position[0].toFixed(2)}, ${p.position[1].toFixed(2)}</td>` +
+        `<td class="heading">${yaw === undefined ? '—' : `${headingDeg(yaw).toFixed(0)}°`}</td><td>${Math.hypot(p.velocity[0], p.velocity[1]).toFixed(2)} m/s</td>` +
+        `<td>${esc(p.cameras.join(' ') || '—')}</td><td>${Math.max(0, (now - t.lastMs) / 1000).toFixed(1)} s ago</td></tr>`;
+    }).join('');
+    const tbody = $('targets').querySelector('tbody')!;
+    const html = rows || '<tr><td colspan="7" class="hint">No target tracked: put a marker under a camera.</td></tr>';
+    if (tbody.dataset.html !== html) { tbody.innerHTML = html; tbody.dataset.html = html; }
+  }
+
+  /** Hovering targets on the map shows each one's track, marker ID, heading, position and speed (nearest first). */
+  private wireTooltip(): void {
+    const canvas = this.map.canvas, tip = $('map-tip');
+    const hide = () => { tip.hidden = true; };
+    canvas.addEventListener('pointerleave', hide);
+    canvas.addEventListener('pointermove', (e) => {
+      if (e.buttons) { hide(); return; }
+      const r = canvas.getBoundingClientRect();
+      const x = e.clientX - r.left, y = e.clientY - r.top;
+      const tracks = this.map.targetsAt(x, y, 12).slice(0, 6).flatMap((id) => this.map.tracks.get(id) ?? []);
+      if (!tracks.length) { hide(); return; }
+      tip.innerHTML = tracks.map((t) => `<div>${esc(targetSummary(t.pose))}</div>`).join('');
+      tip.style.left = `${x + 14}px`;
+      tip.style.top = `${y + 14}px`;
+      tip.hidden = false;
+    });
+  }
+
   private renderCameras(): void {
     const now = this.hubNow();
     const ago = (t: number | null) => (t === null ? '—' : `${Math.max(0, (now - t) / 1000).toFixed(1)} s ago`);
@@ -647,13 +827,63 @@ class App {
         const ch = [0, 1, 2].map((k) => { const v: number[] = []; for (let i = k; i < d.length; i += 4) v.push(d[i]); return q(v, 0.5); });
         return ch;
       },
-      palette: { states: STATE_COLOURS, target: TARGET_COLOUR, background: BACKGROUND, fillAlpha: FOOTPRINT_FILL_ALPHA },
+      palette: {
+        states: STATE_COLOURS, target: TARGET_COLOUR, background: BACKGROUND, fillAlpha: FOOTPRINT_FILL_ALPHA,
+        heading: HEADING_COLOUR, velocity: VELOCITY_COLOUR, idBadge: ID_BADGE_FILL, idText: ID_BADGE_TEXT, proposed: PROPOSED_COLOUR,
+        overlaps: OVERLAP_COLOURS, overlapAlpha: OVERLAP_FILL_ALPHA, headingPx: HEADING_PX,
+      },
+      /** Newest registration message, the thresholds in force and the guidance sentence. */
+      registration: () => {
+        const m = this.registration;
+        return m ? { message: m, needed: neededOf(m, this.regSent), guidance: guidance(m, neededOf(m, this.regSent)), error: this.regError } : { message: null, error: this.regError };
+      },
+      /** Sends a protocol message as this page (e.g. a request a stale second tab would send). */
+      send: (m: ConsumerToHub) => this.conn.send(m),
     });
   }
 }
 
 
 // ------------------------------------------------------------------------------------------------ helpers
+
+const REGISTRATION_REQUESTS = new Set(['startRegistration', 'acceptRegistration', 'cancelRegistration']);
+
+/** A camera's lens: its calibration, else a default pinhole at its resolution. */
+function modelOf(c: CameraInfo): CameraModel {
+  const res = c.resolution ?? c.calibration ?? { width: 1280, height: 720 };
+  return c.calibration ?? defaultCameraModel(res.width, res.height);
+}
+
+/** Floor outline (sampled along the edges when the lens distorts) and the four image-corner points of a camera at `pose`. */
+function outline(model: CameraModel, pose: Pose3): { footprint: [number, number][]; corners: [number, number][] } {
+  const distorted = model.k1 !== 0 || model.k2 !== 0 || model.k3 !== 0 || model.p1 !== 0 || model.p2 !== 0;
+  const footprint = floorFootprint(model, pose, distorted ? 12 : 1);
+  return { footprint, corners: distorted ? floorFootprint(model, pose, 1) : footprint };
+}
+
+/** One line about a target for the map's tooltip. */
+function targetSummary(p: Poses['targets'][number]): string {
+  const id = markerIdOf(p), conf = idConfidenceOf(p), yaw = headingOf(p);
+  return [
+    p.targetId,
+    id === undefined ? 'no marker ID' : `marker ID ${id}${conf === undefined ? '' : ` (${Math.round(conf * 100)} %)`}`,
+    yaw === undefined ? 'no heading' : `heading ${headingDeg(yaw).toFixed(0)}°`,
+    `x ${p.position[0].toFixed(2)} m, y ${p.position[1].toFixed(2)} m`,
+    `${Math.hypot(p.velocity[0], p.velocity[1]).toFixed(2)} m/s`,
+  ].join(' · ');
+}
+
+/** Map legend: camera states, target, velocity and heading arrows, marker ID badge, registration overlaps and outlines. */
+function legendHtml(): string {
+  const arrow = (colour: string, filled: boolean) => `<svg width="22" height="10" aria-hidden="true"><line x1="1" y1="5" x2="${filled ? 14 : 20}" y2="5" stroke="${colour}" stroke-width="${filled ? 3 : 2}"/>` +
+    (filled ? `<polygon points="21,5 13,1 13,9" fill="${colour}"/>` : `<polyline points="15,1 21,5 15,9" fill="none" stroke="${colour}" stroke-width="2"/>`) + '</svg>';
+  return Object.entries(STATE_COLOURS).map(([k, c]) => `<span><i style="background:${c}"></i>${k}</span>`).join('') +
+    `<span><i style="background:${TARGET_COLOUR};border-radius:50%"></i>target</span>` +
+    `<span>${arrow(VELOCITY_COLOUR, false)}velocity (1 s)</span><span>${arrow(HEADING_COLOUR, true)}heading</span>` +
+    `<span><b class="id-badge">#3</b>marker ID</span>` +
+    `<span><i style="background:${OVERLAP_COLOURS.empty}"></i><i style="background:${OVERLAP_COLOURS.partial}"></i><i style="background:${OVERLAP_COLOURS.ready}"></i>overlap progress</span>` +
+    `<span><svg width="22" height="10" aria-hidden="true"><line x1="0" y1="5" x2="22" y2="5" stroke="${PROPOSED_COLOUR}" stroke-width="1.5" stroke-dasharray="6 3"/></svg>proposed pose</span>`;
+}
 
 interface RecordingEntry {
   name: string; files: { format: 'csv' | 'mcap'; name: string; bytes: number }[]; bytes: number;

@@ -1,7 +1,13 @@
 // The live map: world frame (metres, x right, y up on screen), camera footprints by state, targets with trails,
-// covariance ellipses and velocity arrows. Draws in requestAnimationFrame only when something changed.
+// covariance ellipses, velocity and heading arrows, marker ID badges, and a running registration's overlaps and
+// proposed outlines. Draws in requestAnimationFrame only when something changed.
 import type { CameraState, Pose } from '@roundel/protocol';
-import { BACKGROUND, FOOTPRINT_FILL_ALPHA, STATE_COLOURS, TARGET_COLOUR } from './palette.ts';
+import { centroid } from './footprint.ts';
+import {
+  BACKGROUND, FOOTPRINT_FILL_ALPHA, HEADING_COLOUR, ID_BADGE_FILL, ID_BADGE_TEXT, OVERLAP_FILL_ALPHA, PROPOSED_COLOUR, STATE_COLOURS, TARGET_COLOUR,
+  VELOCITY_COLOUR,
+} from './palette.ts';
+import { headingOf, idLabel, markerIdOf } from './targets.ts';
 
 export interface MapCamera {
   slot: string;
@@ -26,6 +32,35 @@ export interface Track {
   trail: [number, number, number][];
 }
 
+/** Overlap of two cameras while registering: the floor both see, coloured by progress. */
+export interface MapOverlap {
+  key: string;
+  polygon: [number, number][];
+  colour: string;
+  /** Short progress text drawn at its centre, e.g. "24/40". */
+  label: string;
+  /** The overlap the guidance points at (outlined). */
+  guided: boolean;
+}
+
+/** A running registration on the map: overlaps by progress and each camera's proposed outline (dashed until accepted). */
+export interface MapRegistration {
+  overlaps: MapOverlap[];
+  proposed: { slot: string; footprint: [number, number][]; corners: [number, number][] }[];
+}
+
+export interface DrawnTarget {
+  x: number; y: number; timeMs: number;
+  /** Decoded marker ID and its label box (CSS px), when the track has one. */
+  markerId?: number;
+  idBox?: { x: number; y: number; w: number; h: number; text: string };
+  /** Heading (radians about world z) and the arrow tip, CSS px, when the pose has one. */
+  yaw?: number;
+  headingTip?: [number, number];
+  /** Velocity arrow tip, CSS px, when drawn. */
+  velocityTip?: [number, number];
+}
+
 export interface FrameStats { frames: number; drawMs: number[]; intervalsMs: number[] }
 
 /** Seconds of trail kept behind each target. */
@@ -33,7 +68,9 @@ export const TRAIL_S = 3;
 /** Covariance ellipses are drawn at this many standard deviations. */
 const ELLIPSE_SIGMA = 2;
 /** Velocity arrows show where a target will be in this many seconds. */
-const ARROW_S = 1;
+export const ARROW_S = 1;
+/** Heading arrows are this long, CSS px, whatever the speed. */
+export const HEADING_PX = 30;
 const TARGET_RADIUS_PX = 6;
 /** A camera's drag handle: the ring around its centre dot, CSS px; drops snap to a slot within DROP_RADIUS_PX. */
 const HANDLE_RADIUS_PX = 9;
@@ -54,7 +91,13 @@ export class MapView {
   staleAfterMs = 1000;
   /** Redraw every animation frame (for measurements), not only on change. */
   continuous = false;
-  drawn = { targets: {} as Record<string, { x: number; y: number; timeMs: number }>, cameras: {} as Record<string, { state: CameraState; colour: string; centre: [number, number]; corners: [number, number][] }> };
+  /** A running registration to draw, or null. */
+  registration: MapRegistration | null = null;
+  drawn = {
+    targets: {} as Record<string, DrawnTarget>,
+    cameras: {} as Record<string, { state: CameraState; colour: string; centre: [number, number]; corners: [number, number][] }>,
+    registration: null as null | { overlaps: Record<string, { colour: string; centre: [number, number]; polygon: [number, number][] }>; proposed: Record<string, { corners: [number, number][] }> },
+  };
   stats: FrameStats = { frames: 0, drawMs: [], intervalsMs: [] };
   private dirty = true;
   private scheduled = false;
@@ -119,6 +162,12 @@ export class MapView {
   onCameraDrop: ((fromSlot: string, toSlot: string) => void) | null = null;
   /** A camera being dragged to another slot: its slot and the pointer, CSS px. */
   cameraDrag: { slot: string; x: number; y: number } | null = null;
+
+  /** Drawn targets within `radiusPx` of the screen point, nearest first. */
+  targetsAt(x: number, y: number, radiusPx: number): string[] {
+    return Object.entries(this.drawn.targets).map(([id, d]) => [id, Math.hypot(d.x - x, d.y - y)] as const)
+      .filter(([, d]) => d <= radiusPx).sort((a, b) => a[1] - b[1]).map(([id]) => id);
+  }
 
   /** The slot (occupied or empty) whose position is within `radiusPx` of the screen point, nearest first. */
   slotAt(x: number, y: number, radiusPx: number): string | null {
@@ -204,6 +253,7 @@ export class MapView {
     ctx.fillRect(0, 0, this.widthPx, this.heightPx);
     this.drawGrid();
     this.drawCameras();
+    this.drawRegistration();
     this.drawTargets();
     this.drawScaleBar();
     const cd = this.cameraDrag;
@@ -315,9 +365,57 @@ export class MapView {
     this.drawn.cameras = drawn;
   }
 
+  private drawRegistration(): void {
+    const reg = this.registration;
+    if (!reg) { this.drawn.registration = null; return; }
+    const ctx = this.ctx;
+    const drawn: NonNullable<MapView['drawn']['registration']> = { overlaps: {}, proposed: {} };
+    const path = (poly: [number, number][]) => {
+      ctx.beginPath();
+      poly.forEach(([x, y], i) => { const [sx, sy] = this.worldToScreen(x, y); if (i) ctx.lineTo(sx, sy); else ctx.moveTo(sx, sy); });
+      ctx.closePath();
+    };
+    ctx.font = 'bold 12px system-ui, sans-serif';
+    ctx.textAlign = 'center';
+    for (const o of reg.overlaps) {
+      if (o.polygon.length < 3) continue;
+      path(o.polygon);
+      ctx.globalAlpha = OVERLAP_FILL_ALPHA;
+      ctx.fillStyle = o.colour;
+      ctx.fill();
+      ctx.globalAlpha = 1;
+      if (o.guided) {
+        ctx.strokeStyle = '#ffffff';
+        ctx.lineWidth = 2;
+        ctx.setLineDash([2, 3]);
+        ctx.stroke();
+        ctx.setLineDash([]);
+      }
+      const c = centroid(o.polygon);
+      const [cx, cy] = this.worldToScreen(c[0], c[1]);
+      ctx.fillStyle = 'rgba(15,20,25,0.85)';
+      const w = ctx.measureText(o.label).width + 8;
+      ctx.fillRect(cx - w / 2, cy - 9, w, 17);
+      ctx.fillStyle = o.colour;
+      ctx.fillText(o.label, cx, cy + 4);
+      drawn.overlaps[o.key] = { colour: o.colour, centre: [cx, cy], polygon: o.polygon.map(([x, y]) => this.worldToScreen(x, y)) };
+    }
+    ctx.textAlign = 'start';
+    ctx.strokeStyle = PROPOSED_COLOUR;
+    ctx.lineWidth = 1.5;
+    ctx.setLineDash([8, 5]);
+    for (const p of reg.proposed) {
+      path(p.footprint);
+      ctx.stroke();
+      drawn.proposed[p.slot] = { corners: p.corners.map(([x, y]) => this.worldToScreen(x, y)) };
+    }
+    ctx.setLineDash([]);
+    this.drawn.registration = drawn;
+  }
+
   private drawTargets(): void {
     const ctx = this.ctx;
-    const drawn: Record<string, { x: number; y: number; timeMs: number }> = {};
+    const drawn: Record<string, DrawnTarget> = {};
     const now = this.hubNowMs;
     const s = this.view.scale;
     // trails: a few strokes per target with rising opacity, oldest first
@@ -340,16 +438,16 @@ export class MapView {
       ctx.stroke();
     }
     ctx.globalAlpha = 1;
-    ctx.font = '11px system-ui, sans-serif';
     for (const t of this.tracks.values()) {
       const p = t.pose.position;
       const [x, y] = this.worldToScreen(p[0], p[1]);
       const stale = now - t.lastMs > this.staleAfterMs;
+      const d: DrawnTarget = { x, y, timeMs: t.lastMs };
       // covariance ellipse from the xy block: eigen-decomposition of [[a, b], [b, c]]
       const cv = t.pose.covariance;
       const a = cv[0], b = (cv[1] + cv[3]) / 2, c = cv[4];
-      const tr = (a + c) / 2, d = Math.sqrt(Math.max(0, ((a - c) / 2) ** 2 + b * b));
-      const l1 = Math.max(0, tr + d), l2 = Math.max(0, tr - d);
+      const tr = (a + c) / 2, dd = Math.sqrt(Math.max(0, ((a - c) / 2) ** 2 + b * b));
+      const l1 = Math.max(0, tr + dd), l2 = Math.max(0, tr - dd);
       const ang = Math.atan2(l1 - a, b || 1e-300);
       const ra = ELLIPSE_SIGMA * Math.sqrt(l1) * s, rb = ELLIPSE_SIGMA * Math.sqrt(l2) * s;
       if (ra > 1) {
@@ -359,18 +457,34 @@ export class MapView {
         ctx.ellipse(x, y, ra, Math.max(rb, 0.5), b === 0 ? (a >= c ? 0 : Math.PI / 2) : -ang, 0, 2 * Math.PI);
         ctx.stroke();
       }
-      // velocity arrow (screen y is flipped)
+      // velocity arrow, 1 s of travel, open head (screen y is flipped)
       const vx = t.pose.velocity[0] * ARROW_S * s, vy = -t.pose.velocity[1] * ARROW_S * s;
       const vl = Math.hypot(vx, vy);
       if (vl > TARGET_RADIUS_PX + 2) {
         const ux = vx / vl, uy = vy / vl;
-        ctx.strokeStyle = '#ff8c42';
+        ctx.strokeStyle = VELOCITY_COLOUR;
         ctx.lineWidth = 2;
         ctx.beginPath();
         ctx.moveTo(x, y); ctx.lineTo(x + vx, y + vy);
         ctx.moveTo(x + vx, y + vy); ctx.lineTo(x + vx - 7 * ux + 4 * uy, y + vy - 7 * uy - 4 * ux);
         ctx.moveTo(x + vx, y + vy); ctx.lineTo(x + vx - 7 * ux - 4 * uy, y + vy - 7 * uy + 4 * ux);
         ctx.stroke();
+        d.velocityTip = [x + vx, y + vy];
+      }
+      // heading arrow, fixed length, filled head
+      const yaw = headingOf(t.pose);
+      if (yaw !== undefined) {
+        const ux = Math.cos(yaw), uy = -Math.sin(yaw);
+        const tx = x + HEADING_PX * ux, ty = y + HEADING_PX * uy;
+        ctx.strokeStyle = HEADING_COLOUR;
+        ctx.fillStyle = HEADING_COLOUR;
+        ctx.lineWidth = 3;
+        ctx.beginPath(); ctx.moveTo(x, y); ctx.lineTo(tx - 6 * ux, ty - 6 * uy); ctx.stroke();
+        ctx.beginPath();
+        ctx.moveTo(tx, ty); ctx.lineTo(tx - 9 * ux + 5 * uy, ty - 9 * uy - 5 * ux); ctx.lineTo(tx - 9 * ux - 5 * uy, ty - 9 * uy + 5 * ux);
+        ctx.closePath(); ctx.fill();
+        d.yaw = yaw;
+        d.headingTip = [tx, ty];
       }
       ctx.beginPath();
       ctx.arc(x, y, TARGET_RADIUS_PX, 0, 2 * Math.PI);
@@ -382,9 +496,28 @@ export class MapView {
         ctx.fillStyle = TARGET_COLOUR;
         ctx.fill();
       }
+      // labels on the right, or on the left when the heading arrow points right (so it does not cross them)
+      const left = yaw !== undefined && Math.cos(yaw) > 0.3;
+      ctx.font = '11px system-ui, sans-serif';
       ctx.fillStyle = '#e6edf3';
-      ctx.fillText(t.id, x + TARGET_RADIUS_PX + 3, y - TARGET_RADIUS_PX);
-      drawn[t.id] = { x, y, timeMs: t.lastMs };
+      ctx.textAlign = left ? 'right' : 'left';
+      ctx.fillText(t.id, left ? x - TARGET_RADIUS_PX - 3 : x + TARGET_RADIUS_PX + 3, y - TARGET_RADIUS_PX);
+      ctx.textAlign = 'left';
+      // marker ID badge below the track name: dark text in a light box
+      const mid = markerIdOf(t.pose);
+      if (mid !== undefined) {
+        const text = idLabel(mid);
+        ctx.font = 'bold 11px system-ui, sans-serif';
+        const w = ctx.measureText(text).width + 8;
+        const box = { x: left ? x - TARGET_RADIUS_PX - 2 - w : x + TARGET_RADIUS_PX + 2, y: y + 1, w, h: 15, text };
+        ctx.fillStyle = ID_BADGE_FILL;
+        ctx.fillRect(box.x, box.y, box.w, box.h);
+        ctx.fillStyle = ID_BADGE_TEXT;
+        ctx.fillText(text, box.x + 4, box.y + 11.5);
+        d.markerId = mid;
+        d.idBox = box;
+      }
+      drawn[t.id] = d;
     }
     this.drawn.targets = drawn;
   }

@@ -17,3 +17,14 @@ export function hexToRgb(hex: string): [number, number, number] {
   const n = parseInt(hex.slice(1), 16);
   return [(n >> 16) & 255, (n >> 8) & 255, n & 255];
 }
+/** Velocity arrows (length = 1 s of travel, open head). */
+export const VELOCITY_COLOUR = '#ff8c42';
+/** Heading arrows (fixed length, filled head) from a marker's decoded orientation. */
+export const HEADING_COLOUR = '#4dd0e1';
+/** Marker ID badge: light box with dark text, so it does not read as the track name. */
+export const ID_BADGE_FILL = '#e6edf3';
+export const ID_BADGE_TEXT = '#0f1419';
+/** Camera outlines proposed by a running registration (dashed, not yet accepted). */
+export const PROPOSED_COLOUR = '#e6edf3';
+/** Opacity of an overlap's progress colour over the floor while registering. */
+export const OVERLAP_FILL_ALPHA = 0.55;
