@@ -149,6 +149,7 @@ function stopStream(): void {
 
 async function readStream(readable: ReadableStream<VideoFrame>): Promise<void> {
   stopStream();
+  arrivalOffsetMs = null; // a new stream may run on another clock
   const r = readable.getReader();
   reader = r;
   void processLoop(r);
@@ -161,6 +162,7 @@ async function readStream(readable: ReadableStream<VideoFrame>): Promise<void> {
       }
       counters.framesRead++;
       countGap(value.timestamp);
+      noteArrival(value.timestamp);
       if (paused) {
         value.close();
         counters.skippedPaused++;
@@ -234,11 +236,24 @@ function ensureBuf(n: number): Uint8Array {
   return frameBuf;
 }
 
-/** Capture time on the epoch clock: VideoFrame timestamps from cameras are on the performance clock in Chromium. */
+/**
+ * Smallest (arrival − timestamp) seen, ms: maps a camera clock that is not the performance clock (Chromium's
+ * capture timestamps count from boot) onto it, taking the quickest frame's delivery as zero delay.
+ */
+let arrivalOffsetMs: number | null = null;
+
+function noteArrival(timestampUs: number): void {
+  const gap = performance.now() - timestampUs / 1000;
+  if (timestampUs > 0 && (arrivalOffsetMs === null || gap < arrivalOffsetMs)) arrivalOffsetMs = gap;
+}
+
+/** Capture time on the epoch clock, from the frame's own timestamp (on the performance clock, or mapped onto it). */
 function captureTimeMs(timestampUs: number): number {
   const nowMs = performance.now();
   const tsMs = timestampUs / 1000;
-  return tsMs > 0 && Math.abs(nowMs - tsMs) < 10_000 ? performance.timeOrigin + tsMs : performance.timeOrigin + nowMs;
+  if (tsMs > 0 && Math.abs(nowMs - tsMs) < 10_000) return performance.timeOrigin + tsMs;
+  if (tsMs > 0 && arrivalOffsetMs !== null) return performance.timeOrigin + Math.min(nowMs, tsMs + arrivalOffsetMs);
+  return performance.timeOrigin + nowMs;
 }
 
 async function processVideoFrame(frame: VideoFrame): Promise<void> {

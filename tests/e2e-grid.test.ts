@@ -1,0 +1,92 @@
+// Four phones in a 2 × 2 grid, end to end: each Chromium plays its own rendered view (placement errors up to 1° / 1 cm),
+// the hub registers the cameras from a wand phase through both overlap strips, then two robots drive round the square
+// of cameras on opposite sides and back while the hub pauses and resumes the phones; a robot client records every pose.
+import { mkdtempSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { afterAll, beforeAll, describe, expect, test } from 'vitest';
+import { gridScene } from '@roundel/scene';
+import {
+  buildApps, handoffChecks, largestGapFrames, percentile, registrationErrors, report, runScenario, startRun,
+  type E2ERun, type HandoffCheck, type ScenarioResult,
+} from './e2e-helpers.ts';
+
+const work = mkdtempSync(join(tmpdir(), 'roundel-e2e-grid-'));
+const log = (l: string) => console.log(`[e2e-grid] ${l}`);
+const scene = gridScene({ seed: Number(process.env.ROUNDEL_E2E_SEED ?? 5) });
+const SLOTS = ['r0c0', 'r0c1', 'r1c0', 'r1c1'];
+let run: E2ERun;
+let result: ScenarioResult;
+let checks: HandoffCheck[];
+let dashboardTargets = 0;
+
+beforeAll(async () => {
+  const t0 = Date.now();
+  buildApps();
+  log(`apps built in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+  run = await startRun(scene, { workDir: work, log });
+  result = await runScenario(run, log, {
+    atCrossingEnd: async () => {
+      const d = (await run.dashboard.evaluate('globalThis.__roundelDashboard?.drawn?.() ?? null')) as { targets: Record<string, unknown> } | null;
+      dashboardTargets = d ? Object.keys(d.targets).length : 0;
+    },
+  });
+  checks = handoffChecks(run, result);
+  for (const l of report(run, result, checks)) log(l);
+  log(`whole run ${((Date.now() - t0) / 1000).toFixed(0)} s`);
+}, 300_000);
+
+afterAll(async () => {
+  await run?.dispose();
+  rmSync(work, { recursive: true, force: true });
+});
+
+describe('four phones in a 2 × 2 grid, two targets', () => {
+  test('automatic registration recovers the rendered placement errors (yaw ≤ 0.2°, position ≤ 5 mm)', () => {
+    const regs = registrationErrors(run, result.accepted);
+    expect(regs.map((r) => r.slot).sort()).toEqual(SLOTS);
+    for (const r of regs) {
+      expect(Math.abs(r.yawErrDeg), `${r.slot} yaw`).toBeLessThanOrEqual(0.2);
+      expect(r.posErrM, `${r.slot} position`).toBeLessThanOrEqual(0.005);
+    }
+    expect(Math.max(...scene.rig.cameras.map((c) => Math.abs(c.error.yawDeg)))).toBeGreaterThan(0.3);
+  });
+
+  test('the robot receives one world track per target with no gap longer than two frames through every crossing', () => {
+    expect(new Set(result.errors.map((p) => p.target))).toEqual(new Set([0, 1]));
+    for (const t of [0, 1]) {
+      const poses = result.errors.filter((p) => p.target === t);
+      expect(poses.length, `target ${t} poses`).toBeGreaterThan(((result.crossToMs - result.crossFromMs) / 1000) * scene.fps * 0.9);
+      expect(new Set(poses.map((p) => p.pose.pose.targetId)).size, `target ${t} track ids`).toBe(1);
+      const gap = largestGapFrames(run, poses.map((p) => p.pose), result.crossFromMs, result.crossToMs);
+      expect(gap.frames, `target ${t} gap`).toBeLessThanOrEqual(2);
+      expect(new Set(poses.flatMap((p) => p.pose.pose.cameras ?? [])), `target ${t} seen by`).toEqual(new Set(SLOTS));
+    }
+    // the two tracks are different tracks
+    const ids = [0, 1].map((t) => result.errors.find((p) => p.target === t)!.pose.pose.targetId);
+    expect(ids[0]).not.toBe(ids[1]);
+  });
+
+  test('world error after registration: median ≤ 5 mm, p99 ≤ 15 mm', () => {
+    const e = result.errors.map((x) => x.errorM);
+    const why = `phones' videos up to ${result.maxSpreadMs.toFixed(0)} ms apart during the crossing`;
+    expect(percentile(e, 50), why).toBeLessThanOrEqual(0.005);
+    expect(percentile(e, 99), why).toBeLessThanOrEqual(0.015);
+  });
+
+  test('idle phones are paused, and each is resumed before a target leaves its neighbour’s view', () => {
+    const entries = checks.flatMap((c) => c.entries);
+    expect(entries.length).toBeGreaterThanOrEqual(8); // each target crosses the four overlaps out and back
+    for (const e of entries) expect(e.resumedBeforeExit, `resumed before target ${e.target} left ${e.fromSlot}`).toBe(true);
+    for (const c of checks) {
+      expect(c.processed, `${c.slot} processed`).toBeGreaterThanOrEqual(0.85 * c.inView);
+      expect(c.processed, `${c.slot} processed`).toBeLessThanOrEqual(1.1 * c.needed + 30);
+      if (c.frames - c.needed >= 30) expect(c.pausedWhenIdle, `${c.slot} paused while idle`).toBeGreaterThanOrEqual(0.75);
+    }
+    expect(checks.some((c) => c.frames - c.needed >= 30), 'some phone had nothing to do for 2 s').toBe(true);
+  });
+
+  test('the dashboard draws both targets', () => {
+    expect(dashboardTargets).toBeGreaterThanOrEqual(2);
+  });
+});
