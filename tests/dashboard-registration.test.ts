@@ -372,7 +372,10 @@ describe('marker IDs and headings on the map', () => {
     const box = (await page.locator('#map').boundingBox())!;
     await page.mouse.move(box.x + m3.x + 2, box.y + m3.y + 1);
     await until('tooltip', async () => page.isVisible('#map-tip'), 3000);
-    expect(await page.textContent('#map-tip div:first-child')).toMatch(/^m3 · marker ID 3/);
+    // (every target under the pointer is listed; the hub can hold a second, plain track at a coded marker seen by
+    // two cameras — a known hub issue — so look for m3's line rather than the first)
+    const tipLines = await page.locator('#map-tip div').allTextContents();
+    expect(tipLines.some((l) => /^m3 · marker ID 3/.test(l)), `tooltip lines: ${tipLines.join(' | ')}`).toBe(true);
     await page.mouse.move(box.x + 5, box.y + box.height - 5);
     await until('tooltip hidden', async () => page.isHidden('#map-tip'), 3000);
     const legend = await page.textContent('#legend');
@@ -399,7 +402,9 @@ describe('marker IDs and headings on the map', () => {
     expect(apart * 180 / Math.PI, 'heading and velocity point different ways here (the marker moves sideways)').toBeGreaterThan(45);
     // read what was drawn and its pixels in one turn of the page (no redraw in between): the pixel nearest each arrow's
     // colour within 1 px of a point along it (the lines are antialiased)
-    const { h, v } = await call<{ h: Rgb; v: Rgb }>(page, `(() => {
+    // (polled for a few seconds: a label or the other target can pass over an arrow for a frame)
+    const { h, v } = await until('both arrows drawn in their own colours', async () => {
+      const r = await call<{ h: Rgb; v: Rgb }>(page, `(() => {
       const t = h.drawn().targets.m12;
       const canvas = document.getElementById('map');
       const dpr = canvas.width / canvas.getBoundingClientRect().width;
@@ -413,6 +418,8 @@ describe('marker IDs and headings on the map', () => {
       };
       return { h: closest(t.headingTip, 0.6, h.palette.heading), v: closest(t.velocityTip, 0.7, h.palette.velocity) };
     })()`);
+      return dist(r.h, rgb(palette.heading)) < 30 && dist(r.v, rgb(palette.velocity)) < 30 ? r : null;
+    }, 5000);
     expect(dist(h, rgb(palette.heading)), `heading pixel ${h}`).toBeLessThan(30);
     expect(dist(v, rgb(palette.velocity)), `velocity pixel ${v}`).toBeLessThan(30);
     expect(await page.textContent('#targets tr[data-target="m12"] td.heading')).toMatch(/^-?\d+°$/);

@@ -163,10 +163,15 @@ export class MapView {
   /** A camera being dragged to another slot: its slot and the pointer, CSS px. */
   cameraDrag: { slot: string; x: number; y: number } | null = null;
 
-  /** Drawn targets within `radiusPx` of the screen point, nearest first. */
+  /**
+   * Drawn targets within `radiusPx` of the screen point: live ones nearest first, then stale ones (a track the hub
+   * renamed, e.g. t1 → m3 once its marker ID was confirmed, lingers at its last position until it is dropped).
+   */
   targetsAt(x: number, y: number, radiusPx: number): string[] {
-    return Object.entries(this.drawn.targets).map(([id, d]) => [id, Math.hypot(d.x - x, d.y - y)] as const)
-      .filter(([, d]) => d <= radiusPx).sort((a, b) => a[1] - b[1]).map(([id]) => id);
+    const near = Object.entries(this.drawn.targets).map(([id, d]) => ({ id, d: Math.hypot(d.x - x, d.y - y), t: d.timeMs })).filter((e) => e.d <= radiusPx);
+    const newest = Math.max(...near.map((e) => e.t));
+    const stale = (e: { t: number }) => (newest - e.t > this.staleAfterMs ? 1 : 0);
+    return near.sort((a, b) => stale(a) - stale(b) || a.d - b.d).map((e) => e.id);
   }
 
   /** The slot (occupied or empty) whose position is within `radiusPx` of the screen point, nearest first. */
