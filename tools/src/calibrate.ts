@@ -9,6 +9,7 @@ import {
   type BlobFinder, type CalibrationFile, type CalibrationView,
 } from '@roundel/calibration';
 import { expandImagePaths, readLumaImage } from './images.ts';
+import { numberArg } from './cli-args.ts';
 
 export const usage = `usage: npm run calibrate -- [options] IMAGE_OR_DIR...
   --cols N           points per row of the asymmetric circles grid (default 4)
@@ -28,20 +29,15 @@ export interface CalibrateArgs {
 /** Parses the command line; throws an Error naming the bad option. */
 export function parseCalibrateArgs(argv: string[]): CalibrateArgs {
   const a: CalibrateArgs = { cols: 4, rows: 11, spacingM: 0.02, dotDiameterM: 'auto', maxBlurPx: 3, minViews: 5, inputs: [] };
-  const num = (name: string, v: string | undefined): number => {
-    const x = Number(v);
-    if (v === undefined || v.trim() === '' || !Number.isFinite(x)) throw new Error(`${name}: expected a number, got ${v === undefined ? 'nothing' : JSON.stringify(v)}`);
-    return x;
-  };
   for (let i = 0; i < argv.length; i++) {
     const t = argv[i];
     switch (t) {
-      case '--cols': a.cols = num('--cols', argv[++i]); break;
-      case '--rows': a.rows = num('--rows', argv[++i]); break;
-      case '--spacing': a.spacingM = num('--spacing', argv[++i]); break;
-      case '--dot-diameter': { const v = argv[++i]; a.dotDiameterM = v === 'auto' ? 'auto' : num('--dot-diameter', v); break; }
-      case '--max-blur': a.maxBlurPx = num('--max-blur', argv[++i]); break;
-      case '--min-views': a.minViews = num('--min-views', argv[++i]); break;
+      case '--cols': a.cols = numberArg('--cols', argv[++i]); break;
+      case '--rows': a.rows = numberArg('--rows', argv[++i]); break;
+      case '--spacing': a.spacingM = numberArg('--spacing', argv[++i]); break;
+      case '--dot-diameter': { const v = argv[++i]; a.dotDiameterM = v === 'auto' ? 'auto' : numberArg('--dot-diameter', v); break; }
+      case '--max-blur': a.maxBlurPx = numberArg('--max-blur', argv[++i]); break;
+      case '--min-views': a.minViews = numberArg('--min-views', argv[++i]); break;
       case '--out': { const v = argv[++i]; if (!v) throw new Error('--out: expected a file name'); a.out = v; break; }
       case '-h': case '--help': throw new Error(usage);
       default:

@@ -5,6 +5,7 @@ import { mkdirSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { pathToFileURL } from 'node:url';
 import { idCodes, idMarkerSheet, pagesToPDF, pageToSVG, type PaperName } from '@roundel/sheets';
+import { numberArg, paperArg } from './cli-args.ts';
 
 export const usage = `usage: npx tsx tools/src/id-set.ts [options]
   --bits N        code bits, 3..16 (default 8)
@@ -19,20 +20,15 @@ export interface IdSetArgs { bits: number; hamming: number; ids?: number[]; oute
 
 export function parseIdSetArgs(argv: string[]): IdSetArgs {
   const a: IdSetArgs = { bits: 8, hamming: 1, outerM: 0.122, innerM: 0.05, paper: 'a4' };
-  const num = (name: string, v: string | undefined): number => {
-    const x = Number(v);
-    if (v === undefined || v.trim() === '' || !Number.isFinite(x)) throw new Error(`${name}: expected a number, got ${v === undefined ? 'nothing' : JSON.stringify(v)}`);
-    return x;
-  };
   for (let i = 0; i < argv.length; i++) {
     const t = argv[i];
     switch (t) {
-      case '--bits': a.bits = num('--bits', argv[++i]); break;
-      case '--hamming': a.hamming = num('--hamming', argv[++i]); break;
-      case '--ids': { const v = argv[++i] ?? ''; a.ids = v.split(',').map((s) => num('--ids', s)); break; }
-      case '--outer': a.outerM = num('--outer', argv[++i]); break;
-      case '--inner': a.innerM = num('--inner', argv[++i]); break;
-      case '--paper': { const v = argv[++i]; if (v !== 'a4' && v !== 'letter') throw new Error(`--paper: expected a4 or letter, got ${JSON.stringify(v ?? '')}`); a.paper = v; break; }
+      case '--bits': a.bits = numberArg('--bits', argv[++i]); break;
+      case '--hamming': a.hamming = numberArg('--hamming', argv[++i]); break;
+      case '--ids': { const v = argv[++i] ?? ''; a.ids = v.split(',').map((s) => numberArg('--ids', s)); break; }
+      case '--outer': a.outerM = numberArg('--outer', argv[++i]); break;
+      case '--inner': a.innerM = numberArg('--inner', argv[++i]); break;
+      case '--paper': a.paper = paperArg(argv[++i]); break;
       case '--out': { const v = argv[++i]; if (!v) throw new Error('--out: expected a directory'); a.out = v; break; }
       case '-h': case '--help': throw new Error(usage);
       default: throw new Error(`unknown argument ${t}\n${usage}`);

@@ -5,6 +5,7 @@ import { mkdirSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { pathToFileURL } from 'node:url';
 import { calibrationSheet, markerSheet, pagesToPDF, pageToSVG, type PaperName } from '@roundel/sheets';
+import { numberArg, paperArg } from './cli-args.ts';
 
 export const usage = `usage: npm run sheets -- --out DIR [options]
   --outer M            outer ring diameter, m (default 0.122)
@@ -24,23 +25,18 @@ export interface SheetsArgs {
 
 export function parseSheetsArgs(argv: string[]): SheetsArgs {
   const a: Partial<SheetsArgs> & Omit<SheetsArgs, 'out'> = { outerM: 0.122, innerM: 0.05, paper: 'a4', calibCols: 4, calibRows: 11, calibSpacingM: 0.02 };
-  const num = (name: string, v: string | undefined): number => {
-    const x = Number(v);
-    if (v === undefined || v.trim() === '' || !Number.isFinite(x)) throw new Error(`${name}: expected a number, got ${v === undefined ? 'nothing' : JSON.stringify(v)}`);
-    return x;
-  };
   for (let i = 0; i < argv.length; i++) {
     const t = argv[i];
     switch (t) {
       case '--out': { const v = argv[++i]; if (!v) throw new Error('--out: expected a directory'); a.out = v; break; }
-      case '--outer': a.outerM = num('--outer', argv[++i]); break;
-      case '--inner': a.innerM = num('--inner', argv[++i]); break;
-      case '--per-page': a.perPage = num('--per-page', argv[++i]); break;
-      case '--count': a.count = num('--count', argv[++i]); break;
-      case '--paper': { const v = argv[++i]; if (v !== 'a4' && v !== 'letter') throw new Error(`--paper: expected a4 or letter, got ${JSON.stringify(v ?? '')}`); a.paper = v; break; }
-      case '--calib-cols': a.calibCols = num('--calib-cols', argv[++i]); break;
-      case '--calib-rows': a.calibRows = num('--calib-rows', argv[++i]); break;
-      case '--calib-spacing': a.calibSpacingM = num('--calib-spacing', argv[++i]); break;
+      case '--outer': a.outerM = numberArg('--outer', argv[++i]); break;
+      case '--inner': a.innerM = numberArg('--inner', argv[++i]); break;
+      case '--per-page': a.perPage = numberArg('--per-page', argv[++i]); break;
+      case '--count': a.count = numberArg('--count', argv[++i]); break;
+      case '--paper': a.paper = paperArg(argv[++i]); break;
+      case '--calib-cols': a.calibCols = numberArg('--calib-cols', argv[++i]); break;
+      case '--calib-rows': a.calibRows = numberArg('--calib-rows', argv[++i]); break;
+      case '--calib-spacing': a.calibSpacingM = numberArg('--calib-spacing', argv[++i]); break;
       case '-h': case '--help': throw new Error(usage);
       default: throw new Error(`unknown argument ${t}\n${usage}`);
     }

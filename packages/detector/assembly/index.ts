@@ -1477,47 +1477,48 @@ export function scanFull(): i32 {
         m = 0;
         for (let x = x0; x < W; x++) if (pix(row + x) < t) m |= 1 << (x - x0);
       }
-      while (m != 0) {
-        const i = ctz(m);
-        m &= m - 1;
-        const x = x0 + i;
-        if (lab(row + x) >= labelBase) continue;
-        tryRing(x, y, t);
-        if (resCount >= resCap) return resCount - start;
-      }
+      if (!trySeeds(m, x0, y, t)) return resCount - start;
     }
   }
   return resCount - start;
 }
 
+/** Tries each unlabelled pixel of the seed mask m (bit i = column x0 + i of row y) as a ring at threshold t; false once the results are full. */
+@inline function trySeeds(m: i32, x0: i32, y: i32, t: i32): bool {
+  const row = y * W;
+  while (m != 0) {
+    const i = ctz(m);
+    m &= m - 1;
+    const x = x0 + i;
+    if (lab(row + x) >= labelBase) continue;
+    tryRing(x, y, t);
+    if (resCount >= resCap) return false;
+  }
+  return true;
+}
+
+/** Clamps a tracked target's window to the frame into confX0..confY1 and confines this search's fills to it (one threshold, tracked refinement). */
+function confineToWindow(x0: i32, y0: i32, x1: i32, y1: i32): void {
+  confX0 = max(0, x0);
+  confY0 = max(0, y0);
+  confX1 = min(W - 1, x1);
+  confY1 = min(H - 1, y1);
+  fillUseMap = false;
+  trackMode = true;
+}
+
 /** Ring scan of the rectangle [x0, x1] x [y0, y1] with one threshold (tracked target). Returns records added. */
 export function searchRegion(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32): i32 {
   const start = resCount;
-  x0 = max(0, x0);
-  y0 = max(0, y0);
-  x1 = min(W - 1, x1);
-  y1 = min(H - 1, y1);
-  fillUseMap = false;
-  trackMode = true;
-  confX0 = x0;
-  confY0 = y0;
-  confX1 = x1;
-  confY1 = y1;
+  confineToWindow(x0, y0, x1, y1);
   const tv = i8x16.splat(<i8>thr);
-  for (let y = y0; y <= y1; y++) {
+  for (let y = confY0; y <= confY1; y++) {
     const row = y * W;
-    for (let x = x0; x <= x1; x += 16) {
+    for (let x = confX0; x <= confX1; x += 16) {
       let m = i8x16.bitmask(i8x16.lt_u(v128.load(lumaP + <usize>(row + x)), tv));
-      const rem = x1 - x + 1;
+      const rem = confX1 - x + 1;
       if (rem < 16) m &= (1 << rem) - 1;
-      while (m != 0) {
-        const i = ctz(m);
-        m &= m - 1;
-        const xx = x + i;
-        if (lab(row + xx) >= labelBase) continue;
-        tryRing(xx, y, thr);
-        if (resCount >= resCap) return resCount - start;
-      }
+      if (!trySeeds(m, x, y, thr)) return resCount - start;
     }
   }
   return resCount - start;
@@ -1529,17 +1530,12 @@ export function searchRegion(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32): i32 
  * Returns records added (0 or 1).
  */
 export function searchTrack(cx: f64, cy: f64, reach: i32, x0: i32, y0: i32, x1: i32, y1: i32, thr: i32): i32 {
-  x0 = max(0, x0);
-  y0 = max(0, y0);
-  x1 = min(W - 1, x1);
-  y1 = min(H - 1, y1);
+  confineToWindow(x0, y0, x1, y1);
+  x0 = confX0;
+  y0 = confY0;
+  x1 = confX1;
+  y1 = confY1;
   if (resCount >= resCap || x0 >= x1 || y0 >= y1) return 0;
-  fillUseMap = false;
-  trackMode = true;
-  confX0 = x0;
-  confY0 = y0;
-  confX1 = x1;
-  confY1 = y1;
   const ix = <i32>Math.round(cx);
   const iy = <i32>Math.round(cy);
   if (ix < x0 || ix > x1 || iy < y0 || iy > y1) return 0;

@@ -114,6 +114,11 @@ function tables(n: number, S: number): Tables {
   return t;
 }
 
+/** Per-call working buffers, reused (decoding is synchronous): no allocation per target but the result's own arrays. */
+const scratchF = new Float64Array(12);
+let scratchX = new Float64Array(0);
+let scratchV = new Float64Array(0);
+
 export const defaultDecodeOptions: Omit<DecodeOptions, 'idSet'> = {
   innerDiameterM: 0.05, outerDiameterM: 0.122, minOuterRadiusPx: 20, minConfidence: 0.5, samplesPerSegment: 8,
 };
@@ -197,14 +202,12 @@ export function decodeChecked(luma: Uint8Array, width: number, height: number, t
     }
     if (hi - lo < 0.06 * (discB0 - ringB0)) return unknown('lowContrast');
   }
-  const radii = [mid - 0.25 * (b1 - b0), mid, mid + 0.25 * (b1 - b0)];
-  // per radius: centre and the two scaled axes
-  const frames = radii.map((rho) => {
-    const f = (rho - ri) / w, s = (sIn + f * (sOut - sIn)) * rho;
-    return { cx: inner.cx + f * (outer.cx - inner.cx), cy: inner.cy + f * (outer.cy - inner.cy), A: ka * s, B: kb * s };
-  });
-  const F = new Float64Array(12);
-  for (let q = 0; q < 3; q++) { const fr = frames[q]; F[4 * q] = fr.cx; F[4 * q + 1] = fr.cy; F[4 * q + 2] = fr.A; F[4 * q + 3] = fr.B; }
+  // three ellipses through the band (mid and ±a quarter of its width): centre and the two scaled axes each, in F
+  const F = scratchF;
+  for (let q = 0; q < 3; q++) {
+    const rho = mid + (q - 1) * 0.25 * (b1 - b0), f = (rho - ri) / w, sc = (sIn + f * (sOut - sIn)) * rho;
+    F[4 * q] = inner.cx + f * (outer.cx - inner.cx); F[4 * q + 1] = inner.cy + f * (outer.cy - inner.cy); F[4 * q + 2] = ka * sc; F[4 * q + 3] = kb * sc;
+  }
   let outside = false;
   const sampleCS = (c: number, s: number): number => {
     let sum = 0;
@@ -220,7 +223,8 @@ export function decodeChecked(luma: Uint8Array, width: number, height: number, t
     return sum * (1 / 3);
   };
   // segment grid phase from the 2n-th harmonic of |Δx|: every transition sits on the grid t_g + m·π/n
-  const x = new Float64Array(N);
+  if (scratchX.length < N) scratchX = new Float64Array(N);
+  const x = scratchX;
   for (let j = 0; j < N; j++) x[j] = sampleCS(tab.cosU[j], tab.sinU[j]);
   if (outside) return unknown('outside');
   let zr = 0, zi = 0;
@@ -232,7 +236,8 @@ export function decodeChecked(luma: Uint8Array, width: number, height: number, t
   const tg = -Math.atan2(zi, zr) / segs;
   const cg = Math.cos(tg), sg = Math.sin(tg);
   // segment values from their central 40 %: angles tg + (m + f)·dSeg by angle addition
-  const v = new Float64Array(segs), nf = SEG_FRACTIONS.length;
+  if (scratchV.length < segs) scratchV = new Float64Array(segs);
+  const v = scratchV, nf = SEG_FRACTIONS.length;
   for (let m = 0; m < segs; m++) {
     let sum = 0;
     for (let q = 0; q < nf; q++) {
@@ -265,7 +270,7 @@ export function decodeChecked(luma: Uint8Array, width: number, height: number, t
   if (!hit) return unknown('notInSet', confidence, read);
   // zero phase: start of the canonical code's bit 0 = read bit `rotation`
   const t0 = tg + (al + 2 * hit.rotation) * dSeg;
-  const fr = frames[1], c = Math.cos(t0), s = Math.sin(t0);
+  const fr = { cx: F[4], cy: F[5], A: F[6], B: F[7] }, c = Math.cos(t0), s = Math.sin(t0);
   const zu = fr.cx + ca * fr.A * c - sa * fr.B * s, zv = fr.cy + sa * fr.A * c + ca * fr.B * s;
   const imageYawRad = Math.atan2(zv - fr.cy, zu - fr.cx);
   // measured transitions: sub-sample crossings of the mid level near each grid boundary with a real transition

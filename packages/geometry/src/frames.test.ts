@@ -3,6 +3,7 @@ import type { Vec3 } from './types.ts';
 import {
   composePose,
   fuseGaussian,
+  rotateVariance,
   invertPose,
   rotationAngleBetween,
   rotationFromAxisAngle,
@@ -42,6 +43,17 @@ describe('poses', () => {
     close3(transformPoint(invertPose(a), transformPoint(a, p)), p);
     const id = composePose(a, invertPose(a));
     close3(id.t, [0, 0, 0]);
+  });
+});
+
+describe('rotateVariance', () => {
+  it('swaps the x and y variances under a 90° yaw and keeps z; mixes them equally at 45°', () => {
+    expect(rotateVariance([0, -1, 0, 1, 0, 0, 0, 0, 1], [4, 1, 9])).toEqual([1, 4, 9]);
+    const c = Math.SQRT1_2;
+    const v = rotateVariance([c, -c, 0, c, c, 0, 0, 0, 1], [4, 2, 1]);
+    expect(v[0]).toBeCloseTo(3, 12);
+    expect(v[1]).toBeCloseTo(3, 12);
+    expect(v[2]).toBe(1);
   });
 });
 

@@ -74,6 +74,15 @@ export function rotationAngleBetween(A: Mat3, B: Mat3): number {
   return Math.acos(Math.max(-1, Math.min(1, (M[0] + M[4] + M[8] - 1) / 2)));
 }
 
+/** Diagonal of R·diag(v)·Rᵀ: per-axis variance of a diagonal Gaussian rotated by R (exact for axis-aligned R). */
+export function rotateVariance(R: Mat3, v: Vec3): Vec3 {
+  return [
+    R[0] * R[0] * v[0] + R[1] * R[1] * v[1] + R[2] * R[2] * v[2],
+    R[3] * R[3] * v[0] + R[4] * R[4] * v[1] + R[5] * R[5] * v[2],
+    R[6] * R[6] * v[0] + R[7] * R[7] * v[1] + R[8] * R[8] * v[2],
+  ];
+}
+
 /** Per-axis inverse-variance fusion of independent estimates: mean = Σ(x/σ²)/Σ(1/σ²), variance = 1/Σ(1/σ²). */
 export function fuseGaussian(means: Vec3[], variances: Vec3[]): { mean: Vec3; variance: Vec3 } {
   if (!Array.isArray(means) || !Array.isArray(variances) || means.length !== variances.length) {

@@ -25,6 +25,7 @@ export {
   rotationFromAxisAngle,
   rotationAngleBetween,
   fuseGaussian,
+  rotateVariance,
 } from './frames.ts';
 export {
   type Mat3,

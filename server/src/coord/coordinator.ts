@@ -7,7 +7,7 @@ import { ClockSync, type ClockSample } from './clock-sync.ts';
 import { IdVote } from './id-vote.ts';
 import { buildSlots, type Edge, EDGES, pose2To3, ringDistance, type Slot, validateGrid } from './grid.ts';
 import { initState, positionCovariance, predict, update, type CvState } from './kalman.ts';
-import { fuseGaussian, type Pose3, rotateVariance, transformPoint, type Vec3 } from './math.ts';
+import { fuseGaussian, type Pose3, rotateVariance, transformPoint, type Vec3 } from '@roundel/geometry';
 import { type CoordinatorSettings, type CoordinatorSettingsPatch, DEFAULT_COORDINATOR_SETTINGS, mergeSettings } from './settings.ts';
 
 /** A message for one camera; send `message` as is. */

@@ -1,6 +1,6 @@
 // Grid of camera slots: each slot's pose in the world and which neighbour lies beyond each frame edge.
 import type { GridConfig as WireGrid, Pose2 } from '@roundel/protocol';
-import { type Pose3, type Vec3, validatePose } from './math.ts';
+import type { Pose3, Vec3 } from '@roundel/geometry';
 
 export type Edge = 'left' | 'right' | 'top' | 'bottom';
 export const EDGES: readonly Edge[] = ['left', 'right', 'top', 'bottom'];
@@ -145,4 +145,19 @@ export function buildSlots(input: WireGrid | GridConfig, worldFromGrid?: Pose3, 
 export function ringDistance(a: Slot, b: Slot, neighbourhood: 4 | 8): number {
   const dr = Math.abs(a.row - b.row), dc = Math.abs(a.col - b.col);
   return neighbourhood === 8 ? Math.max(dr, dc) : dr + dc;
+}
+
+/** A registered pose from the state file or a message: R a 3x3 row-major rotation, t in metres; throws naming the field. */
+function validatePose(pose: Pose3, name: string): Pose3 {
+  if (!pose || !Array.isArray(pose.R) || pose.R.length !== 9 || !pose.R.every(Number.isFinite))
+    throw new Error(`${name}.R must be 9 finite numbers (3x3 row-major rotation)`);
+  if (!Array.isArray(pose.t) || pose.t.length !== 3 || !pose.t.every(Number.isFinite))
+    throw new Error(`${name}.t must be 3 finite numbers (metres)`);
+  const R = pose.R;
+  for (let i = 0; i < 3; i++)
+    for (let j = 0; j < 3; j++) {
+      const dot = R[i * 3] * R[j * 3] + R[i * 3 + 1] * R[j * 3 + 1] + R[i * 3 + 2] * R[j * 3 + 2];
+      if (Math.abs(dot - (i === j ? 1 : 0)) > 1e-6) throw new Error(`${name}.R must be orthonormal (R·Rᵀ = I)`);
+    }
+  return pose;
 }

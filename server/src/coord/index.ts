@@ -5,7 +5,7 @@ export {
 export { type CoordinatorSettings, type CoordinatorSettingsPatch, DEFAULT_COORDINATOR_SETTINGS, mergeSettings, type TrackingSettings } from './settings.ts';
 export { ClockSync, type ClockSample, type ClockSyncOptions } from './clock-sync.ts';
 export { buildSlots, DOWNWARD_R, type Edge, parseSlot, type Slot, slotName, validateGrid } from './grid.ts';
-export { invertPose, type Pose3, transformPoint, type Vec3 } from './math.ts';
+export { invertPose, type Pose3, transformPoint, type Vec3 } from '@roundel/geometry';
 export { createCoordinatorPort, type PortInit, type PortOutput } from './port.ts';
 export { Recorder, type RecorderOptions, type RecordingSummary } from './recorder.ts';
 export {

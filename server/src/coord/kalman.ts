@@ -1,5 +1,5 @@
 // Constant-velocity Kalman filter in 3D, one independent [position, velocity] filter per world axis.
-import type { Vec3 } from './math.ts';
+import type { Vec3 } from '@roundel/geometry';
 
 export interface CvState {
   timeMs: number;

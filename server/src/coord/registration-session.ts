@@ -2,7 +2,7 @@
 // and on accept the `world ← camera` poses to store as the slots' registrations. Pure (clock injected).
 import type { Detections, GridConfig, Pose2, RegistrationMessage } from '@roundel/protocol';
 import { composePose, pose2To3 } from './grid.ts';
-import { invertPose, type Pose3 } from './math.ts';
+import { invertPose, type Pose3 } from '@roundel/geometry';
 import { Registration, type RegistrationResult } from './registration.ts';
 
 export interface RegistrationSessionOptions {

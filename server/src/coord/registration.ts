@@ -4,7 +4,7 @@
 import type { CameraModel, Detections, GridConfig } from '@roundel/protocol';
 import { fitRigid2D, undistortPixel } from '@roundel/geometry';
 import { buildSlots, DEFAULT_CAMERA_HEIGHT_M, DOWNWARD_R } from './grid.ts';
-import type { Pose3 } from './math.ts';
+import type { Pose3 } from '@roundel/geometry';
 
 export type Vec2 = [number, number];
 
