@@ -315,24 +315,42 @@ export async function startRun(scene: MultiCamScene, o: StartOptions): Promise<E
  * spread of the phones' start times, ms.
  */
 export async function restartVideos(run: E2ERun, maxFps: number): Promise<number> {
-  for (const p of run.phones) await p.pull();
-  const before = Object.fromEntries(run.phones.map((p) => [p.slot, p.frames.at(-1)?.gen ?? 0]));
-  run.admin.send({ type: 'setSettings', detector: { maxFps } });
-  const starts: number[] = [];
-  const gens: Record<string, number> = {};
-  for (const p of run.phones) {
-    const f0 = await until(`${p.slot} restarted its video`, async () => {
-      await p.pull();
-      const g = p.frames.filter((f) => f.gen > before[p.slot]);
-      return g.length >= 5 ? g : null;
-    }, 20_000, 200);
-    gens[p.slot] = f0[0].gen;
-    // start of the video = capture time of frame 0 extrapolated from the first frames (frame 0 is often not delivered)
-    const period = 1000 / run.scene.fps;
-    starts.push(Math.min(...f0.slice(0, 5).map((f) => f.captureEpochMs - f.index * period)));
+  // A phone that has not reopened its camera in time is asked again with another frame rate (which restarts every
+  // phone); the error after the last try says what each late page was doing.
+  for (let attempt = 0; ; attempt++) {
+    for (const p of run.phones) await p.pull();
+    const before = Object.fromEntries(run.phones.map((p) => [p.slot, p.frames.at(-1)?.gen ?? 0]));
+    run.admin.send({ type: 'setSettings', detector: { maxFps: maxFps + 2 * attempt } });
+    const restarted: Record<string, PhoneFrame[]> = {};
+    const end = Date.now() + 20_000;
+    while (Date.now() < end && Object.keys(restarted).length < run.phones.length) {
+      for (const p of run.phones) {
+        if (restarted[p.slot]) continue;
+        await p.pull();
+        const g = p.frames.filter((f) => f.gen > before[p.slot]);
+        if (g.length >= 5) restarted[p.slot] = g;
+      }
+      await sleep(200);
+    }
+    const late = run.phones.filter((p) => !restarted[p.slot]);
+    if (late.length) {
+      const why = await Promise.all(late.map(async (p) => `${p.slot}: ${JSON.stringify(await p.page.evaluate(`({ connection: __roundel.connection, capture: __roundel.capture, errors: __roundel.errors.slice(-5), gum: __gum, stamps: __stamps.length, stampErrors: __stampErrors.slice(0, 3), settingsFps: __roundel.settings.detector.maxFps })`).catch((e: unknown) => String(e)))}`));
+      if (attempt < 2) {
+        console.warn(`[e2e] phones did not restart their video (try ${attempt + 1}): ${why.join('; ')}`);
+        continue;
+      }
+      throw new Error(`phones did not restart their video after ${attempt + 1} tries: ${why.join('; ')}`);
+    }
+    const starts: number[] = [];
+    for (const p of run.phones) {
+      const f0 = restarted[p.slot];
+      run.gen[p.slot] = f0[0].gen;
+      // start of the video = capture time of frame 0 extrapolated from the first frames (frame 0 is often not delivered)
+      const period = 1000 / run.scene.fps;
+      starts.push(Math.min(...f0.slice(0, 5).map((f) => f.captureEpochMs - f.index * period)));
+    }
+    return Math.max(...starts) - Math.min(...starts);
   }
-  Object.assign(run.gen, gens);
-  return Math.max(...starts) - Math.min(...starts);
 }
 
 /** How far apart the phones' scene times are at epoch t, ms (their file playback starts and stalls independently). */

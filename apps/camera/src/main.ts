@@ -93,6 +93,21 @@ const hooks: RoundelHooks = {
 };
 (window as unknown as { __roundel: RoundelHooks }).__roundel = hooks;
 
+/** How long one camera start may take before it counts as failed, and the waits before each retry. */
+const CAMERA_START_TIMEOUT_MS = 10_000;
+const CAMERA_START_DELAYS_MS = [500, 1500, 3000, 6000];
+
+/** `p`, or a TimeoutError after `ms` (then `onLate` runs, so the caller can release what `p` still delivers). */
+function withTimeout<T>(p: Promise<T>, ms: number, onLate: () => void): Promise<T> {
+  return new Promise<T>((resolve, reject) => {
+    const t = setTimeout(() => {
+      onLate();
+      reject(Object.assign(new Error(`no camera after ${ms / 1000} s`), { name: 'TimeoutError' }));
+    }, ms);
+    p.then((v) => { clearTimeout(t); resolve(v); }, (e: unknown) => { clearTimeout(t); reject(e); });
+  });
+}
+
 function reportError(text: string): void {
   hooks.errors.push(text);
   if (hooks.errors.length > 50) hooks.errors.shift();
@@ -368,31 +383,61 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
 
   // ---- camera
   const video = $<HTMLVideoElement>('preview');
+  // Restarts are serialised: a request made while one runs is folded into one more restart after it (settings may have
+  // changed again meanwhile). A start that fails or hangs (camera busy, a slow device) is retried with a back-off.
   let restarting: Promise<void> | null = null;
+  let restartAgain = false;
   async function restartCapture(): Promise<void> {
-    if (restarting) await restarting;
+    if (restarting) {
+      restartAgain = true;
+      return restarting;
+    }
     restarting = (async () => {
-      capture?.stop();
-      capture = null;
-      const res = store.savedResolution() ?? { width: settings.detector.idealWidth, height: settings.detector.idealHeight };
+      do {
+        restartAgain = false;
+        await openCamera();
+      } while (restartAgain);
+    })();
+    try {
+      await restarting;
+    } finally {
+      restarting = null;
+    }
+  }
+  async function openCamera(): Promise<void> {
+    capture?.stop();
+    capture = null;
+    const res = store.savedResolution() ?? { width: settings.detector.idealWidth, height: settings.detector.idealHeight };
+    const forceBitmap = new URLSearchParams(location.search).get('path') === 'bitmap';
+    for (let attempt = 0; ; attempt++) {
       try {
-        const forceBitmap = new URLSearchParams(location.search).get('path') === 'bitmap';
-        capture = await startCapture({ width: res.width, height: res.height, fps: settings.detector.maxFps }, video, worker, { forceBitmap });
-        if (paused) await capture.setFrameRate(PAUSED_FPS);
-        hooks.capture = { width: capture.width, height: capture.height, fps: capture.fps, path: capture.path, pixelFormat: '' };
-        toWorker({ type: 'frameRate', fps: capture.fps });
-        const cal = store.savedCalibration(capture.width, capture.height) ?? (await store.loadCalibration(hooks.deviceId, capture.width, capture.height)) ?? calibration;
+        const started = startCapture({ width: res.width, height: res.height, fps: settings.detector.maxFps }, video, worker, { forceBitmap });
+        const cap = await withTimeout(started, CAMERA_START_TIMEOUT_MS, () => {
+          // a start that returns after we gave up must not keep the camera open
+          void started.then((late) => late.stop(), () => {});
+        });
+        capture = cap;
+        if (paused) await cap.setFrameRate(PAUSED_FPS);
+        hooks.capture = { width: cap.width, height: cap.height, fps: cap.fps, path: cap.path, pixelFormat: '' };
+        toWorker({ type: 'frameRate', fps: cap.fps });
+        const cal = store.savedCalibration(cap.width, cap.height) ?? (await store.loadCalibration(hooks.deviceId, cap.width, cap.height)) ?? calibration;
         if (cal) useCalibration(cal, false);
         else toWorker({ type: 'camera', camera: null });
         hideNotice();
+        return;
       } catch (err) {
         const text = err instanceof Error ? `${err.name}: ${err.message}` : String(err);
-        reportError(`camera: ${text}`);
-        notice(`The camera did not start (${text}). Allow camera access for this page, then reload.`);
+        const retryable = !(err instanceof Error && (err.name === 'NotAllowedError' || err.name === 'SecurityError' || err.name === 'OverconstrainedError'));
+        reportError(`camera (attempt ${attempt + 1}): ${text}`);
+        if (!retryable || attempt + 1 >= CAMERA_START_DELAYS_MS.length) {
+          notice(`The camera did not start (${text}). Allow camera access for this page, then reload.`);
+          return;
+        }
+        notice(`The camera did not start (${text}); trying again…`);
+        await new Promise((r) => setTimeout(r, CAMERA_START_DELAYS_MS[attempt]));
+        if (restartAgain) return; // newer settings arrived: the next restart opens the camera with them
       }
-    })();
-    await restarting;
-    restarting = null;
+    }
   }
   await restartCapture();
 
