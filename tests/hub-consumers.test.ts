@@ -89,7 +89,22 @@ describe('consumers', () => {
     expect(await d.next('error')).toMatchObject({ code: 'badMessage' });
     // Inconsistent with the current outer diameter (0.122 m): the hub refuses it.
     d.send({ type: 'setSettings', detector: { innerDiameterM: 0.2 } });
-    expect(await d.nextNew((m) => m.type === 'error' && m.code === 'badSettings')).toBeTruthy();
+    expect(await d.nextNew((m) => m.type === 'error' && m.code === 'badSettings')).toMatchObject({ message: expect.stringContaining('innerDiameterM') });
+    // The printed ID set: 10-bit codes at Hamming distance 2 reach the cameras; 8 bits at distance 6 give no IDs.
+    d.send({ type: 'setSettings', requestId: 'ids', detector: { idBits: 10, idMinHamming: 2 } });
+    expect(await d.next((m) => m.type === 'ack' && m.requestId === 'ids')).toBeTruthy();
+    const withIds = (m: { type: string; settings?: unknown }) => m.type === 'settings' && (m.settings as { detector: { idBits: number } }).detector.idBits === 10;
+    expect((await cam.next(withIds)).settings).toMatchObject({ detector: { idBits: 10, idMinHamming: 2, maxFps: 15 } });
+    d.send({ type: 'setSettings', detector: { idBits: 8, idMinHamming: 6 } });
+    expect(await d.nextNew((m) => m.type === 'error' && m.code === 'badSettings')).toMatchObject({ message: expect.stringMatching(/8-bit codes at Hamming distance 6 give no IDs/) });
+    d.send({ type: 'setSettings', detector: { idBits: 13 } });
+    expect(await d.nextNew((m) => m.type === 'error')).toMatchObject({ message: expect.stringContaining('idBits') });
+    // nothing of the refused changes was kept
+    d.send({ type: 'setSettings', requestId: 'fps', detector: { maxFps: 20 } });
+    expect(await d.next((m) => m.type === 'ack' && m.requestId === 'fps')).toBeTruthy();
+    const at20 = (m: { type: string; settings?: unknown }) => m.type === 'settings' && (m.settings as { detector: { maxFps: number } }).detector.maxFps === 20;
+    expect((await cam.next(at20)).settings).toMatchObject({ detector: { idBits: 10, idMinHamming: 2, maxFps: 20, innerDiameterM: 0.05 } });
+    expect(cam.messages.filter((m) => m.type === 'settings')).toHaveLength(3); // the refused changes sent nothing
     cam.close();
     d.close();
   });

@@ -117,6 +117,34 @@ describe('persistence', () => {
     await hub.close();
   });
 
+  it('settings from an older hub take the new fields\' defaults; an ID set with no IDs is kept aside', async () => {
+    const dataDir = tempDir();
+    dirs.push(dataDir);
+    const old = { detector: { outerDiameterM: 0.2, innerDiameterM: 0.08, maxTargets: 1000, track: true, fullScanEvery: 10, minOuterPixels: 20, pixelNoisePx: 0.1, idealWidth: 1280, idealHeight: 720, maxFps: 30 } };
+    writeFileSync(join(dataDir, 'settings.json'), JSON.stringify(old));
+    let hub = await startHub({ dataDir });
+    expect(hub.corruptFiles).toEqual([]);
+    let d = await connectDashboard(hub);
+    expect(((await d.next('config')).settings as { detector: unknown }).detector).toMatchObject({ outerDiameterM: 0.2, idBits: 8, idMinHamming: 1 });
+    d.close();
+    await hub.close();
+    writeFileSync(join(dataDir, 'settings.json'), JSON.stringify({ detector: { ...old.detector, idBits: 8, idMinHamming: 7 } }));
+    const stderr: string[] = [];
+    const write = process.stderr.write.bind(process.stderr);
+    process.stderr.write = ((chunk: string) => (stderr.push(String(chunk)), true)) as typeof process.stderr.write;
+    try {
+      hub = await startHub({ dataDir });
+    } finally {
+      process.stderr.write = write;
+    }
+    expect(stderr.join('')).toMatch(/8-bit codes at Hamming distance 7 give no IDs/);
+    expect(hub.corruptFiles).toEqual([expect.objectContaining({ name: 'settings.json' })]);
+    d = await connectDashboard(hub);
+    expect(((await d.next('config')).settings as { detector: unknown }).detector).toMatchObject({ outerDiameterM: 0.122, idBits: 8, idMinHamming: 1 });
+    d.close();
+    await hub.close();
+  });
+
   it('writes are atomic: no temp files are left and files are complete JSON', async () => {
     const dataDir = tempDir();
     dirs.push(dataDir);

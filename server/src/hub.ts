@@ -19,6 +19,7 @@ import { resolveHubOptions, type HubOptions, type ResolvedHubOptions } from './o
 import { FILES, loadState, type PersistedState } from './persisted.ts';
 import { RosbridgeEndpoint } from './rosbridge.ts';
 import { SlotTable, gridSlotIds, slotOffsetM } from './slots.ts';
+import { idSettingsProblem } from './detector-settings.ts';
 import { JsonStore } from './store.ts';
 import { joinToken, tokenEquals } from './tokens.ts';
 import { resolveWorldFrame } from './world-frame.ts';
@@ -676,8 +677,10 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         const d = DetectorSettings.safeParse(next.detector);
         const all = HubSettings.safeParse(next);
         if (!d.success || !all.success) {
-          return sendError(s, 'badSettings', d.success ? 'settings rejected' : 'detector: expected innerDiameterM < outerDiameterM', 'setSettings');
+          return sendError(s, 'badSettings', d.success ? 'settings rejected' : `detector: ${d.error.issues.map((i) => `${i.path.join('.')}: ${i.message}`).join('; ')}`, 'setSettings');
         }
+        const idProblem = idSettingsProblem(next.detector);
+        if (idProblem) return sendError(s, 'badSettings', idProblem, 'setSettings');
         try {
           coordinator.setSettings(next);
         } catch (err) {

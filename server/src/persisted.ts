@@ -3,6 +3,7 @@ import {
   Pose3, SlotId, WorldFrame, withDefaults,
   type Calibration as CalibrationT, type GridConfig as GridConfigT, type HubSettings as HubSettingsT, type Pose3 as Pose3T, type WorldFrame as WorldFrameT,
 } from '@roundel/protocol';
+import { idSettingsProblem } from './detector-settings.ts';
 import type { Logger } from './log.ts';
 import { JsonStore } from './store.ts';
 import { TOKEN_PATTERN, randomToken } from './tokens.ts';
@@ -71,11 +72,14 @@ export function loadState(store: JsonStore, log: Logger): PersistedState {
     const o = (v ?? {}) as Partial<HubSettingsT>;
     if (typeof v !== 'object' || v === null) throw new Error('settings: expected an object');
     // Fields added to the protocol after the file was written take their defaults.
-    return parseWith(HubSettings, {
+    const parsed = parseWith(HubSettings, {
       detector: withDefaults(DEFAULT_DETECTOR_SETTINGS, o.detector),
       handoff: withDefaults(DEFAULT_HANDOFF_SETTINGS, o.handoff),
       fusion: withDefaults(DEFAULT_FUSION_SETTINGS, o.fusion),
     }, 'settings');
+    const idProblem = idSettingsProblem(parsed.detector);
+    if (idProblem) throw new Error(`settings: ${idProblem}`);
+    return parsed;
   }, () => ({ detector: { ...DEFAULT_DETECTOR_SETTINGS }, handoff: { ...DEFAULT_HANDOFF_SETTINGS }, fusion: { ...DEFAULT_FUSION_SETTINGS } }));
   const devices = store.load(FILES.devices, (v) => record(v, 'devices', (k) => parseWith(DeviceId, k, 'deviceId'), (d) => {
     if (typeof d !== 'object' || d === null) throw new Error('devices.<device>: expected an object');

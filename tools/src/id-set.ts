@@ -1,4 +1,4 @@
-// npx tsx tools/src/id-set.ts [--bits 8] [--hamming 1] [--ids 0,1,5] [--outer 0.122 --inner 0.050] [--paper a4|letter] [--out DIR]
+// npm run id-set -- [--bits 8] [--hamming 1] [--ids 0,1,5] [--outer 0.122 --inner 0.050] [--paper a4|letter] [--out DIR]
 // Prints the Roundel ID set (ID, canonical code, Manchester symbols) and, with --out, writes printable ID marker
 // sheets ids-BITSbH-PAPER.pdf / .svg (layout: packages/detector/README-ids.md).
 import { mkdirSync, writeFileSync } from 'node:fs';
@@ -7,8 +7,8 @@ import { pathToFileURL } from 'node:url';
 import { idCodes, idMarkerSheet, pagesToPDF, pageToSVG, type PaperName } from '@roundel/sheets';
 import { numberArg, paperArg } from './cli-args.ts';
 
-export const usage = `usage: npx tsx tools/src/id-set.ts [options]
-  --bits N        code bits, 3..16 (default 8)
+export const usage = `usage: npm run id-set -- [options]
+  --bits N        code bits, 3..16 (default 8; the hub reads 3..12)
   --hamming D     minimum Hamming distance between all rotations of distinct codes (default 1)
   --ids LIST      IDs to print, e.g. 0,1,7 (default: all)
   --outer M       outer ring diameter, m (default 0.122)

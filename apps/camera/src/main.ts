@@ -178,6 +178,7 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
     track: s.detector.track,
     fullScanEvery: s.detector.fullScanEvery,
     minOuterPixels: s.detector.minOuterPixels,
+    ids: { bits: s.detector.idBits, minHamming: s.detector.idMinHamming },
   });
   const locate = (s: CameraSettings): LocateSettings => ({
     outerDiameterM: s.detector.outerDiameterM,

@@ -282,17 +282,20 @@ class App {
       if (offsets) g.offsetsM = offsets;
       this.send({ type: 'setGrid', requestId: this.nextId('g'), grid: g });
     };
-    const ho = $<HTMLFormElement>('handoff-form');
-    ho.onsubmit = (e) => e.preventDefault();
-    ho.addEventListener('change', (e) => {
-      const input = e.target as HTMLInputElement;
-      const v = Number(input.value);
-      if (input.value.trim() === '' || !input.checkValidity() || !Number.isFinite(v)) {
-        this.toast(`${input.name} must be between ${input.min} and ${input.max}`, true);
-        return;
-      }
-      this.send({ type: 'setSettings', requestId: this.nextId('s'), handoff: { [input.name]: v } });
-    });
+    // settings forms: each field is sent as soon as it changes; the hub refuses inconsistent values with a named error
+    for (const [id, group] of [['handoff-form', 'handoff'], ['detector-form', 'detector']] as const) {
+      const form = $<HTMLFormElement>(id);
+      form.onsubmit = (e) => e.preventDefault();
+      form.addEventListener('change', (e) => {
+        const input = e.target as HTMLInputElement;
+        const v = Number(input.value);
+        if (input.value.trim() === '' || !input.checkValidity() || !Number.isFinite(v)) {
+          this.toast(`${input.name} must be between ${input.min} and ${input.max}${input.step === '1' ? ' (a whole number)' : ''}`, true);
+          return;
+        }
+        this.send({ type: 'setSettings', requestId: this.nextId('s'), [group]: { [input.name]: v } });
+      });
+    }
     $('slots').addEventListener('change', (e) => {
       const sel = e.target as HTMLSelectElement;
       if (!sel.dataset.device || !sel.value) return;
@@ -341,6 +344,8 @@ class App {
       (tr ? `, offset ${tr.tx.toFixed(2)}, ${tr.ty.toFixed(2)} m, ${(tr.theta * 180 / Math.PI).toFixed(1)}°` : '');
     const h = $<HTMLFormElement>('handoff-form');
     for (const k of ['edgeThreshold', 'approachFrames', 'pauseAfterMisses', 'lostTimeoutMs'] as const) set(h, k, c.settings.handoff[k]);
+    const d = $<HTMLFormElement>('detector-form');
+    for (const k of ['outerDiameterM', 'innerDiameterM', 'idBits', 'idMinHamming', 'maxFps'] as const) set(d, k, c.settings.detector[k]);
   }
 
   private renderSlots(): void {

@@ -147,13 +147,21 @@ const detectorShape = {
   idealHeight: z.number().int().min(16).max(16384),
   /** Frame-rate cap while active, frames per second. Default 30. */
   maxFps: z.number().min(1).max(240),
+  /** Bits of the marker ID code around the ring, as printed (`npm run id-set -- --bits N --hamming D`); 3..12 (12 bits
+   * already give 335 IDs, and more bits need larger rings to read). Default 8. */
+  idBits: z.number().int().min(3).max(12),
+  /** Minimum Hamming distance of the printed ID set: 8 bits → 1: 30 IDs, 2: 16 IDs. Default 1. */
+  idMinHamming: z.number().int().min(1).max(12),
 };
-const innerSmaller = (s: { innerDiameterM?: number; outerDiameterM?: number }) =>
+type DetectorFields = { innerDiameterM?: number; outerDiameterM?: number; idBits?: number; idMinHamming?: number };
+const innerSmaller = (s: DetectorFields) =>
   s.innerDiameterM === undefined || s.outerDiameterM === undefined || s.innerDiameterM < s.outerDiameterM;
 const innerSmallerIssue = { message: 'expected innerDiameterM < outerDiameterM', path: ['innerDiameterM'] };
-export const DetectorSettings = z.object(detectorShape).refine(innerSmaller, innerSmallerIssue);
+const hammingFits = (s: DetectorFields) => s.idBits === undefined || s.idMinHamming === undefined || s.idMinHamming <= s.idBits;
+const hammingFitsIssue = { message: 'expected idMinHamming <= idBits', path: ['idMinHamming'] };
+export const DetectorSettings = z.object(detectorShape).refine(innerSmaller, innerSmallerIssue).refine(hammingFits, hammingFitsIssue);
 export type DetectorSettings = z.infer<typeof DetectorSettings>;
-export const DetectorSettingsPatch = z.object(detectorShape).partial().refine(innerSmaller, innerSmallerIssue);
+export const DetectorSettingsPatch = z.object(detectorShape).partial().refine(innerSmaller, innerSmallerIssue).refine(hammingFits, hammingFitsIssue);
 export type DetectorSettingsPatch = z.infer<typeof DetectorSettingsPatch>;
 export const DEFAULT_DETECTOR_SETTINGS: DetectorSettings = Object.freeze({
   outerDiameterM: 0.122,
@@ -166,6 +174,8 @@ export const DEFAULT_DETECTOR_SETTINGS: DetectorSettings = Object.freeze({
   idealWidth: 1280,
   idealHeight: 720,
   maxFps: 30,
+  idBits: 8,
+  idMinHamming: 1,
 });
 
 const fusionShape = {

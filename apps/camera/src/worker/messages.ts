@@ -19,6 +19,8 @@ export interface DetectorPatch {
   track?: boolean;
   fullScanEvery?: number;
   minOuterPixels?: number;
+  /** The printed ID set (hub settings idBits / idMinHamming). */
+  ids?: { bits: number; minHamming: number };
 }
 
 export type PageToWorker =
@@ -61,8 +63,9 @@ export interface FrameResult {
   height: number;
   /** VideoFrame.format (e.g. I420, NV12) or 'bitmap' on the fallback. */
   pixelFormat: string;
-  /** Which detector entry point ran: raw luma plane, or RGBA converted in wasm. */
-  path: 'luma' | 'rgba';
+  /** Which detector entry point ran: the luma plane written by copyTo straight into the detector's memory, a luma plane
+   * copied in, or RGBA converted in wasm. */
+  path: 'in-place' | 'luma' | 'rgba';
   /** true when the default camera model (no calibration for this size) was used. */
   uncalibrated: boolean;
   targets: DetectedTarget[];
