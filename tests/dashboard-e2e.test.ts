@@ -335,15 +335,19 @@ describe('dashboard against the real hub and simulated cameras', () => {
     expect(await page.getAttribute('#trust-qr a.trust-url', 'href')).toBe(url.toString());
   });
 
-  test('a hand-off threshold change reaches a camera socket as settings', async () => {
+  test('a hand-off threshold change and the printed ID set reach a camera socket as settings; a set with no IDs is refused by name', async () => {
     const got: { edgeThreshold: number }[] = [];
+    const gotDetector: { idBits: number; idMinHamming: number }[] = [];
     const cam = new WebSocket(hub.wsUrl, { rejectUnauthorized: false });
     await new Promise<void>((resolve, reject) => {
       cam.on('open', () => cam.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: hub.joinToken('r1c1'), slot: 'r1c1', deviceId: 'qr-check' })));
       cam.on('message', (d) => {
         const m = JSON.parse(String(d));
         if (m.type === 'welcome') resolve();
-        if (m.type === 'settings') got.push(m.settings.handoff);
+        if (m.type === 'settings') {
+          got.push(m.settings.handoff);
+          gotDetector.push(m.settings.detector);
+        }
       });
       cam.on('error', reject);
     });
@@ -351,6 +355,24 @@ describe('dashboard against the real hub and simulated cameras', () => {
     await page.press('#handoff-form input[name="edgeThreshold"]', 'Tab');
     await until('settings at the camera', () => got.some((h) => h.edgeThreshold === 0.23), 5000);
     await until('config shows it', async () => (await call<ReturnType<Hooks['config']>>(page, 'h.config()'))?.settings.handoff.edgeThreshold === 0.23);
+    // Markers form: 10-bit codes at Hamming distance 2, then a distance that leaves no IDs
+    await page.fill('#detector-form input[name="idBits"]', '10');
+    await page.press('#detector-form input[name="idBits"]', 'Tab');
+    await until('ID bits at the camera', () => gotDetector.some((d) => d.idBits === 10), 5000);
+    await page.fill('#detector-form input[name="idMinHamming"]', '2');
+    await page.press('#detector-form input[name="idMinHamming"]', 'Tab');
+    await until('ID distance at the camera', () => gotDetector.some((d) => d.idBits === 10 && d.idMinHamming === 2), 5000);
+    await page.fill('#detector-form input[name="idMinHamming"]', '9');
+    await page.press('#detector-form input[name="idMinHamming"]', 'Tab');
+    await until('the refusal shown', async () => (await call<string[] | undefined>(page, 'h.toasts'))?.some((t) => /badSettings.*10-bit codes at Hamming distance 9 give no IDs/.test(t)), 5000);
+    expect(gotDetector.at(-1)).toMatchObject({ idBits: 10, idMinHamming: 2 });
+    await until('the form shows the kept value again', async () => (await page.inputValue('#detector-form input[name="idMinHamming"]')) === '2');
+    // back to the default set for the tests after this one
+    await page.fill('#detector-form input[name="idBits"]', '8');
+    await page.press('#detector-form input[name="idBits"]', 'Tab');
+    await page.fill('#detector-form input[name="idMinHamming"]', '1');
+    await page.press('#detector-form input[name="idMinHamming"]', 'Tab');
+    await until('default ID set at the camera', () => gotDetector.some((d) => d.idBits === 8 && d.idMinHamming === 1), 5000);
     cam.close();
     await until('offline banner', async () => (await call<Hooks['banners']>(page, 'h.banners')).some((b) => b.key === 'offline-qr-check'), 5000);
   });

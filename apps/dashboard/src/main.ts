@@ -153,6 +153,8 @@ class App {
           this.regError = `The hub refused ${m.ref}: ${why} (${m.code}).`;
           this.renderRegistration();
         }
+        // a refused setting: the forms show what the hub kept again
+        if (m.ref === 'setSettings' && this.config) this.fillForms(this.config);
         this.toast(`${m.ref ? m.ref + ': ' : ''}${m.code} — ${m.message}`, true);
         break;
       case 'pong': break;
