@@ -372,10 +372,14 @@ describe('marker IDs and headings on the map', () => {
     const box = (await page.locator('#map').boundingBox())!;
     await page.mouse.move(box.x + m3.x + 2, box.y + m3.y + 1);
     await until('tooltip', async () => page.isVisible('#map-tip'), 3000);
-    // (every target under the pointer is listed; the hub can hold a second, plain track at a coded marker seen by
-    // two cameras — a known hub issue — so look for m3's line rather than the first)
+    // one marker, one track: every target under the pointer is listed, and m3 is the only one at its spot (no plain
+    // t<n> beside it, live or stale — the hub never published one there)
     const tipLines = await page.locator('#map-tip div').allTextContents();
-    expect(tipLines.some((l) => /^m3 · marker ID 3/.test(l)), `tooltip lines: ${tipLines.join(' | ')}`).toBe(true);
+    expect(tipLines, `tooltip lines: ${tipLines.join(' | ')}`).toHaveLength(1);
+    expect(tipLines[0]).toMatch(/^m3 · marker ID 3/);
+    const drawnNow = (await call<Drawn>(page, 'h.drawn()')).targets;
+    const atM3 = Object.keys(drawnNow).filter((id) => dist([drawnNow[id].x, drawnNow[id].y], [m3.x, m3.y]) < 20);
+    expect(atM3, 'targets drawn within 20 px of m3').toEqual(['m3']);
     await page.mouse.move(box.x + 5, box.y + box.height - 5);
     await until('tooltip hidden', async () => page.isHidden('#map-tip'), 3000);
     const legend = await page.textContent('#legend');

@@ -238,6 +238,8 @@ class App {
   }
 
   private onEvent(e: HandoffEvent): void {
+    // the old id of a renamed track gets no more poses: stop drawing it now rather than as a stale track for seconds
+    if (e.kind === 'renamed' && e.targetId && this.map.tracks.delete(e.targetId)) this.map.invalidate();
     this.events.push(e);
     if (this.events.length > 500) this.events.splice(0, 250);
     this.timeline.event(e);

@@ -341,7 +341,7 @@ export const CameraInfo = z.object({
 });
 export type CameraInfo = z.infer<typeof CameraInfo>;
 
-export const HandoffEventKind = z.enum(['pause', 'resume', 'join', 'leave', 'lost', 'recovered']);
+export const HandoffEventKind = z.enum(['pause', 'resume', 'join', 'leave', 'lost', 'recovered', 'renamed']);
 export type HandoffEventKind = z.infer<typeof HandoffEventKind>;
 
 /** One hand-off decision or camera change, for the dashboard's timeline. */
@@ -352,6 +352,8 @@ export const HandoffEvent = z.object({
   /** Slot id (or deviceId when it has no slot). */
   camera: z.string().min(1).max(128),
   targetId: TargetId.optional(),
+  /** `renamed` only: the track's id from now on (`targetId` is the one it had; stop drawing that one). */
+  renamedTo: TargetId.optional(),
   reason: z.string().max(500),
 });
 export type HandoffEvent = z.infer<typeof HandoffEvent>;

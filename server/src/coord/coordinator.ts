@@ -160,6 +160,8 @@ interface Track {
   ring: number;
   /** A target seen only in pixels by one camera (no calibration, no positionCam): used for hand-off only, never published. */
   pixelOnly?: boolean;
+  /** Tracks seen beside this one in a single camera frame: distinct markers, never merged (see associate). */
+  apart?: WeakSet<Track>;
 }
 
 /** Pixel-only targets of consecutive frames are the same when their centres are closer than this fraction of the frame width. */
@@ -171,6 +173,9 @@ function pixelTrack(id: string): Track {
     lastReceiveMs: 0, lastCameraId: '', lastSlotId: '', lost: false, lostAtMs: 0, ring: 0, pixelOnly: true,
   };
 }
+
+/** A coded track counts as seen by another camera "now" when that camera's view of it is at most this old, ms. */
+const SHADOW_WINDOW_MS = 100;
 
 /** After a command, a camera's status that disagrees is assumed to predate it for this long, ms. */
 const STATUS_GRACE_MS = 1000;
@@ -206,6 +211,7 @@ const emptyResult = (): StepResult => ({ poses: [], commands: [], events: [] });
 export function toHandoffEvent(e: CoordEvent): HandoffEvent {
   const out: HandoffEvent = { timeMs: e.timeMs, kind: e.kind, camera: e.slot ?? e.cameraId, reason: e.reason.slice(0, 500) };
   if (e.targets.length) out.targetId = e.targets[0];
+  if (e.kind === 'renamed' && e.targets.length > 1) out.renamedTo = e.targets[1];
   return out;
 }
 
@@ -393,7 +399,13 @@ export class Coordinator {
     }
 
     // Association: greedy nearest neighbour inside the gate, marker IDs weighed in; then by ID beyond it.
-    this.associate(dets, captureMs, slot);
+    const merges = this.associate(dets, captureMs, slot, cameraId);
+    for (const [plain, coded] of merges) {
+      if (plain.confirmed)
+        this.event(out, receiveTimeMs, 'renamed', cam, `${plain.id} merged into ${coded.id}: one marker, seen by ${cam.slotId} without its ID and by ${coded.lastSlotId} with it`, [plain.id, coded.id]);
+      this.forgetTrack(plain);
+      this.trackList = this.trackList.filter((x) => x !== plain);
+    }
 
     // Fusion + filter, births, recoveries.
     const q = s.fusion.accelNoiseMps2 ** 2;
@@ -428,7 +440,9 @@ export class Coordinator {
           return !!holder && holder !== track && !holder.lost;
         });
         if (voted !== track.markerId && voted !== undefined) {
+          const before = track.id, wasConfirmed = track.confirmed;
           this.setMarker(track, voted);
+          if (wasConfirmed && track.id !== before) this.event(out, receiveTimeMs, 'renamed', cam, `${before} reads marker ID ${voted}: published as ${track.id} from now on`, [before, track.id]);
           if (d.yawWorld !== undefined) m.yaw = d.yawWorld;
         }
       }
@@ -462,6 +476,21 @@ export class Coordinator {
           if (track.yaw !== undefined && st.timeMs - track.yawTimeMs <= YAW_HOLD_MS) pose.yaw = track.yaw;
         }
         out.poses.push(pose);
+      }
+    }
+
+    // Tracks seen side by side in this frame are distinct markers (a later merge of the two is ruled out).
+    const gate = s.fusion.matchRadiusM;
+    for (let i = 0; i < dets.length; i++) {
+      const a = dets[i].track;
+      if (!a || a.pixelOnly || !dets[i].z) continue;
+      for (let j = i + 1; j < dets.length; j++) {
+        const b = dets[j].track;
+        if (!b || b === a || b.pixelOnly || !dets[j].z) continue;
+        const pa = a.state.position, pb = b.state.position;
+        if (Math.hypot(pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]) > 2 * gate) continue;
+        (a.apart ??= new WeakSet()).add(b);
+        (b.apart ??= new WeakSet()).add(a);
       }
     }
 
@@ -676,8 +705,18 @@ export class Coordinator {
     if (track.confirmed) track.id = `m${id}`;
   }
 
-  private associate(dets: Det[], captureMs: number, slot: Slot | undefined): void {
-    if (!dets.length) return;
+  /** A track without a marker ID and without a single ID read. */
+  private isPlain(t: Track): boolean {
+    return t.markerId === undefined && t.vote.reads === 0;
+  }
+
+  /**
+   * Sets det.track (undefined: a new track) for each detection of one camera frame. Returns [plain, coded] pairs:
+   * plain tracks found to be a duplicate of a coded track (merge them away).
+   */
+  private associate(dets: Det[], captureMs: number, slot: Slot | undefined, cameraId: string): [Track, Track][] {
+    const merges: [Track, Track][] = [];
+    if (!dets.length) return merges;
     const gate = this.settingsValue.fusion.matchRadiusM;
     const gate2 = gate * gate;
     const used = new Set<Track>();
@@ -690,22 +729,18 @@ export class Coordinator {
       if (!det.z) continue; // followed in pixels by handoff()
       const z = det.z;
       const consider = (t: Track) => {
-        const st = t.state;
-        const dt = Math.max(0, (captureMs - st.timeMs) / 1000);
-        const px = st.position[0] + st.velocity[0] * dt - z[0];
-        const py = st.position[1] + st.velocity[1] * dt - z[1];
-        const pz = st.position[2] + st.velocity[2] * dt - z[2];
-        const d2 = px * px + py * py + pz * pz;
+        const d2 = this.predictedD2(t, captureMs, z);
         if (d2 > gate2) return;
         const tm = det.id === undefined ? undefined : this.trackMarker(t);
+        // a lost track is taken up only by a read of its own marker ID (or, when it has none, by an unread detection)
+        if (t.lost && det.id !== undefined && tm !== det.id) return;
         const w = ID_WEIGHT * Math.min(1, Math.max(0, det.conf ?? 1));
-        pairs.push({ d: d2 / gate2 + (tm === undefined ? 0 : tm === det.id ? -w : w), det: i, track: t });
+        // live tracks first: a lost one only gets a detection no live track in the gate wants (+1 sorts it after them),
+        // unless the detection reads the lost track's own marker ID (the marker is back: it is not taken by a plain track)
+        const behind = t.lost && !(det.id !== undefined && tm === det.id) ? 1 : 0;
+        pairs.push({ d: d2 / gate2 + (tm === undefined ? 0 : tm === det.id ? -w : w) + behind, det: i, track: t });
       };
-      if (!slot) for (const t of this.trackList) consider(t);
-      else for (const id of slot.around) {
-        const set = this.tracksBySlot.get(id);
-        if (set) for (const t of set) consider(t);
-      }
+      this.forNearbyTracks(slot, consider);
     }
     pairs.sort((a, b) => a.d - b.d);
     for (const p of pairs) {
@@ -713,6 +748,29 @@ export class Coordinator {
       if (det.track || used.has(p.track)) continue;
       det.track = p.track;
       used.add(p.track);
+    }
+    // One coded marker in two cameras' overlap, one camera without its ID read: placement error can put the unread
+    // view nearer a plain track of its own (born from earlier unread views) than the coded track the other camera
+    // feeds. Within the gate of a coded track that another camera sees now, and that this camera has not seen beside
+    // that plain track, the unread view joins the coded track and the plain track, a duplicate, is merged into it.
+    for (const det of dets) {
+      const plain = det.track;
+      if (det.id !== undefined || !det.z || !plain || plain.lost || !this.isPlain(plain)) continue;
+      const z = det.z;
+      let best: Track | undefined;
+      let bestD2 = gate2;
+      this.forNearbyTracks(slot, (t) => {
+        if (t === plain || t.lost || used.has(t) || this.trackMarker(t) === undefined || plain.apart?.has(t)) return;
+        const g = t.group;
+        if (!g.meas.length || Math.abs(g.timeMs - captureMs) > SHADOW_WINDOW_MS || g.meas.some((m) => m.cameraId === cameraId)) return;
+        const d2 = this.predictedD2(t, captureMs, z);
+        if (d2 <= bestD2) { bestD2 = d2; best = t; }
+      });
+      if (best) {
+        det.track = best;
+        used.add(best);
+        merges.push([plain, best]);
+      }
     }
     // By ID beyond the gate: the track of that marker, when it was lost or is within a few gates (a jump at hand-off).
     for (const det of dets) {
@@ -722,20 +780,42 @@ export class Coordinator {
       const d = Math.hypot(t.state.position[0] - det.z[0], t.state.position[1] - det.z[1], t.state.position[2] - det.z[2]);
       if (t.lost || d < 5 * gate) { det.track = t; used.add(t); }
     }
-    // Recovery: a detection nothing explains goes to the nearest lost track (the target reappeared elsewhere).
+    // Recovery: a detection nothing explains goes to the nearest lost track of the same kind (the target reappeared
+    // elsewhere): an ID read to a track of that marker, an unread detection to an unmarked track. A read ID never
+    // recovers an unmarked track: that track would be published under its plain t<n> name at the coded marker's spot
+    // (and renamed there a frame later), a second track for one marker; the read starts its own track, which waits
+    // for its ID and is published as m<id>.
     for (const det of dets) {
       if (det.track || !det.z) continue;
       let best: Track | undefined;
       let bestD = Infinity;
       for (const t of this.trackList) {
         if (!t.lost || used.has(t)) continue;
-        // a lost marker track is recovered only by its own ID (above); unread detections recover unmarked tracks
-        const tm = this.trackMarker(t);
-        if (tm !== undefined && tm !== det.id) continue;
+        if (this.trackMarker(t) !== det.id) continue;
         const d = Math.hypot(t.state.position[0] - det.z[0], t.state.position[1] - det.z[1], t.state.position[2] - det.z[2]);
         if (d < bestD) { bestD = d; best = t; }
       }
       if (best) { det.track = best; used.add(best); }
+    }
+    return merges;
+  }
+
+  /** Squared distance from a track's position predicted to `timeMs` to the point z, m². */
+  private predictedD2(t: Track, timeMs: number, z: Vec3): number {
+    const st = t.state;
+    const dt = Math.max(0, (timeMs - st.timeMs) / 1000);
+    const px = st.position[0] + st.velocity[0] * dt - z[0];
+    const py = st.position[1] + st.velocity[1] * dt - z[1];
+    const pz = st.position[2] + st.velocity[2] * dt - z[2];
+    return px * px + py * py + pz * pz;
+  }
+
+  /** Calls f for each track last seen by the slot or the 8 around it (every track when there is no slot). */
+  private forNearbyTracks(slot: Slot | undefined, f: (t: Track) => void): void {
+    if (!slot) for (const t of this.trackList) f(t);
+    else for (const id of slot.around) {
+      const set = this.tracksBySlot.get(id);
+      if (set) for (const t of set) f(t);
     }
   }
 
