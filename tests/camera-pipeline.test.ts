@@ -143,6 +143,7 @@ type Hooks = {
   capture: { width: number; height: number; fps: number; path: string; pixelFormat: string } | null;
   timings: { grabMs: number; detectMs: number; locateMs: number; sendMs: number; totalMs: number }[];
   resumeAtMs: number | null; firstFrameAfterResumeMs: number | null;
+  lastResult: { path: string; pixelFormat: string } | null;
 };
 const hooks = (page: Page) => page.evaluate(() => (globalThis as unknown as { __roundel: unknown }).__roundel) as Promise<Hooks>;
 
@@ -206,6 +207,8 @@ describe.each([
     expect(latencyMs).toBeLessThan(500);
     expect(fps).toBeGreaterThanOrEqual(25);
     expect(got.every((d) => d.msg.frameWidth === width && d.msg.frameHeight === height)).toBe(true);
+    // an I420/NV12 frame is copied by VideoFrame.copyTo straight into the detector's memory, never copied twice
+    expect(h1.lastResult?.path, `path for ${h1.lastResult?.pixelFormat}`).toBe('in-place');
     // status once a second, with the battery where the browser exposes it (Chromium does, also headless)
     const status = rec.statuses.at(-1);
     console.log(`status ${JSON.stringify(status)}; wake lock ${(await page.evaluate(() => (globalThis as unknown as { __roundel: { wakeLock: boolean } }).__roundel.wakeLock))}`);

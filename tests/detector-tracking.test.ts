@@ -84,14 +84,15 @@ describe('frameBuffer (zero-copy input)', () => {
     const a = await createDetector(wasm, { track: false });
     const b = await createDetector(wasm, { track: false });
     const plane = b.frameBuffer(frame.width, frame.height);
-    expect(plane.length).toBe(frame.width * frame.height);
+    // room for a whole I420 frame (luma first, stride = width), e.g. VideoFrame.copyTo straight into it
+    expect(plane.length).toBeGreaterThanOrEqual(frame.width * frame.height + 2 * Math.ceil(frame.width / 2) * Math.ceil(frame.height / 2));
     plane.set(frame.luma);
     const ra = a.detect(frame.luma, frame.width, frame.height), rb = b.detect(plane, frame.width, frame.height);
     expect(rb.targets.length).toBe(3);
     expect(rb.targets.map((t) => t.outer)).toEqual(ra.targets.map((t) => t.outer));
-    expect(plane).toEqual(frame.luma); // detect() leaves the plane as it was
+    expect(plane.subarray(0, frame.width * frame.height)).toEqual(frame.luma); // detect() leaves the plane as it was
     const small = b.frameBuffer(640, 480);
-    expect(small.length).toBe(640 * 480);
+    expect(small.length).toBeGreaterThanOrEqual(640 * 480 * 3 / 2);
     expect(() => b.frameBuffer(0, 10)).toThrow(/width/);
   });
 });

@@ -94,6 +94,8 @@ const ST_SEEDS: i32 = 2; // dark fills started
 const ST_CAND: i32 = 3; // candidates reaching the inner fill
 const ST_REFINED: i32 = 4; // candidates reaching refinement
 const ST_ACCEPT: i32 = 5;
+const ST_FAST_REFIT: i32 = 6; // tracked fast refinements that sampled a second time (prediction off by > 0.5 px)
+const ST_FAST_OK: i32 = 7; // targets found by the tracked fast path
 const ST_REJ0: i32 = 8; // rejection reasons 8..31
 
 @inline function stAdd(i: i32, v: i32): void {
@@ -170,6 +172,47 @@ export function beginFrame(): void {
   resCount = 0;
   blobCount = 0;
   memory.fill(scrP + S_STATS, 0, 64 * 4);
+}
+
+/** Forgets this frame's labels (results and counters stay): the full scan after failed track searches then sees every pixel, as a cold scan does. */
+export function newLabelEpoch(): void {
+  labelBase++;
+  if (labelBase > 255) {
+    memory.fill(labelP, 0, <usize>(W * H) + 16);
+    labelBase = 1;
+  }
+}
+
+/**
+ * Labels the inside of every record's outer ellipse grown by grow px (the ring, its disc and the blurred edge),
+ * so a full scan after the tracked searches neither seeds nor fills there: targets already found this frame
+ * are not filled and refined again. Returns the pixels labelled.
+ */
+export function labelFound(grow: f64): i32 {
+  let total = 0;
+  const ep = <u8>labelBase;
+  for (let r = 0; r < resCount; r++) {
+    const p = resP + (<usize>(r * RF) << 3);
+    const cx = load<f64>(p), cy = load<f64>(p, 8);
+    const A = load<f64>(p, 16) + grow, B = load<f64>(p, 24) + grow, ang = load<f64>(p, 32);
+    const c = Math.cos(ang), s = Math.sin(ang);
+    const ia = 1 / (A * A), ib = 1 / (B * B);
+    // conic in (dx, dy) = (x - cx, y - cy): P dx^2 + 2 Q dx dy + R dy^2 = 1
+    const P = c * c * ia + s * s * ib, Q = c * s * (ia - ib), R = s * s * ia + c * c * ib;
+    const ey = Math.sqrt(A * A * s * s + B * B * c * c);
+    const y0 = max(0, <i32>Math.ceil(cy - ey)), y1 = min(H - 1, <i32>Math.floor(cy + ey));
+    for (let y = y0; y <= y1; y++) {
+      const dy = <f64>y - cy;
+      const d = Q * Q * dy * dy - P * (R * dy * dy - 1);
+      if (d < 0) continue;
+      const sq = Math.sqrt(d);
+      const xa = max(0, <i32>Math.ceil(cx + (-Q * dy - sq) / P)), xb = min(W - 1, <i32>Math.floor(cx + (-Q * dy + sq) / P));
+      if (xb < xa) continue;
+      memory.fill(labelP + <usize>(y * W + xa), ep, <usize>(xb - xa + 1));
+      total += xb - xa + 1;
+    }
+  }
+  return total;
 }
 
 export function resultCount(): i32 {
@@ -268,52 +311,98 @@ export function blockStats(): void {
       store<u8>(bp(1, b), <u8>mx);
     }
   }
-  // separable (2r+1) min/max: horizontal into planes 2/3, vertical into 4/5
+  // separable (2r+1) min/max: horizontal into planes 2/3, vertical into 0/1 (16 blocks at a time)
   for (let by = 0; by < BH; by++) {
-    for (let bx = 0; bx < BW; bx++) {
-      let mn = 255;
-      let mx = 0;
-      const xa = max(0, bx - r);
-      const xb = min(BW - 1, bx + r);
-      for (let x = xa; x <= xb; x++) {
-        mn = min(mn, <i32>load<u8>(bp(0, by * BW + x)));
-        mx = max(mx, <i32>load<u8>(bp(1, by * BW + x)));
-      }
-      store<u8>(bp(2, by * BW + bx), <u8>mn);
-      store<u8>(bp(3, by * BW + bx), <u8>mx);
-    }
+    rowFilter(bp(0, by * BW), bp(2, by * BW), BW, r, false);
+    rowFilter(bp(1, by * BW), bp(3, by * BW), BW, r, true);
   }
-  for (let by = 0; by < BH; by++) {
-    for (let bx = 0; bx < BW; bx++) {
-      let mn = 255;
-      let mx = 0;
-      const ya = max(0, by - r);
-      const yb = min(BH - 1, by + r);
-      for (let y = ya; y <= yb; y++) {
-        mn = min(mn, <i32>load<u8>(bp(2, y * BW + bx)));
-        mx = max(mx, <i32>load<u8>(bp(3, y * BW + bx)));
-      }
-      store<u8>(bp(4, by * BW + bx), <u8>((mn + mx + 1) >> 1));
-      store<u8>(bp(5, by * BW + bx), <u8>(mx - mn));
+  colFilter(bp(2, 0), bp(0, 0), r, false);
+  colFilter(bp(3, 0), bp(1, 0), r, true);
+  // plane 4: threshold (min + max + 1) >> 1, plane 5: contrast max - min
+  {
+    let i = 0;
+    for (; i + 16 <= BN; i += 16) {
+      const mn = v128.load(bp(0, i)), mx = v128.load(bp(1, i));
+      v128.store(bp(4, i), i8x16.avgr_u(mn, mx));
+      v128.store(bp(5, i), i8x16.sub(mx, mn));
+    }
+    for (; i < BN; i++) {
+      const mn = <i32>load<u8>(bp(0, i)), mx = <i32>load<u8>(bp(1, i));
+      store<u8>(bp(4, i), <u8>((mn + mx + 1) >> 1));
+      store<u8>(bp(5, i), <u8>(mx - mn));
     }
   }
   // plane 2: threshold each pixel is classified with (0 = flat block, use the seed's threshold). A block is
   // also flat when its contrast is under half of a neighbour's: the middle of a wide black ring (or of any
   // large dark area) only sees its own noise, and a threshold set in that noise would shred the ring's fill.
+  // (3x3 maximum of the contrast into plane 1, through plane 0.)
+  for (let by = 0; by < BH; by++) rowFilter(bp(5, by * BW), bp(0, by * BW), BW, 1, true);
+  colFilter(bp(0, 0), bp(1, 0), 1, true);
   const minC = <i32>par(P_MIN_CONTRAST);
+  {
+    const mc = i8x16.splat(<i8>minC);
+    let i = 0;
+    for (; i + 16 <= BN; i += 16) {
+      const c = v128.load(bp(5, i)), cm = v128.load(bp(1, i));
+      // flat: c < minC or 2 c < cm (cm >= c, so cm - c does not wrap)
+      const flat = v128.or(i8x16.lt_u(c, mc), i8x16.lt_u(c, i8x16.sub(cm, c)));
+      v128.store(bp(2, i), v128.andnot(v128.load(bp(4, i)), flat));
+    }
+    for (; i < BN; i++) {
+      const c = <i32>load<u8>(bp(5, i)), cm = <i32>load<u8>(bp(1, i));
+      const flat = c < minC || 2 * c < cm;
+      store<u8>(bp(2, i), flat ? <u8>0 : load<u8>(bp(4, i)));
+    }
+  }
+}
+
+/** dst[x] = min (max when isMax) of src[x - r .. x + r] clipped to [0, len), for one row of len bytes. */
+function rowFilter(src: usize, dst: usize, len: i32, r: i32, isMax: bool): void {
+  let x = 0;
+  const head = min(r, len);
+  for (; x < head; x++) store<u8>(dst + <usize>x, <u8>rowFilterAt(src, len, r, isMax, x));
+  // chunks whose whole window is inside the row
+  for (; x + 15 + r < len; x += 16) {
+    let acc = v128.load(src + <usize>(x - r));
+    for (let d = 1; d <= 2 * r; d++) {
+      const v = v128.load(src + <usize>(x - r + d));
+      acc = isMax ? i8x16.max_u(acc, v) : i8x16.min_u(acc, v);
+    }
+    v128.store(dst + <usize>x, acc);
+  }
+  for (; x < len; x++) store<u8>(dst + <usize>x, <u8>rowFilterAt(src, len, r, isMax, x));
+}
+
+@inline function rowFilterAt(src: usize, len: i32, r: i32, isMax: bool, x: i32): i32 {
+  let m = isMax ? 0 : 255;
+  const xb = min(len - 1, x + r);
+  for (let k = max(0, x - r); k <= xb; k++) {
+    const v = <i32>load<u8>(src + <usize>k);
+    m = isMax ? max(m, v) : min(m, v);
+  }
+  return m;
+}
+
+/** Block plane dst = min (max when isMax) over block rows by - r .. by + r (clipped) of block plane src. */
+function colFilter(src: usize, dst: usize, r: i32, isMax: bool): void {
   for (let by = 0; by < BH; by++) {
-    for (let bx = 0; bx < BW; bx++) {
-      const b = by * BW + bx;
-      const c = <i32>load<u8>(bp(5, b));
-      let flat = c < minC;
-      if (!flat) {
-        let cm = c;
-        for (let y = max(0, by - 1); y <= min(BH - 1, by + 1); y++) {
-          for (let x = max(0, bx - 1); x <= min(BW - 1, bx + 1); x++) cm = max(cm, <i32>load<u8>(bp(5, y * BW + x)));
-        }
-        flat = 2 * c < cm;
+    const ya = max(0, by - r), yb = min(BH - 1, by + r);
+    let x = 0;
+    for (; x + 16 <= BW; x += 16) {
+      let acc = v128.load(src + <usize>(ya * BW + x));
+      for (let y = ya + 1; y <= yb; y++) {
+        const v = v128.load(src + <usize>(y * BW + x));
+        acc = isMax ? i8x16.max_u(acc, v) : i8x16.min_u(acc, v);
       }
-      store<u8>(bp(2, b), flat ? <u8>0 : load<u8>(bp(4, b)));
+      v128.store(dst + <usize>(by * BW + x), acc);
+    }
+    for (; x < BW; x++) {
+      let m = isMax ? 0 : 255;
+      for (let y = ya; y <= yb; y++) {
+        const v = <i32>load<u8>(src + <usize>(y * BW + x));
+        m = isMax ? max(m, v) : min(m, v);
+      }
+      store<u8>(dst + <usize>(by * BW + x), <u8>m);
     }
   }
 }
@@ -343,8 +432,14 @@ let fillUseMap: bool = false;
   return (pix(i) < (useMap ? effThr(x, y, thr) : thr)) == dark;
 }
 
-@inline function sumSq(n: i64): i64 {
-  return (n * (n + 1) * (2 * n + 1)) / 6;
+/** 6 * (1^2 + ... + n^2), valid for every integer n (then sum over [a, b] = (P(b) - P(a - 1)) / 6). */
+@inline function sumSq6(n: i64): i64 {
+  return n * (n + 1) * (2 * n + 1);
+}
+
+/** Sum of x^2 for x in [a, b]: the exact division by 6 as a halving and a multiply by 3's inverse mod 2^64 (no i64 divide). */
+@inline function sumSqRange(a: i64, b: i64): i64 {
+  return ((sumSq6(b) - sumSq6(a - 1)) >> 1) * -6148914691236517205;
 }
 
 /**
@@ -389,24 +484,31 @@ function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32, ry: i
     const y = <i32>(q >> 16);
     const row = y * W;
     if (lab(row + x) >= labelBase) continue;
-    // extend the run left (scalar, usually short) and right (16 pixels at a time), labelling as we go
+    // extend the run left and right, 16 pixels at a time, labelling as we go
     let si: i64 = <i64>pix(row + x);
     setLab(row + x, label);
     const tRow = blkP + <usize>(2 * BN + (y >> 4) * BW);
     let xl = x;
     while (xl > cx0) {
-      const j = row + xl - 1;
-      if (lab(j) >= labelBase) break;
-      const v = pix(j);
+      const xs = xl - 1;
+      const c0 = xs & ~15;
+      const lane = xs - c0;
       let t = thr;
       if (useMap) {
-        const e = <i32>load<u8>(tRow + <usize>((xl - 1) >> 4));
+        const e = <i32>load<u8>(tRow + <usize>(c0 >> 4));
         if (e != 0) t = e;
       }
-      if ((v < t) != dark) break;
-      setLab(j, label);
-      si += <i64>v;
-      xl--;
+      // lanes lo..lane qualify, lo - 1 does not (or is left of the window)
+      const stop = ~chunkQual(row, c0, t, dark) & ((2 << lane) - 1);
+      let lo = stop == 0 ? 0 : 32 - <i32>clz(stop);
+      if (c0 + lo < cx0) lo = cx0 - c0;
+      if (lo > lane) break;
+      const rm = v128.andnot(loMask(lane + 1), loMask(lo));
+      const lp = labelP + <usize>(row + c0);
+      v128.store(lp, v128.bitselect(epochV, v128.load(lp), rm));
+      vsum = i32x4.add(vsum, i32x4.extadd_pairwise_i16x8_u(i16x8.extadd_pairwise_i8x16_u(v128.and(v128.load(lumaP + <usize>(row + c0)), rm))));
+      xl = c0 + lo;
+      if (lo > 0) break;
     }
     let xr = x;
     while (xr < cx1) {
@@ -437,7 +539,7 @@ function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32, ry: i
     const sd = ((da + db) * <i64>len) >> 1;
     const dy = <i64>(y - ry);
     sX += sd;
-    sXX += sumSq(db) - sumSq(da - 1);
+    sXX += sumSqRange(da, db);
     sY += dy * <i64>len;
     sYY += dy * dy * <i64>len;
     sXY += dy * sd;
@@ -571,6 +673,9 @@ function rayEllipse(ox: f64, oy: f64, dx: f64, dy: f64, ecx: f64, ecy: f64, a: f
   return top + (bot - top) * fy;
 }
 
+/** Step through the ray indices (coprime with raysN, about 0.38 of a turn) so that the first few rays processed point all around. */
+let rayStride: i32 = 1;
+
 function ensureRays(n: i32): void {
   if (n == raysN) return;
   for (let k = 0; k < n; k++) {
@@ -579,6 +684,18 @@ function ensureRays(n: i32): void {
     store<f64>(scrP + S_SIN + (<usize>k << 3), Math.sin(t));
   }
   raysN = n;
+  let st = max(1, <i32>Math.round(0.382 * <f64>n));
+  while (gcd(st, n) != 1) st++;
+  rayStride = st;
+}
+
+function gcd(a: i32, b: i32): i32 {
+  while (b != 0) {
+    const t = a % b;
+    a = b;
+    b = t;
+  }
+  return a;
 }
 
 @inline function sf(off: i32, k: i32): f64 {
@@ -723,10 +840,6 @@ function profileStep(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64, step:
   profN = n;
   profR0 = r0;
   profStep = step;
-  profOx = ox;
-  profOy = oy;
-  profDx = dx;
-  profDy = dy;
   return true;
 }
 
@@ -754,33 +867,118 @@ function profCross(level: f64, rising: bool, rGuess: f64): bool {
   return true;
 }
 
-let profOx: f64 = 0, profOy: f64 = 0, profDx: f64 = 0, profDy: f64 = 0;
+
+// ---- tracked refinement profiles: 1 px samples in 16.16 fixed point ----
+
+const PQ = memory.data(128 * 4);
+let pqN: i32 = 0;
+let pqR0: f64 = 0;
+let pqLo: i32 = 0; // minimum over the profile's first third
+let pqHi: i32 = 0; // maximum over its last third
+let pqNeg: bool = false;
+let pqOx: f64 = 0, pqOy: f64 = 0, pqDx: f64 = 0, pqDy: f64 = 0;
+
+/** Bilinear luma at 16.16 position (xq, yq) as 16.16 grey (inside the frame). */
+@inline function sampleQ(xq: i32, yq: i32): i32 {
+  const fx = xq & 0xffff;
+  const fy = <i64>(yq & 0xffff);
+  const p = lumaP + <usize>((yq >> 16) * W + (xq >> 16));
+  const a = <i32>load<u8>(p), b = <i32>load<u8>(p, 1), c = <i32>load<u8>(p + <usize>W), d = <i32>load<u8>(p + <usize>W, 1);
+  const top = (a << 16) + (b - a) * fx;
+  const bot = (c << 16) + (d - c) * fx;
+  return top + <i32>((<i64>(bot - top) * fy) >> 16);
+}
 
 /**
- * profCross on a coarse profile (profileStep, 1 px), then one more sample halfway across the bracketing
- * interval, so the crossing is interpolated over half a pixel as in the 0.5 px profiles (a straight line
- * over a whole pixel is off by up to ~0.05 px on a sharp, bilinearly sampled edge).
+ * Samples the ray (ox, oy) + r (dx, dy) at r = r0, r0 + 1, ... <= r1 (at most 128) into PQ as 16.16 grey,
+ * negated when neg (a falling edge then rises), with pqLo / pqHi; false if the profile leaves the frame.
  */
-function profCrossFine(level: f64, rising: bool, rGuess: f64): bool {
-  if (!profCross(level, rising, rGuess)) return false;
-  const x = (crossR - profR0) / profStep;
-  const j = <i32>Math.floor(x);
-  if (j < 0 || j + 1 >= profN) return true;
-  const rm = profR0 + profStep * (<f64>j + 0.5);
-  // inside the frame: both ends of the profile are
-  const xq = <i32>(( profOx + profDx * rm) * 65536.0 + 0.5), yq = <i32>((profOy + profDy * rm) * 65536.0 + 0.5);
-  const fx = xq & 0xffff, fy = yq & 0xffff;
-  const pp = lumaP + <usize>((yq >> 16) * W + (xq >> 16));
-  const a = <i32>load<u8>(pp), b = <i32>load<u8>(pp, 1), c = <i32>load<u8>(pp + <usize>W), d = <i32>load<u8>(pp + <usize>W, 1);
-  const top = (a << 16) + (b - a) * fx, bot = (c << 16) + (d - c) * fx;
-  const vm = (<f64>top + <f64>(bot - top) * (<f64>fy * (1.0 / 65536.0))) * (1.0 / 65536.0);
-  const sg: f64 = rising ? 1 : -1;
-  const f0 = sg * (load<f64>(PROF + (<usize>j << 3)) - level);
-  const fm = sg * (vm - level);
-  const f1 = sg * (load<f64>(PROF + (<usize>(j + 1) << 3)) - level);
-  const h = 0.5 * profStep;
-  if (f0 < 0 && fm >= 0) crossR = profR0 + profStep * <f64>j + h * (f0 / (f0 - fm));
-  else if (fm < 0 && f1 >= 0) crossR = rm + h * (fm / (fm - f1));
+function profileQ(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64, neg: bool): bool {
+  let n = <i32>(r1 - r0) + 1;
+  if (n > 128) n = 128;
+  if (n < 2) return false;
+  const rl = r0 + <f64>(n - 1);
+  const xa = ox + dx * r0, ya = oy + dy * r0, xb = ox + dx * rl, yb = oy + dy * rl;
+  const lim = <f64>(W - 1);
+  const limy = <f64>(H - 1);
+  if (!(xa >= 0 && ya >= 0 && xb >= 0 && yb >= 0 && xa < lim && xb < lim && ya < limy && yb < limy)) return false;
+  let xq = <i32>Math.round(xa * 65536.0), yq = <i32>Math.round(ya * 65536.0);
+  const sxq = <i32>Math.round(dx * 65536.0), syq = <i32>Math.round(dy * 65536.0);
+  const third = n / 3;
+  let lo = 0x7fffffff, hi = -0x7fffffff;
+  const sg = neg ? -1 : 0;
+  // first third (minimum), middle, last third (maximum): no data-dependent branches
+  let j = 0;
+  for (; j <= third; j++) {
+    const v = (sampleQ(xq, yq) ^ sg) - sg;
+    store<i32>(PQ + (<usize>j << 2), v);
+    lo = min(lo, v);
+    xq += sxq;
+    yq += syq;
+  }
+  for (; j < n - 1 - third; j++) {
+    store<i32>(PQ + (<usize>j << 2), (sampleQ(xq, yq) ^ sg) - sg);
+    xq += sxq;
+    yq += syq;
+  }
+  for (; j < n; j++) {
+    const v = (sampleQ(xq, yq) ^ sg) - sg;
+    store<i32>(PQ + (<usize>j << 2), v);
+    hi = max(hi, v);
+    xq += sxq;
+    yq += syq;
+  }
+  // (short profiles: the thirds overlap, and the loops above then left hi without the overlap's samples)
+  if (n - 1 - third <= third) {
+    hi = -0x7fffffff;
+    for (let k = n - 1 - third; k < n; k++) hi = max(hi, load<i32>(PQ + (<usize>k << 2)));
+  }
+  pqN = n;
+  pqR0 = r0;
+  pqLo = lo;
+  pqHi = hi;
+  pqNeg = neg;
+  pqOx = ox;
+  pqOy = oy;
+  pqDx = dx;
+  pqDy = dy;
+  return true;
+}
+
+/**
+ * Rising crossing of level (16.16) in PQ nearest rGuess into crossR, then one more sample halfway across the
+ * bracketing pixel so the crossing is interpolated over half a pixel (a straight line over a whole pixel is
+ * off by up to ~0.05 px on a sharp, bilinearly sampled edge).
+ */
+function crossQ(level: i32, rGuess: f64): bool {
+  let bestJ = -1;
+  let best: f64 = 0;
+  let bestD: f64 = 1e30;
+  let fp = load<i32>(PQ) - level;
+  for (let j = 1; j < pqN; j++) {
+    const fv = load<i32>(PQ + (<usize>j << 2)) - level;
+    if (fp < 0 && fv >= 0) {
+      const rc = pqR0 + <f64>(j - 1) + <f64>fp / <f64>(fp - fv);
+      const d = Math.abs(rc - rGuess);
+      if (d < bestD) {
+        bestD = d;
+        best = rc;
+        bestJ = j - 1;
+      }
+    }
+    fp = fv;
+  }
+  if (bestJ < 0) return false;
+  crossR = best;
+  const j = bestJ;
+  const rm = pqR0 + <f64>j + 0.5;
+  let vm = sampleQ(<i32>((pqOx + pqDx * rm) * 65536.0 + 0.5), <i32>((pqOy + pqDy * rm) * 65536.0 + 0.5));
+  if (pqNeg) vm = -vm;
+  const f0 = load<i32>(PQ + (<usize>j << 2)) - level;
+  const fm = vm - level;
+  const f1 = load<i32>(PQ + (<usize>(j + 1) << 2)) - level;
+  if (fm >= 0) crossR = pqR0 + <f64>j + 0.5 * (<f64>f0 / <f64>(f0 - fm));
+  else if (f1 >= 0) crossR = rm + 0.5 * (<f64>fm / <f64>(fm - f1));
   return true;
 }
 
@@ -800,60 +998,50 @@ function level3(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64): f64 {
 
 // ---- ellipse fit: conic with A + C = 1, Sampson reweighting, robust rejection ----
 
-const NE: i32 = 5;
 let sol0: f64 = 0;
 let sol1: f64 = 0;
 let sol2: f64 = 0;
 let sol3: f64 = 0;
 let sol4: f64 = 0;
 
-// 5x5 normal equations in scratch-free static storage
-const NM = memory.data(5 * 6 * 8);
-
-@inline function nm(r: i32, c: i32): f64 {
-  return load<f64>(NM + (<usize>(r * 6 + c) << 3));
-}
-
-@inline function snm(r: i32, c: i32, v: f64): void {
-  store<f64>(NM + (<usize>(r * 6 + c) << 3), v);
-}
-
-function solve5(): bool {
-  for (let c = 0; c < NE; c++) {
-    let piv = c;
-    let best = Math.abs(nm(c, c));
-    for (let r = c + 1; r < NE; r++) {
-      const v = Math.abs(nm(r, c));
-      if (v > best) {
-        best = v;
-        piv = r;
-      }
-    }
-    if (best < 1e-14) return false;
-    if (piv != c) {
-      for (let k = 0; k < 6; k++) {
-        const t = nm(c, k);
-        snm(c, k, nm(piv, k));
-        snm(piv, k, t);
-      }
-    }
-    const d = nm(c, c);
-    for (let r = c + 1; r < NE; r++) {
-      const f = nm(r, c) / d;
-      if (f == 0) continue;
-      for (let k = c; k < 6; k++) snm(r, k, nm(r, k) - f * nm(c, k));
-    }
-  }
-  for (let r = NE - 1; r >= 0; r--) {
-    let s = nm(r, 5);
-    for (let k = r + 1; k < NE; k++) s -= nm(r, k) * nm(k, 5);
-    snm(r, 5, s / nm(r, r));
-  }
-  sol0 = nm(0, 5);
-  sol1 = nm(1, 5);
-  sol2 = nm(2, 5);
-  sol3 = nm(3, 5);
-  sol4 = nm(4, 5);
+/**
+ * Solves the symmetric positive definite 5x5 system A x = b (upper triangle aRC, right side bR) by LDL^T
+ * into sol0..sol4; false when a pivot is not positive (degenerate point set).
+ */
+function solveSym5(a00: f64, a01: f64, a02: f64, a03: f64, a04: f64, a11: f64, a12: f64, a13: f64, a14: f64,
+  a22: f64, a23: f64, a24: f64, a33: f64, a34: f64, a44: f64, b0: f64, b1: f64, b2: f64, b3: f64, b4: f64): bool {
+  const d0 = a00;
+  if (!(d0 > 1e-14)) return false;
+  const l10 = a01 / d0, l20 = a02 / d0, l30 = a03 / d0, l40 = a04 / d0;
+  const d1 = a11 - l10 * a01;
+  if (!(d1 > 1e-14)) return false;
+  const e21 = a12 - l20 * a01, e31 = a13 - l30 * a01, e41 = a14 - l40 * a01;
+  const l21 = e21 / d1, l31 = e31 / d1, l41 = e41 / d1;
+  const d2 = a22 - l20 * a02 - l21 * e21;
+  if (!(d2 > 1e-14)) return false;
+  const e32 = a23 - l30 * a02 - l31 * e21, e42 = a24 - l40 * a02 - l41 * e21;
+  const l32 = e32 / d2, l42 = e42 / d2;
+  const d3 = a33 - l30 * a03 - l31 * e31 - l32 * e32;
+  if (!(d3 > 1e-14)) return false;
+  const e43 = a34 - l40 * a03 - l41 * e31 - l42 * e32;
+  const l43 = e43 / d3;
+  const d4 = a44 - l40 * a04 - l41 * e41 - l42 * e42 - l43 * e43;
+  if (!(d4 > 1e-14)) return false;
+  const z0 = b0;
+  const z1 = b1 - l10 * z0;
+  const z2 = b2 - l20 * z0 - l21 * z1;
+  const z3 = b3 - l30 * z0 - l31 * z1 - l32 * z2;
+  const z4 = b4 - l40 * z0 - l41 * z1 - l42 * z2 - l43 * z3;
+  const x4 = z4 / d4;
+  const x3 = z3 / d3 - l43 * x4;
+  const x2 = z2 / d2 - l32 * x3 - l42 * x4;
+  const x1 = z1 / d1 - l21 * x2 - l31 * x3 - l41 * x4;
+  const x0 = z0 / d0 - l10 * x1 - l20 * x2 - l30 * x3 - l40 * x4;
+  sol0 = x0;
+  sol1 = x1;
+  sol2 = x2;
+  sol3 = x3;
+  sol4 = x4;
   return true;
 }
 
@@ -951,14 +1139,8 @@ function fitEllipse(n: i32, minResPx: f64): bool {
       a33 += w3 * r3; a34 += w3; a35 += w3 * rhs;
       a44 += w; a45 += w * rhs;
     }
-    snm(0, 0, a00); snm(0, 1, a01); snm(0, 2, a02); snm(0, 3, a03); snm(0, 4, a04); snm(0, 5, a05);
-    snm(1, 1, a11); snm(1, 2, a12); snm(1, 3, a13); snm(1, 4, a14); snm(1, 5, a15);
-    snm(2, 2, a22); snm(2, 3, a23); snm(2, 4, a24); snm(2, 5, a25);
-    snm(3, 3, a33); snm(3, 4, a34); snm(3, 5, a35);
-    snm(4, 4, a44); snm(4, 5, a45);
     if (used < 6) return false;
-    for (let r = 1; r < 5; r++) for (let c = 0; c < r; c++) snm(r, c, nm(c, r));
-    if (!solve5()) return false;
+    if (!solveSym5(a00, a01, a02, a03, a04, a11, a12, a13, a14, a22, a23, a24, a33, a34, a44, a05, a15, a25, a35, a45)) return false;
     A = sol0;
     B = sol1;
     C = 1 - sol0;
@@ -1185,7 +1367,15 @@ function refineFast(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
   let nOut = 0, nIn = 0, lvN = 0, sigN = 0, clipped = 0;
   let ringSum: f64 = 0, discSum: f64 = 0;
   const oc = Math.cos(oang), os = Math.sin(oang), ic = Math.cos(iang), is = Math.sin(iang);
-  for (let k = 0; k < n; k++) {
+  const maxMiss = n - (n >> 1);
+  // rays in a spread order (every ray once; the fit reads them by index, so the result does not depend on it)
+  let k = 0;
+  for (let j = 0; j < n; j++, k += rayStride) {
+    if (k >= n) k -= n;
+    // A miss is cheap: stop once too few rays are left for fitBoth's half-the-rays outer edge test (code 20),
+    // or when at most 2 of the first 8 rays, which point all around, found an outer edge (a target within the
+    // accepted prediction error shows about half of them even when the profiles miss it on one side).
+    if (j - nOut > maxMiss || (j == 8 && nOut <= 2)) return 20;
     const dx = sf(S_COS, k);
     const dy = sf(S_SIN, k);
     ssf(S_EV, k, 0);
@@ -1197,46 +1387,43 @@ function refineFast(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
     const hw = Math.min(2.0 + 0.06 * w, 0.5 * w);
     // outer edge: ring at the start of the profile, paper at its end
     let ringO: f64 = -1, paper: f64 = -1;
-    if (profileStep(cx, cy, dx, dy, ro - hw, ro + hw + 1, FAST_STEP)) {
-      const q = profN / 3;
-      ringO = 1e9;
-      paper = -1;
-      for (let j = 0; j <= q; j++) ringO = Math.min(ringO, load<f64>(PROF + (<usize>j << 3)));
-      for (let j = profN - 1 - q; j < profN; j++) paper = Math.max(paper, load<f64>(PROF + (<usize>j << 3)));
-      if (paper - ringO >= minC && profCrossFine(0.5 * (ringO + paper), true, ro)) {
+    if (profileQ(cx, cy, dx, dy, ro - hw, ro + hw + 1, false)) {
+      const lo = pqLo, hi = pqHi;
+      ringO = <f64>lo * (1.0 / 65536.0);
+      paper = <f64>hi * (1.0 / 65536.0);
+      if (paper - ringO >= minC && crossQ((lo + hi) >> 1, ro)) {
         const r50 = crossR;
         ssf(S_EX, k, cx + dx * r50);
         ssf(S_EY, k, cy + dy * r50);
         ssf(S_EV, k, 1);
         nOut++;
-        if ((k & 3) == 0 && profCrossFine(ringO + 0.2 * (paper - ringO), true, r50)) {
+        if ((k & 3) == 0 && crossQ(lo + <i32>(0.2 * <f64>(hi - lo)), r50)) {
           const r20 = crossR;
-          if (profCrossFine(ringO + 0.8 * (paper - ringO), true, r50) && crossR > r20) {
+          if (crossQ(lo + <i32>(0.8 * <f64>(hi - lo)), r50) && crossR > r20) {
             ssf(S_ES2, sigN, crossR - r20);
             sigN++;
           }
         }
       }
     }
-    // inner edge, on every other ray (it checks the ratio and resolves the pose ambiguity; the outer edge gives the pose)
-    if ((k & 1) == 0 && profileStep(cx, cy, dx, dy, ri - hw - 1, ri + hw, FAST_STEP)) {
-      const q = profN / 3;
-      let disc: f64 = -1, ringI: f64 = 1e9;
-      for (let j = 0; j <= q; j++) disc = Math.max(disc, load<f64>(PROF + (<usize>j << 3)));
-      for (let j = profN - 1 - q; j < profN; j++) ringI = Math.min(ringI, load<f64>(PROF + (<usize>j << 3)));
+    // inner edge, on every other ray (it checks the ratio and resolves the pose ambiguity; the outer edge gives the pose);
+    // sampled negated, so the falling disc-to-ring edge is a rising one: lo = -disc, hi = -ring
+    if ((k & 1) == 0 && profileQ(cx, cy, dx, dy, ri - hw - 1, ri + hw, true)) {
+      const lo = pqLo, hi = pqHi;
+      const disc = -<f64>lo * (1.0 / 65536.0), ringI = -<f64>hi * (1.0 / 65536.0);
       if (ringO >= 0) {
         ringSum += 0.5 * (ringO + ringI);
         discSum += disc;
         lvN++;
         if (paper >= 250 || disc >= 250 || ringI <= 3) clipped++;
       }
-      if (disc - ringI >= minC && profCrossFine(0.5 * (ringI + disc), false, ri)) {
+      if (disc - ringI >= minC && crossQ((lo + hi) >> 1, ri)) {
         const r50 = crossR;
         ssf(S_ES, k, r50);
         nIn++;
-        if ((k & 3) == 0 && profCrossFine(disc - 0.2 * (disc - ringI), false, r50)) {
+        if ((k & 3) == 0 && crossQ(lo + <i32>(0.2 * <f64>(hi - lo)), r50)) {
           const r20 = crossR;
-          if (profCrossFine(disc - 0.8 * (disc - ringI), false, r50) && crossR > r20) {
+          if (crossQ(lo + <i32>(0.8 * <f64>(hi - lo)), r50) && crossR > r20) {
             ssf(S_ES2, sigN, crossR - r20);
             sigN++;
           }
@@ -1450,6 +1637,9 @@ function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32, bx0: 
 
 // ---- scans ----
 
+/** Row step of the full scan's seed rows (at most 4: see scanFull). */
+const SEED_ROWS: i32 = 4;
+
 /** Full-frame ring scan with the local threshold map (blockStats must have run). Returns records added. */
 export function scanFull(): i32 {
   const start = resCount;
@@ -1461,7 +1651,11 @@ export function scanFull(): i32 {
   confY1 = H - 1;
   const minC = <i32>par(P_MIN_CONTRAST);
   const fullBW = W >> 4;
-  for (let y = 0; y < H; y++) {
+  // Seeds on every SEED_ROWS-th row only: a ring spans at least 5 rows (tryRing's box test), so one of them
+  // is a seed row, and whichever of its pixels seeds the fill, the segment is the same set (each pixel is
+  // classified by its own block). Segments shorter than that (most texture specks) are then seeded
+  // only when they touch a seed row.
+  for (let y = 0; y < H; y += SEED_ROWS) {
     const by = y >> 4;
     const row = y * W;
     for (let bx = 0; bx < BW; bx++) {
@@ -1483,6 +1677,17 @@ export function scanFull(): i32 {
   return resCount - start;
 }
 
+/** Whether the dark seed (x, y) is a 1-pixel segment (no 4-neighbour qualifies as fill() would judge it): the common noise speck. */
+@inline function isolatedSpeck(x: i32, y: i32, t: i32): bool {
+  const useMap = fillUseMap;
+  const row = y * W;
+  if (x > confX0 && qual(x - 1, y, row + x - 1, t, true, useMap)) return false;
+  if (x < confX1 && qual(x + 1, y, row + x + 1, t, true, useMap)) return false;
+  if (y > confY0 && qual(x, y - 1, row - W + x, t, true, useMap)) return false;
+  if (y < confY1 && qual(x, y + 1, row + W + x, t, true, useMap)) return false;
+  return true;
+}
+
 /** Tries each unlabelled pixel of the seed mask m (bit i = column x0 + i of row y) as a ring at threshold t; false once the results are full. */
 @inline function trySeeds(m: i32, x0: i32, y: i32, t: i32): bool {
   const row = y * W;
@@ -1491,6 +1696,16 @@ export function scanFull(): i32 {
     m &= m - 1;
     const x = x0 + i;
     if (lab(row + x) >= labelBase) continue;
+    if (isolatedSpeck(x, y, t)) {
+      // what tryRing would do (fill one pixel, reject as too small), without the fill
+      setLab(row + x, 0);
+      nextLabel++;
+      stAdd(ST_SEEDS, 1);
+      stAdd(ST_FILLED, 1);
+      stAdd(ST_VISITED, 3 + (y > confY0 ? 1 : 0) + (y < confY1 ? 1 : 0));
+      reject(0);
+      continue;
+    }
     tryRing(x, y, t);
     if (resCount >= resCap) return false;
   }
@@ -1574,6 +1789,7 @@ export function trackFast(ocx: f64, ocy: f64, oa: f64, ob: f64, oang: f64, icx: 
   let dc = Math.sqrt((rO_cx - ocx) * (rO_cx - ocx) + (rO_cy - ocy) * (rO_cy - ocy));
   if (dc > 0.1 * oa + 1.5 || Math.abs(rO_a / oa - 1) > 0.15 || Math.abs(rO_b / ob - 1) > 0.15) return 0;
   if (dc > 0.5) {
+    stAdd(ST_FAST_REFIT, 1);
     // the prediction was off by more than half a pixel: the profiles' ends may have reached into the edges,
     // so sample again around the refined ellipses
     const dx = rI_cx - rO_cx, dy = rI_cy - rO_cy;
@@ -1588,7 +1804,68 @@ export function trackFast(ocx: f64, ocy: f64, oa: f64, ob: f64, oang: f64, icx: 
   const ey = Math.sqrt(rO_a * rO_a * Math.sin(rO_ang) * Math.sin(rO_ang) + rO_b * rO_b * Math.cos(rO_ang) * Math.cos(rO_ang));
   const bx0 = <i32>Math.floor(rO_cx - ex + 0.5), by0 = <i32>Math.floor(rO_cy - ey + 0.5);
   const bx1 = <i32>Math.floor(rO_cx + ex + 0.5), by1 = <i32>Math.floor(rO_cy + ey + 0.5);
-  return acceptRefined(Math.round(nR), Math.round(nD), rRingLevel, rDiscLevel, thr, bx0, by0, bx1, by1, ocx, ocy, 0, false) ? 1 : 0;
+  if (!acceptRefined(Math.round(nR), Math.round(nD), rRingLevel, rDiscLevel, thr, bx0, by0, bx1, by1, ocx, ocy, 0, false)) return 0;
+  stAdd(ST_FAST_OK, 1);
+  return 1;
+}
+
+/**
+ * From pixel (x, y) inside the disc (not darker than thr), steps by (sx, sy) over the bright disc and the
+ * dark ring and returns the distance to the ring's outer edge, where the luma rises back through thr
+ * (interpolated); -1 when the start is dark or the edge is not within maxSteps inside the frame.
+ */
+function walkToOuterEdge(x: i32, y: i32, sx: i32, sy: i32, maxSteps: i32, thr: i32): f64 {
+  if (x < 0 || y < 0 || x >= W || y >= H || pix(y * W + x) < thr) return -1;
+  let inRing = false;
+  let prev = pix(y * W + x);
+  for (let k = 1; k <= maxSteps; k++) {
+    x += sx;
+    y += sy;
+    if (x < 0 || y < 0 || x >= W || y >= H) return -1;
+    const v = pix(y * W + x);
+    if (!inRing) {
+      if (v < thr) inRing = true;
+    } else if (v >= thr) {
+      return <f64>(k - 1) + <f64>(thr - prev) / <f64>(v - prev);
+    }
+    prev = v;
+  }
+  return -1;
+}
+
+/**
+ * Tracked target the fast path missed (it moved further than its prediction allows): estimates the centre
+ * from the midpoints of a horizontal and a vertical chord of the outer edge at threshold thr, through the
+ * predicted centre (which must still lie in the white disc), using the last outer ellipse's shape, then runs
+ * trackFast from there. Returns records added (0 or 1).
+ */
+export function trackRecentre(ocx: f64, ocy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy: f64, ia: f64, ib: f64, iang: f64, thr: i32): i32 {
+  if (resCount >= resCap || !(ob > 2) || !(ib > 1)) return 0;
+  const reach = <i32>Math.ceil(1.6 * oa) + 2;
+  const ix = <i32>Math.round(ocx), iy = <i32>Math.round(ocy);
+  const l = walkToOuterEdge(ix, iy, -1, 0, reach, thr);
+  const r = walkToOuterEdge(ix, iy, 1, 0, reach, thr);
+  if (l < 0 || r < 0) return 0;
+  const mx = <f64>ix + 0.5 * (r - l);
+  const jx = <i32>Math.round(mx);
+  const u = walkToOuterEdge(jx, iy, 0, -1, reach, thr);
+  const d = walkToOuterEdge(jx, iy, 0, 1, reach, thr);
+  if (u < 0 || d < 0) return 0;
+  const my = <f64>iy + 0.5 * (d - u);
+  // midpoints of chords of the conic P dx^2 + 2 Q dx dy + R dy^2 = 1 about (cx, cy): horizontal ones lie on
+  // x = cx - (Q / P)(y - cy), vertical ones on y = cy - (Q / R)(x - cx); solve both for the centre
+  const c = Math.cos(oang), s = Math.sin(oang);
+  const ka = 1 / (oa * oa), kb = 1 / (ob * ob);
+  const P = c * c * ka + s * s * kb, Q = c * s * (ka - kb), R = s * s * ka + c * c * kb;
+  const g = Q / P, h = Q / R;
+  // cx + g cy = mx + g iy ; h cx + cy = my + h jx
+  const e1 = mx + g * <f64>iy, e2 = my + h * <f64>jx;
+  const det = 1 - g * h;
+  if (!(det > 0.05)) return 0;
+  const cx = (e1 - g * e2) / det, cy = (e2 - h * e1) / det;
+  const dx = cx - ocx, dy = cy - ocy;
+  if (dx * dx + dy * dy > 0.25 * oa * oa) return 0;
+  return trackFast(cx, cy, oa, ob, oang, icx + dx, icy + dy, ia, ib, iang, thr);
 }
 
 // ---- blobs (calibration dots) ----

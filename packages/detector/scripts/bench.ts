@@ -1,5 +1,6 @@
 // Detector timings on synthetic frames: `npx tsx packages/detector/scripts/bench.ts` (build the wasm first).
-// Prints ms per frame for: cold 1080p with 50 markers, empty cluttered 1080p, tracking 20 markers at 720p.
+// Prints ms per frame for: cold 1080p with 50 markers, empty cluttered 1080p, tracking 20 markers at 720p (with a
+// per-stage breakdown), and the frame right after 50 markers jump at 1080p against a cold scan of it.
 import { readFileSync } from 'node:fs';
 import { createDetector, detectorWasmUrl, type Detector } from '../src/index.ts';
 import { affine, disc, holedSquare, letterO, mulberry32, rect, render, ring, stroke, type Shape } from '../src/test-utils.ts';
@@ -81,6 +82,49 @@ export async function benchTracking(wasm: Uint8Array, img: Uint8Array, w: number
   return { msPerFrame: all.ms, msTrackedOnly: tracked.ms, cpuMsTrackedOnly: tracked.cpuMs, msInPlace: inPlace.ms, cpuMsInPlace: inPlace.cpuMs, found: tracked.n };
 }
 
+/** Median per-stage times (stats.timingsMs) and fast-path counts of `reps` tracked frames (the copy path). */
+async function stageBreakdown(wasm: Uint8Array, img: Uint8Array, w: number, h: number, reps: number): Promise<string> {
+  const det = await createDetector(wasm, { fullScanEvery: 1e9 });
+  det.detect(img, w, h);
+  const st: Record<string, number[]> = { copy: [], track: [], ids: [], other: [] };
+  let fast = 0, refits = 0;
+  for (let k = 0; k < reps; k++) {
+    const r = det.detect(img, w, h), t = r.stats.timingsMs;
+    st.copy.push(t.copy); st.track.push(t.track); st.ids.push(t.ids); st.other.push(t.total - t.copy - t.track - t.prescan - t.scan - t.ids);
+    fast += r.stats.trackedFast; refits += r.stats.trackedRefits;
+  }
+  const med = (xs: number[]) => [...xs].sort((a, b) => a - b)[xs.length >> 1];
+  return Object.entries(st).map(([k, v]) => `${k} ${med(v).toFixed(3)}`).join(', ') + ` ms; fast path ${(fast / reps).toFixed(1)} targets/frame, second samplings ${(refits / reps).toFixed(1)}`;
+}
+
+/** Frame right after every marker moved by (dx, dy) px (tracking from the old places, then whatever search it needs) against a cold scan of it. */
+async function benchJump(wasm: Uint8Array, w: number, h: number, n: number, dx: number, dy: number, reps: number): Promise<string> {
+  const opts = { background: 110, blurSigma: 0.8, noiseSigma: 2, supersample: 2 };
+  const bg = clutter(w, h, 60, 2);
+  const a = render(w, h, [...bg, ...markers(w, h, n, 1, 12, 45)], opts);
+  const shifted = markers(w, h, n, 1, 12, 45).map((s): Shape => ({
+    shade: (x, y) => s.shade(x - dx, y - dy), x0: Math.floor(s.x0 + dx), y0: Math.floor(s.y0 + dy), x1: Math.ceil(s.x1 + dx), y1: Math.ceil(s.y1 + dy),
+  }));
+  const b = render(w, h, [...bg, ...shifted], opts);
+  const cold = await createDetector(wasm, { track: false });
+  const det = await createDetector(wasm, { fullScanEvery: 1e9 });
+  const tc: number[] = [], tj: number[] = [];
+  let nc = 0, nj = 0;
+  for (let k = 0; k < reps; k++) {
+    let t0 = performance.now();
+    nc = cold.detect(b, w, h).targets.length;
+    tc.push(performance.now() - t0);
+    det.reset();
+    det.detect(a, w, h);
+    det.detect(a, w, h);
+    t0 = performance.now();
+    nj = det.detect(b, w, h).targets.length;
+    tj.push(performance.now() - t0);
+  }
+  const med = (xs: number[]) => [...xs].sort((p, q) => p - q)[xs.length >> 1];
+  return `${med(tj).toFixed(2)} ms (found ${nj}) vs cold scan of the same frame ${med(tc).toFixed(2)} ms (found ${nc})`;
+}
+
 async function main(): Promise<void> {
   const wasm = readFileSync(detectorWasmUrl);
   const cold = await createDetector(wasm, { track: false });
@@ -110,6 +154,10 @@ async function main(): Promise<void> {
     const img = render(W, H, [...clutter(W, H, 30, 5), ...markers(W, H, 20, 3, 12, 40)], { background: 110, blurSigma: 0.8, noiseSigma: 2, supersample: 2 });
     const t = await benchTracking(wasm, img, W, H, 400);
     rows.push(`tracking 20 markers 1280x720          : ${t.msTrackedOnly.toFixed(3)} ms wall, ${t.cpuMsTrackedOnly.toFixed(3)} ms cpu tracked-only (found ${t.found}); in place (frameBuffer, no copy) ${t.msInPlace.toFixed(3)} ms wall, ${t.cpuMsInPlace.toFixed(3)} ms cpu; ${t.msPerFrame.toFixed(3)} ms with a full scan every 8 frames`);
+    rows.push(`  per stage (tracked, copy path, medians): ${await stageBreakdown(wasm, img, W, H, 400)}`);
+  }
+  for (const [dx, dy] of [[6, 4], [25, 15], [120, 60]]) {
+    rows.push(`1920x1080, 50 markers jump (${dx}, ${dy}) px : ${await benchJump(wasm, 1920, 1080, 50, dx, dy, 7)}`);
   }
   console.log(rows.join('\n'));
 }

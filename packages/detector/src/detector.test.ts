@@ -1,7 +1,7 @@
 /// <reference types="node" />
 import { readFileSync } from 'node:fs';
 import { beforeAll, describe, expect, it } from 'vitest';
-import { createDetector, detectorWasmUrl, type Detector, type Target } from './index.ts';
+import { createDetector, detectorWasmUrl, i420Bytes, type Detector, type Target } from './index.ts';
 import {
   affine, affineEllipse, disc, holedSquare, letterO, median, mulberry32, quantile, rect, render, ring, stroke, type Shape,
 } from './test-utils.ts';
@@ -246,6 +246,30 @@ describe('frame input', () => {
     expect(() => det.detectRGBA(new Uint8Array(W * H * 4), W, H, 17)).toThrow(/strideBytes/);
     // the detector still works after the errors
     expect(det.detect(img, W, H).targets.length).toBe(1);
+  });
+
+  it('frameBuffer has room for a whole I420 frame, luma first; detect() reads the luma and leaves the chroma', async () => {
+    const d = await createDetector(wasm, { track: false });
+    for (const [w, h] of [[W, H], [641, 481], [3, 3]] as const) {
+      const plane = d.frameBuffer(w, h);
+      const need = w * h + 2 * Math.ceil(w / 2) * Math.ceil(h / 2);
+      expect(i420Bytes(w, h)).toBe(need);
+      expect(plane.length).toBeGreaterThanOrEqual(need);
+    }
+    const plane = d.frameBuffer(W, H);
+    const n = W * H;
+    plane.set(img.subarray(0, n));
+    // chroma as VideoFrame.copyTo would write it: U then V, ceil(w/2) x ceil(h/2) each
+    for (let i = n; i < plane.length; i++) plane[i] = (i * 7) & 255;
+    const chroma = plane.slice(n);
+    const inPlace = d.detect(plane, W, H);
+    const copied = (await createDetector(wasm, { track: false })).detect(img, W, H);
+    expect(inPlace.targets.map((t) => t.outer)).toEqual(copied.targets.map((t) => t.outer));
+    expect(inPlace.targets.length).toBe(1);
+    expect(plane.slice(n)).toEqual(chroma);
+    expect(plane.subarray(0, n)).toEqual(img.subarray(0, n));
+    // the luma view of the plane works too (stride = width)
+    expect(d.detect(plane.subarray(0, n), W, H).targets.map((t) => t.outer)).toEqual(copied.targets.map((t) => t.outer));
   });
 
   it('does not grow memory across frames of the same size', () => {

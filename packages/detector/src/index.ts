@@ -43,12 +43,14 @@ export interface DetectionStats {
   pixelsFilled: number;
   /** Dark segments filled / reaching the inner-disc test / reaching refinement. */
   segments: number; candidates: number; refined: number;
-  /** Per-stage wall time, ms: copy (frame into wasm), track (tracked windows), prescan (threshold map), scan (full scan incl. refinement), ids (ID decoding), total. */
+  /** Per-stage wall time, ms: copy (frame into wasm), track (tracked targets), prescan (threshold map), scan (full scan incl. refinement), ids (ID decoding), total. */
   timingsMs: { total: number; copy: number; track: number; prescan: number; scan: number; ids: number };
   /** Whether the full-frame scan ran this frame. */
   fullScan: boolean;
   /** Tracks searched / found in their windows. */
   tracked: number; trackedFound: number;
+  /** Tracks found by the fast path (refined from the predicted ellipses, no fills) / of those, refined a second time because the prediction was off by > 0.5 px. */
+  trackedFast: number; trackedRefits: number;
   /** Candidate rejections by reason code (see README). */
   rejections: Record<number, number>;
 }
@@ -56,7 +58,7 @@ export interface DetectionStats {
 export interface DetectionDebug {
   /** Local threshold per 16x16 block (row-major, blocksWide x blocksHigh); only after a full scan. */
   thresholdMap: Uint8Array; contrastMap: Uint8Array; blocksWide: number; blocksHigh: number;
-  /** 1 where a pixel was labelled this frame by any fill (packed width x height). */
+  /** 1 where a pixel was labelled this frame by any fill, or (before a full scan after tracking) inside a target already found (packed width x height). */
   labelled: Uint8Array;
 }
 
@@ -101,11 +103,20 @@ export interface Detector {
   /** Bytes of wasm memory in use (grows only when the resolution does). */
   readonly memoryBytes: number;
   /**
-   * The detector's own luma plane for a width x height frame (stride = width), inside wasm memory. Write a
-   * frame there (e.g. `VideoFrame.copyTo`) and pass this view to detect() to skip its copy. A later call with
-   * another size, or an option that resizes memory, replaces the plane: ask again then.
+   * The detector's own frame plane for a width x height frame, inside wasm memory, with room for a whole I420
+   * frame: its length is at least `width * height + 2 * ceil(width / 2) * ceil(height / 2)`, the luma first
+   * (stride = width), then space for the U and V planes. Write a frame there (e.g. `VideoFrame.copyTo(plane)`
+   * of an I420 frame, whose default layout is exactly this) and pass this view to detect() to skip its copy;
+   * the detector reads only the luma part and leaves the rest alone. A later call with another size, the
+   * first detectRGBA() call, or an option that resizes memory (maxTargets) may grow wasm memory, which
+   * detaches this view: ask again then.
    */
   frameBuffer(width: number, height: number): Uint8Array;
+}
+
+/** Bytes of an I420 frame: the luma plane, then the two chroma planes at half resolution (rounded up). */
+export function i420Bytes(width: number, height: number): number {
+  return width * height + 2 * Math.ceil(width / 2) * Math.ceil(height / 2);
 }
 
 /** Hard cap on frame size (8192 x 8192 pixels). */
@@ -127,8 +138,9 @@ interface Exports {
   beginFrame(): void; resultCount(): number; blobResultCount(): number; labelEpoch(): number;
   lumaFromRGBA(rgba: number): void; invertLuma(): void; blockStats(): void;
   blockGridWidth(): number; blockGridHeight(): number;
-  scanFull(): number;
+  scanFull(): number; newLabelEpoch(): void; labelFound(growPx: number): number;
   trackFast(ocx: number, ocy: number, oa: number, ob: number, oang: number, icx: number, icy: number, ia: number, ib: number, iang: number, thr: number): number;
+  trackRecentre(ocx: number, ocy: number, oa: number, ob: number, oang: number, icx: number, icy: number, ia: number, ib: number, iang: number, thr: number): number;
   searchTrack(cx: number, cy: number, reach: number, x0: number, y0: number, x1: number, y1: number, thr: number): number;
   searchRegion(x0: number, y0: number, x1: number, y1: number, thr: number): number;
   scanBlobs(thr: number, minPix: number, maxPix: number): number; statsPtr(): number;
@@ -147,8 +159,12 @@ interface Track {
   threshold: number; misses: number;
   /** Last refined ellipses (found tracks only): the fast path refines straight from them. */
   outer?: Ellipse; inner?: Ellipse;
-  /** Image motion of the centre over the last frame, px (constant-velocity prediction for the fast path). */
+  /** Image motion of the centre per frame, px: the constant-velocity prediction the fast path tries first. */
   vx: number; vy: number;
+  /** The motion hypothesis it tries when that prediction misses: zero (stopped) after a fast-path hit, else last frame's measured motion. */
+  ax: number; ay: number;
+  /** Set while searching: the fast path found it where one of the two motion hypotheses put it (viaAlt: the second one), or after re-centring (found). */
+  viaFast: boolean; viaAlt: boolean; found: boolean;
 }
 
 const now: () => number = (() => {
@@ -238,7 +254,7 @@ class RoundelDetector implements Detector {
     const blobP = p; p = align(p + MAX_BLOBS * BF * 8);
     const bn = ((w + 15) >> 4) * ((h + 15) >> 4);
     const blkP = p; p = align(p + 6 * bn);
-    const lumaP = p; p = align(p + n + 64);
+    const lumaP = p; p = align(p + i420Bytes(w, h) + 64); // luma plane, then room for I420 chroma (frameBuffer)
     const labelP = p; p = align(p + n + 32);
     const queueP = p; p = align(p + 4 * n + 16);
     const rgbaP = p; if (rgba) p = align(p + 4 * n + 16);
@@ -288,7 +304,7 @@ class RoundelDetector implements Detector {
   frameBuffer(width: number, height: number): Uint8Array {
     checkSize(width, height);
     this.prepare(width, height, false);
-    return new Uint8Array(this.ex.memory.buffer, this.lumaP, width * height);
+    return new Uint8Array(this.ex.memory.buffer, this.lumaP, i420Bytes(width, height));
   }
 
   private copyLuma(luma: Uint8Array, width: number, height: number, stride: number): void {
@@ -325,28 +341,56 @@ class RoundelDetector implements Detector {
     const t1 = now();
     ex.beginFrame();
     const W = this.w, H = this.h;
-    // 1. tracked windows, each with its own threshold
+    // 1. tracked targets: the fill-free fast path from the predicted ellipses
     const tracks = o.track ? this.tracks : [];
+    let missed = 0;
     for (const t of tracks) {
+      t.viaFast = t.viaAlt = t.found = false;
       const te = t.misses === 0 ? t.outer : undefined, ti = t.inner;
-      // predicted ellipses: last ones moved by last frame's motion (the fast path only looks a few pixels around them)
-      const vx = t.vx, vy = t.vy;
-      if (te && ti && ex.trackFast(te.cx + vx, te.cy + vy, te.a, te.b, te.angle, ti.cx + vx, ti.cy + vy, ti.a, ti.b, ti.angle, t.threshold) > 0) continue;
-      const mw = Math.ceil((t.x1 - t.x0 + 1) * o.trackMargin) + 4;
-      const mh = Math.ceil((t.y1 - t.y0 + 1) * o.trackMargin) + 4;
-      const x0 = t.x0 - mw, y0 = t.y0 - mh, x1 = t.x1 + mw, y1 = t.y1 + mh;
-      if (ex.searchTrack(t.cx, t.cy, Math.ceil(t.a * 1.5) + 4, x0, y0, x1, y1, t.threshold) === 0 && t.misses > 0) {
-        ex.searchRegion(x0, y0, x1, y1, t.threshold); // lost: scan its whole window at the next bisection threshold
+      if (te && ti) {
+        // predicted ellipses: last ones moved by the track's velocity (the fast path only looks a few pixels around them)
+        const vx = t.vx, vy = t.vy;
+        if (ex.trackFast(te.cx + vx, te.cy + vy, te.a, te.b, te.angle, ti.cx + vx, ti.cy + vy, ti.a, ti.b, ti.angle, t.threshold) > 0) { t.viaFast = true; continue; }
+        // the motion changed: try the other hypothesis (a miss costs a fraction of a refinement)
+        const ax = t.ax, ay = t.ay;
+        if (Math.abs(ax - vx) + Math.abs(ay - vy) > 1 && ex.trackFast(te.cx + ax, te.cy + ay, te.a, te.b, te.angle, ti.cx + ax, ti.cy + ay, ti.a, ti.b, ti.angle, t.threshold) > 0) { t.viaFast = t.viaAlt = true; continue; }
+        // further than either prediction: re-centre on two chords of the ring, then the fast path again (found,
+        // but not as predicted: the next frame keeps the old velocity first)
+        if (ex.trackRecentre(te.cx + vx, te.cy + vy, te.a, te.b, te.angle, ti.cx + vx, ti.cy + vy, ti.a, ti.b, ti.angle, t.threshold) > 0) { t.found = true; continue; }
+      }
+      missed++;
+    }
+    // 2. windows around the missed ones (fills, each with its track's threshold). When the first window searches
+    // mostly fail the scene or the camera jumped: the full scan follows anyway, the rest would only add to it.
+    let windowFills = false;
+    if (missed > 0) {
+      let hits = 0, fails = 0;
+      for (const t of tracks) {
+        if (t.viaFast || t.found) continue;
+        if (fails >= 3 && fails > hits) break;
+        const mw = Math.ceil((t.x1 - t.x0 + 1) * o.trackMargin) + 4;
+        const mh = Math.ceil((t.y1 - t.y0 + 1) * o.trackMargin) + 4;
+        const x0 = t.x0 - mw, y0 = t.y0 - mh, x1 = t.x1 + mw, y1 = t.y1 + mh;
+        windowFills = true;
+        let got = ex.searchTrack(t.cx, t.cy, Math.ceil(t.a * 1.5) + 4, x0, y0, x1, y1, t.threshold);
+        if (got === 0 && t.misses > 0) got = ex.searchRegion(x0, y0, x1, y1, t.threshold); // lost: scan its whole window at the next bisection threshold
+        if (got > 0) hits++;
+        else fails++;
       }
     }
     let count = ex.resultCount();
     const found = this.matchTracks(tracks, count);
     const trackedFound = found.filter(Boolean).length;
     const t2 = now();
-    // 2. full scan: cold start, periodic, or any tracked target missing (same frame)
+    // 3. full scan: cold start, periodic, or any tracked target missing (same frame)
     const fullScan = !o.track || tracks.length === 0 || this.frame % o.fullScanEvery === 0 || trackedFound < tracks.length;
     let t3 = t2;
     if (fullScan && count < o.maxTargets) {
+      // the window fills labelled pixels with their tracks' thresholds (and cut segments at the window edges):
+      // the full scan starts from fresh labels, so it finds everything a cold scan would
+      if (windowFills) ex.newLabelEpoch();
+      // and skips the targets already found (their ellipses are labelled), instead of filling them again
+      if (count > 0) ex.labelFound(1);
       ex.blockStats();
       t3 = now();
       ex.scanFull();
@@ -365,7 +409,7 @@ class RoundelDetector implements Detector {
     const stats: DetectionStats = {
       width: W, height: H, pixelsVisited: st[sp + 1], pixelsFilled: st[sp], segments: st[sp + 2], candidates: st[sp + 3], refined: st[sp + 4],
       timingsMs: { total: t5 - t0, copy: t1 - t0, track: t2 - t1, prescan: t3 - t2, scan: t4 - t3, ids: t5 - tIds },
-      fullScan, tracked: tracks.length, trackedFound, rejections,
+      fullScan, tracked: tracks.length, trackedFound, trackedFast: st[sp + 7], trackedRefits: st[sp + 6], rejections,
     };
     const result: DetectionResult = { targets, stats };
     if (o.debug) result.debug = this.debugBuffers(fullScan);
@@ -376,32 +420,45 @@ class RoundelDetector implements Detector {
   private matchTracks(tracks: Track[], count: number): boolean[] {
     const f = this.f64, base = this.resP >> 3;
     const used = new Uint8Array(count);
-    return tracks.map((t) => {
-      let best = -1, bestD = Infinity;
+    const found: boolean[] = new Array(tracks.length);
+    for (let k = 0; k < tracks.length; k++) {
+      const t = tracks[k], gate = 2 * t.a + 8;
+      let best = -1, bestD = gate * gate;
       for (let i = 0; i < count; i++) {
         if (used[i]) continue;
         const r = base + i * RF;
-        const d = Math.hypot(f[r] - t.cx, f[r + 1] - t.cy);
+        const dx = f[r] - t.cx, dy = f[r + 1] - t.cy, d = dx * dx + dy * dy;
         const sz = f[r + 2] / t.a;
-        if (d < 2 * t.a + 8 && sz > 0.5 && sz < 2 && d < bestD) { bestD = d; best = i; }
+        if (d < bestD && sz > 0.5 && sz < 2) { bestD = d; best = i; }
       }
       if (best >= 0) used[best] = 1;
-      return best >= 0;
-    });
+      found[k] = best >= 0;
+    }
+    return found;
   }
 
   private updateTracks(old: Track[], found: boolean[], targets: Target[]): void {
     const next: Track[] = targets.map((t) => {
       // motion since last frame, from the nearest track that was seen then (none: a new or re-acquired target)
-      let vx = 0, vy = 0, best = Infinity;
+      let dx = 0, dy = 0, best = Infinity, from: Track | undefined;
       for (const o of old) {
         if (o.misses > 0) continue;
-        const d = Math.hypot(t.outer.cx - o.cx, t.outer.cy - o.cy);
-        if (d < 2 * o.a + 8 && d < best) (best = d), (vx = t.outer.cx - o.cx), (vy = t.outer.cy - o.cy);
+        const ddx = t.outer.cx - o.cx, ddy = t.outer.cy - o.cy, d = ddx * ddx + ddy * ddy, r = 2 * o.a + 8;
+        if (d < r * r && d < best) (best = d), (dx = ddx), (dy = ddy), (from = o);
       }
+      // After a hit where the first hypothesis put it, the measured motion is the prediction and "stopped" the
+      // alternative; after a hit on the second one, the measured motion first and the old prediction second.
+      // After a miss (found by re-centring, a fill or the full scan) the old velocity comes first (a dropped
+      // frame or a glitch leaves it unchanged), the measured jump second.
+      // A first-hypothesis hit more than 2 px from its prediction (still close enough for the fast path) keeps the
+      // old velocity as the alternative instead of "stopped", as a second-hypothesis hit does.
+      let vx = dx, vy = dy, ax = 0, ay = 0;
+      if (from !== undefined && !from.viaFast) (vx = from.vx), (vy = from.vy), (ax = dx), (ay = dy);
+      else if (from !== undefined && (from.viaAlt || (dx - from.vx) * (dx - from.vx) + (dy - from.vy) * (dy - from.vy) > 4)) (ax = from.vx), (ay = from.vy);
       return {
         cx: t.outer.cx, cy: t.outer.cy, a: t.outer.a, x0: t.bbox.x0, y0: t.bbox.y0, x1: t.bbox.x1, y1: t.bbox.y1,
-        threshold: Math.round(0.5 * (t.ringBrightness + t.discBrightness)), misses: 0, outer: t.outer, inner: t.inner, vx, vy,
+        threshold: Math.round(0.5 * (t.ringBrightness + t.discBrightness)), misses: 0, outer: t.outer, inner: t.inner,
+        vx, vy, ax, ay, viaFast: false, viaAlt: false, found: false,
       };
     });
     old.forEach((t, i) => {
@@ -409,7 +466,7 @@ class RoundelDetector implements Detector {
       // a full scan may have re-acquired it elsewhere; it is then among `next` already
       const again = targets.some((g) => Math.hypot(g.outer.cx - t.cx, g.outer.cy - t.cy) < 2 * t.a + 8);
       if (again || t.misses >= this.opts.keepLostFrames) return;
-      next.push({ ...t, misses: t.misses + 1, threshold: BISECT[t.misses % BISECT.length], vx: 0, vy: 0 });
+      next.push({ ...t, misses: t.misses + 1, threshold: BISECT[t.misses % BISECT.length], vx: 0, vy: 0, ax: 0, ay: 0, viaFast: false, viaAlt: false, found: false });
     });
     this.tracks = next;
   }

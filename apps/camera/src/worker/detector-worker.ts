@@ -264,9 +264,18 @@ async function processVideoFrame(frame: VideoFrame): Promise<void> {
   const format = frame.format ?? 'unknown';
   const capture = captureTimeMs(frame.timestamp);
   let result: DetectionResult;
-  let path: 'luma' | 'rgba';
+  let path: FrameResult['path'];
   let t1: number;
-  if (YUV.has(format)) {
+  const inPlace = format === 'I420' || format === 'NV12' ? inPlaceLayout(detector, format, w, h) : null;
+  if (inPlace) {
+    // the luma lands straight in the detector's own plane (stride = width), the chroma after it, where it is ignored
+    await frame.copyTo(inPlace.plane, { rect: { x: rect.x, y: rect.y, width: w, height: h }, layout: inPlace.layout });
+    frame.close();
+    t1 = performance.now();
+    if (inPlace.plane.byteLength === 0) return; // wasm memory grew during the copy (another resolution): drop this frame
+    result = detector.detect(inPlace.plane, w, h, w);
+    path = 'in-place';
+  } else if (YUV.has(format)) {
     // plane 0 of every 8-bit YUV format is the grey image; copy the visible rect and use its layout
     const r = { x: rect.x, y: rect.y, width: w, height: h };
     const buf = ensureBuf(frame.allocationSize({ rect: r }));
@@ -285,6 +294,20 @@ async function processVideoFrame(frame: VideoFrame): Promise<void> {
     path = 'rgba';
   }
   finish(result, t0, t1, capture, w, h, format, path);
+}
+
+/**
+ * The detector's frame plane with a copyTo layout that puts the luma at offset 0, stride = width, and the chroma after
+ * it; null when the plane has no room for the chroma (the frame is then copied and the luma copied again).
+ */
+function inPlaceLayout(d: Detector, format: 'I420' | 'NV12', w: number, h: number): { plane: Uint8Array; layout: PlaneLayout[] } | null {
+  const cw = Math.ceil(w / 2), ch = Math.ceil(h / 2);
+  const plane = d.frameBuffer(w, h);
+  if (plane.length < w * h + 2 * cw * ch) return null;
+  const layout: PlaneLayout[] = format === 'I420'
+    ? [{ offset: 0, stride: w }, { offset: w * h, stride: cw }, { offset: w * h + cw * ch, stride: cw }]
+    : [{ offset: 0, stride: w }, { offset: w * h, stride: 2 * cw }];
+  return { plane, layout };
 }
 
 async function frameToRGBA(frame: VideoFrame, w: number, h: number): Promise<Uint8Array | Uint8ClampedArray> {
@@ -336,7 +359,7 @@ async function onBitmap(bitmap: ImageBitmap, capture: number): Promise<void> {
 
 // ---------------------------------------------------------------- results
 
-function finish(result: DetectionResult, t0: number, t1: number, capture: number, w: number, h: number, pixelFormat: string, path: 'luma' | 'rgba'): void {
+function finish(result: DetectionResult, t0: number, t1: number, capture: number, w: number, h: number, pixelFormat: string, path: FrameResult['path']): void {
   const t2 = performance.now();
   const cal = cameraForFrame(calibration, w, h);
   const targets = locateTargets(result.targets, cal ?? defaultCamera(w, h), locate, w, h);
