@@ -1355,13 +1355,25 @@ function fitBoth(n: i32, nOut: i32, nIn: i32, lvN: i32, ringSum: f64, discSum: f
 const FAST_STEP: f64 = 1.0;
 
 /**
+ * Rays for a tracked ring: trackEdgeRays, or two thirds of them (at least 16) on rings of 40 px mean radius and more.
+ * The radius, hence the distance, is known to about σ/(r·√n): two thirds of the rays on a ring of 40 px are as precise
+ * as all of them on one of 33 px, and the big rings of a crowded frame cost a third less.
+ */
+const FAST_BIG_RING_PX: f64 = 40;
+@inline function fastRays(oa: f64, ob: f64): i32 {
+  const n = <i32>par(P_TRACK_RAYS);
+  if (oa * ob < FAST_BIG_RING_PX * FAST_BIG_RING_PX) return n;
+  return max(min(n, 16), (n * 2) / 3);
+}
+
+/**
  * Tracked refinement (refineRing's cheap twin, for trackFast): the previous frame's ellipses are within
  * a pixel or two, so each ray samples only one short profile across each edge, 1 px apart, and takes the
  * ring, paper and disc levels from the profile's own ends (no separate level samples, no margin test:
  * the target passed every cold test when it was first found). Same outputs and codes as refineRing.
  */
 function refineFast(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy: f64, ia: f64, ib: f64, iang: f64): i32 {
-  const n = <i32>par(P_TRACK_RAYS);
+  const n = fastRays(oa, ob);
   ensureRays(n);
   const minC = par(P_MIN_CONTRAST) * 0.5;
   let nOut = 0, nIn = 0, lvN = 0, sigN = 0, clipped = 0;
