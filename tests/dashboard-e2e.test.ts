@@ -14,8 +14,9 @@ import WebSocket from 'ws';
 import { afterAll, beforeAll, describe, expect, test } from 'vitest';
 import { PROTOCOL_VERSION, type Pose } from '@roundel/protocol';
 import { createHub, createLogger, type Hub } from '@roundel/server';
-import { playRealtime, randomWalkPath, SimWorld, stillPath, waypointsPath, WsCamera } from '@roundel/server/sim';
+import { randomWalkPath, SimWorld, stillPath, waypointsPath } from '@roundel/server/sim';
 import { sleep, until, CHROMIUM_ARGS } from './browser-helpers.ts';
+import { connectClient, SimFleet } from './sim-fleet.ts';
 
 const root = fileURLToPath(new URL('..', import.meta.url));
 const ADMIN = 'dashboard-e2e-admin-token-0123456789';
@@ -71,9 +72,7 @@ const dataDir = mkdtempSync(join(tmpdir(), 'roundel-dashboard-e2e-'));
 let hub: Hub;
 let browser: Browser;
 let page: Page;
-let stopSim = false;
-let simRun: Promise<void> = Promise.resolve();
-let cams: WsCamera[] = [];
+let fleet: SimFleet;
 const lastPose = new Map<string, Pose>();
 /** Recent poses per target by their hub time, to find exactly the estimate the page drew. */
 const poseHistory = new Map<string, Map<number, Pose>>();
@@ -95,54 +94,28 @@ let simStartMs = 0;
 const walk = waypointsPath([WALK_FROM, WALK_TO], 0.6);
 const walkWhenTold = (tS: number): [number, number] | null => (tS < walkStartS ? WALK_FROM : walk(tS - walkStartS));
 
-function connectAdmin(onMessage: (m: { type: string; [k: string]: unknown }) => void, role: 'dashboard' | 'robot' = 'dashboard'): Promise<WebSocket> {
-  return new Promise((resolve, reject) => {
-    const ws = new WebSocket(hub.wsUrl, { rejectUnauthorized: false });
-    ws.on('open', () => ws.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role, token: ADMIN })));
-    ws.on('message', (d) => {
-      const m = JSON.parse(String(d));
-      if (m.type === 'welcome') resolve(ws);
-      if (m.type === 'error') reject(new Error(`${m.code}: ${m.message}`));
-      onMessage(m);
-    });
-    ws.on('error', reject);
-  });
-}
-
-async function startWorld(world: SimWorld): Promise<void> {
-  stopSim = true;
-  await simRun;
-  for (const c of cams) c.close();
-  stopSim = false;
-  cams = world.cameras.map((c) => new WsCamera(world, c, { url: hub.wsUrl, token: ADMIN }));
-  await Promise.all(cams.map((c) => c.connect()));
-  await sleep(Math.max(0, world.startTimeMs - Date.now()));
-  simRun = playRealtime(world, cams, 120_000, () => stopSim).catch((e) => console.error(`sim stopped: ${e}`));
-}
-
 beforeAll(async () => {
   execFileSync('npm', ['run', '--silent', 'build', '-w', '@roundel/dashboard'], { cwd: root, stdio: 'ignore' });
   hub = await createHub({ port: 0, host: '127.0.0.1', dataDir, adminToken: ADMIN, logger: createLogger('error') });
+  fleet = new SimFleet(hub.wsUrl, ADMIN, 120_000);
   const world = new SimWorld({
     rows: 2, cols: 2, spacingM: SPACING, omitSlots: ['r1c1'], startTimeMs: Date.now() + 1000,
     targets: [{ path: stillPath(STILL_A) }, { path: stillPath(STILL_B) }, { path: walkWhenTold }],
   });
   let acked!: () => void;
   const gridSet = new Promise<void>((r) => (acked = r));
-  const dash = await connectAdmin((m) => { if (m.type === 'ack' && m.ref === 'setGrid') acked(); });
+  const dash = await connectClient(hub.wsUrl, ADMIN, 'dashboard', (m) => { if (m.type === 'ack' && m.ref === 'setGrid') acked(); });
   dash.send(JSON.stringify({ type: 'setGrid', requestId: 'g', grid: world.grid() }));
   await gridSet;
   dash.close();
-  robot = await connectAdmin((m) => { if (m.type === 'poses') for (const p of m.targets as Pose[]) remember(p, m.timeMs as number); }, 'robot');
+  robot = await connectClient(hub.wsUrl, ADMIN, 'robot', (m) => { if (m.type === 'poses') for (const p of m.targets as Pose[]) remember(p, m.timeMs as number); });
   simStartMs = world.startTimeMs;
-  await startWorld(world);
+  await fleet.play(world);
   browser = await chromium.launch({ executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_ARGS });
 }, 120_000);
 
 afterAll(async () => {
-  stopSim = true;
-  await simRun;
-  for (const c of cams) c.close();
+  await fleet?.stop();
   robot?.close();
   await browser?.close();
   await hub?.close();
@@ -523,7 +496,7 @@ describe('dashboard against the real hub and simulated cameras', () => {
       rows: 1, cols: 2, spacingM: SPACING, startTimeMs: Date.now() + 500,
       targets: Array.from({ length: 50 }, (_, i) => ({ path: randomWalkPath(100 + i, bounds, 0.3) })),
     });
-    await startWorld(world);
+    await fleet.play(world);
     await until('about 50 targets drawn', async () => Object.keys((await call<Drawn>(page, 'h.drawn()')).targets).length >= 45, 15_000);
     await call(page, 'h.resetFrameStats()');
     await sleep(4000);

@@ -9,13 +9,14 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium, type Browser, type Page } from 'playwright-core';
-import WebSocket from 'ws';
+import type WebSocket from 'ws';
 import { afterAll, beforeAll, describe, expect, test } from 'vitest';
-import { PROTOCOL_VERSION, type Pose, type RegistrationMessage } from '@roundel/protocol';
+import type { Pose, RegistrationMessage } from '@roundel/protocol';
 import { createHub, createLogger, type Hub } from '@roundel/server';
-import { playRealtime, SimWorld, stillPath, waypointsPath, WsCamera, type SimOptions } from '@roundel/server/sim';
+import { SimWorld, stillPath, waypointsPath, type SimOptions } from '@roundel/server/sim';
 import { lineWandPoints, loopPath, trueFloorPose } from '../server/src/coord/registration-harness.ts';
 import { CHROMIUM_ARGS, sleep, until } from './browser-helpers.ts';
+import { connectClient, SimFleet } from './sim-fleet.ts';
 
 const root = fileURLToPath(new URL('..', import.meta.url));
 const ADMIN = 'dashboard-registration-admin-token-0123456789';
@@ -60,52 +61,31 @@ let hub: Hub;
 let browser: Browser;
 let page: Page;
 let world: SimWorld;
-let cams: WsCamera[] = [];
-let stopSim = false;
-let simRun: Promise<void> = Promise.resolve();
+let fleet: SimFleet;
 let robot: WebSocket;
 /** Every pose the robot socket received, with the truth (hub frame) at its time for the wanded world. */
 const robotPoses: { pose: Pose; receivedMs: number }[] = [];
 
-function connect(role: 'dashboard' | 'robot', onMessage: (m: { type: string; [k: string]: unknown }) => void): Promise<WebSocket> {
-  return new Promise((resolve, reject) => {
-    const ws = new WebSocket(hub.wsUrl, { rejectUnauthorized: false });
-    ws.on('open', () => ws.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role, token: ADMIN })));
-    ws.on('message', (d) => {
-      const m = JSON.parse(String(d));
-      if (m.type === 'welcome') resolve(ws);
-      onMessage(m);
-    });
-    ws.on('error', reject);
-  });
-}
-
 async function startWorld(w: SimWorld): Promise<void> {
-  stopSim = true;
-  await simRun;
-  for (const c of cams) c.close();
-  stopSim = false;
   world = w;
-  cams = w.cameras.map((c) => new WsCamera(w, c, { url: hub.wsUrl, token: ADMIN }));
-  await Promise.all(cams.map((c) => c.connect()));
-  await sleep(Math.max(0, w.startTimeMs - Date.now()));
-  simRun = playRealtime(w, cams, 150_000, () => stopSim).catch((e) => console.error(`sim stopped: ${e}`));
+  await fleet.play(w);
 }
 
 beforeAll(async () => {
   execFileSync('npm', ['run', '--silent', 'build', '-w', '@roundel/dashboard'], { cwd: root, stdio: 'ignore' });
   hub = await createHub({ port: 0, host: '127.0.0.1', dataDir, adminToken: ADMIN, logger: createLogger('error') });
+  fleet = new SimFleet(hub.wsUrl, ADMIN, 150_000);
   const w = new SimWorld({
     rows: 1, cols: 3, seed: 3, startTimeMs: Date.now() + 800, placementErrors: PLACEMENT,
     targets: [{ path: (tS) => (tS < wandStartS ? REST : wand.path(tS - wandStartS)) }],
   });
   let acked!: () => void;
   const gridSet = new Promise<void>((r) => (acked = r));
-  const dash = await connect('dashboard', (m) => { if (m.type === 'ack' && m.ref === 'setGrid') acked(); });
+  const dash = await connectClient(hub.wsUrl, ADMIN, 'dashboard', (m) => { if (m.type === 'ack' && m.ref === 'setGrid') acked(); });
   dash.send(JSON.stringify({ type: 'setGrid', requestId: 'g', grid: w.grid() }));
   await gridSet;
   dash.close();
-  robot = await connect('robot', (m) => { if (m.type === 'poses') for (const p of m.targets as Pose[]) robotPoses.push({ pose: p, receivedMs: Date.now() }); });
+  robot = await connectClient(hub.wsUrl, ADMIN, 'robot', (m) => { if (m.type === 'poses') for (const p of m.targets as Pose[]) robotPoses.push({ pose: p, receivedMs: Date.now() }); });
   await startWorld(w);
   browser = await chromium.launch({ executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_ARGS });
   const ctx = await browser.newContext({ ignoreHTTPSErrors: true, viewport: { width: 1500, height: 950 } });
@@ -117,9 +97,7 @@ beforeAll(async () => {
 }, 120_000);
 
 afterAll(async () => {
-  stopSim = true;
-  await simRun;
-  for (const c of cams) c.close();
+  await fleet?.stop();
   robot?.close();
   await browser?.close();
   await hub?.close();

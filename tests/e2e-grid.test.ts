@@ -7,7 +7,7 @@ import { join } from 'node:path';
 import { afterAll, beforeAll, describe, expect, test } from 'vitest';
 import { gridScene } from '@roundel/scene';
 import {
-  buildApps, handoffChecks, largestGapFrames, percentile, registrationErrors, report, runScenario, startRun,
+  expectHandoffFrames, expectPlacementsRecovered, expectWorldError, largestGapFrames, setUpScenario,
   type E2ERun, type HandoffCheck, type ScenarioResult,
 } from './e2e-helpers.ts';
 
@@ -21,19 +21,13 @@ let checks: HandoffCheck[];
 let dashboardTargets = 0;
 
 beforeAll(async () => {
-  const t0 = Date.now();
-  buildApps();
-  log(`apps built in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
-  run = await startRun(scene, { workDir: work, log });
-  result = await runScenario(run, log, {
-    atCrossingEnd: async () => {
-      const d = (await run.dashboard.evaluate('globalThis.__roundelDashboard?.drawn?.() ?? null')) as { targets: Record<string, unknown> } | null;
+  ({ result, checks } = await setUpScenario(scene, {
+    workDir: work, log, onRun: (r) => { run = r; },
+    atCrossingEnd: async (r) => {
+      const d = (await r.dashboard.evaluate('globalThis.__roundelDashboard?.drawn?.() ?? null')) as { targets: Record<string, unknown> } | null;
       dashboardTargets = d ? Object.keys(d.targets).length : 0;
     },
-  });
-  checks = handoffChecks(run, result);
-  for (const l of report(run, result, checks)) log(l);
-  log(`whole run ${((Date.now() - t0) / 1000).toFixed(0)} s`);
+  }));
 }, 300_000);
 
 afterAll(async () => {
@@ -43,13 +37,7 @@ afterAll(async () => {
 
 describe('four phones in a 2 × 2 grid, two targets', () => {
   test('automatic registration recovers the rendered placement errors (yaw ≤ 0.2°, position ≤ 5 mm)', () => {
-    const regs = registrationErrors(run, result.accepted);
-    expect(regs.map((r) => r.slot).sort()).toEqual(SLOTS);
-    for (const r of regs) {
-      expect(Math.abs(r.yawErrDeg), `${r.slot} yaw`).toBeLessThanOrEqual(0.2);
-      expect(r.posErrM, `${r.slot} position`).toBeLessThanOrEqual(0.005);
-    }
-    expect(Math.max(...scene.rig.cameras.map((c) => Math.abs(c.error.yawDeg)))).toBeGreaterThan(0.3);
+    expectPlacementsRecovered(run, result, SLOTS);
   });
 
   test('the robot receives one world track per target with no gap longer than two frames through every crossing', () => {
@@ -67,22 +55,10 @@ describe('four phones in a 2 × 2 grid, two targets', () => {
     expect(ids[0]).not.toBe(ids[1]);
   });
 
-  test('world error after registration: median ≤ 5 mm, p99 ≤ 15 mm', () => {
-    const e = result.errors.map((x) => x.errorM);
-    const why = `phones' videos up to ${result.maxSpreadMs.toFixed(0)} ms apart during the crossing`;
-    expect(percentile(e, 50), why).toBeLessThanOrEqual(0.005);
-    expect(percentile(e, 99), why).toBeLessThanOrEqual(0.015);
-  });
+  test('world error after registration: median ≤ 5 mm, p99 ≤ 15 mm', () => expectWorldError(result));
 
   test('idle phones are paused, and each is resumed before a target leaves its neighbour’s view', () => {
-    const entries = checks.flatMap((c) => c.entries);
-    expect(entries.length).toBeGreaterThanOrEqual(8); // each target crosses the four overlaps out and back
-    for (const e of entries) expect(e.resumedBeforeExit, `resumed before target ${e.target} left ${e.fromSlot}`).toBe(true);
-    for (const c of checks) {
-      expect(c.processed, `${c.slot} processed`).toBeGreaterThanOrEqual(0.85 * c.inView);
-      expect(c.processed, `${c.slot} processed`).toBeLessThanOrEqual(1.1 * c.needed + 30);
-      if (c.frames - c.needed >= 30) expect(c.pausedWhenIdle, `${c.slot} paused while idle`).toBeGreaterThanOrEqual(0.75);
-    }
+    expectHandoffFrames(checks, 8); // each target crosses the four overlaps out and back
     expect(checks.some((c) => c.frames - c.needed >= 30), 'some phone had nothing to do for 2 s').toBe(true);
   });
 

@@ -18,6 +18,7 @@ import { setPriority } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium, type Browser, type BrowserContext, type Page } from 'playwright-core';
+import { expect } from 'vitest';
 import WebSocket from 'ws';
 import type { HandoffEvent, Pose, RegistrationMessage } from '@roundel/protocol';
 import { fromWebSocketCtor, RoundelClient } from '@roundel/client';
@@ -682,4 +683,56 @@ export function report(run: E2ERun, r: ScenarioResult, checks: HandoffCheck[]): 
   for (const c of checks) lines.push(`${c.slot}: processed ${c.processed.toFixed(0)} of ${c.frames} frames; target wholly in view ${c.inView}, policy needs ${c.needed}; paused for ${(c.pausedWhenIdle * 100).toFixed(0)}% of the frames it was not needed; ` +
     `hand-offs in: ${c.entries.map((x) => `${run.scene.targets.length > 1 ? `target ${x.target} ` : ''}from ${x.fromSlot} ${x.resumedBeforeExit ? `resumed ${Number.isFinite(x.marginMs) ? `${x.marginMs.toFixed(0)} ms` : '(never paused)'} before the target left it` : 'NOT running when the target left it'}`).join(', ') || 'none'}`);
   return lines;
+}
+
+// ---------------------------------------------------------------- what both end-to-end suites do and check
+
+/**
+ * A suite's beforeAll: builds the apps, starts the run (handed to onRun at once, so afterAll can dispose of it even
+ * when the scenario fails), plays the scenario and logs its report.
+ */
+export async function setUpScenario(scene: MultiCamScene, o: { workDir: string; log: (l: string) => void; onRun: (run: E2ERun) => void; atCrossingEnd?: (run: E2ERun) => Promise<void> }): Promise<{ result: ScenarioResult; checks: HandoffCheck[] }> {
+  const t0 = Date.now();
+  buildApps();
+  o.log(`apps built in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+  const run = await startRun(scene, { workDir: o.workDir, log: o.log });
+  o.onRun(run);
+  const result = await runScenario(run, o.log, { atCrossingEnd: o.atCrossingEnd && (() => o.atCrossingEnd!(run)) });
+  const checks = handoffChecks(run, result);
+  for (const l of report(run, result, checks)) o.log(l);
+  o.log(`whole run ${((Date.now() - t0) / 1000).toFixed(0)} s`);
+  return { result, checks };
+}
+
+/** Registration recovered every slot's rendered placement to ≤ 0.2° and ≤ 5 mm, and the placements really were off. */
+export function expectPlacementsRecovered(run: E2ERun, result: ScenarioResult, slots: string[]): void {
+  const regs = registrationErrors(run, result.accepted);
+  expect(regs.map((r) => r.slot).sort()).toEqual([...slots].sort());
+  for (const r of regs) {
+    expect(Math.abs(r.yawErrDeg), `${r.slot} yaw`).toBeLessThanOrEqual(0.2);
+    expect(r.posErrM, `${r.slot} position`).toBeLessThanOrEqual(0.005);
+  }
+  expect(Math.max(...run.scene.rig.cameras.map((c) => Math.abs(c.error.yawDeg)))).toBeGreaterThan(0.3);
+}
+
+/** World error of the crossing's poses: median ≤ 5 mm, p99 ≤ 15 mm. */
+export function expectWorldError(result: ScenarioResult): void {
+  const e = result.errors.map((x) => x.errorM);
+  const why = `phones' videos up to ${result.maxSpreadMs.toFixed(0)} ms apart during the crossing`;
+  expect(percentile(e, 50), why).toBeLessThanOrEqual(0.005);
+  expect(percentile(e, 99), why).toBeLessThanOrEqual(0.015);
+}
+
+/** Every hand-off resumed the next phone in time; each phone processed about what the policy needs and was paused while idle. */
+export function expectHandoffFrames(checks: HandoffCheck[], minEntries: number): void {
+  const entries = checks.flatMap((c) => c.entries);
+  expect(entries.length).toBeGreaterThanOrEqual(minEntries);
+  for (const e of entries) expect(e.resumedBeforeExit, `resumed before target ${e.target} left ${e.fromSlot}`).toBe(true);
+  for (const c of checks) {
+    // never fewer frames than the target spends wholly in view (a few may be lost to the busy machine)...
+    expect(c.processed, `${c.slot} processed`).toBeGreaterThanOrEqual(0.85 * c.inView);
+    // ...and not many more than the policy needs (a pause or resume takes a frame or two to arrive)
+    expect(c.processed, `${c.slot} processed`).toBeLessThanOrEqual(1.1 * c.needed + 30);
+    if (c.frames - c.needed >= 30) expect(c.pausedWhenIdle, `${c.slot} paused while idle`).toBeGreaterThanOrEqual(0.75);
+  }
 }

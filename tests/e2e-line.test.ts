@@ -7,7 +7,7 @@ import { join } from 'node:path';
 import { afterAll, beforeAll, describe, expect, test } from 'vitest';
 import { lineScene } from '@roundel/scene';
 import {
-  buildApps, handoffChecks, largestGapFrames, percentile, registrationErrors, report, runScenario, startRun,
+  expectHandoffFrames, expectPlacementsRecovered, expectWorldError, largestGapFrames, setUpScenario,
   type E2ERun, type HandoffCheck, type ScenarioResult,
 } from './e2e-helpers.ts';
 
@@ -20,20 +20,14 @@ let checks: HandoffCheck[];
 let dashboardDrawn: { targets: Record<string, { x: number; y: number }>; lastPose: [number, number] | null; states: string[] } | null = null;
 
 beforeAll(async () => {
-  const t0 = Date.now();
-  buildApps();
-  log(`apps built in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
-  run = await startRun(scene, { workDir: work, log });
-  result = await runScenario(run, log, {
-    atCrossingEnd: async () => {
-      const d = (await run.dashboard.evaluate('globalThis.__roundelDashboard?.drawn?.() ?? null')) as { targets: Record<string, { x: number; y: number }>; cameras: Record<string, { state: string }> } | null;
-      const p = run.poses.at(-1)?.pose.position;
+  ({ result, checks } = await setUpScenario(scene, {
+    workDir: work, log, onRun: (r) => { run = r; },
+    atCrossingEnd: async (r) => {
+      const d = (await r.dashboard.evaluate('globalThis.__roundelDashboard?.drawn?.() ?? null')) as { targets: Record<string, { x: number; y: number }>; cameras: Record<string, { state: string }> } | null;
+      const p = r.poses.at(-1)?.pose.position;
       dashboardDrawn = d && { targets: d.targets, lastPose: p ? [p[0], p[1]] : null, states: Object.values(d.cameras).map((c) => c.state) };
     },
-  });
-  checks = handoffChecks(run, result);
-  for (const l of report(run, result, checks)) log(l);
-  log(`whole run ${((Date.now() - t0) / 1000).toFixed(0)} s`);
+  }));
 }, 300_000);
 
 afterAll(async () => {
@@ -43,14 +37,7 @@ afterAll(async () => {
 
 describe('three phones in a line', () => {
   test('automatic registration recovers the rendered placement errors (yaw ≤ 0.2°, position ≤ 5 mm)', () => {
-    const regs = registrationErrors(run, result.accepted);
-    expect(regs.map((r) => r.slot).sort()).toEqual(['r0c0', 'r0c1', 'r0c2']);
-    for (const r of regs) {
-      expect(Math.abs(r.yawErrDeg), `${r.slot} yaw`).toBeLessThanOrEqual(0.2);
-      expect(r.posErrM, `${r.slot} position`).toBeLessThanOrEqual(0.005);
-    }
-    // the placements really were off by more than what is recovered
-    expect(Math.max(...scene.rig.cameras.map((c) => Math.abs(c.error.yawDeg)))).toBeGreaterThan(0.3);
+    expectPlacementsRecovered(run, result, ['r0c0', 'r0c1', 'r0c2']);
   });
 
   test('the robot receives one world track with no gap longer than two frames through every crossing', () => {
@@ -64,24 +51,10 @@ describe('three phones in a line', () => {
     expect(new Set(poses.flatMap((p) => p.pose.pose.cameras ?? []))).toEqual(new Set(['r0c0', 'r0c1', 'r0c2']));
   });
 
-  test('world error after registration: median ≤ 5 mm, p99 ≤ 15 mm', () => {
-    const e = result.errors.map((x) => x.errorM);
-    const why = `phones' videos up to ${result.maxSpreadMs.toFixed(0)} ms apart during the crossing`;
-    expect(percentile(e, 50), why).toBeLessThanOrEqual(0.005);
-    expect(percentile(e, 99), why).toBeLessThanOrEqual(0.015);
-  });
+  test('world error after registration: median ≤ 5 mm, p99 ≤ 15 mm', () => expectWorldError(result));
 
   test('idle phones are paused, and each is resumed before the target leaves its neighbour’s view', () => {
-    const entries = checks.flatMap((c) => c.entries);
-    expect(entries.length).toBeGreaterThanOrEqual(3); // r0c2 → r0c1 → r0c0 and r0c0 → r0c1
-    for (const e of entries) expect(e.resumedBeforeExit, `resumed before the target left ${e.fromSlot}`).toBe(true);
-    for (const c of checks) {
-      // never fewer frames than the target spends wholly in view (a few may be lost to the busy machine)...
-      expect(c.processed, `${c.slot} processed`).toBeGreaterThanOrEqual(0.85 * c.inView);
-      // ...and not many more than the policy needs (a pause or resume takes a frame or two to arrive)
-      expect(c.processed, `${c.slot} processed`).toBeLessThanOrEqual(1.1 * c.needed + 30);
-      if (c.frames - c.needed >= 30) expect(c.pausedWhenIdle, `${c.slot} paused while idle`).toBeGreaterThanOrEqual(0.75);
-    }
+    expectHandoffFrames(checks, 3); // r0c2 → r0c1 → r0c0 and r0c0 → r0c1
     // the line saves frames: together the phones process well under all the frames
     const all = checks.reduce((s, c) => s + c.frames, 0), done = checks.reduce((s, c) => s + c.processed, 0);
     expect(done).toBeLessThan(0.75 * all);

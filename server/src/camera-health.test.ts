@@ -5,47 +5,15 @@ import { request } from 'node:https';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { McapStreamReader } from '@mcap/core';
-import WebSocket from 'ws';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
-import { PROTOCOL_VERSION, type CameraInfo, type Cameras, type Pose } from '@roundel/protocol';
+import type { CameraInfo, Cameras, Pose } from '@roundel/protocol';
 import { driftMsPerMin, lastPongProblem } from './camera-health.ts';
 import { createHub, type Hub } from './hub.ts';
 import { createLogger } from './log.ts';
-import { SimWorld, stillPath } from './sim/index.ts';
+import { HubClient as Client, SimWorld, stillPath, type HubMessage as Msg } from './sim/index.ts';
 
 const ADMIN = 'camera-health-admin-token-0123456789';
-type Msg = { type: string; [k: string]: unknown };
 const sleep = (ms: number) => new Promise((r) => setTimeout(r, ms));
-
-class Client {
-  messages: Msg[] = [];
-  private waiters: { pred: (m: Msg) => boolean; resolve: (m: Msg) => void }[] = [];
-  constructor(readonly ws: WebSocket) {
-    ws.on('message', (d) => {
-      const m = JSON.parse(String(d)) as Msg;
-      this.messages.push(m);
-      for (const w of [...this.waiters]) if (w.pred(m)) { this.waiters.splice(this.waiters.indexOf(w), 1); w.resolve(m); }
-    });
-    ws.on('error', () => {});
-  }
-  static async hello(hub: Hub, hello: Record<string, unknown>): Promise<Client> {
-    const ws = new WebSocket(hub.wsUrl, { rejectUnauthorized: false });
-    const c = new Client(ws);
-    await new Promise<void>((resolve, reject) => { ws.once('open', () => resolve()); ws.once('error', reject); });
-    c.send({ type: 'hello', protocolVersion: PROTOCOL_VERSION, ...hello });
-    return c;
-  }
-  send(m: unknown): void { if (this.ws.readyState === WebSocket.OPEN) this.ws.send(JSON.stringify(m)); }
-  next(pred: (m: Msg) => boolean, timeoutMs = 5000, onlyNew = false): Promise<Msg> {
-    const have = onlyNew ? undefined : this.messages.find(pred);
-    if (have) return Promise.resolve(have);
-    return new Promise((resolve, reject) => {
-      const t = setTimeout(() => reject(new Error(`timed out; got ${this.messages.map((m) => m.type).join(',')}`)), timeoutMs);
-      this.waiters.push({ pred, resolve: (m) => { clearTimeout(t); resolve(m); } });
-    });
-  }
-  close(): void { this.ws.close(); }
-}
 
 function get(url: string): Promise<{ status: number; headers: Record<string, string | string[] | undefined>; body: Buffer }> {
   return new Promise((resolve, reject) => {
@@ -66,7 +34,7 @@ let dash: Client;
 beforeAll(async () => {
   dataDir = mkdtempSync(join(tmpdir(), 'roundel-camera-health-'));
   hub = await createHub({ port: 0, host: '127.0.0.1', dataDir, adminToken: ADMIN, logger: createLogger('error') });
-  dash = await Client.hello(hub, { role: 'dashboard', token: ADMIN });
+  dash = await Client.hello(hub.wsUrl, { role: 'dashboard', token: ADMIN });
   await dash.next((m) => m.type === 'welcome');
   dash.send({ type: 'setGrid', requestId: 'g', grid: { rows: 1, cols: 2, spacingM: [2.2, 1.6] } });
   await dash.next((m) => m.type === 'ack' && m.ref === 'setGrid');
@@ -83,9 +51,9 @@ describe('clock sync with four timestamps (ping.lastPong)', () => {
     const OFFSET_MS = 3000; // camera clock = hub clock + 3 s
     const world = new SimWorld({ rows: 1, cols: 1, startTimeMs: Date.now() + 300, targets: [{ path: stillPath([0.2, 0.1]) }] });
     world.cameras[0].clockOffsetMs = OFFSET_MS;
-    const cam = await Client.hello(hub, { role: 'camera', token: ADMIN, deviceId: 'clock-cam', slot: 'r0c0', name: 'clock' });
+    const cam = await Client.hello(hub.wsUrl, { role: 'camera', token: ADMIN, deviceId: 'clock-cam', slot: 'r0c0', name: 'clock' });
     await cam.next((m) => m.type === 'welcome');
-    const robot = await Client.hello(hub, { role: 'robot', token: ADMIN });
+    const robot = await Client.hello(hub.wsUrl, { role: 'robot', token: ADMIN });
     await robot.next((m) => m.type === 'welcome');
     const camNow = () => Date.now() + OFFSET_MS;
     let lastPong: { clientSendMs: number; serverTimeMs: number; clientReceiveMs: number } | undefined;
@@ -144,7 +112,7 @@ describe('clock sync with four timestamps (ping.lastPong)', () => {
 
 describe('device reports, refused joins and lost calibrations in `cameras`', () => {
   it('stores the deviceReport, names a second phone on a taken slot, flags a lost calibration', async () => {
-    const a = await Client.hello(hub, { role: 'camera', token: hub.joinToken('r0c1'), deviceId: 'phone-a', slot: 'r0c1', name: 'A' });
+    const a = await Client.hello(hub.wsUrl, { role: 'camera', token: hub.joinToken('r0c1'), deviceId: 'phone-a', slot: 'r0c1', name: 'A' });
     await a.next((m) => m.type === 'welcome');
     a.send({ type: 'status', state: 'searching', fps: 30, msPerFrame: 4, resolution: { width: 640, height: 480 } });
     a.send({ type: 'deviceReport', results: [{ width: 640, height: 480, fps: 30, msPerFrame: 2.1 }, { width: 1280, height: 720, fps: 24.5, msPerFrame: 9.8 }], userAgent: 'test' });
@@ -152,7 +120,7 @@ describe('device reports, refused joins and lost calibrations in `cameras`', () 
     let m = await dash.next((x) => x.type === 'cameras' && camOf(x, 'phone-a')?.deviceReport !== undefined, 3000);
     expect(camOf(m, 'phone-a')!.deviceReport!.results.map((r) => `${r.width}x${r.height}@${r.fps}`)).toEqual(['640x480@30', '1280x720@24.5']);
 
-    const b = await Client.hello(hub, { role: 'camera', token: hub.joinToken('r0c1'), deviceId: 'phone-b', slot: 'r0c1', name: 'B' });
+    const b = await Client.hello(hub.wsUrl, { role: 'camera', token: hub.joinToken('r0c1'), deviceId: 'phone-b', slot: 'r0c1', name: 'B' });
     const err = await b.next((x) => x.type === 'error');
     expect(err.code).toBe('slotTaken');
     m = await dash.next((x) => x.type === 'cameras' && ((x as unknown as Cameras).rejected ?? []).some((r) => r.deviceId === 'phone-b'), 3000);
@@ -174,7 +142,7 @@ describe('device reports, refused joins and lost calibrations in `cameras`', () 
 describe('recording downloads (/api/recordings)', () => {
   it('lists recordings with size and duration and downloads CSV and MCAP that parse; no token, no traversal', async () => {
     const world = new SimWorld({ rows: 1, cols: 1, startTimeMs: Date.now() + 200, targets: [{ path: stillPath([0.1, 0.1]) }, { path: stillPath([-0.3, 0.2]) }] });
-    const cam = await Client.hello(hub, { role: 'camera', token: ADMIN, deviceId: 'rec-cam', slot: 'r0c0' });
+    const cam = await Client.hello(hub.wsUrl, { role: 'camera', token: ADMIN, deviceId: 'rec-cam', slot: 'r0c0' });
     await cam.next((m) => m.type === 'welcome');
     dash.send({ type: 'recording', requestId: 'r1', action: 'start' });
     await dash.next((m) => m.type === 'ack' && m.ref === 'recording', 3000, true);

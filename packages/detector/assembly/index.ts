@@ -633,12 +633,7 @@ function momentsEllipse(n: f64, sx: f64, sy: f64, sxx: f64, syy: f64, sxy: f64, 
   return a;
 }
 
-/** Distance from (ox, oy) along unit (dx, dy) to the ellipse boundary (ox, oy assumed inside); -1 if none. */
-function rayEllipse(ox: f64, oy: f64, dx: f64, dy: f64, ecx: f64, ecy: f64, a: f64, b: f64, ang: f64): f64 {
-  return rayEllipseCS(ox, oy, dx, dy, ecx, ecy, a, b, Math.cos(ang), Math.sin(ang));
-}
-
-/** rayEllipse with the ellipse angle given as its cosine and sine. */
+/** Distance from (ox, oy) along unit (dx, dy) to the boundary of the ellipse whose angle has cosine c and sine s (ox, oy assumed inside); -1 if none. */
 @inline function rayEllipseCS(ox: f64, oy: f64, dx: f64, dy: f64, ecx: f64, ecy: f64, a: f64, b: f64, c: f64, s: f64): f64 {
   const px = ox - ecx;
   const py = oy - ecy;
@@ -756,8 +751,6 @@ let rayLastMin: f64 = 0;
 }
 
 let crossR: f64 = 0;
-let usePaperFromDisc: bool = true;
-export function setPaperFromDisc(v: i32): void { usePaperFromDisc = v != 0; }
 let crossS: f64 = 0;
 
 /**
@@ -980,20 +973,6 @@ function crossQ(level: i32, rGuess: f64): bool {
   if (fm >= 0) crossR = pqR0 + <f64>j + 0.5 * (<f64>f0 / <f64>(f0 - fm));
   else if (f1 >= 0) crossR = rm + 0.5 * (<f64>fm / <f64>(fm - f1));
   return true;
-}
-
-/** Mean of 3 samples at r0, (r0+r1)/2, r1 along the ray, plus max/min into lvMax/lvMin; -1 if outside. */
-let lvMax: f64 = 0;
-let lvMin: f64 = 0;
-function level3(ox: f64, oy: f64, dx: f64, dy: f64, r0: f64, r1: f64): f64 {
-  const a = sample(ox + dx * r0, oy + dy * r0);
-  const rm = 0.5 * (r0 + r1);
-  const b = sample(ox + dx * rm, oy + dy * rm);
-  const c = sample(ox + dx * r1, oy + dy * r1);
-  if (a < 0 || b < 0 || c < 0) return -1;
-  lvMax = Math.max(a, Math.max(b, c));
-  lvMin = Math.min(a, Math.min(b, c));
-  return (a + b + c) / 3;
 }
 
 // ---- ellipse fit: conic with A + C = 1, Sampson reweighting, robust rejection ----
@@ -1262,7 +1241,7 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
     const hw = 2.0 + 0.1 * w;
     // outer edge
     if (paper >= 0) {
-      if (usePaperFromDisc && disc > paper) paper = Math.min(disc, paper + 0.25 * (paper - ring));
+      if (disc > paper) paper = Math.min(disc, paper + 0.25 * (paper - ring));
       if (paper - ring >= minC && profile(cx, cy, dx, dy, Math.max(ri + 0.5 * w, ro - hw), ro + Math.min(hw, po))) {
         if (profCross(0.5 * (ring + paper), true, ro)) {
           const r50 = crossR;
@@ -1352,7 +1331,6 @@ function fitBoth(n: i32, nOut: i32, nIn: i32, lvN: i32, ringSum: f64, discSum: f
 }
 
 /** Sample spacing (px) of the tracked refinement's edge profiles. */
-const FAST_STEP: f64 = 1.0;
 
 /**
  * Rays for a tracked ring: trackEdgeRays, or two thirds of them (at least 16) on rings of 40 px mean radius and more.

@@ -132,7 +132,7 @@ const MAX_BLOBS = 4096;
 
 interface Exports {
   memory: { buffer: ArrayBuffer; grow(pages: number): number };
-  heapBase(): number; scratchBytes(): number;
+  heapBase(): number; scratchBytes(): number; recordFields(): number; blobFields(): number;
   setLayout(w: number, h: number, luma: number, label: number, queue: number, blk: number, res: number, rescap: number,
     blob: number, blobcap: number, params: number, scratch: number): void;
   beginFrame(): void; resultCount(): number; blobResultCount(): number; labelEpoch(): number;
@@ -200,7 +200,11 @@ export async function createDetector(wasm: ArrayBuffer | ArrayBufferView | objec
   else if (wasm instanceof WA.Module) module = wasm;
   else throw new Error('createDetector: wasm must be the detector.wasm bytes (ArrayBuffer / Uint8Array) or a WebAssembly.Module');
   const instance = await WA.instantiate(module, { env: { abort: () => { throw new Error('detector.wasm aborted'); } } });
-  return new RoundelDetector(instance.exports as Exports, mergeOptions(defaultOptions, options));
+  const ex = instance.exports as Exports;
+  if (ex.recordFields() !== RF || ex.blobFields() !== BF) {
+    throw new Error(`createDetector: detector.wasm lays out ${ex.recordFields()}/${ex.blobFields()} fields per target/blob, this wrapper ${RF}/${BF}; rebuild it (npm run build:wasm)`);
+  }
+  return new RoundelDetector(ex, mergeOptions(defaultOptions, options));
 }
 
 class RoundelDetector implements Detector {

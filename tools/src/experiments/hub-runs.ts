@@ -1,9 +1,9 @@
 // Figures 6.2–6.4 through the real hub: Node phones (real wasm detector + geometry on rendered videos) on real sockets,
 // an admin socket for the grid, registration and hand-off events, a robot socket recording every pose.
 import { join } from 'node:path';
-import WebSocket from 'ws';
-import { PROTOCOL_VERSION, type HandoffEvent, type Pose, type RegistrationMessage } from '@roundel/protocol';
+import { type HandoffEvent, type Pose, type RegistrationMessage } from '@roundel/protocol';
 import { createHub, createLogger, type Hub } from '@roundel/server';
+import { HubClient, type HubMessage as Msg } from '@roundel/server/sim';
 import {
   cameraTruth, chain, customScene, lineWand, makeRig, phaseFrames, renderMultiCamScene, stepsMotion, toOriginFrame, trueFloorPoseInOriginFrame, Trajectory,
   type MultiCamScene, type RenderedScene, type Vec2,
@@ -11,48 +11,10 @@ import {
 import { NodePhone, Y4MReader } from './node-phone.ts';
 import { loadDetector } from './timing.ts';
 
-type Msg = { type: string; [k: string]: unknown };
-
-/** A socket that records every message and can wait for one. */
-class Client {
-  readonly messages: Msg[] = [];
-  private waiters: { pred: (m: Msg) => boolean; resolve: (m: Msg) => void }[] = [];
-  constructor(readonly ws: WebSocket) {
-    ws.on('message', (d) => {
-      const m = JSON.parse(String(d)) as Msg;
-      this.messages.push(m);
-      for (const w of [...this.waiters]) if (w.pred(m)) { this.waiters.splice(this.waiters.indexOf(w), 1); w.resolve(m); }
-    });
-  }
-  static async open(hub: Hub, role: 'dashboard' | 'robot', token: string): Promise<Client> {
-    const ws = new WebSocket(hub.wsUrl, { rejectUnauthorized: false });
-    const c = new Client(ws);
-    await new Promise((r, j) => { ws.once('open', r); ws.once('error', j); });
-    ws.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role, token }));
-    await c.next((m) => m.type === 'welcome');
-    return c;
-  }
-  next(pred: (m: Msg) => boolean, timeoutMs = 5000): Promise<Msg> {
-    const have = this.messages.find(pred);
-    if (have) return Promise.resolve(have);
-    return new Promise((resolve, reject) => {
-      const t = setTimeout(() => reject(new Error('timed out waiting for the hub')), timeoutMs);
-      this.waiters.push({ pred, resolve: (m) => { clearTimeout(t); resolve(m); } });
-    });
-  }
-  private n = 0;
-  async request(m: Msg): Promise<void> {
-    const requestId = `x${++this.n}`;
-    const from = this.messages.length;
-    this.ws.send(JSON.stringify({ ...m, requestId }));
-    const r = await this.next((x) => this.messages.indexOf(x) >= from && ((x.type === 'ack' && x.requestId === requestId) || (x.type === 'error' && x.ref === m.type)));
-    if (r.type === 'error') throw new Error(`${m.type}: ${String(r.code)} ${String(r.message)}`);
-  }
-}
 
 export interface HubSetup {
   hub: Hub;
-  admin: Client;
+  admin: HubClient;
   poses: { pose: Pose; atMs: number }[];
   events: HandoffEvent[];
   phones: NodePhone[];
@@ -63,9 +25,9 @@ export interface HubSetup {
 export async function setupHub(scene: MultiCamScene, workDir: string, name: string): Promise<HubSetup> {
   const rendered = renderMultiCamScene(scene, join(workDir, 'videos'));
   const hub = await createHub({ port: 0, host: '127.0.0.1', dataDir: join(workDir, `hub-${name}`), logger: createLogger('error') });
-  const admin = await Client.open(hub, 'dashboard', hub.adminToken);
+  const admin = await HubClient.open(hub.wsUrl, { role: 'dashboard', token: hub.adminToken });
   await admin.request({ type: 'setGrid', grid: { rows: scene.rig.rows, cols: scene.rig.cols, spacingM: scene.rig.spacingM, cameraHeightM: scene.rig.heightM } });
-  const robot = await Client.open(hub, 'robot', hub.readToken);
+  const robot = await HubClient.open(hub.wsUrl, { role: 'robot', token: hub.readToken });
   const poses: HubSetup['poses'] = [];
   const events: HandoffEvent[] = [];
   robot.ws.on('message', (d) => {

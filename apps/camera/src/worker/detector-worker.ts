@@ -1,5 +1,5 @@
 // The detector worker: reads VideoFrames (or fallback ImageBitmaps), always processes the newest one, and posts results.
-import { createDetector, type Detector, type DetectionResult } from '@roundel/detector';
+import { createDetector, i420Bytes, type Detector, type DetectionResult } from '@roundel/detector';
 import type { CameraModel } from '@roundel/geometry';
 import { cameraForFrame, defaultCamera, locateTargets } from './locate.ts';
 import { compileWasm } from './compile-wasm.ts';
@@ -296,18 +296,25 @@ async function processVideoFrame(frame: VideoFrame): Promise<void> {
   finish(result, t0, t1, capture, w, h, format, path);
 }
 
+/** copyTo layout of the last in-place frame (rebuilt only when the size or format changes). */
+let planeLayout: { key: string; layout: PlaneLayout[] } | null = null;
+
 /**
  * The detector's frame plane with a copyTo layout that puts the luma at offset 0, stride = width, and the chroma after
  * it; null when the plane has no room for the chroma (the frame is then copied and the luma copied again).
  */
 function inPlaceLayout(d: Detector, format: 'I420' | 'NV12', w: number, h: number): { plane: Uint8Array; layout: PlaneLayout[] } | null {
-  const cw = Math.ceil(w / 2), ch = Math.ceil(h / 2);
   const plane = d.frameBuffer(w, h);
-  if (plane.length < w * h + 2 * cw * ch) return null;
-  const layout: PlaneLayout[] = format === 'I420'
-    ? [{ offset: 0, stride: w }, { offset: w * h, stride: cw }, { offset: w * h + cw * ch, stride: cw }]
-    : [{ offset: 0, stride: w }, { offset: w * h, stride: 2 * cw }];
-  return { plane, layout };
+  if (plane.length < i420Bytes(w, h)) return null;
+  const key = `${format} ${w}x${h}`;
+  if (planeLayout?.key !== key) {
+    const cw = Math.ceil(w / 2), ch = Math.ceil(h / 2);
+    const layout: PlaneLayout[] = format === 'I420'
+      ? [{ offset: 0, stride: w }, { offset: w * h, stride: cw }, { offset: w * h + cw * ch, stride: cw }]
+      : [{ offset: 0, stride: w }, { offset: w * h, stride: 2 * cw }];
+    planeLayout = { key, layout };
+  }
+  return { plane, layout: planeLayout.layout };
 }
 
 async function frameToRGBA(frame: VideoFrame, w: number, h: number): Promise<Uint8Array | Uint8ClampedArray> {

@@ -1,0 +1,60 @@
+// A dashboard / robot / camera socket to a hub that records every message and can wait for one: for simulations,
+// experiments and tests that drive a real hub over real sockets.
+import WebSocket from 'ws';
+import { PROTOCOL_VERSION } from '@roundel/protocol';
+
+export type HubMessage = { type: string; [k: string]: unknown };
+
+export class HubClient {
+  readonly messages: HubMessage[] = [];
+  private waiters: { pred: (m: HubMessage) => boolean; resolve: (m: HubMessage) => void }[] = [];
+  private requests = 0;
+
+  constructor(readonly ws: WebSocket) {
+    ws.on('message', (d) => {
+      const m = JSON.parse(String(d)) as HubMessage;
+      this.messages.push(m);
+      for (const w of [...this.waiters]) if (w.pred(m)) { this.waiters.splice(this.waiters.indexOf(w), 1); w.resolve(m); }
+    });
+    ws.on('error', () => {});
+  }
+
+  /** Opens a socket to `wsUrl` (the hub's self-signed certificate accepted) and sends `hello` with these fields. */
+  static async hello(wsUrl: string, hello: Record<string, unknown>): Promise<HubClient> {
+    const ws = new WebSocket(wsUrl, { rejectUnauthorized: false });
+    const c = new HubClient(ws);
+    await new Promise<void>((resolve, reject) => { ws.once('open', () => resolve()); ws.once('error', reject); });
+    c.send({ type: 'hello', protocolVersion: PROTOCOL_VERSION, ...hello });
+    return c;
+  }
+
+  /** hello, then waits for the hub's welcome. */
+  static async open(wsUrl: string, hello: Record<string, unknown>): Promise<HubClient> {
+    const c = await HubClient.hello(wsUrl, hello);
+    await c.next((m) => m.type === 'welcome');
+    return c;
+  }
+
+  send(m: unknown): void { if (this.ws.readyState === WebSocket.OPEN) this.ws.send(JSON.stringify(m)); }
+
+  /** The first message matching `pred` (already received, unless onlyNew, or arriving within timeoutMs). */
+  next(pred: (m: HubMessage) => boolean, timeoutMs = 5000, onlyNew = false): Promise<HubMessage> {
+    const have = onlyNew ? undefined : this.messages.find(pred);
+    if (have) return Promise.resolve(have);
+    return new Promise((resolve, reject) => {
+      const t = setTimeout(() => reject(new Error(`timed out waiting for the hub; got ${this.messages.map((m) => m.type).join(',')}`)), timeoutMs);
+      this.waiters.push({ pred, resolve: (m) => { clearTimeout(t); resolve(m); } });
+    });
+  }
+
+  /** Sends an admin request with a fresh requestId; resolves on its ack, throws the hub's error naming the request. */
+  async request(m: HubMessage): Promise<void> {
+    const requestId = `r${++this.requests}`;
+    const from = this.messages.length;
+    this.send({ ...m, requestId });
+    const r = await this.next((x) => this.messages.indexOf(x) >= from && ((x.type === 'ack' && x.requestId === requestId) || (x.type === 'error' && x.ref === m.type)));
+    if (r.type === 'error') throw new Error(`${m.type}: ${String(r.code)} ${String(r.message)}`);
+  }
+
+  close(): void { this.ws.close(); }
+}
