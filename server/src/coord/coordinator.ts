@@ -116,6 +116,17 @@ interface Measurement { cameraId: string; slotId: string; z: Vec3; r: Vec3; time
 /** Association cost of an ID read that agrees (−) or disagrees (+) with a track, in units of (distance / gate)². */
 const ID_WEIGHT = 0.1;
 
+/** A frame older than the track's estimate by up to this is fused into it (moved forward along the velocity), ms; older ones are dropped. */
+const MAX_LATE_MS = 500;
+
+/** A view of a track by one camera: capture time on the hub clock, world position. */
+interface View { timeMs: number; z: Vec3 }
+
+/** Views per camera and track are kept this long, ms. */
+const VIEW_HISTORY_MS = 300;
+/** Association also follows a camera's own views of a track when its last one is at most this old, ms. */
+const OWN_VIEW_MS = 250;
+
 /** A published yaw without a new reading is held this long, ms. */
 const YAW_HOLD_MS = 500;
 
@@ -162,6 +173,8 @@ interface Track {
   pixelOnly?: boolean;
   /** Tracks seen beside this one in a single camera frame: distinct markers, never merged (see associate). */
   apart?: WeakSet<Track>;
+  /** Each camera's recent views of the track (association follows them, see ownViewD2). */
+  views?: Map<string, View[]>;
 }
 
 /** Pixel-only targets of consecutive frames are the same when their centres are closer than this fraction of the frame width. */
@@ -428,6 +441,7 @@ export class Coordinator {
       }
       if (d.id !== undefined && d.id === track.markerId && d.yawWorld !== undefined) m.yaw = d.yawWorld;
       if (!this.addMeasurement(track, m, q)) continue;
+      this.recordView(track, cameraId, { timeMs: captureMs, z: d.z });
       track.hits++;
       track.lastReceiveMs = receiveTimeMs;
       track.lastCameraId = cameraId;
@@ -729,7 +743,9 @@ export class Coordinator {
       if (!det.z) continue; // followed in pixels by handoff()
       const z = det.z;
       const consider = (t: Track) => {
-        const d2 = this.predictedD2(t, captureMs, z);
+        // near the track's estimate, or near where this camera's own recent views of it lead (cameras that disagree by
+        // a few centimetres, from timing or placement, shake the shared estimate; each camera's own views stay smooth)
+        const d2 = Math.min(this.predictedD2(t, captureMs, z), this.ownViewD2(t, cameraId, captureMs, z));
         if (d2 > gate2) return;
         const tm = det.id === undefined ? undefined : this.trackMarker(t);
         // a lost track is taken up only by a read of its own marker ID (or, when it has none, by an unread detection)
@@ -800,10 +816,27 @@ export class Coordinator {
     return merges;
   }
 
+  /** Squared distance from where this camera's last views of the track lead at `timeMs` to z, m² (Infinity without recent views). */
+  private ownViewD2(t: Track, cameraId: string, timeMs: number, z: Vec3): number {
+    const list = t.views?.get(cameraId);
+    const last = list?.at(-1);
+    if (!list || !last || timeMs - last.timeMs > OWN_VIEW_MS || timeMs < last.timeMs) return Infinity;
+    let vx = 0, vy = 0;
+    const before = list.length > 1 ? list[list.length - 2] : undefined;
+    if (before && last.timeMs - before.timeMs > 0 && last.timeMs - before.timeMs <= OWN_VIEW_MS) {
+      vx = (last.z[0] - before.z[0]) / (last.timeMs - before.timeMs);
+      vy = (last.z[1] - before.z[1]) / (last.timeMs - before.timeMs);
+    }
+    const dt = timeMs - last.timeMs;
+    const px = last.z[0] + vx * dt - z[0], py = last.z[1] + vy * dt - z[1], pz = last.z[2] - z[2];
+    return px * px + py * py + pz * pz;
+  }
+
   /** Squared distance from a track's position predicted to `timeMs` to the point z, m². */
   private predictedD2(t: Track, timeMs: number, z: Vec3): number {
     const st = t.state;
-    const dt = Math.max(0, (timeMs - st.timeMs) / 1000);
+    // a late frame (another camera's later one came first) is compared with the estimate moved back to its time
+    const dt = Math.max(-MAX_LATE_MS / 1000, (timeMs - st.timeMs) / 1000);
     const px = st.position[0] + st.velocity[0] * dt - z[0];
     const py = st.position[1] + st.velocity[1] * dt - z[1];
     const pz = st.position[2] + st.velocity[2] * dt - z[2];
@@ -823,13 +856,25 @@ export class Coordinator {
   private addMeasurement(track: Track, m: Measurement, q: number): boolean {
     const win = this.settingsValue.fusion.simultaneityMs;
     let g = track.group;
-    const sameMoment = g.meas.length > 0 && Math.abs(m.timeMs - g.timeMs) <= win && !g.meas.some((x) => x.cameraId === m.cameraId);
-    if (!sameMoment) {
-      if (g.meas.length) {
-        if (m.timeMs < track.state.timeMs - win) return false; // stale frame, older than the current estimate
-        track.base = track.state;
+    if (g.meas.length > 0 && m.timeMs < g.timeMs - win) {
+      // A late frame: older than the current estimate (another camera's later frame came first, or this camera's
+      // frames show the world later than the others'). It joins the current moment, moved forward along the velocity
+      // (fusion below) with the variance that adds; a newer frame of the same camera replaces its older one.
+      const lateS = (g.timeMs - m.timeMs) / 1000;
+      if (lateS * 1000 > MAX_LATE_MS) return false;
+      const own = g.meas.findIndex((x) => x.cameraId === m.cameraId);
+      if (own >= 0) {
+        if (g.meas[own].timeMs >= m.timeMs) return false;
+        g.meas.splice(own, 1);
       }
-      g = track.group = { timeMs: m.timeMs, meas: [] };
+      const cov = (track.base ?? track.state).cov;
+      m = { ...m, r: [0, 1, 2].map((k) => m.r[k] + cov[k][2] * lateS * lateS + (q * lateS ** 3) / 3) as Vec3 };
+    } else {
+      const sameMoment = g.meas.length > 0 && Math.abs(m.timeMs - g.timeMs) <= win && !g.meas.some((x) => x.cameraId === m.cameraId);
+      if (!sameMoment) {
+        if (g.meas.length) track.base = track.state;
+        g = track.group = { timeMs: m.timeMs, meas: [] };
+      }
     }
     g.meas.push(m);
     const vel = track.base ? track.base.velocity : [0, 0, 0];
@@ -845,6 +890,21 @@ export class Coordinator {
     }
     track.state = track.base ? update(predict(track.base, g.timeMs, q), z, r) : initState(g.timeMs, z, r);
     return true;
+  }
+
+  /** Keeps this camera's new view of the track (and forgets views older than VIEW_HISTORY_MS). */
+  private recordView(track: Track, cameraId: string, view: View): void {
+    if (track.pixelOnly) return;
+    const views = (track.views ??= new Map());
+    let mine = views.get(cameraId);
+    if (!mine) views.set(cameraId, (mine = []));
+    const prev = mine.at(-1);
+    if (prev && view.timeMs <= prev.timeMs) return;
+    mine.push(view);
+    for (const [id, list] of views) {
+      while (list.length && list[0].timeMs < view.timeMs - VIEW_HISTORY_MS) list.shift();
+      if (!list.length) views.delete(id);
+    }
   }
 
   private handoff(cam: Camera, slot: Slot, msg: Detections, dets: Det[], nowMs: number, out: StepResult): void {

@@ -58,6 +58,11 @@ export interface SimOptions {
   noiseModel?: 'simple' | 'geometry';
   /** 1-σ noise of each edge pixel for noiseModel 'geometry' (default 0.3 px). */
   edgeNoisePx?: number;
+  /**
+   * Per slot: its frames show the world this many ms before the capture time they report (a camera whose timestamps run
+   * late: a pipeline latency the phone does not know of, or a fake camera's file player that fell behind).
+   */
+  sceneLagMs?: Record<string, number>;
 }
 
 export interface SimCamera {
@@ -107,6 +112,11 @@ export class SimWorld {
     this.startTimeMs = opts.startTimeMs ?? 1_000_000;
     this.heightM = opts.heightM ?? 2;
     this.spacingM = opts.spacingM ?? [2.2, 1.6];
+    for (const [slot, lag] of Object.entries(opts.sceneLagMs ?? {})) {
+      if (!/^r\d+c\d+$/.test(slot) || Number(slot.slice(1, slot.indexOf('c'))) >= opts.rows || Number(slot.slice(slot.indexOf('c') + 1)) >= opts.cols)
+        throw new Error(`sim: sceneLagMs key "${slot}" is not a slot of the ${opts.rows} × ${opts.cols} grid`);
+      if (typeof lag !== 'number' || !Number.isFinite(lag) || Math.abs(lag) > 10_000) throw new Error(`sim: sceneLagMs.${slot} must be a number of ms in [-10000, 10000], got ${lag}`);
+    }
     this.rand = mulberry32(opts.seed ?? 1);
     const model = opts.camera ?? DEFAULT_SIM_CAMERA;
     const omit = new Set(opts.omitSlots ?? []);
@@ -258,7 +268,7 @@ export class SimWorld {
     const noise = this.opts.noisePx ?? 0.1;
     const radiusM = (this.opts.outerDiameterM ?? 0.122) / 2;
     const targets: DetectedTarget[] = [];
-    const truth = this.truth(captureHubMs);
+    const truth = this.truth(captureHubMs - (this.opts.sceneLagMs?.[cam.slotId] ?? 0));
     truth.forEach((p, i) => {
       if (!p) return;
       // Camera frame of a downward camera yawed by yawRad: x = c·dx + s·dy, y = s·dx − c·dy, z = height (marker on the floor).
