@@ -7,7 +7,7 @@ import { join } from 'node:path';
 import { afterAll, beforeAll, describe, expect, test } from 'vitest';
 import { gridScene } from '@roundel/scene';
 import {
-  expectHandoffFrames, expectPlacementsRecovered, expectWorldError, largestGapFrames, setUpScenario,
+  expectHandoffFrames, expectLagsMeasured, expectPlacementsRecovered, expectWorldError, largestGapFrames, setUpScenario,
   type E2ERun, type HandoffCheck, type ScenarioResult,
 } from './e2e-helpers.ts';
 
@@ -56,6 +56,8 @@ describe('four phones in a 2 × 2 grid, two targets', () => {
   });
 
   test('world error after registration: median ≤ 5 mm, p99 ≤ 15 mm', () => expectWorldError(result));
+
+  test('the hub tells how late each phone\'s video plays behind the others (within 20 ms)', () => expectLagsMeasured(result));
 
   test('idle phones are paused, and each is resumed before a target leaves its neighbour’s view', () => {
     expectHandoffFrames(checks, 8); // each target crosses the four overlaps out and back

@@ -20,7 +20,7 @@ import { fileURLToPath } from 'node:url';
 import { chromium, type Browser, type BrowserContext, type Page } from 'playwright-core';
 import { expect } from 'vitest';
 import WebSocket from 'ws';
-import type { HandoffEvent, Pose, RegistrationMessage } from '@roundel/protocol';
+import type { CameraInfo, HandoffEvent, Pose, RegistrationMessage } from '@roundel/protocol';
 import { fromWebSocketCtor, RoundelClient } from '@roundel/client';
 import {
   cameraTruth, FRAME_STAMP, phaseFrames, renderMultiCamScene, stampCellWidth, trueFloorPoseInOriginFrame,
@@ -356,11 +356,16 @@ export async function restartVideos(run: E2ERun, maxFps: number): Promise<number
 
 /** How far apart the phones' scene times are at epoch t, ms (their file playback starts and stalls independently). */
 export function sceneSpreadMs(run: E2ERun, t: number): number {
-  const ss = run.phones.map((p) => {
-    const f = p.frameAt(t, run.gen[p.slot]);
-    return f ? (f.index / run.scene.fps) * 1000 + (t - f.captureEpochMs) : NaN;
-  });
+  const ss = Object.values(sceneNowMs(run, t));
   return Math.max(...ss) - Math.min(...ss);
+}
+
+/** Each phone's scene time at epoch t (its last frame's, advanced by the time since), ms; NaN without a frame. */
+function sceneNowMs(run: E2ERun, t: number): Record<string, number> {
+  return Object.fromEntries(run.phones.map((p) => {
+    const f = p.frameAt(t, run.gen[p.slot]);
+    return [p.slot, f ? (f.index / run.scene.fps) * 1000 + (t - f.captureEpochMs) : NaN];
+  }));
 }
 
 /** Polls every phone's stamps until each has shown scene frame `frame` (in its current generation). */
@@ -514,6 +519,10 @@ export interface ScenarioResult {
   handoff: { edgeThreshold: number; pauseAfterMisses: number };
   /** Largest spread of the phones' scene times during the crossing, ms (the fake cameras' playback drifting apart). */
   maxSpreadMs: number;
+  /** Per phone: how far its video played behind the least late phone's during the crossing (median), ms. */
+  playbackDelayMs: Record<string, number>;
+  /** Per phone: the hub's estimate of the same (CameraInfo.lag at the crossing's end; null: none). */
+  hubLag: Record<string, { ms: number; stdMs: number } | null>;
 }
 
 /** Plays the scene once from frame 0: registration while the wand phase runs, accept at its end, then the crossing phase. */
@@ -564,8 +573,17 @@ export async function runScenario(run: E2ERun, log: (l: string) => void, o: { se
     const errors = poseErrors(run, run.poses.filter((p) => (p.pose.timeMs ?? 0) >= crossFromMs && (p.pose.timeMs ?? 0) <= crossToMs));
     const settings = (await run.phones[0].hooks<{ edgeThreshold: number; pauseAfterMisses: number }>('__roundel.settings.handoff'));
     let maxSpreadMs = 0;
-    for (let t = crossFromMs; t < crossToMs; t += 500) maxSpreadMs = Math.max(maxSpreadMs, sceneSpreadMs(run, t));
-    return { restartSpreadMs: spread, accepted, acceptEpochMs, crossFromMs, crossToMs, errors, counters, handoff: settings, maxSpreadMs };
+    const delays: Record<string, number[]> = Object.fromEntries(run.phones.map((p) => [p.slot, []]));
+    for (let t = crossFromMs; t < crossToMs; t += 500) {
+      maxSpreadMs = Math.max(maxSpreadMs, sceneSpreadMs(run, t));
+      const now = sceneNowMs(run, t);
+      const lead = Math.max(...Object.values(now));
+      for (const [slot, s] of Object.entries(now)) if (Number.isFinite(s)) delays[slot].push(lead - s);
+    }
+    const playbackDelayMs = Object.fromEntries(Object.entries(delays).map(([slot, xs]) => [slot, percentile(xs, 50)]));
+    const cams = [...run.admin.messages].reverse().find((m) => m.type === 'cameras') as { cameras: CameraInfo[] } | undefined;
+    const hubLag = Object.fromEntries(run.phones.map((p) => [p.slot, cams?.cameras.find((c) => c.slot === p.slot)?.lag ?? null]));
+    return { restartSpreadMs: spread, accepted, acceptEpochMs, crossFromMs, crossToMs, errors, counters, handoff: settings, maxSpreadMs, playbackDelayMs, hubLag };
   } finally {
     sampling = false;
     await sampler;
@@ -676,6 +694,10 @@ export function report(run: E2ERun, r: ScenarioResult, checks: HandoffCheck[]): 
   lines.push(`track ids: ${[...ids].map(([id, [a, b, n]]) => `${id} ${n} poses from +${((a - r.crossFromMs) / 1000).toFixed(2)} s to +${((b - r.crossFromMs) / 1000).toFixed(2)} s`).join('; ')}`);
   const desync = (t: number) => sceneSpreadMs(run, t);
   lines.push(`scene-time spread between the phones (their video playback drifts apart): ${[r.acceptEpochMs - 20_000, r.acceptEpochMs - 5000, r.crossFromMs, (r.crossFromMs + r.crossToMs) / 2, r.crossToMs - 500].map((t) => desync(t).toFixed(0)).join(', ')} ms (wand … crossing end)`);
+  lines.push(`frames late behind the least late phone, hub's estimate (from the overlaps) vs measured (video playback, median over the crossing): ${run.phones.map((p) => {
+    const h = r.hubLag[p.slot];
+    return `${p.slot} ${h ? `${h.ms.toFixed(0)} ± ${h.stdMs.toFixed(1)}` : 'none'} vs ${(r.playbackDelayMs[p.slot] ?? NaN).toFixed(0)} ms`;
+  }).join(', ')}`);
   const lat = r.errors.map((x) => x.pose.receivedEpochMs - (x.pose.pose.timeMs ?? NaN));
   const latTrue = r.errors.map((x) => x.pose.receivedEpochMs - x.trueCaptureEpochMs);
   lines.push(`capture → robot latency (loopback): p50 ${percentile(lat, 50).toFixed(1)} ms, p99 ${percentile(lat, 99).toFixed(1)} ms from the reported capture times; ` +
@@ -721,6 +743,15 @@ export function expectWorldError(result: ScenarioResult): void {
   const why = `phones' videos up to ${result.maxSpreadMs.toFixed(0)} ms apart during the crossing`;
   expect(percentile(e, 50), why).toBeLessThanOrEqual(0.005);
   expect(percentile(e, 99), why).toBeLessThanOrEqual(0.015);
+}
+
+/** The hub's lag of each phone behind the least late one (CameraInfo.lag, from the overlaps) matches how far its video played behind, within 20 ms. */
+export function expectLagsMeasured(result: ScenarioResult): void {
+  for (const [slot, measured] of Object.entries(result.playbackDelayMs)) {
+    const hub = result.hubLag[slot];
+    expect(hub, `${slot}: the hub has a lag estimate`).not.toBeNull();
+    expect(Math.abs(hub!.ms - measured), `${slot}: hub ${hub!.ms.toFixed(1)} ms vs video ${measured.toFixed(1)} ms behind`).toBeLessThanOrEqual(20);
+  }
 }
 
 /** Every hand-off resumed the next phone in time; each phone processed about what the policy needs and was paused while idle. */

@@ -7,7 +7,7 @@ import { join } from 'node:path';
 import { afterAll, beforeAll, describe, expect, test } from 'vitest';
 import { lineScene } from '@roundel/scene';
 import {
-  expectHandoffFrames, expectPlacementsRecovered, expectWorldError, largestGapFrames, setUpScenario,
+  expectHandoffFrames, expectLagsMeasured, expectPlacementsRecovered, expectWorldError, largestGapFrames, setUpScenario,
   type E2ERun, type HandoffCheck, type ScenarioResult,
 } from './e2e-helpers.ts';
 
@@ -52,6 +52,8 @@ describe('three phones in a line', () => {
   });
 
   test('world error after registration: median ≤ 5 mm, p99 ≤ 15 mm', () => expectWorldError(result));
+
+  test('the hub tells how late each phone\'s video plays behind the others (within 20 ms)', () => expectLagsMeasured(result));
 
   test('idle phones are paused, and each is resumed before the target leaves its neighbour’s view', () => {
     expectHandoffFrames(checks, 3); // r0c2 → r0c1 → r0c0 and r0c0 → r0c1

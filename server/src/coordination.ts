@@ -32,6 +32,8 @@ export interface CoordinatorPort {
   slotPose?(slot: string): Pose3 | null;
   /** What the coordinator thinks each camera (by slot) is doing. */
   cameraStates?(): Map<string, 'searching' | 'active' | 'paused' | 'offline'>;
+  /** By slot: how late the camera's frames show the world behind its overlap neighbours' (CameraInfo.lag). */
+  cameraLags?(): Map<string, { ms: number; stdMs: number }>;
   /** Confirmed tracks now (for the four-marker world frame). */
   tracks?(): { targetId: string; position: [number, number, number] }[];
 }
@@ -70,6 +72,7 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
     setWorldFrame: (wf) => c.setWorldFrame(wf),
     slotPose: (slot) => c.slotPose(slot),
     cameraStates: () => new Map(c.cameraStates().map((x) => [x.deviceId, x.state])),
+    cameraLags: () => new Map(c.cameraStates().flatMap((x) => (x.lag ? [[x.deviceId, x.lag] as const] : []))),
     tracks: () => c.tracks().filter((t) => t.confirmed && !t.lost).map((t) => ({ targetId: t.targetId, position: [t.position[0], t.position[1], t.position[2]] })),
   };
 }

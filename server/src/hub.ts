@@ -345,6 +345,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     const poses = currentSlotPoses();
     const ids = new Set<string>([...slots.assignments.keys(), ...cameraSessions.keys()]);
     const coordStates = coordinator.cameraStates?.();
+    const lags = coordinator.cameraLags?.();
     return [...ids].sort().map((deviceId) => {
       const rt = cameraRuntime.get(deviceId);
       const slot = slots.slotOf(deviceId);
@@ -372,6 +373,8 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       if (report) info.deviceReport = report;
       const clock = clocks.info(deviceId);
       if (clock) info.clock = clock;
+      const lag = slot ? lags?.get(slot) : undefined;
+      if (lag) info.lag = { ms: lag.ms, stdMs: lag.stdMs };
       if (calibration === null && rt?.status && state.calibrations[deviceId] && Object.keys(state.calibrations[deviceId]).length > 0) info.calibrationLost = true;
       return info;
     });

@@ -1,6 +1,6 @@
-// `npm run eval:detector [-- --frames N --seed S --sets clean,cluttered,empty --out DIR --dump-falses DIR --dump-misses DIR]`: recall, precision and accuracy of detect + locate on a freshly
+// `npm run eval:detector [-- --frames N --seed S --sets clean,cluttered,empty --out DIR --dump-falses DIR --dump-misses DIR --features FILE.jsonl]`: recall, precision and accuracy of detect + locate on a freshly
 // rendered, randomised data set (clean, cluttered-degraded and marker-free frames), printed as a table against the targets.
-import { mkdirSync, readFileSync } from 'node:fs';
+import { appendFileSync, mkdirSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { createDetector, detectorWasmUrl } from '@roundel/detector';
 import {
@@ -31,6 +31,7 @@ const SEED = Number(opt('--seed', '2026'));
 const DUMP = argv.includes('--dump-falses') ? opt('--dump-falses', '') : '';
 const DUMP_MISSES = argv.includes('--dump-misses') ? opt('--dump-misses', '') : '';
 const SETS = opt('--sets', 'clean,cluttered,empty').split(',');
+const FEATURES = argv.includes('--features') ? opt('--features', '') : '';
 for (const s of SETS) if (!['clean', 'cluttered', 'empty'].includes(s)) throw new Error(`--sets: unknown set "${s}" (choose from clean, cluttered, empty)`);
 let missedInFrame = false;
 
@@ -171,6 +172,14 @@ async function main() {
         writePNG(join(DUMP_MISSES, `${kind}-${i}.png`), frame);
         writeTruthJSON(join(DUMP_MISSES, `${kind}-${i}.json`), { camera: cam, truth: frame.truth });
       }
+      if (FEATURES)
+        for (const l of located) {
+          const t = l.target;
+          appendFileSync(FEATURES, `${JSON.stringify({
+            kind, frame: i, false: falses.includes(l), a: t.outer.a, b: t.outer.b, ia: t.inner.a, ib: t.inner.b, ring: t.ringBrightness, disc: t.discBrightness,
+            thr: t.threshold, blur: t.blurSigmaPx, score: t.score, nR: t.outerPixels, nD: t.innerPixels,
+          })}\n`);
+        }
       for (const f of falses) {
         const e = f.target.outer;
         process.stderr.write(`false detection: ${kind} frame ${i} (${frame.width}x${frame.height}) at (${e.cx.toFixed(1)}, ${e.cy.toFixed(1)}) a=${e.a.toFixed(1)} b=${e.b.toFixed(1)} score=${f.target.score.toFixed(3)}\n`);

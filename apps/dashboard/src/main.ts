@@ -686,6 +686,9 @@ class App {
         ? `<span class="clock${clockTrouble(c) ? ' warn' : ''}" title="hub − phone clock; round trip of the best ping; drift">${c.clock.offsetMs >= 0 ? '+' : ''}${c.clock.offsetMs.toFixed(0)} ms` +
           `${c.clock.rttMs !== null ? `, RTT ${c.clock.rttMs.toFixed(1)} ms` : ''}${c.clock.driftMsPerMin !== null ? `, ${c.clock.driftMsPerMin.toFixed(1)} ms/min` : ''}</span>`
         : '—';
+      const lag = c.lag
+        ? `<br><span class="lag${c.lag.ms > LAG_WARN_MS ? ' warn' : ''}" title="how late its frames show the world behind the least late camera it overlaps with (from a moving target in the overlaps)">frames ${c.lag.ms.toFixed(0)} ± ${Math.max(1, c.lag.stdMs).toFixed(0)} ms late</span>`
+        : '';
       const report = c.deviceReport?.results.length
         ? `<span class="device-report">${c.deviceReport.results.map((r) => `${r.width}×${r.height}: ${r.fps.toFixed(0)} fps (${r.msPerFrame.toFixed(1)} ms)`).join('<br>')}</span>`
         : '—';
@@ -693,7 +696,7 @@ class App {
       return `<tr data-device="${esc(c.deviceId)}"><td>${c.slot ?? '—'}</td><td>${esc(c.name ?? c.deviceId)}</td>` +
         `<td><span class="state" style="color:${STATE_COLOURS[c.state]}">${c.state}</span></td>` +
         `<td>${c.resolution ? `${c.resolution.width}×${c.resolution.height}` : '—'}</td><td>${f(c.fps)}</td><td>${f(c.msPerFrame)}</td>` +
-        `<td>${bat}</td><td>${lat}</td><td>${clock}</td><td>${calCell}</td><td>${report}</td><td>${c.connected ? ago(c.lastSeenMs) : `offline, ${ago(c.lastSeenMs)}`}</td></tr>`;
+        `<td>${bat}</td><td>${lat}</td><td>${clock}${lag}</td><td>${calCell}</td><td>${report}</td><td>${c.connected ? ago(c.lastSeenMs) : `offline, ${ago(c.lastSeenMs)}`}</td></tr>`;
     }).join('');
     $('cameras').querySelector('tbody')!.innerHTML = rows || '<tr><td colspan="12" class="hint">No camera has joined yet: scan a QR code under Setup with a phone.</td></tr>';
   }
@@ -723,6 +726,10 @@ class App {
       if (trouble) {
         out.push({ key: `clock-${c.deviceId}`, level: 'warn', text: `Camera ${name}'s clock ${trouble}: latencies and fusion of its detections are off.`,
           action: 'Keep the phone on the same Wi-Fi close to the access point, turn off battery saver and automatic time changes, or reload its page to resync.' });
+      }
+      if (c.connected && c.lag && c.lag.ms > LAG_WARN_MS) {
+        out.push({ key: `lag-${c.deviceId}`, level: 'warn', text: `Camera ${name}'s frames show the world ${c.lag.ms.toFixed(0)} ms later than its neighbours' do: while it alone sees a robot, that robot's position is behind by its speed × ${c.lag.ms.toFixed(0)} ms.`,
+          action: 'Close other apps on the phone, turn off battery saver, lower its resolution or frame rate (menu → Settings), or reload its page.' });
       }
       if (c.connected && (c.calibrationLost || (c.calibration === null && this.everCalibrated.has(c.deviceId)))) continue;
       if (!c.connected && c.slot) {
@@ -913,6 +920,9 @@ const CLOCK_RTT_WARN_MS = 100;
 /** Offset drift above this (ms per minute), or a change of more than CLOCK_STEP_WARN_MS since first seen. */
 const CLOCK_DRIFT_WARN_MS_PER_MIN = 2;
 const CLOCK_STEP_WARN_MS = 50;
+
+/** A camera whose frames show the world this much later than its neighbours' gets a warning, ms. */
+const LAG_WARN_MS = 60;
 
 /** What is wrong with a camera's clock, in words, or null. */
 function clockTrouble(c: CameraInfo, firstOffsetMs?: number): string | null {

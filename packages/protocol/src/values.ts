@@ -338,6 +338,11 @@ export const CameraInfo = z.object({
     .optional(),
   /** It had a calibration (at some resolution) but has none at the one it streams now. */
   calibrationLost: z.boolean().optional(),
+  /**
+   * How late its frames show the world behind the least late camera it overlaps with (ms, ± standard deviation), from
+   * views of a moving target in the overlaps; absent until there are some. A diagnostic: capture times are not changed.
+   */
+  lag: z.object({ ms: finite(), stdMs: nonNegative() }).optional(),
 });
 export type CameraInfo = z.infer<typeof CameraInfo>;
 

@@ -5,6 +5,7 @@ import type {
 } from '@roundel/protocol';
 import { ClockSync, type ClockSample } from './clock-sync.ts';
 import { IdVote } from './id-vote.ts';
+import { LagEstimator } from './lag.ts';
 import { buildSlots, type Edge, EDGES, pose2To3, ringDistance, type Slot, validateGrid } from './grid.ts';
 import { initState, positionCovariance, predict, update, type CvState } from './kalman.ts';
 import { fuseGaussian, type Pose3, rotateVariance, transformPoint, type Vec3 } from '@roundel/geometry';
@@ -50,6 +51,8 @@ export interface CameraStatus {
   misses: number;
   lastSeenMs: number | null;
   clockOffsetMs: number;
+  /** How late its frames show the world behind the least late camera it overlaps with, ms ± std (null until seen in overlaps with a moving target; not applied to poses). */
+  lag: { ms: number; stdMs: number } | null;
 }
 
 export interface TrackInfo {
@@ -123,7 +126,26 @@ const MAX_LATE_MS = 500;
 interface View { timeMs: number; z: Vec3 }
 
 /** Views per camera and track are kept this long, ms. */
-const VIEW_HISTORY_MS = 300;
+const VIEW_HISTORY_MS = 400;
+/** Lag estimation compares a view with a line through another camera's views within ± this of it, ms. */
+const LAG_HALF_MS = 150;
+
+/** Least-squares line through the floor positions of `views` within ±halfMs of t (at least 3, one on each side): position at t and velocity, m/s. */
+function lineAt(views: View[], t: number, halfMs: number): { z: Vec3; v: [number, number] } | null {
+  let n = 0, st = 0, stt = 0, sx = 0, sy = 0, stx = 0, sty = 0, before = false, after = false;
+  for (const w of views) {
+    const dt = (w.timeMs - t) / 1000;
+    if (Math.abs(dt) * 1000 > halfMs) continue;
+    if (dt < 0) before = true;
+    if (dt > 0) after = true;
+    n++; st += dt; stt += dt * dt; sx += w.z[0]; sy += w.z[1]; stx += dt * w.z[0]; sty += dt * w.z[1];
+  }
+  if (n < 3 || !before || !after) return null;
+  const den = n * stt - st * st;
+  if (!(den > 1e-12)) return null;
+  const vx = (n * stx - st * sx) / den, vy = (n * sty - st * sy) / den;
+  return { z: [(sx - vx * st) / n, (sy - vy * st) / n, 0], v: [vx, vy] };
+}
 /** Association also follows a camera's own views of a track when its last one is at most this old, ms. */
 const OWN_VIEW_MS = 250;
 
@@ -247,6 +269,7 @@ export class Coordinator {
   /** Sum of pixelInView over online running cameras (a pixel-only target counts as found for start-up search). */
   private pixelTargets = 0;
   private readonly now: () => number;
+  private readonly lag = new LagEstimator();
 
   constructor(options: CoordinatorOptions) {
     if (!options || typeof options !== 'object') throw new Error('Coordinator options must be { grid, settings?, now? }');
@@ -272,6 +295,7 @@ export class Coordinator {
     const g = this.checkedGrid(grid);
     this.slots = buildSlots(g, this.worldFromGrid, this.registered);
     this.gridValue = g;
+    this.lag.reset(); // camera placements changed: the overlaps' offsets did too
   }
 
   /** World frame: `transform` maps the origin camera's floor frame into the world (identity when absent). */
@@ -298,6 +322,8 @@ export class Coordinator {
       throw new CoordinatorError('badWorldFrame', (e as Error).message);
     }
     this.registered = registered;
+    const cam = this.cameraBySlot.get(slotId);
+    if (cam) this.lag.forgetCamera(cam.cameraId); // its views moved
   }
 
   slotPose(slotId: string): Pose3 | null { return this.slots.get(slotId)?.worldFromCamera ?? null; }
@@ -312,6 +338,7 @@ export class Coordinator {
     if (holder && holder.cameraId !== cameraId) throw new CoordinatorError('slotTaken', `slot ${slotId} is held by camera ${holder.cameraId}`);
     const old = this.cameras.get(cameraId);
     if (old) { this.clearView(old); this.cameraBySlot.delete(old.slotId); }
+    this.lag.forgetCamera(cameraId); // a new session: its capture pipeline (and lag) starts afresh
     const cam: Camera = {
       cameraId, slotId, model: cameraModel ?? old?.model, commanded: 'active', reportedState: null, online: true, misses: 0,
       lastMessageMs: this.now(), inView: new Map(), clock: old?.clock ?? new ClockSync(), fullClockSamples: old?.fullClockSamples ?? false, lastCommandMs: -Infinity, pixelInView: 0,
@@ -331,6 +358,7 @@ export class Coordinator {
     const seen = this.seenTracks(cam);
     this.clearView(cam);
     this.cameras.delete(cameraId);
+    this.lag.forgetCamera(cameraId);
     if (this.cameraBySlot.get(cam.slotId) === cam) this.cameraBySlot.delete(cam.slotId);
     this.event(out, this.now(), 'leave', cam, 'disconnected', seen);
     this.coverFor(cam, seen, this.now(), out, 'disconnected');
@@ -561,8 +589,10 @@ export class Coordinator {
 
   cameraStates(): CameraStatus[] {
     const out: CameraStatus[] = [];
+    const lags = this.lag.lags();
     for (const cam of this.cameras.values()) {
       const st = cam.status;
+      const lag = lags.get(cam.cameraId);
       const targetIds = [...cam.inView.keys()].filter((t) => t.confirmed).map((t) => t.id);
       out.push({
         deviceId: cam.cameraId,
@@ -578,6 +608,7 @@ export class Coordinator {
         misses: cam.misses,
         lastSeenMs: cam.lastMessageMs,
         clockOffsetMs: cam.clock.offsetMs,
+        lag: lag ? { ms: lag.lagMs, stdMs: lag.stdMs } : null,
       });
     }
     return out;
@@ -901,6 +932,16 @@ export class Coordinator {
     const prev = mine.at(-1);
     if (prev && view.timeMs <= prev.timeMs) return;
     mine.push(view);
+    // lag estimation: another camera's view at t is compared with this camera's views around t once they reach past
+    // t + LAG_HALF_MS (each view once per other camera)
+    if (prev) for (const [other, list] of views) {
+      if (other === cameraId) continue;
+      for (const o of list) {
+        if (!(o.timeMs + LAG_HALF_MS > prev.timeMs && o.timeMs + LAG_HALF_MS <= view.timeMs)) continue;
+        const fit = lineAt(mine, o.timeMs, LAG_HALF_MS);
+        if (fit) this.lag.addSample(other, o, cameraId, fit.z, fit.v);
+      }
+    }
     for (const [id, list] of views) {
       while (list.length && list[0].timeMs < view.timeMs - VIEW_HISTORY_MS) list.shift();
       if (!list.length) views.delete(id);

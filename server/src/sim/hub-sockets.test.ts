@@ -2,11 +2,11 @@
 import { mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { PROTOCOL_VERSION, type Pose } from '@roundel/protocol';
+import { PROTOCOL_VERSION, type CameraInfo, type Pose } from '@roundel/protocol';
 import { afterEach, beforeEach, describe, expect, it } from 'vitest';
 import WebSocket from 'ws';
 import { createHub, createLogger, type Hub } from '../index.ts';
-import { occluded, playRealtime, SimWorld, stillPath, switchPath, waypointsPath, WsCamera } from './index.ts';
+import { lineCrossingPath, occluded, playRealtime, SimWorld, stillPath, switchPath, waypointsPath, WsCamera } from './index.ts';
 
 const ADMIN = 'sim-test-admin-token-0123456789';
 let hub: Hub;
@@ -37,16 +37,17 @@ function client(role: 'dashboard' | 'robot', token: string, onMessage: (m: { typ
   });
 }
 
-interface Run { commands: string[]; poses: Pose[]; events: { kind: string; camera: string; targetId?: string }[]; errors: string[] }
+interface Run { commands: string[]; poses: Pose[]; events: { kind: string; camera: string; targetId?: string }[]; errors: string[]; cameras: CameraInfo[] }
 
 /** Sets the grid (and settings) from a dashboard, connects a robot and the world's cameras, plays `ms` of real time. */
 async function run(world: SimWorld, ms: number, handoff?: Record<string, number>): Promise<Run> {
-  const out: Run = { commands: [], poses: [], events: [], errors: [] };
+  const out: Run = { commands: [], poses: [], events: [], errors: [], cameras: [] };
   const acks = new Map<string, () => void>();
   const acked = (id: string) => new Promise<void>((r) => acks.set(id, r));
   const dash = await client('dashboard', ADMIN, (m) => {
     if (m.type === 'ack' && typeof m.requestId === 'string') acks.get(m.requestId)?.();
     if (m.type === 'event') out.events.push(m.event as Run['events'][number]);
+    if (m.type === 'cameras') out.cameras = m.cameras as CameraInfo[];
     if (m.type === 'error') out.errors.push(`${m.code}: ${m.message}`);
   });
   const g = acked('g');
@@ -111,6 +112,17 @@ describe('hand-off through the real hub', () => {
     expect(err[Math.floor(err.length / 2)]).toBeLessThan(0.01);
     expect(poses.some((p) => p.cameras.length === 2)).toBe(true);
     expect(logLines.filter((l) => /error/i.test(l))).toEqual([]);
+  }, 30_000);
+
+  it('tells the dashboard which camera\'s frames show the world late, and by how much', async () => {
+    // a robot going back and forth through the overlap at 0.35 m/s; r0c1's frames show the world 120 ms late
+    const world = new SimWorld({ rows: 1, cols: 2, startTimeMs: Date.now() + 1500, sceneLagMs: { r0c1: 120 }, targets: [{ path: lineCrossingPath([0.8, 0], [1.4, 0], 0.35) }] });
+    const r = await run(world, 8_000);
+    expect(r.errors).toEqual([]);
+    const lag = Object.fromEntries(r.cameras.map((c) => [c.slot, c.lag]));
+    expect(Math.abs(lag.r0c1!.ms - 120), JSON.stringify(lag)).toBeLessThanOrEqual(15);
+    expect(lag.r0c0!.ms).toBe(0);
+    expect(lag.r0c1!.stdMs).toBeLessThan(10);
   }, 30_000);
 
   it('recovers a lost target (ring 1, then ring 2) with hand-off settings changed at run time by the dashboard', async () => {
