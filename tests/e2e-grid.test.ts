@@ -57,7 +57,7 @@ describe('four phones in a 2 × 2 grid, two targets', () => {
 
   test('world error after registration: median ≤ 5 mm, p99 ≤ 15 mm', () => expectWorldError(result));
 
-  test('the hub tells how late each phone\'s video plays behind the others (within 20 ms)', () => expectLagsMeasured(result));
+  test('the hub tells how late each phone\'s video plays behind the others (within 20 ms of its range)', () => expectLagsMeasured(result));
 
   test('idle phones are paused, and each is resumed before a target leaves its neighbour’s view', () => {
     expectHandoffFrames(checks, 8); // each target crosses the four overlaps out and back

@@ -519,8 +519,9 @@ export interface ScenarioResult {
   handoff: { edgeThreshold: number; pauseAfterMisses: number };
   /** Largest spread of the phones' scene times during the crossing, ms (the fake cameras' playback drifting apart). */
   maxSpreadMs: number;
-  /** Per phone: how far its video played behind the least late phone's during the crossing (median), ms. */
+  /** Per phone: how far its video played behind the least late phone's during the crossing (median, lowest, highest), ms. */
   playbackDelayMs: Record<string, number>;
+  playbackDelayRangeMs: Record<string, [number, number]>;
   /** Per phone: the hub's estimate of the same (CameraInfo.lag at the crossing's end; null: none). */
   hubLag: Record<string, { ms: number; stdMs: number } | null>;
 }
@@ -581,9 +582,10 @@ export async function runScenario(run: E2ERun, log: (l: string) => void, o: { se
       for (const [slot, s] of Object.entries(now)) if (Number.isFinite(s)) delays[slot].push(lead - s);
     }
     const playbackDelayMs = Object.fromEntries(Object.entries(delays).map(([slot, xs]) => [slot, percentile(xs, 50)]));
+    const playbackDelayRangeMs = Object.fromEntries(Object.entries(delays).map(([slot, xs]) => [slot, [Math.min(...xs), Math.max(...xs)] as [number, number]]));
     const cams = [...run.admin.messages].reverse().find((m) => m.type === 'cameras') as { cameras: CameraInfo[] } | undefined;
     const hubLag = Object.fromEntries(run.phones.map((p) => [p.slot, cams?.cameras.find((c) => c.slot === p.slot)?.lag ?? null]));
-    return { restartSpreadMs: spread, accepted, acceptEpochMs, crossFromMs, crossToMs, errors, counters, handoff: settings, maxSpreadMs, playbackDelayMs, hubLag };
+    return { restartSpreadMs: spread, accepted, acceptEpochMs, crossFromMs, crossToMs, errors, counters, handoff: settings, maxSpreadMs, playbackDelayMs, playbackDelayRangeMs, hubLag };
   } finally {
     sampling = false;
     await sampler;
@@ -696,7 +698,8 @@ export function report(run: E2ERun, r: ScenarioResult, checks: HandoffCheck[]): 
   lines.push(`scene-time spread between the phones (their video playback drifts apart): ${[r.acceptEpochMs - 20_000, r.acceptEpochMs - 5000, r.crossFromMs, (r.crossFromMs + r.crossToMs) / 2, r.crossToMs - 500].map((t) => desync(t).toFixed(0)).join(', ')} ms (wand … crossing end)`);
   lines.push(`frames late behind the least late phone, hub's estimate (from the overlaps) vs measured (video playback, median over the crossing): ${run.phones.map((p) => {
     const h = r.hubLag[p.slot];
-    return `${p.slot} ${h ? `${h.ms.toFixed(0)} ± ${h.stdMs.toFixed(1)}` : 'none'} vs ${(r.playbackDelayMs[p.slot] ?? NaN).toFixed(0)} ms`;
+    const range = r.playbackDelayRangeMs[p.slot];
+    return `${p.slot} ${h ? `${h.ms.toFixed(0)} ± ${h.stdMs.toFixed(1)}` : 'none'} vs ${(r.playbackDelayMs[p.slot] ?? NaN).toFixed(0)} (${range ? `${range[0].toFixed(0)}–${range[1].toFixed(0)}` : '-'}) ms`;
   }).join(', ')}`);
   const lat = r.errors.map((x) => x.pose.receivedEpochMs - (x.pose.pose.timeMs ?? NaN));
   const latTrue = r.errors.map((x) => x.pose.receivedEpochMs - x.trueCaptureEpochMs);
@@ -745,12 +748,16 @@ export function expectWorldError(result: ScenarioResult): void {
   expect(percentile(e, 99), why).toBeLessThanOrEqual(0.015);
 }
 
-/** The hub's lag of each phone behind the least late one (CameraInfo.lag, from the overlaps) matches how far its video played behind, within 20 ms. */
+/**
+ * The hub's lag of each phone behind the least late one (CameraInfo.lag, from the overlaps) matches how far its video
+ * played behind during the crossing: within 20 ms of the range it took (a file player can fall further behind midway).
+ */
 export function expectLagsMeasured(result: ScenarioResult): void {
-  for (const [slot, measured] of Object.entries(result.playbackDelayMs)) {
+  for (const [slot, [lo, hi]] of Object.entries(result.playbackDelayRangeMs)) {
     const hub = result.hubLag[slot];
     expect(hub, `${slot}: the hub has a lag estimate`).not.toBeNull();
-    expect(Math.abs(hub!.ms - measured), `${slot}: hub ${hub!.ms.toFixed(1)} ms vs video ${measured.toFixed(1)} ms behind`).toBeLessThanOrEqual(20);
+    const off = hub!.ms < lo ? lo - hub!.ms : hub!.ms > hi ? hub!.ms - hi : 0;
+    expect(off, `${slot}: hub ${hub!.ms.toFixed(1)} ms vs video ${lo.toFixed(0)}–${hi.toFixed(0)} ms behind`).toBeLessThanOrEqual(20);
   }
 }
 

@@ -53,7 +53,7 @@ describe('three phones in a line', () => {
 
   test('world error after registration: median ≤ 5 mm, p99 ≤ 15 mm', () => expectWorldError(result));
 
-  test('the hub tells how late each phone\'s video plays behind the others (within 20 ms)', () => expectLagsMeasured(result));
+  test('the hub tells how late each phone\'s video plays behind the others (within 20 ms of its range)', () => expectLagsMeasured(result));
 
   test('idle phones are paused, and each is resumed before the target leaves its neighbour’s view', () => {
     expectHandoffFrames(checks, 3); // r0c2 → r0c1 → r0c0 and r0c0 → r0c1
