@@ -161,6 +161,29 @@ describe('ring detection', () => {
   });
 });
 
+describe('blurred round letters', () => {
+  // The falses left on marker-free cluttered frames were blurred letter "o"s of 5-10 px radius: a thin stroke blurred
+  // until its thresholded ring has a marker's proportions, but only 20-25 grey levels darker than its hole.
+  const shot = (r: number, blur: number, ink: number, white: number) => {
+    const img = render(160, 120, [ring(affine(80.3, 60.6, r), RATIO, { ink, white, paper: 1.4 })], { background: white, blurSigma: blur, noiseSigma: 1, seed: 3 });
+    return det.detect(img, 160, 120);
+  };
+
+  it('rejects a small ring blurred by more than 0.12 of its radius that is less than 1.5 × minContrast darker than its disc (code 26)', () => {
+    const faint = shot(7, 1, 95, 145);
+    expect(faint.targets).toEqual([]);
+    expect(faint.stats.rejections[26]).toBe(1);
+  });
+
+  it('still finds the same ring with a little more print contrast, and a large ring just as faint', () => {
+    expect(shot(7, 1, 85, 145).targets).toHaveLength(1);
+    expect(shot(8, 1.2, 40, 150).targets).toHaveLength(1);
+    const large = shot(20, 1.4, 110, 140);
+    expect(large.targets).toHaveLength(1);
+    expect(large.targets[0].discBrightness - large.targets[0].ringBrightness).toBeLessThan(30);
+  });
+});
+
 describe('tracking', () => {
   it('tracks in windows, then re-acquires a jumped target in the same frame', async () => {
     const d = await createDetector(wasm, { fullScanEvery: 100 });

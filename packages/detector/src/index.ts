@@ -409,7 +409,7 @@ class RoundelDetector implements Detector {
     this.frame++;
     const st = this.i32, sp = ex.statsPtr() >> 2;
     const rejections: Record<number, number> = {};
-    for (let k = 0; k < 26; k++) if (st[sp + 8 + k] > 0) rejections[k] = st[sp + 8 + k];
+    for (let k = 0; k < 27; k++) if (st[sp + 8 + k] > 0) rejections[k] = st[sp + 8 + k];
     const stats: DetectionStats = {
       width: W, height: H, pixelsVisited: st[sp + 1], pixelsFilled: st[sp], segments: st[sp + 2], candidates: st[sp + 3], refined: st[sp + 4],
       timingsMs: { total: t5 - t0, copy: t1 - t0, track: t2 - t1, prescan: t3 - t2, scan: t4 - t3, ids: t5 - tIds },
