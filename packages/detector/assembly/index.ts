@@ -1572,9 +1572,13 @@ function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32, bx0: 
   const tolR = rClipped ? tol : Math.min(tol, 0.015 + 0.2 / ri + (rsigned < 0 ? 0.6 * bl * bl : 0));
   if (rerr > tolR) return rejectIf(countRej, 14);
   // A ring blurred by more than an eighth of its radius that is still barely darker than its disc is a blurred round
-  // letter or stroke, not a print: a printed ring (0.59 of the radius wide) keeps its dark core under that blur, and
-  // every such marker in the evaluation sets is at least 60 grey levels darker than its disc.
-  if (eSigma > 0.12 * ro && discB - ringB < 1.5 * par(P_MIN_CONTRAST)) return rejectIf(countRej, 26);
+  // letter or stroke, not a print: a printed ring (0.59 of the radius wide) keeps its dark core under that blur. Every
+  // such marker in the evaluation sets is at least 60 grey levels and 0.54 of the disc's brightness darker than its
+  // disc; the blurred letters that passed every other test were 20-80 levels and 0.14-0.44 of it, blurred by 0.15-0.17
+  // of their radius.
+  const ringContrast = discB - ringB;
+  if (eSigma > 0.12 * ro && ringContrast < 1.5 * par(P_MIN_CONTRAST)) return rejectIf(countRej, 26);
+  if (eSigma > 0.14 * ro && ringContrast < 0.4 * discB) return rejectIf(countRej, 26);
   const concR = Math.sqrt((rI_cx - rO_cx) * (rI_cx - rO_cx) + (rI_cy - rO_cy) * (rI_cy - rO_cy));
   if (concR > par(P_CONC_TOL) * rO_a + 0.5) return rejectIf(countRej, 15);
   // shapes should agree: similar axis ratio

@@ -175,9 +175,17 @@ describe('blurred round letters', () => {
     expect(faint.stats.rejections[26]).toBe(1);
   });
 
-  it('still finds the same ring with a little more print contrast, and a large ring just as faint', () => {
-    expect(shot(7, 1, 85, 145).targets).toHaveLength(1);
+  it('rejects it when blurred by more than 0.14 of its radius and less than 0.4 of the disc\'s brightness darker (code 26)', () => {
+    // the price: a faint print (ink 85 on paper 145) this small and this blurred is taken for a letter too
+    const faintPrint = shot(7, 1, 85, 145);
+    expect(faintPrint.targets).toEqual([]);
+    expect(faintPrint.stats.rejections[26]).toBe(1);
+  });
+
+  it('still finds such a ring printed with ordinary contrast, a less blurred faint one, and a large ring just as faint', () => {
+    expect(shot(7, 1, 40, 160).targets).toHaveLength(1);
     expect(shot(8, 1.2, 40, 150).targets).toHaveLength(1);
+    expect(shot(9, 0.8, 85, 145).targets).toHaveLength(1);
     const large = shot(20, 1.4, 110, 140);
     expect(large.targets).toHaveLength(1);
     expect(large.targets[0].discBrightness - large.targets[0].ringBrightness).toBeLessThan(30);
