@@ -42,6 +42,8 @@ const MIN_SIGMA_M = 0.001;
 
 export class LagEstimator {
   private readonly fits = new Map<string, PairFit>();
+  /** The last lags() result, until a sample or a forget changes the sums. */
+  private cached: Map<string, CameraLag> | null = null;
 
   /**
    * Camera a saw the target at `view`; camera b's views around that moment put it at `bz` then, moving at `bv` (m/s,
@@ -49,6 +51,7 @@ export class LagEstimator {
    */
   addSample(a: string, view: LagView, b: string, bz: Vec3, bv: [number, number]): boolean {
     if (a === b) return false;
+    this.cached = null;
     const rx0 = view.z[0] - bz[0], ry0 = view.z[1] - bz[1];
     if (!(Math.hypot(rx0, ry0) <= MAX_RESIDUAL_M)) return false;
     const speed = Math.hypot(bv[0], bv[1]);
@@ -76,14 +79,23 @@ export class LagEstimator {
 
   /** Forget a camera's pairs (it left: a new session has a new capture pipeline). */
   forgetCamera(cameraId: string): void {
+    this.cached = null;
     for (const k of [...this.fits.keys()]) if (k.split('\u0000').includes(cameraId)) this.fits.delete(k);
   }
 
   /** Forget everything (the cameras' placements changed). */
-  reset(): void { this.fits.clear(); }
+  reset(): void {
+    this.fits.clear();
+    this.cached = null;
+  }
 
   /** Each camera's lag behind the least late camera of its overlap group, ms, with its standard deviation. */
   lags(): Map<string, CameraLag> {
+    if (!this.cached) this.cached = this.solve();
+    return new Map(this.cached);
+  }
+
+  private solve(): Map<string, CameraLag> {
     const edges: { a: string; b: string; d: number; w: number }[] = [];
     for (const [key, f] of this.fits) {
       if (f.n < MIN_SAMPLES || !(f.vv > 0)) continue;
