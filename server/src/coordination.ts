@@ -1,4 +1,4 @@
-import type { Calibration, Detections, GridConfig, HandoffEvent, HubSettings, Pause, Pose, Pose3, Resume, Status, WorldFrame } from '@roundel/protocol';
+import type { CameraInfo, Calibration, Detections, GridConfig, HandoffEvent, HubSettings, Pause, Pose, Pose3, Resume, Status, WorldFrame } from '@roundel/protocol';
 import { buildSlots, createCoordinatorPort, toHandoffEvent, type ClockSample, type StepResult } from './coord/index.ts';
 
 /** What one coordinator call asks the hub to do: publish poses, send pause/resume to cameras (by slot), log events. */
@@ -33,7 +33,7 @@ export interface CoordinatorPort {
   /** What the coordinator thinks each camera (by slot) is doing. */
   cameraStates?(): Map<string, 'searching' | 'active' | 'paused' | 'offline'>;
   /** By slot: how late the camera's frames show the world behind its overlap neighbours' (CameraInfo.lag). */
-  cameraLags?(): Map<string, { ms: number; stdMs: number }>;
+  cameraLags?(): Map<string, NonNullable<CameraInfo['lag']>>;
   /** Confirmed tracks now (for the four-marker world frame). */
   tracks?(): { targetId: string; position: [number, number, number] }[];
 }

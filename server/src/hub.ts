@@ -374,7 +374,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       const clock = clocks.info(deviceId);
       if (clock) info.clock = clock;
       const lag = slot ? lags?.get(slot) : undefined;
-      if (lag) info.lag = { ms: lag.ms, stdMs: lag.stdMs };
+      if (lag) info.lag = lag;
       if (calibration === null && rt?.status && state.calibrations[deviceId] && Object.keys(state.calibrations[deviceId]).length > 0) info.calibrationLost = true;
       return info;
     });

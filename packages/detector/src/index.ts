@@ -125,6 +125,8 @@ export const maxFramePixels = 8192 * 8192;
 // must match assembly/index.ts
 const RF = 32;
 const BF = 16;
+/** Rejection reason codes 0..REJECT_CODES-1 (stats counters 8 on; README lists them). */
+const REJECT_CODES = 27;
 const P = { ratio: 0, ratioTol: 1, minOuter: 2, maxOuter: 3, minContrast: 4, minRound: 5, circTol: 6, concTol: 7, rays: 8,
   maxRms: 9, minInliers: 10, blockRadius: 11, minScore: 12, blurCorr: 13, maxDirty: 14, trackRays: 15 } as const;
 const BISECT = [128, 64, 192, 32, 96, 160, 224, 16, 48, 80, 112, 144, 176, 208, 240];
@@ -409,7 +411,7 @@ class RoundelDetector implements Detector {
     this.frame++;
     const st = this.i32, sp = ex.statsPtr() >> 2;
     const rejections: Record<number, number> = {};
-    for (let k = 0; k < 27; k++) if (st[sp + 8 + k] > 0) rejections[k] = st[sp + 8 + k];
+    for (let k = 0; k < REJECT_CODES; k++) if (st[sp + 8 + k] > 0) rejections[k] = st[sp + 8 + k];
     const stats: DetectionStats = {
       width: W, height: H, pixelsVisited: st[sp + 1], pixelsFilled: st[sp], segments: st[sp + 2], candidates: st[sp + 3], refined: st[sp + 4],
       timingsMs: { total: t5 - t0, copy: t1 - t0, track: t2 - t1, prescan: t3 - t2, scan: t4 - t3, ids: t5 - tIds },

@@ -5,7 +5,7 @@ import type {
 } from '@roundel/protocol';
 import { ClockSync, type ClockSample } from './clock-sync.ts';
 import { IdVote } from './id-vote.ts';
-import { LagEstimator } from './lag.ts';
+import { type CameraLag, LagEstimator, type LagView } from './lag.ts';
 import { buildSlots, type Edge, EDGES, pose2To3, ringDistance, type Slot, validateGrid } from './grid.ts';
 import { initState, positionCovariance, predict, update, type CvState } from './kalman.ts';
 import { fuseGaussian, type Pose3, rotateVariance, transformPoint, type Vec3 } from '@roundel/geometry';
@@ -52,7 +52,7 @@ export interface CameraStatus {
   lastSeenMs: number | null;
   clockOffsetMs: number;
   /** How late its frames show the world behind the least late camera it overlaps with, ms ± std (null until seen in overlaps with a moving target; not applied to poses). */
-  lag: { ms: number; stdMs: number } | null;
+  lag: CameraLag | null;
 }
 
 export interface TrackInfo {
@@ -122,30 +122,8 @@ const ID_WEIGHT = 0.1;
 /** A frame older than the track's estimate by up to this is fused into it (moved forward along the velocity), ms; older ones are dropped. */
 const MAX_LATE_MS = 500;
 
-/** A view of a track by one camera: capture time on the hub clock, world position. */
-interface View { timeMs: number; z: Vec3 }
-
-/** Views per camera and track are kept this long, ms. */
+/** Views per camera and track are kept this long, ms (lag estimation needs ± 150 ms around another camera's view). */
 const VIEW_HISTORY_MS = 400;
-/** Lag estimation compares a view with a line through another camera's views within ± this of it, ms. */
-const LAG_HALF_MS = 150;
-
-/** Least-squares line through the floor positions of `views` within ±halfMs of t (at least 3, one on each side): position at t and velocity, m/s. */
-function lineAt(views: View[], t: number, halfMs: number): { z: Vec3; v: [number, number] } | null {
-  let n = 0, st = 0, stt = 0, sx = 0, sy = 0, stx = 0, sty = 0, before = false, after = false;
-  for (const w of views) {
-    const dt = (w.timeMs - t) / 1000;
-    if (Math.abs(dt) * 1000 > halfMs) continue;
-    if (dt < 0) before = true;
-    if (dt > 0) after = true;
-    n++; st += dt; stt += dt * dt; sx += w.z[0]; sy += w.z[1]; stx += dt * w.z[0]; sty += dt * w.z[1];
-  }
-  if (n < 3 || !before || !after) return null;
-  const den = n * stt - st * st;
-  if (!(den > 1e-12)) return null;
-  const vx = (n * stx - st * sx) / den, vy = (n * sty - st * sy) / den;
-  return { z: [(sx - vx * st) / n, (sy - vy * st) / n, 0], v: [vx, vy] };
-}
 /** Association also follows a camera's own views of a track when its last one is at most this old, ms. */
 const OWN_VIEW_MS = 250;
 
@@ -196,7 +174,7 @@ interface Track {
   /** Tracks seen beside this one in a single camera frame: distinct markers, never merged (see associate). */
   apart?: WeakSet<Track>;
   /** Each camera's recent views of the track (association follows them, see ownViewD2). */
-  views?: Map<string, View[]>;
+  views?: Map<string, LagView[]>;
 }
 
 /** Pixel-only targets of consecutive frames are the same when their centres are closer than this fraction of the frame width. */
@@ -592,7 +570,6 @@ export class Coordinator {
     const lags = this.lag.lags();
     for (const cam of this.cameras.values()) {
       const st = cam.status;
-      const lag = lags.get(cam.cameraId);
       const targetIds = [...cam.inView.keys()].filter((t) => t.confirmed).map((t) => t.id);
       out.push({
         deviceId: cam.cameraId,
@@ -608,7 +585,7 @@ export class Coordinator {
         misses: cam.misses,
         lastSeenMs: cam.lastMessageMs,
         clockOffsetMs: cam.clock.offsetMs,
-        lag: lag ? { ms: lag.lagMs, stdMs: lag.stdMs } : null,
+        lag: lags.get(cam.cameraId) ?? null,
       });
     }
     return out;
@@ -924,7 +901,7 @@ export class Coordinator {
   }
 
   /** Keeps this camera's new view of the track (and forgets views older than VIEW_HISTORY_MS). */
-  private recordView(track: Track, cameraId: string, view: View): void {
+  private recordView(track: Track, cameraId: string, view: LagView): void {
     if (track.pixelOnly) return;
     const views = (track.views ??= new Map());
     let mine = views.get(cameraId);
@@ -932,16 +909,7 @@ export class Coordinator {
     const prev = mine.at(-1);
     if (prev && view.timeMs <= prev.timeMs) return;
     mine.push(view);
-    // lag estimation: another camera's view at t is compared with this camera's views around t once they reach past
-    // t + LAG_HALF_MS (each view once per other camera)
-    if (prev) for (const [other, list] of views) {
-      if (other === cameraId) continue;
-      for (const o of list) {
-        if (!(o.timeMs + LAG_HALF_MS > prev.timeMs && o.timeMs + LAG_HALF_MS <= view.timeMs)) continue;
-        const fit = lineAt(mine, o.timeMs, LAG_HALF_MS);
-        if (fit) this.lag.addSample(other, o, cameraId, fit.z, fit.v);
-      }
-    }
+    this.lag.observe(views, cameraId, prev);
     for (const [id, list] of views) {
       while (list.length && list[0].timeMs < view.timeMs - VIEW_HISTORY_MS) list.shift();
       if (!list.length) views.delete(id);

@@ -14,8 +14,28 @@ import type { Vec3 } from '@roundel/geometry';
 /** A view of a target by one camera: hub time, world position (floor x, y used). */
 export interface LagView { timeMs: number; z: Vec3 }
 
-/** One camera's lag behind the least late camera it is connected with through overlaps. */
-export interface CameraLag { lagMs: number; stdMs: number }
+/** One camera's lag behind the least late camera it is connected with through overlaps, ms, and its standard deviation. */
+export interface CameraLag { ms: number; stdMs: number }
+
+/** Another camera's view at t is compared with a line through this camera's views within ± this of t, ms. */
+const LINE_HALF_MS = 150;
+
+/** Least-squares line through the floor positions of `views` within ±halfMs of t (at least 3, one on each side): position at t and velocity, m/s. */
+function lineAt(views: readonly LagView[], t: number, halfMs: number): { z: Vec3; v: [number, number] } | null {
+  let n = 0, st = 0, stt = 0, sx = 0, sy = 0, stx = 0, sty = 0, before = false, after = false;
+  for (const w of views) {
+    const dt = (w.timeMs - t) / 1000;
+    if (Math.abs(dt) * 1000 > halfMs) continue;
+    if (dt < 0) before = true;
+    if (dt > 0) after = true;
+    n++; st += dt; stt += dt * dt; sx += w.z[0]; sy += w.z[1]; stx += dt * w.z[0]; sty += dt * w.z[1];
+  }
+  if (n < 3 || !before || !after) return null;
+  const den = n * stt - st * st;
+  if (!(den > 1e-12)) return null;
+  const vx = (n * stx - st * sx) / den, vy = (n * sty - st * sy) / den;
+  return { z: [(sx - vx * st) / n, (sy - vy * st) / n, 0], v: [vx, vy] };
+}
 
 /** Forgetting sums of one pair (one orientation: first id minus second id). */
 interface PairFit {
@@ -44,6 +64,25 @@ export class LagEstimator {
   private readonly fits = new Map<string, PairFit>();
   /** The last lags() result, until a sample or a forget changes the sums. */
   private cached: Map<string, CameraLag> | null = null;
+
+  /**
+   * One track's recent views by camera (times increasing), just after `cameraId`'s newest one was appended (`prev`: the
+   * one before it). Each other camera's view at t is sampled once, against a line through this camera's views around t,
+   * when this camera's views first reach past t + LINE_HALF_MS. Keep at least 2 × LINE_HALF_MS of views per camera.
+   */
+  observe(views: ReadonlyMap<string, readonly LagView[]>, cameraId: string, prev: LagView | undefined): void {
+    const mine = views.get(cameraId);
+    const newest = mine?.at(-1);
+    if (!prev || !mine || !newest) return;
+    for (const [other, list] of views) {
+      if (other === cameraId) continue;
+      for (const o of list) {
+        if (!(o.timeMs + LINE_HALF_MS > prev.timeMs && o.timeMs + LINE_HALF_MS <= newest.timeMs)) continue;
+        const fit = lineAt(mine, o.timeMs, LINE_HALF_MS);
+        if (fit) this.addSample(other, o, cameraId, fit.z, fit.v);
+      }
+    }
+  }
 
   /**
    * Camera a saw the target at `view`; camera b's views around that moment put it at `bz` then, moving at `bv` (m/s,
@@ -96,7 +135,13 @@ export class LagEstimator {
   }
 
   private solve(): Map<string, CameraLag> {
-    const edges: { a: string; b: string; d: number; w: number }[] = [];
+    // neighbours of each camera: (other, lag of this one minus the other's, weight)
+    const adj = new Map<string, { m: string; d: number; w: number }[]>();
+    const link = (n: string, m: string, d: number, w: number) => {
+      let l = adj.get(n);
+      if (!l) adj.set(n, (l = []));
+      l.push({ m, d, w });
+    };
     for (const [key, f] of this.fits) {
       if (f.n < MIN_SAMPLES || !(f.vv > 0)) continue;
       const d = f.nStill >= MIN_STILL ? [f.sStill[0] / f.nStill, f.sStill[1] / f.nStill] : [0, 0];
@@ -108,16 +153,10 @@ export class LagEstimator {
       const stdMs = Math.sqrt(sigma2 / f.vv) * 1000;
       if (!(stdMs <= MAX_PAIR_STD_MS)) continue;
       const [a, b] = key.split('\u0000');
-      edges.push({ a, b, d: lagS * 1000, w: 1 / Math.max(stdMs, 0.5) ** 2 });
+      const w = 1 / Math.max(stdMs, 0.5) ** 2;
+      link(a, b, lagS * 1000, w);
+      link(b, a, -lagS * 1000, w);
     }
-    // neighbours of each camera: (other, lag of this one minus the other's, weight)
-    const adj = new Map<string, { m: string; d: number; w: number }[]>();
-    const link = (n: string, m: string, d: number, w: number) => {
-      let l = adj.get(n);
-      if (!l) adj.set(n, (l = []));
-      l.push({ m, d, w });
-    };
-    for (const e of edges) { link(e.a, e.b, e.d, e.w); link(e.b, e.a, -e.d, e.w); }
     const x = new Map([...adj.keys()].map((n) => [n, 0]));
     for (let it = 0; it < 100; it++)
       for (const [n, l] of adj) {
@@ -134,7 +173,7 @@ export class LagEstimator {
       for (let k = 0; k < group.length; k++)
         for (const { m } of adj.get(group[k])!) if (!seen.has(m)) { seen.add(m); group.push(m); }
       const base = Math.min(...group.map((n) => x.get(n)!));
-      for (const n of group) out.set(n, { lagMs: x.get(n)! - base, stdMs: 1 / Math.sqrt(adj.get(n)!.reduce((s, e) => s + e.w, 0)) });
+      for (const n of group) out.set(n, { ms: x.get(n)! - base, stdMs: 1 / Math.sqrt(adj.get(n)!.reduce((s, e) => s + e.w, 0)) });
     }
     return out;
   }

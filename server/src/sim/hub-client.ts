@@ -58,3 +58,21 @@ export class HubClient {
 
   close(): void { this.ws.close(); }
 }
+
+/**
+ * A dashboard or robot socket that has said hello with `role` and `token` and been welcomed; every message (the welcome
+ * too) goes to onMessage. Rejects with the hub's error when it refuses the hello.
+ */
+export function connectClient(wsUrl: string, token: string, role: 'dashboard' | 'robot', onMessage: (m: HubMessage) => void): Promise<WebSocket> {
+  return new Promise((resolve, reject) => {
+    const ws = new WebSocket(wsUrl, { rejectUnauthorized: false });
+    ws.on('open', () => ws.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role, token })));
+    ws.on('message', (d) => {
+      const m = JSON.parse(String(d)) as HubMessage;
+      if (m.type === 'welcome') resolve(ws);
+      if (m.type === 'error') reject(new Error(`${m.code}: ${m.message}`));
+      onMessage(m);
+    });
+    ws.on('error', reject);
+  });
+}

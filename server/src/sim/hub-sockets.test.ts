@@ -2,11 +2,10 @@
 import { mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { PROTOCOL_VERSION, type CameraInfo, type Pose } from '@roundel/protocol';
+import type { CameraInfo, Pose } from '@roundel/protocol';
 import { afterEach, beforeEach, describe, expect, it } from 'vitest';
-import WebSocket from 'ws';
 import { createHub, createLogger, type Hub } from '../index.ts';
-import { lineCrossingPath, occluded, playRealtime, SimWorld, stillPath, switchPath, waypointsPath, WsCamera } from './index.ts';
+import { connectClient, type HubMessage, lineCrossingPath, occluded, playRealtime, SimWorld, stillPath, switchPath, waypointsPath, WsCamera } from './index.ts';
 
 const ADMIN = 'sim-test-admin-token-0123456789';
 let hub: Hub;
@@ -23,19 +22,7 @@ afterEach(async () => {
   rmSync(dataDir, { recursive: true, force: true });
 });
 
-function client(role: 'dashboard' | 'robot', token: string, onMessage: (m: { type: string; [k: string]: unknown }) => void): Promise<WebSocket> {
-  return new Promise((resolve, reject) => {
-    const ws = new WebSocket(hub.wsUrl, { rejectUnauthorized: false });
-    ws.on('open', () => ws.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role, token })));
-    ws.on('message', (d) => {
-      const m = JSON.parse(String(d));
-      if (m.type === 'welcome') resolve(ws);
-      if (m.type === 'error') reject(new Error(`${m.code}: ${m.message}`));
-      onMessage(m);
-    });
-    ws.on('error', reject);
-  });
-}
+const client = (role: 'dashboard' | 'robot', token: string, onMessage: (m: HubMessage) => void) => connectClient(hub.wsUrl, token, role, onMessage);
 
 interface Run { commands: string[]; poses: Pose[]; events: { kind: string; camera: string; targetId?: string }[]; errors: string[]; cameras: CameraInfo[] }
 

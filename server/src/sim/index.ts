@@ -2,4 +2,4 @@ export { DEFAULT_SIM_CAMERA, type SimCamera, type SimMessage, type SimOptions, t
 export * from './paths.ts';
 export { driveCoordinator, type DriveLog, type DriveOptions } from './drive.ts';
 export { hubWsUrl, playRealtime, WsCamera, type WsCameraOptions } from './ws-camera.ts';
-export { HubClient, type HubMessage } from './hub-client.ts';
+export { connectClient, HubClient, type HubMessage } from './hub-client.ts';

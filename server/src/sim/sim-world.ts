@@ -1,5 +1,5 @@
 // Virtual cameras in a grid looking straight down at targets moving on the floor; each produces what a phone would send.
-import type { CameraModel, Detections, DetectedTarget, GridConfig, Pause, Resume, Status } from '@roundel/protocol';
+import { parseSlotId, type CameraModel, type Detections, type DetectedTarget, type GridConfig, type Pause, type Resume, type Status } from '@roundel/protocol';
 import { mulberry32, type Path } from './paths.ts';
 
 export interface SimTarget {
@@ -113,7 +113,8 @@ export class SimWorld {
     this.heightM = opts.heightM ?? 2;
     this.spacingM = opts.spacingM ?? [2.2, 1.6];
     for (const [slot, lag] of Object.entries(opts.sceneLagMs ?? {})) {
-      if (!/^r\d+c\d+$/.test(slot) || Number(slot.slice(1, slot.indexOf('c'))) >= opts.rows || Number(slot.slice(slot.indexOf('c') + 1)) >= opts.cols)
+      const at = parseSlotId(slot);
+      if (!at || at.row >= opts.rows || at.col >= opts.cols)
         throw new Error(`sim: sceneLagMs key "${slot}" is not a slot of the ${opts.rows} × ${opts.cols} grid`);
       if (typeof lag !== 'number' || !Number.isFinite(lag) || Math.abs(lag) > 10_000) throw new Error(`sim: sceneLagMs.${slot} must be a number of ms in [-10000, 10000], got ${lag}`);
     }
