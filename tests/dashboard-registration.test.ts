@@ -173,7 +173,11 @@ describe('dashboard registration panel against the real hub', () => {
       if (!midShot && s.r01 && !s.r12) {
         // r0c0|r0c1 is ready while r0c1|r0c2 still collects: green beside red/amber, guidance moved on
         midShot = true;
-        const d = await call<Drawn>(page, 'h.drawn()');
+        // the map draws the message on its next frame: wait for that frame (a few ms), not for anything else
+        const d = await until('the map drawn with r0c0|r0c1 ready', async () => {
+          const x = await call<Drawn>(page, 'h.drawn()');
+          return x.registration?.overlaps['r0c0|r0c1'].colour === palette.overlaps.ready ? x : null;
+        }, 2000, 20).catch(() => call<Drawn>(page, 'h.drawn()'));
         partialPixels = [...await overlapPixels(d.registration!.overlaps['r0c0|r0c1'].polygon)];
         const other = await overlapPixels(d.registration!.overlaps['r0c1|r0c2'].polygon);
         expect(mostly(partialPixels, greenish), `r0c0|r0c1 green: ${JSON.stringify(partialPixels)}`).toBe(true);
