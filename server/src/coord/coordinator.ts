@@ -8,7 +8,7 @@ import { IdVote } from './id-vote.ts';
 import { type CameraLag, LagEstimator, type LagView } from './lag.ts';
 import { buildSlots, type Edge, EDGES, pose2To3, ringDistance, type Slot, validateGrid } from './grid.ts';
 import { initState, positionCovariance, predict, update, type CvState } from './kalman.ts';
-import { fuseGaussian, type Pose3, rotateVariance, transformPoint, type Vec3 } from '@roundel/geometry';
+import { composePose, fuseGaussian, invertPose, type Pose3, rotateVariance, transformPoint, type Vec3 } from '@roundel/geometry';
 import { type CoordinatorSettings, type CoordinatorSettingsPatch, DEFAULT_COORDINATOR_SETTINGS, mergeSettings } from './settings.ts';
 
 /** A message for one camera; send `message` as is. */
@@ -51,8 +51,12 @@ export interface CameraStatus {
   misses: number;
   lastSeenMs: number | null;
   clockOffsetMs: number;
-  /** How late its frames show the world behind the least late camera it overlaps with, ms ± std (null until seen in overlaps with a moving target; not applied to poses). */
+  /** How late its frames show the world behind the least late camera it overlaps with, ms ± std (null until measured); applied to its capture times. */
   lag: CameraLag | null;
+  /** Where `lag` comes from: 'overlaps' (measured continuously), 'registration' (solved with the poses, until the overlaps measure it again). */
+  lagSource?: 'overlaps' | 'registration';
+  /** The lag corrects its capture times (a registered camera's, or one a registration solved; not a small or uncertain one). */
+  lagApplied?: boolean;
 }
 
 export interface TrackInfo {
@@ -108,6 +112,8 @@ interface Camera {
   lastCommandMs: number;
   /** Pixel-only targets in the last frame. */
   pixelInView: number;
+  /** Lag given by a registration (applied until the overlaps measure one). */
+  seededLag?: CameraLag;
 }
 
 /** One detection of the current frame while it is processed; yawWorld: the code's zero phase about world z, rad. */
@@ -173,9 +179,14 @@ interface Track {
   pixelOnly?: boolean;
   /** Tracks seen beside this one in a single camera frame: distinct markers, never merged (see associate). */
   apart?: WeakSet<Track>;
-  /** Each camera's recent views of the track (association follows them, see ownViewD2). */
+  /** Each camera's recent views of the track at their reported capture times (association follows them, see ownViewD2; lag.ts measures lags from them). */
   views?: Map<string, LagView[]>;
 }
+
+/** A measured lag is applied once its standard deviation is at most this, ms. */
+const APPLY_LAG_MAX_STD_MS = 8;
+/** Smaller lags (and lags under twice their standard deviation) are not applied: noise, not a late pipeline, ms. */
+const MIN_APPLIED_LAG_MS = 3;
 
 /** Pixel-only targets of consecutive frames are the same when their centres are closer than this fraction of the frame width. */
 const PIXEL_MATCH_FRACTION = 0.1;
@@ -248,6 +259,8 @@ export class Coordinator {
   private pixelTargets = 0;
   private readonly now: () => number;
   private readonly lag = new LagEstimator();
+  /** Lag applied to each camera's last frame, ms (its views are kept at reported times). */
+  private readonly lagInUse = new Map<string, number>();
 
   constructor(options: CoordinatorOptions) {
     if (!options || typeof options !== 'object') throw new Error('Coordinator options must be { grid, settings?, now? }');
@@ -299,9 +312,52 @@ export class Coordinator {
     } catch (e) {
       throw new CoordinatorError('badWorldFrame', (e as Error).message);
     }
+    const before = this.slots.get(slotId)?.worldFromCamera;
     this.registered = registered;
     const cam = this.cameraBySlot.get(slotId);
-    if (cam) this.lag.forgetCamera(cam.cameraId); // its views moved
+    if (cam) {
+      this.lag.forgetCamera(cam.cameraId); // its views moved
+      const after = this.slots.get(slotId)?.worldFromCamera;
+      if (before && after) this.moveCameraViews(cam.cameraId, composePose(after, invertPose(before)));
+    }
+  }
+
+  /**
+   * A camera's pose changed (a registration): its recent views and the tracks it alone follows move with it, so the
+   * next frame lands where the track is (a re-registration never splits a track).
+   */
+  private moveCameraViews(cameraId: string, delta: Pose3): void {
+    const move = (z: Vec3): Vec3 => transformPoint(delta, z);
+    for (const t of this.trackList) {
+      const mine = t.views?.get(cameraId);
+      if (mine) for (const v of mine) v.z = move(v.z);
+      const g = t.group.meas;
+      if (!g.length || g.some((m) => m.cameraId !== cameraId)) continue;
+      for (const m of g) m.z = move(m.z);
+      for (const st of [t.state, t.base]) {
+        if (!st) continue;
+        st.position = move(st.position);
+        const v = st.velocity, R = delta.R;
+        st.velocity = [R[0] * v[0] + R[1] * v[1] + R[2] * v[2], R[3] * v[0] + R[4] * v[1] + R[5] * v[2], R[6] * v[0] + R[7] * v[1] + R[8] * v[2]];
+      }
+    }
+  }
+
+  /** A lag solved by a registration (ms behind the least late camera); applied until the overlaps measure one. null clears it. */
+  setCameraLag(cameraId: string, lag: CameraLag | null): void {
+    this.camera(cameraId).seededLag = lag ?? undefined;
+  }
+
+  /**
+   * A camera's lag and where it comes from; `apply`: it corrects the capture times. The overlaps' measurement is only
+   * applied to a registered camera: before registration a placement offset along the travel reads as a lag.
+   */
+  private appliedLag(cam: Camera, lags: Map<string, CameraLag>): { lag: CameraLag; source: 'overlaps' | 'registration'; apply: boolean } | null {
+    const m = lags.get(cam.cameraId);
+    const ok = (l: CameraLag) => l.stdMs <= APPLY_LAG_MAX_STD_MS && l.ms >= Math.max(MIN_APPLIED_LAG_MS, 2 * l.stdMs);
+    if (m && m.stdMs <= APPLY_LAG_MAX_STD_MS && (this.registered.has(cam.slotId) || !cam.seededLag)) return { lag: m, source: 'overlaps', apply: ok(m) && this.registered.has(cam.slotId) };
+    if (cam.seededLag) return { lag: cam.seededLag, source: 'registration', apply: ok(cam.seededLag) };
+    return m ? { lag: m, source: 'overlaps', apply: false } : null;
   }
 
   slotPose(slotId: string): Pose3 | null { return this.slots.get(slotId)?.worldFromCamera ?? null; }
@@ -397,8 +453,13 @@ export class Coordinator {
     const slot = this.slots.get(cam.slotId);
     const s = this.settingsValue;
     if (!cam.fullClockSamples) cam.clock.addOneWay(msg.captureTimeMs + msg.processingMs, receiveTimeMs);
-    const captureMs = cam.clock.toHubTime(msg.captureTimeMs);
-    const latencyMs = Math.max(0, receiveTimeMs - captureMs);
+    // The frame shows the world `lag` before the time it reports: fusion and the filter use the corrected time; poses
+    // are published predicted forward to the reported time (so a late camera's poses neither lag nor stall).
+    const reportedMs = cam.clock.toHubTime(msg.captureTimeMs);
+    const applied = this.appliedLag(cam, this.lag.lags());
+    const lagMs = applied?.apply ? applied.lag.ms : 0;
+    const captureMs = reportedMs - lagMs;
+    this.lagInUse.set(cameraId, lagMs);
 
     // World measurements.
     const dets: Det[] = [];
@@ -418,7 +479,7 @@ export class Coordinator {
     }
 
     // Association: greedy nearest neighbour inside the gate, marker IDs weighed in; then by ID beyond it.
-    const merges = this.associate(dets, captureMs, slot, cameraId);
+    const merges = this.associate(dets, captureMs, slot, cameraId, reportedMs);
     for (const [plain, coded] of merges) {
       if (plain.confirmed)
         this.event(out, receiveTimeMs, 'renamed', cam, `${plain.id} merged into ${coded.id}: one marker, seen by ${cam.slotId} without its ID and by ${coded.lastSlotId} with it`, [plain.id, coded.id]);
@@ -447,7 +508,7 @@ export class Coordinator {
       }
       if (d.id !== undefined && d.id === track.markerId && d.yawWorld !== undefined) m.yaw = d.yawWorld;
       if (!this.addMeasurement(track, m, q)) continue;
-      this.recordView(track, cameraId, { timeMs: captureMs, z: d.z });
+      this.recordView(track, cameraId, { timeMs: reportedMs, z: d.z });
       track.hits++;
       track.lastReceiveMs = receiveTimeMs;
       track.lastCameraId = cameraId;
@@ -477,14 +538,23 @@ export class Coordinator {
         this.event(out, receiveTimeMs, 'recovered', cam, `${track.id} found again by ${cam.slotId}`, [track.id]);
       }
       if (track.confirmed) {
-        const st = track.state;
+        // a late camera's pose is predicted forward to the time its frame reports (its newest information is that old),
+        // along the velocity of a line through the track's views of the last VIEW_HISTORY_MS (the filter's own velocity
+        // follows each measurement's noise: 1.5 mm of noise at 30 fps shakes it by ~6 cm/s, 10 mm over 150 ms)
+        let st = track.state;
+        if (lagMs > 0 && reportedMs > st.timeMs) {
+          const ahead = (reportedMs - st.timeMs) / 1000;
+          st = predict(st, reportedMs, q);
+          const v = this.viewVelocity(track);
+          if (v) for (let k = 0; k < 2; k++) { st.position[k] = track.state.position[k] + v[k] * ahead; st.velocity[k] = v[k]; }
+        }
         const pose: Pose = {
           targetId: track.id,
           position: [st.position[0], st.position[1], st.position[2]],
           velocity: [st.velocity[0], st.velocity[1], st.velocity[2]],
           covariance: positionCovariance(st),
           cameras: track.group.meas.length === 1 ? [track.group.meas[0].slotId] : [...new Set(track.group.meas.map((x) => x.slotId))],
-          latencyMs,
+          latencyMs: Math.max(0, receiveTimeMs - st.timeMs),
           timeMs: st.timeMs,
         };
         if (track.markerId !== undefined) {
@@ -585,7 +655,7 @@ export class Coordinator {
         misses: cam.misses,
         lastSeenMs: cam.lastMessageMs,
         clockOffsetMs: cam.clock.offsetMs,
-        lag: lags.get(cam.cameraId) ?? null,
+        ...((a) => (a ? { lag: a.lag, lagSource: a.source, lagApplied: a.apply } : { lag: null }))(this.appliedLag(cam, lags)),
       });
     }
     return out;
@@ -736,7 +806,7 @@ export class Coordinator {
    * Sets det.track (undefined: a new track) for each detection of one camera frame. Returns [plain, coded] pairs:
    * plain tracks found to be a duplicate of a coded track (merge them away).
    */
-  private associate(dets: Det[], captureMs: number, slot: Slot | undefined, cameraId: string): [Track, Track][] {
+  private associate(dets: Det[], captureMs: number, slot: Slot | undefined, cameraId: string, reportedMs = captureMs): [Track, Track][] {
     const merges: [Track, Track][] = [];
     if (!dets.length) return merges;
     const gate = this.settingsValue.fusion.matchRadiusM;
@@ -753,7 +823,10 @@ export class Coordinator {
       const consider = (t: Track) => {
         // near the track's estimate, or near where this camera's own recent views of it lead (cameras that disagree by
         // a few centimetres, from timing or placement, shake the shared estimate; each camera's own views stay smooth)
-        const d2 = Math.min(this.predictedD2(t, captureMs, z), this.ownViewD2(t, cameraId, captureMs, z));
+        // a track last updated long before this frame (a late camera's, its time corrected) has spread since: the gate
+        // grows with the filter's predicted position variance (3 σ, at most to twice the gate)
+        const dPred = this.predictedD2(t, captureMs, z) / (gate2 + this.predictedSpread(t, captureMs));
+        const d2 = gate2 * Math.min(dPred, this.ownViewD2(t, cameraId, reportedMs, z) / gate2);
         if (d2 > gate2) return;
         const tm = det.id === undefined ? undefined : this.trackMarker(t);
         // a lost track is taken up only by a read of its own marker ID (or, when it has none, by an unread detection)
@@ -840,6 +913,16 @@ export class Coordinator {
     return px * px + py * py + pz * pz;
   }
 
+  /** Growth of a track's 3-σ floor position spread, squared, from its estimate to `timeMs` (capped at 3 gates²), m². */
+  private predictedSpread(t: Track, timeMs: number): number {
+    const dt = (timeMs - t.state.timeMs) / 1000;
+    if (!(dt > 0.05)) return 0;
+    const q = this.settingsValue.fusion.accelNoiseMps2 ** 2;
+    let grow = 0;
+    for (let k = 0; k < 2; k++) { const [, b, c] = t.state.cov[k]; grow += 2 * dt * b + dt * dt * c + (q * dt ** 3) / 3; }
+    return Math.min(9 * grow, 3 * this.settingsValue.fusion.matchRadiusM ** 2);
+  }
+
   /** Squared distance from a track's position predicted to `timeMs` to the point z, m². */
   private predictedD2(t: Track, timeMs: number, z: Vec3): number {
     const st = t.state;
@@ -898,6 +981,22 @@ export class Coordinator {
     }
     track.state = track.base ? update(predict(track.base, g.timeMs, q), z, r) : initState(g.timeMs, z, r);
     return true;
+  }
+
+  /** Floor velocity of a least-squares line through the track's views (every camera, lag-corrected times) of the last VIEW_HISTORY_MS; null with fewer than 5. */
+  private viewVelocity(t: Track): [number, number] | null {
+    let n = 0, st = 0, stt = 0, sx = 0, sy = 0, stx = 0, sty = 0, t0 = NaN;
+    for (const [cameraId, list] of t.views ?? []) {
+      const lag = this.lagInUse.get(cameraId) ?? 0;
+      for (const w of list) {
+        if (Number.isNaN(t0)) t0 = w.timeMs;
+        const dt = (w.timeMs - lag - t0) / 1000;
+        n++; st += dt; stt += dt * dt; sx += w.z[0]; sy += w.z[1]; stx += dt * w.z[0]; sty += dt * w.z[1];
+      }
+    }
+    const den = n * stt - st * st;
+    if (n < 5 || !(den > 1e-9 * n * n)) return null;
+    return [(n * stx - st * sx) / den, (n * sty - st * sy) / den];
   }
 
   /** Keeps this camera's new view of the track (and forgets views older than VIEW_HISTORY_MS). */

@@ -1,0 +1,233 @@
+// Joint solve of every camera's floor pose AND lag from the robots' own passes (see joint-registration.ts for the
+// collection, readiness and guard rails). Pure math, no state.
+//
+// Model. Camera C at floor pose (θ, tx, ty) with lag L (its frames show the world L seconds before the capture time it
+// reports, on the hub clock) saw the marker at floor point q at reported time t: the marker was at R(θ)q + t_C at world
+// time t − L. A "segment" is a short window (≤ 2·halfWindowS) in which two neighbouring cameras saw the same marker:
+// while both see it (an overlap), or one just before and the other just after (a hand-off, bridged by the marker's
+// velocity). In it the marker moves at constant velocity: p(τ) = p0 + v·τ, τ = world time − the window's centre, with
+// white acceleration σa (a view τ away from the centre gets (σa·τ²/2)² more variance). Every segment has its own
+// (p0, v), eliminated by a Schur complement, so what is left are the cameras' (θ, tx, ty, L). A still marker fixes
+// the offset; motion in two directions separates an offset along the travel from a lag (one direction alone cannot).
+// The origin camera is fixed (its pose and its lag 0: world time is its time). A weak prior on the starting (grid)
+// pose keeps cameras without data solvable; their standard deviations then stay at the prior's.
+import { solveLinear } from '@roundel/geometry';
+
+export type Vec2 = [number, number];
+
+/** Floor pose `grid ← camera`: p = R(θ)·q + (tx, ty), and lag, s. */
+export interface CamParams { theta: number; tx: number; ty: number; lagS: number }
+
+/** One view: camera index into the solve's camera list, reported time (s), floor point in the camera's floor frame, variance (m²). */
+export interface SegView { cam: number; tS: number; q: Vec2; varM2: number; inlier: boolean }
+
+export interface Segment {
+  views: SegView[];
+  /** Window centre, world time (s). */
+  tcS: number;
+  /** Nuisance: position at tcS and velocity, world floor frame. */
+  p0: Vec2; v: Vec2;
+  /** The overlap it belongs to ('a|b') and the track it follows. */
+  overlap: string;
+}
+
+export interface SolveOptions {
+  /** White acceleration of the marker within a segment, m/s² (1 σ). */
+  accelSigma: number;
+  /** Prior σ of each free camera's yaw (rad), position (m) and lag (s) about its starting value. */
+  priorYaw: number; priorPos: number; priorLag: number;
+  /** Views beyond this many robust σ of the residual are outliers (never below minRejectM). */
+  outlierK: number; minRejectM: number;
+}
+
+export interface SolveResult {
+  params: CamParams[];
+  /** Covariance of the free cameras' (θ, tx, ty, L) (4×4 each, row-major), scaled by the a-posteriori variance factor χ²/dof. */
+  cov: (number[] | null)[];
+  chi2: number; dof: number;
+  /** RMS residual of the inlier views, m. */
+  rmsM: number;
+  inliers: number; outliers: number;
+  iterations: number;
+}
+
+const rot = (th: number, q: Vec2): Vec2 => { const c = Math.cos(th), s = Math.sin(th); return [c * q[0] - s * q[1], s * q[0] + c * q[1]]; };
+
+/** World floor point and world time (s) of a view under camera params. */
+export function viewWorld(p: CamParams, v: SegView): { x: Vec2; tS: number } {
+  const r = rot(p.theta, v.q);
+  return { x: [r[0] + p.tx, r[1] + p.ty], tS: v.tS - p.lagS };
+}
+
+/** Least-squares line (p0 at tc, v) through a segment's inlier views under the params (weights 1/var). */
+export function fitSegmentLine(seg: Segment, params: CamParams[]): void {
+  let sw = 0, st = 0, stt = 0; const sx = [0, 0], stx = [0, 0];
+  for (const v of seg.views) {
+    if (!v.inlier) continue;
+    const w = 1 / v.varM2, { x, tS } = viewWorld(params[v.cam], v), tau = tS - seg.tcS;
+    sw += w; st += w * tau; stt += w * tau * tau;
+    for (let k = 0; k < 2; k++) { sx[k] += w * x[k]; stx[k] += w * tau * x[k]; }
+  }
+  const den = sw * stt - st * st;
+  if (!(sw > 0)) return;
+  if (!(den > 1e-12 * sw * sw)) { seg.p0 = [sx[0] / sw, sx[1] / sw]; seg.v = [0, 0]; return; }
+  for (let k = 0; k < 2; k++) {
+    const vk = (sw * stx[k] - st * sx[k]) / den;
+    seg.v[k] = vk;
+    seg.p0[k] = (sx[k] - vk * st) / sw;
+  }
+}
+
+/**
+ * Gauss-Newton over the free cameras' (θ, tx, ty, L) and every segment's (p0, v), segments eliminated per block.
+ * `free[i]` = camera i is solved (false: fixed, e.g. the origin). `prior` = the starting params the prior pulls to.
+ */
+export function solveJoint(segments: Segment[], start: CamParams[], prior: CamParams[], free: boolean[], o: SolveOptions): SolveResult {
+  const params = start.map((p) => ({ ...p }));
+  const idx: number[] = []; let nf = 0;
+  for (let i = 0; i < params.length; i++) idx.push(free[i] ? nf++ : -1);
+  const n = nf * 4;
+  const priorW = [1 / o.priorYaw ** 2, 1 / o.priorPos ** 2, 1 / o.priorPos ** 2, 1 / o.priorLag ** 2];
+  for (const s of segments) fitSegmentLine(s, params);
+  let iterations = 0;
+  let Hred: number[] = [];
+  const weightOf = (s: Segment, v: SegView, p: CamParams) => {
+    const tau = v.tS - p.lagS - s.tcS;
+    return 1 / (v.varM2 + (o.accelSigma * tau * tau / 2) ** 2);
+  };
+  const step = (): number => {
+    const H = new Array<number>(n * n).fill(0), g = new Array<number>(n).fill(0);
+    const back: { s: Segment; Hss: number[]; Hsc: Map<number, number[]>; gs: number[] }[] = [];
+    for (const s of segments) {
+      const Hss = new Array<number>(16).fill(0), gs = [0, 0, 0, 0];
+      const Hsc = new Map<number, number[]>(); // camera column block c → 4×4 (segment rows × camera cols)
+      const Hcc = new Map<string, number[]>();
+      const gc = new Map<number, number[]>();
+      for (const v of s.views) {
+        if (!v.inlier) continue;
+        const p = params[v.cam], ci = idx[v.cam];
+        const w = weightOf(s, v, p);
+        const rq = rot(p.theta, v.q), tau = v.tS - p.lagS - s.tcS;
+        const r: Vec2 = [rq[0] + p.tx - s.p0[0] - s.v[0] * tau, rq[1] + p.ty - s.p0[1] - s.v[1] * tau];
+        // ∂r/∂(p0x, p0y, vx, vy) per axis k: [−δ, −τδ]
+        const Js = (k: number) => [k === 0 ? -1 : 0, k === 1 ? -1 : 0, k === 0 ? -tau : 0, k === 1 ? -tau : 0];
+        // ∂r/∂(θ, tx, ty, L): [(−rq_y, rq_x), δ, δ, +v]
+        const Jc = (k: number) => [k === 0 ? -rq[1] : rq[0], k === 0 ? 1 : 0, k === 1 ? 1 : 0, s.v[k]];
+        for (let k = 0; k < 2; k++) {
+          const js = Js(k), jc = Jc(k);
+          for (let a = 0; a < 4; a++) {
+            gs[a] += w * js[a] * r[k];
+            for (let b = 0; b < 4; b++) Hss[a * 4 + b] += w * js[a] * js[b];
+          }
+          if (ci < 0) continue;
+          let sc = Hsc.get(ci); if (!sc) Hsc.set(ci, (sc = new Array<number>(16).fill(0)));
+          let cc = Hcc.get(`${ci}`); if (!cc) Hcc.set(`${ci}`, (cc = new Array<number>(16).fill(0)));
+          let gcc = gc.get(ci); if (!gcc) gc.set(ci, (gcc = [0, 0, 0, 0]));
+          for (let a = 0; a < 4; a++) {
+            gcc[a] += w * jc[a] * r[k];
+            for (let b = 0; b < 4; b++) { sc[a * 4 + b] += w * js[a] * jc[b]; cc[a * 4 + b] += w * jc[a] * jc[b]; }
+          }
+        }
+      }
+      for (let a = 0; a < 4; a++) Hss[a * 5] += 1e-9;
+      for (const [ci, cc] of Hcc) {
+        const c = Number(ci);
+        for (let a = 0; a < 4; a++) for (let b = 0; b < 4; b++) H[(c * 4 + a) * n + c * 4 + b] += cc[a * 4 + b];
+      }
+      for (const [c, gcc] of gc) for (let a = 0; a < 4; a++) g[c * 4 + a] += gcc[a];
+      // Schur: H −= Hcsᵀ Hss⁻¹ Hsc, g −= Hcsᵀ Hss⁻¹ gs
+      const cams = [...Hsc.keys()];
+      const X = new Map<number, number[][]>(); // Hss⁻¹ · Hsc[c] columns
+      for (const c of cams) {
+        const sc = Hsc.get(c)!;
+        const cols: number[][] = [];
+        for (let b = 0; b < 4; b++) cols.push(solveLinear(Hss, [0, 1, 2, 3].map((a) => sc[a * 4 + b]), 4));
+        X.set(c, cols);
+      }
+      const y = solveLinear(Hss, gs, 4);
+      for (const c1 of cams) {
+        const sc1 = Hsc.get(c1)!;
+        for (const c2 of cams) {
+          const X2 = X.get(c2)!;
+          for (let a = 0; a < 4; a++) for (let b = 0; b < 4; b++) {
+            let s2 = 0;
+            for (let k = 0; k < 4; k++) s2 += sc1[k * 4 + a] * X2[b][k];
+            H[(c1 * 4 + a) * n + c2 * 4 + b] -= s2;
+          }
+        }
+        for (let a = 0; a < 4; a++) { let s2 = 0; for (let k = 0; k < 4; k++) s2 += sc1[k * 4 + a] * y[k]; g[c1 * 4 + a] -= s2; }
+      }
+      back.push({ s, Hss, Hsc, gs });
+    }
+    for (let i = 0; i < params.length; i++) {
+      const c = idx[i]; if (c < 0) continue;
+      const p = params[i], q = prior[i];
+      const d = [p.theta - q.theta, p.tx - q.tx, p.ty - q.ty, p.lagS - q.lagS];
+      for (let a = 0; a < 4; a++) { H[(c * 4 + a) * n + c * 4 + a] += priorW[a]; g[c * 4 + a] += priorW[a] * d[a]; }
+    }
+    Hred = H;
+    const dc = n ? solveLinear(H, g, n) : [];
+    let biggest = 0;
+    for (let i = 0; i < params.length; i++) {
+      const c = idx[i]; if (c < 0) continue;
+      const p = params[i];
+      p.theta -= dc[c * 4]; p.tx -= dc[c * 4 + 1]; p.ty -= dc[c * 4 + 2]; p.lagS -= dc[c * 4 + 3];
+      biggest = Math.max(biggest, Math.abs(dc[c * 4]) * 2, Math.abs(dc[c * 4 + 1]), Math.abs(dc[c * 4 + 2]), Math.abs(dc[c * 4 + 3]) * 0.5);
+    }
+    for (const { s, Hss, Hsc, gs } of back) {
+      const rhs = [...gs];
+      for (const [c, sc] of Hsc) for (let a = 0; a < 4; a++) for (let b = 0; b < 4; b++) rhs[a] -= sc[a * 4 + b] * dc[c * 4 + b];
+      const ds = solveLinear(Hss, rhs, 4);
+      s.p0[0] -= ds[0]; s.p0[1] -= ds[1]; s.v[0] -= ds[2]; s.v[1] -= ds[3];
+    }
+    return biggest;
+  };
+  const residuals = () => {
+    const out: { v: SegView; r: number; w: number }[] = [];
+    for (const s of segments) for (const v of s.views) {
+      const p = params[v.cam], { x, tS } = viewWorld(p, v), tau = tS - s.tcS;
+      out.push({ v, r: Math.hypot(x[0] - s.p0[0] - s.v[0] * tau, x[1] - s.p0[1] - s.v[1] * tau), w: weightOf(s, v, p) });
+    }
+    return out;
+  };
+  for (let round = 0; round < 3; round++) {
+    for (let it = 0; it < 12; it++) {
+      iterations++;
+      if (step() < 1e-10) break;
+    }
+    // robust rejection: normalised residuals beyond outlierK · 1.4826 · MAD (and beyond minRejectM)
+    const res = residuals();
+    const norm = res.filter((x) => x.v.inlier).map((x) => x.r * Math.sqrt(x.w)).sort((a, b) => a - b);
+    const mad = norm.length ? norm[norm.length >> 1] : 0;
+    let changed = false;
+    for (const x of res) {
+      const keep = x.r <= o.minRejectM || x.r * Math.sqrt(x.w) <= o.outlierK * 1.4826 * mad;
+      if (keep !== x.v.inlier) { x.v.inlier = keep; changed = true; }
+    }
+    if (!changed) break;
+    for (const s of segments) fitSegmentLine(s, params);
+  }
+  if (n && !Hred.length) step();
+  const res = residuals();
+  let chi2 = 0, inl = 0, ss = 0;
+  for (const x of res) if (x.v.inlier) { chi2 += x.r * x.r * x.w; ss += x.r * x.r; inl++; }
+  const dof = Math.max(1, 2 * inl - 4 * segments.length - n);
+  // a-posteriori variance factor: the views' stated variances (their stdM) are a model; with enough degrees of freedom
+  // the residuals say how good they really are (never below a hundredth of the stated variance)
+  const scale = dof >= 30 ? Math.max(0.01, chi2 / dof) : Math.max(1, chi2 / dof);
+  const cov: (number[] | null)[] = params.map(() => null);
+  if (n) {
+    // columns of H⁻¹ for each free camera's block
+    for (let i = 0; i < params.length; i++) {
+      const c = idx[i]; if (c < 0) continue;
+      const block = new Array<number>(16).fill(0);
+      for (let b = 0; b < 4; b++) {
+        const e = new Array<number>(n).fill(0); e[c * 4 + b] = 1;
+        const col = solveLinear(Hred, e, n);
+        for (let a = 0; a < 4; a++) block[a * 4 + b] = col[c * 4 + a] * scale;
+      }
+      cov[i] = block;
+    }
+  }
+  return { params, cov, chi2, dof, rmsM: inl ? Math.sqrt(ss / inl) : NaN, inliers: inl, outliers: res.length - inl, iterations };
+}
