@@ -34,6 +34,8 @@ export interface CoordinatorPort {
   cameraStates?(): Map<string, 'searching' | 'active' | 'paused' | 'offline'>;
   /** By slot: how late the camera's frames show the world behind its overlap neighbours' (CameraInfo.lag). */
   cameraLags?(): Map<string, NonNullable<CameraInfo['lag']>>;
+  /** A lag solved by a registration for the camera in `slot` (applied to its capture times until the overlaps measure one). */
+  setCameraLag?(slot: string, lag: NonNullable<CameraInfo['lag']>): void;
   /** Confirmed tracks now (for the four-marker world frame). */
   tracks?(): { targetId: string; position: [number, number, number] }[];
 }
@@ -73,6 +75,7 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
     slotPose: (slot) => c.slotPose(slot),
     cameraStates: () => new Map(c.cameraStates().map((x) => [x.deviceId, x.state])),
     cameraLags: () => new Map(c.cameraStates().flatMap((x) => (x.lag ? [[x.deviceId, x.lag] as const] : []))),
+    setCameraLag: (slot, lag) => { if (c.cameraStates().some((x) => x.deviceId === slot)) c.setCameraLag(slot, lag); },
     tracks: () => c.tracks().filter((t) => t.confirmed && !t.lost).map((t) => ({ targetId: t.targetId, position: [t.position[0], t.position[1], t.position[2]] })),
   };
 }

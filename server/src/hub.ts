@@ -237,6 +237,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       broadcastConfig();
     },
     captureHubTime: (slot, t) => coordinator.captureHubTime?.(slot, t) ?? t,
+    storeLags: (lags) => { for (const [slot, lag] of Object.entries(lags)) coordinator.setCameraLag?.(slot, lag); },
   });
 
   // Poses are coalesced: each coordinator output marks its targets pending, and one `poses` message per consumer

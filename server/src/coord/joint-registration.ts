@@ -241,7 +241,14 @@ export class JointRegistration {
     let est = this.est.map((p) => ({ ...p }));
     for (let round = 0; round < 3; round++) {
       segs = this.segments(est);
-      sol = solveJoint(segs, est, this.start, free, solveOpts);
+      try {
+        sol = solveJoint(segs, est, this.start, free, solveOpts);
+      } catch {
+        // degenerate views (nothing but one instant): solve again without them next time; report the prior for now
+        sol = solveJoint([], est, this.start, free, solveOpts);
+        segs = [];
+        break;
+      }
       const moved = sol.params.some((p, i) => Math.abs(p.lagS - est[i].lagS) > 0.002 || Math.hypot(p.tx - est[i].tx, p.ty - est[i].ty) > 0.01);
       est = sol.params;
       if (!moved) break;
@@ -270,7 +277,7 @@ export class JointRegistration {
     const refusals: string[] = [];
     for (const c of cameras) {
       if (Math.abs(c.deltaYawDeg) > o.maxPlacementYawDeg || Math.hypot(...c.deltaM) > o.maxPlacementM)
-        refusals.push(`${c.slot} would turn ${c.deltaYawDeg.toFixed(2)}° and move ${(Math.hypot(...c.deltaM) * 1000).toFixed(0)} mm from where the grid puts it, more than tape placement can be off (${o.maxPlacementYawDeg}°, ${(o.maxPlacementM * 1000).toFixed(0)} mm): the views it was paired with are probably of different markers or times; the grid is kept`);
+        refusals.push(`${c.slot} would turn ${c.deltaYawDeg.toFixed(2)}° and move ${(Math.hypot(...c.deltaM) * 1000).toFixed(0)} mm from where the grid puts it, more than tape placement can be off (${o.maxPlacementYawDeg}°, ${(o.maxPlacementM * 1000).toFixed(0)} mm): check the grid's spacing and the camera's slot, or the views were of different markers; the grid is kept`);
       if (Math.abs(c.lagMs) > o.maxLagMs) refusals.push(`${c.slot} would be ${c.lagMs.toFixed(0)} ms late, beyond the ${o.maxLagMs} ms a camera pipeline can be: the lag model does not fit; the grid is kept`);
     }
     if (s.inliers && s.rmsM > o.maxResidualM)
@@ -280,6 +287,7 @@ export class JointRegistration {
     const notReady = cameras.filter((c) => !c.ready);
     const overlaps: JointOverlap[] = this.overlapsList.map(([ia, ib]) => {
       const key = `${this.slotIds[ia]}|${this.slotIds[ib]}`;
+      const diagonal = Math.abs(est[ia].tx - est[ib].tx) > 0.05 && Math.abs(est[ia].ty - est[ib].ty) > 0.05;
       const mine = segs.filter((g) => g.overlap === key);
       let forward = 0, backward = 0, still = 0;
       const dir = [est[ib].tx - est[ia].tx, est[ib].ty - est[ia].ty];
@@ -294,7 +302,7 @@ export class JointRegistration {
       let guidance = '';
       if (pending.length) {
         const moving = forward + backward;
-        if (!mine.length) guidance = `drive a robot through ${key} (no crossing seen there yet)`;
+        if (!mine.length) guidance = diagonal ? '' : `drive a robot through ${key} (no crossing seen there yet)`;
         else if (still === 0 && (forward === 0 || backward === 0) && pending.some((c) => c.lagStdMs > o.maxLagStdMs))
           guidance = `drive through ${key} the other way too, or stop a marker in this overlap for 2 s (until then a lag and an offset along the travel look alike)`;
         else {

@@ -129,7 +129,9 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
           }
         }
       }
-      for (let a = 0; a < 4; a++) Hss[a * 5] += 1e-9;
+      // a segment whose views share one time fixes no velocity: a tiny prior (v = its current value) keeps it solvable
+      const reg = 1e-9 * (Hss[0] + Hss[5] + 1);
+      for (let a = 0; a < 4; a++) Hss[a * 5] += reg;
       for (const [ci, cc] of Hcc) {
         const c = Number(ci);
         for (let a = 0; a < 4; a++) for (let b = 0; b < 4; b++) H[(c * 4 + a) * n + c * 4 + b] += cc[a * 4 + b];

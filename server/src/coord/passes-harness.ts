@@ -3,7 +3,7 @@
 // and resumed). The hub's JointRegistration collects every frame; after each pass, once it says ready, its poses and
 // lags are accepted into the Coordinator; the next pass measures the world error under every camera.
 import type { Pose } from '@roundel/protocol';
-import { SimWorld, waypointsPath, type Vec2 } from '../sim/index.ts';
+import { robotPath, SimWorld, type Vec2 } from '../sim/index.ts';
 import { Coordinator } from './coordinator.ts';
 import { JointRegistration, type JointResult } from './joint-registration.ts';
 import { percentile, trueFloorPose } from './registration-harness.ts';
@@ -21,6 +21,10 @@ export interface PassRunOptions {
   maxPasses?: number;
   fps?: number;
   noiseModel?: 'simple' | 'geometry';
+  /** Robot acceleration and braking, m/s² (default 1). */
+  accelMps2?: number;
+  /** Robots (grids: a second one half a lap ahead; default 1). */
+  robots?: number;
   /** Each pass runs this far to one side of the cameras' line, alternately (default 0.3 m). */
   weaveM?: number;
 }
@@ -35,7 +39,9 @@ export interface PassRunResult {
   /** World error of the pass after acceptance (or of the last pass), per camera that published, m. */
   world: Record<string, { n: number; median: number; p99: number }>;
   all: { n: number; median: number; p99: number };
+  /** Track ids published during the evaluated pass, and over the whole run (acceptance included). */
   trackIds: string[];
+  allTrackIds: string[];
   /** Largest run of frames without a pose during the evaluated pass. */
   gapFrames: number;
   refusals: string[];
@@ -51,24 +57,38 @@ export function runPasses(o: PassRunOptions): PassRunResult {
   // one pass: from the first camera's far side to the last camera's (and the next one back), a little to one side each
   // way; in a 2 × 2 grid each pass also crosses between the rows at its ends
   const x0 = -0.7, x1 = (cols - 1) * spacing[0] + 0.7, weaveM = o.weaveM ?? 0.3;
-  const pts: Vec2[] = [[x0, weaveM]];
-  for (let p = 1; p <= maxPasses + 1; p++) {
-    // pass p runs from one end to the other on its own line (rows alternate in a grid, sides of the row alternate)
-    const row = rows > 1 ? Math.floor((p - 1) / 2) % rows : 0;
-    const y = -row * spacing[1] + (Math.floor((p - 1) / 2) % 2 ? -weaveM : weaveM) * (p % 2 ? 1 : -1);
-    const from = p % 2 ? x0 : x1, to = p % 2 ? x1 : x0;
-    pts.push([from, y], [to, y]);
-  }
+  const pts: Vec2[] = [];
   const passS: number[] = [0];
-  let acc = 0;
-  for (let i = 1; i < pts.length; i++) {
-    acc += Math.hypot(pts[i][0] - pts[i - 1][0], pts[i][1] - pts[i - 1][1]) / o.speedMps;
-    if (pts[i][0] !== pts[i - 1][0]) passS.push(acc + 1);
+  if (rows === 1) {
+    pts.push([x0, weaveM]);
+    for (let p = 1; p <= maxPasses + 1; p++) {
+      // pass p runs from one end to the other, alternately on either side of the cameras' line
+      const y = (Math.floor((p - 1) / 2) % 2 ? -weaveM : weaveM) * (p % 2 ? 1 : -1);
+      const from = p % 2 ? x0 : x1, to = p % 2 ? x1 : x0;
+      pts.push([from, y], [to, y]);
+    }
+  } else {
+    // a grid: each pass is a lap round the cameras' centres (through every edge overlap once), alternately inside and
+    // outside the square by weaveM
+    const sx = (cols - 1) * spacing[0], sy = (rows - 1) * spacing[1];
+    for (let p = 1; p <= maxPasses + 1; p++) {
+      const w = p % 2 ? -weaveM : weaveM;
+      pts.push([-w, w], [sx + w, w], [sx + w, -sy - w], [-w, -sy - w]);
+    }
+    pts.push(pts[0]);
   }
+  // a robot: stops at each waypoint (turns in place there), 1 m/s² up and down
+  const { path, arriveS } = robotPath(pts, o.speedMps, o.accelMps2 ?? 1, 1);
+  const ends = rows === 1 ? (i: number) => pts[i][0] !== pts[i - 1][0] : (i: number) => i % 4 === 0;
+  for (let i = 1; i < pts.length; i++) if (ends(i)) passS.push(arriveS[i]);
+  const lapS = passS[1] - 1;
+  const targets = [{ path }];
+  // a second robot half a lap ahead (grids only): it drives on the other side of the square
+  if (rows > 1 && (o.robots ?? 1) > 1) targets.push({ path: (t: number) => path(t + lapS / 2) });
   const world = new SimWorld({
     rows, cols, spacingM: spacing, fps, seed: o.seed ?? 1, noiseModel: o.noiseModel ?? 'geometry',
     placementErrors: { maxYawDeg: o.maxYawDeg ?? 1.5, maxPositionM: o.maxPositionM ?? 0.05, seed: (o.seed ?? 1) + 100 },
-    sceneLagMs: o.lagsMs, targets: [{ path: waypointsPath(pts, o.speedMps, 1) }],
+    sceneLagMs: o.lagsMs, targets,
   });
   const coord = new Coordinator({ grid: world.grid(), now: () => world.timeMs });
   for (const c of world.cameras) coord.addCamera(c.cameraId, c.slotId, c.model);
@@ -76,19 +96,21 @@ export function runPasses(o: PassRunOptions): PassRunResult {
   let accepted: JointResult | null = null, passesToRegister: number | null = null, last: JointResult | null = null;
   let evalPass = -1;
   const evalPoses: (Pose & { errorM: number })[] = [];
+  const allIds = new Set<string>();
   const handle = (r: ReturnType<Coordinator['tick']>, pass: number) => {
     for (const c of r.commands) world.apply(c.cameraId, c.message);
+    for (const p of r.poses) allIds.add(p.targetId);
     if (pass !== evalPass) return;
     for (const p of r.poses) {
-      const truth = world.truthInOriginFrame(p.timeMs ?? world.timeMs)[0];
-      if (truth) evalPoses.push({ ...p, errorM: Math.hypot(p.position[0] - truth[0], p.position[1] - truth[1]) });
-      if (truth && process.env.PASS_DEBUG) console.log(p.cameras?.join('+'), (p.timeMs! - world.startTimeMs).toFixed(0), p.position[0].toFixed(4), truth[0].toFixed(4), ((p.position[0] - truth[0]) * 1000).toFixed(1), ((p.position[1] - truth[1]) * 1000).toFixed(1), p.velocity[0].toFixed(3));
+      const truths = world.truthInOriginFrame(p.timeMs ?? world.timeMs).filter((x): x is [number, number] => !!x);
+      const e = Math.min(...truths.map((t) => Math.hypot(p.position[0] - t[0], p.position[1] - t[1])));
+      if (Number.isFinite(e)) evalPoses.push({ ...p, errorM: e });
     }
   };
+  // passes 1..maxPasses collect until ready; the pass after acceptance (or after the last one) is evaluated
   for (let pass = 1; pass <= maxPasses + 1; pass++) {
     const endMs = world.startTimeMs + passS[pass] * 1000;
-    if (pass === maxPasses + 1 && accepted) break;
-    if (pass === maxPasses + 1 || (accepted && evalPass < 0)) evalPass = pass;
+    if (accepted || pass === maxPasses + 1) evalPass = pass;
     while (world.timeMs < endMs) {
       for (const m of world.step()) {
         if (m.message.type === 'detections') {
@@ -99,17 +121,15 @@ export function runPasses(o: PassRunOptions): PassRunResult {
       handle(coord.tick(world.timeMs), pass);
     }
     if (pass === evalPass) break;
-    if (!accepted) {
-      last = reg.progress();
-      if (last.ready) {
-        accepted = last;
-        passesToRegister = pass;
-        for (const c of last.cameras) {
-          const cam = world.cameras.find((x) => x.slotId === c.slot)!;
-          coord.setSlotPose(c.slot, c.worldFromCamera);
-          coord.setCameraLag(cam.cameraId, { ms: c.lagMs, stdMs: c.lagStdMs });
-        }
-      } else if (pass === maxPasses) evalPass = pass + 1;
+    last = reg.progress();
+    if (last.ready) {
+      accepted = last;
+      passesToRegister = pass;
+      for (const c of last.cameras) {
+        const cam = world.cameras.find((x) => x.slotId === c.slot)!;
+        coord.setSlotPose(c.slot, c.worldFromCamera);
+        coord.setCameraLag(cam.cameraId, { ms: c.lagMs, stdMs: c.lagStdMs });
+      }
     }
   }
   const result = accepted ?? last ?? reg.progress();
@@ -133,6 +153,6 @@ export function runPasses(o: PassRunOptions): PassRunResult {
   for (let i = 1; i < times.length; i++) gap = Math.max(gap, Math.round((times[i] - times[i - 1]) * fps / 1000) - 1);
   return {
     passesToRegister, result, errors, world: Object.fromEntries(Object.entries(bySlot).map(([k, v]) => [k, stats(v)])),
-    all: stats(evalPoses.map((p) => p.errorM)), trackIds: [...new Set(evalPoses.map((p) => p.targetId))], gapFrames: gap, refusals: result.refusals,
+    all: stats(evalPoses.map((p) => p.errorM)), trackIds: [...new Set(evalPoses.map((p) => p.targetId))], allTrackIds: [...allIds], gapFrames: gap, refusals: result.refusals,
   };
 }

@@ -4,6 +4,8 @@ import type { Detections, GridConfig, Pose2, RegistrationMessage } from '@rounde
 import { composePose, pose2To3 } from './grid.ts';
 import { invertPose, type Pose3 } from '@roundel/geometry';
 import { Registration, type RegistrationResult } from './registration.ts';
+import { JointRegistration, type JointResult } from './joint-registration.ts';
+import type { CameraLag } from './lag.ts';
 
 export interface RegistrationSessionOptions {
   grid: GridConfig;
@@ -43,8 +45,15 @@ export class RegistrationNotReadyError extends Error {
   }
 }
 
+/**
+ * One registration run. Every frame feeds two solvers: the wand fit (`Registration`: simultaneous pairs, counts and
+ * spreads) and the joint fit from passes (`JointRegistration`: poses and lags together, ready by predicted uncertainty).
+ * Accept takes the joint result when it is ready; the wand result only when no guard rail speaks against it (a camera
+ * the joint fit finds late pairs the wand's views that far apart; a result beyond what tape placement can be off).
+ */
 export class RegistrationSession {
   readonly registration: Registration;
+  readonly joint: JointRegistration;
   private readonly worldFromGrid: Pose3 | undefined;
   private readonly intervalMs: number;
   private readonly now: () => number;
@@ -58,11 +67,44 @@ export class RegistrationSession {
     this.intervalMs = o.progressIntervalMs ?? 500;
     this.now = o.now;
     this.registration = new Registration({ grid: o.grid, slots: o.slots, initialPoses, minPairs: o.minPairs, minSpreadM: o.minSpreadM, now: o.now });
+    this.joint = new JointRegistration({ grid: o.grid, slots: o.slots, initialPoses });
+  }
+
+  /** Why the wand result must not be accepted (empty: nothing against it). */
+  private wandRefusals(r: RegistrationResult, j: JointResult): string[] {
+    const out: string[] = [];
+    for (const c of r.cameras) {
+      if (!c.registered) continue;
+      const moved = Math.hypot(c.deltaM[0], c.deltaM[1]);
+      if (Math.abs(c.deltaYawDeg) > 3 || moved > 0.12)
+        out.push(`${c.slot} would turn ${c.deltaYawDeg.toFixed(2)}° and move ${(moved * 1000).toFixed(0)} mm from where the grid puts it, more than tape placement can be off (3°, 120 mm): the grid is kept`);
+    }
+    for (const c of j.cameras)
+      if (Math.abs(c.lagMs) > 15 && c.lagStdMs < c.lagMs / 4)
+        out.push(`${c.slot}'s frames show the world ${c.lagMs.toFixed(0)} ± ${c.lagStdMs.toFixed(0)} ms late, so the wand paired views that far apart: drive through the overlaps until the fit with lags is ready`);
+    return out;
+  }
+
+  /** What accept would store, or why not. */
+  private decision(): { kind: 'joint'; j: JointResult } | { kind: 'wand'; r: RegistrationResult } | { kind: 'none'; why: string } {
+    const j = this.joint.progress();
+    if (j.ready) return { kind: 'joint', j };
+    const r = this.registration.progress();
+    if (r.ready) {
+      const no = this.wandRefusals(r, j);
+      if (!no.length) return { kind: 'wand', r };
+      return { kind: 'none', why: no.join('; ') };
+    }
+    const missing = r.cameras.filter((c) => !c.registered).map((c) => c.slot);
+    const wandWhy = r.overlaps.filter((o) => !o.ready).map((o) => `${o.a}|${o.b}: ${o.reason}`).join('; ');
+    const passWhy = [...j.refusals, ...j.overlaps.filter((o) => o.guidance).map((o) => o.guidance)].join('; ');
+    return { kind: 'none', why: `${missing.join(', ')} not registered (${wandWhy}); from the robots' passes: ${passWhy || 'nothing seen yet'}` };
   }
 
   /** A camera frame (capture time in hub clock); returns a progress message when one is due. */
   observe(slot: string, msg: Detections, captureHubMs: number): RegistrationMessage | null {
     this.registration.observe(slot, msg, captureHubMs);
+    this.joint.observe(slot, msg, captureHubMs);
     const t = this.now();
     if (t - this.lastSentMs < this.intervalMs) return null;
     this.lastSentMs = t;
@@ -71,20 +113,37 @@ export class RegistrationSession {
 
   message(state: RegistrationMessage['state']): RegistrationMessage {
     const m = toRegistrationMessage(this.registration.progress(), state);
+    const d = this.decision();
+    m.ready = d.kind !== 'none';
+    const j = this.joint.progress();
+    for (const o of m.overlaps) {
+      const jo = j.overlaps.find((x) => x.a === o.a && x.b === o.b);
+      if (jo?.ready) { o.ready = true; o.reason = ''; }
+      else if (!m.ready && jo?.guidance) o.reason = (o.ready ? jo.guidance : `${jo.guidance}; or wand: ${o.reason}`).slice(0, 500);
+      if (d.kind === 'none' && o.ready && !jo?.ready) { o.ready = false; o.reason = d.why.slice(0, 500); }
+    }
+    if (d.kind === 'joint')
+      m.cameras = d.j.cameras.map((c) => ({
+        slot: c.slot, registered: true, deltaYawDeg: c.deltaYawDeg, deltaM: [c.deltaM[0], c.deltaM[1]], residualRmsM: Number.isFinite(d.j.rmsM) ? d.j.rmsM : null,
+        pairs: c.views, worldFromCamera: c.worldFromCamera,
+      }));
     // Report poses in the world frame, as they will be stored.
     if (this.worldFromGrid) for (const c of m.cameras) c.worldFromCamera = composePose(this.worldFromGrid, c.worldFromCamera);
     return m;
   }
 
-  /** Poses to store (world frame) and the final message; throws RegistrationNotReadyError naming what is missing. */
-  accept(): { poses: Record<string, Pose3>; message: RegistrationMessage } {
-    const r = this.registration.progress();
-    if (!r.ready) {
-      const missing = r.cameras.filter((c) => !c.registered).map((c) => c.slot);
-      const why = r.overlaps.filter((o) => !o.ready).map((o) => `${o.a}|${o.b}: ${o.reason}`).join('; ');
-      throw new RegistrationNotReadyError(`registration not ready: ${missing.join(', ')} not registered (${why})`.slice(0, 1900));
+  /** Poses to store (world frame), lags (joint result only) and the final message; throws RegistrationNotReadyError naming what is missing. */
+  accept(): { poses: Record<string, Pose3>; lags: Record<string, CameraLag>; message: RegistrationMessage } {
+    const d = this.decision();
+    if (d.kind === 'none') throw new RegistrationNotReadyError(`registration not ready: ${d.why}`.slice(0, 1900));
+    if (d.kind === 'wand') return { poses: this.registration.poses(d.r, this.worldFromGrid), lags: {}, message: this.message('accepted') };
+    const poses: Record<string, Pose3> = {};
+    const lags: Record<string, CameraLag> = {};
+    for (const c of d.j.cameras) {
+      poses[c.slot] = this.worldFromGrid ? composePose(this.worldFromGrid, c.worldFromCamera) : c.worldFromCamera;
+      lags[c.slot] = { ms: c.lagMs, stdMs: c.lagStdMs };
     }
-    return { poses: this.registration.poses(r, this.worldFromGrid), message: this.message('accepted') };
+    return { poses, lags, message: this.message('accepted') };
   }
 }
 
@@ -105,6 +164,8 @@ export interface RegistrationHubDeps {
   store: (poses: Record<string, Pose3>) => void;
   /** Capture time (camera clock) → hub clock. */
   captureHubTime: (slot: string, captureTimeMs: number) => number;
+  /** Lags solved with accepted poses (slot → ms behind the least late camera), applied to capture times. */
+  storeLags?: (lags: Record<string, CameraLag>) => void;
 }
 
 export type RegistrationRequest =
@@ -141,8 +202,9 @@ export function createRegistrationControl(deps: RegistrationHubDeps) {
       if (!session) return `${m.type}: no registration is running (send startRegistration first)`;
       if (m.type === 'cancelRegistration') { end('cancelled'); return null; }
       try {
-        const { poses, message } = session.accept();
+        const { poses, lags, message } = session.accept();
         deps.store(poses);
+        if (Object.keys(lags).length) deps.storeLags?.(lags);
         end('accepted', message);
         return null;
       } catch (err) {

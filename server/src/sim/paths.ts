@@ -99,3 +99,40 @@ export function mulberry32(seed: number): () => number {
     return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
   };
 }
+
+/**
+ * A robot's path: straight segments through `points`, each driven from a stop to a stop on a trapezoidal speed profile
+ * (accelerate at `accelMps2` to `speedMps`, cruise, brake), as a differential-drive robot that turns in place does.
+ * Returns the path and the time each point is reached, s (after `startDelayS`).
+ */
+export function robotPath(points: Vec2[], speedMps: number, accelMps2: number, startDelayS = 0): { path: Path; arriveS: number[] } {
+  if (points.length < 1) throw new Error('robotPath: points must have at least one point');
+  if (!(speedMps > 0) || !(accelMps2 > 0)) throw new Error(`robotPath: speedMps and accelMps2 must be > 0, got ${speedMps}, ${accelMps2}`);
+  const segs: { t0: number; dur: number; len: number; v: number; ta: number }[] = [];
+  const arriveS = [startDelayS];
+  let t = startDelayS;
+  for (let i = 1; i < points.length; i++) {
+    const len = Math.hypot(points[i][0] - points[i - 1][0], points[i][1] - points[i - 1][1]);
+    // peak speed v (cruise when the segment is long enough), time to reach it ta
+    const v = Math.min(speedMps, Math.sqrt(len * accelMps2)), ta = v / accelMps2;
+    const dur = len > 0 ? 2 * ta + (len - v * ta) / v : 0;
+    segs.push({ t0: t, dur, len, v, ta });
+    t += dur;
+    arriveS.push(t);
+  }
+  const path: Path = (tS) => {
+    for (let i = 0; i < segs.length; i++) {
+      const s = segs[i];
+      if (tS > s.t0 + s.dur && i < segs.length - 1) continue;
+      const u = Math.min(Math.max(0, tS - s.t0), s.dur);
+      let d: number;
+      if (u < s.ta) d = 0.5 * accelMps2 * u * u;
+      else if (u < s.dur - s.ta) d = 0.5 * s.v * s.ta + s.v * (u - s.ta);
+      else { const r = s.dur - u; d = s.len - 0.5 * accelMps2 * r * r; }
+      const f = s.len > 0 ? d / s.len : 1;
+      return [points[i][0] + f * (points[i + 1][0] - points[i][0]), points[i][1] + f * (points[i + 1][1] - points[i][1])];
+    }
+    return [...points[0]] as Vec2;
+  };
+  return { path, arriveS };
+}

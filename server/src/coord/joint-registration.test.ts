@@ -1,0 +1,88 @@
+// Registration from the robots' own passes, with one phone late (the simulator under the real hand-off policy): poses
+// and lags solved together, ready by predicted uncertainty, the lag applied to fusion, guard rails in words.
+import { describe, expect, it } from 'vitest';
+import type { Detections } from '@roundel/protocol';
+import { runPasses } from './passes-harness.ts';
+import { JointRegistration } from './joint-registration.ts';
+import { SimWorld, waypointsPath } from '../sim/index.ts';
+
+describe('registration from the robot\'s passes, a late phone corrected', () => {
+  it('1 × 3 line, overlap 1.5 marker diameters, 1 m/s, tape up to 1.5° / 5 cm, r0c1 67 ms late: ready from its passes; the next pass ≤ 5 mm median under every camera', () => {
+    const r = runPasses({ overlapDiameters: 1.5, speedMps: 1, lagsMs: { r0c1: 67 }, seed: 3 });
+    expect(r.passesToRegister, r.refusals.join('; ')).not.toBeNull();
+    expect(r.passesToRegister!).toBeLessThanOrEqual(5);
+    for (const e of r.errors) {
+      expect(Math.abs(e.yawDeg), `${e.slot} yaw`).toBeLessThanOrEqual(0.2);
+      expect(e.posM, `${e.slot} position`).toBeLessThanOrEqual(0.005);
+      expect(Math.abs(e.lagMs), `${e.slot} lag`).toBeLessThanOrEqual(10);
+      expect(e.appliedLagMs, `${e.slot} lag in use`).not.toBeNull();
+      expect(Math.abs(e.appliedLagMs!), `${e.slot} lag in use`).toBeLessThanOrEqual(10);
+    }
+    // the predicted uncertainty is honest: each error within 4 of its predicted σ (+ a floor)
+    for (const c of r.result.cameras) {
+      const e = r.errors.find((x) => x.slot === c.slot)!;
+      expect(Math.abs(e.yawDeg)).toBeLessThanOrEqual(4 * c.yawStdDeg + 0.01);
+      expect(e.posM).toBeLessThanOrEqual(4 * c.posStdM + 0.0005);
+    }
+    for (const slot of ['r0c0', 'r0c1', 'r0c2']) {
+      expect(r.world[slot]?.median, `${slot} median`).toBeLessThanOrEqual(0.005);
+      expect(r.world[slot]?.p99, `${slot} p99`).toBeLessThanOrEqual(0.015);
+    }
+    expect(r.allTrackIds, 'one track id through registration and lag correction').toHaveLength(1);
+    expect(r.gapFrames).toBeLessThanOrEqual(3);
+  });
+
+  it('2 × 2 grid, two robots, r1c1 100 ms late: ready within three laps; every camera ≤ 5 mm median, one track per robot', () => {
+    const r = runPasses({ rows: 2, cols: 2, overlapDiameters: 2, speedMps: 0.5, lagsMs: { r1c1: 100 }, seed: 5, robots: 2 });
+    expect(r.passesToRegister, r.refusals.join('; ')).not.toBeNull();
+    expect(r.passesToRegister!).toBeLessThanOrEqual(3);
+    for (const e of r.errors) {
+      expect(Math.abs(e.yawDeg), `${e.slot} yaw`).toBeLessThanOrEqual(0.2);
+      expect(e.posM, `${e.slot} position`).toBeLessThanOrEqual(0.005);
+      expect(Math.abs(e.lagMs), `${e.slot} lag`).toBeLessThanOrEqual(10);
+    }
+    for (const slot of ['r0c0', 'r0c1', 'r1c0', 'r1c1']) expect(r.world[slot]?.median, `${slot} median`).toBeLessThanOrEqual(0.005);
+    expect(r.allTrackIds).toHaveLength(2);
+  });
+
+  it('one pass in one direction is not enough: not ready, and each overlap says in words what to drive', () => {
+    const r = runPasses({ overlapDiameters: 1.5, speedMps: 1, lagsMs: { r0c1: 67 }, seed: 3, maxPasses: 1 });
+    expect(r.passesToRegister).toBeNull();
+    expect(r.refusals[0]).toMatch(/^not ready: r0c1 .*known to ±/);
+    for (const o of r.result.overlaps) expect(o.guidance).toMatch(new RegExp(`^drive (through|a robot through) ${o.a}\\|${o.b}`));
+    // the unregistered grid: the tape errors show (and the lag is not applied before registration)
+    expect(r.all.median).toBeGreaterThan(0.01);
+  });
+});
+
+describe('guard rails', () => {
+  /** Feeds a JointRegistration with a SimWorld's frames for `seconds` (every camera running). */
+  function feed(world: SimWorld, seconds: number, rewrite?: (slot: string, m: Detections) => Detections) {
+    const reg = new JointRegistration({ grid: world.grid() });
+    for (let f = 0; f < seconds * world.fps; f++)
+      for (const m of world.step()) if (m.message.type === 'detections') {
+        const msg = rewrite ? rewrite(m.slotId, m.message) : m.message;
+        reg.observe(m.slotId, msg, msg.captureTimeMs);
+      }
+    return reg.progress();
+  }
+  const back = (speed: number) => waypointsPath([[-0.6, 0.2], [3.0, 0.2], [3.0, -0.2], [-0.6, -0.2], [-0.6, 0.25], [3.0, 0.25]], speed, 0.5);
+
+  it('refuses a camera that would move further than tape can be off, saying so', () => {
+    const world = new SimWorld({ rows: 1, cols: 2, spacingM: [2.0, 1.6], seed: 2, noiseModel: 'geometry', targets: [{ path: back(0.5) }], placementErrors: { perSlot: { r0c0: { yawDeg: 0, dxM: 0, dyM: 0 }, r0c1: { yawDeg: 0.5, dxM: 0.2, dyM: 0 } } } });
+    const r = feed(world, 25);
+    expect(r.ready).toBe(false);
+    expect(r.refusals.join(' ')).toMatch(/r0c1 would turn .* and move 2\d\d mm from where the grid puts it, more than tape placement can be off/);
+  });
+
+  it('refuses a fit its residuals say the model does not explain (a camera whose frame times jitter by ±60 ms)', () => {
+    const world = new SimWorld({ rows: 1, cols: 2, spacingM: [2.3, 1.6], seed: 3, noiseModel: 'geometry', targets: [{ path: back(0.8) }], placementErrors: { seed: 4, maxYawDeg: 1, maxPositionM: 0.03 } });
+    let k = 0;
+    const r = feed(world, 25, (slot, m) => (slot === 'r0c1' ? { ...m, captureTimeMs: m.captureTimeMs + ((k++ * 7919) % 121) - 60 } : m));
+    expect(r.ready).toBe(false);
+    // the residuals inflate the predicted uncertainty far past what is needed, and too many views disagree
+    const yawStd = Number(/not ready: r0c1 yaw known to ±([\d.]+)°/.exec(r.refusals.join(' '))?.[1]);
+    expect(yawStd).toBeGreaterThan(0.2);
+    expect(r.refusals.join(' ')).toMatch(/\d+ of \d+ views disagree with the fit \(over 20 %\): it is not trusted/);
+  });
+});
