@@ -404,16 +404,35 @@ export function truthAt(run: E2ERun, sceneS: number): MarkerTruth[] {
 
 export interface PoseError { pose: RobotPose; sceneS: number; target: number; errorM: number; trueCaptureEpochMs: number }
 
+/** A phone's video lag against its stamps (the scene's videoLagS), s. */
+const videoLagOf = (run: E2ERun, slot: string) => run.scene.videoLagS?.[slot] ?? 0;
+
 /**
- * Each pose against the truth: the scene time is that of the frame the pose came from (one camera), or the mean of the
- * cameras' scene times extrapolated to the pose time (a fused moment); the pose is matched to the nearest target.
+ * World time at epoch t as the least late phone shows it (scene s): the hub corrects every camera's lag behind the least
+ * late one (its video's delay against its stamps, and a file player that fell behind), so a pose at hub time t is where
+ * the robot was when the least late phone's frame of t was taken.
+ */
+export function worldSceneS(run: E2ERun, t: number): number | null {
+  let best: number | null = null;
+  for (const p of run.phones) {
+    const s = sceneTimeAt(run, p.slot, t, true);
+    if (s !== null) best = Math.max(best ?? -Infinity, s - videoLagOf(run, p.slot));
+  }
+  return best;
+}
+
+/**
+ * Each pose against the truth. With lags applied (scenes with videoLagS): the world time of the least late phone at the
+ * pose time. Otherwise: the scene time of the frame the pose came from (one camera), or the mean of the cameras' scene
+ * times extrapolated to the pose time (a fused moment). The pose is matched to the nearest target.
  */
 export function poseErrors(run: E2ERun, poses: RobotPose[]): PoseError[] {
   const out: PoseError[] = [];
+  const lagsApplied = !!run.scene.videoLagS;
   for (const rp of poses) {
     const p = rp.pose, t = p.timeMs ?? NaN;
     const cams = p.cameras ?? [];
-    const ss = cams.map((c) => sceneTimeAt(run, c, t, cams.length > 1)).filter((x): x is number => x !== null);
+    const ss = lagsApplied ? [worldSceneS(run, t)].filter((x): x is number => x !== null) : cams.map((c) => sceneTimeAt(run, c, t, cams.length > 1)).filter((x): x is number => x !== null);
     if (!ss.length) continue;
     const sceneS = ss.reduce((a, b) => a + b, 0) / ss.length;
     let best = Infinity, target = -1;
@@ -577,8 +596,9 @@ export async function runScenario(run: E2ERun, log: (l: string) => void, o: { se
     const delays: Record<string, number[]> = Object.fromEntries(run.phones.map((p) => [p.slot, []]));
     for (let t = crossFromMs; t < crossToMs; t += 500) {
       maxSpreadMs = Math.max(maxSpreadMs, sceneSpreadMs(run, t));
-      const now = sceneNowMs(run, t);
-      const lead = Math.max(...Object.values(now));
+      // how late each phone shows the world: its stamps behind the others' (file playback) plus its video's own lag
+      const now = Object.fromEntries(Object.entries(sceneNowMs(run, t)).map(([slot, s]) => [slot, s - videoLagOf(run, slot) * 1000]));
+      const lead = Math.max(...Object.values(now).filter(Number.isFinite));
       for (const [slot, s] of Object.entries(now)) if (Number.isFinite(s)) delays[slot].push(lead - s);
     }
     const playbackDelayMs = Object.fromEntries(Object.entries(delays).map(([slot, xs]) => [slot, percentile(xs, 50)]));
@@ -676,6 +696,8 @@ export function report(run: E2ERun, r: ScenarioResult, checks: HandoffCheck[]): 
   lines.push(`registration vs rendered placement: ${regs.map((x) => `${x.slot} yaw ${x.yawErrDeg.toFixed(3)}° (placed ${x.renderedYawDeg.toFixed(2)}°), position ${(x.posErrM * 1000).toFixed(2)} mm (placed ${x.renderedOffsetMm.toFixed(1)} mm off)`).join('; ')}`);
   const e = r.errors.map((x) => x.errorM * 1000);
   lines.push(`world error after registration, ${e.length} poses: median ${percentile(e, 50).toFixed(2)} mm, p95 ${percentile(e, 95).toFixed(2)} mm, p99 ${percentile(e, 99).toFixed(2)} mm, max ${Math.max(...e).toFixed(2)} mm`);
+  lines.push(`world error under each camera (median / p99): ${Object.entries(worldErrorBySlot(r, run.phones.map((p) => p.slot))).map(([slot, x]) => `${slot} ${(x.median * 1000).toFixed(2)} / ${(x.p99 * 1000).toFixed(2)} mm (${x.n})`).join(', ')}`);
+  lines.push(`registration accepted: ${r.accepted.cameras.map((c) => `${c.slot} Δyaw ${c.deltaYawDeg.toFixed(2)}° Δ ${(Math.hypot(c.deltaM[0], c.deltaM[1]) * 1000).toFixed(1)} mm`).join(', ')}; passes seen: ${r.accepted.overlaps.map((o) => `${o.a}|${o.b} ${o.pairs}`).join(', ')}`);
   const targets = [...new Set(r.errors.map((x) => x.target))].sort();
   for (const t of targets) {
     const ps = r.errors.filter((x) => x.target === t);
@@ -740,24 +762,38 @@ export function expectPlacementsRecovered(run: E2ERun, result: ScenarioResult, s
   expect(Math.max(...run.scene.rig.cameras.map((c) => Math.abs(c.error.yawDeg)))).toBeGreaterThan(0.3);
 }
 
-/** World error of the crossing's poses: median ≤ 5 mm, p99 ≤ 15 mm. */
-export function expectWorldError(result: ScenarioResult): void {
+/** World error of the crossing's poses: median ≤ 5 mm, p99 ≤ 15 mm, over all and (`slots`) under every camera. */
+export function expectWorldError(result: ScenarioResult, slots: string[] = []): void {
   const e = result.errors.map((x) => x.errorM);
   const why = `phones' videos up to ${result.maxSpreadMs.toFixed(0)} ms apart during the crossing`;
   expect(percentile(e, 50), why).toBeLessThanOrEqual(0.005);
   expect(percentile(e, 99), why).toBeLessThanOrEqual(0.015);
+  for (const slot of slots) {
+    const mine = result.errors.filter((x) => x.pose.pose.cameras?.includes(slot)).map((x) => x.errorM);
+    expect(mine.length, `${slot}: poses`).toBeGreaterThan(10);
+    expect(percentile(mine, 50), `${slot}: median (${why})`).toBeLessThanOrEqual(0.005);
+    expect(percentile(mine, 99), `${slot}: p99 (${why})`).toBeLessThanOrEqual(0.015);
+  }
+}
+
+/** World error per camera (poses it took part in): median and p99, m. */
+export function worldErrorBySlot(result: ScenarioResult, slots: string[]): Record<string, { n: number; median: number; p99: number }> {
+  return Object.fromEntries(slots.map((slot) => {
+    const mine = result.errors.filter((x) => x.pose.pose.cameras?.includes(slot)).map((x) => x.errorM);
+    return [slot, { n: mine.length, median: percentile(mine, 50), p99: percentile(mine, 99) }];
+  }));
 }
 
 /**
  * The hub's lag of each phone behind the least late one (CameraInfo.lag, from the overlaps) matches how far its video
  * played behind during the crossing: within 20 ms of the range it took (a file player can fall further behind midway).
  */
-export function expectLagsMeasured(result: ScenarioResult): void {
+export function expectLagsMeasured(result: ScenarioResult, withinMs = 20): void {
   for (const [slot, [lo, hi]] of Object.entries(result.playbackDelayRangeMs)) {
     const hub = result.hubLag[slot];
     expect(hub, `${slot}: the hub has a lag estimate`).not.toBeNull();
     const off = hub!.ms < lo ? lo - hub!.ms : hub!.ms > hi ? hub!.ms - hi : 0;
-    expect(off, `${slot}: hub ${hub!.ms.toFixed(1)} ms vs video ${lo.toFixed(0)}–${hi.toFixed(0)} ms behind`).toBeLessThanOrEqual(20);
+    expect(off, `${slot}: hub ${hub!.ms.toFixed(1)} ms vs video ${lo.toFixed(0)}–${hi.toFixed(0)} ms behind`).toBeLessThanOrEqual(withinMs);
   }
 }
 

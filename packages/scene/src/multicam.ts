@@ -241,6 +241,11 @@ export interface MultiCamScene {
   supersample: number;
   background: number;
   seed: number;
+  /**
+   * Per slot: its video shows the world this many seconds before the frame it is stamped with (a phone whose capture
+   * pipeline is late against its timestamps). The truth (`sceneTruth`, the stamps) stays on time.
+   */
+  videoLagS?: Record<string, number>;
 }
 
 export interface SceneOptions {
@@ -250,6 +255,13 @@ export interface SceneOptions {
   rig?: Partial<RigOptions>;
   /** Cruise speed of the robot in the crossing phase, m/s (default 0.2). */
   speedMps?: number;
+  /** Per slot, seconds its video runs late against its frame stamps (see MultiCamScene.videoLagS). */
+  videoLagS?: Record<string, number>;
+  /**
+   * lineScene: register from the robot's passes instead of a wand: the 'wand' phase is `passes` end-to-end drives
+   * (alternately on either side of the line) and 'crossing' one more; the robot accelerates at 1 m/s².
+   */
+  passes?: number;
   noiseSigma?: number;
   supersample?: number;
 }
@@ -295,10 +307,15 @@ export function customScene(name: string, rig: Rig, targets: SceneTarget[], phas
 function baseScene(name: string, rig: Rig, o: SceneOptions, targets: SceneTarget[], phases: Phase[]): MultiCamScene {
   const fps = checkFps(o.fps ?? 15);
   const durationS = Math.max(...phases.map((p) => p.toS));
+  for (const [slot, lag] of Object.entries(o.videoLagS ?? {})) {
+    if (!rig.cameras.some((c) => c.slot === slot)) throw new Error(`scene: videoLagS key ${JSON.stringify(slot)} is not a camera of the rig`);
+    if (!(lag >= 0 && lag <= 2)) throw new Error(`scene: videoLagS.${slot} must be in [0, 2] s, got ${lag}`);
+  }
   return {
     name, rig, fps, frames: Math.ceil(durationS * fps), targets, phases,
     outerDiameterM: 0.122, innerDiameterM: 0.05, markerHeightM: 0,
     noiseSigma: o.noiseSigma ?? 1.5, supersample: o.supersample ?? 4, background: 110, seed: o.seed ?? 1,
+    ...(o.videoLagS && Object.keys(o.videoLagS).length ? { videoLagS: { ...o.videoLagS } } : {}),
   };
 }
 
@@ -328,8 +345,33 @@ export function lineScene(o: SceneOptions & { cameras?: number } = {}): MultiCam
   if (!Number.isInteger(K) || K < 2 || K > 8) throw new Error(`lineScene: cameras must be an integer in [2, 8], got ${K}`);
   const rig = makeRig({ rows: 1, cols: K, ...o.rig, placementErrors: o.rig?.placementErrors ?? { seed: o.seed ?? 1 } });
   const [sx] = rig.spacingM, [fw, fh] = rig.footprintM;
-  const wand = lineWand(rig);
   const v = o.speedMps ?? 0.3;
+  if (o.passes !== undefined) {
+    if (!Number.isInteger(o.passes) || o.passes < 1 || o.passes > 20) throw new Error(`lineScene: passes must be an integer in [1, 20], got ${o.passes}`);
+    // from under the first camera's far side to the last camera's and back, each pass on its own line across the row
+    const x0 = -fw * 0.3, x1 = (K - 1) * sx + fw * 0.3, w = fh * 0.18;
+    const lineY = (p: number) => (Math.floor(p / 2) % 2 ? -w : w) * (p % 2 ? -1 : 1);
+    const legsOf = (from: number, n: number): Leg[] => {
+      const legs: Leg[] = [];
+      for (let p = from; p < from + n; p++) {
+        const y = lineY(p), prevY = p ? lineY(p - 1) : w;
+        if (y !== prevY) legs.push({ to: [p % 2 ? x1 : x0, y] });
+        legs.push({ to: [p % 2 ? x0 : x1, y], holdS: 0.5 });
+      }
+      return legs;
+    };
+    const passes = new Trajectory({ start: [x0, w], startHoldS: 2, legs: legsOf(0, o.passes), speedMps: v, accelMps2: 1 });
+    const last = passes.at(passes.durationS);
+    const next = new Trajectory({ start: [last.x, last.y], headingRad: last.headingRad, legs: legsOf(o.passes, 1), speedMps: v, accelMps2: 1 });
+    const tp = passes.durationS, tc = tp + next.durationS;
+    return baseScene(`line${K}p${o.passes}`, rig, o, [{ trajectory: chain(passes, next) }], [
+      { name: 'preroll', fromS: 0, toS: 2 },
+      { name: 'wand', fromS: 0, toS: tp },
+      { name: 'crossing', fromS: tp, toS: tc },
+      { name: 'tail', fromS: tc, toS: tc + TAIL_S },
+    ]);
+  }
+  const wand = lineWand(rig);
   const endX = (K - 1) * sx + fw * 0.22, weave = fh * 0.18;
   // out weaving through every overlap at cruise speed (stopping under camera centres), back on the other side
   // from the last overlap to the far end, back to the first camera's far side, and forward again to the second camera:
@@ -367,9 +409,40 @@ export function gridScene(o: SceneOptions = {}): MultiCamScene {
     [0, -sy / 2 + ay], [-lx, -sy / 2 - ay],
     [sx / 2, -sy / 2], // and the four-camera centre
   ];
+  const v = o.speedMps ?? 0.35;
+  if (o.passes !== undefined) {
+    if (!Number.isInteger(o.passes) || o.passes < 1 || o.passes > 20) throw new Error(`gridScene: passes must be an integer in [1, 20], got ${o.passes}`);
+    // two robots lap the square through the camera centres on opposite sides (every side crosses one overlap), a lap
+    // each pass: alternately the other way round, and every second lap a little inside / outside the square
+    const w = Math.min(ovx, ovy, fh * 0.15);
+    const lapLegs = (startAt: number, from: number, n: number): Leg[] => {
+      const legs: Leg[] = [];
+      for (let p = from; p < from + n; p++) {
+        const d = Math.floor(p / 2) % 2 ? w : -w;
+        const sq: Vec2[] = [[-d, d], [sx + d, d], [sx + d, -sy - d], [-d, -sy - d]];
+        const order = p % 2 ? [3, 2, 1, 0] : [1, 2, 3, 0];
+        for (const k of order) legs.push({ to: sq[(startAt + k) % 4] });
+        legs[legs.length - 1].holdS = 0.5;
+      }
+      return legs;
+    };
+    const mk = (startAt: number, from: number, n: number, start: Vec2, hold = 0) => new Trajectory({ start, startHoldS: hold, legs: lapLegs(startAt, from, n), speedMps: v, accelMps2: 1 });
+    const corner = (k: number): Vec2 => [[w, -w], [sx - w, -w], [sx - w, -sy + w], [w, -sy + w]][k] as Vec2;
+    const a1 = mk(0, 0, o.passes, corner(0), 2), b1 = mk(2, 0, o.passes, corner(2), 2);
+    const ea = a1.at(a1.durationS), eb = b1.at(b1.durationS);
+    const a2 = mk(0, o.passes, 1, [ea.x, ea.y]), b2 = mk(2, o.passes, 1, [eb.x, eb.y]);
+    const tp = Math.max(a1.durationS, b1.durationS), tc = tp + Math.max(a2.durationS, b2.durationS);
+    return baseScene(`grid2x2p${o.passes}`, rig, o, [
+      { trajectory: chain(a1, a2) }, { trajectory: chain(b1, b2) },
+    ], [
+      { name: 'preroll', fromS: 0, toS: 2 },
+      { name: 'wand', fromS: 0, toS: tp },
+      { name: 'crossing', fromS: tp, toS: tc },
+      { name: 'tail', fromS: tc, toS: tc + TAIL_S },
+    ]);
+  }
   const wand = new Trajectory({ start: [0, 0], startHoldS: 2, legs: spots.map((to) => ({ to, speedMps: v0, holdS: hold })), speedMps: v0, accelMps2: WAND_ACCEL_MPS2, turnInPlace: false });
   const tw = wand.durationS;
-  const v = o.speedMps ?? 0.35;
   // the square through the four camera centres: every side crosses one overlap
   const corners: Vec2[] = [[0, 0], [sx, 0], [sx, -sy], [0, -sy]];
   const loop = (startAt: number): { start: Vec2; legs: Leg[] } => {
@@ -443,7 +516,11 @@ export interface CameraMarkerTruth {
 
 /** Markers on the floor at a frame, world truth. */
 export function sceneTruth(scene: MultiCamScene, frame: number): MarkerTruth[] {
-  const t = frameTimeS(scene, frame);
+  return sceneTruthAtS(scene, frameTimeS(scene, frame));
+}
+
+/** World truth of the markers at scene time t, s. */
+export function sceneTruthAtS(scene: MultiCamScene, t: number): MarkerTruth[] {
   const out: MarkerTruth[] = [];
   scene.targets.forEach((tg, i) => {
     if (tg.visibleS && !(t >= tg.visibleS[0] && t < tg.visibleS[1])) return;
@@ -621,8 +698,11 @@ export function renderMultiCamScene(scene: MultiCamScene, cacheDir: string, log?
     const empty: Uint8Array[] = [];
     const frameBuf = new Uint8Array(m.width * m.height);
     const perFrame: { frame: number; markers: CameraMarkerTruth[] }[] = [];
+    const lagS = scene.videoLagS?.[cam.slot] ?? 0;
     for (let f = 0; f < scene.frames; f++) {
-      const seen = touches(scene, cam, truth[f]);
+      // what this camera shows at frame f: the world lagS earlier when its video runs late
+      const shown = lagS ? sceneTruthAtS(scene, Math.max(0, frameTimeS(scene, f) - lagS)) : truth[f];
+      const seen = touches(scene, cam, shown);
       // the empty floor: a few noise realisations, reused; markers are ray-cast only in patches around them
       const k = f % 6;
       if (!empty[k]) empty[k] = renderScene({ camera: m, objects: [], background: scene.background, noiseSigma: scene.noiseSigma, seed: scene.seed * 977 + k * 13 + cam.row * 5 + cam.col + 1 }).luma;
@@ -630,8 +710,8 @@ export function renderMultiCamScene(scene: MultiCamScene, cacheDir: string, log?
       if (seen.length) {
         luma = frameBuf;
         luma.set(empty[k]);
-        const objects = objectsFor(scene, cam, truth[f], seen);
-        for (const box of patchBoxes(scene, cam, truth[f], seen)) {
+        const objects = objectsFor(scene, cam, shown, seen);
+        for (const box of patchBoxes(scene, cam, shown, seen)) {
           // a crop of the camera: same model with the principal point shifted, so patch pixel (i, j) is image pixel (x0 + i, y0 + j)
           const crop: CameraModel = { ...m, width: box.x1 - box.x0, height: box.y1 - box.y0, cx: m.cx - box.x0, cy: m.cy - box.y0 };
           const patch = renderScene({ camera: crop, objects, background: scene.background, supersample: scene.supersample, noiseSigma: scene.noiseSigma, seed: scene.seed * 100003 + f * 31 + cam.row * 7 + cam.col + 1 }).luma;

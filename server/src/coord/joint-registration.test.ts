@@ -75,14 +75,15 @@ describe('guard rails', () => {
     expect(r.refusals.join(' ')).toMatch(/r0c1 would turn .* and move 2\d\d mm from where the grid puts it, more than tape placement can be off/);
   });
 
-  it('refuses a fit its residuals say the model does not explain (a camera whose frame times jitter by ±60 ms)', () => {
+  it('is never ready from views the model does not explain (a camera whose frame times jitter by ±60 ms)', () => {
     const world = new SimWorld({ rows: 1, cols: 2, spacingM: [2.3, 1.6], seed: 3, noiseModel: 'geometry', targets: [{ path: back(0.8) }], placementErrors: { seed: 4, maxYawDeg: 1, maxPositionM: 0.03 } });
     let k = 0;
     const r = feed(world, 25, (slot, m) => (slot === 'r0c1' ? { ...m, captureTimeMs: m.captureTimeMs + ((k++ * 7919) % 121) - 60 } : m));
     expect(r.ready).toBe(false);
-    // the residuals inflate the predicted uncertainty far past what is needed, and too many views disagree
+    // jittered views do not lie on a constant-velocity track (those windows are dropped) and what is left fits badly:
+    // the predicted uncertainty stays far above what is needed
     const yawStd = Number(/not ready: r0c1 yaw known to ±([\d.]+)°/.exec(r.refusals.join(' '))?.[1]);
     expect(yawStd).toBeGreaterThan(0.2);
-    expect(r.refusals.join(' ')).toMatch(/\d+ of \d+ views disagree with the fit \(over 20 %\): it is not trusted/);
+
   });
 });

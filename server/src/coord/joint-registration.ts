@@ -8,7 +8,7 @@ import type { CameraModel, Detections, GridConfig } from '@roundel/protocol';
 import type { Pose3 } from '@roundel/geometry';
 import { buildSlots, DEFAULT_CAMERA_HEIGHT_M } from './grid.ts';
 import { type FloorPose, floorPointOfDetection, floorPoseOf, pose3Of } from './registration.ts';
-import { type CamParams, type Segment, type SegView, solveJoint, type SolveResult, viewWorld, type Vec2 } from './joint-solve.ts';
+import { type CamParams, fitSegmentLine, type Segment, type SegView, solveJoint, type SolveResult, viewWorld, type Vec2 } from './joint-solve.ts';
 
 export interface JointRegistrationOptions {
   grid: GridConfig;
@@ -29,14 +29,14 @@ export interface JointRegistrationOptions {
   maxLagMs?: number;
   /** The fit's inlier RMS residual must stay under this, m (default 0.008). */
   maxResidualM?: number;
-  /** Half length of a segment's window, ms (default 200), views of the other camera at most this far apart bridge a hand-off, ms (default 350). */
+  /** Half length of a segment's window, ms (default 1000: a robot at cruise keeps its velocity; the views far from the hand-off give the lever arm for yaw), views of the other camera at most this far apart bridge a hand-off, ms (default 350). */
   halfWindowMs?: number;
   maxGapMs?: number;
   /** Unidentified markers of two cameras are one when their floor points are closer, m (default 0.35). */
   matchRadiusM?: number;
   /** Views kept per camera (default 30000, about 17 min at 30 fps). */
   maxViewsPerSlot?: number;
-  /** Marker acceleration within a segment, m/s² (1 σ, default 0.05: a robot at cruise). */
+  /** Marker acceleration within a segment, m/s² (1 σ, default 0.01: a robot at cruise). */
   accelSigmaMps2?: number;
 }
 
@@ -77,6 +77,8 @@ export interface JointResult {
 interface View { tMs: number; q: Vec2; varM2: number; track: string }
 
 const DEG = Math.PI / 180;
+/** A segment's views must lie on a constant-velocity line to this RMS (before the fit: the cameras' current poses), m. */
+const STRAIGHT_RMS_M = 0.006;
 
 export class JointRegistration {
   readonly originSlot: string;
@@ -109,8 +111,8 @@ export class JointRegistration {
     this.o = {
       maxYawStdDeg: num('maxYawStdDeg', 0.05, 1e-4, 10), maxPosStdM: num('maxPosStdM', 0.00125, 1e-5, 1), maxLagStdMs: num('maxLagStdMs', 2.5, 0.01, 1000),
       maxPlacementYawDeg: num('maxPlacementYawDeg', 3, 0.01, 180), maxPlacementM: num('maxPlacementM', 0.12, 0.001, 10), maxLagMs: num('maxLagMs', 500, 1, 10_000),
-      maxResidualM: num('maxResidualM', 0.008, 1e-4, 1), halfWindowMs: num('halfWindowMs', 200, 20, 2000), maxGapMs: num('maxGapMs', 350, 0, 2000),
-      matchRadiusM: num('matchRadiusM', 0.35, 0.01, 10), maxViewsPerSlot: num('maxViewsPerSlot', 30_000, 100, 1e7), accelSigmaMps2: num('accelSigmaMps2', 0.05, 0.001, 100),
+      maxResidualM: num('maxResidualM', 0.008, 1e-4, 1), halfWindowMs: num('halfWindowMs', 1000, 20, 2000), maxGapMs: num('maxGapMs', 350, 0, 2000),
+      matchRadiusM: num('matchRadiusM', 0.35, 0.01, 10), maxViewsPerSlot: num('maxViewsPerSlot', 30_000, 100, 1e7), accelSigmaMps2: num('accelSigmaMps2', 0.01, 0.001, 100),
     };
     this.start = this.slotIds.map((id) => {
       const s = slots.get(id)!, init = options.initialPoses?.[id];
@@ -218,7 +220,20 @@ export class JointRegistration {
           for (const { c } of cand) {
             const t = wt(all[c]);
             if (picked.some((p) => Math.abs(p - t) < 2 * W)) continue;
-            const vs = all.filter((v) => Math.abs(wt(v) - t) <= W);
+            // the window shrinks (to 300 ms at least) until the marker moves on a straight line at constant speed in
+            // it (a robot turning or braking within a second of the hand-off)
+            let vs = all.filter((v) => Math.abs(wt(v) - t) <= W);
+            for (let half = W; half > 0.3; ) {
+              const trial: Segment = { views: vs, tcS: t, p0: [0, 0], v: [0, 0], overlap: '' };
+              fitSegmentLine(trial, params);
+              let ss = 0;
+              for (const v of vs) { const { x, tS } = viewWorld(params[v.cam], v), tau = tS - t; ss += (x[0] - trial.p0[0] - trial.v[0] * tau) ** 2 + (x[1] - trial.p0[1] - trial.v[1] * tau) ** 2; }
+              if (Math.sqrt(ss / vs.length) < STRAIGHT_RMS_M) break;
+              half = Math.max(0.3, half * 0.6);
+              vs = all.filter((v) => Math.abs(wt(v) - t) <= half);
+              if (half === 0.3) break;
+            }
+            if (vs.filter((v) => v.cam === ia).length < 3 || vs.filter((v) => v.cam === ib).length < 3) continue;
             // the two cameras must agree on where the marker is (plain markers: the same one)
             const ma = vs.filter((v) => v.cam === ia), mb = vs.filter((v) => v.cam === ib);
             const pa = viewWorld(params[ia], ma[ma.length >> 1]).x, pb = viewWorld(params[ib], mb[mb.length >> 1]).x;

@@ -173,6 +173,9 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
     for (let i = 0; i < params.length; i++) {
       const c = idx[i]; if (c < 0) continue;
       const p = params[i];
+      // a trust region: at most 1°, 5 cm and 50 ms per step (a wrong match far off cannot throw the fit away at once)
+      const k = Math.min(1, (1 * Math.PI / 180) / Math.abs(dc[c * 4] || 1e-30), 0.05 / Math.abs(dc[c * 4 + 1] || 1e-30), 0.05 / Math.abs(dc[c * 4 + 2] || 1e-30), 0.05 / Math.abs(dc[c * 4 + 3] || 1e-30));
+      for (let a = 0; a < 4; a++) dc[c * 4 + a] *= k;
       p.theta -= dc[c * 4]; p.tx -= dc[c * 4 + 1]; p.ty -= dc[c * 4 + 2]; p.lagS -= dc[c * 4 + 3];
       biggest = Math.max(biggest, Math.abs(dc[c * 4]) * 2, Math.abs(dc[c * 4 + 1]), Math.abs(dc[c * 4 + 2]), Math.abs(dc[c * 4 + 3]) * 0.5);
     }
