@@ -687,7 +687,7 @@ class App {
           `${c.clock.rttMs !== null ? `, RTT ${c.clock.rttMs.toFixed(1)} ms` : ''}${c.clock.driftMsPerMin !== null ? `, ${c.clock.driftMsPerMin.toFixed(1)} ms/min` : ''}</span>`
         : '—';
       const lag = c.lag
-        ? `<br><span class="lag${c.lag.ms > LAG_WARN_MS ? ' warn' : ''}" title="how late its frames show the world behind the least late camera it overlaps with (from a moving target in the overlaps)">frames ${c.lag.ms.toFixed(0)} ± ${Math.max(1, c.lag.stdMs).toFixed(0)} ms late</span>`
+        ? `<br><span class="lag${c.lag.ms > LAG_WARN_MS ? ' warn' : ''}" title="how late its frames show the world behind the least late camera it overlaps with (measured in the overlaps, or solved with its registration). The hub corrects it once the camera is registered: its capture times are moved back by this and its poses predicted forward to the time it reports">frames ${c.lag.ms.toFixed(0)} ± ${Math.max(1, c.lag.stdMs).toFixed(0)} ms late${c.lag.ms >= 3 ? ', corrected once registered' : ''}</span>`
         : '';
       const report = c.deviceReport?.results.length
         ? `<span class="device-report">${c.deviceReport.results.map((r) => `${r.width}×${r.height}: ${r.fps.toFixed(0)} fps (${r.msPerFrame.toFixed(1)} ms)`).join('<br>')}</span>`
@@ -728,7 +728,7 @@ class App {
           action: 'Keep the phone on the same Wi-Fi close to the access point, turn off battery saver and automatic time changes, or reload its page to resync.' });
       }
       if (c.connected && c.lag && c.lag.ms > LAG_WARN_MS) {
-        out.push({ key: `lag-${c.deviceId}`, level: 'warn', text: `Camera ${name}'s frames show the world ${c.lag.ms.toFixed(0)} ms later than its neighbours' do: while it alone sees a robot, that robot's position is behind by its speed × ${c.lag.ms.toFixed(0)} ms.`,
+        out.push({ key: `lag-${c.deviceId}`, level: 'warn', text: `Camera ${name}'s frames show the world ${c.lag.ms.toFixed(0)} ms later than its neighbours' do. The hub corrects this once the camera is registered (registration from the robots' passes solves it), but a lag that changes (a busy phone) cannot be corrected: the robot's position under it is then off by its speed × the change.`,
           action: 'Close other apps on the phone, turn off battery saver, lower its resolution or frame rate (menu → Settings), or reload its page.' });
       }
       if (c.connected && (c.calibrationLost || (c.calibration === null && this.everCalibrated.has(c.deviceId)))) continue;

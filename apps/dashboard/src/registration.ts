@@ -79,7 +79,10 @@ export function guidance(m: RegistrationMessage, need: Needed): Guidance {
   }
   const where = `the overlap between ${next.a} and ${next.b}`;
   let text: string;
-  if (next.pairs < need.pairs) {
+  if (/^(drive|stop) /.test(next.reason)) {
+    // the hub's registration from the robots' passes says in words what it still needs
+    text = `${next.reason[0].toUpperCase()}${next.reason.slice(1)}.`;
+  } else if (next.pairs < need.pairs) {
     text = `Move the marker through ${where}: ${next.pairs} of ${need.pairs} simultaneous views so far.`;
   } else if (next.spreadM < need.spreadM) {
     text = `Move the marker across ${where}, not in one spot: spread ${(next.spreadM * 1000).toFixed(0)} mm of ${(need.spreadM * 1000).toFixed(0)} mm needed.`;

@@ -329,7 +329,7 @@ export class JointRegistration {
       }
       return { a: this.slotIds[ia], b: this.slotIds[ib], segments: mine.length, forward, backward, still, ready: !pending.length && mine.length > 0, guidance };
     }).filter((x) => x.segments > 0 || x.guidance !== '');
-    if (notReady.length) refusals.unshift(`not ready: ${notReady.map((c) => `${c.slot} ${c.reason}`).join('; ')}`);
+    if (notReady.length) refusals.unshift(`not ready: ${notReady.map((c) => `${c.slot} ${c.reason}`).join('; ')} (fit: ${(s.rmsM * 1000).toFixed(2)} mm RMS over ${s.inliers} views in ${segs.length} crossings, χ²/dof ${chi2PerDof.toFixed(2)})`);
     this.last = { originSlot: this.originSlot, cameras, overlaps, rmsM: s.rmsM, chi2PerDof, inliers: s.inliers, outliers: s.outliers, ready: refusals.length === 0, refusals };
     this.dirty = false;
     return this.last;
