@@ -18,7 +18,7 @@ export interface JointRegistrationOptions {
   initialPoses?: Record<string, Pose3>;
   /** Starting lags, ms (e.g. the ones in use). */
   initialLagsMs?: Record<string, number>;
-  /** Ready when every camera's predicted 1-σ yaw, position and lag errors are at most these (default 0.05°, 1.25 mm, 2.5 ms: 4 σ inside 0.2°, 5 mm, 10 ms). */
+  /** Ready when every camera's predicted 1-σ yaw, position and lag errors are at most these (default 0.066°, 1.66 mm, 3.3 ms: 3 σ inside 0.2°, 5 mm, 10 ms). */
   maxYawStdDeg?: number;
   maxPosStdM?: number;
   maxLagStdMs?: number;
@@ -36,6 +36,8 @@ export interface JointRegistrationOptions {
   matchRadiusM?: number;
   /** Views kept per camera (default 30000, about 17 min at 30 fps). */
   maxViewsPerSlot?: number;
+  /** Jitter of the phones' reported frame times, ms (1 σ, default 5): it moves a view along the track only. */
+  timeJitterMs?: number;
   /** Marker acceleration within a segment, m/s² (1 σ, default 0.01: a robot at cruise). */
   accelSigmaMps2?: number;
 }
@@ -109,10 +111,10 @@ export class JointRegistration {
       return v;
     };
     this.o = {
-      maxYawStdDeg: num('maxYawStdDeg', 0.05, 1e-4, 10), maxPosStdM: num('maxPosStdM', 0.00125, 1e-5, 1), maxLagStdMs: num('maxLagStdMs', 2.5, 0.01, 1000),
+      maxYawStdDeg: num('maxYawStdDeg', 0.066, 1e-4, 10), maxPosStdM: num('maxPosStdM', 0.00166, 1e-5, 1), maxLagStdMs: num('maxLagStdMs', 3.3, 0.01, 1000),
       maxPlacementYawDeg: num('maxPlacementYawDeg', 3, 0.01, 180), maxPlacementM: num('maxPlacementM', 0.12, 0.001, 10), maxLagMs: num('maxLagMs', 500, 1, 10_000),
       maxResidualM: num('maxResidualM', 0.008, 1e-4, 1), halfWindowMs: num('halfWindowMs', 1000, 20, 2000), maxGapMs: num('maxGapMs', 350, 0, 2000),
-      matchRadiusM: num('matchRadiusM', 0.35, 0.01, 10), maxViewsPerSlot: num('maxViewsPerSlot', 30_000, 100, 1e7), accelSigmaMps2: num('accelSigmaMps2', 0.01, 0.001, 100),
+      matchRadiusM: num('matchRadiusM', 0.35, 0.01, 10), maxViewsPerSlot: num('maxViewsPerSlot', 30_000, 100, 1e7), accelSigmaMps2: num('accelSigmaMps2', 0.01, 0.001, 100), timeJitterMs: num('timeJitterMs', 5, 0, 1000),
     };
     this.start = this.slotIds.map((id) => {
       const s = slots.get(id)!, init = options.initialPoses?.[id];
@@ -250,7 +252,7 @@ export class JointRegistration {
   solve(): JointResult {
     const o = this.o;
     const free = this.slotIds.map((id) => id !== this.originSlot);
-    const solveOpts = { accelSigma: o.accelSigmaMps2, priorYaw: 3 * DEG, priorPos: 0.1, priorLag: 0.5, outlierK: 4, minRejectM: 0.002 };
+    const solveOpts = { accelSigma: o.accelSigmaMps2, timeJitterS: o.timeJitterMs / 1000, priorYaw: 3 * DEG, priorPos: 0.1, priorLag: 0.5, outlierK: 4, minRejectM: 0.002 };
     let sol: SolveResult | undefined;
     let segs: Segment[] = [];
     let est = this.est.map((p) => ({ ...p }));

@@ -34,6 +34,8 @@ export interface Segment {
 export interface SolveOptions {
   /** White acceleration of the marker within a segment, m/s² (1 σ). */
   accelSigma: number;
+  /** Jitter of the reported frame times, s (1 σ): it moves a view along the marker's velocity only. */
+  timeJitterS: number;
   /** Prior σ of each free camera's yaw (rad), position (m) and lag (s) about its starting value. */
   priorYaw: number; priorPos: number; priorLag: number;
   /** Views beyond this many robust σ of the residual are outliers (never below minRejectM). */
@@ -91,10 +93,19 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
   for (const s of segments) fitSegmentLine(s, params);
   let iterations = 0;
   let Hred: number[] = [];
-  const weightOf = (s: Segment, v: SegView, p: CamParams) => {
+  // 2 × 2 weight of a view: its variance across the track, and along it that plus frame-time jitter × speed
+  const weightOf = (s: Segment, v: SegView, p: CamParams): [number, number, number] => {
     const tau = v.tS - p.lagS - s.tcS;
-    return 1 / (v.varM2 + (o.accelSigma * tau * tau / 2) ** 2);
+    const across = v.varM2 + (o.accelSigma * tau * tau / 2) ** 2;
+    const sp2 = s.v[0] * s.v[0] + s.v[1] * s.v[1];
+    const along = across + o.timeJitterS ** 2 * sp2;
+    if (!(sp2 > 1e-8)) return [1 / across, 0, 1 / across];
+    const ux = s.v[0] ** 2 / sp2, uy = s.v[1] ** 2 / sp2, uxy = (s.v[0] * s.v[1]) / sp2;
+    const wa = 1 / across, wl = 1 / along;
+    // W = wa (I − u uᵀ) + wl u uᵀ
+    return [wa * (1 - ux) + wl * ux, (wl - wa) * uxy, wa * (1 - uy) + wl * uy];
   };
+  const quad = (W: [number, number, number], a: number[], b: number[]) => a[0] * (W[0] * b[0] + W[1] * b[1]) + a[1] * (W[1] * b[0] + W[2] * b[1]);
   const step = (): number => {
     const H = new Array<number>(n * n).fill(0), g = new Array<number>(n).fill(0);
     const back: { s: Segment; Hss: number[]; Hsc: Map<number, number[]>; gs: number[] }[] = [];
@@ -113,19 +124,22 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
         const Js = (k: number) => [k === 0 ? -1 : 0, k === 1 ? -1 : 0, k === 0 ? -tau : 0, k === 1 ? -tau : 0];
         // ∂r/∂(θ, tx, ty, L): [(−rq_y, rq_x), δ, δ, +v]
         const Jc = (k: number) => [k === 0 ? -rq[1] : rq[0], k === 0 ? 1 : 0, k === 1 ? 1 : 0, s.v[k]];
-        for (let k = 0; k < 2; k++) {
-          const js = Js(k), jc = Jc(k);
-          for (let a = 0; a < 4; a++) {
-            gs[a] += w * js[a] * r[k];
-            for (let b = 0; b < 4; b++) Hss[a * 4 + b] += w * js[a] * js[b];
-          }
-          if (ci < 0) continue;
+        // columns of J (rows: the two floor axes) for the segment's and the camera's parameters
+        const JS = [Js(0), Js(1)], JC = [Jc(0), Jc(1)];
+        const col = (J: number[][], a: number) => [J[0][a], J[1][a]];
+        for (let a = 0; a < 4; a++) {
+          const ja = col(JS, a);
+          gs[a] += quad(w, ja, r);
+          for (let b = 0; b < 4; b++) Hss[a * 4 + b] += quad(w, ja, col(JS, b));
+        }
+        if (ci >= 0) {
           let sc = Hsc.get(ci); if (!sc) Hsc.set(ci, (sc = new Array<number>(16).fill(0)));
           let cc = Hcc.get(`${ci}`); if (!cc) Hcc.set(`${ci}`, (cc = new Array<number>(16).fill(0)));
           let gcc = gc.get(ci); if (!gcc) gc.set(ci, (gcc = [0, 0, 0, 0]));
           for (let a = 0; a < 4; a++) {
-            gcc[a] += w * jc[a] * r[k];
-            for (let b = 0; b < 4; b++) { sc[a * 4 + b] += w * js[a] * jc[b]; cc[a * 4 + b] += w * jc[a] * jc[b]; }
+            const ca = col(JC, a);
+            gcc[a] += quad(w, ca, r);
+            for (let b = 0; b < 4; b++) { sc[a * 4 + b] += quad(w, col(JS, a), col(JC, b)); cc[a * 4 + b] += quad(w, ca, col(JC, b)); }
           }
         }
       }
@@ -188,10 +202,12 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
     return biggest;
   };
   const residuals = () => {
-    const out: { v: SegView; r: number; w: number }[] = [];
+    // r: the residual's length, m; m2: its squared Mahalanobis length under the view's weight
+    const out: { v: SegView; r: number; m2: number }[] = [];
     for (const s of segments) for (const v of s.views) {
       const p = params[v.cam], { x, tS } = viewWorld(p, v), tau = tS - s.tcS;
-      out.push({ v, r: Math.hypot(x[0] - s.p0[0] - s.v[0] * tau, x[1] - s.p0[1] - s.v[1] * tau), w: weightOf(s, v, p) });
+      const d = [x[0] - s.p0[0] - s.v[0] * tau, x[1] - s.p0[1] - s.v[1] * tau];
+      out.push({ v, r: Math.hypot(d[0], d[1]), m2: quad(weightOf(s, v, p), d, d) });
     }
     return out;
   };
@@ -202,11 +218,11 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
     }
     // robust rejection: normalised residuals beyond outlierK · 1.4826 · MAD (and beyond minRejectM)
     const res = residuals();
-    const norm = res.filter((x) => x.v.inlier).map((x) => x.r * Math.sqrt(x.w)).sort((a, b) => a - b);
+    const norm = res.filter((x) => x.v.inlier).map((x) => Math.sqrt(x.m2)).sort((a, b) => a - b);
     const mad = norm.length ? norm[norm.length >> 1] : 0;
     let changed = false;
     for (const x of res) {
-      const keep = x.r <= o.minRejectM || x.r * Math.sqrt(x.w) <= o.outlierK * 1.4826 * mad;
+      const keep = x.r <= o.minRejectM || Math.sqrt(x.m2) <= o.outlierK * 1.4826 * mad;
       if (keep !== x.v.inlier) { x.v.inlier = keep; changed = true; }
     }
     if (!changed) break;
@@ -215,7 +231,7 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
   if (n && !Hred.length) step();
   const res = residuals();
   let chi2 = 0, inl = 0, ss = 0;
-  for (const x of res) if (x.v.inlier) { chi2 += x.r * x.r * x.w; ss += x.r * x.r; inl++; }
+  for (const x of res) if (x.v.inlier) { chi2 += x.m2; ss += x.r * x.r; inl++; }
   const dof = Math.max(1, 2 * inl - 4 * segments.length - n);
   // a-posteriori variance factor: the views' stated variances (their stdM) are a model; with enough degrees of freedom
   // the residuals say how good they really are (never below a hundredth of the stated variance)
