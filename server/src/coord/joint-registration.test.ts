@@ -83,7 +83,7 @@ describe('guard rails', () => {
     // jittered views do not lie on a constant-velocity track (those windows are dropped) and what is left fits badly:
     // the predicted uncertainty stays far above what is needed
     const yawStd = Number(/not ready: r0c1 yaw known to ±([\d.]+)°/.exec(r.refusals.join(' '))?.[1]);
-    expect(yawStd).toBeGreaterThan(0.2);
+    expect(yawStd).toBeGreaterThan(0.1); // needs ±0.066°
 
   });
 });

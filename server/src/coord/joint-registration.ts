@@ -5,7 +5,7 @@
 // rails refuse what the residuals, the uncertainty or the lag model say is worse than the grid, in words; each overlap
 // says in plain words what is missing. Pure: times are hub-clock ms given by the caller.
 import type { CameraModel, Detections, GridConfig } from '@roundel/protocol';
-import type { Pose3 } from '@roundel/geometry';
+import { type Pose3, solveLinear } from '@roundel/geometry';
 import { buildSlots, DEFAULT_CAMERA_HEIGHT_M } from './grid.ts';
 import { type FloorPose, floorPointOfDetection, floorPoseOf, pose3Of } from './registration.ts';
 import { type CamParams, fitSegmentLine, type Segment, type SegView, solveJoint, type SolveResult, viewWorld, type Vec2 } from './joint-solve.ts';
@@ -79,8 +79,10 @@ export interface JointResult {
 interface View { tMs: number; q: Vec2; varM2: number; track: string }
 
 const DEG = Math.PI / 180;
-/** A segment's views must lie on a constant-velocity line to this RMS (before the fit: the cameras' current poses), m. */
-const STRAIGHT_RMS_M = 0.006;
+/** Each camera's views in a segment must lie on a constant-velocity line to this RMS, m … */
+const STRAIGHT_RMS_M = 0.004;
+/** … and accelerate by less than this (a quadratic fit), m/s². */
+const STEADY_ACCEL_MPS2 = 0.15;
 
 export class JointRegistration {
   readonly originSlot: string;
@@ -222,31 +224,60 @@ export class JointRegistration {
           for (const { c } of cand) {
             const t = wt(all[c]);
             if (picked.some((p) => Math.abs(p - t) < 2 * W)) continue;
-            // the window shrinks (to 300 ms at least) until the marker moves on a straight line at constant speed in
-            // it (a robot turning or braking within a second of the hand-off)
-            let vs = all.filter((v) => Math.abs(wt(v) - t) <= W);
-            for (let half = W; half > 0.3; ) {
-              const trial: Segment = { views: vs, tcS: t, p0: [0, 0], v: [0, 0], overlap: '' };
-              fitSegmentLine(trial, params);
-              let ss = 0;
-              for (const v of vs) { const { x, tS } = viewWorld(params[v.cam], v), tau = tS - t; ss += (x[0] - trial.p0[0] - trial.v[0] * tau) ** 2 + (x[1] - trial.p0[1] - trial.v[1] * tau) ** 2; }
-              if (Math.sqrt(ss / vs.length) < STRAIGHT_RMS_M) break;
-              half = Math.max(0.3, half * 0.6);
+            // the window shrinks (to 250 ms at least) until the marker moves on a straight line at constant speed in
+            // it (a robot turning, accelerating or braking near the hand-off); a window that never does is not used
+            let half = W, vs = all.filter((v) => Math.abs(wt(v) - t) <= half), steady = false;
+            for (;;) {
+              if (this.steady(vs, params, t)) { steady = true; break; }
+              if (half <= 0.25) break;
+              half = Math.max(0.25, half * 0.7);
               vs = all.filter((v) => Math.abs(wt(v) - t) <= half);
-              if (half === 0.3) break;
             }
+            if (!steady) continue;
             if (vs.filter((v) => v.cam === ia).length < 3 || vs.filter((v) => v.cam === ib).length < 3) continue;
-            // the two cameras must agree on where the marker is (plain markers: the same one)
-            const ma = vs.filter((v) => v.cam === ia), mb = vs.filter((v) => v.cam === ib);
-            const pa = viewWorld(params[ia], ma[ma.length >> 1]).x, pb = viewWorld(params[ib], mb[mb.length >> 1]).x;
-            const dt = Math.abs(wt(ma[ma.length >> 1]) - wt(mb[mb.length >> 1]));
-            if (Math.hypot(pa[0] - pb[0], pa[1] - pb[1]) > this.o.matchRadiusM + 2 * dt) continue;
+            // the two cameras must agree on where the marker is at the window's centre (plain markers: the same one;
+            // two robots that pass one after the other are not), each camera's views carried there along their own line
+            const at = (cam: number): Vec2 => {
+              const seg: Segment = { views: vs.filter((v) => v.cam === cam), tcS: t, p0: [0, 0], v: [0, 0], overlap: '' };
+              fitSegmentLine(seg, params);
+              return seg.p0;
+            };
+            const pa = at(ia), pb = at(ib);
+            if (!(Math.hypot(pa[0] - pb[0], pa[1] - pb[1]) <= this.o.matchRadiusM)) continue;
             picked.push(t);
             out.push({ views: vs.map((v) => ({ ...v, inlier: true })), tcS: t, p0: [0, 0], v: [0, 0], overlap: `${this.slotIds[ia]}|${this.slotIds[ib]}` });
           }
         }
     }
     return out;
+  }
+
+  /**
+   * Each camera's views of the window lie on a straight line at constant speed (little acceleration in a quadratic fit,
+   * a small residual from a line). Checked per camera: before the fit, two cameras disagree by their placement and lag.
+   */
+  private steady(vs: SegView[], params: CamParams[], tc: number): boolean {
+    for (const cam of new Set(vs.map((v) => v.cam))) {
+      const pts = vs.filter((v) => v.cam === cam).map((v) => { const w = viewWorld(params[v.cam], v); return { x: w.x, tau: w.tS - tc }; });
+      if (pts.length < 5) continue; // too few to tell (the other camera's views decide)
+      const A = new Array<number>(9).fill(0), bx = [0, 0, 0], by = [0, 0, 0];
+      for (const { x, tau } of pts) {
+        const f = [1, tau, tau * tau];
+        for (let i = 0; i < 3; i++) { bx[i] += f[i] * x[0]; by[i] += f[i] * x[1]; for (let j = 0; j < 3; j++) A[i * 3 + j] += f[i] * f[j]; }
+      }
+      let cx: number[], cy: number[];
+      try { cx = solveLinear(A, bx, 3); cy = solveLinear(A, by, 3); } catch { return false; }
+      if (2 * Math.hypot(cx[2], cy[2]) > STEADY_ACCEL_MPS2) return false;
+      const n = A[0], st = A[1], stt = A[4], den = n * stt - st * st;
+      if (!(den > 0)) continue;
+      let ss = 0;
+      for (const k of [0, 1]) {
+        const b = k ? by : bx, v = (n * b[1] - st * b[0]) / den, p0 = (b[0] - v * st) / n;
+        for (const { x, tau } of pts) ss += (x[k] - p0 - v * tau) ** 2;
+      }
+      if (Math.sqrt(ss / pts.length) > STRAIGHT_RMS_M) return false;
+    }
+    return true;
   }
 
   solve(): JointResult {
