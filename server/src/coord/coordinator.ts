@@ -187,8 +187,8 @@ interface Track {
 const APPLY_LAG_MAX_STD_MS = 8;
 /** Below this acceleration (m/s²) a late camera's pose is predicted along a straight line, above along a parabola. */
 const ACCEL_SEEN_MPS2 = 0.4;
-/** Smaller lags (and lags under twice their standard deviation) are not applied: noise, not a late pipeline, ms. */
-const MIN_APPLIED_LAG_MS = 3;
+/** Smaller lags (and lags under three standard deviations) are not applied: noise, not a late pipeline (10 ms is 1 cm at 1 m/s), ms. */
+const MIN_APPLIED_LAG_MS = 10;
 
 /** Pixel-only targets of consecutive frames are the same when their centres are closer than this fraction of the frame width. */
 const PIXEL_MATCH_FRACTION = 0.1;
@@ -356,7 +356,7 @@ export class Coordinator {
    */
   private appliedLag(cam: Camera, lags: Map<string, CameraLag>): { lag: CameraLag; source: 'overlaps' | 'registration'; apply: boolean } | null {
     const m = lags.get(cam.cameraId);
-    const ok = (l: CameraLag) => l.stdMs <= APPLY_LAG_MAX_STD_MS && l.ms >= Math.max(MIN_APPLIED_LAG_MS, 2 * l.stdMs);
+    const ok = (l: CameraLag) => l.stdMs <= APPLY_LAG_MAX_STD_MS && l.ms >= Math.max(MIN_APPLIED_LAG_MS, 3 * l.stdMs);
     if (m && m.stdMs <= APPLY_LAG_MAX_STD_MS && (this.registered.has(cam.slotId) || !cam.seededLag)) return { lag: m, source: 'overlaps', apply: ok(m) && this.registered.has(cam.slotId) };
     if (cam.seededLag) return { lag: cam.seededLag, source: 'registration', apply: ok(cam.seededLag) };
     return m ? { lag: m, source: 'overlaps', apply: false } : null;

@@ -38,6 +38,9 @@ export function toRegistrationMessage(r: RegistrationResult, state: Registration
   };
 }
 
+/** A wand fit is refused when the fit from passes knows a camera to be later than this, ms (the wand's pairs then lie that far apart in time: 4 cm at 1 m/s). */
+const WAND_MAX_LAG_MS = 40;
+
 export class RegistrationNotReadyError extends Error {
   constructor(message: string) {
     super(message);
@@ -80,20 +83,20 @@ export class RegistrationSession {
         out.push(`${c.slot} would turn ${c.deltaYawDeg.toFixed(2)}° and move ${(moved * 1000).toFixed(0)} mm from where the grid puts it, more than tape placement can be off (3°, 120 mm): the grid is kept`);
     }
     for (const c of j.cameras)
-      if (Math.abs(c.lagMs) > 15 && c.lagStdMs < c.lagMs / 4)
+      if (c.ready && Math.abs(c.lagMs) > WAND_MAX_LAG_MS)
         out.push(`${c.slot}'s frames show the world ${c.lagMs.toFixed(0)} ± ${c.lagStdMs.toFixed(0)} ms late, so the wand paired views that far apart: drive through the overlaps until the fit with lags is ready`);
     return out;
   }
 
   /** What accept would store, or why not. */
-  private decision(): { kind: 'joint'; j: JointResult } | { kind: 'wand'; r: RegistrationResult } | { kind: 'none'; why: string } {
+  private decision(): { kind: 'joint'; j: JointResult } | { kind: 'wand'; r: RegistrationResult } | { kind: 'none'; why: string; refused?: boolean } {
     const j = this.joint.progress();
     if (j.ready) return { kind: 'joint', j };
     const r = this.registration.progress();
     if (r.ready) {
       const no = this.wandRefusals(r, j);
       if (!no.length) return { kind: 'wand', r };
-      return { kind: 'none', why: no.join('; ') };
+      return { kind: 'none', why: no.join('; '), refused: true };
     }
     const missing = r.cameras.filter((c) => !c.registered).map((c) => c.slot);
     const wandWhy = r.overlaps.filter((o) => !o.ready).map((o) => `${o.a}|${o.b}: ${o.reason}`).join('; ');
@@ -119,8 +122,10 @@ export class RegistrationSession {
     for (const o of m.overlaps) {
       const jo = j.overlaps.find((x) => x.a === o.a && x.b === o.b);
       if (jo?.ready) { o.ready = true; o.reason = ''; }
-      else if (!m.ready && jo?.guidance) o.reason = (o.ready ? jo.guidance : `${jo.guidance}; or wand: ${o.reason}`).slice(0, 500);
-      if (d.kind === 'none' && o.ready && !jo?.ready) { o.ready = false; o.reason = d.why.slice(0, 500); }
+      // once robots have driven through an overlap, say what the fit from passes still needs there
+      else if (!m.ready && !o.ready && jo?.guidance && jo.segments > 0) o.reason = `${jo.guidance}; or wand: ${o.reason}`.slice(0, 500);
+      // a wand result the guard rails refuse: every overlap it used says why
+      if (d.kind === 'none' && d.refused && o.ready && !jo?.ready) { o.ready = false; o.reason = d.why.slice(0, 500); }
     }
     if (d.kind === 'joint')
       m.cameras = d.j.cameras.map((c) => ({

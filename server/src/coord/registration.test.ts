@@ -155,7 +155,9 @@ describe('automatic registration (wanding)', () => {
     expect(message.state).toBe('accepted');
     expect(message.ready).toBe(true);
     // Stored poses are world ← camera: the grid-frame solution moved by the world transform.
-    const grid = session.registration.progress().cameras.find((c) => c.slot === 'r0c1')!.pose;
+    // the grid-frame solution accepted: the fit from passes when it was ready, else the wand's
+    const joint = session.joint.progress();
+    const grid = (joint.ready ? joint.cameras : session.registration.progress().cameras).find((c) => c.slot === 'r0c1')!.pose;
     const wf = floorPoseOf(poses.r0c1);
     expect(wf.theta).toBeCloseTo(grid.theta + theta, 9);
     expect(wf.tx).toBeCloseTo(Math.cos(theta) * grid.tx - Math.sin(theta) * grid.ty + tx, 9);
