@@ -39,7 +39,8 @@ const S_ES: i32 = S_TMP + MAXRAYS * 8; // edge width (sigma) estimates
 const S_ES2: i32 = S_ES + MAXRAYS * 8;
 const S_RES: i32 = S_ES2 + MAXRAYS * 8; // fit residuals (px)
 const S_STATS: i32 = S_RES + MAXRAYS * 8; // i32 counters [64]
-export const SCRATCH_BYTES: i32 = S_STATS + 64 * 4;
+const S_HIST: i32 = S_STATS + 64 * 4; // i32 histogram [256] (noise floor)
+export const SCRATCH_BYTES: i32 = S_HIST + 256 * 4;
 
 let W: i32 = 0;
 let H: i32 = 0;
@@ -148,6 +149,7 @@ export function setLayout(w: i32, h: i32, luma: usize, label: usize, queue: usiz
   BW = (w + 15) >> 4;
   BH = (h + 15) >> 4;
   BN = BW * BH;
+  setPyramidLayout();
   resP = res;
   resCap = rescap;
   blobP = blob;
@@ -311,6 +313,7 @@ export function blockStats(): void {
       store<u8>(bp(1, b), <u8>mx);
     }
   }
+  coarseLevels();
   // separable (2r+1) min/max: horizontal into planes 2/3, vertical into 0/1 (16 blocks at a time)
   for (let by = 0; by < BH; by++) {
     rowFilter(bp(0, by * BW), bp(2, by * BW), BW, r, false);
@@ -332,26 +335,146 @@ export function blockStats(): void {
       store<u8>(bp(5, i), <u8>(mx - mn));
     }
   }
-  // plane 2: threshold each pixel is classified with (0 = flat block, use the seed's threshold). A block is
-  // also flat when its contrast is under half of a neighbour's: the middle of a wide black ring (or of any
-  // large dark area) only sees its own noise, and a threshold set in that noise would shred the ring's fill.
-  // (3x3 maximum of the contrast into plane 1, through plane 0.)
-  for (let by = 0; by < BH; by++) rowFilter(bp(5, by * BW), bp(0, by * BW), BW, 1, true);
-  colFilter(bp(0, 0), bp(1, 0), 1, true);
-  const minC = <i32>par(P_MIN_CONTRAST);
-  {
-    const mc = i8x16.splat(<i8>minC);
-    let i = 0;
-    for (; i + 16 <= BN; i += 16) {
-      const c = v128.load(bp(5, i)), cm = v128.load(bp(1, i));
-      // flat: c < minC or 2 c < cm (cm >= c, so cm - c does not wrap)
-      const flat = v128.or(i8x16.lt_u(c, mc), i8x16.lt_u(c, i8x16.sub(cm, c)));
-      v128.store(bp(2, i), v128.andnot(v128.load(bp(4, i)), flat));
+  classifyBlocks();
+}
+
+// ---- the threshold each pixel is classified with: the block's own, or that of the structure around it ----
+// Coarse levels: L2 cells of 4x4 blocks (64 px) and L3 cells of 4x4 L2 cells (256 px), each with its raw min/max and
+// the min/max over its 3x3 cell neighbourhood, bytes at pyrP: L2 raw min | raw max | window min | window max, then L3's.
+// Then two u16 planes (contrast << 8 | threshold per block, and its maximum over the 5x5 block neighbourhood) at dom16P.
+let BW2: i32 = 0, BH2: i32 = 0, BN2: i32 = 0, BW3: i32 = 0, BH3: i32 = 0, BN3: i32 = 0;
+let pyrP: usize = 0;
+let dom16P: usize = 0;
+
+/** Bytes the block region needs for a w x h frame (6 block planes, the coarse levels, two u16 planes). */
+export function blockBytes(w: i32, h: i32): i32 {
+  const bw = (w + 15) >> 4, bh = (h + 15) >> 4;
+  const bw2 = (bw + 3) >> 2, bh2 = (bh + 3) >> 2, bw3 = (bw2 + 3) >> 2, bh3 = (bh2 + 3) >> 2;
+  return 6 * bw * bh + 4 * (bw2 * bh2 + bw3 * bh3) + 16 + 4 * bw * bh + 16;
+}
+
+function setPyramidLayout(): void {
+  BW2 = (BW + 3) >> 2;
+  BH2 = (BH + 3) >> 2;
+  BN2 = BW2 * BH2;
+  BW3 = (BW2 + 3) >> 2;
+  BH3 = (BH2 + 3) >> 2;
+  BN3 = BW3 * BH3;
+  pyrP = blkP + <usize>(6 * BN);
+  dom16P = (pyrP + <usize>(4 * (BN2 + BN3)) + 15) & ~(<usize>15);
+}
+
+/** min / max of the 4x4 cells of a fine grid (fw x fh, min at fmn, max at fmx) into a coarse grid (cw x ch). */
+function reduce4(fmn: usize, fmx: usize, fw: i32, fh: i32, cmn: usize, cmx: usize, cw: i32, ch: i32): void {
+  for (let cy = 0; cy < ch; cy++) {
+    for (let cx = 0; cx < cw; cx++) {
+      let mn = 255, mx = 0;
+      const y1 = min(fh, (cy << 2) + 4), x1 = min(fw, (cx << 2) + 4);
+      for (let y = cy << 2; y < y1; y++) {
+        for (let x = cx << 2; x < x1; x++) {
+          mn = min(mn, <i32>load<u8>(fmn + <usize>(y * fw + x)));
+          mx = max(mx, <i32>load<u8>(fmx + <usize>(y * fw + x)));
+        }
+      }
+      store<u8>(cmn + <usize>(cy * cw + cx), <u8>mn);
+      store<u8>(cmx + <usize>(cy * cw + cx), <u8>mx);
     }
-    for (; i < BN; i++) {
-      const c = <i32>load<u8>(bp(5, i)), cm = <i32>load<u8>(bp(1, i));
-      const flat = c < minC || 2 * c < cm;
-      store<u8>(bp(2, i), flat ? <u8>0 : load<u8>(bp(4, i)));
+  }
+}
+
+/** min / max over the 3x3 neighbourhood of each cell of a w x h grid. */
+function window3(mn: usize, mx: usize, w: i32, h: i32, wmn: usize, wmx: usize): void {
+  for (let y = 0; y < h; y++) {
+    for (let x = 0; x < w; x++) {
+      let a = 255, b = 0;
+      for (let yy = max(0, y - 1); yy <= min(h - 1, y + 1); yy++) {
+        for (let xx = max(0, x - 1); xx <= min(w - 1, x + 1); xx++) {
+          a = min(a, <i32>load<u8>(mn + <usize>(yy * w + xx)));
+          b = max(b, <i32>load<u8>(mx + <usize>(yy * w + xx)));
+        }
+      }
+      store<u8>(wmn + <usize>(y * w + x), <u8>a);
+      store<u8>(wmx + <usize>(y * w + x), <u8>b);
+    }
+  }
+}
+
+/** Noise floor of this frame: the 25th percentile of the raw 16x16 blocks' max - min (most blocks of a scene are plain). */
+let noiseFloor: i32 = 0;
+
+/** Coarse levels and the noise floor from the raw block min / max (planes 0 / 1, before the block neighbourhood filter). */
+function coarseLevels(): void {
+  const hist = scrP + S_HIST;
+  memory.fill(hist, 0, 256 * 4);
+  for (let b = 0; b < BN; b++) {
+    const c = <usize>(<i32>load<u8>(bp(1, b)) - <i32>load<u8>(bp(0, b)));
+    store<i32>(hist + (c << 2), load<i32>(hist + (c << 2)) + 1);
+  }
+  let acc = 0;
+  noiseFloor = 0;
+  for (let c = 0; c < 256; c++) {
+    acc += load<i32>(hist + (<usize>c << 2));
+    if (4 * acc >= BN) {
+      noiseFloor = c;
+      break;
+    }
+  }
+  const l2mn = pyrP, l2mx = l2mn + <usize>BN2, l2wmn = l2mx + <usize>BN2, l2wmx = l2wmn + <usize>BN2;
+  const l3mn = l2wmx + <usize>BN2, l3mx = l3mn + <usize>BN3, l3wmn = l3mx + <usize>BN3, l3wmx = l3wmn + <usize>BN3;
+  reduce4(bp(0, 0), bp(1, 0), BW, BH, l2mn, l2mx, BW2, BH2);
+  window3(l2mn, l2mx, BW2, BH2, l2wmn, l2wmx);
+  reduce4(l2mn, l2mx, BW2, BH2, l3mn, l3mx, BW3, BH3);
+  window3(l3mn, l3mx, BW3, BH3, l3wmn, l3wmx);
+}
+
+/**
+ * Plane 2: the threshold each pixel of a block is classified with (0 = none: the seed's). A block's own (min+max)/2
+ * holds where its contrast is a real edge: at least minContrast and half the strongest contrast within 2 blocks.
+ * Else the block only sees noise or texture beside something stronger (the margin of a ring, the paper next to a faint
+ * guide circle, the middle of a wide ring): it takes the threshold of the strongest block within 2 blocks (ties: the
+ * higher one), or, far from any edge, the (min+max)/2 of its 192 px or 768 px surround, whichever first has a contrast
+ * that is not noise; a threshold that only splits a block's noise would shred a flat print. Every rule is symmetric,
+ * so the classification does not depend on the scan order or on the image's orientation.
+ */
+function classifyBlocks(): void {
+  // a contrast is structure, not noise, from minContrast or three times the frame's noise floor on
+  const minC = max(<i32>par(P_MIN_CONTRAST), 3 * noiseFloor);
+  const l2wmn = pyrP + <usize>(2 * BN2), l2wmx = l2wmn + <usize>BN2;
+  const l3wmn = pyrP + <usize>(4 * BN2 + 2 * BN3), l3wmx = l3wmn + <usize>BN3;
+  const packed = dom16P, dom = dom16P + <usize>(2 * BN);
+  for (let b = 0; b < BN; b++) store<u16>(packed + (<usize>b << 1), <u16>((<i32>load<u8>(bp(5, b)) << 8) | <i32>load<u8>(bp(4, b))));
+  // 5x5 maximum of the packed (contrast, threshold): rows into dom, then columns (reading dom) back into packed
+  for (let by = 0; by < BH; by++) {
+    for (let bx = 0; bx < BW; bx++) {
+      let m = 0;
+      for (let x = max(0, bx - 2); x <= min(BW - 1, bx + 2); x++) m = max(m, <i32>load<u16>(packed + (<usize>(by * BW + x) << 1)));
+      store<u16>(dom + (<usize>(by * BW + bx) << 1), <u16>m);
+    }
+  }
+  for (let by = 0; by < BH; by++) {
+    for (let bx = 0; bx < BW; bx++) {
+      let m = 0;
+      for (let y = max(0, by - 2); y <= min(BH - 1, by + 2); y++) m = max(m, <i32>load<u16>(dom + (<usize>(y * BW + bx) << 1)));
+      store<u16>(packed + (<usize>(by * BW + bx) << 1), <u16>m);
+    }
+  }
+  for (let by = 0; by < BH; by++) {
+    const c2i = (by >> 2) * BW2, c3i = (by >> 4) * BW3;
+    for (let bx = 0; bx < BW; bx++) {
+      const b = by * BW + bx;
+      const c1 = <i32>load<u8>(bp(5, b));
+      const dm = <i32>load<u16>(packed + (<usize>b << 1));
+      const cm = dm >> 8;
+      const l2 = c2i + (bx >> 2), l3 = c3i + (bx >> 4);
+      const mn2 = <i32>load<u8>(l2wmn + <usize>l2), mx2 = <i32>load<u8>(l2wmx + <usize>l2);
+      const mn3 = <i32>load<u8>(l3wmn + <usize>l3), mx3 = <i32>load<u8>(l3wmx + <usize>l3);
+      const c2 = mx2 - mn2, c3 = mx3 - mn3;
+      let t = 0;
+      if (c1 >= minC && 2 * c1 >= cm) t = <i32>load<u8>(bp(4, b));
+      else if (cm >= minC) t = dm & 255;
+      else if (c2 >= minC) t = (mn2 + mx2 + 1) >> 1;
+      else if (c3 >= minC) t = (mn3 + mx3 + 1) >> 1;
+      store<u8>(bp(2, b), <u8>t);
     }
   }
 }
@@ -1190,6 +1313,8 @@ let rawSim: f64 = 1;
 let rRingLevel: f64 = 0; // mean ring / disc levels seen by the rays
 let rDiscLevel: f64 = 0;
 let rClipped: bool = false; // levels saturated on many rays: edges biased, ratio test relaxed
+const INK_NEAR = memory.data(MAXRAYS);
+let rCrowded: bool = false; // ink near the ring (within its radius of it) on two opposite sides: it may be a letter in a word
 let rO_cx: f64 = 0, rO_cy: f64 = 0, rO_a: f64 = 0, rO_b: f64 = 0, rO_ang: f64 = 0, rO_rms: f64 = 0, rO_inl: f64 = 0;
 let rI_cx: f64 = 0, rI_cy: f64 = 0, rI_a: f64 = 0, rI_b: f64 = 0, rI_ang: f64 = 0, rI_rms: f64 = 0, rI_inl: f64 = 0;
 
@@ -1208,6 +1333,7 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
   let ringSum: f64 = 0, discSum: f64 = 0;
   let sigN = 0;
   let dirty = 0;
+  let crowded = false;
   let clipped = 0;
   const oc = Math.cos(oang), os = Math.sin(oang), ic = Math.cos(iang), is = Math.sin(iang);
   // edge widths for the blur estimate: 16+ rays are plenty for its median (every other ray from 32 rays on)
@@ -1236,7 +1362,9 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
     // (its window scales down on small rings, whose printed margin — 0.3 of the radius on our sheets — is only 2 px wide)
     // (not judged where the ring is under 6 px from the centre: its ~2 px margin is then mostly the blur of the ring's own edge and of the paper's)
     const mg = ro >= 6 ? rayMax(cx, cy, dx, dy, ro + Math.max(0.9, Math.min(1.2, 0.15 * ro)), ro + Math.max(1.3, 0.2 * ro), 5) : -1;
+    // ink as dark as the ring itself there (a neighbouring letter is; a coloured robot body or a grey margin is not)
     if (mg >= 0 && rayLastMin - ring < 0.6 * (Math.max(paper, disc) - ring)) dirty++;
+    store<u8>(INK_NEAR + <usize>k, <u8>(rayMin(cx, cy, dx, dy, ro + Math.max(1.5, 0.25 * ro), ro + Math.max(3.0, 1.0 * ro), 8) >= 0 && rsMin - ring < 0.5 * (Math.max(paper, disc) - ring) ? 1 : 0));
     if (paper >= 250 || disc >= 250 || ring <= 3) clipped++;
     const hw = 2.0 + 0.1 * w;
     // outer edge
@@ -1275,7 +1403,24 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
       }
     }
   }
+  // Ink on part of the surround is a letter's neighbours (text around an "o"); ink on nearly all of it is a printed
+  // guide circle or a ring cut out to its edge on a dark body, which a marker may have.
   if (nOut >= (n >> 1) && <f64>dirty > par(P_MAX_DIRTY) * <f64>n) return 24;
+  // crowded: ink on two roughly opposite sides (within 45 degrees of opposite), as the letters left and right of an "o"
+  // have; a board's edge or a robot's body on one side is not
+  for (let k = 0; k < n && !crowded; k++) {
+    if (load<u8>(INK_NEAR + <usize>k) == 0) continue;
+    const span = n >> 3;
+    for (let j = -span; j <= span; j++) {
+      let q = k + (n >> 1) + j;
+      q = q >= n ? q - n : q < 0 ? q + n : q;
+      if (load<u8>(INK_NEAR + <usize>q) != 0) {
+        crowded = true;
+        break;
+      }
+    }
+  }
+  rCrowded = crowded;
   return fitBoth(n, nOut, nIn, lvN, ringSum, discSum, clipped, sigN, cx, cy, 1);
 }
 
@@ -1423,6 +1568,7 @@ function refineFast(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
   }
   fitIters = 2;
   fitCutIters = 1;
+  rCrowded = false;
   const code = fitBoth(n, nOut, nIn, lvN, ringSum, discSum, clipped, sigN, cx, cy, 2);
   fitIters = 4;
   fitCutIters = 3;
@@ -1459,21 +1605,78 @@ let confY0: i32 = 0;
 let confX1: i32 = 0;
 let confY1: i32 = 0;
 
+/** Code of the last rejection (-1: none since the last tryRing began). */
+let lastRej: i32 = -1;
+
 @inline function rejectIf(count: bool, code: i32): bool {
   if (count) stAdd(ST_REJ0 + code, 1);
+  lastRej = code;
   return false;
 }
 
 @inline function reject(code: i32): bool {
   stAdd(ST_REJ0 + code, 1);
+  lastRej = code;
   return false;
+}
+
+// ---- probes (a debugging aid): for each probe point, which test ended the segment nearest to it ----
+// A probe record is PRF f64 at probeP: x, y, r (expected outer radius, px) in; match score, code (-1 = accepted,
+// -2 = no segment), segment centroid x, y and radius (half the mean box side) out.
+const PRF: i32 = 8;
+let probeP: usize = 0;
+let probeN: i32 = 0;
+let segCx: f64 = 0, segCy: f64 = 0, segR: f64 = 0;
+
+export function probeFields(): i32 {
+  return PRF;
+}
+
+/** Sets n probe records at p (x, y, r filled in by the caller) and clears their answers; n = 0 switches probing off. */
+export function setProbes(p: usize, n: i32): void {
+  probeP = p;
+  probeN = n;
+  for (let k = 0; k < n; k++) {
+    const q = p + (<usize>(k * PRF) << 3);
+    store<f64>(q, 1e30, 24);
+    store<f64>(q, -2, 32);
+  }
+}
+
+/** Offers the segment last filled by tryRing (segCx, segCy, segR) with its outcome to every probe it is near. */
+function probeOffer(code: i32): void {
+  for (let k = 0; k < probeN; k++) {
+    const q = probeP + (<usize>(k * PRF) << 3);
+    const x = load<f64>(q), y = load<f64>(q, 8), r = Math.max(1.0, load<f64>(q, 16));
+    const d = Math.sqrt((segCx - x) * (segCx - x) + (segCy - y) * (segCy - y));
+    if (d > r) continue;
+    const score = d / r + Math.abs(Math.log(Math.max(0.5, segR) / r));
+    if (score >= load<f64>(q, 24)) continue;
+    store<f64>(q, score, 24);
+    store<f64>(q, <f64>code, 32);
+    store<f64>(q, segCx, 40);
+    store<f64>(q, segCy, 48);
+    store<f64>(q, segR, 56);
+  }
 }
 
 /** Fills the dark segment at (sx, sy) with threshold thr and, if it is a roundel, appends a record. */
 function tryRing(sx: i32, sy: i32, thr: i32): bool {
+  lastRej = -1;
+  const ok = tryRingSegment(sx, sy, thr);
+  if (probeN > 0) probeOffer(ok ? -1 : lastRej);
+  return ok;
+}
+
+function tryRingSegment(sx: i32, sy: i32, thr: i32): bool {
   stAdd(ST_SEEDS, 1);
   const ringLabel = nextLabel++;
   const nR = fill(sx, sy, thr, true, ringLabel, sx, sy, confX0, confY0, confX1, confY1, false, 0x7fffffff);
+  if (probeN > 0) {
+    segCx = <f64>sx + <f64>fSx / <f64>nR;
+    segCy = <f64>sy + <f64>fSy / <f64>nR;
+    segR = 0.25 * <f64>(fX1 - fX0 + fY1 - fY0 + 2);
+  }
   if (<f64>nR < par(P_MIN_OUTER)) return reject(0);
   if (<f64>nR > par(P_MAX_OUTER)) return reject(1);
   const bx0 = fX0, by0 = fY0, bx1 = fX1, by1 = fY1;
@@ -1493,17 +1696,17 @@ function tryRing(sx: i32, sy: i32, thr: i32): bool {
   const iy = <i32>Math.round(rcy);
   if (ix <= bx0 || ix >= bx1 || iy <= by0 || iy >= by1) return reject(3);
   const ci = iy * W + ix;
-  if (lab(ci) >= labelBase || pix(ci) < thr) return reject(3);
+  if (lab(ci) >= labelBase || pix(ci) < (fillUseMap ? effThr(ix, iy, thr) : thr)) return reject(3);
   stAdd(ST_CAND, 1);
   const discLabel = nextLabel++;
   const nD = fill(ix, iy, thr, false, discLabel, sx, sy, bx0, by0, bx1, by1, true, nR);
   if (fLeak) return reject(4);
   const dSx = fSx, dSy = fSy, dSxx = fSxx, dSyy = fSyy, dSxy = fSxy, dSI = fSI;
   const nT = nR + nD;
-  const ratio = <f64>nD / <f64>nT;
   const expect = par(P_RATIO);
-  const tol = par(P_RATIO_TOL);
-  if (Math.abs(ratio / expect - 1) > Math.min(0.6, 2 * tol)) return reject(5);
+  // coarse diameter ratio from the pixel counts at the segment's threshold: off by up to ~0.7 px of radius on a small
+  // disc, and moved by blur and the threshold, so only a gross mismatch is rejected here (the refined test decides)
+  if (Math.abs(0.5 * Math.log(<f64>nD / (<f64>nT * expect))) > 2 * par(P_RATIO_TOL) + 0.5 / Math.sqrt(<f64>nD)) return reject(5);
   const ringB = <f64>rSI / <f64>nR;
   const discB = <f64>dSI / <f64>nD;
   if (discB - ringB < par(P_MIN_CONTRAST)) return reject(6);
@@ -1552,7 +1755,6 @@ function isDuplicate(cx: f64, cy: f64, a: f64): bool {
 function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32, bx0: i32, by0: i32, bx1: i32, by1: i32,
   ocx: f64, ocy: f64, ringLabel: i32, countRej: bool): bool {
   const expect = par(P_RATIO);
-  const tol = par(P_RATIO_TOL);
   // refined checks
   const minInl = par(P_MIN_INLIERS);
   if (rO_inl < minInl) return rejectIf(countRej, 10);
@@ -1563,13 +1765,23 @@ function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32, bx0: 
   if (rO_rms > maxRms * ro + 0.15) return rejectIf(countRej, 12);
   if (rI_rms > maxRms * ri + 0.15) return rejectIf(countRej, 13);
   const rr = (ri * ri) / (ro * ro);
-  const rsigned = rr / expect - 1;
-  const rerr = Math.abs(rsigned);
-  // the refined ratio is good to ~1% on resolved rings: the tolerance shrinks with the inner radius
-  // Heavy blur on a small ring leaves the disc too small even after the blur correction (first-order in
-  // (sigma / r_in)^2): a too-small ratio is allowed that much more, a too-large one (a thin letter "o") is not.
+  // Diameter ratio from the sub-pixel edges (each at its ray's own mid-level), as a log error. Real prints read thinner
+  // or thicker than drawn: ink spread and the tone curve make the ring look wider by up to ~15 % of the ratio (so a
+  // resolved ring, r_in >= 4 px, may read that much too small), while on a small, blurred ring the disc's edge is
+  // only known to about its blur: the tolerance above the expected ratio grows with sigma / r_in. Both add the fit's
+  // own noise (inlier RMS over the square root of the rays that fit) and 0.1 px of radius; a small disc also keeps the
+  // blur correction's residual, (sigma / r_in)^2, below the expected ratio.
+  const lerr = 0.5 * Math.log(rr / expect);
+  const rerr = Math.abs(lerr);
   const bl = eSigma / ri;
-  const tolR = rClipped ? tol : Math.min(tol, 0.015 + 0.2 / ri + (rsigned < 0 ? 0.6 * bl * bl : 0));
+  const nInO = Math.max(1.0, rO_inl * <f64>raysN), nInI = Math.max(1.0, rI_inl * <f64>raysN * 0.5);
+  const noise = 3 * Math.sqrt((rO_rms * rO_rms) / (nInO * ro * ro) + (rI_rms * rI_rms) / (nInI * ri * ri)) + 0.1 / ri;
+  const base = par(P_RATIO_TOL) * (rClipped ? 1.5 : 1);
+  // (a ring that blur has left barely darker than its disc, under 0.7 of the disc's brightness, is a thin ring or a
+  // stroke seen through the blur, not a print whose dark core survives it: it gets no blur allowance; nor does a ring
+  // with ink within its radius around it, as a letter in a word has: a small blurred "o" reads like a marker)
+  const core = Math.min(1.0, Math.max(0.0, ((discB - ringB) / Math.max(1.0, discB) - 0.4) / 0.3));
+  const tolR = noise + (lerr < 0 ? (ri >= 4 ? base : 0.1 * base) + 0.3 * bl * bl : (rClipped ? base : rCrowded ? 0.0 : 0.25 * base + 0.5 * Math.min(bl, 0.4) * core));
   if (rerr > tolR) return rejectIf(countRej, 14);
   // A ring blurred by more than an eighth of its radius that is still barely darker than its disc is a blurred round
   // letter or stroke, not a print: a printed ring (0.59 of the radius wide) keeps its dark core under that blur. Every
@@ -1659,7 +1871,8 @@ export function scanFull(): i32 {
     for (let bx = 0; bx < BW; bx++) {
       const b = by * BW + bx;
       if (<i32>load<u8>(bp(5, b)) < minC) continue;
-      const t = <i32>load<u8>(bp(4, b));
+      const te = <i32>load<u8>(bp(2, b));
+      const t = te != 0 ? te : <i32>load<u8>(bp(4, b));
       const x0 = bx << 4;
       let m: i32;
       if (bx < fullBW) {

@@ -33,6 +33,8 @@ export interface Target extends IdFields {
   bbox: { x0: number; y0: number; x1: number; y1: number };
   /** Edge blur estimate (Gaussian sigma equivalent of the 20-80% edge width), px. */
   blurSigmaPx: number;
+  /** b/a of the inner ellipse seen in the frame where the outer one is a unit circle (1 = projected concentric circles). */
+  innerRoundness: number;
 }
 
 export interface DetectionStats {
@@ -88,6 +90,24 @@ export interface FindBlobsOptions {
   maxBlobs?: number;
 }
 
+/** What `explain()` answers for one point: which test ended the segment nearest to it. */
+export interface Explanation {
+  /** Rejection code (README; `rejectionReasons`), -1 = the segment was accepted as a target, null = no segment near the point. */
+  code: number | null;
+  /** The code in words. */
+  reason: string;
+  /** Centroid of that dark segment and its radius (half its mean box side), px; null with no segment. */
+  segment: { cx: number; cy: number; radiusPx: number } | null;
+}
+
+/** What each rejection code (stats.rejections, explain()) means. */
+export const rejectionReasons: Readonly<Record<number, string>> = Object.freeze({
+  [-1]: 'accepted', 0: 'small', 1: 'large', 2: 'box', 3: 'centre not white', 4: 'disc not enclosed', 5: 'coarse ratio', 6: 'contrast',
+  7: 'circularity', 8: 'disc circularity', 9: 'concentricity', 10: 'outer inliers', 11: 'inner inliers', 12: 'outer RMS', 13: 'inner RMS',
+  14: 'ratio', 15: 'refined concentricity', 16: 'inner not similar', 17: 'score', 18: 'results full', 19: 'cut by tracking window',
+  20: 'outer edge', 21: 'outer fit', 22: 'inner edge', 23: 'inner fit', 24: 'dirty margin', 25: 'duplicate', 26: 'blurred letter',
+});
+
 export interface Detector {
   /** Finds every roundel in a luma plane; stride (bytes per row) defaults to width. */
   detect(luma: Uint8Array, width: number, height: number, stride?: number): DetectionResult;
@@ -95,6 +115,12 @@ export interface Detector {
   detectRGBA(rgba: Uint8Array | Uint8ClampedArray, width: number, height: number, strideBytes?: number): DetectionResult;
   /** Dark (or bright) connected segments, e.g. the dots of a calibration grid. Does not touch tracking state. */
   findBlobs(luma: Uint8Array, width: number, height: number, stride?: number, opts?: FindBlobsOptions): Blob[];
+  /**
+   * Debugging aid: runs a cold full scan of the frame (tracking state untouched) and answers, for each point
+   * (u, v) with its expected outer radius rPx, which test ended the dark segment nearest to it (by centroid
+   * distance and size). At most 256 points.
+   */
+  explain(luma: Uint8Array, width: number, height: number, points: { u: number; v: number; rPx: number }[], stride?: number): Explanation[];
   /** Validates and applies options without re-creating the detector. */
   setOptions(o: DetectorOptionsPatch): void;
   readonly options: DetectorOptions;
@@ -131,13 +157,15 @@ const P = { ratio: 0, ratioTol: 1, minOuter: 2, maxOuter: 3, minContrast: 4, min
   maxRms: 9, minInliers: 10, blockRadius: 11, minScore: 12, blurCorr: 13, maxDirty: 14, trackRays: 15 } as const;
 const BISECT = [128, 64, 192, 32, 96, 160, 224, 16, 48, 80, 112, 144, 176, 208, 240];
 const MAX_BLOBS = 4096;
+const PRF = 8;
+const MAX_PROBES = 256;
 
 interface Exports {
   memory: { buffer: ArrayBuffer; grow(pages: number): number };
   heapBase(): number; scratchBytes(): number; recordFields(): number; blobFields(): number;
   setLayout(w: number, h: number, luma: number, label: number, queue: number, blk: number, res: number, rescap: number,
     blob: number, blobcap: number, params: number, scratch: number): void;
-  beginFrame(): void; resultCount(): number; blobResultCount(): number; labelEpoch(): number;
+  blockBytes(w: number, h: number): number; beginFrame(): void; resultCount(): number; blobResultCount(): number; labelEpoch(): number;
   lumaFromRGBA(rgba: number): void; invertLuma(): void; blockStats(): void;
   blockGridWidth(): number; blockGridHeight(): number;
   scanFull(): number; newLabelEpoch(): void; labelFound(growPx: number): number;
@@ -146,6 +174,7 @@ interface Exports {
   searchTrack(cx: number, cy: number, reach: number, x0: number, y0: number, x1: number, y1: number, thr: number): number;
   searchRegion(x0: number, y0: number, x1: number, y1: number, thr: number): number;
   scanBlobs(thr: number, minPix: number, maxPix: number): number; statsPtr(): number;
+  probeFields(): number; setProbes(p: number, n: number): void;
 }
 
 interface WasmApi {
@@ -203,8 +232,8 @@ export async function createDetector(wasm: ArrayBuffer | ArrayBufferView | objec
   else throw new Error('createDetector: wasm must be the detector.wasm bytes (ArrayBuffer / Uint8Array) or a WebAssembly.Module');
   const instance = await WA.instantiate(module, { env: { abort: () => { throw new Error('detector.wasm aborted'); } } });
   const ex = instance.exports as Exports;
-  if (ex.recordFields() !== RF || ex.blobFields() !== BF) {
-    throw new Error(`createDetector: detector.wasm lays out ${ex.recordFields()}/${ex.blobFields()} fields per target/blob, this wrapper ${RF}/${BF}; rebuild it (npm run build:wasm)`);
+  if (ex.recordFields() !== RF || ex.blobFields() !== BF || ex.probeFields() !== PRF) {
+    throw new Error(`createDetector: detector.wasm lays out ${ex.recordFields()}/${ex.blobFields()}/${ex.probeFields()} fields per target/blob/probe, this wrapper ${RF}/${BF}/${PRF}; rebuild it (npm run build:wasm)`);
   }
   return new RoundelDetector(ex, mergeOptions(defaultOptions, options));
 }
@@ -221,6 +250,7 @@ class RoundelDetector implements Detector {
   private resP = 0;
   private blobP = 0;
   private parP = 0;
+  private probeP = 0;
   private rgbaP = 0;
   private u8 = new Uint8Array(0);
   private f64 = new Float64Array(0);
@@ -258,8 +288,9 @@ class RoundelDetector implements Detector {
     const scrP = p; p = align(p + this.ex.scratchBytes());
     const resP = p; p = align(p + this.opts.maxTargets * RF * 8);
     const blobP = p; p = align(p + MAX_BLOBS * BF * 8);
+    const probeP = p; p = align(p + MAX_PROBES * PRF * 8);
     const bn = ((w + 15) >> 4) * ((h + 15) >> 4);
-    const blkP = p; p = align(p + 6 * bn);
+    const blkP = p; p = align(p + this.ex.blockBytes(w, h));
     const lumaP = p; p = align(p + i420Bytes(w, h) + 64); // luma plane, then room for I420 chroma (frameBuffer)
     const labelP = p; p = align(p + n + 32);
     const queueP = p; p = align(p + 4 * n + 16);
@@ -274,7 +305,7 @@ class RoundelDetector implements Detector {
     this.f64 = new Float64Array(mem.buffer);
     this.i32 = new Int32Array(mem.buffer);
     this.w = w; this.h = h; this.capRGBA = rgba ? n : 0;
-    this.lumaP = lumaP; this.labelP = labelP; this.blkP = blkP; this.resP = resP; this.blobP = blobP; this.parP = parP; this.rgbaP = rgbaP;
+    this.lumaP = lumaP; this.labelP = labelP; this.blkP = blkP; this.resP = resP; this.blobP = blobP; this.parP = parP; this.probeP = probeP; this.rgbaP = rgbaP;
     this.writeParams();
     this.ex.setLayout(w, h, lumaP, labelP, queueP, blkP, resP, this.opts.maxTargets, blobP, MAX_BLOBS, parP, scrP);
     this.tracks = [];
@@ -286,7 +317,7 @@ class RoundelDetector implements Detector {
     const b = this.parP >> 3;
     const r = o.innerDiameterM / o.outerDiameterM;
     f[b + P.ratio] = r * r;
-    f[b + P.ratioTol] = o.areaRatioTolerance;
+    f[b + P.ratioTol] = o.ratioTolerance;
     f[b + P.minOuter] = o.minOuterPixels;
     f[b + P.maxOuter] = Math.max(o.minOuterPixels, o.maxOuterFraction * this.w * this.h);
     f[b + P.minContrast] = o.minContrast;
@@ -486,7 +517,7 @@ class RoundelDetector implements Detector {
         outer: { cx: f[r], cy: f[r + 1], a: f[r + 2], b: f[r + 3], angle: f[r + 4] },
         inner: { cx: f[r + 5], cy: f[r + 6], a: f[r + 7], b: f[r + 8], angle: f[r + 9] },
         outerPixels: f[r + 10], innerPixels: f[r + 11], ringBrightness: f[r + 12], discBrightness: f[r + 13],
-        threshold: f[r + 14], score: f[r + 15], bbox: { x0: f[r + 16], y0: f[r + 17], x1: f[r + 18], y1: f[r + 19] }, blurSigmaPx: f[r + 28],
+        threshold: f[r + 14], score: f[r + 15], bbox: { x0: f[r + 16], y0: f[r + 17], x1: f[r + 18], y1: f[r + 19] }, blurSigmaPx: f[r + 28], innerRoundness: f[r + 30],
       });
     }
     return out;
@@ -504,6 +535,29 @@ class RoundelDetector implements Detector {
       contrastMap: fullScan ? this.u8.slice(this.blkP + 5 * bn, this.blkP + 6 * bn) : new Uint8Array(bn),
       blocksWide: bw, blocksHigh: bh, labelled,
     };
+  }
+
+  explain(luma: Uint8Array, width: number, height: number, points: { u: number; v: number; rPx: number }[], stride: number = width): Explanation[] {
+    checkSize(width, height);
+    checkBuffer('luma', luma, width, height, stride, 1, 'stride');
+    if (!Array.isArray(points) || points.length > MAX_PROBES) throw new Error(`explain: points must be an array of at most ${MAX_PROBES} { u, v, rPx }`);
+    for (const [i, q] of points.entries()) {
+      if (!q || ![q.u, q.v, q.rPx].every(Number.isFinite) || !(q.rPx > 0)) throw new Error(`explain: point ${i} needs finite u, v and rPx > 0`);
+    }
+    this.prepare(width, height, false);
+    this.copyLuma(luma, width, height, stride);
+    const ex = this.ex, f = this.f64, b = this.probeP >> 3;
+    points.forEach((q, k) => { f[b + k * PRF] = q.u; f[b + k * PRF + 1] = q.v; f[b + k * PRF + 2] = q.rPx; });
+    ex.beginFrame();
+    ex.setProbes(this.probeP, points.length);
+    ex.blockStats();
+    ex.scanFull();
+    ex.setProbes(0, 0);
+    return points.map((_, k) => {
+      const r = b + k * PRF, code = f[r + 4];
+      if (code === -2) return { code: null, reason: 'no segment', segment: null };
+      return { code, reason: rejectionReasons[code] ?? `code ${code}`, segment: { cx: f[r + 5], cy: f[r + 6], radiusPx: f[r + 7] } };
+    });
   }
 
   findBlobs(luma: Uint8Array, width: number, height: number, stride: number = width, opts: FindBlobsOptions = {}): Blob[] {

@@ -26,8 +26,14 @@ export interface DetectorOptions {
   thresholdRadiusBlocks: number;
   /** Minimum bounding-box side ratio (short/long) of a ring. Default 0.3 (allows about 72 deg tilt). */
   minRoundness: number;
-  /** Upper bound on the allowed relative error of the inner/outer area ratio: after refinement the test uses min(this, 0.015 + 0.2 / innerRadiusPx) (this alone when levels are clipped); the coarse pixel-count test allows twice this. Default 0.25. */
-  areaRatioTolerance: number;
+  /**
+   * How much thinner than expected a ring's inner/outer diameter ratio, measured from its sub-pixel edges, may read, as
+   * |ln(measured / expected)| (plus the fit's own noise). Default 0.17: ink spread and tone curves make real prints read
+   * up to ~15 % thinner. Above the expected ratio the test allows a quarter of this plus half the edge blur over the
+   * inner radius (a small blurred disc is only known to about its blur), so wrong-ratio rings (0.30, 0.50 and more for
+   * the 50/122 pattern) stay out; the coarse pixel-count test allows twice this. Lower it when prints are exact.
+   */
+  ratioTolerance: number;
   /** Allowed relative difference between the segment's pixel count and pi*a*b from its moments. Default 0.15. */
   circularityTolerance: number;
   /** Allowed distance between the inner and outer ellipse centres, as a fraction of the outer semi-major axis (+0.5 px). Default 0.1. */
@@ -44,7 +50,11 @@ export interface DetectorOptions {
   maxEdgeRms: number;
   /** Minimum fraction of rays whose edge point fits the ellipse (outer and inner). Default 0.8. Lower accepts partly occluded markers, and more false positives. */
   minEdgeInliers: number;
-  /** Largest fraction of rays allowed to see something dark in the paper margin just outside the ring (within ~0.2 outer radii). Default 0.1 (5 of 48 rays): a neighbouring letter covers more of an "o" in text than a cable or a robot's edge touching one side of a marker does. Raise it for markers printed without a white margin. */
+  /**
+   * Largest fraction of rays allowed to see ink as dark as the ring in the margin just outside it (within ~0.2 outer
+   * radii), unless nearly all of them (3/4 or more) do: a thin guide circle or a ring cut out to its edge on a dark body.
+   * Default 0.25: neighbouring letters cover more of an "o" in text than clutter touching one side of a marker does.
+   */
   maxDirtyMargin: number;
   /** Correct the inward shift of blurred curved edges (sigma^2 * curvature / 2, sigma measured from the edge profile). Default true; free. */
   blurCorrection: boolean;
@@ -69,14 +79,14 @@ export const defaultOptions: Readonly<DetectorOptions> = Object.freeze({
   minContrast: 20,
   thresholdRadiusBlocks: 1,
   minRoundness: 0.3,
-  areaRatioTolerance: 0.25,
+  ratioTolerance: 0.17,
   circularityTolerance: 0.15,
   concentricityTolerance: 0.1,
   edgeRays: 48,
   trackEdgeRays: 24,
   maxEdgeRms: 0.02,
   minEdgeInliers: 0.8,
-  maxDirtyMargin: 0.1,
+  maxDirtyMargin: 0.25,
   blurCorrection: true,
   minScore: 0,
   debug: false,
@@ -101,7 +111,7 @@ const rules: Record<Exclude<keyof DetectorOptions, 'ids'>, Rule> = {
   minContrast: { min: 1, max: 255 },
   thresholdRadiusBlocks: { min: 0, max: 8, integer: true },
   minRoundness: { min: 0, max: 1 },
-  areaRatioTolerance: { min: 0.01, max: 0.6 },
+  ratioTolerance: { min: 0.01, max: 0.7 },
   circularityTolerance: { min: 0.01, max: 1 },
   concentricityTolerance: { min: 0, max: 1 },
   edgeRays: { min: 8, max: 256, integer: true },

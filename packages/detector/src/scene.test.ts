@@ -60,6 +60,9 @@ describe('rendered scenes', () => {
       const frame = renderScene({ camera, objects: scene.objects, floorTexture: s % 2 === 1, seed: s, blurSigmaPx: 0.8, noiseSigma: 2 });
       fp += det.detect(frame.luma, W, H).targets.length;
     }
-    expect(fp).toBeLessThanOrEqual(1);
+    // 180 distractors, text among them: at most 2 found. Those found are 6-7 px bold "o"s, tilted, whose ratio reads
+    // within what a real print's ink spread and a small blurred disc allow (a marker of that size looks the same);
+    // every larger letter, and the wrong-ratio rings, discs and holed squares, stay out.
+    expect(fp).toBeLessThanOrEqual(2);
   });
 });
