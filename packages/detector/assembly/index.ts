@@ -39,8 +39,8 @@ const S_ES: i32 = S_TMP + MAXRAYS * 8; // edge width (sigma) estimates
 const S_ES2: i32 = S_ES + MAXRAYS * 8;
 const S_RES: i32 = S_ES2 + MAXRAYS * 8; // fit residuals (px)
 const S_STATS: i32 = S_RES + MAXRAYS * 8; // i32 counters [64]
-const S_HIST: i32 = S_STATS + 64 * 4; // i32 histogram [256] (noise floor)
-export const SCRATCH_BYTES: i32 = S_HIST + 256 * 4;
+const S_HIST: i32 = S_STATS + 64 * 4; // i32 histogram [513] (noise floor, seed order)
+export const SCRATCH_BYTES: i32 = S_HIST + 513 * 4;
 
 let W: i32 = 0;
 let H: i32 = 0;
@@ -149,7 +149,7 @@ export function setLayout(w: i32, h: i32, luma: usize, label: usize, queue: usiz
   BW = (w + 15) >> 4;
   BH = (h + 15) >> 4;
   BN = BW * BH;
-  setPyramidLayout();
+  seedListP = (blkP + <usize>(6 * BN) + 15) & ~(<usize>15);
   resP = res;
   resCap = rescap;
   blobP = blob;
@@ -313,7 +313,7 @@ export function blockStats(): void {
       store<u8>(bp(1, b), <u8>mx);
     }
   }
-  coarseLevels();
+  measureNoiseFloor();
   // separable (2r+1) min/max: horizontal into planes 2/3, vertical into 0/1 (16 blocks at a time)
   for (let by = 0; by < BH; by++) {
     rowFilter(bp(0, by * BW), bp(2, by * BW), BW, r, false);
@@ -338,72 +338,22 @@ export function blockStats(): void {
   classifyBlocks();
 }
 
-// ---- the threshold each pixel is classified with: the block's own, or that of the structure around it ----
-// Coarse levels: L2 cells of 4x4 blocks (64 px) and L3 cells of 4x4 L2 cells (256 px), each with its raw min/max and
-// the min/max over its 3x3 cell neighbourhood, bytes at pyrP: L2 raw min | raw max | window min | window max, then L3's.
-// Then two u16 planes (contrast << 8 | threshold per block, and its maximum over the 5x5 block neighbourhood) at dom16P.
-let BW2: i32 = 0, BH2: i32 = 0, BN2: i32 = 0, BW3: i32 = 0, BH3: i32 = 0, BN3: i32 = 0;
-let pyrP: usize = 0;
-let dom16P: usize = 0;
-
-/** Bytes the block region needs for a w x h frame (6 block planes, the coarse levels, two u16 planes). */
-export function blockBytes(w: i32, h: i32): i32 {
-  const bw = (w + 15) >> 4, bh = (h + 15) >> 4;
-  const bw2 = (bw + 3) >> 2, bh2 = (bh + 3) >> 2, bw3 = (bw2 + 3) >> 2, bh3 = (bh2 + 3) >> 2;
-  return 6 * bw * bh + 4 * (bw2 * bh2 + bw3 * bh3) + 16 + 4 * bw * bh + 16;
-}
-
-function setPyramidLayout(): void {
-  BW2 = (BW + 3) >> 2;
-  BH2 = (BH + 3) >> 2;
-  BN2 = BW2 * BH2;
-  BW3 = (BW2 + 3) >> 2;
-  BH3 = (BH2 + 3) >> 2;
-  BN3 = BW3 * BH3;
-  pyrP = blkP + <usize>(6 * BN);
-  dom16P = (pyrP + <usize>(4 * (BN2 + BN3)) + 15) & ~(<usize>15);
-}
-
-/** min / max of the 4x4 cells of a fine grid (fw x fh, min at fmn, max at fmx) into a coarse grid (cw x ch). */
-function reduce4(fmn: usize, fmx: usize, fw: i32, fh: i32, cmn: usize, cmx: usize, cw: i32, ch: i32): void {
-  for (let cy = 0; cy < ch; cy++) {
-    for (let cx = 0; cx < cw; cx++) {
-      let mn = 255, mx = 0;
-      const y1 = min(fh, (cy << 2) + 4), x1 = min(fw, (cx << 2) + 4);
-      for (let y = cy << 2; y < y1; y++) {
-        for (let x = cx << 2; x < x1; x++) {
-          mn = min(mn, <i32>load<u8>(fmn + <usize>(y * fw + x)));
-          mx = max(mx, <i32>load<u8>(fmx + <usize>(y * fw + x)));
-        }
-      }
-      store<u8>(cmn + <usize>(cy * cw + cx), <u8>mn);
-      store<u8>(cmx + <usize>(cy * cw + cx), <u8>mx);
-    }
-  }
-}
-
-/** min / max over the 3x3 neighbourhood of each cell of a w x h grid. */
-function window3(mn: usize, mx: usize, w: i32, h: i32, wmn: usize, wmx: usize): void {
-  for (let y = 0; y < h; y++) {
-    for (let x = 0; x < w; x++) {
-      let a = 255, b = 0;
-      for (let yy = max(0, y - 1); yy <= min(h - 1, y + 1); yy++) {
-        for (let xx = max(0, x - 1); xx <= min(w - 1, x + 1); xx++) {
-          a = min(a, <i32>load<u8>(mn + <usize>(yy * w + xx)));
-          b = max(b, <i32>load<u8>(mx + <usize>(yy * w + xx)));
-        }
-      }
-      store<u8>(wmn + <usize>(y * w + x), <u8>a);
-      store<u8>(wmx + <usize>(y * w + x), <u8>b);
-    }
-  }
-}
+// ---- the threshold each pixel is classified with: the block's own, or its seed's ----
 
 /** Noise floor of this frame: the 25th percentile of the raw 16x16 blocks' max - min (most blocks of a scene are plain). */
 let noiseFloor: i32 = 0;
+/** The contrast from which a block holds structure, not noise: max(minContrast, 3 x noiseFloor); seeds start only there. */
+let structureContrast: i32 = 0;
+/** The full scan's seed blocks, ordered (u32 block indices, 4 x BN bytes after the 6 block planes). */
+let seedListP: usize = 0;
 
-/** Coarse levels and the noise floor from the raw block min / max (planes 0 / 1, before the block neighbourhood filter). */
-function coarseLevels(): void {
+/** Bytes the block region needs for a w x h frame: 6 block planes and the seed-block list. */
+export function blockBytes(w: i32, h: i32): i32 {
+  return 10 * ((w + 15) >> 4) * ((h + 15) >> 4) + 32;
+}
+
+/** The noise floor from the raw block min / max (planes 0 / 1, before the block neighbourhood filter). */
+function measureNoiseFloor(): void {
   const hist = scrP + S_HIST;
   memory.fill(hist, 0, 256 * 4);
   for (let b = 0; b < BN; b++) {
@@ -419,63 +369,32 @@ function coarseLevels(): void {
       break;
     }
   }
-  const l2mn = pyrP, l2mx = l2mn + <usize>BN2, l2wmn = l2mx + <usize>BN2, l2wmx = l2wmn + <usize>BN2;
-  const l3mn = l2wmx + <usize>BN2, l3mx = l3mn + <usize>BN3, l3wmn = l3mx + <usize>BN3, l3wmx = l3wmn + <usize>BN3;
-  reduce4(bp(0, 0), bp(1, 0), BW, BH, l2mn, l2mx, BW2, BH2);
-  window3(l2mn, l2mx, BW2, BH2, l2wmn, l2wmx);
-  reduce4(l2mn, l2mx, BW2, BH2, l3mn, l3mx, BW3, BH3);
-  window3(l3mn, l3mx, BW3, BH3, l3wmn, l3wmx);
 }
 
 /**
- * Plane 2: the threshold each pixel of a block is classified with (0 = none: the seed's). A block's own (min+max)/2
- * holds where its contrast is a real edge: at least minContrast and half the strongest contrast within 2 blocks.
- * Else the block only sees noise or texture beside something stronger (the margin of a ring, the paper next to a faint
- * guide circle, the middle of a wide ring): it takes the threshold of the strongest block within 2 blocks (ties: the
- * higher one), or, far from any edge, the (min+max)/2 of its 192 px or 768 px surround, whichever first has a contrast
- * that is not noise; a threshold that only splits a block's noise would shred a flat print. Every rule is symmetric,
- * so the classification does not depend on the scan order or on the image's orientation.
+ * Plane 2: the threshold each pixel of a block is classified with (0 = its seed's). A block keeps its own (min+max)/2
+ * where its contrast is structure: at least minContrast and three times the frame's noise floor (a threshold that
+ * only splits a block's noise shreds a plain print or the middle of a wide ring), and at least half the strongest
+ * contrast within 2 blocks (else it sees only the margin of something stronger). Everywhere else a fill classifies
+ * with its seed's threshold, as a single-threshold detector does.
  */
 function classifyBlocks(): void {
-  // a contrast is structure, not noise, from minContrast or three times the frame's noise floor on
   const minC = max(<i32>par(P_MIN_CONTRAST), 3 * noiseFloor);
-  const l2wmn = pyrP + <usize>(2 * BN2), l2wmx = l2wmn + <usize>BN2;
-  const l3wmn = pyrP + <usize>(4 * BN2 + 2 * BN3), l3wmx = l3wmn + <usize>BN3;
-  const packed = dom16P, dom = dom16P + <usize>(2 * BN);
-  for (let b = 0; b < BN; b++) store<u16>(packed + (<usize>b << 1), <u16>((<i32>load<u8>(bp(5, b)) << 8) | <i32>load<u8>(bp(4, b))));
-  // 5x5 maximum of the packed (contrast, threshold): rows into dom, then columns (reading dom) back into packed
-  for (let by = 0; by < BH; by++) {
-    for (let bx = 0; bx < BW; bx++) {
-      let m = 0;
-      for (let x = max(0, bx - 2); x <= min(BW - 1, bx + 2); x++) m = max(m, <i32>load<u16>(packed + (<usize>(by * BW + x) << 1)));
-      store<u16>(dom + (<usize>(by * BW + bx) << 1), <u16>m);
-    }
+  structureContrast = minC;
+  // 5x5 maximum of the contrast into plane 1, through plane 0 (both free once planes 4 and 5 are made)
+  for (let by = 0; by < BH; by++) rowFilter(bp(5, by * BW), bp(0, by * BW), BW, 2, true);
+  colFilter(bp(0, 0), bp(1, 0), 2, true);
+  const mc = i8x16.splat(<i8>minC);
+  let i = 0;
+  for (; i + 16 <= BN; i += 16) {
+    const c = v128.load(bp(5, i)), cm = v128.load(bp(1, i));
+    // flat: c < minC or 2 c < cm (cm >= c, so cm - c does not wrap)
+    const flat = v128.or(i8x16.lt_u(c, mc), i8x16.lt_u(c, i8x16.sub(cm, c)));
+    v128.store(bp(2, i), v128.andnot(v128.load(bp(4, i)), flat));
   }
-  for (let by = 0; by < BH; by++) {
-    for (let bx = 0; bx < BW; bx++) {
-      let m = 0;
-      for (let y = max(0, by - 2); y <= min(BH - 1, by + 2); y++) m = max(m, <i32>load<u16>(dom + (<usize>(y * BW + bx) << 1)));
-      store<u16>(packed + (<usize>(by * BW + bx) << 1), <u16>m);
-    }
-  }
-  for (let by = 0; by < BH; by++) {
-    const c2i = (by >> 2) * BW2, c3i = (by >> 4) * BW3;
-    for (let bx = 0; bx < BW; bx++) {
-      const b = by * BW + bx;
-      const c1 = <i32>load<u8>(bp(5, b));
-      const dm = <i32>load<u16>(packed + (<usize>b << 1));
-      const cm = dm >> 8;
-      const l2 = c2i + (bx >> 2), l3 = c3i + (bx >> 4);
-      const mn2 = <i32>load<u8>(l2wmn + <usize>l2), mx2 = <i32>load<u8>(l2wmx + <usize>l2);
-      const mn3 = <i32>load<u8>(l3wmn + <usize>l3), mx3 = <i32>load<u8>(l3wmx + <usize>l3);
-      const c2 = mx2 - mn2, c3 = mx3 - mn3;
-      let t = 0;
-      if (c1 >= minC && 2 * c1 >= cm) t = <i32>load<u8>(bp(4, b));
-      else if (cm >= minC) t = dm & 255;
-      else if (c2 >= minC) t = (mn2 + mx2 + 1) >> 1;
-      else if (c3 >= minC) t = (mn3 + mx3 + 1) >> 1;
-      store<u8>(bp(2, b), <u8>t);
-    }
+  for (; i < BN; i++) {
+    const c = <i32>load<u8>(bp(5, i)), cm = <i32>load<u8>(bp(1, i));
+    store<u8>(bp(2, i), c < minC || 2 * c < cm ? <u8>0 : load<u8>(bp(4, i)));
   }
 }
 
@@ -548,11 +467,18 @@ export function blockGridHeight(): i32 {
 
 /** When set, fills classify each pixel with its own block's threshold (effThr); else with the seed's. */
 let fillUseMap: bool = false;
+/**
+ * Upper bound on the threshold of a dark fill with the map: its seed's threshold. A ring's fill that reaches a block
+ * whose threshold is set by something much brighter nearby (a white wall behind the grey sheet the ring is printed on)
+ * would otherwise take the sheet there for ink and leak into it; a ring lit unevenly is still dark enough everywhere
+ * against the threshold of its darker side. 255 = no bound.
+ */
+let darkCap: i32 = 255;
 
 /** Whether pixel i at (x, y) is unlabelled this frame and on the fill's side of its threshold. */
 @inline function qual(x: i32, y: i32, i: i32, thr: i32, dark: bool, useMap: bool): bool {
   if (lab(i) >= labelBase) return false;
-  return (pix(i) < (useMap ? effThr(x, y, thr) : thr)) == dark;
+  return (pix(i) < (useMap ? (dark ? min(effThr(x, y, thr), darkCap) : effThr(x, y, thr)) : thr)) == dark;
 }
 
 /** 6 * (1^2 + ... + n^2), valid for every integer n (then sum over [a, b] = (P(b) - P(a - 1)) / 6). */
@@ -619,7 +545,7 @@ function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32, ry: i
       let t = thr;
       if (useMap) {
         const e = <i32>load<u8>(tRow + <usize>(c0 >> 4));
-        if (e != 0) t = e;
+        if (e != 0) t = dark ? min(e, darkCap) : e;
       }
       // lanes lo..lane qualify, lo - 1 does not (or is left of the window)
       const stop = ~chunkQual(row, c0, t, dark) & ((2 << lane) - 1);
@@ -641,7 +567,7 @@ function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32, ry: i
       let t = thr;
       if (useMap) {
         const e = <i32>load<u8>(tRow + <usize>(c0 >> 4));
-        if (e != 0) t = e;
+        if (e != 0) t = dark ? min(e, darkCap) : e;
       }
       const qm = chunkQual(row, c0, t, dark) >> lane;
       let len = <i32>ctz(~qm);
@@ -687,7 +613,7 @@ function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32, ry: i
         let t = thr;
         if (useMap) {
           const e = <i32>load<u8>(tnRow + <usize>(c0 >> 4));
-          if (e != 0) t = e;
+          if (e != 0) t = dark ? min(e, darkCap) : e;
         }
         let qm = chunkQual(nrow, c0, t, dark);
         if (c0 < xl) qm &= ~((1 << (xl - c0)) - 1);
@@ -1643,12 +1569,34 @@ export function setProbes(p: usize, n: i32): void {
   }
 }
 
-/** Offers the segment last filled by tryRing (segCx, segCy, segR) with its outcome to every probe it is near. */
+/** Bit k set: probe k's own pixel was unlabelled before the current tryRing's dark fill (first 32 probes). */
+let probeFree: u32 = 0;
+
+function probePixelFree(k: i32): bool {
+  const q = probeP + (<usize>(k * PRF) << 3);
+  const x = <i32>Math.round(load<f64>(q)), y = <i32>Math.round(load<f64>(q, 8));
+  return x >= 0 && y >= 0 && x < W && y < H && lab(y * W + x) < labelBase;
+}
+
+/**
+ * Offers the segment last filled by tryRing (segCx, segCy, segR) with its outcome to every probe it is near. A dark
+ * segment that swallowed the probe's own pixel (the centre of a white disc, taken for ink by a fill that leaked) is
+ * the answer whatever its size: it is why nothing was found there.
+ */
 function probeOffer(code: i32): void {
   for (let k = 0; k < probeN; k++) {
     const q = probeP + (<usize>(k * PRF) << 3);
     const x = load<f64>(q), y = load<f64>(q, 8), r = Math.max(1.0, load<f64>(q, 16));
     const d = Math.sqrt((segCx - x) * (segCx - x) + (segCy - y) * (segCy - y));
+    const swallowed = k < 32 && (probeFree & (1 << k)) != 0 && !probePixelFree(k);
+    if (swallowed && load<f64>(q, 24) > -1) {
+      store<f64>(q, -1, 24);
+      store<f64>(q, <f64>code, 32);
+      store<f64>(q, segCx, 40);
+      store<f64>(q, segCy, 48);
+      store<f64>(q, segR, 56);
+      continue;
+    }
     if (d > r) continue;
     const score = d / r + Math.abs(Math.log(Math.max(0.5, segR) / r));
     if (score >= load<f64>(q, 24)) continue;
@@ -1671,6 +1619,10 @@ function tryRing(sx: i32, sy: i32, thr: i32): bool {
 function tryRingSegment(sx: i32, sy: i32, thr: i32): bool {
   stAdd(ST_SEEDS, 1);
   const ringLabel = nextLabel++;
+  if (probeN > 0) {
+    probeFree = 0;
+    for (let k = 0; k < min(probeN, 32); k++) if (probePixelFree(k)) probeFree |= 1 << k;
+  }
   const nR = fill(sx, sy, thr, true, ringLabel, sx, sy, confX0, confY0, confX1, confY1, false, 0x7fffffff);
   if (probeN > 0) {
     segCx = <f64>sx + <f64>fSx / <f64>nR;
@@ -1859,21 +1811,28 @@ export function scanFull(): i32 {
   confY0 = 0;
   confX1 = W - 1;
   confY1 = H - 1;
-  const minC = <i32>par(P_MIN_CONTRAST);
+  const minC = structureContrast;
   const fullBW = W >> 4;
   // Seeds on every SEED_ROWS-th row only: a ring spans at least 5 rows (tryRing's box test), so one of them
   // is a seed row, and whichever of its pixels seeds the fill, the segment is the same set (each pixel is
   // classified by its own block). Segments shorter than that (most texture specks) are then seeded
-  // only when they touch a seed row.
-  for (let y = 0; y < H; y += SEED_ROWS) {
-    const by = y >> 4;
-    const row = y * W;
-    for (let bx = 0; bx < BW; bx++) {
-      const b = by * BW + bx;
-      if (<i32>load<u8>(bp(5, b)) < minC) continue;
-      const te = <i32>load<u8>(bp(2, b));
-      const t = te != 0 ? te : <i32>load<u8>(bp(4, b));
-      const x0 = bx << 4;
+  // only when they touch a seed row. Seeds start only in blocks with structure (not noise), block by block, the
+  // darkest threshold first (a counting sort): a ring printed on a grey sheet held against a white wall is filled at
+  // the ring's own threshold before a fill from the sheet's edge, whose threshold takes the sheet for ink, can swallow
+  // it; the blocks that take their seed's threshold come last, at their own midpoint. The order is the same in every
+  // orientation of the frame but for ties.
+  const n = sortSeedBlocks(minC);
+  const list = seedListP;
+  for (let k = 0; k < n; k++) {
+    const b = <i32>load<u32>(list + (<usize>k << 2));
+    const te = <i32>load<u8>(bp(2, b));
+    const t = te != 0 ? te : <i32>load<u8>(bp(4, b));
+    darkCap = t;
+    const by = b / BW, bx = b - by * BW;
+    const x0 = bx << 4;
+    const y1 = min(H, (by << 4) + 16);
+    for (let y = by << 4; y < y1; y += SEED_ROWS) {
+      const row = y * W;
       let m: i32;
       if (bx < fullBW) {
         m = i8x16.bitmask(i8x16.lt_u(v128.load(lumaP + <usize>(row + x0)), i8x16.splat(<i8>t)));
@@ -1882,10 +1841,44 @@ export function scanFull(): i32 {
         m = 0;
         for (let x = x0; x < W; x++) if (pix(row + x) < t) m |= 1 << (x - x0);
       }
-      if (!trySeeds(m, x0, y, t)) return resCount - start;
+      if (!trySeeds(m, x0, y, t)) {
+        darkCap = 255;
+        return resCount - start;
+      }
     }
   }
+  darkCap = 255;
   return resCount - start;
+}
+
+/**
+ * Lists (u32 at seedListP) the blocks whose contrast reaches minC, ordered by their
+ * seed threshold: blocks with their own threshold first, then those that take their seed's (by their own midpoint);
+ * ties in block order. Returns how many.
+ */
+function sortSeedBlocks(minC: i32): i32 {
+  const hist = scrP + S_HIST;
+  memory.fill(hist, 0, 513 * 4);
+  for (let b = 0; b < BN; b++) {
+    if (<i32>load<u8>(bp(5, b)) < minC) continue;
+    const key = seedKey(b);
+    store<i32>(hist + (<usize>(key + 1) << 2), load<i32>(hist + (<usize>(key + 1) << 2)) + 1);
+  }
+  for (let k = 1; k <= 512; k++) store<i32>(hist + (<usize>k << 2), load<i32>(hist + (<usize>k << 2)) + load<i32>(hist + (<usize>(k - 1) << 2)));
+  const n = load<i32>(hist + (512 << 2));
+  for (let b = 0; b < BN; b++) {
+    if (<i32>load<u8>(bp(5, b)) < minC) continue;
+    const key = seedKey(b);
+    const at = load<i32>(hist + (<usize>key << 2));
+    store<u32>(seedListP + (<usize>at << 2), <u32>b);
+    store<i32>(hist + (<usize>key << 2), at + 1);
+  }
+  return n;
+}
+
+@inline function seedKey(b: i32): i32 {
+  const te = <i32>load<u8>(bp(2, b));
+  return te != 0 ? te : 256 + <i32>load<u8>(bp(4, b));
 }
 
 /** Whether the dark seed (x, y) is a 1-pixel segment (no 4-neighbour qualifies as fill() would judge it): the common noise speck. */
