@@ -15,3 +15,12 @@ export { gaussianBlur, lineMotionBlur } from './degrade.ts';
 export { randomMarkerScene, randomMarkerScene as randomScene, type RandomSceneOptions, type RandomScene } from './random-scene.ts';
 export * from './multicam.ts';
 export * from './robots-sequence.ts';
+export { renderReflectanceFrame, type LevelMap, type ReflectanceFrame } from './render.ts';
+export { srgbToLinear, linearToSrgb, checkTone, toneFunction, inverseTone, normalCdf, blurredEdgeShiftPx, type ToneCurve } from './tone.ts';
+export {
+  unsharpMask, unsharpOvershoot, bayerChannel, bayerMosaic, demosaicBilinear, lumaOfRGB, jpeg420RoundTrip, compositeMovingLayer, rollingShutterTime,
+  type LayerMotion,
+} from './camera-ops.ts';
+export { renderPhoto, type PhotoOptions, type PhotoFrame, type RGB } from './photo.ts';
+export { inkSpread, cutOut, onRobotBody, withGuideCircle, touchingClutter, greyPrint } from './print.ts';
+export { photoScene, PHOTO_CONDITIONS, COMBINED_CONDITIONS, ALL_CONDITIONS, type PhotoCondition, type PhotoScene, type PhotoSceneOptions } from './photo-scene.ts';

@@ -52,6 +52,20 @@ export interface RenderOptions {
 
 const TILE = 16;
 
+/** Maps a grey level (0..255) of object `objectIndex` (-1 = background or floor) to the value that is area-averaged, e.g. linear light. */
+export type LevelMap = (grey: number, objectIndex: number) => number;
+
+function mappedPattern(p: PreparedObject['pattern'], map: LevelMap, index: number): PreparedObject['pattern'] {
+  const memo = new Map<number, number>();
+  return (x, y) => {
+    const v = p(x, y);
+    if (v < 0) return v;
+    let m = memo.get(v);
+    if (m === undefined) { m = map(v, index); memo.set(v, m); }
+    return m;
+  };
+}
+
 function num(name: string, v: number | undefined, dflt: number, lo: number, hi: number): number {
   const x = v ?? dflt;
   if (typeof x !== 'number' || !Number.isFinite(x) || x < lo || x > hi) throw new Error(`renderScene: ${name} must be a number in ${lo}..${hi}, got ${String(v)}`);
@@ -134,8 +148,8 @@ const ADAPTIVE_MIN_FEATURE_PX = 3;
 const floorCache = new Map<string, Float32Array>();
 
 /** Floor texture at pixel centres, cached per camera, distance and seed (LRU of 4) so video frames reuse it. */
-function floorImage(cam: CameraModel, grid: UndistortionGrid, floorZ: number, seed: number): Float32Array {
-  const key = `${cameraKey(cam)}|${floorZ}|${seed}`;
+function floorImage(cam: CameraModel, grid: UndistortionGrid, floorZ: number, seed: number, map?: LevelMap, mapKey = ''): Float32Array {
+  const key = `${cameraKey(cam)}|${floorZ}|${seed}|${mapKey}`;
   const hitImg = floorCache.get(key);
   if (hitImg) { floorCache.delete(key); floorCache.set(key, hitImg); return hitImg; }
   const W = cam.width, H = cam.height, g = grid.xy, gc = grid.cols * 2;
@@ -143,7 +157,8 @@ function floorImage(cam: CameraModel, grid: UndistortionGrid, floorZ: number, se
   for (let j = 0; j < H; j++) for (let i = 0; i < W; i++) {
     const b = j * gc + i * 2;
     const x = (g[b] + g[b + 2] + g[b + gc] + g[b + gc + 2]) / 4, y = (g[b + 1] + g[b + 3] + g[b + gc + 1] + g[b + gc + 3]) / 4;
-    img[j * W + i] = x === x ? floorTextureValue(x * floorZ, y * floorZ, seed) : NaN;
+    const fv = x === x ? floorTextureValue(x * floorZ, y * floorZ, seed) : NaN;
+    img[j * W + i] = map && fv === fv ? map(fv, -1) : fv;
   }
   floorCache.set(key, img);
   if (floorCache.size > 4) floorCache.delete(floorCache.keys().next().value as string);
@@ -152,7 +167,7 @@ function floorImage(cam: CameraModel, grid: UndistortionGrid, floorZ: number, se
 
 /** Area-averaged reflectance image (float grey levels) of the scene. */
 function renderReflectance(cam: CameraModel, objs: PreparedObject[], o: {
-  background: number; floor: boolean; floorZ: number; ss: number; seed: number; adaptive: boolean;
+  background: number; floor: boolean; floorZ: number; ss: number; seed: number; adaptive: boolean; map?: LevelMap; mapKey?: string;
 }): Float32Array {
   const W = cam.width, H = cam.height;
   const grid = undistortionGrid(cam);
@@ -195,15 +210,18 @@ function renderReflectance(cam: CameraModel, objs: PreparedObject[], o: {
     const ob = objs[k];
     P.set([ob.n[0], ob.n[1], ob.n[2], ob.nc, ob.ex[0], ob.ex[1], ob.ex[2], ob.exc, ob.ey[0], ob.ey[1], ob.ey[2], ob.eyc], k * 12);
   }
-  const pats = objs.map((ob) => ob.pattern);
+  const levelMap = o.map;
+  const pats = levelMap ? objs.map((ob) => mappedPattern(ob.pattern, levelMap, ob.index)) : objs.map((ob) => ob.pattern);
   const out = new Float32Array(W * H);
   const act = new Int32Array(nObj);
   const ss = o.ss;
   const fracs = (n: number): Float64Array => Float64Array.from({ length: n }, (_, a) => (a + 0.5) / n);
   const fFull = fracs(ss);
-  const { background, floor, floorZ, seed } = o;
+  const { floor, floorZ, seed } = o;
+  const background = levelMap ? levelMap(o.background, -1) : o.background;
+  const floorValue = levelMap ? (x: number, y: number): number => levelMap(floorTextureValue(x, y, seed), -1) : (x: number, y: number): number => floorTextureValue(x, y, seed);
   // Values at pixel corners, computed once and shared by the 4 pixels around each corner (NaN = not yet).
-  const floorImg = floor ? floorImage(cam, grid, floorZ, seed) : null;
+  const floorImg = floor ? floorImage(cam, grid, floorZ, seed, levelMap, o.mapKey) : null;
   const corner = new Float32Array(grid.cols * grid.rows).fill(NaN);
   const cornerHit = new Int32Array(grid.cols * grid.rows);
   let m = 0, hit = -1;
@@ -219,7 +237,7 @@ function renderReflectance(cam: CameraModel, objs: PreparedObject[], o: {
       const v = pats[k](t * (P[p + 4] * x + P[p + 5] * y + P[p + 6]) - P[p + 7], t * (P[p + 8] * x + P[p + 9] * y + P[p + 10]) - P[p + 11]);
       if (v >= 0) { bestT = t; val = v; hit = k; }
     }
-    return val >= 0 ? val : floor ? floorTextureValue(x * floorZ, y * floorZ, seed) : background;
+    return val >= 0 ? val : floor ? floorValue(x * floorZ, y * floorZ) : background;
   };
   const cornerValue = (ci: number): number => {
     let v = corner[ci];
@@ -273,8 +291,12 @@ function renderReflectance(cam: CameraModel, objs: PreparedObject[], o: {
   return out;
 }
 
-/** Renders a grey frame of planar objects with exact ground truth (see README for conventions). */
-export function renderScene(opts: RenderOptions): RenderedFrame {
+interface SceneSetup {
+  cam: CameraModel; objs: PreparedObject[]; ink: number; paper: number; seed: number;
+  ro: { background: number; floor: boolean; floorZ: number; ss: number; seed: number; adaptive: boolean };
+}
+
+function setupScene(opts: RenderOptions): SceneSetup {
   if (opts === null || typeof opts !== 'object') throw new Error('renderScene: expected an options object');
   const cam = validateCamera(opts.camera);
   if (!Array.isArray(opts.objects)) throw new Error('renderScene: objects must be an array of ScenePlanar');
@@ -284,6 +306,35 @@ export function renderScene(opts: RenderOptions): RenderedFrame {
   if (!Number.isInteger(ss)) throw new Error(`renderScene: supersample must be an integer in 1..16, got ${ss}`);
   const seed = num('seed', opts.seed, 1, -2147483648, 4294967295);
   const floorZ = num('floorDistanceM', opts.floorDistanceM, 3, 1e-3, 1e6);
+  const objs = opts.objects.map((ob, k) => prepareObject(ob, k, ink, paper));
+  return { cam, objs, ink, paper, seed, ro: { background, floor: !!opts.floorTexture, floorZ, ss, seed, adaptive: opts.adaptive ?? true } };
+}
+
+/** Area-averaged reflectance of a scene before any degradation, as floats, with its truth. */
+export interface ReflectanceFrame {
+  width: number; height: number;
+  /** Row-major float image (grey levels, or whatever `levelMap` returns), stride = width. */
+  img: Float32Array;
+  truth: RenderedFrame['truth'];
+  grids: RenderedFrame['grids'];
+}
+
+/**
+ * The first stage of renderScene alone: the supersampled, area-averaged reflectance of `objects`, the background and
+ * the floor texture, before contrast, light, blur, noise and quantization (those options are ignored). With
+ * `levelMap`, every grey level an object, the background or the floor shows is mapped before area averaging (e.g.
+ * to linear light, or to one colour channel); `mapKey` names the map for the floor-texture cache (same key = same map).
+ */
+export function renderReflectanceFrame(opts: RenderOptions, levelMap?: LevelMap, mapKey = 'mapped'): ReflectanceFrame {
+  const { cam, objs, ro } = setupScene(opts);
+  const img = renderReflectance(cam, objs, levelMap ? { ...ro, map: levelMap, mapKey } : ro);
+  const { truth, grids } = computeTruth(cam, opts.objects, objs);
+  return { width: cam.width, height: cam.height, img, truth, grids };
+}
+
+/** Renders a grey frame of planar objects with exact ground truth (see README for conventions). */
+export function renderScene(opts: RenderOptions): RenderedFrame {
+  const { cam, objs, ink, paper, seed, ro } = setupScene(opts);
   const contrast = num('contrast', opts.contrast, 1, 0, 10), mid = num('contrastMid', opts.contrastMid, 128, 0, 255);
   const blur = num('blurSigmaPx', opts.blurSigmaPx, 0, 0, 100);
   const vig = num('vignette', opts.vignette, 0, 0, 1);
@@ -291,9 +342,6 @@ export function renderScene(opts: RenderOptions): RenderedFrame {
   const noise = num('noiseSigma', opts.noiseSigma, 0, 0, 255), shot = num('shotNoise', opts.shotNoise, 0, 0, 100);
   if (opts.jpegQuality !== undefined) num('jpegQuality', opts.jpegQuality, 85, 1, 100);
   const W = cam.width, H = cam.height;
-  const objs = opts.objects.map((ob, k) => prepareObject(ob, k, ink, paper));
-  const ro = { background, floor: !!opts.floorTexture, floorZ, ss, seed, adaptive: opts.adaptive ?? true };
-
   let img: Float32Array;
   const mb = opts.motionBlur;
   if (mb && 'velocityMps' in mb) {
