@@ -43,6 +43,8 @@ export interface PhotoSceneOptions {
   outerDiameterM?: number; innerDiameterM?: number;
   /** Marker outer radius range, px (default: tiny 4..7, huge 300..700, else 10..120, log-uniform). */
   radiusPx?: [number, number];
+  /** Use this camera instead of a random one (640×480 … 1920×1080, or 4032×3024 for 'huge'). */
+  camera?: CameraModel;
   /** Supersampling (default 3; 2 on huge frames). */
   supersample?: number;
 }
@@ -103,7 +105,7 @@ export function photoScene(seed: number, opts: PhotoSceneOptions = {}): PhotoSce
   const has = (c: PhotoCondition): boolean => conditions.includes(c);
   const params: Record<string, number | string> = {};
   const huge = has('huge'), tiny = has('tiny');
-  const cam = randomCamera(rng, huge);
+  const cam = opts.camera ?? randomCamera(rng, huge);
   const W = cam.width, H = cam.height, f = cam.fx;
   const OUTER = opts.outerDiameterM ?? DEFAULT_OUTER_DIAMETER_M, INNER = opts.innerDiameterM ?? DEFAULT_INNER_DIAMETER_M;
   const ratio = INNER / OUTER;

@@ -167,8 +167,13 @@ export function renderPhoto(opts: PhotoOptions): PhotoFrame {
   let out = planes;
   if (opts.bayer) out = demosaicBilinear(bayerMosaic(planes, W, H), W, H);
   if (linear) {
-    const f = toneFunction(tone);
-    for (const img of out) for (let p = 0; p < img.length; p++) img[p] = 255 * f(img[p] / 255);
+    // 16-bit lookup table over 0..255 with linear interpolation (max error < 1e-3 grey levels).
+    const f = toneFunction(tone), N = 65536, lut = new Float32Array(N + 1);
+    for (let k = 0; k <= N; k++) lut[k] = 255 * f(k / N);
+    for (const img of out) for (let p = 0; p < img.length; p++) {
+      const x = (img[p] < 0 ? 0 : img[p]) * (N / 255), k = Math.floor(x);
+      img[p] = k >= N ? lut[N] : lut[k] + (lut[k + 1] - lut[k]) * (x - k);
+    }
   }
   const rng = createRng(opts.seed ?? 1);
   for (const img of out) {
