@@ -1,12 +1,16 @@
-// `npm run eval:detector [-- --frames N --seed S --sets clean,cluttered,empty --out DIR --dump-falses DIR --dump-misses DIR --features FILE.jsonl]`: recall, precision and accuracy of detect + locate on a freshly
-// rendered, randomised data set (clean, cluttered-degraded and marker-free frames), printed as a table against the targets.
+// `npm run eval:detector [-- --frames N --seed S --sets clean,cluttered,empty,photo --out DIR --dump-falses DIR --dump-misses DIR --features FILE.jsonl]`: recall, precision and accuracy of detect + locate on a freshly
+// rendered, randomised data set (clean, cluttered-degraded and marker-free frames, and photographs: @roundel/scene's photoScene
+// with one to three camera / print conditions or combined degradations per frame), printed as a table against the targets;
+// the photo set adds tables by condition and by marker radius.
 import { appendFileSync, mkdirSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { createDetector, detectorWasmUrl } from '@roundel/detector';
 import {
+  ALL_CONDITIONS,
   createRng,
   facingCamera,
   makeCamera,
+  photoScene,
   renderScene,
   writePNG,
   writeTruthJSON,
@@ -31,8 +35,9 @@ const SEED = Number(opt('--seed', '2026'));
 const DUMP = argv.includes('--dump-falses') ? opt('--dump-falses', '') : '';
 const DUMP_MISSES = argv.includes('--dump-misses') ? opt('--dump-misses', '') : '';
 const SETS = opt('--sets', 'clean,cluttered,empty').split(',');
+const KINDS = ['clean', 'cluttered', 'empty', 'photo'];
 const FEATURES = argv.includes('--features') ? opt('--features', '') : '';
-for (const s of SETS) if (!['clean', 'cluttered', 'empty'].includes(s)) throw new Error(`--sets: unknown set "${s}" (choose from clean, cluttered, empty)`);
+for (const s of SETS) if (!KINDS.includes(s)) throw new Error(`--sets: unknown set "${s}" (choose from ${KINDS.join(', ')})`);
 let missedInFrame = false;
 
 function randomCamera(rng: Rng): CameraModel {
@@ -108,7 +113,7 @@ interface Tally {
 }
 const tally = (): Tally => ({ frames: 0, visible: 0, found: 0, detections: 0, falses: 0, centreErr: [], relErr: [] });
 
-function score(t: Tally, truth: TruthMarker[], located: Located[], where: string): Located[] {
+function score(t: Tally, truth: TruthMarker[], located: Located[], where: string, quiet = false, hits?: { radiusPx: number; hit: boolean }[]): Located[] {
   t.frames++;
   t.detections += located.length;
   const used = new Set<number>();
@@ -122,6 +127,8 @@ function score(t: Tally, truth: TruthMarker[], located: Located[], where: string
     if (hit) used.add(best);
     if (!tr.visible) continue;
     t.visible++;
+    hits?.push({ radiusPx: tr.outerRadiusPx, hit });
+    if (!hit && quiet) continue;
     if (!hit) {
       missedInFrame = true;
       const tiltDeg = (Math.acos(Math.min(1, Math.abs(tr.normal[2]))) * 180) / Math.PI;
@@ -146,27 +153,41 @@ const q = (xs: number[], p: number) => {
 async function main() {
   const det = await createDetector(readFileSync(detectorWasmUrl), { outerDiameterM: OUTER, innerDiameterM: INNER, track: false });
   const rng = createRng(SEED);
-  const sets = { clean: tally(), cluttered: tally(), empty: tally() };
+  const sets = { clean: tally(), cluttered: tally(), empty: tally(), photo: tally() };
+  const byCondition = new Map<string, Tally>();
+  const radiusHits: { radiusPx: number; hit: boolean }[] = [];
   if (OUT) for (const s of Object.keys(sets)) mkdirSync(join(OUT, s), { recursive: true });
   for (let i = 0; i < FRAMES; i++) {
     for (const kind of Object.keys(sets) as (keyof typeof sets)[]) {
       if (!SETS.includes(kind)) continue;
-      const cam = randomCamera(rng);
-      const markers = kind === 'empty' ? [] : placeMarkers(cam, rng, 1 + Math.floor(rng() * 4));
-      const clutter = kind === 'clean' ? [] : distractors(cam, rng, 4 + Math.floor(rng() * 8));
-      // Distractors first so markers (listed later) are drawn on top only where nearer; truth marks occluded ones.
-      const frame = renderScene({
-        camera: cam,
-        objects: [...clutter, ...markers],
-        floorTexture: kind !== 'clean',
-        supersample: 3,
-        seed: SEED + i * 3 + kind.length,
-        ...(kind === 'clean' ? { noiseSigma: 1 } : degradation(rng)),
-      });
+      let cam: CameraModel, frame: { width: number; height: number; luma: Uint8Array; truth: TruthMarker[] }, conditions: string[] = [];
+      if (kind === 'photo') {
+        // Its own seeds: the photo set leaves the other sets' frames as they were.
+        const ps = photoScene(SEED * 1009 + i);
+        (cam = ps.camera), (frame = ps.frame), (conditions = ps.conditions);
+      } else {
+        cam = randomCamera(rng);
+        const markers = kind === 'empty' ? [] : placeMarkers(cam, rng, 1 + Math.floor(rng() * 4));
+        const clutter = kind === 'clean' ? [] : distractors(cam, rng, 4 + Math.floor(rng() * 8));
+        // Distractors first so markers (listed later) are drawn on top only where nearer; truth marks occluded ones.
+        frame = renderScene({
+          camera: cam,
+          objects: [...clutter, ...markers],
+          floorTexture: kind !== 'clean',
+          supersample: 3,
+          seed: SEED + i * 3 + kind.length,
+          ...(kind === 'clean' ? { noiseSigma: 1 } : degradation(rng)),
+        });
+      }
       det.reset();
       const located = locateTargets(cam, det.detect(frame.luma, frame.width, frame.height).targets, OUTER, INNER);
       missedInFrame = false;
-      const falses = score(sets[kind], frame.truth, located, `${kind} frame ${i} (${frame.width}x${frame.height})`);
+      const where = `${kind} frame ${i} (${frame.width}x${frame.height}${conditions.length ? ` ${conditions.join('+')}` : ''})`;
+      const falses = score(sets[kind], frame.truth, located, where, false, kind === 'photo' ? radiusHits : undefined);
+      for (const c of conditions) {
+        if (!byCondition.has(c)) byCondition.set(c, tally());
+        score(byCondition.get(c)!, frame.truth, located, where, true);
+      }
       if (DUMP_MISSES && missedInFrame) {
         mkdirSync(DUMP_MISSES, { recursive: true });
         writePNG(join(DUMP_MISSES, `${kind}-${i}.png`), frame);
@@ -200,10 +221,10 @@ async function main() {
     ['set', 'frames', 'recall', 'precision', 'false/frame', 'centre med px', 'centre p95 px', '3D med %', '3D p95 %', 'target'],
   ];
   const fmt = (v: number, d = 3) => (Number.isFinite(v) ? v.toFixed(d) : '-');
-  const targets = { clean: 'recall ≥ 99.5 %, 3D med ≤ 0.10 %', cluttered: 'recall ≥ 95 %, precision ≥ 99 %', empty: '≤ 0.02 false/frame' };
-  for (const [name, t] of Object.entries(sets)) {
-    if (!SETS.includes(name)) continue;
-    rows.push([
+  const targets = {
+    clean: 'recall ≥ 99.5 %, 3D med ≤ 0.10 %', cluttered: 'recall ≥ 95 %, precision ≥ 99 %', empty: '≤ 0.02 false/frame', photo: 'recall ≥ 95 %, precision ≥ 99 %',
+  };
+  const row = (name: string, t: Tally, target: string): string[] => [
       name,
       String(t.frames),
       t.visible ? `${((100 * t.found) / t.visible).toFixed(2)} % (${t.found}/${t.visible})` : '-',
@@ -213,9 +234,30 @@ async function main() {
       fmt(q(t.centreErr, 0.95)),
       fmt(q(t.relErr, 0.5) * 100),
       fmt(q(t.relErr, 0.95) * 100),
-      targets[name as keyof typeof targets],
-    ]);
+      target,
+  ];
+  for (const [name, t] of Object.entries(sets)) if (SETS.includes(name)) rows.push(row(name, t, targets[name as keyof typeof targets]));
+  printTable(rows);
+  if (SETS.includes('photo')) {
+    console.log('\nphoto set by condition (a frame counts under each of its one to three conditions):\n');
+    const crow = [['condition', 'frames', 'recall', 'precision', 'false/frame', 'centre med px', 'centre p95 px', '3D med %', '3D p95 %', 'target']];
+    const order = [...ALL_CONDITIONS].filter((c) => byCondition.has(c));
+    for (const c of order) crow.push(row(c, byCondition.get(c)!, c === 'tiny' || c === 'huge' ? 'found' : 'recall ≥ 95 %'));
+    printTable(crow);
+    console.log('\nphoto set by marker outer radius:\n');
+    const buckets: [number, number][] = [[0, 6], [6, 10], [10, 20], [20, 60], [60, 200], [200, 1e9]];
+    const brow = [['radius px', 'markers', 'recall']];
+    for (const [lo, hi] of buckets) {
+      const hs = radiusHits.filter((h) => h.radiusPx >= lo && h.radiusPx < hi);
+      if (!hs.length) continue;
+      const n = hs.filter((h) => h.hit).length;
+      brow.push([hi > 1e8 ? `≥ ${lo}` : `${lo}–${hi}`, String(hs.length), `${((100 * n) / hs.length).toFixed(1)} % (${n}/${hs.length})`]);
+    }
+    printTable(brow);
   }
+}
+
+function printTable(rows: string[][]): void {
   const w = rows[0].map((_, i) => Math.max(...rows.map((r) => r[i].length)));
   for (const [k, r] of rows.entries()) {
     console.log('| ' + r.map((c, i) => c.padEnd(w[i])).join(' | ') + ' |');
