@@ -72,8 +72,11 @@ describe('one rendered case per real-image failure mode', () => {
   test('bloom: over-exposed paper (×2) bleeding into the ink in sRGB light, apparent ratio +~8 %, centre within 0.2 px', () => {
     expectFound('bloom', { camera: cam720, objects: [marker(cam720, 640, 360, 40)], tone: 'srgb', bloom: { overexposure: 2, sigmaPx: 1 }, floorTexture: true }, 0.2);
   });
-  test('sharpening halo: unsharp mask radius 1.5 px, amount 1.5 after an sRGB tone curve, centre within 0.15 px', () => {
-    expectFound('sharpening halo', { camera: cam720, objects: [marker(cam720, 640, 360, 35)], tone: 'srgb', blurSigmaPx: 0.9, sharpen: { radiusPx: 1.5, amount: 1.5 }, floorTexture: true }, 0.15);
+  test('sharpening halo: unsharp mask radius 1.5 px, amount 1.5 (the halo overshoots by 55 % of a sharp step) after a 0.9 px lens blur, centre within 0.15 px', () => {
+    expectFound('sharpening halo', { camera: cam720, objects: [marker(cam720, 640, 360, 35)], blurSigmaPx: 0.9, sharpen: { radiusPx: 1.5, amount: 1.5 }, floorTexture: true }, 0.15);
+  });
+  test('sharpening halo on an sRGB phone pipeline (tone curve, lens blur 0.9 px, unsharp mask 1.5 / 1.5), centre within 0.15 px', () => {
+    expectFound('sRGB + sharpening halo', { camera: cam720, objects: [marker(cam720, 640, 360, 35)], tone: 'srgb', blurSigmaPx: 0.9, sharpen: { radiusPx: 1.5, amount: 1.5 }, floorTexture: true }, 0.15);
   });
   test('cut-out ring on a coloured robot body (mid-grey red disc right at the ring), centre within 0.2 px', () => {
     const [body, m] = onRobotBody(marker(cam720, 640, 360, 40, 25), { grey: 110, sizeFactor: 2.2, shape: 'disc' });
