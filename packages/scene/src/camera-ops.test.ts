@@ -109,4 +109,13 @@ describe('rolling shutter and motion blur of a moving layer', () => {
     expect(x90 - x10).toBeCloseTo(0.8 * 8, 0); // a box ramp: 10 %..90 % spans 0.8 of its length
     expect(leftEdge(f.luma, 100)).toBeCloseTo(59.5, 1);
   });
+  test.each([[[1300, 750], 0, 25], [[1300, 750], 6, 25], [[-2000, 300], 4, 30]] as const)('truth of a moving ring (v %j px/s, %s ms, %s µs/line) is its darkness centroid within 0.01 px', (v, e, L) => {
+    const c400 = makeCamera(400, 400, { fx: 500, fy: 500 });
+    const f = renderPhoto({ camera: c400, objects: [{ kind: 'roundel', position: [0.03, 0.05, 0.6], R: I, paperM: 0.25 }], background: 230, supersample: 4, motion: { objects: [0], velocityPxPerS: [v[0], v[1]], exposureMs: e, lineTimeUs: L } });
+    let sum = 0, sx = 0, sy = 0;
+    for (let y = 0; y < 400; y++) for (let x = 0; x < 400; x++) { const d = 230 - f.luma[y * 400 + x]; sum += d; sx += d * x; sy += d * y; }
+    const t = f.truth[0].centrePx;
+    expect(Math.hypot(sx / sum - t[0], sy / sum - t[1])).toBeLessThan(0.01);
+    expect(Math.hypot(t[0] - 224.5, t[1] - 241.167)).toBeGreaterThan(0.5); // the skew moved it
+  });
 });

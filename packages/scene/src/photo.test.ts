@@ -122,3 +122,19 @@ describe('print: ink spread and bloom move the apparent inner/outer ratio', () =
     expect(change).toBeLessThan(0.15);
   });
 });
+
+describe('light and noise', () => {
+  test('vignetting: the corner of a flat frame gets 1 − v of the centre', () => {
+    const f = photo({ objects: [], background: 200, vignette: 0.5 });
+    expect(f.luma[Math.round(C) * cam.width + Math.round(C)]).toBe(200);
+    expect(f.luma[0]).toBeCloseTo(200 * (1 - 0.5 * ((C * C * 2) / (200 * 200 * 2))), -0.5);
+  });
+  test('low light: exposure 0.4 dims a grey 150 print to 60; read σ 6 + shot 1.5 give a noise of √(36 + 1.5·60)', () => {
+    const f = photo({ objects: [], background: 150, exposure: 0.4, noiseSigma: 6, shotNoise: 1.5, seed: 5 });
+    let s = 0, s2 = 0;
+    for (const v of f.luma) { s += v; s2 += v * v; }
+    const mean = s / f.luma.length, sd = Math.sqrt(s2 / f.luma.length - mean * mean);
+    expect(mean).toBeCloseTo(60, 0);
+    expect(sd / Math.sqrt(36 + 1.5 * 60)).toBeCloseTo(1, 1);
+  });
+});
