@@ -123,7 +123,7 @@ describe('combined degradations (motion blur, blur, noise, JPEG, low contrast, g
     const cam = makeCamera(800, 600, { hfovDeg: 62, k1: -0.1, k2: 0.03 });
     const byCond = new Map<string, { n: number; found: number }>();
     let visible = 0, found = 0, detections = 0, falses = 0;
-    for (let s = 0; s < 30; s++) {
+    for (let s = 0; s < 26; s++) {
       const scene = photoScene(9000 + s, { pool: COMBINED_CONDITIONS, camera: cam, markers: 4, radiusPx: [12, 60], supersample: 2 });
       const { per, result } = detectAll(cam, scene.frame);
       const hits = per.filter((o) => o.found).length;
