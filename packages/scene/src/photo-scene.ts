@@ -193,7 +193,7 @@ export function photoScene(seed: number, opts: PhotoSceneOptions = {}): PhotoSce
     const k = rng.int(0, 2);
     o.tone = k === 0 ? 'srgb' : k === 1 ? { gamma: rng.uniform(1.8, 2.6) } : { filmic: rng.uniform(1.2, 1.8) };
     o.blurSigmaPx = rng.uniform(0.6, 1.0);
-    params.tone = JSON.stringify(o.tone);
+    params.tone = `${JSON.stringify(o.tone)} blur ${o.blurSigmaPx.toFixed(2)}`;
   }
   if (has('blur')) { o.blurSigmaPx = rng.uniform(1, 2.5); params.blur = +o.blurSigmaPx.toFixed(2); }
   if (has('bloom')) {

@@ -5,6 +5,9 @@
 // decoded luma. Every stage is off unless asked for; see README "Photographs".
 import type { CameraModel, RenderedFrame, ScenePlanar, Vec2 } from './types.ts';
 import { renderReflectanceFrame } from './render.ts';
+import { validateCamera } from './camera.ts';
+import { prepareObject } from './objects.ts';
+import { computeTruth } from './truth.ts';
 import { addNoise, applyLinearGradient, applyRadialLight, applyVignette, gaussianBlur, lineMotionBlur, quantize } from './degrade.ts';
 import { bayerMosaic, compositeMovingLayer, demosaicBilinear, jpeg420RoundTrip, lumaOfRGB, rollingShutterTime, unsharpMask, type LayerMotion } from './camera-ops.ts';
 import { jpegRoundTrip } from './io.ts';
@@ -116,13 +119,14 @@ export function renderPhoto(opts: PhotoOptions): PhotoFrame {
   for (const i of moving) if (!Number.isInteger(i) || i < 0 || i >= opts.objects.length) throw new Error(`renderPhoto: motion.objects: ${i} is not an index into objects`);
   const hidden = (o: ScenePlanar): ScenePlanar => ({ ...o, position: [0, 0, -1] });
   const staticObjects = moving.size ? opts.objects.map((o, i) => (moving.has(i) ? hidden(o) : o)) : opts.objects;
-  const full = renderReflectanceFrame({ ...scene, objects: opts.objects }, mapFor(1), keyBase);
+  // Without motion the full scene's render is a plane (luma or G); with motion the static part is rendered instead and the truth alone is computed.
+  const full = moving.size ? null : renderReflectanceFrame({ ...scene, objects: opts.objects }, mapFor(1), keyBase);
   const planes: Float32Array[] = [];
   for (let c = 0; c < nc; c++) {
-    if (!moving.size && (nc === 1 || c === 1)) { planes.push(full.img); continue; }
+    if (full && (nc === 1 || c === 1)) { planes.push(full.img); continue; }
     planes.push(renderReflectanceFrame({ ...scene, objects: staticObjects }, mapFor(c), keyBase).img);
   }
-  const truth = full.truth;
+  const { truth, grids } = full ?? computeTruth(validateCamera(cam), opts.objects, opts.objects.map((o, k) => prepareObject(o, k, opts.ink ?? 25, opts.paper ?? 230)));
   if (motion && moving.size) {
     const v = motion.velocityPxPerS;
     if (!Array.isArray(v) || v.length !== 2 || !v.every(Number.isFinite)) throw new Error('renderPhoto: motion.velocityPxPerS must be [vu, vv] px/s');
@@ -189,5 +193,5 @@ export function renderPhoto(opts: PhotoOptions): PhotoFrame {
   } else {
     luma = opts.jpegQuality !== undefined ? jpegRoundTrip(q[0], W, H, opts.jpegQuality) : q[0];
   }
-  return { width: W, height: H, luma, truth, grids: full.grids, ...(nc === 3 ? { rgb: q } : {}) };
+  return { width: W, height: H, luma, truth, grids, ...(nc === 3 ? { rgb: q } : {}) };
 }
