@@ -16,6 +16,7 @@ export const PHOTO_CONDITIONS = [
   'tone', 'sharpen', 'inkSpread', 'bloom', 'bayer', 'jpeg420', 'vignette', 'rollingShutter',
   'noMargin', 'robotBody', 'guideCircle', 'touching', 'greyPrint', 'lowLight', 'tiny', 'huge',
 ] as const;
+// tiny = 4–7 px webcam targets (half of them with 0.5–2 px of motion blur, half JPEG 70–90); huge = 300–700 px on 4032×3024.
 /** The hard set's combined degradations (issue 12). */
 export const COMBINED_CONDITIONS = ['motionBlur', 'blur', 'noise', 'jpeg', 'lowContrast', 'gain', 'strongLight'] as const;
 export type PhotoCondition = (typeof PHOTO_CONDITIONS)[number] | (typeof COMBINED_CONDITIONS)[number];
@@ -231,6 +232,11 @@ export function photoScene(seed: number, opts: PhotoSceneOptions = {}): PhotoSce
     const exposureMs = Math.min(rng.uniform(2, 10), (12 / speed) * 1000);
     o.motion = { objects: markerObjects, velocityPxPerS: [speed * Math.cos(a), speed * Math.sin(a)], exposureMs, lineTimeUs: (rng.uniform(16, 33) * 1000) / H };
     params.rollingShutter = `${Math.round(speed)} px/s ${exposureMs.toFixed(1)} ms, skew ${((speed * Math.cos(a) * o.motion.lineTimeUs!) / 1e6).toFixed(3)} px/row`;
+  }
+  if (tiny) {
+    // webcam targets: often a little motion blur and a compressed stream
+    if (rng() < 0.5) { const len = rng.uniform(0.5, 2), a = rng.uniform(0, Math.PI); o.lineBlur ??= { dxPx: len * Math.cos(a), dyPx: len * Math.sin(a) }; params.tinyBlur = +len.toFixed(2); }
+    if (o.jpegQuality === undefined && rng() < 0.5) { o.jpegQuality = rng.int(70, 90); params.tinyJpeg = o.jpegQuality; }
   }
   objects = objects.slice();
   const options: PhotoOptions = { camera: cam, objects, colours, ...o };
