@@ -1,4 +1,4 @@
-// `npm run eval:detector [-- --frames N --seed S --sets clean,cluttered,empty,photo --out DIR --dump-falses DIR --dump-misses DIR --features FILE.jsonl]`: recall, precision and accuracy of detect + locate on a freshly
+// `npm run eval:detector [-- --frames N --seed S --sets clean,cluttered,empty,photo --photo-pool tone,inkSpread,… --photo-max 1..6 --out DIR --dump-falses DIR --dump-misses DIR --features FILE.jsonl]`: recall, precision and accuracy of detect + locate on a freshly
 // rendered, randomised data set (clean, cluttered-degraded and marker-free frames, and photographs: @roundel/scene's photoScene
 // with one to three camera / print conditions or combined degradations per frame), printed as a table against the targets;
 // the photo set adds tables by condition and by marker radius.
@@ -15,6 +15,7 @@ import {
   writePNG,
   writeTruthJSON,
   type CameraModel,
+  type PhotoCondition,
   type RenderOptions,
   type Rng,
   type ScenePlanar,
@@ -36,6 +37,10 @@ const DUMP = argv.includes('--dump-falses') ? opt('--dump-falses', '') : '';
 const DUMP_MISSES = argv.includes('--dump-misses') ? opt('--dump-misses', '') : '';
 const SETS = opt('--sets', 'clean,cluttered,empty').split(',');
 const KINDS = ['clean', 'cluttered', 'empty', 'photo'];
+// photo set: conditions to draw from (default all) and most at once (default 3); --photo-max 1 isolates each condition
+const PHOTO_POOL = argv.includes('--photo-pool') ? (opt('--photo-pool', '').split(',') as PhotoCondition[]) : undefined;
+const PHOTO_MAX = Number(opt('--photo-max', '3'));
+for (const c of PHOTO_POOL ?? []) if (!ALL_CONDITIONS.includes(c)) throw new Error(`--photo-pool: unknown condition "${c}" (choose from ${ALL_CONDITIONS.join(', ')})`);
 const FEATURES = argv.includes('--features') ? opt('--features', '') : '';
 for (const s of SETS) if (!KINDS.includes(s)) throw new Error(`--sets: unknown set "${s}" (choose from ${KINDS.join(', ')})`);
 let missedInFrame = false;
@@ -163,7 +168,7 @@ async function main() {
       let cam: CameraModel, frame: { width: number; height: number; luma: Uint8Array; truth: TruthMarker[] }, conditions: string[] = [];
       if (kind === 'photo') {
         // Its own seeds: the photo set leaves the other sets' frames as they were.
-        const ps = photoScene(SEED * 1009 + i);
+        const ps = photoScene(SEED * 1009 + i, { pool: PHOTO_POOL, maxConditions: PHOTO_MAX });
         (cam = ps.camera), (frame = ps.frame), (conditions = ps.conditions);
       } else {
         cam = randomCamera(rng);
