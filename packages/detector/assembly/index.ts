@@ -1331,7 +1331,7 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
   }
   // Ink on part of the surround is a letter's neighbours (text around an "o"); ink on nearly all of it is a printed
   // guide circle or a ring cut out to its edge on a dark body, which a marker may have.
-  if (nOut >= (n >> 1) && <f64>dirty > par(P_MAX_DIRTY) * <f64>n) return 24;
+  if (nOut >= (n >> 1) && <f64>dirty > par(P_MAX_DIRTY) * <f64>n && <f64>dirty < 0.75 * <f64>n) return 24;
   // crowded: ink on two roughly opposite sides (within 45 degrees of opposite), as the letters left and right of an "o"
   // have; a board's edge or a robot's body on one side is not
   for (let k = 0; k < n && !crowded; k++) {
@@ -1733,7 +1733,7 @@ function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32, bx0: 
   // stroke seen through the blur, not a print whose dark core survives it: it gets no blur allowance; nor does a ring
   // with ink within its radius around it, as a letter in a word has: a small blurred "o" reads like a marker)
   const core = Math.min(1.0, Math.max(0.0, ((discB - ringB) / Math.max(1.0, discB) - 0.4) / 0.3));
-  const tolR = noise + (lerr < 0 ? (ri >= 4 ? base : 0.1 * base) + 0.3 * bl * bl : (rClipped ? base : rCrowded ? 0.0 : 0.25 * base + 0.5 * Math.min(bl, 0.4) * core));
+  const tolR = noise + (lerr < 0 ? (ri >= 4 ? base : 0.1 * base) + 0.3 * bl * bl : (rClipped ? base : ri >= 4 ? 0.7 * base : rCrowded ? 0.0 : 0.25 * base + 0.5 * Math.min(bl, 0.4) * core));
   if (rerr > tolR) return rejectIf(countRej, 14);
   // A ring blurred by more than an eighth of its radius that is still barely darker than its disc is a blurred round
   // letter or stroke, not a print: a printed ring (0.59 of the radius wide) keeps its dark core under that blur. Every
