@@ -1611,9 +1611,105 @@ function probeOffer(code: i32): void {
 /** Fills the dark segment at (sx, sy) with threshold thr and, if it is a roundel, appends a record. */
 function tryRing(sx: i32, sy: i32, thr: i32): bool {
   lastRej = -1;
-  const ok = tryRingSegment(sx, sy, thr);
+  segDiscFilled = false;
+  let ok = tryRingSegment(sx, sy, thr);
   if (probeN > 0) probeOffer(ok ? -1 : lastRej);
+  if (!ok && fillUseMap && !trackMode) ok = retryDarker(sx, sy, thr);
   return ok;
+}
+
+// what tryRingSegment filled, for a retry: the ring segment's size and mean grey, the disc fill's seed
+let segN: i32 = 0;
+let segMean: f64 = 0;
+let segDiscFilled: bool = false;
+let segDiscX: i32 = 0, segDiscY: i32 = 0;
+
+/**
+ * A ring cut out to its edge on a robot body, or laid on a floor, darker than the paper it was printed on but lighter
+ * than the ink, joins the ring's segment at a threshold set between the ink and the white disc. When a large segment
+ * failed a shape test (too large, box, centre, disc, coarse ratio, circularity, concentricity), its labels are taken
+ * back and the segment's darkest pixel is tried as a seed at the grey halfway from it to the segment's mean, which
+ * lies between the ink and the body, up to three times (each on the smaller, darker segment the last one left). What is
+ * not found is labelled again as the first fill had it, so a region costs a few fills at most, never one per seed.
+ */
+function retryDarker(sx: i32, sy: i32, thr: i32): bool {
+  let t = thr;
+  let rx = sx, ry = sy;
+  let ok = false;
+  const cap = darkCap;
+  let retried = false;
+  for (let attempt = 0; attempt < 3; attempt++) {
+    const code = lastRej;
+    if (!(code == 1 || code == 2 || code == 3 || code == 4 || code == 5 || code == 7 || code == 8 || code == 9)) break;
+    if (<f64>segN < 4 * par(P_MIN_OUTER)) break;
+    const mean = segMean;
+    const discFilled = segDiscFilled, dX = segDiscX, dY = segDiscY;
+    clearFill(rx, ry, min(cap, t), true);
+    if (discFilled) clearFill(dX, dY, t, false);
+    retried = true;
+    // halfway from the darkest pixel of the segment (the ink) to its mean: between the ink and what it merged with
+    const t2 = <i32>(0.5 * (<f64>clearMin + mean));
+    if (t2 > t - (structureContrast >> 1)) break;
+    rx = clearMinX;
+    ry = clearMinY;
+    darkCap = t2;
+    lastRej = -1;
+    segDiscFilled = false;
+    ok = tryRingSegment(rx, ry, t2);
+    if (probeN > 0) probeOffer(ok ? -1 : lastRej);
+    darkCap = cap;
+    if (ok) break;
+    t = t2;
+  }
+  darkCap = cap;
+  // what was taken back and not found is labelled again, as the first fill had it: every region is filled once
+  if (retried && lab(sy * W + sx) < labelBase) {
+    fill(sx, sy, thr, true, nextLabel++, sx, sy, confX0, confY0, confX1, confY1, false, 0x7fffffff);
+  }
+  return ok;
+}
+
+/**
+ * Takes back the labels of the segment a full-scan fill made from (sx, sy) with the same classification (the map, the
+ * seed's threshold in flat blocks, dark fills capped at cap): every labelled pixel of its class connected to the seed.
+ */
+let clearMin: i32 = 255;
+let clearMinX: i32 = 0, clearMinY: i32 = 0;
+
+function clearFill(sx: i32, sy: i32, cap: i32, dark: bool): void {
+  let sp = 0;
+  const i0 = sy * W + sx;
+  if (dark) {
+    clearMin = pix(i0);
+    clearMinX = sx;
+    clearMinY = sy;
+  }
+  if (lab(i0) < labelBase) return;
+  store<u8>(labelP + <usize>i0, 0);
+  store<u32>(queueP, <u32>sx | (<u32>sy << 16));
+  sp = 1;
+  while (sp > 0) {
+    sp--;
+    const q = load<u32>(queueP + (<usize>sp << 2));
+    const x = <i32>(q & 0xffff), y = <i32>(q >> 16);
+    for (let d = 0; d < 4; d++) {
+      const nx = d == 0 ? x - 1 : d == 1 ? x + 1 : x, ny = d == 2 ? y - 1 : d == 3 ? y + 1 : y;
+      if (nx < 0 || ny < 0 || nx >= W || ny >= H) continue;
+      const i = ny * W + nx;
+      if (lab(i) < labelBase) continue;
+      const e = effThr(nx, ny, cap);
+      const t = dark ? min(e, cap) : e;
+      if ((pix(i) < t) != dark) continue;
+      store<u8>(labelP + <usize>i, 0);
+      if (dark && pix(i) < clearMin) {
+        clearMin = pix(i);
+        clearMinX = nx;
+        clearMinY = ny;
+      }
+      store<u32>(queueP + (<usize>sp << 2), <u32>nx | (<u32>ny << 16));
+      sp++;
+    }
+  }
 }
 
 function tryRingSegment(sx: i32, sy: i32, thr: i32): bool {
@@ -1624,6 +1720,8 @@ function tryRingSegment(sx: i32, sy: i32, thr: i32): bool {
     for (let k = 0; k < min(probeN, 32); k++) if (probePixelFree(k)) probeFree |= 1 << k;
   }
   const nR = fill(sx, sy, thr, true, ringLabel, sx, sy, confX0, confY0, confX1, confY1, false, 0x7fffffff);
+  segN = nR;
+  segMean = <f64>fSI / <f64>nR;
   if (probeN > 0) {
     segCx = <f64>sx + <f64>fSx / <f64>nR;
     segCy = <f64>sy + <f64>fSy / <f64>nR;
@@ -1651,6 +1749,9 @@ function tryRingSegment(sx: i32, sy: i32, thr: i32): bool {
   if (lab(ci) >= labelBase || pix(ci) < (fillUseMap ? effThr(ix, iy, thr) : thr)) return reject(3);
   stAdd(ST_CAND, 1);
   const discLabel = nextLabel++;
+  segDiscFilled = true;
+  segDiscX = ix;
+  segDiscY = iy;
   const nD = fill(ix, iy, thr, false, discLabel, sx, sy, bx0, by0, bx1, by1, true, nR);
   if (fLeak) return reject(4);
   const dSx = fSx, dSy = fSy, dSxx = fSxx, dSyy = fSyy, dSxy = fSxy, dSI = fSI;
