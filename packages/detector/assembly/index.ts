@@ -379,7 +379,7 @@ function measureNoiseFloor(): void {
  * with its seed's threshold, as a single-threshold detector does.
  */
 function classifyBlocks(): void {
-  const minC = max(<i32>par(P_MIN_CONTRAST), 3 * noiseFloor);
+  const minC = max(<i32>par(P_MIN_CONTRAST), 2 * noiseFloor);
   structureContrast = minC;
   // 5x5 maximum of the contrast into plane 1, through plane 0 (both free once planes 4 and 5 are made)
   for (let by = 0; by < BH; by++) rowFilter(bp(5, by * BW), bp(0, by * BW), BW, 2, true);

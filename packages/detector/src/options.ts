@@ -74,7 +74,7 @@ export const defaultOptions: Readonly<DetectorOptions> = Object.freeze({
   fullScanEvery: 8,
   keepLostFrames: 4,
   trackMargin: 0.5,
-  minOuterPixels: 40,
+  minOuterPixels: 24,
   maxOuterFraction: 0.25,
   minContrast: 20,
   thresholdRadiusBlocks: 1,
