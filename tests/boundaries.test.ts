@@ -16,7 +16,7 @@ const allowed: Record<string, string[]> = {
   'packages/scene': [],
   'packages/client': ['@roundel/protocol'],
   'packages/calibration': ['@roundel/detector', '@roundel/geometry'],
-  server: ['@roundel/protocol', '@roundel/geometry', '@roundel/sheets', '@roundel/client', '@roundel/detector', '@roundel/scene'],
+  server: ['@roundel/protocol', '@roundel/geometry', '@roundel/sheets', '@roundel/client', '@roundel/detector', '@roundel/scene', '@roundel/calibration'],
   'apps/camera': ['@roundel/protocol', '@roundel/geometry', '@roundel/detector', '@roundel/calibration', '@roundel/sheets'],
   'apps/dashboard': ['@roundel/protocol', '@roundel/geometry', '@roundel/sheets'],
 };

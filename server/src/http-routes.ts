@@ -7,6 +7,7 @@ import { indexPage, placeholderPage, trustPage } from './pages.ts';
 import { listDir, sendStatic } from './static-files.ts';
 import { listRecordings, sendRecording } from './recordings.ts';
 import { sheetResponse } from './sheets-route.ts';
+import { calibrationFileResponse } from './calibration-route.ts';
 
 /** What the HTTP routes need from the hub. */
 export interface RouteContext {
@@ -23,6 +24,8 @@ export interface RouteContext {
   recordings?: { dir: string; activePath(): string | null };
   /** The /trust page's URLs on the given base URL (LAN addresses first), for its QR code. */
   trustUrls?(host: string | null): string[];
+  /** Stored calibrations by device id, then "WxH" (for /api/calibrations/<deviceId>). */
+  calibrations?(): Record<string, Record<string, import('@roundel/protocol').Calibration>>;
 }
 
 const SECURITY_HEADERS = {
@@ -103,6 +106,11 @@ export async function handleRequest(req: IncomingMessage, res: ServerResponse, c
       if (r.status !== 200) return json(res, r.status, { error: r.status === 404 ? 'notFound' : 'badMessage', message: r.message });
       return;
     }
+    const cal = /^\/api\/calibrations\/([^/]+)$/.exec(path);
+    if (cal && ctx.calibrations) {
+      const r = calibrationFileResponse(cal[1], url.searchParams, ctx.calibrations());
+      return send(res, r.status, r.type, r.body, r.filename ? { 'Content-Disposition': `attachment; filename="${r.filename}"` } : {});
+    }
     if (path === '/api/trust' && ctx.trustUrls) {
       const host = url.searchParams.get('host');
       if (host !== null && !/^[A-Za-z0-9.:[\]-]{1,255}$/.test(host)) return json(res, 400, { error: 'badMessage', message: 'host must be a host name or address, optionally with :port' });
@@ -112,7 +120,7 @@ export async function handleRequest(req: IncomingMessage, res: ServerResponse, c
       if (format !== 'json') return json(res, 400, { error: 'badMessage', message: `format must be json or svg, got ${JSON.stringify(format)}` });
       return json(res, 200, { url: urls[0], urls, svg: await QRCode.toString(urls[0], { type: 'svg', margin: 2 }) });
     }
-    return json(res, 404, { error: 'unknownType', message: `no API route ${path}; routes: /api/join/<slot|any>, /api/config, /api/recordings[/<file>], /api/trust` });
+    return json(res, 404, { error: 'unknownType', message: `no API route ${path}; routes: /api/join/<slot|any>, /api/config, /api/recordings[/<file>], /api/calibrations/<deviceId>, /api/trust` });
   }
 
   for (const app of ['camera', 'dashboard'] as const) {

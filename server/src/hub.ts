@@ -908,6 +908,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       return { slot, url: urls[0], urls, token: slotJoinToken(slot) };
     },
     configSnapshot: () => ({ ...configMessage(), calibrations: state.calibrations, registrations: state.registrations, cameras: cameraInfos() }),
+    calibrations: () => state.calibrations,
     health: () => ({ ok: true, protocolVersion: PROTOCOL_VERSION, uptimeS: Math.round((now() - startedMs) / 1000) }),
     recordings: { dir: joinPath(o.dataDir, 'recordings'), activePath: () => (recording.active ? recording.path ?? null : null) },
     trustUrls: (host: string | null) => {

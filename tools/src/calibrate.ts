@@ -5,8 +5,8 @@ import { readFileSync, writeFileSync } from 'node:fs';
 import { pathToFileURL } from 'node:url';
 import { createDetector, detectorWasmUrl } from '@roundel/detector';
 import {
-  calibrateCamera, calibrationCoverage, calibrationFileFromResult, calibrationToJSON, findCircleGrid, resolveGridOptions,
-  type BlobFinder, type CalibrationFile, type CalibrationView,
+  CALIBRATION_FORMATS, calibrateCamera, calibrationCoverage, calibrationFileFromResult, calibrationToJSON, findCircleGrid, resolveGridOptions,
+  writeCalibrationFile, type BlobFinder, type CalibrationFile, type CalibrationFormat, type CalibrationView,
 } from '@roundel/calibration';
 import { expandImagePaths, readLumaImage } from './images.ts';
 import { numberArg } from './cli-args.ts';
@@ -18,17 +18,18 @@ export const usage = `usage: npm run calibrate -- [options] IMAGE_OR_DIR...
   --dot-diameter M   printed dot diameter in metres for the centroid bias correction, or "auto" (default), or 0 (off)
   --max-blur PX      reject views blurred more than this (Gaussian sigma, px; default 3)
   --min-views N      fewest good views per resolution (default 5)
-  --out FILE         write the JSON here (default: stdout)
+  --out FILE         write the calibration here (default: stdout)
+  --format F         json (default), opencv-yaml, opencv-xml or ros-yaml (camera_info); the last three hold one resolution
 Directories are read in name order (.png, .jpg, .jpeg). Several resolutions give a JSON list, one entry each.`;
 
 export interface CalibrateArgs {
   cols: number; rows: number; spacingM: number; dotDiameterM: number | 'auto'; maxBlurPx: number; minViews: number;
-  out?: string; inputs: string[];
+  out?: string; format: CalibrationFormat; inputs: string[];
 }
 
 /** Parses the command line; throws an Error naming the bad option. */
 export function parseCalibrateArgs(argv: string[]): CalibrateArgs {
-  const a: CalibrateArgs = { cols: 4, rows: 11, spacingM: 0.02, dotDiameterM: 'auto', maxBlurPx: 3, minViews: 5, inputs: [] };
+  const a: CalibrateArgs = { cols: 4, rows: 11, spacingM: 0.02, dotDiameterM: 'auto', maxBlurPx: 3, minViews: 5, format: 'json', inputs: [] };
   for (let i = 0; i < argv.length; i++) {
     const t = argv[i];
     switch (t) {
@@ -38,6 +39,12 @@ export function parseCalibrateArgs(argv: string[]): CalibrateArgs {
       case '--dot-diameter': { const v = argv[++i]; a.dotDiameterM = v === 'auto' ? 'auto' : numberArg('--dot-diameter', v); break; }
       case '--max-blur': a.maxBlurPx = numberArg('--max-blur', argv[++i]); break;
       case '--min-views': a.minViews = numberArg('--min-views', argv[++i]); break;
+      case '--format': {
+        const v = argv[++i] as CalibrationFormat;
+        if (!CALIBRATION_FORMATS.includes(v)) throw new Error(`--format: expected one of ${CALIBRATION_FORMATS.join(', ')}, got ${v === undefined ? 'nothing' : JSON.stringify(v)}`);
+        a.format = v;
+        break;
+      }
       case '--out': { const v = argv[++i]; if (!v) throw new Error('--out: expected a file name'); a.out = v; break; }
       case '-h': case '--help': throw new Error(usage);
       default:
@@ -104,7 +111,10 @@ export async function runCalibrate(a: CalibrateArgs, finder: BlobFinder, log: (l
   if (!files.length) {
     throw new Error(failures.length ? failures.join('\n') : 'no readable images — nothing to calibrate');
   }
-  const json = calibrationToJSON(files.length === 1 ? files[0] : files);
+  if (a.format !== 'json' && files.length > 1) {
+    throw new Error(`--format ${a.format} holds one camera, but the images have ${files.length} resolutions (${files.map((f) => `${f.width}x${f.height}`).join(', ')}); calibrate one resolution at a time or use --format json`);
+  }
+  const json = a.format === 'json' ? calibrationToJSON(files.length === 1 ? files[0] : files) : writeCalibrationFile(files, a.format);
   return { files, failures, json };
 }
 

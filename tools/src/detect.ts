@@ -15,7 +15,8 @@ order given, and prints one JSON line per image on stdout:
   {"image": NAME, "detections": [{"u","v","x","y","z"[,"wx","wy"]}], "ms": detect+locate time}
 
 options:
-  --calib FILE     camera calibration JSON (object or list; repeatable); the one whose width/height match the
+  --calib FILE     camera calibration (repeatable): our JSON (object or list), OpenCV FileStorage YAML or XML, or
+                   ROS camera_info YAML; the one whose width/height match the
                    image is used. Without it an ideal camera (fx = fy = image width, no distortion) is assumed.
   --outer M        outer ring diameter in metres (default 0.122)
   --inner M        inner ring diameter in metres (default 0.050)

@@ -2,7 +2,6 @@
 import './style.css';
 import { detectorWasmUrl } from '@roundel/detector';
 import {
-  Calibration,
   DEFAULT_DETECTOR_SETTINGS,
   DEFAULT_HANDOFF_SETTINGS,
   type Battery,
@@ -20,6 +19,7 @@ import * as store from './storage.ts';
 import { parseJoinInput } from './join.ts';
 import { levelText, watchLevel } from './level.ts';
 import { newCalibrationHooks, openCalibration, type CalibrationHooks } from './calibration-screen.ts';
+import { CALIBRATION_FILE_TYPES, CALIBRATION_FORMATS, exportCalibrationFile, importCalibrationText } from './calibration-file.ts';
 import type { DetectorPatch, FrameResult, FrameTimings, LocateSettings, PageToWorker, WorkerCounters, WorkerToPage } from './worker/messages.ts';
 
 /** Frame rate asked for while the hub has this camera paused, fps (saves battery; resume restores the full rate). */
@@ -63,6 +63,8 @@ interface RoundelHooks {
   calibration: CalibrationHooks;
   /** Overlap check: per frame edge, whether a marker is seen whole near it (null while the check is off). */
   overlap: { left: boolean; right: boolean; top: boolean; bottom: boolean } | null;
+  /** Each "Import calibration…" in order: the format and size used, or the message shown. */
+  calibrationImports: ({ ok: true; format: string; width: number; height: number } | { ok: false; message: string })[];
 }
 
 const settings0: CameraSettings = store.savedSettings() ?? { detector: { ...DEFAULT_DETECTOR_SETTINGS }, handoff: { ...DEFAULT_HANDOFF_SETTINGS } };
@@ -90,6 +92,7 @@ const hooks: RoundelHooks = {
   deviceReportFrames: null,
   calibration: newCalibrationHooks(),
   overlap: null,
+  calibrationImports: [],
 };
 (window as unknown as { __roundel: RoundelHooks }).__roundel = hooks;
 
@@ -521,22 +524,22 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
   });
   $('cal-import').addEventListener('click', () => $<HTMLInputElement>('cal-file').click());
   $<HTMLInputElement>('cal-file').addEventListener('change', async (ev) => {
-    const file = (ev.target as HTMLInputElement).files?.[0];
+    const input = ev.target as HTMLInputElement;
+    const file = input.files?.[0];
     if (!file) return;
-    try {
-      const r = Calibration.safeParse(JSON.parse(await file.text()));
-      if (!r.success) throw new Error(r.error.issues.map((i) => `${i.path.join('.')}: ${i.message}`).join('; '));
-      useCalibration(r.data, true);
-      notice(`Calibration for ${r.data.width}×${r.data.height} imported (RMS ${r.data.rms.toFixed(3)} px).`, 3000);
-    } catch (err) {
-      notice(`Not a calibration file: ${err instanceof Error ? err.message : String(err)}`, 6000);
-    }
+    const r = importCalibrationText(await file.text(), capture ? { width: capture.width, height: capture.height } : null, new Date().toISOString());
+    input.value = '';
+    hooks.calibrationImports.push(r.ok ? { ok: true, format: r.format, width: r.calibration.width, height: r.calibration.height } : { ok: false, message: r.message });
+    if (!r.ok) return notice(`Not a usable calibration file: ${r.message}`, 8000);
+    useCalibration(r.calibration, true);
+    notice(`${CALIBRATION_FILE_TYPES[r.format].label} calibration for ${r.calibration.width}×${r.calibration.height} imported (${r.rmsKnown ? `RMS ${r.calibration.rms.toFixed(3)} px` : 'the file gives no RMS'}).`, 3000);
   });
   $('cal-export').addEventListener('click', () => {
     if (!calibration) return notice('No calibration on this phone yet.', 3000);
+    const f = exportCalibrationFile(calibration, $<HTMLSelectElement>('cal-export-format').value as (typeof CALIBRATION_FORMATS)[number]);
     const a = document.createElement('a');
-    a.href = URL.createObjectURL(new Blob([JSON.stringify(calibration, null, 2)], { type: 'application/json' }));
-    a.download = `roundel-calibration-${calibration.width}x${calibration.height}.json`;
+    a.href = URL.createObjectURL(new Blob([f.text], { type: f.mime }));
+    a.download = f.name;
     a.click();
     setTimeout(() => URL.revokeObjectURL(a.href), 1000);
   });

@@ -679,7 +679,10 @@ class App {
     const ago = (t: number | null) => (t === null ? '—' : `${Math.max(0, (now - t) / 1000).toFixed(1)} s ago`);
     const f = (x: number | undefined, d = 1) => (x === undefined ? '—' : x.toFixed(d));
     const rows = [...this.cameras].sort((a, b) => (a.slot ?? '~').localeCompare(b.slot ?? '~')).map((c) => {
-      const cal = c.calibration ? `yes, RMS ${c.calibration.rms.toFixed(2)} px (${c.calibration.views} views)` : '<span class="warn">none</span>';
+      const calFile = (format: string, label: string) => `<a class="cal-export" data-format="${format}" href="/api/calibrations/${encodeURIComponent(c.deviceId)}?format=${format}&resolution=${c.calibration!.width}x${c.calibration!.height}&token=${encodeURIComponent(this.token)}">${label}</a>`;
+      const cal = c.calibration
+        ? `yes, RMS ${c.calibration.rms.toFixed(2)} px (${c.calibration.views} views)<br><small>export: ${calFile('json', 'JSON')} · ${calFile('opencv-yaml', 'OpenCV YAML')} · ${calFile('opencv-xml', 'XML')} · ${calFile('ros-yaml', 'ROS')}</small>`
+        : '<span class="warn">none</span>';
       const bat = c.battery ? `${Math.round(c.battery.level * 100)} %${c.battery.charging ? ' ⚡' : ''}` : '—';
       const lat = c.connected && c.slot && this.latencyBySlot.has(c.slot) ? `${this.latencyBySlot.get(c.slot)!.toFixed(0)} ms` : '—';
       const clock = c.clock

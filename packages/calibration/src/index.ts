@@ -12,3 +12,7 @@ export { circleCentreBias } from './circle-bias.ts';
 export { calibrationCoverage, viewTilt, type Coverage, type CoverageCell, type CoverageOptions, type TiltDirection, type ViewTilt } from './coverage.ts';
 export { calibrationToJSON, parseCalibrationJSON, parseCalibrationList, calibrationFileFromResult, type CalibrationFile } from './json.ts';
 export { loadOpenCV } from './opencv.ts';
+export {
+  CALIBRATION_FORMATS, CALIBRATION_FILE_TYPES, detectCalibrationFormat, readCalibrationFile, pickCalibration, writeCalibrationFile,
+  calibrationMessageFields, type CalibrationEntry, type CalibrationFormat, type CalibrationFileContents,
+} from './files/index.ts';
