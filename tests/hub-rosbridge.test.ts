@@ -129,23 +129,101 @@ describe('rosbridge endpoint with the stock roslib client', () => {
     }
   });
 
-  it('answers unknown ops, bad topics and wrong types with a status error and keeps the connection', async () => {
+  it('answers unknown services with a failed service_response, unknown ops, bad topics and wrong types with a status error, and keeps the connection', async () => {
     const c = await TestClient.open(`${hub.rosbridgeUrl}?token=${hub.readToken}`, hub);
-    c.send({ op: 'call_service', id: 'c1', service: '/rosapi/topics' });
+    c.send({ op: 'call_service', id: 'c1', service: '/turtle1/teleport_absolute' });
     c.send({ op: 'subscribe', id: 's1', topic: '/tf' });
     c.send({ op: 'subscribe', id: 's2', topic: '/roundel/t1/pose', type: 'sensor_msgs/Image' });
     c.send({ op: 'fly' });
     c.send('{"op":');
     while (c.messages.length < 5) await sleep(10);
-    const statuses = c.messages as unknown as { op: string; level: string; msg: string; id?: string }[];
+    const replies = c.messages as unknown as { op: string; level?: string; msg?: string; id?: string; result?: boolean; values?: unknown }[];
+    expect(replies[0]).toMatchObject({ op: 'service_response', id: 'c1', service: '/turtle1/teleport_absolute', result: false });
+    expect(String(replies[0].values)).toMatch(/does not exist; this hub answers \/rosapi\/topics/);
+    const statuses = replies.slice(1);
     expect(statuses.every((m) => m.op === 'status' && m.level === 'error')).toBe(true);
-    expect(statuses[0].id).toBe('c1');
-    expect(statuses[1].msg).toMatch(/unknown topic \/tf/);
-    expect(statuses[2].msg).toMatch(/PoseStamped/);
-    expect(statuses[3].msg).toMatch(/unknownType/);
-    expect(statuses[4].msg).toMatch(/badJson/);
+    expect(statuses[0].msg).toMatch(/unknown topic \/tf/);
+    expect(statuses[1].msg).toMatch(/PoseStamped/);
+    expect(statuses[2].msg).toMatch(/unknownType/);
+    expect(statuses[3].msg).toMatch(/badJson/);
     expect(c.closed).toBeNull();
     c.close();
+  });
+
+  it('rosapi through roslib: getTopics, getTopicType, getTopicsForType, get_time', async () => {
+    const cam = await connectCamera(hub, 'ros-phone-3', 'r0c0');
+    const stop = feed(cam, [0.1, 0.1, 2]);
+    const robot = await TestClient.open(hub.wsUrl, hub);
+    robot.send({ type: 'hello', protocolVersion: 1, role: 'robot', token: hub.readToken });
+    const targetId = ((await robot.next('poses')).targets as { targetId: string }[])[0].targetId;
+    robot.close();
+    const ros = await rosConnect(`${hub.rosbridgeUrl}?token=${hub.readToken}`, hub.caCert);
+    const topics = await new Promise<{ topics: string[]; types: string[] }>((resolve, reject) => ros.getTopics(resolve, (e) => reject(new Error(e))));
+    expect(topics.topics[0]).toBe('/roundel/poses');
+    expect(topics.types[0]).toBe('geometry_msgs/PoseArray');
+    const i = topics.topics.indexOf(`/roundel/${targetId}/pose`);
+    expect(i).toBeGreaterThan(0);
+    expect(topics.types[i]).toBe('geometry_msgs/PoseStamped');
+    expect(await new Promise<string>((resolve, reject) => ros.getTopicType(`/roundel/${targetId}/pose`, resolve, (e) => reject(new Error(e))))).toBe('geometry_msgs/PoseStamped');
+    expect(await new Promise<string>((resolve, reject) => ros.getTopicType('/nope', resolve, (e) => reject(new Error(e))))).toBe('');
+    const forType = await new Promise<string[]>((resolve, reject) => ros.getTopicsForType('geometry_msgs/msg/PoseStamped', resolve, (e) => reject(new Error(e))));
+    expect(forType).toContain(`/roundel/${targetId}/pose`);
+    expect(forType).not.toContain('/roundel/poses');
+    const getTime = new ROSLIB.Service<Record<string, never>, { time: { sec: number; nanosec: number } }>({ ros, name: '/rosapi/get_time', serviceType: 'rosapi/GetTime' });
+    const time = await new Promise<{ time: { sec: number; nanosec: number } }>((resolve, reject) => getTime.callService({}, resolve, (e) => reject(new Error(e))));
+    expect(Math.abs(time.time.sec * 1000 + time.time.nanosec / 1e6 - Date.now())).toBeLessThan(2000);
+    stop();
+    ros.close();
+    cam.close();
+  });
+
+  it('two roslib subscriptions on one topic, unthrottled and throttle_rate 200 ms (and one PoseWithCovarianceStamped), are each delivered; unsubscribe ends only its own', async () => {
+    const cam = await connectCamera(hub, 'ros-phone-4', 'r0c0');
+    const stop = feed(cam, [-0.2, 0.1, 2]);
+    const robot = await TestClient.open(hub.wsUrl, hub);
+    robot.send({ type: 'hello', protocolVersion: 1, role: 'robot', token: hub.readToken });
+    const targetId = ((await robot.next('poses')).targets as { targetId: string }[])[0].targetId;
+    const ros = await rosConnect(`${hub.rosbridgeUrl}?token=${hub.readToken}`, hub.caCert);
+    const name = `/roundel/${targetId}/pose`;
+    const fast = new ROSLIB.Topic<PoseStamped>({ ros, name, messageType: 'geometry_msgs/PoseStamped' });
+    const slow = new ROSLIB.Topic<PoseStamped>({ ros, name, messageType: 'geometry_msgs/PoseStamped', throttle_rate: 200 });
+    const cov = new ROSLIB.Topic<{ pose: { covariance: number[] } }>({ ros, name, messageType: 'geometry_msgs/PoseWithCovarianceStamped', throttle_rate: 100 });
+    // roslib hands every publish on a topic to each of its Topic objects there; the hub sends one publish per subscription.
+    const all = { fast: 0, slow: 0, cov: 0 };
+    const shapes = { stamped: 0, withCovariance: 0 };
+    fast.subscribe(() => all.fast++);
+    slow.subscribe(() => all.slow++);
+    cov.subscribe((m) => (m.pose.covariance ? shapes.withCovariance++ : shapes.stamped++));
+    await sleep(300);
+    const from = robot.messages.length;
+    const s0 = { ...shapes };
+    const t0 = Date.now();
+    await sleep(2000);
+    const seconds = (Date.now() - t0) / 1000;
+    const hubRate = robot.messages.slice(from).filter((m) => m.type === 'poses').length / seconds;
+    const withCovPerS = (shapes.withCovariance - s0.withCovariance) / seconds;
+    const stampedPerS = (shapes.stamped - s0.stamped) / seconds;
+    console.log(`hub poses ${hubRate.toFixed(1)}/s; at roslib: PoseStamped publishes ${stampedPerS.toFixed(1)}/s (unthrottled + 200 ms), PoseWithCovarianceStamped ${withCovPerS.toFixed(1)}/s (100 ms)`);
+    // PoseStamped: the unthrottled subscription at the hub's rate plus the 200 ms one at <= 5/s.
+    expect(stampedPerS).toBeGreaterThan(hubRate * 0.8 + 3);
+    expect(stampedPerS).toBeLessThan(hubRate * 1.2 + 6);
+    expect(withCovPerS).toBeGreaterThan(6);
+    expect(withCovPerS).toBeLessThanOrEqual(10.5);
+    // Unsubscribing the unthrottled one (by its id) leaves the 200 ms one and the covariance one running.
+    fast.unsubscribe();
+    await sleep(300);
+    const s1 = { ...shapes };
+    const t1 = Date.now();
+    await sleep(1500);
+    const after = (shapes.stamped - s1.stamped) / ((Date.now() - t1) / 1000);
+    console.log(`after unsubscribing the unthrottled one: PoseStamped ${after.toFixed(1)}/s`);
+    expect(after).toBeGreaterThan(3);
+    expect(after).toBeLessThanOrEqual(5.5);
+    expect(shapes.withCovariance).toBeGreaterThan(s1.withCovariance);
+    stop();
+    ros.close();
+    robot.close();
+    cam.close();
   });
 });
 
