@@ -18,6 +18,7 @@ import { createLogger, type Logger } from './log.ts';
 import { resolveHubOptions, type HubOptions, type ResolvedHubOptions } from './options.ts';
 import { FILES, loadState, type PersistedState } from './persisted.ts';
 import { RosbridgeEndpoint } from './rosbridge.ts';
+import { FoxgloveEndpoint } from './foxglove/endpoint.ts';
 import { SlotTable, gridSlotIds, slotOffsetM } from './slots.ts';
 import { idSettingsProblem } from './detector-settings.ts';
 import { JsonStore } from './store.ts';
@@ -50,6 +51,8 @@ export interface Hub {
   readonly url: string;
   readonly wsUrl: string;
   readonly rosbridgeUrl: string;
+  /** Foxglove WebSocket (foxglove.websocket.v1) URL; add ?token=<read token>. */
+  readonly foxgloveUrl: string;
   /** Base URLs for other devices (LAN addresses, then localhost). */
   readonly lanUrls: string[];
   readonly adminToken: string;
@@ -288,6 +291,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       stats.posesSent++;
     }
     rosbridge.publish(poses, timeMs);
+    foxglove.publishPoses(poses, timeMs);
   }
 
   function logEvent(e: HandoffEvent): void {
@@ -295,6 +299,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     if (events.length > MAX_EVENTS) events.splice(0, events.length - MAX_EVENTS);
     const json = JSON.stringify({ type: 'event', event: e });
     flushPoses();
+    foxglove.publishEvent(e);
     for (const s of consumerSessions) if (s.role === 'dashboard' && s.streams.has('events') && s.ws.readyState === s.ws.OPEN) s.ws.send(json);
   }
 
@@ -844,6 +849,14 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     onDroppedPose: () => stats.droppedPoses++,
   });
 
+  const foxglove = new FoxgloveEndpoint({ now, cameras: () => cameraInfos(), maxBufferedBytes: o.maxBufferedBytes, onDroppedPose: () => stats.droppedPoses++ });
+  const foxWss = new WebSocketServer({ noServer: true, maxPayload: 64 * 1024, perMessageDeflate: false, handleProtocols: foxglove.handleProtocols });
+  foxWss.on('connection', (ws: WebSocket, req: IncomingMessage) => {
+    stats.connections++;
+    ws.on('error', (err) => log.debug(`foxglove socket error: ${errorText(err)}`));
+    foxglove.accept(ws, `${req.socket.remoteAddress ?? '?'}:${req.socket.remotePort ?? '?'}`);
+  });
+
   wss.on('connection', (ws: WebSocket) => {
     const s: Session = {
       id: randomUUID(), ws, role: null, admin: false, deviceId: null, slot: null, limiter: null, helloTimer: null,
@@ -880,14 +893,16 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       wss.handleUpgrade(req, socket, head, (ws) => wss.emit('connection', ws, req));
       return;
     }
-    if (url.pathname === '/rosbridge') {
+    if (url.pathname === '/rosbridge' || url.pathname === '/foxglove') {
+      const name = url.pathname.slice(1);
       const token = requestToken(req, url);
       if (!tokenEquals(token, readToken) && !tokenEquals(token, adminToken)) {
-        const body = token ? 'badToken: the rosbridge endpoint needs ?token=<read token>\n' : 'notAuthenticated: the rosbridge endpoint needs ?token=<read token>\n';
+        const body = token ? `badToken: the ${name} endpoint needs ?token=<read token>\n` : `notAuthenticated: the ${name} endpoint needs ?token=<read token>\n`;
         socket.end(`HTTP/1.1 401 Unauthorized\r\nContent-Type: text/plain\r\nContent-Length: ${Buffer.byteLength(body)}\r\nConnection: close\r\n\r\n${body}`);
         return;
       }
-      rosWss.handleUpgrade(req, socket, head, (ws) => rosWss.emit('connection', ws, req));
+      const target = name === 'rosbridge' ? rosWss : foxWss;
+      target.handleUpgrade(req, socket, head, (ws) => target.emit('connection', ws, req));
       return;
     }
     socket.end('HTTP/1.1 404 Not Found\r\nConnection: close\r\n\r\n');
@@ -955,7 +970,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   // Sockets that stop answering WebSocket pings (a phone that left the Wi-Fi) are closed after HEARTBEAT_MS to 2× that.
   const alive = new WeakMap<WebSocket, boolean>();
   const heartbeatTimer = setInterval(() => {
-    for (const server of [wss, rosWss]) {
+    for (const server of [wss, rosWss, foxWss]) {
       for (const ws of server.clients) {
         if (alive.get(ws) === false) {
           ws.terminate();
@@ -967,7 +982,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     }
   }, HEARTBEAT_MS);
   heartbeatTimer.unref();
-  for (const server of [wss, rosWss]) {
+  for (const server of [wss, rosWss, foxWss]) {
     server.on('connection', (ws: WebSocket) => {
       alive.set(ws, true);
       ws.on('pong', () => alive.set(ws, true));
@@ -984,6 +999,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     url,
     wsUrl: url.replace(/^http/, 'ws') + '/ws',
     rosbridgeUrl: url.replace(/^http/, 'ws') + '/rosbridge',
+    foxgloveUrl: url.replace(/^http/, 'ws') + '/foxglove',
     lanUrls: hubUrls(scheme, o.host, boundPort),
     adminToken,
     readToken,
@@ -1012,8 +1028,10 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         s.ws.terminate();
       }
       rosbridge.closeAll();
+      foxglove.closeAll();
       wss.close();
       rosWss.close();
+      foxWss.close();
       const done = new Promise<void>((r) => server.close(() => r()));
       server.closeAllConnections();
       await done;

@@ -46,3 +46,5 @@ export {
   svd3,
   solveLinear,
 } from './linalg.ts';
+export { DEFAULT_FOCAL_PER_WIDTH, defaultCameraModel, floorFootprint } from './footprint.ts';
+export { quaternionFromMatrix } from './quaternion.ts';
