@@ -155,7 +155,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   const cameraRuntime = new Map<string, CameraRuntime>();
   const events: HandoffEvent[] = [];
   const stats: HubStats = { connections: 0, messagesIn: 0, errorsSent: {}, posesSent: 0, droppedPoses: 0, internalErrors: 0 };
-  const recording = { active: false, formats: [] as ('csv' | 'mcap')[], path: undefined as string | undefined, recorder: null as Recorder | null };
+  const recording = { active: false, formats: [] as ('csv' | 'mcap')[], path: undefined as string | undefined, recorder: null as Recorder | null, stateMs: -Infinity };
   const startedMs = now();
   /** Device reports, four-timestamp clock estimates and refused joins, for the dashboard (server/src/camera-health.ts). */
   const clocks = new CameraClocks();
@@ -252,7 +252,14 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   function publishPoses(poses: Pose[], timeMs: number): void {
     if (poses.length === 0) return;
     // Not before start() has resolved: the MCAP channels are registered by then.
-    if (recording.active) recording.recorder?.record(timeMs, poses);
+    if (recording.active && recording.recorder) {
+      recording.recorder.record(timeMs, poses);
+      // Camera states, footprints and transforms go into the MCAP twice a second, as the live Foxglove endpoint sends them.
+      if (timeMs - recording.stateMs >= 500) {
+        recording.stateMs = timeMs;
+        recording.recorder.recordState(timeMs, cameraInfos());
+      }
+    }
     for (const p of poses) {
       // Every estimate is sent: a second one for the same target first flushes the one waiting.
       if (pendingPoses.has(p.targetId)) flushPoses();
@@ -300,6 +307,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     const json = JSON.stringify({ type: 'event', event: e });
     flushPoses();
     foxglove.publishEvent(e);
+    if (recording.active) recording.recorder?.recordEvent(e);
     for (const s of consumerSessions) if (s.role === 'dashboard' && s.streams.has('events') && s.ws.readyState === s.ws.OPEN) s.ws.send(json);
   }
 
@@ -722,6 +730,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         const rec = new Recorder({ dir: joinPath(o.dataDir, 'recordings'), formats, now });
         recording.recorder = rec;
         const paths = await rec.start();
+        recording.stateMs = -Infinity;
         recording.active = true;
         recording.formats = formats;
         recording.path = paths.mcapPath ?? paths.csvPath ?? undefined;

@@ -62,26 +62,33 @@ describe('Recorder', () => {
       },
     });
     const topics = [...reader.channelsById.values()].map((c) => c.topic).sort();
-    expect(topics).toEqual([MCAP_POSES_TOPIC, '/roundel/t1/pose', '/roundel/t2/pose']);
-    expect([...reader.schemasById.values()].map((s) => s.name).sort()).toEqual(['foxglove.PoseInFrame', 'roundel.Poses']);
-    let poseMsgs = 0, perTarget = 0;
+    expect(topics).toEqual(['/roundel/cameras', '/roundel/events', MCAP_POSES_TOPIC, '/roundel/scene', '/roundel/t1/pose', '/roundel/t1/pose_stamped', '/roundel/t2/pose', '/roundel/t2/pose_stamped', '/roundel/targets', '/tf']);
+    expect([...reader.schemasById.values()].map((s) => `${s.name} ${s.encoding}`).sort()).toEqual([
+      'foxglove.FrameTransforms jsonschema', 'foxglove.PoseInFrame jsonschema', 'foxglove.PosesInFrame jsonschema', 'foxglove.SceneUpdate jsonschema',
+      'geometry_msgs/msg/PoseStamped ros2msg', 'roundel.Cameras jsonschema', 'roundel.HandoffEvent jsonschema', 'roundel.Poses jsonschema',
+    ]);
+    let poseMsgs = 0, perTarget = 0, cdr = 0, all = 0;
     const dec = new TextDecoder();
     for await (const m of reader.readMessages()) {
-      const topic = reader.channelsById.get(m.channelId)!.topic;
+      const ch = reader.channelsById.get(m.channelId)!;
+      if (ch.messageEncoding === 'cdr') { cdr++; continue; }
       const data = JSON.parse(dec.decode(m.data));
-      if (topic === MCAP_POSES_TOPIC) { poseMsgs++; perTarget += 0; expect(data.targets.length).toBeGreaterThan(0); }
+      if (ch.topic === MCAP_POSES_TOPIC) { poseMsgs++; expect(data.type).toBe('poses'); expect(data.targets.length).toBeGreaterThan(0); }
+      else if (ch.topic === '/roundel/targets') { all++; expect(data.poses.length).toBeGreaterThan(0); }
       else { perTarget++; expect(data.frame_id).toBe('world'); expect(typeof data.pose.position.x).toBe('number'); }
     }
     await fh.close();
     expect(poseMsgs).toBe(publishes);
+    expect(all).toBe(publishes);
     expect(perTarget).toBe(published);
+    expect(cdr).toBe(published);
 
     // Stream reader agrees.
     const stream = new McapStreamReader();
     stream.append(await readFile(paths.mcapPath!));
     let n = 0;
     for (let rec2; (rec2 = stream.nextRecord()); ) if (rec2.type === 'Message') n++;
-    expect(n).toBe(publishes + published);
+    expect(n).toBe(2 * publishes + 2 * published);
   });
 
   it('rejects bad options and double start/stop with clear errors', async () => {

@@ -1,8 +1,11 @@
-// Records every published pose to CSV and to MCAP (JSON messages with JSON schemas, so Foxglove opens the file).
+// Records every published pose to CSV and to MCAP: the hub's live Foxglove topics (server/src/foxglove), JSON with JSON
+// schemas for Foxglove and ros2msg/CDR PoseStamped for ROS 2 tools; camera states, scene and events when the hub gives them.
 import { open, type FileHandle, mkdir, stat } from 'node:fs/promises';
 import { join } from 'node:path';
 import { McapWriter, type IWritable } from '@mcap/core';
-import type { Pose } from '@roundel/protocol';
+import type { CameraInfo, HandoffEvent, Pose } from '@roundel/protocol';
+import { McapFoxgloveChannels } from '../foxglove/mcap-channels.ts';
+import { POSES_TOPIC, targetPoseTopic } from '../foxglove/channels.ts';
 
 export interface RecorderOptions {
   /** Directory for the files (created if missing). */
@@ -30,48 +33,9 @@ export interface RecordingSummary {
 export const CSV_HEADER = 'time_ms,target,x,y,z,vx,vy,vz,cov_xx,cov_xy,cov_xz,cov_yx,cov_yy,cov_yz,cov_zx,cov_zy,cov_zz,cameras,latency_ms';
 
 /** Topic with every pose as published on the wire (roundel.Poses). */
-export const MCAP_POSES_TOPIC = '/roundel/poses';
+export const MCAP_POSES_TOPIC = POSES_TOPIC;
 /** Per-target topic with a foxglove.PoseInFrame, for Foxglove's 3D and plot panels. */
-export const mcapTargetTopic = (targetId: string) => `/roundel/${targetId}/pose`;
-
-const POSES_SCHEMA = {
-  title: 'roundel.Poses',
-  type: 'object',
-  properties: {
-    timeMs: { type: 'number', description: 'hub clock, ms since the epoch' },
-    targets: {
-      type: 'array',
-      items: {
-        type: 'object',
-        properties: {
-          targetId: { type: 'string' },
-          position: { type: 'array', items: { type: 'number' }, description: 'world, m' },
-          velocity: { type: 'array', items: { type: 'number' }, description: 'world, m/s' },
-          covariance: { type: 'array', items: { type: 'number' }, description: '3x3 row-major, m²' },
-          cameras: { type: 'array', items: { type: 'string' } },
-          latencyMs: { type: 'number' },
-          timeMs: { type: 'number' },
-        },
-      },
-    },
-  },
-};
-
-const POSE_IN_FRAME_SCHEMA = {
-  title: 'foxglove.PoseInFrame',
-  type: 'object',
-  properties: {
-    timestamp: { type: 'object', properties: { sec: { type: 'integer' }, nsec: { type: 'integer' } } },
-    frame_id: { type: 'string' },
-    pose: {
-      type: 'object',
-      properties: {
-        position: { type: 'object', properties: { x: { type: 'number' }, y: { type: 'number' }, z: { type: 'number' } } },
-        orientation: { type: 'object', properties: { x: { type: 'number' }, y: { type: 'number' }, z: { type: 'number' }, w: { type: 'number' } } },
-      },
-    },
-  },
-};
+export const mcapTargetTopic = targetPoseTopic;
 
 class FileWritable implements IWritable {
   private pos = 0n;
@@ -84,7 +48,6 @@ class FileWritable implements IWritable {
   position(): bigint { return this.pos; }
 }
 
-const enc = new TextEncoder();
 const csvNum = (x: number) => (Number.isFinite(x) ? String(x) : '');
 
 export function poseToCsvRow(p: Pose, timeMs: number): string {
@@ -105,10 +68,7 @@ export class Recorder {
   private mcapFile: FileHandle | undefined;
   private mcap: McapWriter | undefined;
   private mcapWritable: FileWritable | undefined;
-  private poseChannel = 0;
-  private poseSchema = 0;
-  private targetChannels = new Map<string, number>();
-  private seq = 0;
+  private channels: McapFoxgloveChannels | undefined;
   private count = 0;
   private startMs = 0;
   private csvPath: string | null = null;
@@ -134,7 +94,6 @@ export class Recorder {
     this.count = 0;
     this.csvBytes = 0;
     this.failure = undefined;
-    this.targetChannels.clear();
     if (formats.includes('csv')) {
       this.csvPath = join(this.opts.dir, `${base}.csv`);
       this.csv = await open(this.csvPath, 'w');
@@ -148,9 +107,8 @@ export class Recorder {
       this.mcapWritable = new FileWritable(this.mcapFile);
       this.mcap = new McapWriter({ writable: this.mcapWritable });
       await this.mcap.start({ profile: '', library: 'roundel hub' });
-      const schemaId = await this.mcap.registerSchema({ name: 'roundel.Poses', encoding: 'jsonschema', data: enc.encode(JSON.stringify(POSES_SCHEMA)) });
-      this.poseChannel = await this.mcap.registerChannel({ schemaId, topic: MCAP_POSES_TOPIC, messageEncoding: 'json', metadata: new Map() });
-      this.poseSchema = await this.mcap.registerSchema({ name: 'foxglove.PoseInFrame', encoding: 'jsonschema', data: enc.encode(JSON.stringify(POSE_IN_FRAME_SCHEMA)) });
+      this.channels = new McapFoxgloveChannels(this.mcap);
+      await this.channels.start();
     } else this.mcapPath = null;
     return { csvPath: this.csvPath, mcapPath: this.mcapPath };
   }
@@ -164,8 +122,27 @@ export class Recorder {
     const snapshot = poses.map((p) => ({ ...p }));
     this.enqueue(async () => {
       if (this.csv) await this.csv.write(rows);
-      if (this.mcap) await this.writeMcap(timeMs, snapshot);
+      if (this.mcap) await this.channels!.writePoses(timeMs, snapshot);
     });
+  }
+
+  /** Queue the cameras (states, footprints, transforms) at one time; MCAP only. */
+  recordState(timeMs: number, cameras: readonly CameraInfo[]): void {
+    if (!this.mcap) return;
+    const snapshot = cameras.map((c) => ({ ...c }));
+    this.enqueue(async () => { if (this.mcap) await this.channels!.writeState(timeMs, snapshot); });
+  }
+
+  /** Queue one hand-off event; MCAP only. */
+  recordEvent(e: HandoffEvent): void {
+    if (!this.mcap) return;
+    const copy = { ...e };
+    this.enqueue(async () => { if (this.mcap) await this.channels!.writeEvent(copy); });
+  }
+
+  /** MCAP messages written so far, by topic. */
+  mcapCounts(): Map<string, number> {
+    return new Map(this.channels?.counts ?? []);
   }
 
   /** Current size and duration (MCAP bytes are those written so far; chunks are flushed as they fill). */
@@ -199,27 +176,5 @@ export class Recorder {
 
   private enqueue(fn: () => Promise<void>): void {
     this.chain = this.chain.then(fn).catch((e: Error) => { this.failure ??= e; });
-  }
-
-  private async writeMcap(timeMs: number, poses: Pose[]): Promise<void> {
-    const mcap = this.mcap!;
-    const logTime = BigInt(Math.round(timeMs * 1e6));
-    await mcap.addMessage({ channelId: this.poseChannel, sequence: this.seq++, logTime, publishTime: logTime, data: enc.encode(JSON.stringify({ timeMs, targets: poses })) });
-    for (const p of poses) {
-      let ch = this.targetChannels.get(p.targetId);
-      if (ch === undefined) {
-        ch = await mcap.registerChannel({ schemaId: this.poseSchema, topic: mcapTargetTopic(p.targetId), messageEncoding: 'json', metadata: new Map() });
-        this.targetChannels.set(p.targetId, ch);
-      }
-      const t = p.timeMs ?? timeMs;
-      const yaw = p.yaw ?? 0;
-      const msg = {
-        timestamp: { sec: Math.floor(t / 1000), nsec: Math.round((t % 1000) * 1e6) },
-        frame_id: 'world',
-        pose: { position: { x: p.position[0], y: p.position[1], z: p.position[2] }, orientation: { x: 0, y: 0, z: Math.sin(yaw / 2), w: Math.cos(yaw / 2) } },
-      };
-      const pt = BigInt(Math.round(t * 1e6));
-      await mcap.addMessage({ channelId: ch, sequence: this.seq++, logTime, publishTime: pt, data: enc.encode(JSON.stringify(msg)) });
-    }
   }
 }
