@@ -8,6 +8,7 @@ import { listDir, sendStatic } from './static-files.ts';
 import { listRecordings, sendRecording } from './recordings.ts';
 import { sheetResponse } from './sheets-route.ts';
 import { calibrationFileResponse } from './calibration-route.ts';
+import { homePage } from './home-page.ts';
 
 /** What the HTTP routes need from the hub. */
 export interface RouteContext {
@@ -26,6 +27,8 @@ export interface RouteContext {
   trustUrls?(host: string | null): string[];
   /** Stored calibrations by device id, then "WxH" (for /api/calibrations/<deviceId>). */
   calibrations?(): Record<string, Record<string, import('@roundel/protocol').Calibration>>;
+  /** The marker diameters and ID code the hub is set to (the sheets' defaults and the home page's links). */
+  sheetDefaults?(): import('./sheets-route.ts').SheetDefaults;
 }
 
 const SECURITY_HEADERS = {
@@ -73,7 +76,7 @@ export async function handleRequest(req: IncomingMessage, res: ServerResponse, c
   }
   if (path === '/trust' || path === '/trust/') return send(res, 200, 'text/html; charset=utf-8', trustPage(ctx.caFingerprint));
   // Printable sheets made on demand (other /sheets/ paths fall through to public/).
-  const sheet = path.startsWith('/sheets/') ? sheetResponse(path, url.searchParams) : null;
+  const sheet = path.startsWith('/sheets/') ? sheetResponse(path, url.searchParams, ctx.sheetDefaults?.()) : null;
   if (sheet) return send(res, sheet.status, sheet.type, sheet.body, sheet.filename ? { 'Content-Disposition': `attachment; filename="${sheet.filename}"` } : {});
 
   if (path.startsWith('/api/')) {
@@ -145,11 +148,8 @@ export async function handleRequest(req: IncomingMessage, res: ServerResponse, c
       sendStatic(res, ctx.staticDirs.public, '/index.html', method);
       return;
     }
-    return send(res, 200, 'text/html; charset=utf-8', indexPage({
-      publicFiles: listDir(ctx.staticDirs.public),
-      cameraBuilt: existsSync(join(ctx.staticDirs.camera, 'index.html')),
-      dashboardBuilt: existsSync(join(ctx.staticDirs.dashboard, 'index.html')),
-    }));
+    const built = { publicFiles: listDir(ctx.staticDirs.public), cameraBuilt: existsSync(join(ctx.staticDirs.camera, 'index.html')), dashboardBuilt: existsSync(join(ctx.staticDirs.dashboard, 'index.html')) };
+    return send(res, 200, 'text/html; charset=utf-8', ctx.sheetDefaults ? homePage({ ...built, sheets: ctx.sheetDefaults() }) : indexPage(built));
   }
   const r = sendStatic(res, ctx.staticDirs.public, path, method);
   if (r === 'forbidden') return send(res, 403, 'text/plain; charset=utf-8', 'forbidden path\n');

@@ -933,6 +933,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     },
     configSnapshot: () => ({ ...configMessage(), calibrations: state.calibrations, registrations: state.registrations, cameras: cameraInfos() }),
     calibrations: () => state.calibrations,
+    sheetDefaults: () => ({ outerDiameterM: state.settings.detector.outerDiameterM, innerDiameterM: state.settings.detector.innerDiameterM, idBits: state.settings.detector.idBits, idMinHamming: state.settings.detector.idMinHamming }),
     health: () => ({ ok: true, protocolVersion: PROTOCOL_VERSION, uptimeS: Math.round((now() - startedMs) / 1000) }),
     recordings: { dir: joinPath(o.dataDir, 'recordings'), activePath: () => (recording.active ? recording.path ?? null : null) },
     trustUrls: (host: string | null) => {
