@@ -238,4 +238,20 @@ describe('calibration files imported on the camera page', () => {
     expect(cameraOf(readCalibrationFile(ros).entries[0] as unknown as Record<string, unknown>)).toEqual(cameraOf(cli as unknown as Record<string, unknown>));
     expect(writeCalibrationFile(readCalibrationFile(ros).entries, 'ros-yaml')).toBe(ros);
   });
+
+  test('the camera page exports its calibration in every format, and each reads back to the same camera', async () => {
+    const cli = readCalibrationFile(readFileSync(cliFile, 'utf8')).entries[0];
+    await page.click('#menu-button');
+    for (const [format, suffix] of [['json', '.json'], ['opencv-yaml', '.opencv.yaml'], ['opencv-xml', '.opencv.xml'], ['ros-yaml', '.ros.yaml']] as const) {
+      await page.selectOption('#cal-export-format', format);
+      const [download] = await Promise.all([page.waitForEvent('download'), page.click('#cal-export')]);
+      expect(download.suggestedFilename()).toBe(`roundel-calibration-${W}x${H}${suffix}`);
+      const path = join(work, `export${suffix}`);
+      await download.saveAs(path);
+      const back = readCalibrationFile(readFileSync(path, 'utf8'));
+      expect(back.format).toBe(format);
+      expect(cameraOf(back.entries[0] as unknown as Record<string, unknown>), format).toEqual(cameraOf(cli as unknown as Record<string, unknown>));
+    }
+    await page.click('#menu-close');
+  });
 });

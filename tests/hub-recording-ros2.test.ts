@@ -17,7 +17,7 @@ describe('hub recordings ROS 2 can read', () => {
     await hub?.dispose();
   });
 
-  it('decodes every message of an MCAP the hub recorded; PoseStamped (CDR) is the hub's world position', async () => {
+  it('decodes every message of an MCAP the hub recorded; PoseStamped (CDR) is the world position the hub published', async () => {
     hub = await startHub();
     const d = await connectDashboard(hub);
     const slot = ((await d.next('config')).slots as { slot: string; worldFromCamera: { R: number[]; t: number[] } }[]).find((s) => s.slot === 'r0c0')!.worldFromCamera;

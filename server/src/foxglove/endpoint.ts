@@ -79,7 +79,7 @@ export class FoxgloveEndpoint {
 
   private send(id: number | undefined, timeMs: number, payload: () => Uint8Array): void {
     if (id === undefined || !this.subscribed.has(id)) return;
-    this.server.sendMessage(id, nsOf(timeMs), payload());
+    this.server.sendMessage(id, nsOf(timeMs), payload() as Uint8Array<ArrayBuffer>);
   }
 
   private congested(): boolean {
