@@ -27,7 +27,10 @@ async function main(): Promise<void> {
   for (const u of hub.lanUrls) out.push(`  ${u}/`);
   out.push('', 'Dashboard (admin — keep this URL private):', `  ${hub.adminUrl()}`);
   if (hub.caCert) out.push('', `Trust the hub's certificate on each phone once: ${hub.lanUrls[0]}/trust`);
-  out.push(`Robots / ROS: ${hub.lanUrls[0].replace(/^http/, 'ws')}/rosbridge?token=${hub.readToken}`, `Data directory: ${hub.dataDir}`, '');
+  out.push(
+    `Robots / ROS: ${hub.lanUrls[0].replace(/^http/, 'ws')}/rosbridge?token=${hub.readToken}`,
+    `Foxglove: ${hub.lanUrls[0].replace(/^http/, 'ws')}/foxglove?token=${hub.readToken} (layout: docs/foxglove-layout.json)`,
+    `Data directory: ${hub.dataDir}`, '');
   process.stdout.write(out.join('\n') + '\n');
   if (cli.qr) {
     process.stdout.write('Scan to open the dashboard:\n');

@@ -17,7 +17,7 @@ describe('calibration JSON', () => {
     const text = calibrationToJSON([file, { ...file, width: 640, height: 480, cx: 320, cy: 240 }]);
     expect(parseCalibrationJSON(text, { width: 640, height: 480 }).cx).toBe(320);
     expect(() => parseCalibrationJSON(text)).toThrow(/holds 2 calibrations \(1280x720, 640x480\)/);
-    expect(() => parseCalibrationJSON(text, { width: 1920, height: 1080 })).toThrow(/no entry for 1920x1080/);
+    expect(() => parseCalibrationJSON(text, { width: 1920, height: 1080 })).toThrow(/no entry for the stream's 1920x1080/);
   });
 
   it('names the bad field', () => {

@@ -4,3 +4,5 @@ export {
   detectCalibrationFormat, readCalibrationFile, pickCalibration, writeCalibrationFile, calibrationMessageFields,
   CALIBRATION_FILE_TYPES, type CalibrationFileContents,
 } from './read.ts';
+export { writeJsonCalibrations } from './json-format.ts';
+export { CAMERA_KEYS } from './entry.ts';

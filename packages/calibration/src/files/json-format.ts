@@ -74,13 +74,13 @@ export function readJsonCalibrations(text: string): CalibrationEntry[] {
   return [parseEntry(x, 'calibration')];
 }
 
-/** Our JSON: the 11 numbers first in a fixed order, then rms, views, createdAt, rejected, std, grid when present; a list for several. */
-export function writeJsonCalibrations(entries: readonly CalibrationEntry[], indent = 2): string {
+/** Our JSON: the 11 numbers first in a fixed order, then rms, views, createdAt, rejected, std, grid when present; a list gives a list. */
+export function writeJsonCalibrations(entries: CalibrationEntry | readonly CalibrationEntry[], indent = 2): string {
   const ordered = (x: CalibrationEntry) => {
     const o: Record<string, unknown> = {};
     for (const k of CAMERA_KEYS) o[k] = x[k];
     for (const k of ['rms', 'views', 'createdAt', 'rejected', 'std', 'grid', 'cameraName'] as const) if (x[k] !== undefined) o[k] = x[k];
     return o;
   };
-  return JSON.stringify(entries.length === 1 ? ordered(entries[0]) : entries.map(ordered), null, indent) + '\n';
+  return JSON.stringify(Array.isArray(entries) ? (entries as readonly CalibrationEntry[]).map(ordered) : ordered(entries as CalibrationEntry), null, indent) + '\n';
 }

@@ -61,7 +61,7 @@ export function pickCalibration<T extends { width: number; height: number }>(ent
 export function writeCalibrationFile(entries: readonly CalibrationEntry[], format: CalibrationFormat): string {
   if (entries.length === 0) throw new Error('calibration: nothing to write');
   switch (format) {
-    case 'json': return writeJsonCalibrations(entries);
+    case 'json': return writeJsonCalibrations(entries.length === 1 ? entries[0] : entries);
     case 'opencv-yaml': return writeOpenCvYaml(entries);
     case 'opencv-xml': return writeOpenCvXml(entries);
     case 'ros-yaml': return writeRosYaml(entries);
