@@ -189,10 +189,12 @@ describe('calibration files imported on the camera page', () => {
     expect(Math.max(...e)).toBeGreaterThan(0.03);
   });
 
-  test('OpenCV YAML, OpenCV XML and ROS camera_info imports each reach the hub with their numbers; a wrong file is refused by name', async () => {
+  test('OpenCV YAML, OpenCV XML, ROS camera_info and 11-key JSON imports each reach the hub with their numbers; a wrong file is refused by name', async () => {
     const files: [string, string, CameraModel][] = [
       ['lab.yaml', opencvYaml({ ...LENS, fx: 561.25 }), { ...LENS, fx: 561.25 }],
       ['lab.xml', opencvXml({ ...LENS, fy: 559.75 }), { ...LENS, fy: 559.75 }],
+      // The plain 11-key form `npm run detect -- --calib` reads.
+      ['eleven.json', JSON.stringify({ ...LENS, fx: 560.75 }), { ...LENS, fx: 560.75 }],
       ['ost.yaml', rosYaml({ ...LENS, cx: 321.5 }), { ...LENS, cx: 321.5 }],
     ];
     for (const [name, text, expected] of files) {

@@ -14,5 +14,5 @@ export { calibrationToJSON, parseCalibrationJSON, parseCalibrationList, calibrat
 export { loadOpenCV } from './opencv.ts';
 export {
   CALIBRATION_FORMATS, CALIBRATION_FILE_TYPES, detectCalibrationFormat, readCalibrationFile, pickCalibration, writeCalibrationFile,
-  calibrationMessageFields, type CalibrationEntry, type CalibrationFormat, type CalibrationFileContents,
+  calibrationMessageFields, CAMERA_KEYS, type CalibrationEntry, type CalibrationFormat, type CalibrationFileContents,
 } from './files/index.ts';
