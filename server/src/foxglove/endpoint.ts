@@ -1,7 +1,7 @@
 // The Foxglove WebSocket endpoint (foxglove.websocket.v1, @foxglove/ws-protocol's FoxgloveServer) on the hub's port
 // at /foxglove: poses at the rate the hub publishes them, cameras / scene / transforms twice a second, events as they
 // happen, and the hub's clock (the `time` capability) ten times a second. Only subscribed channels are encoded.
-import { FoxgloveServer } from '@foxglove/ws-protocol';
+import { createRequire } from 'node:module';
 import type { IncomingMessage } from 'node:http';
 import type { WebSocket } from 'ws';
 import type { CameraInfo, HandoffEvent, Pose } from '@roundel/protocol';
@@ -9,6 +9,10 @@ import {
   CAMERAS_TOPIC, EVENTS_TOPIC, POSES_TOPIC, SCENE_TOPIC, TARGETS_TOPIC, TF_TOPIC, fixedChannels, frameTransforms, jsonBytes, nsOf,
   poseInFrame, poseStampedCdr, posesInFrame, posesMessage, sceneUpdate, targetChannels,
 } from './channels.ts';
+
+// A CommonJS package whose named exports Node's ESM loader cannot see (under tsx `import { FoxgloveServer }` fails).
+const { FoxgloveServer } = createRequire(import.meta.url)('@foxglove/ws-protocol') as typeof import('@foxglove/ws-protocol');
+type FoxgloveServer = InstanceType<typeof FoxgloveServer>;
 
 /** Targets that get their own channels (the newest; older ones are removed). */
 const MAX_TARGET_CHANNELS = 500;
