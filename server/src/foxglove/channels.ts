@@ -116,7 +116,8 @@ export function sceneUpdate(cameras: readonly CameraInfo[], poses: readonly Pose
     if (!c.worldFromCamera) continue;
     const res = c.resolution ?? (c.calibration ? { width: c.calibration.width, height: c.calibration.height } : { width: 1280, height: 720 });
     const model = c.calibration && c.calibration.width === res.width && c.calibration.height === res.height ? c.calibration : defaultCameraModel(res.width, res.height);
-    const poly = floorFootprint(model, c.worldFromCamera, 8);
+    // A lens model with no preimage for some border pixels gives NaN there: those points are left out, never sent.
+    const poly = floorFootprint(model, c.worldFromCamera, 8).filter(([px, py]) => Number.isFinite(px) && Number.isFinite(py));
     const t = c.worldFromCamera.t;
     const [w, x, y, z] = quaternionFromMatrix(c.worldFromCamera.R);
     const col = colour(c.connected ? c.state : 'offline');
