@@ -207,7 +207,8 @@ describe('rosbridge endpoint with the stock roslib client', () => {
     // PoseStamped: the unthrottled subscription at the hub's rate plus the 200 ms one at <= 5/s.
     expect(stampedPerS).toBeGreaterThan(hubRate * 0.8 + 3);
     expect(stampedPerS).toBeLessThan(hubRate * 1.2 + 6);
-    expect(withCovPerS).toBeGreaterThan(6);
+    // 100 ms throttle: at most 10/s, and about the hub's rate when that is slower.
+    expect(withCovPerS).toBeGreaterThan(Math.min(hubRate, 10) * 0.6);
     expect(withCovPerS).toBeLessThanOrEqual(10.5);
     // Unsubscribing the unthrottled one (by its id) leaves the 200 ms one and the covariance one running.
     fast.unsubscribe();
@@ -217,7 +218,7 @@ describe('rosbridge endpoint with the stock roslib client', () => {
     await sleep(1500);
     const after = (shapes.stamped - s1.stamped) / ((Date.now() - t1) / 1000);
     console.log(`after unsubscribing the unthrottled one: PoseStamped ${after.toFixed(1)}/s`);
-    expect(after).toBeGreaterThan(3);
+    expect(after).toBeGreaterThan(Math.min(hubRate, 5) * 0.6);
     expect(after).toBeLessThanOrEqual(5.5);
     expect(shapes.withCovariance).toBeGreaterThan(s1.withCovariance);
     stop();
