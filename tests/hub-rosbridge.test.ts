@@ -189,10 +189,10 @@ describe('rosbridge endpoint with the stock roslib client', () => {
     const slow = new ROSLIB.Topic<PoseStamped>({ ros, name, messageType: 'geometry_msgs/PoseStamped', throttle_rate: 200 });
     const cov = new ROSLIB.Topic<{ pose: { covariance: number[] } }>({ ros, name, messageType: 'geometry_msgs/PoseWithCovarianceStamped', throttle_rate: 100 });
     // roslib hands every publish on a topic to each of its Topic objects there; the hub sends one publish per subscription.
-    const all = { fast: 0, slow: 0, cov: 0 };
+    // So the messages are told apart by their shape, counted once through one of the three.
     const shapes = { stamped: 0, withCovariance: 0 };
-    fast.subscribe(() => all.fast++);
-    slow.subscribe(() => all.slow++);
+    fast.subscribe(() => undefined);
+    slow.subscribe(() => undefined);
     cov.subscribe((m) => (m.pose.covariance ? shapes.withCovariance++ : shapes.stamped++));
     await sleep(300);
     const from = robot.messages.length;
