@@ -106,7 +106,7 @@ describe('roles and bad messages', () => {
     const bad = detections(1) as unknown as { targets: { ellipse: { a: unknown } }[] };
     bad.targets[0].ellipse.a = 'big';
     c.send(bad);
-    c.send({ type: 'ping', clientTimeMs: 1 });
+    c.send({ type: 'ping', clientTimeMs: Date.now() });
     await c.next('pong');
     const codes = c.messages.filter((m) => m.type === 'error').map((m) => m.code);
     expect(codes).toEqual(['badJson', 'unknownType', 'badMessage']);

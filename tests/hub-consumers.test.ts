@@ -48,7 +48,11 @@ describe('consumers', () => {
   });
 
   it('backpressure: poses for a consumer that stops reading are dropped, others keep getting them', async () => {
-    hub = await startHub({ tls: false, maxBufferedBytes: 4096, cameraRatePerS: 100_000 });
+    hub = await startHub({ tls: false, maxBufferedBytes: 4096, cameraRatePerS: 100_000, cameraBudgetMsPerS: 1000 });
+    const admin = await connectDashboard(hub);
+    admin.send({ type: 'setSettings', requestId: 'cap', detector: { maxTargets: 200 } });
+    await admin.next((m) => m.type === 'ack' && m.requestId === 'cap');
+    admin.close();
     const cam = await connectCamera(hub, 'pp', 'r0c0');
     const slow = await connectRobot(hub);
     const fast = await connectRobot(hub);
@@ -63,8 +67,9 @@ describe('consumers', () => {
       f++;
       if (extra > 0) extra--;
       if (f % 10 === 0) {
-        cam.send({ type: 'ping', clientTimeMs: f });
-        await cam.next((m) => m.type === 'pong' && m.clientTimeMs === f, 20_000);
+        const sent = Date.now() + f / 1e4;
+        cam.send({ type: 'ping', clientTimeMs: sent });
+        await cam.next((m) => m.type === 'pong' && m.clientTimeMs === sent, 20_000);
         if (extra < 0 && hub.stats.droppedPoses > 0) extra = 50;
       }
     }
@@ -84,9 +89,9 @@ describe('consumers', () => {
     expect(await d.next('ack')).toMatchObject({ ref: 'setSettings', requestId: 'x' });
     const s = await cam.next('settings');
     expect(s.settings).toMatchObject({ detector: { maxFps: 15 }, handoff: { edgeThreshold: 0.25 } });
-    // Inconsistent within the message: the schema refuses it.
+    // Inconsistent within the message: badSettings too (server/README.md).
     d.send({ type: 'setSettings', detector: { innerDiameterM: 0.2, outerDiameterM: 0.1 } });
-    expect(await d.next('error')).toMatchObject({ code: 'badMessage' });
+    expect(await d.next('error')).toMatchObject({ code: 'badSettings', message: expect.stringContaining('innerDiameterM < outerDiameterM') });
     // Inconsistent with the current outer diameter (0.122 m): the hub refuses it.
     d.send({ type: 'setSettings', detector: { innerDiameterM: 0.2 } });
     expect(await d.nextNew((m) => m.type === 'error' && m.code === 'badSettings')).toMatchObject({ message: expect.stringContaining('innerDiameterM') });

@@ -145,7 +145,7 @@ async function fuzzSocket(client: TestClient, role: 'camera' | 'dashboard' | 'ro
     const deadline = Date.now() + 20_000;
     while (errorCount() < want) {
       if (client.closed) throw new Error(`${role} socket closed after ${errorCount()} errors: ${JSON.stringify(client.closed)}`);
-      if (Date.now() > deadline) throw new Error(`${role}: only ${errorCount()} of ${want} replies`);
+      if (Date.now() > deadline) throw new Error(`${role}: only ${errorCount()} of ${want} replies; last sent ${String(expected.slice(-3))}`);
       await sleep(5);
     }
   }
@@ -157,7 +157,7 @@ describe('fuzz', () => {
   let hub: TestHub;
   beforeAll(async () => {
     // Plain WS: this suite is about message handling, and TLS would double its run time (the TLS path is covered elsewhere).
-    hub = await startHub({ tls: false, maxMessageBytes: MAX_BYTES, cameraRatePerS: 10_000_000, consumerRatePerS: 10_000_000 });
+    hub = await startHub({ tls: false, maxMessageBytes: MAX_BYTES, cameraRatePerS: 10_000_000, consumerRatePerS: 10_000_000, cameraBudgetMsPerS: 1000 });
   });
   afterAll(async () => {
     await hub?.dispose();

@@ -133,14 +133,23 @@ export class TestClient {
   }
 }
 
-export interface HelloFields { role: 'camera' | 'dashboard' | 'robot'; token: string; deviceId?: string; slot?: string; name?: string }
+export interface HelloFields { role: 'camera' | 'dashboard' | 'robot'; token: string; deviceId?: string; deviceSecret?: string; slot?: string; name?: string }
 
-/** Opens /ws, sends hello and waits for welcome (or rejects with the error the hub sent). */
+/** What the phones' storage would hold: the device secret each deviceId got in its first welcome, per hub data directory. */
+const deviceSecrets = new Map<string, string>();
+export const storedDeviceSecret = (hub: Pick<Hub, 'dataDir'>, deviceId: string) => deviceSecrets.get(`${hub.dataDir}\n${deviceId}`);
+
+/** Opens /ws, sends hello and waits for welcome (or rejects with the error the hub sent). A camera sends the device
+ * secret it was given before (like the camera app), unless `hello` names one itself (or `deviceSecret: undefined`). */
 export async function connect(hub: TestHub, hello: HelloFields): Promise<TestClient> {
   const c = await TestClient.open(hub.wsUrl, hub);
-  c.send({ type: 'hello', protocolVersion: PROTOCOL_VERSION, ...hello });
+  const key = `${hub.dataDir}\n${hello.deviceId}`;
+  const secret = 'deviceSecret' in hello ? hello.deviceSecret : hello.deviceId !== undefined ? deviceSecrets.get(key) : undefined;
+  const { deviceSecret: _omit, ...rest } = hello;
+  c.send({ type: 'hello', protocolVersion: PROTOCOL_VERSION, ...rest, ...(secret !== undefined ? { deviceSecret: secret } : {}) });
   const first = await c.next((m) => m.type === 'welcome' || m.type === 'error');
   if (first.type === 'error') throw Object.assign(new Error(`hello refused: ${first.code} ${first.message}`), { code: first.code });
+  if (typeof first.deviceSecret === 'string' && hello.deviceId !== undefined) deviceSecrets.set(key, first.deviceSecret);
   return c;
 }
 

@@ -68,36 +68,49 @@ describe('persistence', () => {
     await second.close();
   });
 
-  it('a corrupt file is reported, kept aside as <name>.corrupt-<time>, and only that file starts from defaults', async () => {
+  it('a corrupt file is reported, kept aside as <name>.corrupt-<time>, and restored from its backup; with a corrupt backup too only that file starts from defaults', async () => {
     const dataDir = tempDir();
     dirs.push(dataDir);
     const first = await startHub({ dataDir });
     await configure(first);
     await first.close();
+    const startQuietly = async () => {
+      const stderr: string[] = [];
+      const write = process.stderr.write.bind(process.stderr);
+      process.stderr.write = ((chunk: string) => (stderr.push(String(chunk)), true)) as typeof process.stderr.write;
+      try {
+        return { hub: await startHub({ dataDir }), stderr: stderr.join('') };
+      } finally {
+        process.stderr.write = write;
+      }
+    };
     writeFileSync(join(dataDir, 'grid.json'), '{"rows": 2, "cols": ');
-    const stderr: string[] = [];
-    const write = process.stderr.write.bind(process.stderr);
-    process.stderr.write = ((chunk: string) => (stderr.push(String(chunk)), true)) as typeof process.stderr.write;
-    let second: TestHub;
-    try {
-      second = await startHub({ dataDir });
-    } finally {
-      process.stderr.write = write;
-    }
-    expect(stderr.join('')).toMatch(/grid\.json is corrupt/);
+    const second = await startQuietly();
+    expect(second.stderr).toMatch(/grid\.json is corrupt .*restored it from its backup .*grid\.json\.bak/);
     const aside = readdirSync(dataDir).filter((f) => f.startsWith('grid.json.corrupt-'));
     expect(aside).toHaveLength(1);
     expect(readFileSync(join(dataDir, aside[0]), 'utf8')).toBe('{"rows": 2, "cols": ');
-    expect(second.corruptFiles.map((c) => c.name)).toEqual(['grid.json']);
-    expect(existsSync(join(dataDir, 'grid.json'))).toBe(false);
-    const d = await connectDashboard(second);
+    expect(second.hub.corruptFiles).toEqual([expect.objectContaining({ name: 'grid.json', restoredFrom: join(dataDir, 'grid.json.bak') })]);
+    let d = await connectDashboard(second.hub);
+    expect((await d.next('config')).grid).toEqual({ rows: 2, cols: 3, spacingM: [1.2, 0.9], offsetsM: { r1c2: [2.5, -1] }, cameraHeightM: 2.4 });
+    d.close();
+    await second.hub.close();
+
+    // Both copies corrupt: the default grid, grown so that phone-1's slot r1c2 still exists; other files read normally.
+    writeFileSync(join(dataDir, 'grid.json'), '{"rows": 2, "cols": ');
+    writeFileSync(join(dataDir, 'grid.json.bak'), '[');
+    const third = await startQuietly();
+    expect(third.stderr).toMatch(/grid\.json is corrupt .*its backup is corrupt too .*started with defaults for grid\.json/);
+    expect(third.stderr).toMatch(/default grid was made 2 × 3/);
+    expect(third.hub.corruptFiles.map((c) => c.name)).toEqual(['grid.json']);
+    d = await connectDashboard(third.hub);
     const config = await d.next('config');
-    expect(config.grid).toEqual({ rows: 2, cols: 2, spacingM: [1, 1] });
-    // Other files were read normally.
+    expect(config.grid).toEqual({ rows: 2, cols: 3, spacingM: [1, 1] });
+    expect((config.slots as { slot: string; deviceId: string | null }[]).find((s) => s.slot === 'r1c2')?.deviceId).toBe('phone-1');
     expect(config.worldFrame).toMatchObject({ source: 'manual' });
     expect((config.settings as { handoff: { edgeThreshold: number } }).handoff.edgeThreshold).toBe(0.2);
     d.close();
-    await second.close();
+    await third.hub.close();
   });
 
   it('a file that parses but fails its schema is also kept aside', async () => {

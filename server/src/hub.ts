@@ -5,7 +5,7 @@ import type { AddressInfo } from 'node:net';
 import type { Duplex } from 'node:stream';
 import { WebSocketServer, type WebSocket } from 'ws';
 import {
-  DetectorSettings, HubSettings, PROTOCOL_VERSION, errorMessage, isAdminMessage, parseMessage, withDefaults,
+  DetectorSettings, HubSettings, PROTOCOL_VERSION, detectionsProblem, errorMessage, isAdminMessage, parseMessage, poseProblem, statusProblem, withDefaults,
   type CameraInfo, type CameraToHub, type Calibration, type Config, type ConsumerToHub, type ErrorCode, type GridConfig,
   type HandoffEvent, type HubSettings as HubSettingsT, type Pose, type Pose3, type Role, type SlotInfo, type Status, type Welcome, type WorldFrame,
 } from '@roundel/protocol';
@@ -21,7 +21,10 @@ import { RosbridgeEndpoint } from './rosbridge.ts';
 import { SlotTable, gridSlotIds, slotOffsetM } from './slots.ts';
 import { idSettingsProblem } from './detector-settings.ts';
 import { JsonStore } from './store.ts';
-import { joinToken, tokenEquals } from './tokens.ts';
+import { joinToken, randomToken, secretDigest, tokenEquals } from './tokens.ts';
+import { CameraBudget } from './camera-budget.ts';
+import { closeUnfinishedConnections } from './connection-timeouts.ts';
+import { recoverRecordings } from './recording-recovery.ts';
 import { resolveWorldFrame } from './world-frame.ts';
 import { Recorder } from './coord/index.ts';
 import { createRegistrationControl } from './coord/registration-session.ts';
@@ -41,6 +44,14 @@ export interface HubStats {
   posesSent: number;
   droppedPoses: number;
   internalErrors: number;
+  /** Poses withheld at the output because a number was not finite or not plausible (each logged as an error). */
+  guardedPoses: number;
+  /** Camera frames refused as physically implausible (badMessage). */
+  implausibleFrames: number;
+  /** Camera frames dropped unprocessed because their camera was over its time budget. */
+  overBudgetFrames: number;
+  /** Targets dropped from frames with more than detector.maxTargets. */
+  trimmedTargets: number;
 }
 
 export interface Hub {
@@ -65,8 +76,10 @@ export interface Hub {
   /** Dashboard URL with the admin token. */
   adminUrl(baseUrl?: string): string;
   readonly stats: HubStats;
-  /** Files that were corrupt at start-up and where they were moved. */
-  readonly corruptFiles: { name: string; movedTo: string; reason: string }[];
+  /** Files that were corrupt at start-up, where they were moved and whether their backup replaced them. */
+  readonly corruptFiles: { name: string; movedTo: string; reason: string; restoredFrom?: string }[];
+  /** Recordings interrupted by a crash and repaired at start-up. */
+  readonly recoveredRecordings: { name: string; messages: number; csvRows: number | null }[];
   close(): Promise<void>;
 }
 
@@ -79,6 +92,10 @@ interface Session {
   slot: string | null;
   limiter: RateLimiter | null;
   helloTimer: NodeJS.Timeout | null;
+  /** Consumers authenticated with the read token (closed when it is rotated). */
+  viaReadToken: boolean;
+  /** Cameras: their share of the hub's time. */
+  budget: CameraBudget | null;
   /** Consumers: which targets' poses, and which streams. */
   targets: 'all' | Set<string>;
   /** The subscribed target ids, sorted and joined: consumers with the same key share one serialised message. */
@@ -103,6 +120,8 @@ const CONFIG_DEBOUNCE_MS = 50;
 /** slots.json after camera joins is written this long after the first of a burst. */
 const SLOTS_SAVE_DELAY_MS = 200;
 const HEARTBEAT_MS = 15_000;
+/** Camera messages up to this size (ping, status) are handled even while the camera is over its time budget. */
+const BUDGET_EXEMPT_BYTES = 4096;
 
 function errorText(err: unknown): string {
   return err instanceof Error ? err.message : String(err);
@@ -116,18 +135,20 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   const store = new JsonStore(o.dataDir, log);
   const state: PersistedState = loadState(store, log);
   const adminToken = o.adminToken ?? state.tokens.adminToken;
-  const readToken = o.readToken ?? state.tokens.readToken;
+  let readToken = o.readToken ?? state.tokens.readToken;
   const joinSecret = state.tokens.joinSecret;
-  /** Join tokens by slot (an HMAC each; the secret never changes while the hub runs). */
+  /** Join tokens by slot (an HMAC each; a slot's changes only when it is rotated). */
   const joinTokens = new Map<string, string>();
   const slotJoinToken = (slot: string): string => {
     let t = joinTokens.get(slot);
     if (t === undefined) {
-      t = joinToken(joinSecret, slot);
+      t = joinToken(joinSecret, slot, state.tokens.joinRotations?.[slot] ?? 0);
       if (joinTokens.size < 20_000) joinTokens.set(slot, t);
     }
     return t;
   };
+  const recordingsDir = joinPath(o.dataDir, 'recordings');
+  const recoveredRecordings = await recoverRecordings(recordingsDir, log);
 
   let tlsMaterial: TlsMaterial | null = null;
   if (o.tls) {
@@ -151,7 +172,11 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   const cameraSessions = new Map<string, Session>();
   const cameraRuntime = new Map<string, CameraRuntime>();
   const events: HandoffEvent[] = [];
-  const stats: HubStats = { connections: 0, messagesIn: 0, errorsSent: {}, posesSent: 0, droppedPoses: 0, internalErrors: 0 };
+  const stats: HubStats = {
+    connections: 0, messagesIn: 0, errorsSent: {}, posesSent: 0, droppedPoses: 0, internalErrors: 0,
+    guardedPoses: 0, implausibleFrames: 0, overBudgetFrames: 0, trimmedTargets: 0,
+  };
+  let lastGuardLogMs = -Infinity;
   const recording = { active: false, formats: [] as ('csv' | 'mcap')[], path: undefined as string | undefined, recorder: null as Recorder | null };
   const startedMs = now();
   /** Device reports, four-timestamp clock estimates and refused joins, for the dashboard (server/src/camera-health.ts). */
@@ -246,7 +271,27 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   let pendingSincePerf = 0;
   let flushImmediate: NodeJS.Immediate | null = null;
 
-  function publishPoses(poses: Pose[], timeMs: number): void {
+  /** The output assertion: a pose with a non-finite or absurd number is withheld from every output, counted and logged. */
+  function guardPoses(poses: Pose[], nowMs: number): Pose[] {
+    let out: Pose[] | null = null;
+    for (let i = 0; i < poses.length; i++) {
+      const problem = poseProblem(poses[i], nowMs);
+      if (problem === null) {
+        out?.push(poses[i]);
+        continue;
+      }
+      out ??= poses.slice(0, i);
+      stats.guardedPoses++;
+      if (nowMs - lastGuardLogMs >= 1000) {
+        lastGuardLogMs = nowMs;
+        log.error(`withheld a pose the coordinator produced (${problem}); ${stats.guardedPoses} withheld so far`);
+      }
+    }
+    return out ?? poses;
+  }
+
+  function publishPoses(computed: Pose[], timeMs: number): void {
+    const poses = guardPoses(computed, timeMs);
     if (poses.length === 0) return;
     // Not before start() has resolved: the MCAP channels are registered by then.
     if (recording.active) recording.recorder?.record(timeMs, poses);
@@ -425,7 +470,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     }));
     const rec: Config['recording'] = { active: recording.active, formats: recording.formats };
     if (recording.path) rec.path = recording.path;
-    return { type: 'config', grid: state.grid, slots: slotInfos, worldFrame: state.worldFrame, settings: state.settings, recording: rec };
+    return { type: 'config', grid: state.grid, slots: slotInfos, worldFrame: state.worldFrame, settings: state.settings, recording: rec, readToken };
   }
 
   let configTimer: NodeJS.Timeout | null = null;
@@ -472,6 +517,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       if (!isAdmin && !tokenEquals(hello.token, readToken)) return refuse(s, 'badToken', 'a robot needs the read token (or the admin token)');
       s.role = 'robot';
       s.admin = isAdmin;
+      s.viaReadToken = !isAdmin;
       s.streams = new Set(['poses']);
       s.limiter = new RateLimiter(o.consumerRatePerS, now());
       consumerSessions.add(s);
@@ -485,6 +531,26 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       return refuse(s, 'badToken', hello.slot ? `the token is not the join token of slot ${hello.slot}` : 'a camera needs a join token (scan a join QR code on the dashboard)');
     }
     const deviceId = hello.deviceId ?? `anonymous-${s.id}`;
+    // A deviceId proves nothing by itself: a known device must show the secret it got at its first join.
+    const known = hello.deviceId !== undefined ? state.devices[deviceId]?.secretSha256 : undefined;
+    const secretOk = known !== undefined && hello.deviceSecret !== undefined && tokenEquals(secretDigest(hello.deviceSecret), known);
+    if (known !== undefined && !secretOk && !isAdmin) {
+      const message = `deviceId ${deviceId.slice(0, 64)} belongs to a phone that joined before, and this hello ${hello.deviceSecret === undefined ? 'has no' : 'has the wrong'} deviceSecret; ` +
+        'that phone keeps its slot (a phone that lost its storage joins again with a new deviceId)';
+      rejections.add({ deviceId, slot: hello.slot, name: hello.name, code: 'badDeviceSecret', message, timeMs: now(), heldBy: hello.slot ? slots.ownerOf(hello.slot) : undefined });
+      markCamerasDirty();
+      return refuse(s, 'badDeviceSecret', message);
+    }
+    let newSecret: string | undefined;
+    let secretSha256 = known;
+    if (hello.deviceId !== undefined && known === undefined) {
+      // First join of this deviceId (or the hub lost devices.json): adopt the secret the phone shows, or give it one.
+      if (hello.deviceSecret !== undefined) secretSha256 = secretDigest(hello.deviceSecret);
+      else {
+        newSecret = randomToken(24);
+        secretSha256 = secretDigest(newSecret);
+      }
+    }
     const old = cameraSessions.get(deviceId);
     if (old && old !== s) {
       // The same phone reconnected before its old socket timed out: the new connection wins.
@@ -508,13 +574,17 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     s.deviceId = deviceId;
     s.slot = joined.slot;
     s.limiter = new RateLimiter(o.cameraRatePerS, now());
+    s.budget = new CameraBudget(o.cameraBudgetMsPerS);
     cameraSessions.set(deviceId, s);
     cameraRuntime.set(deviceId, { deviceId, name: hello.name, status: null, targetsInView: 0, lastSeenMs: now() });
     state.devices[deviceId] = { name: hello.name ?? state.devices[deviceId]?.name, lastSeenMs: now() };
+    if (secretSha256 !== undefined) state.devices[deviceId].secretSha256 = secretSha256;
     state.slots = slots.toJSON();
     saveSoon('slots', SLOTS_SAVE_DELAY_MS);
-    saveSoon('devices');
+    if (secretSha256 !== known) save('devices');
+    else saveSoon('devices');
     const welcome: Welcome = { ...base, role: 'camera', slot: joined.slot, settings: cameraSettings() };
+    if (newSecret !== undefined) welcome.deviceSecret = newSecret;
     const cal = latestCalibration(deviceId);
     if (cal) welcome.calibration = cal;
     sendJson(s, welcome);
@@ -567,6 +637,12 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         return sendError(s, 'duplicateHello', 'this connection is already authenticated; hello ignored', 'hello');
       case 'ping': {
         sendJson(s, { type: 'pong', clientTimeMs: m.clientTimeMs, serverTimeMs: now() });
+        if (!(Math.abs(m.clientTimeMs - receiveMs) <= o.plausibility.maxClockSkewMs)) {
+          return sendError(s, 'badMessage', `ping: clientTimeMs ${m.clientTimeMs} is more than ${o.plausibility.maxClockSkewMs} ms from the hub clock (${receiveMs}); not used for clock sync`, 'ping');
+        }
+        if (m.lastPong && !(Math.abs(m.lastPong.clientSendMs - receiveMs) <= o.plausibility.maxClockSkewMs)) {
+          return sendError(s, 'badMessage', `ping: lastPong.clientSendMs ${m.lastPong.clientSendMs} is more than ${o.plausibility.maxClockSkewMs} ms from the hub clock`, 'ping');
+        }
         const slot = s.slot;
         if (slot && coordinator.onPing) coord('onPing', () => coordinator.onPing?.(slot, m.clientTimeMs, receiveMs));
         if (m.lastPong) {
@@ -579,14 +655,31 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         return;
       }
       case 'detections': {
-        if (rt) rt.targetsInView = m.targets.length;
+        let d = m;
+        const problem = detectionsProblem(d, receiveMs, clocks.info(deviceId)?.offsetMs ?? null, o.plausibility);
+        if (problem) {
+          stats.implausibleFrames++;
+          return sendError(s, 'badMessage', `detections: ${problem}; frame ${d.frameId} ignored`, 'detections');
+        }
+        const cap = state.settings.detector.maxTargets;
+        if (d.targets.length > cap) {
+          const kept = [...d.targets].sort((a, b) => b.score - a.score).slice(0, cap);
+          stats.trimmedTargets += d.targets.length - cap;
+          if (s.budget?.shouldTell(performance.now())) {
+            sendError(s, 'overBudget', `detections: frame ${d.frameId} has ${d.targets.length} targets; the hub uses the ${cap} best scored (detector.maxTargets = ${cap})`, 'detections');
+          }
+          d = { ...d, targets: kept };
+        }
+        if (rt) rt.targetsInView = d.targets.length;
         const slot = s.slot;
         if (!slot) return;
-        coord('onDetections', () => coordinator.onDetections(slot, m, receiveMs));
-        if (registration.active) coord('registration', () => registration.onDetections(slot, m));
+        coord('onDetections', () => coordinator.onDetections(slot, d, receiveMs));
+        if (registration.active) coord('registration', () => registration.onDetections(slot, d));
         return;
       }
-      case 'status':
+      case 'status': {
+        const problem = statusProblem(m);
+        if (problem) return sendError(s, 'badMessage', `status: ${problem}`, 'status');
         if (rt) {
           const changed = rt.status?.state !== m.state;
           const resized = rt.status?.resolution.width !== m.resolution.width || rt.status?.resolution.height !== m.resolution.height;
@@ -603,6 +696,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
           coord('onStatus', () => coordinator.onStatus?.(slot, m, receiveMs));
         }
         return;
+      }
       case 'calibration': {
         const c = m.calibration;
         if (c.cx < 0 || c.cx > c.width || c.cy < 0 || c.cy > c.height) {
@@ -622,10 +716,13 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         markCamerasDirty();
         return;
       }
-      case 'deviceReport':
+      case 'deviceReport': {
+        const problem = m.results.map((r) => statusProblem({ fps: r.fps, msPerFrame: r.msPerFrame })).find((x) => x !== null);
+        if (problem) return sendError(s, 'badMessage', `deviceReport: ${problem}`, 'deviceReport');
         deviceReports.set(deviceId, m, receiveMs);
         markCamerasDirty();
         return ack(s, 'deviceReport');
+      }
     }
   }
 
@@ -701,6 +798,30 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         return setWorldFrame(s, m.worldFrame, m.requestId);
       case 'recording':
         return void onRecording(s, m.action, m.formats ?? ['csv', 'mcap'], m.requestId);
+      case 'rotateJoinToken': {
+        if (m.slot !== 'any' && !slots.has(m.slot)) return sendError(s, 'unknownSlot', `slot ${m.slot} is not in the grid`, 'rotateJoinToken');
+        const rotations = (state.tokens.joinRotations ??= {});
+        rotations[m.slot] = (rotations[m.slot] ?? 0) + 1;
+        joinTokens.delete(m.slot);
+        save('tokens');
+        log.info(`join token of ${m.slot} rotated; its old QR code is refused from now on`);
+        ack(s, 'rotateJoinToken', m.requestId);
+        broadcastConfig();
+        return;
+      }
+      case 'rotateReadToken': {
+        readToken = randomToken();
+        state.tokens.readToken = readToken;
+        save('tokens');
+        let closed = 0;
+        for (const c of consumerSessions) if (c.viaReadToken) { closed++; refuse(c, 'badToken', 'the read token was revoked; connect again with the new one'); }
+        for (const ws of rosReadSockets) { closed++; ws.close(1008, 'badToken: the read token was revoked'); }
+        rosReadSockets.clear();
+        log.info(`read token rotated: ${closed} robot and rosbridge connections holding the old one were closed${o.readToken ? ' (--read-token wins again at the next start)' : ''}`);
+        ack(s, 'rotateReadToken', m.requestId);
+        broadcastConfig();
+        return;
+      }
       case 'startRegistration':
       case 'acceptRegistration':
       case 'cancelRegistration': {
@@ -814,9 +935,23 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     }
     try {
       if (s.role === 'camera') {
-        const r = parseMessage('cameraToHub', isBinary ? data : data.toString('utf8'), { maxBytes: o.maxMessageBytes });
-        if (!r.ok) return sendError(s, r.code, r.message, r.ref);
-        onCameraMessage(s, r.message, receiveMs);
+        // Over its time budget, a camera's frames are dropped before they cost more (small messages: ping, status still pass).
+        const budget = s.budget as CameraBudget;
+        const startPerf = performance.now();
+        if (data.length > BUDGET_EXEMPT_BYTES && budget.throttled(startPerf)) {
+          stats.overBudgetFrames++;
+          return;
+        }
+        try {
+          const r = parseMessage('cameraToHub', isBinary ? data : data.toString('utf8'), { maxBytes: o.maxMessageBytes });
+          if (!r.ok) return sendError(s, r.code, r.message, r.ref);
+          onCameraMessage(s, r.message, receiveMs);
+        } finally {
+          const endPerf = performance.now();
+          if (budget.spend(endPerf, endPerf - startPerf) && budget.shouldTell(endPerf)) {
+            sendError(s, 'overBudget', `this camera's messages took ${Math.round(budget.usedInWindowMs)} ms of the hub's time in the last second (budget ${o.cameraBudgetMsPerS} ms/s); its frames are dropped for the rest of this second. Lower detector.maxTargets or the frame rate`);
+          }
+        }
       } else {
         const r = parseMessage('consumerToHub', isBinary ? data : data.toString('utf8'), { maxBytes: o.maxMessageBytes });
         if (!r.ok) return sendError(s, r.code, r.message, r.ref);
@@ -846,7 +981,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
 
   wss.on('connection', (ws: WebSocket) => {
     const s: Session = {
-      id: randomUUID(), ws, role: null, admin: false, deviceId: null, slot: null, limiter: null, helloTimer: null,
+      id: randomUUID(), ws, role: null, admin: false, deviceId: null, slot: null, limiter: null, helloTimer: null, viaReadToken: false, budget: null,
       targets: 'all', targetsKey: '*', streams: new Set(), closing: false,
     };
     sessions.add(s);
@@ -866,6 +1001,9 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     ws.on('error', (err) => log.debug(`rosbridge socket error: ${errorText(err)}`));
     rosbridge.accept(ws);
   });
+
+  /** rosbridge sockets opened with the read token (closed when it is rotated). */
+  const rosReadSockets = new Set<WebSocket>();
 
   function onUpgrade(req: IncomingMessage, socket: Duplex, head: Buffer): void {
     socket.on('error', () => socket.destroy());
@@ -887,7 +1025,12 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         socket.end(`HTTP/1.1 401 Unauthorized\r\nContent-Type: text/plain\r\nContent-Length: ${Buffer.byteLength(body)}\r\nConnection: close\r\n\r\n${body}`);
         return;
       }
-      rosWss.handleUpgrade(req, socket, head, (ws) => rosWss.emit('connection', ws, req));
+      const viaReadToken = !tokenEquals(token, adminToken);
+      rosWss.handleUpgrade(req, socket, head, (ws) => {
+        if (viaReadToken) rosReadSockets.add(ws);
+        ws.once('close', () => rosReadSockets.delete(ws));
+        rosWss.emit('connection', ws, req);
+      });
       return;
     }
     socket.end('HTTP/1.1 404 Not Found\r\nConnection: close\r\n\r\n');
@@ -924,7 +1067,10 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       res.end('internal error\n');
     });
   };
-  const server: Server = tlsMaterial ? createHttpsServer({ key: tlsMaterial.key, cert: tlsMaterial.cert }, requestHandler) : createHttpServer(requestHandler);
+  const server: Server = tlsMaterial
+    ? createHttpsServer({ key: tlsMaterial.key, cert: tlsMaterial.cert, handshakeTimeout: o.helloTimeoutMs }, requestHandler)
+    : createHttpServer(requestHandler);
+  closeUnfinishedConnections(server, o.helloTimeoutMs, tlsMaterial !== null);
   server.on('upgrade', onUpgrade);
   server.on('clientError', (_err, socket) => socket.destroy());
 
@@ -985,7 +1131,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     rosbridgeUrl: url.replace(/^http/, 'ws') + '/rosbridge',
     lanUrls: hubUrls(scheme, o.host, boundPort),
     adminToken,
-    readToken,
+    get readToken() { return readToken; },
     dataDir: o.dataDir,
     caCert: tlsMaterial?.caCert ?? null,
     tls: o.tls,
@@ -994,6 +1140,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     adminUrl: (base) => `${(base ?? lanBase()).replace(/\/$/, '')}/dashboard/?token=${adminToken}`,
     stats,
     corruptFiles: store.corrupt,
+    recoveredRecordings,
     async close() {
       if (closed) return;
       closed = true;

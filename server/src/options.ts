@@ -1,4 +1,5 @@
 import { resolve } from 'node:path';
+import { DEFAULT_PLAUSIBILITY, type PlausibilityLimits } from '@roundel/protocol';
 import { LOG_LEVELS, type LogLevel, type Logger } from './log.ts';
 import { TOKEN_PATTERN } from './tokens.ts';
 
@@ -36,9 +37,16 @@ export interface HubOptions {
   staticDirs?: { camera?: string; dashboard?: string; public?: string };
   /** Clock in ms (tests). Default Date.now. */
   now?: () => number;
+  /** Milliseconds of the hub's time one camera's messages may take per second before its frames are dropped. Default 100. */
+  cameraBudgetMsPerS?: number;
+  /** Nearest and farthest plausible marker distance from a camera (positionCam), m. Default 0.05 and 50. */
+  minRangeM?: number;
+  maxRangeM?: number;
+  /** Every other plausibility limit of camera frames (see DEFAULT_PLAUSIBILITY in @roundel/protocol). */
+  plausibility?: Partial<PlausibilityLimits>;
 }
 
-export type ResolvedHubOptions = Required<Omit<HubOptions, 'adminToken' | 'readToken' | 'certFile' | 'keyFile' | 'logger' | 'staticDirs'>> &
+export type ResolvedHubOptions = Required<Omit<HubOptions, 'adminToken' | 'readToken' | 'certFile' | 'keyFile' | 'logger' | 'staticDirs' | 'plausibility'>> & { plausibility: PlausibilityLimits } &
   Pick<HubOptions, 'adminToken' | 'readToken' | 'certFile' | 'keyFile' | 'logger'> & { staticDirs: { camera: string; dashboard: string; public: string } };
 
 export const DEFAULTS = {
@@ -52,6 +60,9 @@ export const DEFAULTS = {
   consumerRatePerS: 20,
   helloTimeoutMs: 5000,
   maxBufferedBytes: 1024 * 1024,
+  cameraBudgetMsPerS: 100,
+  minRangeM: DEFAULT_PLAUSIBILITY.minRangeM,
+  maxRangeM: DEFAULT_PLAUSIBILITY.maxRangeM,
 };
 
 const repoRoot = resolve(new URL('../..', import.meta.url).pathname);
@@ -60,6 +71,11 @@ function intIn(name: string, v: unknown, min: number, max: number): number {
   if (typeof v !== 'number' || !Number.isInteger(v) || v < min || v > max) {
     throw new Error(`${name} must be an integer from ${min} to ${max}, got ${JSON.stringify(v)}`);
   }
+  return v;
+}
+
+function numIn(name: string, v: unknown, min: number, max: number): number {
+  if (typeof v !== 'number' || !Number.isFinite(v) || v < min || v > max) throw new Error(`${name} must be a number from ${min} to ${max}, got ${JSON.stringify(v)}`);
   return v;
 }
 
@@ -79,7 +95,18 @@ export function resolveHubOptions(o: HubOptions = {}): ResolvedHubOptions {
   const host = o.host ?? DEFAULTS.host;
   if (typeof host !== 'string' || host.length === 0) throw new Error(`host must be an interface address such as 0.0.0.0 or 127.0.0.1, got ${JSON.stringify(host)}`);
   if (o.tls !== undefined && typeof o.tls !== 'boolean') throw new Error(`tls must be true or false, got ${JSON.stringify(o.tls)}`);
+  const minRangeM = numIn('minRangeM', o.minRangeM ?? o.plausibility?.minRangeM ?? DEFAULTS.minRangeM, 0.001, 1000);
+  const maxRangeM = numIn('maxRangeM', o.maxRangeM ?? o.plausibility?.maxRangeM ?? DEFAULTS.maxRangeM, 0.01, 100_000);
+  if (minRangeM >= maxRangeM) throw new Error(`minRangeM must be less than maxRangeM, got ${minRangeM} and ${maxRangeM}`);
+  const plausibility: PlausibilityLimits = { ...DEFAULT_PLAUSIBILITY, ...o.plausibility, minRangeM, maxRangeM };
+  for (const [k, v] of Object.entries(plausibility)) {
+    if (typeof v !== 'number' || !Number.isFinite(v) || v < 0) throw new Error(`plausibility.${k} must be a finite number >= 0, got ${JSON.stringify(v)}`);
+  }
   return {
+    cameraBudgetMsPerS: intIn('cameraBudgetMsPerS', o.cameraBudgetMsPerS ?? DEFAULTS.cameraBudgetMsPerS, 1, 1000),
+    minRangeM,
+    maxRangeM,
+    plausibility,
     port: intIn('port', o.port ?? DEFAULTS.port, 0, 65535),
     host,
     dataDir: resolve(o.dataDir ?? DEFAULTS.dataDir),
@@ -105,7 +132,7 @@ export function resolveHubOptions(o: HubOptions = {}): ResolvedHubOptions {
 }
 
 /** One CLI flag: its option name, environment variable, kind and help text (the README table lists the same). */
-interface Flag { flag: string; env: string; key: keyof HubOptions | 'qr' | 'help'; kind: 'int' | 'string' | 'bool' | 'negbool'; help: string }
+interface Flag { flag: string; env: string; key: keyof HubOptions | 'qr' | 'help'; kind: 'int' | 'number' | 'string' | 'bool' | 'negbool'; help: string }
 
 export const FLAGS: Flag[] = [
   { flag: '--port', env: 'ROUNDEL_PORT', key: 'port', kind: 'int', help: 'HTTPS port, 0–65535 (default 8443)' },
@@ -120,6 +147,9 @@ export const FLAGS: Flag[] = [
   { flag: '--max-message-bytes', env: 'ROUNDEL_MAX_MESSAGE_BYTES', key: 'maxMessageBytes', kind: 'int', help: 'largest inbound message, 1024–67108864 (default 262144)' },
   { flag: '--camera-rate', env: 'ROUNDEL_CAMERA_RATE', key: 'cameraRatePerS', kind: 'int', help: 'messages/s per camera (default 120)' },
   { flag: '--consumer-rate', env: 'ROUNDEL_CONSUMER_RATE', key: 'consumerRatePerS', kind: 'int', help: 'messages/s per dashboard or robot (default 20)' },
+  { flag: '--camera-budget-ms', env: 'ROUNDEL_CAMERA_BUDGET_MS', key: 'cameraBudgetMsPerS', kind: 'int', help: 'hub time (ms) one camera may take per second, 1–1000 (default 100)' },
+  { flag: '--min-range', env: 'ROUNDEL_MIN_RANGE', key: 'minRangeM', kind: 'number', help: 'nearest plausible marker distance from a camera, m (default 0.05)' },
+  { flag: '--max-range', env: 'ROUNDEL_MAX_RANGE', key: 'maxRangeM', kind: 'number', help: 'farthest plausible marker distance from a camera, m (default 50)' },
   { flag: '--help', env: '', key: 'help', kind: 'bool', help: 'print this help' },
 ];
 
@@ -140,6 +170,9 @@ export function parseCli(argv: string[], env: NodeJS.ProcessEnv = process.env): 
     if (typeof raw !== 'string') throw new Error(`${from} needs a value`);
     if (f.kind === 'int') {
       if (!/^-?\d+$/.test(raw.trim())) throw new Error(`${from} must be an integer, got ${JSON.stringify(raw)}`);
+      values[f.key] = Number(raw);
+    } else if (f.kind === 'number') {
+      if (!/^-?(\d+\.?\d*|\.\d+)(e-?\d+)?$/i.test(raw.trim())) throw new Error(`${from} must be a number, got ${JSON.stringify(raw)}`);
       values[f.key] = Number(raw);
     } else values[f.key] = raw;
   };
@@ -175,6 +208,6 @@ export function parseCli(argv: string[], env: NodeJS.ProcessEnv = process.env): 
 }
 
 export function helpText(): string {
-  const rows = FLAGS.map((f) => `  ${(f.flag + (f.kind === 'int' || f.kind === 'string' ? ' VALUE' : '')).padEnd(26)} ${f.help}${f.env ? `  [${f.env}]` : ''}`);
+  const rows = FLAGS.map((f) => `  ${(f.flag + (f.kind === 'int' || f.kind === 'number' || f.kind === 'string' ? ' VALUE' : '')).padEnd(26)} ${f.help}${f.env ? `  [${f.env}]` : ''}`);
   return ['Usage: npm start -- [options]', '', 'Starts the Roundel hub (HTTPS + WebSocket on one port).', '', ...rows, ''].join('\n');
 }

@@ -1,8 +1,9 @@
 import {
   Calibration, DEFAULT_DETECTOR_SETTINGS, DEFAULT_FUSION_SETTINGS, DEFAULT_HANDOFF_SETTINGS, DeviceId, GridConfig, HubSettings,
-  Pose3, SlotId, WorldFrame, withDefaults,
+  Pose3, SlotId, WorldFrame, parseSlotId, withDefaults,
   type Calibration as CalibrationT, type GridConfig as GridConfigT, type HubSettings as HubSettingsT, type Pose3 as Pose3T, type WorldFrame as WorldFrameT,
 } from '@roundel/protocol';
+import { existsSync } from 'node:fs';
 import { idSettingsProblem } from './detector-settings.ts';
 import type { Logger } from './log.ts';
 import { JsonStore } from './store.ts';
@@ -20,8 +21,24 @@ export interface PersistedState {
   worldFrame: WorldFrameT;
   settings: HubSettingsT;
   /** deviceId → what the hub last heard about a phone (name, last connection). */
-  devices: Record<string, { name?: string; lastSeenMs?: number }>;
-  tokens: { adminToken: string; readToken: string; joinSecret: string };
+  devices: Record<string, DeviceRecord>;
+  tokens: StoredTokens;
+}
+
+/** What the hub keeps about one phone. */
+export interface DeviceRecord {
+  name?: string;
+  lastSeenMs?: number;
+  /** SHA-256 (hex) of the device secret given in its first welcome; a hello for this deviceId must carry the secret. */
+  secretSha256?: string;
+}
+
+export interface StoredTokens {
+  adminToken: string;
+  readToken: string;
+  joinSecret: string;
+  /** Per slot (or `any`): how often its join token was rotated; 0 / absent = the original token. */
+  joinRotations?: Record<string, number>;
 }
 
 export const FILES = {
@@ -83,8 +100,13 @@ export function loadState(store: JsonStore, log: Logger): PersistedState {
   }, () => ({ detector: { ...DEFAULT_DETECTOR_SETTINGS }, handoff: { ...DEFAULT_HANDOFF_SETTINGS }, fusion: { ...DEFAULT_FUSION_SETTINGS } }));
   const devices = store.load(FILES.devices, (v) => record(v, 'devices', (k) => parseWith(DeviceId, k, 'deviceId'), (d) => {
     if (typeof d !== 'object' || d === null) throw new Error('devices.<device>: expected an object');
-    const o = d as { name?: unknown; lastSeenMs?: unknown };
-    return { name: typeof o.name === 'string' ? o.name.slice(0, 128) : undefined, lastSeenMs: typeof o.lastSeenMs === 'number' ? o.lastSeenMs : undefined };
+    const o = d as { name?: unknown; lastSeenMs?: unknown; secretSha256?: unknown };
+    const rec: DeviceRecord = { name: typeof o.name === 'string' ? o.name.slice(0, 128) : undefined, lastSeenMs: typeof o.lastSeenMs === 'number' ? o.lastSeenMs : undefined };
+    if (o.secretSha256 !== undefined) {
+      if (typeof o.secretSha256 !== 'string' || !/^[0-9a-f]{64}$/.test(o.secretSha256)) throw new Error('devices.<device>.secretSha256: expected 64 hex digits');
+      rec.secretSha256 = o.secretSha256;
+    }
+    return rec;
   }), () => ({}));
   let fresh = false;
   const tokens = store.load(FILES.tokens, (v) => {
@@ -92,14 +114,41 @@ export function loadState(store: JsonStore, log: Logger): PersistedState {
     for (const k of ['adminToken', 'readToken', 'joinSecret']) {
       if (typeof o?.[k] !== 'string' || !TOKEN_PATTERN.test(o[k] as string)) throw new Error(`tokens.${k} missing or malformed`);
     }
-    return { adminToken: o.adminToken as string, readToken: o.readToken as string, joinSecret: o.joinSecret as string };
+    const t: StoredTokens = { adminToken: o.adminToken as string, readToken: o.readToken as string, joinSecret: o.joinSecret as string };
+    if (o.joinRotations !== undefined) {
+      t.joinRotations = record(o.joinRotations, 'tokens.joinRotations', (k) => { if (k !== 'any') parseWith(SlotId, k, 'slot'); }, (n) => {
+        if (typeof n !== 'number' || !Number.isInteger(n) || n < 0) throw new Error('tokens.joinRotations.<slot>: expected an integer >= 0');
+        return n;
+      });
+    }
+    return t;
   }, () => {
     fresh = true;
     return { adminToken: randomToken(), readToken: randomToken(), joinSecret: randomToken() };
   });
   if (fresh) {
     store.save(FILES.tokens, tokens);
-    log.debug('made new admin and read tokens and a join secret');
+    // A data directory with other state but no tokens lost them: every printed QR code and token changed.
+    const hadState = (Object.keys(FILES) as (keyof typeof FILES)[]).some((k) => k !== 'tokens' && existsSync(store.path(FILES[k])));
+    if (store.lostToCorruption(FILES.tokens) || hadState) {
+      process.stderr.write(
+        `[roundel error] ${store.path(FILES.tokens)} ${store.lostToCorruption(FILES.tokens) ? 'and its backup are corrupt' : 'and its backup are missing'}: made NEW tokens. ` +
+        'EVERY join QR code printed before is now invalid (print new ones from the dashboard), and the admin token and the robots\' read token changed (see below).\n',
+      );
+    } else log.debug('made new admin and read tokens and a join secret');
+  }
+  // Slot assignments outlive a lost grid: the default grid grows to hold every slot a phone or a registration had.
+  if (store.lostToCorruption(FILES.grid)) {
+    let rows = grid.rows, cols = grid.cols;
+    for (const slot of [...Object.values(slots as Record<string, string>), ...Object.keys(registrations)]) {
+      const p = parseSlotId(slot);
+      if (p) { rows = Math.max(rows, Math.min(32, p.row + 1)); cols = Math.max(cols, Math.min(32, p.col + 1)); }
+    }
+    if (rows !== grid.rows || cols !== grid.cols) {
+      grid.rows = rows;
+      grid.cols = cols;
+      process.stderr.write(`[roundel error] the default grid was made ${rows} × ${cols} so that the slot assignments in ${FILES.slots} still fit; set the grid again on the dashboard\n`);
+    }
   }
   return { grid, slots, calibrations, registrations, worldFrame, settings, devices, tokens };
 }

@@ -27,7 +27,7 @@ describe('JsonStore', () => {
     const s = new JsonStore(d, quiet);
     s.save('a.json', { n: 3 });
     expect(s.load('a.json', num, () => ({ n: 0 }))).toEqual({ n: 3 });
-    expect(readdirSync(d)).toEqual(['a.json']);
+    expect(readdirSync(d).sort()).toEqual(['a.json', 'a.json.bak']);
   });
 
   it('returns defaults for a missing file without reporting anything', () => {

@@ -1,13 +1,21 @@
-import { createHmac, randomBytes, timingSafeEqual } from 'node:crypto';
+import { createHash, createHmac, randomBytes, timingSafeEqual } from 'node:crypto';
 
 /** 32 random bytes as base64url (43 characters). */
 export function randomToken(bytes = 32): string {
   return randomBytes(bytes).toString('base64url');
 }
 
-/** The join token of one slot: HMAC-SHA256(secret, slotId), base64url, first 128 bits (22 characters, short enough for a small QR). */
-export function joinToken(secret: string, slotId: string): string {
-  return createHmac('sha256', secret).update('join:' + slotId).digest().subarray(0, 16).toString('base64url');
+/**
+ * The join token of one slot: HMAC-SHA256(secret, "join:" + slotId), base64url, first 128 bits (22 characters, short
+ * enough for a small QR). After the slot's token was rotated n times the message is "join:" + slotId + ":" + n.
+ */
+export function joinToken(secret: string, slotId: string, rotation = 0): string {
+  return createHmac('sha256', secret).update('join:' + slotId + (rotation > 0 ? `:${rotation}` : '')).digest().subarray(0, 16).toString('base64url');
+}
+
+/** SHA-256 of a device secret, hex: what devices.json keeps (the secret itself stays on the phone). */
+export function secretDigest(secret: string): string {
+  return createHash('sha256').update(secret, 'utf8').digest('hex');
 }
 
 /** Constant-time comparison of two token strings (false for different lengths without leaking where they differ). */

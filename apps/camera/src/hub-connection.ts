@@ -12,6 +12,10 @@ export interface HubConnectionOptions {
   wsUrl: string;
   token: string;
   deviceId: string;
+  /** The device secret kept in storage (null before the first welcome gives one). */
+  deviceSecret?: () => string | null;
+  /** Keeps the secret a first welcome carries. */
+  saveDeviceSecret?: (secret: string) => void;
   slot?: string;
   name?: string;
   /** First retry delay, ms (doubles up to maxDelayMs, with +-20% jitter). Default 500. */
@@ -24,7 +28,7 @@ export interface HubConnectionOptions {
 }
 
 /** Error codes after which reconnecting with the same hello cannot succeed. */
-const FATAL = new Set(['badToken', 'clientTooOld', 'serverTooOld', 'unknownSlot', 'notAuthenticated', 'forbidden']);
+const FATAL = new Set(['badToken', 'badDeviceSecret', 'clientTooOld', 'serverTooOld', 'unknownSlot', 'notAuthenticated', 'forbidden']);
 
 export class HubConnection {
   private ws: WebSocket | null = null;
@@ -99,6 +103,8 @@ export class HubConnection {
       const hello: CameraToHub = { type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: this.o.token, deviceId: this.o.deviceId };
       if (this.slot) hello.slot = this.slot;
       if (this.o.name) hello.name = this.o.name;
+      const secret = this.o.deviceSecret?.();
+      if (secret) hello.deviceSecret = secret;
       ws.send(JSON.stringify(hello));
     };
     ws.onmessage = (ev) => {
@@ -111,6 +117,7 @@ export class HubConnection {
       const m = r.message;
       if (m.type === 'welcome') {
         this.attempt = 0;
+        if (m.deviceSecret) this.o.saveDeviceSecret?.(m.deviceSecret);
         if (m.slot) this.slot = m.slot;
         this.setState({ kind: 'open', sessionId: m.sessionId, slot: m.slot ?? null });
         this.o.onWelcome(m);

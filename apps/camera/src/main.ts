@@ -221,6 +221,8 @@ async function startTracking(j: store.JoinInfo): Promise<void> {
     wsUrl: j.wsUrl,
     token: j.token,
     deviceId: hooks.deviceId,
+    deviceSecret: () => store.deviceSecret(),
+    saveDeviceSecret: (secret) => store.saveDeviceSecret(secret),
     slot: j.slot,
     name: deviceName(),
     onState: (s) => {

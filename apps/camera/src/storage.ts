@@ -3,6 +3,7 @@ import { Calibration, CameraSettings, type Calibration as CalibrationT, type Cam
 
 const KEY = {
   deviceId: 'roundel.deviceId',
+  deviceSecret: 'roundel.deviceSecret',
   join: 'roundel.join',
   settings: 'roundel.settings',
   resolution: 'roundel.resolution',
@@ -40,6 +41,13 @@ export function deviceId(): string {
   write(KEY.deviceId, id);
   return id;
 }
+
+/** The secret the hub gave this device id at its first join; sent in every hello to prove the id is this phone's. */
+export function deviceSecret(): string | null {
+  const v = read(KEY.deviceSecret);
+  return typeof v === 'string' && /^[A-Za-z0-9_-]{16,128}$/.test(v) ? v : null;
+}
+export const saveDeviceSecret = (secret: string) => write(KEY.deviceSecret, secret);
 
 export interface JoinInfo { token: string; slot?: string; wsUrl: string; hubLabel: string }
 

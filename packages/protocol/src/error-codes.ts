@@ -23,6 +23,8 @@ export const ERROR_CODE_DESCRIPTIONS = {
   badSettings: 'A settings change was rejected (values out of range, or inconsistent such as inner ≥ outer diameter).',
   badWorldFrame: 'The world frame cannot be computed (e.g. the four markers are not all visible).',
   recordingFailed: 'Recording could not be started or stopped (e.g. the data directory is not writable).',
+  overBudget: "A camera's frames cost more hub time per second than its budget, or a frame carried more targets than `detector.maxTargets`; its frames are dropped (or trimmed to the best-scored targets) until it is back under budget. Other cameras are not affected.",
+  badDeviceSecret: "The `hello` names a deviceId the hub knows, without that device's secret (from its first `welcome`); a deviceId alone proves nothing, so the connected phone keeps its slot. Sent then closed.",
   internal: 'The hub failed while handling a valid message; the connection and the hub carry on.',
 } as const;
 

@@ -4,3 +4,4 @@ export * from './values.ts';
 export * from './messages.ts';
 export * from './parse.ts';
 export * from './rosbridge.ts';
+export * from './plausibility.ts';

@@ -7,6 +7,7 @@ import {
   CameraSettings,
   DetectorSettingsPatch,
   DeviceId,
+  DeviceSecret,
   Ellipse,
   FusionSettingsPatch,
   GridConfig,
@@ -41,6 +42,8 @@ export const Hello = z.object({
   // May be empty so the hub can answer badToken rather than badMessage.
   token: z.string().max(2048),
   deviceId: DeviceId.optional(),
+  /** Camera: the secret the hub gave this deviceId in its first `welcome`; needed to reclaim its slot or replace its older connection. */
+  deviceSecret: DeviceSecret.optional(),
   slot: SlotId.optional(),
   name: z.string().max(128).optional(),
   capabilities: z.array(z.string().max(64)).max(64).optional(),
@@ -195,6 +198,14 @@ export type AcceptRegistration = z.infer<typeof AcceptRegistration>;
 export const CancelRegistration = z.object({ type: z.literal('cancelRegistration'), requestId: requestId() });
 export type CancelRegistration = z.infer<typeof CancelRegistration>;
 
+/** A new join token (and QR code) for one slot, or for `any`; the old one is refused from now on. */
+export const RotateJoinToken = z.object({ type: z.literal('rotateJoinToken'), requestId: requestId(), slot: z.union([SlotId, z.literal('any')]) });
+export type RotateJoinToken = z.infer<typeof RotateJoinToken>;
+
+/** A new read token; robots and rosbridge clients holding the old one are disconnected and refused. */
+export const RotateReadToken = z.object({ type: z.literal('rotateReadToken'), requestId: requestId() });
+export type RotateReadToken = z.infer<typeof RotateReadToken>;
+
 // ---------------------------------------------------------------- hub → any client
 
 export const Welcome = z.object({
@@ -206,6 +217,8 @@ export const Welcome = z.object({
   slot: SlotId.optional(),
   settings: CameraSettings.optional(),
   calibration: Calibration.optional(),
+  /** Camera, first join of its deviceId only: keep it in the phone's storage and send it in every later `hello`. */
+  deviceSecret: DeviceSecret.optional(),
 });
 export type Welcome = z.infer<typeof Welcome>;
 
@@ -269,6 +282,8 @@ export const Config = z.object({
   worldFrame: WorldFrame,
   settings: HubSettings,
   recording: z.object({ active: z.boolean(), formats: z.array(z.enum(['csv', 'mcap'])), path: z.string().max(4096).optional() }),
+  /** The read token robots and rosbridge clients need now (it changes with `rotateReadToken`). */
+  readToken: z.string().max(256).optional(),
 });
 export type Config = z.infer<typeof Config>;
 
@@ -319,6 +334,7 @@ export type HubToCamera = z.infer<typeof HubToCamera>;
 
 export const ConsumerToHub = z.discriminatedUnion('type', [
   Hello, Subscribe, Ping, SetGrid, MoveCamera, SetSettings, SetWorldFrame, Recording, StartRegistration, AcceptRegistration, CancelRegistration,
+  RotateJoinToken, RotateReadToken,
 ]);
 export type ConsumerToHub = z.infer<typeof ConsumerToHub>;
 
@@ -328,12 +344,12 @@ export type HubToConsumer = z.infer<typeof HubToConsumer>;
 /** Everything a client may send, for the hub's first read before the role is known. */
 export const ClientToHub = z.discriminatedUnion('type', [
   Hello, Ping, Detections, Status, CalibrationMessage, DeviceReport, Subscribe, SetGrid, MoveCamera, SetSettings, SetWorldFrame, Recording,
-  StartRegistration, AcceptRegistration, CancelRegistration,
+  StartRegistration, AcceptRegistration, CancelRegistration, RotateJoinToken, RotateReadToken,
 ]);
 export type ClientToHub = z.infer<typeof ClientToHub>;
 
 /** Consumer messages only the dashboard (admin token) may send; a robot sending one gets `forbidden`. */
-export const ADMIN_MESSAGE_TYPES = ['setGrid', 'moveCamera', 'setSettings', 'setWorldFrame', 'recording', 'startRegistration', 'acceptRegistration', 'cancelRegistration'] as const;
+export const ADMIN_MESSAGE_TYPES = ['setGrid', 'moveCamera', 'setSettings', 'setWorldFrame', 'recording', 'startRegistration', 'acceptRegistration', 'cancelRegistration', 'rotateJoinToken', 'rotateReadToken'] as const;
 export type AdminMessageType = (typeof ADMIN_MESSAGE_TYPES)[number];
 export function isAdminMessage(m: { type: string }): boolean {
   return (ADMIN_MESSAGE_TYPES as readonly string[]).includes(m.type);
@@ -356,6 +372,8 @@ export const MESSAGE_SCHEMAS = {
   startRegistration: StartRegistration,
   acceptRegistration: AcceptRegistration,
   cancelRegistration: CancelRegistration,
+  rotateJoinToken: RotateJoinToken,
+  rotateReadToken: RotateReadToken,
   welcome: Welcome,
   error: ErrorMessage,
   pong: Pong,

@@ -6,6 +6,9 @@ const finite = () => z.number();
 const nonNegative = () => z.number().min(0);
 const positive = () => z.number().positive();
 
+/** Sane ranges of world-frame and grid values (m): offsets, translations and marker spans. */
+export const WORLD_LIMITS = Object.freeze({ maxOffsetM: 1000, minMarkerSpanM: 0.01 });
+
 /** Small tolerance for angle ranges so values computed in floating point at the boundary still pass. */
 const ANGLE_EPS = 1e-9;
 
@@ -50,6 +53,10 @@ export type TargetId = z.infer<typeof TargetId>;
 /** Camera device id chosen by the phone (kept in its storage) so a reconnect gets its slot back. */
 export const DeviceId = z.string().min(1).max(128);
 export type DeviceId = z.infer<typeof DeviceId>;
+
+/** Secret the hub gives a deviceId at its first join (base64url); the phone keeps it and proves with it that the deviceId is its own. */
+export const DeviceSecret = z.string().regex(/^[A-Za-z0-9_-]{16,128}$/, 'expected 16-128 base64url characters');
+export type DeviceSecret = z.infer<typeof DeviceSecret>;
 
 /** Ellipse in pixels: centre (cx, cy), semi-axes a >= b > 0, angle of the a axis from +u toward +v in (-pi/2, pi/2]. */
 export const Ellipse = z
@@ -132,7 +139,7 @@ const detectorShape = {
   outerDiameterM: z.number().min(0.005).max(10),
   /** Diameter of the white inner disc, metres. Default 0.050. */
   innerDiameterM: z.number().min(0.001).max(10),
-  /** Cap on targets per frame. Default 1000. */
+  /** Cap on targets per frame: the detector stops there and the hub uses at most this many of a frame (the best scored). Default 64. */
   maxTargets: z.number().int().min(1).max(1000),
   /** Start the search where targets were last seen. Default true. */
   track: z.boolean(),
@@ -161,12 +168,13 @@ const hammingFits = (s: DetectorFields) => s.idBits === undefined || s.idMinHamm
 const hammingFitsIssue = { message: 'expected idMinHamming <= idBits', path: ['idMinHamming'] };
 export const DetectorSettings = z.object(detectorShape).refine(innerSmaller, innerSmallerIssue).refine(hammingFits, hammingFitsIssue);
 export type DetectorSettings = z.infer<typeof DetectorSettings>;
-export const DetectorSettingsPatch = z.object(detectorShape).partial().refine(innerSmaller, innerSmallerIssue).refine(hammingFits, hammingFitsIssue);
+/** No cross-field checks here: the hub merges a patch into the current settings and answers `badSettings` when the result fails DetectorSettings. */
+export const DetectorSettingsPatch = z.object(detectorShape).partial();
 export type DetectorSettingsPatch = z.infer<typeof DetectorSettingsPatch>;
 export const DEFAULT_DETECTOR_SETTINGS: DetectorSettings = Object.freeze({
   outerDiameterM: 0.122,
   innerDiameterM: 0.05,
-  maxTargets: 1000,
+  maxTargets: 64,
   track: true,
   fullScanEvery: 10,
   minOuterPixels: 20,
@@ -231,7 +239,11 @@ export const GridConfig = z
     rows: z.number().int().min(1).max(32),
     cols: z.number().int().min(1).max(32),
     spacingM: z.tuple([z.number().min(0).max(1000), z.number().min(0).max(1000)]).optional(),
-    offsetsM: z.record(SlotId, Vec2).optional(),
+    /** Per-slot floor offsets, each coordinate within ±WORLD_LIMITS.maxOffsetM. */
+    offsetsM: z.record(SlotId, z.tuple([
+      z.number().min(-WORLD_LIMITS.maxOffsetM).max(WORLD_LIMITS.maxOffsetM),
+      z.number().min(-WORLD_LIMITS.maxOffsetM).max(WORLD_LIMITS.maxOffsetM),
+    ])).optional(),
     /** Height of the cameras' centres above the floor, metres, when all are mounted alike (optional). */
     cameraHeightM: z.number().min(0).max(1000).optional(),
   })
@@ -256,9 +268,14 @@ export type GridConfig = z.infer<typeof GridConfig>;
 export const WorldFrame = z.object({
   source: z.enum(['originCamera', 'fourMarkers', 'manual']),
   originSlot: SlotId,
-  sizeM: z.tuple([z.number().positive(), z.number().positive()]).optional(),
+  sizeM: z.tuple([z.number().min(WORLD_LIMITS.minMarkerSpanM).max(WORLD_LIMITS.maxOffsetM), z.number().min(WORLD_LIMITS.minMarkerSpanM).max(WORLD_LIMITS.maxOffsetM)]).optional(),
   targetIds: z.tuple([TargetId, TargetId, TargetId, TargetId]).optional(),
-  transform: Pose2.optional(),
+  /** |theta| ≤ 2π rad, |tx|, |ty| ≤ WORLD_LIMITS.maxOffsetM. */
+  transform: z.object({
+    theta: z.number().min(-2 * Math.PI - ANGLE_EPS).max(2 * Math.PI + ANGLE_EPS),
+    tx: z.number().min(-WORLD_LIMITS.maxOffsetM).max(WORLD_LIMITS.maxOffsetM),
+    ty: z.number().min(-WORLD_LIMITS.maxOffsetM).max(WORLD_LIMITS.maxOffsetM),
+  }).optional(),
 });
 export type WorldFrame = z.infer<typeof WorldFrame>;
 

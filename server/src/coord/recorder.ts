@@ -1,7 +1,8 @@
 // Records every published pose to CSV and to MCAP (JSON messages with JSON schemas, so Foxglove opens the file).
 import { open, type FileHandle, mkdir, stat } from 'node:fs/promises';
 import { join } from 'node:path';
-import { McapWriter, type IWritable } from '@mcap/core';
+import type { IWritable } from '@mcap/core';
+import { TimedMcapWriter } from './mcap-timed-writer.ts';
 import type { Pose } from '@roundel/protocol';
 
 export interface RecorderOptions {
@@ -26,6 +27,9 @@ export interface RecordingSummary {
   endMs: number;
   durationMs: number;
 }
+
+/** Longest span of an MCAP chunk, ms: what a crash can cost of the MCAP file. */
+export const MCAP_CHUNK_MS = 1000;
 
 export const CSV_HEADER = 'time_ms,target,x,y,z,vx,vy,vz,cov_xx,cov_xy,cov_xz,cov_yx,cov_yy,cov_yz,cov_zx,cov_zy,cov_zz,cameras,latency_ms';
 
@@ -103,7 +107,11 @@ export class Recorder {
   private failure: Error | undefined;
   private csv: FileHandle | undefined;
   private mcapFile: FileHandle | undefined;
-  private mcap: McapWriter | undefined;
+  private mcap: TimedMcapWriter | undefined;
+  /** Log time (ms) of the open MCAP chunk's first message, and the wall-clock time it was opened. */
+  private chunkFirstMs = 0;
+  private chunkOpenedMs = 0;
+  private chunkTimer: NodeJS.Timeout | undefined;
   private mcapWritable: FileWritable | undefined;
   private poseChannel = 0;
   private poseSchema = 0;
@@ -127,7 +135,7 @@ export class Recorder {
 
   async start(): Promise<{ csvPath: string | null; mcapPath: string | null }> {
     if (this.active) throw new Error('Recorder: already recording; stop() first');
-    await mkdir(this.opts.dir, { recursive: true });
+    await mkdir(this.opts.dir, { recursive: true, mode: 0o700 });
     this.startMs = this.now();
     const base = this.opts.baseName ?? `roundel-${new Date(this.startMs).toISOString().replace(/[:.]/g, '-')}`;
     const formats = this.opts.formats!;
@@ -137,20 +145,26 @@ export class Recorder {
     this.targetChannels.clear();
     if (formats.includes('csv')) {
       this.csvPath = join(this.opts.dir, `${base}.csv`);
-      this.csv = await open(this.csvPath, 'w');
+      this.csv = await open(this.csvPath, 'w', 0o600);
       const head = CSV_HEADER + '\n';
       await this.csv.write(head);
       this.csvBytes = head.length;
     } else this.csvPath = null;
     if (formats.includes('mcap')) {
       this.mcapPath = join(this.opts.dir, `${base}.mcap`);
-      this.mcapFile = await open(this.mcapPath, 'w');
+      this.mcapFile = await open(this.mcapPath, 'w', 0o600);
       this.mcapWritable = new FileWritable(this.mcapFile);
-      this.mcap = new McapWriter({ writable: this.mcapWritable });
+      this.mcap = new TimedMcapWriter(this.mcapWritable);
       await this.mcap.start({ profile: '', library: 'roundel hub' });
-      const schemaId = await this.mcap.registerSchema({ name: 'roundel.Poses', encoding: 'jsonschema', data: enc.encode(JSON.stringify(POSES_SCHEMA)) });
-      this.poseChannel = await this.mcap.registerChannel({ schemaId, topic: MCAP_POSES_TOPIC, messageEncoding: 'json', metadata: new Map() });
-      this.poseSchema = await this.mcap.registerSchema({ name: 'foxglove.PoseInFrame', encoding: 'jsonschema', data: enc.encode(JSON.stringify(POSE_IN_FRAME_SCHEMA)) });
+      const schemaId = this.mcap.registerSchema({ name: 'roundel.Poses', encoding: 'jsonschema', data: enc.encode(JSON.stringify(POSES_SCHEMA)) });
+      this.poseChannel = this.mcap.registerChannel({ schemaId, topic: MCAP_POSES_TOPIC, messageEncoding: 'json', metadata: new Map() });
+      this.poseSchema = this.mcap.registerSchema({ name: 'foxglove.PoseInFrame', encoding: 'jsonschema', data: enc.encode(JSON.stringify(POSE_IN_FRAME_SCHEMA)) });
+      // A chunk is written once it spans a second of log time, and at the latest a second after it was opened.
+      this.chunkTimer = setInterval(() => {
+        const mcap = this.mcap;
+        if (mcap && mcap.pending > 0 && Date.now() - this.chunkOpenedMs >= MCAP_CHUNK_MS) this.enqueue(() => mcap.flushChunk());
+      }, MCAP_CHUNK_MS / 4);
+      this.chunkTimer.unref();
     } else this.mcapPath = null;
     return { csvPath: this.csvPath, mcapPath: this.mcapPath };
   }
@@ -179,6 +193,8 @@ export class Recorder {
   async stop(): Promise<RecordingSummary> {
     if (!this.active) throw new Error('Recorder: not recording');
     const endMs = this.now();
+    if (this.chunkTimer) clearInterval(this.chunkTimer);
+    this.chunkTimer = undefined;
     await this.chain;
     const csv = this.csv, mcap = this.mcap, mcapFile = this.mcapFile;
     this.csv = undefined;
@@ -203,12 +219,17 @@ export class Recorder {
 
   private async writeMcap(timeMs: number, poses: Pose[]): Promise<void> {
     const mcap = this.mcap!;
+    if (mcap.pending > 0 && timeMs - this.chunkFirstMs >= MCAP_CHUNK_MS) await mcap.flushChunk();
+    if (mcap.pending === 0) {
+      this.chunkFirstMs = timeMs;
+      this.chunkOpenedMs = Date.now();
+    }
     const logTime = BigInt(Math.round(timeMs * 1e6));
-    await mcap.addMessage({ channelId: this.poseChannel, sequence: this.seq++, logTime, publishTime: logTime, data: enc.encode(JSON.stringify({ timeMs, targets: poses })) });
+    mcap.addMessage({ channelId: this.poseChannel, sequence: this.seq++, logTime, publishTime: logTime, data: enc.encode(JSON.stringify({ timeMs, targets: poses })) });
     for (const p of poses) {
       let ch = this.targetChannels.get(p.targetId);
       if (ch === undefined) {
-        ch = await mcap.registerChannel({ schemaId: this.poseSchema, topic: mcapTargetTopic(p.targetId), messageEncoding: 'json', metadata: new Map() });
+        ch = mcap.registerChannel({ schemaId: this.poseSchema, topic: mcapTargetTopic(p.targetId), messageEncoding: 'json', metadata: new Map() });
         this.targetChannels.set(p.targetId, ch);
       }
       const t = p.timeMs ?? timeMs;
@@ -219,7 +240,7 @@ export class Recorder {
         pose: { position: { x: p.position[0], y: p.position[1], z: p.position[2] }, orientation: { x: 0, y: 0, z: Math.sin(yaw / 2), w: Math.cos(yaw / 2) } },
       };
       const pt = BigInt(Math.round(t * 1e6));
-      await mcap.addMessage({ channelId: ch, sequence: this.seq++, logTime, publishTime: pt, data: enc.encode(JSON.stringify(msg)) });
+      mcap.addMessage({ channelId: ch, sequence: this.seq++, logTime, publishTime: pt, data: enc.encode(JSON.stringify(msg)) });
     }
   }
 }

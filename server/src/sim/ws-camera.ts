@@ -28,6 +28,8 @@ export class WsCamera {
   private ready = false;
   sent = 0;
   errors: string[] = [];
+  /** Given by the hub at the first welcome. */
+  private deviceSecret: string | undefined;
 
   constructor(private readonly world: SimWorld, cam: SimCamera, private readonly opts: WsCameraOptions) {
     this.cam = cam;
@@ -41,6 +43,8 @@ export class WsCamera {
       let settled = false;
       ws.on('open', () => {
         const hello: Hello = { type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: this.opts.token, deviceId: this.cam.cameraId, slot: this.cam.slotId, name: `sim ${this.cam.slotId}` };
+        // Like the camera app's storage: the secret of the first welcome proves the deviceId on every reconnect.
+        if (this.deviceSecret) hello.deviceSecret = this.deviceSecret;
         ws.send(JSON.stringify(hello));
       });
       ws.on('message', (data) => {
@@ -54,6 +58,7 @@ export class WsCamera {
         const m = parsed.data;
         if (m.type === 'welcome') {
           this.ready = true;
+          if (m.deviceSecret) this.deviceSecret = m.deviceSecret;
           if (m.slot && m.slot !== this.cam.slotId) this.opts.log?.(`${this.cam.cameraId}: hub put me in ${m.slot}, not ${this.cam.slotId}`);
           if (!settled) { settled = true; resolve(); }
         } else if (m.type === 'error') {
