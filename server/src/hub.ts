@@ -96,6 +96,8 @@ interface Session {
   viaReadToken: boolean;
   /** Cameras: their share of the hub's time. */
   budget: CameraBudget | null;
+  /** Cameras before a full clock sample: hub receive − camera send time of the first accepted frame or ping, ms. */
+  sendOffsetMs: number | null;
   /** Consumers: which targets' poses, and which streams. */
   targets: 'all' | Set<string>;
   /** The subscribed target ids, sorted and joined: consumers with the same key share one serialised message. */
@@ -628,6 +630,26 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
 
   // ------------------------------------------------------------------ camera messages
 
+  /**
+   * Before a camera's first full clock sample, its send times (capture + processing, ping times) must keep the offset
+   * to the hub clock its first accepted message showed, within ±captureWindowMs: one frame dated far ahead or behind
+   * would otherwise shift the coordinator's one-way clock estimate and every later pose's time and latency.
+   */
+  function sendTimeProblem(s: Session, deviceId: string, field: string, sendMs: number, receiveMs: number, shown = sendMs): string | null {
+    const l = o.plausibility;
+    if (!(Math.abs(sendMs - receiveMs) <= l.maxClockSkewMs)) return `${field}: ${shown} is more than ${l.maxClockSkewMs} ms from the hub clock (${receiveMs})`;
+    if (clocks.info(deviceId)) return null;
+    const offset = receiveMs - sendMs;
+    if (s.sendOffsetMs === null) {
+      s.sendOffsetMs = offset;
+      return null;
+    }
+    if (Math.abs(offset - s.sendOffsetMs) > l.captureWindowMs) {
+      return `${field}: ${shown} puts this camera's clock ${Math.round(offset - s.sendOffsetMs)} ms away from where its first message put it; expected within ±${l.captureWindowMs} ms`;
+    }
+    return null;
+  }
+
   function onCameraMessage(s: Session, m: CameraToHub, receiveMs: number): void {
     const deviceId = s.deviceId as string;
     const rt = cameraRuntime.get(deviceId);
@@ -637,9 +659,8 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         return sendError(s, 'duplicateHello', 'this connection is already authenticated; hello ignored', 'hello');
       case 'ping': {
         sendJson(s, { type: 'pong', clientTimeMs: m.clientTimeMs, serverTimeMs: now() });
-        if (!(Math.abs(m.clientTimeMs - receiveMs) <= o.plausibility.maxClockSkewMs)) {
-          return sendError(s, 'badMessage', `ping: clientTimeMs ${m.clientTimeMs} is more than ${o.plausibility.maxClockSkewMs} ms from the hub clock (${receiveMs}); not used for clock sync`, 'ping');
-        }
+        const pingProblem = sendTimeProblem(s, deviceId, 'ping: clientTimeMs', m.clientTimeMs, receiveMs);
+        if (pingProblem) return sendError(s, 'badMessage', `${pingProblem}; not used for clock sync`, 'ping');
         if (m.lastPong && !(Math.abs(m.lastPong.clientSendMs - receiveMs) <= o.plausibility.maxClockSkewMs)) {
           return sendError(s, 'badMessage', `ping: lastPong.clientSendMs ${m.lastPong.clientSendMs} is more than ${o.plausibility.maxClockSkewMs} ms from the hub clock`, 'ping');
         }
@@ -656,7 +677,8 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       }
       case 'detections': {
         let d = m;
-        const problem = detectionsProblem(d, receiveMs, clocks.info(deviceId)?.offsetMs ?? null, o.plausibility);
+        const problem = detectionsProblem(d, receiveMs, clocks.info(deviceId)?.offsetMs ?? null, o.plausibility) ??
+          sendTimeProblem(s, deviceId, 'captureTimeMs', d.captureTimeMs + d.processingMs, receiveMs, d.captureTimeMs);
         if (problem) {
           stats.implausibleFrames++;
           return sendError(s, 'badMessage', `detections: ${problem}; frame ${d.frameId} ignored`, 'detections');
@@ -981,7 +1003,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
 
   wss.on('connection', (ws: WebSocket) => {
     const s: Session = {
-      id: randomUUID(), ws, role: null, admin: false, deviceId: null, slot: null, limiter: null, helloTimer: null, viaReadToken: false, budget: null,
+      id: randomUUID(), ws, role: null, admin: false, deviceId: null, slot: null, limiter: null, helloTimer: null, viaReadToken: false, budget: null, sendOffsetMs: null,
       targets: 'all', targetsKey: '*', streams: new Set(), closing: false,
     };
     sessions.add(s);

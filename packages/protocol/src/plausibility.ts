@@ -16,7 +16,8 @@ export interface PlausibilityLimits {
   normalTolerance: number;
   /** Before clock sync: |captureTimeMs − hub clock| (a phone's clock may be off by this much), ms. */
   maxClockSkewMs: number;
-  /** After clock sync (a full `ping.lastPong` exchange): |capture time in hub clock − receive time|, ms. */
+  /** After clock sync (a full `ping.lastPong` exchange): |capture time in hub clock − receive time|, ms; before it, how far
+   * a camera's send times may move from the clock offset its first message showed. */
   captureWindowMs: number;
   /** `processingMs`, ms. */
   maxProcessingMs: number;
@@ -29,7 +30,7 @@ export const DEFAULT_PLAUSIBILITY: Readonly<PlausibilityLimits> = Object.freeze(
   maxStdM: 1,
   normalTolerance: 0.01,
   maxClockSkewMs: 86_400_000,
-  captureWindowMs: 10_000,
+  captureWindowMs: 5_000,
   maxProcessingMs: 10_000,
 });
 
@@ -42,7 +43,7 @@ export const POSE_LIMITS = Object.freeze({
   /** |covariance entry|, m²; diagonal ≥ 0. */
   maxVarianceM2: 1e6,
   /** latencyMs, and |timeMs − hub clock|, ms. */
-  maxAgeMs: 3_600_000,
+  maxAgeMs: 60_000,
 });
 
 const fin = Number.isFinite;

@@ -28,8 +28,9 @@ export interface RecordingSummary {
   durationMs: number;
 }
 
-/** Longest span of an MCAP chunk, ms: what a crash can cost of the MCAP file. */
-export const MCAP_CHUNK_MS = 1000;
+/** An MCAP chunk is written once it spans this long (or was opened this long ago), ms: chunks span less than a
+ * second, and a crash costs at most the last second of the MCAP file. */
+export const MCAP_CHUNK_MS = 900;
 
 export const CSV_HEADER = 'time_ms,target,x,y,z,vx,vy,vz,cov_xx,cov_xy,cov_xz,cov_yx,cov_yy,cov_yz,cov_zx,cov_zy,cov_zz,cameras,latency_ms';
 
@@ -159,11 +160,11 @@ export class Recorder {
       const schemaId = this.mcap.registerSchema({ name: 'roundel.Poses', encoding: 'jsonschema', data: enc.encode(JSON.stringify(POSES_SCHEMA)) });
       this.poseChannel = this.mcap.registerChannel({ schemaId, topic: MCAP_POSES_TOPIC, messageEncoding: 'json', metadata: new Map() });
       this.poseSchema = this.mcap.registerSchema({ name: 'foxglove.PoseInFrame', encoding: 'jsonschema', data: enc.encode(JSON.stringify(POSE_IN_FRAME_SCHEMA)) });
-      // A chunk is written once it spans a second of log time, and at the latest a second after it was opened.
+      // A chunk is written once it spans MCAP_CHUNK_MS of log time, and at the latest that long after it was opened.
       this.chunkTimer = setInterval(() => {
         const mcap = this.mcap;
         if (mcap && mcap.pending > 0 && Date.now() - this.chunkOpenedMs >= MCAP_CHUNK_MS) this.enqueue(() => mcap.flushChunk());
-      }, MCAP_CHUNK_MS / 4);
+      }, 100);
       this.chunkTimer.unref();
     } else this.mcapPath = null;
     return { csvPath: this.csvPath, mcapPath: this.mcapPath };
