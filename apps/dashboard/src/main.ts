@@ -145,6 +145,8 @@ class App {
       case 'registration': this.onRegistration(m); break;
       case 'ack':
         if (REGISTRATION_REQUESTS.has(m.ref)) { this.regError = null; this.renderRegistration(); }
+        // a rotated join token: every QR code shown is fetched again
+        if (m.ref === 'rotateJoinToken') { this.qr.clear(); this.qrKey = ''; this.renderQr(); }
         this.toast(`${m.ref} applied`, false);
         break;
       case 'error':
@@ -305,6 +307,11 @@ class App {
       if (!sel.dataset.device || !sel.value) return;
       this.send({ type: 'moveCamera', requestId: this.nextId('m'), deviceId: sel.dataset.device, slot: sel.value });
     });
+    $('slots').addEventListener('click', (e) => {
+      const slot = (e.target as HTMLElement).closest?.('button[data-rotate]')?.getAttribute('data-rotate');
+      if (slot) this.send({ type: 'rotateJoinToken', requestId: this.nextId('q'), slot });
+    });
+    $('revoke-read').onclick = () => this.send({ type: 'rotateReadToken', requestId: this.nextId('q') });
     this.wireSlotDrag();
     $('print-qr').onclick = () => this.printQr();
     const wf = $<HTMLFormElement>('world-form');
@@ -349,7 +356,8 @@ class App {
     const h = $<HTMLFormElement>('handoff-form');
     for (const k of ['edgeThreshold', 'approachFrames', 'pauseAfterMisses', 'lostTimeoutMs'] as const) set(h, k, c.settings.handoff[k]);
     const d = $<HTMLFormElement>('detector-form');
-    for (const k of ['outerDiameterM', 'innerDiameterM', 'idBits', 'idMinHamming', 'maxFps'] as const) set(d, k, c.settings.detector[k]);
+    for (const k of ['outerDiameterM', 'innerDiameterM', 'idBits', 'idMinHamming', 'maxFps', 'maxTargets'] as const) set(d, k, c.settings.detector[k]);
+    $('read-token').textContent = c.readToken ? `read token: ${c.readToken}` : '';
   }
 
   private renderSlots(): void {
@@ -363,7 +371,8 @@ class App {
       const sel = s.deviceId
         ? `<select data-device="${esc(s.deviceId)}" aria-label="Move ${esc(s.deviceId)} to another slot"><option value="">—</option>${options.filter((o) => o !== s.slot).map((o) => `<option value="${o}">${o}</option>`).join('')}</select>`
         : '';
-      return `<tr data-slot="${s.slot}"${s.deviceId ? ` draggable="true" data-device="${esc(s.deviceId)}"` : ''}><td>${s.slot}</td><td>${who}</td><td>${sel}</td></tr>`;
+      const rotate = `<button type="button" data-rotate="${s.slot}" title="New join token for ${s.slot}; its old QR code stops working">New QR code</button>`;
+      return `<tr data-slot="${s.slot}"${s.deviceId ? ` draggable="true" data-device="${esc(s.deviceId)}"` : ''}><td>${s.slot}</td><td>${who}</td><td>${sel}</td><td>${rotate}</td></tr>`;
     }).join('');
     const tbody = $('slots').querySelector('tbody')!;
     if (tbody.dataset.html !== html && !tbody.contains(document.activeElement)) { tbody.innerHTML = html; tbody.dataset.html = html; }
