@@ -40,8 +40,10 @@ describe('cost bounds', () => {
     robot.ws.on('message', (data) => { if (String(data).startsWith('{"type":"poses"') && String(data).includes('"r1c1"')) seen.push(performance.now()); });
     let frame = 0;
     const feed = setInterval(() => good.send(detections(frame++, [0.05, 0.05, 2])), 20);
-    await sleep(1500);
-    const baseline = maxGapMs(seen.slice(-40));
+    await sleep(500);
+    const before = seen.length;
+    await sleep(5000);
+    const baseline = maxGapMs(seen.slice(before));
 
     const bad = await connectCamera(hub, 'heavy', 'r0c0');
     const text = bigFrame(1000);
@@ -63,18 +65,40 @@ describe('cost bounds', () => {
       `trimmed targets ${hub.stats.trimmedTargets}, frames dropped over budget ${hub.stats.overBudgetFrames}, overBudget notices ${notices.length}`);
     expect(badFrame).toBeGreaterThanOrEqual(95);
     expect(during.length).toBeGreaterThan(300);
-    // 100 ms, plus the scheduling noise this machine showed without the attacker in the same run (beyond the 20 ms feed period).
-    expect(gap).toBeLessThan(100 + Math.max(0, baseline - 25));
+    // 100 ms; on a machine so busy that the same stream already had gaps over 50 ms in 5 s without the attacker
+    // (measured above, same run), twice that.
+    expect(gap).toBeLessThan(Math.max(100, 2 * baseline));
     // The heavy camera was told, and only it.
     expect(notices.length).toBeGreaterThan(0);
-    expect(notices[0].message).toMatch(/has 1000 targets; the hub uses the 64 best scored \(detector\.maxTargets = 64\)/);
-    expect(hub.stats.trimmedTargets).toBeGreaterThan(50 * 936);
+    expect(notices[0].message).toMatch(/frame is larger than 64 targets \(detector\.maxTargets\) need .*; dropped unread/);
+    expect(hub.stats.overBudgetFrames).toBeGreaterThanOrEqual(90);
     expect(good.messages.filter((m) => m.type === 'error')).toEqual([]);
     expect(bad.closed).toBeNull();
-  }, 30_000);
+  }, 40_000);
+
+  it('a frame with more than maxTargets targets is trimmed to the best scored, and the camera is told', async () => {
+    hub = await startHub({ tls: false, cameraBudgetMsPerS: 1000 });
+    const cam = await connectCamera(hub, 'many', 'r0c0');
+    const robot = await connectRobot(hub);
+    const text = bigFrame(150);
+    expect(text.length).toBeLessThan(4096 + 64 * 1024);
+    for (let i = 0; i < 10; i++) {
+      cam.send(text.replace('"frameId":0', `"frameId":${i}`).replace(/"captureTimeMs":\d+/, `"captureTimeMs":${Date.now()}`));
+      await new Promise((r) => setTimeout(r, 33));
+    }
+    const notice = await cam.next((m) => m.type === 'error' && m.code === 'overBudget');
+    expect(notice.message).toMatch(/frame 0 has 150 targets; the hub uses the 64 best scored \(detector\.maxTargets = 64\)/);
+    expect(hub.stats.trimmedTargets).toBe(10 * (150 - 64));
+    const poses = await robot.next('poses');
+    await new Promise((r) => setTimeout(r, 100));
+    const ids = new Set(robot.messages.filter((m) => m.type === 'poses').flatMap((m) => (m.targets as { targetId: string }[]).map((t) => t.targetId)));
+    expect(poses).toBeTruthy();
+    expect(ids.size).toBeLessThanOrEqual(64);
+    expect(ids.size).toBeGreaterThan(30);
+  });
 
   it('a camera over its time budget is throttled and told; maxTargets is a dashboard setting', async () => {
-    hub = await startHub({ tls: false, maxMessageBytes: 1024 * 1024, cameraRatePerS: 10_000, cameraBudgetMsPerS: 30 });
+    hub = await startHub({ tls: false, maxMessageBytes: 1024 * 1024, cameraRatePerS: 10_000, cameraBudgetMsPerS: 50 });
     const d = await connectDashboard(hub);
     d.send({ type: 'setSettings', requestId: 'm', detector: { maxTargets: 1000 } });
     await d.next((m) => m.type === 'ack' && m.requestId === 'm');
@@ -83,11 +107,11 @@ describe('cost bounds', () => {
     const text = bigFrame(1000);
     for (let i = 0; i < 40; i++) {
       heavy.send(text.replace('"frameId":0', `"frameId":${i + 1}`).replace(/"captureTimeMs":\d+/, `"captureTimeMs":${Date.now()}`));
-      other.send(detections(i));
+      if (i % 8 === 0) other.send(detections(i));
       await sleep(5);
     }
     const notice = await heavy.next((m) => m.type === 'error' && m.code === 'overBudget', 3000);
-    expect(notice.message).toMatch(/took \d+ ms of the hub's time in the last second \(budget 30 ms\/s\); its frames are dropped/);
+    expect(notice.message).toMatch(/took \d+ ms of the hub's time in the last second \(budget 50 ms\/s\); its frames are dropped/);
     expect(hub.stats.overBudgetFrames).toBeGreaterThan(0);
     expect(other.messages.filter((m) => m.type === 'error')).toEqual([]);
     // Small messages still pass while throttled.

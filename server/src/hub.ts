@@ -124,6 +124,8 @@ const SLOTS_SAVE_DELAY_MS = 200;
 const HEARTBEAT_MS = 15_000;
 /** Camera messages up to this size (ping, status) are handled even while the camera is over its time budget. */
 const BUDGET_EXEMPT_BYTES = 4096;
+/** Generous JSON size of one detected target (a real one is ~300 bytes): frames beyond maxTargets of these are dropped unread. */
+const BYTES_PER_TARGET = 1024;
 
 function errorText(err: unknown): string {
   return err instanceof Error ? err.message : String(err);
@@ -962,6 +964,15 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         const startPerf = performance.now();
         if (data.length > BUDGET_EXEMPT_BYTES && budget.throttled(startPerf)) {
           stats.overBudgetFrames++;
+          return;
+        }
+        // A frame too large to hold detector.maxTargets targets is not read at all (parsing is most of its cost).
+        const maxFrameBytes = BUDGET_EXEMPT_BYTES + state.settings.detector.maxTargets * BYTES_PER_TARGET;
+        if (data.length > maxFrameBytes && data.length <= o.maxMessageBytes) {
+          stats.overBudgetFrames++;
+          if (budget.shouldTell(startPerf)) {
+            sendError(s, 'overBudget', `a ${data.length}-byte frame is larger than ${state.settings.detector.maxTargets} targets (detector.maxTargets) need (${maxFrameBytes} bytes); dropped unread`);
+          }
           return;
         }
         try {

@@ -49,7 +49,7 @@ const detections: Detections = {
 
 function directionOf(type: string) {
   if (['detections', 'status', 'calibration', 'deviceReport'].includes(type)) return 'cameraToHub' as const;
-  if (['hello', 'ping', 'subscribe', 'setGrid', 'moveCamera', 'setSettings', 'setWorldFrame', 'recording', 'startRegistration', 'acceptRegistration', 'cancelRegistration'].includes(type)) return 'clientToHub' as const;
+  if (['hello', 'ping', 'subscribe', 'setGrid', 'moveCamera', 'setSettings', 'setWorldFrame', 'recording', 'startRegistration', 'acceptRegistration', 'cancelRegistration', 'rotateJoinToken', 'rotateReadToken'].includes(type)) return 'clientToHub' as const;
   if (['pause', 'resume', 'settings', 'slotAssigned'].includes(type)) return 'hubToCamera' as const;
   return 'hubToConsumer' as const;
 }

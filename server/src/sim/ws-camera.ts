@@ -22,14 +22,18 @@ export function hubWsUrl(url: string): string {
   return u.toString();
 }
 
+/** Device secrets the hubs gave, by hub URL and deviceId: the phones' storage of this process. */
+const secrets = new Map<string, string>();
+
 export class WsCamera {
   readonly cam: SimCamera;
   private ws: WebSocket | undefined;
   private ready = false;
   sent = 0;
   errors: string[] = [];
-  /** Given by the hub at the first welcome. */
-  private deviceSecret: string | undefined;
+  /** Given by the hub at the first welcome; kept per hub URL and device for later WsCameras of the same phone. */
+  private get deviceSecret(): string | undefined { return secrets.get(`${this.opts.url} ${this.cam.cameraId}`); }
+  private set deviceSecret(v: string | undefined) { if (v) secrets.set(`${this.opts.url} ${this.cam.cameraId}`, v); }
 
   constructor(private readonly world: SimWorld, cam: SimCamera, private readonly opts: WsCameraOptions) {
     this.cam = cam;
