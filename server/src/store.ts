@@ -79,7 +79,11 @@ export class JsonStore {
     let problem: { movedTo: string; reason: string } | null = null;
     if (existsSync(p)) {
       const main = read(p);
-      if (main.ok) return main.value;
+      if (main.ok) {
+        // A data directory from before backups existed gets one now.
+        if (!existsSync(bak)) writeFileAtomic(bak, main.text);
+        return main.value;
+      }
       problem = { movedTo: this.moveAside(p), reason: main.reason };
     }
     if (!existsSync(bak)) {
