@@ -73,6 +73,8 @@ let hub: Hub;
 let browser: Browser;
 let page: Page;
 let fleet: SimFleet;
+/** The device secret the hub gave the phone "qr-check" at its first join (the QR-code test). */
+let qrCheckSecret: string | undefined;
 const lastPose = new Map<string, Pose>();
 /** Recent poses per target by their hub time, to find exactly the estimate the page drew. */
 const poseHistory = new Map<string, Map<number, Pose>>();
@@ -264,6 +266,9 @@ describe('dashboard against the real hub and simulated cameras', () => {
       ws.on('error', reject);
     });
     expect(welcome).toMatchObject({ type: 'welcome', slot: 'r1c1' });
+    // Like the camera app, the tests below keep this phone's device secret and show it in every later hello.
+    qrCheckSecret = (welcome as { deviceSecret?: string }).deviceSecret;
+    expect(qrCheckSecret).toBeTruthy();
     await page.evaluate(`${H}.noPrintDialog = true`);
     await page.click('#print-qr');
     await until('print sheet', () => call<boolean>(page, 'h.printSheetReady'));
@@ -313,7 +318,7 @@ describe('dashboard against the real hub and simulated cameras', () => {
     const gotDetector: { idBits: number; idMinHamming: number }[] = [];
     const cam = new WebSocket(hub.wsUrl, { rejectUnauthorized: false });
     await new Promise<void>((resolve, reject) => {
-      cam.on('open', () => cam.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: hub.joinToken('r1c1'), slot: 'r1c1', deviceId: 'qr-check' })));
+      cam.on('open', () => cam.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: hub.joinToken('r1c1'), slot: 'r1c1', deviceId: 'qr-check', deviceSecret: qrCheckSecret })));
       cam.on('message', (d) => {
         const m = JSON.parse(String(d));
         if (m.type === 'welcome') resolve();
@@ -357,7 +362,7 @@ describe('dashboard against the real hub and simulated cameras', () => {
     const cam = new WebSocket(hub.wsUrl, { rejectUnauthorized: false });
     const pongs: { clientTimeMs: number; serverTimeMs: number; receivedMs: number }[] = [];
     await new Promise<void>((resolve, reject) => {
-      cam.on('open', () => cam.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: hub.joinToken('r1c1'), slot: 'r1c1', deviceId: 'qr-check', name: 'QR phone' })));
+      cam.on('open', () => cam.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: hub.joinToken('r1c1'), slot: 'r1c1', deviceId: 'qr-check', deviceSecret: qrCheckSecret, name: 'QR phone' })));
       cam.on('message', (d) => {
         const m = JSON.parse(String(d));
         if (m.type === 'welcome') resolve();

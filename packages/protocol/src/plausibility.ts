@@ -37,7 +37,7 @@ export const DEFAULT_PLAUSIBILITY: Readonly<PlausibilityLimits> = Object.freeze(
 /** Bounds of every pose the hub sends (robots, dashboards, rosbridge, recordings). */
 export const POSE_LIMITS = Object.freeze({
   /** |x|, |y|, |z| of a world position, m. */
-  maxWorldM: 10_000,
+  maxWorldM: 100_000,
   /** |v| per component, m/s. */
   maxSpeedMps: 1000,
   /** |covariance entry|, m²; diagonal ≥ 0. */
