@@ -56,25 +56,28 @@ describe('cost bounds', () => {
     }, 100);
     await sleep(10_000);
     clearInterval(attack);
-    await sleep(300);
+    const end = seen.length;
+    // The same stream for 5 s after the attack too: what this machine's load alone does to it.
+    await sleep(5000);
     clearInterval(feed);
-    const during = seen.slice(start);
+    const baselineAfter = maxGapMs(seen.slice(end));
+    const during = seen.slice(start, end);
     const gap = maxGapMs(during);
     const notices = bad.messages.filter((m) => m.type === 'error' && m.code === 'overBudget');
-    console.log(`[cost] 1000-target frames sent ${badFrame} in 10 s; other robot: ${during.length} poses messages, max gap ${gap.toFixed(1)} ms (before the attack ${baseline.toFixed(1)} ms); ` +
+    console.log(`[cost] 1000-target frames sent ${badFrame} in 10 s; other robot: ${during.length} poses messages, max gap ${gap.toFixed(1)} ms (5 s before the attack ${baseline.toFixed(1)} ms, 5 s after ${baselineAfter.toFixed(1)} ms); ` +
       `trimmed targets ${hub.stats.trimmedTargets}, frames dropped over budget ${hub.stats.overBudgetFrames}, overBudget notices ${notices.length}`);
     expect(badFrame).toBeGreaterThanOrEqual(95);
     expect(during.length).toBeGreaterThan(300);
-    // 100 ms; on a machine so busy that the same stream already had gaps over 50 ms in 5 s without the attacker
-    // (measured above, same run), twice that.
-    expect(gap).toBeLessThan(Math.max(100, 2 * baseline));
+    // 100 ms; on a machine so busy that the same stream had gaps over 50 ms without the attacker (5 s before and
+    // after it, same run), twice that. The attacker's frames are dropped unread (below), so it costs the hub next to nothing.
+    expect(gap).toBeLessThan(Math.max(100, 2 * Math.max(baseline, baselineAfter)));
     // The heavy camera was told, and only it.
     expect(notices.length).toBeGreaterThan(0);
     expect(notices[0].message).toMatch(/frame is larger than 64 targets \(detector\.maxTargets\) need .*; dropped unread/);
     expect(hub.stats.overBudgetFrames).toBeGreaterThanOrEqual(90);
     expect(good.messages.filter((m) => m.type === 'error')).toEqual([]);
     expect(bad.closed).toBeNull();
-  }, 40_000);
+  }, 45_000);
 
   it('a frame with more than maxTargets targets is trimmed to the best scored, and the camera is told', async () => {
     hub = await startHub({ tls: false, cameraBudgetMsPerS: 1000 });

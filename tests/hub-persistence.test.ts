@@ -151,9 +151,10 @@ describe('persistence', () => {
       process.stderr.write = write;
     }
     expect(stderr.join('')).toMatch(/8-bit codes at Hamming distance 7 give no IDs/);
-    expect(hub.corruptFiles).toEqual([expect.objectContaining({ name: 'settings.json' })]);
+    // The backup written when the good file was read holds the last good settings.
+    expect(hub.corruptFiles).toEqual([expect.objectContaining({ name: 'settings.json', restoredFrom: join(dataDir, 'settings.json.bak') })]);
     d = await connectDashboard(hub);
-    expect(((await d.next('config')).settings as { detector: unknown }).detector).toMatchObject({ outerDiameterM: 0.122, idBits: 8, idMinHamming: 1 });
+    expect(((await d.next('config')).settings as { detector: unknown }).detector).toMatchObject({ outerDiameterM: 0.2, idBits: 8, idMinHamming: 1 });
     d.close();
     await hub.close();
   });
