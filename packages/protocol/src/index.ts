@@ -5,3 +5,4 @@ export * from './messages.ts';
 export * from './parse.ts';
 export * from './rosbridge.ts';
 export * from './json-schemas.ts';
+export * from './plausibility.ts';

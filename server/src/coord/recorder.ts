@@ -2,10 +2,11 @@
 // schemas for Foxglove and ros2msg/CDR PoseStamped for ROS 2 tools; camera states, scene and events when the hub gives them.
 import { open, type FileHandle, mkdir, stat } from 'node:fs/promises';
 import { join } from 'node:path';
-import { McapWriter, type IWritable } from '@mcap/core';
+import type { IWritable } from '@mcap/core';
 import type { CameraInfo, HandoffEvent, Pose } from '@roundel/protocol';
 import { McapFoxgloveChannels } from '../foxglove/mcap-channels.ts';
 import { POSES_TOPIC, targetPoseTopic } from '../foxglove/channels.ts';
+import { TimedMcapWriter } from './mcap-timed-writer.ts';
 
 export interface RecorderOptions {
   /** Directory for the files (created if missing). */
@@ -29,6 +30,10 @@ export interface RecordingSummary {
   endMs: number;
   durationMs: number;
 }
+
+/** An MCAP chunk is written once it spans this long (or was opened this long ago), ms: chunks span less than a
+ * second, and a crash costs at most the last second of the MCAP file. */
+export const MCAP_CHUNK_MS = 900;
 
 export const CSV_HEADER = 'time_ms,target,x,y,z,vx,vy,vz,cov_xx,cov_xy,cov_xz,cov_yx,cov_yy,cov_yz,cov_zx,cov_zy,cov_zz,cameras,latency_ms';
 
@@ -66,7 +71,11 @@ export class Recorder {
   private failure: Error | undefined;
   private csv: FileHandle | undefined;
   private mcapFile: FileHandle | undefined;
-  private mcap: McapWriter | undefined;
+  private mcap: TimedMcapWriter | undefined;
+  /** Log time (ms) of the open MCAP chunk's first message, and the wall-clock time it was opened. */
+  private chunkFirstMs = 0;
+  private chunkOpenedMs = 0;
+  private chunkTimer: NodeJS.Timeout | undefined;
   private mcapWritable: FileWritable | undefined;
   private channels: McapFoxgloveChannels | undefined;
   private count = 0;
@@ -87,7 +96,7 @@ export class Recorder {
 
   async start(): Promise<{ csvPath: string | null; mcapPath: string | null }> {
     if (this.active) throw new Error('Recorder: already recording; stop() first');
-    await mkdir(this.opts.dir, { recursive: true });
+    await mkdir(this.opts.dir, { recursive: true, mode: 0o700 });
     this.startMs = this.now();
     const base = this.opts.baseName ?? `roundel-${new Date(this.startMs).toISOString().replace(/[:.]/g, '-')}`;
     const formats = this.opts.formats!;
@@ -96,19 +105,25 @@ export class Recorder {
     this.failure = undefined;
     if (formats.includes('csv')) {
       this.csvPath = join(this.opts.dir, `${base}.csv`);
-      this.csv = await open(this.csvPath, 'w');
+      this.csv = await open(this.csvPath, 'w', 0o600);
       const head = CSV_HEADER + '\n';
       await this.csv.write(head);
       this.csvBytes = head.length;
     } else this.csvPath = null;
     if (formats.includes('mcap')) {
       this.mcapPath = join(this.opts.dir, `${base}.mcap`);
-      this.mcapFile = await open(this.mcapPath, 'w');
+      this.mcapFile = await open(this.mcapPath, 'w', 0o600);
       this.mcapWritable = new FileWritable(this.mcapFile);
-      this.mcap = new McapWriter({ writable: this.mcapWritable });
+      this.mcap = new TimedMcapWriter(this.mcapWritable);
       await this.mcap.start({ profile: '', library: 'roundel hub' });
       this.channels = new McapFoxgloveChannels(this.mcap);
       await this.channels.start();
+      // A chunk is written once it spans MCAP_CHUNK_MS of log time, and at the latest that long after it was opened.
+      this.chunkTimer = setInterval(() => {
+        const mcap = this.mcap;
+        if (mcap && mcap.pending > 0 && Date.now() - this.chunkOpenedMs >= MCAP_CHUNK_MS) this.enqueue(() => mcap.flushChunk());
+      }, 100);
+      this.chunkTimer.unref();
     } else this.mcapPath = null;
     return { csvPath: this.csvPath, mcapPath: this.mcapPath };
   }
@@ -122,7 +137,10 @@ export class Recorder {
     const snapshot = poses.map((p) => ({ ...p }));
     this.enqueue(async () => {
       if (this.csv) await this.csv.write(rows);
-      if (this.mcap) await this.channels!.writePoses(timeMs, snapshot);
+      if (this.mcap) {
+        await this.chunkBefore(timeMs);
+        await this.channels!.writePoses(timeMs, snapshot);
+      }
     });
   }
 
@@ -130,14 +148,22 @@ export class Recorder {
   recordState(timeMs: number, cameras: readonly CameraInfo[]): void {
     if (!this.mcap) return;
     const snapshot = cameras.map((c) => ({ ...c }));
-    this.enqueue(async () => { if (this.mcap) await this.channels!.writeState(timeMs, snapshot); });
+    this.enqueue(async () => {
+      if (!this.mcap) return;
+      await this.chunkBefore(timeMs);
+      await this.channels!.writeState(timeMs, snapshot);
+    });
   }
 
   /** Queue one hand-off event; MCAP only. */
   recordEvent(e: HandoffEvent): void {
     if (!this.mcap) return;
     const copy = { ...e };
-    this.enqueue(async () => { if (this.mcap) await this.channels!.writeEvent(copy); });
+    this.enqueue(async () => {
+      if (!this.mcap) return;
+      await this.chunkBefore(this.now());
+      await this.channels!.writeEvent(copy);
+    });
   }
 
   /** MCAP messages written so far, by topic. */
@@ -156,6 +182,8 @@ export class Recorder {
   async stop(): Promise<RecordingSummary> {
     if (!this.active) throw new Error('Recorder: not recording');
     const endMs = this.now();
+    if (this.chunkTimer) clearInterval(this.chunkTimer);
+    this.chunkTimer = undefined;
     await this.chain;
     const csv = this.csv, mcap = this.mcap, mcapFile = this.mcapFile;
     this.csv = undefined;
@@ -176,5 +204,15 @@ export class Recorder {
 
   private enqueue(fn: () => Promise<void>): void {
     this.chain = this.chain.then(fn).catch((e: Error) => { this.failure ??= e; });
+  }
+
+  /** Ends the open MCAP chunk when it spans MCAP_CHUNK_MS of log time, and notes when a new one opens. */
+  private async chunkBefore(timeMs: number): Promise<void> {
+    const mcap = this.mcap!;
+    if (mcap.pending > 0 && timeMs - this.chunkFirstMs >= MCAP_CHUNK_MS) await mcap.flushChunk();
+    if (mcap.pending === 0) {
+      this.chunkFirstMs = timeMs;
+      this.chunkOpenedMs = Date.now();
+    }
   }
 }

@@ -1,6 +1,6 @@
 // The live Foxglove topics (channels.ts) in an MCAP recording: the same topics, schemas and encodings, so a recording
 // and a live session open with the same layout, and ROS 2 tools decode the ros2msg/CDR channels.
-import type { McapWriter } from '@mcap/core';
+import type { McapTypes } from '@mcap/core';
 import type { CameraInfo, HandoffEvent, Pose } from '@roundel/protocol';
 import {
   CAMERAS_TOPIC, EVENTS_TOPIC, POSES_TOPIC, SCENE_TOPIC, TARGETS_TOPIC, TF_TOPIC, fixedChannels, frameTransforms, jsonBytes, nsOf,
@@ -8,6 +8,13 @@ import {
 } from './channels.ts';
 
 const enc = new TextEncoder();
+
+/** What these channels need of an MCAP writer (@mcap/core's McapWriter, or the recorder's TimedMcapWriter). */
+export interface McapSink {
+  registerSchema(info: Omit<McapTypes.Schema, 'id'>): number | Promise<number>;
+  registerChannel(info: Omit<McapTypes.Channel, 'id'>): number | Promise<number>;
+  addMessage(m: McapTypes.Message): void | Promise<void>;
+}
 
 export class McapFoxgloveChannels {
   private readonly schemas = new Map<string, number>();
@@ -18,7 +25,7 @@ export class McapFoxgloveChannels {
   /** Messages written, by topic. */
   readonly counts = new Map<string, number>();
 
-  constructor(private readonly mcap: McapWriter) {}
+  constructor(private readonly mcap: McapSink) {}
 
   private async channel(spec: ChannelSpec): Promise<number> {
     let schemaId = this.schemas.get(spec.schemaName);
@@ -29,7 +36,7 @@ export class McapFoxgloveChannels {
     return this.mcap.registerChannel({ schemaId, topic: spec.topic, messageEncoding: spec.encoding, metadata: new Map() });
   }
 
-  /** Registers the fixed channels; call once after McapWriter.start. */
+  /** Registers the fixed channels; call once after the writer's start. */
   async start(): Promise<void> {
     for (const spec of fixedChannels()) this.fixed.set(spec.topic, await this.channel(spec));
   }
