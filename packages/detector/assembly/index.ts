@@ -173,6 +173,7 @@ export function beginFrame(): void {
   }
   resCount = 0;
   blobCount = 0;
+  retryBudget = max(n >> 5, 1 << 18);
   memory.fill(scrP + S_STATS, 0, 64 * 4);
 }
 
@@ -1620,6 +1621,8 @@ function tryRing(sx: i32, sy: i32, thr: i32): bool {
 
 // what tryRingSegment filled, for a retry: the ring segment's size and mean grey, the disc fill's seed
 let segN: i32 = 0;
+/** Pixels retries may still take back this frame (a 32nd of the frame, at least 2^18, at each beginFrame): retries never cost more than a few fills of that. */
+let retryBudget: i32 = 0;
 let segMean: f64 = 0;
 let segDiscFilled: bool = false;
 let segDiscX: i32 = 0, segDiscY: i32 = 0;
@@ -1641,7 +1644,8 @@ function retryDarker(sx: i32, sy: i32, thr: i32): bool {
   for (let attempt = 0; attempt < 3; attempt++) {
     const code = lastRej;
     if (!(code == 1 || code == 2 || code == 3 || code == 4 || code == 5 || code == 7 || code == 8 || code == 9)) break;
-    if (<f64>segN < 4 * par(P_MIN_OUTER)) break;
+    if (<f64>segN < 40 * par(P_MIN_OUTER) || retryBudget < segN) break;
+    retryBudget -= segN;
     const mean = segMean;
     const discFilled = segDiscFilled, dX = segDiscX, dY = segDiscY;
     clearFill(rx, ry, min(cap, t), true);
@@ -1662,9 +1666,17 @@ function retryDarker(sx: i32, sy: i32, thr: i32): bool {
     t = t2;
   }
   darkCap = cap;
-  // what was taken back and not found is labelled again, as the first fill had it: every region is filled once
-  if (retried && lab(sy * W + sx) < labelBase) {
-    fill(sx, sy, thr, true, nextLabel++, sx, sy, confX0, confY0, confX1, confY1, false, 0x7fffffff);
+  // what was taken back and not found is labelled again, as the first fill had it (from the seed, or from a neighbour
+  // of it when a retry took the seed): a region is filled a few times at most, never once per seed in it
+  if (retried) {
+    darkCap = thr;
+    for (let d = 0; d < 5; d++) {
+      const x = d == 1 ? sx - 1 : d == 2 ? sx + 1 : sx, y = d == 3 ? sy - 1 : d == 4 ? sy + 1 : sy;
+      if (x < 0 || y < 0 || x >= W || y >= H || lab(y * W + x) >= labelBase) continue;
+      if (pix(y * W + x) >= min(effThr(x, y, thr), thr)) continue;
+      fill(x, y, thr, true, nextLabel++, x, y, confX0, confY0, confX1, confY1, false, 0x7fffffff);
+    }
+    darkCap = cap;
   }
   return ok;
 }
