@@ -7,7 +7,7 @@ import { afterEach, describe, expect, it } from 'vitest';
 import { McapIndexedReader } from '@mcap/core';
 import { createCoordinator } from '../server/src/coordination.ts';
 import { connectCamera, connectDashboard, connectRobot, detections, sleep, startHub, type Msg, type TestClient, type TestHub } from './hub-helpers.ts';
-import { mcapMessages, numbersOf } from './hub-outputs.ts';
+import { STATE_TOPICS, mcapMessages, numbersOf } from './hub-outputs.ts';
 
 let hub: TestHub | undefined;
 afterEach(async () => {
@@ -155,9 +155,15 @@ describe('guarded outputs', () => {
     const mcap = await mcapMessages(join(dir, files.find((f) => f.endsWith('.mcap'))!), McapIndexedReader);
     expect(csv.length).toBeGreaterThan(5);
     expect(mcap.length).toBeGreaterThan(5);
-    for (const text of [...robotPoses.map((m) => JSON.stringify(m)), ...rosMsgs.map((m) => JSON.stringify(m)), ...mcap.map((m) => m.json)]) {
+    const texts = [...robotPoses.map((m) => JSON.stringify(m)), ...rosMsgs.map((m) => JSON.stringify(m)), ...mcap.filter((m) => !STATE_TOPICS.has(m.topic)).map((m) => m.json)];
+    for (const text of texts) {
       expect(text).not.toMatch(/null|NaN|Infinity|e\+30\d/);
       for (const x of numbersOf(JSON.parse(text))) expect(Number.isFinite(x)).toBe(true);
+    }
+    // camera states and events: null is "not known", every number there is finite too
+    for (const m of mcap.filter((m) => STATE_TOPICS.has(m.topic))) {
+      expect(m.json).not.toMatch(/NaN|Infinity|e\+30\d/);
+      for (const x of numbersOf(JSON.parse(m.json), [], true)) expect(Number.isFinite(x)).toBe(true);
     }
     for (const row of csv) for (const cell of row.split(',').filter((_, i) => i !== 1 && i !== 17)) expect(Number.isFinite(Number(cell)) && cell !== '', row).toBe(true);
   });

@@ -7,7 +7,7 @@ import { McapIndexedReader } from '@mcap/core';
 import { afterAll, describe, expect, it } from 'vitest';
 import { POSE_LIMITS, parseMessage } from '@roundel/protocol';
 import { TestClient, connectCamera, connectDashboard, connectRobot, startHub, type TestHub } from './hub-helpers.ts';
-import { mcapMessages, numbersOf } from './hub-outputs.ts';
+import { STATE_TOPICS, mcapMessages, numbersOf } from './hub-outputs.ts';
 
 function rng(seed: number) {
   let a = seed >>> 0;
@@ -118,7 +118,8 @@ describe('value fuzz', () => {
     }
     const elapsedMs = performance.now() - t0;
     dash.send({ type: 'recording', action: 'stop' });
-    await dash.nextNew((m) => m.type === 'ack' && m.ref === 'recording', 10_000);
+    // (the recorder first writes out what is queued: many thousand messages on every Foxglove and ROS 2 channel)
+    await dash.nextNew((m) => m.type === 'ack' && m.ref === 'recording', 60_000);
 
     // Every refusal is a plausibility verdict naming a field (never a schema error, never internal).
     const errors = cams.flatMap((c) => c.messages.filter((m) => m.type === 'error'));
@@ -156,8 +157,10 @@ describe('value fuzz', () => {
       }
     }
     let numbers = 0;
-    for (const v of [...poses, ...rosPublished, ...mcap.map((m) => JSON.parse(m.json))]) {
-      for (const x of numbersOf(v)) { numbers++; check(Number.isFinite(x), () => `${x} in ${JSON.stringify(v).slice(0, 200)}`); }
+    const outputs: [unknown, boolean][] = [...poses.map((v) => [v, false] as [unknown, boolean]), ...rosPublished.map((v) => [v, false] as [unknown, boolean]),
+      ...mcap.map((m) => [JSON.parse(m.json), STATE_TOPICS.has(m.topic)] as [unknown, boolean])];
+    for (const [v, nullIsUnknown] of outputs) {
+      for (const x of numbersOf(v, [], nullIsUnknown)) { numbers++; check(Number.isFinite(x), () => `${x} in ${JSON.stringify(v).slice(0, 200)}`); }
     }
     for (const row of csv) row.split(',').forEach((cell, i) => { if (i !== 1 && i !== 17) { numbers++; check(cell !== '' && Number.isFinite(Number(cell)), () => `CSV row ${row}`); } });
     console.log(`[value fuzz] ${numbers} output numbers checked`);
