@@ -173,7 +173,6 @@ export function beginFrame(): void {
   }
   resCount = 0;
   blobCount = 0;
-  retryBudget = max(n >> 5, 1 << 18);
   memory.fill(scrP + S_STATS, 0, 64 * 4);
 }
 
@@ -341,7 +340,7 @@ export function blockStats(): void {
 
 // ---- the threshold each pixel is classified with: the block's own, or its seed's ----
 
-/** Noise floor of this frame: the 25th percentile of the raw 16x16 blocks' max - min (most blocks of a scene are plain). */
+/** Noise floor of this frame: the 10th percentile of the raw 16x16 blocks' max - min (a tenth of a scene's blocks are plain even in a frame full of markers). */
 let noiseFloor: i32 = 0;
 /** The contrast from which a block holds structure, not noise: max(minContrast, 3 x noiseFloor); seeds start only there. */
 let structureContrast: i32 = 0;
@@ -365,7 +364,7 @@ function measureNoiseFloor(): void {
   noiseFloor = 0;
   for (let c = 0; c < 256; c++) {
     acc += load<i32>(hist + (<usize>c << 2));
-    if (4 * acc >= BN) {
+    if (10 * acc >= BN) {
       noiseFloor = c;
       break;
     }
@@ -380,7 +379,8 @@ function measureNoiseFloor(): void {
  * with its seed's threshold, as a single-threshold detector does.
  */
 function classifyBlocks(): void {
-  const minC = max(<i32>par(P_MIN_CONTRAST), 2 * noiseFloor);
+  // (at most 64: a ring against its paper keeps more contrast than that through any noise the detector survives)
+  const minC = max(<i32>par(P_MIN_CONTRAST), min(64, 2 * noiseFloor));
   structureContrast = minC;
   // 5x5 maximum of the contrast into plane 1, through plane 0 (both free once planes 4 and 5 are made)
   for (let by = 0; by < BH; by++) rowFilter(bp(5, by * BW), bp(0, by * BW), BW, 2, true);
@@ -468,18 +468,10 @@ export function blockGridHeight(): i32 {
 
 /** When set, fills classify each pixel with its own block's threshold (effThr); else with the seed's. */
 let fillUseMap: bool = false;
-/**
- * Upper bound on the threshold of a dark fill with the map: its seed's threshold. A ring's fill that reaches a block
- * whose threshold is set by something much brighter nearby (a white wall behind the grey sheet the ring is printed on)
- * would otherwise take the sheet there for ink and leak into it; a ring lit unevenly is still dark enough everywhere
- * against the threshold of its darker side. 255 = no bound.
- */
-let darkCap: i32 = 255;
-
 /** Whether pixel i at (x, y) is unlabelled this frame and on the fill's side of its threshold. */
 @inline function qual(x: i32, y: i32, i: i32, thr: i32, dark: bool, useMap: bool): bool {
   if (lab(i) >= labelBase) return false;
-  return (pix(i) < (useMap ? (dark ? min(effThr(x, y, thr), darkCap) : effThr(x, y, thr)) : thr)) == dark;
+  return (pix(i) < (useMap ? effThr(x, y, thr) : thr)) == dark;
 }
 
 /** 6 * (1^2 + ... + n^2), valid for every integer n (then sum over [a, b] = (P(b) - P(a - 1)) / 6). */
@@ -546,7 +538,7 @@ function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32, ry: i
       let t = thr;
       if (useMap) {
         const e = <i32>load<u8>(tRow + <usize>(c0 >> 4));
-        if (e != 0) t = dark ? min(e, darkCap) : e;
+        if (e != 0) t = e;
       }
       // lanes lo..lane qualify, lo - 1 does not (or is left of the window)
       const stop = ~chunkQual(row, c0, t, dark) & ((2 << lane) - 1);
@@ -568,7 +560,7 @@ function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32, ry: i
       let t = thr;
       if (useMap) {
         const e = <i32>load<u8>(tRow + <usize>(c0 >> 4));
-        if (e != 0) t = dark ? min(e, darkCap) : e;
+        if (e != 0) t = e;
       }
       const qm = chunkQual(row, c0, t, dark) >> lane;
       let len = <i32>ctz(~qm);
@@ -614,7 +606,7 @@ function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32, ry: i
         let t = thr;
         if (useMap) {
           const e = <i32>load<u8>(tnRow + <usize>(c0 >> 4));
-          if (e != 0) t = dark ? min(e, darkCap) : e;
+          if (e != 0) t = e;
         }
         let qm = chunkQual(nrow, c0, t, dark);
         if (c0 < xl) qm &= ~((1 << (xl - c0)) - 1);
@@ -1261,6 +1253,8 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
   let sigN = 0;
   let dirty = 0;
   let crowded = false;
+  // ink near the ring matters only to the small-ring allowance of the ratio test (r_in under 4 px)
+  const checkNear = Math.sqrt(ia * ib) < 4.5;
   let clipped = 0;
   const oc = Math.cos(oang), os = Math.sin(oang), ic = Math.cos(iang), is = Math.sin(iang);
   // edge widths for the blur estimate: 16+ rays are plenty for its median (every other ray from 32 rays on)
@@ -1291,7 +1285,7 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
     const mg = ro >= 6 ? rayMax(cx, cy, dx, dy, ro + Math.max(0.9, Math.min(1.2, 0.15 * ro)), ro + Math.max(1.3, 0.2 * ro), 5) : -1;
     // ink as dark as the ring itself there (a neighbouring letter is; a coloured robot body or a grey margin is not)
     if (mg >= 0 && rayLastMin - ring < 0.6 * (Math.max(paper, disc) - ring)) dirty++;
-    store<u8>(INK_NEAR + <usize>k, <u8>(rayMin(cx, cy, dx, dy, ro + Math.max(1.5, 0.25 * ro), ro + Math.max(3.0, 1.0 * ro), 8) >= 0 && rsMin - ring < 0.5 * (Math.max(paper, disc) - ring) ? 1 : 0));
+    if (checkNear) store<u8>(INK_NEAR + <usize>k, <u8>(rayMin(cx, cy, dx, dy, ro + Math.max(1.5, 0.25 * ro), ro + Math.max(3.0, 1.0 * ro), 8) >= 0 && rsMin - ring < 0.5 * (Math.max(paper, disc) - ring) ? 1 : 0));
     if (paper >= 250 || disc >= 250 || ring <= 3) clipped++;
     const hw = 2.0 + 0.1 * w;
     // outer edge
@@ -1335,7 +1329,7 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
   if (nOut >= (n >> 1) && <f64>dirty > par(P_MAX_DIRTY) * <f64>n && <f64>dirty < 0.75 * <f64>n) return 24;
   // crowded: ink on two roughly opposite sides (within 45 degrees of opposite), as the letters left and right of an "o"
   // have; a board's edge or a robot's body on one side is not
-  for (let k = 0; k < n && !crowded; k++) {
+  for (let k = 0; k < n && !crowded && checkNear; k++) {
     if (load<u8>(INK_NEAR + <usize>k) == 0) continue;
     const span = n >> 3;
     for (let j = -span; j <= span; j++) {
@@ -1612,116 +1606,9 @@ function probeOffer(code: i32): void {
 /** Fills the dark segment at (sx, sy) with threshold thr and, if it is a roundel, appends a record. */
 function tryRing(sx: i32, sy: i32, thr: i32): bool {
   lastRej = -1;
-  segDiscFilled = false;
-  let ok = tryRingSegment(sx, sy, thr);
+  const ok = tryRingSegment(sx, sy, thr);
   if (probeN > 0) probeOffer(ok ? -1 : lastRej);
-  if (!ok && fillUseMap && !trackMode) ok = retryDarker(sx, sy, thr);
   return ok;
-}
-
-// what tryRingSegment filled, for a retry: the ring segment's size and mean grey, the disc fill's seed
-let segN: i32 = 0;
-/** Pixels retries may still take back this frame (a 32nd of the frame, at least 2^18, at each beginFrame): retries never cost more than a few fills of that. */
-let retryBudget: i32 = 0;
-let segMean: f64 = 0;
-let segDiscFilled: bool = false;
-let segDiscX: i32 = 0, segDiscY: i32 = 0;
-
-/**
- * A ring cut out to its edge on a robot body, or laid on a floor, darker than the paper it was printed on but lighter
- * than the ink, joins the ring's segment at a threshold set between the ink and the white disc. When a large segment
- * failed a shape test (too large, box, centre, disc, coarse ratio, circularity, concentricity), its labels are taken
- * back and the segment's darkest pixel is tried as a seed at the grey halfway from it to the segment's mean, which
- * lies between the ink and the body, up to three times (each on the smaller, darker segment the last one left). What is
- * not found is labelled again as the first fill had it, so a region costs a few fills at most, never one per seed.
- */
-function retryDarker(sx: i32, sy: i32, thr: i32): bool {
-  let t = thr;
-  let rx = sx, ry = sy;
-  let ok = false;
-  const cap = darkCap;
-  let retried = false;
-  for (let attempt = 0; attempt < 3; attempt++) {
-    const code = lastRej;
-    if (!(code == 1 || code == 2 || code == 3 || code == 4 || code == 5 || code == 7 || code == 8 || code == 9)) break;
-    if (<f64>segN < 40 * par(P_MIN_OUTER) || retryBudget < segN) break;
-    retryBudget -= segN;
-    const mean = segMean;
-    const discFilled = segDiscFilled, dX = segDiscX, dY = segDiscY;
-    clearFill(rx, ry, min(cap, t), true);
-    if (discFilled) clearFill(dX, dY, t, false);
-    retried = true;
-    // halfway from the darkest pixel of the segment (the ink) to its mean: between the ink and what it merged with
-    const t2 = <i32>(0.5 * (<f64>clearMin + mean));
-    if (t2 > t - (structureContrast >> 1)) break;
-    rx = clearMinX;
-    ry = clearMinY;
-    darkCap = t2;
-    lastRej = -1;
-    segDiscFilled = false;
-    ok = tryRingSegment(rx, ry, t2);
-    if (probeN > 0) probeOffer(ok ? -1 : lastRej);
-    darkCap = cap;
-    if (ok) break;
-    t = t2;
-  }
-  darkCap = cap;
-  // what was taken back and not found is labelled again, as the first fill had it (from the seed, or from a neighbour
-  // of it when a retry took the seed): a region is filled a few times at most, never once per seed in it
-  if (retried) {
-    darkCap = thr;
-    for (let d = 0; d < 5; d++) {
-      const x = d == 1 ? sx - 1 : d == 2 ? sx + 1 : sx, y = d == 3 ? sy - 1 : d == 4 ? sy + 1 : sy;
-      if (x < 0 || y < 0 || x >= W || y >= H || lab(y * W + x) >= labelBase) continue;
-      if (pix(y * W + x) >= min(effThr(x, y, thr), thr)) continue;
-      fill(x, y, thr, true, nextLabel++, x, y, confX0, confY0, confX1, confY1, false, 0x7fffffff);
-    }
-    darkCap = cap;
-  }
-  return ok;
-}
-
-/**
- * Takes back the labels of the segment a full-scan fill made from (sx, sy) with the same classification (the map, the
- * seed's threshold in flat blocks, dark fills capped at cap): every labelled pixel of its class connected to the seed.
- */
-let clearMin: i32 = 255;
-let clearMinX: i32 = 0, clearMinY: i32 = 0;
-
-function clearFill(sx: i32, sy: i32, cap: i32, dark: bool): void {
-  let sp = 0;
-  const i0 = sy * W + sx;
-  if (dark) {
-    clearMin = pix(i0);
-    clearMinX = sx;
-    clearMinY = sy;
-  }
-  if (lab(i0) < labelBase) return;
-  store<u8>(labelP + <usize>i0, 0);
-  store<u32>(queueP, <u32>sx | (<u32>sy << 16));
-  sp = 1;
-  while (sp > 0) {
-    sp--;
-    const q = load<u32>(queueP + (<usize>sp << 2));
-    const x = <i32>(q & 0xffff), y = <i32>(q >> 16);
-    for (let d = 0; d < 4; d++) {
-      const nx = d == 0 ? x - 1 : d == 1 ? x + 1 : x, ny = d == 2 ? y - 1 : d == 3 ? y + 1 : y;
-      if (nx < 0 || ny < 0 || nx >= W || ny >= H) continue;
-      const i = ny * W + nx;
-      if (lab(i) < labelBase) continue;
-      const e = effThr(nx, ny, cap);
-      const t = dark ? min(e, cap) : e;
-      if ((pix(i) < t) != dark) continue;
-      store<u8>(labelP + <usize>i, 0);
-      if (dark && pix(i) < clearMin) {
-        clearMin = pix(i);
-        clearMinX = nx;
-        clearMinY = ny;
-      }
-      store<u32>(queueP + (<usize>sp << 2), <u32>nx | (<u32>ny << 16));
-      sp++;
-    }
-  }
 }
 
 function tryRingSegment(sx: i32, sy: i32, thr: i32): bool {
@@ -1732,8 +1619,6 @@ function tryRingSegment(sx: i32, sy: i32, thr: i32): bool {
     for (let k = 0; k < min(probeN, 32); k++) if (probePixelFree(k)) probeFree |= 1 << k;
   }
   const nR = fill(sx, sy, thr, true, ringLabel, sx, sy, confX0, confY0, confX1, confY1, false, 0x7fffffff);
-  segN = nR;
-  segMean = <f64>fSI / <f64>nR;
   if (probeN > 0) {
     segCx = <f64>sx + <f64>fSx / <f64>nR;
     segCy = <f64>sy + <f64>fSy / <f64>nR;
@@ -1761,9 +1646,6 @@ function tryRingSegment(sx: i32, sy: i32, thr: i32): bool {
   if (lab(ci) >= labelBase || pix(ci) < (fillUseMap ? effThr(ix, iy, thr) : thr)) return reject(3);
   stAdd(ST_CAND, 1);
   const discLabel = nextLabel++;
-  segDiscFilled = true;
-  segDiscX = ix;
-  segDiscY = iy;
   const nD = fill(ix, iy, thr, false, discLabel, sx, sy, bx0, by0, bx1, by1, true, nR);
   if (fLeak) return reject(4);
   const dSx = fSx, dSy = fSy, dSxx = fSxx, dSyy = fSyy, dSxy = fSxy, dSI = fSI;
@@ -1771,7 +1653,9 @@ function tryRingSegment(sx: i32, sy: i32, thr: i32): bool {
   const expect = par(P_RATIO);
   // coarse diameter ratio from the pixel counts at the segment's threshold: off by up to ~0.7 px of radius on a small
   // disc, and moved by blur and the threshold, so only a gross mismatch is rejected here (the refined test decides)
-  if (Math.abs(0.5 * Math.log(<f64>nD / (<f64>nT * expect))) > 2 * par(P_RATIO_TOL) + 0.5 / Math.sqrt(<f64>nD)) return reject(5);
+  // (thicker: 2 x the refined test's 0.7 x ratioTolerance; thinner: 2 x ratioTolerance)
+  const coarse = 0.5 * Math.log(<f64>nD / (<f64>nT * expect));
+  if ((coarse > 0 ? coarse / 0.7 : -coarse) > 2 * par(P_RATIO_TOL) + 0.5 / Math.sqrt(<f64>nD)) return reject(5);
   const ringB = <f64>rSI / <f64>nR;
   const discB = <f64>dSI / <f64>nD;
   if (discB - ringB < par(P_MIN_CONTRAST)) return reject(6);
@@ -1940,7 +1824,6 @@ export function scanFull(): i32 {
     const b = <i32>load<u32>(list + (<usize>k << 2));
     const te = <i32>load<u8>(bp(2, b));
     const t = te != 0 ? te : <i32>load<u8>(bp(4, b));
-    darkCap = t;
     const by = b / BW, bx = b - by * BW;
     const x0 = bx << 4;
     const y1 = min(H, (by << 4) + 16);
@@ -1954,13 +1837,9 @@ export function scanFull(): i32 {
         m = 0;
         for (let x = x0; x < W; x++) if (pix(row + x) < t) m |= 1 << (x - x0);
       }
-      if (!trySeeds(m, x0, y, t)) {
-        darkCap = 255;
-        return resCount - start;
-      }
+      if (!trySeeds(m, x0, y, t)) return resCount - start;
     }
   }
-  darkCap = 255;
   return resCount - start;
 }
 
