@@ -342,7 +342,7 @@ export function blockStats(): void {
 
 /** Noise floor of this frame: the 10th percentile of the raw 16x16 blocks' max - min (a tenth of a scene's blocks are plain even in a frame full of markers). */
 let noiseFloor: i32 = 0;
-/** The contrast from which a block holds structure, not noise: max(minContrast, 3 x noiseFloor); seeds start only there. */
+/** The contrast from which a block holds structure, not noise: max(minContrast, min(64, 2 x noiseFloor)); seeds start only there. */
 let structureContrast: i32 = 0;
 /** The full scan's seed blocks, ordered (u32 block indices, 4 x BN bytes after the 6 block planes). */
 let seedListP: usize = 0;
@@ -373,7 +373,7 @@ function measureNoiseFloor(): void {
 
 /**
  * Plane 2: the threshold each pixel of a block is classified with (0 = its seed's). A block keeps its own (min+max)/2
- * where its contrast is structure: at least minContrast and three times the frame's noise floor (a threshold that
+ * where its contrast is structure: at least minContrast and twice the frame's noise floor (a threshold that
  * only splits a block's noise shreds a plain print or the middle of a wide ring), and at least half the strongest
  * contrast within 2 blocks (else it sees only the margin of something stronger). Everywhere else a fill classifies
  * with its seed's threshold, as a single-threshold detector does.
@@ -468,6 +468,7 @@ export function blockGridHeight(): i32 {
 
 /** When set, fills classify each pixel with its own block's threshold (effThr); else with the seed's. */
 let fillUseMap: bool = false;
+
 /** Whether pixel i at (x, y) is unlabelled this frame and on the fill's side of its threshold. */
 @inline function qual(x: i32, y: i32, i: i32, thr: i32, dark: bool, useMap: bool): bool {
   if (lab(i) >= labelBase) return false;
@@ -1585,22 +1586,22 @@ function probeOffer(code: i32): void {
     const d = Math.sqrt((segCx - x) * (segCx - x) + (segCy - y) * (segCy - y));
     const swallowed = k < 32 && (probeFree & (1 << k)) != 0 && !probePixelFree(k);
     if (swallowed && load<f64>(q, 24) > -1) {
-      store<f64>(q, -1, 24);
-      store<f64>(q, <f64>code, 32);
-      store<f64>(q, segCx, 40);
-      store<f64>(q, segCy, 48);
-      store<f64>(q, segR, 56);
+      probeAnswer(q, -1, code);
       continue;
     }
     if (d > r) continue;
     const score = d / r + Math.abs(Math.log(Math.max(0.5, segR) / r));
-    if (score >= load<f64>(q, 24)) continue;
-    store<f64>(q, score, 24);
-    store<f64>(q, <f64>code, 32);
-    store<f64>(q, segCx, 40);
-    store<f64>(q, segCy, 48);
-    store<f64>(q, segR, 56);
+    if (score < load<f64>(q, 24)) probeAnswer(q, score, code);
   }
+}
+
+/** Writes the current segment as probe record q's answer, with its match score (-1: it swallowed the probe's pixel). */
+@inline function probeAnswer(q: usize, score: f64, code: i32): void {
+  store<f64>(q, score, 24);
+  store<f64>(q, <f64>code, 32);
+  store<f64>(q, segCx, 40);
+  store<f64>(q, segCy, 48);
+  store<f64>(q, segR, 56);
 }
 
 /** Fills the dark segment at (sx, sy) with threshold thr and, if it is a roundel, appends a record. */
@@ -1700,6 +1701,28 @@ function isDuplicate(cx: f64, cy: f64, a: f64): bool {
   return false;
 }
 
+/** How much thinner than expected (log of the diameter ratio) a ring may read, beyond the fit's noise: ink spread on a resolved ring, little more than the blur correction's residual on a small one. */
+function thinnerAllowance(ri: f64, bl: f64): f64 {
+  const base = par(P_RATIO_TOL) * (rClipped ? 1.5 : 1);
+  return (ri >= 4 ? base : 0.1 * base) + 0.3 * bl * bl;
+}
+
+/**
+ * How much thicker than expected a ring may read, beyond the fit's noise: a clipped ring as much as thinner (bloom), a
+ * resolved one 0.7 of that, a small one a quarter of it plus half its blur over r_in. A small ring that blur has left
+ * barely darker than its disc (under 0.7 of the disc's brightness) is a thin ring or a stroke seen through the blur,
+ * not a print whose dark core survives it: it gets no blur allowance; nor does one with ink within its radius on two
+ * opposite sides, as a letter in a word has (a small blurred "o" reads like a marker).
+ */
+function thickerAllowance(ri: f64, bl: f64, ringB: f64, discB: f64): f64 {
+  const base = par(P_RATIO_TOL);
+  if (rClipped) return 1.5 * base;
+  if (ri >= 4) return 0.7 * base;
+  if (rCrowded) return 0;
+  const core = Math.min(1.0, Math.max(0.0, ((discB - ringB) / Math.max(1.0, discB) - 0.4) / 0.3));
+  return 0.25 * base + 0.5 * Math.min(bl, 0.4) * core;
+}
+
 /** Refined tests on the rO_/rI_ ellipses; appends the record when they pass. countRej: record rejections in the stats. */
 function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32, bx0: i32, by0: i32, bx1: i32, by1: i32,
   ocx: f64, ocy: f64, ringLabel: i32, countRej: bool): bool {
@@ -1725,12 +1748,7 @@ function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32, bx0: 
   const bl = eSigma / ri;
   const nInO = Math.max(1.0, rO_inl * <f64>raysN), nInI = Math.max(1.0, rI_inl * <f64>raysN * 0.5);
   const noise = 3 * Math.sqrt((rO_rms * rO_rms) / (nInO * ro * ro) + (rI_rms * rI_rms) / (nInI * ri * ri)) + 0.1 / ri;
-  const base = par(P_RATIO_TOL) * (rClipped ? 1.5 : 1);
-  // (a ring that blur has left barely darker than its disc, under 0.7 of the disc's brightness, is a thin ring or a
-  // stroke seen through the blur, not a print whose dark core survives it: it gets no blur allowance; nor does a ring
-  // with ink within its radius around it, as a letter in a word has: a small blurred "o" reads like a marker)
-  const core = Math.min(1.0, Math.max(0.0, ((discB - ringB) / Math.max(1.0, discB) - 0.4) / 0.3));
-  const tolR = noise + (lerr < 0 ? (ri >= 4 ? base : 0.1 * base) + 0.3 * bl * bl : (rClipped ? base : ri >= 4 ? 0.7 * base : rCrowded ? 0.0 : 0.25 * base + 0.5 * Math.min(bl, 0.4) * core));
+  const tolR = noise + (lerr < 0 ? thinnerAllowance(ri, bl) : thickerAllowance(ri, bl, ringB, discB));
   if (rerr > tolR) return rejectIf(countRej, 14);
   // A ring blurred by more than an eighth of its radius that is still barely darker than its disc is a blurred round
   // letter or stroke, not a print: a printed ring (0.59 of the radius wide) keeps its dark core under that blur. Every
