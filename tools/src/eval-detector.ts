@@ -23,6 +23,7 @@ import {
   type Vec3,
 } from '@roundel/scene';
 import { locateTargets, type Located } from './locate.ts';
+import { markdownTable } from './table.ts';
 
 const OUTER = 0.122, INNER = 0.05;
 const argv = process.argv.slice(2);
@@ -242,13 +243,13 @@ async function main() {
       target,
   ];
   for (const [name, t] of Object.entries(sets)) if (SETS.includes(name)) rows.push(row(name, t, targets[name as keyof typeof targets]));
-  printTable(rows);
+  console.log(markdownTable(rows));
   if (SETS.includes('photo')) {
     console.log('\nphoto set by condition (a frame counts under each of its one to three conditions):\n');
     const crow = [['condition', 'frames', 'recall', 'precision', 'false/frame', 'centre med px', 'centre p95 px', '3D med %', '3D p95 %', 'target']];
     const order = [...ALL_CONDITIONS].filter((c) => byCondition.has(c));
     for (const c of order) crow.push(row(c, byCondition.get(c)!, c === 'tiny' || c === 'huge' ? 'found' : 'recall ≥ 95 %'));
-    printTable(crow);
+    console.log(markdownTable(crow));
     console.log('\nphoto set by marker outer radius:\n');
     const buckets: [number, number][] = [[0, 6], [6, 10], [10, 20], [20, 60], [60, 200], [200, 1e9]];
     const brow = [['radius px', 'markers', 'recall']];
@@ -258,15 +259,7 @@ async function main() {
       const n = hs.filter((h) => h.hit).length;
       brow.push([hi > 1e8 ? `≥ ${lo}` : `${lo}–${hi}`, String(hs.length), `${((100 * n) / hs.length).toFixed(1)} % (${n}/${hs.length})`]);
     }
-    printTable(brow);
-  }
-}
-
-function printTable(rows: string[][]): void {
-  const w = rows[0].map((_, i) => Math.max(...rows.map((r) => r[i].length)));
-  for (const [k, r] of rows.entries()) {
-    console.log('| ' + r.map((c, i) => c.padEnd(w[i])).join(' | ') + ' |');
-    if (k === 0) console.log('|' + w.map((x) => '-'.repeat(x + 2)).join('|') + '|');
+    console.log(markdownTable(brow));
   }
 }
 

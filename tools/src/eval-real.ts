@@ -10,6 +10,7 @@ import type { CameraModel } from '@roundel/geometry';
 import { loadCalibrationFile } from './calib-file.ts';
 import { readLumaImage } from './images.ts';
 import { locateTargets } from './locate.ts';
+import { markdownTable } from './table.ts';
 
 const usage = `usage: npm run eval:real -- DIR [options]
 
@@ -107,14 +108,6 @@ function median(xs: number[]): number {
   return s[s.length >> 1];
 }
 
-function table(rows: (string | number)[][]): string {
-  const w = rows[0].map((_, c) => Math.max(...rows.map((r) => String(r[c]).length)));
-  return rows.map((r, i) => {
-    const line = '| ' + r.map((x, c) => String(x).padEnd(w[c])).join(' | ') + ' |';
-    return i === 0 ? line + '\n|' + w.map((n) => '-'.repeat(n + 2)).join('|') + '|' : line;
-  }).join('\n');
-}
-
 async function main(argv: string[]): Promise<number> {
   let dir = '', outer = 0.122, inner = 0.05, only = '', json = false;
   const calib: CameraModel[] = [];
@@ -153,11 +146,11 @@ async function main(argv: string[]): Promise<number> {
   }
   const rows: (string | number)[][] = [['category', 'images', 'markers', 'found', 'missed', 'false', 'ms (median)', ...(calib.length ? ['range m (median)'] : [])]];
   for (const c of perCat) rows.push([c.category, c.images, c.markers, c.found, c.missed, c.falses, c.msMedian.toFixed(1), ...(calib.length ? [Number.isFinite(c.rangeMedianM) ? c.rangeMedianM.toFixed(3) : '-'] : [])]);
-  process.stdout.write(`eval:real ${dir} (outer ${outer} m, inner ${inner} m, cold detection per image)\n\n${table(rows)}\n`);
+  process.stdout.write(`eval:real ${dir} (outer ${outer} m, inner ${inner} m, cold detection per image)\n\n${markdownTable(rows)}\n`);
   const misses = evals.flatMap((e) => e.misses.map((m) => [e.category, e.file, m.u.toFixed(1), m.v.toFixed(1), m.rPx.toFixed(1), m.reason]));
-  if (misses.length) process.stdout.write(`\nmisses (the test that ended the dark segment nearest to the annotated centre):\n\n${table([['category', 'image', 'u', 'v', 'r px', 'why'], ...misses])}\n`);
+  if (misses.length) process.stdout.write(`\nmisses (the test that ended the dark segment nearest to the annotated centre):\n\n${markdownTable([['category', 'image', 'u', 'v', 'r px', 'why'], ...misses])}\n`);
   const falses = evals.flatMap((e) => e.falses.map((f) => [e.category, e.file, f.u.toFixed(1), f.v.toFixed(1), f.rPx.toFixed(1)]));
-  if (falses.length) process.stdout.write(`\nfalse detections:\n\n${table([['category', 'image', 'u', 'v', 'r px'], ...falses])}\n`);
+  if (falses.length) process.stdout.write(`\nfalse detections:\n\n${markdownTable([['category', 'image', 'u', 'v', 'r px'], ...falses])}\n`);
   return 0;
 }
 
