@@ -1,4 +1,5 @@
-// Shared by the real-Chromium suites: launch flags for Debian's Chromium as root, and polling helpers.
+// Shared by the real-Chromium suites: launch flags for Debian's Chromium as root, polling helpers, and a JSON GET on the hub.
+import https from 'node:https';
 
 /** Chromium flags that work as root on a closed network (see STACK-NOTES.md). */
 export const CHROMIUM_ARGS = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync'];
@@ -17,4 +18,15 @@ export async function until<T>(what: string, f: () => T | Promise<T>, timeoutMs 
     if (Date.now() > end) throw new Error(`timed out waiting for ${what}`);
     await sleep(pollMs);
   }
+}
+
+/** GET a JSON document from the hub over HTTPS (trusting its CA when given, else any certificate). */
+export function getJson<T = unknown>(url: string, ca: string | null): Promise<T> {
+  return new Promise((resolve, reject) => {
+    https.get(url, ca ? { ca } : { rejectUnauthorized: false }, (res) => {
+      let body = '';
+      res.on('data', (c) => (body += c));
+      res.on('end', () => { try { resolve(JSON.parse(body) as T); } catch (e) { reject(e); } });
+    }).on('error', reject);
+  });
 }

@@ -12,7 +12,7 @@ import { chromium, type BrowserContext, type Page } from 'playwright-core';
 import { afterAll, beforeAll, describe, expect, test } from 'vitest';
 import { readCalibrationFile, writeCalibrationFile } from '@roundel/calibration';
 import { encodePNG, facingCamera, renderScene, rotationFromTiltYaw, Y4MWriter, type CameraModel, type Vec3 } from '@roundel/scene';
-import { CHROMIUM_ARGS, sleep, until } from './browser-helpers.ts';
+import { CHROMIUM_ARGS, getJson, sleep, until } from './browser-helpers.ts';
 import { connectDashboard, connectRobot, startHub, type Msg, type TestClient, type TestHub } from './hub-helpers.ts';
 
 const root = fileURLToPath(new URL('..', import.meta.url));
@@ -89,15 +89,6 @@ projection_matrix:
 const KEYS = ['width', 'height', 'fx', 'fy', 'cx', 'cy', 'k1', 'k2', 'p1', 'p2', 'k3'] as const;
 const cameraOf = (x: Record<string, unknown>) => Object.fromEntries(KEYS.map((k) => [k, x[k]]));
 
-function getJson(url: string, ca: string | null): Promise<Record<string, unknown>> {
-  return new Promise((resolve, reject) => {
-    https.get(url, ca ? { ca } : { rejectUnauthorized: false }, (res) => {
-      let body = '';
-      res.on('data', (c) => (body += c));
-      res.on('end', () => { try { resolve(JSON.parse(body)); } catch (e) { reject(e); } });
-    }).on('error', reject);
-  });
-}
 
 const work = mkdtempSync(join(tmpdir(), 'roundel-calfiles-'));
 let hub: TestHub;
@@ -158,7 +149,7 @@ async function importFile(name: string, text: string): Promise<Hooks['calibratio
 
 async function hubCalibration(): Promise<Record<string, unknown> | undefined> {
   const deviceId = (await hooks()).deviceId;
-  const cfg = await getJson(`${hub.url}/api/config?token=${hub.adminToken}`, hub.caCert);
+  const cfg = await getJson<Record<string, unknown>>(`${hub.url}/api/config?token=${hub.adminToken}`, hub.caCert);
   return (cfg.calibrations as Record<string, Record<string, Record<string, unknown>>>)[deviceId]?.[`${W}x${H}`];
 }
 

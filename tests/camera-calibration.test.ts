@@ -3,7 +3,6 @@
 // opencv.js, saves in IndexedDB and uploads to the real hub. Focal lengths must come out within 0.5 %.
 import { execFileSync } from 'node:child_process';
 import { mkdtempSync, rmSync } from 'node:fs';
-import https from 'node:https';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -11,7 +10,7 @@ import { chromium, type BrowserContext, type Page } from 'playwright-core';
 import { afterAll, beforeAll, describe, expect, test } from 'vitest';
 import { createRng, projectPoint, renderScene, rotationFromTiltYaw, Y4MWriter, type CameraModel, type Vec3 } from '@roundel/scene';
 import { createHub, createLogger, type Hub } from '@roundel/server';
-import { sleep, until } from './browser-helpers.ts';
+import { getJson, sleep, until } from './browser-helpers.ts';
 
 const root = fileURLToPath(new URL('..', import.meta.url));
 const CHROMIUM = '/usr/bin/chromium';
@@ -85,15 +84,6 @@ async function renderVideo(path: string): Promise<number> {
   return list.length;
 }
 
-function getJson(url: string, ca: string | null): Promise<unknown> {
-  return new Promise((resolve, reject) => {
-    https.get(url, ca ? { ca } : { rejectUnauthorized: false }, (res) => {
-      let body = '';
-      res.on('data', (c) => (body += c));
-      res.on('end', () => { try { resolve(JSON.parse(body)); } catch (e) { reject(e); } });
-    }).on('error', reject);
-  });
-}
 
 
 interface CalHooks {

@@ -2,7 +2,6 @@
 // its worker and sends detections to the real hub, whose coordinator is replaced by a recorder that can pause and resume.
 import { execFileSync } from 'node:child_process';
 import { mkdtempSync, rmSync } from 'node:fs';
-import https from 'node:https';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -12,7 +11,7 @@ import { afterAll, beforeAll, describe, expect, test } from 'vitest';
 import { PROTOCOL_VERSION, type Detections, type Pause, type Resume, type Status } from '@roundel/protocol';
 import { facingCamera, makeCamera, renderScene, Y4MWriter, type CameraModel, type ScenePlanar, type Vec3 } from '@roundel/scene';
 import { createHub, createLogger, type CoordinatorPort, type CoordOutput, type Hub } from '@roundel/server';
-import { sleep, until } from './browser-helpers.ts';
+import { getJson, sleep, until } from './browser-helpers.ts';
 
 const root = fileURLToPath(new URL('..', import.meta.url));
 const FPS = 30;
@@ -121,15 +120,6 @@ async function launch(profile: string, y4m: string): Promise<BrowserContext> {
   });
 }
 
-function getJson(url: string, ca: string | null): Promise<unknown> {
-  return new Promise((resolve, reject) => {
-    https.get(url, ca ? { ca } : { rejectUnauthorized: false }, (res) => {
-      let body = '';
-      res.on('data', (c) => (body += c));
-      res.on('end', () => { try { resolve(JSON.parse(body)); } catch (e) { reject(e); } });
-    }).on('error', reject);
-  });
-}
 
 /** Registers the test only where it applies (no skipped entries in the report). */
 const maybe = (applies: boolean): typeof test => (applies ? test : ((() => {}) as unknown as typeof test));

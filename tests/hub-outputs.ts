@@ -29,10 +29,7 @@ const cdrJson = (v: unknown): string => JSON.stringify(v, (_k, x) => (typeof x =
  * text: JSON channels as written, ros2msg/CDR channels decoded with the ROS 2 deserializer.
  */
 export async function mcapMessages(path: string, Reader: typeof McapIndexedReader): Promise<McapMessage[]> {
-  const data = readFileSync(path);
-  const reader = await Reader.Initialize({
-    readable: { size: async () => BigInt(data.byteLength), read: async (offset: bigint, size: bigint) => data.subarray(Number(offset), Number(offset + size)) },
-  });
+  const reader = await openMcap(path, Reader);
   const topics = new Map([...reader.channelsById.values()].map((c) => [c.id, c.topic]));
   const dec = new TextDecoder();
   const cdr = new Map<number, MessageReader>();
@@ -48,11 +45,16 @@ export async function mcapMessages(path: string, Reader: typeof McapIndexedReade
   return out;
 }
 
-/** The chunk indexes of an MCAP file: their time spans, ns. */
-export async function mcapChunkSpans(path: string, Reader: typeof McapIndexedReader): Promise<bigint[]> {
+/** An MCAP file read whole into memory, opened with @mcap/core's indexed reader (which needs a valid summary and footer). */
+export async function openMcap(path: string, Reader: typeof McapIndexedReader): Promise<McapIndexedReader> {
   const data = readFileSync(path);
-  const reader = await Reader.Initialize({
+  return Reader.Initialize({
     readable: { size: async () => BigInt(data.byteLength), read: async (offset: bigint, size: bigint) => data.subarray(Number(offset), Number(offset + size)) },
   });
+}
+
+/** The chunk indexes of an MCAP file: their time spans, ns. */
+export async function mcapChunkSpans(path: string, Reader: typeof McapIndexedReader): Promise<bigint[]> {
+  const reader = await openMcap(path, Reader);
   return reader.chunkIndexes.map((c) => c.messageEndTime - c.messageStartTime);
 }

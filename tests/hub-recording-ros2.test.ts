@@ -1,7 +1,7 @@
 // A recording the real hub made, read back with @mcap/core's indexed reader: every message decoded, the ros2msg/CDR
 // channels with the ROS 2 deserializer (@foxglove/rosmsg2-serialization's MessageReader over @foxglove/rosmsg's parsed
 // definitions), the JSON channels against their JSON Schemas; the topics and schemas are those of the live endpoint.
-import { open } from 'node:fs/promises';
+import { openMcap } from './hub-outputs.ts';
 import { McapIndexedReader } from '@mcap/core';
 import { parse } from '@foxglove/rosmsg';
 import { MessageReader } from '@foxglove/rosmsg2-serialization';
@@ -38,18 +38,7 @@ describe('hub recordings ROS 2 can read', () => {
     await d.next((m) => m.type === 'ack' && m.requestId === 'stop');
     const published = robot.messages.filter((m) => m.type === 'poses').length;
 
-    const fh = await open(mcapPath, 'r');
-    const size = (await fh.stat()).size;
-    const reader = await McapIndexedReader.Initialize({
-      readable: {
-        size: async () => BigInt(size),
-        read: async (offset, length) => {
-          const buf = new Uint8Array(Number(length));
-          await fh.read(buf, 0, Number(length), Number(offset));
-          return buf;
-        },
-      },
-    });
+    const reader = await openMcap(mcapPath, McapIndexedReader);
     const decoders = new Map<number, (data: Uint8Array) => unknown>();
     for (const ch of reader.channelsById.values()) {
       const schema = reader.schemasById.get(ch.schemaId)!;
@@ -76,7 +65,6 @@ describe('hub recordings ROS 2 can read', () => {
       decoded++;
       byTopic.set(ch.topic, [...(byTopic.get(ch.topic) ?? []), v]);
     }
-    await fh.close();
     const total = Number(reader.statistics!.messageCount);
     const counts = Object.fromEntries([...byTopic].map(([t, v]) => [t, v.length]));
     console.log(`recording: ${decoded} of ${total} messages decoded (${JSON.stringify(counts)}); robot saw ${published} poses messages`);

@@ -8,19 +8,8 @@ import { afterAll, describe, expect, it } from 'vitest';
 import { POSE_LIMITS, parseMessage } from '@roundel/protocol';
 import { TestClient, connectCamera, connectDashboard, connectRobot, startHub, type TestHub } from './hub-helpers.ts';
 import { STATE_TOPICS, mcapMessages, numbersOf } from './hub-outputs.ts';
+import { rng, type Rng } from './fuzz-rng.ts';
 
-function rng(seed: number) {
-  let a = seed >>> 0;
-  const next = () => {
-    a = (a + 0x6d2b79f5) >>> 0;
-    let t = a;
-    t = Math.imul(t ^ (t >>> 15), t | 1);
-    t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
-    return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
-  };
-  return { next, int: (n: number) => Math.floor(next() * n), pick: <T>(xs: readonly T[]) => xs[Math.floor(next() * xs.length)] };
-}
-type Rng = ReturnType<typeof rng>;
 
 const NONNEG = [0, 5e-324, 1e-308, 1e-7, 1e-6, 0.999999e-6, 0.05, 0.0499, 1, 1.0000001, 50, 50.001, 1e4, 1e15, 1e300, 1e308, 2 ** 53] as const;
 const ANY = [...NONNEG, ...NONNEG.map((x) => -x), -0.5, 719.5, 1279.5, 640] as const;
