@@ -5,22 +5,10 @@ import WebSocket from 'ws';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { PROTOCOL_VERSION } from '@roundel/protocol';
 import { TestClient, connect, connectCamera, connectDashboard, connectRobot, detections, sleep, startHub, type TestHub } from './hub-helpers.ts';
+import { rng, type Rng } from './fuzz-rng.ts';
 
 const MAX_BYTES = 4096;
 
-/** Small deterministic PRNG (mulberry32) so a failure can be replayed. */
-function rng(seed: number) {
-  let a = seed >>> 0;
-  const next = () => {
-    a = (a + 0x6d2b79f5) >>> 0;
-    let t = a;
-    t = Math.imul(t ^ (t >>> 15), t | 1);
-    t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
-    return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
-  };
-  return { next, int: (n: number) => Math.floor(next() * n), pick: <T>(xs: readonly T[]) => xs[Math.floor(next() * xs.length)] };
-}
-type Rng = ReturnType<typeof rng>;
 
 const calibration = { width: 1280, height: 720, fx: 1000, fy: 1000, cx: 640, cy: 360, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0, rms: 0.2, views: 12, createdAt: '2026-12-12T10:00:00.000Z' };
 
@@ -145,7 +133,7 @@ async function fuzzSocket(client: TestClient, role: 'camera' | 'dashboard' | 'ro
     const deadline = Date.now() + 20_000;
     while (errorCount() < want) {
       if (client.closed) throw new Error(`${role} socket closed after ${errorCount()} errors: ${JSON.stringify(client.closed)}`);
-      if (Date.now() > deadline) throw new Error(`${role}: only ${errorCount()} of ${want} replies`);
+      if (Date.now() > deadline) throw new Error(`${role}: only ${errorCount()} of ${want} replies; last sent ${String(expected.slice(-3))}`);
       await sleep(5);
     }
   }
@@ -157,7 +145,7 @@ describe('fuzz', () => {
   let hub: TestHub;
   beforeAll(async () => {
     // Plain WS: this suite is about message handling, and TLS would double its run time (the TLS path is covered elsewhere).
-    hub = await startHub({ tls: false, maxMessageBytes: MAX_BYTES, cameraRatePerS: 10_000_000, consumerRatePerS: 10_000_000 });
+    hub = await startHub({ tls: false, maxMessageBytes: MAX_BYTES, cameraRatePerS: 10_000_000, consumerRatePerS: 10_000_000, cameraBudgetMsPerS: 1000 });
   });
   afterAll(async () => {
     await hub?.dispose();

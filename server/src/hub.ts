@@ -5,7 +5,7 @@ import type { AddressInfo } from 'node:net';
 import type { Duplex } from 'node:stream';
 import { WebSocketServer, type WebSocket } from 'ws';
 import {
-  DetectorSettings, HubSettings, PROTOCOL_VERSION, errorMessage, isAdminMessage, parseMessage, withDefaults,
+  DetectorSettings, HubSettings, PROTOCOL_VERSION, detectionsProblem, errorMessage, isAdminMessage, parseMessage, poseProblem, statusProblem, withDefaults,
   type CameraInfo, type CameraToHub, type Calibration, type Config, type ConsumerToHub, type ErrorCode, type GridConfig,
   type HandoffEvent, type HubSettings as HubSettingsT, type Pose, type Pose3, type Role, type SlotInfo, type Status, type Welcome, type WorldFrame,
 } from '@roundel/protocol';
@@ -18,10 +18,14 @@ import { createLogger, type Logger } from './log.ts';
 import { resolveHubOptions, type HubOptions, type ResolvedHubOptions } from './options.ts';
 import { FILES, loadState, type PersistedState } from './persisted.ts';
 import { RosbridgeEndpoint } from './rosbridge.ts';
+import { FoxgloveEndpoint } from './foxglove/endpoint.ts';
 import { SlotTable, gridSlotIds, slotOffsetM } from './slots.ts';
 import { idSettingsProblem } from './detector-settings.ts';
 import { JsonStore } from './store.ts';
-import { joinToken, tokenEquals } from './tokens.ts';
+import { joinToken, randomToken, secretDigest, tokenEquals } from './tokens.ts';
+import { CameraBudget } from './camera-budget.ts';
+import { closeUnfinishedConnections } from './connection-timeouts.ts';
+import { recoverRecordings } from './recording-recovery.ts';
 import { resolveWorldFrame } from './world-frame.ts';
 import { Recorder } from './coord/index.ts';
 import { createRegistrationControl } from './coord/registration-session.ts';
@@ -41,6 +45,14 @@ export interface HubStats {
   posesSent: number;
   droppedPoses: number;
   internalErrors: number;
+  /** Poses withheld at the output because a number was not finite or not plausible (each logged as an error). */
+  guardedPoses: number;
+  /** Camera frames refused as physically implausible (badMessage). */
+  implausibleFrames: number;
+  /** Camera frames dropped unprocessed because their camera was over its time budget. */
+  overBudgetFrames: number;
+  /** Targets dropped from frames with more than detector.maxTargets. */
+  trimmedTargets: number;
 }
 
 export interface Hub {
@@ -50,6 +62,8 @@ export interface Hub {
   readonly url: string;
   readonly wsUrl: string;
   readonly rosbridgeUrl: string;
+  /** Foxglove WebSocket (foxglove.websocket.v1) URL; add ?token=<read token>. */
+  readonly foxgloveUrl: string;
   /** Base URLs for other devices (LAN addresses, then localhost). */
   readonly lanUrls: string[];
   readonly adminToken: string;
@@ -65,8 +79,10 @@ export interface Hub {
   /** Dashboard URL with the admin token. */
   adminUrl(baseUrl?: string): string;
   readonly stats: HubStats;
-  /** Files that were corrupt at start-up and where they were moved. */
-  readonly corruptFiles: { name: string; movedTo: string; reason: string }[];
+  /** Files that were corrupt at start-up, where they were moved and whether their backup replaced them. */
+  readonly corruptFiles: { name: string; movedTo: string; reason: string; restoredFrom?: string }[];
+  /** Recordings interrupted by a crash and repaired at start-up. */
+  readonly recoveredRecordings: { name: string; messages: number; csvRows: number | null }[];
   close(): Promise<void>;
 }
 
@@ -79,6 +95,12 @@ interface Session {
   slot: string | null;
   limiter: RateLimiter | null;
   helloTimer: NodeJS.Timeout | null;
+  /** Consumers authenticated with the read token (closed when it is rotated). */
+  viaReadToken: boolean;
+  /** Cameras: their share of the hub's time. */
+  budget: CameraBudget | null;
+  /** Cameras before a full clock sample: hub receive − camera send time of the first accepted frame or ping, ms. */
+  sendOffsetMs: number | null;
   /** Consumers: which targets' poses, and which streams. */
   targets: 'all' | Set<string>;
   /** The subscribed target ids, sorted and joined: consumers with the same key share one serialised message. */
@@ -103,6 +125,10 @@ const CONFIG_DEBOUNCE_MS = 50;
 /** slots.json after camera joins is written this long after the first of a burst. */
 const SLOTS_SAVE_DELAY_MS = 200;
 const HEARTBEAT_MS = 15_000;
+/** Camera messages up to this size (ping, status) are handled even while the camera is over its time budget. */
+const BUDGET_EXEMPT_BYTES = 4096;
+/** Generous JSON size of one detected target (a real one is ~300 bytes): frames beyond maxTargets of these are dropped unread. */
+const BYTES_PER_TARGET = 1024;
 
 function errorText(err: unknown): string {
   return err instanceof Error ? err.message : String(err);
@@ -116,18 +142,20 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   const store = new JsonStore(o.dataDir, log);
   const state: PersistedState = loadState(store, log);
   const adminToken = o.adminToken ?? state.tokens.adminToken;
-  const readToken = o.readToken ?? state.tokens.readToken;
+  let readToken = o.readToken ?? state.tokens.readToken;
   const joinSecret = state.tokens.joinSecret;
-  /** Join tokens by slot (an HMAC each; the secret never changes while the hub runs). */
+  /** Join tokens by slot (an HMAC each; a slot's changes only when it is rotated). */
   const joinTokens = new Map<string, string>();
   const slotJoinToken = (slot: string): string => {
     let t = joinTokens.get(slot);
     if (t === undefined) {
-      t = joinToken(joinSecret, slot);
+      t = joinToken(joinSecret, slot, state.tokens.joinRotations?.[slot] ?? 0);
       if (joinTokens.size < 20_000) joinTokens.set(slot, t);
     }
     return t;
   };
+  const recordingsDir = joinPath(o.dataDir, 'recordings');
+  const recoveredRecordings = await recoverRecordings(recordingsDir, log);
 
   let tlsMaterial: TlsMaterial | null = null;
   if (o.tls) {
@@ -151,8 +179,12 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   const cameraSessions = new Map<string, Session>();
   const cameraRuntime = new Map<string, CameraRuntime>();
   const events: HandoffEvent[] = [];
-  const stats: HubStats = { connections: 0, messagesIn: 0, errorsSent: {}, posesSent: 0, droppedPoses: 0, internalErrors: 0 };
-  const recording = { active: false, formats: [] as ('csv' | 'mcap')[], path: undefined as string | undefined, recorder: null as Recorder | null };
+  const stats: HubStats = {
+    connections: 0, messagesIn: 0, errorsSent: {}, posesSent: 0, droppedPoses: 0, internalErrors: 0,
+    guardedPoses: 0, implausibleFrames: 0, overBudgetFrames: 0, trimmedTargets: 0,
+  };
+  let lastGuardLogMs = -Infinity;
+  const recording = { active: false, formats: [] as ('csv' | 'mcap')[], path: undefined as string | undefined, recorder: null as Recorder | null, stateMs: -Infinity };
   const startedMs = now();
   /** Device reports, four-timestamp clock estimates and refused joins, for the dashboard (server/src/camera-health.ts). */
   const clocks = new CameraClocks();
@@ -247,10 +279,37 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   let pendingSincePerf = 0;
   let flushImmediate: NodeJS.Immediate | null = null;
 
-  function publishPoses(poses: Pose[], timeMs: number): void {
+  /** The output assertion: a pose with a non-finite or absurd number is withheld from every output, counted and logged. */
+  function guardPoses(poses: Pose[], nowMs: number): Pose[] {
+    let out: Pose[] | null = null;
+    for (let i = 0; i < poses.length; i++) {
+      const problem = poseProblem(poses[i], nowMs);
+      if (problem === null) {
+        out?.push(poses[i]);
+        continue;
+      }
+      out ??= poses.slice(0, i);
+      stats.guardedPoses++;
+      if (nowMs - lastGuardLogMs >= 1000) {
+        lastGuardLogMs = nowMs;
+        log.error(`withheld a pose the coordinator produced (${problem}); ${stats.guardedPoses} withheld so far`);
+      }
+    }
+    return out ?? poses;
+  }
+
+  function publishPoses(computed: Pose[], timeMs: number): void {
+    const poses = guardPoses(computed, timeMs);
     if (poses.length === 0) return;
     // Not before start() has resolved: the MCAP channels are registered by then.
-    if (recording.active) recording.recorder?.record(timeMs, poses);
+    if (recording.active && recording.recorder) {
+      recording.recorder.record(timeMs, poses);
+      // Camera states, footprints and transforms go into the MCAP twice a second, as the live Foxglove endpoint sends them.
+      if (timeMs - recording.stateMs >= 500) {
+        recording.stateMs = timeMs;
+        recording.recorder.recordState(timeMs, cameraInfos());
+      }
+    }
     for (const p of poses) {
       // Every estimate is sent: a second one for the same target first flushes the one waiting.
       if (pendingPoses.has(p.targetId)) flushPoses();
@@ -289,6 +348,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       stats.posesSent++;
     }
     rosbridge.publish(poses, timeMs);
+    foxglove.publishPoses(poses, timeMs);
   }
 
   function logEvent(e: HandoffEvent): void {
@@ -296,6 +356,8 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     if (events.length > MAX_EVENTS) events.splice(0, events.length - MAX_EVENTS);
     const json = JSON.stringify({ type: 'event', event: e });
     flushPoses();
+    foxglove.publishEvent(e);
+    if (recording.active) recording.recorder?.recordEvent(e);
     for (const s of consumerSessions) if (s.role === 'dashboard' && s.streams.has('events') && s.ws.readyState === s.ws.OPEN) s.ws.send(json);
   }
 
@@ -426,7 +488,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     }));
     const rec: Config['recording'] = { active: recording.active, formats: recording.formats };
     if (recording.path) rec.path = recording.path;
-    return { type: 'config', grid: state.grid, slots: slotInfos, worldFrame: state.worldFrame, settings: state.settings, recording: rec };
+    return { type: 'config', grid: state.grid, slots: slotInfos, worldFrame: state.worldFrame, settings: state.settings, recording: rec, readToken };
   }
 
   let configTimer: NodeJS.Timeout | null = null;
@@ -473,6 +535,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       if (!isAdmin && !tokenEquals(hello.token, readToken)) return refuse(s, 'badToken', 'a robot needs the read token (or the admin token)');
       s.role = 'robot';
       s.admin = isAdmin;
+      s.viaReadToken = !isAdmin;
       s.streams = new Set(['poses']);
       s.limiter = new RateLimiter(o.consumerRatePerS, now());
       consumerSessions.add(s);
@@ -486,6 +549,26 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       return refuse(s, 'badToken', hello.slot ? `the token is not the join token of slot ${hello.slot}` : 'a camera needs a join token (scan a join QR code on the dashboard)');
     }
     const deviceId = hello.deviceId ?? `anonymous-${s.id}`;
+    // A deviceId proves nothing by itself: a known device must show the secret it got at its first join.
+    const known = hello.deviceId !== undefined ? state.devices[deviceId]?.secretSha256 : undefined;
+    const secretOk = known !== undefined && hello.deviceSecret !== undefined && tokenEquals(secretDigest(hello.deviceSecret), known);
+    if (known !== undefined && !secretOk && !isAdmin) {
+      const message = `deviceId ${deviceId.slice(0, 64)} belongs to a phone that joined before, and this hello ${hello.deviceSecret === undefined ? 'has no' : 'has the wrong'} deviceSecret; ` +
+        'that phone keeps its slot (a phone that lost its storage joins again with a new deviceId)';
+      rejections.add({ deviceId, slot: hello.slot, name: hello.name, code: 'badDeviceSecret', message, timeMs: now(), heldBy: hello.slot ? slots.ownerOf(hello.slot) : undefined });
+      markCamerasDirty();
+      return refuse(s, 'badDeviceSecret', message);
+    }
+    let newSecret: string | undefined;
+    let secretSha256 = known;
+    if (hello.deviceId !== undefined && known === undefined) {
+      // First join of this deviceId (or the hub lost devices.json): adopt the secret the phone shows, or give it one.
+      if (hello.deviceSecret !== undefined) secretSha256 = secretDigest(hello.deviceSecret);
+      else {
+        newSecret = randomToken(24);
+        secretSha256 = secretDigest(newSecret);
+      }
+    }
     const old = cameraSessions.get(deviceId);
     if (old && old !== s) {
       // The same phone reconnected before its old socket timed out: the new connection wins.
@@ -509,13 +592,17 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     s.deviceId = deviceId;
     s.slot = joined.slot;
     s.limiter = new RateLimiter(o.cameraRatePerS, now());
+    s.budget = new CameraBudget(o.cameraBudgetMsPerS);
     cameraSessions.set(deviceId, s);
     cameraRuntime.set(deviceId, { deviceId, name: hello.name, status: null, targetsInView: 0, lastSeenMs: now() });
     state.devices[deviceId] = { name: hello.name ?? state.devices[deviceId]?.name, lastSeenMs: now() };
+    if (secretSha256 !== undefined) state.devices[deviceId].secretSha256 = secretSha256;
     state.slots = slots.toJSON();
     saveSoon('slots', SLOTS_SAVE_DELAY_MS);
-    saveSoon('devices');
+    if (secretSha256 !== known) save('devices');
+    else saveSoon('devices');
     const welcome: Welcome = { ...base, role: 'camera', slot: joined.slot, settings: cameraSettings() };
+    if (newSecret !== undefined) welcome.deviceSecret = newSecret;
     const cal = latestCalibration(deviceId);
     if (cal) welcome.calibration = cal;
     sendJson(s, welcome);
@@ -559,6 +646,26 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
 
   // ------------------------------------------------------------------ camera messages
 
+  /**
+   * Before a camera's first full clock sample, its send times (capture + processing, ping times) must keep the offset
+   * to the hub clock its first accepted message showed, within ±captureWindowMs: one frame dated far ahead or behind
+   * would otherwise shift the coordinator's one-way clock estimate and every later pose's time and latency.
+   */
+  function sendTimeProblem(s: Session, deviceId: string, field: string, sendMs: number, receiveMs: number, shown = sendMs): string | null {
+    const l = o.plausibility;
+    if (!(Math.abs(sendMs - receiveMs) <= l.maxClockSkewMs)) return `${field}: ${shown} is more than ${l.maxClockSkewMs} ms from the hub clock (${receiveMs})`;
+    if (clocks.info(deviceId)) return null;
+    const offset = receiveMs - sendMs;
+    if (s.sendOffsetMs === null) {
+      s.sendOffsetMs = offset;
+      return null;
+    }
+    if (Math.abs(offset - s.sendOffsetMs) > l.captureWindowMs) {
+      return `${field}: ${shown} puts this camera's clock ${Math.round(offset - s.sendOffsetMs)} ms away from where its first message put it; expected within ±${l.captureWindowMs} ms`;
+    }
+    return null;
+  }
+
   function onCameraMessage(s: Session, m: CameraToHub, receiveMs: number): void {
     const deviceId = s.deviceId as string;
     const rt = cameraRuntime.get(deviceId);
@@ -568,6 +675,11 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         return sendError(s, 'duplicateHello', 'this connection is already authenticated; hello ignored', 'hello');
       case 'ping': {
         sendJson(s, { type: 'pong', clientTimeMs: m.clientTimeMs, serverTimeMs: now() });
+        const pingProblem = sendTimeProblem(s, deviceId, 'ping: clientTimeMs', m.clientTimeMs, receiveMs);
+        if (pingProblem) return sendError(s, 'badMessage', `${pingProblem}; not used for clock sync`, 'ping');
+        if (m.lastPong && !(Math.abs(m.lastPong.clientSendMs - receiveMs) <= o.plausibility.maxClockSkewMs)) {
+          return sendError(s, 'badMessage', `ping: lastPong.clientSendMs ${m.lastPong.clientSendMs} is more than ${o.plausibility.maxClockSkewMs} ms from the hub clock`, 'ping');
+        }
         const slot = s.slot;
         if (slot && coordinator.onPing) coord('onPing', () => coordinator.onPing?.(slot, m.clientTimeMs, receiveMs));
         if (m.lastPong) {
@@ -580,14 +692,32 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         return;
       }
       case 'detections': {
-        if (rt) rt.targetsInView = m.targets.length;
+        let d = m;
+        const problem = detectionsProblem(d, receiveMs, clocks.info(deviceId)?.offsetMs ?? null, o.plausibility) ??
+          sendTimeProblem(s, deviceId, 'captureTimeMs', d.captureTimeMs + d.processingMs, receiveMs, d.captureTimeMs);
+        if (problem) {
+          stats.implausibleFrames++;
+          return sendError(s, 'badMessage', `detections: ${problem}; frame ${d.frameId} ignored`, 'detections');
+        }
+        const cap = state.settings.detector.maxTargets;
+        if (d.targets.length > cap) {
+          const kept = [...d.targets].sort((a, b) => b.score - a.score).slice(0, cap);
+          stats.trimmedTargets += d.targets.length - cap;
+          if (s.budget?.shouldTell(performance.now())) {
+            sendError(s, 'overBudget', `detections: frame ${d.frameId} has ${d.targets.length} targets; the hub uses the ${cap} best scored (detector.maxTargets = ${cap})`, 'detections');
+          }
+          d = { ...d, targets: kept };
+        }
+        if (rt) rt.targetsInView = d.targets.length;
         const slot = s.slot;
         if (!slot) return;
-        coord('onDetections', () => coordinator.onDetections(slot, m, receiveMs));
-        if (registration.active) coord('registration', () => registration.onDetections(slot, m));
+        coord('onDetections', () => coordinator.onDetections(slot, d, receiveMs));
+        if (registration.active) coord('registration', () => registration.onDetections(slot, d));
         return;
       }
-      case 'status':
+      case 'status': {
+        const problem = statusProblem(m);
+        if (problem) return sendError(s, 'badMessage', `status: ${problem}`, 'status');
         if (rt) {
           const changed = rt.status?.state !== m.state;
           const resized = rt.status?.resolution.width !== m.resolution.width || rt.status?.resolution.height !== m.resolution.height;
@@ -604,6 +734,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
           coord('onStatus', () => coordinator.onStatus?.(slot, m, receiveMs));
         }
         return;
+      }
       case 'calibration': {
         const c = m.calibration;
         if (c.cx < 0 || c.cx > c.width || c.cy < 0 || c.cy > c.height) {
@@ -623,10 +754,13 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         markCamerasDirty();
         return;
       }
-      case 'deviceReport':
+      case 'deviceReport': {
+        const problem = m.results.map((r) => statusProblem({ fps: r.fps, msPerFrame: r.msPerFrame })).find((x) => x !== null);
+        if (problem) return sendError(s, 'badMessage', `deviceReport: ${problem}`, 'deviceReport');
         deviceReports.set(deviceId, m, receiveMs);
         markCamerasDirty();
         return ack(s, 'deviceReport');
+      }
     }
   }
 
@@ -702,6 +836,30 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         return setWorldFrame(s, m.worldFrame, m.requestId);
       case 'recording':
         return void onRecording(s, m.action, m.formats ?? ['csv', 'mcap'], m.requestId);
+      case 'rotateJoinToken': {
+        if (m.slot !== 'any' && !slots.has(m.slot)) return sendError(s, 'unknownSlot', `slot ${m.slot} is not in the grid`, 'rotateJoinToken');
+        const rotations = (state.tokens.joinRotations ??= {});
+        rotations[m.slot] = (rotations[m.slot] ?? 0) + 1;
+        joinTokens.delete(m.slot);
+        save('tokens');
+        log.info(`join token of ${m.slot} rotated; its old QR code is refused from now on`);
+        ack(s, 'rotateJoinToken', m.requestId);
+        broadcastConfig();
+        return;
+      }
+      case 'rotateReadToken': {
+        readToken = randomToken();
+        state.tokens.readToken = readToken;
+        save('tokens');
+        let closed = 0;
+        for (const c of consumerSessions) if (c.viaReadToken) { closed++; refuse(c, 'badToken', 'the read token was revoked; connect again with the new one'); }
+        for (const ws of rosReadSockets) { closed++; ws.close(1008, 'badToken: the read token was revoked'); }
+        rosReadSockets.clear();
+        log.info(`read token rotated: ${closed} robot and rosbridge connections holding the old one were closed${o.readToken ? ' (--read-token wins again at the next start)' : ''}`);
+        ack(s, 'rotateReadToken', m.requestId);
+        broadcastConfig();
+        return;
+      }
       case 'startRegistration':
       case 'acceptRegistration':
       case 'cancelRegistration': {
@@ -718,6 +876,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         const rec = new Recorder({ dir: joinPath(o.dataDir, 'recordings'), formats, now });
         recording.recorder = rec;
         const paths = await rec.start();
+        recording.stateMs = -Infinity;
         recording.active = true;
         recording.formats = formats;
         recording.path = paths.mcapPath ?? paths.csvPath ?? undefined;
@@ -815,9 +974,32 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     }
     try {
       if (s.role === 'camera') {
-        const r = parseMessage('cameraToHub', isBinary ? data : data.toString('utf8'), { maxBytes: o.maxMessageBytes });
-        if (!r.ok) return sendError(s, r.code, r.message, r.ref);
-        onCameraMessage(s, r.message, receiveMs);
+        // Over its time budget, a camera's frames are dropped before they cost more (small messages: ping, status still pass).
+        const budget = s.budget as CameraBudget;
+        const startPerf = performance.now();
+        if (data.length > BUDGET_EXEMPT_BYTES && budget.throttled(startPerf)) {
+          stats.overBudgetFrames++;
+          return;
+        }
+        // A frame too large to hold detector.maxTargets targets is not read at all (parsing is most of its cost).
+        const maxFrameBytes = BUDGET_EXEMPT_BYTES + state.settings.detector.maxTargets * BYTES_PER_TARGET;
+        if (data.length > maxFrameBytes && data.length <= o.maxMessageBytes) {
+          stats.overBudgetFrames++;
+          if (budget.shouldTell(startPerf)) {
+            sendError(s, 'overBudget', `a ${data.length}-byte frame is larger than ${state.settings.detector.maxTargets} targets (detector.maxTargets) need (${maxFrameBytes} bytes); dropped unread`);
+          }
+          return;
+        }
+        try {
+          const r = parseMessage('cameraToHub', isBinary ? data : data.toString('utf8'), { maxBytes: o.maxMessageBytes });
+          if (!r.ok) return sendError(s, r.code, r.message, r.ref);
+          onCameraMessage(s, r.message, receiveMs);
+        } finally {
+          const endPerf = performance.now();
+          if (budget.spend(endPerf, endPerf - startPerf) && budget.shouldTell(endPerf)) {
+            sendError(s, 'overBudget', `this camera's messages took ${Math.round(budget.usedInWindowMs)} ms of the hub's time in the last second (budget ${o.cameraBudgetMsPerS} ms/s); its frames are dropped for the rest of this second. Lower detector.maxTargets or the frame rate`);
+          }
+        }
       } else {
         const r = parseMessage('consumerToHub', isBinary ? data : data.toString('utf8'), { maxBytes: o.maxMessageBytes });
         if (!r.ok) return sendError(s, r.code, r.message, r.ref);
@@ -845,9 +1027,17 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     onDroppedPose: () => stats.droppedPoses++,
   });
 
+  const foxglove = new FoxgloveEndpoint({ now, cameras: () => cameraInfos(), maxBufferedBytes: o.maxBufferedBytes, onDroppedPose: () => stats.droppedPoses++ });
+  const foxWss = new WebSocketServer({ noServer: true, maxPayload: 64 * 1024, perMessageDeflate: false, handleProtocols: foxglove.handleProtocols });
+  foxWss.on('connection', (ws: WebSocket, req: IncomingMessage) => {
+    stats.connections++;
+    ws.on('error', (err) => log.debug(`foxglove socket error: ${errorText(err)}`));
+    foxglove.accept(ws, `${req.socket.remoteAddress ?? '?'}:${req.socket.remotePort ?? '?'}`);
+  });
+
   wss.on('connection', (ws: WebSocket) => {
     const s: Session = {
-      id: randomUUID(), ws, role: null, admin: false, deviceId: null, slot: null, limiter: null, helloTimer: null,
+      id: randomUUID(), ws, role: null, admin: false, deviceId: null, slot: null, limiter: null, helloTimer: null, viaReadToken: false, budget: null, sendOffsetMs: null,
       targets: 'all', targetsKey: '*', streams: new Set(), closing: false,
     };
     sessions.add(s);
@@ -868,6 +1058,9 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     rosbridge.accept(ws);
   });
 
+  /** rosbridge sockets opened with the read token (closed when it is rotated). */
+  const rosReadSockets = new Set<WebSocket>();
+
   function onUpgrade(req: IncomingMessage, socket: Duplex, head: Buffer): void {
     socket.on('error', () => socket.destroy());
     let url: URL;
@@ -881,14 +1074,22 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       wss.handleUpgrade(req, socket, head, (ws) => wss.emit('connection', ws, req));
       return;
     }
-    if (url.pathname === '/rosbridge') {
+    if (url.pathname === '/rosbridge' || url.pathname === '/foxglove') {
+      const name = url.pathname.slice(1);
       const token = requestToken(req, url);
       if (!tokenEquals(token, readToken) && !tokenEquals(token, adminToken)) {
-        const body = token ? 'badToken: the rosbridge endpoint needs ?token=<read token>\n' : 'notAuthenticated: the rosbridge endpoint needs ?token=<read token>\n';
+        const body = token ? `badToken: the ${name} endpoint needs ?token=<read token>\n` : `notAuthenticated: the ${name} endpoint needs ?token=<read token>\n`;
         socket.end(`HTTP/1.1 401 Unauthorized\r\nContent-Type: text/plain\r\nContent-Length: ${Buffer.byteLength(body)}\r\nConnection: close\r\n\r\n${body}`);
         return;
       }
-      rosWss.handleUpgrade(req, socket, head, (ws) => rosWss.emit('connection', ws, req));
+      const target = name === 'rosbridge' ? rosWss : foxWss;
+      // sockets let in by the read token are closed when it is revoked
+      const viaReadToken = !tokenEquals(token, adminToken);
+      target.handleUpgrade(req, socket, head, (ws) => {
+        if (viaReadToken) rosReadSockets.add(ws);
+        ws.once('close', () => rosReadSockets.delete(ws));
+        target.emit('connection', ws, req);
+      });
       return;
     }
     socket.end('HTTP/1.1 404 Not Found\r\nConnection: close\r\n\r\n');
@@ -909,6 +1110,8 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       return { slot, url: urls[0], urls, token: slotJoinToken(slot) };
     },
     configSnapshot: () => ({ ...configMessage(), calibrations: state.calibrations, registrations: state.registrations, cameras: cameraInfos() }),
+    calibrations: () => state.calibrations,
+    sheetDefaults: () => ({ outerDiameterM: state.settings.detector.outerDiameterM, innerDiameterM: state.settings.detector.innerDiameterM, idBits: state.settings.detector.idBits, idMinHamming: state.settings.detector.idMinHamming }),
     health: () => ({ ok: true, protocolVersion: PROTOCOL_VERSION, uptimeS: Math.round((now() - startedMs) / 1000) }),
     recordings: { dir: joinPath(o.dataDir, 'recordings'), activePath: () => (recording.active ? recording.path ?? null : null) },
     trustUrls: (host: string | null) => {
@@ -925,7 +1128,10 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       res.end('internal error\n');
     });
   };
-  const server: Server = tlsMaterial ? createHttpsServer({ key: tlsMaterial.key, cert: tlsMaterial.cert }, requestHandler) : createHttpServer(requestHandler);
+  const server: Server = tlsMaterial
+    ? createHttpsServer({ key: tlsMaterial.key, cert: tlsMaterial.cert, handshakeTimeout: o.helloTimeoutMs }, requestHandler)
+    : createHttpServer(requestHandler);
+  closeUnfinishedConnections(server, o.helloTimeoutMs, tlsMaterial !== null);
   server.on('upgrade', onUpgrade);
   server.on('clientError', (_err, socket) => socket.destroy());
 
@@ -955,7 +1161,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   // Sockets that stop answering WebSocket pings (a phone that left the Wi-Fi) are closed after HEARTBEAT_MS to 2× that.
   const alive = new WeakMap<WebSocket, boolean>();
   const heartbeatTimer = setInterval(() => {
-    for (const server of [wss, rosWss]) {
+    for (const server of [wss, rosWss, foxWss]) {
       for (const ws of server.clients) {
         if (alive.get(ws) === false) {
           ws.terminate();
@@ -967,7 +1173,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     }
   }, HEARTBEAT_MS);
   heartbeatTimer.unref();
-  for (const server of [wss, rosWss]) {
+  for (const server of [wss, rosWss, foxWss]) {
     server.on('connection', (ws: WebSocket) => {
       alive.set(ws, true);
       ws.on('pong', () => alive.set(ws, true));
@@ -984,9 +1190,10 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     url,
     wsUrl: url.replace(/^http/, 'ws') + '/ws',
     rosbridgeUrl: url.replace(/^http/, 'ws') + '/rosbridge',
+    foxgloveUrl: url.replace(/^http/, 'ws') + '/foxglove',
     lanUrls: hubUrls(scheme, o.host, boundPort),
     adminToken,
-    readToken,
+    get readToken() { return readToken; },
     dataDir: o.dataDir,
     caCert: tlsMaterial?.caCert ?? null,
     tls: o.tls,
@@ -995,6 +1202,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     adminUrl: (base) => `${(base ?? lanBase()).replace(/\/$/, '')}/dashboard/?token=${adminToken}`,
     stats,
     corruptFiles: store.corrupt,
+    recoveredRecordings,
     async close() {
       if (closed) return;
       closed = true;
@@ -1012,8 +1220,10 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         s.ws.terminate();
       }
       rosbridge.closeAll();
+      foxglove.closeAll();
       wss.close();
       rosWss.close();
+      foxWss.close();
       const done = new Promise<void>((r) => server.close(() => r()));
       server.closeAllConnections();
       await done;

@@ -39,7 +39,8 @@ const S_ES: i32 = S_TMP + MAXRAYS * 8; // edge width (sigma) estimates
 const S_ES2: i32 = S_ES + MAXRAYS * 8;
 const S_RES: i32 = S_ES2 + MAXRAYS * 8; // fit residuals (px)
 const S_STATS: i32 = S_RES + MAXRAYS * 8; // i32 counters [64]
-export const SCRATCH_BYTES: i32 = S_STATS + 64 * 4;
+const S_HIST: i32 = S_STATS + 64 * 4; // i32 histogram [513] (noise floor, seed order)
+export const SCRATCH_BYTES: i32 = S_HIST + 513 * 4;
 
 let W: i32 = 0;
 let H: i32 = 0;
@@ -148,6 +149,7 @@ export function setLayout(w: i32, h: i32, luma: usize, label: usize, queue: usiz
   BW = (w + 15) >> 4;
   BH = (h + 15) >> 4;
   BN = BW * BH;
+  seedListP = (blkP + <usize>(6 * BN) + 15) & ~(<usize>15);
   resP = res;
   resCap = rescap;
   blobP = blob;
@@ -311,6 +313,7 @@ export function blockStats(): void {
       store<u8>(bp(1, b), <u8>mx);
     }
   }
+  measureNoiseFloor();
   // separable (2r+1) min/max: horizontal into planes 2/3, vertical into 0/1 (16 blocks at a time)
   for (let by = 0; by < BH; by++) {
     rowFilter(bp(0, by * BW), bp(2, by * BW), BW, r, false);
@@ -332,27 +335,67 @@ export function blockStats(): void {
       store<u8>(bp(5, i), <u8>(mx - mn));
     }
   }
-  // plane 2: threshold each pixel is classified with (0 = flat block, use the seed's threshold). A block is
-  // also flat when its contrast is under half of a neighbour's: the middle of a wide black ring (or of any
-  // large dark area) only sees its own noise, and a threshold set in that noise would shred the ring's fill.
-  // (3x3 maximum of the contrast into plane 1, through plane 0.)
-  for (let by = 0; by < BH; by++) rowFilter(bp(5, by * BW), bp(0, by * BW), BW, 1, true);
-  colFilter(bp(0, 0), bp(1, 0), 1, true);
-  const minC = <i32>par(P_MIN_CONTRAST);
-  {
-    const mc = i8x16.splat(<i8>minC);
-    let i = 0;
-    for (; i + 16 <= BN; i += 16) {
-      const c = v128.load(bp(5, i)), cm = v128.load(bp(1, i));
-      // flat: c < minC or 2 c < cm (cm >= c, so cm - c does not wrap)
-      const flat = v128.or(i8x16.lt_u(c, mc), i8x16.lt_u(c, i8x16.sub(cm, c)));
-      v128.store(bp(2, i), v128.andnot(v128.load(bp(4, i)), flat));
+  classifyBlocks();
+}
+
+// ---- the threshold each pixel is classified with: the block's own, or its seed's ----
+
+/** Noise floor of this frame: the 10th percentile of the raw 16x16 blocks' max - min (a tenth of a scene's blocks are plain even in a frame full of markers). */
+let noiseFloor: i32 = 0;
+/** The contrast from which a block holds structure, not noise: max(minContrast, min(64, 2 x noiseFloor)); seeds start only there. */
+let structureContrast: i32 = 0;
+/** The full scan's seed blocks, ordered (u32 block indices, 4 x BN bytes after the 6 block planes). */
+let seedListP: usize = 0;
+
+/** Bytes the block region needs for a w x h frame: 6 block planes and the seed-block list. */
+export function blockBytes(w: i32, h: i32): i32 {
+  return 10 * ((w + 15) >> 4) * ((h + 15) >> 4) + 32;
+}
+
+/** The noise floor from the raw block min / max (planes 0 / 1, before the block neighbourhood filter). */
+function measureNoiseFloor(): void {
+  const hist = scrP + S_HIST;
+  memory.fill(hist, 0, 256 * 4);
+  for (let b = 0; b < BN; b++) {
+    const c = <usize>(<i32>load<u8>(bp(1, b)) - <i32>load<u8>(bp(0, b)));
+    store<i32>(hist + (c << 2), load<i32>(hist + (c << 2)) + 1);
+  }
+  let acc = 0;
+  noiseFloor = 0;
+  for (let c = 0; c < 256; c++) {
+    acc += load<i32>(hist + (<usize>c << 2));
+    if (10 * acc >= BN) {
+      noiseFloor = c;
+      break;
     }
-    for (; i < BN; i++) {
-      const c = <i32>load<u8>(bp(5, i)), cm = <i32>load<u8>(bp(1, i));
-      const flat = c < minC || 2 * c < cm;
-      store<u8>(bp(2, i), flat ? <u8>0 : load<u8>(bp(4, i)));
-    }
+  }
+}
+
+/**
+ * Plane 2: the threshold each pixel of a block is classified with (0 = its seed's). A block keeps its own (min+max)/2
+ * where its contrast is structure: at least minContrast and twice the frame's noise floor (a threshold that
+ * only splits a block's noise shreds a plain print or the middle of a wide ring), and at least half the strongest
+ * contrast within 2 blocks (else it sees only the margin of something stronger). Everywhere else a fill classifies
+ * with its seed's threshold, as a single-threshold detector does.
+ */
+function classifyBlocks(): void {
+  // (at most 64: a ring against its paper keeps more contrast than that through any noise the detector survives)
+  const minC = max(<i32>par(P_MIN_CONTRAST), min(64, 2 * noiseFloor));
+  structureContrast = minC;
+  // 5x5 maximum of the contrast into plane 1, through plane 0 (both free once planes 4 and 5 are made)
+  for (let by = 0; by < BH; by++) rowFilter(bp(5, by * BW), bp(0, by * BW), BW, 2, true);
+  colFilter(bp(0, 0), bp(1, 0), 2, true);
+  const mc = i8x16.splat(<i8>minC);
+  let i = 0;
+  for (; i + 16 <= BN; i += 16) {
+    const c = v128.load(bp(5, i)), cm = v128.load(bp(1, i));
+    // flat: c < minC or 2 c < cm (cm >= c, so cm - c does not wrap)
+    const flat = v128.or(i8x16.lt_u(c, mc), i8x16.lt_u(c, i8x16.sub(cm, c)));
+    v128.store(bp(2, i), v128.andnot(v128.load(bp(4, i)), flat));
+  }
+  for (; i < BN; i++) {
+    const c = <i32>load<u8>(bp(5, i)), cm = <i32>load<u8>(bp(1, i));
+    store<u8>(bp(2, i), c < minC || 2 * c < cm ? <u8>0 : load<u8>(bp(4, i)));
   }
 }
 
@@ -1190,6 +1233,8 @@ let rawSim: f64 = 1;
 let rRingLevel: f64 = 0; // mean ring / disc levels seen by the rays
 let rDiscLevel: f64 = 0;
 let rClipped: bool = false; // levels saturated on many rays: edges biased, ratio test relaxed
+const INK_NEAR = memory.data(MAXRAYS);
+let rCrowded: bool = false; // ink near the ring (within its radius of it) on two opposite sides: it may be a letter in a word
 let rO_cx: f64 = 0, rO_cy: f64 = 0, rO_a: f64 = 0, rO_b: f64 = 0, rO_ang: f64 = 0, rO_rms: f64 = 0, rO_inl: f64 = 0;
 let rI_cx: f64 = 0, rI_cy: f64 = 0, rI_a: f64 = 0, rI_b: f64 = 0, rI_ang: f64 = 0, rI_rms: f64 = 0, rI_inl: f64 = 0;
 
@@ -1208,6 +1253,9 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
   let ringSum: f64 = 0, discSum: f64 = 0;
   let sigN = 0;
   let dirty = 0;
+  let crowded = false;
+  // ink near the ring matters only to the small-ring allowance of the ratio test (r_in under 4 px)
+  const checkNear = Math.sqrt(ia * ib) < 4.5;
   let clipped = 0;
   const oc = Math.cos(oang), os = Math.sin(oang), ic = Math.cos(iang), is = Math.sin(iang);
   // edge widths for the blur estimate: 16+ rays are plenty for its median (every other ray from 32 rays on)
@@ -1236,7 +1284,9 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
     // (its window scales down on small rings, whose printed margin — 0.3 of the radius on our sheets — is only 2 px wide)
     // (not judged where the ring is under 6 px from the centre: its ~2 px margin is then mostly the blur of the ring's own edge and of the paper's)
     const mg = ro >= 6 ? rayMax(cx, cy, dx, dy, ro + Math.max(0.9, Math.min(1.2, 0.15 * ro)), ro + Math.max(1.3, 0.2 * ro), 5) : -1;
+    // ink as dark as the ring itself there (a neighbouring letter is; a coloured robot body or a grey margin is not)
     if (mg >= 0 && rayLastMin - ring < 0.6 * (Math.max(paper, disc) - ring)) dirty++;
+    if (checkNear) store<u8>(INK_NEAR + <usize>k, <u8>(rayMin(cx, cy, dx, dy, ro + Math.max(1.5, 0.25 * ro), ro + Math.max(3.0, 1.0 * ro), 8) >= 0 && rsMin - ring < 0.5 * (Math.max(paper, disc) - ring) ? 1 : 0));
     if (paper >= 250 || disc >= 250 || ring <= 3) clipped++;
     const hw = 2.0 + 0.1 * w;
     // outer edge
@@ -1275,7 +1325,24 @@ function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
       }
     }
   }
-  if (nOut >= (n >> 1) && <f64>dirty > par(P_MAX_DIRTY) * <f64>n) return 24;
+  // Ink on part of the surround is a letter's neighbours (text around an "o"); ink on nearly all of it is a printed
+  // guide circle or a ring cut out to its edge on a dark body, which a marker may have.
+  if (nOut >= (n >> 1) && <f64>dirty > par(P_MAX_DIRTY) * <f64>n && <f64>dirty < 0.75 * <f64>n) return 24;
+  // crowded: ink on two roughly opposite sides (within 45 degrees of opposite), as the letters left and right of an "o"
+  // have; a board's edge or a robot's body on one side is not
+  for (let k = 0; k < n && !crowded && checkNear; k++) {
+    if (load<u8>(INK_NEAR + <usize>k) == 0) continue;
+    const span = n >> 3;
+    for (let j = -span; j <= span; j++) {
+      let q = k + (n >> 1) + j;
+      q = q >= n ? q - n : q < 0 ? q + n : q;
+      if (load<u8>(INK_NEAR + <usize>q) != 0) {
+        crowded = true;
+        break;
+      }
+    }
+  }
+  rCrowded = crowded;
   return fitBoth(n, nOut, nIn, lvN, ringSum, discSum, clipped, sigN, cx, cy, 1);
 }
 
@@ -1423,6 +1490,7 @@ function refineFast(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy
   }
   fitIters = 2;
   fitCutIters = 1;
+  rCrowded = false;
   const code = fitBoth(n, nOut, nIn, lvN, ringSum, discSum, clipped, sigN, cx, cy, 2);
   fitIters = 4;
   fitCutIters = 3;
@@ -1459,21 +1527,104 @@ let confY0: i32 = 0;
 let confX1: i32 = 0;
 let confY1: i32 = 0;
 
+/** Code of the last rejection (-1: none since the last tryRing began). */
+let lastRej: i32 = -1;
+
 @inline function rejectIf(count: bool, code: i32): bool {
   if (count) stAdd(ST_REJ0 + code, 1);
+  lastRej = code;
   return false;
 }
 
 @inline function reject(code: i32): bool {
   stAdd(ST_REJ0 + code, 1);
+  lastRej = code;
   return false;
+}
+
+// ---- probes (a debugging aid): for each probe point, which test ended the segment nearest to it ----
+// A probe record is PRF f64 at probeP: x, y, r (expected outer radius, px) in; match score, code (-1 = accepted,
+// -2 = no segment), segment centroid x, y and radius (half the mean box side) out.
+const PRF: i32 = 8;
+let probeP: usize = 0;
+let probeN: i32 = 0;
+let segCx: f64 = 0, segCy: f64 = 0, segR: f64 = 0;
+
+export function probeFields(): i32 {
+  return PRF;
+}
+
+/** Sets n probe records at p (x, y, r filled in by the caller) and clears their answers; n = 0 switches probing off. */
+export function setProbes(p: usize, n: i32): void {
+  probeP = p;
+  probeN = n;
+  for (let k = 0; k < n; k++) {
+    const q = p + (<usize>(k * PRF) << 3);
+    store<f64>(q, 1e30, 24);
+    store<f64>(q, -2, 32);
+  }
+}
+
+/** Bit k set: probe k's own pixel was unlabelled before the current tryRing's dark fill (first 32 probes). */
+let probeFree: u32 = 0;
+
+function probePixelFree(k: i32): bool {
+  const q = probeP + (<usize>(k * PRF) << 3);
+  const x = <i32>Math.round(load<f64>(q)), y = <i32>Math.round(load<f64>(q, 8));
+  return x >= 0 && y >= 0 && x < W && y < H && lab(y * W + x) < labelBase;
+}
+
+/**
+ * Offers the segment last filled by tryRing (segCx, segCy, segR) with its outcome to every probe it is near. A dark
+ * segment that swallowed the probe's own pixel (the centre of a white disc, taken for ink by a fill that leaked) is
+ * the answer whatever its size: it is why nothing was found there.
+ */
+function probeOffer(code: i32): void {
+  for (let k = 0; k < probeN; k++) {
+    const q = probeP + (<usize>(k * PRF) << 3);
+    const x = load<f64>(q), y = load<f64>(q, 8), r = Math.max(1.0, load<f64>(q, 16));
+    const d = Math.sqrt((segCx - x) * (segCx - x) + (segCy - y) * (segCy - y));
+    const swallowed = k < 32 && (probeFree & (1 << k)) != 0 && !probePixelFree(k);
+    if (swallowed && load<f64>(q, 24) > -1) {
+      probeAnswer(q, -1, code);
+      continue;
+    }
+    if (d > r) continue;
+    const score = d / r + Math.abs(Math.log(Math.max(0.5, segR) / r));
+    if (score < load<f64>(q, 24)) probeAnswer(q, score, code);
+  }
+}
+
+/** Writes the current segment as probe record q's answer, with its match score (-1: it swallowed the probe's pixel). */
+@inline function probeAnswer(q: usize, score: f64, code: i32): void {
+  store<f64>(q, score, 24);
+  store<f64>(q, <f64>code, 32);
+  store<f64>(q, segCx, 40);
+  store<f64>(q, segCy, 48);
+  store<f64>(q, segR, 56);
 }
 
 /** Fills the dark segment at (sx, sy) with threshold thr and, if it is a roundel, appends a record. */
 function tryRing(sx: i32, sy: i32, thr: i32): bool {
+  lastRej = -1;
+  const ok = tryRingSegment(sx, sy, thr);
+  if (probeN > 0) probeOffer(ok ? -1 : lastRej);
+  return ok;
+}
+
+function tryRingSegment(sx: i32, sy: i32, thr: i32): bool {
   stAdd(ST_SEEDS, 1);
   const ringLabel = nextLabel++;
+  if (probeN > 0) {
+    probeFree = 0;
+    for (let k = 0; k < min(probeN, 32); k++) if (probePixelFree(k)) probeFree |= 1 << k;
+  }
   const nR = fill(sx, sy, thr, true, ringLabel, sx, sy, confX0, confY0, confX1, confY1, false, 0x7fffffff);
+  if (probeN > 0) {
+    segCx = <f64>sx + <f64>fSx / <f64>nR;
+    segCy = <f64>sy + <f64>fSy / <f64>nR;
+    segR = 0.25 * <f64>(fX1 - fX0 + fY1 - fY0 + 2);
+  }
   if (<f64>nR < par(P_MIN_OUTER)) return reject(0);
   if (<f64>nR > par(P_MAX_OUTER)) return reject(1);
   const bx0 = fX0, by0 = fY0, bx1 = fX1, by1 = fY1;
@@ -1493,17 +1644,19 @@ function tryRing(sx: i32, sy: i32, thr: i32): bool {
   const iy = <i32>Math.round(rcy);
   if (ix <= bx0 || ix >= bx1 || iy <= by0 || iy >= by1) return reject(3);
   const ci = iy * W + ix;
-  if (lab(ci) >= labelBase || pix(ci) < thr) return reject(3);
+  if (lab(ci) >= labelBase || pix(ci) < (fillUseMap ? effThr(ix, iy, thr) : thr)) return reject(3);
   stAdd(ST_CAND, 1);
   const discLabel = nextLabel++;
   const nD = fill(ix, iy, thr, false, discLabel, sx, sy, bx0, by0, bx1, by1, true, nR);
   if (fLeak) return reject(4);
   const dSx = fSx, dSy = fSy, dSxx = fSxx, dSyy = fSyy, dSxy = fSxy, dSI = fSI;
   const nT = nR + nD;
-  const ratio = <f64>nD / <f64>nT;
   const expect = par(P_RATIO);
-  const tol = par(P_RATIO_TOL);
-  if (Math.abs(ratio / expect - 1) > Math.min(0.6, 2 * tol)) return reject(5);
+  // coarse diameter ratio from the pixel counts at the segment's threshold: off by up to ~0.7 px of radius on a small
+  // disc, and moved by blur and the threshold, so only a gross mismatch is rejected here (the refined test decides)
+  // (thicker: 2 x the refined test's 0.7 x ratioTolerance; thinner: 2 x ratioTolerance)
+  const coarse = 0.5 * Math.log(<f64>nD / (<f64>nT * expect));
+  if ((coarse > 0 ? coarse / 0.7 : -coarse) > 2 * par(P_RATIO_TOL) + 0.5 / Math.sqrt(<f64>nD)) return reject(5);
   const ringB = <f64>rSI / <f64>nR;
   const discB = <f64>dSI / <f64>nD;
   if (discB - ringB < par(P_MIN_CONTRAST)) return reject(6);
@@ -1548,11 +1701,32 @@ function isDuplicate(cx: f64, cy: f64, a: f64): bool {
   return false;
 }
 
+/** How much thinner than expected (log of the diameter ratio) a ring may read, beyond the fit's noise: ink spread on a resolved ring, little more than the blur correction's residual on a small one. */
+function thinnerAllowance(ri: f64, bl: f64): f64 {
+  const base = par(P_RATIO_TOL) * (rClipped ? 1.5 : 1);
+  return (ri >= 4 ? base : 0.1 * base) + 0.3 * bl * bl;
+}
+
+/**
+ * How much thicker than expected a ring may read, beyond the fit's noise: a clipped ring as much as thinner (bloom), a
+ * resolved one 0.7 of that, a small one a quarter of it plus half its blur over r_in. A small ring that blur has left
+ * barely darker than its disc (under 0.7 of the disc's brightness) is a thin ring or a stroke seen through the blur,
+ * not a print whose dark core survives it: it gets no blur allowance; nor does one with ink within its radius on two
+ * opposite sides, as a letter in a word has (a small blurred "o" reads like a marker).
+ */
+function thickerAllowance(ri: f64, bl: f64, ringB: f64, discB: f64): f64 {
+  const base = par(P_RATIO_TOL);
+  if (rClipped) return 1.5 * base;
+  if (ri >= 4) return 0.7 * base;
+  if (rCrowded) return 0;
+  const core = Math.min(1.0, Math.max(0.0, ((discB - ringB) / Math.max(1.0, discB) - 0.4) / 0.3));
+  return 0.25 * base + 0.5 * Math.min(bl, 0.4) * core;
+}
+
 /** Refined tests on the rO_/rI_ ellipses; appends the record when they pass. countRej: record rejections in the stats. */
 function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32, bx0: i32, by0: i32, bx1: i32, by1: i32,
   ocx: f64, ocy: f64, ringLabel: i32, countRej: bool): bool {
   const expect = par(P_RATIO);
-  const tol = par(P_RATIO_TOL);
   // refined checks
   const minInl = par(P_MIN_INLIERS);
   if (rO_inl < minInl) return rejectIf(countRej, 10);
@@ -1563,13 +1737,18 @@ function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32, bx0: 
   if (rO_rms > maxRms * ro + 0.15) return rejectIf(countRej, 12);
   if (rI_rms > maxRms * ri + 0.15) return rejectIf(countRej, 13);
   const rr = (ri * ri) / (ro * ro);
-  const rsigned = rr / expect - 1;
-  const rerr = Math.abs(rsigned);
-  // the refined ratio is good to ~1% on resolved rings: the tolerance shrinks with the inner radius
-  // Heavy blur on a small ring leaves the disc too small even after the blur correction (first-order in
-  // (sigma / r_in)^2): a too-small ratio is allowed that much more, a too-large one (a thin letter "o") is not.
+  // Diameter ratio from the sub-pixel edges (each at its ray's own mid-level), as a log error. Real prints read thinner
+  // or thicker than drawn: ink spread and the tone curve make the ring look wider by up to ~15 % of the ratio (so a
+  // resolved ring, r_in >= 4 px, may read that much too small), while on a small, blurred ring the disc's edge is
+  // only known to about its blur: the tolerance above the expected ratio grows with sigma / r_in. Both add the fit's
+  // own noise (inlier RMS over the square root of the rays that fit) and 0.1 px of radius; a small disc also keeps the
+  // blur correction's residual, (sigma / r_in)^2, below the expected ratio.
+  const lerr = 0.5 * Math.log(rr / expect);
+  const rerr = Math.abs(lerr);
   const bl = eSigma / ri;
-  const tolR = rClipped ? tol : Math.min(tol, 0.015 + 0.2 / ri + (rsigned < 0 ? 0.6 * bl * bl : 0));
+  const nInO = Math.max(1.0, rO_inl * <f64>raysN), nInI = Math.max(1.0, rI_inl * <f64>raysN * 0.5);
+  const noise = 3 * Math.sqrt((rO_rms * rO_rms) / (nInO * ro * ro) + (rI_rms * rI_rms) / (nInI * ri * ri)) + 0.1 / ri;
+  const tolR = noise + (lerr < 0 ? thinnerAllowance(ri, bl) : thickerAllowance(ri, bl, ringB, discB));
   if (rerr > tolR) return rejectIf(countRej, 14);
   // A ring blurred by more than an eighth of its radius that is still barely darker than its disc is a blurred round
   // letter or stroke, not a print: a printed ring (0.59 of the radius wide) keeps its dark core under that blur. Every
@@ -1647,20 +1826,27 @@ export function scanFull(): i32 {
   confY0 = 0;
   confX1 = W - 1;
   confY1 = H - 1;
-  const minC = <i32>par(P_MIN_CONTRAST);
+  const minC = structureContrast;
   const fullBW = W >> 4;
   // Seeds on every SEED_ROWS-th row only: a ring spans at least 5 rows (tryRing's box test), so one of them
   // is a seed row, and whichever of its pixels seeds the fill, the segment is the same set (each pixel is
   // classified by its own block). Segments shorter than that (most texture specks) are then seeded
-  // only when they touch a seed row.
-  for (let y = 0; y < H; y += SEED_ROWS) {
-    const by = y >> 4;
-    const row = y * W;
-    for (let bx = 0; bx < BW; bx++) {
-      const b = by * BW + bx;
-      if (<i32>load<u8>(bp(5, b)) < minC) continue;
-      const t = <i32>load<u8>(bp(4, b));
-      const x0 = bx << 4;
+  // only when they touch a seed row. Seeds start only in blocks with structure (not noise), block by block, the
+  // darkest threshold first (a counting sort): a ring printed on a grey sheet held against a white wall is filled at
+  // the ring's own threshold before a fill from the sheet's edge, whose threshold takes the sheet for ink, can swallow
+  // it; the blocks that take their seed's threshold come last, at their own midpoint. The order is the same in every
+  // orientation of the frame but for ties.
+  const n = sortSeedBlocks(minC);
+  const list = seedListP;
+  for (let k = 0; k < n; k++) {
+    const b = <i32>load<u32>(list + (<usize>k << 2));
+    const te = <i32>load<u8>(bp(2, b));
+    const t = te != 0 ? te : <i32>load<u8>(bp(4, b));
+    const by = b / BW, bx = b - by * BW;
+    const x0 = bx << 4;
+    const y1 = min(H, (by << 4) + 16);
+    for (let y = by << 4; y < y1; y += SEED_ROWS) {
+      const row = y * W;
       let m: i32;
       if (bx < fullBW) {
         m = i8x16.bitmask(i8x16.lt_u(v128.load(lumaP + <usize>(row + x0)), i8x16.splat(<i8>t)));
@@ -1673,6 +1859,36 @@ export function scanFull(): i32 {
     }
   }
   return resCount - start;
+}
+
+/**
+ * Lists (u32 at seedListP) the blocks whose contrast reaches minC, ordered by their
+ * seed threshold: blocks with their own threshold first, then those that take their seed's (by their own midpoint);
+ * ties in block order. Returns how many.
+ */
+function sortSeedBlocks(minC: i32): i32 {
+  const hist = scrP + S_HIST;
+  memory.fill(hist, 0, 513 * 4);
+  for (let b = 0; b < BN; b++) {
+    if (<i32>load<u8>(bp(5, b)) < minC) continue;
+    const key = seedKey(b);
+    store<i32>(hist + (<usize>(key + 1) << 2), load<i32>(hist + (<usize>(key + 1) << 2)) + 1);
+  }
+  for (let k = 1; k <= 512; k++) store<i32>(hist + (<usize>k << 2), load<i32>(hist + (<usize>k << 2)) + load<i32>(hist + (<usize>(k - 1) << 2)));
+  const n = load<i32>(hist + (512 << 2));
+  for (let b = 0; b < BN; b++) {
+    if (<i32>load<u8>(bp(5, b)) < minC) continue;
+    const key = seedKey(b);
+    const at = load<i32>(hist + (<usize>key << 2));
+    store<u32>(seedListP + (<usize>at << 2), <u32>b);
+    store<i32>(hist + (<usize>key << 2), at + 1);
+  }
+  return n;
+}
+
+@inline function seedKey(b: i32): i32 {
+  const te = <i32>load<u8>(bp(2, b));
+  return te != 0 ? te : 256 + <i32>load<u8>(bp(4, b));
 }
 
 /** Whether the dark seed (x, y) is a 1-pixel segment (no 4-neighbour qualifies as fill() would judge it): the common noise speck. */

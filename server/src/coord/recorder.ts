@@ -1,8 +1,12 @@
-// Records every published pose to CSV and to MCAP (JSON messages with JSON schemas, so Foxglove opens the file).
+// Records every published pose to CSV and to MCAP: the hub's live Foxglove topics (server/src/foxglove), JSON with JSON
+// schemas for Foxglove and ros2msg/CDR PoseStamped for ROS 2 tools; camera states, scene and events when the hub gives them.
 import { open, type FileHandle, mkdir, stat } from 'node:fs/promises';
 import { join } from 'node:path';
-import { McapWriter, type IWritable } from '@mcap/core';
-import type { Pose } from '@roundel/protocol';
+import type { IWritable } from '@mcap/core';
+import type { CameraInfo, HandoffEvent, Pose } from '@roundel/protocol';
+import { McapFoxgloveChannels } from '../foxglove/mcap-channels.ts';
+import { POSES_TOPIC, targetPoseTopic } from '../foxglove/channels.ts';
+import { TimedMcapWriter } from './mcap-timed-writer.ts';
 
 export interface RecorderOptions {
   /** Directory for the files (created if missing). */
@@ -27,51 +31,16 @@ export interface RecordingSummary {
   durationMs: number;
 }
 
+/** An MCAP chunk is written once it spans this long (or was opened this long ago), ms: chunks span less than a
+ * second, and a crash costs at most the last second of the MCAP file. */
+export const MCAP_CHUNK_MS = 900;
+
 export const CSV_HEADER = 'time_ms,target,x,y,z,vx,vy,vz,cov_xx,cov_xy,cov_xz,cov_yx,cov_yy,cov_yz,cov_zx,cov_zy,cov_zz,cameras,latency_ms';
 
 /** Topic with every pose as published on the wire (roundel.Poses). */
-export const MCAP_POSES_TOPIC = '/roundel/poses';
+export const MCAP_POSES_TOPIC = POSES_TOPIC;
 /** Per-target topic with a foxglove.PoseInFrame, for Foxglove's 3D and plot panels. */
-export const mcapTargetTopic = (targetId: string) => `/roundel/${targetId}/pose`;
-
-const POSES_SCHEMA = {
-  title: 'roundel.Poses',
-  type: 'object',
-  properties: {
-    timeMs: { type: 'number', description: 'hub clock, ms since the epoch' },
-    targets: {
-      type: 'array',
-      items: {
-        type: 'object',
-        properties: {
-          targetId: { type: 'string' },
-          position: { type: 'array', items: { type: 'number' }, description: 'world, m' },
-          velocity: { type: 'array', items: { type: 'number' }, description: 'world, m/s' },
-          covariance: { type: 'array', items: { type: 'number' }, description: '3x3 row-major, m²' },
-          cameras: { type: 'array', items: { type: 'string' } },
-          latencyMs: { type: 'number' },
-          timeMs: { type: 'number' },
-        },
-      },
-    },
-  },
-};
-
-const POSE_IN_FRAME_SCHEMA = {
-  title: 'foxglove.PoseInFrame',
-  type: 'object',
-  properties: {
-    timestamp: { type: 'object', properties: { sec: { type: 'integer' }, nsec: { type: 'integer' } } },
-    frame_id: { type: 'string' },
-    pose: {
-      type: 'object',
-      properties: {
-        position: { type: 'object', properties: { x: { type: 'number' }, y: { type: 'number' }, z: { type: 'number' } } },
-        orientation: { type: 'object', properties: { x: { type: 'number' }, y: { type: 'number' }, z: { type: 'number' }, w: { type: 'number' } } },
-      },
-    },
-  },
-};
+export const mcapTargetTopic = targetPoseTopic;
 
 class FileWritable implements IWritable {
   private pos = 0n;
@@ -84,7 +53,6 @@ class FileWritable implements IWritable {
   position(): bigint { return this.pos; }
 }
 
-const enc = new TextEncoder();
 const csvNum = (x: number) => (Number.isFinite(x) ? String(x) : '');
 
 export function poseToCsvRow(p: Pose, timeMs: number): string {
@@ -103,12 +71,13 @@ export class Recorder {
   private failure: Error | undefined;
   private csv: FileHandle | undefined;
   private mcapFile: FileHandle | undefined;
-  private mcap: McapWriter | undefined;
+  private mcap: TimedMcapWriter | undefined;
+  /** Log time (ms) of the open MCAP chunk's first message, and the wall-clock time it was opened. */
+  private chunkFirstMs = 0;
+  private chunkOpenedMs = 0;
+  private chunkTimer: NodeJS.Timeout | undefined;
   private mcapWritable: FileWritable | undefined;
-  private poseChannel = 0;
-  private poseSchema = 0;
-  private targetChannels = new Map<string, number>();
-  private seq = 0;
+  private channels: McapFoxgloveChannels | undefined;
   private count = 0;
   private startMs = 0;
   private csvPath: string | null = null;
@@ -127,30 +96,34 @@ export class Recorder {
 
   async start(): Promise<{ csvPath: string | null; mcapPath: string | null }> {
     if (this.active) throw new Error('Recorder: already recording; stop() first');
-    await mkdir(this.opts.dir, { recursive: true });
+    await mkdir(this.opts.dir, { recursive: true, mode: 0o700 });
     this.startMs = this.now();
     const base = this.opts.baseName ?? `roundel-${new Date(this.startMs).toISOString().replace(/[:.]/g, '-')}`;
     const formats = this.opts.formats!;
     this.count = 0;
     this.csvBytes = 0;
     this.failure = undefined;
-    this.targetChannels.clear();
     if (formats.includes('csv')) {
       this.csvPath = join(this.opts.dir, `${base}.csv`);
-      this.csv = await open(this.csvPath, 'w');
+      this.csv = await open(this.csvPath, 'w', 0o600);
       const head = CSV_HEADER + '\n';
       await this.csv.write(head);
       this.csvBytes = head.length;
     } else this.csvPath = null;
     if (formats.includes('mcap')) {
       this.mcapPath = join(this.opts.dir, `${base}.mcap`);
-      this.mcapFile = await open(this.mcapPath, 'w');
+      this.mcapFile = await open(this.mcapPath, 'w', 0o600);
       this.mcapWritable = new FileWritable(this.mcapFile);
-      this.mcap = new McapWriter({ writable: this.mcapWritable });
+      this.mcap = new TimedMcapWriter(this.mcapWritable);
       await this.mcap.start({ profile: '', library: 'roundel hub' });
-      const schemaId = await this.mcap.registerSchema({ name: 'roundel.Poses', encoding: 'jsonschema', data: enc.encode(JSON.stringify(POSES_SCHEMA)) });
-      this.poseChannel = await this.mcap.registerChannel({ schemaId, topic: MCAP_POSES_TOPIC, messageEncoding: 'json', metadata: new Map() });
-      this.poseSchema = await this.mcap.registerSchema({ name: 'foxglove.PoseInFrame', encoding: 'jsonschema', data: enc.encode(JSON.stringify(POSE_IN_FRAME_SCHEMA)) });
+      this.channels = new McapFoxgloveChannels(this.mcap);
+      await this.channels.start();
+      // A chunk is written once it spans MCAP_CHUNK_MS of log time, and at the latest that long after it was opened.
+      this.chunkTimer = setInterval(() => {
+        const mcap = this.mcap;
+        if (mcap && mcap.pending > 0 && Date.now() - this.chunkOpenedMs >= MCAP_CHUNK_MS) this.enqueue(() => mcap.flushChunk());
+      }, 100);
+      this.chunkTimer.unref();
     } else this.mcapPath = null;
     return { csvPath: this.csvPath, mcapPath: this.mcapPath };
   }
@@ -164,8 +137,38 @@ export class Recorder {
     const snapshot = poses.map((p) => ({ ...p }));
     this.enqueue(async () => {
       if (this.csv) await this.csv.write(rows);
-      if (this.mcap) await this.writeMcap(timeMs, snapshot);
+      if (this.mcap) {
+        await this.chunkBefore(timeMs);
+        await this.channels!.writePoses(timeMs, snapshot);
+      }
     });
+  }
+
+  /** Queue the cameras (states, footprints, transforms) at one time; MCAP only. */
+  recordState(timeMs: number, cameras: readonly CameraInfo[]): void {
+    if (!this.mcap) return;
+    const snapshot = cameras.map((c) => ({ ...c }));
+    this.enqueue(async () => {
+      if (!this.mcap) return;
+      await this.chunkBefore(timeMs);
+      await this.channels!.writeState(timeMs, snapshot);
+    });
+  }
+
+  /** Queue one hand-off event; MCAP only. */
+  recordEvent(e: HandoffEvent): void {
+    if (!this.mcap) return;
+    const copy = { ...e };
+    this.enqueue(async () => {
+      if (!this.mcap) return;
+      await this.chunkBefore(this.now());
+      await this.channels!.writeEvent(copy);
+    });
+  }
+
+  /** MCAP messages written so far, by topic. */
+  mcapCounts(): Map<string, number> {
+    return new Map(this.channels?.counts ?? []);
   }
 
   /** Current size and duration (MCAP bytes are those written so far; chunks are flushed as they fill). */
@@ -179,6 +182,8 @@ export class Recorder {
   async stop(): Promise<RecordingSummary> {
     if (!this.active) throw new Error('Recorder: not recording');
     const endMs = this.now();
+    if (this.chunkTimer) clearInterval(this.chunkTimer);
+    this.chunkTimer = undefined;
     await this.chain;
     const csv = this.csv, mcap = this.mcap, mcapFile = this.mcapFile;
     this.csv = undefined;
@@ -201,25 +206,13 @@ export class Recorder {
     this.chain = this.chain.then(fn).catch((e: Error) => { this.failure ??= e; });
   }
 
-  private async writeMcap(timeMs: number, poses: Pose[]): Promise<void> {
+  /** Ends the open MCAP chunk when it spans MCAP_CHUNK_MS of log time, and notes when a new one opens. */
+  private async chunkBefore(timeMs: number): Promise<void> {
     const mcap = this.mcap!;
-    const logTime = BigInt(Math.round(timeMs * 1e6));
-    await mcap.addMessage({ channelId: this.poseChannel, sequence: this.seq++, logTime, publishTime: logTime, data: enc.encode(JSON.stringify({ timeMs, targets: poses })) });
-    for (const p of poses) {
-      let ch = this.targetChannels.get(p.targetId);
-      if (ch === undefined) {
-        ch = await mcap.registerChannel({ schemaId: this.poseSchema, topic: mcapTargetTopic(p.targetId), messageEncoding: 'json', metadata: new Map() });
-        this.targetChannels.set(p.targetId, ch);
-      }
-      const t = p.timeMs ?? timeMs;
-      const yaw = p.yaw ?? 0;
-      const msg = {
-        timestamp: { sec: Math.floor(t / 1000), nsec: Math.round((t % 1000) * 1e6) },
-        frame_id: 'world',
-        pose: { position: { x: p.position[0], y: p.position[1], z: p.position[2] }, orientation: { x: 0, y: 0, z: Math.sin(yaw / 2), w: Math.cos(yaw / 2) } },
-      };
-      const pt = BigInt(Math.round(t * 1e6));
-      await mcap.addMessage({ channelId: ch, sequence: this.seq++, logTime, publishTime: pt, data: enc.encode(JSON.stringify(msg)) });
+    if (mcap.pending > 0 && timeMs - this.chunkFirstMs >= MCAP_CHUNK_MS) await mcap.flushChunk();
+    if (mcap.pending === 0) {
+      this.chunkFirstMs = timeMs;
+      this.chunkOpenedMs = Date.now();
     }
   }
 }

@@ -22,12 +22,18 @@ export function hubWsUrl(url: string): string {
   return u.toString();
 }
 
+/** Device secrets the hubs gave, by hub URL and deviceId: the phones' storage of this process. */
+const secrets = new Map<string, string>();
+
 export class WsCamera {
   readonly cam: SimCamera;
   private ws: WebSocket | undefined;
   private ready = false;
   sent = 0;
   errors: string[] = [];
+  /** Given by the hub at the first welcome; kept per hub URL and device for later WsCameras of the same phone. */
+  private get deviceSecret(): string | undefined { return secrets.get(`${this.opts.url} ${this.cam.cameraId}`); }
+  private set deviceSecret(v: string | undefined) { if (v) secrets.set(`${this.opts.url} ${this.cam.cameraId}`, v); }
 
   constructor(private readonly world: SimWorld, cam: SimCamera, private readonly opts: WsCameraOptions) {
     this.cam = cam;
@@ -41,6 +47,8 @@ export class WsCamera {
       let settled = false;
       ws.on('open', () => {
         const hello: Hello = { type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: this.opts.token, deviceId: this.cam.cameraId, slot: this.cam.slotId, name: `sim ${this.cam.slotId}` };
+        // Like the camera app's storage: the secret of the first welcome proves the deviceId on every reconnect.
+        if (this.deviceSecret) hello.deviceSecret = this.deviceSecret;
         ws.send(JSON.stringify(hello));
       });
       ws.on('message', (data) => {
@@ -54,6 +62,7 @@ export class WsCamera {
         const m = parsed.data;
         if (m.type === 'welcome') {
           this.ready = true;
+          if (m.deviceSecret) this.deviceSecret = m.deviceSecret;
           if (m.slot && m.slot !== this.cam.slotId) this.opts.log?.(`${this.cam.cameraId}: hub put me in ${m.slot}, not ${this.cam.slotId}`);
           if (!settled) { settled = true; resolve(); }
         } else if (m.type === 'error') {
