@@ -10,7 +10,7 @@ import WebSocket from 'ws';
 import { afterAll, beforeAll, describe, expect, test } from 'vitest';
 import { PROTOCOL_VERSION, type Detections, type Pause, type Resume, type Status } from '@roundel/protocol';
 import { facingCamera, makeCamera, renderScene, Y4MWriter, type CameraModel, type ScenePlanar, type Vec3 } from '@roundel/scene';
-import { createHub, createLogger, type CoordinatorPort, type CoordOutput, type Hub } from '@roundel/server';
+import { createCoordinator, createHub, createLogger, type CoordinatorInit, type CoordinatorPort, type CoordOutput, type Hub } from '@roundel/server';
 import { getJson, sleep, until } from './browser-helpers.ts';
 
 const root = fileURLToPath(new URL('..', import.meta.url));
@@ -83,8 +83,10 @@ interface Recorder {
 }
 
 const EMPTY: CoordOutput = { poses: [], commands: [], events: [] };
-function recordingCoordinator(rec: Recorder): () => CoordinatorPort {
-  return () => ({
+/** The real coordinator, except that it records what the hub hands it and sends only the test's queued commands. */
+function recordingCoordinator(rec: Recorder): (init: CoordinatorInit) => CoordinatorPort {
+  return (init) => ({
+    ...createCoordinator(init),
     onDetections(slot, msg, receiveTimeMs) {
       rec.detections.push({ slot, msg, atMs: receiveTimeMs });
       return EMPTY;
@@ -93,10 +95,6 @@ function recordingCoordinator(rec: Recorder): () => CoordinatorPort {
       rec.statuses.push(status);
       return EMPTY;
     },
-    onCameraJoin: () => EMPTY,
-    onCameraLeave: () => EMPTY,
-    setGrid() {},
-    setSettings() {},
     // the hub calls tick every 50 ms; queued pause/resume commands go out then
     tick: () => ({ poses: [], commands: rec.commands.splice(0), events: [] }),
   });

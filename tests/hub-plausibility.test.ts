@@ -5,7 +5,7 @@ import { join } from 'node:path';
 import * as ROSLIB from 'roslib';
 import { afterEach, describe, expect, it } from 'vitest';
 import { McapIndexedReader } from '@mcap/core';
-import { createCoordinator } from '../server/src/coordination.ts';
+import { createCoordinator } from '../server/src/coord/port.ts';
 import { connectCamera, connectDashboard, connectRobot, detections, sleep, startHub, type Msg, type TestClient, type TestHub } from './hub-helpers.ts';
 import { STATE_TOPICS, mcapMessages, numbersOf } from './hub-outputs.ts';
 

@@ -4,21 +4,22 @@ import { join } from 'node:path';
 import { afterEach, describe, expect, it } from 'vitest';
 import WebSocket from 'ws';
 import { PROTOCOL_VERSION, type Pose } from '@roundel/protocol';
-import type { CoordinatorPort, CoordOutput } from './coordination.ts';
+import { createCoordinator, type CoordinatorInit, type CoordinatorPort, type CoordOutput } from './coord/port.ts';
 import { createHub, type Hub } from './hub.ts';
 
 // Coalesced pose publishing: poses of one event-loop turn share one message per consumer, yet no estimate is lost.
 
 const none = (): CoordOutput => ({ poses: [], commands: [], events: [] });
 
-/** A coordinator that answers each detections message with one pose of target `t<frameId % 1000>`. */
-function fakeCoordinator(): CoordinatorPort {
+/** The real coordinator, except that it answers each detections message with one pose of target `t<frameId % 1000>`. */
+function fakeCoordinator(init: CoordinatorInit): CoordinatorPort {
   return {
+    ...createCoordinator(init),
     onDetections: (slot, msg) => ({
       ...none(),
       poses: [{ targetId: `t${msg.frameId % 1000}`, position: [msg.frameId, 0, 0], velocity: [0, 0, 0], covariance: [1, 0, 0, 0, 1, 0, 0, 0, 1], cameras: [slot], latencyMs: 0 } as Pose],
     }),
-    onCameraJoin: none, onCameraLeave: none, setGrid: () => {}, setSettings: () => {}, tick: none,
+    tick: none,
   };
 }
 

@@ -10,7 +10,7 @@ import {
   type HandoffEvent, type HubSettings as HubSettingsT, type Pose, type Pose3, type Role, type SlotInfo, type Status, type Welcome, type WorldFrame,
 } from '@roundel/protocol';
 import { ensureCertificates, loadUserCertificate, type TlsMaterial } from './certs.ts';
-import { createCoordinator, slotPoses, type CoordOutput, type CoordinatorInit, type CoordinatorPort } from './coordination.ts';
+import { createCoordinator, slotPoses, type CoordOutput, type CoordinatorInit, type CoordinatorPort } from './coord/port.ts';
 import { handleRequest, requestToken } from './http-routes.ts';
 import { hubUrls, lanIPv4 } from './lan.ts';
 import { RateLimiter } from './limits.ts';
@@ -168,7 +168,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   const coordinator = makeCoordinator({ grid: state.grid, registrations: state.registrations, settings: state.settings, now });
   if (state.worldFrame.transform) {
     try {
-      coordinator.setWorldFrame?.(state.worldFrame);
+      coordinator.setWorldFrame(state.worldFrame);
     } catch (err) {
       log.error(`stored world frame rejected by the coordinator (${errorText(err)}); using the origin camera's footprint`);
     }
@@ -268,8 +268,8 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       save('registrations');
       broadcastConfig();
     },
-    captureHubTime: (slot, t) => coordinator.captureHubTime?.(slot, t) ?? t,
-    storeLags: (lags) => { for (const [slot, lag] of Object.entries(lags)) coordinator.setCameraLag?.(slot, lag); },
+    captureHubTime: (slot, t) => coordinator.captureHubTime(slot, t),
+    storeLags: (lags) => { for (const [slot, lag] of Object.entries(lags)) coordinator.setCameraLag(slot, lag); },
   });
 
   // Poses are coalesced: each coordinator output marks its targets pending, and one `poses` message per consumer
@@ -387,7 +387,6 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
 
   const currentSlotPoses = (): Map<string, Pose3> => {
     const base = slotPoses(state.grid, state.registrations);
-    if (!coordinator.slotPose) return base;
     const out = new Map<string, Pose3>();
     for (const slot of base.keys()) {
       const p = coordinator.slotPose(slot);
@@ -407,8 +406,8 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   function cameraInfos(): CameraInfo[] {
     const poses = currentSlotPoses();
     const ids = new Set<string>([...slots.assignments.keys(), ...cameraSessions.keys()]);
-    const coordStates = coordinator.cameraStates?.();
-    const lags = coordinator.cameraLags?.();
+    const coordStates = coordinator.cameraStates();
+    const lags = coordinator.cameraLags();
     return [...ids].sort().map((deviceId) => {
       const rt = cameraRuntime.get(deviceId);
       const slot = slots.slotOf(deviceId);
@@ -417,7 +416,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       const info: CameraInfo = {
         deviceId,
         slot,
-        state: !connected ? 'offline' : (slot && coordStates?.get(slot)) || rt?.status?.state || 'searching',
+        state: !connected ? 'offline' : (slot && coordStates.get(slot)) || rt?.status?.state || 'searching',
         connected,
         calibration,
         worldFromCamera: slot ? poses.get(slot) ?? null : null,
@@ -436,7 +435,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       if (report) info.deviceReport = report;
       const clock = clocks.info(deviceId);
       if (clock) info.clock = clock;
-      const lag = slot ? lags?.get(slot) : undefined;
+      const lag = slot ? lags.get(slot) : undefined;
       if (lag) info.lag = lag;
       if (calibration === null && rt?.status && state.calibrations[deviceId] && Object.keys(state.calibrations[deviceId]).length > 0) info.calibrationLost = true;
       return info;
@@ -681,13 +680,13 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
           return sendError(s, 'badMessage', `ping: lastPong.clientSendMs ${m.lastPong.clientSendMs} is more than ${o.plausibility.maxClockSkewMs} ms from the hub clock`, 'ping');
         }
         const slot = s.slot;
-        if (slot && coordinator.onPing) coord('onPing', () => coordinator.onPing?.(slot, m.clientTimeMs, receiveMs));
+        if (slot) coord('onPing', () => coordinator.onPing(slot, m.clientTimeMs, receiveMs));
         if (m.lastPong) {
           const problem = lastPongProblem(m.lastPong, receiveMs);
           if (problem) return sendError(s, 'badMessage', `ping: ${problem}`, 'ping');
           const lp = m.lastPong;
           clocks.add(deviceId, lp);
-          if (slot && coordinator.onClockSample) coord('onClockSample', () => coordinator.onClockSample?.(slot, { clientSendMs: lp.clientSendMs, serverReceiveMs: lp.serverTimeMs, serverSendMs: lp.serverTimeMs, clientReceiveMs: lp.clientReceiveMs }));
+          if (slot) coord('onClockSample', () => coordinator.onClockSample(slot, { clientSendMs: lp.clientSendMs, serverReceiveMs: lp.serverTimeMs, serverSendMs: lp.serverTimeMs, clientReceiveMs: lp.clientReceiveMs }));
         }
         return;
       }
@@ -724,14 +723,14 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
           rt.status = m;
           if (changed) markCamerasDirty();
           // A new stream size: hand the coordinator the calibration made at that size (or none).
-          if (resized && s.slot && coordinator.setCalibration) {
+          if (resized && s.slot) {
             const slot = s.slot;
-            coord('setCalibration', () => coordinator.setCalibration?.(slot, latestCalibration(deviceId, m.resolution)));
+            coord('setCalibration', () => coordinator.setCalibration(slot, latestCalibration(deviceId, m.resolution)));
           }
         }
-        if (s.slot && coordinator.onStatus) {
+        if (s.slot) {
           const slot = s.slot;
-          coord('onStatus', () => coordinator.onStatus?.(slot, m, receiveMs));
+          coord('onStatus', () => coordinator.onStatus(slot, m, receiveMs));
         }
         return;
       }
@@ -747,9 +746,9 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         state.calibrations[deviceId] = { ...state.calibrations[deviceId], [`${c.width}x${c.height}`]: c };
         save('calibrations');
         ack(s, 'calibration');
-        if (s.slot && coordinator.setCalibration) {
+        if (s.slot) {
           const slot = s.slot;
-          coord('setCalibration', () => coordinator.setCalibration?.(slot, c));
+          coord('setCalibration', () => coordinator.setCalibration(slot, c));
         }
         markCamerasDirty();
         return;
@@ -927,10 +926,10 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   function setWorldFrame(s: Session, requested: WorldFrame, requestId?: string): void {
     if (!slots.has(requested.originSlot)) return sendError(s, 'badWorldFrame', `originSlot ${requested.originSlot} is not in the grid`, 'setWorldFrame');
     const current = state.worldFrame.transform ?? { theta: 0, tx: 0, ty: 0 };
-    const r = resolveWorldFrame(requested, state.grid, current, coordinator.tracks?.() ?? []);
+    const r = resolveWorldFrame(requested, state.grid, current, coordinator.tracks());
     if (!r.ok) return sendError(s, 'badWorldFrame', r.message, 'setWorldFrame');
     try {
-      coordinator.setWorldFrame?.(r.worldFrame);
+      coordinator.setWorldFrame(r.worldFrame);
     } catch (err) {
       return sendError(s, 'badWorldFrame', errorText(err), 'setWorldFrame');
     }

@@ -2,4 +2,4 @@ export { createHub, type CreateHubOptions, type Hub, type HubStats } from './hub
 export { resolveHubOptions, parseCli, helpText, DEFAULTS, FLAGS, type HubOptions, type CliOptions } from './options.ts';
 export { createLogger, type Logger, type LogLevel } from './log.ts';
 export { joinToken, tokenEquals } from './tokens.ts';
-export type { CoordinatorPort, CoordOutput, CoordinatorInit } from './coordination.ts';
+export { createCoordinator, type CoordinatorPort, type CoordOutput, type CoordinatorInit } from './coord/port.ts';

@@ -3,18 +3,20 @@
 // first `poses` message to the all-targets robot after it (which carries its pose: that robot gets every target).
 // The hooks wrap ws's WebSocket prototype and the coordinator port, so they time any hub version the same way:
 // BENCH_HUB_DIR=<another checkout> runs that checkout's hub (the bench's --baseline).
-import { mkdtempSync, rmSync } from 'node:fs';
+import { existsSync, mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 import { monitorEventLoopDelay } from 'node:perf_hooks';
 import { fileURLToPath, pathToFileURL } from 'node:url';
 import WebSocket from 'ws';
-import type { CoordinatorInit, CoordinatorPort } from '../coordination.ts';
+import type { CoordinatorInit, CoordinatorPort } from '../coord/port.ts';
 import type { createHub as CreateHub } from '../index.ts';
 
 const hubDir = resolve(process.env.BENCH_HUB_DIR ?? fileURLToPath(new URL('../../..', import.meta.url)));
 const { createHub } = (await import(pathToFileURL(join(hubDir, 'server/src/index.ts')).href)) as { createHub: typeof CreateHub };
-const { createCoordinator } = (await import(pathToFileURL(join(hubDir, 'server/src/coordination.ts')).href)) as { createCoordinator: (i: CoordinatorInit) => CoordinatorPort };
+// The port's file: server/src/coord/port.ts since the one-port refactor, server/src/coordination.ts before it (baselines).
+const portFile = existsSync(join(hubDir, 'server/src/coord/port.ts')) ? 'server/src/coord/port.ts' : 'server/src/coordination.ts';
+const { createCoordinator } = (await import(pathToFileURL(join(hubDir, portFile)).href)) as { createCoordinator: (i: CoordinatorInit) => CoordinatorPort };
 
 const dataDir = mkdtempSync(join(tmpdir(), 'roundel-bench-'));
 const adminToken = 'bench-admin-token-0123456789';

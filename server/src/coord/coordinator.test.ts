@@ -1,6 +1,6 @@
 import type { DetectedTarget, Detections } from '@roundel/protocol';
 import { describe, expect, it } from 'vitest';
-import { buildSlots, ClockSync, Coordinator, CoordinatorError, createCoordinatorPort, toHandoffEvent, transformPoint } from './index.ts';
+import { buildSlots, ClockSync, Coordinator, CoordinatorError, createCoordinator, toHandoffEvent, transformPoint } from './index.ts';
 import { initState, predict, update } from './kalman.ts';
 import { DEFAULT_COORDINATOR_SETTINGS } from './settings.ts';
 
@@ -209,7 +209,7 @@ describe('cameras and errors', () => {
   });
 
   it('exposes the CoordinatorPort shape the transport uses (cameras named by slot)', () => {
-    const port = createCoordinatorPort({
+    const port = createCoordinator({
       grid, registrations: {}, now: () => 0,
       settings: { detector: {} as never, handoff: { ...DEFAULT_COORDINATOR_SETTINGS.handoff, pauseAfterMisses: 2 }, fusion: { ...DEFAULT_COORDINATOR_SETTINGS.fusion } },
     });

@@ -51,7 +51,7 @@ export function composePose(a: Pose3, b: Pose3): Pose3 {
   return { R, t };
 }
 
-/** Earlier shape of this module's grid (server/src/coordination.ts still builds it); prefer the protocol GridConfig. */
+/** Earlier shape of this module's grid (no caller builds it any more); prefer the protocol GridConfig. */
 export interface GridConfig {
   rows: number;
   cols: number;

@@ -6,7 +6,7 @@ export { type CoordinatorSettings, type CoordinatorSettingsPatch, DEFAULT_COORDI
 export { ClockSync, type ClockSample, type ClockSyncOptions } from './clock-sync.ts';
 export { buildSlots, DOWNWARD_R, type Edge, parseSlot, type Slot, slotName, validateGrid } from './grid.ts';
 export { invertPose, type Pose3, transformPoint, type Vec3 } from '@roundel/geometry';
-export { createCoordinatorPort, type PortInit, type PortOutput } from './port.ts';
+export { createCoordinator, type CoordinatorInit, type CoordinatorPort, type CoordOutput, slotPoses } from './port.ts';
 export { Recorder, type RecorderOptions, type RecordingSummary } from './recorder.ts';
 export {
   type CameraRegistration, type FloorPose, floorPoseOf, floorPointOfDetection, type OverlapProgress, pose3Of, Registration,

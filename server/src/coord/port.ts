@@ -1,27 +1,91 @@
-// Adapter with the shape server/src/coordination.ts expects (CoordinatorPort): cameras named by slot id, wire events.
-import type { Calibration, Detections, GridConfig, HandoffEvent, HubSettings, Pause, Pose, Pose3, Resume } from '@roundel/protocol';
+// The one seam between the hub (transport) and the Coordinator: cameras are named by their slot id, outputs are wire
+// messages (poses, pause/resume by slot, hand-off events). Every method is required; the hub calls each directly.
+import type { CameraInfo, Calibration, Detections, GridConfig, HandoffEvent, HubSettings, Pause, Pose, Pose3, Resume, Status, WorldFrame } from '@roundel/protocol';
+import type { ClockSample } from './clock-sync.ts';
 import { Coordinator, type StepResult, toHandoffEvent } from './coordinator.ts';
+import { buildSlots } from './grid.ts';
 
-export interface PortOutput { poses: Pose[]; commands: { cameraId: string; message: Pause | Resume }[]; events: HandoffEvent[] }
+/** What one coordinator call asks the hub to do: publish poses, send pause/resume to cameras (by slot), log events. */
+export interface CoordOutput {
+  poses: Pose[];
+  commands: { cameraId: string; message: Pause | Resume }[];
+  events: HandoffEvent[];
+}
 
-export interface PortInit { grid: GridConfig; registrations: Record<string, Pose3>; settings: HubSettings; now: () => number }
+export interface CoordinatorInit {
+  grid: GridConfig;
+  registrations: Record<string, Pose3>;
+  settings: HubSettings;
+  now: () => number;
+}
 
-/** The Coordinator behind the transport's CoordinatorPort; `cameraId` in commands is the slot id. */
-export function createCoordinatorPort(init: PortInit) {
-  const coord = new Coordinator({ grid: init.grid, settings: { handoff: init.settings.handoff, fusion: init.settings.fusion }, now: init.now });
-  for (const [slot, pose] of Object.entries(init.registrations)) coord.setSlotPose(slot, pose);
-  const wire = (r: StepResult): PortOutput => ({ poses: r.poses, commands: r.commands, events: r.events.map(toHandoffEvent) });
+/** The hub's view of the Coordinator; cameras are named by their slot id. */
+export interface CoordinatorPort {
+  onDetections(slot: string, msg: Detections, receiveTimeMs: number): CoordOutput;
+  onCameraJoin(slot: string, info: { deviceId: string; calibration: Calibration | null }, nowMs: number): CoordOutput;
+  onCameraLeave(slot: string, nowMs: number): CoordOutput;
+  setGrid(grid: GridConfig, registrations: Record<string, Pose3>): void;
+  setSettings(settings: HubSettings): void;
+  tick(nowMs: number): CoordOutput;
+  /** A camera `ping` (clock sync, one-way bound until full samples exist). */
+  onPing(slot: string, clientTimeMs: number, receiveTimeMs: number): void;
+  /** A full four-timestamp ping exchange of the camera in `slot` (from `ping.lastPong`). */
+  onClockSample(slot: string, sample: ClockSample): void;
+  /** A camera `status` (its reported state, fps, battery). */
+  onStatus(slot: string, status: Status, receiveTimeMs: number): CoordOutput;
+  /** A camera-clock capture time of the camera in `slot` in hub clock (automatic registration pairs frames by it). */
+  captureHubTime(slot: string, captureTimeMs: number): number;
+  /** A calibration uploaded by the camera in `slot`. */
+  setCalibration(slot: string, calibration: Calibration | null): void;
+  /** The world frame changed (transform maps the origin camera's floor frame into the world); throws to reject it. */
+  setWorldFrame(worldFrame: WorldFrame): void;
+  /** worldFromCamera of a slot as the coordinator uses it (grid, registration and world frame applied). */
+  slotPose(slot: string): Pose3 | null;
+  /** What the coordinator thinks each camera (by slot) is doing. */
+  cameraStates(): Map<string, 'searching' | 'active' | 'paused' | 'offline'>;
+  /** By slot: how late the camera's frames show the world behind its overlap neighbours' (CameraInfo.lag). */
+  cameraLags(): Map<string, NonNullable<CameraInfo['lag']>>;
+  /** A lag solved by a registration for the camera in `slot` (applied to its capture times until the overlaps measure one). */
+  setCameraLag(slot: string, lag: NonNullable<CameraInfo['lag']>): void;
+  /** Confirmed tracks now (for the four-marker world frame). */
+  tracks(): { targetId: string; position: [number, number, number] }[];
+}
+
+/** worldFromCamera of every slot from the grid and registrations alone (no world-frame transform). */
+export function slotPoses(grid: GridConfig, registrations: Record<string, Pose3>): Map<string, Pose3> {
+  const out = new Map<string, Pose3>();
+  for (const [id, s] of buildSlots(grid, undefined, new Map(Object.entries(registrations)))) out.set(id, { R: s.worldFromCamera.R, t: s.worldFromCamera.t });
+  return out;
+}
+
+const wire = (r: StepResult): CoordOutput => ({ poses: r.poses, commands: r.commands, events: r.events.map(toHandoffEvent) });
+
+/** The real Coordinator behind the hub's port. */
+export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
+  const c = new Coordinator({ grid: init.grid, settings: { handoff: init.settings.handoff, fusion: init.settings.fusion }, now: init.now });
+  for (const [slot, pose] of Object.entries(init.registrations)) c.setSlotPose(slot, pose);
   return {
-    coordinator: coord,
-    onDetections: (slot: string, msg: Detections, receiveTimeMs: number) => wire(coord.onDetections(slot, msg, receiveTimeMs)),
-    onCameraJoin: (slot: string, info: { deviceId: string; calibration: Calibration | null }, _nowMs: number) =>
-      wire(coord.addCamera(slot, slot, info.calibration ?? undefined)),
-    onCameraLeave: (slot: string, _nowMs: number) => wire(coord.removeCamera(slot)),
-    setGrid(grid: GridConfig, registrations: Record<string, Pose3>) {
-      coord.setGrid(grid);
-      for (const slot of Object.keys(registrations)) coord.setSlotPose(slot, registrations[slot]);
+    onDetections: (slot, msg, receiveTimeMs) => wire(c.onDetections(slot, msg, receiveTimeMs)),
+    onCameraJoin: (slot, info) => wire(c.addCamera(slot, slot, info.calibration ?? undefined)),
+    onCameraLeave: (slot) => wire(c.removeCamera(slot)),
+    setGrid(grid, registrations) {
+      c.setGrid(grid);
+      for (const slot of Object.keys(registrations)) c.setSlotPose(slot, registrations[slot]);
     },
-    setSettings: (settings: HubSettings) => void coord.setSettings({ handoff: settings.handoff, fusion: settings.fusion }),
-    tick: (nowMs: number) => wire(coord.tick(nowMs)),
+    setSettings: (settings) => void c.setSettings({ handoff: settings.handoff, fusion: settings.fusion }),
+    tick: (nowMs) => wire(c.tick(nowMs)),
+    onPing: (slot, clientTimeMs, receiveTimeMs) => c.onPing(slot, clientTimeMs, receiveTimeMs),
+    onClockSample: (slot, sample) => void c.addClockSample(slot, sample),
+    onStatus: (slot, status, receiveTimeMs) => wire(c.onStatus(slot, status, receiveTimeMs)),
+    captureHubTime: (slot, captureTimeMs) => c.clockOf(slot).toHubTime(captureTimeMs),
+    setCalibration: (slot, calibration) => c.setCameraModel(slot, calibration),
+    setWorldFrame: (wf) => c.setWorldFrame(wf),
+    slotPose: (slot) => c.slotPose(slot),
+    cameraStates: () => new Map(c.cameraStates().map((x) => [x.deviceId, x.state])),
+    cameraLags: () => new Map(c.cameraStates().flatMap((x) => (x.lag ? [[x.deviceId, x.lag] as const] : []))),
+    setCameraLag: (slot, lag) => {
+      if (c.cameraStates().some((x) => x.deviceId === slot)) c.setCameraLag(slot, lag);
+    },
+    tracks: () => c.tracks().filter((t) => t.confirmed && !t.lost).map((t) => ({ targetId: t.targetId, position: [t.position[0], t.position[1], t.position[2]] })),
   };
 }
