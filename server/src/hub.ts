@@ -28,7 +28,6 @@ import { closeUnfinishedConnections } from './connection-timeouts.ts';
 import { recoverRecordings } from './recording-recovery.ts';
 import { resolveWorldFrame } from './world-frame.ts';
 import { Recorder } from './coord/index.ts';
-import { createRegistrationControl } from './coord/registration-session.ts';
 import { CameraClocks, DeviceReports, JoinRejections, lastPongProblem } from './camera-health.ts';
 import { join as joinPath } from 'node:path';
 
@@ -165,7 +164,24 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
 
   const slots = new SlotTable(state.grid, state.slots);
   const makeCoordinator = options.coordinator ?? createCoordinator;
-  const coordinator = makeCoordinator({ grid: state.grid, registrations: state.registrations, settings: state.settings, now });
+  // Automatic registration (wanding) is a stage of the coordinator; these are the hub's parts of it.
+  const coordinator = makeCoordinator({
+    grid: state.grid, registrations: state.registrations, settings: state.settings, now,
+    registration: {
+      grid: () => state.grid,
+      registrations: () => state.registrations,
+      worldTransform: () => state.worldFrame.transform,
+      cameraSlots: () => [...cameraSessions.values()].flatMap((cs) => (cs.slot ? [cs.slot] : [])),
+      broadcast: (m) => { for (const d of dashboards()) sendJson(d, m); },
+      resumeAll: (reason) => { for (const cs of cameraSessions.values()) sendJson(cs, { type: 'resume', reason }); },
+      store: (poses) => {
+        Object.assign(state.registrations, poses);
+        coordinator.setGrid(state.grid, state.registrations);
+        save('registrations');
+        broadcastConfig();
+      },
+    },
+  });
   if (state.worldFrame.transform) {
     try {
       coordinator.setWorldFrame(state.worldFrame);
@@ -250,27 +266,6 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   const consumerSessions = new Set<Session>();
   const dashboards = () => [...consumerSessions].filter((s) => s.role === 'dashboard');
 
-  // Automatic registration (wanding): every camera runs while collecting; accepted poses become the slots' registrations.
-  const registration = createRegistrationControl({
-    grid: () => state.grid,
-    registrations: () => state.registrations,
-    worldTransform: () => state.worldFrame.transform,
-    cameraSlots: () => [...cameraSessions.values()].flatMap((cs) => (cs.slot ? [cs.slot] : [])),
-    now,
-    broadcast: (m) => { for (const d of dashboards()) sendJson(d, m); },
-    holdCameras: (on) => {
-      coordinator.setSettings(on ? { ...state.settings, handoff: { ...state.settings.handoff, minActiveCameras: 10_000 } } : state.settings);
-      if (on) for (const cs of cameraSessions.values()) sendJson(cs, { type: 'resume', reason: 'automatic registration: every camera runs' });
-    },
-    store: (poses) => {
-      Object.assign(state.registrations, poses);
-      coordinator.setGrid(state.grid, state.registrations);
-      save('registrations');
-      broadcastConfig();
-    },
-    captureHubTime: (slot, t) => coordinator.captureHubTime(slot, t),
-    storeLags: (lags) => { for (const [slot, lag] of Object.entries(lags)) coordinator.setCameraLag(slot, lag); },
-  });
 
   // Poses are coalesced: each coordinator output marks its targets pending, and one `poses` message per consumer
   // carries every pending target at the end of the event-loop turn (setImmediate), or sooner when it has waited
@@ -711,7 +706,6 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
         const slot = s.slot;
         if (!slot) return;
         coord('onDetections', () => coordinator.onDetections(slot, d, receiveMs));
-        if (registration.active) coord('registration', () => registration.onDetections(slot, d));
         return;
       }
       case 'status': {
@@ -862,7 +856,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       case 'startRegistration':
       case 'acceptRegistration':
       case 'cancelRegistration': {
-        const problem = registration.handle(m);
+        const problem = coordinator.registrationRequest(m);
         return problem ? sendError(s, 'badMessage', problem, m.type) : ack(s, m.type, m.requestId);
       }
     }
@@ -904,7 +898,7 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
       return sendError(s, 'badGrid', errorText(err), 'setGrid');
     }
     state.grid = grid;
-    registration.cancel();
+    coordinator.cancelRegistration();
     slots.setGrid(grid);
     const keep = new Set(gridSlotIds(grid));
     for (const k of Object.keys(state.registrations)) if (!keep.has(k)) delete state.registrations[k];

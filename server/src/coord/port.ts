@@ -1,9 +1,10 @@
 // The one seam between the hub (transport) and the Coordinator: cameras are named by their slot id, outputs are wire
 // messages (poses, pause/resume by slot, hand-off events). Every method is required; the hub calls each directly.
-import type { CameraInfo, Calibration, Detections, GridConfig, HandoffEvent, HubSettings, Pause, Pose, Pose3, Resume, Status, WorldFrame } from '@roundel/protocol';
+import type { CameraInfo, Calibration, Detections, GridConfig, HandoffEvent, HubSettings, Pause, Pose, Pose2, Pose3, RegistrationMessage, Resume, Status, WorldFrame } from '@roundel/protocol';
 import type { ClockSample } from './clock-sync.ts';
 import { Coordinator, type StepResult, toHandoffEvent } from './coordinator.ts';
 import { buildSlots } from './grid.ts';
+import { createRegistrationControl, type RegistrationRequest } from './registration-session.ts';
 
 /** What one coordinator call asks the hub to do: publish poses, send pause/resume to cameras (by slot), log events. */
 export interface CoordOutput {
@@ -17,6 +18,24 @@ export interface CoordinatorInit {
   registrations: Record<string, Pose3>;
   settings: HubSettings;
   now: () => number;
+  /** What the registration stage needs from the hub; without it (a coordinator alone) its messages go nowhere. */
+  registration?: RegistrationHooks;
+}
+
+/** The hub's side of automatic registration: its state, and what it does with progress and accepted poses. */
+export interface RegistrationHooks {
+  grid(): GridConfig;
+  /** Current registrations (world frame). */
+  registrations(): Record<string, Pose3>;
+  worldTransform(): Pose2 | undefined;
+  /** Slots that hold a connected camera now. */
+  cameraSlots(): string[];
+  /** Progress and results, for every dashboard. */
+  broadcast(m: RegistrationMessage): void;
+  /** Every camera is asked to run while a registration collects. */
+  resumeAll(reason: string): void;
+  /** Accepted poses become the slots' registrations (the hub persists them and hands them back through setGrid). */
+  store(poses: Record<string, Pose3>): void;
 }
 
 /** The hub's view of the Coordinator; cameras are named by their slot id. */
@@ -49,6 +68,10 @@ export interface CoordinatorPort {
   setCameraLag(slot: string, lag: NonNullable<CameraInfo['lag']>): void;
   /** Confirmed tracks now (for the four-marker world frame). */
   tracks(): { targetId: string; position: [number, number, number] }[];
+  /** A dashboard's startRegistration / acceptRegistration / cancelRegistration: the error to send back, or null. */
+  registrationRequest(m: RegistrationRequest): string | null;
+  /** The grid was replaced: a running registration no longer applies. */
+  cancelRegistration(): void;
 }
 
 /** worldFromCamera of every slot from the grid and registrations alone (no world-frame transform). */
@@ -64,15 +87,43 @@ const wire = (r: StepResult): CoordOutput => ({ poses: r.poses, commands: r.comm
 export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
   const c = new Coordinator({ grid: init.grid, settings: { handoff: init.settings.handoff, fusion: init.settings.fusion }, now: init.now });
   for (const [slot, pose] of Object.entries(init.registrations)) c.setSlotPose(slot, pose);
+  let settings = init.settings;
+  const hooks = init.registration;
+  const registration = createRegistrationControl({
+    grid: () => hooks?.grid() ?? init.grid,
+    registrations: () => hooks?.registrations() ?? init.registrations,
+    worldTransform: () => hooks?.worldTransform(),
+    cameraSlots: () => hooks?.cameraSlots() ?? c.cameraStates().map((x) => x.deviceId),
+    now: init.now,
+    broadcast: (m) => hooks?.broadcast(m),
+    // Every camera runs while collecting; afterwards the hand-off policy decides again.
+    holdCameras: (on) => {
+      const s = on ? { ...settings.handoff, minActiveCameras: 10_000 } : settings.handoff;
+      c.setSettings({ handoff: s, fusion: settings.fusion });
+      if (on) hooks?.resumeAll('automatic registration: every camera runs');
+    },
+    store: (poses) => hooks?.store(poses),
+    captureHubTime: (slot, t) => c.clockOf(slot).toHubTime(t),
+    storeLags: (lags) => {
+      for (const [slot, lag] of Object.entries(lags)) if (c.cameraStates().some((x) => x.deviceId === slot)) c.setCameraLag(slot, lag);
+    },
+  });
   return {
-    onDetections: (slot, msg, receiveTimeMs) => wire(c.onDetections(slot, msg, receiveTimeMs)),
+    onDetections: (slot, msg, receiveTimeMs) => {
+      const out = wire(c.onDetections(slot, msg, receiveTimeMs));
+      if (registration.active) registration.onDetections(slot, msg);
+      return out;
+    },
     onCameraJoin: (slot, info) => wire(c.addCamera(slot, slot, info.calibration ?? undefined)),
     onCameraLeave: (slot) => wire(c.removeCamera(slot)),
     setGrid(grid, registrations) {
       c.setGrid(grid);
       for (const slot of Object.keys(registrations)) c.setSlotPose(slot, registrations[slot]);
     },
-    setSettings: (settings) => void c.setSettings({ handoff: settings.handoff, fusion: settings.fusion }),
+    setSettings: (next) => {
+      settings = next;
+      c.setSettings({ handoff: next.handoff, fusion: next.fusion });
+    },
     tick: (nowMs) => wire(c.tick(nowMs)),
     onPing: (slot, clientTimeMs, receiveTimeMs) => c.onPing(slot, clientTimeMs, receiveTimeMs),
     onClockSample: (slot, sample) => void c.addClockSample(slot, sample),
@@ -87,5 +138,7 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
       if (c.cameraStates().some((x) => x.deviceId === slot)) c.setCameraLag(slot, lag);
     },
     tracks: () => c.tracks().filter((t) => t.confirmed && !t.lost).map((t) => ({ targetId: t.targetId, position: [t.position[0], t.position[1], t.position[2]] })),
+    registrationRequest: (m) => registration.handle(m),
+    cancelRegistration: () => registration.cancel(),
   };
 }
