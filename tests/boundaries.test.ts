@@ -13,13 +13,17 @@ const allowed: Record<string, string[]> = {
   'packages/geometry': [],
   'packages/detector': [],
   'packages/sheets': [],
-  'packages/scene': [],
+  'packages/scene': ['@roundel/geometry'],
   'packages/client': ['@roundel/protocol'],
   'packages/calibration': ['@roundel/detector', '@roundel/geometry'],
-  server: ['@roundel/protocol', '@roundel/geometry', '@roundel/sheets', '@roundel/client', '@roundel/detector', '@roundel/scene', '@roundel/calibration'],
-  'apps/camera': ['@roundel/protocol', '@roundel/geometry', '@roundel/detector', '@roundel/calibration', '@roundel/sheets'],
-  'apps/dashboard': ['@roundel/protocol', '@roundel/geometry', '@roundel/sheets'],
+  server: ['@roundel/protocol', '@roundel/geometry', '@roundel/sheets', '@roundel/client', '@roundel/detector', '@roundel/calibration'],
+  'apps/camera': ['@roundel/protocol', '@roundel/geometry', '@roundel/detector', '@roundel/calibration', '@roundel/client'],
+  'apps/dashboard': ['@roundel/protocol', '@roundel/geometry', '@roundel/client'],
 };
+
+/** Imports that must be type-only (erased at build): the scene takes geometry's types, never its code, so its
+ * projection and undistortion stay an independent check of geometry's. */
+const typeOnly: Record<string, string[]> = { 'packages/scene': ['@roundel/geometry'] };
 
 /** Folders whose shipped code runs in a phone's worker as well as in Node: no node: modules, no Node globals. */
 const pure = ['packages/protocol', 'packages/geometry', 'packages/detector', 'packages/client', 'packages/calibration', 'packages/sheets'];
@@ -72,6 +76,36 @@ describe('package boundaries', () => {
         }
       }
       expect(bad).toEqual([]);
+    });
+  }
+
+  for (const [folder, names] of Object.entries(typeOnly)) {
+    test(`${folder} imports only types from ${names.join(', ')}`, () => {
+      const bad: string[] = [];
+      for (const file of sources(join(root, folder, 'src'))) {
+        for (const m of readFileSync(file, 'utf8').matchAll(/^\s*(import|export)\s+(type\s+)?[^'"]*?from\s+['"]([^'"]+)['"]/gm)) {
+          if (names.includes(m[3]) && !m[2]) bad.push(`${relative(root, file)}: ${m[1]} from ${m[3]} is not type-only`);
+        }
+      }
+      expect(bad).toEqual([]);
+    });
+  }
+
+  for (const folder of Object.keys(allowed)) {
+    test(`${folder} declares every workspace it imports in its package.json`, () => {
+      const pkg = JSON.parse(readFileSync(join(root, folder, 'package.json'), 'utf8')) as Record<string, Record<string, string> | undefined>;
+      const deps = new Set(Object.keys(pkg.dependencies ?? {}));
+      const devDeps = new Set(Object.keys(pkg.devDependencies ?? {}));
+      const missing = new Set<string>();
+      for (const file of sources(join(root, folder, 'src'))) {
+        for (const spec of importsOf(readFileSync(file, 'utf8'))) {
+          if (!spec.startsWith('@roundel/')) continue;
+          const name = spec.split('/').slice(0, 2).join('/');
+          const declared = deps.has(name) || (isTestOnly(file) && devDeps.has(name));
+          if (!declared) missing.add(`${name} (${isTestOnly(file) ? 'devDependencies' : 'dependencies'}, imported by ${relative(root, file)})`);
+        }
+      }
+      expect([...missing]).toEqual([]);
     });
   }
 

@@ -1,12 +1,5 @@
-export type Vec2 = [number, number];
-export type Vec3 = [number, number, number];
-
-/** OpenCV pinhole camera with 5-coefficient distortion; pixel centres at integer (u, v), origin top-left. */
-export interface CameraModel {
-  width: number; height: number;
-  fx: number; fy: number; cx: number; cy: number;
-  k1: number; k2: number; p1: number; p2: number; k3: number;
-}
+// The camera and vector types are geometry's (one definition).
+export type { CameraModel, Vec2, Vec3 } from '@roundel/geometry';
 
 /** A dark blob as returned by the detector's `findBlobs()` (moment ellipse semi-axes a >= b, px). */
 export interface Blob {

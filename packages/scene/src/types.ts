@@ -1,15 +1,7 @@
-export type Vec2 = [number, number];
-export type Vec3 = [number, number, number];
-
-/** OpenCV pinhole camera with 5-coefficient distortion; pixel centres at integer (u, v), origin top-left. */
-export interface CameraModel {
-  width: number; height: number;
-  fx: number; fy: number; cx: number; cy: number;
-  k1: number; k2: number; p1: number; p2: number; k3: number;
-}
-
-/** Ellipse in pixels: semi-axes a >= b, angle of the a axis from +u toward +v, radians in (-pi/2, pi/2]. */
-export interface Ellipse { cx: number; cy: number; a: number; b: number; angle: number }
+// The camera, vector and ellipse types are geometry's (one definition); the scene imports types only from it, so
+// its projection and undistortion stay an independent implementation that checks geometry's.
+import type { CameraModel, Ellipse, Vec2, Vec3 } from '@roundel/geometry';
+export type { CameraModel, Ellipse, Vec2, Vec3 };
 
 export type PlanarKind =
   | 'roundel' | 'ring' | 'disc' | 'holedSquare' | 'strokes' | 'circleGrid' | 'occluder' | 'paper' | 'checker';
