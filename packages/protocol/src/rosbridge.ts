@@ -78,18 +78,6 @@ export type RosbridgeToHub = z.infer<typeof RosbridgeToHub>;
 export const HubToRosbridge = z.discriminatedUnion('op', [RosPublish, RosServiceResponse, RosStatus]);
 export type HubToRosbridge = z.infer<typeof HubToRosbridge>;
 
-export const ROSBRIDGE_SCHEMAS = {
-  subscribe: RosSubscribe,
-  unsubscribe: RosUnsubscribe,
-  advertise: RosAdvertise,
-  unadvertise: RosUnadvertise,
-  publish: RosPublish,
-  call_service: RosCallService,
-  service_response: RosServiceResponse,
-  set_level: RosSetLevel,
-  status: RosStatus,
-} as const;
-
 const OPS_TO_HUB = new Set<string>(RosbridgeToHub.options.map((o) => o.shape.op.value));
 
 /** Like parseMessage, for rosbridge frames from a client (discriminated by `op`). Never throws. */
