@@ -21,9 +21,9 @@ const allowed: Record<string, string[]> = {
   'apps/dashboard': ['@roundel/protocol', '@roundel/geometry', '@roundel/client'],
 };
 
-/** Imports that must be type-only (erased at build): the scene takes geometry's types, never its code, so its
- * projection and undistortion stay an independent check of geometry's. */
-const typeOnly: Record<string, string[]> = { 'packages/scene': ['@roundel/geometry'] };
+/** Imports that must be type-only (erased at build) except for the names listed: the scene takes geometry's types
+ * and its seeded PRNG, never its projection or undistortion, so those stay an independent check of geometry's. */
+const typeOnly: Record<string, { from: string; values: string[] }> = { 'packages/scene': { from: '@roundel/geometry', values: ['mulberry32'] } };
 
 /** Folders whose shipped code runs in a phone's worker as well as in Node: no node: modules, no Node globals. */
 const pure = ['packages/protocol', 'packages/geometry', 'packages/detector', 'packages/client', 'packages/calibration', 'packages/sheets'];
@@ -79,12 +79,14 @@ describe('package boundaries', () => {
     });
   }
 
-  for (const [folder, names] of Object.entries(typeOnly)) {
-    test(`${folder} imports only types from ${names.join(', ')}`, () => {
+  for (const [folder, { from, values }] of Object.entries(typeOnly)) {
+    test(`${folder} imports only types (and ${values.join(', ')}) from ${from}`, () => {
       const bad: string[] = [];
       for (const file of sources(join(root, folder, 'src'))) {
-        for (const m of readFileSync(file, 'utf8').matchAll(/^\s*(import|export)\s+(type\s+)?[^'"]*?from\s+['"]([^'"]+)['"]/gm)) {
-          if (names.includes(m[3]) && !m[2]) bad.push(`${relative(root, file)}: ${m[1]} from ${m[3]} is not type-only`);
+        for (const m of readFileSync(file, 'utf8').matchAll(/^\s*(import|export)\s+(type\s+)?\{([^}]*)\}\s*from\s+['"]([^'"]+)['"]/gm)) {
+          if (m[4] !== from || m[2]) continue;
+          const names = m[3].split(',').map((n) => n.trim()).filter((n) => n && !n.startsWith('type '));
+          for (const n of names) if (!values.includes(n)) bad.push(`${relative(root, file)}: ${m[1]}s ${n} from ${from}`);
         }
       }
       expect(bad).toEqual([]);

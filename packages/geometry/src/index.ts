@@ -48,3 +48,4 @@ export {
 } from './linalg.ts';
 export { DEFAULT_FOCAL_PER_WIDTH, defaultCameraModel, floorFootprint } from './footprint.ts';
 export { quaternionFromMatrix } from './quaternion.ts';
+export { mulberry32 } from './random.ts';

@@ -1,19 +1,11 @@
+import { mulberry32 } from '@roundel/geometry';
 import { describe, expect, it } from 'vitest';
 import { FAST_DETECTIONS_ENABLED, fastParseDetections } from './fast-detections.ts';
 import { CameraToHub, Detections } from './messages.ts';
 import { parseMessage } from './parse.ts';
 
 // Deterministic PRNG so a failure reproduces.
-function rng(seed: number): () => number {
-  let s = seed >>> 0;
-  return () => {
-    s = (s + 0x6d2b79f5) >>> 0;
-    let t = s;
-    t = Math.imul(t ^ (t >>> 15), t | 1);
-    t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
-    return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
-  };
-}
+const rng = mulberry32;
 
 function validMessage(r: () => number): Record<string, unknown> {
   const n = Math.floor(r() * 4);

@@ -1,4 +1,6 @@
-/** Seeded PRNG (mulberry32): deterministic floats in [0, 1). */
+import { mulberry32 } from '@roundel/geometry';
+
+/** Seeded PRNG (geometry's mulberry32) with the draws a scene needs: deterministic floats in [0, 1). */
 export interface Rng {
   (): number;
   /** Uniform in [lo, hi). */
@@ -11,14 +13,7 @@ export interface Rng {
 }
 
 export function createRng(seed = 1): Rng {
-  let s = (Math.floor(seed) ^ 0x9e3779b9) >>> 0;
-  const next = (): number => {
-    s = (s + 0x6d2b79f5) >>> 0;
-    let t = s;
-    t = Math.imul(t ^ (t >>> 15), t | 1);
-    t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
-    return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
-  };
+  const next = mulberry32((Math.floor(seed) ^ 0x9e3779b9) >>> 0);
   let spare = NaN;
   const rng = next as Rng;
   rng.uniform = (lo, hi) => lo + (hi - lo) * next();
