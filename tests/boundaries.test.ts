@@ -111,6 +111,18 @@ describe('package boundaries', () => {
     });
   }
 
+  for (const folder of [...Object.keys(allowed), 'tools', 'tests']) {
+    test(`${folder}/README.md says what it is, what it may import (as this table does) and how to test it`, () => {
+      const text = readFileSync(join(root, folder, 'README.md'), 'utf8');
+      for (const field of ['What it is', 'May import', 'How to test']) expect(text, `${folder}/README.md: **${field}:**`).toContain(`**${field}:**`);
+      if (!(folder in allowed)) return;
+      const line = text.split('\n').find((l) => l.startsWith('**May import:**')) ?? '';
+      // Names in parentheses are what tests alone may import; the rest must be exactly the allowed list.
+      const said = [...line.replace(/\([^)]*\)/g, '').matchAll(/@roundel\/[a-z-]+/g)].map((m) => m[0]).sort();
+      expect(said, `${folder}/README.md: ${line}`).toEqual([...allowed[folder]].sort());
+    });
+  }
+
   test('the boundary check sees imports (it is not vacuous)', () => {
     expect(importsOf(`import { a } from '@roundel/x';\nexport * from './y';\nconst m = await import('node:fs');`)).toEqual([
       '@roundel/x',
