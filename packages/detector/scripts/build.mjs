@@ -1,4 +1,4 @@
-// Compiles assembly/index.ts to build/detector.wasm with AssemblyScript; skips the work when the wasm is newer than every source.
+// Compiles assembly/index.ts (and the files it imports) to one module, build/detector.wasm, with AssemblyScript; skips the work when the wasm is newer than every source.
 import { execFileSync } from 'node:child_process';
 import { existsSync, mkdirSync, readdirSync, statSync } from 'node:fs';
 import { dirname, join } from 'node:path';
@@ -7,7 +7,8 @@ import { createRequire } from 'node:module';
 
 const root = join(dirname(fileURLToPath(import.meta.url)), '..');
 const out = join(root, 'build', 'detector.wasm');
-const sources = readdirSync(join(root, 'assembly')).filter((f) => f.endsWith('.ts')).map((f) => join(root, 'assembly', f));
+// assembly/*.ts and the record layout they import (src/layout.ts, shared with the TS wrapper)
+const sources = [...readdirSync(join(root, 'assembly')).filter((f) => f.endsWith('.ts')).map((f) => join(root, 'assembly', f)), join(root, 'src', 'layout.ts')];
 const newest = Math.max(...sources.map((f) => statSync(f).mtimeMs), statSync(fileURLToPath(import.meta.url)).mtimeMs);
 if (existsSync(out) && statSync(out).mtimeMs >= newest && !process.argv.includes('--force')) process.exit(0);
 mkdirSync(dirname(out), { recursive: true });
