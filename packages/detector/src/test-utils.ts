@@ -106,11 +106,6 @@ export function letterO(cx: number, cy: number, rx: number, ry: number, hw: numb
   };
 }
 
-/** Affine image of a ring with any ratio and no paper (e.g. a printed "o" seen at an angle). */
-export function scaledRing(a: Affine, ratio: number, ink = 30): Shape {
-  return ring(a, ratio, { ink, paper: 0 });
-}
-
 export function mulberry32(seed: number): () => number {
   let s = seed >>> 0;
   return () => {
