@@ -116,7 +116,7 @@ describe('package boundaries', () => {
       const text = readFileSync(join(root, folder, 'README.md'), 'utf8');
       for (const field of ['What it is', 'May import', 'How to test']) expect(text, `${folder}/README.md: **${field}:**`).toContain(`**${field}:**`);
       if (!(folder in allowed)) return;
-      const line = text.split('\n').find((l) => l.startsWith('**May import:**')) ?? '';
+      const line = /\*\*May import:\*\*([\s\S]*?)(?=\*\*How to test:\*\*|\n\n)/.exec(text)?.[1] ?? '';
       // Names in parentheses are what tests alone may import; the rest must be exactly the allowed list.
       const said = [...line.replace(/\([^)]*\)/g, '').matchAll(/@roundel\/[a-z-]+/g)].map((m) => m[0]).sort();
       expect(said, `${folder}/README.md: ${line}`).toEqual([...allowed[folder]].sort());
