@@ -11,7 +11,7 @@ import { cpus, loadavg } from 'node:os';
 import { monitorEventLoopDelay } from 'node:perf_hooks';
 import { fileURLToPath } from 'node:url';
 import { parseArgs } from 'node:util';
-import { PROTOCOL_VERSION, type Detections, type GridConfig } from '@roundel/protocol';
+import { computeEdgeDistances, PROTOCOL_VERSION, type Detections, type GridConfig, slotId } from '@roundel/protocol';
 import WebSocket from 'ws';
 import { Coordinator } from '../coord/index.ts';
 
@@ -31,18 +31,19 @@ function gridFor(n: number): GridConfig {
   return { rows, cols, spacingM: SPACING, cameraHeightM: HEIGHT_M };
 }
 
-const slotOf = (i: number, g: GridConfig) => `r${Math.floor(i / g.cols)}c${i % g.cols}`;
+const slotOf = (i: number, g: GridConfig) => slotId(Math.floor(i / g.cols), i % g.cols);
 
 /** What camera i reports at time tMs: its own target circling 5 cm around the centre of its view. */
 function detections(i: number, frameId: number, tMs: number): Detections {
   const a = (2 * Math.PI * tMs) / 4000 + i;
   const x = 0.05 * Math.cos(a) + 0.3 * Math.sin(i), y = 0.05 * Math.sin(a);
   const u = (CAM.fx * x) / HEIGHT_M + CAM.cx, v = (CAM.fy * y) / HEIGHT_M + CAM.cy, r = (CAM.fx * 0.061) / HEIGHT_M;
+  const ellipse = { cx: u, cy: v, a: r, b: r, angle: 0 };
   return {
     type: 'detections', frameId, captureTimeMs: tMs, frameWidth: CAM.width, frameHeight: CAM.height, processingMs: 0,
     targets: [{
-      ellipse: { cx: u, cy: v, a: r, b: r, angle: 0 }, u, v, positionCam: [x, y, HEIGHT_M], normalCam: [0, 0, -1], stdM: [0.0004, 0.0004, 0.013],
-      edgeDistances: { left: u, right: CAM.width - 1 - u, top: v, bottom: CAM.height - 1 - v }, score: 0.95,
+      ellipse, u, v, positionCam: [x, y, HEIGHT_M], normalCam: [0, 0, -1], stdM: [0.0004, 0.0004, 0.013],
+      edgeDistances: computeEdgeDistances(ellipse, CAM.width, CAM.height), score: 0.95,
     }],
   };
 }
@@ -57,7 +58,7 @@ function percentile(sorted: number[], p: number): number {
 function runCoordinator(n: number, seconds: number): Row {
   const grid = gridFor(n);
   const coord = new Coordinator({ grid, now: () => 0 });
-  for (let i = 0; i < n; i++) coord.addCamera(`bench-${i}`, slotOf(i, grid));
+  for (let i = 0; i < n; i++) coord.addCamera(slotOf(i, grid));
   const phase = Array.from({ length: n }, (_, i) => ((i * 7919) % 1000) / 1000 * (1000 / FPS));
   const frames = Math.round((seconds + 1) * FPS);
   const warm = FPS;
@@ -74,7 +75,7 @@ function runCoordinator(n: number, seconds: number): Row {
         const msg = detections(i, f, t);
         if (!withCoordinator) continue;
         const t0 = performance.now();
-        const r = coord.onDetections(`bench-${i}`, msg, t + 1);
+        const r = coord.onDetections(slotOf(i, grid), msg, t + 1);
         if (r.poses.length) JSON.stringify({ type: 'poses', timeMs: t + 1, targets: r.poses });
         const dt = performance.now() - t0;
         if (f >= warm) { lat.push(dt); poses += r.poses.length; }

@@ -54,12 +54,12 @@ describe('fusion and tracking', () => {
   it('confirms a track after confirmHits frames, names it t1 and publishes world position, velocity and covariance', () => {
     let now = 0;
     const c = new Coordinator({ grid, now: () => now });
-    c.addCamera('A', 'r0c0');
+    c.addCamera('r0c0');
     const out = [];
     for (let i = 0; i < 30; i++) {
       const t = 1000 + i * 33.3;
       const x = 0.3 * (i * 0.0333); // 0.3 m/s along world x
-      out.push(c.onDetections('A', dets(i, t, [target([x, -0.1, 2])]), t + 6));
+      out.push(c.onDetections('r0c0', dets(i, t, [target([x, -0.1, 2])]), t + 6));
     }
     expect(out[0].poses).toEqual([]);
     expect(out[1].poses).toEqual([]);
@@ -77,11 +77,11 @@ describe('fusion and tracking', () => {
 
   it('fuses simultaneous views from two cameras by inverse variance', () => {
     const c = new Coordinator({ grid, settings: { tracking: { confirmHits: 1 } }, now: () => 0 });
-    c.addCamera('A', 'r0c0');
-    c.addCamera('B', 'r0c1');
+    c.addCamera('r0c0');
+    c.addCamera('r0c1');
     // World point (1.0, 0, 0): camera A sees x = +1.0, camera B sees x = −1.0; B is 4× less noisy along x... and biased.
-    c.onDetections('A', dets(0, 1000, [target([1.0, 0, 2], [0.02, 0.02, 0.02])]), 1005);
-    const r = c.onDetections('B', dets(0, 1005, [target([-1.0 + 0.01, 0, 2], [0.01, 0.01, 0.02])]), 1010);
+    c.onDetections('r0c0', dets(0, 1000, [target([1.0, 0, 2], [0.02, 0.02, 0.02])]), 1005);
+    const r = c.onDetections('r0c1', dets(0, 1005, [target([-1.0 + 0.01, 0, 2], [0.01, 0.01, 0.02])]), 1010);
     const p = r.poses[0];
     expect(p.cameras.sort()).toEqual(['r0c0', 'r0c1']);
     // Inverse-variance mean of 1.00 (var 4e-4) and 1.01 (var 1e-4) = 1.008, variance 8e-5.
@@ -93,14 +93,14 @@ describe('fusion and tracking', () => {
   it('keeps two targets apart (t1, t2), uses marker ids as track ids, drops tentative and dead tracks', () => {
     let now = 0;
     const c = new Coordinator({ grid, now: () => now });
-    c.addCamera('A', 'r0c0');
+    c.addCamera('r0c0');
     for (let i = 0; i < 5; i++) {
       const t = 1000 + i * 33;
-      c.onDetections('A', dets(i, t, [target([0, 0, 2]), target([0.5, 0, 2]), target([-0.5, 0.2, 2], undefined, { id: 7 })]), t + 5);
+      c.onDetections('r0c0', dets(i, t, [target([0, 0, 2]), target([0.5, 0, 2]), target([-0.5, 0.2, 2], undefined, { id: 7 })]), t + 5);
     }
     expect(c.tracks().map((t) => t.targetId).sort()).toEqual(['m7', 't1', 't2']);
     // A one-frame blip stays tentative and disappears.
-    c.onDetections('A', dets(5, 1200, [target([0.9, 0.3, 2])]), 1205);
+    c.onDetections('r0c0', dets(5, 1200, [target([0.9, 0.3, 2])]), 1205);
     expect(c.tracks().filter((t) => !t.confirmed)).toHaveLength(1);
     c.tick(1205 + 301);
     expect(c.tracks().filter((t) => !t.confirmed)).toHaveLength(0);
@@ -115,9 +115,9 @@ describe('fusion and tracking', () => {
 
   it('maps a detection without positionCam through the camera model to the floor', () => {
     const c = new Coordinator({ grid, settings: { tracking: { confirmHits: 1 } }, now: () => 0 });
-    c.addCamera('B', 'r0c1', { width: W, height: H, fx: 500, fy: 500, cx: 319.5, cy: 239.5, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0 });
+    c.addCamera('r0c1', { width: W, height: H, fx: 500, fy: 500, cx: 319.5, cy: 239.5, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0 });
     const t = target([0.4, -0.2, 2]);
-    const r = c.onDetections('B', dets(0, 1000, [{ ...t, positionCam: null, stdM: null }]), 1005);
+    const r = c.onDetections('r0c1', dets(0, 1000, [{ ...t, positionCam: null, stdM: null }]), 1005);
     expect(r.poses[0].position[0]).toBeCloseTo(2.4, 9);
     expect(r.poses[0].position[1]).toBeCloseTo(0.2, 9);
     expect(r.poses[0].position[2]).toBeCloseTo(0, 9);
@@ -127,13 +127,13 @@ describe('fusion and tracking', () => {
 
   it('reports latency from capture using the camera clock offset (ping samples)', () => {
     const c = new Coordinator({ grid, settings: { tracking: { confirmHits: 1 } }, now: () => 0 });
-    c.addCamera('A', 'r0c0');
+    c.addCamera('r0c0');
     // Camera clock is hub − 50 000 ms; round trips of 8, 2 and 6 ms (asymmetric).
-    c.addClockSample('A', { clientSendMs: 0, serverReceiveMs: 50_006, serverSendMs: 50_006, clientReceiveMs: 8 });
-    c.addClockSample('A', { clientSendMs: 100, serverReceiveMs: 50_101, serverSendMs: 50_101, clientReceiveMs: 102 });
-    c.addClockSample('A', { clientSendMs: 200, serverReceiveMs: 50_201, serverSendMs: 50_202, clientReceiveMs: 207 });
-    expect(c.clockOf('A').offsetMs).toBe(50_000);
-    const r = c.onDetections('A', dets(0, 1000, [target([0, 0, 2])]), 51_012);
+    c.addClockSample('r0c0', { clientSendMs: 0, serverReceiveMs: 50_006, serverSendMs: 50_006, clientReceiveMs: 8 });
+    c.addClockSample('r0c0', { clientSendMs: 100, serverReceiveMs: 50_101, serverSendMs: 50_101, clientReceiveMs: 102 });
+    c.addClockSample('r0c0', { clientSendMs: 200, serverReceiveMs: 50_201, serverSendMs: 50_202, clientReceiveMs: 207 });
+    expect(c.clockOf('r0c0').offsetMs).toBe(50_000);
+    const r = c.onDetections('r0c0', dets(0, 1000, [target([0, 0, 2])]), 51_012);
     expect(r.poses[0].latencyMs).toBeCloseTo(12, 9);
     expect(r.poses[0].timeMs).toBeCloseTo(51_000, 9);
   });
@@ -181,13 +181,14 @@ describe('Kalman filter', () => {
 });
 
 describe('cameras and errors', () => {
-  it('names unknown cameras, taken slots and bad settings with codes the transport maps to error codes', () => {
+  it('names unknown cameras, unknown slots and bad settings with codes the transport maps to error codes', () => {
     const c = new Coordinator({ grid, now: () => 0 });
     expect(() => c.onDetections('nope', dets(0, 0, []), 0)).toThrow(CoordinatorError);
     try { c.onDetections('nope', dets(0, 0, []), 0); } catch (e) { expect((e as CoordinatorError).code).toBe('unknownCamera'); }
-    c.addCamera('A', 'r0c0');
-    try { c.addCamera('B', 'r0c0'); expect.unreachable(); } catch (e) { expect((e as CoordinatorError).code).toBe('slotTaken'); }
-    try { c.addCamera('B', 'r9c0'); expect.unreachable(); } catch (e) { expect((e as CoordinatorError).code).toBe('unknownSlot'); }
+    c.addCamera('r0c0');
+    // cameras are named by slot: the hub decides who holds one (slots.ts, slotTaken); a second join is a reconnect
+    expect(c.addCamera('r0c0').events[0]).toMatchObject({ kind: 'join', slot: 'r0c0', reason: 'reconnected in r0c0' });
+    try { c.addCamera('r9c0'); expect.unreachable(); } catch (e) { expect((e as CoordinatorError).code).toBe('unknownSlot'); }
     expect(() => new Coordinator({ grid, settings: { tracking: { confirmHits: 0 } } })).toThrow('settings.tracking.confirmHits must be an integer in [1, 1000], got 0');
     expect(() => c.setSettings({ handoff: { neighbourhood: 6 as 4 } })).toThrow('settings.handoff.neighbourhood must be one of 4, 8, got 6');
     expect(c.settings).toEqual(DEFAULT_COORDINATOR_SETTINGS);
@@ -195,15 +196,15 @@ describe('cameras and errors', () => {
 
   it('marks a silent camera offline, which then no longer counts as active, and back online on its next message', () => {
     const c = new Coordinator({ grid, now: () => 0 });
-    c.addCamera('A', 'r0c0');
-    c.addCamera('B', 'r0c1');
-    c.onStatus('B', { type: 'status', state: 'active', fps: 30, msPerFrame: 5, resolution: { width: W, height: H } }, 4000);
+    c.addCamera('r0c0');
+    c.addCamera('r0c1');
+    c.onStatus('r0c1', { type: 'status', state: 'active', fps: 30, msPerFrame: 5, resolution: { width: W, height: H } }, 4000);
     expect(c.activeCount()).toBe(2);
     const r = c.tick(5001);
-    expect(r.events.map((e) => [e.kind, e.cameraId])).toEqual([['leave', 'A']]);
+    expect(r.events.map((e) => [e.kind, e.slot])).toEqual([['leave', 'r0c0']]);
     expect(c.activeCount()).toBe(1);
-    expect(c.cameraStates().find((s) => s.deviceId === 'A')!.state).toBe('offline');
-    const back = c.onDetections('A', dets(1, 5000, []), 5100);
+    expect(c.cameraStates().find((s) => s.slot === 'r0c0')!.state).toBe('offline');
+    const back = c.onDetections('r0c0', dets(1, 5000, []), 5100);
     expect(back.events[0]).toMatchObject({ kind: 'join', reason: 'back online' });
     expect(toHandoffEvent(back.events[0])).toEqual({ timeMs: 5100, kind: 'join', camera: 'r0c0', reason: 'back online' });
   });

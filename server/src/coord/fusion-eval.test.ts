@@ -23,14 +23,14 @@ function record(seed: number): { world: SimWorld; msgs: SimMessage[] } {
 /** Replays the messages of `slots` only; returns the floor error of every pose published while the truth is in an overlap. */
 function replay(world: SimWorld, msgs: SimMessage[], slots: string[], settings?: CoordinatorSettingsPatch) {
   const coord = new Coordinator({ grid: world.grid(), settings, now: () => 0 });
-  for (const c of world.cameras) if (slots.includes(c.slotId)) coord.addCamera(c.cameraId, c.slotId, c.model);
+  for (const c of world.cameras) if (slots.includes(c.slotId)) coord.addCamera(c.slotId, c.model);
   const byOverlap = new Map<string, number[]>(OVERLAPS.map((o) => [o.name, []]));
   /** Only the poses that fused two views (each moment's pose after its second camera arrived). */
   const fusedOnly = new Map<string, number[]>(OVERLAPS.map((o) => [o.name, []]));
   let fusedMoments = 0;
   for (const m of msgs) {
     if (!slots.includes(m.slotId)) continue;
-    const r = m.message.type === 'detections' ? coord.onDetections(m.cameraId, m.message, m.receiveTimeMs) : coord.onStatus(m.cameraId, m.message, m.receiveTimeMs);
+    const r = m.message.type === 'detections' ? coord.onDetections(m.slotId, m.message, m.receiveTimeMs) : coord.onStatus(m.slotId, m.message, m.receiveTimeMs);
     for (const p of r.poses) {
       const t = world.truth(p.timeMs ?? m.receiveTimeMs)[0]!;
       const ov = OVERLAPS.find((o) => t[0] >= o.x0 && t[0] <= o.x1);

@@ -1,6 +1,6 @@
 // Grid of camera slots: each slot's pose in the world and which neighbour lies beyond each frame edge.
-import type { GridConfig as WireGrid, Pose2 } from '@roundel/protocol';
-import type { Pose3, Vec3 } from '@roundel/geometry';
+import { type GridConfig, parseSlotId, type Pose2, slotId } from '@roundel/protocol';
+import { composePose, type Pose3 } from '@roundel/geometry';
 
 export type Edge = 'left' | 'right' | 'top' | 'bottom';
 export const EDGES: readonly Edge[] = ['left', 'right', 'top', 'bottom'];
@@ -26,13 +26,6 @@ export interface Slot {
   around: string[];
 }
 
-export function slotName(row: number, col: number): string { return `r${row}c${col}`; }
-
-export function parseSlot(slotId: string): { row: number; col: number } | undefined {
-  const m = /^r(\d{1,2})c(\d{1,2})$/.exec(slotId);
-  return m ? { row: Number(m[1]), col: Number(m[2]) } : undefined;
-}
-
 /** Camera looking straight down, landscape: image u along world +x, image v along world −y, optical axis along −z (the thesis's arrangement). */
 export const DOWNWARD_R: readonly number[] = Object.freeze([1, 0, 0, 0, -1, 0, 0, 0, -1]);
 
@@ -42,42 +35,13 @@ export function pose2To3(p: Pose2): Pose3 {
   return { R: [c, -s, 0, s, c, 0, 0, 0, 1], t: [p.tx, p.ty, 0] };
 }
 
-export function composePose(a: Pose3, b: Pose3): Pose3 {
-  const R = new Array<number>(9);
-  for (let i = 0; i < 3; i++)
-    for (let j = 0; j < 3; j++) R[i * 3 + j] = a.R[i * 3] * b.R[j] + a.R[i * 3 + 1] * b.R[3 + j] + a.R[i * 3 + 2] * b.R[6 + j];
-  const t: Vec3 = [0, 0, 0];
-  for (let i = 0; i < 3; i++) t[i] = a.R[i * 3] * b.t[0] + a.R[i * 3 + 1] * b.t[1] + a.R[i * 3 + 2] * b.t[2] + a.t[i];
-  return { R, t };
-}
-
-/** Earlier shape of this module's grid (no caller builds it any more); prefer the protocol GridConfig. */
-export interface GridConfig {
-  rows: number;
-  cols: number;
-  spacingM: number | { x: number; y: number };
-  heightM?: number;
-  offsets?: Record<string, [number, number]>;
-  poses?: Record<string, Pose3>;
-}
-
-function fromLegacy(g: WireGrid | GridConfig): { grid: WireGrid; poses: Map<string, Pose3> } | undefined {
-  const l = g as GridConfig;
-  if (!l || (typeof l.spacingM !== 'number' && (typeof l.spacingM !== 'object' || Array.isArray(l.spacingM))) ) return undefined;
-  const sp = typeof l.spacingM === 'number' ? [l.spacingM, l.spacingM] as [number, number] : [l.spacingM.x, l.spacingM.y] as [number, number];
-  const grid: WireGrid = { rows: l.rows, cols: l.cols, spacingM: sp };
-  if (l.heightM !== undefined) grid.cameraHeightM = l.heightM;
-  if (l.offsets) grid.offsetsM = l.offsets;
-  return { grid, poses: new Map(Object.entries(l.poses ?? {})) };
-}
-
 function checkNumber(name: string, v: unknown, min: number, max: number, integer = false): void {
   if (typeof v !== 'number' || !Number.isFinite(v) || v < min || v > max || (integer && !Number.isInteger(v)))
     throw new Error(`grid.${name} must be ${integer ? 'an integer' : 'a number'} in [${min}, ${max}], got ${JSON.stringify(v)}`);
 }
 
 /** Checks a grid (same rules as @roundel/protocol GridConfig) and throws an Error naming the bad field. */
-export function validateGrid(grid: WireGrid): WireGrid {
+export function validateGrid(grid: GridConfig): GridConfig {
   if (!grid || typeof grid !== 'object') throw new Error('grid must be an object { rows, cols, spacingM | offsetsM }');
   checkNumber('rows', grid.rows, 1, 32, true);
   checkNumber('cols', grid.cols, 1, 32, true);
@@ -88,14 +52,14 @@ export function validateGrid(grid: WireGrid): WireGrid {
   }
   if (grid.cameraHeightM !== undefined) checkNumber('cameraHeightM', grid.cameraHeightM, 0, 1000);
   for (const [slot, off] of Object.entries(grid.offsetsM ?? {})) {
-    const p = parseSlot(slot);
+    const p = parseSlotId(slot);
     if (!p || p.row >= grid.rows || p.col >= grid.cols) throw new Error(`grid.offsetsM key "${slot}" must be a slot inside ${grid.rows} × ${grid.cols} (like r0c1)`);
     if (!Array.isArray(off) || off.length !== 2 || !off.every(Number.isFinite)) throw new Error(`grid.offsetsM.${slot} must be [x, y] in metres`);
   }
   if (grid.spacingM === undefined)
     for (let r = 0; r < grid.rows; r++)
       for (let c = 0; c < grid.cols; c++)
-        if (!grid.offsetsM?.[slotName(r, c)]) throw new Error(`grid.offsetsM.${slotName(r, c)} is missing and grid.spacingM is not set`);
+        if (!grid.offsetsM?.[slotId(r, c)]) throw new Error(`grid.offsetsM.${slotId(r, c)} is missing and grid.spacingM is not set`);
   return grid;
 }
 
@@ -103,10 +67,7 @@ export function validateGrid(grid: WireGrid): WireGrid {
  * Slots of a grid. `worldFromGrid` maps the origin camera's floor frame into the world (the world frame; identity by
  * default); `registered` gives explicit `world ← camera` poses that override the grid layout for those slots.
  */
-export function buildSlots(input: WireGrid | GridConfig, worldFromGrid?: Pose3, registered?: ReadonlyMap<string, Pose3>): Map<string, Slot> {
-  const legacy = fromLegacy(input);
-  const grid = legacy ? legacy.grid : (input as WireGrid);
-  if (legacy && !registered) registered = legacy.poses;
+export function buildSlots(grid: GridConfig, worldFromGrid?: Pose3, registered?: ReadonlyMap<string, Pose3>): Map<string, Slot> {
   validateGrid(grid);
   const [sx, sy] = grid.spacingM ?? [0, 0];
   const h = grid.cameraHeightM ?? DEFAULT_CAMERA_HEIGHT_M;
@@ -114,29 +75,29 @@ export function buildSlots(input: WireGrid | GridConfig, worldFromGrid?: Pose3, 
   const inside = (r: number, c: number) => r >= 0 && c >= 0 && r < grid.rows && c < grid.cols;
   for (let r = 0; r < grid.rows; r++)
     for (let c = 0; c < grid.cols; c++) {
-      const slotId = slotName(r, c);
-      const given = grid.offsetsM?.[slotId];
+      const id = slotId(r, c);
+      const given = grid.offsetsM?.[id];
       const offsetM: [number, number] = given ? [given[0], given[1]] : [c * sx, -r * sy];
       let worldFromCamera: Pose3 = { R: [...DOWNWARD_R], t: [offsetM[0], offsetM[1], h] };
       if (worldFromGrid) worldFromCamera = composePose(worldFromGrid, worldFromCamera);
-      const reg = registered?.get(slotId);
-      if (reg) worldFromCamera = validatePose(reg, `pose of ${slotId}`);
+      const reg = registered?.get(id);
+      if (reg) worldFromCamera = validatePose(reg, `pose of ${id}`);
       const edgeNeighbours: Partial<Record<Edge, string>> = {};
-      if (inside(r, c - 1)) edgeNeighbours.left = slotName(r, c - 1);
-      if (inside(r, c + 1)) edgeNeighbours.right = slotName(r, c + 1);
-      if (inside(r - 1, c)) edgeNeighbours.top = slotName(r - 1, c);
-      if (inside(r + 1, c)) edgeNeighbours.bottom = slotName(r + 1, c);
+      if (inside(r, c - 1)) edgeNeighbours.left = slotId(r, c - 1);
+      if (inside(r, c + 1)) edgeNeighbours.right = slotId(r, c + 1);
+      if (inside(r - 1, c)) edgeNeighbours.top = slotId(r - 1, c);
+      if (inside(r + 1, c)) edgeNeighbours.bottom = slotId(r + 1, c);
       const cornerNeighbours: Record<string, string> = {};
       for (const [dr, v] of [[-1, 'top'], [1, 'bottom']] as const)
         for (const [dc, u] of [[-1, 'left'], [1, 'right']] as const)
-          if (inside(r + dr, c + dc)) cornerNeighbours[`${v}+${u}`] = slotName(r + dr, c + dc);
-      const corners = Object.entries(cornerNeighbours).map(([k, id]) => {
+          if (inside(r + dr, c + dc)) cornerNeighbours[`${v}+${u}`] = slotId(r + dr, c + dc);
+      const corners = Object.entries(cornerNeighbours).map(([k, nb]) => {
         const [vertical, horizontal] = k.split('+') as [Edge, Edge];
-        return { vertical, horizontal, slotId: id };
+        return { vertical, horizontal, slotId: nb };
       });
       const around: string[] = [];
-      for (let dr = -1; dr <= 1; dr++) for (let dc = -1; dc <= 1; dc++) if (inside(r + dr, c + dc)) around.push(slotName(r + dr, c + dc));
-      slots.set(slotId, { slotId, row: r, col: c, offsetM, worldFromCamera, edgeNeighbours, cornerNeighbours, corners, around });
+      for (let dr = -1; dr <= 1; dr++) for (let dc = -1; dc <= 1; dc++) if (inside(r + dr, c + dc)) around.push(slotId(r + dr, c + dc));
+      slots.set(id, { slotId: id, row: r, col: c, offsetM, worldFromCamera, edgeNeighbours, cornerNeighbours, corners, around });
     }
   return slots;
 }

@@ -29,13 +29,13 @@ const angleDiff = (a: number, b: number) => Math.abs(((a - b + 3 * Math.PI) % (2
 describe('marker IDs in the hub', () => {
   it('a momentary misread (even three frames in a row, at full confidence) never changes a published ID', () => {
     const c = new Coordinator({ grid, now: () => 0 });
-    c.addCamera('A', 'r0c0');
+    c.addCamera('r0c0');
     const poses: Pose[] = [];
     for (let i = 0; i < 120; i++) {
       const t = 1000 + i * 33;
       // frames 40-42 read ID 4, frames 80-89 read nothing (blur), the rest read 3
       const read = i >= 40 && i < 43 ? { id: 4, conf: 1 } : i >= 80 && i < 90 ? undefined : { id: 3 };
-      poses.push(...c.onDetections('A', dets(i, t, [target(0.01 * i, 0, read)]), t + 5).poses);
+      poses.push(...c.onDetections('r0c0', dets(i, t, [target(0.01 * i, 0, read)]), t + 5).poses);
     }
     expect(poses.length).toBeGreaterThan(110);
     expect(new Set(poses.map((p) => p.targetId))).toEqual(new Set(['m3']));
@@ -45,13 +45,13 @@ describe('marker IDs in the hub', () => {
 
   it('the first reads decide: a track is published only once its ID is confirmed, never under a guessed one', () => {
     const c = new Coordinator({ grid, now: () => 0 });
-    c.addCamera('A', 'r0c0');
+    c.addCamera('r0c0');
     const names: string[] = [];
     // a wrong first read, then the right ones
     for (let i = 0; i < 10; i++) {
       const t = 1000 + i * 33;
       const read = i === 0 ? { id: 9, conf: 0.6 } : { id: 2, conf: 0.8 };
-      for (const p of c.onDetections('A', dets(i, t, [target(0, 0, read)]), t + 5).poses) names.push(p.targetId);
+      for (const p of c.onDetections('r0c0', dets(i, t, [target(0, 0, read)]), t + 5).poses) names.push(p.targetId);
     }
     expect(names.length).toBeGreaterThan(5);
     expect(new Set(names)).toEqual(new Set(['m2']));
@@ -59,7 +59,7 @@ describe('marker IDs in the hub', () => {
 
   it('two robots crossing keep their IDs although the reads near the crossing are swapped or missing', () => {
     const c = new Coordinator({ grid, now: () => 0 });
-    c.addCamera('A', 'r0c0');
+    c.addCamera('r0c0');
     const byName = new Map<string, number[]>();
     for (let i = 0; i < 100; i++) {
       const t = 1000 + i * 33;
@@ -68,7 +68,7 @@ describe('marker IDs in the hub', () => {
       const near = Math.abs(x1 - x5) < 0.12;
       const r1 = near ? (i % 2 ? { id: 5, conf: 0.7 } : undefined) : { id: 1 };
       const r5 = near ? (i % 2 ? { id: 1, conf: 0.7 } : undefined) : { id: 5 };
-      for (const p of c.onDetections('A', dets(i, t, [target(x1, 0, r1), target(x5, 0.06, r5)]), t + 5).poses) {
+      for (const p of c.onDetections('r0c0', dets(i, t, [target(x1, 0, r1), target(x5, 0.06, r5)]), t + 5).poses) {
         const a = byName.get(p.targetId) ?? [];
         a.push(p.position[0]);
         byName.set(p.targetId, a);
@@ -83,14 +83,14 @@ describe('marker IDs in the hub', () => {
 
   it('reads from two cameras vote together; a camera that keeps misreading at low confidence is outvoted', () => {
     const c = new Coordinator({ grid, now: () => 0 });
-    c.addCamera('A', 'r0c0');
-    c.addCamera('B', 'r0c1');
+    c.addCamera('r0c0');
+    c.addCamera('r0c1');
     const names = new Set<string>();
     for (let i = 0; i < 60; i++) {
       const t = 1000 + i * 33;
       // world (1, 0): camera A sees it at camera x = 1, camera B (2 m to the right) at x = −1
-      for (const p of c.onDetections('A', dets(i, t, [target(1, 0, { id: 7, conf: 0.9 })]), t + 5).poses) names.add(p.targetId);
-      for (const p of c.onDetections('B', dets(i, t + 2, [target(-1, 0, { id: 8, conf: 0.3 })]), t + 7).poses) names.add(p.targetId);
+      for (const p of c.onDetections('r0c0', dets(i, t, [target(1, 0, { id: 7, conf: 0.9 })]), t + 5).poses) names.add(p.targetId);
+      for (const p of c.onDetections('r0c1', dets(i, t + 2, [target(-1, 0, { id: 8, conf: 0.3 })]), t + 7).poses) names.add(p.targetId);
     }
     expect([...names]).toEqual(['m7']);
     expect(c.tracks().filter((t) => t.confirmed)).toHaveLength(1);
@@ -98,28 +98,28 @@ describe('marker IDs in the hub', () => {
 
   it('publishes the heading in the world frame (downward camera: world yaw = −plane yaw) and holds it briefly', () => {
     const c = new Coordinator({ grid, now: () => 0 });
-    c.addCamera('A', 'r0c0');
+    c.addCamera('r0c0');
     let last: Pose | undefined;
     for (let i = 0; i < 10; i++) {
       const t = 1000 + i * 33;
-      last = c.onDetections('A', dets(i, t, [target(0.2, 0.1, { id: 3, yaw: 0.5 })]), t + 5).poses[0] ?? last;
+      last = c.onDetections('r0c0', dets(i, t, [target(0.2, 0.1, { id: 3, yaw: 0.5 })]), t + 5).poses[0] ?? last;
     }
     expect(angleDiff(last!.yaw!, -0.5)).toBeLessThan(1e-9);
     // a frame without a read keeps the last heading; after YAW_HOLD_MS it is gone
-    const held = c.onDetections('A', dets(10, 1000 + 10 * 33, [target(0.2, 0.1)]), 1000 + 10 * 33 + 5).poses[0];
+    const held = c.onDetections('r0c0', dets(10, 1000 + 10 * 33, [target(0.2, 0.1)]), 1000 + 10 * 33 + 5).poses[0];
     expect(held.markerId).toBe(3);
     expect(angleDiff(held.yaw!, -0.5)).toBeLessThan(1e-9);
-    const later = c.onDetections('A', dets(11, 1000 + 10 * 33 + 600, [target(0.2, 0.1)]), 1000 + 10 * 33 + 605).poses[0];
+    const later = c.onDetections('r0c0', dets(11, 1000 + 10 * 33 + 600, [target(0.2, 0.1)]), 1000 + 10 * 33 + 605).poses[0];
     expect(later.yaw).toBeUndefined();
   });
 
   it('a track first seen without a readable ID is published as t<n>, then takes its marker name once the ID is read', () => {
     const c = new Coordinator({ grid, now: () => 0 });
-    c.addCamera('A', 'r0c0');
+    c.addCamera('r0c0');
     const names: string[] = [];
     for (let i = 0; i < 40; i++) {
       const t = 1000 + i * 33;
-      const p = c.onDetections('A', dets(i, t, [target(0, 0, i >= 20 ? { id: 6 } : undefined)]), t + 5).poses[0];
+      const p = c.onDetections('r0c0', dets(i, t, [target(0, 0, i >= 20 ? { id: 6 } : undefined)]), t + 5).poses[0];
       if (p) names.push(`${p.targetId}:${p.markerId ?? '-'}`);
     }
     expect(names[0]).toBe('t1:-');

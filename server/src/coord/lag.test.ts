@@ -63,7 +63,7 @@ describe('lag of a camera behind its neighbours', () => {
     expect(coord.cameraStates().every((c) => c.lag === null)).toBe(true);
     driveCoordinator(world, coord, { frames: 15 * 30 });
     expect(coord.cameraStates().find((c) => c.slot === 'r0c1')!.lag!.ms).toBeGreaterThan(90);
-    coord.removeCamera('sim-r0c1');
+    coord.removeCamera('r0c1');
     expect(coord.cameraStates().map((c) => c.lag)).toEqual([null]);
   });
 

@@ -77,21 +77,21 @@ describe('a frame that reaches the hub after a later frame of another camera', (
   it('is fused into the estimate, moved forward along the velocity, instead of being dropped', () => {
     let now = 0;
     const c = new Coordinator({ grid: { rows: 1, cols: 2, spacingM: [2, 2], cameraHeightM: 2 }, now: () => now });
-    c.addCamera('A', 'r0c0');
-    c.addCamera('B', 'r0c1');
+    c.addCamera('r0c0');
+    c.addCamera('r0c1');
     const v = 0.5; // m/s along world x, through the overlap around x = 1
     const xAt = (ms: number) => 0.8 + (v * (ms - 10_000)) / 1000;
     let late = 0, fusedWithLate = 0;
     for (let i = 0; i < 20; i++) {
       const tA = 10_000 + i * 66.7;
       now = tA + 10;
-      c.onPing('A', now, now); // clocks agree
-      c.onPing('B', now, now);
-      const pa = c.onDetections('A', msg(i, tA, at(xAt(tA), 0)), now).poses;
+      c.onPing('r0c0', now, now); // clocks agree
+      c.onPing('r0c1', now, now);
+      const pa = c.onDetections('r0c0', msg(i, tA, at(xAt(tA), 0)), now).poses;
       // B's frame was captured 60 ms before A's but arrives after it (a slower phone)
       const tB = tA - 60;
       now = tA + 12;
-      const pb = c.onDetections('B', msg(i, tB, at(xAt(tB) - 2, 0)), now).poses;
+      const pb = c.onDetections('r0c1', msg(i, tB, at(xAt(tB) - 2, 0)), now).poses;
       if (i < 5) continue;
       late++;
       expect(pa).toHaveLength(1);
@@ -108,15 +108,15 @@ describe('a frame that reaches the hub after a later frame of another camera', (
   it('is dropped when it is older than the estimate by more than 500 ms', () => {
     let now = 0;
     const c = new Coordinator({ grid: { rows: 1, cols: 2, spacingM: [2, 2], cameraHeightM: 2 }, now: () => now });
-    c.addCamera('A', 'r0c0');
-    c.addCamera('B', 'r0c1');
+    c.addCamera('r0c0');
+    c.addCamera('r0c1');
     for (let i = 0; i < 10; i++) {
       now = 10_000 + i * 66.7;
-      c.onPing('A', now, now); // clocks agree
-      c.onPing('B', now, now);
-      c.onDetections('A', msg(i, now, at(0.9, 0)), now + 5);
+      c.onPing('r0c0', now, now); // clocks agree
+      c.onPing('r0c1', now, now);
+      c.onDetections('r0c0', msg(i, now, at(0.9, 0)), now + 5);
     }
-    const r = c.onDetections('B', msg(0, now - 600, at(-1.1, 0)), now + 6);
+    const r = c.onDetections('r0c1', msg(0, now - 600, at(-1.1, 0)), now + 6);
     expect(r.poses).toEqual([]);
   });
 });

@@ -42,7 +42,7 @@ describe('one marker, one track', () => {
       const coord = new Coordinator({ grid: w1.grid(), now: () => now });
       const before = driveCoordinator(w1, coord, { frames: 120, onFrame: (_f, t) => { now = t; } });
       expect([...new Set(before.poses.map((p) => p.targetId))]).toEqual(['t1']);
-      for (const c of w1.cameras) coord.removeCamera(c.cameraId);
+      for (const c of w1.cameras) coord.removeCamera(c.slotId);
       const M3: [number, number] = [0.5, 0.3], PLAIN: [number, number] = [-0.6, -0.4];
       const w2 = new SimWorld({
         rows: 1, cols: 3, seed: 5, startTimeMs: w1.timeMs + gapMs, placementErrors: PLACEMENT,
@@ -62,10 +62,10 @@ describe('one marker, one track', () => {
 
   it('a coded marker appearing where a plain track was just lost starts its own m<id> track', () => {
     const c = new Coordinator({ grid, now: () => 0 });
-    c.addCamera('A', 'r0c0');
+    c.addCamera('r0c0');
     const poses: Pose[] = [];
     let f = 0;
-    for (; f < 30; f++) poses.push(...c.onDetections('A', frame(f, 1000 + f * 33, [seen(0, [0.5, 0.3])]), 1006 + f * 33).poses);
+    for (; f < 30; f++) poses.push(...c.onDetections('r0c0', frame(f, 1000 + f * 33, [seen(0, [0.5, 0.3])]), 1006 + f * 33).poses);
     expect(new Set(poses.map((p) => p.targetId))).toEqual(new Set(['t1']));
     c.tick(1000 + f * 33 + 1500); // t1 lost
     expect(c.tracks().find((t) => t.targetId === 't1')!.lost).toBe(true);
@@ -73,7 +73,7 @@ describe('one marker, one track', () => {
     // 6 cm away (inside the gate of the lost t1), read as marker 3
     for (let k = 0; k < 30; k++, f++) {
       const t = 3000 + k * 33;
-      poses.push(...c.onDetections('A', frame(f, t, [seen(0, [0.56, 0.3], { id: 3, idConfidence: 0.9 })]), t + 6).poses);
+      poses.push(...c.onDetections('r0c0', frame(f, t, [seen(0, [0.56, 0.3], { id: 3, idConfidence: 0.9 })]), t + 6).poses);
     }
     expect(poses.length).toBeGreaterThan(20);
     expect(new Set(poses.map((p) => p.targetId))).toEqual(new Set(['m3']));
@@ -81,23 +81,23 @@ describe('one marker, one track', () => {
 
   it('a lost track does not take a detection a live track explains, even when it is nearer', () => {
     const c = new Coordinator({ grid, now: () => 0 });
-    c.addCamera('A', 'r0c0');
+    c.addCamera('r0c0');
     let f = 0;
     // a plain marker at (0.60, 0.3), seen for 1 s, then taken away: t1, lost
-    for (; f < 30; f++) c.onDetections('A', frame(f, 1000 + f * 33, [seen(0, [0.6, 0.3])]), 1006 + f * 33);
+    for (; f < 30; f++) c.onDetections('r0c0', frame(f, 1000 + f * 33, [seen(0, [0.6, 0.3])]), 1006 + f * 33);
     c.tick(1000 + 30 * 33 + 1100);
     // coded m3 at (0.46, 0.3), 14 cm from where t1 was lost
     const poses: Pose[] = [];
     for (let k = 0; k < 30; k++, f++) {
       const t = 3000 + k * 33;
-      poses.push(...c.onDetections('A', frame(f, t, [seen(0, [0.46, 0.3], { id: 3, idConfidence: 0.9 })]), t + 6).poses);
+      poses.push(...c.onDetections('r0c0', frame(f, t, [seen(0, [0.46, 0.3], { id: 3, idConfidence: 0.9 })]), t + 6).poses);
     }
     expect(poses.at(-1)!.targetId).toBe('m3');
     // m3 moves toward the lost t1's spot and its ID is not read for a while: those views stay m3's
     poses.length = 0;
     for (let k = 0; k < 20; k++, f++) {
       const t = 4000 + k * 33;
-      poses.push(...c.onDetections('A', frame(f, t, [seen(0, [0.46 + 0.005 * (k + 1), 0.3])]), t + 6).poses);
+      poses.push(...c.onDetections('r0c0', frame(f, t, [seen(0, [0.46 + 0.005 * (k + 1), 0.3])]), t + 6).poses);
     }
     expect(poses.length).toBe(20);
     expect(new Set(poses.map((p) => p.targetId))).toEqual(new Set(['m3']));
@@ -106,19 +106,19 @@ describe('one marker, one track', () => {
 
   it('a lost coded track is taken up by a read of its ID even beside a live plain track', () => {
     const c = new Coordinator({ grid, now: () => 0 });
-    c.addCamera('A', 'r0c0');
+    c.addCamera('r0c0');
     let f = 0;
     // m3 at (0.62, 0.3) and a plain marker at (0.50, 0.3) for 1 s; then m3 is hidden for 1.5 s (lost)
-    for (; f < 30; f++) c.onDetections('A', frame(f, 1000 + f * 33, [seen(0, [0.62, 0.3], { id: 3, idConfidence: 0.9 }), seen(0, [0.5, 0.3])]), 1006 + f * 33);
+    for (; f < 30; f++) c.onDetections('r0c0', frame(f, 1000 + f * 33, [seen(0, [0.62, 0.3], { id: 3, idConfidence: 0.9 }), seen(0, [0.5, 0.3])]), 1006 + f * 33);
     for (let k = 0; k < 45; k++, f++) {
       const t = 1000 + f * 33;
-      c.onDetections('A', frame(f, t, [seen(0, [0.5, 0.3])]), t + 6);
+      c.onDetections('r0c0', frame(f, t, [seen(0, [0.5, 0.3])]), t + 6);
       c.tick(t + 10);
     }
     expect(c.tracks().find((t) => t.targetId === 'm3')!.lost).toBe(true);
     // back at (0.60, 0.3), read as 3, in a frame where the plain marker is missed: m3 again, not the plain track
     const t = 1000 + f * 33;
-    const out = c.onDetections('A', frame(f, t, [seen(0, [0.6, 0.3], { id: 3, idConfidence: 0.9 })]), t + 6);
+    const out = c.onDetections('r0c0', frame(f, t, [seen(0, [0.6, 0.3], { id: 3, idConfidence: 0.9 })]), t + 6);
     expect(out.poses.map((p) => p.targetId)).toEqual(['m3']);
     expect(out.events.map((e) => e.reason)).toEqual(['m3 found again by r0c0']);
   });
@@ -127,15 +127,15 @@ describe('one marker, one track', () => {
     // r0c0 (A) reads marker 3 at (1.10, 0.3); r0c1 (B), misplaced, sees it 12 cm off and reads no ID. B's first view
     // is beyond the gate (a plain track is born), its next ones are within it but nearer that plain track.
     const c = new Coordinator({ grid, now: () => 0 });
-    c.addCamera('A', 'r0c0');
-    c.addCamera('B', 'r0c1');
+    c.addCamera('r0c0');
+    c.addCamera('r0c1');
     const poses: Pose[] = [];
     const events: string[] = [];
     for (let f = 0; f < 90; f++) {
       const t = 1000 + f * 33;
-      const a = c.onDetections('A', frame(f, t, [seen(0, [1.1, 0.3], { id: 3, idConfidence: 0.9 })]), t + 6);
+      const a = c.onDetections('r0c0', frame(f, t, [seen(0, [1.1, 0.3], { id: 3, idConfidence: 0.9 })]), t + 6);
       const bAt: [number, number] = f < 10 ? [1.1, 0.3] : f === 10 ? [1.27, 0.3] : [1.22, 0.3];
-      const b = c.onDetections('B', frame(f, t + 10, f < 8 ? [] : [seen(2.2, bAt)]), t + 16);
+      const b = c.onDetections('r0c1', frame(f, t + 10, f < 8 ? [] : [seen(2.2, bAt)]), t + 16);
       poses.push(...a.poses, ...b.poses);
       events.push(...[...a.events, ...b.events].map((e) => e.reason));
     }
@@ -163,14 +163,14 @@ describe('one marker, one track', () => {
   it('a plain marker beside a coded one is not merged into it when a camera has seen both at once', () => {
     // B sees a plain marker 10 cm from coded m3 (A reads m3) and, in most frames, m3 too (without its ID).
     const c = new Coordinator({ grid, now: () => 0 });
-    c.addCamera('A', 'r0c0');
-    c.addCamera('B', 'r0c1');
+    c.addCamera('r0c0');
+    c.addCamera('r0c1');
     const poses: Pose[] = [];
     for (let f = 0; f < 90; f++) {
       const t = 1000 + f * 33;
-      poses.push(...c.onDetections('A', frame(f, t, [seen(0, [1.1, 0.3], { id: 3, idConfidence: 0.9 })]), t + 6).poses);
+      poses.push(...c.onDetections('r0c0', frame(f, t, [seen(0, [1.1, 0.3], { id: 3, idConfidence: 0.9 })]), t + 6).poses);
       const bTargets = f % 5 === 4 ? [seen(2.2, [1.2, 0.3])] : [seen(2.2, [1.1, 0.3]), seen(2.2, [1.2, 0.3])];
-      poses.push(...c.onDetections('B', frame(f, t + 10, bTargets), t + 16).poses);
+      poses.push(...c.onDetections('r0c1', frame(f, t + 10, bTargets), t + 16).poses);
     }
     const names = new Set(poses.map((p) => p.targetId));
     expect(names).toEqual(new Set(['m3', 't1']));
@@ -182,13 +182,13 @@ describe('one marker, one track', () => {
 
   it('a published plain track whose ID is read late is renamed with a renamed event (old id, new id), and gets no more poses', () => {
     const c = new Coordinator({ grid, now: () => 0 });
-    c.addCamera('A', 'r0c0');
+    c.addCamera('r0c0');
     const poses: Pose[] = [];
     const events: ReturnType<typeof toHandoffEvent>[] = [];
     for (let f = 0; f < 60; f++) {
       const t = 1000 + f * 33;
       // too small to decode for the first second, then read as marker 3
-      const out = c.onDetections('A', frame(f, t, [seen(0, [0.5, 0.3], f < 30 ? {} : { id: 3, idConfidence: 0.9 })]), t + 6);
+      const out = c.onDetections('r0c0', frame(f, t, [seen(0, [0.5, 0.3], f < 30 ? {} : { id: 3, idConfidence: 0.9 })]), t + 6);
       poses.push(...out.poses);
       events.push(...out.events.map(toHandoffEvent));
     }

@@ -91,14 +91,14 @@ export function runPasses(o: PassRunOptions): PassRunResult {
     sceneLagMs: o.lagsMs, targets,
   });
   const coord = new Coordinator({ grid: world.grid(), now: () => world.timeMs });
-  for (const c of world.cameras) coord.addCamera(c.cameraId, c.slotId, c.model);
+  for (const c of world.cameras) coord.addCamera(c.slotId, c.model);
   const reg = new JointRegistration({ grid: world.grid() });
   let accepted: JointResult | null = null, passesToRegister: number | null = null, last: JointResult | null = null;
   let evalPass = -1;
   const evalPoses: (Pose & { errorM: number })[] = [];
   const allIds = new Set<string>();
   const handle = (r: ReturnType<Coordinator['tick']>, pass: number) => {
-    for (const c of r.commands) world.apply(c.cameraId, c.message);
+    for (const c of r.commands) world.apply(c.slot, c.message);
     for (const p of r.poses) allIds.add(p.targetId);
     if (pass !== evalPass) return;
     for (const p of r.poses) {
@@ -114,9 +114,9 @@ export function runPasses(o: PassRunOptions): PassRunResult {
     while (world.timeMs < endMs) {
       for (const m of world.step()) {
         if (m.message.type === 'detections') {
-          handle(coord.onDetections(m.cameraId, m.message, m.receiveTimeMs), pass);
-          reg.observe(m.slotId, m.message, coord.clockOf(m.cameraId).toHubTime(m.message.captureTimeMs));
-        } else handle(coord.onStatus(m.cameraId, m.message, m.receiveTimeMs), pass);
+          handle(coord.onDetections(m.slotId, m.message, m.receiveTimeMs), pass);
+          reg.observe(m.slotId, m.message, coord.clockOf(m.slotId).toHubTime(m.message.captureTimeMs));
+        } else handle(coord.onStatus(m.slotId, m.message, m.receiveTimeMs), pass);
       }
       handle(coord.tick(world.timeMs), pass);
     }
@@ -128,7 +128,7 @@ export function runPasses(o: PassRunOptions): PassRunResult {
       for (const c of last.cameras) {
         const cam = world.cameras.find((x) => x.slotId === c.slot)!;
         coord.setSlotPose(c.slot, c.worldFromCamera);
-        coord.setCameraLag(cam.cameraId, { ms: c.lagMs, stdMs: c.lagStdMs });
+        coord.setCameraLag(cam.slotId, { ms: c.lagMs, stdMs: c.lagStdMs });
       }
     }
   }
@@ -138,7 +138,7 @@ export function runPasses(o: PassRunOptions): PassRunResult {
   const errors = result.cameras.map((c) => {
     const t = trueFloorPose(world, c.slot);
     const cam = world.cameras.find((x) => x.slotId === c.slot)!;
-    const applied = states.find((s) => s.deviceId === cam.cameraId)?.lag;
+    const applied = states.find((s) => s.slot === cam.slotId)?.lag;
     const trueLag = (o.lagsMs[c.slot] ?? 0) - minLag;
     return {
       slot: c.slot, yawDeg: (Math.atan2(Math.sin(c.pose.theta - t.theta), Math.cos(c.pose.theta - t.theta)) * 180) / Math.PI,

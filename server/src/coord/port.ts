@@ -81,61 +81,55 @@ export function slotPoses(grid: GridConfig, registrations: Record<string, Pose3>
   return out;
 }
 
-const wire = (r: StepResult): CoordOutput => ({ poses: r.poses, commands: r.commands, events: r.events.map(toHandoffEvent) });
+const wire = (r: StepResult): CoordOutput => ({
+  poses: r.poses, commands: r.commands.map((c) => ({ cameraId: c.slot, message: c.message })), events: r.events.map(toHandoffEvent),
+});
 
-/** The real Coordinator behind the hub's port. */
+/** The real Coordinator behind the hub's port; automatic registration is its frame stage. */
 export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
   const c = new Coordinator({ grid: init.grid, settings: { handoff: init.settings.handoff, fusion: init.settings.fusion }, now: init.now });
   for (const [slot, pose] of Object.entries(init.registrations)) c.setSlotPose(slot, pose);
-  let settings = init.settings;
   const hooks = init.registration;
+  const hasCamera = (slot: string) => c.cameraStates().some((x) => x.slot === slot);
   const registration = createRegistrationControl({
     grid: () => hooks?.grid() ?? init.grid,
     registrations: () => hooks?.registrations() ?? init.registrations,
     worldTransform: () => hooks?.worldTransform(),
-    cameraSlots: () => hooks?.cameraSlots() ?? c.cameraStates().map((x) => x.deviceId),
+    cameraSlots: () => hooks?.cameraSlots() ?? c.cameraStates().map((x) => x.slot),
     now: init.now,
     broadcast: (m) => hooks?.broadcast(m),
     // Every camera runs while collecting; afterwards the hand-off policy decides again.
     holdCameras: (on) => {
-      const s = on ? { ...settings.handoff, minActiveCameras: 10_000 } : settings.handoff;
-      c.setSettings({ handoff: s, fusion: settings.fusion });
+      c.holdAllCameras(on);
       if (on) hooks?.resumeAll('automatic registration: every camera runs');
     },
     store: (poses) => hooks?.store(poses),
-    captureHubTime: (slot, t) => c.clockOf(slot).toHubTime(t),
     storeLags: (lags) => {
-      for (const [slot, lag] of Object.entries(lags)) if (c.cameraStates().some((x) => x.deviceId === slot)) c.setCameraLag(slot, lag);
+      for (const [slot, lag] of Object.entries(lags)) if (hasCamera(slot)) c.setCameraLag(slot, lag);
     },
   });
+  c.setFrameStage(registration);
   return {
-    onDetections: (slot, msg, receiveTimeMs) => {
-      const out = wire(c.onDetections(slot, msg, receiveTimeMs));
-      if (registration.active) registration.onDetections(slot, msg);
-      return out;
-    },
-    onCameraJoin: (slot, info) => wire(c.addCamera(slot, slot, info.calibration ?? undefined)),
+    onDetections: (slot, msg, receiveTimeMs) => wire(c.onDetections(slot, msg, receiveTimeMs)),
+    onCameraJoin: (slot, info) => wire(c.addCamera(slot, info.calibration ?? undefined)),
     onCameraLeave: (slot) => wire(c.removeCamera(slot)),
     setGrid(grid, registrations) {
       c.setGrid(grid);
       for (const slot of Object.keys(registrations)) c.setSlotPose(slot, registrations[slot]);
     },
-    setSettings: (next) => {
-      settings = next;
-      c.setSettings({ handoff: next.handoff, fusion: next.fusion });
-    },
+    setSettings: (next) => void c.setSettings({ handoff: next.handoff, fusion: next.fusion }),
     tick: (nowMs) => wire(c.tick(nowMs)),
-    onPing: (slot, clientTimeMs, receiveTimeMs) => c.onPing(slot, clientTimeMs, receiveTimeMs),
+    onPing: (slot, clientTimeMs, receiveTimeMs) => void c.onPing(slot, clientTimeMs, receiveTimeMs),
     onClockSample: (slot, sample) => void c.addClockSample(slot, sample),
     onStatus: (slot, status, receiveTimeMs) => wire(c.onStatus(slot, status, receiveTimeMs)),
     captureHubTime: (slot, captureTimeMs) => c.clockOf(slot).toHubTime(captureTimeMs),
     setCalibration: (slot, calibration) => c.setCameraModel(slot, calibration),
     setWorldFrame: (wf) => c.setWorldFrame(wf),
     slotPose: (slot) => c.slotPose(slot),
-    cameraStates: () => new Map(c.cameraStates().map((x) => [x.deviceId, x.state])),
-    cameraLags: () => new Map(c.cameraStates().flatMap((x) => (x.lag ? [[x.deviceId, x.lag] as const] : []))),
+    cameraStates: () => new Map(c.cameraStates().map((x) => [x.slot, x.state])),
+    cameraLags: () => new Map(c.cameraStates().flatMap((x) => (x.lag ? [[x.slot, x.lag] as const] : []))),
     setCameraLag: (slot, lag) => {
-      if (c.cameraStates().some((x) => x.deviceId === slot)) c.setCameraLag(slot, lag);
+      if (hasCamera(slot)) c.setCameraLag(slot, lag);
     },
     tracks: () => c.tracks().filter((t) => t.confirmed && !t.lost).map((t) => ({ targetId: t.targetId, position: [t.position[0], t.position[1], t.position[2]] })),
     registrationRequest: (m) => registration.handle(m),

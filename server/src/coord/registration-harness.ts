@@ -80,7 +80,7 @@ export function driveRegistration(run: Omit<WandRun, 'poses'>, o: DriveRegistrat
   const { world, coord, reg } = run;
   const out: (Pose & { errorM: number })[] = [];
   const handle = (r: ReturnType<Coordinator['tick']>) => {
-    for (const c of r.commands) if (!(o.keepRunning ?? true) || c.message.type === 'resume') world.apply(c.cameraId, c.message);
+    for (const c of r.commands) if (!(o.keepRunning ?? true) || c.message.type === 'resume') world.apply(c.slot, c.message);
     for (const p of r.poses) {
       const truth = world.truthInOriginFrame(p.timeMs ?? world.timeMs)[0];
       if (truth) out.push({ ...p, errorM: Math.hypot(p.position[0] - truth[0], p.position[1] - truth[1]) });
@@ -89,12 +89,12 @@ export function driveRegistration(run: Omit<WandRun, 'poses'>, o: DriveRegistrat
   for (let f = 0; f < o.frames; f++) {
     for (const m of world.step()) {
       if (m.message.type === 'detections') {
-        handle(coord.onDetections(m.cameraId, m.message, m.receiveTimeMs));
+        handle(coord.onDetections(m.slotId, m.message, m.receiveTimeMs));
         if (o.collect ?? true) {
           const msg = o.corrupt ? o.corrupt(m.slotId, m.message) : m.message;
-          reg.observe(m.slotId, msg, coord.clockOf(m.cameraId).toHubTime(m.message.captureTimeMs));
+          reg.observe(m.slotId, msg, coord.clockOf(m.slotId).toHubTime(m.message.captureTimeMs));
         }
-      } else handle(coord.onStatus(m.cameraId, m.message, m.receiveTimeMs));
+      } else handle(coord.onStatus(m.slotId, m.message, m.receiveTimeMs));
     }
     handle(coord.tick(world.timeMs));
   }
@@ -104,7 +104,7 @@ export function driveRegistration(run: Omit<WandRun, 'poses'>, o: DriveRegistrat
 export function setupWand(sim: SimOptions, regOptions: Partial<RegistrationOptions> = {}): Omit<WandRun, 'poses'> {
   const world = new SimWorld(sim);
   const coord = new Coordinator({ grid: world.grid(), now: () => world.timeMs });
-  for (const c of world.cameras) coord.addCamera(c.cameraId, c.slotId, c.model);
+  for (const c of world.cameras) coord.addCamera(c.slotId, c.model);
   const reg = new Registration({ grid: world.grid(), now: () => world.timeMs, ...regOptions });
   return { world, coord, reg };
 }

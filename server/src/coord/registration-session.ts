@@ -1,8 +1,8 @@
 // One automatic-registration run as the hub sees it: frames in, throttled `registration` progress messages out,
 // and on accept the `world ← camera` poses to store as the slots' registrations. Pure (clock injected).
-import type { Detections, GridConfig, Pose2, RegistrationMessage } from '@roundel/protocol';
-import { composePose, pose2To3 } from './grid.ts';
-import { invertPose, type Pose3 } from '@roundel/geometry';
+import type { AcceptRegistration, CancelRegistration, Detections, GridConfig, Pose2, RegistrationMessage, StartRegistration } from '@roundel/protocol';
+import { pose2To3 } from './grid.ts';
+import { composePose, invertPose, type Pose3 } from '@roundel/geometry';
 import { Registration, type RegistrationResult } from './registration.ts';
 import { JointRegistration, type JointResult } from './joint-registration.ts';
 import type { CameraLag } from './lag.ts';
@@ -167,16 +167,11 @@ export interface RegistrationHubDeps {
   holdCameras: (on: boolean) => void;
   /** Store accepted poses as the slots' registrations (persist, coordinator, config). */
   store: (poses: Record<string, Pose3>) => void;
-  /** Capture time (camera clock) → hub clock. */
-  captureHubTime: (slot: string, captureTimeMs: number) => number;
   /** Lags solved with accepted poses (slot → ms behind the least late camera), applied to capture times. */
   storeLags?: (lags: Record<string, CameraLag>) => void;
 }
 
-export type RegistrationRequest =
-  | { type: 'startRegistration'; slots?: string[]; minPairs?: number; minSpreadM?: number }
-  | { type: 'acceptRegistration' }
-  | { type: 'cancelRegistration' };
+export type RegistrationRequest = StartRegistration | AcceptRegistration | CancelRegistration;
 
 /** The hub side of start → collect → accept/cancel; `handle` returns an error message to send back, or null. */
 export function createRegistrationControl(deps: RegistrationHubDeps) {
@@ -216,10 +211,10 @@ export function createRegistrationControl(deps: RegistrationHubDeps) {
         return `acceptRegistration: ${(err as Error).message}`;
       }
     },
-    /** Every camera `detections` while a registration runs. */
-    onDetections(slot: string, msg: Detections): void {
+    /** Every camera `detections` while a registration runs, with its capture time in hub clock (the Coordinator's frame stage). */
+    observe(slot: string, msg: Detections, captureHubMs: number): void {
       if (!session) return;
-      const out = session.observe(slot, msg, deps.captureHubTime(slot, msg.captureTimeMs));
+      const out = session.observe(slot, msg, captureHubMs);
       if (out) deps.broadcast(out);
     },
     /** The grid changed: a running registration no longer applies. */

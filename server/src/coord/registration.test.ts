@@ -137,15 +137,15 @@ describe('automatic registration (wanding)', () => {
     const frames = Math.ceil(periodS * FPS);
     let f = 0;
     for (; f < 20; f++) for (const m of run.world.step()) if (m.message.type === 'detections') {
-      run.coord.onDetections(m.cameraId, m.message, m.receiveTimeMs);
-      const out = session.observe(m.slotId, m.message, run.coord.clockOf(m.cameraId).toHubTime(m.message.captureTimeMs));
+      run.coord.onDetections(m.slotId, m.message, m.receiveTimeMs);
+      const out = session.observe(m.slotId, m.message, run.coord.clockOf(m.slotId).toHubTime(m.message.captureTimeMs));
       if (out) sent.push(out);
     }
     expect(() => session.accept()).toThrow(RegistrationNotReadyError);
     expect(() => session.accept()).toThrow(/r0c1 not registered \(r0c0\|r0c1: 0 of 40 pairs\)/);
     for (; f < frames; f++) for (const m of run.world.step()) if (m.message.type === 'detections') {
-      run.coord.onDetections(m.cameraId, m.message, m.receiveTimeMs);
-      const out = session.observe(m.slotId, m.message, run.coord.clockOf(m.cameraId).toHubTime(m.message.captureTimeMs));
+      run.coord.onDetections(m.slotId, m.message, m.receiveTimeMs);
+      const out = session.observe(m.slotId, m.message, run.coord.clockOf(m.slotId).toHubTime(m.message.captureTimeMs));
       if (out) sent.push(out);
     }
     expect(sent.length).toBeGreaterThan(periodS * 1.5);

@@ -23,11 +23,11 @@ export interface DriveOptions {
 
 export function driveCoordinator(world: SimWorld, coord: Coordinator, opts: DriveOptions): DriveLog {
   const log: DriveLog = { commands: [], poses: [], events: [], minActive: Infinity, frames: 0 };
-  if (opts.addCameras ?? true) for (const c of world.cameras) log.events.push(...coord.addCamera(c.cameraId, c.slotId, c.model).events);
+  if (opts.addCameras ?? true) for (const c of world.cameras) log.events.push(...coord.addCamera(c.slotId, c.model).events);
   const handle = (r: { poses: Pose[]; commands: CameraCommand[]; events: CoordEvent[] }, timeMs: number, frame: number) => {
     for (const c of r.commands) {
-      world.apply(c.cameraId, c.message);
-      log.commands.push({ timeMs, frame, slot: world.camera(c.cameraId).slotId, type: c.message.type, reason: c.message.reason });
+      world.apply(c.slot, c.message);
+      log.commands.push({ timeMs, frame, slot: c.slot, type: c.message.type, reason: c.message.reason });
     }
     for (const p of r.poses) log.poses.push({ ...p, receiveTimeMs: timeMs, frame });
     log.events.push(...r.events);
@@ -37,8 +37,8 @@ export function driveCoordinator(world: SimWorld, coord: Coordinator, opts: Driv
     opts.onFrame?.(f, world.timeMs);
     for (const m of world.step()) {
       const r = m.message.type === 'detections'
-        ? coord.onDetections(m.cameraId, m.message, m.receiveTimeMs)
-        : coord.onStatus(m.cameraId, m.message, m.receiveTimeMs);
+        ? coord.onDetections(m.slotId, m.message, m.receiveTimeMs)
+        : coord.onStatus(m.slotId, m.message, m.receiveTimeMs);
       handle(r, m.receiveTimeMs, f);
     }
     handle(coord.tick(world.timeMs), world.timeMs, f);

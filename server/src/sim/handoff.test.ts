@@ -73,8 +73,8 @@ describe('hand-off (thesis chapter 5/6 scenarios)', () => {
     const { world, coord } = setup({ rows: 1, cols: 3, targets: [{ path: stillPath([2.2, 0]) }] });
     const log = driveCoordinator(world, coord, { frames: 30 });
     expect(seq(log).sort()).toEqual(['pause r0c0', 'pause r0c2']);
-    const r = coord.removeCamera('sim-r0c1');
-    expect(r.commands.map((c) => `${c.message.type} ${c.cameraId}`).sort()).toEqual(['resume sim-r0c0', 'resume sim-r0c2']);
+    const r = coord.removeCamera('r0c1');
+    expect(r.commands.map((c) => `${c.message.type} ${c.slot}`).sort()).toEqual(['resume r0c0', 'resume r0c2']);
     expect(r.commands[0].message.reason).toBe('r0c1 disconnected with t1 in view');
     expect(r.events[0]).toMatchObject({ kind: 'leave', slot: 'r0c1', targets: ['t1'] });
   });
@@ -146,7 +146,7 @@ describe('hand-off (thesis chapter 5/6 scenarios)', () => {
   it('hands off in pixels for uncalibrated cameras (no positionCam, no model): same commands, no poses', () => {
     const { world, coord } = setup({ rows: 1, cols: 2, uncalibrated: true, targets: [{ path: waypointsPath([[0, 0], [2.2, 0], [0, 0]], 0.5, 1) }] });
     // No camera model given either.
-    for (const c of world.cameras) coord.addCamera(c.cameraId, c.slotId);
+    for (const c of world.cameras) coord.addCamera(c.slotId);
     const log = driveCoordinator(world, coord, { frames: 30 * 11, addCameras: false });
     expect(seq(log)).toEqual(['pause r0c1', 'resume r0c1', 'pause r0c0', 'resume r0c0', 'pause r0c1']);
     expect(log.commands[1].reason).toMatch(/a target \(pixels only\) approaching the right edge of r0c0/);

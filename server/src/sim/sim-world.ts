@@ -1,5 +1,5 @@
 // Virtual cameras in a grid looking straight down at targets moving on the floor; each produces what a phone would send.
-import { parseSlotId, type CameraModel, type Detections, type DetectedTarget, type GridConfig, type Pause, type Resume, type Status } from '@roundel/protocol';
+import { computeEdgeDistances, parseSlotId, slotId as slotIdOf, type CameraModel, type Detections, type DetectedTarget, type GridConfig, type Pause, type Resume, type Status } from '@roundel/protocol';
 import { mulberry32, type Path } from './paths.ts';
 
 export interface SimTarget {
@@ -125,7 +125,7 @@ export class SimWorld {
     const peRand = mulberry32(((pe?.seed ?? opts.seed ?? 1) ^ 0x5bd1e995) >>> 0);
     for (let r = 0; r < opts.rows; r++)
       for (let c = 0; c < opts.cols; c++) {
-        const slotId = `r${r}c${c}`;
+        const slotId = slotIdOf(r, c);
         if (omit.has(slotId)) continue;
         const spread = opts.clockOffsetSpreadMs ?? 0;
         const nominal: [number, number, number] = [c * this.spacingM[0], -r * this.spacingM[1], this.heightM];
@@ -176,9 +176,10 @@ export class SimWorld {
     });
   }
 
-  camera(cameraId: string): SimCamera {
-    const c = this.byId.get(cameraId);
-    if (!c) throw new Error(`sim: no camera ${cameraId}`);
+  /** A camera by its device id (`sim-r0c1`) or its slot (`r0c1`, as the Coordinator names it). */
+  camera(id: string): SimCamera {
+    const c = this.byId.get(id) ?? this.cameras.find((x) => x.slotId === id);
+    if (!c) throw new Error(`sim: no camera ${id}`);
     return c;
   }
 
@@ -192,8 +193,8 @@ export class SimWorld {
   }
 
   /** A camera obeys a hub command (from its next frame on); it reports its new state in a status message. */
-  apply(cameraId: string, message: Pause | Resume | { type: string }): void {
-    const cam = this.camera(cameraId);
+  apply(id: string, message: Pause | Resume | { type: string }): void {
+    const cam = this.camera(id);
     if (message.type === 'pause' && !cam.paused) { cam.paused = true; cam.statusDue = true; }
     if (message.type === 'resume' && cam.paused) { cam.paused = false; cam.statusDue = true; }
   }
@@ -252,10 +253,11 @@ export class SimWorld {
     const pos: [number, number, number] = [0, 1, 2].map((k) => P[k] + g0 * u[k] + g1 * e1[k] + g2 * e2[k]) as [number, number, number];
     const std = [0, 1, 2].map((k) => Math.sqrt(sRange ** 2 * u[k] ** 2 + sLat ** 2 * (1 - u[k] ** 2))) as [number, number, number];
     const uu = (m.fx * pos[0]) / pos[2] + m.cx, vv = (m.fy * pos[1]) / pos[2] + m.cy;
+    const ellipse = { cx: uu, cy: vv, a: rPx, b: rPx, angle: 0 };
     const t: DetectedTarget = {
-      ellipse: { cx: uu, cy: vv, a: rPx, b: rPx, angle: 0 }, u: uu, v: vv,
+      ellipse, u: uu, v: vv,
       positionCam: pos, normalCam: [0, 0, -1], stdM: std,
-      edgeDistances: { left: uu, right: m.width - 1 - uu, top: vv, bottom: m.height - 1 - vv }, score: 0.95,
+      edgeDistances: computeEdgeDistances(ellipse, m.width, m.height), score: 0.95,
     };
     if (this.opts.uncalibrated) { t.positionCam = null; t.stdM = null; t.normalCam = null; }
     const id = this.opts.targets[index].id;
@@ -289,13 +291,14 @@ export class SimWorld {
       const sLat = (z * Math.max(noise, 1e-3)) / m.fx;
       const sZ = (z * Math.max(noise, 1e-3)) / rPx;
       const zN = z + sZ * this.gauss();
+      const ellipse = { cx: u, cy: v, a: rPx, b: rPx, angle: 0 };
       const t: DetectedTarget = {
-        ellipse: { cx: u, cy: v, a: rPx, b: rPx, angle: 0 },
+        ellipse,
         u, v,
         positionCam: [((u - m.cx) * zN) / m.fx, ((v - m.cy) * zN) / m.fy, zN],
         normalCam: [0, 0, -1],
         stdM: [sLat, sLat, sZ],
-        edgeDistances: { left: u, right: m.width - 1 - u, top: v, bottom: m.height - 1 - v },
+        edgeDistances: computeEdgeDistances(ellipse, m.width, m.height),
         score: 0.95,
       };
       if (this.opts.uncalibrated) { t.positionCam = null; t.stdM = null; t.normalCam = null; }

@@ -91,7 +91,7 @@ export async function runIdsSequence(o: IdsSequenceOptions): Promise<IdsSequence
   const det = await createDetector(readFileSync(detectorWasmUrl), { outerDiameterM: OUTER, innerDiameterM: INNER });
   const camH = seq.worldFromCamera.t[2];
   const coord = new Coordinator({ grid: { rows: 1, cols: 1, spacingM: [2, 2], cameraHeightM: camH }, now: () => 0 });
-  coord.addCamera('cam', 'r0c0', seq.camera);
+  coord.addCamera('r0c0', seq.camera);
   const r: IdsSequenceResult = {
     frames: o.frames, robotViews: 0, detected: 0, decodedRight: 0, decodedUnknown: 0, decodedWrong: 0, poses: 0, posesWithRightId: 0,
     idFlips: 0, wrongIdPoses: 0, trackSwaps: 0, posesWithoutId: 0, coverage: {}, yawErrMedianDeg: NaN, yawErrP95Deg: NaN,
@@ -126,7 +126,7 @@ export async function runIdsSequence(o: IdsSequenceOptions): Promise<IdsSequence
     }
     const captureMs = t0Ms + frame.timeMs;
     const targets = locate(res.targets, seq.camera, frame.width, frame.height);
-    const out = coord.onDetections('cam', { type: 'detections', frameId: f, captureTimeMs: captureMs, frameWidth: frame.width, frameHeight: frame.height, processingMs: 5, targets }, captureMs + 8);
+    const out = coord.onDetections('r0c0', { type: 'detections', frameId: f, captureTimeMs: captureMs, frameWidth: frame.width, frameHeight: frame.height, processingMs: 5, targets }, captureMs + 8);
     coord.tick(captureMs + 9);
     const seenThisFrame = new Set<number>();
     for (const p of out.poses as Pose[]) {

@@ -1,0 +1,280 @@
+// Tracks: births, the moment's fusion of simultaneous views (inverse variance), the constant-velocity filter
+// (kalman.ts), marker IDs (id-vote.ts), each camera's recent views, and the poses published from them.
+import type { Pose } from '@roundel/protocol';
+import { fuseGaussian, type Pose3, solveLinear, transformPoint, type Vec3 } from '@roundel/geometry';
+import { event } from './cameras.ts';
+import { IdVote } from './id-vote.ts';
+import { initState, positionCovariance, predict, update } from './kalman.ts';
+import type { LagView } from './lag.ts';
+import type { Slot } from './grid.ts';
+import type { Camera, CoordCore, Det, Measurement, StepResult, Track, TrackInfo } from './types.ts';
+
+/** A frame older than the track's estimate by up to this is fused into it (moved forward along the velocity), ms; older ones are dropped. */
+export const MAX_LATE_MS = 500;
+
+/** Views per camera and track are kept this long, ms (lag estimation needs ± 150 ms around another camera's view). */
+const VIEW_HISTORY_MS = 400;
+
+/** A published yaw without a new reading is held this long, ms. */
+const YAW_HOLD_MS = 500;
+
+/** Below this acceleration (m/s²) a late camera's pose is predicted along a straight line, above along a parabola. */
+const ACCEL_SEEN_MPS2 = 0.4;
+
+export function pixelTrack(id: string): Track {
+  return {
+    id, confirmed: false, hits: 0, vote: new IdVote(), yawTimeMs: -Infinity, base: undefined, state: initState(0, [0, 0, 0], [1, 1, 1]), group: { timeMs: 0, meas: [] },
+    lastReceiveMs: 0, lastSlot: '', lost: false, lostAtMs: 0, ring: 0, pixelOnly: true,
+  };
+}
+
+/**
+ * Fusion + filter, births, recoveries for the detections of one frame (det.track set by association; undefined: a new
+ * track). Pushes the poses of the confirmed tracks it updated, and their events.
+ */
+export function updateTracks(
+  core: CoordCore, cam: Camera, slot: Slot | undefined, dets: Det[],
+  times: { reportedMs: number; captureMs: number; lagMs: number }, receiveTimeMs: number, out: StepResult,
+): void {
+  const s = core.settingsValue;
+  const { reportedMs, captureMs, lagMs } = times;
+  const q = s.fusion.accelNoiseMps2 ** 2;
+  for (const d of dets) {
+    if (!d.z || !slot || d.duplicate) continue;
+    let track = d.track;
+    const m: Measurement = { slot: cam.slot, z: d.z, r: d.r, timeMs: captureMs };
+    if (!track) {
+      track = {
+        id: `tentative${core.nextTentative++}`, confirmed: false, hits: 0, vote: new IdVote(), yawTimeMs: -Infinity, base: undefined,
+        state: initState(captureMs, d.z, d.r), group: { timeMs: captureMs, meas: [] }, lastReceiveMs: receiveTimeMs,
+        lastSlot: '', lost: false, lostAtMs: 0, ring: 0,
+      };
+      core.trackList.push(track);
+    }
+    if (track.lost) {
+      // Restart the filter where the target reappeared.
+      track.base = undefined;
+      track.group = { timeMs: captureMs, meas: [] };
+    }
+    if (d.id !== undefined && d.id === track.markerId && d.yawWorld !== undefined) m.yaw = d.yawWorld;
+    if (!addMeasurement(core, track, m, q)) continue;
+    recordView(core, track, cam.slot, { timeMs: reportedMs, z: d.z });
+    track.hits++;
+    track.lastReceiveMs = receiveTimeMs;
+    moveTrack(core, track, cam.slot);
+    d.track = track;
+    if (d.id !== undefined) {
+      track.vote.add(d.id, d.conf ?? 1, captureMs, s.tracking);
+      const voted = track.vote.decide(s.tracking, (id) => {
+        const holder = core.tracksByMarker.get(id);
+        return !!holder && holder !== track && !holder.lost;
+      });
+      if (voted !== track.markerId && voted !== undefined) {
+        const before = track.id, wasConfirmed = track.confirmed;
+        setMarker(core, track, voted);
+        if (wasConfirmed && track.id !== before) event(out, receiveTimeMs, 'renamed', cam, `${before} reads marker ID ${voted}: published as ${track.id} from now on`, [before, track.id]);
+        if (d.yawWorld !== undefined) m.yaw = d.yawWorld;
+      }
+    }
+    const waitForId = track.markerId === undefined && track.vote.reads > 0 && track.hits < s.tracking.confirmHits + s.tracking.idWaitHits;
+    if (!track.confirmed && track.hits >= s.tracking.confirmHits && !waitForId) {
+      track.confirmed = true;
+      track.id = track.markerId !== undefined ? `m${track.markerId}` : `t${core.nextTrackNumber++}`;
+    }
+    if (track.lost) {
+      track.lost = false;
+      track.ring = 0;
+      event(out, receiveTimeMs, 'recovered', cam, `${track.id} found again by ${cam.slot}`, [track.id]);
+    }
+    if (track.confirmed) {
+      // a late camera's pose is predicted forward to the time its frame reports (its newest information is that old),
+      // along a parabola through the track's views of the last VIEW_HISTORY_MS (the filter's own velocity follows each
+      // measurement's noise: 1.5 mm of noise at 30 fps shakes it by ~6 cm/s, 10 mm over 150 ms)
+      let st = track.state;
+      if (lagMs > 0 && reportedMs > st.timeMs) {
+        st = predict(st, reportedMs, q);
+        const mo = viewMotion(core, track, track.state.timeMs, reportedMs);
+        if (mo) for (let k = 0; k < 2; k++) { st.position[k] = track.state.position[k] + mo.d[k]; st.velocity[k] = mo.v[k]; }
+      }
+      const pose: Pose = {
+        targetId: track.id,
+        position: [st.position[0], st.position[1], st.position[2]],
+        velocity: [st.velocity[0], st.velocity[1], st.velocity[2]],
+        covariance: positionCovariance(st),
+        cameras: track.group.meas.length === 1 ? [track.group.meas[0].slot] : [...new Set(track.group.meas.map((x) => x.slot))],
+        latencyMs: Math.max(0, receiveTimeMs - st.timeMs),
+        timeMs: st.timeMs,
+      };
+      if (track.markerId !== undefined) {
+        pose.markerId = track.markerId;
+        pose.idConfidence = track.vote.share(track.markerId);
+        let sx = 0, sy = 0;
+        for (const x of track.group.meas) if (x.yaw !== undefined) { sx += Math.cos(x.yaw); sy += Math.sin(x.yaw); }
+        if (sx !== 0 || sy !== 0) { track.yaw = Math.atan2(sy, sx); track.yawTimeMs = track.group.timeMs; }
+        if (track.yaw !== undefined && st.timeMs - track.yawTimeMs <= YAW_HOLD_MS) pose.yaw = track.yaw;
+      }
+      out.poses.push(pose);
+    }
+  }
+}
+
+/** Adds a measurement to the track's current moment (fusing simultaneous cameras by inverse variance) and refilters. */
+export function addMeasurement(core: CoordCore, track: Track, m: Measurement, q: number): boolean {
+  const win = core.settingsValue.fusion.simultaneityMs;
+  let g = track.group;
+  if (g.meas.length > 0 && m.timeMs < g.timeMs - win) {
+    // A late frame: older than the current estimate (another camera's later frame came first, or this camera's
+    // frames show the world later than the others'). It joins the current moment, moved forward along the velocity
+    // (fusion below) with the variance that adds; a newer frame of the same camera replaces its older one.
+    const lateS = (g.timeMs - m.timeMs) / 1000;
+    if (lateS * 1000 > MAX_LATE_MS) return false;
+    const own = g.meas.findIndex((x) => x.slot === m.slot);
+    if (own >= 0) {
+      if (g.meas[own].timeMs >= m.timeMs) return false;
+      g.meas.splice(own, 1);
+    }
+    const cov = (track.base ?? track.state).cov;
+    m = { ...m, r: [0, 1, 2].map((k) => m.r[k] + cov[k][2] * lateS * lateS + (q * lateS ** 3) / 3) as Vec3 };
+  } else {
+    const sameMoment = g.meas.length > 0 && Math.abs(m.timeMs - g.timeMs) <= win && !g.meas.some((x) => x.slot === m.slot);
+    if (!sameMoment) {
+      if (g.meas.length) track.base = track.state;
+      g = track.group = { timeMs: m.timeMs, meas: [] };
+    }
+  }
+  g.meas.push(m);
+  const vel = track.base ? track.base.velocity : [0, 0, 0];
+  let z = m.z, r = m.r;
+  if (g.meas.length > 1) {
+    const means: Vec3[] = g.meas.map((x) => {
+      const dt = (x.timeMs - g.timeMs) / 1000;
+      return [x.z[0] - vel[0] * dt, x.z[1] - vel[1] * dt, x.z[2] - vel[2] * dt];
+    });
+    const f = fuseGaussian(means, g.meas.map((x) => x.r));
+    z = f.mean;
+    r = f.variance;
+  }
+  track.state = track.base ? update(predict(track.base, g.timeMs, q), z, r) : initState(g.timeMs, z, r);
+  return true;
+}
+
+/**
+ * Floor displacement from `fromMs` to `toMs` of a least-squares parabola (constant acceleration) through the track's
+ * views (every camera, lag-corrected times) of the last VIEW_HISTORY_MS, and its velocity at `toMs`; null with fewer
+ * than 6 views or less than 100 ms of them. (A straight line would give the velocity of 200 ms ago: a robot braking at
+ * 1 m/s² would be put 2 cm past its stop at a lag of 100 ms.)
+ */
+export function viewMotion(core: CoordCore, t: Track, fromMs: number, toMs: number): { d: [number, number]; v: [number, number] } | null {
+  const pts: [number, number, number][] = [];
+  for (const [slot, list] of t.views ?? []) {
+    const lag = core.lagInUse.get(slot) ?? 0;
+    for (const w of list) pts.push([(w.timeMs - lag - toMs) / 1000, w.z[0], w.z[1]]);
+  }
+  if (pts.length < 6) return null;
+  let lo = Infinity, hi = -Infinity;
+  for (const p of pts) { lo = Math.min(lo, p[0]); hi = Math.max(hi, p[0]); }
+  if (hi - lo < 0.1) return null;
+  const A = new Array<number>(9).fill(0), bx = [0, 0, 0], by = [0, 0, 0];
+  for (const [dt, x, y] of pts) {
+    const f = [1, dt, dt * dt];
+    for (let i = 0; i < 3; i++) { bx[i] += f[i] * x; by[i] += f[i] * y; for (let j = 0; j < 3; j++) A[i * 3 + j] += f[i] * f[j]; }
+  }
+  let cx: number[], cy: number[];
+  try { cx = solveLinear(A, bx, 3); cy = solveLinear(A, by, 3); } catch { return null; }
+  if (Math.hypot(cx[2], cy[2]) * 2 < ACCEL_SEEN_MPS2) {
+    // no acceleration to speak of: a straight line (its velocity is steadier than the parabola's end slope)
+    const n = A[0], st = A[1], stt = A[4], den = n * stt - st * st;
+    if (!(den > 1e-12)) return null;
+    cx = [0, (n * bx[1] - st * bx[0]) / den, 0];
+    cy = [0, (n * by[1] - st * by[0]) / den, 0];
+  }
+  const s = (fromMs - toMs) / 1000;
+  return { d: [-(cx[1] * s + cx[2] * s * s), -(cy[1] * s + cy[2] * s * s)], v: [cx[1], cy[1]] };
+}
+
+/** Keeps this camera's new view of the track (and forgets views older than VIEW_HISTORY_MS). */
+export function recordView(core: CoordCore, track: Track, slot: string, view: LagView): void {
+  if (track.pixelOnly) return;
+  const views = (track.views ??= new Map());
+  let mine = views.get(slot);
+  if (!mine) views.set(slot, (mine = []));
+  const prev = mine.at(-1);
+  if (prev && view.timeMs <= prev.timeMs) return;
+  mine.push(view);
+  core.lag.observe(views, slot, prev);
+  // older than VIEW_HISTORY_MS in world time (each camera's lag taken off: a late camera's views are stamped later)
+  const nowWorld = view.timeMs - (core.lagInUse.get(slot) ?? 0);
+  for (const [id, list] of views) {
+    const lag = core.lagInUse.get(id) ?? 0;
+    while (list.length && list[0].timeMs - lag < nowWorld - VIEW_HISTORY_MS) list.shift();
+    if (!list.length) views.delete(id);
+  }
+}
+
+/**
+ * A camera's pose changed (a registration): its recent views and the tracks it alone follows move with it, so the
+ * next frame lands where the track is (a re-registration never splits a track).
+ */
+export function moveCameraViews(core: CoordCore, slot: string, delta: Pose3): void {
+  const move = (z: Vec3): Vec3 => transformPoint(delta, z);
+  for (const t of core.trackList) {
+    const mine = t.views?.get(slot);
+    if (mine) for (const v of mine) v.z = move(v.z);
+    const g = t.group.meas;
+    if (!g.length || g.some((m) => m.slot !== slot)) continue;
+    for (const m of g) m.z = move(m.z);
+    for (const st of [t.state, t.base]) {
+      if (!st) continue;
+      st.position = move(st.position);
+      const v = st.velocity, R = delta.R;
+      st.velocity = [R[0] * v[0] + R[1] * v[1] + R[2] * v[2], R[3] * v[0] + R[4] * v[1] + R[5] * v[2], R[6] * v[0] + R[7] * v[1] + R[8] * v[2]];
+    }
+  }
+}
+
+export function forgetTrack(core: CoordCore, t: Track): void {
+  for (const cam of core.cameras.values()) cam.inView.delete(t);
+  core.tracksBySlot.get(t.lastSlot)?.delete(t);
+  if (t.markerId !== undefined && core.tracksByMarker.get(t.markerId) === t) core.tracksByMarker.delete(t.markerId);
+}
+
+export function moveTrack(core: CoordCore, t: Track, slot: string): void {
+  if (t.lastSlot === slot) return;
+  core.tracksBySlot.get(t.lastSlot)?.delete(t);
+  t.lastSlot = slot;
+  let set = core.tracksBySlot.get(slot);
+  if (!set) core.tracksBySlot.set(slot, (set = new Set()));
+  set.add(t);
+}
+
+/** The marker ID a track stands for in association: its voted one, else its leading read (undefined: none). */
+export function trackMarker(t: Track): number | undefined {
+  return t.markerId ?? t.vote.leader()?.id;
+}
+
+/** Gives a track its (new) marker ID; a lost track that held that ID is merged away (this one is the marker now). */
+export function setMarker(core: CoordCore, track: Track, id: number): void {
+  const holder = core.tracksByMarker.get(id);
+  if (holder && holder !== track) {
+    forgetTrack(core, holder);
+    core.trackList = core.trackList.filter((x) => x !== holder);
+    if (holder.confirmed) track.confirmed = true; // the marker's published name carries on
+  }
+  if (track.markerId !== undefined && core.tracksByMarker.get(track.markerId) === track) core.tracksByMarker.delete(track.markerId);
+  track.markerId = id;
+  core.tracksByMarker.set(id, track);
+  if (track.confirmed) track.id = `m${id}`;
+}
+
+/** A track without a marker ID and without a single ID read. */
+export function isPlain(t: Track): boolean {
+  return t.markerId === undefined && t.vote.reads === 0;
+}
+
+export function trackInfos(core: CoordCore): TrackInfo[] {
+  return core.trackList.map((t) => ({
+    targetId: t.id, markerId: t.markerId, confirmed: t.confirmed, lost: t.lost, hits: t.hits, timeMs: t.state.timeMs,
+    position: [...t.state.position] as Vec3, velocity: [...t.state.velocity] as Vec3, covariance: positionCovariance(t.state),
+    lastCamera: t.lastSlot, lastSeenMs: t.lastReceiveMs,
+  }));
+}
