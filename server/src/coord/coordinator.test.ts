@@ -239,3 +239,50 @@ describe('ClockSync one-way window', () => {
     expect(cs.offsetMs).toBe(9);
   });
 });
+
+describe('pipeline stages', () => {
+  it('hands off on the edge distances the phone sends (the ellipse extent), not on the centre', () => {
+    const c = new Coordinator({ grid, now: () => 0 });
+    c.addCamera('r0c0');
+    c.addCamera('r0c1');
+    expect(c.onStatus('r0c1', { type: 'status', state: 'paused', fps: 0, msPerFrame: 0, resolution: { width: W, height: H } }, 10).events[0]).toMatchObject({ kind: 'pause', slot: 'r0c1' });
+    const cmds = [];
+    // the centre stays 240 px from the right edge (beyond 0.15 × 640 = 96 px); the reported extent approaches it
+    for (const [i, right] of [120, 110, 100, 90].entries()) {
+      const t = target([0, 0, 2]);
+      cmds.push(...c.onDetections('r0c0', dets(i, 1000 + i * 33, [{ ...t, edgeDistances: { ...t.edgeDistances, right } }]), 1005 + i * 33).commands);
+    }
+    expect(cmds).toEqual([{ slot: 'r0c1', message: { type: 'resume', reason: 't1 approaching the right edge of r0c0 (90.0 px < 96.0 px)' } }]);
+  });
+
+  it('holdAllCameras keeps every camera running; released, the hand-off policy pauses again', () => {
+    const c = new Coordinator({ grid, now: () => 0, settings: { handoff: { pauseAfterMisses: 2 } } });
+    c.addCamera('r0c0');
+    c.addCamera('r0c1');
+    const frames = (from: number, n: number) => {
+      const cmds = [];
+      for (let i = from; i < from + n; i++) {
+        c.onDetections('r0c0', dets(i, 1000 + i * 33, [target([0, 0, 2])]), 1005 + i * 33);
+        cmds.push(...c.onDetections('r0c1', dets(i, 1000 + i * 33, []), 1006 + i * 33).commands);
+      }
+      return cmds;
+    };
+    c.holdAllCameras(true);
+    expect(frames(0, 10)).toEqual([]);
+    expect(c.cameraStates().map((s) => s.commanded)).toEqual(['active', 'active']);
+    c.holdAllCameras(false);
+    expect(frames(10, 1)).toEqual([{ slot: 'r0c1', message: { type: 'pause', reason: 'no target for 11 frames' } }]);
+  });
+
+  it('shows the frame stage every frame with the capture time association uses (camera clock → hub clock)', () => {
+    const c = new Coordinator({ grid, now: () => 0 });
+    const seen: [string, number, number][] = [];
+    c.setFrameStage({ observe: (slot, msg, captureHubMs) => seen.push([slot, msg.frameId, captureHubMs]) });
+    c.addCamera('r0c0');
+    c.addClockSample('r0c0', { clientSendMs: 0, serverReceiveMs: 50_006, serverSendMs: 50_006, clientReceiveMs: 8 });
+    c.onDetections('r0c0', dets(7, 1000, [target([0, 0, 2])]), 51_012);
+    c.setFrameStage(null);
+    c.onDetections('r0c0', dets(8, 1033, []), 51_045);
+    expect(seen).toEqual([['r0c0', 7, 51_002]]);
+  });
+});
