@@ -1,6 +1,6 @@
 // The wand registration's solve: a weighted rigid 2D fit per overlap with MAD rejection, breadth-first chaining from
 // the origin through ready overlaps, then Gauss-Newton over every camera's floor pose; and each overlap's readiness.
-import { fitRigid2D, type Pose3 } from '@roundel/geometry';
+import { fitRigid2D, type Pose3, solveLinear } from '@roundel/geometry';
 import { apply, compose, type FloorPose, invert, pose3Of, rot, type Vec2, wrap } from './floor-pose.ts';
 
 export interface OverlapProgress {
@@ -142,8 +142,8 @@ export function solveRegistration(reg: SolveInput): { result: RegistrationResult
         }
       }
       for (let i = 0; i < n; i++) H[i * n + i] += 1e-9 * (H[i * n + i] + 1);
-      const d = solveDense(H, g, n);
-      if (!d) break;
+      let d: number[];
+      try { d = solveLinear(Array.from(H), Array.from(g), n); } catch { break; } // singular: keep the estimate
       let step = 0;
       for (const id of free) {
         const k = index.get(id)! * 3, p = est.get(id)!;
@@ -240,31 +240,4 @@ function spreadOf(pairs: Pair[]): { rms: number; minor: number; major: number } 
   const tr = xx + yy, det = xx * yy - xy * xy;
   const disc = Math.sqrt(Math.max(0, tr * tr / 4 - det));
   return { rms: Math.sqrt(tr), minor: Math.sqrt(Math.max(0, tr / 2 - disc)), major: Math.sqrt(tr / 2 + disc) };
-}
-
-/** Solves H x = g (symmetric positive definite, small) by Gaussian elimination with partial pivoting; null when singular. */
-function solveDense(H: Float64Array, g: Float64Array, n: number): Float64Array | null {
-  const A = Float64Array.from(H), b = Float64Array.from(g);
-  for (let c = 0; c < n; c++) {
-    let piv = c;
-    for (let r = c + 1; r < n; r++) if (Math.abs(A[r * n + c]) > Math.abs(A[piv * n + c])) piv = r;
-    if (!(Math.abs(A[piv * n + c]) > 1e-300)) return null;
-    if (piv !== c) {
-      for (let k = 0; k < n; k++) { const t = A[c * n + k]; A[c * n + k] = A[piv * n + k]; A[piv * n + k] = t; }
-      const t = b[c]; b[c] = b[piv]; b[piv] = t;
-    }
-    for (let r = c + 1; r < n; r++) {
-      const f = A[r * n + c] / A[c * n + c];
-      if (!f) continue;
-      for (let k = c; k < n; k++) A[r * n + k] -= f * A[c * n + k];
-      b[r] -= f * b[c];
-    }
-  }
-  const x = new Float64Array(n);
-  for (let r = n - 1; r >= 0; r--) {
-    let s = b[r];
-    for (let k = r + 1; k < n; k++) s -= A[r * n + k] * x[k];
-    x[r] = s / A[r * n + r];
-  }
-  return x;
 }
