@@ -1,4 +1,4 @@
-import type { DetectedTarget, Detections } from '@roundel/protocol';
+import { computeEdgeDistances, type DetectedTarget, type Detections } from '@roundel/protocol';
 import { describe, expect, it } from 'vitest';
 import { buildSlots, ClockSync, Coordinator, CoordinatorError, createCoordinator, toHandoffEvent, transformPoint } from './index.ts';
 import { initState, predict, update } from './kalman.ts';
@@ -10,7 +10,7 @@ function target(positionCam: [number, number, number], stdM: [number, number, nu
   const u = (500 * positionCam[0]) / positionCam[2] + 319.5, v = (500 * positionCam[1]) / positionCam[2] + 239.5;
   return {
     ellipse: { cx: u, cy: v, a: 15, b: 15, angle: 0 }, u, v, positionCam, normalCam: [0, 0, -1], stdM,
-    edgeDistances: { left: u, right: W - 1 - u, top: v, bottom: H - 1 - v }, score: 0.9, ...extra,
+    edgeDistances: computeEdgeDistances({ cx: u, cy: v, a: 15, b: 15, angle: 0 }, W, H), score: 0.9, ...extra,
   };
 }
 

@@ -1,4 +1,4 @@
-import type { DetectedTarget, Detections, Pose } from '@roundel/protocol';
+import { computeEdgeDistances, type DetectedTarget, type Detections, type Pose } from '@roundel/protocol';
 import { describe, expect, it } from 'vitest';
 import { Coordinator } from './index.ts';
 import { DEFAULT_ID_VOTE_SETTINGS, IdVote } from './id-vote.ts';
@@ -11,7 +11,7 @@ function target(x: number, y: number, read?: { id: number; conf?: number; yaw?: 
   const u = 500 * x / 2 + 319.5, v = 500 * y / 2 + 239.5;
   const t: DetectedTarget = {
     ellipse: { cx: u, cy: v, a: 15, b: 15, angle: 0 }, u, v, positionCam: [x, y, 2], normalCam: [0, 0, -1], stdM: [0.001, 0.001, 0.01],
-    edgeDistances: { left: u, right: W - 1 - u, top: v, bottom: H - 1 - v }, score: 0.9,
+    edgeDistances: computeEdgeDistances({ cx: u, cy: v, a: 15, b: 15, angle: 0 }, W, H), score: 0.9,
   };
   if (read) {
     t.id = read.id;

@@ -1,7 +1,7 @@
 // Cameras that disagree in time: one whose frames show the world late (an unreported capture latency, a fake camera's
 // file player that fell behind: the cause of the 2 × 2 browser run's split tracks), and frames that reach the hub after a
 // later frame of another camera. One track per target, no gaps, and late frames still count.
-import type { DetectedTarget, Detections } from '@roundel/protocol';
+import { computeEdgeDistances, type DetectedTarget, type Detections } from '@roundel/protocol';
 import { describe, expect, it } from 'vitest';
 import { driveCoordinator, SimWorld, waypointsPath } from '../sim/index.ts';
 import { Coordinator } from './index.ts';
@@ -68,7 +68,7 @@ describe('a frame that reaches the hub after a later frame of another camera', (
     const u = (500 * x) / 2 + 319.5, v = (500 * -y) / 2 + 239.5;
     return {
       ellipse: { cx: u, cy: v, a: 15, b: 15, angle: 0 }, u, v, positionCam: [x, -y, 2], normalCam: [0, 0, -1], stdM: [0.002, 0.002, 0.01],
-      edgeDistances: { left: u, right: W - 1 - u, top: v, bottom: H - 1 - v }, score: 0.9,
+      edgeDistances: computeEdgeDistances({ cx: u, cy: v, a: 15, b: 15, angle: 0 }, W, H), score: 0.9,
     };
   };
   const msg = (frameId: number, captureTimeMs: number, t: DetectedTarget): Detections =>

@@ -1,7 +1,7 @@
 // One marker gives one track: a coded marker is never published under a second, plain t<n> name beside its m<id>
 // (regressions of the dashboard-registration suite's "marker IDs and headings" scene), and lost tracks never take a
 // detection a live track explains.
-import { HandoffEvent, type DetectedTarget, type Detections, type Pose } from '@roundel/protocol';
+import { computeEdgeDistances, HandoffEvent, type DetectedTarget, type Detections, type Pose } from '@roundel/protocol';
 import { describe, expect, it } from 'vitest';
 import { driveCoordinator, SimWorld, type SimOptions, stillPath, waypointsPath } from '../sim/index.ts';
 import { Coordinator, toHandoffEvent } from './index.ts';
@@ -15,7 +15,7 @@ function seen(slotXM: number, world: [number, number], extra: Partial<DetectedTa
   const u = (500 * p[0]) / p[2] + 319.5, v = (500 * p[1]) / p[2] + 239.5;
   return {
     ellipse: { cx: u, cy: v, a: 15, b: 15, angle: 0 }, u, v, positionCam: p, normalCam: [0, 0, -1], stdM: [0.002, 0.002, 0.01],
-    edgeDistances: { left: u, right: W - 1 - u, top: v, bottom: H - 1 - v }, score: 0.9, ...extra,
+    edgeDistances: computeEdgeDistances({ cx: u, cy: v, a: 15, b: 15, angle: 0 }, W, H), score: 0.9, ...extra,
   };
 }
 
