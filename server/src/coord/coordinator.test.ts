@@ -1,4 +1,4 @@
-import type { DetectedTarget, Detections } from '@roundel/protocol';
+import { computeEdgeDistances, type DetectedTarget, type Detections } from '@roundel/protocol';
 import { describe, expect, it } from 'vitest';
 import { buildSlots, ClockSync, Coordinator, CoordinatorError, createCoordinator, toHandoffEvent, transformPoint } from './index.ts';
 import { initState, predict, update } from './kalman.ts';
@@ -10,7 +10,7 @@ function target(positionCam: [number, number, number], stdM: [number, number, nu
   const u = (500 * positionCam[0]) / positionCam[2] + 319.5, v = (500 * positionCam[1]) / positionCam[2] + 239.5;
   return {
     ellipse: { cx: u, cy: v, a: 15, b: 15, angle: 0 }, u, v, positionCam, normalCam: [0, 0, -1], stdM,
-    edgeDistances: { left: u, right: W - 1 - u, top: v, bottom: H - 1 - v }, score: 0.9, ...extra,
+    edgeDistances: computeEdgeDistances({ cx: u, cy: v, a: 15, b: 15, angle: 0 }, W, H), score: 0.9, ...extra,
   };
 }
 
@@ -54,12 +54,12 @@ describe('fusion and tracking', () => {
   it('confirms a track after confirmHits frames, names it t1 and publishes world position, velocity and covariance', () => {
     let now = 0;
     const c = new Coordinator({ grid, now: () => now });
-    c.addCamera('A', 'r0c0');
+    c.addCamera('r0c0');
     const out = [];
     for (let i = 0; i < 30; i++) {
       const t = 1000 + i * 33.3;
       const x = 0.3 * (i * 0.0333); // 0.3 m/s along world x
-      out.push(c.onDetections('A', dets(i, t, [target([x, -0.1, 2])]), t + 6));
+      out.push(c.onDetections('r0c0', dets(i, t, [target([x, -0.1, 2])]), t + 6));
     }
     expect(out[0].poses).toEqual([]);
     expect(out[1].poses).toEqual([]);
@@ -77,11 +77,11 @@ describe('fusion and tracking', () => {
 
   it('fuses simultaneous views from two cameras by inverse variance', () => {
     const c = new Coordinator({ grid, settings: { tracking: { confirmHits: 1 } }, now: () => 0 });
-    c.addCamera('A', 'r0c0');
-    c.addCamera('B', 'r0c1');
+    c.addCamera('r0c0');
+    c.addCamera('r0c1');
     // World point (1.0, 0, 0): camera A sees x = +1.0, camera B sees x = −1.0; B is 4× less noisy along x... and biased.
-    c.onDetections('A', dets(0, 1000, [target([1.0, 0, 2], [0.02, 0.02, 0.02])]), 1005);
-    const r = c.onDetections('B', dets(0, 1005, [target([-1.0 + 0.01, 0, 2], [0.01, 0.01, 0.02])]), 1010);
+    c.onDetections('r0c0', dets(0, 1000, [target([1.0, 0, 2], [0.02, 0.02, 0.02])]), 1005);
+    const r = c.onDetections('r0c1', dets(0, 1005, [target([-1.0 + 0.01, 0, 2], [0.01, 0.01, 0.02])]), 1010);
     const p = r.poses[0];
     expect(p.cameras.sort()).toEqual(['r0c0', 'r0c1']);
     // Inverse-variance mean of 1.00 (var 4e-4) and 1.01 (var 1e-4) = 1.008, variance 8e-5.
@@ -93,14 +93,14 @@ describe('fusion and tracking', () => {
   it('keeps two targets apart (t1, t2), uses marker ids as track ids, drops tentative and dead tracks', () => {
     let now = 0;
     const c = new Coordinator({ grid, now: () => now });
-    c.addCamera('A', 'r0c0');
+    c.addCamera('r0c0');
     for (let i = 0; i < 5; i++) {
       const t = 1000 + i * 33;
-      c.onDetections('A', dets(i, t, [target([0, 0, 2]), target([0.5, 0, 2]), target([-0.5, 0.2, 2], undefined, { id: 7 })]), t + 5);
+      c.onDetections('r0c0', dets(i, t, [target([0, 0, 2]), target([0.5, 0, 2]), target([-0.5, 0.2, 2], undefined, { id: 7 })]), t + 5);
     }
     expect(c.tracks().map((t) => t.targetId).sort()).toEqual(['m7', 't1', 't2']);
     // A one-frame blip stays tentative and disappears.
-    c.onDetections('A', dets(5, 1200, [target([0.9, 0.3, 2])]), 1205);
+    c.onDetections('r0c0', dets(5, 1200, [target([0.9, 0.3, 2])]), 1205);
     expect(c.tracks().filter((t) => !t.confirmed)).toHaveLength(1);
     c.tick(1205 + 301);
     expect(c.tracks().filter((t) => !t.confirmed)).toHaveLength(0);
@@ -115,9 +115,9 @@ describe('fusion and tracking', () => {
 
   it('maps a detection without positionCam through the camera model to the floor', () => {
     const c = new Coordinator({ grid, settings: { tracking: { confirmHits: 1 } }, now: () => 0 });
-    c.addCamera('B', 'r0c1', { width: W, height: H, fx: 500, fy: 500, cx: 319.5, cy: 239.5, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0 });
+    c.addCamera('r0c1', { width: W, height: H, fx: 500, fy: 500, cx: 319.5, cy: 239.5, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0 });
     const t = target([0.4, -0.2, 2]);
-    const r = c.onDetections('B', dets(0, 1000, [{ ...t, positionCam: null, stdM: null }]), 1005);
+    const r = c.onDetections('r0c1', dets(0, 1000, [{ ...t, positionCam: null, stdM: null }]), 1005);
     expect(r.poses[0].position[0]).toBeCloseTo(2.4, 9);
     expect(r.poses[0].position[1]).toBeCloseTo(0.2, 9);
     expect(r.poses[0].position[2]).toBeCloseTo(0, 9);
@@ -127,13 +127,13 @@ describe('fusion and tracking', () => {
 
   it('reports latency from capture using the camera clock offset (ping samples)', () => {
     const c = new Coordinator({ grid, settings: { tracking: { confirmHits: 1 } }, now: () => 0 });
-    c.addCamera('A', 'r0c0');
+    c.addCamera('r0c0');
     // Camera clock is hub − 50 000 ms; round trips of 8, 2 and 6 ms (asymmetric).
-    c.addClockSample('A', { clientSendMs: 0, serverReceiveMs: 50_006, serverSendMs: 50_006, clientReceiveMs: 8 });
-    c.addClockSample('A', { clientSendMs: 100, serverReceiveMs: 50_101, serverSendMs: 50_101, clientReceiveMs: 102 });
-    c.addClockSample('A', { clientSendMs: 200, serverReceiveMs: 50_201, serverSendMs: 50_202, clientReceiveMs: 207 });
-    expect(c.clockOf('A').offsetMs).toBe(50_000);
-    const r = c.onDetections('A', dets(0, 1000, [target([0, 0, 2])]), 51_012);
+    c.addClockSample('r0c0', { clientSendMs: 0, serverReceiveMs: 50_006, serverSendMs: 50_006, clientReceiveMs: 8 });
+    c.addClockSample('r0c0', { clientSendMs: 100, serverReceiveMs: 50_101, serverSendMs: 50_101, clientReceiveMs: 102 });
+    c.addClockSample('r0c0', { clientSendMs: 200, serverReceiveMs: 50_201, serverSendMs: 50_202, clientReceiveMs: 207 });
+    expect(c.clockOf('r0c0').offsetMs).toBe(50_000);
+    const r = c.onDetections('r0c0', dets(0, 1000, [target([0, 0, 2])]), 51_012);
     expect(r.poses[0].latencyMs).toBeCloseTo(12, 9);
     expect(r.poses[0].timeMs).toBeCloseTo(51_000, 9);
   });
@@ -181,13 +181,14 @@ describe('Kalman filter', () => {
 });
 
 describe('cameras and errors', () => {
-  it('names unknown cameras, taken slots and bad settings with codes the transport maps to error codes', () => {
+  it('names unknown cameras, unknown slots and bad settings with codes the transport maps to error codes', () => {
     const c = new Coordinator({ grid, now: () => 0 });
     expect(() => c.onDetections('nope', dets(0, 0, []), 0)).toThrow(CoordinatorError);
     try { c.onDetections('nope', dets(0, 0, []), 0); } catch (e) { expect((e as CoordinatorError).code).toBe('unknownCamera'); }
-    c.addCamera('A', 'r0c0');
-    try { c.addCamera('B', 'r0c0'); expect.unreachable(); } catch (e) { expect((e as CoordinatorError).code).toBe('slotTaken'); }
-    try { c.addCamera('B', 'r9c0'); expect.unreachable(); } catch (e) { expect((e as CoordinatorError).code).toBe('unknownSlot'); }
+    c.addCamera('r0c0');
+    // cameras are named by slot: the hub decides who holds one (slots.ts, slotTaken); a second join is a reconnect
+    expect(c.addCamera('r0c0').events[0]).toMatchObject({ kind: 'join', slot: 'r0c0', reason: 'reconnected in r0c0' });
+    try { c.addCamera('r9c0'); expect.unreachable(); } catch (e) { expect((e as CoordinatorError).code).toBe('unknownSlot'); }
     expect(() => new Coordinator({ grid, settings: { tracking: { confirmHits: 0 } } })).toThrow('settings.tracking.confirmHits must be an integer in [1, 1000], got 0');
     expect(() => c.setSettings({ handoff: { neighbourhood: 6 as 4 } })).toThrow('settings.handoff.neighbourhood must be one of 4, 8, got 6');
     expect(c.settings).toEqual(DEFAULT_COORDINATOR_SETTINGS);
@@ -195,15 +196,15 @@ describe('cameras and errors', () => {
 
   it('marks a silent camera offline, which then no longer counts as active, and back online on its next message', () => {
     const c = new Coordinator({ grid, now: () => 0 });
-    c.addCamera('A', 'r0c0');
-    c.addCamera('B', 'r0c1');
-    c.onStatus('B', { type: 'status', state: 'active', fps: 30, msPerFrame: 5, resolution: { width: W, height: H } }, 4000);
+    c.addCamera('r0c0');
+    c.addCamera('r0c1');
+    c.onStatus('r0c1', { type: 'status', state: 'active', fps: 30, msPerFrame: 5, resolution: { width: W, height: H } }, 4000);
     expect(c.activeCount()).toBe(2);
     const r = c.tick(5001);
-    expect(r.events.map((e) => [e.kind, e.cameraId])).toEqual([['leave', 'A']]);
+    expect(r.events.map((e) => [e.kind, e.slot])).toEqual([['leave', 'r0c0']]);
     expect(c.activeCount()).toBe(1);
-    expect(c.cameraStates().find((s) => s.deviceId === 'A')!.state).toBe('offline');
-    const back = c.onDetections('A', dets(1, 5000, []), 5100);
+    expect(c.cameraStates().find((s) => s.slot === 'r0c0')!.state).toBe('offline');
+    const back = c.onDetections('r0c0', dets(1, 5000, []), 5100);
     expect(back.events[0]).toMatchObject({ kind: 'join', reason: 'back online' });
     expect(toHandoffEvent(back.events[0])).toEqual({ timeMs: 5100, kind: 'join', camera: 'r0c0', reason: 'back online' });
   });
@@ -236,5 +237,52 @@ describe('ClockSync one-way window', () => {
     expect(cs.offsetMs).toBe(11);
     cs.addOneWay(0, 9);
     expect(cs.offsetMs).toBe(9);
+  });
+});
+
+describe('pipeline stages', () => {
+  it('hands off on the edge distances the phone sends (the ellipse extent), not on the centre', () => {
+    const c = new Coordinator({ grid, now: () => 0 });
+    c.addCamera('r0c0');
+    c.addCamera('r0c1');
+    expect(c.onStatus('r0c1', { type: 'status', state: 'paused', fps: 0, msPerFrame: 0, resolution: { width: W, height: H } }, 10).events[0]).toMatchObject({ kind: 'pause', slot: 'r0c1' });
+    const cmds = [];
+    // the centre stays 240 px from the right edge (beyond 0.15 × 640 = 96 px); the reported extent approaches it
+    for (const [i, right] of [120, 110, 100, 90].entries()) {
+      const t = target([0, 0, 2]);
+      cmds.push(...c.onDetections('r0c0', dets(i, 1000 + i * 33, [{ ...t, edgeDistances: { ...t.edgeDistances, right } }]), 1005 + i * 33).commands);
+    }
+    expect(cmds).toEqual([{ slot: 'r0c1', message: { type: 'resume', reason: 't1 approaching the right edge of r0c0 (90.0 px < 96.0 px)' } }]);
+  });
+
+  it('holdAllCameras keeps every camera running; released, the hand-off policy pauses again', () => {
+    const c = new Coordinator({ grid, now: () => 0, settings: { handoff: { pauseAfterMisses: 2 } } });
+    c.addCamera('r0c0');
+    c.addCamera('r0c1');
+    const frames = (from: number, n: number) => {
+      const cmds = [];
+      for (let i = from; i < from + n; i++) {
+        c.onDetections('r0c0', dets(i, 1000 + i * 33, [target([0, 0, 2])]), 1005 + i * 33);
+        cmds.push(...c.onDetections('r0c1', dets(i, 1000 + i * 33, []), 1006 + i * 33).commands);
+      }
+      return cmds;
+    };
+    c.holdAllCameras(true);
+    expect(frames(0, 10)).toEqual([]);
+    expect(c.cameraStates().map((s) => s.commanded)).toEqual(['active', 'active']);
+    c.holdAllCameras(false);
+    expect(frames(10, 1)).toEqual([{ slot: 'r0c1', message: { type: 'pause', reason: 'no target for 11 frames' } }]);
+  });
+
+  it('shows the frame stage every frame with the capture time association uses (camera clock → hub clock)', () => {
+    const c = new Coordinator({ grid, now: () => 0 });
+    const seen: [string, number, number][] = [];
+    c.setFrameStage({ observe: (slot, msg, captureHubMs) => seen.push([slot, msg.frameId, captureHubMs]) });
+    c.addCamera('r0c0');
+    c.addClockSample('r0c0', { clientSendMs: 0, serverReceiveMs: 50_006, serverSendMs: 50_006, clientReceiveMs: 8 });
+    c.onDetections('r0c0', dets(7, 1000, [target([0, 0, 2])]), 51_012);
+    c.setFrameStage(null);
+    c.onDetections('r0c0', dets(8, 1033, []), 51_045);
+    expect(seen).toEqual([['r0c0', 7, 51_002]]);
   });
 });
