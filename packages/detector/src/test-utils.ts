@@ -106,7 +106,8 @@ export function letterO(cx: number, cy: number, rx: number, ry: number, hw: numb
   };
 }
 
-export { mulberry32 } from '@roundel/geometry';
+import { mulberry32 } from '@roundel/geometry';
+export { mulberry32 };
 
 export interface RenderOpts {
   background?: number;

@@ -4,7 +4,8 @@ import type { CameraModel, Detections } from '@roundel/protocol';
 import { type Pose3, undistortPixel } from '@roundel/geometry';
 import { DOWNWARD_R } from './grid.ts';
 
-export type Vec2 = [number, number];
+import type { Vec2 } from '@roundel/geometry';
+export type { Vec2 };
 
 /** Planar pose of a camera's floor frame in the origin camera's floor (grid) frame: p = R(theta)·q + [tx, ty]. */
 export interface FloorPose { theta: number; tx: number; ty: number }

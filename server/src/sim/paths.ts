@@ -1,6 +1,8 @@
 // Target paths on the floor: functions of time (s) → world [x, y] in metres, or null while the target is hidden.
+import { mulberry32 } from '@roundel/geometry';
 
-export type Vec2 = [number, number];
+import type { Vec2 } from '@roundel/geometry';
+export type { Vec2 };
 export type Path = (tS: number) => Vec2 | null;
 
 /** Straight segments through `points` at `speedMps`, optionally waiting `startDelayS` first and holding at the end. */
@@ -89,16 +91,6 @@ export function stillPath(p: Vec2): Path {
   return () => [p[0], p[1]];
 }
 
-export function mulberry32(seed: number): () => number {
-  let a = seed >>> 0;
-  return () => {
-    a = (a + 0x6d2b79f5) >>> 0;
-    let t = a;
-    t = Math.imul(t ^ (t >>> 15), t | 1);
-    t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
-    return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
-  };
-}
 
 /**
  * A robot's path: straight segments through `points`, each driven from a stop to a stop on a trapezoidal speed profile

@@ -1,6 +1,7 @@
 // Virtual cameras in a grid looking straight down at targets moving on the floor; each produces what a phone would send.
 import { computeEdgeDistances, parseSlotId, slotId as slotIdOf, type CameraModel, type Detections, type DetectedTarget, type GridConfig, type Pause, type Resume, type Status } from '@roundel/protocol';
-import { mulberry32, type Path } from './paths.ts';
+import { mulberry32 } from '@roundel/geometry';
+import type { Path } from './paths.ts';
 
 export interface SimTarget {
   path: Path;
