@@ -8,7 +8,7 @@ import { McapStreamReader } from '@mcap/core';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { CameraInfo, Cameras, Pose } from '@roundel/protocol';
 import { driftMsPerMin, lastPongProblem } from './camera-health.ts';
-import { createHub, type Hub } from './hub.ts';
+import { createHub, type Hub } from './hub/hub.ts';
 import { createLogger } from './log.ts';
 import { HubClient as Client, SimWorld, stillPath, type HubMessage as Msg } from './sim/index.ts';
 

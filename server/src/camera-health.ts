@@ -1,6 +1,5 @@
-// Per-camera extras the dashboard shows: device reports, four-timestamp clock sync with drift, and refused joins.
+// Per-camera extras the dashboard shows: device reports, the drift of the camera clocks the coordinator keeps, and refused joins.
 import type { CameraInfo, Cameras, DeviceReport, ErrorCode } from '@roundel/protocol';
-import { ClockSync } from './coord/index.ts';
 
 type Clock = NonNullable<CameraInfo['clock']>;
 type Rejection = NonNullable<Cameras['rejected']>[number];
@@ -29,29 +28,33 @@ export function lastPongProblem(p: LastPong, hubNowMs: number): string | null {
   return null;
 }
 
-/** Hub-side clock estimates per device (kept across reconnects and slot moves, unlike the coordinator's per slot). */
-export class CameraClocks {
-  private byDevice = new Map<string, { sync: ClockSync; samples: { hubMs: number; offsetMs: number; rttMs: number }[]; count: number }>();
+/** A camera's clock as the coordinator estimates it (CoordinatorPort.cameraClock): rttMs null with one-way bounds only. */
+export interface ClockEstimate { offsetMs: number; rttMs: number | null }
 
-  /** Adds one full exchange; returns the sample's { offsetMs, rttMs }. Throws on an unusable sample (see lastPongProblem). */
-  add(deviceId: string, p: LastPong): { offsetMs: number; rttMs: number } {
+/**
+ * Each device's full clock samples, for the drift fit and the sample count of CameraInfo.clock (kept across reconnects
+ * and slot moves). The clock itself is the coordinator's (one per camera, read through the port); this keeps only the
+ * history of the samples it measured.
+ */
+export class ClockDrift {
+  private byDevice = new Map<string, { samples: { hubMs: number; offsetMs: number; rttMs: number }[]; count: number }>();
+
+  /** One full exchange at hub time `hubMs`, with the offset and round trip the coordinator's clock measured for it. */
+  add(deviceId: string, hubMs: number, s: { offsetMs: number; rttMs: number }): void {
     let c = this.byDevice.get(deviceId);
-    if (!c) this.byDevice.set(deviceId, (c = { sync: new ClockSync(), samples: [], count: 0 }));
-    const s = c.sync.addSample({ clientSendMs: p.clientSendMs, serverReceiveMs: p.serverTimeMs, serverSendMs: p.serverTimeMs, clientReceiveMs: p.clientReceiveMs });
-    c.samples.push({ hubMs: p.serverTimeMs, offsetMs: s.offsetMs, rttMs: s.rttMs });
+    if (!c) this.byDevice.set(deviceId, (c = { samples: [], count: 0 }));
+    c.samples.push({ hubMs, offsetMs: s.offsetMs, rttMs: s.rttMs });
     if (c.samples.length > DRIFT_SAMPLES) c.samples.shift();
     c.count++;
-    return s;
   }
 
-  /** The estimate for CameraInfo.clock, or undefined before any full sample. */
-  info(deviceId: string): Clock | undefined {
+  /** CameraInfo.clock: the coordinator's estimate with this device's drift; undefined before a full sample. */
+  info(deviceId: string, clock: ClockEstimate | null): Clock | undefined {
     const c = this.byDevice.get(deviceId);
-    if (!c) return undefined;
-    return { offsetMs: round(c.sync.offsetMs, 1), rttMs: Number.isFinite(c.sync.rttMs) ? round(c.sync.rttMs, 1) : null, driftMsPerMin: driftMsPerMin(c.samples), samples: c.count };
+    if (!c || !clock || clock.rttMs === null) return undefined;
+    return { offsetMs: round(clock.offsetMs, 1), rttMs: round(clock.rttMs, 1), driftMsPerMin: driftMsPerMin(c.samples), samples: c.count };
   }
 
-  forget(deviceId: string): void { this.byDevice.delete(deviceId); }
 }
 
 /**

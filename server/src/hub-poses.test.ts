@@ -5,7 +5,7 @@ import { afterEach, describe, expect, it } from 'vitest';
 import WebSocket from 'ws';
 import { PROTOCOL_VERSION, type Pose } from '@roundel/protocol';
 import { createCoordinator, type CoordinatorInit, type CoordinatorPort, type CoordOutput } from './coord/port.ts';
-import { createHub, type Hub } from './hub.ts';
+import { createHub, type Hub } from './hub/hub.ts';
 
 // Coalesced pose publishing: poses of one event-loop turn share one message per consumer, yet no estimate is lost.
 

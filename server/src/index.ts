@@ -1,4 +1,4 @@
-export { createHub, type CreateHubOptions, type Hub, type HubStats } from './hub.ts';
+export { createHub, type CreateHubOptions, type Hub, type HubStats } from './hub/hub.ts';
 export { resolveHubOptions, parseCli, helpText, DEFAULTS, FLAGS, type HubOptions, type CliOptions } from './options.ts';
 export { createLogger, type Logger, type LogLevel } from './log.ts';
 export { joinToken, tokenEquals } from './tokens.ts';

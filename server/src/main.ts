@@ -1,5 +1,5 @@
 import QRCode from 'qrcode';
-import { createHub } from './hub.ts';
+import { createHub } from './hub/hub.ts';
 import { helpText, parseCli } from './options.ts';
 
 /** `npm start`: parse flags and environment, start the hub, print where to find it. */

@@ -152,3 +152,58 @@ export function loadState(store: JsonStore, log: Logger): PersistedState {
   }
   return { grid, slots, calibrations, registrations, worldFrame, settings, devices, tokens };
 }
+
+/**
+ * When the state files are written: `save` writes one now (unless it holds that content already), `saveSoon` coalesces
+ * frequent, unimportant writes (last-seen times, joins) into one after `delayMs`; `flush` writes what is pending and
+ * `stop` (after the hub closed) makes later calls do nothing.
+ */
+export class Persistence {
+  private readonly lastSaved = new Map<string, string>();
+  private readonly pending = new Set<keyof typeof FILES>();
+  private timer: NodeJS.Timeout | null = null;
+  private duePerf = Infinity;
+  private stopped = false;
+
+  constructor(private readonly store: JsonStore, private readonly state: PersistedState, private readonly log: Logger) {}
+
+  get isStopped(): boolean { return this.stopped; }
+
+  /** Writes one data file now, unless it holds exactly this content already. */
+  save(key: keyof typeof FILES): void {
+    try {
+      const text = JSON.stringify(this.state[key]);
+      if (this.lastSaved.get(key) === text) return;
+      this.store.save(FILES[key], this.state[key]);
+      this.lastSaved.set(key, text);
+    } catch (err) {
+      this.log.error(`could not save ${FILES[key]}: ${err instanceof Error ? err.message : String(err)}`);
+    }
+  }
+
+  /** Writes a file within `delayMs` (together with every other file due by then). */
+  saveSoon(key: keyof typeof FILES, delayMs = 1000): void {
+    if (this.stopped) return;
+    this.pending.add(key);
+    const due = performance.now() + delayMs;
+    if (this.timer && due >= this.duePerf) return;
+    if (this.timer) clearTimeout(this.timer);
+    this.duePerf = due;
+    this.timer = setTimeout(() => this.flush(), delayMs);
+  }
+
+  /** Writes every pending file now. */
+  flush(): void {
+    if (this.timer) clearTimeout(this.timer);
+    this.timer = null;
+    this.duePerf = Infinity;
+    for (const k of this.pending) this.save(k);
+    this.pending.clear();
+  }
+
+  /** Writes what is pending, then nothing more is scheduled. */
+  stop(): void {
+    this.flush();
+    this.stopped = true;
+  }
+}

@@ -32,3 +32,28 @@ export function tokenEquals(given: unknown, expected: string): boolean {
 
 /** Tokens a user may pass by hand: 16–256 characters from the URL-safe set. */
 export const TOKEN_PATTERN = /^[A-Za-z0-9._~-]{16,256}$/;
+
+/** Join tokens by slot: an HMAC each, computed once; a slot's token changes only when it is rotated. */
+export class JoinTokens {
+  private readonly cache = new Map<string, string>();
+
+  /** `stored.joinRotations` is the stored slot → rotation count; rotate() updates it in place (the caller persists it). */
+  constructor(private readonly secret: string, private readonly stored: { joinRotations?: Record<string, number> }) {}
+
+  /** The join token of a slot (or `any`). */
+  get(slot: string): string {
+    let t = this.cache.get(slot);
+    if (t === undefined) {
+      t = joinToken(this.secret, slot, this.stored.joinRotations?.[slot] ?? 0);
+      if (this.cache.size < 20_000) this.cache.set(slot, t);
+    }
+    return t;
+  }
+
+  /** Gives a slot a new token: its old one (and every QR code of it) is refused from now on. */
+  rotate(slot: string): void {
+    const r = (this.stored.joinRotations ??= {});
+    r[slot] = (r[slot] ?? 0) + 1;
+    this.cache.delete(slot);
+  }
+}

@@ -48,8 +48,10 @@ export interface CoordinatorPort {
   tick(nowMs: number): CoordOutput;
   /** A camera `ping` (clock sync, one-way bound until full samples exist). */
   onPing(slot: string, clientTimeMs: number, receiveTimeMs: number): void;
-  /** A full four-timestamp ping exchange of the camera in `slot` (from `ping.lastPong`). */
-  onClockSample(slot: string, sample: ClockSample): void;
+  /** A full four-timestamp ping exchange of the camera in `slot` (from `ping.lastPong`); returns that sample's offset and round trip. */
+  onClockSample(slot: string, sample: ClockSample): { offsetMs: number; rttMs: number };
+  /** The clock of the camera in `slot` (offset = hub − camera, ms; rttMs null with one-way bounds only); null without a camera there. */
+  cameraClock(slot: string): { offsetMs: number; rttMs: number | null } | null;
   /** A camera `status` (its reported state, fps, battery). */
   onStatus(slot: string, status: Status, receiveTimeMs: number): CoordOutput;
   /** A camera-clock capture time of the camera in `slot` in hub clock (automatic registration pairs frames by it). */
@@ -64,6 +66,8 @@ export interface CoordinatorPort {
   cameraStates(): Map<string, 'searching' | 'active' | 'paused' | 'offline'>;
   /** By slot: how late the camera's frames show the world behind its overlap neighbours' (CameraInfo.lag). */
   cameraLags(): Map<string, NonNullable<CameraInfo['lag']>>;
+  /** By slot: how many targets the camera has in view (from its last frame; 0 while paused). */
+  targetsInView(): Map<string, number>;
   /** A lag solved by a registration for the camera in `slot` (applied to its capture times until the overlaps measure one). */
   setCameraLag(slot: string, lag: NonNullable<CameraInfo['lag']>): void;
   /** Confirmed tracks now (for the four-marker world frame). */
@@ -126,7 +130,16 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
     },
     tick: (nowMs) => wire(c.tick(nowMs)),
     onPing: (slot, clientTimeMs, receiveTimeMs) => c.onPing(slot, clientTimeMs, receiveTimeMs),
-    onClockSample: (slot, sample) => void c.addClockSample(slot, sample),
+    onClockSample: (slot, sample) => c.addClockSample(slot, sample),
+    cameraClock: (slot) => {
+      let k: ReturnType<Coordinator['clockOf']>;
+      try {
+        k = c.clockOf(slot);
+      } catch {
+        return null; // no camera in that slot
+      }
+      return { offsetMs: k.offsetMs, rttMs: Number.isFinite(k.rttMs) ? k.rttMs : null };
+    },
     onStatus: (slot, status, receiveTimeMs) => wire(c.onStatus(slot, status, receiveTimeMs)),
     captureHubTime: (slot, captureTimeMs) => c.clockOf(slot).toHubTime(captureTimeMs),
     setCalibration: (slot, calibration) => c.setCameraModel(slot, calibration),
@@ -134,6 +147,7 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
     slotPose: (slot) => c.slotPose(slot),
     cameraStates: () => new Map(c.cameraStates().map((x) => [x.deviceId, x.state])),
     cameraLags: () => new Map(c.cameraStates().flatMap((x) => (x.lag ? [[x.deviceId, x.lag] as const] : []))),
+    targetsInView: () => new Map(c.cameraStates().map((x) => [x.deviceId, x.targetsInView])),
     setCameraLag: (slot, lag) => {
       if (c.cameraStates().some((x) => x.deviceId === slot)) c.setCameraLag(slot, lag);
     },
