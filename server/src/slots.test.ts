@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { SlotTable, gridSlotIds, slotOffsetM } from './slots.ts';
+import { SlotTable } from './slots.ts';
 
 const grid = { rows: 2, cols: 2, spacingM: [1.5, 1] as [number, number] };
 
@@ -46,13 +46,5 @@ describe('SlotTable', () => {
     expect(t.toJSON()).toEqual({ a: 'r1c1' });
     expect(t.setGrid({ rows: 1, cols: 2, spacingM: [1, 1] })).toEqual(['a']);
     expect(t.toJSON()).toEqual({});
-  });
-});
-
-describe('grid geometry', () => {
-  it('slot offsets follow x along columns and y along −rows, or explicit offsets', () => {
-    expect(gridSlotIds(grid)).toEqual(['r0c0', 'r0c1', 'r1c0', 'r1c1']);
-    expect(slotOffsetM(grid, 'r1c1')).toEqual([1.5, -1]);
-    expect(slotOffsetM({ ...grid, offsetsM: { r1c1: [2, -3] } }, 'r1c1')).toEqual([2, -3]);
   });
 });

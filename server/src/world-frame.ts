@@ -1,5 +1,4 @@
-import type { GridConfig, Pose2, WorldFrame } from '@roundel/protocol';
-import { slotOffsetM } from './slots.ts';
+import { slotOffsetM, type GridConfig, type Pose2, type WorldFrame } from '@roundel/protocol';
 
 /** Least-squares rigid 2D transform b ≈ R(theta)·a + t (Kabsch in the plane); rms in the units of the points. */
 export function fitRigid2D(a: [number, number][], b: [number, number][]): Pose2 & { rms: number } {

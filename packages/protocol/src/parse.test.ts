@@ -9,6 +9,7 @@ import {
   DetectorSettingsPatch,
   errorMessage,
   GridConfig,
+  gridSlotIds,
   HandoffSettings,
   isAdminMessage,
   MESSAGE_SCHEMAS,
@@ -16,6 +17,7 @@ import {
   parseSlotId,
   PROTOCOL_VERSION,
   slotId,
+  slotOffsetM,
   utf8ByteLength,
   withDefaults,
   type Detections,
@@ -218,6 +220,13 @@ describe('values', () => {
     expect(parseSlotId('r12c3')).toEqual({ row: 12, col: 3 });
     expect(parseSlotId('r1')).toBeNull();
     expect(() => slotId(-1, 0)).toThrow(/row must be an integer 0..99/);
+  });
+
+  it('slot offsets follow x along columns and y along −rows, or explicit offsets', () => {
+    const grid = { rows: 2, cols: 2, spacingM: [1.5, 1] as [number, number] };
+    expect(gridSlotIds(grid)).toEqual(['r0c0', 'r0c1', 'r1c0', 'r1c1']);
+    expect(slotOffsetM(grid, 'r1c1')).toEqual([1.5, -1]);
+    expect(slotOffsetM({ ...grid, offsetsM: { r1c1: [2, -3] } }, 'r1c1')).toEqual([2, -3]);
   });
 
   it('admin messages and error builder', () => {

@@ -260,6 +260,23 @@ export const GridConfig = z
   );
 export type GridConfig = z.infer<typeof GridConfig>;
 
+/** Every slot id of a grid, row-major (r0c0, r0c1, …). */
+export function gridSlotIds(grid: GridConfig): SlotId[] {
+  const out: SlotId[] = [];
+  for (let r = 0; r < grid.rows; r++) for (let c = 0; c < grid.cols; c++) out.push(slotId(r, c));
+  return out;
+}
+
+/** Floor offset of a slot from the origin camera, metres: explicit offsetsM, else (col·sx, −row·sy). */
+export function slotOffsetM(grid: GridConfig, slot: string): [number, number] {
+  const explicit = grid.offsetsM?.[slot];
+  if (explicit) return [explicit[0], explicit[1]];
+  const p = parseSlotId(slot);
+  if (!p) throw new Error(`slotOffsetM: ${JSON.stringify(slot)} is not a slot id like r0c1`);
+  const [sx, sy] = grid.spacingM ?? [0, 0];
+  return [p.col * sx, -p.row * sy];
+}
+
 /**
  * The world frame (floor z = 0, z up). `originCamera`: the origin slot's floor footprint (default);
  * `fourMarkers`: four targets at (0,0), (1,0), (0,1), (1,1) scaled by sizeM; `manual`: `transform` as given.

@@ -2,12 +2,11 @@
 // moves, settings, world frame, recording, token rotation, automatic registration).
 import { join as joinPath } from 'node:path';
 import {
-  DetectorSettings, HubSettings, isAdminMessage, withDefaults,
+  DetectorSettings, HubSettings, gridSlotIds, isAdminMessage, withDefaults,
   type ConsumerToHub, type GridConfig, type HubSettings as HubSettingsT, type Settings, type WorldFrame,
 } from '@roundel/protocol';
 import { Recorder } from '../coord/index.ts';
 import { idSettingsProblem } from '../detector-settings.ts';
-import { gridSlotIds } from '../slots.ts';
 import { randomToken } from '../tokens.ts';
 import { resolveWorldFrame } from '../world-frame.ts';
 import { reassign } from './admission.ts';

@@ -1,9 +1,8 @@
 // The hub's state as messages: `config` (grid, slots, world frame, settings, recording) and `cameras` (every camera
 // the hub knows, with its health). Built on demand from the one owner of each part; nothing here is kept.
-import type { Calibration, CameraInfo, CameraSettings, Cameras, Config, Pose3, SlotInfo } from '@roundel/protocol';
+import { gridSlotIds, slotOffsetM, type Calibration, type CameraInfo, type CameraSettings, type Cameras, type Config, type Pose3, type SlotInfo } from '@roundel/protocol';
 import { slotPoses } from '../coord/port.ts';
 import { hubUrls } from '../lan.ts';
-import { gridSlotIds, slotOffsetM } from '../slots.ts';
 import type { HubContext } from './context.ts';
 
 /** worldFromCamera of every slot of the grid as the coordinator uses it (registrations and world frame applied). */
