@@ -2,7 +2,7 @@
 // endpoints and the counters. Each handler is a top-level function taking this context.
 import type { WebSocket } from 'ws';
 import type { ErrorCode, HandoffEvent, Pose } from '@roundel/protocol';
-import type { DeviceReports, ClockDrift, JoinRejections } from '../camera-health.ts';
+import type { ClockDrift, DeviceReports, JoinRejections } from '../camera-health.ts';
 import type { CoordinatorPort } from '../coord/port.ts';
 import type { Recorder } from '../coord/index.ts';
 import type { FoxgloveEndpoint } from '../foxglove/endpoint.ts';

@@ -2,13 +2,13 @@
 // them to the handlers (server/src/hub/README.md says which file holds what), and closes it all again.
 import { X509Certificate } from 'node:crypto';
 import { join as joinPath } from 'node:path';
-import { DeviceReports, ClockDrift, JoinRejections } from '../camera-health.ts';
+import { ClockDrift, DeviceReports, JoinRejections } from '../camera-health.ts';
 import { ensureCertificates, loadUserCertificate, type TlsMaterial } from '../certs.ts';
 import { createCoordinator, type CoordinatorInit, type CoordinatorPort, type RegistrationHooks } from '../coord/port.ts';
 import { FoxgloveEndpoint } from '../foxglove/endpoint.ts';
 import { hubUrls, lanIPv4 } from '../lan.ts';
-import { createLogger } from '../log.ts';
-import { resolveHubOptions, type HubOptions } from '../options.ts';
+import { createLogger, type Logger } from '../log.ts';
+import { resolveHubOptions, type HubOptions, type ResolvedHubOptions } from '../options.ts';
 import { Persistence, loadState } from '../persisted.ts';
 import { recoverRecordings } from '../recording-recovery.ts';
 import { RosbridgeEndpoint } from '../rosbridge.ts';
@@ -20,9 +20,8 @@ import { errorText, newStats, type HubContext, type HubStats } from './context.t
 import { createServer, listen, routeContext } from './http.ts';
 import { broadcastConfig, coord, markCamerasDirty } from './publisher.ts';
 import { cameraSlots, dashboards, newSessionTables } from './session.ts';
-import { createSocketServers } from './sockets.ts';
-import { cameraInfos, lanBase, joinUrlFor } from './snapshots.ts';
-import { sendJson } from './sockets.ts';
+import { createSocketServers, sendJson } from './sockets.ts';
+import { cameraInfos, joinUrlFor, lanBase } from './snapshots.ts';
 
 export type { HubStats } from './context.ts';
 
@@ -86,7 +85,8 @@ function registrationHooks(hub: () => HubContext): RegistrationHooks {
   };
 }
 
-async function tlsMaterialFor(o: ReturnType<typeof resolveHubOptions>, log: ReturnType<typeof createLogger>): Promise<TlsMaterial | null> {
+/** The hub's own certificate (made or renewed in the data directory), the user's (--cert/--key), or none (tls: false). */
+async function tlsMaterialFor(o: ResolvedHubOptions, log: Logger): Promise<TlsMaterial | null> {
   if (!o.tls) return null;
   return o.certFile && o.keyFile ? loadUserCertificate(o.certFile, o.keyFile) : await ensureCertificates(o.dataDir, lanIPv4(), log);
 }
