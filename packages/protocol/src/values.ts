@@ -349,7 +349,7 @@ export const CameraInfo = z.object({
   resolution: Resolution.optional(),
   calibration: Calibration.nullable(),
   worldFromCamera: Pose3.nullable(),
-  /** Targets in its last processed frame. */
+  /** Targets in view in its last processed frame (as the hub tracks them; 0 while it is paused or offline). */
   targetsInView: z.number().int().min(0),
   /** Hub-clock time of the last message from this camera, ms since the epoch. */
   lastSeenMs: finite().nullable(),
