@@ -7,7 +7,7 @@ import { join } from 'node:path';
 import { McapStreamReader } from '@mcap/core';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { CameraInfo, Cameras, Pose } from '@roundel/protocol';
-import { driftMsPerMin, lastPongProblem } from './camera-health.ts';
+import { ClockDrift, driftMsPerMin, lastPongProblem } from './camera-health.ts';
 import { createHub, type Hub } from './hub/hub.ts';
 import { createLogger } from './log.ts';
 import { HubClient as Client, SimWorld, stillPath, type HubMessage as Msg } from './sim/index.ts';
@@ -82,6 +82,8 @@ describe('clock sync with four timestamps (ping.lastPong)', () => {
     expect(clock.rttMs).not.toBeNull();
     expect(clock.rttMs!).toBeLessThan(20);
     expect(Math.abs(clock.offsetMs - -OFFSET_MS)).toBeLessThan(5);
+    // targets in view are the coordinator's: its camera sees the one still target
+    expect(camOf(msg, 'clock-cam')!.targetsInView).toBe(1);
     const poses = robot.messages.filter((m) => m.type === 'poses').flatMap((m) => m.targets as Pose[]);
     expect(poses.length).toBeGreaterThan(10);
     const late = poses.slice(-20).map((p) => p.latencyMs);
@@ -96,6 +98,10 @@ describe('clock sync with four timestamps (ping.lastPong)', () => {
     await cam.next((m) => m.type === 'pong', 3000, true);
     robot.close();
     cam.close();
+    // gone from the coordinator: offline, nothing in view, no clock
+    const gone = await dash.next((m) => m.type === 'cameras' && camOf(m, 'clock-cam')?.connected === false, 3000, true);
+    expect(camOf(gone, 'clock-cam')).toMatchObject({ state: 'offline', targetsInView: 0 });
+    expect(camOf(gone, 'clock-cam')!.clock).toBeUndefined();
   }, 20_000);
 
   it('rejects unusable samples and fits drift in ms per minute', () => {
@@ -107,6 +113,15 @@ describe('clock sync with four timestamps (ping.lastPong)', () => {
     const samples = Array.from({ length: 12 }, (_, i) => ({ hubMs: now + i * 10_000, offsetMs: -3000 + i, rttMs: 2 + (i % 3) }));
     expect(driftMsPerMin(samples)).toBeCloseTo(6, 1);
     expect(driftMsPerMin(samples.slice(0, 2))).toBeNull();
+  });
+
+  it('shows the coordinator\'s clock with the device\'s drift, and nothing before a full sample', () => {
+    const drift = new ClockDrift();
+    expect(drift.info('d', { offsetMs: -3000, rttMs: 2 })).toBeUndefined(); // no sample of this device yet
+    for (let i = 0; i < 12; i++) drift.add('d', 1_000_000 + i * 10_000, { offsetMs: -3000 + i, rttMs: 2 + (i % 3) });
+    expect(drift.info('d', null)).toBeUndefined(); // no camera in the coordinator
+    expect(drift.info('d', { offsetMs: -2990.04, rttMs: null })).toBeUndefined(); // one-way bound only
+    expect(drift.info('d', { offsetMs: -2988.96, rttMs: 2.04 })).toEqual({ offsetMs: -2989, rttMs: 2, driftMsPerMin: 6, samples: 12 });
   });
 });
 
