@@ -1,5 +1,5 @@
 import {
-  Calibration, DEFAULT_DETECTOR_SETTINGS, DEFAULT_FUSION_SETTINGS, DEFAULT_HANDOFF_SETTINGS, DeviceId, GridConfig, HubSettings,
+  Calibration, DEFAULT_DETECTOR_SETTINGS, DEFAULT_HUB_SETTINGS, DEFAULT_FUSION_SETTINGS, DEFAULT_HANDOFF_SETTINGS, DeviceId, GridConfig, HubSettings,
   Pose3, SlotId, WorldFrame, parseSlotId, withDefaults,
   type Calibration as CalibrationT, type GridConfig as GridConfigT, type HubSettings as HubSettingsT, type Pose3 as Pose3T, type WorldFrame as WorldFrameT,
 } from '@roundel/protocol';
@@ -97,7 +97,7 @@ export function loadState(store: JsonStore, log: Logger): PersistedState {
     const idProblem = idSettingsProblem(parsed.detector);
     if (idProblem) throw new Error(`settings: ${idProblem}`);
     return parsed;
-  }, () => ({ detector: { ...DEFAULT_DETECTOR_SETTINGS }, handoff: { ...DEFAULT_HANDOFF_SETTINGS }, fusion: { ...DEFAULT_FUSION_SETTINGS } }));
+  }, () => structuredClone(DEFAULT_HUB_SETTINGS));
   const devices = store.load(FILES.devices, (v) => record(v, 'devices', (k) => parseWith(DeviceId, k, 'deviceId'), (d) => {
     if (typeof d !== 'object' || d === null) throw new Error('devices.<device>: expected an object');
     const o = d as { name?: unknown; lastSeenMs?: unknown; secretSha256?: unknown };
