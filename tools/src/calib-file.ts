@@ -2,7 +2,7 @@
 // or the 11-key form), OpenCV FileStorage YAML/XML, ROS camera_info YAML.
 import { readFileSync } from 'node:fs';
 import { readCalibrationFile } from '@roundel/calibration';
-import { idealCamera, type CameraModel } from '@roundel/geometry';
+import type { CameraModel } from '@roundel/geometry';
 
 /** Loads a calibration file of any format (every entry); throws an Error starting with the file name. */
 export function loadCalibrationFile(path: string): CameraModel[] {
@@ -17,9 +17,4 @@ export function loadCalibrationFile(path: string): CameraModel[] {
   } catch (e) {
     throw new Error(`${path}: ${(e as Error).message}`);
   }
-}
-
-/** A camera for images without a calibration: no distortion, principal point at the centre, ~53° horizontal field of view. */
-export function defaultCamera(width: number, height: number): CameraModel {
-  return idealCamera(width, height, width);
 }

@@ -3,8 +3,8 @@ import { readFileSync } from 'node:fs';
 import { performance } from 'node:perf_hooks';
 import { pathToFileURL } from 'node:url';
 import { createDetector, detectorWasmUrl, type Detector } from '@roundel/detector';
-import type { CameraModel } from '@roundel/geometry';
-import { defaultCamera, loadCalibrationFile } from './calib-file.ts';
+import { defaultCameraModel, type CameraModel } from '@roundel/geometry';
+import { loadCalibrationFile } from './calib-file.ts';
 import { expandImagePaths, readLumaImage } from './images.ts';
 import { floorCoordinates, locateTargets, type Located } from './locate.ts';
 
@@ -141,7 +141,7 @@ async function main(argv: string[]): Promise<number> {
           const sizes = opts.calibs.map((c) => `${c.width}x${c.height}`).join(', ');
           throw new Error(`no calibration matches the image size ${img.width}x${img.height} (calibrations: ${sizes})`);
         }
-      } else cam = defaultCamera(img.width, img.height);
+      } else cam = defaultCameraModel(img.width, img.height);
       if (!opts.track) detector.reset();
       const t0 = performance.now();
       const result = detector.detect(img.luma, img.width, img.height);

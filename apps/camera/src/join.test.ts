@@ -1,6 +1,7 @@
 import { describe, expect, test } from 'vitest';
 import { parseJoinInput } from './join.ts';
-import { cameraForFrame, defaultCamera, edgeDistances, locateTargets } from './worker/locate.ts';
+import { defaultCameraModel } from '@roundel/geometry';
+import { cameraForFrame, edgeDistances, locateTargets } from './worker/locate.ts';
 
 describe('join URL', () => {
   const page = { protocol: 'https:', host: '192.168.1.20:8443' };
@@ -22,12 +23,12 @@ describe('join URL', () => {
 
 describe('locate', () => {
   test('default camera: 60° horizontal field of view, centred principal point', () => {
-    const c = defaultCamera(1280, 720);
+    const c = defaultCameraModel(1280, 720);
     expect(c.fx).toBeCloseTo(640 / Math.tan(Math.PI / 6), 9);
     expect([c.cx, c.cy]).toEqual([639.5, 359.5]);
   });
   test('a calibration scales to another size of the same aspect, not to another aspect', () => {
-    const c = defaultCamera(1280, 720);
+    const c = defaultCameraModel(1280, 720);
     const s = cameraForFrame(c, 640, 360)!;
     expect(s.fx).toBeCloseTo(c.fx / 2, 9);
     expect(s.cx).toBeCloseTo(319.5, 9);
@@ -37,7 +38,7 @@ describe('locate', () => {
     expect(edgeDistances({ cx: 100, cy: 50, a: 10, b: 10, angle: 0 }, 640, 480)).toEqual({ left: 90.5, right: 529.5, top: 40.5, bottom: 419.5 });
   });
   test('a fronto-parallel ring 1 m ahead on the axis is located at z = 1 m', () => {
-    const cam = defaultCamera(640, 480);
+    const cam = defaultCameraModel(640, 480);
     const r = (0.122 / 2) * cam.fx, ri = (0.05 / 2) * cam.fx;
     const ell = (rad: number) => ({ cx: cam.cx, cy: cam.cy, a: rad, b: rad * 0.9999, angle: 0 });
     const [t] = locateTargets([{ outer: ell(r), inner: ell(ri), outerPixels: 1, innerPixels: 1, ringBrightness: 30, discBrightness: 220, threshold: 125, score: 0.9,

@@ -1,11 +1,12 @@
 import { describe, expect, it } from 'vitest';
-import { clipConvex, defaultCameraModel, floorFootprint, polygonArea } from './footprint.ts';
+import { defaultCameraModel, floorFootprint, idealCamera } from '@roundel/geometry';
+import { clipConvex, polygonArea } from './footprint.ts';
 
 const DOWN = { R: [1, 0, 0, 0, -1, 0, 0, 0, -1], t: [1, 2, 2] as [number, number, number] };
 
 describe('floorFootprint', () => {
   it('a camera 2 m above the floor looking down sees a rectangle of 2·(w/2)/f by 2·(h/2)/f metres per metre of height', () => {
-    const cam = defaultCameraModel(640, 480); // f = 500 px
+    const cam = idealCamera(640, 480, 500);
     const p = floorFootprint(cam, DOWN);
     // image top-left → world (x − 1.28, y + 0.96): image v points along world −y
     const want = [[1 - 1.28, 2 + 0.96], [1 + 1.28, 2 + 0.96], [1 + 1.28, 2 - 0.96], [1 - 1.28, 2 - 0.96]];
@@ -13,7 +14,7 @@ describe('floorFootprint', () => {
   });
 
   it('barrel distortion widens the outline (more floor per pixel at the edges); samples follow each edge', () => {
-    const cam = { ...defaultCameraModel(640, 480), k1: -0.2 };
+    const cam = { ...idealCamera(640, 480, 500), k1: -0.2 };
     const p = floorFootprint(cam, DOWN, 4);
     expect(p).toHaveLength(16);
     expect(p[0][0]).toBeLessThan(1 - 1.28);

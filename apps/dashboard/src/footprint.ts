@@ -1,6 +1,5 @@
 // Floor polygons: overlap of two cameras' footprints, areas, centroids.
 // floorFootprint and the default lens live in @roundel/geometry (the hub's Foxglove scene draws the same footprints).
-export { DEFAULT_FOCAL_PER_WIDTH, defaultCameraModel, floorFootprint } from '@roundel/geometry';
 
 /** Mean of the polygon's vertices. */
 export function centroid(poly: [number, number][]): [number, number] {

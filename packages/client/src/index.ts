@@ -1,5 +1,7 @@
 export { RoundelClient } from './roundel-client.ts';
 export type { RoundelClientOptions, RoundelClientEvents, ClientError, ClientState, Targets, Stream } from './roundel-client.ts';
+export { HubSocket } from './hub-socket.ts';
+export type { HubSocketOptions, HubLink, HubDirection } from './hub-socket.ts';
 export { fromWebSocketCtor, SocketState } from './socket.ts';
 export type { MinimalSocket, WebSocketLike, WebSocketCtor, WebSocketCtorOptions } from './socket.ts';
 export { backoffDelayMs, resolveBackoff, DEFAULT_BACKOFF } from './backoff.ts';

@@ -1,12 +1,13 @@
 import {
   ConsumerToHub,
-  parseMessage,
   PROTOCOL_VERSION,
   Subscribe,
   DEFAULT_MAX_MESSAGE_BYTES,
+  type ParseFailure,
   type Ack,
   type Cameras,
   type Config,
+  isFatalError,
   type ErrorCode,
   type HandoffEvent,
   type HubToConsumer,
@@ -14,9 +15,10 @@ import {
   type Poses,
   type Role,
 } from '@roundel/protocol';
-import { backoffDelayMs, resolveBackoff, type BackoffOptions } from './backoff.ts';
+import { type BackoffOptions } from './backoff.ts';
 import { Emitter } from './emitter.ts';
-import { SocketState, type MinimalSocket } from './socket.ts';
+import { HubSocket, type HubLink } from './hub-socket.ts';
+import { type MinimalSocket } from './socket.ts';
 
 // Timers exist in browsers, workers and Node; declared here because the package has no DOM or Node types.
 declare function setTimeout(callback: () => void, ms: number): unknown;
@@ -79,8 +81,6 @@ export interface RoundelClientEvents {
 
 export type ClientState = 'connecting' | 'open' | 'reconnecting' | 'closed';
 
-/** Codes after which reconnecting cannot help: the client stops. */
-const FATAL_CODES: ReadonlySet<ErrorCode> = new Set<ErrorCode>(['badToken', 'clientTooOld', 'serverTooOld']);
 /** Clock samples kept; the offset comes from the one with the shortest round trip. */
 const CLOCK_SAMPLES = 8;
 
@@ -92,27 +92,15 @@ const CLOCK_SAMPLES = 8;
 export class RoundelClient extends Emitter<RoundelClientEvents> {
   readonly url: string;
   readonly role: 'robot' | 'dashboard';
-  readonly #token: string;
-  readonly #createSocket: (url: string) => MinimalSocket;
-  readonly #backoff: BackoffOptions;
+  readonly #socket: HubSocket<'hubToConsumer'>;
   readonly #pingIntervalMs: number;
-  readonly #connectTimeoutMs: number;
-  readonly #maxMessageBytes: number;
   readonly #now: () => number;
-  readonly #random: () => number;
-  readonly #name: string | undefined;
   #targets: Targets;
   #streams: Stream[] | undefined;
 
-  #socket: MinimalSocket | null = null;
   #state: ClientState = 'connecting';
-  #welcomed = false;
-  #attempt = 0;
-  #reconnects = 0;
   #sessionId: string | null = null;
   #fatal: ClientError | null = null;
-  #reconnectTimer: unknown = null;
-  #welcomeTimer: unknown = null;
   #pingTimer: unknown = null;
   #clockSamples: { offsetMs: number; rttMs: number }[] = [];
   readonly #poses = new Map<string, Pose & { timeMs: number }>();
@@ -133,20 +121,31 @@ export class RoundelClient extends Emitter<RoundelClientEvents> {
     }
     this.url = url;
     this.role = role;
-    this.#token = token;
-    this.#createSocket = createSocket;
-    this.#backoff = resolveBackoff(options.backoff);
     this.#pingIntervalMs = nonNegative('pingIntervalMs', options.pingIntervalMs, 5000);
-    this.#connectTimeoutMs = nonNegative('connectTimeoutMs', options.connectTimeoutMs, 10_000);
-    this.#maxMessageBytes = nonNegative('maxMessageBytes', options.maxMessageBytes, DEFAULT_MAX_MESSAGE_BYTES);
     this.#now = options.now ?? (() => Date.now());
-    this.#random = options.random ?? Math.random;
-    this.#name = options.name;
+    const name = options.name;
     this.#targets = checkTargets(options.targets ?? 'all', 'targets');
     this.#streams = options.streams;
     if (this.#streams !== undefined) checkStreams(this.#streams);
+    this.#socket = new HubSocket({
+      url,
+      createSocket,
+      direction: 'hubToConsumer',
+      hello: () => ({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role, token, ...(name ? { name } : {}) }),
+      backoff: options.backoff,
+      connectTimeoutMs: nonNegative('connectTimeoutMs', options.connectTimeoutMs, 10_000),
+      maxMessageBytes: nonNegative('maxMessageBytes', options.maxMessageBytes, DEFAULT_MAX_MESSAGE_BYTES),
+      now: this.#now,
+      random: options.random ?? Math.random,
+      onLink: (l) => this.#onLink(l),
+      onMessage: (m) => this.#handleMessage(m),
+      onInvalid: (f) => this.#onInvalid(f),
+      onProblem: (message, ref) => this.emit('error', { code: 'internal', message, source: 'socket', ...(ref ? { ref } : {}) }),
+    });
     // Connect on the next microtask, so listeners attached right after construction see every event.
-    void Promise.resolve().then(() => this.#connect());
+    void Promise.resolve().then(() => {
+      if (this.#state !== 'closed') this.#socket.start();
+    });
   }
 
   /** `open` once welcomed; `connecting` / `reconnecting` meanwhile; `closed` after close() or a fatal error. */
@@ -162,7 +161,7 @@ export class RoundelClient extends Emitter<RoundelClientEvents> {
     return this.#targets;
   }
 
-  /** The error that stopped the client (badToken, clientTooOld, serverTooOld), if any. */
+  /** The error that stopped the client (see the protocol's isFatalError: badToken, clientTooOld, serverTooOld, …), if any. */
   get fatalError(): ClientError | null {
     return this.#fatal;
   }
@@ -197,7 +196,7 @@ export class RoundelClient extends Emitter<RoundelClientEvents> {
     if (streams !== undefined) {
       this.#streams = checkStreams(streams);
     }
-    if (this.#welcomed) this.#sendSubscribe();
+    if (this.#socket.isOpen) this.#sendSubscribe();
   }
 
   /**
@@ -207,9 +206,7 @@ export class RoundelClient extends Emitter<RoundelClientEvents> {
   send(message: ConsumerToHub): boolean {
     const checked = ConsumerToHub.safeParse(message);
     if (!checked.success) throw new TypeError(`RoundelClient.send: ${checked.error.issues[0]?.path.join('.')}: ${checked.error.issues[0]?.message}`);
-    if (!this.#welcomed || !this.#socket || this.#socket.readyState !== SocketState.OPEN) return false;
-    this.#socket.send(JSON.stringify(checked.data));
-    return true;
+    return this.#socket.send(checked.data);
   }
 
   /** Sends a clock-sync ping now; false when not connected. */
@@ -221,121 +218,53 @@ export class RoundelClient extends Emitter<RoundelClientEvents> {
   close(): void {
     if (this.#state === 'closed') return;
     this.#state = 'closed';
-    this.#clearTimers();
-    this.#dropSocket(1000, 'client closed');
+    this.#stopPing();
+    this.#socket.close(1000, 'client closed');
     this.emit('disconnected', { code: 1000, reason: 'client closed', willReconnect: false });
   }
 
   // ---------------------------------------------------------------- connection lifecycle
 
-  #connect(): void {
-    this.#reconnectTimer = null;
+  #onLink(l: HubLink): void {
+    if (l.kind !== 'open') this.#stopPing();
     if (this.#state === 'closed') return;
-    let socket: MinimalSocket;
-    try {
-      socket = this.#createSocket(this.url);
-    } catch (e) {
-      this.emit('error', { code: 'internal', message: `createSocket failed: ${describeError(e)}`, source: 'socket' });
-      this.#scheduleReconnect(undefined, 'createSocket failed');
-      return;
-    }
-    this.#socket = socket;
-    this.#welcomed = false;
-    socket.onopen = () => {
-      if (socket !== this.#socket) return;
-      const hello = { type: 'hello' as const, protocolVersion: PROTOCOL_VERSION, role: this.role, token: this.#token, ...(this.#name ? { name: this.#name } : {}) };
-      this.#rawSend(hello);
-    };
-    socket.onmessage = (ev) => {
-      if (socket !== this.#socket) return;
-      this.#handleData(ev?.data);
-    };
-    socket.onerror = () => {
-      // The close event that follows carries the decision; browsers give no detail here.
-    };
-    socket.onclose = (ev) => {
-      if (socket !== this.#socket) return;
-      this.#socketEnded(ev?.code, ev?.reason ?? '');
-    };
-    if (this.#connectTimeoutMs > 0) {
-      this.#welcomeTimer = setTimeout(() => {
-        this.#welcomeTimer = null;
-        if (socket !== this.#socket || this.#welcomed) return;
-        this.emit('error', { code: 'internal', message: `no welcome from the hub within ${this.#connectTimeoutMs} ms`, source: 'socket' });
-        this.#dropSocket(4000, 'welcome timeout');
-        this.#socketEnded(undefined, 'welcome timeout');
-      }, this.#connectTimeoutMs);
+    switch (l.kind) {
+      case 'open':
+        this.#sessionId = l.sessionId;
+        this.#state = 'open';
+        this.#sendSubscribe();
+        this.#sendPing();
+        this.emit('connected', { sessionId: l.sessionId, role: l.welcome.role, serverTimeMs: l.welcome.serverTimeMs, reconnects: this.#socket.reconnects });
+        return;
+      case 'waiting':
+        this.#state = 'reconnecting';
+        this.emit('disconnected', { code: l.code, reason: l.reason, willReconnect: true, reconnectInMs: l.delayMs });
+        return;
+      case 'refused':
+        this.#state = 'closed';
+        this.emit('disconnected', { code: undefined, reason: `${l.code}: ${l.message}`, willReconnect: false });
+        return;
+      case 'connecting':
+      case 'closed':
+        return;
     }
   }
 
-  /** The current socket is gone: report it and, unless closed or fatal, reconnect after the backoff delay. */
-  #socketEnded(code: number | undefined, reason: string): void {
-    this.#socket = null;
-    this.#welcomed = false;
-    this.#clearTimers();
-    if (this.#state === 'closed') return;
-    if (this.#fatal) {
-      this.#state = 'closed';
-      this.emit('disconnected', { code, reason: reason || this.#fatal.message, willReconnect: false });
-      return;
-    }
-    this.#scheduleReconnect(code, reason);
-  }
-
-  #scheduleReconnect(code: number | undefined, reason: string): void {
-    const delay = backoffDelayMs(this.#backoff, this.#attempt, this.#random);
-    this.#attempt++;
-    this.#state = 'reconnecting';
-    this.#reconnectTimer = setTimeout(() => {
-      this.#reconnects++;
-      this.#connect();
-    }, delay);
-    this.emit('disconnected', { code, reason, willReconnect: true, reconnectInMs: delay });
-  }
-
-  #dropSocket(code: number, reason: string): void {
-    const socket = this.#socket;
-    this.#socket = null;
-    this.#welcomed = false;
-    if (!socket) return;
-    socket.onopen = socket.onmessage = socket.onerror = socket.onclose = null;
-    try {
-      if (socket.readyState === SocketState.CONNECTING || socket.readyState === SocketState.OPEN) socket.close(code, reason);
-    } catch {
-      // A socket that cannot close is gone anyway.
-    }
-  }
-
-  #clearTimers(): void {
-    for (const t of [this.#welcomeTimer, this.#pingTimer, this.#reconnectTimer]) if (t !== null) clearTimeout(t);
-    this.#welcomeTimer = this.#pingTimer = this.#reconnectTimer = null;
-  }
-
-  // ---------------------------------------------------------------- inbound
-
-  #handleData(data: unknown): void {
-    if (typeof data !== 'string' && !(data instanceof ArrayBuffer) && !(data instanceof Uint8Array)) {
-      this.emit('error', { code: 'badJson', message: 'received a frame that is neither text nor binary', source: 'inbound' });
-      return;
-    }
-    const parsed = parseMessage('hubToConsumer', data, { maxBytes: this.#maxMessageBytes });
-    if (!parsed.ok) {
-      const error: ClientError = { code: parsed.code, message: parsed.message, source: 'inbound', ...(parsed.ref ? { ref: parsed.ref } : {}) };
-      if (FATAL_CODES.has(parsed.code)) this.#fail(error);
-      else this.emit('error', error);
-      return;
-    }
-    this.#handleMessage(parsed.message);
+  /** An inbound message that failed validation: an `error` event (the socket stops itself when it is fatal). */
+  #onInvalid(f: ParseFailure): void {
+    const error: ClientError = { code: f.code, message: f.message, source: 'inbound', ...(f.ref ? { ref: f.ref } : {}) };
+    if (isFatalError(this.role, f.code, this.#socket.isOpen)) this.#fatal = error;
+    this.emit('error', error);
   }
 
   #handleMessage(m: HubToConsumer): void {
     switch (m.type) {
       case 'welcome':
-        return this.#onWelcome(m.sessionId, m.role, m.serverTimeMs);
+        return;
       case 'error': {
         const error: ClientError = { code: m.code, message: m.message, source: 'hub', ...(m.ref ? { ref: m.ref } : {}) };
-        if (FATAL_CODES.has(m.code)) this.#fail(error);
-        else this.emit('error', error);
+        if (isFatalError(this.role, m.code, this.#socket.isOpen)) this.#fatal = error;
+        this.emit('error', error);
         return;
       }
       case 'pong':
@@ -359,28 +288,6 @@ export class RoundelClient extends Emitter<RoundelClientEvents> {
     }
   }
 
-  #onWelcome(sessionId: string, role: Role, serverTimeMs: number): void {
-    if (this.#welcomed) return;
-    if (this.#welcomeTimer !== null) clearTimeout(this.#welcomeTimer);
-    this.#welcomeTimer = null;
-    this.#welcomed = true;
-    this.#attempt = 0;
-    this.#sessionId = sessionId;
-    this.#state = 'open';
-    this.#sendSubscribe();
-    this.#sendPing();
-    this.emit('connected', { sessionId, role, serverTimeMs, reconnects: this.#reconnects });
-  }
-
-  /** A fatal error: report it, close the socket and stop reconnecting. */
-  #fail(error: ClientError): void {
-    this.#fatal = error;
-    this.emit('error', error);
-    if (this.#state === 'closed') return;
-    this.#dropSocket(1000, error.code);
-    this.#socketEnded(undefined, `${error.code}: ${error.message}`);
-  }
-
   #onPong(clientTimeMs: number, serverTimeMs: number): void {
     const t3 = this.#now();
     const rttMs = t3 - clientTimeMs;
@@ -400,24 +307,19 @@ export class RoundelClient extends Emitter<RoundelClientEvents> {
   // ---------------------------------------------------------------- outbound
 
   #sendSubscribe(): void {
-    this.#rawSend({ type: 'subscribe', targets: this.#targets, ...(this.#streams ? { streams: this.#streams } : {}) });
+    this.#socket.send({ type: 'subscribe', targets: this.#targets, ...(this.#streams ? { streams: this.#streams } : {}) });
   }
 
   #sendPing(): void {
     this.#pingTimer = null;
-    if (!this.#welcomed) return;
-    this.#rawSend({ type: 'ping', clientTimeMs: this.#now() });
+    if (!this.#socket.isOpen) return;
+    this.#socket.send({ type: 'ping', clientTimeMs: this.#now() });
     if (this.#pingIntervalMs > 0) this.#pingTimer = setTimeout(() => this.#sendPing(), this.#pingIntervalMs);
   }
 
-  #rawSend(message: ConsumerToHub): void {
-    const socket = this.#socket;
-    if (!socket || socket.readyState !== SocketState.OPEN) return;
-    try {
-      socket.send(JSON.stringify(message));
-    } catch (e) {
-      this.emit('error', { code: 'internal', message: `send failed: ${describeError(e)}`, ref: message.type, source: 'socket' });
-    }
+  #stopPing(): void {
+    if (this.#pingTimer !== null) clearTimeout(this.#pingTimer);
+    this.#pingTimer = null;
   }
 }
 
@@ -439,8 +341,4 @@ function checkStreams(streams: Stream[]): Stream[] {
   const r = Subscribe.shape.streams.safeParse(streams);
   if (!r.success || r.data === undefined) throw new TypeError(`RoundelClient: streams must be an array of 'poses' | 'cameras' | 'events', got ${JSON.stringify(streams)}`);
   return r.data;
-}
-
-function describeError(e: unknown): string {
-  return e instanceof Error ? e.message : String(e);
 }

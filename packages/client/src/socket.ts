@@ -6,6 +6,8 @@ export const SocketState = { CONNECTING: 0, OPEN: 1, CLOSING: 2, CLOSED: 3 } as 
 export interface MinimalSocket {
   /** 0 connecting, 1 open, 2 closing, 3 closed. */
   readonly readyState: number;
+  /** Bytes queued and not yet sent, when the transport tells (browser WebSocket and ws do). */
+  readonly bufferedAmount?: number;
   send(data: string): void;
   close(code?: number, reason?: string): void;
   onopen: ((ev?: unknown) => void) | null;
@@ -18,6 +20,7 @@ export interface MinimalSocket {
 /** What fromWebSocketCtor needs of a WebSocket instance (the browser's and ws's both qualify). */
 export interface WebSocketLike {
   readonly readyState: number;
+  readonly bufferedAmount?: number;
   binaryType?: string;
   send(data: string): void;
   close(code?: number, reason?: string): void;
@@ -50,6 +53,9 @@ export function fromWebSocketCtor(Ctor: WebSocketCtor, ctorOptions: WebSocketCto
     const socket: MinimalSocket = {
       get readyState() {
         return ws.readyState;
+      },
+      get bufferedAmount() {
+        return ws.bufferedAmount;
       },
       send: (data) => ws.send(data),
       close: (code, reason) => ws.close(code, reason),

@@ -8,6 +8,19 @@ export function idealCamera(width: number, height: number, fPx: number): CameraM
   return { width, height, fx: fPx, fy: fPx, cx: (width - 1) / 2, cy: (height - 1) / 2, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0 };
 }
 
+/** Horizontal field of view assumed for a phone camera without a calibration, degrees (typical rear cameras: 60-70). */
+export const DEFAULT_HFOV_DEG = 60;
+
+/**
+ * The stand-in lens for a camera without a calibration (the phone locates targets with it, the dashboard and the hub's
+ * scene draw its footprint with it, tools use it for images without a calibration): no distortion, principal point at
+ * the centre, `hfovDeg` horizontal field of view.
+ */
+export function defaultCameraModel(width: number, height: number, hfovDeg = DEFAULT_HFOV_DEG): CameraModel {
+  if (!(hfovDeg > 1 && hfovDeg < 179)) throw new Error(`hfovDeg must be in (1, 179) degrees, got ${hfovDeg}`);
+  return idealCamera(width, height, width / 2 / Math.tan((hfovDeg * Math.PI) / 360));
+}
+
 /** Checks every field of a camera model and returns it unchanged; throws an Error naming the first bad field. */
 export function validateCamera(c: CameraModel): CameraModel {
   if (c === null || typeof c !== 'object') {

@@ -1,15 +1,7 @@
 // A camera's field of view on the floor: image border rays through its model and world pose, cut with z = 0.
-import { idealCamera, undistortPixel } from './camera.ts';
+import { undistortPixel } from './camera.ts';
 import { transformDirection, type Pose3 } from './frames.ts';
 import type { CameraModel, Vec3 } from './types.ts';
-
-/** Horizontal focal length as a fraction of the width when a camera has no calibration (≈ 65° field of view, a typical phone). */
-export const DEFAULT_FOCAL_PER_WIDTH = 0.78125;
-
-/** Pinhole model without distortion for a camera that has no calibration yet. */
-export function defaultCameraModel(width: number, height: number): CameraModel {
-  return idealCamera(width, height, width * DEFAULT_FOCAL_PER_WIDTH);
-}
 
 /** Furthest a ray that barely reaches the floor is drawn, metres from the camera. */
 const MAX_RANGE_M = 30;

@@ -2,6 +2,8 @@ export type { CameraModel, Ellipse, Vec2, Vec3 } from './types.ts';
 export {
   validateCamera,
   idealCamera,
+  defaultCameraModel,
+  DEFAULT_HFOV_DEG,
   projectPoint,
   distortNormalized,
   normalizedToPixel,
@@ -46,5 +48,5 @@ export {
   svd3,
   solveLinear,
 } from './linalg.ts';
-export { DEFAULT_FOCAL_PER_WIDTH, defaultCameraModel, floorFootprint } from './footprint.ts';
+export { floorFootprint } from './footprint.ts';
 export { quaternionFromMatrix } from './quaternion.ts';

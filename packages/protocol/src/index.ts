@@ -1,5 +1,6 @@
 export * from './version.ts';
 export * from './error-codes.ts';
+export * from './fatal-codes.ts';
 export * from './values.ts';
 export * from './messages.ts';
 export * from './parse.ts';

@@ -1,7 +1,7 @@
 // The detector worker: reads VideoFrames (or fallback ImageBitmaps), always processes the newest one, and posts results.
 import { createDetector, i420Bytes, type Detector, type DetectionResult } from '@roundel/detector';
-import type { CameraModel } from '@roundel/geometry';
-import { cameraForFrame, defaultCamera, locateTargets } from './locate.ts';
+import { defaultCameraModel, type CameraModel } from '@roundel/geometry';
+import { cameraForFrame, locateTargets } from './locate.ts';
 import { compileWasm } from './compile-wasm.ts';
 import type { DetectorPatch, FrameResult, LocateSettings, PageToWorker, WorkerCounters, WorkerToPage } from './messages.ts';
 
@@ -111,7 +111,7 @@ function benchFrames(sizes: [number, number][], frames: number): void {
   for (const [w, h] of sizes) {
     let found = 0;
     const set = [0, 3, 6, 9].map((s) => syntheticFrame(w, h, s));
-    const cam = defaultCamera(w, h);
+    const cam = defaultCameraModel(w, h);
     const ms: number[] = [];
     detector.reset();
     for (let i = 0; i < frames + 3; i++) {
@@ -369,7 +369,7 @@ async function onBitmap(bitmap: ImageBitmap, capture: number): Promise<void> {
 function finish(result: DetectionResult, t0: number, t1: number, capture: number, w: number, h: number, pixelFormat: string, path: FrameResult['path']): void {
   const t2 = performance.now();
   const cal = cameraForFrame(calibration, w, h);
-  const targets = locateTargets(result.targets, cal ?? defaultCamera(w, h), locate, w, h);
+  const targets = locateTargets(result.targets, cal ?? defaultCameraModel(w, h), locate, w, h);
   const t3 = performance.now();
   const frameResult: FrameResult = {
     frameId: counters.processed,

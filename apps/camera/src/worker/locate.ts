@@ -1,17 +1,8 @@
 // Detector targets → protocol targets: true-centre pixel, camera-frame pose and edge distances. No DOM, runs in the worker.
 import { resolvePoseByCode, type Target } from '@roundel/detector';
-import { ellipseToPose, idealCamera, projectPoint, undistortPixel, type CameraModel } from '@roundel/geometry';
+import { ellipseToPose, projectPoint, undistortPixel, type CameraModel } from '@roundel/geometry';
 import { computeEdgeDistances, type DetectedTarget } from '@roundel/protocol';
 import type { LocateSettings } from './messages.ts';
-
-/** Horizontal field of view assumed for an uncalibrated phone camera, degrees (typical rear cameras: 60-70). */
-export const DEFAULT_HFOV_DEG = 60;
-
-/** A distortion-free camera model with the principal point at the image centre, for phones without a calibration. */
-export function defaultCamera(width: number, height: number, hfovDeg = DEFAULT_HFOV_DEG): CameraModel {
-  if (!(hfovDeg > 1 && hfovDeg < 179)) throw new Error(`hfovDeg must be in (1, 179) degrees, got ${hfovDeg}`);
-  return idealCamera(width, height, width / 2 / Math.tan((hfovDeg * Math.PI) / 360));
-}
 
 /**
  * The calibration to use for a width x height frame: the calibrated model itself, or a uniformly scaled copy when the
