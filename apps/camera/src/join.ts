@@ -25,3 +25,18 @@ export function parseJoinInput(href: string, page: { protocol: string; host: str
   if (slot && SLOT.test(slot)) info.slot = slot;
   return info;
 }
+
+/** The page URL to open for a pasted join link, or a hub address plus a token; null when it is neither. */
+export function joinTarget(input: string, token: string): string | null {
+  let text = input;
+  if (!/^https?:\/\//i.test(text)) text = `https://${text}`;
+  let u: URL;
+  try {
+    u = new URL(text);
+  } catch {
+    return null;
+  }
+  if (u.searchParams.get('token')) return u.href;
+  if (!token) return null;
+  return `https://${u.host}/camera/?token=${encodeURIComponent(token)}`;
+}
