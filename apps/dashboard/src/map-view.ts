@@ -1,84 +1,13 @@
-// The live map: world frame (metres, x right, y up on screen), camera footprints by state, targets with trails,
-// covariance ellipses, velocity and heading arrows, marker ID badges, and a running registration's overlaps and
-// proposed outlines. Draws in requestAnimationFrame only when something changed.
-import type { CameraState, Pose } from '@roundel/protocol';
-import { centroid } from './footprint.ts';
-import {
-  BACKGROUND, FOOTPRINT_FILL_ALPHA, HEADING_COLOUR, ID_BADGE_FILL, ID_BADGE_TEXT, OVERLAP_FILL_ALPHA, PROPOSED_COLOUR, STATE_COLOURS, TARGET_COLOUR,
-  VELOCITY_COLOUR,
-} from './palette.ts';
-import { headingOf, idLabel, markerIdOf } from './targets.ts';
-
-export interface MapCamera {
-  slot: string;
-  label: string;
-  state: CameraState;
-  /** Floor polygon, world metres (corners first when drawn from the four image corners). */
-  footprint: [number, number][];
-  /** Floor points of the image corners top-left, top-right, bottom-right, bottom-left, world metres. */
-  corners: [number, number][];
-  /** Camera centre projected on the floor, world metres. */
-  positionM: [number, number];
-}
-
-export interface MapSlot { slot: string; positionM: [number, number]; empty: boolean }
-
-export interface Track {
-  id: string;
-  pose: Pose;
-  /** Hub-clock time of the last estimate, ms. */
-  lastMs: number;
-  /** [hub ms, x, y] of recent estimates, oldest first. */
-  trail: [number, number, number][];
-}
-
-/** Overlap of two cameras while registering: the floor both see, coloured by progress. */
-export interface MapOverlap {
-  key: string;
-  polygon: [number, number][];
-  colour: string;
-  /** Short progress text drawn at its centre, e.g. "24/40". */
-  label: string;
-  /** The overlap the guidance points at (outlined). */
-  guided: boolean;
-}
-
-/** A running registration on the map: overlaps by progress and each camera's proposed outline (dashed until accepted). */
-export interface MapRegistration {
-  overlaps: MapOverlap[];
-  proposed: { slot: string; footprint: [number, number][]; corners: [number, number][] }[];
-}
-
-export interface DrawnTarget {
-  x: number; y: number; timeMs: number;
-  /** Decoded marker ID and its label box (CSS px), when the track has one. */
-  markerId?: number;
-  idBox?: { x: number; y: number; w: number; h: number; text: string };
-  /** Heading (radians about world z) and the arrow tip, CSS px, when the pose has one. */
-  yaw?: number;
-  headingTip?: [number, number];
-  /** Velocity arrow tip, CSS px, when drawn. */
-  velocityTip?: [number, number];
-}
-
-export interface FrameStats { frames: number; drawMs: number[]; intervalsMs: number[] }
-
-/** Seconds of trail kept behind each target. */
-export const TRAIL_S = 3;
-/** Covariance ellipses are drawn at this many standard deviations. */
-const ELLIPSE_SIGMA = 2;
-/** Velocity arrows show where a target will be in this many seconds. */
-export const ARROW_S = 1;
-/** Heading arrows are this long, CSS px, whatever the speed. */
-export const HEADING_PX = 30;
-const TARGET_RADIUS_PX = 6;
-/** A camera's drag handle: the ring around its centre dot, CSS px; drops snap to a slot within DROP_RADIUS_PX. */
-const HANDLE_RADIUS_PX = 9;
-const DROP_RADIUS_PX = 60;
+// The live map: world frame (metres, x right, y up on screen), view transform, pan, zoom and camera drag, hit tests,
+// frame statistics; the layers it draws are in map-layers.ts. Draws in requestAnimationFrame only when something changed.
+import type { CameraState } from '@roundel/protocol';
+import { HANDLE_RADIUS_PX, DROP_RADIUS_PX, type MapCamera, type MapSlot, type Track, type MapRegistration, type DrawnTarget, type FrameStats } from './map-types.ts';
+import { BACKGROUND } from './palette.ts';
+import { drawGrid, drawCameras, drawRegistration, drawTargets, drawScaleBar } from './map-layers.ts';
 
 export class MapView {
   readonly canvas: HTMLCanvasElement;
-  private ctx: CanvasRenderingContext2D;
+  readonly ctx: CanvasRenderingContext2D;
   /** World point at the canvas centre and pixels per metre. */
   view = { cx: 0, cy: 0, scale: 120 };
   userMoved = false;
@@ -102,8 +31,9 @@ export class MapView {
   private dirty = true;
   private scheduled = false;
   private lastFrameAt = 0;
-  private widthPx = 0;
-  private heightPx = 0;
+  /** Canvas size in CSS pixels. */
+  widthPx = 0;
+  heightPx = 0;
   private dpr = 1;
 
   constructor(canvas: HTMLCanvasElement) {
@@ -256,11 +186,11 @@ export class MapView {
     ctx.setTransform(this.canvas.width / this.widthPx, 0, 0, this.canvas.height / this.heightPx, 0, 0);
     ctx.fillStyle = BACKGROUND;
     ctx.fillRect(0, 0, this.widthPx, this.heightPx);
-    this.drawGrid();
-    this.drawCameras();
-    this.drawRegistration();
-    this.drawTargets();
-    this.drawScaleBar();
+    drawGrid(this);
+    drawCameras(this);
+    drawRegistration(this);
+    drawTargets(this);
+    drawScaleBar(this);
     const cd = this.cameraDrag;
     const from = cd && this.cameras.find((c) => c.slot === cd.slot);
     if (cd && from) {
@@ -272,258 +202,5 @@ export class MapView {
       ctx.fillStyle = '#e6edf3'; ctx.font = '12px system-ui, sans-serif';
       ctx.fillText(to && to !== cd.slot ? `move ${cd.slot} → ${to}` : `drop on a slot to move ${cd.slot}`, cd.x + 10, cd.y - 10);
     }
-  }
-
-  /** Grid step in metres: 1, 2 or 5 × 10^k, about 80 px on screen. */
-  private gridStepM(): number {
-    const raw = 80 / this.view.scale;
-    const p = Math.pow(10, Math.floor(Math.log10(raw)));
-    for (const m of [1, 2, 5, 10]) if (m * p >= raw) return m * p;
-    return 10 * p;
-  }
-
-  private drawGrid(): void {
-    const ctx = this.ctx;
-    const step = this.gridStepM();
-    const [x0, y1] = this.screenToWorld(0, 0);
-    const [x1, y0] = this.screenToWorld(this.widthPx, this.heightPx);
-    ctx.lineWidth = 1;
-    ctx.strokeStyle = '#1c252e';
-    ctx.beginPath();
-    for (let x = Math.ceil(x0 / step) * step; x <= x1; x += step) {
-      const sx = Math.round(this.worldToScreen(x, 0)[0]) + 0.5;
-      ctx.moveTo(sx, 0); ctx.lineTo(sx, this.heightPx);
-    }
-    for (let y = Math.ceil(y0 / step) * step; y <= y1; y += step) {
-      const sy = Math.round(this.worldToScreen(0, y)[1]) + 0.5;
-      ctx.moveTo(0, sy); ctx.lineTo(this.widthPx, sy);
-    }
-    ctx.stroke();
-    // axes: x red, y green, 1 grid step long arrows from the origin
-    const [ox, oy] = this.worldToScreen(0, 0);
-    ctx.lineWidth = 2;
-    ctx.strokeStyle = '#d9534f';
-    ctx.beginPath(); ctx.moveTo(ox, oy); ctx.lineTo(ox + step * this.view.scale, oy); ctx.stroke();
-    ctx.strokeStyle = '#5cb85c';
-    ctx.beginPath(); ctx.moveTo(ox, oy); ctx.lineTo(ox, oy - step * this.view.scale); ctx.stroke();
-    ctx.fillStyle = '#8a96a3';
-    ctx.font = '11px system-ui, sans-serif';
-    ctx.fillText('x', ox + step * this.view.scale + 4, oy + 4);
-    ctx.fillText('y', ox - 3, oy - step * this.view.scale - 6);
-  }
-
-  private drawScaleBar(): void {
-    const ctx = this.ctx;
-    const step = this.gridStepM();
-    const px = step * this.view.scale;
-    const x = 16, y = this.heightPx - 18;
-    ctx.fillStyle = 'rgba(15,20,25,0.8)';
-    ctx.fillRect(x - 6, y - 18, px + 60, 28);
-    ctx.strokeStyle = '#e6edf3';
-    ctx.lineWidth = 2;
-    ctx.beginPath(); ctx.moveTo(x, y - 5); ctx.lineTo(x, y); ctx.lineTo(x + px, y); ctx.lineTo(x + px, y - 5); ctx.stroke();
-    ctx.fillStyle = '#e6edf3';
-    ctx.font = '12px system-ui, sans-serif';
-    ctx.fillText(step >= 1 ? `${step} m` : `${Math.round(step * 1000)} mm`, x + px + 6, y);
-  }
-
-  private drawCameras(): void {
-    const ctx = this.ctx;
-    const drawn: MapView['drawn']['cameras'] = {};
-    ctx.font = '12px system-ui, sans-serif';
-    ctx.textAlign = 'center';
-    for (const s of this.slots) {
-      if (!s.empty) continue;
-      const [sx, sy] = this.worldToScreen(s.positionM[0], s.positionM[1]);
-      ctx.strokeStyle = '#4a5561';
-      ctx.setLineDash([4, 4]);
-      ctx.lineWidth = 1;
-      ctx.strokeRect(sx - 14, sy - 10, 28, 20);
-      ctx.setLineDash([]);
-      ctx.fillStyle = '#6b7785';
-      ctx.fillText(`${s.slot} (empty)`, sx, sy + 24);
-    }
-    for (const c of this.cameras) {
-      const colour = STATE_COLOURS[c.state];
-      const pts = c.footprint.map(([x, y]) => this.worldToScreen(x, y));
-      ctx.beginPath();
-      pts.forEach(([x, y], i) => (i ? ctx.lineTo(x, y) : ctx.moveTo(x, y)));
-      ctx.closePath();
-      ctx.globalAlpha = FOOTPRINT_FILL_ALPHA;
-      ctx.fillStyle = colour;
-      ctx.fill();
-      ctx.globalAlpha = 1;
-      ctx.strokeStyle = colour;
-      ctx.lineWidth = 2;
-      ctx.stroke();
-      const centre = this.worldToScreen(c.positionM[0], c.positionM[1]);
-      ctx.fillStyle = colour;
-      ctx.beginPath(); ctx.arc(centre[0], centre[1], 3, 0, 2 * Math.PI); ctx.fill();
-      if (this.onCameraDrop) { ctx.strokeStyle = colour; ctx.lineWidth = 1; ctx.beginPath(); ctx.arc(centre[0], centre[1], HANDLE_RADIUS_PX - 2, 0, 2 * Math.PI); ctx.stroke(); }
-      ctx.fillStyle = '#e6edf3';
-      ctx.fillText(c.label, centre[0], centre[1] - 8);
-      ctx.fillStyle = colour;
-      ctx.fillText(c.state, centre[0], centre[1] + 16);
-      drawn[c.slot] = { state: c.state, colour, centre, corners: c.corners.map(([x, y]) => this.worldToScreen(x, y)) };
-    }
-    ctx.textAlign = 'start';
-    this.drawn.cameras = drawn;
-  }
-
-  private drawRegistration(): void {
-    const reg = this.registration;
-    if (!reg) { this.drawn.registration = null; return; }
-    const ctx = this.ctx;
-    const drawn: NonNullable<MapView['drawn']['registration']> = { overlaps: {}, proposed: {} };
-    const path = (poly: [number, number][]) => {
-      ctx.beginPath();
-      poly.forEach(([x, y], i) => { const [sx, sy] = this.worldToScreen(x, y); if (i) ctx.lineTo(sx, sy); else ctx.moveTo(sx, sy); });
-      ctx.closePath();
-    };
-    ctx.font = 'bold 12px system-ui, sans-serif';
-    ctx.textAlign = 'center';
-    for (const o of reg.overlaps) {
-      if (o.polygon.length < 3) continue;
-      path(o.polygon);
-      ctx.globalAlpha = OVERLAP_FILL_ALPHA;
-      ctx.fillStyle = o.colour;
-      ctx.fill();
-      ctx.globalAlpha = 1;
-      if (o.guided) {
-        ctx.strokeStyle = '#ffffff';
-        ctx.lineWidth = 2;
-        ctx.setLineDash([2, 3]);
-        ctx.stroke();
-        ctx.setLineDash([]);
-      }
-      const c = centroid(o.polygon);
-      const [cx, cy] = this.worldToScreen(c[0], c[1]);
-      ctx.fillStyle = 'rgba(15,20,25,0.85)';
-      const w = ctx.measureText(o.label).width + 8;
-      ctx.fillRect(cx - w / 2, cy - 9, w, 17);
-      ctx.fillStyle = o.colour;
-      ctx.fillText(o.label, cx, cy + 4);
-      drawn.overlaps[o.key] = { colour: o.colour, centre: [cx, cy], polygon: o.polygon.map(([x, y]) => this.worldToScreen(x, y)) };
-    }
-    ctx.textAlign = 'start';
-    ctx.strokeStyle = PROPOSED_COLOUR;
-    ctx.lineWidth = 1.5;
-    ctx.setLineDash([8, 5]);
-    for (const p of reg.proposed) {
-      path(p.footprint);
-      ctx.stroke();
-      drawn.proposed[p.slot] = { corners: p.corners.map(([x, y]) => this.worldToScreen(x, y)) };
-    }
-    ctx.setLineDash([]);
-    this.drawn.registration = drawn;
-  }
-
-  private drawTargets(): void {
-    const ctx = this.ctx;
-    const drawn: Record<string, DrawnTarget> = {};
-    const now = this.hubNowMs;
-    const s = this.view.scale;
-    // trails: a few strokes per target with rising opacity, oldest first
-    const BUCKETS = 5;
-    ctx.lineWidth = 2;
-    ctx.strokeStyle = TARGET_COLOUR;
-    for (let b = 0; b < BUCKETS; b++) {
-      const from = now - TRAIL_S * 1000 * (1 - b / BUCKETS), to = now - TRAIL_S * 1000 * (1 - (b + 1) / BUCKETS);
-      ctx.globalAlpha = 0.1 + 0.5 * (b / (BUCKETS - 1));
-      ctx.beginPath();
-      for (const t of this.tracks.values()) {
-        let started = false;
-        for (const p of t.trail) {
-          if (p[0] < from - 40) continue;
-          if (p[0] > to) break;
-          const [x, y] = this.worldToScreen(p[1], p[2]);
-          if (started) ctx.lineTo(x, y); else { ctx.moveTo(x, y); started = true; }
-        }
-      }
-      ctx.stroke();
-    }
-    ctx.globalAlpha = 1;
-    for (const t of this.tracks.values()) {
-      const p = t.pose.position;
-      const [x, y] = this.worldToScreen(p[0], p[1]);
-      const stale = now - t.lastMs > this.staleAfterMs;
-      const d: DrawnTarget = { x, y, timeMs: t.lastMs };
-      // covariance ellipse from the xy block: eigen-decomposition of [[a, b], [b, c]]
-      const cv = t.pose.covariance;
-      const a = cv[0], b = (cv[1] + cv[3]) / 2, c = cv[4];
-      const tr = (a + c) / 2, dd = Math.sqrt(Math.max(0, ((a - c) / 2) ** 2 + b * b));
-      const l1 = Math.max(0, tr + dd), l2 = Math.max(0, tr - dd);
-      const ang = Math.atan2(l1 - a, b || 1e-300);
-      const ra = ELLIPSE_SIGMA * Math.sqrt(l1) * s, rb = ELLIPSE_SIGMA * Math.sqrt(l2) * s;
-      if (ra > 1) {
-        ctx.strokeStyle = 'rgba(255,225,77,0.7)';
-        ctx.lineWidth = 1;
-        ctx.beginPath();
-        ctx.ellipse(x, y, ra, Math.max(rb, 0.5), b === 0 ? (a >= c ? 0 : Math.PI / 2) : -ang, 0, 2 * Math.PI);
-        ctx.stroke();
-      }
-      // velocity arrow, 1 s of travel, open head (screen y is flipped)
-      const vx = t.pose.velocity[0] * ARROW_S * s, vy = -t.pose.velocity[1] * ARROW_S * s;
-      const vl = Math.hypot(vx, vy);
-      if (vl > TARGET_RADIUS_PX + 2) {
-        const ux = vx / vl, uy = vy / vl;
-        ctx.strokeStyle = VELOCITY_COLOUR;
-        ctx.lineWidth = 2;
-        ctx.beginPath();
-        ctx.moveTo(x, y); ctx.lineTo(x + vx, y + vy);
-        ctx.moveTo(x + vx, y + vy); ctx.lineTo(x + vx - 7 * ux + 4 * uy, y + vy - 7 * uy - 4 * ux);
-        ctx.moveTo(x + vx, y + vy); ctx.lineTo(x + vx - 7 * ux - 4 * uy, y + vy - 7 * uy + 4 * ux);
-        ctx.stroke();
-        d.velocityTip = [x + vx, y + vy];
-      }
-      // heading arrow, fixed length, filled head
-      const yaw = headingOf(t.pose);
-      if (yaw !== undefined) {
-        const ux = Math.cos(yaw), uy = -Math.sin(yaw);
-        const tx = x + HEADING_PX * ux, ty = y + HEADING_PX * uy;
-        ctx.strokeStyle = HEADING_COLOUR;
-        ctx.fillStyle = HEADING_COLOUR;
-        ctx.lineWidth = 3;
-        ctx.beginPath(); ctx.moveTo(x, y); ctx.lineTo(tx - 6 * ux, ty - 6 * uy); ctx.stroke();
-        ctx.beginPath();
-        ctx.moveTo(tx, ty); ctx.lineTo(tx - 9 * ux + 5 * uy, ty - 9 * uy - 5 * ux); ctx.lineTo(tx - 9 * ux - 5 * uy, ty - 9 * uy + 5 * ux);
-        ctx.closePath(); ctx.fill();
-        d.yaw = yaw;
-        d.headingTip = [tx, ty];
-      }
-      ctx.beginPath();
-      ctx.arc(x, y, TARGET_RADIUS_PX, 0, 2 * Math.PI);
-      if (stale) {
-        ctx.strokeStyle = TARGET_COLOUR;
-        ctx.lineWidth = 2;
-        ctx.stroke();
-      } else {
-        ctx.fillStyle = TARGET_COLOUR;
-        ctx.fill();
-      }
-      // labels on the right, or on the left when the heading arrow points right (so it does not cross them)
-      const left = yaw !== undefined && Math.cos(yaw) > 0.3;
-      ctx.font = '11px system-ui, sans-serif';
-      ctx.fillStyle = '#e6edf3';
-      ctx.textAlign = left ? 'right' : 'left';
-      ctx.fillText(t.id, left ? x - TARGET_RADIUS_PX - 3 : x + TARGET_RADIUS_PX + 3, y - TARGET_RADIUS_PX);
-      ctx.textAlign = 'left';
-      // marker ID badge below the track name: dark text in a light box
-      const mid = markerIdOf(t.pose);
-      if (mid !== undefined) {
-        const text = idLabel(mid);
-        ctx.font = 'bold 11px system-ui, sans-serif';
-        const w = ctx.measureText(text).width + 8;
-        const box = { x: left ? x - TARGET_RADIUS_PX - 2 - w : x + TARGET_RADIUS_PX + 2, y: y + 1, w, h: 15, text };
-        ctx.fillStyle = ID_BADGE_FILL;
-        ctx.fillRect(box.x, box.y, box.w, box.h);
-        ctx.fillStyle = ID_BADGE_TEXT;
-        ctx.fillText(text, box.x + 4, box.y + 11.5);
-        d.markerId = mid;
-        d.idBox = box;
-      }
-      drawn[t.id] = d;
-    }
-    this.drawn.targets = drawn;
   }
 }
