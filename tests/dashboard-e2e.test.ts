@@ -12,6 +12,7 @@ import { chromium, type Browser, type Page } from 'playwright-core';
 import { PNG } from 'pngjs';
 import WebSocket from 'ws';
 import { afterAll, beforeAll, describe, expect, test } from 'vitest';
+import { defaultCameraModel } from '@roundel/geometry';
 import { PROTOCOL_VERSION, type Pose } from '@roundel/protocol';
 import { createHub, createLogger, type Hub } from '@roundel/server';
 import { randomWalkPath, SimWorld, stillPath, waypointsPath } from '@roundel/server/sim';
@@ -20,7 +21,10 @@ import { connectClient, SimFleet } from './sim-fleet.ts';
 
 const root = fileURLToPath(new URL('..', import.meta.url));
 const ADMIN = 'dashboard-e2e-admin-token-0123456789';
-const HALF_W_M = 1.28, HALF_H_M = 0.96; // sim camera footprint at 2 m: 640 × 480, f = 500 px
+// The sim cameras (640 × 480) send no calibration, so the dashboard draws them with the default lens: their footprint
+// at 2 m is 2 m · (w/2)/f by 2 m · (h/2)/f either side of the centre.
+const DEFAULT_LENS = defaultCameraModel(640, 480);
+const HALF_W_M = (2 * 320) / DEFAULT_LENS.fx, HALF_H_M = (2 * 240) / DEFAULT_LENS.fy;
 const SPACING: [number, number] = [2.2, 1.6];
 
 
@@ -163,7 +167,7 @@ describe('dashboard against the real hub and simulated cameras', () => {
     await sleep(500);
     const palette = await call<Hooks['palette']>(page, 'h.palette');
     const drawn = await call<Drawn>(page, 'h.drawn()');
-    // footprints: image corners of a 640 × 480, f = 500 px camera 2 m above its slot, looking down (image v = world −y)
+    // footprints: image corners of a 640 × 480 camera with the default lens 2 m above its slot, looking down (image v = world −y)
     for (const [slot, cx, cy] of [['r0c0', 0, 0], ['r0c1', SPACING[0], 0], ['r1c0', 0, -SPACING[1]]] as const) {
       const want: [number, number][] = [[cx - HALF_W_M, cy + HALF_H_M], [cx + HALF_W_M, cy + HALF_H_M], [cx + HALF_W_M, cy - HALF_H_M], [cx - HALF_W_M, cy - HALF_H_M]];
       const got = drawn.cameras[slot];

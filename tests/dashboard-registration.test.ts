@@ -11,6 +11,7 @@ import { fileURLToPath } from 'node:url';
 import { chromium, type Browser, type Page } from 'playwright-core';
 import type WebSocket from 'ws';
 import { afterAll, beforeAll, describe, expect, test } from 'vitest';
+import { defaultCameraModel } from '@roundel/geometry';
 import type { Pose, RegistrationMessage } from '@roundel/protocol';
 import { createHub, createLogger, type Hub } from '@roundel/server';
 import { SimWorld, stillPath, waypointsPath, type SimOptions } from '@roundel/server/sim';
@@ -18,6 +19,8 @@ import { lineWandPoints, loopPath, trueFloorPose } from '../server/src/coord/reg
 import { CHROMIUM_ARGS, sleep, until } from './browser-helpers.ts';
 import { connectClient, SimFleet } from './sim-fleet.ts';
 
+/** Width of the strip two neighbouring uncalibrated sim cameras' outlines share on the map, m. */
+const STRIP_M = 2 * ((2 * 320) / defaultCameraModel(640, 480).fx) - 2.2;
 const root = fileURLToPath(new URL('..', import.meta.url));
 const ADMIN = 'dashboard-registration-admin-token-0123456789';
 const H = 'globalThis.__roundelDashboard';
@@ -150,9 +153,9 @@ describe('dashboard registration panel against the real hub', () => {
     for (const key of ['r0c0|r0c1', 'r0c1|r0c2']) {
       const o = d0.registration!.overlaps[key];
       expect(o.colour).toBe(palette.overlaps.empty);
-      // the strip both cameras see: 0.36 m wide between the footprints' edges
+      // the strip both cameras' outlines share (the sim cameras send no calibration: the default lens, 2 m up, 2.2 m apart)
       const xs = o.polygon.map((p) => p[0]);
-      const w = (await call<Pt>(page, 'h.worldToScreen(0.36, 0)'))[0] - (await call<Pt>(page, 'h.worldToScreen(0, 0)'))[0];
+      const w = (await call<Pt>(page, `h.worldToScreen(${STRIP_M}, 0)`))[0] - (await call<Pt>(page, 'h.worldToScreen(0, 0)'))[0];
       expect(Math.max(...xs) - Math.min(...xs)).toBeGreaterThan(0.8 * w);
       expect(Math.max(...xs) - Math.min(...xs)).toBeLessThan(1.3 * w);
       const px = await overlapPixels(o.polygon);

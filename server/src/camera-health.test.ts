@@ -6,7 +6,7 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { McapStreamReader } from '@mcap/core';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
-import type { CameraInfo, Cameras, Pose } from '@roundel/protocol';
+import type { CameraInfo, Cameras, ErrorMessage, Pose } from '@roundel/protocol';
 import { driftMsPerMin, lastPongProblem } from './camera-health.ts';
 import { createHub, type Hub } from './hub.ts';
 import { createLogger } from './log.ts';
@@ -90,7 +90,7 @@ describe('clock sync with four timestamps (ping.lastPong)', () => {
     expect(late.some((l) => l >= 3)).toBe(true);
     // a forged lastPong is answered with badMessage, the connection carries on
     cam.send({ type: 'ping', clientTimeMs: camNow(), lastPong: { clientSendMs: camNow(), serverTimeMs: Date.now() + 60_000, clientReceiveMs: camNow() } });
-    const err = await cam.next((m) => m.type === 'error' && m.ref === 'ping', 3000, true);
+    const err = await cam.next((m): m is ErrorMessage => m.type === 'error' && m.ref === 'ping', 3000, true);
     expect(err.code).toBe('badMessage');
     cam.send({ type: 'ping', clientTimeMs: camNow() });
     await cam.next((m) => m.type === 'pong', 3000, true);

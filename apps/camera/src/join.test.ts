@@ -1,7 +1,8 @@
 import { describe, expect, test } from 'vitest';
-import { parseJoinInput } from './join.ts';
+import { joinTarget, parseJoinInput } from './join.ts';
 import { defaultCameraModel } from '@roundel/geometry';
-import { cameraForFrame, edgeDistances, locateTargets } from './worker/locate.ts';
+import { computeEdgeDistances as edgeDistances } from '@roundel/protocol';
+import { cameraForFrame, locateTargets } from './worker/locate.ts';
 
 describe('join URL', () => {
   const page = { protocol: 'https:', host: '192.168.1.20:8443' };
@@ -18,6 +19,12 @@ describe('join URL', () => {
     const dev = { protocol: 'http:', host: 'localhost:5173' };
     expect(parseJoinInput('http://localhost:5173/camera/?token=t&hub=127.0.0.1:8443', dev)?.wsUrl).toBe('wss://127.0.0.1:8443/ws');
     expect(parseJoinInput('http://localhost:5173/camera/?token=t', dev)?.wsUrl).toBe('ws://localhost:5173/ws');
+  });
+  test('the join form: a pasted join link as it is, a hub address with a token, else null', () => {
+    expect(joinTarget('192.168.1.20:8443/camera/?slot=r0c1&token=t', '')).toBe('https://192.168.1.20:8443/camera/?slot=r0c1&token=t');
+    expect(joinTarget('192.168.1.20:8443', 'a b')).toBe('https://192.168.1.20:8443/camera/?token=a%20b');
+    expect(joinTarget('192.168.1.20:8443', '')).toBeNull();
+    expect(joinTarget('http://[bad', 't')).toBeNull();
   });
 });
 

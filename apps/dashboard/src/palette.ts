@@ -13,10 +13,6 @@ export const TARGET_COLOUR = '#ffe14d';
 /** Opacity of a camera footprint's fill over the floor. */
 export const FOOTPRINT_FILL_ALPHA = 0.22;
 
-export function hexToRgb(hex: string): [number, number, number] {
-  const n = parseInt(hex.slice(1), 16);
-  return [(n >> 16) & 255, (n >> 8) & 255, n & 255];
-}
 /** Velocity arrows (length = 1 s of travel, open head). */
 export const VELOCITY_COLOUR = '#ff8c42';
 /** Heading arrows (fixed length, filled head) from a marker's decoded orientation. */

@@ -1,18 +1,43 @@
 // A dashboard / robot / camera socket to a hub that records every message and can wait for one: for simulations,
-// experiments and tests that drive a real hub over real sockets.
+// experiments and tests that drive a real hub over real sockets. One connection, no reconnect (a test must see a drop);
+// the reconnecting client is @roundel/client's HubSocket. Messages are the protocol's, checked by its parser.
 import WebSocket from 'ws';
-import { PROTOCOL_VERSION } from '@roundel/protocol';
+import {
+  parseMessage,
+  PROTOCOL_VERSION,
+  type ClientToHub,
+  type ConsumerToHub,
+  type Hello,
+  type HubToCamera,
+  type HubToConsumer,
+  type ParseFailure,
+  type Role,
+} from '@roundel/protocol';
 
-export type HubMessage = { type: string; [k: string]: unknown };
+/** What a hub sends: to a camera, or to a dashboard or robot. */
+export type HubMessage = HubToConsumer | HubToCamera;
+
+/** The hello fields a HubClient sends after `type` and `protocolVersion`. */
+export type HelloFields = Omit<Hello, 'type' | 'protocolVersion'>;
+
+/** Parses one frame from the hub for a client of `role`. */
+function parseFromHub(role: Role, data: WebSocket.RawData): { ok: true; message: HubMessage } | ParseFailure {
+  const text = String(data);
+  return role === 'camera' ? parseMessage('hubToCamera', text) : parseMessage('hubToConsumer', text);
+}
 
 export class HubClient {
   readonly messages: HubMessage[] = [];
+  /** Frames from the hub the protocol's parser refused (a hub bug): kept, never among `messages`. */
+  readonly invalid: ParseFailure[] = [];
   private waiters: { pred: (m: HubMessage) => boolean; resolve: (m: HubMessage) => void }[] = [];
   private requests = 0;
 
-  constructor(readonly ws: WebSocket) {
+  constructor(readonly ws: WebSocket, readonly role: Role) {
     ws.on('message', (d) => {
-      const m = JSON.parse(String(d)) as HubMessage;
+      const r = parseFromHub(role, d);
+      if (!r.ok) { this.invalid.push(r); return; }
+      const m = r.message;
       this.messages.push(m);
       for (const w of [...this.waiters]) if (w.pred(m)) { this.waiters.splice(this.waiters.indexOf(w), 1); w.resolve(m); }
     });
@@ -20,40 +45,45 @@ export class HubClient {
   }
 
   /** Opens a socket to `wsUrl` (the hub's self-signed certificate accepted) and sends `hello` with these fields. */
-  static async hello(wsUrl: string, hello: Record<string, unknown>): Promise<HubClient> {
+  static async hello(wsUrl: string, hello: HelloFields): Promise<HubClient> {
     const ws = new WebSocket(wsUrl, { rejectUnauthorized: false });
-    const c = new HubClient(ws);
+    const c = new HubClient(ws, hello.role);
     await new Promise<void>((resolve, reject) => { ws.once('open', () => resolve()); ws.once('error', reject); });
     c.send({ type: 'hello', protocolVersion: PROTOCOL_VERSION, ...hello });
     return c;
   }
 
   /** hello, then waits for the hub's welcome. */
-  static async open(wsUrl: string, hello: Record<string, unknown>): Promise<HubClient> {
+  static async open(wsUrl: string, hello: HelloFields): Promise<HubClient> {
     const c = await HubClient.hello(wsUrl, hello);
     await c.next((m) => m.type === 'welcome');
     return c;
   }
 
-  send(m: unknown): void { if (this.ws.readyState === WebSocket.OPEN) this.ws.send(JSON.stringify(m)); }
+  send(m: ClientToHub): void { if (this.ws.readyState === WebSocket.OPEN) this.ws.send(JSON.stringify(m)); }
 
   /** The first message matching `pred` (already received, unless onlyNew, or arriving within timeoutMs). */
+  next<T extends HubMessage>(pred: (m: HubMessage) => m is T, timeoutMs?: number, onlyNew?: boolean): Promise<T>;
+  next(pred: (m: HubMessage) => boolean, timeoutMs?: number, onlyNew?: boolean): Promise<HubMessage>;
   next(pred: (m: HubMessage) => boolean, timeoutMs = 5000, onlyNew = false): Promise<HubMessage> {
     const have = onlyNew ? undefined : this.messages.find(pred);
     if (have) return Promise.resolve(have);
     return new Promise((resolve, reject) => {
-      const t = setTimeout(() => reject(new Error(`timed out waiting for the hub; got ${this.messages.map((m) => m.type).join(',')}`)), timeoutMs);
+      const t = setTimeout(() => {
+        const bad = this.invalid.length ? `; ${this.invalid.length} invalid, the last ${this.invalid.at(-1)!.code}: ${this.invalid.at(-1)!.message}` : '';
+        reject(new Error(`timed out waiting for the hub; got ${this.messages.map((m) => m.type).join(',')}${bad}`));
+      }, timeoutMs);
       this.waiters.push({ pred, resolve: (m) => { clearTimeout(t); resolve(m); } });
     });
   }
 
   /** Sends an admin request with a fresh requestId; resolves on its ack, throws the hub's error naming the request. */
-  async request(m: HubMessage): Promise<void> {
+  async request(m: ConsumerToHub): Promise<void> {
     const requestId = `r${++this.requests}`;
     const from = this.messages.length;
-    this.send({ ...m, requestId });
+    this.send({ ...m, requestId } as ConsumerToHub);
     const r = await this.next((x) => this.messages.indexOf(x) >= from && ((x.type === 'ack' && x.requestId === requestId) || (x.type === 'error' && x.ref === m.type)));
-    if (r.type === 'error') throw new Error(`${m.type}: ${String(r.code)} ${String(r.message)}`);
+    if (r.type === 'error') throw new Error(`${m.type}: ${r.code} ${r.message}`);
   }
 
   close(): void { this.ws.close(); }
@@ -63,12 +93,14 @@ export class HubClient {
  * A dashboard or robot socket that has said hello with `role` and `token` and been welcomed; every message (the welcome
  * too) goes to onMessage. Rejects with the hub's error when it refuses the hello.
  */
-export function connectClient(wsUrl: string, token: string, role: 'dashboard' | 'robot', onMessage: (m: HubMessage) => void): Promise<WebSocket> {
+export function connectClient(wsUrl: string, token: string, role: 'dashboard' | 'robot', onMessage: (m: HubToConsumer) => void): Promise<WebSocket> {
   return new Promise((resolve, reject) => {
     const ws = new WebSocket(wsUrl, { rejectUnauthorized: false });
-    ws.on('open', () => ws.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role, token })));
+    ws.on('open', () => ws.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role, token } satisfies Hello)));
     ws.on('message', (d) => {
-      const m = JSON.parse(String(d)) as HubMessage;
+      const r = parseMessage('hubToConsumer', String(d));
+      if (!r.ok) { reject(new Error(`the hub sent a message the protocol refuses (${r.code}): ${r.message}`)); return; }
+      const m = r.message;
       if (m.type === 'welcome') resolve(ws);
       if (m.type === 'error') reject(new Error(`${m.code}: ${m.message}`));
       onMessage(m);

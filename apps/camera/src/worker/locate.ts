@@ -17,9 +17,6 @@ export function cameraForFrame(cal: CameraModel | null, width: number, height: n
   return { ...cal, width, height, fx: cal.fx * s, fy: cal.fy * s, cx: (cal.cx + 0.5) * s - 0.5, cy: (cal.cy + 0.5) * s - 0.5 };
 }
 
-/** Distance from the ellipse's axis-aligned extent to each frame edge, px: the protocol's definition. */
-export const edgeDistances = computeEdgeDistances;
-
 const clampAngle = (a: number) => {
   let x = a;
   while (x <= -Math.PI / 2) x += Math.PI;
@@ -45,7 +42,8 @@ export function locateTargets(targets: Target[], cam: CameraModel, s: LocateSett
       positionCam: null,
       normalCam: null,
       stdM: null,
-      edgeDistances: edgeDistances(ellipse, width, height),
+      // distance from the ellipse's axis-aligned extent to each frame edge, px: the protocol's definition
+      edgeDistances: computeEdgeDistances(ellipse, width, height),
       score: Math.min(1, Math.max(0, t.score)),
     };
     if (typeof t.id === 'number') {
