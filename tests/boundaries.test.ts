@@ -17,8 +17,8 @@ const allowed: Record<string, string[]> = {
   'packages/client': ['@roundel/protocol'],
   'packages/calibration': ['@roundel/detector', '@roundel/geometry'],
   server: ['@roundel/protocol', '@roundel/geometry', '@roundel/sheets', '@roundel/client', '@roundel/detector', '@roundel/scene', '@roundel/calibration'],
-  'apps/camera': ['@roundel/protocol', '@roundel/geometry', '@roundel/detector', '@roundel/calibration', '@roundel/sheets'],
-  'apps/dashboard': ['@roundel/protocol', '@roundel/geometry', '@roundel/sheets'],
+  'apps/camera': ['@roundel/protocol', '@roundel/client', '@roundel/geometry', '@roundel/detector', '@roundel/calibration', '@roundel/sheets'],
+  'apps/dashboard': ['@roundel/protocol', '@roundel/client', '@roundel/geometry', '@roundel/sheets'],
 };
 
 /** Folders whose shipped code runs in a phone's worker as well as in Node: no node: modules, no Node globals. */
