@@ -1,18 +1,8 @@
 // A dashboard / robot / camera socket to a hub that records every message and can wait for one: for simulations,
 // experiments and tests that drive a real hub over real sockets. One connection, no reconnect (a test must see a drop);
-// the reconnecting client is @roundel/client's HubSocket. Messages are the protocol's, checked by its parser.
+// the reconnecting client is @roundel/client's HubSocket. Messages are typed with the protocol's.
 import WebSocket from 'ws';
-import {
-  parseMessage,
-  PROTOCOL_VERSION,
-  type ClientToHub,
-  type ConsumerToHub,
-  type Hello,
-  type HubToCamera,
-  type HubToConsumer,
-  type ParseFailure,
-  type Role,
-} from '@roundel/protocol';
+import { PROTOCOL_VERSION, type ClientToHub, type ConsumerToHub, type Hello, type HubToCamera, type HubToConsumer } from '@roundel/protocol';
 
 /** What a hub sends: to a camera, or to a dashboard or robot. */
 export type HubMessage = HubToConsumer | HubToCamera;
@@ -20,24 +10,22 @@ export type HubMessage = HubToConsumer | HubToCamera;
 /** The hello fields a HubClient sends after `type` and `protocolVersion`. */
 export type HelloFields = Omit<Hello, 'type' | 'protocolVersion'>;
 
-/** Parses one frame from the hub for a client of `role`. */
-function parseFromHub(role: Role, data: WebSocket.RawData): { ok: true; message: HubMessage } | ParseFailure {
-  const text = String(data);
-  return role === 'camera' ? parseMessage('hubToCamera', text) : parseMessage('hubToConsumer', text);
+/**
+ * One frame from the hub as the protocol's message. Not validated: these sockets run in the process of the hub they
+ * measure, and a schema check of every `poses` message would slow that hub (the hub's own tests check what it sends).
+ */
+function fromHub<T extends HubMessage = HubMessage>(data: WebSocket.RawData): T {
+  return JSON.parse(String(data)) as T;
 }
 
 export class HubClient {
   readonly messages: HubMessage[] = [];
-  /** Frames from the hub the protocol's parser refused (a hub bug): kept, never among `messages`. */
-  readonly invalid: ParseFailure[] = [];
   private waiters: { pred: (m: HubMessage) => boolean; resolve: (m: HubMessage) => void }[] = [];
   private requests = 0;
 
-  constructor(readonly ws: WebSocket, readonly role: Role) {
+  constructor(readonly ws: WebSocket) {
     ws.on('message', (d) => {
-      const r = parseFromHub(role, d);
-      if (!r.ok) { this.invalid.push(r); return; }
-      const m = r.message;
+      const m = fromHub(d);
       this.messages.push(m);
       for (const w of [...this.waiters]) if (w.pred(m)) { this.waiters.splice(this.waiters.indexOf(w), 1); w.resolve(m); }
     });
@@ -47,7 +35,7 @@ export class HubClient {
   /** Opens a socket to `wsUrl` (the hub's self-signed certificate accepted) and sends `hello` with these fields. */
   static async hello(wsUrl: string, hello: HelloFields): Promise<HubClient> {
     const ws = new WebSocket(wsUrl, { rejectUnauthorized: false });
-    const c = new HubClient(ws, hello.role);
+    const c = new HubClient(ws);
     await new Promise<void>((resolve, reject) => { ws.once('open', () => resolve()); ws.once('error', reject); });
     c.send({ type: 'hello', protocolVersion: PROTOCOL_VERSION, ...hello });
     return c;
@@ -69,10 +57,7 @@ export class HubClient {
     const have = onlyNew ? undefined : this.messages.find(pred);
     if (have) return Promise.resolve(have);
     return new Promise((resolve, reject) => {
-      const t = setTimeout(() => {
-        const bad = this.invalid.length ? `; ${this.invalid.length} invalid, the last ${this.invalid.at(-1)!.code}: ${this.invalid.at(-1)!.message}` : '';
-        reject(new Error(`timed out waiting for the hub; got ${this.messages.map((m) => m.type).join(',')}${bad}`));
-      }, timeoutMs);
+      const t = setTimeout(() => reject(new Error(`timed out waiting for the hub; got ${this.messages.map((m) => m.type).join(',')}`)), timeoutMs);
       this.waiters.push({ pred, resolve: (m) => { clearTimeout(t); resolve(m); } });
     });
   }
@@ -98,9 +83,7 @@ export function connectClient(wsUrl: string, token: string, role: 'dashboard' | 
     const ws = new WebSocket(wsUrl, { rejectUnauthorized: false });
     ws.on('open', () => ws.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role, token } satisfies Hello)));
     ws.on('message', (d) => {
-      const r = parseMessage('hubToConsumer', String(d));
-      if (!r.ok) { reject(new Error(`the hub sent a message the protocol refuses (${r.code}): ${r.message}`)); return; }
-      const m = r.message;
+      const m = fromHub<HubToConsumer>(d);
       if (m.type === 'welcome') resolve(ws);
       if (m.type === 'error') reject(new Error(`${m.code}: ${m.message}`));
       onMessage(m);
