@@ -28,7 +28,8 @@ export function renderCameras(app: App): void {
   const now = app.hubNow();
   const ago = (t: number | null) => (t === null ? '—' : `${Math.max(0, (now - t) / 1000).toFixed(1)} s ago`);
   const f = (x: number | undefined, d = 1) => (x === undefined ? '—' : x.toFixed(d));
-  const rows = [...app.cameras].sort((a, b) => (a.slot ?? '~').localeCompare(b.slot ?? '~')).map((c) => {
+  const cams = [...app.cameras].sort((a, b) => (a.slot ?? '~').localeCompare(b.slot ?? '~'));
+  const rows = cams.map((c) => {
     const calFile = (format: string, label: string) => `<a class="cal-export" data-format="${format}" href="/api/calibrations/${encodeURIComponent(c.deviceId)}?format=${format}&resolution=${c.calibration!.width}x${c.calibration!.height}&token=${encodeURIComponent(app.token)}">${label}</a>`;
     const cal = c.calibration
       ? `yes, RMS ${c.calibration.rms.toFixed(2)} px (${c.calibration.views} views)<br><small>export: ${calFile('json', 'JSON')} · ${calFile('opencv-yaml', 'OpenCV YAML')} · ${calFile('opencv-xml', 'XML')} · ${calFile('ros-yaml', 'ROS')}</small>`
@@ -49,7 +50,15 @@ export function renderCameras(app: App): void {
     return `<tr data-device="${esc(c.deviceId)}"><td>${c.slot ?? '—'}</td><td>${esc(c.name ?? c.deviceId)}</td>` +
       `<td><span class="state" style="color:${STATE_COLOURS[c.state]}">${c.state}</span></td>` +
       `<td>${c.resolution ? `${c.resolution.width}×${c.resolution.height}` : '—'}</td><td>${f(c.fps)}</td><td>${f(c.msPerFrame)}</td>` +
-      `<td>${bat}</td><td>${lat}</td><td>${clock}${lag}</td><td>${calCell}</td><td>${report}</td><td>${c.connected ? ago(c.lastSeenMs) : `offline, ${ago(c.lastSeenMs)}`}</td></tr>`;
+      `<td>${bat}</td><td>${lat}</td><td>${clock}${lag}</td><td>${calCell}</td><td>${report}</td><td class="seen"></td></tr>`;
   }).join('');
-  $('cameras').querySelector('tbody')!.innerHTML = rows || '<tr><td colspan="12" class="hint">No camera has joined yet: scan a QR code under Setup with a phone.</td></tr>';
+  // the rows are replaced only when something but the ages changed, so links in them stay put while the ages tick
+  const html = rows || '<tr><td colspan="12" class="hint">No camera has joined yet: scan a QR code under Setup with a phone.</td></tr>';
+  const tbody = $('cameras').querySelector('tbody')!;
+  if (tbody.dataset.html !== html) { tbody.innerHTML = html; tbody.dataset.html = html; }
+  tbody.querySelectorAll('td.seen').forEach((td, i) => {
+    const c = cams[i];
+    const text = c.connected ? ago(c.lastSeenMs) : `offline, ${ago(c.lastSeenMs)}`;
+    if (td.textContent !== text) td.textContent = text;
+  });
 }
