@@ -1,17 +1,8 @@
 // Detector targets → protocol targets: true-centre pixel, camera-frame pose and edge distances. No DOM, runs in the worker.
 import { resolvePoseByCode, type Target } from '@roundel/detector';
-import { ellipseToPose, idealCamera, projectPoint, undistortPixel, type CameraModel } from '@roundel/geometry';
+import { ellipseToPose, projectPoint, undistortPixel, type CameraModel } from '@roundel/geometry';
 import { computeEdgeDistances, type DetectedTarget } from '@roundel/protocol';
 import type { LocateSettings } from './messages.ts';
-
-/** Horizontal field of view assumed for an uncalibrated phone camera, degrees (typical rear cameras: 60-70). */
-export const DEFAULT_HFOV_DEG = 60;
-
-/** A distortion-free camera model with the principal point at the image centre, for phones without a calibration. */
-export function defaultCamera(width: number, height: number, hfovDeg = DEFAULT_HFOV_DEG): CameraModel {
-  if (!(hfovDeg > 1 && hfovDeg < 179)) throw new Error(`hfovDeg must be in (1, 179) degrees, got ${hfovDeg}`);
-  return idealCamera(width, height, width / 2 / Math.tan((hfovDeg * Math.PI) / 360));
-}
 
 /**
  * The calibration to use for a width x height frame: the calibrated model itself, or a uniformly scaled copy when the
@@ -25,9 +16,6 @@ export function cameraForFrame(cal: CameraModel | null, width: number, height: n
   // pixel centres at integers: u' + 0.5 = s (u + 0.5)
   return { ...cal, width, height, fx: cal.fx * s, fy: cal.fy * s, cx: (cal.cx + 0.5) * s - 0.5, cy: (cal.cy + 0.5) * s - 0.5 };
 }
-
-/** Distance from the ellipse's axis-aligned extent to each frame edge, px: the protocol's definition. */
-export const edgeDistances = computeEdgeDistances;
 
 const clampAngle = (a: number) => {
   let x = a;
@@ -54,7 +42,8 @@ export function locateTargets(targets: Target[], cam: CameraModel, s: LocateSett
       positionCam: null,
       normalCam: null,
       stdM: null,
-      edgeDistances: edgeDistances(ellipse, width, height),
+      // distance from the ellipse's axis-aligned extent to each frame edge, px: the protocol's definition
+      edgeDistances: computeEdgeDistances(ellipse, width, height),
       score: Math.min(1, Math.max(0, t.score)),
     };
     if (typeof t.id === 'number') {
