@@ -124,7 +124,11 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
       settings = next;
       c.setSettings({ handoff: next.handoff, fusion: next.fusion });
     },
-    tick: (nowMs) => wire(c.tick(nowMs)),
+    tick: (nowMs) => {
+      const out = wire(c.tick(nowMs));
+      registration.tick();
+      return out;
+    },
     onPing: (slot, clientTimeMs, receiveTimeMs) => c.onPing(slot, clientTimeMs, receiveTimeMs),
     onClockSample: (slot, sample) => void c.addClockSample(slot, sample),
     onStatus: (slot, status, receiveTimeMs) => wire(c.onStatus(slot, status, receiveTimeMs)),

@@ -38,6 +38,13 @@ export function toRegistrationMessage(r: RegistrationResult, state: Registration
   };
 }
 
+/**
+ * Progress (both solves) is computed in the coordinator's tick, never per frame, and at most every intervalMs or this
+ * many times as long as the last one took, whichever is longer: registration takes at most a tenth of the hub's time
+ * however many views it holds, and none of a camera's time budget.
+ */
+const SOLVE_SHARE = 10;
+
 /** A wand fit is refused when the fit from passes knows a camera to be later than this, ms (the wand's pairs then lie that far apart in time: 4 cm at 1 m/s). */
 const WAND_MAX_LAG_MS = 40;
 
@@ -61,6 +68,8 @@ export class RegistrationSession {
   private readonly intervalMs: number;
   private readonly now: () => number;
   private lastSentMs = -Infinity;
+  /** How long the last progress took (injected clock), ms. */
+  private lastSolveMs = 0;
 
   constructor(o: RegistrationSessionOptions) {
     this.worldFromGrid = o.worldTransform ? pose2To3(o.worldTransform) : undefined;
@@ -104,14 +113,21 @@ export class RegistrationSession {
     return { kind: 'none', why: `${missing.join(', ')} not registered (${wandWhy}); from the robots' passes: ${passWhy || 'nothing seen yet'}` };
   }
 
-  /** A camera frame (capture time in hub clock); returns a progress message when one is due. */
-  observe(slot: string, msg: Detections, captureHubMs: number): RegistrationMessage | null {
+  /** A camera frame (capture time in hub clock): collected only (cheap); the solves run in `tick`. */
+  observe(slot: string, msg: Detections, captureHubMs: number): void {
     this.registration.observe(slot, msg, captureHubMs);
     this.joint.observe(slot, msg, captureHubMs);
+  }
+
+  /** The coordinator's tick: a progress message when one is due (the solves run here, throttled by SOLVE_SHARE), else null. */
+  tick(): RegistrationMessage | null {
     const t = this.now();
-    if (t - this.lastSentMs < this.intervalMs) return null;
-    this.lastSentMs = t;
-    return this.message('collecting');
+    if (t - this.lastSentMs < Math.max(this.intervalMs, SOLVE_SHARE * this.lastSolveMs)) return null;
+    const m = this.message('collecting');
+    const done = this.now();
+    this.lastSolveMs = Math.max(0, done - t);
+    this.lastSentMs = done;
+    return m;
   }
 
   message(state: RegistrationMessage['state']): RegistrationMessage {
@@ -216,10 +232,13 @@ export function createRegistrationControl(deps: RegistrationHubDeps) {
         return `acceptRegistration: ${(err as Error).message}`;
       }
     },
-    /** Every camera `detections` while a registration runs. */
+    /** Every camera `detections` while a registration runs: collected only (its cost is the camera's budget). */
     onDetections(slot: string, msg: Detections): void {
-      if (!session) return;
-      const out = session.observe(slot, msg, deps.captureHubTime(slot, msg.captureTimeMs));
+      session?.observe(slot, msg, deps.captureHubTime(slot, msg.captureTimeMs));
+    },
+    /** The coordinator's tick: progress to the dashboards when due (the solves run here, not per frame). */
+    tick(): void {
+      const out = session?.tick();
       if (out) deps.broadcast(out);
     },
     /** The grid changed: a running registration no longer applies. */

@@ -133,19 +133,21 @@ describe('automatic registration (wanding)', () => {
     run.coord.setWorldFrame({ source: 'originCamera', originSlot: 'r0c0', transform: { theta, tx, ty } });
     const session = new RegistrationSession({ grid: run.world.grid(), slots: ['r0c0', 'r0c1'], worldTransform: { theta, tx, ty }, now: () => run.world.timeMs });
     const sent: RegistrationMessage[] = [];
-    // The hub feeds the session from its detections handler; here the harness's registration is replaced by the session's.
+    // The hub feeds the session from its detections handler and asks for progress in its tick; here the harness's registration is replaced by the session's.
     const frames = Math.ceil(periodS * FPS);
     let f = 0;
     for (; f < 20; f++) for (const m of run.world.step()) if (m.message.type === 'detections') {
       run.coord.onDetections(m.cameraId, m.message, m.receiveTimeMs);
-      const out = session.observe(m.slotId, m.message, run.coord.clockOf(m.cameraId).toHubTime(m.message.captureTimeMs));
+      session.observe(m.slotId, m.message, run.coord.clockOf(m.cameraId).toHubTime(m.message.captureTimeMs));
+      const out = session.tick();
       if (out) sent.push(out);
     }
     expect(() => session.accept()).toThrow(RegistrationNotReadyError);
     expect(() => session.accept()).toThrow(/r0c1 not registered \(r0c0\|r0c1: 0 of 40 pairs\)/);
     for (; f < frames; f++) for (const m of run.world.step()) if (m.message.type === 'detections') {
       run.coord.onDetections(m.cameraId, m.message, m.receiveTimeMs);
-      const out = session.observe(m.slotId, m.message, run.coord.clockOf(m.cameraId).toHubTime(m.message.captureTimeMs));
+      session.observe(m.slotId, m.message, run.coord.clockOf(m.cameraId).toHubTime(m.message.captureTimeMs));
+      const out = session.tick();
       if (out) sent.push(out);
     }
     expect(sent.length).toBeGreaterThan(periodS * 1.5);
