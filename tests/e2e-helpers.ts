@@ -201,17 +201,23 @@ function captureThreads(profileDir: string): number[] {
 
 /**
  * Chromium's fake camera reads the file on a timer and never catches up after a late tick, so on a busy machine a
- * phone's video slowly falls behind the others (its frames then show an older scene than their capture time says). The
- * file player barely uses the CPU; raising its scheduling priority keeps its frames on time (a phone's camera hardware
- * does this). Returns the number of threads changed (0 where the OS does not allow it).
+ * phone's video slowly falls behind the others (its frames then show an older scene than their capture time says: its
+ * lag changes while registration collects, which no constant-lag fit can explain). The file player barely uses the
+ * CPU; a raised nice value for the capture process's threads and real-time scheduling (SCHED_FIFO, low priority) for
+ * its file player's thread (CaptureThread) keep its frames on time, as a phone's camera hardware does. Returns the
+ * threads changed and how many players run real-time (none where the OS does not allow it).
  */
-export function prioritizeCapture(run: Pick<E2ERun, 'phones'>, nice = -8): number {
-  let n = 0;
+export function prioritizeCapture(run: Pick<E2ERun, 'phones'>, nice = -8): { threads: number; realtime: number } {
+  let threads = 0, realtime = 0;
   for (const p of run.phones)
     for (const tid of captureThreads(p.profileDir)) {
-      try { setPriority(tid, nice); n++; } catch { /* not permitted: timing stays best effort */ }
+      try { setPriority(tid, nice); threads++; } catch { /* not permitted: timing stays best effort */ }
+      let name = '';
+      try { name = readFileSync(`/proc/${tid}/comm`, 'utf8').trim(); } catch { continue; /* gone */ }
+      if (name !== 'CaptureThread') continue;
+      try { execFileSync('chrt', ['-f', '-p', '2', String(tid)], { stdio: 'ignore' }); realtime++; } catch { /* no chrt or not permitted */ }
     }
-  return n;
+  return { threads, realtime };
 }
 
 // ---------------------------------------------------------------- the run
@@ -545,6 +551,31 @@ export interface ScenarioResult {
   hubLag: Record<string, { ms: number; stdMs: number } | null>;
 }
 
+/**
+ * Per phone, every 500 ms in [fromMs, toMs]: how late it shows the world behind the least late phone (its stamps behind
+ * the others' — file playback — plus its video's own lag), ms; and the largest spread of the phones' scene times.
+ */
+export function playbackDelays(run: E2ERun, fromMs: number, toMs: number): { maxSpreadMs: number; delays: Record<string, number[]> } {
+  let maxSpreadMs = 0;
+  const delays: Record<string, number[]> = Object.fromEntries(run.phones.map((p) => [p.slot, []]));
+  for (let t = fromMs; t < toMs; t += 500) {
+    maxSpreadMs = Math.max(maxSpreadMs, sceneSpreadMs(run, t));
+    const now = Object.fromEntries(Object.entries(sceneNowMs(run, t)).map(([slot, s]) => [slot, s - videoLagOf(run, slot) * 1000]));
+    const lead = Math.max(...Object.values(now).filter(Number.isFinite));
+    for (const [slot, s] of Object.entries(now)) if (Number.isFinite(s)) delays[slot].push(lead - s);
+  }
+  return { maxSpreadMs, delays };
+}
+
+/** What the hub and the phones' videos did while registration collected (logged at the wand phase's end). */
+function collectionReport(run: E2ERun, fromMs: number, toMs: number): string {
+  const { maxSpreadMs, delays } = playbackDelays(run, fromMs, toMs);
+  const st = run.hub.stats;
+  const late = Object.entries(delays).map(([slot, xs]) => `${slot} ${xs.length ? `${Math.min(...xs).toFixed(0)}/${percentile(xs, 50).toFixed(0)}/${Math.max(...xs).toFixed(0)}` : '-'}`).join(', ');
+  return `while collecting: phones' playback behind the least late (min/median/max) ${late} ms, scene-time spread up to ${maxSpreadMs.toFixed(0)} ms; ` +
+    `hub: ${st.messagesIn} messages in, ${st.overBudgetFrames} frames over budget, ${st.implausibleFrames} implausible, errors sent ${JSON.stringify(st.errorsSent)}`;
+}
+
 /** Plays the scene once from frame 0: registration while the wand phase runs, accept at its end, then the crossing phase. */
 export async function runScenario(run: E2ERun, log: (l: string) => void, o: { settleS?: number; atCrossingEnd?: () => Promise<void>; restarts?: number; maxSpreadMs?: number } = {}): Promise<ScenarioResult> {
   const { scene } = run;
@@ -555,13 +586,14 @@ export async function runScenario(run: E2ERun, log: (l: string) => void, o: { se
   let spread = Infinity;
   for (let k = 0; k < (o.restarts ?? 8) && spread > (o.maxSpreadMs ?? 35); k++) {
     const start = await restartVideos(run, scene.fps + 1 + (k % 2));
-    const threads = prioritizeCapture(run);
+    const prio = prioritizeCapture(run);
     await sleep(1200);
     for (const p of run.phones) await p.pull();
     spread = sceneSpreadMs(run, Date.now() - 100);
-    log(`videos restarted together: start spread ${start.toFixed(0)} ms, scene-time spread 1 s later ${spread.toFixed(0)} ms (${threads} capture threads prioritised)`);
+    log(`videos restarted together: start spread ${start.toFixed(0)} ms, scene-time spread 1 s later ${spread.toFixed(0)} ms (${prio.threads} capture threads prioritised, ${prio.realtime} file players real-time)`);
   }
   await request(run.admin, { type: 'startRegistration' });
+  const collectFromMs = Date.now();
   const counters: Record<string, [number, number][]> = Object.fromEntries(run.phones.map((p) => [p.slot, []]));
   let sampling = true;
   const sampler = (async () => {
@@ -577,6 +609,8 @@ export async function runScenario(run: E2ERun, log: (l: string) => void, o: { se
     await waitForFrame(run, wandEnd, (scene.phases.find((x) => x.name === 'wand')!.toS + 40) * 1000);
     const last = run.registrations.at(-1);
     log(`wand phase over: ${last ? `${last.overlaps.map((x) => `${x.a}|${x.b} ${x.pairs} pairs${x.ready ? '' : ` (${x.reason})`}`).join(', ')}` : 'no progress message'}`);
+    for (const p of run.phones) await p.pull();
+    log(collectionReport(run, collectFromMs, Date.now()));
     const from = run.admin.messages.length;
     await request(run.admin, { type: 'acceptRegistration' });
     const acceptEpochMs = Date.now();
@@ -592,15 +626,7 @@ export async function runScenario(run: E2ERun, log: (l: string) => void, o: { se
     if (!Number.isFinite(crossToMs)) throw new Error('no phone showed the last crossing frame');
     const errors = poseErrors(run, run.poses.filter((p) => (p.pose.timeMs ?? 0) >= crossFromMs && (p.pose.timeMs ?? 0) <= crossToMs));
     const settings = (await run.phones[0].hooks<{ edgeThreshold: number; pauseAfterMisses: number }>('__roundel.settings.handoff'));
-    let maxSpreadMs = 0;
-    const delays: Record<string, number[]> = Object.fromEntries(run.phones.map((p) => [p.slot, []]));
-    for (let t = crossFromMs; t < crossToMs; t += 500) {
-      maxSpreadMs = Math.max(maxSpreadMs, sceneSpreadMs(run, t));
-      // how late each phone shows the world: its stamps behind the others' (file playback) plus its video's own lag
-      const now = Object.fromEntries(Object.entries(sceneNowMs(run, t)).map(([slot, s]) => [slot, s - videoLagOf(run, slot) * 1000]));
-      const lead = Math.max(...Object.values(now).filter(Number.isFinite));
-      for (const [slot, s] of Object.entries(now)) if (Number.isFinite(s)) delays[slot].push(lead - s);
-    }
+    const { maxSpreadMs, delays } = playbackDelays(run, crossFromMs, crossToMs);
     const playbackDelayMs = Object.fromEntries(Object.entries(delays).map(([slot, xs]) => [slot, percentile(xs, 50)]));
     const playbackDelayRangeMs = Object.fromEntries(Object.entries(delays).map(([slot, xs]) => [slot, [Math.min(...xs), Math.max(...xs)] as [number, number]]));
     const cams = [...run.admin.messages].reverse().find((m) => m.type === 'cameras') as { cameras: CameraInfo[] } | undefined;
@@ -698,6 +724,15 @@ export function report(run: E2ERun, r: ScenarioResult, checks: HandoffCheck[]): 
   lines.push(`world error after registration, ${e.length} poses: median ${percentile(e, 50).toFixed(2)} mm, p95 ${percentile(e, 95).toFixed(2)} mm, p99 ${percentile(e, 99).toFixed(2)} mm, max ${Math.max(...e).toFixed(2)} mm`);
   lines.push(`world error under each camera (median / p99): ${Object.entries(worldErrorBySlot(r, run.phones.map((p) => p.slot))).map(([slot, x]) => `${slot} ${(x.median * 1000).toFixed(2)} / ${(x.p99 * 1000).toFixed(2)} mm (${x.n})`).join(', ')}`);
   lines.push(`registration accepted: ${r.accepted.cameras.map((c) => `${c.slot} Δyaw ${c.deltaYawDeg.toFixed(2)}° Δ ${(Math.hypot(c.deltaM[0], c.deltaM[1]) * 1000).toFixed(1)} mm`).join(', ')}; passes seen: ${r.accepted.overlaps.map((o) => `${o.a}|${o.b} ${o.pairs}`).join(', ')}`);
+  const worst = [...r.errors].sort((a, b) => b.errorM - a.errorM).slice(0, 6);
+  lines.push(`largest world errors: ${worst.map((x) => `${(x.errorM * 1000).toFixed(1)} mm at +${(((x.pose.pose.timeMs ?? 0) - r.crossFromMs) / 1000).toFixed(2)} s (${(x.pose.pose.cameras ?? []).join('+')}, ${Math.hypot(x.pose.pose.velocity?.[0] ?? 0, x.pose.pose.velocity?.[1] ?? 0).toFixed(2)} m/s)`).join('; ')}`);
+  if (worst[0] && worst[0].errorM > 0.01) {
+    const tw = worst[0].pose.pose.timeMs ?? 0;
+    const near = r.errors.filter((x) => x.target === worst[0].target && Math.abs((x.pose.pose.timeMs ?? 0) - tw) <= 500).sort((a, b) => (a.pose.pose.timeMs ?? 0) - (b.pose.pose.timeMs ?? 0));
+    lines.push(`  around it: ${near.map((x) => `${(((x.pose.pose.timeMs ?? 0) - tw)).toFixed(0)} ms ${(x.pose.pose.cameras ?? []).join('+')} ${(x.errorM * 1000).toFixed(1)} mm (latency ${(x.pose.receivedEpochMs - (x.pose.pose.timeMs ?? 0)).toFixed(0)} ms)`).join(', ')}`);
+    const ev = run.events.filter((e) => Math.abs(e.timeMs - tw) < 1000).map((e) => `${(e.timeMs - tw).toFixed(0)} ms ${e.kind} ${e.camera}`);
+    lines.push(`  events around it: ${ev.join(', ') || 'none'}`);
+  }
   const targets = [...new Set(r.errors.map((x) => x.target))].sort();
   for (const t of targets) {
     const ps = r.errors.filter((x) => x.target === t);

@@ -8,7 +8,7 @@ import { IdVote } from './id-vote.ts';
 import { type CameraLag, LagEstimator, type LagView } from './lag.ts';
 import { buildSlots, type Edge, EDGES, pose2To3, ringDistance, type Slot, validateGrid } from './grid.ts';
 import { initState, positionCovariance, predict, update, type CvState } from './kalman.ts';
-import { composePose, fuseGaussian, invertPose, type Pose3, rotateVariance, solveLinear, transformPoint, type Vec3 } from '@roundel/geometry';
+import { composePose, fuseGaussian, invertPose, type Pose3, rotateVariance, transformPoint, type Vec3 } from '@roundel/geometry';
 import { type CoordinatorSettings, type CoordinatorSettingsPatch, DEFAULT_COORDINATOR_SETTINGS, mergeSettings } from './settings.ts';
 
 /** A message for one camera; send `message` as is. */
@@ -185,8 +185,6 @@ interface Track {
 
 /** A measured lag is applied once its standard deviation is at most this, ms. */
 const APPLY_LAG_MAX_STD_MS = 8;
-/** Below this acceleration (m/s²) a late camera's pose is predicted along a straight line, above along a parabola. */
-const ACCEL_SEEN_MPS2 = 0.4;
 /** Smaller lags (and lags under three standard deviations) are not applied: noise, not a late pipeline (10 ms is 1 cm at 1 m/s), ms. */
 const MIN_APPLIED_LAG_MS = 10;
 
@@ -540,15 +538,9 @@ export class Coordinator {
         this.event(out, receiveTimeMs, 'recovered', cam, `${track.id} found again by ${cam.slotId}`, [track.id]);
       }
       if (track.confirmed) {
-        // a late camera's pose is predicted forward to the time its frame reports (its newest information is that old),
-        // along a parabola through the track's views of the last VIEW_HISTORY_MS (the filter's own velocity follows each
-        // measurement's noise: 1.5 mm of noise at 30 fps shakes it by ~6 cm/s, 10 mm over 150 ms)
-        let st = track.state;
-        if (lagMs > 0 && reportedMs > st.timeMs) {
-          st = predict(st, reportedMs, q);
-          const mo = this.viewMotion(track, track.state.timeMs, reportedMs);
-          if (mo) for (let k = 0; k < 2; k++) { st.position[k] = track.state.position[k] + mo.d[k]; st.velocity[k] = mo.v[k]; }
-        }
+        // a late camera's pose is published at the time its frame shows the world (capture − lag), never extrapolated
+        // to the time the frame reports: a prediction over 100+ ms misses every start, stop and end of acceleration
+        const st = track.state;
         const pose: Pose = {
           targetId: track.id,
           position: [st.position[0], st.position[1], st.position[2]],
@@ -982,40 +974,6 @@ export class Coordinator {
     }
     track.state = track.base ? update(predict(track.base, g.timeMs, q), z, r) : initState(g.timeMs, z, r);
     return true;
-  }
-
-  /**
-   * Floor displacement from `fromMs` to `toMs` of a least-squares parabola (constant acceleration) through the track's
-   * views (every camera, lag-corrected times) of the last VIEW_HISTORY_MS, and its velocity at `toMs`; null with fewer
-   * than 6 views or less than 100 ms of them. (A straight line would give the velocity of 200 ms ago: a robot braking at
-   * 1 m/s² would be put 2 cm past its stop at a lag of 100 ms.)
-   */
-  private viewMotion(t: Track, fromMs: number, toMs: number): { d: [number, number]; v: [number, number] } | null {
-    const pts: [number, number, number][] = [];
-    for (const [cameraId, list] of t.views ?? []) {
-      const lag = this.lagInUse.get(cameraId) ?? 0;
-      for (const w of list) pts.push([(w.timeMs - lag - toMs) / 1000, w.z[0], w.z[1]]);
-    }
-    if (pts.length < 6) return null;
-    let lo = Infinity, hi = -Infinity;
-    for (const p of pts) { lo = Math.min(lo, p[0]); hi = Math.max(hi, p[0]); }
-    if (hi - lo < 0.1) return null;
-    const A = new Array<number>(9).fill(0), bx = [0, 0, 0], by = [0, 0, 0];
-    for (const [dt, x, y] of pts) {
-      const f = [1, dt, dt * dt];
-      for (let i = 0; i < 3; i++) { bx[i] += f[i] * x; by[i] += f[i] * y; for (let j = 0; j < 3; j++) A[i * 3 + j] += f[i] * f[j]; }
-    }
-    let cx: number[], cy: number[];
-    try { cx = solveLinear(A, bx, 3); cy = solveLinear(A, by, 3); } catch { return null; }
-    if (Math.hypot(cx[2], cy[2]) * 2 < ACCEL_SEEN_MPS2) {
-      // no acceleration to speak of: a straight line (its velocity is steadier than the parabola's end slope)
-      const n = A[0], st = A[1], stt = A[4], den = n * stt - st * st;
-      if (!(den > 1e-12)) return null;
-      cx = [0, (n * bx[1] - st * bx[0]) / den, 0];
-      cy = [0, (n * by[1] - st * by[0]) / den, 0];
-    }
-    const s = (fromMs - toMs) / 1000;
-    return { d: [-(cx[1] * s + cx[2] * s * s), -(cy[1] * s + cy[2] * s * s)], v: [cx[1], cy[1]] };
   }
 
   /** Keeps this camera's new view of the track (and forgets views older than VIEW_HISTORY_MS). */

@@ -44,6 +44,8 @@ export interface PassRunResult {
   allTrackIds: string[];
   /** Largest run of frames without a pose during the evaluated pass. */
   gapFrames: number;
+  /** Every pose of the evaluated pass with its world error, m. */
+  poses: (Pose & { errorM: number })[];
   refusals: string[];
 }
 
@@ -153,6 +155,6 @@ export function runPasses(o: PassRunOptions): PassRunResult {
   for (let i = 1; i < times.length; i++) gap = Math.max(gap, Math.round((times[i] - times[i - 1]) * fps / 1000) - 1);
   return {
     passesToRegister, result, errors, world: Object.fromEntries(Object.entries(bySlot).map(([k, v]) => [k, stats(v)])),
-    all: stats(evalPoses.map((p) => p.errorM)), trackIds: [...new Set(evalPoses.map((p) => p.targetId))], allTrackIds: [...allIds], gapFrames: gap, refusals: result.refusals,
+    all: stats(evalPoses.map((p) => p.errorM)), trackIds: [...new Set(evalPoses.map((p) => p.targetId))], allTrackIds: [...allIds], gapFrames: gap, poses: evalPoses, refusals: result.refusals,
   };
 }
