@@ -18,7 +18,11 @@ export interface JointRegistrationOptions {
   initialPoses?: Record<string, Pose3>;
   /** Starting lags, ms (e.g. the ones in use). */
   initialLagsMs?: Record<string, number>;
-  /** Ready when every camera's predicted 1-σ yaw, position and lag errors are at most these (default 0.066°, 1.66 mm, 3.3 ms: 3 σ inside 0.2°, 5 mm, 10 ms). */
+  /**
+   * Ready when every camera's predicted 1-σ yaw, position and lag errors are at most these (default 0.066°, 2 mm,
+   * 3.3 ms: yaw and lag 3 σ inside 0.2° and 10 ms; the position's σ is the 2-D one, √(σx² + σy²), so 5 mm = 2.5 of it
+   * is missed as rarely as 3 σ in one dimension: 0.2 % when both axes are alike, 1.2 % when one dominates).
+   */
   maxYawStdDeg?: number;
   maxPosStdM?: number;
   maxLagStdMs?: number;
@@ -113,7 +117,7 @@ export class JointRegistration {
       return v;
     };
     this.o = {
-      maxYawStdDeg: num('maxYawStdDeg', 0.066, 1e-4, 10), maxPosStdM: num('maxPosStdM', 0.00166, 1e-5, 1), maxLagStdMs: num('maxLagStdMs', 3.3, 0.01, 1000),
+      maxYawStdDeg: num('maxYawStdDeg', 0.066, 1e-4, 10), maxPosStdM: num('maxPosStdM', 0.002, 1e-5, 1), maxLagStdMs: num('maxLagStdMs', 3.3, 0.01, 1000),
       maxPlacementYawDeg: num('maxPlacementYawDeg', 3, 0.01, 180), maxPlacementM: num('maxPlacementM', 0.12, 0.001, 10), maxLagMs: num('maxLagMs', 500, 1, 10_000),
       maxResidualM: num('maxResidualM', 0.008, 1e-4, 1), halfWindowMs: num('halfWindowMs', 1000, 20, 2000), maxGapMs: num('maxGapMs', 350, 0, 2000),
       matchRadiusM: num('matchRadiusM', 0.35, 0.01, 10), maxViewsPerSlot: num('maxViewsPerSlot', 30_000, 100, 1e7), accelSigmaMps2: num('accelSigmaMps2', 0.01, 0.001, 100), timeJitterMs: num('timeJitterMs', 5, 0, 1000),
@@ -209,6 +213,13 @@ export class JointRegistration {
           const wt = (v: SegView) => v.tS - params[v.cam].lagS;
           if (wt(va[0]) > wt(vb[vb.length - 1]) + gap || wt(vb[0]) > wt(va[va.length - 1]) + gap) continue;
           const all = [...va, ...vb].sort((x, y) => wt(x) - wt(y));
+          const times = all.map(wt);
+          // the views within ±half of t: a binary search narrows the range, the exact test decides (O(log n), not O(n),
+          // per window: a coded marker's one track can hold every view of a long collection)
+          const near = (t: number, half: number): SegView[] => {
+            const first = (x: number) => { let a = 0, b = times.length; while (a < b) { const m = (a + b) >> 1; if (times[m] < x) a = m + 1; else b = m; } return a; };
+            return all.slice(first(t - half - 1e-6), first(t + half + 1e-6)).filter((v) => Math.abs(wt(v) - t) <= half);
+          };
           // candidate windows centred on each view: score = fewer of the two cameras' views in it
           const cand: { c: number; score: number }[] = [];
           let lo = 0, hi = 0; const cnt = [0, 0];
@@ -226,12 +237,12 @@ export class JointRegistration {
             if (picked.some((p) => Math.abs(p - t) < 2 * W)) continue;
             // the window shrinks (to 250 ms at least) until the marker moves on a straight line at constant speed in
             // it (a robot turning, accelerating or braking near the hand-off); a window that never does is not used
-            let half = W, vs = all.filter((v) => Math.abs(wt(v) - t) <= half), steady = false;
+            let half = W, vs = near(t, half), steady = false;
             for (;;) {
               if (this.steady(vs, params, t)) { steady = true; break; }
               if (half <= 0.25) break;
               half = Math.max(0.25, half * 0.7);
-              vs = all.filter((v) => Math.abs(wt(v) - t) <= half);
+              vs = near(t, half);
             }
             if (!steady) continue;
             if (vs.filter((v) => v.cam === ia).length < 3 || vs.filter((v) => v.cam === ib).length < 3) continue;
