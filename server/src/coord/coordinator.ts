@@ -453,8 +453,8 @@ export class Coordinator {
     const slot = this.slots.get(cam.slotId);
     const s = this.settingsValue;
     if (!cam.fullClockSamples) cam.clock.addOneWay(msg.captureTimeMs + msg.processingMs, receiveTimeMs);
-    // The frame shows the world `lag` before the time it reports: fusion and the filter use the corrected time; poses
-    // are published predicted forward to the reported time (so a late camera's poses neither lag nor stall).
+    // The frame shows the world `lag` before the time it reports: fusion, the filter and the published poses use the
+    // corrected time.
     const reportedMs = cam.clock.toHubTime(msg.captureTimeMs);
     const applied = this.appliedLag(cam, this.lag.lags());
     const lagMs = applied?.apply ? applied.lag.ms : 0;

@@ -18,11 +18,7 @@ export interface JointRegistrationOptions {
   initialPoses?: Record<string, Pose3>;
   /** Starting lags, ms (e.g. the ones in use). */
   initialLagsMs?: Record<string, number>;
-  /**
-   * Ready when every camera's predicted 1-σ yaw, position and lag errors are at most these (default 0.066°, 2 mm,
-   * 3.3 ms: yaw and lag 3 σ inside 0.2° and 10 ms; the position's σ is the 2-D one, √(σx² + σy²), so 5 mm = 2.5 of it
-   * is missed as rarely as 3 σ in one dimension: 0.2 % when both axes are alike, 1.2 % when one dominates).
-   */
+  /** Ready when every camera's predicted 1-σ yaw, position and lag errors are at most these (default 0.066°, 1.66 mm, 3.3 ms: 3 σ inside 0.2°, 5 mm, 10 ms). */
   maxYawStdDeg?: number;
   maxPosStdM?: number;
   maxLagStdMs?: number;
@@ -117,7 +113,7 @@ export class JointRegistration {
       return v;
     };
     this.o = {
-      maxYawStdDeg: num('maxYawStdDeg', 0.066, 1e-4, 10), maxPosStdM: num('maxPosStdM', 0.002, 1e-5, 1), maxLagStdMs: num('maxLagStdMs', 3.3, 0.01, 1000),
+      maxYawStdDeg: num('maxYawStdDeg', 0.066, 1e-4, 10), maxPosStdM: num('maxPosStdM', 0.00166, 1e-5, 1), maxLagStdMs: num('maxLagStdMs', 3.3, 0.01, 1000),
       maxPlacementYawDeg: num('maxPlacementYawDeg', 3, 0.01, 180), maxPlacementM: num('maxPlacementM', 0.12, 0.001, 10), maxLagMs: num('maxLagMs', 500, 1, 10_000),
       maxResidualM: num('maxResidualM', 0.008, 1e-4, 1), halfWindowMs: num('halfWindowMs', 1000, 20, 2000), maxGapMs: num('maxGapMs', 350, 0, 2000),
       matchRadiusM: num('matchRadiusM', 0.35, 0.01, 10), maxViewsPerSlot: num('maxViewsPerSlot', 30_000, 100, 1e7), accelSigmaMps2: num('accelSigmaMps2', 0.01, 0.001, 100), timeJitterMs: num('timeJitterMs', 5, 0, 1000),
