@@ -209,6 +209,13 @@ export class JointRegistration {
           const wt = (v: SegView) => v.tS - params[v.cam].lagS;
           if (wt(va[0]) > wt(vb[vb.length - 1]) + gap || wt(vb[0]) > wt(va[va.length - 1]) + gap) continue;
           const all = [...va, ...vb].sort((x, y) => wt(x) - wt(y));
+          const times = all.map(wt);
+          // the views within ±half of t: a binary search narrows the range, the exact test decides (O(log n), not O(n),
+          // per window: a coded marker's one track can hold every view of a long collection)
+          const near = (t: number, half: number): SegView[] => {
+            const first = (x: number) => { let a = 0, b = times.length; while (a < b) { const m = (a + b) >> 1; if (times[m] < x) a = m + 1; else b = m; } return a; };
+            return all.slice(first(t - half - 1e-6), first(t + half + 1e-6)).filter((v) => Math.abs(wt(v) - t) <= half);
+          };
           // candidate windows centred on each view: score = fewer of the two cameras' views in it
           const cand: { c: number; score: number }[] = [];
           let lo = 0, hi = 0; const cnt = [0, 0];
@@ -226,12 +233,12 @@ export class JointRegistration {
             if (picked.some((p) => Math.abs(p - t) < 2 * W)) continue;
             // the window shrinks (to 250 ms at least) until the marker moves on a straight line at constant speed in
             // it (a robot turning, accelerating or braking near the hand-off); a window that never does is not used
-            let half = W, vs = all.filter((v) => Math.abs(wt(v) - t) <= half), steady = false;
+            let half = W, vs = near(t, half), steady = false;
             for (;;) {
               if (this.steady(vs, params, t)) { steady = true; break; }
               if (half <= 0.25) break;
               half = Math.max(0.25, half * 0.7);
-              vs = all.filter((v) => Math.abs(wt(v) - t) <= half);
+              vs = near(t, half);
             }
             if (!steady) continue;
             if (vs.filter((v) => v.cam === ia).length < 3 || vs.filter((v) => v.cam === ib).length < 3) continue;

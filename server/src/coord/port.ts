@@ -120,7 +120,11 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
       for (const slot of Object.keys(registrations)) c.setSlotPose(slot, registrations[slot]);
     },
     setSettings: (next) => void c.setSettings({ handoff: next.handoff, fusion: next.fusion }),
-    tick: (nowMs) => wire(c.tick(nowMs)),
+    tick: (nowMs) => {
+      const out = wire(c.tick(nowMs));
+      registration.tick(); // the registration solves run here, never per frame (their cost is not a camera's)
+      return out;
+    },
     onPing: (slot, clientTimeMs, receiveTimeMs) => void c.onPing(slot, clientTimeMs, receiveTimeMs),
     onClockSample: (slot, sample) => c.addClockSample(slot, sample),
     cameraClock: (slot) => {
