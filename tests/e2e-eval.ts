@@ -56,17 +56,16 @@ export function worldSceneS(run: E2ERun, t: number): number | null {
 }
 
 /**
- * Each pose against the truth. With lags applied (scenes with videoLagS): the world time of the least late phone at the
- * pose time. Otherwise: the scene time of the frame the pose came from (one camera), or the mean of the cameras' scene
- * times extrapolated to the pose time (a fused moment). The pose is matched to the nearest target.
+ * Each pose against the truth at the world time of the least late phone at the pose time: the hub corrects every
+ * registered camera's measured lag behind the least late one (a video late against its stamps, or a file player that
+ * fell behind), in every scene. The pose is matched to the nearest target.
  */
 export function poseErrors(run: E2ERun, poses: RobotPose[]): PoseError[] {
   const out: PoseError[] = [];
-  const lagsApplied = !!run.scene.videoLagS;
   for (const rp of poses) {
     const p = rp.pose, t = p.timeMs ?? NaN;
     const cams = p.cameras ?? [];
-    const ss = lagsApplied ? [worldSceneS(run, t)].filter((x): x is number => x !== null) : cams.map((c) => sceneTimeAt(run, c, t, cams.length > 1)).filter((x): x is number => x !== null);
+    const ss = [worldSceneS(run, t)].filter((x): x is number => x !== null);
     if (!ss.length) continue;
     const sceneS = ss.reduce((a, b) => a + b, 0) / ss.length;
     let best = Infinity, target = -1;

@@ -10,7 +10,7 @@ import { gridScene } from '@roundel/scene';
 import {
   expectHandoffFrames, expectLagsMeasured, expectPlacementsRecovered, expectWorldError, largestGapFrames, setUpScenario,
   type E2ERun, type HandoffCheck, type ScenarioResult,
-} from './e2e-helpers.ts';
+} from '../e2e-helpers.ts';
 
 const work = mkdtempSync(join(tmpdir(), 'roundel-e2e-grid-'));
 const log = (l: string) => console.log(`[e2e-grid] ${l}`);
