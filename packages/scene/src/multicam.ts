@@ -2,7 +2,7 @@
 // floor, with seeded unknown placement errors, markers driven along robot-like trajectories, and per camera a .y4m video
 // (frame index stamped into the chroma plane) plus the world truth of every frame as JSON.
 import { createHash } from 'node:crypto';
-import { closeSync, existsSync, mkdirSync, openSync, readFileSync, renameSync, writeFileSync, writeSync } from 'node:fs';
+import { closeSync, existsSync, mkdirSync, openSync, renameSync, writeFileSync, writeSync } from 'node:fs';
 import { join } from 'node:path';
 import { makeCamera, projectPoint, validateCamera } from './camera.ts';
 import { y4mHeader } from './io.ts';
@@ -742,9 +742,4 @@ export function renderMultiCamScene(scene: MultiCamScene, cacheDir: string, log?
   }));
   writeFileSync(done, String(Date.now()));
   return { scene, dir, videos, truth, cached: false, renderMs: Date.now() - t0, framesRendered: rendered };
-}
-
-/** Reads a truth.json written by renderMultiCamScene. */
-export function readSceneTruth(dir: string): { fps: number; frames: number; truth: MarkerTruth[][] } {
-  return JSON.parse(readFileSync(join(dir, 'truth.json'), 'utf8'));
 }

@@ -13,7 +13,8 @@
 // pose keeps cameras without data solvable; their standard deviations then stay at the prior's.
 import { solveLinear } from '@roundel/geometry';
 
-export type Vec2 = [number, number];
+import type { Vec2 } from '@roundel/geometry';
+export type { Vec2 };
 
 /** Floor pose `grid ← camera`: p = R(θ)·q + (tx, ty), and lag, s. */
 export interface CamParams { theta: number; tx: number; ty: number; lagS: number }
