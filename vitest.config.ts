@@ -5,7 +5,13 @@ export const browserSuites = ['tests/camera-*.test.ts', 'tests/dashboard*.test.t
 
 export default defineConfig({
   test: {
-    include: ['packages/*/src/**/*.test.ts', 'server/src/**/*.test.ts', 'apps/*/src/**/*.test.ts', 'tools/src/**/*.test.ts', 'tests/**/*.test.ts'],
+    include: [
+      'packages/*/src/**/*.test.ts',
+      'server/src/**/*.test.ts',
+      'apps/*/src/**/*.test.ts',
+      'tools/src/**/*.test.ts',
+      'tests/**/*.test.ts',
+    ],
     exclude: ['**/node_modules/**', ...browserSuites, 'tests/acceptance/**'],
     testTimeout: 120_000,
     hookTimeout: 180_000,

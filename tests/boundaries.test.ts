@@ -23,7 +23,9 @@ const allowed: Record<string, string[]> = {
 
 /** Imports that must be type-only (erased at build) except for the names listed: the scene takes geometry's types
  * and its seeded PRNG, never its projection or undistortion, so those stay an independent check of geometry's. */
-const typeOnly: Record<string, { from: string; values: string[] }> = { 'packages/scene': { from: '@roundel/geometry', values: ['mulberry32'] } };
+const typeOnly: Record<string, { from: string; values: string[] }> = {
+  'packages/scene': { from: '@roundel/geometry', values: ['mulberry32'] },
+};
 
 /** Folders whose shipped code runs in a phone's worker as well as in Node: no node: modules, no Node globals. */
 const pure = ['packages/protocol', 'packages/geometry', 'packages/detector', 'packages/client', 'packages/calibration', 'packages/sheets'];
@@ -85,7 +87,10 @@ describe('package boundaries', () => {
       for (const file of sources(join(root, folder, 'src'))) {
         for (const m of readFileSync(file, 'utf8').matchAll(/^\s*(import|export)\s+(type\s+)?\{([^}]*)\}\s*from\s+['"]([^'"]+)['"]/gm)) {
           if (m[4] !== from || m[2]) continue;
-          const names = m[3].split(',').map((n) => n.trim()).filter((n) => n && !n.startsWith('type '));
+          const names = m[3]
+            .split(',')
+            .map((n) => n.trim())
+            .filter((n) => n && !n.startsWith('type '));
           for (const n of names) if (!values.includes(n)) bad.push(`${relative(root, file)}: ${m[1]}s ${n} from ${from}`);
         }
       }
@@ -95,7 +100,10 @@ describe('package boundaries', () => {
 
   for (const folder of Object.keys(allowed)) {
     test(`${folder} declares every workspace it imports in its package.json`, () => {
-      const pkg = JSON.parse(readFileSync(join(root, folder, 'package.json'), 'utf8')) as Record<string, Record<string, string> | undefined>;
+      const pkg = JSON.parse(readFileSync(join(root, folder, 'package.json'), 'utf8')) as Record<
+        string,
+        Record<string, string> | undefined
+      >;
       const deps = new Set(Object.keys(pkg.dependencies ?? {}));
       const devDeps = new Set(Object.keys(pkg.devDependencies ?? {}));
       const missing = new Set<string>();
@@ -104,7 +112,8 @@ describe('package boundaries', () => {
           if (!spec.startsWith('@roundel/')) continue;
           const name = spec.split('/').slice(0, 2).join('/');
           const declared = deps.has(name) || (isTestOnly(file) && devDeps.has(name));
-          if (!declared) missing.add(`${name} (${isTestOnly(file) ? 'devDependencies' : 'dependencies'}, imported by ${relative(root, file)})`);
+          if (!declared)
+            missing.add(`${name} (${isTestOnly(file) ? 'devDependencies' : 'dependencies'}, imported by ${relative(root, file)})`);
         }
       }
       expect([...missing]).toEqual([]);
@@ -114,7 +123,8 @@ describe('package boundaries', () => {
   for (const folder of [...Object.keys(allowed), 'tools', 'tests']) {
     test(`${folder}/README.md says what it is, what it may import (as this table does) and how to test it`, () => {
       const text = readFileSync(join(root, folder, 'README.md'), 'utf8');
-      for (const field of ['What it is', 'May import', 'How to test']) expect(text, `${folder}/README.md: **${field}:**`).toContain(`**${field}:**`);
+      for (const field of ['What it is', 'May import', 'How to test'])
+        expect(text, `${folder}/README.md: **${field}:**`).toContain(`**${field}:**`);
       if (!(folder in allowed)) return;
       const line = /\*\*May import:\*\*([\s\S]*?)(?=\*\*How to test:\*\*|\n\n)/.exec(text)?.[1] ?? '';
       // Names in parentheses are what tests alone may import; the rest must be exactly the allowed list.
@@ -122,6 +132,18 @@ describe('package boundaries', () => {
       expect(said, `${folder}/README.md: ${line}`).toEqual([...allowed[folder]].sort());
     });
   }
+
+  test('no source file in server/ and apps/ is over 400 lines (tests excepted): small files named after what they hold', () => {
+    const long: string[] = [];
+    for (const folder of ['server', 'apps/camera', 'apps/dashboard']) {
+      for (const file of sources(join(root, folder, 'src'))) {
+        if (/\.test\.ts$/.test(file)) continue;
+        const lines = readFileSync(file, 'utf8').split('\n').length - 1;
+        if (lines > 400) long.push(`${relative(root, file)}: ${lines} lines`);
+      }
+    }
+    expect(long).toEqual([]);
+  });
 
   test('the boundary check sees imports (it is not vacuous)', () => {
     expect(importsOf(`import { a } from '@roundel/x';\nexport * from './y';\nconst m = await import('node:fs');`)).toEqual([

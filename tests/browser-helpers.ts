@@ -2,7 +2,15 @@
 import https from 'node:https';
 
 /** Chromium flags that work as root on a closed network (see STACK-NOTES.md). */
-export const CHROMIUM_ARGS = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync'];
+export const CHROMIUM_ARGS = [
+  '--no-sandbox',
+  '--disable-gpu',
+  '--disable-quic',
+  '--no-first-run',
+  '--disable-background-networking',
+  '--disable-component-update',
+  '--disable-sync',
+];
 
 export const sleep = (ms: number) => new Promise((r) => setTimeout(r, ms));
 
@@ -23,10 +31,18 @@ export async function until<T>(what: string, f: () => T | Promise<T>, timeoutMs 
 /** GET a JSON document from the hub over HTTPS (trusting its CA when given, else any certificate). */
 export function getJson<T = unknown>(url: string, ca: string | null): Promise<T> {
   return new Promise((resolve, reject) => {
-    https.get(url, ca ? { ca } : { rejectUnauthorized: false }, (res) => {
-      let body = '';
-      res.on('data', (c) => (body += c));
-      res.on('end', () => { try { resolve(JSON.parse(body) as T); } catch (e) { reject(e); } });
-    }).on('error', reject);
+    https
+      .get(url, ca ? { ca } : { rejectUnauthorized: false }, (res) => {
+        let body = '';
+        res.on('data', (c) => (body += c));
+        res.on('end', () => {
+          try {
+            resolve(JSON.parse(body) as T);
+          } catch (e) {
+            reject(e);
+          }
+        });
+      })
+      .on('error', reject);
   });
 }

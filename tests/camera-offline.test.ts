@@ -25,7 +25,14 @@ beforeAll(async () => {
     ignoreHTTPSErrors: true,
     viewport: { width: 800, height: 380 },
     // without --ignore-certificate-errors Chromium refuses the service worker on the self-signed certificate
-    args: ['--ignore-certificate-errors', '--use-fake-ui-for-media-stream', '--use-fake-device-for-media-stream', '--no-sandbox', '--disable-gpu', '--no-first-run'],
+    args: [
+      '--ignore-certificate-errors',
+      '--use-fake-ui-for-media-stream',
+      '--use-fake-device-for-media-stream',
+      '--no-sandbox',
+      '--disable-gpu',
+      '--no-first-run',
+    ],
   });
   page = context.pages()[0] ?? (await context.newPage());
 }, 180_000);
@@ -38,10 +45,12 @@ afterAll(async () => {
 
 test('the service worker precaches the app (wasm and opencv.js included) and the page reloads offline', async () => {
   await page.goto(hub.joinUrl('r0c0', hub.url));
-  const state = await page.evaluate(() => Promise.race([
-    navigator.serviceWorker.ready.then((r) => r.active?.state ?? 'none'),
-    new Promise<string>((r) => setTimeout(() => r('timeout'), 30_000)),
-  ]));
+  const state = await page.evaluate(() =>
+    Promise.race([
+      navigator.serviceWorker.ready.then((r) => r.active?.state ?? 'none'),
+      new Promise<string>((r) => setTimeout(() => r('timeout'), 30_000)),
+    ]),
+  );
   expect(['activating', 'activated']).toContain(state);
   const cached = await page.evaluate(async () => {
     const urls: string[] = [];
@@ -55,6 +64,8 @@ test('the service worker precaches the app (wasm and opencv.js included) and the
   await context.setOffline(true);
   await page.reload();
   expect(await page.isVisible('#track')).toBe(true);
-  expect(await page.evaluate(() => (globalThis as unknown as { __roundel?: { connection: string } }).__roundel?.connection)).not.toBe('open');
+  expect(await page.evaluate(() => (globalThis as unknown as { __roundel?: { connection: string } }).__roundel?.connection)).not.toBe(
+    'open',
+  );
   await context.setOffline(false);
 });

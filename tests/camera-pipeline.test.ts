@@ -10,7 +10,15 @@ import WebSocket from 'ws';
 import { afterAll, beforeAll, describe, expect, test } from 'vitest';
 import { PROTOCOL_VERSION, type Detections, type Pause, type Resume, type Status } from '@roundel/protocol';
 import { facingCamera, makeCamera, renderScene, Y4MWriter, type CameraModel, type ScenePlanar, type Vec3 } from '@roundel/scene';
-import { createCoordinator, createHub, createLogger, type CoordinatorInit, type CoordinatorPort, type CoordOutput, type Hub } from '@roundel/server';
+import {
+  createCoordinator,
+  createHub,
+  createLogger,
+  type CoordinatorInit,
+  type CoordinatorPort,
+  type CoordOutput,
+  type Hub,
+} from '@roundel/server';
 import { getJson, sleep, until } from './browser-helpers.ts';
 
 const root = fileURLToPath(new URL('..', import.meta.url));
@@ -20,13 +28,21 @@ const CHROMIUM = '/usr/bin/chromium';
 
 // ---------------------------------------------------------------- scene: one marker crossing the view with a jump, four still ones
 
-interface Truth { centres: [number, number][]; positions: Vec3[] }
+interface Truth {
+  centres: [number, number][];
+  positions: Vec3[];
+}
 
 function movingPosition(i: number): Vec3 {
   const jump = i >= FRAMES / 2 ? 1 : 0;
   return [-0.45 + 0.01 * i + 0.15 * jump, 0.1 * jump, 1.5];
 }
-const STILL: Vec3[] = [[-0.45, -0.3, 1.6], [0.45, -0.3, 1.6], [-0.45, 0.3, 1.6], [0.45, 0.3, 1.6]];
+const STILL: Vec3[] = [
+  [-0.45, -0.3, 1.6],
+  [0.45, -0.3, 1.6],
+  [-0.45, 0.3, 1.6],
+  [0.45, 0.3, 1.6],
+];
 
 async function renderVideo(path: string, camera: CameraModel): Promise<Truth> {
   const writer = new Y4MWriter(path, camera.width, camera.height, FPS);
@@ -50,13 +66,18 @@ async function renderVideo(path: string, camera: CameraModel): Promise<Truth> {
 
 /** Error of each detection against the nearest truth centre over all frames (positions differ by >= 3 px between frames). */
 function errors(dets: Detections[], truth: Truth) {
-  const px: number[] = [], rel: number[] = [];
+  const px: number[] = [],
+    rel: number[] = [];
   for (const d of dets) {
     for (const t of d.targets) {
-      let best = Infinity, bi = -1;
+      let best = Infinity,
+        bi = -1;
       truth.centres.forEach((c, i) => {
         const e = Math.hypot(c[0] - t.u, c[1] - t.v);
-        if (e < best) { best = e; bi = i; }
+        if (e < best) {
+          best = e;
+          bi = i;
+        }
       });
       px.push(best);
       if (t.positionCam && bi >= 0) {
@@ -111,26 +132,36 @@ async function launch(profile: string, y4m: string): Promise<BrowserContext> {
     ignoreHTTPSErrors: true,
     viewport: { width: 800, height: 380 },
     args: [
-      '--use-fake-ui-for-media-stream', '--use-fake-device-for-media-stream', `--use-file-for-fake-video-capture=${y4m}`,
-      '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
-      '--disable-component-update', '--disable-sync',
+      '--use-fake-ui-for-media-stream',
+      '--use-fake-device-for-media-stream',
+      `--use-file-for-fake-video-capture=${y4m}`,
+      '--no-sandbox',
+      '--disable-gpu',
+      '--disable-quic',
+      '--no-first-run',
+      '--disable-background-networking',
+      '--disable-component-update',
+      '--disable-sync',
     ],
   });
 }
 
-
 /** Registers the test only where it applies (no skipped entries in the report). */
 const maybe = (applies: boolean): typeof test => (applies ? test : ((() => {}) as unknown as typeof test));
 
-
 type Hooks = {
-  processed: number; connection: string; paused: boolean; state: string; errors: string[];
+  processed: number;
+  connection: string;
+  paused: boolean;
+  state: string;
+  errors: string[];
   counters: { framesRead: number; processed: number; skippedPaused: number; skippedStale: number; sourceDropped: number };
   settings: { handoff: { edgeThreshold: number }; detector: { outerDiameterM: number } };
   uncalibrated: boolean;
   capture: { width: number; height: number; fps: number; path: string; pixelFormat: string } | null;
   timings: { grabMs: number; detectMs: number; locateMs: number; sendMs: number; totalMs: number }[];
-  resumeAtMs: number | null; firstFrameAfterResumeMs: number | null;
+  resumeAtMs: number | null;
+  firstFrameAfterResumeMs: number | null;
   lastResult: { path: string; pixelFormat: string } | null;
 };
 const hooks = (page: Page) => page.evaluate(() => (globalThis as unknown as { __roundel: unknown }).__roundel) as Promise<Hooks>;
@@ -189,8 +220,10 @@ describe.each([
     const h1 = await hooks(page);
     const c1 = h1.counters;
     const latencyMs = median(got.map((d) => d.atMs - d.msg.captureTimeMs));
-    console.log(`${width}x${height}: hub received ${fps.toFixed(1)} detections/s, pixel format ${h1.capture?.pixelFormat}; worker read ${c1.framesRead - c0.framesRead}, ` +
-      `processed ${c1.processed - c0.processed}, skipped stale ${c1.skippedStale - c0.skippedStale}, dropped by the source ${c1.sourceDropped - c0.sourceDropped} in 2 s; capture fps setting ${h1.capture?.fps}; capture → hub ${latencyMs.toFixed(1)} ms`);
+    console.log(
+      `${width}x${height}: hub received ${fps.toFixed(1)} detections/s, pixel format ${h1.capture?.pixelFormat}; worker read ${c1.framesRead - c0.framesRead}, ` +
+        `processed ${c1.processed - c0.processed}, skipped stale ${c1.skippedStale - c0.skippedStale}, dropped by the source ${c1.sourceDropped - c0.sourceDropped} in 2 s; capture fps setting ${h1.capture?.fps}; capture → hub ${latencyMs.toFixed(1)} ms`,
+    );
     expect(latencyMs).toBeGreaterThan(0); // captureTimeMs is on the epoch clock
     expect(latencyMs).toBeLessThan(500);
     expect(fps).toBeGreaterThanOrEqual(25);
@@ -199,7 +232,9 @@ describe.each([
     expect(h1.lastResult?.path, `path for ${h1.lastResult?.pixelFormat}`).toBe('in-place');
     // status once a second, with the battery where the browser exposes it (Chromium does, also headless)
     const status = rec.statuses.at(-1);
-    console.log(`status ${JSON.stringify(status)}; wake lock ${(await page.evaluate(() => (globalThis as unknown as { __roundel: { wakeLock: boolean } }).__roundel.wakeLock))}`);
+    console.log(
+      `status ${JSON.stringify(status)}; wake lock ${await page.evaluate(() => (globalThis as unknown as { __roundel: { wakeLock: boolean } }).__roundel.wakeLock)}`,
+    );
     expect(status).toMatchObject({ state: 'active', resolution: { width, height } });
     expect(status?.battery?.level).toBeGreaterThanOrEqual(0);
   });
@@ -212,8 +247,10 @@ describe.each([
     const h = await hooks(page);
     const t = h.timings.slice(-60);
     const m = (k: keyof Hooks['timings'][number]) => median(t.map((x) => x[k])).toFixed(2);
-    console.log(`${width}x${height}: ${px.length} targets, median error ${median(px).toFixed(3)} px, ${(median(rel) * 100).toFixed(3)} % of distance; ` +
-      `worker median ms grab ${m('grabMs')} detect ${m('detectMs')} locate ${m('locateMs')} total ${m('totalMs')}, page send ${m('sendMs')}`);
+    console.log(
+      `${width}x${height}: ${px.length} targets, median error ${median(px).toFixed(3)} px, ${(median(rel) * 100).toFixed(3)} % of distance; ` +
+        `worker median ms grab ${m('grabMs')} detect ${m('detectMs')} locate ${m('locateMs')} total ${m('totalMs')}, page send ${m('sendMs')}`,
+    );
     expect(median(px)).toBeLessThanOrEqual(0.1);
     expect(median(rel)).toBeLessThanOrEqual(0.002);
     if (width === 1280) await page.screenshot({ path: '/tmp/roundel-camera-tracking.png' });
@@ -222,10 +259,16 @@ describe.each([
   maybe(!controls)('overlap check: every edge shows a marker seen whole near it', async () => {
     await page.click('#menu-button');
     await page.click('#overlap-button');
-    const o = await until('all four edges confirmed', async () => {
-      const x = await page.evaluate(() => (globalThis as unknown as { __roundel: { overlap: Record<string, boolean> | null } }).__roundel.overlap);
-      return x && x.left && x.right && x.top && x.bottom ? x : null;
-    }, 5000);
+    const o = await until(
+      'all four edges confirmed',
+      async () => {
+        const x = await page.evaluate(
+          () => (globalThis as unknown as { __roundel: { overlap: Record<string, boolean> | null } }).__roundel.overlap,
+        );
+        return x && x.left && x.right && x.top && x.bottom ? x : null;
+      },
+      5000,
+    );
     expect(o).toEqual({ left: true, right: true, top: true, bottom: true });
     expect(await page.textContent('#ov-left')).toContain('marker whole near left edge');
     await page.screenshot({ path: '/tmp/roundel-camera-overlap.png' });
@@ -234,30 +277,58 @@ describe.each([
     expect(await page.evaluate(() => (globalThis as unknown as { __roundel: { overlap: unknown } }).__roundel.overlap)).toBeNull();
   });
 
-  maybe(!controls)('"Measure this phone" reports fps and ms per frame for each resolution the camera gives', async () => {
-    await page.click('#menu-button');
-    await page.click('#bench-button');
-    const report = await until('the device report', () =>
-      page.evaluate(() => (globalThis as unknown as { __roundel: { deviceReport: { width: number; height: number; fps: number; msPerFrame: number }[] | null } }).__roundel.deviceReport), 40_000);
-    console.log(`device report: ${JSON.stringify(report)}`);
-    // Chromium's fake camera scales the file down on request but never up: 640x480 and 1280x720, no 1080p
-    const rows = report ?? [];
-    expect(rows.map((r) => `${r.width}x${r.height}`)).toEqual(['640x480', '1280x720']);
-    for (const r of rows) {
-      expect(r.fps).toBeGreaterThan(20);
-      expect(r.msPerFrame).toBeGreaterThan(0);
-    }
-    expect(await page.evaluate(() => (globalThis as unknown as { __roundel: { capture: { width: number } } }).__roundel.capture.width)).toBe(width); // restored
-    // recorded frames: the worker timed on synthetic 5-ring frames at every size, camera or not
-    const frames = await until('the recorded-frames report', () =>
-      page.evaluate(() => (globalThis as unknown as { __roundel: { deviceReportFrames: { width: number; height: number; fps: number; msPerFrame: number }[] | null } }).__roundel.deviceReportFrames), 20_000);
-    console.log(`device report on recorded frames: ${JSON.stringify(frames)}`);
-    expect((frames ?? []).map((r) => `${r.width}x${r.height}`)).toEqual(['640x480', '1280x720', '1920x1080']);
-    for (const r of frames ?? []) {
-      expect(r.msPerFrame).toBeGreaterThan(0);
-      expect((r as { targets?: number }).targets).toBe(5);
-    }
-  }, 60_000);
+  maybe(!controls)(
+    '"Measure this phone" reports fps and ms per frame for each resolution the camera gives',
+    async () => {
+      await page.click('#menu-button');
+      await page.click('#bench-button');
+      const report = await until(
+        'the device report',
+        () =>
+          page.evaluate(
+            () =>
+              (
+                globalThis as unknown as {
+                  __roundel: { deviceReport: { width: number; height: number; fps: number; msPerFrame: number }[] | null };
+                }
+              ).__roundel.deviceReport,
+          ),
+        40_000,
+      );
+      console.log(`device report: ${JSON.stringify(report)}`);
+      // Chromium's fake camera scales the file down on request but never up: 640x480 and 1280x720, no 1080p
+      const rows = report ?? [];
+      expect(rows.map((r) => `${r.width}x${r.height}`)).toEqual(['640x480', '1280x720']);
+      for (const r of rows) {
+        expect(r.fps).toBeGreaterThan(20);
+        expect(r.msPerFrame).toBeGreaterThan(0);
+      }
+      expect(
+        await page.evaluate(() => (globalThis as unknown as { __roundel: { capture: { width: number } } }).__roundel.capture.width),
+      ).toBe(width); // restored
+      // recorded frames: the worker timed on synthetic 5-ring frames at every size, camera or not
+      const frames = await until(
+        'the recorded-frames report',
+        () =>
+          page.evaluate(
+            () =>
+              (
+                globalThis as unknown as {
+                  __roundel: { deviceReportFrames: { width: number; height: number; fps: number; msPerFrame: number }[] | null };
+                }
+              ).__roundel.deviceReportFrames,
+          ),
+        20_000,
+      );
+      console.log(`device report on recorded frames: ${JSON.stringify(frames)}`);
+      expect((frames ?? []).map((r) => `${r.width}x${r.height}`)).toEqual(['640x480', '1280x720', '1920x1080']);
+      for (const r of frames ?? []) {
+        expect(r.msPerFrame).toBeGreaterThan(0);
+        expect((r as { targets?: number }).targets).toBe(5);
+      }
+    },
+    60_000,
+  );
 
   maybe(controls)('pause stops processing (frames still read), resume restores it within one frame', async () => {
     rec.commands.push({ cameraId: 'r0c1', message: { type: 'pause', reason: 'test' } });
@@ -293,7 +364,10 @@ describe.each([
 
   maybe(controls)('settings from the hub apply without a reload (marker size, edge band)', async () => {
     const admin = new WebSocket(hub.wsUrl, { rejectUnauthorized: false });
-    await new Promise((resolve, reject) => { admin.once('open', resolve); admin.once('error', reject); });
+    await new Promise((resolve, reject) => {
+      admin.once('open', resolve);
+      admin.once('error', reject);
+    });
     const send = (m: unknown) => admin.send(JSON.stringify(m));
     send({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'dashboard', token: hub.adminToken });
     // the same printed pattern at twice the size: the detector still finds it, and every distance doubles
@@ -327,10 +401,16 @@ describe.each([
     expect(median(ratios)).toBeLessThan(1.15);
     await importCalibration(camera.fx);
     const deviceId = await page.evaluate(() => (globalThis as unknown as { __roundel: { deviceId: string } }).__roundel.deviceId);
-    const stored = await until('the hub stores the upload', async () => {
-      const cfg = (await getJson(`${hub.url}/api/config?token=${hub.adminToken}`, hub.caCert)) as { calibrations?: Record<string, Record<string, { fx: number }>> };
-      return cfg.calibrations?.[deviceId]?.[`${width}x${height}`];
-    }, 5000);
+    const stored = await until(
+      'the hub stores the upload',
+      async () => {
+        const cfg = (await getJson(`${hub.url}/api/config?token=${hub.adminToken}`, hub.caCert)) as {
+          calibrations?: Record<string, Record<string, { fx: number }>>;
+        };
+        return cfg.calibrations?.[deviceId]?.[`${width}x${height}`];
+      },
+      5000,
+    );
     expect((stored as { fx: number }).fx).toBeCloseTo(camera.fx, 6);
   });
 
@@ -357,7 +437,9 @@ describe.each([
     const dets = rec.detections.slice(-30).map((d) => d.msg);
     const { px } = errors(dets, truth);
     const t = h.timings.slice(-30);
-    console.log(`fallback ${width}x${height}: median error ${median(px).toFixed(3)} px; worker median ms grab ${median(t.map((x) => x.grabMs)).toFixed(2)} detect ${median(t.map((x) => x.detectMs)).toFixed(2)}`);
+    console.log(
+      `fallback ${width}x${height}: median error ${median(px).toFixed(3)} px; worker median ms grab ${median(t.map((x) => x.grabMs)).toFixed(2)} detect ${median(t.map((x) => x.detectMs)).toFixed(2)}`,
+    );
     expect(median(dets.map((d) => d.targets.length))).toBe(5);
     expect(median(px)).toBeLessThanOrEqual(0.1);
   });

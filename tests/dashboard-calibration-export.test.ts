@@ -13,7 +13,22 @@ import { connectCamera, startHub, type TestClient, type TestHub } from './hub-he
 
 const root = fileURLToPath(new URL('..', import.meta.url));
 const work = mkdtempSync(join(tmpdir(), 'roundel-dash-cal-'));
-const CAL = { width: 1280, height: 720, fx: 1012.5, fy: 1011.75, cx: 641.25, cy: 359.5, k1: 0.11, k2: -0.2, p1: 0.0005, p2: -0.00025, k3: 0.07, rms: 0.21, views: 17, createdAt: '2026-12-18T05:00:00.000Z' };
+const CAL = {
+  width: 1280,
+  height: 720,
+  fx: 1012.5,
+  fy: 1011.75,
+  cx: 641.25,
+  cy: 359.5,
+  k1: 0.11,
+  k2: -0.2,
+  p1: 0.0005,
+  p2: -0.00025,
+  k3: 0.07,
+  rms: 0.21,
+  views: 17,
+  createdAt: '2026-12-18T05:00:00.000Z',
+};
 
 let hub: TestHub;
 let cam: TestClient;
@@ -41,7 +56,12 @@ describe('dashboard calibration export', () => {
     const page = await ctx.newPage();
     await page.goto(hub.adminUrl(hub.url));
     await page.waitForSelector('#cameras a.cal-export[data-format="ros-yaml"]', { state: 'attached', timeout: 20_000 });
-    for (const [format, suffix] of [['json', '.json'], ['opencv-yaml', '.opencv.yaml'], ['opencv-xml', '.opencv.xml'], ['ros-yaml', '.ros.yaml']] as const) {
+    for (const [format, suffix] of [
+      ['json', '.json'],
+      ['opencv-yaml', '.opencv.yaml'],
+      ['opencv-xml', '.opencv.xml'],
+      ['ros-yaml', '.ros.yaml'],
+    ] as const) {
       const link = page.locator(`#cameras a.cal-export[data-format="${format}"]`).first();
       await link.scrollIntoViewIfNeeded();
       const [download] = await Promise.all([page.waitForEvent('download'), link.click()]);

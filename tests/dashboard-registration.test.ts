@@ -28,30 +28,66 @@ const call = <T>(page: Page, expr: string): Promise<T> => page.evaluate(`(() => 
 
 type Rgb = [number, number, number];
 type Pt = [number, number];
-interface DrawnTarget { x: number; y: number; timeMs: number; markerId?: number; idBox?: { x: number; y: number; w: number; h: number; text: string }; yaw?: number; headingTip?: Pt; velocityTip?: Pt }
+interface DrawnTarget {
+  x: number;
+  y: number;
+  timeMs: number;
+  markerId?: number;
+  idBox?: { x: number; y: number; w: number; h: number; text: string };
+  yaw?: number;
+  headingTip?: Pt;
+  velocityTip?: Pt;
+}
 interface Drawn {
   targets: Record<string, DrawnTarget>;
   cameras: Record<string, { state: string; corners: Pt[] }>;
-  registration: null | { overlaps: Record<string, { colour: string; centre: Pt; polygon: Pt[] }>; proposed: Record<string, { corners: Pt[] }> };
+  registration: null | {
+    overlaps: Record<string, { colour: string; centre: Pt; polygon: Pt[] }>;
+    proposed: Record<string, { corners: Pt[] }>;
+  };
 }
-interface Palette { background: string; heading: string; velocity: string; idBadge: string; target: string; headingPx: number; overlaps: { empty: string; partial: string; ready: string } }
+interface Palette {
+  background: string;
+  heading: string;
+  velocity: string;
+  idBadge: string;
+  target: string;
+  headingPx: number;
+  overlaps: { empty: string; partial: string; ready: string };
+}
 
-const rgb = (hex: string): Rgb => { const n = parseInt(hex.slice(1), 16); return [(n >> 16) & 255, (n >> 8) & 255, n & 255]; };
+const rgb = (hex: string): Rgb => {
+  const n = parseInt(hex.slice(1), 16);
+  return [(n >> 16) & 255, (n >> 8) & 255, n & 255];
+};
 const dist = (a: number[], b: number[]) => Math.hypot(...a.map((x, i) => x - b[i]));
 
-function getJson(url: string): Promise<any> { // eslint-disable-line @typescript-eslint/no-explicit-any
+function getJson(url: string): Promise<any> {
+  // eslint-disable-line @typescript-eslint/no-explicit-any
   return new Promise((resolve, reject) => {
-    https.get(url, { rejectUnauthorized: false, family: 4 }, (res) => {
-      const chunks: Buffer[] = [];
-      res.on('data', (c: Buffer) => chunks.push(c));
-      res.on('end', () => { try { resolve(JSON.parse(Buffer.concat(chunks).toString('utf8'))); } catch (e) { reject(e); } });
-    }).on('error', reject);
+    https
+      .get(url, { rejectUnauthorized: false, family: 4 }, (res) => {
+        const chunks: Buffer[] = [];
+        res.on('data', (c: Buffer) => chunks.push(c));
+        res.on('end', () => {
+          try {
+            resolve(JSON.parse(Buffer.concat(chunks).toString('utf8')));
+          } catch (e) {
+            reject(e);
+          }
+        });
+      })
+      .on('error', reject);
   });
 }
 
 // 1 × 3 line of phones, 2.2 m apart, 2 m up. r0c1 and r0c2 are NOT where the tape grid says (the origin r0c0 is).
 const PLACEMENT: NonNullable<SimOptions['placementErrors']> = {
-  perSlot: { r0c0: { yawDeg: 0, dxM: 0, dyM: 0 }, r0c1: { yawDeg: 1.2, dxM: 0.04, dyM: -0.03 }, r0c2: { yawDeg: -0.6, dxM: -0.02, dyM: 0.04 } },
+  perSlot: {
+    r0c0: { yawDeg: 0, dxM: 0, dyM: 0 },
+    r0c1: { yawDeg: 1.2, dxM: 0.04, dyM: -0.03 },
+    r0c2: { yawDeg: -0.6, dxM: -0.02, dyM: 0.04 },
+  },
 };
 const REST: Pt = [0, 0]; // where the wand path starts
 const wand = loopPath(lineWandPoints(3), 1.0);
@@ -79,16 +115,24 @@ beforeAll(async () => {
   hub = await createHub({ port: 0, host: '127.0.0.1', dataDir, adminToken: ADMIN, logger: createLogger('error') });
   fleet = new SimFleet(hub.wsUrl, ADMIN, 150_000);
   const w = new SimWorld({
-    rows: 1, cols: 3, seed: 3, startTimeMs: Date.now() + 800, placementErrors: PLACEMENT,
+    rows: 1,
+    cols: 3,
+    seed: 3,
+    startTimeMs: Date.now() + 800,
+    placementErrors: PLACEMENT,
     targets: [{ path: (tS) => (tS < wandStartS ? REST : wand.path(tS - wandStartS)) }],
   });
   let acked!: () => void;
   const gridSet = new Promise<void>((r) => (acked = r));
-  const dash = await connectClient(hub.wsUrl, ADMIN, 'dashboard', (m) => { if (m.type === 'ack' && m.ref === 'setGrid') acked(); });
+  const dash = await connectClient(hub.wsUrl, ADMIN, 'dashboard', (m) => {
+    if (m.type === 'ack' && m.ref === 'setGrid') acked();
+  });
   dash.send(JSON.stringify({ type: 'setGrid', requestId: 'g', grid: w.grid() }));
   await gridSet;
   dash.close();
-  robot = await connectClient(hub.wsUrl, ADMIN, 'robot', (m) => { if (m.type === 'poses') for (const p of m.targets as Pose[]) robotPoses.push({ pose: p, receivedMs: Date.now() }); });
+  robot = await connectClient(hub.wsUrl, ADMIN, 'robot', (m) => {
+    if (m.type === 'poses') for (const p of m.targets as Pose[]) robotPoses.push({ pose: p, receivedMs: Date.now() });
+  });
   await startWorld(w);
   browser = await chromium.launch({ executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_ARGS });
   const ctx = await browser.newContext({ ignoreHTTPSErrors: true, viewport: { width: 1500, height: 950 } });
@@ -121,12 +165,17 @@ const greenish = (p: Rgb) => p[1] - p[0] > 40 && p[1] > p[2];
 
 /** Mean floor-plane error of robot poses seen by exactly `slot`, against the truth in the hub frame. */
 function errorsOf(slot: string, fromMs: number, toMs: number): number[] {
-  return robotPoses.filter((r) => r.receivedMs >= fromMs && r.receivedMs <= toMs && r.pose.cameras.length === 1 && r.pose.cameras[0] === slot).flatMap((r) => {
-    const truth = world.truthInOriginFrame(r.pose.timeMs ?? r.receivedMs)[0];
-    return truth ? [Math.hypot(r.pose.position[0] - truth[0], r.pose.position[1] - truth[1])] : [];
-  });
+  return robotPoses
+    .filter((r) => r.receivedMs >= fromMs && r.receivedMs <= toMs && r.pose.cameras.length === 1 && r.pose.cameras[0] === slot)
+    .flatMap((r) => {
+      const truth = world.truthInOriginFrame(r.pose.timeMs ?? r.receivedMs)[0];
+      return truth ? [Math.hypot(r.pose.position[0] - truth[0], r.pose.position[1] - truth[1])] : [];
+    });
 }
-const median = (xs: number[]) => { const s = [...xs].sort((a, b) => a - b); return s[Math.floor(s.length / 2)]; };
+const median = (xs: number[]) => {
+  const s = [...xs].sort((a, b) => a - b);
+  return s[Math.floor(s.length / 2)];
+};
 
 describe('dashboard registration panel against the real hub', () => {
   test('Start → progress rises overlap by overlap (panel, guidance, map colours) → Accept moves the cameras to their registered poses', async () => {
@@ -144,11 +193,16 @@ describe('dashboard registration panel against the real hub', () => {
     expect(await page.textContent('#reg-start')).toBe('Start again');
     expect(await page.isDisabled('#reg-cancel')).toBe(false);
     expect(await page.isDisabled('#reg-accept')).toBe(true);
-    expect(await page.textContent('#reg-guidance')).toContain('Move the marker through the overlap between r0c0 and r0c1: 0 of 40 simultaneous views so far.');
+    expect(await page.textContent('#reg-guidance')).toContain(
+      'Move the marker through the overlap between r0c0 and r0c1: 0 of 40 simultaneous views so far.',
+    );
     expect(await page.locator('#reg-overlaps tbody tr').count()).toBe(2);
     expect(await page.textContent('#reg-overlaps tr[data-overlap="r0c0|r0c1"] td.views')).toContain('0 / 40');
     // the map: both overlaps drawn red (nothing collected yet), dashed proposed outlines for r0c1 and r0c2
-    const d0 = await until('overlaps on the map', async () => { const d = await call<Drawn>(page, 'h.drawn()'); return d.registration && Object.keys(d.registration.overlaps).length === 2 ? d : null; });
+    const d0 = await until('overlaps on the map', async () => {
+      const d = await call<Drawn>(page, 'h.drawn()');
+      return d.registration && Object.keys(d.registration.overlaps).length === 2 ? d : null;
+    });
     expect(Object.keys(d0.registration!.proposed).sort()).toEqual(['r0c1', 'r0c2']);
     for (const key of ['r0c0|r0c1', 'r0c1|r0c2']) {
       const o = d0.registration!.overlaps[key];
@@ -166,37 +220,70 @@ describe('dashboard registration panel against the real hub', () => {
     // the marker now wanders through r0c0|r0c1, then r0c1|r0c2
     wandStartMs = Date.now();
     wandStartS = (wandStartMs - world.startTimeMs) / 1000;
-    const seen: { t: number; p01: number; p12: number; r01: boolean; r12: boolean; guided: string | null; text: string; ready: boolean }[] = [];
-    let midShot = false, partialPixels: Rgb[] | null = null, partialDom = '';
+    const seen: { t: number; p01: number; p12: number; r01: boolean; r12: boolean; guided: string | null; text: string; ready: boolean }[] =
+      [];
+    let midShot = false,
+      partialPixels: Rgb[] | null = null,
+      partialDom = '';
     const sample = async () => {
       const r = await call<{ message: RegistrationMessage; guidance: { overlap: string | null } }>(page, 'h.registration()');
       const [o01, o12] = ['r0c0|r0c1', 'r0c1|r0c2'].map((k) => r.message.overlaps.find((o) => `${o.a}|${o.b}` === k)!);
-      const s = { t: Date.now() - wandStartMs, p01: o01.pairs, p12: o12.pairs, r01: o01.ready, r12: o12.ready, guided: r.guidance.overlap, text: (await page.textContent('#reg-guidance')) ?? '', ready: r.message.ready };
+      const s = {
+        t: Date.now() - wandStartMs,
+        p01: o01.pairs,
+        p12: o12.pairs,
+        r01: o01.ready,
+        r12: o12.ready,
+        guided: r.guidance.overlap,
+        text: (await page.textContent('#reg-guidance')) ?? '',
+        ready: r.message.ready,
+      };
       seen.push(s);
       if (!midShot && s.r01 && !s.r12) {
         // r0c0|r0c1 is ready while r0c1|r0c2 still collects: green beside red/amber, guidance moved on
         midShot = true;
         // the map draws the message on its next frame: wait for that frame (a few ms), not for anything else
-        const d = await until('the map drawn with r0c0|r0c1 ready', async () => {
-          const x = await call<Drawn>(page, 'h.drawn()');
-          return x.registration?.overlaps['r0c0|r0c1'].colour === palette.overlaps.ready ? x : null;
-        }, 2000, 20).catch(() => call<Drawn>(page, 'h.drawn()'));
-        partialPixels = [...await overlapPixels(d.registration!.overlaps['r0c0|r0c1'].polygon)];
+        const d = await until(
+          'the map drawn with r0c0|r0c1 ready',
+          async () => {
+            const x = await call<Drawn>(page, 'h.drawn()');
+            return x.registration?.overlaps['r0c0|r0c1'].colour === palette.overlaps.ready ? x : null;
+          },
+          2000,
+          20,
+        ).catch(() => call<Drawn>(page, 'h.drawn()'));
+        partialPixels = [...(await overlapPixels(d.registration!.overlaps['r0c0|r0c1'].polygon))];
         const other = await overlapPixels(d.registration!.overlaps['r0c1|r0c2'].polygon);
         expect(mostly(partialPixels, greenish), `r0c0|r0c1 green: ${JSON.stringify(partialPixels)}`).toBe(true);
         expect(d.registration!.overlaps['r0c0|r0c1'].colour).toBe(palette.overlaps.ready);
-        expect(mostly(other, (p) => !greenish(p)), `r0c1|r0c2 not green yet: ${JSON.stringify(other)}`).toBe(true);
+        expect(
+          mostly(other, (p) => !greenish(p)),
+          `r0c1|r0c2 not green yet: ${JSON.stringify(other)}`,
+        ).toBe(true);
         partialDom = (await page.textContent('#reg-overlaps tr[data-overlap="r0c0|r0c1"]')) ?? '';
         await page.locator('#registration-panel').screenshot({ path: '/tmp/roundel-dashboard-reg-panel-progress.png' });
         await page.locator('#map-view').screenshot({ path: '/tmp/roundel-dashboard-reg-map-progress.png' });
       }
       return s;
     };
-    await until('Accept enabled', async () => { await sample(); return !(await page.isDisabled('#reg-accept')); }, 40_000, 150).catch(async (e) => {
+    await until(
+      'Accept enabled',
+      async () => {
+        await sample();
+        return !(await page.isDisabled('#reg-accept'));
+      },
+      40_000,
+      150,
+    ).catch(async (e) => {
       throw new Error(`${e.message}: progress ${JSON.stringify(seen.slice(-5))}; panel error "${await page.textContent('#reg-error')}"`);
     });
     const last = await sample();
-    console.log(`registration progress (ms since the wand started: views r0c0|r0c1, r0c1|r0c2):\n  ${seen.filter((s, i) => i === 0 || s.p01 !== seen[i - 1].p01 || s.p12 !== seen[i - 1].p12).map((s) => `${s.t}: ${s.p01}${s.r01 ? '✓' : ''}, ${s.p12}${s.r12 ? '✓' : ''}`).join('\n  ')}`);
+    console.log(
+      `registration progress (ms since the wand started: views r0c0|r0c1, r0c1|r0c2):\n  ${seen
+        .filter((s, i) => i === 0 || s.p01 !== seen[i - 1].p01 || s.p12 !== seen[i - 1].p12)
+        .map((s) => `${s.t}: ${s.p01}${s.r01 ? '✓' : ''}, ${s.p12}${s.r12 ? '✓' : ''}`)
+        .join('\n  ')}`,
+    );
     // progress rose overlap by overlap: r0c0|r0c1 part-way while r0c1|r0c2 had none, then r0c1|r0c2 part-way after r0c0|r0c1 was ready
     expect(seen.some((s) => s.p01 > 0 && s.p01 < 40 && s.p12 === 0)).toBe(true);
     expect(seen.some((s) => s.r01 && s.p12 > 0 && !s.r12)).toBe(true);
@@ -214,10 +301,11 @@ describe('dashboard registration panel against the real hub', () => {
       const nominal = slot === 'r0c1' ? 2.2 : 4.4;
       const row = `#reg-cameras tr[data-slot="${slot}"]`;
       expect(await page.textContent(`${row} td:nth-child(2)`)).toBe('registered');
-      const num = async (cls: string) => Number(((await page.textContent(`${row} .${cls}`)) ?? '').replace('−', '-').replace(/[^\d.+-]/g, ''));
+      const num = async (cls: string) =>
+        Number(((await page.textContent(`${row} .${cls}`)) ?? '').replace('−', '-').replace(/[^\d.+-]/g, ''));
       expect(Math.abs((await num('dx')) - (truth.tx - nominal) * 1000), `${slot} Δx`).toBeLessThan(5);
       expect(Math.abs((await num('dy')) - truth.ty * 1000), `${slot} Δy`).toBeLessThan(5);
-      expect(Math.abs((await num('dyaw')) - truth.theta * 180 / Math.PI), `${slot} Δyaw`).toBeLessThan(0.2);
+      expect(Math.abs((await num('dyaw')) - (truth.theta * 180) / Math.PI), `${slot} Δyaw`).toBeLessThan(0.2);
       expect(await page.textContent(`${row} td.residual`)).toMatch(/^\d+\.\d mm$/);
       expect(reg.cameras.find((c) => c.slot === slot)!.residualRmsM!).toBeLessThan(0.005);
     }
@@ -226,10 +314,17 @@ describe('dashboard registration panel against the real hub', () => {
     await page.locator('#map-view').screenshot({ path: '/tmp/roundel-dashboard-reg-map-ready.png' });
 
     // before Accept the hub still uses the tape grid: poses seen only by r0c1 / r0c2 are off by the placement error
-    await until('poses seen by r0c1 and r0c2 alone', () => errorsOf('r0c1', wandStartMs, Date.now()).length >= 10 && errorsOf('r0c2', wandStartMs, Date.now()).length >= 10, 30_000);
+    await until(
+      'poses seen by r0c1 and r0c2 alone',
+      () => errorsOf('r0c1', wandStartMs, Date.now()).length >= 10 && errorsOf('r0c2', wandStartMs, Date.now()).length >= 10,
+      30_000,
+    );
     const proposed = (await call<Drawn>(page, 'h.drawn()')).registration!.proposed;
     const acceptedAtMs = Date.now();
-    const beforeErr = { r0c1: median(errorsOf('r0c1', wandStartMs, acceptedAtMs)), r0c2: median(errorsOf('r0c2', wandStartMs, acceptedAtMs)) };
+    const beforeErr = {
+      r0c1: median(errorsOf('r0c1', wandStartMs, acceptedAtMs)),
+      r0c2: median(errorsOf('r0c2', wandStartMs, acceptedAtMs)),
+    };
     await page.click('#reg-accept');
     await until('accepted', async () => (await page.getAttribute('#reg-state', 'data-state')) === 'accepted');
     expect(await page.textContent('#reg-state')).toMatch(/^Accepted at .*: 2 of 2 overlaps ready, 3 of 3 cameras registered/);
@@ -245,19 +340,33 @@ describe('dashboard registration panel against the real hub', () => {
       const pose = cfg.slots.find((s: { slot: string }) => s.slot === slot).worldFromCamera as { R: number[]; t: number[] };
       const truth = trueFloorPose(world, slot);
       expect(Math.hypot(pose.t[0] - truth.tx, pose.t[1] - truth.ty), `${slot} stored position`).toBeLessThan(0.005);
-      expect(Math.abs(Math.atan2(pose.R[3], pose.R[0]) - truth.theta) * 180 / Math.PI, `${slot} stored yaw`).toBeLessThan(0.2);
-      const moved = await until(`${slot} footprint moved`, async () => {
-        const c = (await call<Drawn>(page, 'h.drawn()')).cameras[slot];
-        return c && c.corners.every((p, k) => dist(p, proposed[slot].corners[k]) < 1) ? c : null;
-      }, 5000);
+      expect((Math.abs(Math.atan2(pose.R[3], pose.R[0]) - truth.theta) * 180) / Math.PI, `${slot} stored yaw`).toBeLessThan(0.2);
+      const moved = await until(
+        `${slot} footprint moved`,
+        async () => {
+          const c = (await call<Drawn>(page, 'h.drawn()')).cameras[slot];
+          return c && c.corners.every((p, k) => dist(p, proposed[slot].corners[k]) < 1) ? c : null;
+        },
+        5000,
+      );
       const shift = Math.max(...moved.corners.map((p, k) => dist(p, before[slot].corners[k])));
       console.log(`${slot}: footprint corners moved by up to ${shift.toFixed(1)} px on accept`);
       expect(shift).toBeGreaterThan(2);
     }
     // a robot now receives poses in the registered frame: single-camera poses agree with the truth
-    await until('poses seen by r0c1 and r0c2 alone after accept', () => errorsOf('r0c1', acceptedAtMs + 1000, Date.now()).length >= 10 && errorsOf('r0c2', acceptedAtMs + 1000, Date.now()).length >= 10, 40_000);
-    const afterErr = { r0c1: median(errorsOf('r0c1', acceptedAtMs + 1000, Date.now())), r0c2: median(errorsOf('r0c2', acceptedAtMs + 1000, Date.now())) };
-    console.log(`robot pose error, median (mm): before accept r0c1 ${(beforeErr.r0c1 * 1000).toFixed(1)}, r0c2 ${(beforeErr.r0c2 * 1000).toFixed(1)}; after r0c1 ${(afterErr.r0c1 * 1000).toFixed(1)}, r0c2 ${(afterErr.r0c2 * 1000).toFixed(1)}`);
+    await until(
+      'poses seen by r0c1 and r0c2 alone after accept',
+      () =>
+        errorsOf('r0c1', acceptedAtMs + 1000, Date.now()).length >= 10 && errorsOf('r0c2', acceptedAtMs + 1000, Date.now()).length >= 10,
+      40_000,
+    );
+    const afterErr = {
+      r0c1: median(errorsOf('r0c1', acceptedAtMs + 1000, Date.now())),
+      r0c2: median(errorsOf('r0c2', acceptedAtMs + 1000, Date.now())),
+    };
+    console.log(
+      `robot pose error, median (mm): before accept r0c1 ${(beforeErr.r0c1 * 1000).toFixed(1)}, r0c2 ${(beforeErr.r0c2 * 1000).toFixed(1)}; after r0c1 ${(afterErr.r0c1 * 1000).toFixed(1)}, r0c2 ${(afterErr.r0c2 * 1000).toFixed(1)}`,
+    );
     for (const slot of ['r0c1', 'r0c2'] as const) {
       expect(beforeErr[slot]).toBeGreaterThan(0.03);
       expect(afterErr[slot]).toBeLessThan(Math.min(0.02, beforeErr[slot] / 3));
@@ -266,7 +375,8 @@ describe('dashboard registration panel against the real hub', () => {
   }, 120_000);
 
   test('Cancel ends a run without changing a pose; bad thresholds and refused requests are named in the panel', async () => {
-    const posesOf = async () => (await getJson(`${hub.url}/api/config?token=${ADMIN}`)).slots.map((s: { worldFromCamera: unknown }) => s.worldFromCamera);
+    const posesOf = async () =>
+      (await getJson(`${hub.url}/api/config?token=${ADMIN}`)).slots.map((s: { worldFromCamera: unknown }) => s.worldFromCamera);
     const stored = await posesOf();
     await page.click('#reg-start');
     await until('collecting', async () => (await page.getAttribute('#reg-state', 'data-state')) === 'collecting');
@@ -286,7 +396,9 @@ describe('dashboard registration panel against the real hub', () => {
     // a request the hub refuses (a stale tab accepting after the run ended) is shown with the hub's reason
     await call(page, `h.send({ type: 'acceptRegistration', requestId: 'stale1' })`);
     await until('hub error in the panel', async () => !(await page.isHidden('#reg-error')));
-    expect(await page.textContent('#reg-error')).toBe('The hub refused acceptRegistration: no registration is running (send startRegistration first) (badMessage).');
+    expect(await page.textContent('#reg-error')).toBe(
+      'The hub refused acceptRegistration: no registration is running (send startRegistration first) (badMessage).',
+    );
     await page.locator('#registration-panel').screenshot({ path: '/tmp/roundel-dashboard-reg-panel-error.png' });
     // the next request the hub accepts clears it
     await page.click('#reg-start');
@@ -300,19 +412,36 @@ describe('dashboard registration panel against the real hub', () => {
 describe('marker IDs and headings on the map', () => {
   /** In-plane rotation the simulated phones report for id markers, rad. */
   const YAW_BY_ID: Record<number, number> = { 3: 0.6, 12: Math.PI / 2 };
-  const MOVING_FROM: Pt = [1.6, -0.4], MOVING_TO: Pt = [2.8, -0.4], PLAIN: Pt = [-0.6, -0.4];
+  const MOVING_FROM: Pt = [1.6, -0.4],
+    MOVING_TO: Pt = [2.8, -0.4],
+    PLAIN: Pt = [-0.6, -0.4];
 
   beforeAll(async () => {
     const w = new SimWorld({
-      rows: 1, cols: 3, seed: 5, startTimeMs: Date.now() + 800, placementErrors: PLACEMENT,
-      targets: [{ path: stillPath([0.5, 0.3]), id: 3 }, { path: stillPath(PLAIN) }, { path: waypointsPath([MOVING_FROM, MOVING_TO, MOVING_FROM, MOVING_TO, MOVING_FROM], 0.4), id: 12 }],
+      rows: 1,
+      cols: 3,
+      seed: 5,
+      startTimeMs: Date.now() + 800,
+      placementErrors: PLACEMENT,
+      targets: [
+        { path: stillPath([0.5, 0.3]), id: 3 },
+        { path: stillPath(PLAIN) },
+        { path: waypointsPath([MOVING_FROM, MOVING_TO, MOVING_FROM, MOVING_TO, MOVING_FROM], 0.4), id: 12 },
+      ],
     });
     // phones that decode IDs also report each marker's rotation and how sure they are of the ID
     const step = w.step.bind(w);
-    w.step = () => step().map((m) => {
-      if (m.message.type !== 'detections') return m;
-      return { ...m, message: { ...m.message, targets: m.message.targets.map((t) => (t.id === undefined ? t : { ...t, yaw: YAW_BY_ID[t.id], idConfidence: 0.9 })) } };
-    });
+    w.step = () =>
+      step().map((m) => {
+        if (m.message.type !== 'detections') return m;
+        return {
+          ...m,
+          message: {
+            ...m.message,
+            targets: m.message.targets.map((t) => (t.id === undefined ? t : { ...t, yaw: YAW_BY_ID[t.id], idConfidence: 0.9 })),
+          },
+        };
+      });
     robotPoses.length = 0;
     await startWorld(w);
   });
@@ -346,7 +475,10 @@ describe('marker IDs and headings on the map', () => {
     expect(plain.markerId).toBeUndefined();
     expect(plain.idBox).toBeUndefined();
     for (const side of [1, -1]) {
-      const px = await call<Rgb>(page, `h.pixelAt(${plain.x + side * (gap + 1.5)}, ${plain.y + (m3.idBox!.y - m3.y) + m3.idBox!.h / 2}, 0)`);
+      const px = await call<Rgb>(
+        page,
+        `h.pixelAt(${plain.x + side * (gap + 1.5)}, ${plain.y + (m3.idBox!.y - m3.y) + m3.idBox!.h / 2}, 0)`,
+      );
       expect(dist(px, rgb(palette.idBadge)), `no badge beside ${plainId}: ${px}`).toBeGreaterThan(60);
     }
     // the target list
@@ -380,20 +512,35 @@ describe('marker IDs and headings on the map', () => {
     expect(withYaw.length, 'the hub publishes Pose.yaw for a coded marker').toBeGreaterThan(0);
     const palette = await call<Palette>(page, 'h.palette');
     // once the hub's filter has settled on the sideways motion (along x) the two arrows point different ways
-    const moving = await until('m12 drawn moving along x with a heading', async () => {
-      const t = (await call<Drawn>(page, 'h.drawn()')).targets.m12;
-      return t?.headingTip && t.velocityTip && Math.abs(t.velocityTip[1] - t.y) < 0.3 * Math.abs(t.velocityTip[0] - t.x) ? t : null;
-    }, 15_000);
+    const moving = await until(
+      'm12 drawn moving along x with a heading',
+      async () => {
+        const t = (await call<Drawn>(page, 'h.drawn()')).targets.m12;
+        return t?.headingTip && t.velocityTip && Math.abs(t.velocityTip[1] - t.y) < 0.3 * Math.abs(t.velocityTip[0] - t.x) ? t : null;
+      },
+      15_000,
+    );
     const yaw = moving.yaw!;
-    expect(dist(moving.headingTip!, [moving.x + palette.headingPx * Math.cos(yaw), moving.y - palette.headingPx * Math.sin(yaw)])).toBeLessThan(0.5);
+    expect(
+      dist(moving.headingTip!, [moving.x + palette.headingPx * Math.cos(yaw), moving.y - palette.headingPx * Math.sin(yaw)]),
+    ).toBeLessThan(0.5);
     const angle = (tip: Pt) => Math.atan2(-(tip[1] - moving.y), tip[0] - moving.x);
-    const apart = Math.abs(Math.atan2(Math.sin(angle(moving.headingTip!) - angle(moving.velocityTip!)), Math.cos(angle(moving.headingTip!) - angle(moving.velocityTip!))));
-    expect(apart * 180 / Math.PI, 'heading and velocity point different ways here (the marker moves sideways)').toBeGreaterThan(45);
+    const apart = Math.abs(
+      Math.atan2(
+        Math.sin(angle(moving.headingTip!) - angle(moving.velocityTip!)),
+        Math.cos(angle(moving.headingTip!) - angle(moving.velocityTip!)),
+      ),
+    );
+    expect((apart * 180) / Math.PI, 'heading and velocity point different ways here (the marker moves sideways)').toBeGreaterThan(45);
     // read what was drawn and its pixels in one turn of the page (no redraw in between): the pixel nearest each arrow's
     // colour within 1 px of a point along it (the lines are antialiased)
     // (polled for a few seconds: a label or the other target can pass over an arrow for a frame)
-    const { h, v } = await until('both arrows drawn in their own colours', async () => {
-      const r = await call<{ h: Rgb; v: Rgb }>(page, `(() => {
+    const { h, v } = await until(
+      'both arrows drawn in their own colours',
+      async () => {
+        const r = await call<{ h: Rgb; v: Rgb }>(
+          page,
+          `(() => {
       const t = h.drawn().targets.m12;
       const canvas = document.getElementById('map');
       const dpr = canvas.width / canvas.getBoundingClientRect().width;
@@ -406,9 +553,12 @@ describe('marker IDs and headings on the map', () => {
         return best;
       };
       return { h: closest(t.headingTip, 0.6, h.palette.heading), v: closest(t.velocityTip, 0.7, h.palette.velocity) };
-    })()`);
-      return dist(r.h, rgb(palette.heading)) < 30 && dist(r.v, rgb(palette.velocity)) < 30 ? r : null;
-    }, 5000);
+    })()`,
+        );
+        return dist(r.h, rgb(palette.heading)) < 30 && dist(r.v, rgb(palette.velocity)) < 30 ? r : null;
+      },
+      5000,
+    );
     expect(dist(h, rgb(palette.heading)), `heading pixel ${h}`).toBeLessThan(30);
     expect(dist(v, rgb(palette.velocity)), `velocity pixel ${v}`).toBeLessThan(30);
     expect(await page.textContent('#targets tr[data-target="m12"] td.heading')).toMatch(/^-?\d+°$/);

@@ -3,14 +3,33 @@ import { readFileSync } from 'node:fs';
 import { beforeAll, describe, expect, test } from 'vitest';
 import { createDetector, detectorWasmUrl, type Detector, type Target } from '@roundel/detector';
 import { ellipseToPose, type CameraModel, type Vec2, type Vec3 } from '@roundel/geometry';
-import { createRng, facingCamera, makeCamera, renderScene, rotationFromTiltYaw, type RenderOptions, type ScenePlanar, type TruthMarker } from '@roundel/scene';
+import {
+  createRng,
+  facingCamera,
+  makeCamera,
+  renderScene,
+  rotationFromTiltYaw,
+  type RenderOptions,
+  type ScenePlanar,
+  type TruthMarker,
+} from '@roundel/scene';
 
 const OUTER = 0.122;
 const INNER = 0.05;
 const deg = Math.PI / 180;
 
 /** A phone-like 1280×720 camera with moderate barrel distortion. */
-const cam720: CameraModel = makeCamera(1280, 720, { fx: 1000, fy: 1000, cx: 641.3, cy: 358.2, k1: -0.12, k2: 0.06, p1: 0.0006, p2: -0.0004, k3: 0 });
+const cam720: CameraModel = makeCamera(1280, 720, {
+  fx: 1000,
+  fy: 1000,
+  cx: 641.3,
+  cy: 358.2,
+  k1: -0.12,
+  k2: 0.06,
+  p1: 0.0006,
+  p2: -0.0004,
+  k3: 0,
+});
 
 let wasm: Buffer;
 beforeAll(() => {
@@ -21,7 +40,8 @@ const median = (xs: number[]) => quantile(xs, 0.5);
 function quantile(xs: number[], q: number): number {
   const s = [...xs].sort((a, b) => a - b);
   const i = (s.length - 1) * q;
-  const lo = Math.floor(i), hi = Math.ceil(i);
+  const lo = Math.floor(i),
+    hi = Math.ceil(i);
   return s[lo] + (s[hi] - s[lo]) * (i - lo);
 }
 const dist3 = (a: Vec3, b: Vec3) => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
@@ -53,10 +73,11 @@ function match(cam: CameraModel, truth: TruthMarker[], targets: Target[]) {
   const matches: Match[] = [];
   let misses = 0;
   for (const tr of truth) {
-    let best = -1, bestD = Infinity;
+    let best = -1,
+      bestD = Infinity;
     located.forEach((l, i) => {
       const d = Math.hypot(l.u - tr.centrePx[0], l.v - tr.centrePx[1]);
-      if (!used.has(i) && d < bestD) (bestD = d), (best = i);
+      if (!used.has(i) && d < bestD) ((bestD = d), (best = i));
     });
     if (best >= 0 && bestD < 0.5 * tr.outerRadiusPx) {
       used.add(best);
@@ -77,16 +98,20 @@ describe('precision on clean frames (0.5–4 m, tilt up to 60°)', () => {
     const rng = createRng(7);
     const centreErr: number[] = [];
     const relErr: number[] = [];
-    let misses = 0, falses = 0, n = 0;
+    let misses = 0,
+      falses = 0,
+      n = 0;
     // Per distance, as many markers as fit side by side; tilts 0–60° about random axes.
     const perFrame: Record<number, number> = { 0.5: 1, 0.9: 2, 1.5: 3, 2.2: 4, 3: 6, 4: 6 };
     for (const [zText, count] of Object.entries(perFrame)) {
       const z = Number(zText);
       for (const tiltDeg of [0, 20, 40, 60]) {
         const objects: ScenePlanar[] = [];
-        const cols = Math.min(count, 3), rows = Math.ceil(count / cols);
+        const cols = Math.min(count, 3),
+          rows = Math.ceil(count / cols);
         for (let k = 0; k < count; k++) {
-          const c = k % cols, r = Math.floor(k / cols);
+          const c = k % cols,
+            r = Math.floor(k / cols);
           const u = count === 1 ? cam720.cx + (rng() - 0.5) * 60 : 200 + ((c + 0.5) / cols) * 880 + (rng() - 0.5) * 40;
           const v = count === 1 ? cam720.cy + (rng() - 0.5) * 40 : 90 + ((r + 0.5) / rows) * 540 + (rng() - 0.5) * 30;
           const position = at(cam720, u, v, z);
@@ -126,11 +151,23 @@ describe('precision on clean frames (0.5–4 m, tilt up to 60°)', () => {
 
 describe('distractors are never detected', () => {
   const kinds: [string, (p: Vec3, R: number[]) => ScenePlanar][] = [
-    ['ring of diameter ratio 0.30', (p, R) => ({ kind: 'ring', position: p, R, outerDiameterM: OUTER, innerDiameterM: 0.3 * OUTER, paperM: 1.3 * OUTER })],
-    ['ring of diameter ratio 0.60', (p, R) => ({ kind: 'ring', position: p, R, outerDiameterM: OUTER, innerDiameterM: 0.6 * OUTER, paperM: 1.3 * OUTER })],
+    [
+      'ring of diameter ratio 0.30',
+      (p, R) => ({ kind: 'ring', position: p, R, outerDiameterM: OUTER, innerDiameterM: 0.3 * OUTER, paperM: 1.3 * OUTER }),
+    ],
+    [
+      'ring of diameter ratio 0.60',
+      (p, R) => ({ kind: 'ring', position: p, R, outerDiameterM: OUTER, innerDiameterM: 0.6 * OUTER, paperM: 1.3 * OUTER }),
+    ],
     ['black disc', (p, R) => ({ kind: 'disc', position: p, R, outerDiameterM: OUTER, paperM: 1.3 * OUTER })],
-    ['square with a round hole', (p, R) => ({ kind: 'holedSquare', position: p, R, sideM: 0.11, holeShape: 'round', holeSizeM: 0.045, paperM: 0.15 })],
-    ['square with a square hole', (p, R) => ({ kind: 'holedSquare', position: p, R, sideM: 0.11, holeShape: 'square', holeSizeM: 0.045, paperM: 0.15 })],
+    [
+      'square with a round hole',
+      (p, R) => ({ kind: 'holedSquare', position: p, R, sideM: 0.11, holeShape: 'round', holeSizeM: 0.045, paperM: 0.15 }),
+    ],
+    [
+      'square with a square hole',
+      (p, R) => ({ kind: 'holedSquare', position: p, R, sideM: 0.11, holeShape: 'square', holeSizeM: 0.045, paperM: 0.15 }),
+    ],
     ['round letters and strokes', (p, R) => ({ kind: 'strokes', position: p, R, text: 'OCDeo80', letterHeightM: 0.05, paperM: 0.4 })],
   ];
   test('rings of ratio 0.30 and 0.60, discs, holed squares and round letters: zero detections', async () => {
@@ -141,7 +178,14 @@ describe('distractors are never detected', () => {
       for (const tiltDeg of [0, 45]) {
         // The six kinds on a 3 × 2 layout, rotated through the cells from frame to frame.
         const objects: ScenePlanar[] = [];
-        const cells: Vec2[] = [[250, 200], [640, 200], [1030, 200], [250, 520], [640, 520], [1030, 520]];
+        const cells: Vec2[] = [
+          [250, 200],
+          [640, 200],
+          [1030, 200],
+          [250, 520],
+          [640, 520],
+          [1030, 520],
+        ];
         kinds.forEach(([, make], k) => {
           const [u, v] = cells[(k + frame) % cells.length];
           const p = at(cam720, u, v, z);
@@ -153,7 +197,9 @@ describe('distractors are never detected', () => {
             const [u, v] = cells[(k + frame) % cells.length];
             return Math.hypot(t.outer.cx - u, t.outer.cy - v) < 150;
           });
-          found.push(`z=${z} tilt=${tiltDeg}: ${near >= 0 ? kinds[near][0] : 'background'} at (${t.outer.cx.toFixed(0)}, ${t.outer.cy.toFixed(0)})`);
+          found.push(
+            `z=${z} tilt=${tiltDeg}: ${near >= 0 ? kinds[near][0] : 'background'} at (${t.outer.cx.toFixed(0)}, ${t.outer.cy.toFixed(0)})`,
+          );
         }
         frame++;
       }
@@ -177,7 +223,9 @@ describe('degraded frames', () => {
     test(`${name}: ≥ 95 % of markers found, no false detections`, async () => {
       const det = await createDetector(wasm, { outerDiameterM: OUTER, innerDiameterM: INNER, track: false });
       const rng = createRng(name.length * 31);
-      let visible = 0, found = 0, falses = 0;
+      let visible = 0,
+        found = 0,
+        falses = 0;
       for (let f = 0; f < 2; f++) {
         const objects: ScenePlanar[] = [];
         // 3 × 4 markers at 1–3 m, tilted up to 50°, plus distractors between them.
@@ -189,7 +237,14 @@ describe('degraded frames', () => {
           }
         }
         const d = at(cam720, 640, 245, 2.4);
-        objects.push({ kind: 'ring', position: d, R: rotationFromTiltYaw(0.3), outerDiameterM: OUTER, innerDiameterM: 0.6 * OUTER, paperM: 0.16 });
+        objects.push({
+          kind: 'ring',
+          position: d,
+          R: rotationFromTiltYaw(0.3),
+          outerDiameterM: OUTER,
+          innerDiameterM: 0.6 * OUTER,
+          paperM: 0.16,
+        });
         const frame = render({ objects, floorTexture: true, seed: f + 3, ...degrade });
         const r = det.detect(frame.luma, frame.width, frame.height);
         const m = match(cam720, frame.truth, r.targets);
@@ -208,10 +263,32 @@ describe('tracking', () => {
   test('a jumped target is re-acquired in the same frame and no distractor is ever tracked', async () => {
     const det = await createDetector(wasm, { outerDiameterM: OUTER, innerDiameterM: INNER, track: true });
     const distractors: ScenePlanar[] = [
-      { kind: 'ring', position: at(cam720, 300, 250, 1.5), R: rotationFromTiltYaw(0.2), outerDiameterM: OUTER, innerDiameterM: 0.3 * OUTER, paperM: 0.16 },
+      {
+        kind: 'ring',
+        position: at(cam720, 300, 250, 1.5),
+        R: rotationFromTiltYaw(0.2),
+        outerDiameterM: OUTER,
+        innerDiameterM: 0.3 * OUTER,
+        paperM: 0.16,
+      },
       { kind: 'disc', position: at(cam720, 1000, 500, 1.5), R: rotationFromTiltYaw(0.3), outerDiameterM: 0.1, paperM: 0.14 },
-      { kind: 'strokes', position: at(cam720, 640, 620, 1.5), R: rotationFromTiltYaw(0.1), text: 'O8e0', letterHeightM: 0.06, paperM: 0.35 },
-      { kind: 'holedSquare', position: at(cam720, 1050, 150, 1.5), R: rotationFromTiltYaw(0.1), sideM: 0.1, holeShape: 'round', holeSizeM: 0.042, paperM: 0.14 },
+      {
+        kind: 'strokes',
+        position: at(cam720, 640, 620, 1.5),
+        R: rotationFromTiltYaw(0.1),
+        text: 'O8e0',
+        letterHeightM: 0.06,
+        paperM: 0.35,
+      },
+      {
+        kind: 'holedSquare',
+        position: at(cam720, 1050, 150, 1.5),
+        R: rotationFromTiltYaw(0.1),
+        sideM: 0.1,
+        holeShape: 'round',
+        holeSizeM: 0.042,
+        paperM: 0.14,
+      },
     ];
     let missedFrames = 0;
     let falseFrames = 0;

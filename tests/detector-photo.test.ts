@@ -6,11 +6,26 @@ import { beforeAll, describe, expect, test } from 'vitest';
 import { createDetector, detectorWasmUrl, type Detector, type DetectionResult } from '@roundel/detector';
 import { ellipseToPose } from '@roundel/geometry';
 import {
-  COMBINED_CONDITIONS, cutOut, facingCamera, greyPrint, inkSpread, makeCamera, onRobotBody, photoScene, renderPhoto, touchingClutter, withGuideCircle,
-  type CameraModel, type PhotoOptions, type ScenePlanar, type TruthMarker, type Vec3,
+  COMBINED_CONDITIONS,
+  cutOut,
+  facingCamera,
+  greyPrint,
+  inkSpread,
+  makeCamera,
+  onRobotBody,
+  photoScene,
+  renderPhoto,
+  touchingClutter,
+  withGuideCircle,
+  type CameraModel,
+  type PhotoOptions,
+  type ScenePlanar,
+  type TruthMarker,
+  type Vec3,
 } from '@roundel/scene';
 
-const OUTER = 0.122, INNER = 0.05;
+const OUTER = 0.122,
+  INNER = 0.05;
 const deg = Math.PI / 180;
 const cam720 = makeCamera(1280, 720, { fx: 1000, fy: 1000, cx: 641.3, cy: 358.2, k1: -0.08, k2: 0.03 });
 
@@ -27,22 +42,49 @@ function marker(cam: CameraModel, u: number, v: number, radiusPx: number, tiltDe
   return { kind: 'roundel', position: p, R: facingCamera(p, tiltDeg * deg, axis, 0.4), outerDiameterM: OUTER, innerDiameterM: INNER };
 }
 
-interface Outcome { errPx: number; found: boolean; targets: number; falses: number; why: string }
+interface Outcome {
+  errPx: number;
+  found: boolean;
+  targets: number;
+  falses: number;
+  why: string;
+}
 
 /** Detects on a frame; the nearest detection's true-centre error for each visible truth marker, and why a miss may have happened. */
-function detectAll(cam: CameraModel, frame: { luma: Uint8Array; width: number; height: number; truth: TruthMarker[] }): { per: Outcome[]; result: DetectionResult } {
+function detectAll(
+  cam: CameraModel,
+  frame: { luma: Uint8Array; width: number; height: number; truth: TruthMarker[] },
+): { per: Outcome[]; result: DetectionResult } {
   det.reset();
   const result = det.detect(frame.luma, frame.width, frame.height);
   const centres = result.targets.map((t) => ellipseToPose(cam, t.outer, OUTER, { inner: t.inner, innerDiameterM: INNER }).centrePx);
   const used = new Set<number>();
-  const rej = Object.entries(result.stats.rejections).filter(([, n]) => n > 0).map(([c, n]) => `${c}:${n}`).join(' ');
-  const per = frame.truth.filter((t) => t.visible).map((tr) => {
-    let best = -1, bestD = Infinity;
-    centres.forEach((c, i) => { const d = Math.hypot(c[0] - tr.centrePx[0], c[1] - tr.centrePx[1]); if (!used.has(i) && d < bestD) { bestD = d; best = i; } });
-    const found = best >= 0 && bestD < 0.5 * tr.outerRadiusPx;
-    if (found) used.add(best);
-    return { errPx: found ? bestD : NaN, found, targets: result.targets.length, falses: 0, why: `radius ${tr.outerRadiusPx.toFixed(1)} px; ${result.targets.length} targets; segments ${result.stats.segments}, candidates ${result.stats.candidates}, refined ${result.stats.refined}; rejections {${rej}}` };
-  });
+  const rej = Object.entries(result.stats.rejections)
+    .filter(([, n]) => n > 0)
+    .map(([c, n]) => `${c}:${n}`)
+    .join(' ');
+  const per = frame.truth
+    .filter((t) => t.visible)
+    .map((tr) => {
+      let best = -1,
+        bestD = Infinity;
+      centres.forEach((c, i) => {
+        const d = Math.hypot(c[0] - tr.centrePx[0], c[1] - tr.centrePx[1]);
+        if (!used.has(i) && d < bestD) {
+          bestD = d;
+          best = i;
+        }
+      });
+      const found = best >= 0 && bestD < 0.5 * tr.outerRadiusPx;
+      if (found) used.add(best);
+      return {
+        errPx: found ? bestD : NaN,
+        found,
+        targets: result.targets.length,
+        falses: 0,
+        why: `radius ${tr.outerRadiusPx.toFixed(1)} px; ${result.targets.length} targets; segments ${result.stats.segments}, candidates ${result.stats.candidates}, refined ${result.stats.refined}; rejections {${rej}}`,
+      };
+    });
   const falses = result.targets.length - used.size;
   for (const o of per) o.falses = falses;
   return { per, result };
@@ -64,66 +106,166 @@ function expectFound(name: string, opts: PhotoOptions, tolPx: number): void {
 
 describe('one rendered case per real-image failure mode', () => {
   test('ink spread: the printed ratio shrinks by 10 % (ring grows), centre within 0.15 px', () => {
-    expectFound('ink spread -10 %', { camera: cam720, objects: [inkSpread(marker(cam720, 640, 360, 45), -0.1)], blurSigmaPx: 0.7, floorTexture: true }, 0.15);
+    expectFound(
+      'ink spread -10 %',
+      { camera: cam720, objects: [inkSpread(marker(cam720, 640, 360, 45), -0.1)], blurSigmaPx: 0.7, floorTexture: true },
+      0.15,
+    );
   });
   test('ink spread: the printed ratio grows by 10 % (ring thins), centre within 0.15 px', () => {
-    expectFound('ink spread +10 %', { camera: cam720, objects: [inkSpread(marker(cam720, 640, 360, 45), 0.1)], blurSigmaPx: 0.7, floorTexture: true }, 0.15);
+    expectFound(
+      'ink spread +10 %',
+      { camera: cam720, objects: [inkSpread(marker(cam720, 640, 360, 45), 0.1)], blurSigmaPx: 0.7, floorTexture: true },
+      0.15,
+    );
   });
   test('bloom: over-exposed paper (×2) bleeding into the ink in sRGB light, apparent ratio +~8 %, centre within 0.2 px', () => {
-    expectFound('bloom', { camera: cam720, objects: [marker(cam720, 640, 360, 40)], tone: 'srgb', bloom: { overexposure: 2, sigmaPx: 1 }, floorTexture: true }, 0.2);
+    expectFound(
+      'bloom',
+      { camera: cam720, objects: [marker(cam720, 640, 360, 40)], tone: 'srgb', bloom: { overexposure: 2, sigmaPx: 1 }, floorTexture: true },
+      0.2,
+    );
   });
   test('sharpening halo: unsharp mask radius 1.5 px, amount 1.5 (the halo overshoots by 55 % of a sharp step) after a 0.9 px lens blur, centre within 0.15 px', () => {
-    expectFound('sharpening halo', { camera: cam720, objects: [marker(cam720, 640, 360, 35)], blurSigmaPx: 0.9, sharpen: { radiusPx: 1.5, amount: 1.5 }, floorTexture: true }, 0.15);
+    expectFound(
+      'sharpening halo',
+      {
+        camera: cam720,
+        objects: [marker(cam720, 640, 360, 35)],
+        blurSigmaPx: 0.9,
+        sharpen: { radiusPx: 1.5, amount: 1.5 },
+        floorTexture: true,
+      },
+      0.15,
+    );
   });
   test('sharpening halo on an sRGB phone pipeline (tone curve, lens blur 0.9 px, unsharp mask 1.5 / 1.5), centre within 0.15 px', () => {
-    expectFound('sRGB + sharpening halo', { camera: cam720, objects: [marker(cam720, 640, 360, 35)], tone: 'srgb', blurSigmaPx: 0.9, sharpen: { radiusPx: 1.5, amount: 1.5 }, floorTexture: true }, 0.15);
+    expectFound(
+      'sRGB + sharpening halo',
+      {
+        camera: cam720,
+        objects: [marker(cam720, 640, 360, 35)],
+        tone: 'srgb',
+        blurSigmaPx: 0.9,
+        sharpen: { radiusPx: 1.5, amount: 1.5 },
+        floorTexture: true,
+      },
+      0.15,
+    );
   });
   // Known miss (issue 12 open): the ring's segment merges with a surround lighter than ink but darker than the
   // threshold between ink and paper. A retry at a darker threshold found it but tripled the cold scan; this test
   // fails (and so reports) as soon as the detector finds it.
   test.fails('known miss: cut-out ring on a coloured robot body (mid-grey red disc right at the ring), centre within 0.2 px', () => {
     const [body, m] = onRobotBody(marker(cam720, 640, 360, 40, 25), { grey: 110, sizeFactor: 2.2, shape: 'disc' });
-    expectFound('cut-out on a coloured robot', { camera: cam720, objects: [body, m], colours: { 0: [2.2, 0.5, 0.4] }, colour: true, floorTexture: true }, 0.2);
+    expectFound(
+      'cut-out on a coloured robot',
+      { camera: cam720, objects: [body, m], colours: { 0: [2.2, 0.5, 0.4] }, colour: true, floorTexture: true },
+      0.2,
+    );
   });
   // Known miss (issue 12 open): the ring's segment merges with a surround lighter than ink but darker than the
   // threshold between ink and paper. A retry at a darker threshold found it but tripled the cold scan; this test
   // fails (and so reports) as soon as the detector finds it.
   test.fails('known miss: cut-out ring with no margin straight on the cluttered floor, centre within 0.2 px', () => {
-    expectFound('no margin on the floor', { camera: cam720, objects: [cutOut(marker(cam720, 640, 360, 40, 15), 1)], floorTexture: true, background: 150 }, 0.2);
+    expectFound(
+      'no margin on the floor',
+      { camera: cam720, objects: [cutOut(marker(cam720, 640, 360, 40, 15), 1)], floorTexture: true, background: 150 },
+      0.2,
+    );
   });
   test('thin printed guide circle at 1.2 × the outer radius, centre within 0.15 px', () => {
-    expectFound('guide circle', { camera: cam720, objects: withGuideCircle(marker(cam720, 640, 360, 40), 1.2, 0.015), floorTexture: true }, 0.15);
+    expectFound(
+      'guide circle',
+      { camera: cam720, objects: withGuideCircle(marker(cam720, 640, 360, 40), 1.2, 0.015), floorTexture: true },
+      0.15,
+    );
   });
   // Known miss (issue 12 open): the ring's segment merges with a surround lighter than ink but darker than the
   // threshold between ink and paper. A retry at a darker threshold found it but tripled the cold scan; this test
   // fails (and so reports) as soon as the detector finds it.
   test.fails('known miss: ring touching dark clutter on one side, centre within 0.3 px', () => {
-    expectFound('touching clutter', { camera: cam720, objects: touchingClutter(marker(cam720, 640, 360, 40, 15), { grey: 35, angleRad: 0.4 }), floorTexture: true }, 0.3);
+    expectFound(
+      'touching clutter',
+      { camera: cam720, objects: touchingClutter(marker(cam720, 640, 360, 40, 15), { grey: 35, angleRad: 0.4 }), floorTexture: true },
+      0.3,
+    );
   });
   test('grey print: ring 60 on paper 140, centre within 0.2 px', () => {
-    expectFound('grey 60/140', { camera: cam720, objects: [greyPrint(marker(cam720, 640, 360, 35), 60, 140)], floorTexture: true, noiseSigma: 2 }, 0.2);
+    expectFound(
+      'grey 60/140',
+      { camera: cam720, objects: [greyPrint(marker(cam720, 640, 360, 35), 60, 140)], floorTexture: true, noiseSigma: 2 },
+      0.2,
+    );
   });
   test('grey print under dim light: grey 90 on 150 at 0.5 exposure with noise, centre within 0.3 px', () => {
-    expectFound('grey 90/150 dim', { camera: cam720, objects: [greyPrint(marker(cam720, 640, 360, 35), 90, 150)], floorTexture: true, exposure: 0.5, noiseSigma: 2.5, shotNoise: 0.3 }, 0.3);
+    expectFound(
+      'grey 90/150 dim',
+      {
+        camera: cam720,
+        objects: [greyPrint(marker(cam720, 640, 360, 35), 90, 150)],
+        floorTexture: true,
+        exposure: 0.5,
+        noiseSigma: 2.5,
+        shotNoise: 0.3,
+      },
+      0.3,
+    );
   });
   test('a 650 px radius marker on a 4032×3024 phone photo, centre within 0.5 px', () => {
     const cam = makeCamera(4032, 3024, { hfovDeg: 68, k1: -0.03 });
-    expectFound('650 px radius on 4032x3024', { camera: cam, objects: [marker(cam, 2100, 1450, 650, 15)], supersample: 2, tone: 'srgb', blurSigmaPx: 1.2 }, 0.5);
+    expectFound(
+      '650 px radius on 4032x3024',
+      { camera: cam, objects: [marker(cam, 2100, 1450, 650, 15)], supersample: 2, tone: 'srgb', blurSigmaPx: 1.2 },
+      0.5,
+    );
   });
   test('a 4 px radius marker (webcam target), centre within 0.3 px', () => {
     const cam = makeCamera(640, 480, { hfovDeg: 60 });
     expectFound('4 px radius', { camera: cam, objects: [marker(cam, 320, 240, 4, 0)], background: 200 }, 0.3);
   });
   test('sRGB tone curve after a lens blur of 1 px (the light blurs linearly, the output is encoded), centre within 0.15 px', () => {
-    expectFound('sRGB tone + blur 1 px', { camera: cam720, objects: [marker(cam720, 640, 360, 30)], tone: 'srgb', blurSigmaPx: 1, floorTexture: true }, 0.15);
+    expectFound(
+      'sRGB tone + blur 1 px',
+      { camera: cam720, objects: [marker(cam720, 640, 360, 30)], tone: 'srgb', blurSigmaPx: 1, floorTexture: true },
+      0.15,
+    );
   });
   test('JPEG q60 with 4:2:0 chroma of an RGB frame (a coloured body beside the print), centre within 0.3 px', () => {
     const m = marker(cam720, 640, 360, 30, 20);
-    const body: ScenePlanar = { kind: 'paper', position: [m.position[0] + 0.14, m.position[1], m.position[2] + 0.01], R: m.R, widthM: 0.12, heightM: 0.2, grey: 120 };
-    expectFound('JPEG 4:2:0 q60', { camera: cam720, objects: [m, body], colours: { 1: [0.3, 0.6, 2.4] }, colour: true, blurSigmaPx: 0.7, jpegQuality: 60, floorTexture: true }, 0.3);
+    const body: ScenePlanar = {
+      kind: 'paper',
+      position: [m.position[0] + 0.14, m.position[1], m.position[2] + 0.01],
+      R: m.R,
+      widthM: 0.12,
+      heightM: 0.2,
+      grey: 120,
+    };
+    expectFound(
+      'JPEG 4:2:0 q60',
+      {
+        camera: cam720,
+        objects: [m, body],
+        colours: { 1: [0.3, 0.6, 2.4] },
+        colour: true,
+        blurSigmaPx: 0.7,
+        jpegQuality: 60,
+        floorTexture: true,
+      },
+      0.3,
+    );
   });
   test('rolling shutter + motion blur along the robot path (1500 px/s, 6 ms = 9 px, 25 µs/line), centre within 0.5 px', () => {
-    expectFound('rolling shutter + motion blur', { camera: cam720, objects: [marker(cam720, 600, 330, 40, 10)], floorTexture: true, motion: { objects: [0], velocityPxPerS: [1300, 750], exposureMs: 6, lineTimeUs: 25 } }, 0.5);
+    expectFound(
+      'rolling shutter + motion blur',
+      {
+        camera: cam720,
+        objects: [marker(cam720, 600, 330, 40, 10)],
+        floorTexture: true,
+        motion: { objects: [0], velocityPxPerS: [1300, 750], exposureMs: 6, lineTimeUs: 25 },
+      },
+      0.5,
+    );
   });
 });
 
@@ -131,21 +273,31 @@ describe('combined degradations (motion blur, blur, noise, JPEG, low contrast, g
   test('recall >= 93 % (issue target 95 %) at precision >= 99 %, by condition', () => {
     const cam = makeCamera(800, 600, { hfovDeg: 62, k1: -0.1, k2: 0.03 });
     const byCond = new Map<string, { n: number; found: number }>();
-    let visible = 0, found = 0, detections = 0, falses = 0;
+    let visible = 0,
+      found = 0,
+      detections = 0,
+      falses = 0;
     for (let s = 0; s < 26; s++) {
       const scene = photoScene(9000 + s, { pool: COMBINED_CONDITIONS, camera: cam, markers: 4, radiusPx: [12, 60], supersample: 2 });
       const { per, result } = detectAll(cam, scene.frame);
       const hits = per.filter((o) => o.found).length;
-      visible += per.length; found += hits; detections += result.targets.length; falses += per.length ? per[0].falses : result.targets.length;
+      visible += per.length;
+      found += hits;
+      detections += result.targets.length;
+      falses += per.length ? per[0].falses : result.targets.length;
       for (const c of scene.conditions) {
         const e = byCond.get(c) ?? { n: 0, found: 0 };
-        e.n += per.length; e.found += hits;
+        e.n += per.length;
+        e.found += hits;
         byCond.set(c, e);
       }
     }
-    const recall = found / visible, precision = detections ? (detections - falses) / detections : 1;
-    console.log(`combined degradations: recall ${(100 * recall).toFixed(1)} % (${found}/${visible}), precision ${(100 * precision).toFixed(1)} % (${falses} false)`);
-    for (const [c, e] of byCond) console.log(`  ${c.padEnd(12)} ${(100 * e.found / e.n).toFixed(1)} % (${e.found}/${e.n})`);
+    const recall = found / visible,
+      precision = detections ? (detections - falses) / detections : 1;
+    console.log(
+      `combined degradations: recall ${(100 * recall).toFixed(1)} % (${found}/${visible}), precision ${(100 * precision).toFixed(1)} % (${falses} false)`,
+    );
+    for (const [c, e] of byCond) console.log(`  ${c.padEnd(12)} ${((100 * e.found) / e.n).toFixed(1)} % (${e.found}/${e.n})`);
     expect(visible).toBeGreaterThanOrEqual(100);
     // Issue 12 asks 95 %; measured 94.2 % (98/104): what is left are 10-20 px rings under 3-12 px of motion blur
     // (dirty margin, inner fit). This bound keeps what was reached (82.7 % before the threshold map and retries).

@@ -18,7 +18,13 @@ function markdownFiles(): string[] {
 function anchors(markdown: string): Set<string> {
   const out = new Set<string>();
   for (const m of markdown.replace(/```[\s\S]*?```/g, '').matchAll(/^#{1,6}\s+(.+)$/gm)) {
-    out.add(m[1].trim().toLowerCase().replace(/[^\p{L}\p{N}\s_-]/gu, '').replace(/\s/g, '-'));
+    out.add(
+      m[1]
+        .trim()
+        .toLowerCase()
+        .replace(/[^\p{L}\p{N}\s_-]/gu, '')
+        .replace(/\s/g, '-'),
+    );
   }
   return out;
 }
@@ -38,7 +44,8 @@ function linkProblems(file: string, markdown: string): string[] {
       continue;
     }
     const [path, hash] = target.split('#') as [string, string | undefined];
-    const abs = path === '' ? join(root, file) : path.startsWith('/') ? join(root, path) : resolve(root, dirname(file), decodeURIComponent(path));
+    const abs =
+      path === '' ? join(root, file) : path.startsWith('/') ? join(root, path) : resolve(root, dirname(file), decodeURIComponent(path));
     const rel = relative(root, abs);
     if (rel.startsWith('..') || rel.startsWith('/')) {
       problems.push(`${file}: ${target} points outside the repository`);
@@ -57,7 +64,12 @@ function linkProblems(file: string, markdown: string): string[] {
 
 describe('documentation links', () => {
   test('the checker catches a link outside the repository, a missing file and a missing heading', () => {
-    expect(linkProblems('README.md', 'See [DESIGN](../shared/DESIGN.md), [x](docs/nope.md), [y](docs/DESIGN.md#no-such-heading), [z](https://example.org).')).toEqual([
+    expect(
+      linkProblems(
+        'README.md',
+        'See [DESIGN](../shared/DESIGN.md), [x](docs/nope.md), [y](docs/DESIGN.md#no-such-heading), [z](https://example.org).',
+      ),
+    ).toEqual([
       'README.md: ../shared/DESIGN.md points outside the repository',
       'README.md: docs/nope.md does not exist',
       'README.md: docs/DESIGN.md#no-such-heading names no heading of docs/DESIGN.md',

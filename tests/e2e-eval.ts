@@ -29,14 +29,22 @@ export function sceneTimeAt(run: E2ERun, slot: string, t: number, extrapolate: b
 /** World truth (hub frame) of a target at scene time s, by interpolating the per-frame truth. */
 export function truthAt(run: E2ERun, sceneS: number): MarkerTruth[] {
   const f = Math.max(0, Math.min(run.rendered.truth.length - 1, sceneS * run.scene.fps));
-  const i = Math.floor(f), j = Math.min(i + 1, run.rendered.truth.length - 1), w = f - i;
+  const i = Math.floor(f),
+    j = Math.min(i + 1, run.rendered.truth.length - 1),
+    w = f - i;
   return run.rendered.truth[i].map((a) => {
     const b = run.rendered.truth[j].find((x) => x.target === a.target) ?? a;
     return { ...a, hub: [a.hub[0] + w * (b.hub[0] - a.hub[0]), a.hub[1] + w * (b.hub[1] - a.hub[1])] as Vec2 };
   });
 }
 
-export interface PoseError { pose: RobotPose; sceneS: number; target: number; errorM: number; trueCaptureEpochMs: number }
+export interface PoseError {
+  pose: RobotPose;
+  sceneS: number;
+  target: number;
+  errorM: number;
+  trueCaptureEpochMs: number;
+}
 
 /** A phone's video lag against its stamps (the scene's videoLagS), s. */
 export const videoLagOf = (run: E2ERun, slot: string) => run.scene.videoLagS?.[slot] ?? 0;
@@ -63,18 +71,25 @@ export function worldSceneS(run: E2ERun, t: number): number | null {
 export function poseErrors(run: E2ERun, poses: RobotPose[]): PoseError[] {
   const out: PoseError[] = [];
   for (const rp of poses) {
-    const p = rp.pose, t = p.timeMs ?? NaN;
+    const p = rp.pose,
+      t = p.timeMs ?? NaN;
     const cams = p.cameras ?? [];
     const ss = [worldSceneS(run, t)].filter((x): x is number => x !== null);
     if (!ss.length) continue;
     const sceneS = ss.reduce((a, b) => a + b, 0) / ss.length;
-    let best = Infinity, target = -1;
+    let best = Infinity,
+      target = -1;
     for (const m of truthAt(run, sceneS)) {
       const e = Math.hypot(p.position[0] - m.hub[0], p.position[1] - m.hub[1]);
-      if (e < best) { best = e; target = m.target; }
+      if (e < best) {
+        best = e;
+        target = m.target;
+      }
     }
     if (target < 0) continue;
-    const caps = cams.map((c) => run.phones.find((x) => x.slot === c)?.frameAt(t, run.gen[c])?.captureEpochMs).filter((x): x is number => x !== undefined);
+    const caps = cams
+      .map((c) => run.phones.find((x) => x.slot === c)?.frameAt(t, run.gen[c])?.captureEpochMs)
+      .filter((x): x is number => x !== undefined);
     out.push({ pose: rp, sceneS, target, errorM: best, trueCaptureEpochMs: caps.length ? Math.min(...caps) : t });
   }
   return out;
@@ -82,7 +97,10 @@ export function poseErrors(run: E2ERun, poses: RobotPose[]): PoseError[] {
 
 /** Largest number of consecutive scene frames without a pose of a track, within [fromMs, toMs]. */
 export function largestGapFrames(run: E2ERun, poses: RobotPose[], fromMs: number, toMs: number): { frames: number; atMs: number } {
-  const ts = poses.map((p) => p.pose.timeMs ?? 0).filter((t) => t >= fromMs && t <= toMs).sort((a, b) => a - b);
+  const ts = poses
+    .map((p) => p.pose.timeMs ?? 0)
+    .filter((t) => t >= fromMs && t <= toMs)
+    .sort((a, b) => a - b);
   const period = 1000 / run.scene.fps;
   let worst = { frames: ts.length ? 0 : Infinity, atMs: fromMs };
   const edges = [fromMs, ...ts, toMs];
@@ -94,34 +112,51 @@ export function largestGapFrames(run: E2ERun, poses: RobotPose[], fromMs: number
 }
 
 /** Registration result vs the rendered placement: per slot yaw error (deg) and position error (m). */
-export function registrationErrors(run: E2ERun, accepted: RegistrationMessage): { slot: string; yawErrDeg: number; posErrM: number; renderedYawDeg: number; renderedOffsetMm: number }[] {
+export function registrationErrors(
+  run: E2ERun,
+  accepted: RegistrationMessage,
+): { slot: string; yawErrDeg: number; posErrM: number; renderedYawDeg: number; renderedOffsetMm: number }[] {
   return accepted.cameras.map((c) => {
-    const R = c.worldFromCamera.R, t = c.worldFromCamera.t;
+    const R = c.worldFromCamera.R,
+      t = c.worldFromCamera.t;
     const theta = Math.atan2(R[3], R[0]);
     const truth = trueFloorPoseInOriginFrame(run.scene.rig, c.slot);
     const cam = run.scene.rig.cameras.find((x) => x.slot === c.slot) as RigCamera;
     const d = Math.atan2(Math.sin(theta - truth.theta), Math.cos(theta - truth.theta));
     return {
-      slot: c.slot, yawErrDeg: (d * 180) / Math.PI, posErrM: Math.hypot(t[0] - truth.tx, t[1] - truth.ty),
-      renderedYawDeg: cam.error.yawDeg, renderedOffsetMm: Math.hypot(cam.error.dxM, cam.error.dyM) * 1000,
+      slot: c.slot,
+      yawErrDeg: (d * 180) / Math.PI,
+      posErrM: Math.hypot(t[0] - truth.tx, t[1] - truth.ty),
+      renderedYawDeg: cam.error.yawDeg,
+      renderedOffsetMm: Math.hypot(cam.error.dxM, cam.error.dyM) * 1000,
     };
   });
 }
 
 /** Per scene frame and camera: the target is wholly in view; the hand-off policy wants the camera running. */
-export interface PolicyNeed { inView: boolean[]; needed: boolean[]; /** Per target index: wholly in view. */ byTarget: Record<number, boolean[]> }
+export interface PolicyNeed {
+  inView: boolean[];
+  needed: boolean[];
+  /** Per target index: wholly in view. */ byTarget: Record<number, boolean[]>;
+}
 
 /**
  * Frames the hand-off policy needs a camera to process: whenever a target is wholly in its view, while a neighbour sees
  * a target within `edgeThreshold` of their shared edge (the hold rule; both edges for a diagonal neighbour), and for
  * `pauseAfterMisses` frames after either ends (a camera pauses only after that many frames without a target).
  */
-export function policyNeeds(run: E2ERun, from: number, to: number, s: { edgeThreshold: number; pauseAfterMisses: number }): Record<string, PolicyNeed> {
+export function policyNeeds(
+  run: E2ERun,
+  from: number,
+  to: number,
+  s: { edgeThreshold: number; pauseAfterMisses: number },
+): Record<string, PolicyNeed> {
   const { rig } = run.scene;
   const out: Record<string, PolicyNeed> = {};
   const seen = rig.cameras.map((c) => run.rendered.truth.map((m) => cameraTruth(run.scene, c, m)));
   rig.cameras.forEach((cam, ci) => {
-    const inView: boolean[] = [], needed: boolean[] = [];
+    const inView: boolean[] = [],
+      needed: boolean[] = [];
     const byTarget: Record<number, boolean[]> = {};
     for (const tg of run.scene.targets.keys()) byTarget[tg] = [];
     let last = -Infinity;
@@ -130,13 +165,16 @@ export function policyNeeds(run: E2ERun, from: number, to: number, s: { edgeThre
       for (const tg of run.scene.targets.keys()) byTarget[tg].push(seen[ci][f].some((t) => t.inFrame && t.target === tg));
       let held = false;
       rig.cameras.forEach((nb, ni) => {
-        const dr = cam.row - nb.row, dc = cam.col - nb.col;
+        const dr = cam.row - nb.row,
+          dc = cam.col - nb.col;
         if (ni === ci || Math.abs(dr) > 1 || Math.abs(dc) > 1) return;
-        const W = nb.model.width, H = nb.model.height;
+        const W = nb.model.width,
+          H = nb.model.height;
         for (const t of seen[ni][f]) {
           if (!t.inFrame) continue;
           // the centre's distance to the edge(s) facing `cam`
-          const u = t.centrePx[0], v = t.centrePx[1];
+          const u = t.centrePx[0],
+            v = t.centrePx[1];
           const nearX = dc === 0 || (dc > 0 ? W - 1 - u : u) < s.edgeThreshold * W;
           const nearY = dr === 0 || (dr > 0 ? H - 1 - v : v) < s.edgeThreshold * H;
           if (nearX && nearY) held = true;
@@ -156,7 +194,8 @@ export function countAt(samples: [number, number][], t: number): number {
   const s = samples.filter((x) => Number.isFinite(x[1]));
   if (!s.length) return NaN;
   if (t <= s[0][0]) return s[0][1];
-  for (let i = 1; i < s.length; i++) if (s[i][0] >= t) return s[i - 1][1] + ((t - s[i - 1][0]) / (s[i][0] - s[i - 1][0])) * (s[i][1] - s[i - 1][1]);
+  for (let i = 1; i < s.length; i++)
+    if (s[i][0] >= t) return s[i - 1][1] + ((t - s[i - 1][0]) / (s[i][0] - s[i - 1][0])) * (s[i][1] - s[i - 1][1]);
   return s[s.length - 1][1];
 }
 
@@ -175,7 +214,10 @@ export function runningAt(events: HandoffEvent[], slot: string, t: number): bool
 export interface HandoffCheck {
   slot: string;
   /** Frames in the evaluation window; processed by the phone; wholly in view (the absolute minimum); needed by the policy. */
-  frames: number; processed: number; inView: number; needed: number;
+  frames: number;
+  processed: number;
+  inView: number;
+  needed: number;
   /** Frames the policy does not need during which the hub had the camera paused (fraction). */
   pausedWhenIdle: number;
   /** Hand-offs into this camera: when the hub resumed it and when the target left the camera it came from (hub ms). */
@@ -187,16 +229,22 @@ export function handoffChecks(run: E2ERun, r: ScenarioResult): HandoffCheck[] {
   const out: HandoffCheck[] = [];
   const events = [...run.events].sort((a, b) => a.timeMs - b.timeMs);
   const [, crossEnd] = phaseFrames(run.scene, 'crossing');
-  const ranges = run.phones.map((p) => [p.frameAt(r.crossFromMs, run.gen[p.slot])?.index ?? 0, Math.min(crossEnd, (p.frameAt(r.crossToMs, run.gen[p.slot])?.index ?? 0) + 1)]);
-  const lo = Math.min(...ranges.map((x) => x[0])), hi = Math.max(...ranges.map((x) => x[1]));
+  const ranges = run.phones.map((p) => [
+    p.frameAt(r.crossFromMs, run.gen[p.slot])?.index ?? 0,
+    Math.min(crossEnd, (p.frameAt(r.crossToMs, run.gen[p.slot])?.index ?? 0) + 1),
+  ]);
+  const lo = Math.min(...ranges.map((x) => x[0])),
+    hi = Math.max(...ranges.map((x) => x[1]));
   const needs = policyNeeds(run, lo, hi, r.handoff);
   run.phones.forEach((p, i) => {
     const [a, b] = ranges[i];
     const need = needs[p.slot];
     const slice = (xs: boolean[]) => xs.slice(a - lo, b - lo);
-    const inView = slice(need.inView), needed = slice(need.needed);
+    const inView = slice(need.inView),
+      needed = slice(need.needed);
     const processed = countAt(r.counters[p.slot], r.crossToMs) - countAt(r.counters[p.slot], r.crossFromMs);
-    let idle = 0, idlePaused = 0;
+    let idle = 0,
+      idlePaused = 0;
     for (let f = a; f < b; f++) {
       if (needed[f - a]) continue;
       idle++;
@@ -219,11 +267,25 @@ export function handoffChecks(run: E2ERun, r: ScenarioResult): HandoffCheck[] {
           if (exitMs === null) continue;
           const resumed = events.filter((e) => e.camera === p.slot && e.kind === 'resume' && e.timeMs <= exitMs).at(-1);
           const ok = runningAt(events, p.slot, exitMs);
-          entries.push({ target: Number(tg), fromSlot: q.slot, resumedBeforeExit: ok, exitMs, marginMs: resumed ? exitMs - resumed.timeMs : Infinity });
+          entries.push({
+            target: Number(tg),
+            fromSlot: q.slot,
+            resumedBeforeExit: ok,
+            exitMs,
+            marginMs: resumed ? exitMs - resumed.timeMs : Infinity,
+          });
         }
       }
     }
-    out.push({ slot: p.slot, frames: b - a, processed, inView: inView.filter(Boolean).length, needed: needed.filter(Boolean).length, pausedWhenIdle: idle ? idlePaused / idle : NaN, entries });
+    out.push({
+      slot: p.slot,
+      frames: b - a,
+      processed,
+      inView: inView.filter(Boolean).length,
+      needed: needed.filter(Boolean).length,
+      pausedWhenIdle: idle ? idlePaused / idle : NaN,
+      entries,
+    });
   });
   return out;
 }

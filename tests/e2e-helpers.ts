@@ -8,8 +8,17 @@ import { sleep, until } from './browser-helpers.ts';
 import { buildApps, prioritizeCapture } from './e2e-phones.ts';
 import { request, restartVideos, sceneNowMs, sceneSpreadMs, startRun, waitForFrame, type E2ERun } from './e2e-run.ts';
 import {
-  countAt, handoffChecks, largestGapFrames, percentile, poseErrors, registrationErrors, sceneTimeAt, truthAt, videoLagOf,
-  type HandoffCheck, type PoseError,
+  countAt,
+  handoffChecks,
+  largestGapFrames,
+  percentile,
+  poseErrors,
+  registrationErrors,
+  sceneTimeAt,
+  truthAt,
+  videoLagOf,
+  type HandoffCheck,
+  type PoseError,
 } from './e2e-eval.ts';
 
 export * from './e2e-phones.ts';
@@ -61,13 +70,24 @@ export function playbackDelays(run: E2ERun, fromMs: number, toMs: number): { max
 function collectionReport(run: E2ERun, fromMs: number, toMs: number): string {
   const { maxSpreadMs, delays } = playbackDelays(run, fromMs, toMs);
   const st = run.hub.stats;
-  const late = Object.entries(delays).map(([slot, xs]) => `${slot} ${xs.length ? `${Math.min(...xs).toFixed(0)}/${percentile(xs, 50).toFixed(0)}/${Math.max(...xs).toFixed(0)}` : '-'}`).join(', ');
-  return `while collecting: phones' playback behind the least late (min/median/max) ${late} ms, scene-time spread up to ${maxSpreadMs.toFixed(0)} ms; ` +
-    `hub: ${st.messagesIn} messages in, ${st.overBudgetFrames} frames over budget, ${st.implausibleFrames} implausible, errors sent ${JSON.stringify(st.errorsSent)}`;
+  const late = Object.entries(delays)
+    .map(
+      ([slot, xs]) =>
+        `${slot} ${xs.length ? `${Math.min(...xs).toFixed(0)}/${percentile(xs, 50).toFixed(0)}/${Math.max(...xs).toFixed(0)}` : '-'}`,
+    )
+    .join(', ');
+  return (
+    `while collecting: phones' playback behind the least late (min/median/max) ${late} ms, scene-time spread up to ${maxSpreadMs.toFixed(0)} ms; ` +
+    `hub: ${st.messagesIn} messages in, ${st.overBudgetFrames} frames over budget, ${st.implausibleFrames} implausible, errors sent ${JSON.stringify(st.errorsSent)}`
+  );
 }
 
 /** Plays the scene once from frame 0: registration while the wand phase runs, accept at its end, then the crossing phase. */
-export async function runScenario(run: E2ERun, log: (l: string) => void, o: { settleS?: number; atCrossingEnd?: () => Promise<void>; restarts?: number; maxSpreadMs?: number } = {}): Promise<ScenarioResult> {
+export async function runScenario(
+  run: E2ERun,
+  log: (l: string) => void,
+  o: { settleS?: number; atCrossingEnd?: () => Promise<void>; restarts?: number; maxSpreadMs?: number } = {},
+): Promise<ScenarioResult> {
   const { scene } = run;
   const [, wandEnd] = phaseFrames(scene, 'wand');
   const [, crossEnd] = phaseFrames(scene, 'crossing');
@@ -80,7 +100,9 @@ export async function runScenario(run: E2ERun, log: (l: string) => void, o: { se
     await sleep(1200);
     for (const p of run.phones) await p.pull();
     spread = sceneSpreadMs(run, Date.now() - 100);
-    log(`videos restarted together: start spread ${start.toFixed(0)} ms, scene-time spread 1 s later ${spread.toFixed(0)} ms (${prio.threads} capture threads prioritised, ${prio.realtime} file players real-time)`);
+    log(
+      `videos restarted together: start spread ${start.toFixed(0)} ms, scene-time spread 1 s later ${spread.toFixed(0)} ms (${prio.threads} capture threads prioritised, ${prio.realtime} file players real-time)`,
+    );
   }
   await request(run.admin, { type: 'startRegistration' });
   const collectFromMs = Date.now();
@@ -98,14 +120,24 @@ export async function runScenario(run: E2ERun, log: (l: string) => void, o: { se
   try {
     await waitForFrame(run, wandEnd, (scene.phases.find((x) => x.name === 'wand')!.toS + 40) * 1000);
     const last = run.registrations.at(-1);
-    log(`wand phase over: ${last ? `${last.overlaps.map((x) => `${x.a}|${x.b} ${x.pairs} pairs${x.ready ? '' : ` (${x.reason})`}`).join(', ')}` : 'no progress message'}`);
+    log(
+      `wand phase over: ${last ? `${last.overlaps.map((x) => `${x.a}|${x.b} ${x.pairs} pairs${x.ready ? '' : ` (${x.reason})`}`).join(', ')}` : 'no progress message'}`,
+    );
     for (const p of run.phones) await p.pull();
     log(collectionReport(run, collectFromMs, Date.now()));
     const from = run.admin.messages.length;
     await request(run.admin, { type: 'acceptRegistration' });
     const acceptEpochMs = Date.now();
-    const accepted = (await run.admin.next((m) => m.type === 'registration' && m.state === 'accepted', 5000, from)) as unknown as RegistrationMessage;
-    await waitForFrame(run, crossEnd - 1, (scene.phases.find((x) => x.name === 'crossing')!.toS - scene.phases.find((x) => x.name === 'crossing')!.fromS + 40) * 1000);
+    const accepted = (await run.admin.next(
+      (m) => m.type === 'registration' && m.state === 'accepted',
+      5000,
+      from,
+    )) as unknown as RegistrationMessage;
+    await waitForFrame(
+      run,
+      crossEnd - 1,
+      (scene.phases.find((x) => x.name === 'crossing')!.toS - scene.phases.find((x) => x.name === 'crossing')!.fromS + 40) * 1000,
+    );
     await o.atCrossingEnd?.();
     await sleep(300);
     for (const p of run.phones) await p.pull();
@@ -114,14 +146,32 @@ export async function runScenario(run: E2ERun, log: (l: string) => void, o: { se
     // end of the crossing: when the last phone showed the phase's last frame
     const crossToMs = Math.max(...run.phones.map((p) => p.captureOf(crossEnd - 1, run.gen[p.slot]) ?? -Infinity));
     if (!Number.isFinite(crossToMs)) throw new Error('no phone showed the last crossing frame');
-    const errors = poseErrors(run, run.poses.filter((p) => (p.pose.timeMs ?? 0) >= crossFromMs && (p.pose.timeMs ?? 0) <= crossToMs));
-    const settings = (await run.phones[0].hooks<{ edgeThreshold: number; pauseAfterMisses: number }>('__roundel.settings.handoff'));
+    const errors = poseErrors(
+      run,
+      run.poses.filter((p) => (p.pose.timeMs ?? 0) >= crossFromMs && (p.pose.timeMs ?? 0) <= crossToMs),
+    );
+    const settings = await run.phones[0].hooks<{ edgeThreshold: number; pauseAfterMisses: number }>('__roundel.settings.handoff');
     const { maxSpreadMs, delays } = playbackDelays(run, crossFromMs, crossToMs);
     const playbackDelayMs = Object.fromEntries(Object.entries(delays).map(([slot, xs]) => [slot, percentile(xs, 50)]));
-    const playbackDelayRangeMs = Object.fromEntries(Object.entries(delays).map(([slot, xs]) => [slot, [Math.min(...xs), Math.max(...xs)] as [number, number]]));
+    const playbackDelayRangeMs = Object.fromEntries(
+      Object.entries(delays).map(([slot, xs]) => [slot, [Math.min(...xs), Math.max(...xs)] as [number, number]]),
+    );
     const cams = [...run.admin.messages].reverse().find((m) => m.type === 'cameras') as { cameras: CameraInfo[] } | undefined;
     const hubLag = Object.fromEntries(run.phones.map((p) => [p.slot, cams?.cameras.find((c) => c.slot === p.slot)?.lag ?? null]));
-    return { restartSpreadMs: spread, accepted, acceptEpochMs, crossFromMs, crossToMs, errors, counters, handoff: settings, maxSpreadMs, playbackDelayMs, playbackDelayRangeMs, hubLag };
+    return {
+      restartSpreadMs: spread,
+      accepted,
+      acceptEpochMs,
+      crossFromMs,
+      crossToMs,
+      errors,
+      counters,
+      handoff: settings,
+      maxSpreadMs,
+      playbackDelayMs,
+      playbackDelayRangeMs,
+      hubLag,
+    };
   } finally {
     sampling = false;
     await sampler;
@@ -132,56 +182,109 @@ export async function runScenario(run: E2ERun, log: (l: string) => void, o: { se
 export function report(run: E2ERun, r: ScenarioResult, checks: HandoffCheck[]): string[] {
   const lines: string[] = [];
   const regs = registrationErrors(run, r.accepted);
-  lines.push(`registration vs rendered placement: ${regs.map((x) => `${x.slot} yaw ${x.yawErrDeg.toFixed(3)}° (placed ${x.renderedYawDeg.toFixed(2)}°), position ${(x.posErrM * 1000).toFixed(2)} mm (placed ${x.renderedOffsetMm.toFixed(1)} mm off)`).join('; ')}`);
+  lines.push(
+    `registration vs rendered placement: ${regs.map((x) => `${x.slot} yaw ${x.yawErrDeg.toFixed(3)}° (placed ${x.renderedYawDeg.toFixed(2)}°), position ${(x.posErrM * 1000).toFixed(2)} mm (placed ${x.renderedOffsetMm.toFixed(1)} mm off)`).join('; ')}`,
+  );
   const e = r.errors.map((x) => x.errorM * 1000);
-  lines.push(`world error after registration, ${e.length} poses: median ${percentile(e, 50).toFixed(2)} mm, p95 ${percentile(e, 95).toFixed(2)} mm, p99 ${percentile(e, 99).toFixed(2)} mm, max ${Math.max(...e).toFixed(2)} mm`);
-  lines.push(`world error under each camera (median / p99): ${Object.entries(worldErrorBySlot(r, run.phones.map((p) => p.slot))).map(([slot, x]) => `${slot} ${(x.median * 1000).toFixed(2)} / ${(x.p99 * 1000).toFixed(2)} mm (${x.n})`).join(', ')}`);
-  lines.push(`registration accepted: ${r.accepted.cameras.map((c) => `${c.slot} Δyaw ${c.deltaYawDeg.toFixed(2)}° Δ ${(Math.hypot(c.deltaM[0], c.deltaM[1]) * 1000).toFixed(1)} mm`).join(', ')}; passes seen: ${r.accepted.overlaps.map((o) => `${o.a}|${o.b} ${o.pairs}`).join(', ')}`);
+  lines.push(
+    `world error after registration, ${e.length} poses: median ${percentile(e, 50).toFixed(2)} mm, p95 ${percentile(e, 95).toFixed(2)} mm, p99 ${percentile(e, 99).toFixed(2)} mm, max ${Math.max(...e).toFixed(2)} mm`,
+  );
+  lines.push(
+    `world error under each camera (median / p99): ${Object.entries(
+      worldErrorBySlot(
+        r,
+        run.phones.map((p) => p.slot),
+      ),
+    )
+      .map(([slot, x]) => `${slot} ${(x.median * 1000).toFixed(2)} / ${(x.p99 * 1000).toFixed(2)} mm (${x.n})`)
+      .join(', ')}`,
+  );
+  lines.push(
+    `registration accepted: ${r.accepted.cameras.map((c) => `${c.slot} Δyaw ${c.deltaYawDeg.toFixed(2)}° Δ ${(Math.hypot(c.deltaM[0], c.deltaM[1]) * 1000).toFixed(1)} mm`).join(', ')}; passes seen: ${r.accepted.overlaps.map((o) => `${o.a}|${o.b} ${o.pairs}`).join(', ')}`,
+  );
   const worst = [...r.errors].sort((a, b) => b.errorM - a.errorM).slice(0, 6);
-  lines.push(`largest world errors: ${worst.map((x) => `${(x.errorM * 1000).toFixed(1)} mm at +${(((x.pose.pose.timeMs ?? 0) - r.crossFromMs) / 1000).toFixed(2)} s (${(x.pose.pose.cameras ?? []).join('+')}, ${Math.hypot(x.pose.pose.velocity?.[0] ?? 0, x.pose.pose.velocity?.[1] ?? 0).toFixed(2)} m/s)`).join('; ')}`);
+  lines.push(
+    `largest world errors: ${worst.map((x) => `${(x.errorM * 1000).toFixed(1)} mm at +${(((x.pose.pose.timeMs ?? 0) - r.crossFromMs) / 1000).toFixed(2)} s (${(x.pose.pose.cameras ?? []).join('+')}, ${Math.hypot(x.pose.pose.velocity?.[0] ?? 0, x.pose.pose.velocity?.[1] ?? 0).toFixed(2)} m/s)`).join('; ')}`,
+  );
   if (worst[0] && worst[0].errorM > 0.01) {
     const tw = worst[0].pose.pose.timeMs ?? 0;
-    const near = r.errors.filter((x) => x.target === worst[0].target && Math.abs((x.pose.pose.timeMs ?? 0) - tw) <= 500).sort((a, b) => (a.pose.pose.timeMs ?? 0) - (b.pose.pose.timeMs ?? 0));
-    lines.push(`  around it: ${near.map((x) => `${(((x.pose.pose.timeMs ?? 0) - tw)).toFixed(0)} ms ${(x.pose.pose.cameras ?? []).join('+')} ${(x.errorM * 1000).toFixed(1)} mm (latency ${(x.pose.receivedEpochMs - (x.pose.pose.timeMs ?? 0)).toFixed(0)} ms)`).join(', ')}`);
-    const ev = run.events.filter((e) => Math.abs(e.timeMs - tw) < 1000).map((e) => `${(e.timeMs - tw).toFixed(0)} ms ${e.kind} ${e.camera}`);
+    const near = r.errors
+      .filter((x) => x.target === worst[0].target && Math.abs((x.pose.pose.timeMs ?? 0) - tw) <= 500)
+      .sort((a, b) => (a.pose.pose.timeMs ?? 0) - (b.pose.pose.timeMs ?? 0));
+    lines.push(
+      `  around it: ${near.map((x) => `${((x.pose.pose.timeMs ?? 0) - tw).toFixed(0)} ms ${(x.pose.pose.cameras ?? []).join('+')} ${(x.errorM * 1000).toFixed(1)} mm (latency ${(x.pose.receivedEpochMs - (x.pose.pose.timeMs ?? 0)).toFixed(0)} ms)`).join(', ')}`,
+    );
+    const ev = run.events
+      .filter((e) => Math.abs(e.timeMs - tw) < 1000)
+      .map((e) => `${(e.timeMs - tw).toFixed(0)} ms ${e.kind} ${e.camera}`);
     lines.push(`  events around it: ${ev.join(', ') || 'none'}`);
   }
   const targets = [...new Set(r.errors.map((x) => x.target))].sort();
   for (const t of targets) {
     const ps = r.errors.filter((x) => x.target === t);
-    const g = largestGapFrames(run, ps.map((x) => x.pose), r.crossFromMs, r.crossToMs);
-    lines.push(`target ${t}: ${ps.length} poses, track ids ${[...new Set(ps.map((x) => x.pose.pose.targetId))].join(',')}, largest gap ${g.frames} frames at +${((g.atMs - r.crossFromMs) / 1000).toFixed(2)} s`);
+    const g = largestGapFrames(
+      run,
+      ps.map((x) => x.pose),
+      r.crossFromMs,
+      r.crossToMs,
+    );
+    lines.push(
+      `target ${t}: ${ps.length} poses, track ids ${[...new Set(ps.map((x) => x.pose.pose.targetId))].join(',')}, largest gap ${g.frames} frames at +${((g.atMs - r.crossFromMs) / 1000).toFixed(2)} s`,
+    );
     if (g.frames > 2) {
-      const near = run.events.filter((e) => Math.abs(e.timeMs - g.atMs) < 2000).map((e) => `${((e.timeMs - r.crossFromMs) / 1000).toFixed(2)} ${e.kind} ${e.camera} (${e.reason})`);
+      const near = run.events
+        .filter((e) => Math.abs(e.timeMs - g.atMs) < 2000)
+        .map((e) => `${((e.timeMs - r.crossFromMs) / 1000).toFixed(2)} ${e.kind} ${e.camera} (${e.reason})`);
       const sc = sceneTimeAt(run, run.phones[0].slot, g.atMs, true) ?? 0;
-      const where = run.scene.rig.cameras.filter((c) => cameraTruth(run.scene, c, truthAt(run, sc)).some((x) => x.target === t && x.inFrame)).map((c) => c.slot);
+      const where = run.scene.rig.cameras
+        .filter((c) => cameraTruth(run.scene, c, truthAt(run, sc)).some((x) => x.target === t && x.inFrame))
+        .map((c) => c.slot);
       lines.push(`  around that gap (target in view of ${where.join(', ') || 'none'} at scene ${sc.toFixed(2)} s): ${near.join('; ')}`);
       // what each phone processed from 250 ms before the gap to 250 ms after it (its counter is sampled every 250 ms)
       const gapEnd = g.atMs + ((g.frames + 1) * 1000) / run.scene.fps;
-      lines.push(`  frames processed by each phone from 250 ms before to 250 ms after it: ${run.phones.map((p) => `${p.slot} ${(countAt(r.counters[p.slot], gapEnd + 250) - countAt(r.counters[p.slot], g.atMs - 250)).toFixed(0)}`).join(', ')} (${((gapEnd - g.atMs + 500) * run.scene.fps / 1000).toFixed(0)} frames of video)`);
+      lines.push(
+        `  frames processed by each phone from 250 ms before to 250 ms after it: ${run.phones.map((p) => `${p.slot} ${(countAt(r.counters[p.slot], gapEnd + 250) - countAt(r.counters[p.slot], g.atMs - 250)).toFixed(0)}`).join(', ')} (${(((gapEnd - g.atMs + 500) * run.scene.fps) / 1000).toFixed(0)} frames of video)`,
+      );
     }
   }
   const ids = new Map<string, [number, number, number]>();
   for (const x of r.errors) {
-    const t = x.pose.pose.timeMs ?? 0, id = x.pose.pose.targetId, v = ids.get(id);
+    const t = x.pose.pose.timeMs ?? 0,
+      id = x.pose.pose.targetId,
+      v = ids.get(id);
     ids.set(id, v ? [Math.min(v[0], t), Math.max(v[1], t), v[2] + 1] : [t, t, 1]);
   }
-  lines.push(`track ids: ${[...ids].map(([id, [a, b, n]]) => `${id} ${n} poses from +${((a - r.crossFromMs) / 1000).toFixed(2)} s to +${((b - r.crossFromMs) / 1000).toFixed(2)} s`).join('; ')}`);
+  lines.push(
+    `track ids: ${[...ids].map(([id, [a, b, n]]) => `${id} ${n} poses from +${((a - r.crossFromMs) / 1000).toFixed(2)} s to +${((b - r.crossFromMs) / 1000).toFixed(2)} s`).join('; ')}`,
+  );
   const desync = (t: number) => sceneSpreadMs(run, t);
-  lines.push(`scene-time spread between the phones (their video playback drifts apart): ${[r.acceptEpochMs - 20_000, r.acceptEpochMs - 5000, r.crossFromMs, (r.crossFromMs + r.crossToMs) / 2, r.crossToMs - 500].map((t) => desync(t).toFixed(0)).join(', ')} ms (wand … crossing end)`);
-  lines.push(`frames late behind the least late phone, hub's estimate (from the overlaps) vs measured (video playback, median over the crossing): ${run.phones.map((p) => {
-    const h = r.hubLag[p.slot];
-    const range = r.playbackDelayRangeMs[p.slot];
-    return `${p.slot} ${h ? `${h.ms.toFixed(0)} ± ${h.stdMs.toFixed(1)}` : 'none'} vs ${(r.playbackDelayMs[p.slot] ?? NaN).toFixed(0)} (${range ? `${range[0].toFixed(0)}–${range[1].toFixed(0)}` : '-'}) ms`;
-  }).join(', ')}`);
+  lines.push(
+    `scene-time spread between the phones (their video playback drifts apart): ${[r.acceptEpochMs - 20_000, r.acceptEpochMs - 5000, r.crossFromMs, (r.crossFromMs + r.crossToMs) / 2, r.crossToMs - 500].map((t) => desync(t).toFixed(0)).join(', ')} ms (wand … crossing end)`,
+  );
+  lines.push(
+    `frames late behind the least late phone, hub's estimate (from the overlaps) vs measured (video playback, median over the crossing): ${run.phones
+      .map((p) => {
+        const h = r.hubLag[p.slot];
+        const range = r.playbackDelayRangeMs[p.slot];
+        return `${p.slot} ${h ? `${h.ms.toFixed(0)} ± ${h.stdMs.toFixed(1)}` : 'none'} vs ${(r.playbackDelayMs[p.slot] ?? NaN).toFixed(0)} (${range ? `${range[0].toFixed(0)}–${range[1].toFixed(0)}` : '-'}) ms`;
+      })
+      .join(', ')}`,
+  );
   const lat = r.errors.map((x) => x.pose.receivedEpochMs - (x.pose.pose.timeMs ?? NaN));
   const latTrue = r.errors.map((x) => x.pose.receivedEpochMs - x.trueCaptureEpochMs);
-  lines.push(`capture → robot latency (loopback): p50 ${percentile(lat, 50).toFixed(1)} ms, p99 ${percentile(lat, 99).toFixed(1)} ms from the reported capture times; ` +
-    `p50 ${percentile(latTrue, 50).toFixed(1)} ms, p99 ${percentile(latTrue, 99).toFixed(1)} ms from the frames' own capture timestamps`);
+  lines.push(
+    `capture → robot latency (loopback): p50 ${percentile(lat, 50).toFixed(1)} ms, p99 ${percentile(lat, 99).toFixed(1)} ms from the reported capture times; ` +
+      `p50 ${percentile(latTrue, 50).toFixed(1)} ms, p99 ${percentile(latTrue, 99).toFixed(1)} ms from the frames' own capture timestamps`,
+  );
   const st = run.hub.stats;
-  lines.push(`hub over the whole run: ${st.messagesIn} messages in, ${st.overBudgetFrames} camera frames dropped over the time budget, ${st.trimmedTargets} targets trimmed, ${st.internalErrors} internal errors, errors sent ${JSON.stringify(st.errorsSent)}`);
-  for (const c of checks) lines.push(`${c.slot}: processed ${c.processed.toFixed(0)} of ${c.frames} frames; target wholly in view ${c.inView}, policy needs ${c.needed}; paused for ${(c.pausedWhenIdle * 100).toFixed(0)}% of the frames it was not needed; ` +
-    `hand-offs in: ${c.entries.map((x) => `${run.scene.targets.length > 1 ? `target ${x.target} ` : ''}from ${x.fromSlot} ${x.resumedBeforeExit ? `resumed ${Number.isFinite(x.marginMs) ? `${x.marginMs.toFixed(0)} ms` : '(never paused)'} before the target left it` : 'NOT running when the target left it'}`).join(', ') || 'none'}`);
+  lines.push(
+    `hub over the whole run: ${st.messagesIn} messages in, ${st.overBudgetFrames} camera frames dropped over the time budget, ${st.trimmedTargets} targets trimmed, ${st.internalErrors} internal errors, errors sent ${JSON.stringify(st.errorsSent)}`,
+  );
+  for (const c of checks)
+    lines.push(
+      `${c.slot}: processed ${c.processed.toFixed(0)} of ${c.frames} frames; target wholly in view ${c.inView}, policy needs ${c.needed}; paused for ${(c.pausedWhenIdle * 100).toFixed(0)}% of the frames it was not needed; ` +
+        `hand-offs in: ${c.entries.map((x) => `${run.scene.targets.length > 1 ? `target ${x.target} ` : ''}from ${x.fromSlot} ${x.resumedBeforeExit ? `resumed ${Number.isFinite(x.marginMs) ? `${x.marginMs.toFixed(0)} ms` : '(never paused)'} before the target left it` : 'NOT running when the target left it'}`).join(', ') || 'none'}`,
+    );
   return lines;
 }
 
@@ -191,7 +294,10 @@ export function report(run: E2ERun, r: ScenarioResult, checks: HandoffCheck[]): 
  * A suite's beforeAll: builds the apps, starts the run (handed to onRun at once, so afterAll can dispose of it even
  * when the scenario fails), plays the scenario and logs its report.
  */
-export async function setUpScenario(scene: MultiCamScene, o: { workDir: string; log: (l: string) => void; onRun: (run: E2ERun) => void; atCrossingEnd?: (run: E2ERun) => Promise<void> }): Promise<{ result: ScenarioResult; checks: HandoffCheck[] }> {
+export async function setUpScenario(
+  scene: MultiCamScene,
+  o: { workDir: string; log: (l: string) => void; onRun: (run: E2ERun) => void; atCrossingEnd?: (run: E2ERun) => Promise<void> },
+): Promise<{ result: ScenarioResult; checks: HandoffCheck[] }> {
   const t0 = Date.now();
   buildApps();
   o.log(`apps built in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
@@ -231,10 +337,12 @@ export function expectWorldError(result: ScenarioResult, slots: string[] = []): 
 
 /** World error per camera (poses it took part in): median and p99, m. */
 export function worldErrorBySlot(result: ScenarioResult, slots: string[]): Record<string, { n: number; median: number; p99: number }> {
-  return Object.fromEntries(slots.map((slot) => {
-    const mine = result.errors.filter((x) => x.pose.pose.cameras?.includes(slot)).map((x) => x.errorM);
-    return [slot, { n: mine.length, median: percentile(mine, 50), p99: percentile(mine, 99) }];
-  }));
+  return Object.fromEntries(
+    slots.map((slot) => {
+      const mine = result.errors.filter((x) => x.pose.pose.cameras?.includes(slot)).map((x) => x.errorM);
+      return [slot, { n: mine.length, median: percentile(mine, 50), p99: percentile(mine, 99) }];
+    }),
+  );
 }
 
 /**

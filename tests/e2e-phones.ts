@@ -40,7 +40,9 @@ export function buildApps(): void {
   for (const app of ['camera', 'dashboard']) {
     const index = join(root, 'apps', app, 'dist', 'index.html');
     const built = existsSync(index) ? statSync(index).mtimeMs : 0;
-    const upToDate = built > Math.max(newestMtimeMs(join(root, 'apps', app)), ...packages) && (app !== 'camera' || bundlesWasm(join(root, 'apps', app, 'dist', 'assets')));
+    const upToDate =
+      built > Math.max(newestMtimeMs(join(root, 'apps', app)), ...packages) &&
+      (app !== 'camera' || bundlesWasm(join(root, 'apps', app, 'dist', 'assets')));
     if (upToDate) continue;
     execFileSync('npm', ['run', '--silent', 'build', '-w', `@roundel/${app}`], { cwd: root, stdio: 'ignore' });
   }
@@ -55,7 +57,8 @@ export function buildApps(): void {
  * clone has its own frame-rate constraints, so it sees every frame even while the app runs its track at 5 fps (paused).
  */
 function stampReaderScript(): string {
-  const cells = FRAME_STAMP.bits, row = FRAME_STAMP.sampleRow;
+  const cells = FRAME_STAMP.bits,
+    row = FRAME_STAMP.sampleRow;
   return `(() => {
   const w = window; w.__stamps = []; w.__stampErrors = []; w.__gum = 0;
   const md = navigator.mediaDevices; if (!md || !md.getUserMedia) return;
@@ -96,7 +99,11 @@ function stampReaderScript(): string {
 
 // ---------------------------------------------------------------- phones
 
-export interface PhoneFrame { index: number; captureEpochMs: number; gen: number }
+export interface PhoneFrame {
+  index: number;
+  captureEpochMs: number;
+  gen: number;
+}
 
 export class Phone {
   /** Frames seen by the stamp reader, oldest first, with their capture time on the epoch clock. */
@@ -105,16 +112,27 @@ export class Phone {
   private origin = 0;
   private pulled = 0;
   stampErrors: string[] = [];
-  constructor(readonly slot: string, readonly context: BrowserContext, readonly page: Page, readonly profileDir: string) {}
+  constructor(
+    readonly slot: string,
+    readonly context: BrowserContext,
+    readonly page: Page,
+    readonly profileDir: string,
+  ) {}
 
   /** Pulls new stamps from the page; VideoFrame timestamps (capture clock) are mapped to the epoch by their smallest arrival delay. */
   async pull(): Promise<void> {
-    const r = (await this.page.evaluate(`({ s: __stamps.slice(${this.pulled}), o: performance.timeOrigin, e: __stampErrors.slice(0, 5) })`)) as { s: [number, number, number, number][]; o: number; e: string[] };
+    const r = (await this.page.evaluate(
+      `({ s: __stamps.slice(${this.pulled}), o: performance.timeOrigin, e: __stampErrors.slice(0, 5) })`,
+    )) as { s: [number, number, number, number][]; o: number; e: string[] };
     this.origin = r.o;
     this.stampErrors = r.e;
     this.pulled += r.s.length;
     let changed = false;
-    for (const [ts, , at] of r.s) if (at - ts / 1000 < this.offsetMs) { this.offsetMs = at - ts / 1000; changed = true; }
+    for (const [ts, , at] of r.s)
+      if (at - ts / 1000 < this.offsetMs) {
+        this.offsetMs = at - ts / 1000;
+        changed = true;
+      }
     const conv = (ts: number) => this.origin + ts / 1000 + this.offsetMs;
     if (changed) for (const f of this.frames) f.captureEpochMs = conv((f as PhoneFrame & { ts: number }).ts);
     for (const [ts, index, , gen] of r.s) if (index >= 0) this.frames.push(Object.assign({ index, captureEpochMs: conv(ts), gen }, { ts }));
@@ -128,10 +146,15 @@ export class Phone {
 
   /** The frame this phone was processing at epoch time `t` (the newest captured up to 5 ms after it), or null. */
   frameAt(tEpochMs: number, gen?: number): PhoneFrame | null {
-    let lo = 0, hi = this.frames.length - 1, best = -1;
+    let lo = 0,
+      hi = this.frames.length - 1,
+      best = -1;
     while (lo <= hi) {
       const mid = (lo + hi) >> 1;
-      if (this.frames[mid].captureEpochMs <= tEpochMs + 5) { best = mid; lo = mid + 1; } else hi = mid - 1;
+      if (this.frames[mid].captureEpochMs <= tEpochMs + 5) {
+        best = mid;
+        lo = mid + 1;
+      } else hi = mid - 1;
     }
     if (best < 0) return null;
     const f = this.frames[best];
@@ -150,8 +173,16 @@ export class Phone {
 
 export async function launchPhone(profileDir: string, y4m: string, slot: string, joinUrl: string): Promise<Phone> {
   const context = await chromium.launchPersistentContext(profileDir, {
-    executablePath: CHROMIUM, headless: true, ignoreHTTPSErrors: true, viewport: { width: 480, height: 360 },
-    args: ['--use-fake-ui-for-media-stream', '--use-fake-device-for-media-stream', `--use-file-for-fake-video-capture=${y4m}`, ...CHROMIUM_ARGS],
+    executablePath: CHROMIUM,
+    headless: true,
+    ignoreHTTPSErrors: true,
+    viewport: { width: 480, height: 360 },
+    args: [
+      '--use-fake-ui-for-media-stream',
+      '--use-fake-device-for-media-stream',
+      `--use-file-for-fake-video-capture=${y4m}`,
+      ...CHROMIUM_ARGS,
+    ],
   });
   await context.addInitScript(stampReaderScript());
   const page = context.pages()[0] ?? (await context.newPage());
@@ -167,15 +198,25 @@ function captureThreads(profileDir: string): number[] {
     if (!/^\d+$/.test(d)) continue;
     try {
       const stat = readFileSync(`/proc/${d}/stat`, 'utf8');
-      procs.push({ pid: Number(d), ppid: Number(stat.slice(stat.lastIndexOf(')') + 2).split(' ')[1]), cmd: readFileSync(`/proc/${d}/cmdline`, 'utf8') });
-    } catch { /* gone */ }
+      procs.push({
+        pid: Number(d),
+        ppid: Number(stat.slice(stat.lastIndexOf(')') + 2).split(' ')[1]),
+        cmd: readFileSync(`/proc/${d}/cmdline`, 'utf8'),
+      });
+    } catch {
+      /* gone */
+    }
   }
   const browser = procs.find((p) => p.cmd.includes(`--user-data-dir=${profileDir}\0`) && !p.cmd.includes('--type='));
   if (!browser) return [];
   const tids: number[] = [];
   for (const p of procs) {
     if (p.ppid !== browser.pid || !p.cmd.includes('video_capture')) continue;
-    try { for (const t of readdirSync(`/proc/${p.pid}/task`)) tids.push(Number(t)); } catch { /* gone */ }
+    try {
+      for (const t of readdirSync(`/proc/${p.pid}/task`)) tids.push(Number(t));
+    } catch {
+      /* gone */
+    }
   }
   return tids;
 }
@@ -189,14 +230,29 @@ function captureThreads(profileDir: string): number[] {
  * threads changed and how many players run real-time (none where the OS does not allow it).
  */
 export function prioritizeCapture(run: { phones: Phone[] }, nice = -8): { threads: number; realtime: number } {
-  let threads = 0, realtime = 0;
+  let threads = 0,
+    realtime = 0;
   for (const p of run.phones)
     for (const tid of captureThreads(p.profileDir)) {
-      try { setPriority(tid, nice); threads++; } catch { /* not permitted: timing stays best effort */ }
+      try {
+        setPriority(tid, nice);
+        threads++;
+      } catch {
+        /* not permitted: timing stays best effort */
+      }
       let name = '';
-      try { name = readFileSync(`/proc/${tid}/comm`, 'utf8').trim(); } catch { continue; /* gone */ }
+      try {
+        name = readFileSync(`/proc/${tid}/comm`, 'utf8').trim();
+      } catch {
+        continue; /* gone */
+      }
       if (name !== 'CaptureThread') continue;
-      try { execFileSync('chrt', ['-f', '-p', '2', String(tid)], { stdio: 'ignore' }); realtime++; } catch { /* no chrt or not permitted */ }
+      try {
+        execFileSync('chrt', ['-f', '-p', '2', String(tid)], { stdio: 'ignore' });
+        realtime++;
+      } catch {
+        /* no chrt or not permitted */
+      }
     }
   return { threads, realtime };
 }

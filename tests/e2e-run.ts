@@ -18,7 +18,10 @@ import { CHROMIUM, launchPhone, type Phone, type PhoneFrame } from './e2e-phones
 
 // ---------------------------------------------------------------- the run
 
-export interface RobotPose { pose: Pose; receivedEpochMs: number }
+export interface RobotPose {
+  pose: Pose;
+  receivedEpochMs: number;
+}
 
 export interface E2ERun {
   scene: MultiCamScene;
@@ -43,7 +46,11 @@ export async function request(admin: TestClient, m: { type: string; [k: string]:
   const requestId = `e2e-${++requests}`;
   const from = admin.messages.length;
   admin.send({ ...m, requestId });
-  const r = await admin.next((x) => (x.type === 'ack' && x.requestId === requestId) || (x.type === 'error' && x.ref === m.type), timeoutMs, from);
+  const r = await admin.next(
+    (x) => (x.type === 'ack' && x.requestId === requestId) || (x.type === 'error' && x.ref === m.type),
+    timeoutMs,
+    from,
+  );
   if (r.type === 'error') throw new Error(`${m.type} refused: ${String(r.code)} ${String(r.message)}`);
 }
 
@@ -62,7 +69,9 @@ export async function startRun(scene: MultiCamScene, o: StartOptions): Promise<E
   const log = o.log ?? (() => {});
   const t0 = Date.now();
   const rendered = renderMultiCamScene(scene, o.cacheDir ?? join(o.workDir, 'videos'));
-  log(`scene ${scene.name}: ${scene.rig.cameras.length} cameras × ${scene.frames} frames at ${scene.fps} fps, ${rendered.cached ? 'cached' : `rendered in ${((Date.now() - t0) / 1000).toFixed(1)} s (${rendered.framesRendered} frames ray-cast)`}`);
+  log(
+    `scene ${scene.name}: ${scene.rig.cameras.length} cameras × ${scene.frames} frames at ${scene.fps} fps, ${rendered.cached ? 'cached' : `rendered in ${((Date.now() - t0) / 1000).toFixed(1)} s (${rendered.framesRendered} frames ray-cast)`}`,
+  );
   const hub = await startHub({ dataDir: join(o.workDir, 'hub') });
   const admin = await connectDashboard(hub);
   const grid = { rows: scene.rig.rows, cols: scene.rig.cols, spacingM: scene.rig.spacingM, cameraHeightM: scene.rig.heightM };
@@ -79,7 +88,12 @@ export async function startRun(scene: MultiCamScene, o: StartOptions): Promise<E
   });
   const poses: RobotPose[] = [];
   const robot = new RoundelClient({
-    url: hub.wsUrl, token: hub.readToken, role: 'robot', name: 'e2e robot', targets: 'all', streams: ['poses'],
+    url: hub.wsUrl,
+    token: hub.readToken,
+    role: 'robot',
+    name: 'e2e robot',
+    targets: 'all',
+    streams: ['poses'],
     createSocket: fromWebSocketCtor(WebSocket as never, { options: { rejectUnauthorized: false } }),
   });
   robot.on('pose', (p) => poses.push({ pose: p, receivedEpochMs: nowEpochMs() }));
@@ -94,13 +108,30 @@ export async function startRun(scene: MultiCamScene, o: StartOptions): Promise<E
   const dctx = await dashboardBrowser.newContext({ ignoreHTTPSErrors: true, viewport: { width: 1200, height: 800 } });
   const dashboard = await dctx.newPage();
   await dashboard.goto(hub.adminUrl(hub.url));
-  for (const p of phones) await until(`${p.slot} capturing and connected`, async () => {
-    const h = await p.hooks<{ connection: string; processed: number; slot: string | null }>();
-    return h.connection === 'open' && h.processed > 5 && h.slot === p.slot;
-  }, 60_000, 250);
+  for (const p of phones)
+    await until(
+      `${p.slot} capturing and connected`,
+      async () => {
+        const h = await p.hooks<{ connection: string; processed: number; slot: string | null }>();
+        return h.connection === 'open' && h.processed > 5 && h.slot === p.slot;
+      },
+      60_000,
+      250,
+    );
   log(`hub, ${phones.length} phones, dashboard and robot up in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
   const run: E2ERun = {
-    scene, rendered, hub, admin, robot, poses, events, registrations, phones, dashboard, dashboardBrowser, gen: {},
+    scene,
+    rendered,
+    hub,
+    admin,
+    robot,
+    poses,
+    events,
+    registrations,
+    phones,
+    dashboard,
+    dashboardBrowser,
+    gen: {},
     async dispose() {
       robot.close();
       admin.close();
@@ -137,7 +168,12 @@ export async function restartVideos(run: E2ERun, maxFps: number): Promise<number
     }
     const late = run.phones.filter((p) => !restarted[p.slot]);
     if (late.length) {
-      const why = await Promise.all(late.map(async (p) => `${p.slot}: ${JSON.stringify(await p.page.evaluate(`({ connection: __roundel.connection, capture: __roundel.capture, errors: __roundel.errors.slice(-5), gum: __gum, stamps: __stamps.length, stampErrors: __stampErrors.slice(0, 3), settingsFps: __roundel.settings.detector.maxFps })`).catch((e: unknown) => String(e)))}`));
+      const why = await Promise.all(
+        late.map(
+          async (p) =>
+            `${p.slot}: ${JSON.stringify(await p.page.evaluate(`({ connection: __roundel.connection, capture: __roundel.capture, errors: __roundel.errors.slice(-5), gum: __gum, stamps: __stamps.length, stampErrors: __stampErrors.slice(0, 3), settingsFps: __roundel.settings.detector.maxFps })`).catch((e: unknown) => String(e)))}`,
+        ),
+      );
       if (attempt < 2) {
         console.warn(`[e2e] phones did not restart their video (try ${attempt + 1}): ${why.join('; ')}`);
         continue;
@@ -164,16 +200,23 @@ export function sceneSpreadMs(run: E2ERun, t: number): number {
 
 /** Each phone's scene time at epoch t (its last frame's, advanced by the time since), ms; NaN without a frame. */
 export function sceneNowMs(run: E2ERun, t: number): Record<string, number> {
-  return Object.fromEntries(run.phones.map((p) => {
-    const f = p.frameAt(t, run.gen[p.slot]);
-    return [p.slot, f ? (f.index / run.scene.fps) * 1000 + (t - f.captureEpochMs) : NaN];
-  }));
+  return Object.fromEntries(
+    run.phones.map((p) => {
+      const f = p.frameAt(t, run.gen[p.slot]);
+      return [p.slot, f ? (f.index / run.scene.fps) * 1000 + (t - f.captureEpochMs) : NaN];
+    }),
+  );
 }
 
 /** Polls every phone's stamps until each has shown scene frame `frame` (in its current generation). */
 export async function waitForFrame(run: E2ERun, frame: number, timeoutMs: number): Promise<void> {
-  await until(`every phone at scene frame ${frame}`, async () => {
-    for (const p of run.phones) await p.pull();
-    return run.phones.every((p) => p.frames.some((f) => f.gen === run.gen[p.slot] && f.index >= frame));
-  }, timeoutMs, 200);
+  await until(
+    `every phone at scene frame ${frame}`,
+    async () => {
+      for (const p of run.phones) await p.pull();
+      return run.phones.every((p) => p.frames.some((f) => f.gen === run.gen[p.slot] && f.index >= frame));
+    },
+    timeoutMs,
+    200,
+  );
 }

@@ -1,6 +1,16 @@
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { PROTOCOL_VERSION } from '@roundel/protocol';
-import { TestClient, connect, connectCamera, connectDashboard, connectRobot, detections, sleep, startHub, type TestHub } from './hub-helpers.ts';
+import {
+  TestClient,
+  connect,
+  connectCamera,
+  connectDashboard,
+  connectRobot,
+  detections,
+  sleep,
+  startHub,
+  type TestHub,
+} from './hub-helpers.ts';
 
 let hub: TestHub;
 beforeAll(async () => {
@@ -33,7 +43,14 @@ describe('hello and tokens', () => {
 
   it('a wrong token gets badToken and nothing else, for every role', async () => {
     for (const role of ['camera', 'dashboard', 'robot']) {
-      const r = await unauthenticated({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role, token: 'x'.repeat(43), deviceId: 'd', slot: 'r0c0' });
+      const r = await unauthenticated({
+        type: 'hello',
+        protocolVersion: PROTOCOL_VERSION,
+        role,
+        token: 'x'.repeat(43),
+        deviceId: 'd',
+        slot: 'r0c0',
+      });
       expect(r.messages, role).toHaveLength(1);
       expect(r.messages[0]).toMatchObject({ type: 'error', code: 'badToken' });
     }
@@ -44,8 +61,10 @@ describe('hello and tokens', () => {
     await expect(connect(hub, { role: 'robot', token: hub.joinToken('r0c0') })).rejects.toMatchObject({ code: 'badToken' });
   });
 
-  it("a join token is only valid for its own slot", async () => {
-    await expect(connect(hub, { role: 'camera', token: hub.joinToken('r0c1'), deviceId: 'p1', slot: 'r0c0' })).rejects.toMatchObject({ code: 'badToken' });
+  it('a join token is only valid for its own slot', async () => {
+    await expect(connect(hub, { role: 'camera', token: hub.joinToken('r0c1'), deviceId: 'p1', slot: 'r0c0' })).rejects.toMatchObject({
+      code: 'badToken',
+    });
   });
 
   it('a socket that never says hello is closed after helloTimeoutMs with notAuthenticated', async () => {
@@ -188,7 +207,9 @@ describe('slots', () => {
       d.send({ type: 'setGrid', grid: { rows: 1, cols: 1, spacingM: [1, 1] } });
       await d.next('ack');
       const a = await connect(local, { role: 'camera', token: local.joinToken('any'), deviceId: 'only' });
-      await expect(connect(local, { role: 'camera', token: local.joinToken('any'), deviceId: 'extra' })).rejects.toMatchObject({ code: 'noFreeSlot' });
+      await expect(connect(local, { role: 'camera', token: local.joinToken('any'), deviceId: 'extra' })).rejects.toMatchObject({
+        code: 'noFreeSlot',
+      });
       a.close();
       d.close();
     } finally {

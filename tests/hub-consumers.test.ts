@@ -23,16 +23,28 @@ describe('consumers', () => {
     const stopA = feed(a, 10, [0.1, 0.1, 2]);
     const stopB = feed(b, 10, [-0.1, 0.2, 2]);
     const all = await connectRobot(hub);
-    const first = await all.next((m) => m.type === 'poses' && new Set(all.messages.filter((x) => x.type === 'poses').flatMap((x) => (x.targets as { targetId: string }[]).map((t) => t.targetId))).size >= 2);
+    const first = await all.next(
+      (m) =>
+        m.type === 'poses' &&
+        new Set(all.messages.filter((x) => x.type === 'poses').flatMap((x) => (x.targets as { targetId: string }[]).map((t) => t.targetId)))
+          .size >= 2,
+    );
     void first;
-    const ids = [...new Set(all.messages.filter((x) => x.type === 'poses').flatMap((x) => (x.targets as { targetId: string }[]).map((t) => t.targetId)))].sort();
+    const ids = [
+      ...new Set(
+        all.messages.filter((x) => x.type === 'poses').flatMap((x) => (x.targets as { targetId: string }[]).map((t) => t.targetId)),
+      ),
+    ].sort();
     expect(ids.length).toBe(2);
     const one = await connectRobot(hub);
     one.send({ type: 'subscribe', targets: [ids[0]] });
     await one.next('ack');
     const from = one.messages.length;
     await sleep(300);
-    const got = one.messages.slice(from).filter((m) => m.type === 'poses').flatMap((m) => (m.targets as { targetId: string }[]).map((t) => t.targetId));
+    const got = one.messages
+      .slice(from)
+      .filter((m) => m.type === 'poses')
+      .flatMap((m) => (m.targets as { targetId: string }[]).map((t) => t.targetId));
     expect(got.length).toBeGreaterThan(3);
     expect(new Set(got)).toEqual(new Set([ids[0]]));
 
@@ -59,9 +71,13 @@ describe('consumers', () => {
     // Stop reading from the slow socket: the kernel buffers fill, then the hub's send buffer.
     (slow.ws as unknown as { _socket: { pause(): void } })._socket.pause();
     const big = detections(0) as unknown as { targets: unknown[] };
-    big.targets = Array.from({ length: 200 }, (_, i) => ({ ...(detections(0).targets[0]), positionCam: [0.5 * (i % 20) - 5, 0.5 * Math.floor(i / 20) - 2.5, 2] }));
+    big.targets = Array.from({ length: 200 }, (_, i) => ({
+      ...detections(0).targets[0],
+      positionCam: [0.5 * (i % 20) - 5, 0.5 * Math.floor(i / 20) - 2.5, 2],
+    }));
     // Send until the hub starts dropping for the slow socket (its kernel buffers hold a few MB), then 50 frames more.
-    let f = 0, extra = -1;
+    let f = 0,
+      extra = -1;
     while (f < 2000 && extra !== 0) {
       cam.send({ ...big, frameId: f, captureTimeMs: Date.now() });
       f++;
@@ -91,23 +107,32 @@ describe('consumers', () => {
     expect(s.settings).toMatchObject({ detector: { maxFps: 15 }, handoff: { edgeThreshold: 0.25 } });
     // Inconsistent within the message: badSettings too (server/README.md).
     d.send({ type: 'setSettings', detector: { innerDiameterM: 0.2, outerDiameterM: 0.1 } });
-    expect(await d.next('error')).toMatchObject({ code: 'badSettings', message: expect.stringContaining('innerDiameterM < outerDiameterM') });
+    expect(await d.next('error')).toMatchObject({
+      code: 'badSettings',
+      message: expect.stringContaining('innerDiameterM < outerDiameterM'),
+    });
     // Inconsistent with the current outer diameter (0.122 m): the hub refuses it.
     d.send({ type: 'setSettings', detector: { innerDiameterM: 0.2 } });
-    expect(await d.nextNew((m) => m.type === 'error' && m.code === 'badSettings')).toMatchObject({ message: expect.stringContaining('innerDiameterM') });
+    expect(await d.nextNew((m) => m.type === 'error' && m.code === 'badSettings')).toMatchObject({
+      message: expect.stringContaining('innerDiameterM'),
+    });
     // The printed ID set: 10-bit codes at Hamming distance 2 reach the cameras; 8 bits at distance 6 give no IDs.
     d.send({ type: 'setSettings', requestId: 'ids', detector: { idBits: 10, idMinHamming: 2 } });
     expect(await d.next((m) => m.type === 'ack' && m.requestId === 'ids')).toBeTruthy();
-    const withIds = (m: { type: string; settings?: unknown }) => m.type === 'settings' && (m.settings as { detector: { idBits: number } }).detector.idBits === 10;
+    const withIds = (m: { type: string; settings?: unknown }) =>
+      m.type === 'settings' && (m.settings as { detector: { idBits: number } }).detector.idBits === 10;
     expect((await cam.next(withIds)).settings).toMatchObject({ detector: { idBits: 10, idMinHamming: 2, maxFps: 15 } });
     d.send({ type: 'setSettings', detector: { idBits: 8, idMinHamming: 6 } });
-    expect(await d.nextNew((m) => m.type === 'error' && m.code === 'badSettings')).toMatchObject({ message: expect.stringMatching(/8-bit codes at Hamming distance 6 give no IDs/) });
+    expect(await d.nextNew((m) => m.type === 'error' && m.code === 'badSettings')).toMatchObject({
+      message: expect.stringMatching(/8-bit codes at Hamming distance 6 give no IDs/),
+    });
     d.send({ type: 'setSettings', detector: { idBits: 13 } });
     expect(await d.nextNew((m) => m.type === 'error')).toMatchObject({ message: expect.stringContaining('idBits') });
     // nothing of the refused changes was kept
     d.send({ type: 'setSettings', requestId: 'fps', detector: { maxFps: 20 } });
     expect(await d.next((m) => m.type === 'ack' && m.requestId === 'fps')).toBeTruthy();
-    const at20 = (m: { type: string; settings?: unknown }) => m.type === 'settings' && (m.settings as { detector: { maxFps: number } }).detector.maxFps === 20;
+    const at20 = (m: { type: string; settings?: unknown }) =>
+      m.type === 'settings' && (m.settings as { detector: { maxFps: number } }).detector.maxFps === 20;
     expect((await cam.next(at20)).settings).toMatchObject({ detector: { idBits: 10, idMinHamming: 2, maxFps: 20, innerDiameterM: 0.05 } });
     expect(cam.messages.filter((m) => m.type === 'settings')).toHaveLength(3); // the refused changes sent nothing
     cam.close();
@@ -149,7 +174,12 @@ describe('consumers', () => {
     const d = await connectDashboard(hub);
     const robot = await connectRobot(hub);
     // Four markers on a 0.8 × 0.5 m rectangle, seen by the origin camera (camera frame: x right, y down).
-    const corners: [number, number, number][] = [[-0.3, 0.2, 2], [0.5, 0.2, 2], [-0.3, -0.3, 2], [0.5, -0.3, 2]];
+    const corners: [number, number, number][] = [
+      [-0.3, 0.2, 2],
+      [0.5, 0.2, 2],
+      [-0.3, -0.3, 2],
+      [0.5, -0.3, 2],
+    ];
     let f = 0;
     const frame = () => {
       const m = detections(f++) as unknown as { targets: { positionCam: number[] }[] };
@@ -157,26 +187,51 @@ describe('consumers', () => {
       m.targets = corners.map((p) => ({ ...t0, positionCam: p }));
       cam.send(m);
     };
-    for (let i = 0; i < 10; i++) { frame(); await sleep(10); }
+    for (let i = 0; i < 10; i++) {
+      frame();
+      await sleep(10);
+    }
     const poses = await robot.next((m) => m.type === 'poses' && (m.targets as unknown[]).length === 4);
-    const byPos = (poses.targets as { targetId: string; position: number[] }[]);
+    const byPos = poses.targets as { targetId: string; position: number[] }[];
     // World positions of the four (camera at the origin looking down): x = xc, y = −yc.
-    const idAt = (x: number, y: number) => byPos.find((p) => Math.abs(p.position[0] - x) < 0.01 && Math.abs(p.position[1] - y) < 0.01)!.targetId;
+    const idAt = (x: number, y: number) =>
+      byPos.find((p) => Math.abs(p.position[0] - x) < 0.01 && Math.abs(p.position[1] - y) < 0.01)!.targetId;
     const ids = [idAt(-0.3, -0.2), idAt(0.5, -0.2), idAt(-0.3, 0.3), idAt(0.5, 0.3)];
-    d.send({ type: 'setWorldFrame', requestId: 'wf', worldFrame: { source: 'fourMarkers', originSlot: 'r0c0', targetIds: ids, sizeM: [0.8, 0.5] } });
+    d.send({
+      type: 'setWorldFrame',
+      requestId: 'wf',
+      worldFrame: { source: 'fourMarkers', originSlot: 'r0c0', targetIds: ids, sizeM: [0.8, 0.5] },
+    });
     const reply = await d.next((m) => (m.type === 'ack' && m.ref === 'setWorldFrame') || m.type === 'error');
     expect(reply).toMatchObject({ type: 'ack' });
     const from = robot.messages.length;
-    for (let i = 0; i < 10; i++) { frame(); await sleep(10); }
+    for (let i = 0; i < 10; i++) {
+      frame();
+      await sleep(10);
+    }
     await robot.next((m) => m.type === 'poses', 2000, from);
     await sleep(50);
     // The tracks jump to the new frame (and may get new ids): check where the four are now.
-    const after = robot.messages.slice(from).filter((m) => m.type === 'poses').pop()!.targets as { targetId: string; position: number[] }[];
-    const expected = [[0, 0], [0.8, 0], [0, 0.5], [0.8, 0.5]];
+    const after = robot.messages
+      .slice(from)
+      .filter((m) => m.type === 'poses')
+      .pop()!.targets as { targetId: string; position: number[] }[];
+    const expected = [
+      [0, 0],
+      [0.8, 0],
+      [0, 0.5],
+      [0.8, 0.5],
+    ];
     for (const [x, y] of expected) {
-      expect(after.some((p) => Math.abs(p.position[0] - x) < 0.01 && Math.abs(p.position[1] - y) < 0.01), `${x},${y}`).toBe(true);
+      expect(
+        after.some((p) => Math.abs(p.position[0] - x) < 0.01 && Math.abs(p.position[1] - y) < 0.01),
+        `${x},${y}`,
+      ).toBe(true);
     }
-    d.send({ type: 'setWorldFrame', worldFrame: { source: 'fourMarkers', originSlot: 'r0c0', targetIds: ['t90', 't91', 't92', 't93'], sizeM: [1, 1] } });
+    d.send({
+      type: 'setWorldFrame',
+      worldFrame: { source: 'fourMarkers', originSlot: 'r0c0', targetIds: ['t90', 't91', 't92', 't93'], sizeM: [1, 1] },
+    });
     expect(await d.next('error')).toMatchObject({ code: 'badWorldFrame' });
     cam.close();
     d.close();
@@ -198,9 +253,15 @@ describe('consumers', () => {
     await sleep(300);
     stopA();
     stopB();
-    const cams = new Set(robot.messages.filter((m) => m.type === 'poses').flatMap((m) => (m.targets as { cameras: string[] }[]).flatMap((t) => t.cameras)));
+    const cams = new Set(
+      robot.messages.filter((m) => m.type === 'poses').flatMap((m) => (m.targets as { cameras: string[] }[]).flatMap((t) => t.cameras)),
+    );
     expect(cams).toEqual(new Set(['r0c0', 'r0c1']));
-    const config = await d.next((m) => m.type === 'config' && (m.slots as { slot: string; deviceId: string | null }[]).some((x) => x.slot === 'r0c1' && x.deviceId === 'swap-a'));
+    const config = await d.next(
+      (m) =>
+        m.type === 'config' &&
+        (m.slots as { slot: string; deviceId: string | null }[]).some((x) => x.slot === 'r0c1' && x.deviceId === 'swap-a'),
+    );
     expect((config.slots as { slot: string; deviceId: string | null }[]).find((x) => x.slot === 'r0c0')!.deviceId).toBe('swap-b');
     for (const c of [a, b, d, robot]) c.close();
   });

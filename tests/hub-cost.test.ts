@@ -13,10 +13,15 @@ afterEach(async () => {
 function bigFrame(n: number): string {
   const one = detections(0).targets[0];
   const targets = Array.from({ length: n }, (_, i) => {
-    const u = 20 + (i % 40) * 31, v = 20 + Math.floor(i / 40) * 27;
+    const u = 20 + (i % 40) * 31,
+      v = 20 + Math.floor(i / 40) * 27;
     return {
-      ...one, u, v, ellipse: { cx: u, cy: v, a: 6, b: 5, angle: 0 },
-      positionCam: [(u - 640) / 1000 * 2, (v - 360) / 1000 * 2, 2], score: 0.5 + (i % 50) / 100,
+      ...one,
+      u,
+      v,
+      ellipse: { cx: u, cy: v, a: 6, b: 5, angle: 0 },
+      positionCam: [((u - 640) / 1000) * 2, ((v - 360) / 1000) * 2, 2],
+      score: 0.5 + (i % 50) / 100,
       edgeDistances: { left: u - 5.5, right: 1273.5 - u, top: v - 4.5, bottom: 714.5 - v },
     };
   });
@@ -31,13 +36,15 @@ function maxGapMs(times: number[]): number {
 }
 
 describe('cost bounds', () => {
-  it('one camera sending 1000-target frames at 10 Hz for 10 s: another robot\'s pose stream never has a gap over 100 ms', async () => {
+  it("one camera sending 1000-target frames at 10 Hz for 10 s: another robot's pose stream never has a gap over 100 ms", async () => {
     hub = await startHub({ tls: false, maxMessageBytes: 1024 * 1024 });
     const good = await connectCamera(hub, 'good', 'r1c1');
     const robot = await connectRobot(hub);
     robot.send({ type: 'subscribe', targets: 'all' });
     const seen: number[] = [];
-    robot.ws.on('message', (data) => { if (String(data).startsWith('{"type":"poses"') && String(data).includes('"r1c1"')) seen.push(performance.now()); });
+    robot.ws.on('message', (data) => {
+      if (String(data).startsWith('{"type":"poses"') && String(data).includes('"r1c1"')) seen.push(performance.now());
+    });
     let frame = 0;
     const feed = setInterval(() => good.send(detections(frame++, [0.05, 0.05, 2])), 20);
     await sleep(500);
@@ -64,8 +71,10 @@ describe('cost bounds', () => {
     const during = seen.slice(start, end);
     const gap = maxGapMs(during);
     const notices = bad.messages.filter((m) => m.type === 'error' && m.code === 'overBudget');
-    console.log(`[cost] 1000-target frames sent ${badFrame} in 10 s; other robot: ${during.length} poses messages, max gap ${gap.toFixed(1)} ms (5 s before the attack ${baseline.toFixed(1)} ms, 5 s after ${baselineAfter.toFixed(1)} ms); ` +
-      `trimmed targets ${hub.stats.trimmedTargets}, frames dropped over budget ${hub.stats.overBudgetFrames}, overBudget notices ${notices.length}`);
+    console.log(
+      `[cost] 1000-target frames sent ${badFrame} in 10 s; other robot: ${during.length} poses messages, max gap ${gap.toFixed(1)} ms (5 s before the attack ${baseline.toFixed(1)} ms, 5 s after ${baselineAfter.toFixed(1)} ms); ` +
+        `trimmed targets ${hub.stats.trimmedTargets}, frames dropped over budget ${hub.stats.overBudgetFrames}, overBudget notices ${notices.length}`,
+    );
     expect(badFrame).toBeGreaterThanOrEqual(95);
     expect(during.length).toBeGreaterThan(300);
     // 100 ms; on a machine so busy that the same stream had gaps over 50 ms without the attacker (5 s before and
@@ -94,7 +103,9 @@ describe('cost bounds', () => {
     expect(hub.stats.trimmedTargets).toBe(10 * (150 - 64));
     const poses = await robot.next('poses');
     await new Promise((r) => setTimeout(r, 100));
-    const ids = new Set(robot.messages.filter((m) => m.type === 'poses').flatMap((m) => (m.targets as { targetId: string }[]).map((t) => t.targetId)));
+    const ids = new Set(
+      robot.messages.filter((m) => m.type === 'poses').flatMap((m) => (m.targets as { targetId: string }[]).map((t) => t.targetId)),
+    );
     expect(poses).toBeTruthy();
     expect(ids.size).toBeLessThanOrEqual(64);
     expect(ids.size).toBeGreaterThan(30);

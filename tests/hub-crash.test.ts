@@ -25,7 +25,11 @@ afterEach(() => {
 /** Starts `npm start`'s entry point in a child process on a free port; resolves with its port and tokens once it listens. */
 function spawnHub(dataDir: string): Promise<{ port: number; adminToken: string; readToken: string }> {
   return new Promise((resolvePromise, reject) => {
-    child = spawn(process.execPath, ['--import', 'tsx', 'server/src/main.ts', '--port', '0', '--host', '127.0.0.1', '--data', dataDir, '--no-qr', '--log-level', 'warn'], { cwd: repo, stdio: ['ignore', 'pipe', 'pipe'] });
+    child = spawn(
+      process.execPath,
+      ['--import', 'tsx', 'server/src/main.ts', '--port', '0', '--host', '127.0.0.1', '--data', dataDir, '--no-qr', '--log-level', 'warn'],
+      { cwd: repo, stdio: ['ignore', 'pipe', 'pipe'] },
+    );
     let out = '';
     const timer = setTimeout(() => reject(new Error(`hub did not start: ${out}`)), 30_000);
     child.stdout!.on('data', (c) => {
@@ -37,7 +41,9 @@ function spawnHub(dataDir: string): Promise<{ port: number; adminToken: string; 
         resolvePromise({ port: Number(ros[1]), adminToken: admin[1], readToken: ros[2] });
       }
     });
-    child.stderr!.on('data', (c) => { out += String(c); });
+    child.stderr!.on('data', (c) => {
+      out += String(c);
+    });
     child.on('exit', (code, sig) => reject(new Error(`hub exited (${code ?? sig}): ${out}`)));
   });
 }
@@ -74,7 +80,10 @@ describe('a crash during a recording', () => {
     child!.kill('SIGKILL');
     const killMs = Date.now();
     await new Promise((r) => child!.once('exit', r));
-    const received = robot.messages.filter((m: Msg) => m.type === 'poses') as unknown as { timeMs: number; targets: { targetId: string; position: number[] }[] }[];
+    const received = robot.messages.filter((m: Msg) => m.type === 'poses') as unknown as {
+      timeMs: number;
+      targets: { targetId: string; position: number[] }[];
+    }[];
     const older = received.filter((m) => m.timeMs < killMs - 1000).flatMap((m) => m.targets);
     expect(older.length).toBeGreaterThan(RECORD_S * 20);
 
@@ -82,25 +91,44 @@ describe('a crash during a recording', () => {
     const stderr: string[] = [];
     const write = process.stderr.write.bind(process.stderr);
     process.stderr.write = ((c: string) => (stderr.push(String(c)), true)) as typeof process.stderr.write;
-    const hub = await startHub({ dataDir, tls: false }).finally(() => { process.stderr.write = write; });
+    const hub = await startHub({ dataDir, tls: false }).finally(() => {
+      process.stderr.write = write;
+    });
     try {
-      expect(stderr.join('')).toMatch(/recording roundel-.*\.mcap was interrupted .*repaired it with \d+ messages, and rewrote its CSV with the same \d+ poses/);
+      expect(stderr.join('')).toMatch(
+        /recording roundel-.*\.mcap was interrupted .*repaired it with \d+ messages, and rewrote its CSV with the same \d+ poses/,
+      );
       expect(hub.recoveredRecordings).toHaveLength(1);
       const dir = join(dataDir, 'recordings');
       const files = readdirSync(dir).sort();
       expect(files.filter((f) => f.endsWith('.interrupted'))).toHaveLength(2);
-      const mcapFile = join(dir, files.find((f) => f.endsWith('.mcap'))!);
+      const mcapFile = join(
+        dir,
+        files.find((f) => f.endsWith('.mcap'))!,
+      );
       const mcap = await mcapMessages(mcapFile, McapIndexedReader);
-      const recorded = mcap.filter((m) => m.topic === '/roundel/poses').flatMap((m) => (JSON.parse(m.json) as { targets: { targetId: string; position: number[] }[] }).targets);
+      const recorded = mcap
+        .filter((m) => m.topic === '/roundel/poses')
+        .flatMap((m) => (JSON.parse(m.json) as { targets: { targetId: string; position: number[] }[] }).targets);
       const inMcap = new Set(recorded.map(key));
       const missing = older.filter((p) => !inMcap.has(key(p)));
       const lastMs = Number(mcap.at(-1)!.logTime / 1_000_000n);
-      console.log(`[crash] recorded ${RECORD_S} s, killed; robot had ${received.length} poses messages (${older.length} poses older than 1 s); repaired MCAP: ${mcap.length} messages, ${recorded.length} poses, last ${killMs - lastMs} ms before the kill; older poses missing from it: ${missing.length}`);
+      console.log(
+        `[crash] recorded ${RECORD_S} s, killed; robot had ${received.length} poses messages (${older.length} poses older than 1 s); repaired MCAP: ${mcap.length} messages, ${recorded.length} poses, last ${killMs - lastMs} ms before the kill; older poses missing from it: ${missing.length}`,
+      );
       expect(missing).toEqual([]);
       expect(killMs - lastMs).toBeLessThan(1000 + 500);
       for (const s of await mcapChunkSpans(mcapFile, McapIndexedReader)) expect(s).toBeLessThan(1_000_000_000n);
       // The CSV holds exactly the MCAP's poses.
-      const csv = readFileSync(join(dir, files.find((f) => f.endsWith('.csv'))!), 'utf8').trim().split('\n');
+      const csv = readFileSync(
+        join(
+          dir,
+          files.find((f) => f.endsWith('.csv'))!,
+        ),
+        'utf8',
+      )
+        .trim()
+        .split('\n');
       expect(csv[0]).toMatch(/^time_ms,target,x,y,z/);
       const rows = csv.slice(1).map((r) => r.split(','));
       expect(rows.length).toBe(recorded.length);

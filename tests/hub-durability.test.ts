@@ -63,7 +63,11 @@ describe('corrupt data files', () => {
       writeFileSync(join(dataDir, file), text.slice(0, text.length >> 1));
       const { hub, stderr } = await startCapturing(dataDir);
       try {
-        expect(stderr).toMatch(new RegExp(`${file.replace('.', '\\.')} is corrupt .*kept it as .*${file.replace('.', '\\.')}\\.corrupt-.*restored it from its backup`));
+        expect(stderr).toMatch(
+          new RegExp(
+            `${file.replace('.', '\\.')} is corrupt .*kept it as .*${file.replace('.', '\\.')}\\.corrupt-.*restored it from its backup`,
+          ),
+        );
         expect(hub.corruptFiles).toEqual([expect.objectContaining({ name: file, restoredFrom: join(dataDir, `${file}.bak`) })]);
         expect(JSON.parse(readFileSync(join(dataDir, file), 'utf8'))).toEqual(JSON.parse(text));
         await stillWorks(hub, printed);
@@ -131,7 +135,13 @@ describe('recordings', () => {
       expect(files).toHaveLength(2);
       for (const f of files) expect((statSync(join(dir, f)).mode & 0o777).toString(8), f).toBe('600');
       expect((statSync(dir).mode & 0o777).toString(8)).toBe('700');
-      const spans = await mcapChunkSpans(join(dir, files.find((f) => f.endsWith('.mcap'))!), McapIndexedReader);
+      const spans = await mcapChunkSpans(
+        join(
+          dir,
+          files.find((f) => f.endsWith('.mcap'))!,
+        ),
+        McapIndexedReader,
+      );
       expect(spans.length).toBeGreaterThanOrEqual(3);
       for (const s of spans) expect(s).toBeLessThan(1_000_000_000n);
       cam.close();
@@ -164,7 +174,9 @@ describe('connections that never finish', () => {
       expect(Math.min(...times)).toBeGreaterThanOrEqual(350);
       expect(Math.max(...times)).toBeLessThan(3000);
       const ok = await new Promise<number>((resolve, reject) => {
-        const s = tlsConnect({ port: hub.port, host: '127.0.0.1', ca: hub.caCert ?? undefined, servername: 'localhost' }, () => s.write('GET /healthz HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n'));
+        const s = tlsConnect({ port: hub.port, host: '127.0.0.1', ca: hub.caCert ?? undefined, servername: 'localhost' }, () =>
+          s.write('GET /healthz HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n'),
+        );
         let body = '';
         s.on('data', (c) => (body += String(c)));
         s.on('end', () => resolve(Number(/^HTTP\/1\.1 (\d+)/.exec(body)?.[1])));

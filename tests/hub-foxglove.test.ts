@@ -21,7 +21,11 @@ function openFoxglove(hub: TestHub, query: string): Promise<{ client: FoxgloveCl
   });
 }
 
-interface Decoded { topic: string; timestampNs: bigint; value: Record<string, unknown> }
+interface Decoded {
+  topic: string;
+  timestampNs: bigint;
+  value: Record<string, unknown>;
+}
 
 describe('Foxglove WebSocket endpoint with the stock ws-protocol client', () => {
   let hub: TestHub;
@@ -75,13 +79,19 @@ describe('Foxglove WebSocket endpoint with the stock ws-protocol client', () => 
     await sleep(300);
     expect(serverInfo).toMatchObject({ name: 'Roundel hub', capabilities: ['time'] });
     expect([...channels.values()].map((c) => `${c.topic} ${c.schemaName}`).sort()).toEqual([
-      '/roundel/cameras roundel.Cameras', '/roundel/events roundel.HandoffEvent', '/roundel/poses roundel.Poses',
-      '/roundel/scene foxglove.SceneUpdate', '/roundel/targets foxglove.PosesInFrame', '/tf foxglove.FrameTransforms',
+      '/roundel/cameras roundel.Cameras',
+      '/roundel/events roundel.HandoffEvent',
+      '/roundel/poses roundel.Poses',
+      '/roundel/scene foxglove.SceneUpdate',
+      '/roundel/targets foxglove.PosesInFrame',
+      '/tf foxglove.FrameTransforms',
     ]);
 
     // A camera joins (an event) and sees one target at 50 Hz; a robot on the native protocol measures the hub's pose rate.
     const d = await connectDashboard(hub);
-    const slot = ((await d.next('config')).slots as { slot: string; worldFromCamera: { R: number[]; t: number[] } }[]).find((s) => s.slot === 'r0c0')!.worldFromCamera;
+    const slot = ((await d.next('config')).slots as { slot: string; worldFromCamera: { R: number[]; t: number[] } }[]).find(
+      (s) => s.slot === 'r0c0',
+    )!.worldFromCamera;
     d.close();
     const robot = await TestClient.open(hub.wsUrl, hub);
     robot.send({ type: 'hello', protocolVersion: 1, role: 'robot', token: hub.readToken });
@@ -91,11 +101,18 @@ describe('Foxglove WebSocket endpoint with the stock ws-protocol client', () => 
     const timer = setInterval(() => cam.send(detections(frame++, positionCam)), 20);
     const targetId = ((await robot.next('poses')).targets as { targetId: string }[])[0].targetId;
     await sleep(500);
-    expect([...channels.values()].filter((c) => c.topic.startsWith(`/roundel/${targetId}/`)).map((c) => `${c.topic} ${c.encoding} ${c.schemaName} ${c.schemaEncoding}`).sort()).toEqual([
+    expect(
+      [...channels.values()]
+        .filter((c) => c.topic.startsWith(`/roundel/${targetId}/`))
+        .map((c) => `${c.topic} ${c.encoding} ${c.schemaName} ${c.schemaEncoding}`)
+        .sort(),
+    ).toEqual([
       `/roundel/${targetId}/pose json foxglove.PoseInFrame jsonschema`,
       `/roundel/${targetId}/pose_stamped cdr geometry_msgs/msg/PoseStamped ros2msg`,
     ]);
-    const from = decoded.length, robotFrom = robot.messages.length, timesFrom = times.length;
+    const from = decoded.length,
+      robotFrom = robot.messages.length,
+      timesFrom = times.length;
     const t0 = Date.now();
     await sleep(2000);
     const seconds = (Date.now() - t0) / 1000;
@@ -103,9 +120,23 @@ describe('Foxglove WebSocket endpoint with the stock ws-protocol client', () => 
     const window = decoded.slice(from);
     const rate = (topic: string) => window.filter((m) => m.topic === topic).length / seconds;
     const hubRate = robot.messages.slice(robotFrom).filter((m) => m.type === 'poses').length / seconds;
-    const rates = Object.fromEntries([`/roundel/${targetId}/pose`, `/roundel/${targetId}/pose_stamped`, '/roundel/targets', '/roundel/poses', '/roundel/scene', '/tf', '/roundel/cameras'].map((t) => [t, rate(t)]));
+    const rates = Object.fromEntries(
+      [
+        `/roundel/${targetId}/pose`,
+        `/roundel/${targetId}/pose_stamped`,
+        '/roundel/targets',
+        '/roundel/poses',
+        '/roundel/scene',
+        '/tf',
+        '/roundel/cameras',
+      ].map((t) => [t, rate(t)]),
+    );
     const timeRate = (times.length - timesFrom) / seconds;
-    console.log(`hub poses ${hubRate.toFixed(1)}/s; Foxglove messages/s ${Object.entries(rates).map(([t, r]) => `${t} ${r.toFixed(1)}`).join(', ')}; time ${timeRate.toFixed(1)}/s; ${decoded.length} messages decoded, ${invalid.length} invalid`);
+    console.log(
+      `hub poses ${hubRate.toFixed(1)}/s; Foxglove messages/s ${Object.entries(rates)
+        .map(([t, r]) => `${t} ${r.toFixed(1)}`)
+        .join(', ')}; time ${timeRate.toFixed(1)}/s; ${decoded.length} messages decoded, ${invalid.length} invalid`,
+    );
     expect(invalid).toEqual([]);
     // The validators are not vacuous: a message missing its fields fails each fixed channel's schema.
     for (const c of channels.values()) if (c.encoding === 'json') expect(validators.get(c.id)!({ unexpected: 1 }), c.topic).toBe(false);
@@ -119,20 +150,36 @@ describe('Foxglove WebSocket endpoint with the stock ws-protocol client', () => 
     expect(Number((hubNowNs - times[times.length - 1]) / 1_000_000n)).toBeLessThan(1000);
 
     // The values: the PoseStamped (CDR) and the PoseInFrame say the same world position, the hub's.
-    const want = [0, 1, 2].map((i) => slot.R[i * 3] * positionCam[0] + slot.R[i * 3 + 1] * positionCam[1] + slot.R[i * 3 + 2] * positionCam[2] + slot.t[i]);
-    const ros = window.filter((m) => m.topic === `/roundel/${targetId}/pose_stamped`).at(-1)!.value as { header: { frame_id: string; stamp: { sec: number; nanosec: number } }; pose: { position: { x: number; y: number; z: number } } };
-    const fox = window.filter((m) => m.topic === `/roundel/${targetId}/pose`).at(-1)!.value as { frame_id: string; pose: { position: { x: number; y: number; z: number } } };
+    const want = [0, 1, 2].map(
+      (i) => slot.R[i * 3] * positionCam[0] + slot.R[i * 3 + 1] * positionCam[1] + slot.R[i * 3 + 2] * positionCam[2] + slot.t[i],
+    );
+    const ros = window.filter((m) => m.topic === `/roundel/${targetId}/pose_stamped`).at(-1)!.value as {
+      header: { frame_id: string; stamp: { sec: number; nanosec: number } };
+      pose: { position: { x: number; y: number; z: number } };
+    };
+    const fox = window.filter((m) => m.topic === `/roundel/${targetId}/pose`).at(-1)!.value as {
+      frame_id: string;
+      pose: { position: { x: number; y: number; z: number } };
+    };
     expect(ros.header.frame_id).toBe('world');
     expect(fox.frame_id).toBe('world');
-    for (const [k, i] of [['x', 0], ['y', 1], ['z', 2]] as const) {
+    for (const [k, i] of [
+      ['x', 0],
+      ['y', 1],
+      ['z', 2],
+    ] as const) {
       expect(ros.pose.position[k]).toBeCloseTo(want[i], 3);
       expect(fox.pose.position[k]).toBeCloseTo(want[i], 3);
     }
-    const tf = window.filter((m) => m.topic === '/tf').at(-1)!.value as { transforms: { parent_frame_id: string; child_frame_id: string; translation: { x: number; y: number; z: number } }[] };
+    const tf = window.filter((m) => m.topic === '/tf').at(-1)!.value as {
+      transforms: { parent_frame_id: string; child_frame_id: string; translation: { x: number; y: number; z: number } }[];
+    };
     const camTf = tf.transforms.find((x) => x.child_frame_id === 'camera_r0c0')!;
     expect(camTf.parent_frame_id).toBe('world');
     expect([camTf.translation.x, camTf.translation.y, camTf.translation.z]).toEqual(slot.t);
-    const scene = window.filter((m) => m.topic === '/roundel/scene').at(-1)!.value as { entities: { id: string; lines: { points: unknown[] }[]; spheres: unknown[] }[] };
+    const scene = window.filter((m) => m.topic === '/roundel/scene').at(-1)!.value as {
+      entities: { id: string; lines: { points: unknown[] }[]; spheres: unknown[] }[];
+    };
     expect(scene.entities.find((e) => e.id === 'camera_r0c0')!.lines[0].points.length).toBe(32);
     expect(scene.entities.find((e) => e.id === `target_${targetId}`)!.spheres).toHaveLength(1);
     const cams = window.filter((m) => m.topic === '/roundel/cameras').at(-1)!.value as { cameras: { deviceId: string; state: string }[] };

@@ -4,18 +4,49 @@ import { request } from 'node:https';
 import WebSocket from 'ws';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { PROTOCOL_VERSION } from '@roundel/protocol';
-import { TestClient, connect, connectCamera, connectDashboard, connectRobot, detections, sleep, startHub, type TestHub } from './hub-helpers.ts';
+import {
+  TestClient,
+  connect,
+  connectCamera,
+  connectDashboard,
+  connectRobot,
+  detections,
+  sleep,
+  startHub,
+  type TestHub,
+} from './hub-helpers.ts';
 import { rng, type Rng } from './fuzz-rng.ts';
 
 const MAX_BYTES = 4096;
 
-
-const calibration = { width: 1280, height: 720, fx: 1000, fy: 1000, cx: 640, cy: 360, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0, rms: 0.2, views: 12, createdAt: '2026-12-12T10:00:00.000Z' };
+const calibration = {
+  width: 1280,
+  height: 720,
+  fx: 1000,
+  fy: 1000,
+  cx: 640,
+  cy: 360,
+  k1: 0,
+  k2: 0,
+  p1: 0,
+  p2: 0,
+  k3: 0,
+  rms: 0.2,
+  views: 12,
+  createdAt: '2026-12-12T10:00:00.000Z',
+};
 
 const VALID: Record<'camera' | 'dashboard' | 'robot', () => Record<string, unknown>[]> = {
   camera: () => [
     detections(1),
-    { type: 'status', state: 'active', fps: 30, msPerFrame: 5, resolution: { width: 1280, height: 720 }, battery: { level: 0.5, charging: false } },
+    {
+      type: 'status',
+      state: 'active',
+      fps: 30,
+      msPerFrame: 5,
+      resolution: { width: 1280, height: 720 },
+      battery: { level: 0.5, charging: false },
+    },
     { type: 'calibration', calibration: structuredClone(calibration) },
     { type: 'deviceReport', results: [{ width: 1280, height: 720, fps: 30, msPerFrame: 4 }] },
     { type: 'ping', clientTimeMs: 123 },
@@ -37,7 +68,11 @@ const VALID: Record<'camera' | 'dashboard' | 'robot', () => Record<string, unkno
 
 /** Messages that are valid for some other role only → `forbidden`. */
 const FOREIGN: Record<'camera' | 'dashboard' | 'robot', () => Record<string, unknown>[]> = {
-  camera: () => [{ type: 'subscribe', targets: 'all' }, { type: 'setGrid', grid: { rows: 1, cols: 1, spacingM: [1, 1] } }, { type: 'recording', action: 'stop' }],
+  camera: () => [
+    { type: 'subscribe', targets: 'all' },
+    { type: 'setGrid', grid: { rows: 1, cols: 1, spacingM: [1, 1] } },
+    { type: 'recording', action: 'stop' },
+  ],
   dashboard: () => [detections(2), { type: 'status', state: 'paused', fps: 0, msPerFrame: 0, resolution: { width: 640, height: 480 } }],
   robot: () => [detections(3), ...VALID.dashboard().filter((m) => m.type !== 'ping' && m.type !== 'subscribe')],
 };
@@ -45,12 +80,17 @@ const FOREIGN: Record<'camera' | 'dashboard' | 'robot', () => Record<string, unk
 /** Every path (below the root `type`) of a JSON value. */
 function paths(v: unknown, prefix: (string | number)[] = []): (string | number)[][] {
   const out: (string | number)[][] = [];
-  if (Array.isArray(v)) v.forEach((x, i) => { out.push([...prefix, i]); out.push(...paths(x, [...prefix, i])); });
-  else if (v && typeof v === 'object') for (const [k, x] of Object.entries(v)) {
-    if (prefix.length === 0 && k === 'type') continue;
-    out.push([...prefix, k]);
-    out.push(...paths(x, [...prefix, k]));
-  }
+  if (Array.isArray(v))
+    v.forEach((x, i) => {
+      out.push([...prefix, i]);
+      out.push(...paths(x, [...prefix, i]));
+    });
+  else if (v && typeof v === 'object')
+    for (const [k, x] of Object.entries(v)) {
+      if (prefix.length === 0 && k === 'type') continue;
+      out.push([...prefix, k]);
+      out.push(...paths(x, [...prefix, k]));
+    }
   return out;
 }
 
@@ -70,18 +110,26 @@ function setPath(obj: Record<string, unknown>, path: (string | number)[], value:
   cur[path[path.length - 1]] = value;
 }
 
-interface Case { data: string | Buffer; code: string }
+interface Case {
+  data: string | Buffer;
+  code: string;
+}
 
 /** One malformed message for a role's socket with the error code the hub must answer. */
 function fuzzCase(role: 'camera' | 'dashboard' | 'robot', r: Rng): Case {
   const kind = r.int(10);
   const base = r.pick(VALID[role]());
   switch (kind) {
-    case 0: case 1: { // truncated JSON
+    case 0:
+    case 1: {
+      // truncated JSON
       const text = JSON.stringify(base);
       return { data: text.slice(0, r.int(text.length)), code: 'badJson' };
     }
-    case 2: case 3: case 4: { // a field of the wrong type, anywhere in the message
+    case 2:
+    case 3:
+    case 4: {
+      // a field of the wrong type, anywhere in the message
       const ps = paths(base);
       const p = r.pick(ps);
       let cur: unknown = base;
@@ -92,17 +140,37 @@ function fuzzCase(role: 'camera' | 'dashboard' | 'robot', r: Rng): Case {
     case 5: // oversized (still under ws maxPayload)
       return { data: JSON.stringify({ ...base, pad: 'x'.repeat(MAX_BYTES + r.int(3 * MAX_BYTES)) }), code: 'tooLarge' };
     case 6: // unknown type, or the type of another role
-      if (r.next() < 0.5) return { data: JSON.stringify({ ...base, type: r.pick(['teleport', 'Detections', '', 'x'.repeat(100), 'welcome', 'poses', 'pause']) }), code: 'unknownType' };
+      if (r.next() < 0.5)
+        return {
+          data: JSON.stringify({ ...base, type: r.pick(['teleport', 'Detections', '', 'x'.repeat(100), 'welcome', 'poses', 'pause']) }),
+          code: 'unknownType',
+        };
       return { data: JSON.stringify(r.pick(FOREIGN[role]())), code: 'forbidden' };
     case 7: // JSON that is not an object with a string type
-      return { data: r.pick(['123', '"hello"', 'null', 'true', '[]', '[{"type":"ping","clientTimeMs":1}]', '{"type":5}', '{}', '{"clientTimeMs":1}', '['.repeat(1500) + ']'.repeat(1500)]), code: 'badMessage' };
-    case 8: { // binary frame that is not UTF-8
+      return {
+        data: r.pick([
+          '123',
+          '"hello"',
+          'null',
+          'true',
+          '[]',
+          '[{"type":"ping","clientTimeMs":1}]',
+          '{"type":5}',
+          '{}',
+          '{"clientTimeMs":1}',
+          '['.repeat(1500) + ']'.repeat(1500),
+        ]),
+        code: 'badMessage',
+      };
+    case 8: {
+      // binary frame that is not UTF-8
       const b = Buffer.alloc(1 + r.int(200));
       for (let i = 0; i < b.length; i++) b[i] = r.int(256);
       b[0] = 0xff;
       return { data: b, code: 'badJson' };
     }
-    default: { // numbers out of range / NaN-ish values in otherwise valid JSON
+    default: {
+      // numbers out of range / NaN-ish values in otherwise valid JSON
       if (role === 'camera') {
         const d = detections(1) as unknown as { frameWidth: number; targets: { score: number; ellipse: { b: number } }[] };
         const which = r.int(3);
@@ -133,7 +201,8 @@ async function fuzzSocket(client: TestClient, role: 'camera' | 'dashboard' | 'ro
     const deadline = Date.now() + 20_000;
     while (errorCount() < want) {
       if (client.closed) throw new Error(`${role} socket closed after ${errorCount()} errors: ${JSON.stringify(client.closed)}`);
-      if (Date.now() > deadline) throw new Error(`${role}: only ${errorCount()} of ${want} replies; last sent ${String(expected.slice(-3))}`);
+      if (Date.now() > deadline)
+        throw new Error(`${role}: only ${errorCount()} of ${want} replies; last sent ${String(expected.slice(-3))}`);
       await sleep(5);
     }
   }
@@ -145,7 +214,13 @@ describe('fuzz', () => {
   let hub: TestHub;
   beforeAll(async () => {
     // Plain WS: this suite is about message handling, and TLS would double its run time (the TLS path is covered elsewhere).
-    hub = await startHub({ tls: false, maxMessageBytes: MAX_BYTES, cameraRatePerS: 10_000_000, consumerRatePerS: 10_000_000, cameraBudgetMsPerS: 1000 });
+    hub = await startHub({
+      tls: false,
+      maxMessageBytes: MAX_BYTES,
+      cameraRatePerS: 10_000_000,
+      consumerRatePerS: 10_000_000,
+      cameraBudgetMsPerS: 1000,
+    });
   });
   afterAll(async () => {
     await hub?.dispose();
@@ -173,11 +248,23 @@ describe('fuzz', () => {
         for (let i = 0; i < 1000; i++) {
           const k = r.int(5);
           const sub = { op: 'subscribe', id: `s${i}`, topic: '/roundel/t1/pose', type: 'geometry_msgs/PoseStamped' };
-          if (k === 0) { const t = JSON.stringify(sub); ros.ws.send(t.slice(0, r.int(t.length))); expected.push('badJson'); }
-          else if (k === 1) { ros.ws.send(JSON.stringify({ op: r.pick(['fly', 'auth', 'png', '']) })); expected.push('unknownType'); }
-          else if (k === 2) { ros.ws.send(JSON.stringify({ ...sub, topic: r.pick([5, null, [], '']) })); expected.push('badMessage'); }
-          else if (k === 3) { ros.ws.send(JSON.stringify({ ...sub, pad: 'x'.repeat(MAX_BYTES) })); expected.push('tooLarge'); }
-          else { ros.ws.send(JSON.stringify({ ...sub, topic: '/etc/passwd' })); expected.push('unknown topic'); }
+          if (k === 0) {
+            const t = JSON.stringify(sub);
+            ros.ws.send(t.slice(0, r.int(t.length)));
+            expected.push('badJson');
+          } else if (k === 1) {
+            ros.ws.send(JSON.stringify({ op: r.pick(['fly', 'auth', 'png', '']) }));
+            expected.push('unknownType');
+          } else if (k === 2) {
+            ros.ws.send(JSON.stringify({ ...sub, topic: r.pick([5, null, [], '']) }));
+            expected.push('badMessage');
+          } else if (k === 3) {
+            ros.ws.send(JSON.stringify({ ...sub, pad: 'x'.repeat(MAX_BYTES) }));
+            expected.push('tooLarge');
+          } else {
+            ros.ws.send(JSON.stringify({ ...sub, topic: '/etc/passwd' }));
+            expected.push('unknown topic');
+          }
           sent++;
         }
         while (ros.messages.length < sent) {
@@ -205,7 +292,9 @@ describe('fuzz', () => {
     expect(rb.got).toEqual(rb.expected);
     rs.expected.forEach((want, i) => expect(rs.got[i].startsWith(want)).toBe(true));
     // Every category was exercised.
-    expect(new Set([...c.expected, ...d.expected, ...rb.expected])).toEqual(new Set(['badJson', 'badMessage', 'tooLarge', 'unknownType', 'forbidden']));
+    expect(new Set([...c.expected, ...d.expected, ...rb.expected])).toEqual(
+      new Set(['badJson', 'badMessage', 'tooLarge', 'unknownType', 'forbidden']),
+    );
 
     // The valid clients saw poses throughout and no error; every socket is still open.
     const posesDuring = goodRobot.messages.filter((m) => m.type === 'poses').length - posesBefore;
@@ -223,19 +312,46 @@ describe('fuzz', () => {
     for (let i = 0; i < 60; i++) {
       const k = i % 6;
       if (k === 0) firsts.push({ data: fuzzCase('camera', r).data, code: 'notAuthenticated' });
-      else if (k === 1) firsts.push({ data: JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: r.pick(['camera', 'dashboard', 'robot']), token: 'A'.repeat(1 + r.int(100)), slot: 'r0c0' }), code: 'badToken' });
-      else if (k === 2) firsts.push({ data: JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'robot' }), code: 'badToken' });
-      else if (k === 3) firsts.push({ data: JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'admin', token: hub.adminToken }), code: 'badMessage' });
+      else if (k === 1)
+        firsts.push({
+          data: JSON.stringify({
+            type: 'hello',
+            protocolVersion: PROTOCOL_VERSION,
+            role: r.pick(['camera', 'dashboard', 'robot']),
+            token: 'A'.repeat(1 + r.int(100)),
+            slot: 'r0c0',
+          }),
+          code: 'badToken',
+        });
+      else if (k === 2)
+        firsts.push({ data: JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'robot' }), code: 'badToken' });
+      else if (k === 3)
+        firsts.push({
+          data: JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'admin', token: hub.adminToken }),
+          code: 'badMessage',
+        });
       else if (k === 4) firsts.push({ data: JSON.stringify(detections(i)), code: 'notAuthenticated' });
-      else firsts.push({ data: JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'dashboard', token: hub.adminToken, pad: 'x'.repeat(MAX_BYTES) }), code: 'notAuthenticated' });
+      else
+        firsts.push({
+          data: JSON.stringify({
+            type: 'hello',
+            protocolVersion: PROTOCOL_VERSION,
+            role: 'dashboard',
+            token: hub.adminToken,
+            pad: 'x'.repeat(MAX_BYTES),
+          }),
+          code: 'notAuthenticated',
+        });
     }
-    await Promise.all(firsts.map(async (f) => {
-      const s = await TestClient.open(hub.wsUrl, hub);
-      s.ws.send(f.data, { binary: Buffer.isBuffer(f.data) });
-      const closed = await s.waitClosed();
-      expect(closed.code).toBe(1008);
-      expect(s.messages.map((m) => m.code)).toEqual([f.code]);
-    }));
+    await Promise.all(
+      firsts.map(async (f) => {
+        const s = await TestClient.open(hub.wsUrl, hub);
+        s.ws.send(f.data, { binary: Buffer.isBuffer(f.data) });
+        const closed = await s.waitClosed();
+        expect(closed.code).toBe(1008);
+        expect(s.messages.map((m) => m.code)).toEqual([f.code]);
+      }),
+    );
   });
 
   it('a frame beyond the WebSocket limit closes only that socket (1009); the hub carries on', async () => {
@@ -290,12 +406,14 @@ describe('nothing is readable without a token', () => {
       { role: 'dashboard', token: hub.adminToken.slice(0, -1) + (hub.adminToken.endsWith('A') ? 'B' : 'A') },
       { role: 'camera', token: hub.readToken, slot: 'r0c1', deviceId: 'intruder' },
     ];
-    const sockets = await Promise.all(attempts.map(async (hello) => {
-      const s = await TestClient.open(hub.wsUrl, hub);
-      if (hello) s.send({ type: 'hello', protocolVersion: PROTOCOL_VERSION, ...hello });
-      else s.send({ type: 'subscribe', targets: 'all' });
-      return s;
-    }));
+    const sockets = await Promise.all(
+      attempts.map(async (hello) => {
+        const s = await TestClient.open(hub.wsUrl, hub);
+        if (hello) s.send({ type: 'hello', protocolVersion: PROTOCOL_VERSION, ...hello });
+        else s.send({ type: 'subscribe', targets: 'all' });
+        return s;
+      }),
+    );
     await Promise.all(sockets.map((s) => s.waitClosed()));
     await sleep(100);
     clearInterval(feed);
@@ -320,7 +438,14 @@ describe('nothing is readable without a token', () => {
     const ok = await httpGet(`/api/config?token=${hub.adminToken}`);
     expect(ok.status).toBe(200);
     expect(JSON.parse(ok.body)).toHaveProperty('calibrations');
-    for (const path of ['/tokens.json', '/.data/tokens.json', '/calibrations.json', '/certs/ca.key', '/certs/server.key', '/../.data/tokens.json']) {
+    for (const path of [
+      '/tokens.json',
+      '/.data/tokens.json',
+      '/calibrations.json',
+      '/certs/ca.key',
+      '/certs/server.key',
+      '/../.data/tokens.json',
+    ]) {
       const r = await httpGet(path);
       expect(r.status, path).not.toBe(200);
       expect(r.body).not.toContain(hub.adminToken);
@@ -329,12 +454,17 @@ describe('nothing is readable without a token', () => {
   });
 
   it('the rosbridge endpoint refuses a socket without the read token before any data', async () => {
-    const statuses = await Promise.all(['', '?token=', `?token=${hub.joinToken('r0c0')}`].map((q) => new Promise<number>((resolve) => {
-      const ws = new WebSocket(`${hub.rosbridgeUrl}${q}`, { ca: hub.caCert ?? undefined });
-      ws.on('unexpected-response', (_req, res) => resolve(res.statusCode ?? 0));
-      ws.on('open', () => resolve(101));
-      ws.on('error', () => undefined);
-    })));
+    const statuses = await Promise.all(
+      ['', '?token=', `?token=${hub.joinToken('r0c0')}`].map(
+        (q) =>
+          new Promise<number>((resolve) => {
+            const ws = new WebSocket(`${hub.rosbridgeUrl}${q}`, { ca: hub.caCert ?? undefined });
+            ws.on('unexpected-response', (_req, res) => resolve(res.statusCode ?? 0));
+            ws.on('open', () => resolve(101));
+            ws.on('error', () => undefined);
+          }),
+      ),
+    );
     expect(statuses).toEqual([401, 401, 401]);
   });
 });

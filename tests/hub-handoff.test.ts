@@ -4,10 +4,23 @@ import { afterEach, describe, expect, it } from 'vitest';
 import { PROTOCOL_VERSION } from '@roundel/protocol';
 import { connectCamera, connectDashboard, connectRobot, sleep, startHub, type Msg, type TestClient, type TestHub } from './hub-helpers.ts';
 
-const W = 1280, H = 720, F = 1000, CX = 639.5, CY = 359.5, HEIGHT = 2;
+const W = 1280,
+  H = 720,
+  F = 1000,
+  CX = 639.5,
+  CY = 359.5,
+  HEIGHT = 2;
 type Pose3 = { R: number[]; t: number[] };
 
-interface SimCamera { slot: string; client: TestClient; pose: Pose3; running: boolean; commands: string[]; frame: number; pingId: number }
+interface SimCamera {
+  slot: string;
+  client: TestClient;
+  pose: Pose3;
+  running: boolean;
+  commands: string[];
+  frame: number;
+  pingId: number;
+}
 
 /** Camera-frame position of a world point: R^T (p − t). */
 function toCamera(pose: Pose3, p: number[]): [number, number, number] {
@@ -21,12 +34,19 @@ function detectionsOf(cam: SimCamera, targets: number[][], captureTimeMs: number
   const out = [];
   for (const p of targets) {
     const pc = toCamera(cam.pose, p);
-    const u = CX + (F * pc[0]) / pc[2], v = CY + (F * pc[1]) / pc[2];
+    const u = CX + (F * pc[0]) / pc[2],
+      v = CY + (F * pc[1]) / pc[2];
     const r = (F * 0.061) / pc[2];
     if (u - r < 0 || u + r > W - 1 || v - r < 0 || v + r > H - 1) continue;
     out.push({
-      ellipse: { cx: u, cy: v, a: r, b: r * 0.999, angle: 0 }, u, v, positionCam: pc, normalCam: [0, 0, -1], stdM: [0.002, 0.002, 0.004],
-      edgeDistances: { left: u, right: W - 1 - u, top: v, bottom: H - 1 - v }, score: 0.9,
+      ellipse: { cx: u, cy: v, a: r, b: r * 0.999, angle: 0 },
+      u,
+      v,
+      positionCam: pc,
+      normalCam: [0, 0, -1],
+      stdM: [0.002, 0.002, 0.004],
+      edgeDistances: { left: u, right: W - 1 - u, top: v, bottom: H - 1 - v },
+      score: 0.9,
     });
   }
   return { type: 'detections', frameId: cam.frame++, captureTimeMs, frameWidth: W, frameHeight: H, processingMs: 2, targets: out };
@@ -47,7 +67,13 @@ async function setup(hub: TestHub, grid: { rows: number; cols: number; spacingM:
       if (m.type === 'pause' || m.type === 'resume') {
         cam.commands.push(m.type);
         cam.running = m.type === 'resume';
-        client.send({ type: 'status', state: cam.running ? 'active' : 'paused', fps: 30, msPerFrame: 3, resolution: { width: W, height: H } });
+        client.send({
+          type: 'status',
+          state: cam.running ? 'active' : 'paused',
+          fps: 30,
+          msPerFrame: 3,
+          resolution: { width: W, height: H },
+        });
       }
     });
     cams.push(cam);
@@ -65,11 +91,13 @@ async function step(cams: SimCamera[], targets: number[][]) {
   const wait = due - Date.now();
   if (wait > 0) await sleep(wait);
   for (const c of cams) if (c.running) c.client.send(detectionsOf(c, targets, due));
-  await Promise.all(cams.map((c) => {
-    const id = ++c.pingId;
-    c.client.send({ type: 'ping', clientTimeMs: id });
-    return c.client.nextNew((m) => m.type === 'pong' && m.clientTimeMs === id);
-  }));
+  await Promise.all(
+    cams.map((c) => {
+      const id = ++c.pingId;
+      c.client.send({ type: 'ping', clientTimeMs: id });
+      return c.client.nextNew((m) => m.type === 'pong' && m.clientTimeMs === id);
+    }),
+  );
 }
 
 let hub: TestHub | undefined;
@@ -101,10 +129,16 @@ describe('hand-off over real sockets', () => {
     // paused after the target went back. a: paused once the target left it, resumed on the way back.
     expect(a.commands).toEqual(['pause', 'resume']);
     expect(b.commands).toEqual(['pause', 'resume', 'pause']);
-    const poses = robot.messages.filter((m) => m.type === 'poses').flatMap((m) => m.targets as { targetId: string; position: number[]; cameras: string[] }[]);
+    const poses = robot.messages
+      .filter((m) => m.type === 'poses')
+      .flatMap((m) => m.targets as { targetId: string; position: number[]; cameras: string[] }[]);
     if (process.env.DEBUG_HANDOFF) {
       let last = '';
-      for (const p of poses) { const k = `${p.targetId} ${p.cameras.join('+')}`; if (k !== last) console.log(k, p.position[0].toFixed(3)); last = k; }
+      for (const p of poses) {
+        const k = `${p.targetId} ${p.cameras.join('+')}`;
+        if (k !== last) console.log(k, p.position[0].toFixed(3));
+        last = k;
+      }
     }
     expect(new Set(poses.map((p) => p.targetId)).size).toBe(1);
     const xs = poses.map((p) => p.position[0]);
@@ -118,8 +152,11 @@ describe('hand-off over real sockets', () => {
     expect(poses.some((p) => p.cameras.includes('r0c1'))).toBe(true);
     expect(poses.some((p) => p.cameras.length === 2)).toBe(true);
     // The dashboard saw every decision as an event.
-    const decisions = dashboard.messages.filter((m) => m.type === 'event').map((m) => m.event as { kind: string; camera: string })
-      .filter((e) => e.kind === 'pause' || e.kind === 'resume').map((e) => `${e.camera}:${e.kind}`);
+    const decisions = dashboard.messages
+      .filter((m) => m.type === 'event')
+      .map((m) => m.event as { kind: string; camera: string })
+      .filter((e) => e.kind === 'pause' || e.kind === 'resume')
+      .map((e) => `${e.camera}:${e.kind}`);
     expect(decisions).toEqual(['r0c1:pause', 'r0c1:resume', 'r0c0:pause', 'r0c0:resume', 'r0c1:pause']);
     for (const c of cams) c.client.close();
     robot.close();

@@ -46,7 +46,13 @@ export class TestClient {
   /** Messages received per type. */
   readonly counts = new Map<string, number>();
   closed: { code: number; reason: string } | null = null;
-  private waiters: { pred: (m: Msg) => boolean; from: number; resolve: (m: Msg) => void; reject: (e: Error) => void; timer: NodeJS.Timeout }[] = [];
+  private waiters: {
+    pred: (m: Msg) => boolean;
+    from: number;
+    resolve: (m: Msg) => void;
+    reject: (e: Error) => void;
+    timer: NodeJS.Timeout;
+  }[] = [];
   private closeWaiters: (() => void)[] = [];
 
   constructor(readonly ws: WebSocket) {
@@ -75,7 +81,9 @@ export class TestClient {
       for (const f of this.closeWaiters) f();
       for (const w of this.waiters) {
         clearTimeout(w.timer);
-        w.reject(new Error(`socket closed (${code} ${reason.toString()}) while waiting; got ${this.messages.map((x) => x.type).join(',')}`));
+        w.reject(
+          new Error(`socket closed (${code} ${reason.toString()}) while waiting; got ${this.messages.map((x) => x.type).join(',')}`),
+        );
       }
       this.waiters = [];
     });
@@ -102,7 +110,8 @@ export class TestClient {
     const p = typeof pred === 'string' ? (m: Msg) => m.type === pred : pred;
     const have = this.messages.slice(fromIndex).find(p);
     if (have) return Promise.resolve(have);
-    if (this.closed) return Promise.reject(new Error(`socket already closed (${this.closed.code}); got ${this.messages.map((x) => x.type).join(',')}`));
+    if (this.closed)
+      return Promise.reject(new Error(`socket already closed (${this.closed.code}); got ${this.messages.map((x) => x.type).join(',')}`));
     return new Promise((resolve, reject) => {
       const timer = setTimeout(() => {
         this.waiters = this.waiters.filter((w) => w.timer !== timer);
@@ -133,7 +142,14 @@ export class TestClient {
   }
 }
 
-export interface HelloFields { role: 'camera' | 'dashboard' | 'robot'; token: string; deviceId?: string; deviceSecret?: string; slot?: string; name?: string }
+export interface HelloFields {
+  role: 'camera' | 'dashboard' | 'robot';
+  token: string;
+  deviceId?: string;
+  deviceSecret?: string;
+  slot?: string;
+  name?: string;
+}
 
 /** What the phones' storage would hold: the device secret each deviceId got in its first welcome, per hub data directory. */
 const deviceSecrets = new Map<string, string>();
@@ -167,16 +183,18 @@ export function detections(frameId: number, positionCam: [number, number, number
     frameWidth: 1280,
     frameHeight: 720,
     processingMs: 3,
-    targets: [{
-      ellipse: { cx: 700, cy: 260, a: 30, b: 29, angle: 0.1 },
-      u: 700,
-      v: 260,
-      positionCam,
-      normalCam: [0, 0, -1],
-      stdM: [0.002, 0.002, 0.005],
-      edgeDistances: { left: 700, right: 580, top: 260, bottom: 460 },
-      score: 0.95,
-    }],
+    targets: [
+      {
+        ellipse: { cx: 700, cy: 260, a: 30, b: 29, angle: 0.1 },
+        u: 700,
+        v: 260,
+        positionCam,
+        normalCam: [0, 0, -1],
+        stdM: [0.002, 0.002, 0.005],
+        edgeDistances: { left: 700, right: 580, top: 260, bottom: 460 },
+        score: 0.95,
+      },
+    ],
   };
 }
 

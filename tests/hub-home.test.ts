@@ -11,7 +11,9 @@ function get(path: string): Promise<{ status: number; type: string; body: Buffer
     const req = request({ host: '127.0.0.1', port: hub.port, path, ca: hub.caCert ?? undefined, servername: 'localhost' }, (res) => {
       const chunks: Buffer[] = [];
       res.on('data', (c: Buffer) => chunks.push(c));
-      res.on('end', () => resolve({ status: res.statusCode ?? 0, type: String(res.headers['content-type'] ?? ''), body: Buffer.concat(chunks) }));
+      res.on('end', () =>
+        resolve({ status: res.statusCode ?? 0, type: String(res.headers['content-type'] ?? ''), body: Buffer.concat(chunks) }),
+      );
     });
     req.on('error', reject);
     req.end();
@@ -32,7 +34,7 @@ afterAll(async () => {
 });
 
 describe('the hub home page', () => {
-  it('says print, calibrate, place phones and links every sheet at the hub\'s settings, the trust page and the dashboard', async () => {
+  it("says print, calibrate, place phones and links every sheet at the hub's settings, the trust page and the dashboard", async () => {
     const r = await get('/');
     expect(r.status).toBe(200);
     const html = r.body.toString();
@@ -40,11 +42,20 @@ describe('the hub home page', () => {
     expect(text).toMatch(/Print\. .*Calibrate each phone\. .*Place the phones\./);
     expect(text).toContain('outer 100 mm / inner 40 mm');
     const hrefs = [...html.matchAll(/href="([^"]+)"/g)].map((m) => m[1].replace(/&amp;/g, '&'));
-    expect(hrefs).toEqual(expect.arrayContaining([
-      '/sheets/markers-a4.pdf?outer=0.1&inner=0.04', '/sheets/markers-letter.pdf?outer=0.1&inner=0.04',
-      '/sheets/ids-a4.pdf?outer=0.1&inner=0.04&bits=10&hamming=2', '/sheets/ids-letter.pdf?outer=0.1&inner=0.04&bits=10&hamming=2',
-      '/sheets/calibration-a4.pdf', '/sheets/calibration-letter.pdf?spacing=0.018', '/trust', '/dashboard/', '/camera/', '/ca.crt',
-    ]));
+    expect(hrefs).toEqual(
+      expect.arrayContaining([
+        '/sheets/markers-a4.pdf?outer=0.1&inner=0.04',
+        '/sheets/markers-letter.pdf?outer=0.1&inner=0.04',
+        '/sheets/ids-a4.pdf?outer=0.1&inner=0.04&bits=10&hamming=2',
+        '/sheets/ids-letter.pdf?outer=0.1&inner=0.04&bits=10&hamming=2',
+        '/sheets/calibration-a4.pdf',
+        '/sheets/calibration-letter.pdf?spacing=0.018',
+        '/trust',
+        '/dashboard/',
+        '/camera/',
+        '/ca.crt',
+      ]),
+    );
     // Every link works: sheets are PDFs, pages answer.
     for (const h of hrefs) {
       const res = await get(h);
@@ -53,7 +64,7 @@ describe('the hub home page', () => {
     }
   });
 
-  it('serves the sheets at the hub\'s diameters and ID code when a link carries none (the dashboard\'s and camera page\'s links)', async () => {
+  it("serves the sheets at the hub's diameters and ID code when a link carries none (the dashboard's and camera page's links)", async () => {
     const markers = (await get('/sheets/markers-a4.svg')).body.toString();
     expect(markers).toMatch(/outer 100 mm \/ inner 40 mm/);
     const coded = (await get('/sheets/ids-a4.svg')).body.toString();

@@ -9,13 +9,27 @@ let hub: TestHub;
 let root: string;
 
 /** GET with the path sent exactly as written (no URL normalisation), trusting the hub's CA. */
-function get(path: string, headers: Record<string, string> = {}, method = 'GET'): Promise<{ status: number; type: string; body: Buffer; headers: Record<string, unknown> }> {
+function get(
+  path: string,
+  headers: Record<string, string> = {},
+  method = 'GET',
+): Promise<{ status: number; type: string; body: Buffer; headers: Record<string, unknown> }> {
   return new Promise((resolve, reject) => {
-    const req = request({ host: '127.0.0.1', port: hub.port, path, method, headers, ca: hub.caCert ?? undefined, servername: 'localhost' }, (res) => {
-      const chunks: Buffer[] = [];
-      res.on('data', (c: Buffer) => chunks.push(c));
-      res.on('end', () => resolve({ status: res.statusCode ?? 0, type: String(res.headers['content-type'] ?? ''), body: Buffer.concat(chunks), headers: res.headers }));
-    });
+    const req = request(
+      { host: '127.0.0.1', port: hub.port, path, method, headers, ca: hub.caCert ?? undefined, servername: 'localhost' },
+      (res) => {
+        const chunks: Buffer[] = [];
+        res.on('data', (c: Buffer) => chunks.push(c));
+        res.on('end', () =>
+          resolve({
+            status: res.statusCode ?? 0,
+            type: String(res.headers['content-type'] ?? ''),
+            body: Buffer.concat(chunks),
+            headers: res.headers,
+          }),
+        );
+      },
+    );
     req.on('error', reject);
     req.end();
   });
@@ -113,9 +127,19 @@ describe('HTTP routes', () => {
 
   it('refuses directory traversal in every spelling', async () => {
     const attempts = [
-      '/../secret.txt', '/%2e%2e/secret.txt', '/..%2fsecret.txt', '/sheets/..%2f..%2fsecret.txt', '/%2e%2e%2f%2e%2e%2fetc%2fpasswd',
-      '/dashboard/..%2f..%2f..%2fsecret.txt', '/dashboard/%2e%2e/%2e%2e/%2e%2e/secret.txt', '/..\\secret.txt', '/%5c..%5csecret.txt',
-      '/marker.svg%00.txt', '/%c0%ae%c0%ae/secret.txt', '/link.txt', '/dashboard/../../../../secret.txt',
+      '/../secret.txt',
+      '/%2e%2e/secret.txt',
+      '/..%2fsecret.txt',
+      '/sheets/..%2f..%2fsecret.txt',
+      '/%2e%2e%2f%2e%2e%2fetc%2fpasswd',
+      '/dashboard/..%2f..%2f..%2fsecret.txt',
+      '/dashboard/%2e%2e/%2e%2e/%2e%2e/secret.txt',
+      '/..\\secret.txt',
+      '/%5c..%5csecret.txt',
+      '/marker.svg%00.txt',
+      '/%c0%ae%c0%ae/secret.txt',
+      '/link.txt',
+      '/dashboard/../../../../secret.txt',
     ];
     for (const path of attempts) {
       const r = await get(path);
@@ -152,6 +176,8 @@ describe('HTTP routes', () => {
   });
 
   it('a second hub on a port in use fails with a sentence naming the port option', async () => {
-    await expect(startHub({ port: hub.port })).rejects.toThrow(new RegExp(`port ${hub.port} on 127\\.0\\.0\\.1 is in use; choose another with --port`));
+    await expect(startHub({ port: hub.port })).rejects.toThrow(
+      new RegExp(`port ${hub.port} on 127\\.0\\.0\\.1 is in use; choose another with --port`),
+    );
   });
 });

@@ -2,7 +2,17 @@
 // the read token can be revoked, from the dashboard.
 import WebSocket from 'ws';
 import { afterEach, describe, expect, it } from 'vitest';
-import { TestClient, connect, connectCamera, connectDashboard, connectRobot, sleep, startHub, storedDeviceSecret, type TestHub } from './hub-helpers.ts';
+import {
+  TestClient,
+  connect,
+  connectCamera,
+  connectDashboard,
+  connectRobot,
+  sleep,
+  startHub,
+  storedDeviceSecret,
+  type TestHub,
+} from './hub-helpers.ts';
 
 let hub: TestHub | undefined;
 afterEach(async () => {
@@ -36,7 +46,10 @@ describe('device secrets', () => {
       { token: hub.joinToken('r0c3'), slot: 'r0c3', deviceSecret: secret.slice(0, -1) + (secret.endsWith('A') ? 'B' : 'A') },
     ];
     for (const a of attempts) {
-      const err = await connect(hub, { role: 'camera', deviceId: 'phone-r0c3', deviceSecret: undefined, ...a }).then(() => null, (e: { code: string; message: string }) => e);
+      const err = await connect(hub, { role: 'camera', deviceId: 'phone-r0c3', deviceSecret: undefined, ...a }).then(
+        () => null,
+        (e: { code: string; message: string }) => e,
+      );
       expect(err?.code, JSON.stringify(a)).toBe('badDeviceSecret');
       expect(err?.message).toMatch(/belongs to a phone that joined before/);
     }
@@ -46,13 +59,19 @@ describe('device secrets', () => {
     victim.send({ type: 'ping', clientTimeMs: Date.now() });
     expect(await victim.nextNew('pong')).toBeTruthy();
     // The dashboard is told who tried.
-    const cams = await d.nextNew((m) => m.type === 'cameras' && Array.isArray(m.rejected) && (m.rejected as { code: string }[]).some((r) => r.code === 'badDeviceSecret'), 2000);
+    const cams = await d.nextNew(
+      (m) =>
+        m.type === 'cameras' && Array.isArray(m.rejected) && (m.rejected as { code: string }[]).some((r) => r.code === 'badDeviceSecret'),
+      2000,
+    );
     expect(cams).toBeTruthy();
 
     // Offline, its slot still cannot be claimed with its deviceId alone.
     victim.close();
     await victim.waitClosed();
-    await expect(connect(hub, { role: 'camera', token: hub.joinToken('any'), deviceId: 'phone-r0c3', deviceSecret: undefined })).rejects.toMatchObject({ code: 'badDeviceSecret' });
+    await expect(
+      connect(hub, { role: 'camera', token: hub.joinToken('any'), deviceId: 'phone-r0c3', deviceSecret: undefined }),
+    ).rejects.toMatchObject({ code: 'badDeviceSecret' });
     // The phone itself, with its secret: its slot back, and no new secret.
     const back = await connect(hub, { role: 'camera', token: hub.joinToken('any'), deviceId: 'phone-r0c3' });
     expect(back.messages[0]).toMatchObject({ type: 'welcome', slot: 'r0c3' });
@@ -77,8 +96,16 @@ describe('device secrets', () => {
     expect(devices).not.toContain(secret);
     expect(devices).toMatch(/"secretSha256": "[0-9a-f]{64}"/);
     hub = await startHub({ tls: false, dataDir });
-    await expect(connect(hub, { role: 'camera', token: hub.joinToken('r0c1'), slot: 'r0c1', deviceId: 'phone-x', deviceSecret: undefined })).rejects.toMatchObject({ code: 'badDeviceSecret' });
-    const ok = await connect(hub, { role: 'camera', token: hub.joinToken('r0c1'), slot: 'r0c1', deviceId: 'phone-x', deviceSecret: secret });
+    await expect(
+      connect(hub, { role: 'camera', token: hub.joinToken('r0c1'), slot: 'r0c1', deviceId: 'phone-x', deviceSecret: undefined }),
+    ).rejects.toMatchObject({ code: 'badDeviceSecret' });
+    const ok = await connect(hub, {
+      role: 'camera',
+      token: hub.joinToken('r0c1'),
+      slot: 'r0c1',
+      deviceId: 'phone-x',
+      deviceSecret: secret,
+    });
     expect(ok.messages[0]).toMatchObject({ slot: 'r0c1' });
     ok.close();
   });
@@ -96,7 +123,9 @@ describe('token rotation from the dashboard', () => {
     const fresh = hub.joinToken('r0c1');
     expect(fresh).not.toBe(old.r0c1);
     expect((config.slots as { slot: string; joinUrl: string }[]).find((s) => s.slot === 'r0c1')?.joinUrl).toContain(`token=${fresh}`);
-    await expect(connect(hub, { role: 'camera', token: old.r0c1, slot: 'r0c1', deviceId: 'p1' })).rejects.toMatchObject({ code: 'badToken' });
+    await expect(connect(hub, { role: 'camera', token: old.r0c1, slot: 'r0c1', deviceId: 'p1' })).rejects.toMatchObject({
+      code: 'badToken',
+    });
     (await connect(hub, { role: 'camera', token: fresh, slot: 'r0c1', deviceId: 'p1' })).close();
     expect(hub.joinToken('r0c0')).toBe(old.r0c0);
     expect(hub.joinToken('any')).toBe(old.any);

@@ -10,8 +10,9 @@ import { MessageReader } from '@foxglove/rosmsg2-serialization';
  */
 export function numbersOf(v: unknown, out: number[] = [], nullIsUnknown = false): number[] {
   if (typeof v === 'number') out.push(v);
-  else if (v === null) { if (!nullIsUnknown) out.push(NaN); }
-  else if (Array.isArray(v)) for (const x of v) numbersOf(x, out, nullIsUnknown);
+  else if (v === null) {
+    if (!nullIsUnknown) out.push(NaN);
+  } else if (Array.isArray(v)) for (const x of v) numbersOf(x, out, nullIsUnknown);
   else if (typeof v === 'object') for (const x of Object.values(v as object)) numbersOf(x, out, nullIsUnknown);
   return out;
 }
@@ -19,7 +20,11 @@ export function numbersOf(v: unknown, out: number[] = [], nullIsUnknown = false)
 /** Recording topics of camera states and events, where null means "not known" (see numbersOf). */
 export const STATE_TOPICS: ReadonlySet<string> = new Set(['/roundel/cameras', '/roundel/events']);
 
-export interface McapMessage { topic: string; logTime: bigint; json: string }
+export interface McapMessage {
+  topic: string;
+  logTime: bigint;
+  json: string;
+}
 
 /** JSON text of a decoded CDR message (ROS 2 time fields as numbers). */
 const cdrJson = (v: unknown): string => JSON.stringify(v, (_k, x) => (typeof x === 'bigint' ? Number(x) : x));
@@ -49,7 +54,10 @@ export async function mcapMessages(path: string, Reader: typeof McapIndexedReade
 export async function openMcap(path: string, Reader: typeof McapIndexedReader): Promise<McapIndexedReader> {
   const data = readFileSync(path);
   return Reader.Initialize({
-    readable: { size: async () => BigInt(data.byteLength), read: async (offset: bigint, size: bigint) => data.subarray(Number(offset), Number(offset + size)) },
+    readable: {
+      size: async () => BigInt(data.byteLength),
+      read: async (offset: bigint, size: bigint) => data.subarray(Number(offset), Number(offset + size)),
+    },
   });
 }
 

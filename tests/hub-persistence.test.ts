@@ -4,8 +4,20 @@ import { afterEach, describe, expect, it } from 'vitest';
 import { connect, connectCamera, connectDashboard, sleep, startHub, tempDir, type TestHub } from './hub-helpers.ts';
 
 const calibration = {
-  width: 1280, height: 720, fx: 1010.5, fy: 1009.8, cx: 641.2, cy: 358.9,
-  k1: 0.05, k2: -0.1, p1: 0.001, p2: -0.0005, k3: 0.02, rms: 0.21, views: 14, createdAt: '2026-12-12T10:00:00.000Z',
+  width: 1280,
+  height: 720,
+  fx: 1010.5,
+  fy: 1009.8,
+  cx: 641.2,
+  cy: 358.9,
+  k1: 0.05,
+  k2: -0.1,
+  p1: 0.001,
+  p2: -0.0005,
+  k3: 0.02,
+  rms: 0.21,
+  views: 14,
+  createdAt: '2026-12-12T10:00:00.000Z',
 };
 
 let dirs: string[] = [];
@@ -16,11 +28,19 @@ afterEach(() => {
 
 async function configure(hub: TestHub) {
   const d = await connectDashboard(hub);
-  d.send({ type: 'setGrid', requestId: 'g', grid: { rows: 2, cols: 3, spacingM: [1.2, 0.9], offsetsM: { r1c2: [2.5, -1] }, cameraHeightM: 2.4 } });
+  d.send({
+    type: 'setGrid',
+    requestId: 'g',
+    grid: { rows: 2, cols: 3, spacingM: [1.2, 0.9], offsetsM: { r1c2: [2.5, -1] }, cameraHeightM: 2.4 },
+  });
   await d.next((m) => m.type === 'ack' && m.ref === 'setGrid');
   d.send({ type: 'setSettings', requestId: 's', handoff: { edgeThreshold: 0.2, pauseAfterMisses: 30 } });
   await d.next((m) => m.type === 'ack' && m.ref === 'setSettings');
-  d.send({ type: 'setWorldFrame', requestId: 'w', worldFrame: { source: 'manual', originSlot: 'r0c0', transform: { theta: 0.5, tx: 1, ty: -2 } } });
+  d.send({
+    type: 'setWorldFrame',
+    requestId: 'w',
+    worldFrame: { source: 'manual', originSlot: 'r0c0', transform: { theta: 0.5, tx: 1, ty: -2 } },
+  });
   await d.next((m) => m.type === 'ack' && m.ref === 'setWorldFrame');
   const cam = await connectCamera(hub, 'phone-1', 'r1c2', { name: 'Pixel' });
   cam.send({ type: 'status', state: 'active', fps: 30, msPerFrame: 4, resolution: { width: 1280, height: 720 } });
@@ -48,7 +68,10 @@ describe('persistence', () => {
     const d = await connectDashboard(second);
     const config = await d.next('config');
     expect(config.grid).toEqual({ rows: 2, cols: 3, spacingM: [1.2, 0.9], offsetsM: { r1c2: [2.5, -1] }, cameraHeightM: 2.4 });
-    expect((config.settings as { handoff: { edgeThreshold: number; pauseAfterMisses: number } }).handoff).toMatchObject({ edgeThreshold: 0.2, pauseAfterMisses: 30 });
+    expect((config.settings as { handoff: { edgeThreshold: number; pauseAfterMisses: number } }).handoff).toMatchObject({
+      edgeThreshold: 0.2,
+      pauseAfterMisses: 30,
+    });
     expect(config.worldFrame).toEqual({ source: 'manual', originSlot: 'r0c0', transform: { theta: 0.5, tx: 1, ty: -2 } });
     const slot = (config.slots as { slot: string; deviceId: string | null; offsetM: number[] }[]).find((s) => s.slot === 'r1c2');
     expect(slot).toMatchObject({ deviceId: 'phone-1', offsetM: [2.5, -1] });
@@ -58,7 +81,9 @@ describe('persistence', () => {
     expect(origin.worldFromCamera.t[1]).toBeCloseTo(-2, 9);
     expect(origin.worldFromCamera.t[2]).toBeCloseTo(2.4, 9);
     const cameras = await d.next('cameras');
-    expect(cameras.cameras).toEqual([expect.objectContaining({ deviceId: 'phone-1', slot: 'r1c2', connected: false, name: 'Pixel', calibration })]);
+    expect(cameras.cameras).toEqual([
+      expect.objectContaining({ deviceId: 'phone-1', slot: 'r1c2', connected: false, name: 'Pixel', calibration }),
+    ]);
 
     // The phone reconnects without naming a slot: it gets r1c2 back and its calibration in the welcome.
     const cam = await connect(second, { role: 'camera', token: second.joinToken('any'), deviceId: 'phone-1' });
@@ -92,7 +117,13 @@ describe('persistence', () => {
     expect(readFileSync(join(dataDir, aside[0]), 'utf8')).toBe('{"rows": 2, "cols": ');
     expect(second.hub.corruptFiles).toEqual([expect.objectContaining({ name: 'grid.json', restoredFrom: join(dataDir, 'grid.json.bak') })]);
     let d = await connectDashboard(second.hub);
-    expect((await d.next('config')).grid).toEqual({ rows: 2, cols: 3, spacingM: [1.2, 0.9], offsetsM: { r1c2: [2.5, -1] }, cameraHeightM: 2.4 });
+    expect((await d.next('config')).grid).toEqual({
+      rows: 2,
+      cols: 3,
+      spacingM: [1.2, 0.9],
+      offsetsM: { r1c2: [2.5, -1] },
+      cameraHeightM: 2.4,
+    });
     d.close();
     await second.hub.close();
 
@@ -130,15 +161,32 @@ describe('persistence', () => {
     await hub.close();
   });
 
-  it('settings from an older hub take the new fields\' defaults; an ID set with no IDs is kept aside', async () => {
+  it("settings from an older hub take the new fields' defaults; an ID set with no IDs is kept aside", async () => {
     const dataDir = tempDir();
     dirs.push(dataDir);
-    const old = { detector: { outerDiameterM: 0.2, innerDiameterM: 0.08, maxTargets: 1000, track: true, fullScanEvery: 10, minOuterPixels: 20, pixelNoisePx: 0.1, idealWidth: 1280, idealHeight: 720, maxFps: 30 } };
+    const old = {
+      detector: {
+        outerDiameterM: 0.2,
+        innerDiameterM: 0.08,
+        maxTargets: 1000,
+        track: true,
+        fullScanEvery: 10,
+        minOuterPixels: 20,
+        pixelNoisePx: 0.1,
+        idealWidth: 1280,
+        idealHeight: 720,
+        maxFps: 30,
+      },
+    };
     writeFileSync(join(dataDir, 'settings.json'), JSON.stringify(old));
     let hub = await startHub({ dataDir });
     expect(hub.corruptFiles).toEqual([]);
     let d = await connectDashboard(hub);
-    expect(((await d.next('config')).settings as { detector: unknown }).detector).toMatchObject({ outerDiameterM: 0.2, idBits: 8, idMinHamming: 1 });
+    expect(((await d.next('config')).settings as { detector: unknown }).detector).toMatchObject({
+      outerDiameterM: 0.2,
+      idBits: 8,
+      idMinHamming: 1,
+    });
     d.close();
     await hub.close();
     writeFileSync(join(dataDir, 'settings.json'), JSON.stringify({ detector: { ...old.detector, idBits: 8, idMinHamming: 7 } }));
@@ -152,9 +200,15 @@ describe('persistence', () => {
     }
     expect(stderr.join('')).toMatch(/8-bit codes at Hamming distance 7 give no IDs/);
     // The backup written when the good file was read holds the last good settings.
-    expect(hub.corruptFiles).toEqual([expect.objectContaining({ name: 'settings.json', restoredFrom: join(dataDir, 'settings.json.bak') })]);
+    expect(hub.corruptFiles).toEqual([
+      expect.objectContaining({ name: 'settings.json', restoredFrom: join(dataDir, 'settings.json.bak') }),
+    ]);
     d = await connectDashboard(hub);
-    expect(((await d.next('config')).settings as { detector: unknown }).detector).toMatchObject({ outerDiameterM: 0.2, idBits: 8, idMinHamming: 1 });
+    expect(((await d.next('config')).settings as { detector: unknown }).detector).toMatchObject({
+      outerDiameterM: 0.2,
+      idBits: 8,
+      idMinHamming: 1,
+    });
     d.close();
     await hub.close();
   });

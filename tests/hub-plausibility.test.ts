@@ -6,7 +6,17 @@ import * as ROSLIB from 'roslib';
 import { afterEach, describe, expect, it } from 'vitest';
 import { McapIndexedReader } from '@mcap/core';
 import { createCoordinator } from '../server/src/coord/port.ts';
-import { connectCamera, connectDashboard, connectRobot, detections, sleep, startHub, type Msg, type TestClient, type TestHub } from './hub-helpers.ts';
+import {
+  connectCamera,
+  connectDashboard,
+  connectRobot,
+  detections,
+  sleep,
+  startHub,
+  type Msg,
+  type TestClient,
+  type TestHub,
+} from './hub-helpers.ts';
 import { STATE_TOPICS, mcapMessages, numbersOf } from './hub-outputs.ts';
 
 let hub: TestHub | undefined;
@@ -20,17 +30,83 @@ const poseCount = (c: TestClient) => c.messages.filter((m) => m.type === 'poses'
 
 describe('physical plausibility at the boundary', () => {
   const cases: { field: string; change: (d: Det) => void; says: RegExp }[] = [
-    { field: 'positionCam', change: (d) => { d.targets[0].positionCam = [1e308, 1e308, 1e308]; }, says: /targets\.0\.positionCam: distance .* is outside 0\.05–50 m/ },
-    { field: 'positionCam behind', change: (d) => { d.targets[0].positionCam = [0.1, 0.1, -2]; }, says: /positionCam: z = -2 m/ },
-    { field: 'positionCam near', change: (d) => { d.targets[0].positionCam = [0, 0, 0.01]; }, says: /positionCam: distance 0\.01 m is outside 0\.05–50 m/ },
-    { field: 'stdM', change: (d) => { d.targets[0].stdM = [1e200, 1e200, 1e200]; }, says: /targets\.0\.stdM\.0: 1e\+200 m is outside 0\.000001–1 m/ },
-    { field: 'stdM zero', change: (d) => { d.targets[0].stdM = [0.002, 0, 0.005]; }, says: /stdM\.1: 0 m is outside/ },
-    { field: 'normalCam', change: (d) => { d.targets[0].normalCam = [0, 0, -2]; }, says: /normalCam: length 2 is outside 0\.99–1\.01/ },
-    { field: 'u', change: (d) => { d.targets[0].u = 5000; }, says: /targets\.0\.u, v: \(5000, 260\) is outside the 1280×720 frame/ },
-    { field: 'ellipse', change: (d) => { d.targets[0].ellipse.cy = -900; }, says: /ellipse: centre .* is outside the 1280×720 frame/ },
-    { field: 'edgeDistances', change: (d) => { d.targets[0].edgeDistances.left = 1e300; }, says: /edgeDistances\.left/ },
-    { field: 'captureTimeMs', change: (d) => { d.captureTimeMs = 1e308; }, says: /captureTimeMs: 1e\+308 is more than 86400000 ms from the hub clock/ },
-    { field: 'processingMs', change: (d) => { d.processingMs = 1e9; }, says: /processingMs: 1000000000 is outside 0–10000 ms/ },
+    {
+      field: 'positionCam',
+      change: (d) => {
+        d.targets[0].positionCam = [1e308, 1e308, 1e308];
+      },
+      says: /targets\.0\.positionCam: distance .* is outside 0\.05–50 m/,
+    },
+    {
+      field: 'positionCam behind',
+      change: (d) => {
+        d.targets[0].positionCam = [0.1, 0.1, -2];
+      },
+      says: /positionCam: z = -2 m/,
+    },
+    {
+      field: 'positionCam near',
+      change: (d) => {
+        d.targets[0].positionCam = [0, 0, 0.01];
+      },
+      says: /positionCam: distance 0\.01 m is outside 0\.05–50 m/,
+    },
+    {
+      field: 'stdM',
+      change: (d) => {
+        d.targets[0].stdM = [1e200, 1e200, 1e200];
+      },
+      says: /targets\.0\.stdM\.0: 1e\+200 m is outside 0\.000001–1 m/,
+    },
+    {
+      field: 'stdM zero',
+      change: (d) => {
+        d.targets[0].stdM = [0.002, 0, 0.005];
+      },
+      says: /stdM\.1: 0 m is outside/,
+    },
+    {
+      field: 'normalCam',
+      change: (d) => {
+        d.targets[0].normalCam = [0, 0, -2];
+      },
+      says: /normalCam: length 2 is outside 0\.99–1\.01/,
+    },
+    {
+      field: 'u',
+      change: (d) => {
+        d.targets[0].u = 5000;
+      },
+      says: /targets\.0\.u, v: \(5000, 260\) is outside the 1280×720 frame/,
+    },
+    {
+      field: 'ellipse',
+      change: (d) => {
+        d.targets[0].ellipse.cy = -900;
+      },
+      says: /ellipse: centre .* is outside the 1280×720 frame/,
+    },
+    {
+      field: 'edgeDistances',
+      change: (d) => {
+        d.targets[0].edgeDistances.left = 1e300;
+      },
+      says: /edgeDistances\.left/,
+    },
+    {
+      field: 'captureTimeMs',
+      change: (d) => {
+        d.captureTimeMs = 1e308;
+      },
+      says: /captureTimeMs: 1e\+308 is more than 86400000 ms from the hub clock/,
+    },
+    {
+      field: 'processingMs',
+      change: (d) => {
+        d.processingMs = 1e9;
+      },
+      says: /processingMs: 1000000000 is outside 0–10000 ms/,
+    },
   ];
 
   it('every implausible value is a badMessage naming the field and its range, and nothing of that frame reaches a robot', async () => {
@@ -40,7 +116,13 @@ describe('physical plausibility at the boundary', () => {
     for (const c of cases) {
       // A good target beside the bad one: the whole frame is refused.
       const d = detections(1);
-      d.targets.push({ ...structuredClone(d.targets[0]), u: 300, v: 300, ellipse: { ...d.targets[0].ellipse, cx: 300, cy: 300 }, positionCam: [-0.5, 0.1, 2] });
+      d.targets.push({
+        ...structuredClone(d.targets[0]),
+        u: 300,
+        v: 300,
+        ellipse: { ...d.targets[0].ellipse, cx: 300, cy: 300 },
+        positionCam: [-0.5, 0.1, 2],
+      });
       c.change(d);
       const from = cam.messages.length;
       cam.send(d);
@@ -65,7 +147,11 @@ describe('physical plausibility at the boundary', () => {
     const t0 = Date.now();
     cam.send({ type: 'ping', clientTimeMs: t0 });
     const pong = await cam.next('pong');
-    cam.send({ type: 'ping', clientTimeMs: Date.now(), lastPong: { clientSendMs: t0, serverTimeMs: pong.serverTimeMs, clientReceiveMs: Date.now() } });
+    cam.send({
+      type: 'ping',
+      clientTimeMs: Date.now(),
+      lastPong: { clientSendMs: t0, serverTimeMs: pong.serverTimeMs, clientReceiveMs: Date.now() },
+    });
     await sleep(100);
     cam.send(detections(1, [0.1, -0.2, 2], Date.now() - 5000));
     const err = await cam.next('error');
@@ -79,11 +165,20 @@ describe('physical plausibility at the boundary', () => {
     expect(await cam.next('error')).toMatchObject({ code: 'badMessage', ref: 'ping' });
     expect(cam.messages.some((m) => m.type === 'pong')).toBe(true);
     cam.send({ type: 'status', state: 'active', fps: 1e308, msPerFrame: 3, resolution: { width: 1280, height: 720 } });
-    expect(await cam.next((m) => m.type === 'error' && m.ref === 'status')).toMatchObject({ code: 'badMessage', message: expect.stringMatching(/fps: 1e\+308 is outside 0–1000/) });
+    expect(await cam.next((m) => m.type === 'error' && m.ref === 'status')).toMatchObject({
+      code: 'badMessage',
+      message: expect.stringMatching(/fps: 1e\+308 is outside 0–1000/),
+    });
     const d = await connectDashboard(hub);
     const bad: { msg: Record<string, unknown>; says: RegExp }[] = [
-      { msg: { type: 'setWorldFrame', worldFrame: { source: 'manual', originSlot: 'r0c0', transform: { theta: 1e308, tx: 0, ty: 0 } } }, says: /worldFrame\.transform\.theta/ },
-      { msg: { type: 'setWorldFrame', worldFrame: { source: 'manual', originSlot: 'r0c0', transform: { theta: 0, tx: 1e9, ty: 0 } } }, says: /worldFrame\.transform\.tx/ },
+      {
+        msg: { type: 'setWorldFrame', worldFrame: { source: 'manual', originSlot: 'r0c0', transform: { theta: 1e308, tx: 0, ty: 0 } } },
+        says: /worldFrame\.transform\.theta/,
+      },
+      {
+        msg: { type: 'setWorldFrame', worldFrame: { source: 'manual', originSlot: 'r0c0', transform: { theta: 0, tx: 1e9, ty: 0 } } },
+        says: /worldFrame\.transform\.tx/,
+      },
       { msg: { type: 'setGrid', grid: { rows: 1, cols: 2, offsetsM: { r0c1: [1e308, 0] } } }, says: /grid\.offsetsM\.r0c1\.0/ },
     ];
     for (const b of bad) {
@@ -129,10 +224,16 @@ describe('guarded outputs', () => {
     await dash.next((m) => m.type === 'ack' && m.ref === 'recording');
     const robot = await connectRobot(hub);
     const ros = new ROSLIB.Ros({});
-    await new Promise<void>((resolve, reject) => { ros.on('connection', () => resolve()); ros.on('error', reject); void ros.connect(`${hub!.rosbridgeUrl}?token=${hub!.readToken}`); });
+    await new Promise<void>((resolve, reject) => {
+      ros.on('connection', () => resolve());
+      ros.on('error', reject);
+      void ros.connect(`${hub!.rosbridgeUrl}?token=${hub!.readToken}`);
+    });
     const rosMsgs: unknown[] = [];
     new ROSLIB.Topic({ ros, name: '/roundel/poses', messageType: 'geometry_msgs/PoseArray' }).subscribe((m) => rosMsgs.push(m));
-    new ROSLIB.Topic({ ros, name: '/roundel/t1/pose', messageType: 'geometry_msgs/PoseWithCovarianceStamped' }).subscribe((m) => rosMsgs.push(m));
+    new ROSLIB.Topic({ ros, name: '/roundel/t1/pose', messageType: 'geometry_msgs/PoseWithCovarianceStamped' }).subscribe((m) =>
+      rosMsgs.push(m),
+    );
     await sleep(100);
     const cam = await connectCamera(hub, 'cam-g', 'r0c0');
     for (let i = 0; i < 100; i++) {
@@ -145,17 +246,38 @@ describe('guarded outputs', () => {
     ros.close();
 
     expect(hub.stats.guardedPoses).toBeGreaterThanOrEqual(60);
-    expect(hub.logLines.some((l) => /withheld a pose the coordinator produced \(t\d+\.(position|covariance|latencyMs|velocity)/.test(l))).toBe(true);
+    expect(
+      hub.logLines.some((l) => /withheld a pose the coordinator produced \(t\d+\.(position|covariance|latencyMs|velocity)/.test(l)),
+    ).toBe(true);
     const robotPoses = robot.messages.filter((m: Msg) => m.type === 'poses');
     expect(robotPoses.length).toBeGreaterThan(5);
     expect(rosMsgs.length).toBeGreaterThan(5);
     const dir = join(hub.dataDir, 'recordings');
     const files = (await import('node:fs')).readdirSync(dir);
-    const csv = readFileSync(join(dir, files.find((f) => f.endsWith('.csv'))!), 'utf8').trim().split('\n').slice(1);
-    const mcap = await mcapMessages(join(dir, files.find((f) => f.endsWith('.mcap'))!), McapIndexedReader);
+    const csv = readFileSync(
+      join(
+        dir,
+        files.find((f) => f.endsWith('.csv'))!,
+      ),
+      'utf8',
+    )
+      .trim()
+      .split('\n')
+      .slice(1);
+    const mcap = await mcapMessages(
+      join(
+        dir,
+        files.find((f) => f.endsWith('.mcap'))!,
+      ),
+      McapIndexedReader,
+    );
     expect(csv.length).toBeGreaterThan(5);
     expect(mcap.length).toBeGreaterThan(5);
-    const texts = [...robotPoses.map((m) => JSON.stringify(m)), ...rosMsgs.map((m) => JSON.stringify(m)), ...mcap.filter((m) => !STATE_TOPICS.has(m.topic)).map((m) => m.json)];
+    const texts = [
+      ...robotPoses.map((m) => JSON.stringify(m)),
+      ...rosMsgs.map((m) => JSON.stringify(m)),
+      ...mcap.filter((m) => !STATE_TOPICS.has(m.topic)).map((m) => m.json),
+    ];
     for (const text of texts) {
       expect(text).not.toMatch(/null|NaN|Infinity|e\+30\d/);
       for (const x of numbersOf(JSON.parse(text))) expect(Number.isFinite(x)).toBe(true);
@@ -165,6 +287,8 @@ describe('guarded outputs', () => {
       expect(m.json).not.toMatch(/NaN|Infinity|e\+30\d/);
       for (const x of numbersOf(JSON.parse(m.json), [], true)) expect(Number.isFinite(x)).toBe(true);
     }
-    for (const row of csv) for (const cell of row.split(',').filter((_, i) => i !== 1 && i !== 17)) expect(Number.isFinite(Number(cell)) && cell !== '', row).toBe(true);
+    for (const row of csv)
+      for (const cell of row.split(',').filter((_, i) => i !== 1 && i !== 17))
+        expect(Number.isFinite(Number(cell)) && cell !== '', row).toBe(true);
   });
 });

@@ -20,10 +20,14 @@ describe('hub recordings ROS 2 can read', () => {
   it('decodes every message of an MCAP the hub recorded; PoseStamped (CDR) is the world position the hub published', async () => {
     hub = await startHub();
     const d = await connectDashboard(hub);
-    const slot = ((await d.next('config')).slots as { slot: string; worldFromCamera: { R: number[]; t: number[] } }[]).find((s) => s.slot === 'r0c0')!.worldFromCamera;
+    const slot = ((await d.next('config')).slots as { slot: string; worldFromCamera: { R: number[]; t: number[] } }[]).find(
+      (s) => s.slot === 'r0c0',
+    )!.worldFromCamera;
     d.send({ type: 'recording', action: 'start', requestId: 'rec' });
     await d.next((m) => m.type === 'ack' && m.ref === 'recording');
-    const mcapPath = ((await d.next((m) => m.type === 'config' && (m.recording as { active: boolean }).active)).recording as { path: string }).path;
+    const mcapPath = (
+      (await d.next((m) => m.type === 'config' && (m.recording as { active: boolean }).active)).recording as { path: string }
+    ).path;
     const robot = await connectRobot(hub);
     const cam = await connectCamera(hub, 'ros2-phone', 'r0c0');
     const positionCam: [number, number, number] = [-0.15, 0.2, 2.1];
@@ -79,8 +83,13 @@ describe('hub recordings ROS 2 can read', () => {
     expect(counts['/tf']).toBeGreaterThanOrEqual(2);
     expect(counts['/roundel/scene']).toBe(counts['/tf']);
     expect(counts['/roundel/events']).toBeGreaterThanOrEqual(1);
-    const want = [0, 1, 2].map((i) => slot.R[i * 3] * positionCam[0] + slot.R[i * 3 + 1] * positionCam[1] + slot.R[i * 3 + 2] * positionCam[2] + slot.t[i]);
-    const last = byTopic.get(ros2Topic)!.at(-1) as { header: { frame_id: string; stamp: { sec: number; nanosec: number } }; pose: { position: { x: number; y: number; z: number }; orientation: { w: number } } };
+    const want = [0, 1, 2].map(
+      (i) => slot.R[i * 3] * positionCam[0] + slot.R[i * 3 + 1] * positionCam[1] + slot.R[i * 3 + 2] * positionCam[2] + slot.t[i],
+    );
+    const last = byTopic.get(ros2Topic)!.at(-1) as {
+      header: { frame_id: string; stamp: { sec: number; nanosec: number } };
+      pose: { position: { x: number; y: number; z: number }; orientation: { w: number } };
+    };
     expect(last.header.frame_id).toBe('world');
     expect(Math.abs(last.header.stamp.sec * 1000 + last.header.stamp.nanosec / 1e6 - Date.now())).toBeLessThan(10_000);
     expect(last.pose.position.x).toBeCloseTo(want[0], 3);

@@ -19,12 +19,24 @@ class CaTrustingTransport extends ROSLIB.AbstractTransport {
     socket.onerror = (e) => this.emit('error', e);
     socket.onmessage = (e) => this.handleRawMessage(e.data);
   }
-  send(message: unknown): void { this.socket.send(JSON.stringify(message)); }
-  close(): void { this.socket.close(); }
-  isConnecting(): boolean { return this.socket.readyState === WebSocket.CONNECTING; }
-  isOpen(): boolean { return this.socket.readyState === WebSocket.OPEN; }
-  isClosing(): boolean { return this.socket.readyState === WebSocket.CLOSING; }
-  isClosed(): boolean { return this.socket.readyState === WebSocket.CLOSED; }
+  send(message: unknown): void {
+    this.socket.send(JSON.stringify(message));
+  }
+  close(): void {
+    this.socket.close();
+  }
+  isConnecting(): boolean {
+    return this.socket.readyState === WebSocket.CONNECTING;
+  }
+  isOpen(): boolean {
+    return this.socket.readyState === WebSocket.OPEN;
+  }
+  isClosing(): boolean {
+    return this.socket.readyState === WebSocket.CLOSING;
+  }
+  isClosed(): boolean {
+    return this.socket.readyState === WebSocket.CLOSED;
+  }
 }
 
 function rosConnect(url: string, ca: string | null): Promise<ROSLIB.Ros> {
@@ -49,8 +61,12 @@ async function expectedWorld(hub: TestHub, positionCam: [number, number, number]
   const d = await connectDashboard(hub);
   const config = await d.next('config');
   d.close();
-  const pose = (config.slots as { slot: string; worldFromCamera: { R: number[]; t: number[] } }[]).find((s) => s.slot === 'r0c0')!.worldFromCamera;
-  const R = pose.R, t = pose.t, p = positionCam;
+  const pose = (config.slots as { slot: string; worldFromCamera: { R: number[]; t: number[] } }[]).find(
+    (s) => s.slot === 'r0c0',
+  )!.worldFromCamera;
+  const R = pose.R,
+    t = pose.t,
+    p = positionCam;
   return [0, 1, 2].map((i) => R[i * 3] * p[0] + R[i * 3 + 1] * p[1] + R[i * 3 + 2] * p[2] + t[i]);
 }
 
@@ -106,7 +122,11 @@ describe('rosbridge endpoint with the stock roslib client', () => {
     const cam = await connectCamera(hub, 'ros-phone-2', 'r0c1');
     const stop = feed(cam, [0, 0, 2]);
     const ros = await rosConnect(`${hub.rosbridgeUrl}?token=${hub.readToken}`, hub.caCert);
-    const topic = new ROSLIB.Topic<{ header: { frame_id: string }; poses: unknown[] }>({ ros, name: '/roundel/poses', messageType: 'geometry_msgs/PoseArray' });
+    const topic = new ROSLIB.Topic<{ header: { frame_id: string }; poses: unknown[] }>({
+      ros,
+      name: '/roundel/poses',
+      messageType: 'geometry_msgs/PoseArray',
+    });
     const got: { header: { frame_id: string }; poses: unknown[] }[] = [];
     topic.subscribe((m) => got.push(m));
     while (got.length < 2) await sleep(20);
@@ -137,7 +157,14 @@ describe('rosbridge endpoint with the stock roslib client', () => {
     c.send({ op: 'fly' });
     c.send('{"op":');
     while (c.messages.length < 5) await sleep(10);
-    const replies = c.messages as unknown as { op: string; level?: string; msg?: string; id?: string; result?: boolean; values?: unknown }[];
+    const replies = c.messages as unknown as {
+      op: string;
+      level?: string;
+      msg?: string;
+      id?: string;
+      result?: boolean;
+      values?: unknown;
+    }[];
     expect(replies[0]).toMatchObject({ op: 'service_response', id: 'c1', service: '/turtle1/teleport_absolute', result: false });
     expect(String(replies[0].values)).toMatch(/does not exist; this hub answers \/rosapi\/topics/);
     const statuses = replies.slice(1);
@@ -158,19 +185,31 @@ describe('rosbridge endpoint with the stock roslib client', () => {
     const targetId = ((await robot.next('poses')).targets as { targetId: string }[])[0].targetId;
     robot.close();
     const ros = await rosConnect(`${hub.rosbridgeUrl}?token=${hub.readToken}`, hub.caCert);
-    const topics = await new Promise<{ topics: string[]; types: string[] }>((resolve, reject) => ros.getTopics(resolve, (e) => reject(new Error(e))));
+    const topics = await new Promise<{ topics: string[]; types: string[] }>((resolve, reject) =>
+      ros.getTopics(resolve, (e) => reject(new Error(e))),
+    );
     expect(topics.topics[0]).toBe('/roundel/poses');
     expect(topics.types[0]).toBe('geometry_msgs/PoseArray');
     const i = topics.topics.indexOf(`/roundel/${targetId}/pose`);
     expect(i).toBeGreaterThan(0);
     expect(topics.types[i]).toBe('geometry_msgs/PoseStamped');
-    expect(await new Promise<string>((resolve, reject) => ros.getTopicType(`/roundel/${targetId}/pose`, resolve, (e) => reject(new Error(e))))).toBe('geometry_msgs/PoseStamped');
+    expect(
+      await new Promise<string>((resolve, reject) => ros.getTopicType(`/roundel/${targetId}/pose`, resolve, (e) => reject(new Error(e)))),
+    ).toBe('geometry_msgs/PoseStamped');
     expect(await new Promise<string>((resolve, reject) => ros.getTopicType('/nope', resolve, (e) => reject(new Error(e))))).toBe('');
-    const forType = await new Promise<string[]>((resolve, reject) => ros.getTopicsForType('geometry_msgs/msg/PoseStamped', resolve, (e) => reject(new Error(e))));
+    const forType = await new Promise<string[]>((resolve, reject) =>
+      ros.getTopicsForType('geometry_msgs/msg/PoseStamped', resolve, (e) => reject(new Error(e))),
+    );
     expect(forType).toContain(`/roundel/${targetId}/pose`);
     expect(forType).not.toContain('/roundel/poses');
-    const getTime = new ROSLIB.Service<Record<string, never>, { time: { sec: number; nanosec: number } }>({ ros, name: '/rosapi/get_time', serviceType: 'rosapi/GetTime' });
-    const time = await new Promise<{ time: { sec: number; nanosec: number } }>((resolve, reject) => getTime.callService({}, resolve, (e) => reject(new Error(e))));
+    const getTime = new ROSLIB.Service<Record<string, never>, { time: { sec: number; nanosec: number } }>({
+      ros,
+      name: '/rosapi/get_time',
+      serviceType: 'rosapi/GetTime',
+    });
+    const time = await new Promise<{ time: { sec: number; nanosec: number } }>((resolve, reject) =>
+      getTime.callService({}, resolve, (e) => reject(new Error(e))),
+    );
     expect(Math.abs(time.time.sec * 1000 + time.time.nanosec / 1e6 - Date.now())).toBeLessThan(2000);
     stop();
     ros.close();
@@ -187,7 +226,12 @@ describe('rosbridge endpoint with the stock roslib client', () => {
     const name = `/roundel/${targetId}/pose`;
     const fast = new ROSLIB.Topic<PoseStamped>({ ros, name, messageType: 'geometry_msgs/PoseStamped' });
     const slow = new ROSLIB.Topic<PoseStamped>({ ros, name, messageType: 'geometry_msgs/PoseStamped', throttle_rate: 200 });
-    const cov = new ROSLIB.Topic<{ pose: { covariance: number[] } }>({ ros, name, messageType: 'geometry_msgs/PoseWithCovarianceStamped', throttle_rate: 100 });
+    const cov = new ROSLIB.Topic<{ pose: { covariance: number[] } }>({
+      ros,
+      name,
+      messageType: 'geometry_msgs/PoseWithCovarianceStamped',
+      throttle_rate: 100,
+    });
     // roslib hands every publish on a topic to each of its Topic objects there; the hub sends one publish per subscription.
     // So the messages are told apart by their shape, counted once through one of the three.
     const shapes = { stamped: 0, withCovariance: 0 };
@@ -203,7 +247,9 @@ describe('rosbridge endpoint with the stock roslib client', () => {
     const hubRate = robot.messages.slice(from).filter((m) => m.type === 'poses').length / seconds;
     const withCovPerS = (shapes.withCovariance - s0.withCovariance) / seconds;
     const stampedPerS = (shapes.stamped - s0.stamped) / seconds;
-    console.log(`hub poses ${hubRate.toFixed(1)}/s; at roslib: PoseStamped publishes ${stampedPerS.toFixed(1)}/s (unthrottled + 200 ms), PoseWithCovarianceStamped ${withCovPerS.toFixed(1)}/s (100 ms)`);
+    console.log(
+      `hub poses ${hubRate.toFixed(1)}/s; at roslib: PoseStamped publishes ${stampedPerS.toFixed(1)}/s (unthrottled + 200 ms), PoseWithCovarianceStamped ${withCovPerS.toFixed(1)}/s (100 ms)`,
+    );
     // PoseStamped: the unthrottled subscription at the hub's rate plus the 200 ms one at <= 5/s.
     expect(stampedPerS).toBeGreaterThan(hubRate * 0.8 + 3);
     expect(stampedPerS).toBeLessThan(hubRate * 1.2 + 6);
@@ -228,7 +274,7 @@ describe('rosbridge endpoint with the stock roslib client', () => {
   });
 });
 
-describe('rosbridge over plain ws (tls: false) with roslib\'s default transport', () => {
+describe("rosbridge over plain ws (tls: false) with roslib's default transport", () => {
   it('connects with no options at all and receives PoseStamped', async () => {
     const hub = await startHub({ tls: false });
     try {

@@ -23,21 +23,37 @@ function firstMessage(url: string, protocols: string[], send?: string): Promise<
   return new Promise((resolve, reject) => {
     const ws = new WebSocket(url, protocols, { rejectUnauthorized: false });
     ws.on('open', () => send && ws.send(send));
-    ws.on('message', (d) => { resolve(String(d)); ws.close(); });
+    ws.on('message', (d) => {
+      resolve(String(d));
+      ws.close();
+    });
     ws.on('error', reject);
   });
 }
 
 describe('npm start', () => {
   it('starts the hub, prints the Foxglove and rosbridge URLs, and both endpoints answer', async () => {
-    child = spawn(join(root, 'node_modules', '.bin', 'tsx'), ['server/src/main.ts', '--host', '127.0.0.1', '--port', '0', '--data', dataDir, '--no-qr'], { cwd: root, stdio: ['ignore', 'pipe', 'pipe'] });
+    child = spawn(
+      join(root, 'node_modules', '.bin', 'tsx'),
+      ['server/src/main.ts', '--host', '127.0.0.1', '--port', '0', '--data', dataDir, '--no-qr'],
+      { cwd: root, stdio: ['ignore', 'pipe', 'pipe'] },
+    );
     let out = '';
     child.stdout!.on('data', (d) => (out += d));
     child.stderr!.on('data', (d) => (out += d));
     const started = await new Promise<string>((resolve, reject) => {
       const t = setTimeout(() => reject(new Error(`the hub did not start in 30 s:\n${out}`)), 30_000);
-      child!.on('exit', (code) => { clearTimeout(t); reject(new Error(`the hub exited with ${code}:\n${out}`)); });
-      const poll = setInterval(() => { if (/Data directory:/.test(out)) { clearInterval(poll); clearTimeout(t); resolve(out); } }, 50);
+      child!.on('exit', (code) => {
+        clearTimeout(t);
+        reject(new Error(`the hub exited with ${code}:\n${out}`));
+      });
+      const poll = setInterval(() => {
+        if (/Data directory:/.test(out)) {
+          clearInterval(poll);
+          clearTimeout(t);
+          resolve(out);
+        }
+      }, 50);
     });
     const fox = /Foxglove: (wss:\/\/\S+)/.exec(started)?.[1];
     const ros = /Robots \/ ROS: (wss:\/\/\S+)/.exec(started)?.[1];
@@ -53,7 +69,9 @@ describe('npm start', () => {
         let b = '';
         res.on('data', (c) => (b += c));
         res.on('end', () => resolve(b));
-      }).on('error', reject).end();
+      })
+        .on('error', reject)
+        .end();
     });
     expect(home).toContain('Start in three steps');
   }, 60_000);

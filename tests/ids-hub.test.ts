@@ -16,7 +16,16 @@ afterEach(async () => {
 function frame(f: number) {
   const m = detections(f, [0.1, -0.2, 2]) as unknown as { targets: Record<string, unknown>[] };
   const a = m.targets[0];
-  const b = { ...a, positionCam: [-0.4, 0.3, 2], u: 500, v: 330, ellipse: { cx: 500, cy: 330, a: 30, b: 29, angle: 0.1 }, id: 8, idConfidence: 0.9, yaw: -1 };
+  const b = {
+    ...a,
+    positionCam: [-0.4, 0.3, 2],
+    u: 500,
+    v: 330,
+    ellipse: { cx: 500, cy: 330, a: 30, b: 29, angle: 0.1 },
+    id: 8,
+    idConfidence: 0.9,
+    yaw: -1,
+  };
   Object.assign(a, f === 20 ? { id: 8, idConfidence: 1 } : { id: 3, idConfidence: 0.85, yaw: 0.4 });
   m.targets.push(b);
   return m;
@@ -28,7 +37,11 @@ describe('robots subscribe by marker ID', () => {
     const cam = await connectCamera(hub, 'ids-cam', 'r0c0');
     const poses: Pose[] = [];
     const robot = new RoundelClient({
-      url: hub.wsUrl, token: hub.readToken, role: 'robot', targets: [markerTargetId(3)], pingIntervalMs: 0,
+      url: hub.wsUrl,
+      token: hub.readToken,
+      role: 'robot',
+      targets: [markerTargetId(3)],
+      pingIntervalMs: 0,
       createSocket: fromWebSocketCtor(WebSocket as never, { options: hub.caCert ? { ca: hub.caCert } : { rejectUnauthorized: false } }),
     });
     robot.on('pose', (p) => poses.push(p));

@@ -10,7 +10,11 @@ export class SimFleet {
   private cams: WsCamera[] = [];
   private stopping = false;
   private running: Promise<void> = Promise.resolve();
-  constructor(private readonly wsUrl: string, private readonly token: string, private readonly maxMs: number) {}
+  constructor(
+    private readonly wsUrl: string,
+    private readonly token: string,
+    private readonly maxMs: number,
+  ) {}
 
   /** Stops the phones of the previous world, connects the new world's phones and plays it from its start time. */
   async play(world: SimWorld): Promise<void> {

@@ -4,8 +4,20 @@ import { existsSync } from 'node:fs';
 import { createRequire } from 'node:module';
 
 const tsc = createRequire(import.meta.url).resolve('typescript/bin/tsc');
-const projects = ['packages/protocol', 'packages/geometry', 'packages/detector', 'packages/scene', 'packages/client',
-  'packages/calibration', 'packages/sheets', 'server', 'tools', 'tests', 'apps/camera', 'apps/dashboard'];
+const projects = [
+  'packages/protocol',
+  'packages/geometry',
+  'packages/detector',
+  'packages/scene',
+  'packages/client',
+  'packages/calibration',
+  'packages/sheets',
+  'server',
+  'tools',
+  'tests',
+  'apps/camera',
+  'apps/dashboard',
+];
 const extra = ['tsconfig.tests.json', 'packages/calibration/tsconfig.test.json'];
 let failed = 0;
 for (const p of [...projects, ...extra]) {

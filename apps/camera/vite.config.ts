@@ -42,9 +42,7 @@ export default defineConfig({
         orientation: 'landscape',
         background_color: '#101418',
         theme_color: '#101418',
-        icons: [
-          { src: 'icon.svg', sizes: 'any', type: 'image/svg+xml', purpose: 'any' },
-        ],
+        icons: [{ src: 'icon.svg', sizes: 'any', type: 'image/svg+xml', purpose: 'any' }],
       },
       workbox: {
         globPatterns: ['**/*.{js,css,html,wasm,svg,webmanifest}'],

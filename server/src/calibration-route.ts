@@ -1,14 +1,29 @@
 // GET /api/calibrations/<deviceId>[?format=json|opencv-yaml|opencv-xml|ros-yaml][&resolution=WxH]: a camera's stored
 // calibrations as a file, written by @roundel/calibration (the dashboard's Export links).
-import { CALIBRATION_FILE_TYPES, CALIBRATION_FORMATS, pickCalibration, writeCalibrationFile, type CalibrationFormat } from '@roundel/calibration';
+import {
+  CALIBRATION_FILE_TYPES,
+  CALIBRATION_FORMATS,
+  pickCalibration,
+  writeCalibrationFile,
+  type CalibrationFormat,
+} from '@roundel/calibration';
 import { DeviceId, type Calibration } from '@roundel/protocol';
 
-export interface CalibrationFileResponse { status: number; type: string; body: string; filename?: string }
+export interface CalibrationFileResponse {
+  status: number;
+  type: string;
+  body: string;
+  filename?: string;
+}
 
 const text = (status: number, body: string): CalibrationFileResponse => ({ status, type: 'text/plain; charset=utf-8', body: body + '\n' });
 
 /** The response for one device's calibrations (`stored`: by "WxH"), or an error naming what is wrong. */
-export function calibrationFileResponse(rawId: string, query: URLSearchParams, stored: Record<string, Record<string, Calibration>>): CalibrationFileResponse {
+export function calibrationFileResponse(
+  rawId: string,
+  query: URLSearchParams,
+  stored: Record<string, Record<string, Calibration>>,
+): CalibrationFileResponse {
   let deviceId: string;
   try {
     deviceId = decodeURIComponent(rawId);
@@ -17,7 +32,8 @@ export function calibrationFileResponse(rawId: string, query: URLSearchParams, s
   }
   if (!DeviceId.safeParse(deviceId).success) return text(400, `"${deviceId.slice(0, 64)}" is not a device id`);
   const format = (query.get('format') ?? 'json') as CalibrationFormat;
-  if (!CALIBRATION_FORMATS.includes(format)) return text(400, `format must be one of ${CALIBRATION_FORMATS.join(', ')}, got ${JSON.stringify(format)}`);
+  if (!CALIBRATION_FORMATS.includes(format))
+    return text(400, `format must be one of ${CALIBRATION_FORMATS.join(', ')}, got ${JSON.stringify(format)}`);
   const per = Object.hasOwn(stored, deviceId) ? stored[deviceId] : undefined;
   const all = per ? Object.values(per).sort((a, b) => a.width - b.width || a.height - b.height) : [];
   if (all.length === 0) return text(404, `camera ${deviceId} has no calibration on this hub`);

@@ -21,7 +21,9 @@ function get(url: string): Promise<{ status: number; headers: Record<string, str
       const chunks: Buffer[] = [];
       res.on('data', (c: Buffer) => chunks.push(c));
       res.on('end', () => resolve({ status: res.statusCode ?? 0, headers: res.headers, body: Buffer.concat(chunks) }));
-    }).on('error', reject).end();
+    })
+      .on('error', reject)
+      .end();
   });
 }
 
@@ -88,10 +90,17 @@ describe('clock sync with four timestamps (ping.lastPong)', () => {
     expect(poses.length).toBeGreaterThan(10);
     const late = poses.slice(-20).map((p) => p.latencyMs);
     // sim: 5 ms processing + 1 ms network; a wrong offset would show as ~3000 ms (or clamped to 0)
-    for (const l of late) { expect(l).toBeGreaterThanOrEqual(0); expect(l).toBeLessThan(60); }
+    for (const l of late) {
+      expect(l).toBeGreaterThanOrEqual(0);
+      expect(l).toBeLessThan(60);
+    }
     expect(late.some((l) => l >= 3)).toBe(true);
     // a forged lastPong is answered with badMessage, the connection carries on
-    cam.send({ type: 'ping', clientTimeMs: camNow(), lastPong: { clientSendMs: camNow(), serverTimeMs: Date.now() + 60_000, clientReceiveMs: camNow() } });
+    cam.send({
+      type: 'ping',
+      clientTimeMs: camNow(),
+      lastPong: { clientSendMs: camNow(), serverTimeMs: Date.now() + 60_000, clientReceiveMs: camNow() },
+    });
     const err = await cam.next((m): m is ErrorMessage => m.type === 'error' && m.ref === 'ping', 3000, true);
     expect(err.code).toBe('badMessage');
     cam.send({ type: 'ping', clientTimeMs: camNow() });
@@ -115,7 +124,7 @@ describe('clock sync with four timestamps (ping.lastPong)', () => {
     expect(driftMsPerMin(samples.slice(0, 2))).toBeNull();
   });
 
-  it('shows the coordinator\'s clock with the device\'s drift, and nothing before a full sample', () => {
+  it("shows the coordinator's clock with the device's drift, and nothing before a full sample", () => {
     const drift = new ClockDrift();
     expect(drift.info('d', { offsetMs: -3000, rttMs: 2 })).toBeUndefined(); // no sample of this device yet
     for (let i = 0; i < 12; i++) drift.add('d', 1_000_000 + i * 10_000, { offsetMs: -3000 + i, rttMs: 2 + (i % 3) });
@@ -130,19 +139,50 @@ describe('device reports, refused joins and lost calibrations in `cameras`', () 
     const a = await Client.hello(hub.wsUrl, { role: 'camera', token: hub.joinToken('r0c1'), deviceId: 'phone-a', slot: 'r0c1', name: 'A' });
     await a.next((m) => m.type === 'welcome');
     a.send({ type: 'status', state: 'searching', fps: 30, msPerFrame: 4, resolution: { width: 640, height: 480 } });
-    a.send({ type: 'deviceReport', results: [{ width: 640, height: 480, fps: 30, msPerFrame: 2.1 }, { width: 1280, height: 720, fps: 24.5, msPerFrame: 9.8 }], userAgent: 'test' });
+    a.send({
+      type: 'deviceReport',
+      results: [
+        { width: 640, height: 480, fps: 30, msPerFrame: 2.1 },
+        { width: 1280, height: 720, fps: 24.5, msPerFrame: 9.8 },
+      ],
+      userAgent: 'test',
+    });
     await a.next((m) => m.type === 'ack' && m.ref === 'deviceReport');
     let m = await dash.next((x) => x.type === 'cameras' && camOf(x, 'phone-a')?.deviceReport !== undefined, 3000);
-    expect(camOf(m, 'phone-a')!.deviceReport!.results.map((r) => `${r.width}x${r.height}@${r.fps}`)).toEqual(['640x480@30', '1280x720@24.5']);
+    expect(camOf(m, 'phone-a')!.deviceReport!.results.map((r) => `${r.width}x${r.height}@${r.fps}`)).toEqual([
+      '640x480@30',
+      '1280x720@24.5',
+    ]);
 
     const b = await Client.hello(hub.wsUrl, { role: 'camera', token: hub.joinToken('r0c1'), deviceId: 'phone-b', slot: 'r0c1', name: 'B' });
     const err = await b.next((x) => x.type === 'error');
     expect(err.code).toBe('slotTaken');
-    m = await dash.next((x) => x.type === 'cameras' && ((x as unknown as Cameras).rejected ?? []).some((r) => r.deviceId === 'phone-b'), 3000);
+    m = await dash.next(
+      (x) => x.type === 'cameras' && ((x as unknown as Cameras).rejected ?? []).some((r) => r.deviceId === 'phone-b'),
+      3000,
+    );
     const rej = (m as unknown as Cameras).rejected!.find((r) => r.deviceId === 'phone-b')!;
     expect(rej).toMatchObject({ slot: 'r0c1', code: 'slotTaken', heldBy: 'phone-a', name: 'B' });
 
-    a.send({ type: 'calibration', calibration: { width: 640, height: 480, fx: 500, fy: 500, cx: 319.5, cy: 239.5, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0, rms: 0.3, views: 12, createdAt: new Date().toISOString() } });
+    a.send({
+      type: 'calibration',
+      calibration: {
+        width: 640,
+        height: 480,
+        fx: 500,
+        fy: 500,
+        cx: 319.5,
+        cy: 239.5,
+        k1: 0,
+        k2: 0,
+        p1: 0,
+        p2: 0,
+        k3: 0,
+        rms: 0.3,
+        views: 12,
+        createdAt: new Date().toISOString(),
+      },
+    });
     await a.next((x) => x.type === 'ack' && x.ref === 'calibration');
     m = await dash.next((x) => x.type === 'cameras' && camOf(x, 'phone-a')?.calibration !== null, 3000, true);
     expect(camOf(m, 'phone-a')!.calibrationLost).toBeUndefined();
@@ -156,7 +196,12 @@ describe('device reports, refused joins and lost calibrations in `cameras`', () 
 
 describe('recording downloads (/api/recordings)', () => {
   it('lists recordings with size and duration and downloads CSV and MCAP that parse; no token, no traversal', async () => {
-    const world = new SimWorld({ rows: 1, cols: 1, startTimeMs: Date.now() + 200, targets: [{ path: stillPath([0.1, 0.1]) }, { path: stillPath([-0.3, 0.2]) }] });
+    const world = new SimWorld({
+      rows: 1,
+      cols: 1,
+      startTimeMs: Date.now() + 200,
+      targets: [{ path: stillPath([0.1, 0.1]) }, { path: stillPath([-0.3, 0.2]) }],
+    });
     const cam = await Client.hello(hub.wsUrl, { role: 'camera', token: ADMIN, deviceId: 'rec-cam', slot: 'r0c0' });
     await cam.next((m) => m.type === 'welcome');
     dash.send({ type: 'recording', requestId: 'r1', action: 'start' });
@@ -203,8 +248,12 @@ describe('recording downloads (/api/recordings)', () => {
     expect(mcap.headers['content-disposition']).toContain('.mcap"');
     const reader = new McapStreamReader();
     reader.append(new Uint8Array(mcap.body));
-    let messages = 0, footer = false;
-    for (let r; (r = reader.nextRecord()); ) { if (r.type === 'Message') messages++; if (r.type === 'Footer') footer = true; }
+    let messages = 0,
+      footer = false;
+    for (let r; (r = reader.nextRecord());) {
+      if (r.type === 'Message') messages++;
+      if (r.type === 'Footer') footer = true;
+    }
     expect(footer).toBe(true);
     expect(messages).toBeGreaterThan(20);
 

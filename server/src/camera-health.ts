@@ -14,7 +14,11 @@ const MAX_REJECTIONS = 20;
 const REJECTION_TTL_MS = 10 * 60_000;
 
 /** The camera's previous exchange as sent in `ping.lastPong`. */
-export interface LastPong { clientSendMs: number; serverTimeMs: number; clientReceiveMs: number }
+export interface LastPong {
+  clientSendMs: number;
+  serverTimeMs: number;
+  clientReceiveMs: number;
+}
 
 /**
  * Checks a `lastPong` against what the hub can know: serverTimeMs is a hub time from the last 2 minutes, not in the
@@ -22,14 +26,18 @@ export interface LastPong { clientSendMs: number; serverTimeMs: number; clientRe
  */
 export function lastPongProblem(p: LastPong, hubNowMs: number): string | null {
   if (![p.clientSendMs, p.serverTimeMs, p.clientReceiveMs].every(Number.isFinite)) return 'lastPong times must be finite numbers';
-  if (p.serverTimeMs > hubNowMs + 1 || p.serverTimeMs < hubNowMs - 120_000) return 'lastPong.serverTimeMs is not a pong time from this hub in the last 2 minutes';
+  if (p.serverTimeMs > hubNowMs + 1 || p.serverTimeMs < hubNowMs - 120_000)
+    return 'lastPong.serverTimeMs is not a pong time from this hub in the last 2 minutes';
   if (p.clientReceiveMs < p.clientSendMs) return 'lastPong.clientReceiveMs is before clientSendMs';
   if (p.clientReceiveMs - p.clientSendMs > 60_000) return 'lastPong round trip is longer than 60 s';
   return null;
 }
 
 /** A camera's clock as the coordinator estimates it (CoordinatorPort.cameraClock): rttMs null with one-way bounds only. */
-export interface ClockEstimate { offsetMs: number; rttMs: number | null }
+export interface ClockEstimate {
+  offsetMs: number;
+  rttMs: number | null;
+}
 
 /**
  * Each device's full clock samples, for the drift fit and the sample count of CameraInfo.clock (kept across reconnects
@@ -54,7 +62,6 @@ export class ClockDrift {
     if (!c || !clock || clock.rttMs === null) return undefined;
     return { offsetMs: round(clock.offsetMs, 1), rttMs: round(clock.rttMs, 1), driftMsPerMin: driftMsPerMin(c.samples), samples: c.count };
   }
-
 }
 
 /**
@@ -69,10 +76,16 @@ export function driftMsPerMin(samples: readonly { hubMs: number; offsetMs: numbe
   const t0 = good[0].hubMs;
   const span = good[good.length - 1].hubMs - t0;
   if (span < DRIFT_MIN_SPAN_MS) return null;
-  let st = 0, so = 0, stt = 0, sto = 0;
+  let st = 0,
+    so = 0,
+    stt = 0,
+    sto = 0;
   for (const s of good) {
     const t = (s.hubMs - t0) / 60_000;
-    st += t; so += s.offsetMs; stt += t * t; sto += t * s.offsetMs;
+    st += t;
+    so += s.offsetMs;
+    stt += t * t;
+    sto += t * s.offsetMs;
   }
   const n = good.length;
   const den = n * stt - st * st;
@@ -86,19 +99,32 @@ export class DeviceReports {
   private byDevice = new Map<string, NonNullable<CameraInfo['deviceReport']>>();
 
   set(deviceId: string, m: DeviceReport, receivedMs: number): void {
-    const r: NonNullable<CameraInfo['deviceReport']> = { results: m.results.map((x) => ({ width: x.width, height: x.height, fps: x.fps, msPerFrame: x.msPerFrame })), receivedMs };
+    const r: NonNullable<CameraInfo['deviceReport']> = {
+      results: m.results.map((x) => ({ width: x.width, height: x.height, fps: x.fps, msPerFrame: x.msPerFrame })),
+      receivedMs,
+    };
     if (m.userAgent) r.userAgent = m.userAgent;
     this.byDevice.set(deviceId, r);
   }
 
-  get(deviceId: string): NonNullable<CameraInfo['deviceReport']> | undefined { return this.byDevice.get(deviceId); }
+  get(deviceId: string): NonNullable<CameraInfo['deviceReport']> | undefined {
+    return this.byDevice.get(deviceId);
+  }
 }
 
 /** Camera joins the hub refused recently (a second phone on a taken slot), for the dashboard's banners. */
 export class JoinRejections {
   private list: Rejection[] = [];
 
-  add(r: { deviceId: string; slot?: string; name?: string; code: ErrorCode; message: string; timeMs: number; heldBy?: string | null }): void {
+  add(r: {
+    deviceId: string;
+    slot?: string;
+    name?: string;
+    code: ErrorCode;
+    message: string;
+    timeMs: number;
+    heldBy?: string | null;
+  }): void {
     // One entry per device and slot: the newest attempt.
     this.list = this.list.filter((x) => !(x.deviceId === r.deviceId && x.slot === r.slot));
     const e: Rejection = { deviceId: r.deviceId, code: r.code, message: r.message.slice(0, 2000), timeMs: r.timeMs };
@@ -110,7 +136,9 @@ export class JoinRejections {
   }
 
   /** A device that joined after all is no longer a problem. */
-  clear(deviceId: string): void { this.list = this.list.filter((x) => x.deviceId !== deviceId); }
+  clear(deviceId: string): void {
+    this.list = this.list.filter((x) => x.deviceId !== deviceId);
+  }
 
   recent(nowMs: number): Rejection[] {
     this.list = this.list.filter((x) => nowMs - x.timeMs <= REJECTION_TTL_MS);

@@ -40,9 +40,13 @@ describe('certificates', () => {
   });
 
   it('user certificates: a clear error naming the option when a file is missing or not PEM', () => {
-    expect(() => loadUserCertificate(join(dir, 'nope.pem'), join(dir, 'certs/server.key'))).toThrow(/--cert .*nope\.pem: cannot read the certificate/);
+    expect(() => loadUserCertificate(join(dir, 'nope.pem'), join(dir, 'certs/server.key'))).toThrow(
+      /--cert .*nope\.pem: cannot read the certificate/,
+    );
     writeFileSync(join(dir, 'bad.pem'), 'hello');
-    expect(() => loadUserCertificate(join(dir, 'bad.pem'), join(dir, 'certs/server.key'))).toThrow(/--cert .*bad\.pem: not a PEM certificate/);
+    expect(() => loadUserCertificate(join(dir, 'bad.pem'), join(dir, 'certs/server.key'))).toThrow(
+      /--cert .*bad\.pem: not a PEM certificate/,
+    );
     const ok = loadUserCertificate(join(dir, 'certs/server.crt'), join(dir, 'certs/server.key'));
     expect(ok.caCert).toBeNull();
   });

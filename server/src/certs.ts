@@ -26,7 +26,11 @@ export function wantedAltNames(lanIps: string[]): string[] {
 
 function certAltNames(pem: string): string[] {
   const san = new X509Certificate(pem).subjectAltName ?? '';
-  return san.split(', ').map((s) => s.replace(/^(DNS:|IP Address:)/, '')).filter(Boolean).map((s) => (s === '0:0:0:0:0:0:0:1' ? '::1' : s));
+  return san
+    .split(', ')
+    .map((s) => s.replace(/^(DNS:|IP Address:)/, ''))
+    .filter(Boolean)
+    .map((s) => (s === '0:0:0:0:0:0:0:1' ? '::1' : s));
 }
 
 function isIp(s: string): boolean {
@@ -60,14 +64,23 @@ export async function ensureCertificates(dataDir: string, lanIps: string[], log:
   }
   let newCa = false;
   if (!caCert || !caKey) {
-    const ca = await selfsigned.generate([{ name: 'commonName', value: 'Roundel local CA' }, { name: 'organizationName', value: 'Roundel' }], {
-      keyType: 'ec', curve: 'P-256', algorithm: 'sha256',
-      notBeforeDate: new Date(nowMs - DAY_MS), notAfterDate: new Date(nowMs + CA_DAYS * DAY_MS),
-      extensions: [
-        { name: 'basicConstraints', cA: true, pathLenConstraint: 0, critical: true },
-        { name: 'keyUsage', keyCertSign: true, cRLSign: true, digitalSignature: true, critical: true },
+    const ca = await selfsigned.generate(
+      [
+        { name: 'commonName', value: 'Roundel local CA' },
+        { name: 'organizationName', value: 'Roundel' },
       ],
-    });
+      {
+        keyType: 'ec',
+        curve: 'P-256',
+        algorithm: 'sha256',
+        notBeforeDate: new Date(nowMs - DAY_MS),
+        notAfterDate: new Date(nowMs + CA_DAYS * DAY_MS),
+        extensions: [
+          { name: 'basicConstraints', cA: true, pathLenConstraint: 0, critical: true },
+          { name: 'keyUsage', keyCertSign: true, cRLSign: true, digitalSignature: true, critical: true },
+        ],
+      },
+    );
     caCert = ca.cert;
     caKey = ca.private;
     writeFileAtomic(caKeyPath, caKey);
@@ -92,8 +105,11 @@ export async function ensureCertificates(dataDir: string, lanIps: string[], log:
     }
   }
   const leaf = await selfsigned.generate([{ name: 'commonName', value: 'Roundel hub' }], {
-    keyType: 'ec', curve: 'P-256', algorithm: 'sha256',
-    notBeforeDate: new Date(nowMs - DAY_MS), notAfterDate: new Date(nowMs + LEAF_DAYS * DAY_MS),
+    keyType: 'ec',
+    curve: 'P-256',
+    algorithm: 'sha256',
+    notBeforeDate: new Date(nowMs - DAY_MS),
+    notAfterDate: new Date(nowMs + LEAF_DAYS * DAY_MS),
     ca: { key: caKey, cert: caCert },
     extensions: [
       { name: 'basicConstraints', cA: false, critical: true },
@@ -110,9 +126,21 @@ export async function ensureCertificates(dataDir: string, lanIps: string[], log:
 /** Reads a user-supplied certificate and key, with a clear error naming the option when either cannot be read. */
 export function loadUserCertificate(certFile: string, keyFile: string): TlsMaterial {
   let cert: string, key: string;
-  try { cert = readFileSync(certFile, 'utf8'); } catch (err) { throw new Error(`--cert ${certFile}: cannot read the certificate (${(err as Error).message})`); }
-  try { key = readFileSync(keyFile, 'utf8'); } catch (err) { throw new Error(`--key ${keyFile}: cannot read the private key (${(err as Error).message})`); }
+  try {
+    cert = readFileSync(certFile, 'utf8');
+  } catch (err) {
+    throw new Error(`--cert ${certFile}: cannot read the certificate (${(err as Error).message})`);
+  }
+  try {
+    key = readFileSync(keyFile, 'utf8');
+  } catch (err) {
+    throw new Error(`--key ${keyFile}: cannot read the private key (${(err as Error).message})`);
+  }
   let altNames: string[] = [];
-  try { altNames = certAltNames(cert); } catch (err) { throw new Error(`--cert ${certFile}: not a PEM certificate (${(err as Error).message})`); }
+  try {
+    altNames = certAltNames(cert);
+  } catch (err) {
+    throw new Error(`--cert ${certFile}: not a PEM certificate (${(err as Error).message})`);
+  }
   return { key, cert, caCert: null, altNames };
 }

@@ -8,4 +8,3 @@ export function idSettingsProblem(d: Pick<DetectorSettings, 'idBits' | 'idMinHam
   if (n > 0) return null;
   return `detector: ${d.idBits}-bit codes at Hamming distance ${d.idMinHamming} give no IDs; lower idMinHamming or raise idBits`;
 }
-

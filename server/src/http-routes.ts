@@ -65,37 +65,53 @@ export async function handleRequest(req: IncomingMessage, res: ServerResponse, c
     return send(res, 400, 'text/plain; charset=utf-8', 'bad request URL\n');
   }
   if (method !== 'GET' && method !== 'HEAD') {
-    return send(res, 405, 'text/plain; charset=utf-8', `${method} is not supported; the hub serves GET and HEAD only\n`, { Allow: 'GET, HEAD' });
+    return send(res, 405, 'text/plain; charset=utf-8', `${method} is not supported; the hub serves GET and HEAD only\n`, {
+      Allow: 'GET, HEAD',
+    });
   }
   const path = url.pathname;
 
   if (path === '/healthz') return json(res, 200, ctx.health());
   if (path === '/ca.crt') {
-    if (!ctx.caCert) return send(res, 404, 'text/plain; charset=utf-8', 'this hub uses a user-supplied certificate (--cert); there is no local CA\n');
+    if (!ctx.caCert)
+      return send(res, 404, 'text/plain; charset=utf-8', 'this hub uses a user-supplied certificate (--cert); there is no local CA\n');
     return send(res, 200, 'application/x-x509-ca-cert', ctx.caCert, { 'Content-Disposition': 'attachment; filename="roundel-ca.crt"' });
   }
   if (path === '/trust' || path === '/trust/') return send(res, 200, 'text/html; charset=utf-8', trustPage(ctx.caFingerprint));
   // Printable sheets made on demand (other /sheets/ paths fall through to public/).
   const sheet = path.startsWith('/sheets/') ? sheetResponse(path, url.searchParams, ctx.sheetDefaults?.()) : null;
-  if (sheet) return send(res, sheet.status, sheet.type, sheet.body, sheet.filename ? { 'Content-Disposition': `attachment; filename="${sheet.filename}"` } : {});
+  if (sheet)
+    return send(
+      res,
+      sheet.status,
+      sheet.type,
+      sheet.body,
+      sheet.filename ? { 'Content-Disposition': `attachment; filename="${sheet.filename}"` } : {},
+    );
 
   if (path.startsWith('/api/')) {
     const token = requestToken(req, url);
     if (!ctx.isAdmin(token)) {
-      return json(res, 401, { error: token ? 'badToken' : 'notAuthenticated', message: 'this route needs the admin token (?token=… or Authorization: Bearer …)' });
+      return json(res, 401, {
+        error: token ? 'badToken' : 'notAuthenticated',
+        message: 'this route needs the admin token (?token=… or Authorization: Bearer …)',
+      });
     }
     const join = /^\/api\/join\/([^/]+)$/.exec(path);
     if (join) {
       const slot = decodeURIComponent(join[1]);
-      if (slot !== 'any' && !SlotId.safeParse(slot).success) return json(res, 400, { error: 'unknownSlot', message: `"${slot}" is not a slot id like r0c1 or "any"` });
+      if (slot !== 'any' && !SlotId.safeParse(slot).success)
+        return json(res, 400, { error: 'unknownSlot', message: `"${slot}" is not a slot id like r0c1 or "any"` });
       const host = url.searchParams.get('host');
-      if (host !== null && !/^[A-Za-z0-9.:[\]-]{1,255}$/.test(host)) return json(res, 400, { error: 'badMessage', message: 'host must be a host name or address, optionally with :port' });
+      if (host !== null && !/^[A-Za-z0-9.:[\]-]{1,255}$/.test(host))
+        return json(res, 400, { error: 'badMessage', message: 'host must be a host name or address, optionally with :port' });
       const info = ctx.joinInfo(slot, host);
       if (!info) return json(res, 404, { error: 'unknownSlot', message: `slot ${slot} is not in the current grid` });
       const format = url.searchParams.get('format') ?? 'json';
       if (format === 'svg') return send(res, 200, 'image/svg+xml', await QRCode.toString(info.url, { type: 'svg', margin: 2 }));
       if (format === 'png') return send(res, 200, 'image/png', await QRCode.toBuffer(info.url, { type: 'png', margin: 2, scale: 8 }));
-      if (format !== 'json') return json(res, 400, { error: 'badMessage', message: `format must be json, svg or png, got ${JSON.stringify(format)}` });
+      if (format !== 'json')
+        return json(res, 400, { error: 'badMessage', message: `format must be json, svg or png, got ${JSON.stringify(format)}` });
       const svg = await QRCode.toString(info.url, { type: 'svg', margin: 2 });
       return json(res, 200, { ...info, svg });
     }
@@ -116,14 +132,19 @@ export async function handleRequest(req: IncomingMessage, res: ServerResponse, c
     }
     if (path === '/api/trust' && ctx.trustUrls) {
       const host = url.searchParams.get('host');
-      if (host !== null && !/^[A-Za-z0-9.:[\]-]{1,255}$/.test(host)) return json(res, 400, { error: 'badMessage', message: 'host must be a host name or address, optionally with :port' });
+      if (host !== null && !/^[A-Za-z0-9.:[\]-]{1,255}$/.test(host))
+        return json(res, 400, { error: 'badMessage', message: 'host must be a host name or address, optionally with :port' });
       const urls = ctx.trustUrls(host);
       const format = url.searchParams.get('format') ?? 'json';
       if (format === 'svg') return send(res, 200, 'image/svg+xml', await QRCode.toString(urls[0], { type: 'svg', margin: 2 }));
-      if (format !== 'json') return json(res, 400, { error: 'badMessage', message: `format must be json or svg, got ${JSON.stringify(format)}` });
+      if (format !== 'json')
+        return json(res, 400, { error: 'badMessage', message: `format must be json or svg, got ${JSON.stringify(format)}` });
       return json(res, 200, { url: urls[0], urls, svg: await QRCode.toString(urls[0], { type: 'svg', margin: 2 }) });
     }
-    return json(res, 404, { error: 'unknownType', message: `no API route ${path}; routes: /api/join/<slot|any>, /api/config, /api/recordings[/<file>], /api/calibrations/<deviceId>, /api/trust` });
+    return json(res, 404, {
+      error: 'unknownType',
+      message: `no API route ${path}; routes: /api/join/<slot|any>, /api/config, /api/recordings[/<file>], /api/calibrations/<deviceId>, /api/trust`,
+    });
   }
 
   for (const app of ['camera', 'dashboard'] as const) {
@@ -148,8 +169,17 @@ export async function handleRequest(req: IncomingMessage, res: ServerResponse, c
       sendStatic(res, ctx.staticDirs.public, '/index.html', method);
       return;
     }
-    const built = { publicFiles: listDir(ctx.staticDirs.public), cameraBuilt: existsSync(join(ctx.staticDirs.camera, 'index.html')), dashboardBuilt: existsSync(join(ctx.staticDirs.dashboard, 'index.html')) };
-    return send(res, 200, 'text/html; charset=utf-8', ctx.sheetDefaults ? homePage({ ...built, sheets: ctx.sheetDefaults() }) : indexPage(built));
+    const built = {
+      publicFiles: listDir(ctx.staticDirs.public),
+      cameraBuilt: existsSync(join(ctx.staticDirs.camera, 'index.html')),
+      dashboardBuilt: existsSync(join(ctx.staticDirs.dashboard, 'index.html')),
+    };
+    return send(
+      res,
+      200,
+      'text/html; charset=utf-8',
+      ctx.sheetDefaults ? homePage({ ...built, sheets: ctx.sheetDefaults() }) : indexPage(built),
+    );
   }
   const r = sendStatic(res, ctx.staticDirs.public, path, method);
   if (r === 'forbidden') return send(res, 403, 'text/plain; charset=utf-8', 'forbidden path\n');

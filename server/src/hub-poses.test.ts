@@ -17,7 +17,16 @@ function fakeCoordinator(init: CoordinatorInit): CoordinatorPort {
     ...createCoordinator(init),
     onDetections: (slot, msg) => ({
       ...none(),
-      poses: [{ targetId: `t${msg.frameId % 1000}`, position: [msg.frameId, 0, 0], velocity: [0, 0, 0], covariance: [1, 0, 0, 0, 1, 0, 0, 0, 1], cameras: [slot], latencyMs: 0 } as Pose],
+      poses: [
+        {
+          targetId: `t${msg.frameId % 1000}`,
+          position: [msg.frameId, 0, 0],
+          velocity: [0, 0, 0],
+          covariance: [1, 0, 0, 0, 1, 0, 0, 0, 1],
+          cameras: [slot],
+          latencyMs: 0,
+        } as Pose,
+      ],
     }),
     tick: none,
   };
@@ -27,7 +36,8 @@ type Msg = { type: string; [k: string]: unknown };
 function client(hub: Hub, hello: object): Promise<{ ws: WebSocket; got: Msg[]; raw: string[] }> {
   return new Promise((resolve, reject) => {
     const ws = new WebSocket(hub.wsUrl);
-    const got: Msg[] = [], raw: string[] = [];
+    const got: Msg[] = [],
+      raw: string[] = [];
     ws.on('open', () => ws.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, ...hello })));
     ws.on('message', (d) => {
       raw.push(String(d));
@@ -46,7 +56,16 @@ const until = async (f: () => boolean, ms = 5000) => {
     await new Promise((r) => setTimeout(r, 10));
   }
 };
-const det = (frameId: number) => JSON.stringify({ type: 'detections', frameId, captureTimeMs: Date.now(), frameWidth: 640, frameHeight: 480, processingMs: 0, targets: [] });
+const det = (frameId: number) =>
+  JSON.stringify({
+    type: 'detections',
+    frameId,
+    captureTimeMs: Date.now(),
+    frameWidth: 640,
+    frameHeight: 480,
+    processingMs: 0,
+    targets: [],
+  });
 
 describe('hub pose publishing', () => {
   let hub: Hub | null = null;
@@ -59,8 +78,18 @@ describe('hub pose publishing', () => {
 
   it('sends every estimate, in order, coalescing targets into fewer messages; same subscriptions get the same text', async () => {
     dir = mkdtempSync(join(tmpdir(), 'roundel-poses-'));
-    hub = await createHub({ port: 0, host: '127.0.0.1', dataDir: dir, tls: false, logLevel: 'silent', cameraRatePerS: 100_000, coordinator: fakeCoordinator });
-    const cams = await Promise.all([0, 1].map((i) => client(hub!, { role: 'camera', token: hub!.adminToken, deviceId: `c${i}`, slot: `r0c${i}` })));
+    hub = await createHub({
+      port: 0,
+      host: '127.0.0.1',
+      dataDir: dir,
+      tls: false,
+      logLevel: 'silent',
+      cameraRatePerS: 100_000,
+      coordinator: fakeCoordinator,
+    });
+    const cams = await Promise.all(
+      [0, 1].map((i) => client(hub!, { role: 'camera', token: hub!.adminToken, deviceId: `c${i}`, slot: `r0c${i}` })),
+    );
     const all = await client(hub, { role: 'robot', token: hub.readToken });
     const oneA = await client(hub, { role: 'robot', token: hub.readToken });
     const oneB = await client(hub, { role: 'robot', token: hub.readToken });
@@ -72,7 +101,12 @@ describe('hub pose publishing', () => {
     const poses = (r: { got: Msg[] }) => r.got.filter((m) => m.type === 'poses').flatMap((m) => m.targets as Pose[]);
     await until(() => poses(all).length === 2 * frames);
     // Each camera's estimates arrive complete and in order.
-    for (const slot of ['r0c0', 'r0c1']) expect(poses(all).filter((p) => p.cameras[0] === slot).map((p) => p.position[0])).toEqual(Array.from({ length: frames }, (_, f) => f));
+    for (const slot of ['r0c0', 'r0c1'])
+      expect(
+        poses(all)
+          .filter((p) => p.cameras[0] === slot)
+          .map((p) => p.position[0]),
+      ).toEqual(Array.from({ length: frames }, (_, f) => f));
     await until(() => poses(oneA).length === 4 && poses(oneB).length === 4);
     expect(new Set(poses(oneA).map((p) => p.targetId))).toEqual(new Set(['t3', 't7']));
     expect(oneA.raw.filter((x) => x.startsWith('{"type":"poses"'))).toEqual(oneB.raw.filter((x) => x.startsWith('{"type":"poses"')));

@@ -2,7 +2,11 @@
 export class TokenBucket {
   private tokens: number;
   private lastMs: number;
-  constructor(readonly ratePerS: number, readonly burst: number, nowMs: number) {
+  constructor(
+    readonly ratePerS: number,
+    readonly burst: number,
+    nowMs: number,
+  ) {
     this.tokens = burst;
     this.lastMs = nowMs;
   }
@@ -29,7 +33,11 @@ export class RateLimiter {
   private drops = 0;
   private lastReplyMs = -Infinity;
   private lastDropMs = -Infinity;
-  constructor(ratePerS: number, nowMs: number, private readonly closeAfterDrops = Math.max(100, ratePerS * 5)) {
+  constructor(
+    ratePerS: number,
+    nowMs: number,
+    private readonly closeAfterDrops = Math.max(100, ratePerS * 5),
+  ) {
     this.bucket = new TokenBucket(ratePerS, Math.max(1, ratePerS), nowMs);
   }
   check(nowMs: number): 'pass' | 'reply' | 'drop' | 'close' {

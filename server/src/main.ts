@@ -30,7 +30,9 @@ async function main(): Promise<void> {
   out.push(
     `Robots / ROS: ${hub.lanUrls[0].replace(/^http/, 'ws')}/rosbridge?token=${hub.readToken}`,
     `Foxglove: ${hub.lanUrls[0].replace(/^http/, 'ws')}/foxglove?token=${hub.readToken} (layout: docs/foxglove-layout.json)`,
-    `Data directory: ${hub.dataDir}`, '');
+    `Data directory: ${hub.dataDir}`,
+    '',
+  );
   process.stdout.write(out.join('\n') + '\n');
   if (cli.qr) {
     process.stdout.write('Scan to open the dashboard:\n');
@@ -41,7 +43,10 @@ async function main(): Promise<void> {
     if (stopping) process.exit(1);
     stopping = true;
     process.stderr.write(`\nroundel: ${signal}, closing\n`);
-    hub.close().then(() => process.exit(0), () => process.exit(1));
+    hub.close().then(
+      () => process.exit(0),
+      () => process.exit(1),
+    );
   };
   process.on('SIGINT', () => stop('SIGINT'));
   process.on('SIGTERM', () => stop('SIGTERM'));

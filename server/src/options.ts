@@ -46,8 +46,11 @@ export interface HubOptions {
   plausibility?: Partial<PlausibilityLimits>;
 }
 
-export type ResolvedHubOptions = Required<Omit<HubOptions, 'adminToken' | 'readToken' | 'certFile' | 'keyFile' | 'logger' | 'staticDirs' | 'plausibility'>> & { plausibility: PlausibilityLimits } &
-  Pick<HubOptions, 'adminToken' | 'readToken' | 'certFile' | 'keyFile' | 'logger'> & { staticDirs: { camera: string; dashboard: string; public: string } };
+export type ResolvedHubOptions = Required<
+  Omit<HubOptions, 'adminToken' | 'readToken' | 'certFile' | 'keyFile' | 'logger' | 'staticDirs' | 'plausibility'>
+> & { plausibility: PlausibilityLimits } & Pick<HubOptions, 'adminToken' | 'readToken' | 'certFile' | 'keyFile' | 'logger'> & {
+    staticDirs: { camera: string; dashboard: string; public: string };
+  };
 
 export const DEFAULTS = {
   port: 8443,
@@ -75,7 +78,8 @@ function intIn(name: string, v: unknown, min: number, max: number): number {
 }
 
 function numIn(name: string, v: unknown, min: number, max: number): number {
-  if (typeof v !== 'number' || !Number.isFinite(v) || v < min || v > max) throw new Error(`${name} must be a number from ${min} to ${max}, got ${JSON.stringify(v)}`);
+  if (typeof v !== 'number' || !Number.isFinite(v) || v < min || v > max)
+    throw new Error(`${name} must be a number from ${min} to ${max}, got ${JSON.stringify(v)}`);
   return v;
 }
 
@@ -83,7 +87,9 @@ function numIn(name: string, v: unknown, min: number, max: number): number {
 export function resolveHubOptions(o: HubOptions = {}): ResolvedHubOptions {
   const token = (name: string, v: string | undefined) => {
     if (v !== undefined && (typeof v !== 'string' || !TOKEN_PATTERN.test(v))) {
-      throw new Error(`${name} must be 16–256 characters from A–Z a–z 0–9 . _ ~ -, got ${typeof v === 'string' ? `${v.length} characters` : typeof v}`);
+      throw new Error(
+        `${name} must be 16–256 characters from A–Z a–z 0–9 . _ ~ -, got ${typeof v === 'string' ? `${v.length} characters` : typeof v}`,
+      );
     }
     return v;
   };
@@ -93,14 +99,16 @@ export function resolveHubOptions(o: HubOptions = {}): ResolvedHubOptions {
   const logLevel = o.logLevel ?? DEFAULTS.logLevel;
   if (!LOG_LEVELS.includes(logLevel)) throw new Error(`logLevel must be one of ${LOG_LEVELS.join(', ')}, got ${JSON.stringify(logLevel)}`);
   const host = o.host ?? DEFAULTS.host;
-  if (typeof host !== 'string' || host.length === 0) throw new Error(`host must be an interface address such as 0.0.0.0 or 127.0.0.1, got ${JSON.stringify(host)}`);
+  if (typeof host !== 'string' || host.length === 0)
+    throw new Error(`host must be an interface address such as 0.0.0.0 or 127.0.0.1, got ${JSON.stringify(host)}`);
   if (o.tls !== undefined && typeof o.tls !== 'boolean') throw new Error(`tls must be true or false, got ${JSON.stringify(o.tls)}`);
   const minRangeM = numIn('minRangeM', o.minRangeM ?? o.plausibility?.minRangeM ?? DEFAULTS.minRangeM, 0.001, 1000);
   const maxRangeM = numIn('maxRangeM', o.maxRangeM ?? o.plausibility?.maxRangeM ?? DEFAULTS.maxRangeM, 0.01, 100_000);
   if (minRangeM >= maxRangeM) throw new Error(`minRangeM must be less than maxRangeM, got ${minRangeM} and ${maxRangeM}`);
   const plausibility: PlausibilityLimits = { ...DEFAULT_PLAUSIBILITY, ...o.plausibility, minRangeM, maxRangeM };
   for (const [k, v] of Object.entries(plausibility)) {
-    if (typeof v !== 'number' || !Number.isFinite(v) || v < 0) throw new Error(`plausibility.${k} must be a finite number >= 0, got ${JSON.stringify(v)}`);
+    if (typeof v !== 'number' || !Number.isFinite(v) || v < 0)
+      throw new Error(`plausibility.${k} must be a finite number >= 0, got ${JSON.stringify(v)}`);
   }
   return {
     cameraBudgetMsPerS: intIn('cameraBudgetMsPerS', o.cameraBudgetMsPerS ?? DEFAULTS.cameraBudgetMsPerS, 1, 1000),
@@ -132,28 +140,86 @@ export function resolveHubOptions(o: HubOptions = {}): ResolvedHubOptions {
 }
 
 /** One CLI flag: its option name, environment variable, kind and help text (the README table lists the same). */
-interface Flag { flag: string; env: string; key: keyof HubOptions | 'qr' | 'help'; kind: 'int' | 'number' | 'string' | 'bool' | 'negbool'; help: string }
+interface Flag {
+  flag: string;
+  env: string;
+  key: keyof HubOptions | 'qr' | 'help';
+  kind: 'int' | 'number' | 'string' | 'bool' | 'negbool';
+  help: string;
+}
 
 export const FLAGS: Flag[] = [
   { flag: '--port', env: 'ROUNDEL_PORT', key: 'port', kind: 'int', help: 'HTTPS port, 0–65535 (default 8443)' },
   { flag: '--host', env: 'ROUNDEL_HOST', key: 'host', kind: 'string', help: 'interface address (default 0.0.0.0)' },
   { flag: '--data', env: 'ROUNDEL_DATA', key: 'dataDir', kind: 'string', help: 'data directory (default ./.data)' },
-  { flag: '--admin-token', env: 'ROUNDEL_ADMIN_TOKEN', key: 'adminToken', kind: 'string', help: 'admin token (default: random, kept in the data dir)' },
-  { flag: '--read-token', env: 'ROUNDEL_READ_TOKEN', key: 'readToken', kind: 'string', help: 'read token for robots (default: random, kept)' },
+  {
+    flag: '--admin-token',
+    env: 'ROUNDEL_ADMIN_TOKEN',
+    key: 'adminToken',
+    kind: 'string',
+    help: 'admin token (default: random, kept in the data dir)',
+  },
+  {
+    flag: '--read-token',
+    env: 'ROUNDEL_READ_TOKEN',
+    key: 'readToken',
+    kind: 'string',
+    help: 'read token for robots (default: random, kept)',
+  },
   { flag: '--cert', env: 'ROUNDEL_CERT', key: 'certFile', kind: 'string', help: 'PEM certificate to use instead of the local CA' },
   { flag: '--key', env: 'ROUNDEL_KEY', key: 'keyFile', kind: 'string', help: 'PEM private key for --cert' },
   { flag: '--no-qr', env: 'ROUNDEL_NO_QR', key: 'qr', kind: 'negbool', help: 'do not print the QR code' },
-  { flag: '--log-level', env: 'ROUNDEL_LOG_LEVEL', key: 'logLevel', kind: 'string', help: 'silent, error, warn, info or debug (default info)' },
-  { flag: '--max-message-bytes', env: 'ROUNDEL_MAX_MESSAGE_BYTES', key: 'maxMessageBytes', kind: 'int', help: 'largest inbound message, 1024–67108864 (default 262144)' },
+  {
+    flag: '--log-level',
+    env: 'ROUNDEL_LOG_LEVEL',
+    key: 'logLevel',
+    kind: 'string',
+    help: 'silent, error, warn, info or debug (default info)',
+  },
+  {
+    flag: '--max-message-bytes',
+    env: 'ROUNDEL_MAX_MESSAGE_BYTES',
+    key: 'maxMessageBytes',
+    kind: 'int',
+    help: 'largest inbound message, 1024–67108864 (default 262144)',
+  },
   { flag: '--camera-rate', env: 'ROUNDEL_CAMERA_RATE', key: 'cameraRatePerS', kind: 'int', help: 'messages/s per camera (default 120)' },
-  { flag: '--consumer-rate', env: 'ROUNDEL_CONSUMER_RATE', key: 'consumerRatePerS', kind: 'int', help: 'messages/s per dashboard or robot (default 20)' },
-  { flag: '--camera-budget-ms', env: 'ROUNDEL_CAMERA_BUDGET_MS', key: 'cameraBudgetMsPerS', kind: 'int', help: 'hub time (ms) one camera may take per second, 1–1000 (default 100)' },
-  { flag: '--min-range', env: 'ROUNDEL_MIN_RANGE', key: 'minRangeM', kind: 'number', help: 'nearest plausible marker distance from a camera, m (default 0.05)' },
-  { flag: '--max-range', env: 'ROUNDEL_MAX_RANGE', key: 'maxRangeM', kind: 'number', help: 'farthest plausible marker distance from a camera, m (default 50)' },
+  {
+    flag: '--consumer-rate',
+    env: 'ROUNDEL_CONSUMER_RATE',
+    key: 'consumerRatePerS',
+    kind: 'int',
+    help: 'messages/s per dashboard or robot (default 20)',
+  },
+  {
+    flag: '--camera-budget-ms',
+    env: 'ROUNDEL_CAMERA_BUDGET_MS',
+    key: 'cameraBudgetMsPerS',
+    kind: 'int',
+    help: 'hub time (ms) one camera may take per second, 1–1000 (default 100)',
+  },
+  {
+    flag: '--min-range',
+    env: 'ROUNDEL_MIN_RANGE',
+    key: 'minRangeM',
+    kind: 'number',
+    help: 'nearest plausible marker distance from a camera, m (default 0.05)',
+  },
+  {
+    flag: '--max-range',
+    env: 'ROUNDEL_MAX_RANGE',
+    key: 'maxRangeM',
+    kind: 'number',
+    help: 'farthest plausible marker distance from a camera, m (default 50)',
+  },
   { flag: '--help', env: '', key: 'help', kind: 'bool', help: 'print this help' },
 ];
 
-export interface CliOptions { hub: HubOptions; qr: boolean; help: boolean }
+export interface CliOptions {
+  hub: HubOptions;
+  qr: boolean;
+  help: boolean;
+}
 
 /** Parses argv (without node and script) and the environment; flags win over environment variables. */
 export function parseCli(argv: string[], env: NodeJS.ProcessEnv = process.env): CliOptions {
@@ -208,6 +274,9 @@ export function parseCli(argv: string[], env: NodeJS.ProcessEnv = process.env): 
 }
 
 export function helpText(): string {
-  const rows = FLAGS.map((f) => `  ${(f.flag + (f.kind === 'int' || f.kind === 'number' || f.kind === 'string' ? ' VALUE' : '')).padEnd(26)} ${f.help}${f.env ? `  [${f.env}]` : ''}`);
+  const rows = FLAGS.map(
+    (f) =>
+      `  ${(f.flag + (f.kind === 'int' || f.kind === 'number' || f.kind === 'string' ? ' VALUE' : '')).padEnd(26)} ${f.help}${f.env ? `  [${f.env}]` : ''}`,
+  );
   return ['Usage: npm start -- [options]', '', 'Starts the Roundel hub (HTTPS + WebSocket on one port).', '', ...rows, ''].join('\n');
 }

@@ -20,7 +20,9 @@ export function indexPage(info: { publicFiles: string[]; cameraBuilt: boolean; d
   const files = info.publicFiles.length
     ? `<ul>${info.publicFiles.map((f) => `<li><a href="/${encodeURI(f)}">${escapeHtml(f)}</a></li>`).join('')}</ul>`
     : '<p>(public/ is empty)</p>';
-  return page('Roundel hub', `<h1>Roundel hub</h1>
+  return page(
+    'Roundel hub',
+    `<h1>Roundel hub</h1>
 <ul>
 <li><a href="/dashboard/">Dashboard</a>${info.dashboardBuilt ? '' : ' (not built yet)'} — open it with the admin URL printed in the hub's terminal.</li>
 <li><a href="/camera/">Camera</a>${info.cameraBuilt ? '' : ' (not built yet)'} — phones open it from a join QR code.</li>
@@ -28,26 +30,37 @@ export function indexPage(info: { publicFiles: string[]; cameraBuilt: boolean; d
 <li><a href="/ca.crt">ca.crt</a> — the certificate authority itself.</li>
 </ul>
 <h2>Printable files</h2>
-${files}`);
+${files}`,
+  );
 }
 
 export function placeholderPage(app: 'camera' | 'dashboard', distDir: string, present: string[]): string {
-  const list = present.length ? `<ul>${present.map((f) => `<li><code>${escapeHtml(f)}</code></li>`).join('')}</ul>` : '<p>Nothing there yet.</p>';
-  return page(`Roundel ${app} — not built`, `<h1>The ${app} app is not built</h1>
+  const list = present.length
+    ? `<ul>${present.map((f) => `<li><code>${escapeHtml(f)}</code></li>`).join('')}</ul>`
+    : '<p>Nothing there yet.</p>';
+  return page(
+    `Roundel ${app} — not built`,
+    `<h1>The ${app} app is not built</h1>
 <p>The hub serves <code>${escapeHtml(distDir)}</code> at <code>/${app}/</code>, and that folder does not exist or has no <code>index.html</code>.
 Build it with <code>npm run build -w apps/${app}</code> (or start the hub with <code>npm start</code>, which builds what it serves).</p>
 <p>What is in <code>apps/${app}/</code> now:</p>
 ${list}
-<p><a href="/">Back to the hub</a></p>`);
+<p><a href="/">Back to the hub</a></p>`,
+  );
 }
 
 export function trustPage(caFingerprint: string | null): string {
   if (caFingerprint === null) {
-    return page('Trust the Roundel hub', `<h1>Trust the Roundel hub</h1>
+    return page(
+      'Trust the Roundel hub',
+      `<h1>Trust the Roundel hub</h1>
 <p>This hub runs with a certificate you supplied (<code>--cert</code>/<code>--key</code>), so there is no local CA to install.
-Trust that certificate's issuer the way your organisation does.</p>`);
+Trust that certificate's issuer the way your organisation does.</p>`,
+    );
   }
-  return page('Trust the Roundel hub', `<h1>Trust the Roundel hub</h1>
+  return page(
+    'Trust the Roundel hub',
+    `<h1>Trust the Roundel hub</h1>
 <p>The hub made its own small certificate authority (CA) and signed its HTTPS certificate with it. Until a device trusts
 the CA, the browser warns about the connection; the camera page still works after you accept the warning, but it cannot be
 installed as an app or work offline. Install the CA once per device:</p>
@@ -92,5 +105,6 @@ Check that the fingerprint your device shows matches this one.</p>
 (package <code>libnss3-tools</code>), or Settings → Privacy and security → Security → Manage certificates → Authorities → Import.
 Firefox: Settings → Certificates → View Certificates → Authorities → Import.</li>
 </ol>
-<p>The CA stays valid for ten years and is kept in the hub's data directory (<code>certs/ca.crt</code>); deleting it makes every device trust a new one.</p>`);
+<p>The CA stays valid for ten years and is kept in the hub's data directory (<code>certs/ca.crt</code>); deleting it makes every device trust a new one.</p>`,
+  );
 }

@@ -33,7 +33,9 @@ function endsWithMagic(path: string): boolean {
 }
 
 /** Every complete record of a (possibly truncated) MCAP file, read until the first incomplete or bad one. */
-async function readComplete(path: string): Promise<{ schemas: McapTypes.Schema[]; channels: McapTypes.Channel[]; messages: McapTypes.Message[] }> {
+async function readComplete(
+  path: string,
+): Promise<{ schemas: McapTypes.Schema[]; channels: McapTypes.Channel[]; messages: McapTypes.Message[] }> {
   const reader = new McapStreamReader({ validateCrcs: true });
   const out = { schemas: [] as McapTypes.Schema[], channels: [] as McapTypes.Channel[], messages: [] as McapTypes.Message[] };
   const fh = await open(path, 'r');
@@ -44,7 +46,7 @@ async function readComplete(path: string): Promise<{ schemas: McapTypes.Schema[]
       if (bytesRead === 0) break;
       reader.append(buf.subarray(0, bytesRead).slice());
       try {
-        for (let r; (r = reader.nextRecord()); ) {
+        for (let r; (r = reader.nextRecord());) {
           if (r.type === 'Schema') out.schemas.push(r);
           else if (r.type === 'Channel') out.channels.push(r);
           else if (r.type === 'Message') out.messages.push(r);
@@ -67,7 +69,9 @@ class FileOut implements IWritable {
     this.pos += BigInt(b.byteLength);
     return undefined;
   }
-  position(): bigint { return this.pos; }
+  position(): bigint {
+    return this.pos;
+  }
 }
 
 async function repair(dir: string, name: string): Promise<RecoveredRecording> {
@@ -83,7 +87,15 @@ async function repair(dir: string, name: string): Promise<RecoveredRecording> {
   const channelIds = new Map<number, number>();
   const posesChannels = new Set<number>();
   for (const c of channels) {
-    channelIds.set(c.id, w.registerChannel({ schemaId: schemaIds.get(c.schemaId) ?? 0, topic: c.topic, messageEncoding: c.messageEncoding, metadata: c.metadata }));
+    channelIds.set(
+      c.id,
+      w.registerChannel({
+        schemaId: schemaIds.get(c.schemaId) ?? 0,
+        topic: c.topic,
+        messageEncoding: c.messageEncoding,
+        metadata: c.metadata,
+      }),
+    );
     if (c.topic === MCAP_POSES_TOPIC) posesChannels.add(c.id);
   }
   let chunkFirst = -1n;
@@ -134,7 +146,7 @@ export async function recoverRecordings(dir: string, log: Logger): Promise<Recov
       out.push(r);
       process.stderr.write(
         `[roundel error] recording ${n} was interrupted (the hub stopped without closing it): repaired it with ${r.messages} messages` +
-        `${r.csvRows !== null ? `, and rewrote its CSV with the same ${r.csvRows} poses` : ''}; the interrupted files are kept as *.interrupted\n`,
+          `${r.csvRows !== null ? `, and rewrote its CSV with the same ${r.csvRows} poses` : ''}; the interrupted files are kept as *.interrupted\n`,
       );
     } catch (err) {
       log.error(`could not repair the interrupted recording ${n}: ${err instanceof Error ? err.message : String(err)}`);

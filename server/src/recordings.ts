@@ -6,7 +6,11 @@ import { basename, join } from 'node:path';
 /** A recording file name as the Recorder writes them: no directories, no dot-dot, .csv or .mcap. */
 const FILE_NAME = /^[A-Za-z0-9_-][A-Za-z0-9_.-]{0,199}\.(csv|mcap)$/;
 
-export interface RecordingFile { format: 'csv' | 'mcap'; name: string; bytes: number }
+export interface RecordingFile {
+  format: 'csv' | 'mcap';
+  name: string;
+  bytes: number;
+}
 export interface RecordingEntry {
   /** File name without extension, e.g. roundel-2026-12-12T14-52-00-000Z. */
   name: string;
@@ -36,7 +40,7 @@ function csvStats(path: string, bytes: number): { durationMs: number | null; row
     // Rows: count newlines in the whole file, in chunks.
     let lines = 0;
     const chunk = Buffer.alloc(1 << 16);
-    for (let pos = 0; pos < bytes; ) {
+    for (let pos = 0; pos < bytes;) {
       const n = readSync(fd, chunk, 0, chunk.length, pos);
       if (n <= 0) break;
       for (let i = 0; i < n; i++) if (chunk[i] === 10) lines++;
@@ -74,7 +78,11 @@ export function listRecordings(dir: string, activePath?: string | null): Recordi
     const format = n.endsWith('.csv') ? 'csv' : 'mcap';
     const base = n.slice(0, -(format.length + 1));
     let e = byBase.get(base);
-    if (!e) byBase.set(base, (e = { name: base, files: [], bytes: 0, durationMs: null, rows: null, modifiedMs: st.mtimeMs, active: base === activeBase }));
+    if (!e)
+      byBase.set(
+        base,
+        (e = { name: base, files: [], bytes: 0, durationMs: null, rows: null, modifiedMs: st.mtimeMs, active: base === activeBase }),
+      );
     e.files.push({ format, name: n, bytes: st.size });
     e.bytes += st.size;
     e.modifiedMs = Math.max(e.modifiedMs, st.mtimeMs);
@@ -96,14 +104,21 @@ export function listRecordings(dir: string, activePath?: string | null): Recordi
  * Sends one recording file as an attachment. Only exact names from the directory listing are served (no paths,
  * no `..`, no encoded separators); a file still being written is refused with 409.
  */
-export function sendRecording(res: ServerResponse, dir: string, rawName: string, method: string, activePath?: string | null): { status: number; message?: string } {
+export function sendRecording(
+  res: ServerResponse,
+  dir: string,
+  rawName: string,
+  method: string,
+  activePath?: string | null,
+): { status: number; message?: string } {
   let name: string;
   try {
     name = decodeURIComponent(rawName);
   } catch {
     return { status: 400, message: 'the file name does not decode' };
   }
-  if (!FILE_NAME.test(name) || name.includes('..')) return { status: 400, message: 'expected a recording file name like roundel-….csv or roundel-….mcap (no paths)' };
+  if (!FILE_NAME.test(name) || name.includes('..'))
+    return { status: 400, message: 'expected a recording file name like roundel-….csv or roundel-….mcap (no paths)' };
   let listed: string[];
   try {
     listed = readdirSync(dir);
@@ -112,7 +127,8 @@ export function sendRecording(res: ServerResponse, dir: string, rawName: string,
   }
   if (!listed.includes(name)) return { status: 404, message: `no recording named ${name}` };
   const activeBase = activePath ? basename(activePath).replace(/\.(csv|mcap)$/, '') : null;
-  if (activeBase && name.replace(/\.(csv|mcap)$/, '') === activeBase) return { status: 409, message: `${name} is still being recorded; stop the recording first` };
+  if (activeBase && name.replace(/\.(csv|mcap)$/, '') === activeBase)
+    return { status: 409, message: `${name} is still being recorded; stop the recording first` };
   const path = join(dir, name);
   const st = statSync(path);
   if (!st.isFile()) return { status: 404, message: `no recording named ${name}` };
@@ -123,6 +139,9 @@ export function sendRecording(res: ServerResponse, dir: string, rawName: string,
     'Cache-Control': 'no-store',
   });
   if (method === 'HEAD') res.end();
-  else createReadStream(path).on('error', () => res.destroy()).pipe(res);
+  else
+    createReadStream(path)
+      .on('error', () => res.destroy())
+      .pipe(res);
   return { status: 200 };
 }

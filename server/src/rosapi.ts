@@ -3,12 +3,22 @@
 import { rosTime } from '@roundel/protocol';
 
 /** A topic the rosbridge endpoint publishes and its ROS message type (ROS 1 spelling, as rosapi reports it). */
-export interface RosTopic { topic: string; type: string }
+export interface RosTopic {
+  topic: string;
+  type: string;
+}
 
 export type RosapiReply = { ok: true; values: Record<string, unknown> } | { ok: false; message: string };
 
 /** Services answered, without the leading slash. */
-export const ROSAPI_SERVICES = ['rosapi/topics', 'rosapi/topic_type', 'rosapi/topics_for_type', 'rosapi/get_time', 'rosapi/services', 'rosapi/nodes'] as const;
+export const ROSAPI_SERVICES = [
+  'rosapi/topics',
+  'rosapi/topic_type',
+  'rosapi/topics_for_type',
+  'rosapi/get_time',
+  'rosapi/services',
+  'rosapi/nodes',
+] as const;
 
 /** ROS 1 and ROS 2 spellings of a message type name compare equal (geometry_msgs/PoseStamped = geometry_msgs/msg/PoseStamped). */
 const sameType = (a: string, b: string) => a.replace('/msg/', '/') === b.replace('/msg/', '/');

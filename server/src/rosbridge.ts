@@ -1,8 +1,18 @@
 import type { WebSocket } from 'ws';
 import {
-  POSE_STAMPED_TYPE, POSE_STAMPED_TYPES, POSE_WITH_COVARIANCE_STAMPED_TYPES, ROS_WORLD_FRAME_ID, parsePoseTopic, parseRosbridge, poseTopic, rosTime,
-  toPoseStamped, toPoseWithCovarianceStamped,
-  type HubToRosbridge, type Pose, type RosStatusLevel,
+  POSE_STAMPED_TYPE,
+  POSE_STAMPED_TYPES,
+  POSE_WITH_COVARIANCE_STAMPED_TYPES,
+  ROS_WORLD_FRAME_ID,
+  parsePoseTopic,
+  parseRosbridge,
+  poseTopic,
+  rosTime,
+  toPoseStamped,
+  toPoseWithCovarianceStamped,
+  type HubToRosbridge,
+  type Pose,
+  type RosStatusLevel,
 } from '@roundel/protocol';
 import { RateLimiter } from './limits.ts';
 import { callRosapi, type RosTopic } from './rosapi.ts';
@@ -69,7 +79,10 @@ export class RosbridgeEndpoint {
 
   /** The topics this endpoint publishes now: the all-poses topic, then one per target seen. */
   topics(): RosTopic[] {
-    return [{ topic: ALL_POSES_TOPIC, type: 'geometry_msgs/PoseArray' }, ...[...this.targets].sort().map((t) => ({ topic: poseTopic(t), type: POSE_STAMPED_TYPE }))];
+    return [
+      { topic: ALL_POSES_TOPIC, type: 'geometry_msgs/PoseArray' },
+      ...[...this.targets].sort().map((t) => ({ topic: poseTopic(t), type: POSE_STAMPED_TYPE })),
+    ];
   }
 
   private send(c: RosClient, m: HubToRosbridge): void {
@@ -95,18 +108,26 @@ export class RosbridgeEndpoint {
         const targetId = parsePoseTopic(m.topic);
         let kind: Kind;
         if (m.topic === ALL_POSES_TOPIC) {
-          if (m.type && !POSE_ARRAY_TYPES.includes(m.type)) return this.status(c, 'error', `${m.topic} has type geometry_msgs/PoseArray, not ${m.type}`, m.id);
+          if (m.type && !POSE_ARRAY_TYPES.includes(m.type))
+            return this.status(c, 'error', `${m.topic} has type geometry_msgs/PoseArray, not ${m.type}`, m.id);
           kind = 'poseArray';
         } else if (targetId !== null) {
           if (!m.type || (POSE_STAMPED_TYPES as readonly string[]).includes(m.type)) kind = 'poseStamped';
           else if ((POSE_WITH_COVARIANCE_STAMPED_TYPES as readonly string[]).includes(m.type)) kind = 'poseWithCovariance';
-          else return this.status(c, 'error', `${m.topic} is geometry_msgs/PoseStamped or geometry_msgs/PoseWithCovarianceStamped, not ${m.type}`, m.id);
+          else
+            return this.status(
+              c,
+              'error',
+              `${m.topic} is geometry_msgs/PoseStamped or geometry_msgs/PoseWithCovarianceStamped, not ${m.type}`,
+              m.id,
+            );
         } else {
           return this.status(c, 'error', `unknown topic ${m.topic}; topics: /roundel/<targetId>/pose, ${ALL_POSES_TOPIC}`, m.id);
         }
         const id = m.id ?? '';
         let byId = c.subs.get(m.topic);
-        if (!byId?.has(id) && c.count >= MAX_SUBSCRIPTIONS) return this.status(c, 'error', `tooManySubscriptions: at most ${MAX_SUBSCRIPTIONS} per connection; unsubscribe first`, m.id);
+        if (!byId?.has(id) && c.count >= MAX_SUBSCRIPTIONS)
+          return this.status(c, 'error', `tooManySubscriptions: at most ${MAX_SUBSCRIPTIONS} per connection; unsubscribe first`, m.id);
         if (!byId) c.subs.set(m.topic, (byId = new Map()));
         if (!byId.has(id)) c.count++;
         // Subscribing again with the same id replaces that subscription's type and throttle, as rosbridge does.
@@ -128,14 +149,27 @@ export class RosbridgeEndpoint {
       }
       case 'call_service': {
         const reply = callRosapi(m.service, m.args, this.topics(), this.o.now());
-        const base = m.id === undefined ? { op: 'service_response' as const, service: m.service } : { op: 'service_response' as const, service: m.service, id: m.id };
-        if (reply === null) return this.send(c, { ...base, result: false, values: `service ${m.service} does not exist; this hub answers /rosapi/topics, /rosapi/topic_type, /rosapi/topics_for_type, /rosapi/get_time, /rosapi/services, /rosapi/nodes` });
+        const base =
+          m.id === undefined
+            ? { op: 'service_response' as const, service: m.service }
+            : { op: 'service_response' as const, service: m.service, id: m.id };
+        if (reply === null)
+          return this.send(c, {
+            ...base,
+            result: false,
+            values: `service ${m.service} does not exist; this hub answers /rosapi/topics, /rosapi/topic_type, /rosapi/topics_for_type, /rosapi/get_time, /rosapi/services, /rosapi/nodes`,
+          });
         return this.send(c, reply.ok ? { ...base, result: true, values: reply.values } : { ...base, result: false, values: reply.message });
       }
       case 'set_level':
         return;
       default:
-        return this.status(c, 'error', `op "${m.op}" is not supported: this endpoint publishes Roundel poses (subscribe/unsubscribe) and answers rosapi services (call_service)`, m.id);
+        return this.status(
+          c,
+          'error',
+          `op "${m.op}" is not supported: this endpoint publishes Roundel poses (subscribe/unsubscribe) and answers rosapi services (call_service)`,
+          m.id,
+        );
     }
   }
 
@@ -163,14 +197,19 @@ export class RosbridgeEndpoint {
           if (sub.kind === 'poseArray') {
             arrayMsg ??= {
               header: { stamp: rosTime(timeMs), frame_id: ROS_WORLD_FRAME_ID },
-              poses: [...poses].sort((a, b) => (a.targetId < b.targetId ? -1 : 1)).map((p) => toPoseStamped(p, ROS_WORLD_FRAME_ID, p.timeMs ?? timeMs).pose),
+              poses: [...poses]
+                .sort((a, b) => (a.targetId < b.targetId ? -1 : 1))
+                .map((p) => toPoseStamped(p, ROS_WORLD_FRAME_ID, p.timeMs ?? timeMs).pose),
             };
             msg = arrayMsg;
           } else {
             const p = byId.get(sub.targetId as string);
             if (!p) continue;
             const stamp = p.timeMs ?? timeMs;
-            msg = sub.kind === 'poseStamped' ? toPoseStamped(p, ROS_WORLD_FRAME_ID, stamp) : toPoseWithCovarianceStamped(p, ROS_WORLD_FRAME_ID, stamp);
+            msg =
+              sub.kind === 'poseStamped'
+                ? toPoseStamped(p, ROS_WORLD_FRAME_ID, stamp)
+                : toPoseWithCovarianceStamped(p, ROS_WORLD_FRAME_ID, stamp);
           }
           sub.lastSentMs = now;
           // rosbridge's publish carries no subscription id: a client with two subscriptions on a topic gets each.

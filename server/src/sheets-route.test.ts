@@ -20,13 +20,22 @@ describe('/sheets/ route', () => {
   });
 
   test('bad options are a 400 naming the query parameter', () => {
-    expect(sheetResponse('/sheets/markers-a4.pdf', q('outer=abc'))).toMatchObject({ status: 400, body: expect.stringMatching(/^outer must be a number/) });
+    expect(sheetResponse('/sheets/markers-a4.pdf', q('outer=abc'))).toMatchObject({
+      status: 400,
+      body: expect.stringMatching(/^outer must be a number/),
+    });
     expect(sheetResponse('/sheets/markers-a4.pdf', q('outer=2'))).toMatchObject({ status: 400, body: expect.stringMatching(/^outer:/) });
-    expect(sheetResponse('/sheets/calibration-a4.svg', q('page=3'))).toMatchObject({ status: 400, body: expect.stringMatching(/page must be/) });
+    expect(sheetResponse('/sheets/calibration-a4.svg', q('page=3'))).toMatchObject({
+      status: 400,
+      body: expect.stringMatching(/page must be/),
+    });
   });
 
   test('a calibration grid that does not fit the paper says which spacing would', () => {
-    expect(sheetResponse('/sheets/calibration-letter.pdf', q())).toMatchObject({ status: 400, body: expect.stringMatching(/^spacing: .*at most 18\.9 mm/) });
+    expect(sheetResponse('/sheets/calibration-letter.pdf', q())).toMatchObject({
+      status: 400,
+      body: expect.stringMatching(/^spacing: .*at most 18\.9 mm/),
+    });
     expect(sheetResponse('/sheets/calibration-letter.pdf', q('spacing=0.018'))?.status).toBe(200);
   });
 

@@ -14,10 +14,24 @@ export interface SheetResponse {
  * cols, rows, spacing (calibration); page (SVG of a multi-page sheet).
  */
 // The default calibration grid (4 × 11, 20 mm) fits A4 only; on US Letter ask for spacing ≤ 0.0189.
-export const sheetNames = ['markers-a4.pdf', 'markers-letter.pdf', 'markers-a4.svg', 'markers-letter.svg', 'ids-a4.pdf', 'ids-letter.pdf', 'calibration-a4.pdf', 'calibration-a4.svg'];
+export const sheetNames = [
+  'markers-a4.pdf',
+  'markers-letter.pdf',
+  'markers-a4.svg',
+  'markers-letter.svg',
+  'ids-a4.pdf',
+  'ids-letter.pdf',
+  'calibration-a4.pdf',
+  'calibration-a4.svg',
+];
 
 /** What the hub is set to: the defaults of the marker sheets (the detector settings' diameters and ID code). */
-export interface SheetDefaults { outerDiameterM: number; innerDiameterM: number; idBits: number; idMinHamming: number }
+export interface SheetDefaults {
+  outerDiameterM: number;
+  innerDiameterM: number;
+  idBits: number;
+  idMinHamming: number;
+}
 
 const error = (message: string): SheetResponse => ({ status: 400, type: 'text/plain; charset=utf-8', body: message + '\n' });
 
@@ -36,12 +50,16 @@ export function sheetResponse(path: string, q: URLSearchParams, defaults?: Sheet
   if (!m) return null;
   const [, kind, paper, format] = m as unknown as [string, 'markers' | 'ids' | 'calibration', PaperName, 'pdf' | 'svg'];
   const opts: Record<string, number> = {};
-  if (defaults && kind !== 'calibration') Object.assign(opts, { outerDiameterM: defaults.outerDiameterM, innerDiameterM: defaults.innerDiameterM });
+  if (defaults && kind !== 'calibration')
+    Object.assign(opts, { outerDiameterM: defaults.outerDiameterM, innerDiameterM: defaults.innerDiameterM });
   if (defaults && kind === 'ids') Object.assign(opts, { bits: defaults.idBits, minHamming: defaults.idMinHamming });
   const markers = { outer: 'outerDiameterM', inner: 'innerDiameterM', perPage: 'perPage', count: 'count' };
-  const names: Record<string, string> = kind === 'markers' ? markers
-    : kind === 'ids' ? { ...markers, bits: 'bits', hamming: 'minHamming' }
-    : { cols: 'cols', rows: 'rows', spacing: 'spacingM' };
+  const names: Record<string, string> =
+    kind === 'markers'
+      ? markers
+      : kind === 'ids'
+        ? { ...markers, bits: 'bits', hamming: 'minHamming' }
+        : { cols: 'cols', rows: 'rows', spacing: 'spacingM' };
   for (const [param, option] of Object.entries(names)) {
     const v = numberParam(q, param);
     if (typeof v === 'string') return error(v);
@@ -49,7 +67,12 @@ export function sheetResponse(path: string, q: URLSearchParams, defaults?: Sheet
   }
   let pages: Page[];
   try {
-    pages = kind === 'markers' ? markerSheet({ ...opts, paper }) : kind === 'ids' ? idMarkerSheet({ ...opts, paper }) : [calibrationSheet({ ...opts, paper })];
+    pages =
+      kind === 'markers'
+        ? markerSheet({ ...opts, paper })
+        : kind === 'ids'
+          ? idMarkerSheet({ ...opts, paper })
+          : [calibrationSheet({ ...opts, paper })];
   } catch (e) {
     // The library names its option (e.g. "outerDiameterM: …"); say which query parameter that is.
     const back = Object.fromEntries(Object.entries(names).map(([p, o]) => [o, p]));
@@ -61,6 +84,12 @@ export function sheetResponse(path: string, q: URLSearchParams, defaults?: Sheet
   const pageParam = numberParam(q, 'page');
   if (typeof pageParam === 'string') return error(pageParam);
   const page = pageParam ?? 1;
-  if (!Number.isInteger(page) || page < 1 || page > pages.length) return error(`page must be an integer in 1..${pages.length}, got ${page}`);
-  return { status: 200, type: 'image/svg+xml', body: pageToSVG(pages[page - 1]), filename: pages.length > 1 ? `${base}-p${page}.svg` : `${base}.svg` };
+  if (!Number.isInteger(page) || page < 1 || page > pages.length)
+    return error(`page must be an integer in 1..${pages.length}, got ${page}`);
+  return {
+    status: 200,
+    type: 'image/svg+xml',
+    body: pageToSVG(pages[page - 1]),
+    filename: pages.length > 1 ? `${base}-p${page}.svg` : `${base}.svg`,
+  };
 }

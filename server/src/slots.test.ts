@@ -37,7 +37,13 @@ describe('SlotTable', () => {
     const t = new SlotTable(grid);
     t.join('a', 'r0c0');
     t.join('b', 'r0c1');
-    expect(t.move('a', 'r0c1')).toEqual({ ok: true, moved: [{ deviceId: 'a', slot: 'r0c1' }, { deviceId: 'b', slot: 'r0c0' }] });
+    expect(t.move('a', 'r0c1')).toEqual({
+      ok: true,
+      moved: [
+        { deviceId: 'a', slot: 'r0c1' },
+        { deviceId: 'b', slot: 'r0c0' },
+      ],
+    });
     expect(t.move('zzz', 'r0c0')).toMatchObject({ ok: false, code: 'unknownCamera' });
   });
 

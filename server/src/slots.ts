@@ -1,6 +1,7 @@
 import { gridSlotIds, type GridConfig } from '@roundel/protocol';
 
-export type JoinResult = { ok: true; slot: string; previous: string | null } | { ok: false; code: 'slotTaken' | 'noFreeSlot' | 'unknownSlot'; message: string };
+export type JoinResult =
+  { ok: true; slot: string; previous: string | null } | { ok: false; code: 'slotTaken' | 'noFreeSlot' | 'unknownSlot'; message: string };
 
 /**
  * Which device owns which slot. Assignments (deviceId → slot) are persistent and survive disconnects, so a
@@ -13,7 +14,10 @@ export class SlotTable {
   /** deviceIds connected now. */
   private readonly live = new Set<string>();
 
-  constructor(private grid: GridConfig, saved: Record<string, string> = {}) {
+  constructor(
+    private grid: GridConfig,
+    saved: Record<string, string> = {},
+  ) {
     this.slots = gridSlotIds(grid);
     for (const [device, slot] of Object.entries(saved)) {
       if (this.slots.includes(slot) && !this.ownerOf(slot)) this.assignments.set(device, slot);
@@ -49,7 +53,8 @@ export class SlotTable {
     const previous = this.assignments.get(deviceId) ?? null;
     let slot: string | undefined;
     if (requested !== undefined) {
-      if (!this.has(requested)) return { ok: false, code: 'unknownSlot', message: `slot ${requested} is not in the ${this.grid.rows}×${this.grid.cols} grid` };
+      if (!this.has(requested))
+        return { ok: false, code: 'unknownSlot', message: `slot ${requested} is not in the ${this.grid.rows}×${this.grid.cols} grid` };
       const owner = this.ownerOf(requested);
       if (owner !== null && owner !== deviceId && this.live.has(owner) && !force) {
         return { ok: false, code: 'slotTaken', message: `slot ${requested} is held by connected camera ${owner}` };
@@ -59,7 +64,8 @@ export class SlotTable {
       slot = previous;
     } else {
       slot = this.slots.find((s) => this.ownerOf(s) === null) ?? this.slots.find((s) => !this.live.has(this.ownerOf(s) as string));
-      if (slot === undefined) return { ok: false, code: 'noFreeSlot', message: `all ${this.slots.length} slots are held by connected cameras` };
+      if (slot === undefined)
+        return { ok: false, code: 'noFreeSlot', message: `all ${this.slots.length} slots are held by connected cameras` };
     }
     const owner = this.ownerOf(slot);
     if (owner !== null && owner !== deviceId) this.assignments.delete(owner);
@@ -73,9 +79,16 @@ export class SlotTable {
   }
 
   /** Moves a device to `slot`; a device already there takes the mover's old slot (or none). Returns who moved where. */
-  move(deviceId: string, slot: string): { ok: true; moved: { deviceId: string; slot: string | null }[] } | { ok: false; code: 'unknownSlot' | 'unknownCamera'; message: string } {
-    if (!this.has(slot)) return { ok: false, code: 'unknownSlot', message: `slot ${slot} is not in the ${this.grid.rows}×${this.grid.cols} grid` };
-    if (!this.assignments.has(deviceId) && !this.live.has(deviceId)) return { ok: false, code: 'unknownCamera', message: `no camera with deviceId ${deviceId} is known` };
+  move(
+    deviceId: string,
+    slot: string,
+  ):
+    | { ok: true; moved: { deviceId: string; slot: string | null }[] }
+    | { ok: false; code: 'unknownSlot' | 'unknownCamera'; message: string } {
+    if (!this.has(slot))
+      return { ok: false, code: 'unknownSlot', message: `slot ${slot} is not in the ${this.grid.rows}×${this.grid.cols} grid` };
+    if (!this.assignments.has(deviceId) && !this.live.has(deviceId))
+      return { ok: false, code: 'unknownCamera', message: `no camera with deviceId ${deviceId} is known` };
     const old = this.assignments.get(deviceId) ?? null;
     const other = this.ownerOf(slot);
     const moved: { deviceId: string; slot: string | null }[] = [];
@@ -94,7 +107,11 @@ export class SlotTable {
     this.grid = grid;
     this.slots = gridSlotIds(grid);
     const dropped: string[] = [];
-    for (const [d, s] of this.assignments) if (!this.slots.includes(s)) { this.assignments.delete(d); dropped.push(d); }
+    for (const [d, s] of this.assignments)
+      if (!this.slots.includes(s)) {
+        this.assignments.delete(d);
+        dropped.push(d);
+      }
     return dropped;
   }
 

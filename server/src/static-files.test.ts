@@ -21,7 +21,17 @@ describe('resolveInside', () => {
   });
 
   it('refuses every way out of the root', () => {
-    for (const p of ['/../outside.txt', '/sub/../../outside.txt', '/%2e%2e/outside.txt', '/..%2foutside.txt', '/..%5coutside.txt', '/sub\\..\\..\\outside.txt', '/a%00.txt', '/%E0%A4%A', '/escape.txt']) {
+    for (const p of [
+      '/../outside.txt',
+      '/sub/../../outside.txt',
+      '/%2e%2e/outside.txt',
+      '/..%2foutside.txt',
+      '/..%5coutside.txt',
+      '/sub\\..\\..\\outside.txt',
+      '/a%00.txt',
+      '/%E0%A4%A',
+      '/escape.txt',
+    ]) {
       expect(resolveInside(root, p), p).toBeNull();
     }
   });

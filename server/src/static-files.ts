@@ -88,14 +88,19 @@ export function sendStatic(res: ServerResponse, root: string, urlPath: string, m
     res.end();
     return true;
   }
-  createReadStream(target).on('error', () => res.destroy()).pipe(res);
+  createReadStream(target)
+    .on('error', () => res.destroy())
+    .pipe(res);
   return true;
 }
 
 /** Top-level entries of a folder (for the index and placeholder pages); [] when it does not exist. */
 export function listDir(dir: string): string[] {
   try {
-    return readdirSync(dir, { withFileTypes: true }).filter((d) => !d.name.startsWith('.')).map((d) => d.name + (d.isDirectory() ? '/' : '')).sort();
+    return readdirSync(dir, { withFileTypes: true })
+      .filter((d) => !d.name.startsWith('.'))
+      .map((d) => d.name + (d.isDirectory() ? '/' : ''))
+      .sort();
   } catch {
     return [];
   }

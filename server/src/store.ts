@@ -17,7 +17,11 @@ export function writeFileAtomic(path: string, data: string | Uint8Array, mode = 
   renameSync(tmp, path);
   try {
     const dfd = openSync(join(path, '..'), 'r');
-    try { fsyncSync(dfd); } finally { closeSync(dfd); }
+    try {
+      fsyncSync(dfd);
+    } finally {
+      closeSync(dfd);
+    }
   } catch {
     // Directory fsync is not supported everywhere (e.g. Windows); the rename is still atomic.
   }
@@ -46,7 +50,10 @@ export class JsonStore {
   /** Files found corrupt at load time, with the path each was moved to and whether the backup replaced it. */
   readonly corrupt: CorruptFile[] = [];
 
-  constructor(readonly dir: string, private readonly log: Logger) {
+  constructor(
+    readonly dir: string,
+    private readonly log: Logger,
+  ) {
     mkdirSync(dir, { recursive: true, mode: 0o700 });
   }
 
@@ -90,7 +97,9 @@ export class JsonStore {
       if (problem === null) return defaults();
       this.corrupt.push({ name, ...problem });
       // Reported even with --log-level silent: losing configuration must never go unnoticed.
-      process.stderr.write(`[roundel error] ${p} is corrupt (${problem.reason}); kept it as ${problem.movedTo}, no backup ${bak}: started with defaults for ${name}\n`);
+      process.stderr.write(
+        `[roundel error] ${p} is corrupt (${problem.reason}); kept it as ${problem.movedTo}, no backup ${bak}: started with defaults for ${name}\n`,
+      );
       return defaults();
     }
     const backup = read(bak);
@@ -102,8 +111,14 @@ export class JsonStore {
       return backup.value;
     }
     const bakMovedTo = this.moveAside(bak);
-    this.corrupt.push({ name, movedTo: problem?.movedTo ?? bakMovedTo, reason: `${problem?.reason ?? 'missing'}; backup: ${backup.reason}` });
-    process.stderr.write(`[roundel error] ${what}, and its backup is corrupt too (${backup.reason}; kept it as ${bakMovedTo}): started with defaults for ${name}\n`);
+    this.corrupt.push({
+      name,
+      movedTo: problem?.movedTo ?? bakMovedTo,
+      reason: `${problem?.reason ?? 'missing'}; backup: ${backup.reason}`,
+    });
+    process.stderr.write(
+      `[roundel error] ${what}, and its backup is corrupt too (${backup.reason}; kept it as ${bakMovedTo}): started with defaults for ${name}\n`,
+    );
     this.log.debug(`corrupt file ${name} moved aside`);
     return defaults();
   }

@@ -10,7 +10,11 @@ export function randomToken(bytes = 32): string {
  * enough for a small QR). After the slot's token was rotated n times the message is "join:" + slotId + ":" + n.
  */
 export function joinToken(secret: string, slotId: string, rotation = 0): string {
-  return createHmac('sha256', secret).update('join:' + slotId + (rotation > 0 ? `:${rotation}` : '')).digest().subarray(0, 16).toString('base64url');
+  return createHmac('sha256', secret)
+    .update('join:' + slotId + (rotation > 0 ? `:${rotation}` : ''))
+    .digest()
+    .subarray(0, 16)
+    .toString('base64url');
 }
 
 /** SHA-256 of a device secret, hex: what devices.json keeps (the secret itself stays on the phone). */
@@ -38,7 +42,10 @@ export class JoinTokens {
   private readonly cache = new Map<string, string>();
 
   /** `stored.joinRotations` is the stored slot → rotation count; rotate() updates it in place (the caller persists it). */
-  constructor(private readonly secret: string, private readonly stored: { joinRotations?: Record<string, number> }) {}
+  constructor(
+    private readonly secret: string,
+    private readonly stored: { joinRotations?: Record<string, number> },
+  ) {}
 
   /** The join token of a slot (or `any`). */
   get(slot: string): string {

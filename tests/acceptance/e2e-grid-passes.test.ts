@@ -8,15 +8,25 @@ import { join } from 'node:path';
 import { afterAll, beforeAll, describe, expect, test } from 'vitest';
 import { gridScene } from '@roundel/scene';
 import {
-  expectHandoffFrames, expectLagsMeasured, expectPlacementsRecovered, expectWorldError, largestGapFrames, setUpScenario,
-  type E2ERun, type HandoffCheck, type ScenarioResult,
+  expectHandoffFrames,
+  expectLagsMeasured,
+  expectPlacementsRecovered,
+  expectWorldError,
+  largestGapFrames,
+  setUpScenario,
+  type E2ERun,
+  type HandoffCheck,
+  type ScenarioResult,
 } from '../e2e-helpers.ts';
 
 const work = mkdtempSync(join(tmpdir(), 'roundel-e2e-grid-'));
 const log = (l: string) => console.log(`[e2e-grid] ${l}`);
 const seed = Number(process.env.ROUNDEL_E2E_SEED ?? 5);
 const scene = gridScene({
-  seed, passes: 3, speedMps: 1, videoLagS: { r1c1: 0.1 },
+  seed,
+  passes: 3,
+  speedMps: 1,
+  videoLagS: { r1c1: 0.1 },
   rig: { heightM: 2, spacingM: [2.126, 1.549], placementErrors: { maxYawDeg: 1.5, maxPositionM: 0.05, seed } },
 });
 const SLOTS = ['r0c0', 'r0c1', 'r1c0', 'r1c1'];
@@ -27,9 +37,15 @@ let dashboardTargets = 0;
 
 beforeAll(async () => {
   ({ result, checks } = await setUpScenario(scene, {
-    workDir: work, log, onRun: (r) => { run = r; },
+    workDir: work,
+    log,
+    onRun: (r) => {
+      run = r;
+    },
     atCrossingEnd: async (r) => {
-      const d = (await r.dashboard.evaluate('globalThis.__roundelDashboard?.drawn?.() ?? null')) as { targets: Record<string, unknown> } | null;
+      const d = (await r.dashboard.evaluate('globalThis.__roundelDashboard?.drawn?.() ?? null')) as {
+        targets: Record<string, unknown>;
+      } | null;
       dashboardTargets = d ? Object.keys(d.targets).length : 0;
     },
   }));
@@ -51,7 +67,12 @@ describe('four phones in a 2 × 2 grid, two targets', () => {
       const poses = result.errors.filter((p) => p.target === t);
       expect(poses.length, `target ${t} poses`).toBeGreaterThan(((result.crossToMs - result.crossFromMs) / 1000) * scene.fps * 0.9);
       expect(new Set(poses.map((p) => p.pose.pose.targetId)).size, `target ${t} track ids`).toBe(1);
-      const gap = largestGapFrames(run, poses.map((p) => p.pose), result.crossFromMs, result.crossToMs);
+      const gap = largestGapFrames(
+        run,
+        poses.map((p) => p.pose),
+        result.crossFromMs,
+        result.crossToMs,
+      );
       expect(gap.frames, `target ${t} gap`).toBeLessThanOrEqual(3);
       expect(new Set(poses.flatMap((p) => p.pose.pose.cameras ?? [])), `target ${t} seen by`).toEqual(new Set(SLOTS));
     }
@@ -62,11 +83,15 @@ describe('four phones in a 2 × 2 grid, two targets', () => {
 
   test('world error after registration, under every camera: median ≤ 5 mm, p99 ≤ 15 mm', () => expectWorldError(result, SLOTS));
 
-  test('the hub knows how late each phone shows the world (within 10 ms of its range), and corrects it', () => expectLagsMeasured(result, 10));
+  test('the hub knows how late each phone shows the world (within 10 ms of its range), and corrects it', () =>
+    expectLagsMeasured(result, 10));
 
   test('idle phones are paused, and each is resumed before a target leaves its neighbour’s view', () => {
     expectHandoffFrames(checks, 6); // each target crosses the four overlaps once
-    expect(checks.some((c) => c.frames - c.needed >= 30), 'some phone had nothing to do for 2 s').toBe(true);
+    expect(
+      checks.some((c) => c.frames - c.needed >= 30),
+      'some phone had nothing to do for 2 s',
+    ).toBe(true);
   });
 
   test('the dashboard draws both targets', () => {

@@ -3,11 +3,25 @@ import { readFileSync } from 'node:fs';
 import { performance } from 'node:perf_hooks';
 import { pathToFileURL } from 'node:url';
 import { createDetector, decodeIds, defaultIdOptions, detectorWasmUrl, makeIdSet, type Target } from '@roundel/detector';
-import { createRng, facingCamera, makeCamera, randomMarkerScene, renderScene, type CameraModel, type ScenePlanar, type Vec3 } from '@roundel/scene';
+import {
+  createRng,
+  facingCamera,
+  makeCamera,
+  randomMarkerScene,
+  renderScene,
+  type CameraModel,
+  type ScenePlanar,
+  type Vec3,
+} from '@roundel/scene';
 import { locateTargets } from './locate.ts';
 
-const OUTER = 0.122, INNER = 0.05;
-const resolutions: [number, number][] = [[640, 480], [1280, 720], [1920, 1080]];
+const OUTER = 0.122,
+  INNER = 0.05;
+const resolutions: [number, number][] = [
+  [640, 480],
+  [1280, 720],
+  [1920, 1080],
+];
 const counts = [0, 1, 20, 50];
 const SEQUENCE = 5; // frames per scene (coprime with the periodic full scan); markers move a few pixels between them
 const args = new Set(process.argv.slice(2));
@@ -24,14 +38,16 @@ export function sequence(cam: CameraModel, count: number, seed: number) {
   const rng = createRng(seed);
   const cols = Math.max(1, Math.ceil(Math.sqrt((count || 1) * (cam.width / cam.height))));
   const rows = Math.max(1, Math.ceil((count || 1) / cols));
-  const cellW = cam.width / cols, cellH = cam.height / rows;
+  const cellW = cam.width / cols,
+    cellH = cam.height / rows;
   // Apparent outer radius ≈ 28 % of the smaller cell side, so markers never overlap.
   const radiusPx = Math.min(0.28 * Math.min(cellW, cellH), 120);
-  const z = (OUTER / 2) * cam.fx / radiusPx;
+  const z = ((OUTER / 2) * cam.fx) / radiusPx;
   const place = (u: number, v: number, depth: number): Vec3 => [((u - cam.cx) / cam.fx) * depth, ((v - cam.cy) / cam.fy) * depth, depth];
   const markers: { u: number; v: number; tilt: number; axis: number; du: number; dv: number }[] = [];
   for (let i = 0; i < count; i++) {
-    const r = Math.floor(i / cols), c = i % cols;
+    const r = Math.floor(i / cols),
+      c = i % cols;
     markers.push({
       u: (c + 0.5) * cellW + (rng() - 0.5) * 0.2 * cellW,
       v: (r + 0.5) * cellH + (rng() - 0.5) * 0.2 * cellH,
@@ -47,8 +63,17 @@ export function sequence(cam: CameraModel, count: number, seed: number) {
   for (let i = 0; i < nd; i++) {
     const p = place(rng() * cam.width, rng() * cam.height, z * 1.3);
     const kind = i % 3;
-    if (kind === 0) distractors.push({ kind: 'strokes', position: p, R: facingCamera(p, 0.2, i, 0), text: 'OCe8', letterHeightM: 0.05, paperM: 0 });
-    else if (kind === 1) distractors.push({ kind: 'ring', position: p, R: facingCamera(p, 0.3, i, 0), outerDiameterM: 0.09, innerDiameterM: 0.055, paperM: 0 });
+    if (kind === 0)
+      distractors.push({ kind: 'strokes', position: p, R: facingCamera(p, 0.2, i, 0), text: 'OCe8', letterHeightM: 0.05, paperM: 0 });
+    else if (kind === 1)
+      distractors.push({
+        kind: 'ring',
+        position: p,
+        R: facingCamera(p, 0.3, i, 0),
+        outerDiameterM: 0.09,
+        innerDiameterM: 0.055,
+        paperM: 0,
+      });
     else distractors.push({ kind: 'disc', position: p, R: facingCamera(p, 0.3, i, 0), outerDiameterM: 0.06, paperM: 0 });
   }
   const frames = [];
@@ -77,7 +102,9 @@ async function main() {
         const times: number[] = [];
         const locateTimes: number[] = [];
         const cpuTimes: number[] = [];
-        let found = 0, visited = 0, n = 0;
+        let found = 0,
+          visited = 0,
+          n = 0;
         // Warm up: the first pass of each mode is not timed (it also establishes the tracking state).
         for (const f of frames) det.detect(f.luma, f.width, f.height);
         for (let round = 0; round < ROUNDS; round++) {
@@ -121,7 +148,9 @@ async function main() {
   console.log(line(header));
   console.log('|' + widths.map((wd) => '-'.repeat(wd + 2)).join('|') + '|');
   for (const r of rows) console.log(line(r));
-  console.log(`\nNode ${process.version}, one thread; ${ROUNDS} rounds × ${SEQUENCE} frames per row; times are detect() only (wall clock; "cpu" is this process's CPU time, steadier on a busy machine; ID decoding is on by default and included — these markers are plain, so it stops at its contrast check), "+locate" is ellipse → pose for all targets.`);
+  console.log(
+    `\nNode ${process.version}, one thread; ${ROUNDS} rounds × ${SEQUENCE} frames per row; times are detect() only (wall clock; "cpu" is this process's CPU time, steadier on a busy machine; ID decoding is on by default and included — these markers are plain, so it stops at its contrast check), "+locate" is ellipse → pose for all targets.`,
+  );
   console.log('\n' + (await benchIdDecoding(wasm)));
 }
 
@@ -130,7 +159,8 @@ async function main() {
  * (tilts ≤ 50°, blur, noise), and plain roundels (which stop at the band-contrast check).
  */
 export async function benchIdDecoding(wasm: Uint8Array): Promise<string> {
-  const W = 960, H = 540;
+  const W = 960,
+    H = 540;
   const cam = makeCamera(W, H, { hfovDeg: 58 });
   const set = makeIdSet(8, 1);
   const det = await createDetector(wasm, { track: false, ids: { enabled: false } });
@@ -141,30 +171,48 @@ export async function benchIdDecoding(wasm: Uint8Array): Promise<string> {
     for (let f = 0; f < 6; f++) {
       const scene = randomMarkerScene({ camera: cam, count: 14, maxTiltDeg: 50, seed: 40 + f, distanceRangeM: [0.9, 2.2] });
       let q = 0;
-      if (coded) for (const o of scene.objects) if (o.kind === 'roundel') { const id = (f * 5 + q++) % set.codes.length; o.code = { bits: 8, value: set.codes[id], id, phaseRad: q }; }
+      if (coded)
+        for (const o of scene.objects)
+          if (o.kind === 'roundel') {
+            const id = (f * 5 + q++) % set.codes.length;
+            o.code = { bits: 8, value: set.codes[id], id, phaseRad: q };
+          }
       const frame = renderScene({ camera: cam, objects: scene.objects, supersample: 2, blurSigmaPx: 0.8, noiseSigma: 2, seed: f });
       const t = det.detect(frame.luma, W, H).targets;
       targets.push({ luma: frame.luma, t });
       n += t.length;
     }
     const reps = quick ? 20 : 100;
-    const wall: number[] = [], cpu: number[] = [];
+    const wall: number[] = [],
+      cpu: number[] = [];
     let decoded = 0;
     for (let r = 0; r < 5; r++) {
-      const c0 = process.cpuUsage(), t0 = performance.now();
-      for (let k = 0; k < reps; k++) for (const { luma, t } of targets) decodeIds(luma, W, H, t, defaultIdOptions, { innerDiameterM: INNER, outerDiameterM: OUTER });
+      const c0 = process.cpuUsage(),
+        t0 = performance.now();
+      for (let k = 0; k < reps; k++)
+        for (const { luma, t } of targets) decodeIds(luma, W, H, t, defaultIdOptions, { innerDiameterM: INNER, outerDiameterM: OUTER });
       const c = process.cpuUsage(c0);
       wall.push(((performance.now() - t0) * 1000) / (reps * n));
       cpu.push((c.user + c.system) / (reps * n));
     }
     for (const { t } of targets) decoded += t.filter((g) => typeof g.id === 'number').length;
-    rows.push([coded ? 'coded (8 bits)' : 'plain roundel', String(n), `${decoded}/${n}`, quantile(wall, 0.5).toFixed(1), quantile(cpu, 0.5).toFixed(1)]);
+    rows.push([
+      coded ? 'coded (8 bits)' : 'plain roundel',
+      String(n),
+      `${decoded}/${n}`,
+      quantile(wall, 0.5).toFixed(1),
+      quantile(cpu, 0.5).toFixed(1),
+    ]);
   }
   const header = ['ID decoding, 960x540', 'targets', 'decoded', 'µs/target wall', 'µs/target cpu'];
   const widths = header.map((hd, i) => Math.max(hd.length, ...rows.map((r) => r[i].length)));
   const line = (cells: string[]) => '| ' + cells.map((c, i) => c.padStart(widths[i])).join(' | ') + ' |';
-  return [line(header), '|' + widths.map((wd) => '-'.repeat(wd + 2)).join('|') + '|', ...rows.map(line),
-    '\nPer target, JS (src/decode.ts): ~630 bilinear samples on three ellipses through the code band, phase from the 2n-th harmonic, lookup; medians of 5 runs.'].join('\n');
+  return [
+    line(header),
+    '|' + widths.map((wd) => '-'.repeat(wd + 2)).join('|') + '|',
+    ...rows.map(line),
+    '\nPer target, JS (src/decode.ts): ~630 bilinear samples on three ellipses through the code band, phase from the 2n-th harmonic, lookup; medians of 5 runs.',
+  ].join('\n');
 }
 
 if (process.argv[1] && import.meta.url === pathToFileURL(process.argv[1]).href) {

@@ -13,7 +13,19 @@ export function loadCalibrationFile(path: string): CameraModel[] {
     throw new Error(`${path}: cannot read calibration (${(e as NodeJS.ErrnoException).code ?? String(e)})`);
   }
   try {
-    return readCalibrationFile(text).entries.map((e) => ({ width: e.width, height: e.height, fx: e.fx, fy: e.fy, cx: e.cx, cy: e.cy, k1: e.k1, k2: e.k2, p1: e.p1, p2: e.p2, k3: e.k3 }));
+    return readCalibrationFile(text).entries.map((e) => ({
+      width: e.width,
+      height: e.height,
+      fx: e.fx,
+      fy: e.fy,
+      cx: e.cx,
+      cy: e.cy,
+      k1: e.k1,
+      k2: e.k2,
+      p1: e.p1,
+      p2: e.p2,
+      k3: e.k3,
+    }));
   } catch (e) {
     throw new Error(`${path}: ${(e as Error).message}`);
   }

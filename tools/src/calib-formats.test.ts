@@ -11,12 +11,18 @@ import { encodePNG, facingCamera, renderScene, rotationFromTiltYaw, writePNG, ty
 
 const root = fileURLToPath(new URL('../..', import.meta.url));
 const tsx = join(root, 'node_modules', '.bin', 'tsx');
-const run = (tool: string, args: string[]) => spawnSync(tsx, [join(root, 'tools', 'src', tool), ...args], { cwd: root, encoding: 'utf8', timeout: 120_000 });
+const run = (tool: string, args: string[]) =>
+  spawnSync(tsx, [join(root, 'tools', 'src', tool), ...args], { cwd: root, encoding: 'utf8', timeout: 120_000 });
 
 const cam = { width: 640, height: 480, fx: 600, fy: 600.6, cx: 321.3, cy: 238.2, k1: -0.1, k2: 0.06, p1: 0.0005, p2: -0.0003, k3: 0 };
 const poses: [number, number, number, number, number, number][] = [
-  [0, 0, 0.55, 0, 0, 0], [-0.1, -0.06, 0.6, 0.6, 0.3, 0.2], [0.1, -0.06, 0.6, 0.6, 2.0, -0.3], [-0.1, 0.06, 0.6, 0.6, 3.5, 1.4],
-  [0.1, 0.06, 0.6, 0.6, 5.0, 1.7], [0, -0.05, 0.6, 0.5, 1.2, 0.1], [-0.08, 0, 0.6, 0.4, 0, 1.6],
+  [0, 0, 0.55, 0, 0, 0],
+  [-0.1, -0.06, 0.6, 0.6, 0.3, 0.2],
+  [0.1, -0.06, 0.6, 0.6, 2.0, -0.3],
+  [-0.1, 0.06, 0.6, 0.6, 3.5, 1.4],
+  [0.1, 0.06, 0.6, 0.6, 5.0, 1.7],
+  [0, -0.05, 0.6, 0.5, 1.2, 0.1],
+  [-0.08, 0, 0.6, 0.4, 0, 1.6],
 ];
 
 let dir: string;
@@ -24,11 +30,30 @@ beforeAll(() => {
   dir = mkdtempSync(join(tmpdir(), 'roundel-calib-formats-'));
   mkdirSync(join(dir, 'shots'));
   poses.forEach(([x, y, z, tilt, axis, spin], k) => {
-    const f = renderScene({ camera: cam, objects: [{ kind: 'circleGrid', position: [x, y, z], R: rotationFromTiltYaw(tilt, axis, spin), rows: 11, cols: 4, spacingM: 0.02, dotDiameterM: 0.01 }], supersample: 2, noiseSigma: 1, seed: k + 1 });
+    const f = renderScene({
+      camera: cam,
+      objects: [
+        {
+          kind: 'circleGrid',
+          position: [x, y, z],
+          R: rotationFromTiltYaw(tilt, axis, spin),
+          rows: 11,
+          cols: 4,
+          spacingM: 0.02,
+          dotDiameterM: 0.01,
+        },
+      ],
+      supersample: 2,
+      noiseSigma: 1,
+      seed: k + 1,
+    });
     writeFileSync(join(dir, 'shots', `v${k}.png`), encodePNG(f.luma, 640, 480));
   });
   const p: Vec3 = [0.12, -0.05, 1.1];
-  writePNG(join(dir, 'marker.png'), renderScene({ camera: cam, objects: [{ kind: 'roundel', position: p, R: facingCamera(p, 0.3, 1.0, 0) }], noiseSigma: 1, seed: 7 }));
+  writePNG(
+    join(dir, 'marker.png'),
+    renderScene({ camera: cam, objects: [{ kind: 'roundel', position: p, R: facingCamera(p, 0.3, 1.0, 0) }], noiseSigma: 1, seed: 7 }),
+  );
 });
 
 describe('calibration formats through the CLI tools', () => {
@@ -45,7 +70,8 @@ describe('calibration formats through the CLI tools', () => {
     expect(fromRos.format).toBe('ros-yaml');
     const c = fromJson.entries[0];
     expect(Math.abs(c.fx / cam.fx - 1)).toBeLessThan(0.005);
-    for (const k of ['width', 'height', 'fx', 'fy', 'cx', 'cy', 'k1', 'k2', 'p1', 'p2', 'k3'] as const) expect(fromRos.entries[0][k], k).toBe(c[k]);
+    for (const k of ['width', 'height', 'fx', 'fy', 'cx', 'cy', 'k1', 'k2', 'p1', 'p2', 'k3'] as const)
+      expect(fromRos.entries[0][k], k).toBe(c[k]);
 
     const positions: Record<string, number[]> = {};
     for (const format of CALIBRATION_FORMATS) {
@@ -63,7 +89,10 @@ describe('calibration formats through the CLI tools', () => {
 
   it('names the file and the field when a file is wrong, and refuses one-camera formats for several resolutions', () => {
     const bad = join(dir, 'bad.ros.yaml');
-    writeFileSync(bad, 'image_width: 640\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\ndistortion_model: plumb_bob\n');
+    writeFileSync(
+      bad,
+      'image_width: 640\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\ndistortion_model: plumb_bob\n',
+    );
     const r = run('detect.ts', ['--calib', bad, join(dir, 'marker.png')]);
     expect(r.status).not.toBe(0);
     expect(r.stderr).toContain(`${bad}: ROS camera_info.image_height: missing`);

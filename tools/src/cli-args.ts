@@ -4,7 +4,8 @@ import type { PaperName } from '@roundel/sheets';
 /** A finite number given after `name`. */
 export function numberArg(name: string, v: string | undefined): number {
   const x = Number(v);
-  if (v === undefined || v.trim() === '' || !Number.isFinite(x)) throw new Error(`${name}: expected a number, got ${v === undefined ? 'nothing' : JSON.stringify(v)}`);
+  if (v === undefined || v.trim() === '' || !Number.isFinite(x))
+    throw new Error(`${name}: expected a number, got ${v === undefined ? 'nothing' : JSON.stringify(v)}`);
   return x;
 }
 

@@ -6,7 +6,16 @@ import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { beforeAll, describe, expect, test } from 'vitest';
 import { codeOfId, makeIdSet } from '@roundel/detector';
-import { facingCamera, makeCamera, renderScene, writeJPEG, writePNG, type RenderedFrame, type ScenePlanar, type Vec3 } from '@roundel/scene';
+import {
+  facingCamera,
+  makeCamera,
+  renderScene,
+  writeJPEG,
+  writePNG,
+  type RenderedFrame,
+  type ScenePlanar,
+  type Vec3,
+} from '@roundel/scene';
 
 const root = fileURLToPath(new URL('../..', import.meta.url));
 const tsx = join(root, 'node_modules', '.bin', 'tsx');
@@ -113,7 +122,10 @@ describe('npm run detect on coded markers', () => {
   test('each coded marker gets its id, the read confidence and a yaw; plain markers none', () => {
     const set = makeIdSet(8, 1);
     const d = mkdtempSync(join(tmpdir(), 'roundel-detect-ids-'));
-    const objects: ScenePlanar[] = [[170, 240, 3], [470, 240, 17]].map(([u, v, id]) => {
+    const objects: ScenePlanar[] = [
+      [170, 240, 3],
+      [470, 240, 17],
+    ].map(([u, v, id]) => {
       const p = at(u, v, 0.6);
       return { kind: 'roundel', position: p, R: facingCamera(p, 0.3, id, 0), code: { bits: 8, value: codeOfId(set, id), id } };
     });

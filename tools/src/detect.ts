@@ -131,7 +131,11 @@ async function main(argv: string[]): Promise<number> {
   });
 
   for (const input of inputs) {
-    const line: { image: string; detections: Record<string, number>[]; ms: number; error?: string } = { image: input.name, detections: [], ms: 0 };
+    const line: { image: string; detections: Record<string, number>[]; ms: number; error?: string } = {
+      image: input.name,
+      detections: [],
+      ms: 0,
+    };
     try {
       const img = readLumaImage(input.path);
       let cam: CameraModel | undefined;

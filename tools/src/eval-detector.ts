@@ -25,7 +25,8 @@ import {
 import { locateTargets, type Located } from './locate.ts';
 import { markdownTable } from './table.ts';
 
-const OUTER = 0.122, INNER = 0.05;
+const OUTER = 0.122,
+  INNER = 0.05;
 const argv = process.argv.slice(2);
 const opt = (name: string, dflt: string) => {
   const i = argv.indexOf(name);
@@ -41,13 +42,18 @@ const KINDS = ['clean', 'cluttered', 'empty', 'photo'];
 // photo set: conditions to draw from (default all) and most at once (default 3); --photo-max 1 isolates each condition
 const PHOTO_POOL = argv.includes('--photo-pool') ? (opt('--photo-pool', '').split(',') as PhotoCondition[]) : undefined;
 const PHOTO_MAX = Number(opt('--photo-max', '3'));
-for (const c of PHOTO_POOL ?? []) if (!ALL_CONDITIONS.includes(c)) throw new Error(`--photo-pool: unknown condition "${c}" (choose from ${ALL_CONDITIONS.join(', ')})`);
+for (const c of PHOTO_POOL ?? [])
+  if (!ALL_CONDITIONS.includes(c)) throw new Error(`--photo-pool: unknown condition "${c}" (choose from ${ALL_CONDITIONS.join(', ')})`);
 const FEATURES = argv.includes('--features') ? opt('--features', '') : '';
 for (const s of SETS) if (!KINDS.includes(s)) throw new Error(`--sets: unknown set "${s}" (choose from ${KINDS.join(', ')})`);
 let missedInFrame = false;
 
 function randomCamera(rng: Rng): CameraModel {
-  const res = [[640, 480], [1280, 720], [1920, 1080]][Math.floor(rng() * 3)];
+  const res = [
+    [640, 480],
+    [1280, 720],
+    [1920, 1080],
+  ][Math.floor(rng() * 3)];
   return makeCamera(res[0], res[1], {
     hfovDeg: 55 + rng() * 20,
     cx: (res[0] - 1) / 2 + (rng() - 0.5) * 20,
@@ -67,9 +73,10 @@ function placeMarkers(cam: CameraModel, rng: Rng, n: number): ScenePlanar[] {
   const objects: ScenePlanar[] = [];
   for (let tries = 0; objects.length < n && tries < 400; tries++) {
     const z = 0.5 + rng() * 3.5;
-    const r = ((OUTER / 2) * cam.fx) / z * 1.35;
+    const r = (((OUTER / 2) * cam.fx) / z) * 1.35;
     if (2 * r > cam.height * 0.9) continue;
-    const u = r + rng() * (cam.width - 2 * r), v = r + rng() * (cam.height - 2 * r);
+    const u = r + rng() * (cam.width - 2 * r),
+      v = r + rng() * (cam.height - 2 * r);
     if (placed.some((p) => Math.hypot(p.u - u, p.v - v) < p.r + r)) continue;
     placed.push({ u, v, r });
     const p = at(cam, u, v, z);
@@ -85,16 +92,26 @@ function distractors(cam: CameraModel, rng: Rng, n: number): ScenePlanar[] {
     const p = at(cam, rng() * cam.width, rng() * cam.height, z);
     const R = facingCamera(p, rng() * 0.9, rng() * Math.PI, rng() * Math.PI);
     const k = Math.floor(rng() * 6);
-    if (k === 0) out.push({ kind: 'ring', position: p, R, outerDiameterM: OUTER, innerDiameterM: OUTER * (rng() < 0.5 ? 0.3 : 0.6), paperM: 0.16 });
+    if (k === 0)
+      out.push({ kind: 'ring', position: p, R, outerDiameterM: OUTER, innerDiameterM: OUTER * (rng() < 0.5 ? 0.3 : 0.6), paperM: 0.16 });
     else if (k === 1) out.push({ kind: 'disc', position: p, R, outerDiameterM: 0.04 + rng() * 0.1, paperM: 0 });
-    else if (k === 2) out.push({ kind: 'holedSquare', position: p, R, sideM: 0.1, holeShape: rng() < 0.5 ? 'round' : 'square', holeSizeM: 0.04, paperM: 0.14 });
+    else if (k === 2)
+      out.push({
+        kind: 'holedSquare',
+        position: p,
+        R,
+        sideM: 0.1,
+        holeShape: rng() < 0.5 ? 'round' : 'square',
+        holeSizeM: 0.04,
+        paperM: 0.14,
+      });
     else if (k === 3) out.push({ kind: 'strokes', position: p, R, text: 'OCDeo80', letterHeightM: 0.03 + rng() * 0.05, paperM: 0 });
     else if (k === 4) {
       // a bare ring of any size and any ratio except the marker's own (0.41 ± 20 %: that ring would be a marker)
-      const outer = 0.05 + rng() * 0.1, ratio = rng() < 0.5 ? 0.15 + rng() * 0.18 : 0.5 + rng() * 0.25;
+      const outer = 0.05 + rng() * 0.1,
+        ratio = rng() < 0.5 ? 0.15 + rng() * 0.18 : 0.5 + rng() * 0.25;
       out.push({ kind: 'ring', position: p, R, outerDiameterM: outer, innerDiameterM: outer * ratio, paperM: 0 });
-    }
-    else out.push({ kind: 'checker', position: p, R, widthM: 0.12, heightM: 0.12, squareM: 0.02 });
+    } else out.push({ kind: 'checker', position: p, R, widthM: 0.12, heightM: 0.12, squareM: 0.02 });
   }
   return out;
 }
@@ -114,20 +131,33 @@ function degradation(rng: Rng): Partial<RenderOptions> {
 }
 
 interface Tally {
-  frames: number; visible: number; found: number; detections: number; falses: number;
-  centreErr: number[]; relErr: number[];
+  frames: number;
+  visible: number;
+  found: number;
+  detections: number;
+  falses: number;
+  centreErr: number[];
+  relErr: number[];
 }
 const tally = (): Tally => ({ frames: 0, visible: 0, found: 0, detections: 0, falses: 0, centreErr: [], relErr: [] });
 
-function score(t: Tally, truth: TruthMarker[], located: Located[], where: string, quiet = false, hits?: { radiusPx: number; hit: boolean }[]): Located[] {
+function score(
+  t: Tally,
+  truth: TruthMarker[],
+  located: Located[],
+  where: string,
+  quiet = false,
+  hits?: { radiusPx: number; hit: boolean }[],
+): Located[] {
   t.frames++;
   t.detections += located.length;
   const used = new Set<number>();
   for (const tr of truth) {
-    let best = -1, bestD = Infinity;
+    let best = -1,
+      bestD = Infinity;
     located.forEach((l, i) => {
       const d = Math.hypot(l.u - tr.centrePx[0], l.v - tr.centrePx[1]);
-      if (!used.has(i) && d < bestD) (bestD = d), (best = i);
+      if (!used.has(i) && d < bestD) ((bestD = d), (best = i));
     });
     const hit = best >= 0 && bestD < Math.max(2, 0.3 * tr.outerRadiusPx);
     if (hit) used.add(best);
@@ -138,13 +168,17 @@ function score(t: Tally, truth: TruthMarker[], located: Located[], where: string
     if (!hit) {
       missedInFrame = true;
       const tiltDeg = (Math.acos(Math.min(1, Math.abs(tr.normal[2]))) * 180) / Math.PI;
-      process.stderr.write(`missed: ${where} at (${tr.centrePx[0].toFixed(1)}, ${tr.centrePx[1].toFixed(1)}) radius ${tr.outerRadiusPx.toFixed(1)} px, ${tr.distanceM.toFixed(2)} m, tilt ${tiltDeg.toFixed(0)}° to the optical axis\n`);
+      process.stderr.write(
+        `missed: ${where} at (${tr.centrePx[0].toFixed(1)}, ${tr.centrePx[1].toFixed(1)}) radius ${tr.outerRadiusPx.toFixed(1)} px, ${tr.distanceM.toFixed(2)} m, tilt ${tiltDeg.toFixed(0)}° to the optical axis\n`,
+      );
       continue;
     }
     t.found++;
     const l = located[best];
     t.centreErr.push(bestD);
-    t.relErr.push(Math.hypot(l.position[0] - tr.position[0], l.position[1] - tr.position[1], l.position[2] - tr.position[2]) / tr.distanceM);
+    t.relErr.push(
+      Math.hypot(l.position[0] - tr.position[0], l.position[1] - tr.position[1], l.position[2] - tr.position[2]) / tr.distanceM,
+    );
   }
   t.falses += located.length - used.size;
   return located.filter((_, i) => !used.has(i));
@@ -166,11 +200,13 @@ async function main() {
   for (let i = 0; i < FRAMES; i++) {
     for (const kind of Object.keys(sets) as (keyof typeof sets)[]) {
       if (!SETS.includes(kind)) continue;
-      let cam: CameraModel, frame: { width: number; height: number; luma: Uint8Array; truth: TruthMarker[] }, conditions: string[] = [];
+      let cam: CameraModel,
+        frame: { width: number; height: number; luma: Uint8Array; truth: TruthMarker[] },
+        conditions: string[] = [];
       if (kind === 'photo') {
         // Its own seeds: the photo set leaves the other sets' frames as they were.
         const ps = photoScene(SEED * 1009 + i, { pool: PHOTO_POOL, maxConditions: PHOTO_MAX });
-        (cam = ps.camera), (frame = ps.frame), (conditions = ps.conditions);
+        ((cam = ps.camera), (frame = ps.frame), (conditions = ps.conditions));
       } else {
         cam = randomCamera(rng);
         const markers = kind === 'empty' ? [] : placeMarkers(cam, rng, 1 + Math.floor(rng() * 4));
@@ -202,14 +238,31 @@ async function main() {
       if (FEATURES)
         for (const l of located) {
           const t = l.target;
-          appendFileSync(FEATURES, `${JSON.stringify({
-            kind, frame: i, false: falses.includes(l), a: t.outer.a, b: t.outer.b, ia: t.inner.a, ib: t.inner.b, ring: t.ringBrightness, disc: t.discBrightness,
-            thr: t.threshold, blur: t.blurSigmaPx, score: t.score, nR: t.outerPixels, nD: t.innerPixels,
-          })}\n`);
+          appendFileSync(
+            FEATURES,
+            `${JSON.stringify({
+              kind,
+              frame: i,
+              false: falses.includes(l),
+              a: t.outer.a,
+              b: t.outer.b,
+              ia: t.inner.a,
+              ib: t.inner.b,
+              ring: t.ringBrightness,
+              disc: t.discBrightness,
+              thr: t.threshold,
+              blur: t.blurSigmaPx,
+              score: t.score,
+              nR: t.outerPixels,
+              nD: t.innerPixels,
+            })}\n`,
+          );
         }
       for (const f of falses) {
         const e = f.target.outer;
-        process.stderr.write(`false detection: ${kind} frame ${i} (${frame.width}x${frame.height}) at (${e.cx.toFixed(1)}, ${e.cy.toFixed(1)}) a=${e.a.toFixed(1)} b=${e.b.toFixed(1)} score=${f.target.score.toFixed(3)}\n`);
+        process.stderr.write(
+          `false detection: ${kind} frame ${i} (${frame.width}x${frame.height}) at (${e.cx.toFixed(1)}, ${e.cy.toFixed(1)}) a=${e.a.toFixed(1)} b=${e.b.toFixed(1)} score=${f.target.score.toFixed(3)}\n`,
+        );
         if (DUMP) {
           mkdirSync(DUMP, { recursive: true });
           writePNG(join(DUMP, `${kind}-${i}.png`), frame);
@@ -228,30 +281,42 @@ async function main() {
   ];
   const fmt = (v: number, d = 3) => (Number.isFinite(v) ? v.toFixed(d) : '-');
   const targets = {
-    clean: 'recall ≥ 99.5 %, 3D med ≤ 0.10 %', cluttered: 'recall ≥ 95 %, precision ≥ 99 %', empty: '≤ 0.02 false/frame', photo: 'recall ≥ 95 %, precision ≥ 99 %',
+    clean: 'recall ≥ 99.5 %, 3D med ≤ 0.10 %',
+    cluttered: 'recall ≥ 95 %, precision ≥ 99 %',
+    empty: '≤ 0.02 false/frame',
+    photo: 'recall ≥ 95 %, precision ≥ 99 %',
   };
   const row = (name: string, t: Tally, target: string): string[] => [
-      name,
-      String(t.frames),
-      t.visible ? `${((100 * t.found) / t.visible).toFixed(2)} % (${t.found}/${t.visible})` : '-',
-      t.detections ? `${((100 * (t.detections - t.falses)) / t.detections).toFixed(2)} %` : '-',
-      fmt(t.falses / t.frames, 3),
-      fmt(q(t.centreErr, 0.5)),
-      fmt(q(t.centreErr, 0.95)),
-      fmt(q(t.relErr, 0.5) * 100),
-      fmt(q(t.relErr, 0.95) * 100),
-      target,
+    name,
+    String(t.frames),
+    t.visible ? `${((100 * t.found) / t.visible).toFixed(2)} % (${t.found}/${t.visible})` : '-',
+    t.detections ? `${((100 * (t.detections - t.falses)) / t.detections).toFixed(2)} %` : '-',
+    fmt(t.falses / t.frames, 3),
+    fmt(q(t.centreErr, 0.5)),
+    fmt(q(t.centreErr, 0.95)),
+    fmt(q(t.relErr, 0.5) * 100),
+    fmt(q(t.relErr, 0.95) * 100),
+    target,
   ];
   for (const [name, t] of Object.entries(sets)) if (SETS.includes(name)) rows.push(row(name, t, targets[name as keyof typeof targets]));
   console.log(markdownTable(rows));
   if (SETS.includes('photo')) {
     console.log('\nphoto set by condition (a frame counts under each of its one to three conditions):\n');
-    const crow = [['condition', 'frames', 'recall', 'precision', 'false/frame', 'centre med px', 'centre p95 px', '3D med %', '3D p95 %', 'target']];
+    const crow = [
+      ['condition', 'frames', 'recall', 'precision', 'false/frame', 'centre med px', 'centre p95 px', '3D med %', '3D p95 %', 'target'],
+    ];
     const order = [...ALL_CONDITIONS].filter((c) => byCondition.has(c));
     for (const c of order) crow.push(row(c, byCondition.get(c)!, c === 'tiny' || c === 'huge' ? 'found' : 'recall ≥ 95 %'));
     console.log(markdownTable(crow));
     console.log('\nphoto set by marker outer radius:\n');
-    const buckets: [number, number][] = [[0, 6], [6, 10], [10, 20], [20, 60], [60, 200], [200, 1e9]];
+    const buckets: [number, number][] = [
+      [0, 6],
+      [6, 10],
+      [10, 20],
+      [20, 60],
+      [60, 200],
+      [200, 1e9],
+    ];
     const brow = [['radius px', 'markers', 'recall']];
     for (const [lo, hi] of buckets) {
       const hs = radiusHits.filter((h) => h.radiusPx >= lo && h.radiusPx < hi);

@@ -16,22 +16,52 @@ export const usage = `usage: npm run id-set -- [options]
   --paper a4|letter (default a4)
   --out DIR       write ID marker sheets (PDF + one SVG per page) into DIR`;
 
-export interface IdSetArgs { bits: number; hamming: number; ids?: number[]; outerM: number; innerM: number; paper: PaperName; out?: string }
+export interface IdSetArgs {
+  bits: number;
+  hamming: number;
+  ids?: number[];
+  outerM: number;
+  innerM: number;
+  paper: PaperName;
+  out?: string;
+}
 
 export function parseIdSetArgs(argv: string[]): IdSetArgs {
   const a: IdSetArgs = { bits: 8, hamming: 1, outerM: 0.122, innerM: 0.05, paper: 'a4' };
   for (let i = 0; i < argv.length; i++) {
     const t = argv[i];
     switch (t) {
-      case '--bits': a.bits = numberArg('--bits', argv[++i]); break;
-      case '--hamming': a.hamming = numberArg('--hamming', argv[++i]); break;
-      case '--ids': { const v = argv[++i] ?? ''; a.ids = v.split(',').map((s) => numberArg('--ids', s)); break; }
-      case '--outer': a.outerM = numberArg('--outer', argv[++i]); break;
-      case '--inner': a.innerM = numberArg('--inner', argv[++i]); break;
-      case '--paper': a.paper = paperArg(argv[++i]); break;
-      case '--out': { const v = argv[++i]; if (!v) throw new Error('--out: expected a directory'); a.out = v; break; }
-      case '-h': case '--help': throw new Error(usage);
-      default: throw new Error(`unknown argument ${t}\n${usage}`);
+      case '--bits':
+        a.bits = numberArg('--bits', argv[++i]);
+        break;
+      case '--hamming':
+        a.hamming = numberArg('--hamming', argv[++i]);
+        break;
+      case '--ids': {
+        const v = argv[++i] ?? '';
+        a.ids = v.split(',').map((s) => numberArg('--ids', s));
+        break;
+      }
+      case '--outer':
+        a.outerM = numberArg('--outer', argv[++i]);
+        break;
+      case '--inner':
+        a.innerM = numberArg('--inner', argv[++i]);
+        break;
+      case '--paper':
+        a.paper = paperArg(argv[++i]);
+        break;
+      case '--out': {
+        const v = argv[++i];
+        if (!v) throw new Error('--out: expected a directory');
+        a.out = v;
+        break;
+      }
+      case '-h':
+      case '--help':
+        throw new Error(usage);
+      default:
+        throw new Error(`unknown argument ${t}\n${usage}`);
     }
   }
   return a;
@@ -51,10 +81,22 @@ export function idTable(bits: number, hamming: number): string[] {
 
 export function writeIdSheets(a: IdSetArgs): string[] {
   if (!a.out) return [];
-  const pages = idMarkerSheet({ bits: a.bits, minHamming: a.hamming, ids: a.ids, outerDiameterM: a.outerM, innerDiameterM: a.innerM, paper: a.paper });
+  const pages = idMarkerSheet({
+    bits: a.bits,
+    minHamming: a.hamming,
+    ids: a.ids,
+    outerDiameterM: a.outerM,
+    innerDiameterM: a.innerM,
+    paper: a.paper,
+  });
   mkdirSync(a.out, { recursive: true });
-  const base = `ids-${a.bits}b${a.hamming}h-${a.paper}`, written: string[] = [];
-  const put = (name: string, data: string | Uint8Array) => { const p = join(a.out!, name); writeFileSync(p, data); written.push(p); };
+  const base = `ids-${a.bits}b${a.hamming}h-${a.paper}`,
+    written: string[] = [];
+  const put = (name: string, data: string | Uint8Array) => {
+    const p = join(a.out!, name);
+    writeFileSync(p, data);
+    written.push(p);
+  };
   put(`${base}.pdf`, pagesToPDF(pages, pages[0].title));
   pages.forEach((p, k) => put(pages.length === 1 ? `${base}.svg` : `${base}-p${k + 1}.svg`, pageToSVG(p)));
   return written;

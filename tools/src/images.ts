@@ -51,7 +51,9 @@ export function expandImagePaths(paths: string[]): { inputs: ImageInput[]; probl
 export function rgbaToLuma(rgba: Uint8Array, width: number, height: number): Uint8Array {
   const out = new Uint8Array(width * height);
   for (let i = 0, j = 0; i < out.length; i++, j += 4) {
-    const r = rgba[j], g = rgba[j + 1], b = rgba[j + 2];
+    const r = rgba[j],
+      g = rgba[j + 1],
+      b = rgba[j + 2];
     out[i] = r === g && g === b ? r : (77 * r + 150 * g + 29 * b + 128) >> 8;
   }
   return out;

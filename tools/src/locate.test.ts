@@ -15,15 +15,24 @@ test('floor error ≤ 1 mm median at 1–3 m', async () => {
     for (const pitchDeg of [0, 15, 30]) {
       // A floor rectangle W × H (scaled with height so it fills the view), seen from `height` with the camera pitched.
       const s = height / 1.6;
-      const W = 1.0 * s, H = 0.55 * s;
+      const W = 1.0 * s,
+        H = 0.55 * s;
       const R = rotationFromTiltYaw((pitchDeg * Math.PI) / 180, 0, 0.05);
       const centre: Vec3 = [0.02, -0.01, height];
       // Floor (X, Y), X along image u and Y along image −v, → the plane's own axes (x = image right, y = image down).
       const toCam = (X: number, Y: number): Vec3 => {
-        const px = X - W / 2, py = H / 2 - Y;
+        const px = X - W / 2,
+          py = H / 2 - Y;
         return [centre[0] + R[0] * px + R[1] * py, centre[1] + R[3] * px + R[4] * py, centre[2] + R[6] * px + R[7] * py];
       };
-      const floor: Vec2[] = [[0, 0], [W, 0], [0, H], [W, H], [0.33 * W, 0.5 * H], [0.67 * W, 0.5 * H]];
+      const floor: Vec2[] = [
+        [0, 0],
+        [W, 0],
+        [0, H],
+        [W, H],
+        [0.33 * W, 0.5 * H],
+        [0.67 * W, 0.5 * H],
+      ];
       const objects: ScenePlanar[] = floor.map(([X, Y]) => ({ kind: 'roundel', position: toCam(X, Y), R }));
       const frame = renderScene({ camera: cam, objects, noiseSigma: 1, seed: height * 7 + pitchDeg });
       expect(frame.truth.filter((t) => t.visible)).toHaveLength(floor.length);

@@ -32,7 +32,14 @@ export function locateTargets(cam: CameraModel, targets: readonly Target[], oute
   const codeCamera = { project: (p: Vec3) => projectPoint(cam, p), unproject: (u: number, v: number) => undistortPixel(cam, u, v) };
   return targets.map((t) => {
     const pose = ellipseToPose(cam, t.outer, outerDiameterM, { inner: t.inner, innerDiameterM });
-    const out: Located = { u: pose.centrePx[0], v: pose.centrePx[1], position: pose.position, normal: pose.normal, stdM: pose.stdM, target: t };
+    const out: Located = {
+      u: pose.centrePx[0],
+      v: pose.centrePx[1],
+      position: pose.position,
+      normal: pose.normal,
+      stdM: pose.stdM,
+      target: t,
+    };
     if (typeof t.id === 'number') {
       const r = resolvePoseByCode(t, pose, pose.alternative, codeCamera, { discriminationPx: pose.discriminationPx });
       out.u = r.weight * pose.centrePx[0] + (1 - r.weight) * pose.alternative.centrePx[0];

@@ -13,9 +13,18 @@ const cli = join(root, 'tools', 'src', 'sheets.ts');
 describe('npm run sheets', () => {
   it('writes marker and calibration sheets as SVG and PDF at the requested sizes', () => {
     const out = mkdtempSync(join(tmpdir(), 'roundel-sheets-'));
-    const r = spawnSync(tsx, [cli, '--out', out, '--outer', '0.08', '--inner', '0.03', '--paper', 'letter', '--calib-spacing', '0.015'], { cwd: root, encoding: 'utf8', timeout: 60_000 });
+    const r = spawnSync(tsx, [cli, '--out', out, '--outer', '0.08', '--inner', '0.03', '--paper', 'letter', '--calib-spacing', '0.015'], {
+      cwd: root,
+      encoding: 'utf8',
+      timeout: 60_000,
+    });
     expect(r.status, r.stderr).toBe(0);
-    expect(readdirSync(out).sort()).toEqual(['calibration-letter.pdf', 'calibration-letter.svg', 'markers-letter.pdf', 'markers-letter.svg']);
+    expect(readdirSync(out).sort()).toEqual([
+      'calibration-letter.pdf',
+      'calibration-letter.svg',
+      'markers-letter.pdf',
+      'markers-letter.svg',
+    ]);
     const svg = readFileSync(join(out, 'markers-letter.svg'), 'utf8');
     expect(svg).toMatch(/width="215\.9mm" height="279\.4mm" viewBox="0 0 215\.9 279\.4"/);
     const radii = [...svg.matchAll(/<circle [^>]*r="([\d.]+)"/g)].map((m) => +m[1]);
@@ -29,7 +38,9 @@ describe('npm run sheets', () => {
     const out = mkdtempSync(join(tmpdir(), 'roundel-sheets-'));
     expect(() => writeSheets(parseSheetsArgs(['--out', out, '--outer', '0.4']))).toThrow(/^--outer: a 400 mm marker .* does not fit on A4/);
     expect(() => writeSheets(parseSheetsArgs(['--out', out, '--inner', '0.2']))).toThrow(/^--inner:/);
-    expect(() => writeSheets(parseSheetsArgs(['--out', out, '--calib-spacing', '0.04']))).toThrow(/^--calib-spacing: .*use a spacing of at most/);
+    expect(() => writeSheets(parseSheetsArgs(['--out', out, '--calib-spacing', '0.04']))).toThrow(
+      /^--calib-spacing: .*use a spacing of at most/,
+    );
     expect(() => parseSheetsArgs(['--out', out, '--paper', 'a3'])).toThrow(/--paper: expected a4 or letter/);
     expect(() => parseSheetsArgs([])).toThrow(/--out: required/);
   });

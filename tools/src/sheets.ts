@@ -19,26 +19,64 @@ export const usage = `usage: npm run sheets -- --out DIR [options]
 Writes markers-PAPER.pdf, markers-PAPER[-pN].svg, calibration-PAPER.pdf and calibration-PAPER.svg.`;
 
 export interface SheetsArgs {
-  out: string; outerM: number; innerM: number; perPage?: number; count?: number; paper: PaperName;
-  calibCols: number; calibRows: number; calibSpacingM: number;
+  out: string;
+  outerM: number;
+  innerM: number;
+  perPage?: number;
+  count?: number;
+  paper: PaperName;
+  calibCols: number;
+  calibRows: number;
+  calibSpacingM: number;
 }
 
 export function parseSheetsArgs(argv: string[]): SheetsArgs {
-  const a: Partial<SheetsArgs> & Omit<SheetsArgs, 'out'> = { outerM: 0.122, innerM: 0.05, paper: 'a4', calibCols: 4, calibRows: 11, calibSpacingM: 0.02 };
+  const a: Partial<SheetsArgs> & Omit<SheetsArgs, 'out'> = {
+    outerM: 0.122,
+    innerM: 0.05,
+    paper: 'a4',
+    calibCols: 4,
+    calibRows: 11,
+    calibSpacingM: 0.02,
+  };
   for (let i = 0; i < argv.length; i++) {
     const t = argv[i];
     switch (t) {
-      case '--out': { const v = argv[++i]; if (!v) throw new Error('--out: expected a directory'); a.out = v; break; }
-      case '--outer': a.outerM = numberArg('--outer', argv[++i]); break;
-      case '--inner': a.innerM = numberArg('--inner', argv[++i]); break;
-      case '--per-page': a.perPage = numberArg('--per-page', argv[++i]); break;
-      case '--count': a.count = numberArg('--count', argv[++i]); break;
-      case '--paper': a.paper = paperArg(argv[++i]); break;
-      case '--calib-cols': a.calibCols = numberArg('--calib-cols', argv[++i]); break;
-      case '--calib-rows': a.calibRows = numberArg('--calib-rows', argv[++i]); break;
-      case '--calib-spacing': a.calibSpacingM = numberArg('--calib-spacing', argv[++i]); break;
-      case '-h': case '--help': throw new Error(usage);
-      default: throw new Error(`unknown argument ${t}\n${usage}`);
+      case '--out': {
+        const v = argv[++i];
+        if (!v) throw new Error('--out: expected a directory');
+        a.out = v;
+        break;
+      }
+      case '--outer':
+        a.outerM = numberArg('--outer', argv[++i]);
+        break;
+      case '--inner':
+        a.innerM = numberArg('--inner', argv[++i]);
+        break;
+      case '--per-page':
+        a.perPage = numberArg('--per-page', argv[++i]);
+        break;
+      case '--count':
+        a.count = numberArg('--count', argv[++i]);
+        break;
+      case '--paper':
+        a.paper = paperArg(argv[++i]);
+        break;
+      case '--calib-cols':
+        a.calibCols = numberArg('--calib-cols', argv[++i]);
+        break;
+      case '--calib-rows':
+        a.calibRows = numberArg('--calib-rows', argv[++i]);
+        break;
+      case '--calib-spacing':
+        a.calibSpacingM = numberArg('--calib-spacing', argv[++i]);
+        break;
+      case '-h':
+      case '--help':
+        throw new Error(usage);
+      default:
+        throw new Error(`unknown argument ${t}\n${usage}`);
     }
   }
   if (!a.out) throw new Error(`--out: required\n${usage}`);
@@ -46,8 +84,14 @@ export function parseSheetsArgs(argv: string[]): SheetsArgs {
 }
 
 const optionNames: Record<string, string> = {
-  outerDiameterM: '--outer', innerDiameterM: '--inner', perPage: '--per-page', count: '--count',
-  cols: '--calib-cols', rows: '--calib-rows', spacingM: '--calib-spacing', paper: '--paper',
+  outerDiameterM: '--outer',
+  innerDiameterM: '--inner',
+  perPage: '--per-page',
+  count: '--count',
+  cols: '--calib-cols',
+  rows: '--calib-rows',
+  spacingM: '--calib-spacing',
+  paper: '--paper',
 };
 
 /** Renames the library's option names in an error message to the command-line flags. */
@@ -60,11 +104,23 @@ function asFlag(e: unknown): Error {
 /** Builds and writes every file; returns the paths written. */
 export function writeSheets(a: SheetsArgs): string[] {
   let markers, calib;
-  try { markers = markerSheet({ outerDiameterM: a.outerM, innerDiameterM: a.innerM, perPage: a.perPage, count: a.count, paper: a.paper }); } catch (e) { throw asFlag(e); }
-  try { calib = calibrationSheet({ cols: a.calibCols, rows: a.calibRows, spacingM: a.calibSpacingM, paper: a.paper }); } catch (e) { throw asFlag(e); }
+  try {
+    markers = markerSheet({ outerDiameterM: a.outerM, innerDiameterM: a.innerM, perPage: a.perPage, count: a.count, paper: a.paper });
+  } catch (e) {
+    throw asFlag(e);
+  }
+  try {
+    calib = calibrationSheet({ cols: a.calibCols, rows: a.calibRows, spacingM: a.calibSpacingM, paper: a.paper });
+  } catch (e) {
+    throw asFlag(e);
+  }
   mkdirSync(a.out, { recursive: true });
   const written: string[] = [];
-  const put = (name: string, data: string | Uint8Array) => { const p = join(a.out, name); writeFileSync(p, data); written.push(p); };
+  const put = (name: string, data: string | Uint8Array) => {
+    const p = join(a.out, name);
+    writeFileSync(p, data);
+    written.push(p);
+  };
   put(`markers-${a.paper}.pdf`, pagesToPDF(markers, markers[0].title));
   markers.forEach((p, k) => put(markers.length === 1 ? `markers-${a.paper}.svg` : `markers-${a.paper}-p${k + 1}.svg`, pageToSVG(p)));
   put(`calibration-${a.paper}.pdf`, pagesToPDF([calib], calib.title));

@@ -1,13 +1,17 @@
 // The camera page's Import/Export of calibration files, in every format @roundel/calibration reads and writes.
 import {
-  CALIBRATION_FILE_TYPES, CALIBRATION_FORMATS, calibrationMessageFields, pickCalibration, readCalibrationFile, writeCalibrationFile,
+  CALIBRATION_FILE_TYPES,
+  CALIBRATION_FORMATS,
+  calibrationMessageFields,
+  pickCalibration,
+  readCalibrationFile,
+  writeCalibrationFile,
   type CalibrationFormat,
 } from '@roundel/calibration';
 import { Calibration, type Calibration as CalibrationT } from '@roundel/protocol';
 
 export type ImportResult =
-  | { ok: true; calibration: CalibrationT; format: CalibrationFormat; rmsKnown: boolean }
-  | { ok: false; message: string };
+  { ok: true; calibration: CalibrationT; format: CalibrationFormat; rmsKnown: boolean } | { ok: false; message: string };
 
 /** Reads a file's text, picks the entry for the stream's resolution (any single entry when no camera runs) and checks it as the hub will. */
 export function importCalibrationText(text: string, resolution: { width: number; height: number } | null, nowIso: string): ImportResult {

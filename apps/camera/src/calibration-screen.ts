@@ -40,7 +40,21 @@ export interface CalibrationHooks {
 }
 
 export function newCalibrationHooks(): CalibrationHooks {
-  return { open: false, frames: 0, found: false, reason: '', views: 0, coverage: null, computing: false, result: null, verdict: null, saved: false, errors: [], outcomes: {}, blurPx: null };
+  return {
+    open: false,
+    frames: 0,
+    found: false,
+    reason: '',
+    views: 0,
+    coverage: null,
+    computing: false,
+    result: null,
+    verdict: null,
+    saved: false,
+    errors: [],
+    outcomes: {},
+    blurPx: null,
+  };
 }
 
 const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
@@ -56,9 +70,14 @@ type ProcessorCtor = new (init: { track: MediaStreamTrack; maxBufferSize?: numbe
 /** Opens the calibration screen on the running camera; returns a function that closes it. */
 export function openCalibration(ctx: CalibrationContext, hooks: CalibrationHooks): () => void {
   Object.assign(hooks, newCalibrationHooks(), { open: true });
-  const section = $('calib'), canvas = $<HTMLCanvasElement>('cal-canvas');
-  const statusEl = $('cal-status'), countEl = $('cal-count'), hintEl = $('cal-hint'), resultEl = $('cal-result');
-  const computeBtn = $<HTMLButtonElement>('cal-compute'), useBtn = $<HTMLButtonElement>('cal-use');
+  const section = $('calib'),
+    canvas = $<HTMLCanvasElement>('cal-canvas');
+  const statusEl = $('cal-status'),
+    countEl = $('cal-count'),
+    hintEl = $('cal-hint'),
+    resultEl = $('cal-result');
+  const computeBtn = $<HTMLButtonElement>('cal-compute'),
+    useBtn = $<HTMLButtonElement>('cal-use');
   section.hidden = false;
   canvas.hidden = false;
   resultEl.hidden = true;
@@ -66,7 +85,13 @@ export function openCalibration(ctx: CalibrationContext, hooks: CalibrationHooks
 
   const worker = new Worker(new URL('./worker/calibration-worker.ts', import.meta.url), { type: 'module', name: 'roundel-calibration' });
   const toWorker = (m: PageToCalWorker, transfer: Transferable[] = []) => worker.postMessage(m, transfer);
-  toWorker({ type: 'init', wasmUrl: detectorWasmUrl.href, opencvUrl: new URL(opencvUrl, location.href).href, grid: { cols: 4, rows: 11, spacingM: 0.02 }, maxBlurPx: 1.6 });
+  toWorker({
+    type: 'init',
+    wasmUrl: detectorWasmUrl.href,
+    opencvUrl: new URL(opencvUrl, location.href).href,
+    grid: { cols: 4, rows: 11, spacingM: 0.02 },
+    maxBlurPx: 1.6,
+  });
 
   // a second sink on a clone of the camera track, so tracking's stream stays untouched
   const track = ctx.track.clone();
@@ -147,8 +172,20 @@ export function openCalibration(ctx: CalibrationContext, hooks: CalibrationHooks
     hooks.verdict = good ? 'good' : 'needsMoreViews';
     const c = r.camera;
     const cal: Calibration = {
-      width: c.width, height: c.height, fx: c.fx, fy: c.fy, cx: c.cx, cy: c.cy, k1: c.k1, k2: c.k2, p1: c.p1, p2: c.p2, k3: c.k3,
-      rms: r.rms, views: r.viewsUsed, createdAt: new Date().toISOString(),
+      width: c.width,
+      height: c.height,
+      fx: c.fx,
+      fy: c.fy,
+      cx: c.cx,
+      cy: c.cy,
+      k1: c.k1,
+      k2: c.k2,
+      p1: c.p1,
+      p2: c.p2,
+      k3: c.k3,
+      rms: r.rms,
+      views: r.viewsUsed,
+      createdAt: new Date().toISOString(),
     };
     const lines = [
       `RMS ${r.rms.toFixed(3)} px from ${r.viewsUsed} views${r.dropped.length ? ` (${r.dropped.length} dropped as outliers)` : ''}`,
@@ -163,7 +200,10 @@ export function openCalibration(ctx: CalibrationContext, hooks: CalibrationHooks
     } else {
       pending = cal;
       useBtn.hidden = false;
-      const why = r.rms >= GOOD_RMS_PX ? `RMS ${r.rms.toFixed(2)} px is above ${GOOD_RMS_PX} px (blurred or bent sheet?)` : `coverage: ${(cov?.missing ?? []).join('; ')}`;
+      const why =
+        r.rms >= GOOD_RMS_PX
+          ? `RMS ${r.rms.toFixed(2)} px is above ${GOOD_RMS_PX} px (blurred or bent sheet?)`
+          : `coverage: ${(cov?.missing ?? []).join('; ')}`;
       resultEl.replaceChildren(...[`NEEDS MORE VIEWS — ${why}`, ...lines].map(para));
     }
   }
@@ -177,13 +217,14 @@ export function openCalibration(ctx: CalibrationContext, hooks: CalibrationHooks
   function render(m: Extract<CalWorkerToPage, { type: 'grid' }>): void {
     if (m.ok) {
       statusEl.className = 'cal-status ok';
-      statusEl.textContent = m.captured ? 'SHEET FOUND ✓ · captured' : `SHEET FOUND ✓ ${m.skip ? SKIP_TEXT[m.skip] ?? '' : ''}`;
+      statusEl.textContent = m.captured ? 'SHEET FOUND ✓ · captured' : `SHEET FOUND ✓ ${m.skip ? (SKIP_TEXT[m.skip] ?? '') : ''}`;
     } else {
       statusEl.className = 'cal-status bad';
       statusEl.textContent = `NOT FOUND — ${m.reason}`;
     }
     const cov = m.coverage;
-    countEl.textContent = m.views.length < AUTO_COMPUTE_VIEWS ? `${m.views.length} / ${AUTO_COMPUTE_VIEWS} views` : `${m.views.length} views`;
+    countEl.textContent =
+      m.views.length < AUTO_COMPUTE_VIEWS ? `${m.views.length} / ${AUTO_COMPUTE_VIEWS} views` : `${m.views.length} views`;
     const t = cov.tilts;
     hintEl.textContent = cov.complete
       ? `Coverage complete (flat ${t.frontal} · left ${t.left} · right ${t.right} · up ${t.up} · down ${t.down}). Press Compute${m.views.length < AUTO_COMPUTE_VIEWS ? ` or capture ${AUTO_COMPUTE_VIEWS - m.views.length} more` : ''}.`
@@ -192,7 +233,8 @@ export function openCalibration(ctx: CalibrationContext, hooks: CalibrationHooks
   }
 
   function draw(m: Extract<CalWorkerToPage, { type: 'grid' }>): void {
-    const W = m.width, H = m.height;
+    const W = m.width,
+      H = m.height;
     const c = clearOverlay(canvas, W, H);
     if (!c) return;
     const { ctx: g, k } = c;

@@ -19,7 +19,16 @@ function withTimeout<T>(p: Promise<T>, ms: number, onLate: () => void): Promise<
       onLate();
       reject(Object.assign(new Error(`no camera after ${ms / 1000} s`), { name: 'TimeoutError' }));
     }, ms);
-    p.then((v) => { clearTimeout(t); resolve(v); }, (e: unknown) => { clearTimeout(t); reject(e); });
+    p.then(
+      (v) => {
+        clearTimeout(t);
+        resolve(v);
+      },
+      (e: unknown) => {
+        clearTimeout(t);
+        reject(e);
+      },
+    );
   });
 }
 
@@ -29,7 +38,10 @@ export class CameraStart {
   private restarting: Promise<void> | null = null;
   private restartAgain = false;
 
-  constructor(private t: Tracker, private video: HTMLVideoElement) {}
+  constructor(
+    private t: Tracker,
+    private video: HTMLVideoElement,
+  ) {}
 
   /** (Re)opens the camera at the saved resolution, else the hub's ideal size. */
   async restart(): Promise<void> {
@@ -58,23 +70,34 @@ export class CameraStart {
     const forceBitmap = new URLSearchParams(location.search).get('path') === 'bitmap';
     for (let attempt = 0; ; attempt++) {
       try {
-        const started = startCapture({ width: res.width, height: res.height, fps: t.settings.detector.maxFps }, this.video, t.worker, { forceBitmap });
+        const started = startCapture({ width: res.width, height: res.height, fps: t.settings.detector.maxFps }, this.video, t.worker, {
+          forceBitmap,
+        });
         const cap = await withTimeout(started, CAMERA_START_TIMEOUT_MS, () => {
           // a start that returns after we gave up must not keep the camera open
-          void started.then((late) => late.stop(), () => {});
+          void started.then(
+            (late) => late.stop(),
+            () => {},
+          );
         });
         t.capture = cap;
         if (t.paused) await cap.setFrameRate(PAUSED_FPS);
         hooks.capture = { width: cap.width, height: cap.height, fps: cap.fps, path: cap.path, pixelFormat: '' };
         t.toWorker({ type: 'frameRate', fps: cap.fps });
-        const cal = store.savedCalibration(cap.width, cap.height) ?? (await store.loadCalibration(hooks.deviceId, cap.width, cap.height)) ?? t.calibration;
+        const cal =
+          store.savedCalibration(cap.width, cap.height) ??
+          (await store.loadCalibration(hooks.deviceId, cap.width, cap.height)) ??
+          t.calibration;
         if (cal) t.useCalibration(cal, false);
         else t.toWorker({ type: 'camera', camera: null });
         hideNotice();
         return;
       } catch (err) {
         const text = err instanceof Error ? `${err.name}: ${err.message}` : String(err);
-        const retryable = !(err instanceof Error && (err.name === 'NotAllowedError' || err.name === 'SecurityError' || err.name === 'OverconstrainedError'));
+        const retryable = !(
+          err instanceof Error &&
+          (err.name === 'NotAllowedError' || err.name === 'SecurityError' || err.name === 'OverconstrainedError')
+        );
         reportError(`camera (attempt ${attempt + 1}): ${text}`);
         if (!retryable || attempt + 1 >= CAMERA_START_DELAYS_MS.length) {
           notice(`The camera did not start (${text}). Allow camera access for this page, then reload.`);

@@ -34,9 +34,18 @@ function constraints(r: CaptureRequest, fps: number): MediaTrackConstraints {
 }
 
 /** Opens the rear camera and wires its frames to the worker; `video` shows the preview. */
-export async function startCapture(req: CaptureRequest, video: HTMLVideoElement, worker: Worker, opts: { forceBitmap?: boolean } = {}): Promise<Capture> {
+export async function startCapture(
+  req: CaptureRequest,
+  video: HTMLVideoElement,
+  worker: Worker,
+  opts: { forceBitmap?: boolean } = {},
+): Promise<Capture> {
   if (!navigator.mediaDevices?.getUserMedia) {
-    throw new Error(window.isSecureContext ? 'this browser has no camera API (getUserMedia)' : 'the camera needs a secure (https) page; open the hub over https');
+    throw new Error(
+      window.isSecureContext
+        ? 'this browser has no camera API (getUserMedia)'
+        : 'the camera needs a secure (https) page; open the hub over https',
+    );
   }
   const stream = await navigator.mediaDevices.getUserMedia({ video: constraints(req, req.fps), audio: false });
   const track = stream.getVideoTracks()[0];
@@ -89,7 +98,11 @@ export function bitmapPump(video: HTMLVideoElement, worker: Worker): () => void 
     if (ev.data?.type === 'bitmapDone') busy = false;
   };
   worker.addEventListener('message', onDone);
-  const rvfc = (video as HTMLVideoElement & { requestVideoFrameCallback?: (cb: (now: number, meta: { captureTime?: number; mediaTime: number }) => void) => number }).requestVideoFrameCallback?.bind(video);
+  const rvfc = (
+    video as HTMLVideoElement & {
+      requestVideoFrameCallback?: (cb: (now: number, meta: { captureTime?: number; mediaTime: number }) => void) => number;
+    }
+  ).requestVideoFrameCallback?.bind(video);
   const onFrame = async (_now?: number, meta?: { captureTime?: number }) => {
     if (stopped) return;
     schedule();

@@ -6,7 +6,11 @@ import { hooks } from './test-hooks.ts';
 import type { Tracker } from './tracking.ts';
 import { $, notice } from './ui.ts';
 
-const SIZES: [number, number][] = [[640, 480], [1280, 720], [1920, 1080]];
+const SIZES: [number, number][] = [
+  [640, 480],
+  [1280, 720],
+  [1920, 1080],
+];
 let benchmarking = false;
 
 export async function deviceReport(t: Tracker): Promise<void> {
@@ -40,7 +44,12 @@ export async function deviceReport(t: Tracker): Promise<void> {
   const frames = await t.benchFrames(SIZES, 30);
   hooks.deviceReportFrames = frames;
   // the protocol has no source field yet: the user agent says which mode the rows are from
-  t.hub.send({ type: 'deviceReport', results: frames.map(({ width, height, fps, msPerFrame }) => ({ width, height, fps, msPerFrame })), userAgent: `${navigator.userAgent.slice(0, 480)} [recorded frames]` });
-  const fmt = (r: { width: number; height: number; fps: number; msPerFrame: number }) => `${r.width}×${r.height}: ${r.fps.toFixed(1)} fps, ${r.msPerFrame.toFixed(1)} ms/frame`;
+  t.hub.send({
+    type: 'deviceReport',
+    results: frames.map(({ width, height, fps, msPerFrame }) => ({ width, height, fps, msPerFrame })),
+    userAgent: `${navigator.userAgent.slice(0, 480)} [recorded frames]`,
+  });
+  const fmt = (r: { width: number; height: number; fps: number; msPerFrame: number }) =>
+    `${r.width}×${r.height}: ${r.fps.toFixed(1)} fps, ${r.msPerFrame.toFixed(1)} ms/frame`;
   notice(`Camera: ${results.map(fmt).join(' · ')}. Recorded frames: ${frames.map(fmt).join(' · ')} — sent to the hub.`, 10000);
 }

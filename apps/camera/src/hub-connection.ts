@@ -74,7 +74,13 @@ export class HubConnection {
   }
 
   private hello(): Hello {
-    const hello: Hello = { type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: this.o.token, deviceId: this.o.deviceId };
+    const hello: Hello = {
+      type: 'hello',
+      protocolVersion: PROTOCOL_VERSION,
+      role: 'camera',
+      token: this.o.token,
+      deviceId: this.o.deviceId,
+    };
     if (this.slot) hello.slot = this.slot;
     if (this.o.name) hello.name = this.o.name;
     const secret = this.o.deviceSecret?.();

@@ -8,7 +8,10 @@ describe('join URL', () => {
   const page = { protocol: 'https:', host: '192.168.1.20:8443' };
   test('slot and token from the join URL, WebSocket on the same host', () => {
     expect(parseJoinInput('https://192.168.1.20:8443/camera/?slot=r0c1&token=abc.def', page)).toEqual({
-      token: 'abc.def', slot: 'r0c1', wsUrl: 'wss://192.168.1.20:8443/ws', hubLabel: '192.168.1.20:8443',
+      token: 'abc.def',
+      slot: 'r0c1',
+      wsUrl: 'wss://192.168.1.20:8443/ws',
+      hubLabel: '192.168.1.20:8443',
     });
   });
   test('no token → null (the page shows the join form); a bad slot is dropped', () => {
@@ -42,14 +45,38 @@ describe('locate', () => {
     expect(cameraForFrame(c, 640, 480)).toBeNull();
   });
   test('edge distances of a circle of radius 10 at (100, 50) in 640x480', () => {
-    expect(edgeDistances({ cx: 100, cy: 50, a: 10, b: 10, angle: 0 }, 640, 480)).toEqual({ left: 90.5, right: 529.5, top: 40.5, bottom: 419.5 });
+    expect(edgeDistances({ cx: 100, cy: 50, a: 10, b: 10, angle: 0 }, 640, 480)).toEqual({
+      left: 90.5,
+      right: 529.5,
+      top: 40.5,
+      bottom: 419.5,
+    });
   });
   test('a fronto-parallel ring 1 m ahead on the axis is located at z = 1 m', () => {
     const cam = defaultCameraModel(640, 480);
-    const r = (0.122 / 2) * cam.fx, ri = (0.05 / 2) * cam.fx;
+    const r = (0.122 / 2) * cam.fx,
+      ri = (0.05 / 2) * cam.fx;
     const ell = (rad: number) => ({ cx: cam.cx, cy: cam.cy, a: rad, b: rad * 0.9999, angle: 0 });
-    const [t] = locateTargets([{ outer: ell(r), inner: ell(ri), outerPixels: 1, innerPixels: 1, ringBrightness: 30, discBrightness: 220, threshold: 125, score: 0.9,
-      bbox: { x0: 0, y0: 0, x1: 1, y1: 1 }, blurSigmaPx: 0.5 }], cam, { outerDiameterM: 0.122, innerDiameterM: 0.05, pixelNoisePx: 0.1 }, 640, 480);
+    const [t] = locateTargets(
+      [
+        {
+          outer: ell(r),
+          inner: ell(ri),
+          outerPixels: 1,
+          innerPixels: 1,
+          ringBrightness: 30,
+          discBrightness: 220,
+          threshold: 125,
+          score: 0.9,
+          bbox: { x0: 0, y0: 0, x1: 1, y1: 1 },
+          blurSigmaPx: 0.5,
+        },
+      ],
+      cam,
+      { outerDiameterM: 0.122, innerDiameterM: 0.05, pixelNoisePx: 0.1 },
+      640,
+      480,
+    );
     expect(t.positionCam![2]).toBeCloseTo(1, 3);
     expect(Math.abs(t.positionCam![0])).toBeLessThan(1e-3);
     expect(t.u).toBeCloseTo(cam.cx, 3);

@@ -61,6 +61,10 @@ if ('serviceWorker' in navigator && import.meta.env.MODE === 'production') {
     reportError(`service worker not registered: ${String(err)}`);
     const el = $('menu-info');
     if (el) el.dataset.trust = 'untrusted';
-    if (join) notice('Works online. To install this app and use it offline, trust the hub’s certificate: open Settings ⚙ → “Trust this hub”.', 8000);
+    if (join)
+      notice(
+        'Works online. To install this app and use it offline, trust the hub’s certificate: open Settings ⚙ → “Trust this hub”.',
+        8000,
+      );
   });
 }

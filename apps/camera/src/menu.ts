@@ -24,7 +24,8 @@ export function wireMenu(t: Tracker): void {
   $('menu-button').addEventListener('click', () => {
     $('menu').hidden = false;
     const { capture, calibration } = t;
-    $('menu-info').textContent = `device ${hooks.deviceId} · ${capture ? `${capture.width}×${capture.height} @ ${capture.fps.toFixed(0)} fps via ${capture.path}` : 'no camera'} · ${calibration ? `calibrated (RMS ${calibration.rms.toFixed(3)} px, ${calibration.views} views)` : 'uncalibrated (default 60° lens model)'} · wake lock ${hooks.wakeLock ? 'on' : 'off'}${hooks.battery ? ` · battery ${(hooks.battery.level * 100).toFixed(0)}%${hooks.battery.charging ? ' charging' : ''}` : ''}`;
+    $('menu-info').textContent =
+      `device ${hooks.deviceId} · ${capture ? `${capture.width}×${capture.height} @ ${capture.fps.toFixed(0)} fps via ${capture.path}` : 'no camera'} · ${calibration ? `calibrated (RMS ${calibration.rms.toFixed(3)} px, ${calibration.views} views)` : 'uncalibrated (default 60° lens model)'} · wake lock ${hooks.wakeLock ? 'on' : 'off'}${hooks.battery ? ` · battery ${(hooks.battery.level * 100).toFixed(0)}%${hooks.battery.charging ? ' charging' : ''}` : ''}`;
   });
   $('menu-close').addEventListener('click', () => ($('menu').hidden = true));
   $('reconnect').addEventListener('click', () => t.hub.reconnectNow());
@@ -57,12 +58,21 @@ export function wireMenu(t: Tracker): void {
     const input = ev.target as HTMLInputElement;
     const file = input.files?.[0];
     if (!file) return;
-    const r = importCalibrationText(await file.text(), t.capture ? { width: t.capture.width, height: t.capture.height } : null, new Date().toISOString());
+    const r = importCalibrationText(
+      await file.text(),
+      t.capture ? { width: t.capture.width, height: t.capture.height } : null,
+      new Date().toISOString(),
+    );
     input.value = '';
-    hooks.calibrationImports.push(r.ok ? { ok: true, format: r.format, width: r.calibration.width, height: r.calibration.height } : { ok: false, message: r.message });
+    hooks.calibrationImports.push(
+      r.ok ? { ok: true, format: r.format, width: r.calibration.width, height: r.calibration.height } : { ok: false, message: r.message },
+    );
     if (!r.ok) return notice(`Not a usable calibration file: ${r.message}`, 8000);
     t.useCalibration(r.calibration, true);
-    notice(`${CALIBRATION_FILE_TYPES[r.format].label} calibration for ${r.calibration.width}×${r.calibration.height} imported (${r.rmsKnown ? `RMS ${r.calibration.rms.toFixed(3)} px` : 'the file gives no RMS'}).`, 3000);
+    notice(
+      `${CALIBRATION_FILE_TYPES[r.format].label} calibration for ${r.calibration.width}×${r.calibration.height} imported (${r.rmsKnown ? `RMS ${r.calibration.rms.toFixed(3)} px` : 'the file gives no RMS'}).`,
+      3000,
+    );
   });
   $('cal-export').addEventListener('click', () => {
     if (!t.calibration) return notice('No calibration on this phone yet.', 3000);
@@ -87,20 +97,23 @@ function startCalibration(t: Tracker): void {
   t.toWorker({ type: 'setPaused', paused: true });
   $('overlay').hidden = true;
   $('track').classList.add('calibrating');
-  closeCalibration = openCalibration({
-    track: cap.track,
-    width: cap.width,
-    height: cap.height,
-    onCalibrated: async (c) => {
-      await store.storeCalibration(hooks.deviceId, c).catch((err: unknown) => reportError(`IndexedDB: ${String(err)}`));
-      t.useCalibration(c, true);
+  closeCalibration = openCalibration(
+    {
+      track: cap.track,
+      width: cap.width,
+      height: cap.height,
+      onCalibrated: async (c) => {
+        await store.storeCalibration(hooks.deviceId, c).catch((err: unknown) => reportError(`IndexedDB: ${String(err)}`));
+        t.useCalibration(c, true);
+      },
+      onClose: () => {
+        closeCalibration = null;
+        t.calibrating = false;
+        $('overlay').hidden = false;
+        $('track').classList.remove('calibrating');
+        t.toWorker({ type: 'setPaused', paused: t.paused });
+      },
     },
-    onClose: () => {
-      closeCalibration = null;
-      t.calibrating = false;
-      $('overlay').hidden = false;
-      $('track').classList.remove('calibrating');
-      t.toWorker({ type: 'setPaused', paused: t.paused });
-    },
-  }, hooks.calibration);
+    hooks.calibration,
+  );
 }

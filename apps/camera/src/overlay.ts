@@ -18,10 +18,15 @@ const cu = (u: number) => u + 0.5;
  * Sizes an overlay canvas for a W × H frame to as many pixels as the screen shows (at most the frame's) and clears
  * it; returns its context with an identity transform, the canvas size and the frame → canvas scale k.
  */
-export function clearOverlay(canvas: HTMLCanvasElement, W: number, H: number): { ctx: CanvasRenderingContext2D; cw: number; ch: number; k: number } | null {
+export function clearOverlay(
+  canvas: HTMLCanvasElement,
+  W: number,
+  H: number,
+): { ctx: CanvasRenderingContext2D; cw: number; ch: number; k: number } | null {
   const screenPx = Math.max(1, canvas.clientWidth, canvas.clientHeight * (W / H)) * (window.devicePixelRatio || 1);
   const k = Math.min(1, screenPx / W);
-  const cw = Math.max(1, Math.round(W * k)), ch = Math.max(1, Math.round(H * k));
+  const cw = Math.max(1, Math.round(W * k)),
+    ch = Math.max(1, Math.round(H * k));
   if (canvas.width !== cw || canvas.height !== ch) {
     canvas.width = cw;
     canvas.height = ch;
@@ -47,7 +52,8 @@ export function drawOverlay(canvas: HTMLCanvasElement, f: OverlayFrame): void {
   const scale = W / cw;
 
   // hand-off band: a target inside it makes the hub wake the neighbour on that side
-  const bx = f.edgeThreshold * W, by = f.edgeThreshold * H;
+  const bx = f.edgeThreshold * W,
+    by = f.edgeThreshold * H;
   ctx.fillStyle = 'rgba(255, 196, 0, 0.16)';
   ctx.fillRect(0, 0, bx, H);
   ctx.fillRect(W - bx, 0, bx, H);

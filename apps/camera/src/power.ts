@@ -1,11 +1,18 @@
 // Screen Wake Lock while tracking, and the battery state for `status` messages, where the browser offers them.
 import type { Battery } from '@roundel/protocol';
 
-interface BatteryManagerLike extends EventTarget { level: number; charging: boolean }
+interface BatteryManagerLike extends EventTarget {
+  level: number;
+  charging: boolean;
+}
 
 /** Keeps the screen on; re-acquires the lock when the page becomes visible again. Returns a release function. */
 export function keepScreenOn(onChange: (held: boolean) => void): () => void {
-  const wl = (navigator as Navigator & { wakeLock?: { request(type: 'screen'): Promise<{ release(): Promise<void>; addEventListener(t: string, f: () => void): void }> } }).wakeLock;
+  const wl = (
+    navigator as Navigator & {
+      wakeLock?: { request(type: 'screen'): Promise<{ release(): Promise<void>; addEventListener(t: string, f: () => void): void }> };
+    }
+  ).wakeLock;
   if (!wl) {
     onChange(false);
     return () => {};

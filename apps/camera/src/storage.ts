@@ -49,7 +49,12 @@ export function deviceSecret(): string | null {
 }
 export const saveDeviceSecret = (secret: string) => write(KEY.deviceSecret, secret);
 
-export interface JoinInfo { token: string; slot?: string; wsUrl: string; hubLabel: string }
+export interface JoinInfo {
+  token: string;
+  slot?: string;
+  wsUrl: string;
+  hubLabel: string;
+}
 
 export function lastJoin(): JoinInfo | null {
   const v = read(KEY.join) as JoinInfo | null;
@@ -77,7 +82,8 @@ export const saveResolution = (r: { width: number; height: number } | null) => w
 
 // ---------------------------------------------------------------- IndexedDB: calibrations per device and resolution
 
-const DB = 'roundel-camera', STORE = 'calibrations';
+const DB = 'roundel-camera',
+  STORE = 'calibrations';
 
 function openDb(): Promise<IDBDatabase> {
   return new Promise((resolve, reject) => {
@@ -109,7 +115,10 @@ export async function loadCalibration(device: string, w: number, h: number): Pro
   try {
     const db = await openDb();
     const v = await new Promise<unknown>((resolve, reject) => {
-      const req = db.transaction(STORE, 'readonly').objectStore(STORE).get(calKey(device, w, h));
+      const req = db
+        .transaction(STORE, 'readonly')
+        .objectStore(STORE)
+        .get(calKey(device, w, h));
       req.onsuccess = () => resolve(req.result);
       req.onerror = () => reject(req.error);
     });

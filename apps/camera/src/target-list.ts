@@ -16,11 +16,15 @@ export class TargetList {
       this.list.replaceChildren(...(targets.length ? [li] : []));
       return;
     }
-    this.list.replaceChildren(...targets.slice(0, 6).map((tg, i) => {
-      const li = document.createElement('li');
-      const p = tg.positionCam;
-      li.textContent = `#${tg.id ?? i}  ` + (p ? `x ${p[0].toFixed(3)}  y ${p[1].toFixed(3)}  z ${p[2].toFixed(3)} m` : `u ${tg.u.toFixed(1)} v ${tg.v.toFixed(1)}`);
-      return li;
-    }));
+    this.list.replaceChildren(
+      ...targets.slice(0, 6).map((tg, i) => {
+        const li = document.createElement('li');
+        const p = tg.positionCam;
+        li.textContent =
+          `#${tg.id ?? i}  ` +
+          (p ? `x ${p[0].toFixed(3)}  y ${p[1].toFixed(3)}  z ${p[2].toFixed(3)} m` : `u ${tg.u.toFixed(1)} v ${tg.v.toFixed(1)}`);
+        return li;
+      }),
+    );
   }
 }

@@ -5,7 +5,11 @@ import { newCalibrationHooks, type CalibrationHooks } from './calibration-screen
 import * as store from './storage.ts';
 import type { FrameResult, FrameTimings, WorkerCounters } from './worker/messages.ts';
 
-export interface TimingSample extends FrameTimings { sendMs: number; frameId: number; atMs: number }
+export interface TimingSample extends FrameTimings {
+  sendMs: number;
+  frameId: number;
+  atMs: number;
+}
 
 export interface RoundelHooks {
   deviceId: string;
@@ -43,7 +47,10 @@ export interface RoundelHooks {
 }
 
 /** The settings this page starts with: the last ones the hub sent, else the protocol's defaults. */
-export const settings0: CameraSettings = store.savedSettings() ?? { detector: { ...DEFAULT_DETECTOR_SETTINGS }, handoff: { ...DEFAULT_HANDOFF_SETTINGS } };
+export const settings0: CameraSettings = store.savedSettings() ?? {
+  detector: { ...DEFAULT_DETECTOR_SETTINGS },
+  handoff: { ...DEFAULT_HANDOFF_SETTINGS },
+};
 
 export const hooks: RoundelHooks = {
   deviceId: store.deviceId(),

@@ -50,7 +50,11 @@ export class Tracker {
   private lastPingMs = NaN;
   private lastPong: { clientSendMs: number; serverTimeMs: number; clientReceiveMs: number } | undefined;
 
-  constructor(readonly join: store.JoinInfo, video: HTMLVideoElement, name: string) {
+  constructor(
+    readonly join: store.JoinInfo,
+    video: HTMLVideoElement,
+    name: string,
+  ) {
     this.worker = new Worker(new URL('./worker/detector-worker.ts', import.meta.url), { type: 'module', name: 'roundel-detector' });
     this.worker.onmessage = (ev: MessageEvent<WorkerToPage>) => this.onWorkerMessage(ev.data);
     this.worker.onerror = (ev) => {
@@ -149,7 +153,8 @@ export class Tracker {
         return;
       case 'pong':
         // The hub answered our ping: the next ping carries all four timestamps (SPEC.md, ping.lastPong).
-        if (m.clientTimeMs === this.lastPingMs) this.lastPong = { clientSendMs: m.clientTimeMs, serverTimeMs: m.serverTimeMs, clientReceiveMs: Date.now() };
+        if (m.clientTimeMs === this.lastPingMs)
+          this.lastPong = { clientSendMs: m.clientTimeMs, serverTimeMs: m.serverTimeMs, clientReceiveMs: Date.now() };
         return;
       case 'welcome':
       case 'ack':
@@ -168,7 +173,8 @@ export class Tracker {
     // the worker first, so the next frame that arrives is processed, then the camera's rate
     this.toWorker({ type: 'setPaused', paused: p || this.calibrating });
     const cap = this.capture;
-    if (cap) void cap.setFrameRate(p ? PAUSED_FPS : this.settings.detector.maxFps).then(() => this.toWorker({ type: 'frameRate', fps: cap.fps }));
+    if (cap)
+      void cap.setFrameRate(p ? PAUSED_FPS : this.settings.detector.maxFps).then(() => this.toWorker({ type: 'frameRate', fps: cap.fps }));
     this.sendStatus();
   }
 
@@ -179,7 +185,8 @@ export class Tracker {
     store.saveSettings(s);
     this.toWorker({ type: 'settings', detector: detectorPatch(s), locate: locate(s) });
     const userRes = store.savedResolution();
-    const sizeChanged = !userRes && (before.detector.idealWidth !== s.detector.idealWidth || before.detector.idealHeight !== s.detector.idealHeight);
+    const sizeChanged =
+      !userRes && (before.detector.idealWidth !== s.detector.idealWidth || before.detector.idealHeight !== s.detector.idealHeight);
     if (sizeChanged || before.detector.maxFps !== s.detector.maxFps) void this.camera.restart();
   }
 
@@ -249,7 +256,8 @@ export class Tracker {
     else if (hooks.state === 'paused') hooks.state = 'searching';
     const { fps, msPerFrame } = this.rates();
     hooks.battery = this.battery();
-    const capture = this.capture, detector = this.settings.detector;
+    const capture = this.capture,
+      detector = this.settings.detector;
     this.hub.send({
       type: 'status',
       state: hooks.state,

@@ -23,7 +23,8 @@ export function renderConnection(s: HubLink): void {
   el.className = `pill ${s.kind}`;
   if (s.kind === 'open') el.textContent = 'connected';
   else if (s.kind === 'connecting') el.textContent = s.attempt ? `reconnecting (try ${s.attempt + 1})` : 'connecting…';
-  else if (s.kind === 'waiting') el.textContent = `hub unreachable · retry in ${Math.max(0, Math.round((s.retryAtMs - Date.now()) / 1000))} s`;
+  else if (s.kind === 'waiting')
+    el.textContent = `hub unreachable · retry in ${Math.max(0, Math.round((s.retryAtMs - Date.now()) / 1000))} s`;
   else if (s.kind === 'refused') el.textContent = `refused: ${s.code}`;
   else el.textContent = 'closed';
   if (s.kind === 'refused') notice(`The hub refused this camera (${s.code}): ${s.message}`);

@@ -41,7 +41,10 @@ export class App {
   /** Clock offset per device when first seen and its newest value, ms (to spot drift the hub has not fitted yet). */
   readonly firstOffsetMs = new Map<string, number>();
 
-  constructor(readonly conn: HubSocket<'hubToConsumer'>, readonly token: string) {
+  constructor(
+    readonly conn: HubSocket<'hubToConsumer'>,
+    readonly token: string,
+  ) {
     const tpl = $('app-template') as HTMLTemplateElement;
     document.body.prepend(tpl.content.cloneNode(true));
     this.map = new MapView($<HTMLCanvasElement>('map'));
@@ -64,7 +67,9 @@ export class App {
     installHooks(this);
   }
 
-  hubNow(): number { return Date.now() + this.hubOffsetMs; }
+  hubNow(): number {
+    return Date.now() + this.hubOffsetMs;
+  }
 
   setLink(l: HubLink): void {
     const el = $('conn');
@@ -79,11 +84,22 @@ export class App {
         // after a reconnect a run may have ended with the hub (restart): wait for its next progress message instead
         this.registration.onWelcome();
         break;
-      case 'config': this.onConfig(m); break;
-      case 'cameras': this.rejected = m.rejected ?? []; this.onCameras(m.cameras, m.timeMs); break;
-      case 'poses': this.onPoses(m); break;
-      case 'event': this.onEvent(m.event); break;
-      case 'registration': this.registration.onMessage(m); break;
+      case 'config':
+        this.onConfig(m);
+        break;
+      case 'cameras':
+        this.rejected = m.rejected ?? [];
+        this.onCameras(m.cameras, m.timeMs);
+        break;
+      case 'poses':
+        this.onPoses(m);
+        break;
+      case 'event':
+        this.onEvent(m.event);
+        break;
+      case 'registration':
+        this.registration.onMessage(m);
+        break;
       case 'ack':
         this.registration.onAck(m.ref);
         // a rotated join token: every QR code shown is fetched again
@@ -96,7 +112,8 @@ export class App {
         if (m.ref === 'setSettings' && this.config) this.setup.fillForms(this.config);
         this.toast(`${m.ref ? m.ref + ': ' : ''}${m.code} — ${m.message}`, true);
         break;
-      case 'pong': break;
+      case 'pong':
+        break;
     }
   }
 
@@ -115,7 +132,11 @@ export class App {
     const first = this.config === null;
     this.config = c;
     this.map.staleAfterMs = c.settings.handoff.lostTimeoutMs;
-    this.map.slots = c.slots.map((s) => ({ slot: s.slot, positionM: s.worldFromCamera ? [s.worldFromCamera.t[0], s.worldFromCamera.t[1]] : s.offsetM, empty: s.deviceId === null }));
+    this.map.slots = c.slots.map((s) => ({
+      slot: s.slot,
+      positionM: s.worldFromCamera ? [s.worldFromCamera.t[0], s.worldFromCamera.t[1]] : s.offsetM,
+      empty: s.deviceId === null,
+    }));
     this.setup.fillForms(c);
     this.setup.renderSlots();
     this.qr.render();
@@ -138,7 +159,14 @@ export class App {
       if (!c.slot || !c.worldFromCamera) continue;
       const { footprint, corners } = outline(modelOf(c), c.worldFromCamera);
       const state = c.calibration === null && c.state === 'uncalibrated' ? 'uncalibrated' : c.state;
-      list.push({ slot: c.slot, label: c.name ? `${c.slot} · ${c.name}` : c.slot, state, footprint, corners, positionM: [c.worldFromCamera.t[0], c.worldFromCamera.t[1]] });
+      list.push({
+        slot: c.slot,
+        label: c.name ? `${c.slot} · ${c.name}` : c.slot,
+        state,
+        footprint,
+        corners,
+        positionM: [c.worldFromCamera.t[0], c.worldFromCamera.t[1]],
+      });
       this.timeline.cameraState(c.slot, c.state, c.targetsInView, timeMs);
     }
     this.map.cameras = list;
@@ -187,7 +215,11 @@ export class App {
     const now = this.hubNow();
     const drop = (this.config?.settings.fusion.dropTrackAfterMs ?? 5000) + 1000;
     let removed = false;
-    for (const [id, t] of this.map.tracks) if (now - t.lastMs > drop) { this.map.tracks.delete(id); removed = true; }
+    for (const [id, t] of this.map.tracks)
+      if (now - t.lastMs > drop) {
+        this.map.tracks.delete(id);
+        removed = true;
+      }
     if (removed) this.map.invalidate();
     const fresh = [...this.map.tracks.values()].filter((t) => now - t.lastMs <= this.map.staleAfterMs).length;
     this.timeline.nowMs = now;
@@ -206,5 +238,7 @@ export class App {
     if (!this.conn.send(m)) this.toast('not connected to the hub; try again in a moment', true);
   }
 
-  nextId(prefix: string): string { return `${prefix}${++this.requestSeq}`; }
+  nextId(prefix: string): string {
+    return `${prefix}${++this.requestSeq}`;
+  }
 }

@@ -18,8 +18,10 @@ export const LAG_WARN_MS = 60;
 export function clockTrouble(c: CameraInfo, firstOffsetMs?: number): string | null {
   const k = c.clock;
   if (!k || k.samples === 0) return null;
-  if (k.driftMsPerMin !== null && Math.abs(k.driftMsPerMin) > CLOCK_DRIFT_WARN_MS_PER_MIN) return `drifts by ${k.driftMsPerMin.toFixed(1)} ms per minute against the hub's`;
-  if (firstOffsetMs !== undefined && Math.abs(k.offsetMs - firstOffsetMs) > CLOCK_STEP_WARN_MS) return `jumped by ${(k.offsetMs - firstOffsetMs).toFixed(0)} ms since it joined`;
+  if (k.driftMsPerMin !== null && Math.abs(k.driftMsPerMin) > CLOCK_DRIFT_WARN_MS_PER_MIN)
+    return `drifts by ${k.driftMsPerMin.toFixed(1)} ms per minute against the hub's`;
+  if (firstOffsetMs !== undefined && Math.abs(k.offsetMs - firstOffsetMs) > CLOCK_STEP_WARN_MS)
+    return `jumped by ${(k.offsetMs - firstOffsetMs).toFixed(0)} ms since it joined`;
   if (k.rttMs !== null && k.rttMs > CLOCK_RTT_WARN_MS) return `cannot be synchronised well (ping round trip ${k.rttMs.toFixed(0)} ms)`;
   return null;
 }
@@ -29,33 +31,44 @@ export function renderCameras(app: App): void {
   const ago = (t: number | null) => (t === null ? '—' : `${Math.max(0, (now - t) / 1000).toFixed(1)} s ago`);
   const f = (x: number | undefined, d = 1) => (x === undefined ? '—' : x.toFixed(d));
   const cams = [...app.cameras].sort((a, b) => (a.slot ?? '~').localeCompare(b.slot ?? '~'));
-  const rows = cams.map((c) => {
-    const calFile = (format: string, label: string) => `<a class="cal-export" data-format="${format}" href="/api/calibrations/${encodeURIComponent(c.deviceId)}?format=${format}&resolution=${c.calibration!.width}x${c.calibration!.height}&token=${encodeURIComponent(app.token)}">${label}</a>`;
-    const cal = c.calibration
-      ? `yes, RMS ${c.calibration.rms.toFixed(2)} px (${c.calibration.views} views)<br><small>export: ${calFile('json', 'JSON')} · ${calFile('opencv-yaml', 'OpenCV YAML')} · ${calFile('opencv-xml', 'XML')} · ${calFile('ros-yaml', 'ROS')}</small>`
-      : '<span class="warn">none</span>';
-    const bat = c.battery ? `${Math.round(c.battery.level * 100)} %${c.battery.charging ? ' ⚡' : ''}` : '—';
-    const lat = c.connected && c.slot && app.latencyBySlot.has(c.slot) ? `${app.latencyBySlot.get(c.slot)!.toFixed(0)} ms` : '—';
-    const clock = c.clock
-      ? `<span class="clock${clockTrouble(c) ? ' warn' : ''}" title="hub − phone clock; round trip of the best ping; drift">${c.clock.offsetMs >= 0 ? '+' : ''}${c.clock.offsetMs.toFixed(0)} ms` +
-        `${c.clock.rttMs !== null ? `, RTT ${c.clock.rttMs.toFixed(1)} ms` : ''}${c.clock.driftMsPerMin !== null ? `, ${c.clock.driftMsPerMin.toFixed(1)} ms/min` : ''}</span>`
-      : '—';
-    const lag = c.lag
-      ? `<br><span class="lag${c.lag.ms > LAG_WARN_MS ? ' warn' : ''}" title="how late its frames show the world behind the least late camera it overlaps with (measured in the overlaps, or solved with its registration). The hub corrects it once the camera is registered: its capture times are moved back by this, and its poses carry the time its frames show">frames ${c.lag.ms.toFixed(0)} ± ${Math.max(1, c.lag.stdMs).toFixed(0)} ms late${c.lag.ms >= 3 ? ', corrected once registered' : ''}</span>`
-      : '';
-    const report = c.deviceReport?.results.length
-      ? `<span class="device-report">${c.deviceReport.results.map((r) => `${r.width}×${r.height}: ${r.fps.toFixed(0)} fps (${r.msPerFrame.toFixed(1)} ms)`).join('<br>')}</span>`
-      : '—';
-    const calCell = c.calibrationLost || (c.calibration === null && app.everCalibrated.has(c.deviceId)) ? '<span class="warn">lost (none at this resolution)</span>' : cal;
-    return `<tr data-device="${esc(c.deviceId)}"><td>${c.slot ?? '—'}</td><td>${esc(c.name ?? c.deviceId)}</td>` +
-      `<td><span class="state" style="color:${STATE_COLOURS[c.state]}">${c.state}</span></td>` +
-      `<td>${c.resolution ? `${c.resolution.width}×${c.resolution.height}` : '—'}</td><td>${f(c.fps)}</td><td>${f(c.msPerFrame)}</td>` +
-      `<td>${bat}</td><td>${lat}</td><td>${clock}${lag}</td><td>${calCell}</td><td>${report}</td><td class="seen"></td></tr>`;
-  }).join('');
+  const rows = cams
+    .map((c) => {
+      const calFile = (format: string, label: string) =>
+        `<a class="cal-export" data-format="${format}" href="/api/calibrations/${encodeURIComponent(c.deviceId)}?format=${format}&resolution=${c.calibration!.width}x${c.calibration!.height}&token=${encodeURIComponent(app.token)}">${label}</a>`;
+      const cal = c.calibration
+        ? `yes, RMS ${c.calibration.rms.toFixed(2)} px (${c.calibration.views} views)<br><small>export: ${calFile('json', 'JSON')} · ${calFile('opencv-yaml', 'OpenCV YAML')} · ${calFile('opencv-xml', 'XML')} · ${calFile('ros-yaml', 'ROS')}</small>`
+        : '<span class="warn">none</span>';
+      const bat = c.battery ? `${Math.round(c.battery.level * 100)} %${c.battery.charging ? ' ⚡' : ''}` : '—';
+      const lat = c.connected && c.slot && app.latencyBySlot.has(c.slot) ? `${app.latencyBySlot.get(c.slot)!.toFixed(0)} ms` : '—';
+      const clock = c.clock
+        ? `<span class="clock${clockTrouble(c) ? ' warn' : ''}" title="hub − phone clock; round trip of the best ping; drift">${c.clock.offsetMs >= 0 ? '+' : ''}${c.clock.offsetMs.toFixed(0)} ms` +
+          `${c.clock.rttMs !== null ? `, RTT ${c.clock.rttMs.toFixed(1)} ms` : ''}${c.clock.driftMsPerMin !== null ? `, ${c.clock.driftMsPerMin.toFixed(1)} ms/min` : ''}</span>`
+        : '—';
+      const lag = c.lag
+        ? `<br><span class="lag${c.lag.ms > LAG_WARN_MS ? ' warn' : ''}" title="how late its frames show the world behind the least late camera it overlaps with (measured in the overlaps, or solved with its registration). The hub corrects it once the camera is registered: its capture times are moved back by this, and its poses carry the time its frames show">frames ${c.lag.ms.toFixed(0)} ± ${Math.max(1, c.lag.stdMs).toFixed(0)} ms late${c.lag.ms >= 3 ? ', corrected once registered' : ''}</span>`
+        : '';
+      const report = c.deviceReport?.results.length
+        ? `<span class="device-report">${c.deviceReport.results.map((r) => `${r.width}×${r.height}: ${r.fps.toFixed(0)} fps (${r.msPerFrame.toFixed(1)} ms)`).join('<br>')}</span>`
+        : '—';
+      const calCell =
+        c.calibrationLost || (c.calibration === null && app.everCalibrated.has(c.deviceId))
+          ? '<span class="warn">lost (none at this resolution)</span>'
+          : cal;
+      return (
+        `<tr data-device="${esc(c.deviceId)}"><td>${c.slot ?? '—'}</td><td>${esc(c.name ?? c.deviceId)}</td>` +
+        `<td><span class="state" style="color:${STATE_COLOURS[c.state]}">${c.state}</span></td>` +
+        `<td>${c.resolution ? `${c.resolution.width}×${c.resolution.height}` : '—'}</td><td>${f(c.fps)}</td><td>${f(c.msPerFrame)}</td>` +
+        `<td>${bat}</td><td>${lat}</td><td>${clock}${lag}</td><td>${calCell}</td><td>${report}</td><td class="seen"></td></tr>`
+      );
+    })
+    .join('');
   // the rows are replaced only when something but the ages changed, so links in them stay put while the ages tick
   const html = rows || '<tr><td colspan="12" class="hint">No camera has joined yet: scan a QR code under Setup with a phone.</td></tr>';
   const tbody = $('cameras').querySelector('tbody')!;
-  if (tbody.dataset.html !== html) { tbody.innerHTML = html; tbody.dataset.html = html; }
+  if (tbody.dataset.html !== html) {
+    tbody.innerHTML = html;
+    tbody.dataset.html = html;
+  }
   tbody.querySelectorAll('td.seen').forEach((td, i) => {
     const c = cams[i];
     const text = c.connected ? ago(c.lastSeenMs) : `offline, ${ago(c.lastSeenMs)}`;

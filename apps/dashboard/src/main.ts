@@ -31,7 +31,7 @@ function showGate(message: string): void {
 
 const token = takeToken();
 if (!token) {
-  showGate('This page needs the hub\'s admin token, and this tab has none.');
+  showGate("This page needs the hub's admin token, and this tab has none.");
 } else {
   let app: App | null = null;
   const conn: HubSocket<'hubToConsumer'> = new HubSocket({
@@ -44,9 +44,10 @@ if (!token) {
       if (l.kind === 'refused') {
         sessionStorage.removeItem(TOKEN_KEY);
         app = null;
-        const why = l.code === 'badToken' || l.code === 'notAuthenticated'
-          ? 'The hub did not accept this admin token (it may be from another hub, or the hub\'s tokens were reset).'
-          : `The hub refused this dashboard: ${l.code} — ${l.message}`;
+        const why =
+          l.code === 'badToken' || l.code === 'notAuthenticated'
+            ? "The hub did not accept this admin token (it may be from another hub, or the hub's tokens were reset)."
+            : `The hub refused this dashboard: ${l.code} — ${l.message}`;
         showGate(why);
         return;
       }
@@ -55,11 +56,16 @@ if (!token) {
         app = new App(conn, token);
         hooks.gate = null;
       }
-      if (!app) showGate(l.kind === 'connecting' ? 'Connecting to the hub…' : `Waiting for the hub (${l.kind === 'waiting' ? l.reason : ''})…`);
+      if (!app)
+        showGate(l.kind === 'connecting' ? 'Connecting to the hub…' : `Waiting for the hub (${l.kind === 'waiting' ? l.reason : ''})…`);
       app?.setLink(l);
     },
-    onMessage(m) { app?.onMessage(m); },
-    onInvalid(f) { console.warn(`roundel: ignored a message from the hub (${f.code}: ${f.message})`); },
+    onMessage(m) {
+      app?.onMessage(m);
+    },
+    onInvalid(f) {
+      console.warn(`roundel: ignored a message from the hub (${f.code}: ${f.message})`);
+    },
   });
   conn.start();
 }

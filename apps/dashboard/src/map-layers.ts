@@ -2,7 +2,17 @@
 // overlaps and proposed outlines, targets (trails, covariance ellipses, velocity and heading arrows, marker ID badges),
 // scale bar.
 import { ELLIPSE_SIGMA, TARGET_RADIUS_PX, HANDLE_RADIUS_PX, ARROW_S, HEADING_PX, TRAIL_S, type DrawnTarget } from './map-types.ts';
-import { FOOTPRINT_FILL_ALPHA, HEADING_COLOUR, ID_BADGE_FILL, ID_BADGE_TEXT, OVERLAP_FILL_ALPHA, PROPOSED_COLOUR, STATE_COLOURS, TARGET_COLOUR, VELOCITY_COLOUR } from './palette.ts';
+import {
+  FOOTPRINT_FILL_ALPHA,
+  HEADING_COLOUR,
+  ID_BADGE_FILL,
+  ID_BADGE_TEXT,
+  OVERLAP_FILL_ALPHA,
+  PROPOSED_COLOUR,
+  STATE_COLOURS,
+  TARGET_COLOUR,
+  VELOCITY_COLOUR,
+} from './palette.ts';
 import { headingOf, idLabel, markerIdOf } from './targets.ts';
 import { centroid } from './footprint.ts';
 import type { MapView } from './map-view.ts';
@@ -25,20 +35,28 @@ export function drawGrid(m: MapView): void {
   ctx.beginPath();
   for (let x = Math.ceil(x0 / step) * step; x <= x1; x += step) {
     const sx = Math.round(m.worldToScreen(x, 0)[0]) + 0.5;
-    ctx.moveTo(sx, 0); ctx.lineTo(sx, m.heightPx);
+    ctx.moveTo(sx, 0);
+    ctx.lineTo(sx, m.heightPx);
   }
   for (let y = Math.ceil(y0 / step) * step; y <= y1; y += step) {
     const sy = Math.round(m.worldToScreen(0, y)[1]) + 0.5;
-    ctx.moveTo(0, sy); ctx.lineTo(m.widthPx, sy);
+    ctx.moveTo(0, sy);
+    ctx.lineTo(m.widthPx, sy);
   }
   ctx.stroke();
   // axes: x red, y green, 1 grid step long arrows from the origin
   const [ox, oy] = m.worldToScreen(0, 0);
   ctx.lineWidth = 2;
   ctx.strokeStyle = '#d9534f';
-  ctx.beginPath(); ctx.moveTo(ox, oy); ctx.lineTo(ox + step * m.view.scale, oy); ctx.stroke();
+  ctx.beginPath();
+  ctx.moveTo(ox, oy);
+  ctx.lineTo(ox + step * m.view.scale, oy);
+  ctx.stroke();
   ctx.strokeStyle = '#5cb85c';
-  ctx.beginPath(); ctx.moveTo(ox, oy); ctx.lineTo(ox, oy - step * m.view.scale); ctx.stroke();
+  ctx.beginPath();
+  ctx.moveTo(ox, oy);
+  ctx.lineTo(ox, oy - step * m.view.scale);
+  ctx.stroke();
   ctx.fillStyle = '#8a96a3';
   ctx.font = '11px system-ui, sans-serif';
   ctx.fillText('x', ox + step * m.view.scale + 4, oy + 4);
@@ -49,12 +67,18 @@ export function drawScaleBar(m: MapView): void {
   const ctx = m.ctx;
   const step = gridStepM(m);
   const px = step * m.view.scale;
-  const x = 16, y = m.heightPx - 18;
+  const x = 16,
+    y = m.heightPx - 18;
   ctx.fillStyle = 'rgba(15,20,25,0.8)';
   ctx.fillRect(x - 6, y - 18, px + 60, 28);
   ctx.strokeStyle = '#e6edf3';
   ctx.lineWidth = 2;
-  ctx.beginPath(); ctx.moveTo(x, y - 5); ctx.lineTo(x, y); ctx.lineTo(x + px, y); ctx.lineTo(x + px, y - 5); ctx.stroke();
+  ctx.beginPath();
+  ctx.moveTo(x, y - 5);
+  ctx.lineTo(x, y);
+  ctx.lineTo(x + px, y);
+  ctx.lineTo(x + px, y - 5);
+  ctx.stroke();
   ctx.fillStyle = '#e6edf3';
   ctx.font = '12px system-ui, sans-serif';
   ctx.fillText(step >= 1 ? `${step} m` : `${Math.round(step * 1000)} mm`, x + px + 6, y);
@@ -91,8 +115,16 @@ export function drawCameras(m: MapView): void {
     ctx.stroke();
     const centre = m.worldToScreen(c.positionM[0], c.positionM[1]);
     ctx.fillStyle = colour;
-    ctx.beginPath(); ctx.arc(centre[0], centre[1], 3, 0, 2 * Math.PI); ctx.fill();
-    if (m.onCameraDrop) { ctx.strokeStyle = colour; ctx.lineWidth = 1; ctx.beginPath(); ctx.arc(centre[0], centre[1], HANDLE_RADIUS_PX - 2, 0, 2 * Math.PI); ctx.stroke(); }
+    ctx.beginPath();
+    ctx.arc(centre[0], centre[1], 3, 0, 2 * Math.PI);
+    ctx.fill();
+    if (m.onCameraDrop) {
+      ctx.strokeStyle = colour;
+      ctx.lineWidth = 1;
+      ctx.beginPath();
+      ctx.arc(centre[0], centre[1], HANDLE_RADIUS_PX - 2, 0, 2 * Math.PI);
+      ctx.stroke();
+    }
     ctx.fillStyle = '#e6edf3';
     ctx.fillText(c.label, centre[0], centre[1] - 8);
     ctx.fillStyle = colour;
@@ -105,12 +137,19 @@ export function drawCameras(m: MapView): void {
 
 export function drawRegistration(m: MapView): void {
   const reg = m.registration;
-  if (!reg) { m.drawn.registration = null; return; }
+  if (!reg) {
+    m.drawn.registration = null;
+    return;
+  }
   const ctx = m.ctx;
   const drawn: NonNullable<MapView['drawn']['registration']> = { overlaps: {}, proposed: {} };
   const path = (poly: [number, number][]) => {
     ctx.beginPath();
-    poly.forEach(([x, y], i) => { const [sx, sy] = m.worldToScreen(x, y); if (i) ctx.lineTo(sx, sy); else ctx.moveTo(sx, sy); });
+    poly.forEach(([x, y], i) => {
+      const [sx, sy] = m.worldToScreen(x, y);
+      if (i) ctx.lineTo(sx, sy);
+      else ctx.moveTo(sx, sy);
+    });
     ctx.closePath();
   };
   ctx.font = 'bold 12px system-ui, sans-serif';
@@ -161,7 +200,8 @@ export function drawTargets(m: MapView): void {
   ctx.lineWidth = 2;
   ctx.strokeStyle = TARGET_COLOUR;
   for (let b = 0; b < BUCKETS; b++) {
-    const from = now - TRAIL_S * 1000 * (1 - b / BUCKETS), to = now - TRAIL_S * 1000 * (1 - (b + 1) / BUCKETS);
+    const from = now - TRAIL_S * 1000 * (1 - b / BUCKETS),
+      to = now - TRAIL_S * 1000 * (1 - (b + 1) / BUCKETS);
     ctx.globalAlpha = 0.1 + 0.5 * (b / (BUCKETS - 1));
     ctx.beginPath();
     for (const t of m.tracks.values()) {
@@ -170,7 +210,11 @@ export function drawTargets(m: MapView): void {
         if (p[0] < from - 40) continue;
         if (p[0] > to) break;
         const [x, y] = m.worldToScreen(p[1], p[2]);
-        if (started) ctx.lineTo(x, y); else { ctx.moveTo(x, y); started = true; }
+        if (started) ctx.lineTo(x, y);
+        else {
+          ctx.moveTo(x, y);
+          started = true;
+        }
       }
     }
     ctx.stroke();
@@ -183,11 +227,16 @@ export function drawTargets(m: MapView): void {
     const d: DrawnTarget = { x, y, timeMs: t.lastMs };
     // covariance ellipse from the xy block: eigen-decomposition of [[a, b], [b, c]]
     const cv = t.pose.covariance;
-    const a = cv[0], b = (cv[1] + cv[3]) / 2, c = cv[4];
-    const tr = (a + c) / 2, dd = Math.sqrt(Math.max(0, ((a - c) / 2) ** 2 + b * b));
-    const l1 = Math.max(0, tr + dd), l2 = Math.max(0, tr - dd);
+    const a = cv[0],
+      b = (cv[1] + cv[3]) / 2,
+      c = cv[4];
+    const tr = (a + c) / 2,
+      dd = Math.sqrt(Math.max(0, ((a - c) / 2) ** 2 + b * b));
+    const l1 = Math.max(0, tr + dd),
+      l2 = Math.max(0, tr - dd);
     const ang = Math.atan2(l1 - a, b || 1e-300);
-    const ra = ELLIPSE_SIGMA * Math.sqrt(l1) * s, rb = ELLIPSE_SIGMA * Math.sqrt(l2) * s;
+    const ra = ELLIPSE_SIGMA * Math.sqrt(l1) * s,
+      rb = ELLIPSE_SIGMA * Math.sqrt(l2) * s;
     if (ra > 1) {
       ctx.strokeStyle = 'rgba(255,225,77,0.7)';
       ctx.lineWidth = 1;
@@ -196,31 +245,44 @@ export function drawTargets(m: MapView): void {
       ctx.stroke();
     }
     // velocity arrow, 1 s of travel, open head (screen y is flipped)
-    const vx = t.pose.velocity[0] * ARROW_S * s, vy = -t.pose.velocity[1] * ARROW_S * s;
+    const vx = t.pose.velocity[0] * ARROW_S * s,
+      vy = -t.pose.velocity[1] * ARROW_S * s;
     const vl = Math.hypot(vx, vy);
     if (vl > TARGET_RADIUS_PX + 2) {
-      const ux = vx / vl, uy = vy / vl;
+      const ux = vx / vl,
+        uy = vy / vl;
       ctx.strokeStyle = VELOCITY_COLOUR;
       ctx.lineWidth = 2;
       ctx.beginPath();
-      ctx.moveTo(x, y); ctx.lineTo(x + vx, y + vy);
-      ctx.moveTo(x + vx, y + vy); ctx.lineTo(x + vx - 7 * ux + 4 * uy, y + vy - 7 * uy - 4 * ux);
-      ctx.moveTo(x + vx, y + vy); ctx.lineTo(x + vx - 7 * ux - 4 * uy, y + vy - 7 * uy + 4 * ux);
+      ctx.moveTo(x, y);
+      ctx.lineTo(x + vx, y + vy);
+      ctx.moveTo(x + vx, y + vy);
+      ctx.lineTo(x + vx - 7 * ux + 4 * uy, y + vy - 7 * uy - 4 * ux);
+      ctx.moveTo(x + vx, y + vy);
+      ctx.lineTo(x + vx - 7 * ux - 4 * uy, y + vy - 7 * uy + 4 * ux);
       ctx.stroke();
       d.velocityTip = [x + vx, y + vy];
     }
     // heading arrow, fixed length, filled head
     const yaw = headingOf(t.pose);
     if (yaw !== undefined) {
-      const ux = Math.cos(yaw), uy = -Math.sin(yaw);
-      const tx = x + HEADING_PX * ux, ty = y + HEADING_PX * uy;
+      const ux = Math.cos(yaw),
+        uy = -Math.sin(yaw);
+      const tx = x + HEADING_PX * ux,
+        ty = y + HEADING_PX * uy;
       ctx.strokeStyle = HEADING_COLOUR;
       ctx.fillStyle = HEADING_COLOUR;
       ctx.lineWidth = 3;
-      ctx.beginPath(); ctx.moveTo(x, y); ctx.lineTo(tx - 6 * ux, ty - 6 * uy); ctx.stroke();
       ctx.beginPath();
-      ctx.moveTo(tx, ty); ctx.lineTo(tx - 9 * ux + 5 * uy, ty - 9 * uy - 5 * ux); ctx.lineTo(tx - 9 * ux - 5 * uy, ty - 9 * uy + 5 * ux);
-      ctx.closePath(); ctx.fill();
+      ctx.moveTo(x, y);
+      ctx.lineTo(tx - 6 * ux, ty - 6 * uy);
+      ctx.stroke();
+      ctx.beginPath();
+      ctx.moveTo(tx, ty);
+      ctx.lineTo(tx - 9 * ux + 5 * uy, ty - 9 * uy - 5 * ux);
+      ctx.lineTo(tx - 9 * ux - 5 * uy, ty - 9 * uy + 5 * ux);
+      ctx.closePath();
+      ctx.fill();
       d.yaw = yaw;
       d.headingTip = [tx, ty];
     }

@@ -13,7 +13,11 @@ export interface MapCamera {
   positionM: [number, number];
 }
 
-export interface MapSlot { slot: string; positionM: [number, number]; empty: boolean }
+export interface MapSlot {
+  slot: string;
+  positionM: [number, number];
+  empty: boolean;
+}
 
 export interface Track {
   id: string;
@@ -42,7 +46,9 @@ export interface MapRegistration {
 }
 
 export interface DrawnTarget {
-  x: number; y: number; timeMs: number;
+  x: number;
+  y: number;
+  timeMs: number;
   /** Decoded marker ID and its label box (CSS px), when the track has one. */
   markerId?: number;
   idBox?: { x: number; y: number; w: number; h: number; text: string };
@@ -53,7 +59,11 @@ export interface DrawnTarget {
   velocityTip?: [number, number];
 }
 
-export interface FrameStats { frames: number; drawMs: number[]; intervalsMs: number[] }
+export interface FrameStats {
+  frames: number;
+  drawMs: number[];
+  intervalsMs: number[];
+}
 
 /** Seconds of trail kept behind each target. */
 export const TRAIL_S = 3;

@@ -1,7 +1,16 @@
 // The live map: world frame (metres, x right, y up on screen), view transform, pan, zoom and camera drag, hit tests,
 // frame statistics; the layers it draws are in map-layers.ts. Draws in requestAnimationFrame only when something changed.
 import type { CameraState } from '@roundel/protocol';
-import { HANDLE_RADIUS_PX, DROP_RADIUS_PX, type MapCamera, type MapSlot, type Track, type MapRegistration, type DrawnTarget, type FrameStats } from './map-types.ts';
+import {
+  HANDLE_RADIUS_PX,
+  DROP_RADIUS_PX,
+  type MapCamera,
+  type MapSlot,
+  type Track,
+  type MapRegistration,
+  type DrawnTarget,
+  type FrameStats,
+} from './map-types.ts';
 import { BACKGROUND } from './palette.ts';
 import { drawGrid, drawCameras, drawRegistration, drawTargets, drawScaleBar } from './map-layers.ts';
 
@@ -25,7 +34,10 @@ export class MapView {
   drawn = {
     targets: {} as Record<string, DrawnTarget>,
     cameras: {} as Record<string, { state: CameraState; colour: string; centre: [number, number]; corners: [number, number][] }>,
-    registration: null as null | { overlaps: Record<string, { colour: string; centre: [number, number]; polygon: [number, number][] }>; proposed: Record<string, { corners: [number, number][] }> },
+    registration: null as null | {
+      overlaps: Record<string, { colour: string; centre: [number, number]; polygon: [number, number][] }>;
+      proposed: Record<string, { corners: [number, number][] }>;
+    },
   };
   stats: FrameStats = { frames: 0, drawMs: [], intervalsMs: [] };
   private dirty = true;
@@ -69,9 +81,18 @@ export class MapView {
     const pts: [number, number][] = [...this.cameras.flatMap((c) => c.footprint), ...this.slots.map((s) => s.positionM)];
     for (const t of this.tracks.values()) pts.push([t.pose.position[0], t.pose.position[1]]);
     if (pts.length === 0 || this.widthPx === 0) return;
-    let x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
-    for (const [x, y] of pts) { x0 = Math.min(x0, x); x1 = Math.max(x1, x); y0 = Math.min(y0, y); y1 = Math.max(y1, y); }
-    const w = Math.max(x1 - x0, 0.5), h = Math.max(y1 - y0, 0.5);
+    let x0 = Infinity,
+      x1 = -Infinity,
+      y0 = Infinity,
+      y1 = -Infinity;
+    for (const [x, y] of pts) {
+      x0 = Math.min(x0, x);
+      x1 = Math.max(x1, x);
+      y0 = Math.min(y0, y);
+      y1 = Math.max(y1, y);
+    }
+    const w = Math.max(x1 - x0, 0.5),
+      h = Math.max(y1 - y0, 0.5);
     this.view = { cx: (x0 + x1) / 2, cy: (y0 + y1) / 2, scale: Math.min((this.widthPx - 60) / w, (this.heightPx - 60) / h) };
     this.invalidate();
   }
@@ -98,7 +119,9 @@ export class MapView {
    * renamed, e.g. t1 → m3 once its marker ID was confirmed, lingers at its last position until it is dropped).
    */
   targetsAt(x: number, y: number, radiusPx: number): string[] {
-    const near = Object.entries(this.drawn.targets).map(([id, d]) => ({ id, d: Math.hypot(d.x - x, d.y - y), t: d.timeMs })).filter((e) => e.d <= radiusPx);
+    const near = Object.entries(this.drawn.targets)
+      .map(([id, d]) => ({ id, d: Math.hypot(d.x - x, d.y - y), t: d.timeMs }))
+      .filter((e) => e.d <= radiusPx);
     const newest = Math.max(...near.map((e) => e.t));
     const stale = (e: { t: number }) => (newest - e.t > this.staleAfterMs ? 1 : 0);
     return near.sort((a, b) => stale(a) - stale(b) || a.d - b.d).map((e) => e.id);
@@ -106,36 +129,63 @@ export class MapView {
 
   /** The slot (occupied or empty) whose position is within `radiusPx` of the screen point, nearest first. */
   slotAt(x: number, y: number, radiusPx: number): string | null {
-    let best: string | null = null, bestD = radiusPx;
+    let best: string | null = null,
+      bestD = radiusPx;
     const pts = [...this.slots.map((s) => [s.slot, s.positionM] as const), ...this.cameras.map((c) => [c.slot, c.positionM] as const)];
     for (const [slot, p] of pts) {
       const [sx, sy] = this.worldToScreen(p[0], p[1]);
       const d = Math.hypot(sx - x, sy - y);
-      if (d <= bestD) { bestD = d; best = slot; }
+      if (d <= bestD) {
+        bestD = d;
+        best = slot;
+      }
     }
     return best;
   }
 
   private attachPanZoom(): void {
     let drag: { x: number; y: number; cx: number; cy: number } | null = null;
-    const local = (e: PointerEvent): [number, number] => { const r = this.canvas.getBoundingClientRect(); return [e.clientX - r.left, e.clientY - r.top]; };
+    const local = (e: PointerEvent): [number, number] => {
+      const r = this.canvas.getBoundingClientRect();
+      return [e.clientX - r.left, e.clientY - r.top];
+    };
     this.canvas.addEventListener('pointerdown', (e) => {
       this.canvas.setPointerCapture(e.pointerId);
       // Pressing a camera's centre handle (the dot under its name) drags the camera instead of the view.
       const [x, y] = local(e);
-      const hit = this.onCameraDrop ? this.cameras.find((c) => { const [sx, sy] = this.worldToScreen(c.positionM[0], c.positionM[1]); return Math.hypot(sx - x, sy - y) <= HANDLE_RADIUS_PX; }) : undefined;
-      if (hit) { this.cameraDrag = { slot: hit.slot, x, y }; this.invalidate(); return; }
+      const hit = this.onCameraDrop
+        ? this.cameras.find((c) => {
+            const [sx, sy] = this.worldToScreen(c.positionM[0], c.positionM[1]);
+            return Math.hypot(sx - x, sy - y) <= HANDLE_RADIUS_PX;
+          })
+        : undefined;
+      if (hit) {
+        this.cameraDrag = { slot: hit.slot, x, y };
+        this.invalidate();
+        return;
+      }
       drag = { x: e.clientX, y: e.clientY, cx: this.view.cx, cy: this.view.cy };
     });
     this.canvas.addEventListener('pointermove', (e) => {
-      if (this.cameraDrag) { const [x, y] = local(e); this.cameraDrag = { ...this.cameraDrag, x, y }; this.invalidate(); return; }
+      if (this.cameraDrag) {
+        const [x, y] = local(e);
+        this.cameraDrag = { ...this.cameraDrag, x, y };
+        this.invalidate();
+        return;
+      }
       if (!drag) return;
       this.view.cx = drag.cx - (e.clientX - drag.x) / this.view.scale;
       this.view.cy = drag.cy + (e.clientY - drag.y) / this.view.scale;
       this.userMoved = true;
       this.invalidate();
     });
-    const end = () => { drag = null; if (this.cameraDrag) { this.cameraDrag = null; this.invalidate(); } };
+    const end = () => {
+      drag = null;
+      if (this.cameraDrag) {
+        this.cameraDrag = null;
+        this.invalidate();
+      }
+    };
     this.canvas.addEventListener('pointerup', (e) => {
       const cd = this.cameraDrag;
       if (cd) {
@@ -146,19 +196,24 @@ export class MapView {
       end();
     });
     this.canvas.addEventListener('pointercancel', end);
-    this.canvas.addEventListener('wheel', (e) => {
-      e.preventDefault();
-      const r = this.canvas.getBoundingClientRect();
-      const sx = e.clientX - r.left, sy = e.clientY - r.top;
-      const [wx, wy] = this.screenToWorld(sx, sy);
-      const k = Math.exp(-e.deltaY * 0.0015);
-      this.view.scale = Math.min(5000, Math.max(5, this.view.scale * k));
-      // keep the world point under the pointer fixed
-      this.view.cx = wx - (sx - this.widthPx / 2) / this.view.scale;
-      this.view.cy = wy + (sy - this.heightPx / 2) / this.view.scale;
-      this.userMoved = true;
-      this.invalidate();
-    }, { passive: false });
+    this.canvas.addEventListener(
+      'wheel',
+      (e) => {
+        e.preventDefault();
+        const r = this.canvas.getBoundingClientRect();
+        const sx = e.clientX - r.left,
+          sy = e.clientY - r.top;
+        const [wx, wy] = this.screenToWorld(sx, sy);
+        const k = Math.exp(-e.deltaY * 0.0015);
+        this.view.scale = Math.min(5000, Math.max(5, this.view.scale * k));
+        // keep the world point under the pointer fixed
+        this.view.cx = wx - (sx - this.widthPx / 2) / this.view.scale;
+        this.view.cy = wy + (sy - this.heightPx / 2) / this.view.scale;
+        this.userMoved = true;
+        this.invalidate();
+      },
+      { passive: false },
+    );
   }
 
   private frame(t: number): void {
@@ -172,7 +227,10 @@ export class MapView {
     s.drawMs.push(performance.now() - t0);
     if (this.lastFrameAt) s.intervalsMs.push(t - this.lastFrameAt);
     this.lastFrameAt = t;
-    if (s.drawMs.length > 2000) { s.drawMs.splice(0, 1000); s.intervalsMs.splice(0, 1000); }
+    if (s.drawMs.length > 2000) {
+      s.drawMs.splice(0, 1000);
+      s.intervalsMs.splice(0, 1000);
+    }
     if (this.continuous) this.invalidate();
   }
 
@@ -197,9 +255,15 @@ export class MapView {
       const [fx, fy] = this.worldToScreen(from.positionM[0], from.positionM[1]);
       const to = this.slotAt(cd.x, cd.y, DROP_RADIUS_PX);
       ctx.strokeStyle = to && to !== cd.slot ? '#79b8ff' : '#8a96a3';
-      ctx.setLineDash([6, 4]); ctx.lineWidth = 2;
-      ctx.beginPath(); ctx.moveTo(fx, fy); ctx.lineTo(cd.x, cd.y); ctx.stroke(); ctx.setLineDash([]);
-      ctx.fillStyle = '#e6edf3'; ctx.font = '12px system-ui, sans-serif';
+      ctx.setLineDash([6, 4]);
+      ctx.lineWidth = 2;
+      ctx.beginPath();
+      ctx.moveTo(fx, fy);
+      ctx.lineTo(cd.x, cd.y);
+      ctx.stroke();
+      ctx.setLineDash([]);
+      ctx.fillStyle = '#e6edf3';
+      ctx.font = '12px system-ui, sans-serif';
       ctx.fillText(to && to !== cd.slot ? `move ${cd.slot} → ${to}` : `drop on a slot to move ${cd.slot}`, cd.x + 10, cd.y - 10);
     }
   }

@@ -75,16 +75,21 @@ export class QrCodes {
       fig.dataset.slot = slot;
       fig.innerHTML = `<div class="qr-img">…</div><figcaption><b>${slot}</b> <a class="join-url" target="_blank" rel="noopener">join link</a></figcaption>`;
       box.append(fig);
-      this.joinInfo(slot).then((j) => {
-        const svg = this.safeSvg(j.svg);
-        const img = fig.querySelector('.qr-img')!;
-        img.textContent = '';
-        if (svg) img.append(svg);
-        const a = fig.querySelector<HTMLAnchorElement>('.join-url')!;
-        a.href = j.url;
-        a.title = j.url;
-        fig.dataset.url = j.url;
-      }, (e: Error) => { fig.querySelector('.qr-img')!.textContent = e.message; });
+      this.joinInfo(slot).then(
+        (j) => {
+          const svg = this.safeSvg(j.svg);
+          const img = fig.querySelector('.qr-img')!;
+          img.textContent = '';
+          if (svg) img.append(svg);
+          const a = fig.querySelector<HTMLAnchorElement>('.join-url')!;
+          a.href = j.url;
+          a.title = j.url;
+          fig.dataset.url = j.url;
+        },
+        (e: Error) => {
+          fig.querySelector('.qr-img')!.textContent = e.message;
+        },
+      );
     }
   }
 
@@ -92,7 +97,8 @@ export class QrCodes {
     const c = this.app.config;
     if (!c) return;
     const sheet = $('print-sheet');
-    sheet.innerHTML = '<h1>Roundel — join a camera slot</h1><p>Scan with the phone\'s camera app, mount the phone at the slot, landscape, looking down.</p>';
+    sheet.innerHTML =
+      "<h1>Roundel — join a camera slot</h1><p>Scan with the phone's camera app, mount the phone at the slot, landscape, looking down.</p>";
     const grid = document.createElement('div');
     grid.className = 'print-grid';
     sheet.append(grid);

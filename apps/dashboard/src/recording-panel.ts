@@ -4,8 +4,13 @@ import { $, esc } from './dom.ts';
 import { hooks } from './test-hooks.ts';
 
 interface RecordingEntry {
-  name: string; files: { format: 'csv' | 'mcap'; name: string; bytes: number }[]; bytes: number;
-  durationMs: number | null; rows: number | null; modifiedMs: number; active: boolean;
+  name: string;
+  files: { format: 'csv' | 'mcap'; name: string; bytes: number }[];
+  bytes: number;
+  durationMs: number | null;
+  rows: number | null;
+  modifiedMs: number;
+  active: boolean;
 }
 
 export class RecordingPanel {
@@ -30,10 +35,13 @@ export class RecordingPanel {
     if (!r.active) this.recordingSinceMs = null;
     $('rec-button').textContent = r.active ? 'Stop recording' : 'Start recording';
     $('rec-button').dataset.active = String(r.active);
-    $('rec-state').textContent = r.active ? `● recording ${r.formats.join(' + ')} for ${Math.round((Date.now() - (this.recordingSinceMs ?? Date.now())) / 1000)} s` : 'not recording';
-    $('rec-files').textContent = r.active && r.path
-      ? `Writing ${r.path.replace(/^.*[\\/]/, '').replace(/\.(csv|mcap)$/, '')} (${r.formats.join(' + ')}) on the hub; download it here when it stops.`
-      : 'Recordings are kept in the hub\'s data directory (recordings/); download them below (CSV for spreadsheets, MCAP for Foxglove).';
+    $('rec-state').textContent = r.active
+      ? `● recording ${r.formats.join(' + ')} for ${Math.round((Date.now() - (this.recordingSinceMs ?? Date.now())) / 1000)} s`
+      : 'not recording';
+    $('rec-files').textContent =
+      r.active && r.path
+        ? `Writing ${r.path.replace(/^.*[\\/]/, '').replace(/\.(csv|mcap)$/, '')} (${r.formats.join(' + ')}) on the hub; download it here when it stops.`
+        : "Recordings are kept in the hub's data directory (recordings/); download them below (CSV for spreadsheets, MCAP for Foxglove).";
     const due = Date.now() - this.recordingsFetchedMs > (r.active ? 2000 : 30_000);
     if (this.lastRecordingActive !== r.active || due) {
       this.lastRecordingActive = r.active;
@@ -52,11 +60,23 @@ export class RecordingPanel {
       return;
     }
     const tok = encodeURIComponent(this.app.token);
-    const rows = this.recordings.slice(0, 20).map((e) => {
-      const links = e.active ? '<em>recording…</em>' : e.files.map((f) => `<a class="download" data-format="${f.format}" href="/api/recordings/${encodeURIComponent(f.name)}?token=${tok}" download="${esc(f.name)}">${f.format.toUpperCase()}</a> <small>${formatBytes(f.bytes)}</small>`).join(' · ');
-      return `<tr data-name="${esc(e.name)}"><td>${esc(e.name.replace(/^roundel-/, ''))}</td><td class="duration">${e.durationMs === null ? '—' : formatDuration(e.durationMs)}</td>` +
-        `<td>${e.rows ?? '—'}</td><td class="size">${formatBytes(e.bytes)}</td><td>${links}</td></tr>`;
-    }).join('');
+    const rows = this.recordings
+      .slice(0, 20)
+      .map((e) => {
+        const links = e.active
+          ? '<em>recording…</em>'
+          : e.files
+              .map(
+                (f) =>
+                  `<a class="download" data-format="${f.format}" href="/api/recordings/${encodeURIComponent(f.name)}?token=${tok}" download="${esc(f.name)}">${f.format.toUpperCase()}</a> <small>${formatBytes(f.bytes)}</small>`,
+              )
+              .join(' · ');
+        return (
+          `<tr data-name="${esc(e.name)}"><td>${esc(e.name.replace(/^roundel-/, ''))}</td><td class="duration">${e.durationMs === null ? '—' : formatDuration(e.durationMs)}</td>` +
+          `<td>${e.rows ?? '—'}</td><td class="size">${formatBytes(e.bytes)}</td><td>${links}</td></tr>`
+        );
+      })
+      .join('');
     $('recordings-list').querySelector('tbody')!.innerHTML = rows || '<tr><td colspan="5" class="hint">No recordings yet.</td></tr>';
     hooks.recordings = this.recordings;
   }

@@ -4,18 +4,50 @@ import { DEFAULT_NEEDED, guidance, neededOf, offsetFromTape, OVERLAP_COLOURS, ov
 
 const POSE = { R: [1, 0, 0, 0, -1, 0, 0, 0, -1], t: [0, 0, 2] as [number, number, number] };
 type Ov = RegistrationMessage['overlaps'][number];
-const ov = (a: string, b: string, o: Partial<Ov> = {}): Ov => ({ a, b, pairs: 0, inliers: 0, spreadM: 0, residualRmsM: null, yawStdDeg: null, ready: false, reason: '0 of 40 pairs', ...o });
-const cam = (slot: string, registered: boolean) => ({ slot, registered, deltaYawDeg: 0, deltaM: [0, 0] as [number, number], residualRmsM: registered ? 0.001 : null, pairs: 0, worldFromCamera: POSE });
+const ov = (a: string, b: string, o: Partial<Ov> = {}): Ov => ({
+  a,
+  b,
+  pairs: 0,
+  inliers: 0,
+  spreadM: 0,
+  residualRmsM: null,
+  yawStdDeg: null,
+  ready: false,
+  reason: '0 of 40 pairs',
+  ...o,
+});
+const cam = (slot: string, registered: boolean) => ({
+  slot,
+  registered,
+  deltaYawDeg: 0,
+  deltaM: [0, 0] as [number, number],
+  residualRmsM: registered ? 0.001 : null,
+  pairs: 0,
+  worldFromCamera: POSE,
+});
 const msg = (overlaps: Ov[], registered: string[], o: Partial<RegistrationMessage> = {}): RegistrationMessage => ({
-  type: 'registration', timeMs: 1, state: 'collecting', originSlot: 'r0c0', ready: false, outliers: 0, overlaps,
-  cameras: ['r0c0', 'r0c1', 'r0c2'].map((s) => cam(s, registered.includes(s))), ...o,
+  type: 'registration',
+  timeMs: 1,
+  state: 'collecting',
+  originSlot: 'r0c0',
+  ready: false,
+  outliers: 0,
+  overlaps,
+  cameras: ['r0c0', 'r0c1', 'r0c2'].map((s) => cam(s, registered.includes(s))),
+  ...o,
 });
 
 describe('registration guidance', () => {
   it('sends the user to the first overlap out from the registered cameras, with what it still needs', () => {
     const m = msg([ov('r0c0', 'r0c1', { pairs: 12, spreadM: 0.03, reason: '12 of 40 pairs' }), ov('r0c1', 'r0c2')], ['r0c0']);
-    expect(guidance(m, DEFAULT_NEEDED)).toEqual({ text: 'Move the marker through the overlap between r0c0 and r0c1: 12 of 40 simultaneous views so far.', overlap: 'r0c0|r0c1' });
-    const next = msg([ov('r0c0', 'r0c1', { pairs: 50, spreadM: 0.2, ready: true, reason: '' }), ov('r0c1', 'r0c2', { pairs: 45, spreadM: 0.01 })], ['r0c0', 'r0c1']);
+    expect(guidance(m, DEFAULT_NEEDED)).toEqual({
+      text: 'Move the marker through the overlap between r0c0 and r0c1: 12 of 40 simultaneous views so far.',
+      overlap: 'r0c0|r0c1',
+    });
+    const next = msg(
+      [ov('r0c0', 'r0c1', { pairs: 50, spreadM: 0.2, ready: true, reason: '' }), ov('r0c1', 'r0c2', { pairs: 45, spreadM: 0.01 })],
+      ['r0c0', 'r0c1'],
+    );
     const g = guidance(next, DEFAULT_NEEDED);
     expect(g.overlap).toBe('r0c1|r0c2');
     expect(g.text).toBe('Move the marker across the overlap between r0c1 and r0c2, not in one spot: spread 10 mm of 50 mm needed.');
@@ -28,8 +60,14 @@ describe('registration guidance', () => {
     expect(guidance({ ...done, state: 'cancelled' }, DEFAULT_NEEDED).text).toMatch(/without changing any camera pose/);
   });
 
-  it('reads the thresholds from the hub\'s reasons when this page did not start the run', () => {
-    const m = msg([ov('r0c0', 'r0c1', { reason: '3 of 60 pairs' }), ov('r0c1', 'r0c2', { pairs: 70, reason: 'points too close together (spread 2.0 mm < 80 mm): move the marker across the overlap' })], ['r0c0']);
+  it("reads the thresholds from the hub's reasons when this page did not start the run", () => {
+    const m = msg(
+      [
+        ov('r0c0', 'r0c1', { reason: '3 of 60 pairs' }),
+        ov('r0c1', 'r0c2', { pairs: 70, reason: 'points too close together (spread 2.0 mm < 80 mm): move the marker across the overlap' }),
+      ],
+      ['r0c0'],
+    );
     expect(neededOf(m, null)).toEqual({ pairs: 60, spreadM: 0.08 });
     expect(neededOf(m, { pairs: 10, spreadM: 0.01 })).toEqual({ pairs: 10, spreadM: 0.01 });
   });
@@ -45,7 +83,9 @@ describe('registration guidance', () => {
 
 describe('offsetFromTape', () => {
   const down = (yawDeg: number, x: number, y: number) => {
-    const a = (yawDeg * Math.PI) / 180, c = Math.cos(a), s = Math.sin(a);
+    const a = (yawDeg * Math.PI) / 180,
+      c = Math.cos(a),
+      s = Math.sin(a);
     return { R: [c, s, 0, s, -c, 0, 0, 0, -1], t: [x, y, 2] as [number, number, number] };
   };
 

@@ -6,7 +6,10 @@ export type RegistrationOverlap = RegistrationMessage['overlaps'][number];
 export type RegistrationCamera = RegistrationMessage['cameras'][number];
 
 /** What an overlap needs before the hub fits it: simultaneous views and their RMS spread, m. */
-export interface Needed { pairs: number; spreadM: number }
+export interface Needed {
+  pairs: number;
+  spreadM: number;
+}
 
 /** The hub's defaults (StartRegistration minPairs / minSpreadM, packages/protocol SPEC.md). */
 export const DEFAULT_NEEDED: Needed = { pairs: 40, spreadM: 0.05 };
@@ -45,7 +48,8 @@ export function overlapColour(o: RegistrationOverlap, need: Needed): string {
 }
 
 function mix(a: string, b: string, t: number): string {
-  const pa = parseInt(a.slice(1), 16), pb = parseInt(b.slice(1), 16);
+  const pa = parseInt(a.slice(1), 16),
+    pb = parseInt(b.slice(1), 16);
   const ch = (s: number) => Math.round(((pa >> s) & 255) * (1 - t) + ((pb >> s) & 255) * t);
   return `#${((ch(16) << 16) | (ch(8) << 8) | ch(0)).toString(16).padStart(6, '0')}`;
 }
@@ -64,18 +68,32 @@ export interface Guidance {
  * (the frontier grows from the origin), else the first one that is not ready; or what to do once every camera is registered.
  */
 export function guidance(m: RegistrationMessage, need: Needed): Guidance {
-  if (m.state === 'accepted') return { text: 'Accepted: the hub stores these poses as the cameras\' registrations; the map now draws the cameras there.', overlap: null };
-  if (m.state === 'cancelled') return { text: 'Registration ended without changing any camera pose (cancelled, or the grid changed). Press Start to begin again.', overlap: null };
+  if (m.state === 'accepted')
+    return {
+      text: "Accepted: the hub stores these poses as the cameras' registrations; the map now draws the cameras there.",
+      overlap: null,
+    };
+  if (m.state === 'cancelled')
+    return {
+      text: 'Registration ended without changing any camera pose (cancelled, or the grid changed). Press Start to begin again.',
+      overlap: null,
+    };
   const registered = new Set(m.cameras.filter((c) => c.registered).map((c) => c.slot));
   if (m.ready) {
     const worst = Math.max(0, ...m.cameras.map((c) => c.residualRmsM ?? 0));
-    return { text: `Every camera is registered (largest residual ${(worst * 1000).toFixed(1)} mm). Check the poses and residuals below, then press Accept — or keep wanding to add views.`, overlap: null };
+    return {
+      text: `Every camera is registered (largest residual ${(worst * 1000).toFixed(1)} mm). Check the poses and residuals below, then press Accept — or keep wanding to add views.`,
+      overlap: null,
+    };
   }
   const open = m.overlaps.filter((o) => !o.ready);
   const next = open.find((o) => registered.has(o.a) !== registered.has(o.b)) ?? open[0];
   if (!next) {
     const missing = m.cameras.filter((c) => !c.registered).map((c) => c.slot);
-    return { text: `${missing.join(', ') || 'Some cameras'} share${missing.length === 1 ? 's' : ''} no overlap with a registered camera: move ${missing.length === 1 ? 'it' : 'them'} so the views overlap by a marker or more, or set the grid again.`, overlap: null };
+    return {
+      text: `${missing.join(', ') || 'Some cameras'} share${missing.length === 1 ? 's' : ''} no overlap with a registered camera: move ${missing.length === 1 ? 'it' : 'them'} so the views overlap by a marker or more, or set the grid again.`,
+      overlap: null,
+    };
   }
   const where = `the overlap between ${next.a} and ${next.b}`;
   let text: string;
@@ -100,13 +118,17 @@ export function guidance(m: RegistrationMessage, need: Needed): Guidance {
  * world transform, when set.
  */
 export function offsetFromTape(
-  worldFromCamera: { R: number[]; t: [number, number, number] | number[] }, offsetM: [number, number],
+  worldFromCamera: { R: number[]; t: [number, number, number] | number[] },
+  offsetM: [number, number],
   transform?: { theta: number; tx: number; ty: number },
 ): { dxM: number; dyM: number; dyawDeg: number } {
   const tr = transform ?? { theta: 0, tx: 0, ty: 0 };
-  const c = Math.cos(tr.theta), s = Math.sin(tr.theta);
-  const tapeX = c * offsetM[0] - s * offsetM[1] + tr.tx, tapeY = s * offsetM[0] + c * offsetM[1] + tr.ty;
-  const wx = worldFromCamera.t[0] - tapeX, wy = worldFromCamera.t[1] - tapeY;
+  const c = Math.cos(tr.theta),
+    s = Math.sin(tr.theta);
+  const tapeX = c * offsetM[0] - s * offsetM[1] + tr.tx,
+    tapeY = s * offsetM[0] + c * offsetM[1] + tr.ty;
+  const wx = worldFromCamera.t[0] - tapeX,
+    wy = worldFromCamera.t[1] - tapeY;
   // R = Rz(yaw) · diag(1, −1, −1) for a camera looking straight down: its first column is (cos yaw, sin yaw, 0).
   const yaw = Math.atan2(worldFromCamera.R[3], worldFromCamera.R[0]) - tr.theta;
   return { dxM: c * wx + s * wy, dyM: -s * wx + c * wy, dyawDeg: (Math.atan2(Math.sin(yaw), Math.cos(yaw)) * 180) / Math.PI };

@@ -3,7 +3,12 @@
 import type { CameraState, HandoffEvent } from '@roundel/protocol';
 import { BACKGROUND, STATE_COLOURS } from './palette.ts';
 
-interface Span { state: CameraState; fromMs: number; toMs: number; targets: number }
+interface Span {
+  state: CameraState;
+  fromMs: number;
+  toMs: number;
+  targets: number;
+}
 
 export class Timeline {
   /** Longest visible window, ms; until that much history exists the chart spans what there is (at least 20 s). */
@@ -46,7 +51,10 @@ export class Timeline {
     let list = this.spans.get(slot);
     if (!list) this.spans.set(slot, (list = []));
     const last = list[list.length - 1];
-    if (last && last.state === state && last.targets === targets) { last.toMs = timeMs; return; }
+    if (last && last.state === state && last.targets === targets) {
+      last.toMs = timeMs;
+      return;
+    }
     if (last) last.toMs = timeMs;
     list.push({ state, fromMs: timeMs, toMs: timeMs, targets });
     this.prune(list);
@@ -70,17 +78,24 @@ export class Timeline {
   }
 
   draw(): void {
-    const ctx = this.ctx, W = this.widthPx, H = this.heightPx;
+    const ctx = this.ctx,
+      W = this.widthPx,
+      H = this.heightPx;
     ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
     ctx.fillStyle = BACKGROUND;
     ctx.fillRect(0, 0, W, H);
-    const left = 64, right = W - 8, top = 6, bottom = H - 18;
-    if (Number.isFinite(this.firstMs)) this.windowMs = Math.min(this.maxWindowMs, Math.max(20_000, Math.ceil((this.nowMs - this.firstMs + 1000) / 10_000) * 10_000));
+    const left = 64,
+      right = W - 8,
+      top = 6,
+      bottom = H - 18;
+    if (Number.isFinite(this.firstMs))
+      this.windowMs = Math.min(this.maxWindowMs, Math.max(20_000, Math.ceil((this.nowMs - this.firstMs + 1000) / 10_000) * 10_000));
     const tickMs = this.windowMs <= 20_000 ? 5_000 : 10_000;
     const slots = [...this.spans.keys()].sort();
     const rows = ['targets', ...slots];
     const rowH = Math.max(10, (bottom - top) / Math.max(rows.length, 1));
-    const t1 = this.nowMs, t0 = t1 - this.windowMs;
+    const t1 = this.nowMs,
+      t0 = t1 - this.windowMs;
     const X = (t: number) => left + ((t - t0) / this.windowMs) * (right - left);
     ctx.font = '11px system-ui, sans-serif';
     ctx.textBaseline = 'middle';
@@ -90,7 +105,8 @@ export class Timeline {
     ctx.beginPath();
     for (let k = 0; k <= this.windowMs / tickMs; k++) {
       const x = X(t1 - k * tickMs);
-      ctx.moveTo(x, top); ctx.lineTo(x, bottom);
+      ctx.moveTo(x, top);
+      ctx.lineTo(x, bottom);
       ctx.fillText(k === 0 ? 'now' : `−${(k * tickMs) / 1000} s`, x - 12, H - 8);
     }
     ctx.stroke();
@@ -107,8 +123,13 @@ export class Timeline {
         let prevY = NaN;
         for (const [t, n] of this.targetCounts) {
           if (t < t0 - 60_000) continue;
-          const x = Math.max(left, X(t)), yy = y + rowH - 2 - (n / max) * (rowH - 6);
-          if (Number.isNaN(prevY)) ctx.moveTo(x, yy); else { ctx.lineTo(x, prevY); ctx.lineTo(x, yy); }
+          const x = Math.max(left, X(t)),
+            yy = y + rowH - 2 - (n / max) * (rowH - 6);
+          if (Number.isNaN(prevY)) ctx.moveTo(x, yy);
+          else {
+            ctx.lineTo(x, prevY);
+            ctx.lineTo(x, yy);
+          }
           prevY = yy;
         }
         if (!Number.isNaN(prevY)) ctx.lineTo(right, prevY);
@@ -123,7 +144,8 @@ export class Timeline {
         const s = list[k];
         const end = k === list.length - 1 ? t1 : list[k + 1].fromMs;
         if (end < t0) continue;
-        const xa = Math.max(left, X(s.fromMs)), xb = Math.min(right, X(end));
+        const xa = Math.max(left, X(s.fromMs)),
+          xb = Math.min(right, X(end));
         if (xb <= xa) continue;
         ctx.fillStyle = STATE_COLOURS[s.state];
         ctx.globalAlpha = s.state === 'active' ? 0.85 : 0.45;
@@ -142,14 +164,32 @@ export class Timeline {
       if (e.timeMs < t0 || e.timeMs > t1 + 1000) continue;
       const rowIdx = e.kind === 'lost' || e.kind === 'recovered' ? 0 : rows.indexOf(e.camera);
       if (rowIdx < 0) continue;
-      const x = X(e.timeMs), y = top + rowIdx * rowH;
-      const colour = e.kind === 'pause' ? '#ffffff' : e.kind === 'resume' ? '#2ecc71' : e.kind === 'lost' ? '#e74c3c' : e.kind === 'recovered' ? '#2ecc71' : '#8a96a3';
+      const x = X(e.timeMs),
+        y = top + rowIdx * rowH;
+      const colour =
+        e.kind === 'pause'
+          ? '#ffffff'
+          : e.kind === 'resume'
+            ? '#2ecc71'
+            : e.kind === 'lost'
+              ? '#e74c3c'
+              : e.kind === 'recovered'
+                ? '#2ecc71'
+                : '#8a96a3';
       ctx.fillStyle = colour;
       ctx.strokeStyle = colour;
       ctx.beginPath();
-      if (e.kind === 'pause' || e.kind === 'lost') { ctx.moveTo(x - 4, y); ctx.lineTo(x + 4, y); ctx.lineTo(x, y + 6); }
-      else if (e.kind === 'resume' || e.kind === 'recovered') { ctx.moveTo(x - 4, y + rowH); ctx.lineTo(x + 4, y + rowH); ctx.lineTo(x, y + rowH - 6); }
-      else { ctx.rect(x - 1, y, 2, rowH); }
+      if (e.kind === 'pause' || e.kind === 'lost') {
+        ctx.moveTo(x - 4, y);
+        ctx.lineTo(x + 4, y);
+        ctx.lineTo(x, y + 6);
+      } else if (e.kind === 'resume' || e.kind === 'recovered') {
+        ctx.moveTo(x - 4, y + rowH);
+        ctx.lineTo(x + 4, y + rowH);
+        ctx.lineTo(x, y + rowH - 6);
+      } else {
+        ctx.rect(x - 1, y, 2, rowH);
+      }
       ctx.fill();
       evDrawn++;
     }

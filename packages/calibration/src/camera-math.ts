@@ -23,6 +23,21 @@ export function distortToPixel(cam: CameraModel, x: number, y: number): Vec2 {
 export function rodrigues(r: Vec3): number[] {
   const th = Math.hypot(r[0], r[1], r[2]);
   if (th < 1e-12) return [1, 0, 0, 0, 1, 0, 0, 0, 1];
-  const x = r[0] / th, y = r[1] / th, z = r[2] / th, c = Math.cos(th), s = Math.sin(th), t = 1 - c;
-  return [t * x * x + c, t * x * y - s * z, t * x * z + s * y, t * x * y + s * z, t * y * y + c, t * y * z - s * x, t * x * z - s * y, t * y * z + s * x, t * z * z + c];
+  const x = r[0] / th,
+    y = r[1] / th,
+    z = r[2] / th,
+    c = Math.cos(th),
+    s = Math.sin(th),
+    t = 1 - c;
+  return [
+    t * x * x + c,
+    t * x * y - s * z,
+    t * x * z + s * y,
+    t * x * y + s * z,
+    t * y * y + c,
+    t * y * z - s * x,
+    t * x * z - s * y,
+    t * y * z + s * x,
+    t * z * z + c,
+  ];
 }

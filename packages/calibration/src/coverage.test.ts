@@ -8,8 +8,13 @@ const obj = asymmetricGridObjectPoints(11, 4, 0.02);
 /** Image points of the grid centred at `position` (camera frame) with rotation R. */
 function view(position: Vec3, R: number[]): { imagePoints: Vec2[]; objectPoints: Vec3[] } {
   const imagePoints = obj.map(([x, y]) => {
-    const lx = x - 0.07, ly = y - 0.1;
-    return projectPoint(cam, [position[0] + R[0] * lx + R[1] * ly, position[1] + R[3] * lx + R[4] * ly, position[2] + R[6] * lx + R[7] * ly]) as Vec2;
+    const lx = x - 0.07,
+      ly = y - 0.1;
+    return projectPoint(cam, [
+      position[0] + R[0] * lx + R[1] * ly,
+      position[1] + R[3] * lx + R[4] * ly,
+      position[2] + R[6] * lx + R[7] * ly,
+    ]) as Vec2;
   });
   return { imagePoints, objectPoints: obj };
 }
@@ -43,8 +48,16 @@ describe('calibrationCoverage', () => {
 
   it('is complete with 3 × 3 positions and all tilts', () => {
     const views = [];
-    const tilts: [number, number][] = [[0, 0], [0.5, Math.PI / 2], [-0.5, Math.PI / 2], [0.5, 0], [-0.5, 0]];
-    for (let r = -1; r <= 1; r++) for (let c = -1; c <= 1; c++) views.push(view([c * 0.17, r * 0.12, 0.9], rotationFromTiltYaw(...tilts[(r + 1) * 3 + c + 1 < 5 ? (r + 1) * 3 + c + 1 : 0])));
+    const tilts: [number, number][] = [
+      [0, 0],
+      [0.5, Math.PI / 2],
+      [-0.5, Math.PI / 2],
+      [0.5, 0],
+      [-0.5, 0],
+    ];
+    for (let r = -1; r <= 1; r++)
+      for (let c = -1; c <= 1; c++)
+        views.push(view([c * 0.17, r * 0.12, 0.9], rotationFromTiltYaw(...tilts[(r + 1) * 3 + c + 1 < 5 ? (r + 1) * 3 + c + 1 : 0])));
     views.push(view([0, 0, 0.7], rotationFromTiltYaw(0.5, Math.PI / 2)));
     const cov = calibrationCoverage(views, 640, 480);
     expect(cov.missing).toEqual([]);

@@ -66,9 +66,12 @@ export function resolveGridOptions(o: Partial<GridOptions> = {}): GridOptions {
   const r: GridOptions = { ...defaultGridOptions, ...o };
   checkInt('cols', r.cols, 2, 50);
   checkInt('rows', r.rows, 3, 50);
-  if (!(typeof r.spacingM === 'number' && r.spacingM > 0 && r.spacingM < 10)) throw new Error(`spacingM: expected a spacing in metres in (0, 10), got ${String(r.spacingM)}`);
-  if (!(typeof r.maxBlurPx === 'number' && r.maxBlurPx > 0)) throw new Error(`maxBlurPx: expected a positive number of pixels, got ${String(r.maxBlurPx)}`);
-  if (!(typeof r.minDotPixels === 'number' && r.minDotPixels >= 1)) throw new Error(`minDotPixels: expected a number >= 1, got ${String(r.minDotPixels)}`);
+  if (!(typeof r.spacingM === 'number' && r.spacingM > 0 && r.spacingM < 10))
+    throw new Error(`spacingM: expected a spacing in metres in (0, 10), got ${String(r.spacingM)}`);
+  if (!(typeof r.maxBlurPx === 'number' && r.maxBlurPx > 0))
+    throw new Error(`maxBlurPx: expected a positive number of pixels, got ${String(r.maxBlurPx)}`);
+  if (!(typeof r.minDotPixels === 'number' && r.minDotPixels >= 1))
+    throw new Error(`minDotPixels: expected a number >= 1, got ${String(r.minDotPixels)}`);
   return r;
 }
 
@@ -79,8 +82,12 @@ export function asymmetricGridObjectPoints(rows: number, cols: number, spacingM:
   return out;
 }
 
-interface Cand { x: number; y: number; r: number; blob: Blob }
-
+interface Cand {
+  x: number;
+  y: number;
+  r: number;
+  blob: Blob;
+}
 
 /**
  * Finds the OpenCV asymmetric circles grid (dark dots on white) in a luma frame.
@@ -93,16 +100,30 @@ interface Cand { x: number; y: number; r: number; blob: Blob }
  * (dot radius / distance)² × tilt (a few hundredths of a px for 10 mm dots at 0.5 m) — `calibrateCamera` removes it
  * with `circleCentreBias`.
  */
-export function findCircleGrid(finder: BlobFinder, luma: Uint8Array, width: number, height: number, options: Partial<GridOptions> = {}): GridResult {
+export function findCircleGrid(
+  finder: BlobFinder,
+  luma: Uint8Array,
+  width: number,
+  height: number,
+  options: Partial<GridOptions> = {},
+): GridResult {
   const t0 = now();
   const o = resolveGridOptions(options);
-  checkInt('width', width, 8, 16384); checkInt('height', height, 8, 16384);
+  checkInt('width', width, 8, 16384);
+  checkInt('height', height, 8, 16384);
   const stride = o.stride ?? width;
   if (!(luma instanceof Uint8Array) || luma.length < stride * (height - 1) + width) {
-    throw new Error(`luma: expected a Uint8Array of at least ${stride * (height - 1) + width} bytes for ${width}x${height} (stride ${stride}), got ${luma?.length}`);
+    throw new Error(
+      `luma: expected a Uint8Array of at least ${stride * (height - 1) + width} bytes for ${width}x${height} (stride ${stride}), got ${luma?.length}`,
+    );
   }
   const n = o.rows * o.cols;
-  const blobs = finder.findBlobs(luma, width, height, stride, { dark: true, minPixels: o.minDotPixels, maxPixels: Math.floor((width * height) / (2 * n)), threshold: 'auto' });
+  const blobs = finder.findBlobs(luma, width, height, stride, {
+    dark: true,
+    minPixels: o.minDotPixels,
+    maxPixels: Math.floor((width * height) / (2 * n)),
+    threshold: 'auto',
+  });
   const t1 = now();
   const timings = () => ({ blobs: t1 - t0, lattice: tl - t1, refine: now() - tl, total: now() - t0 });
   let tl = t1;
@@ -114,14 +135,24 @@ export function findCircleGrid(finder: BlobFinder, luma: Uint8Array, width: numb
     if (!(b.a > 0 && b.b > 0)) continue;
     const fill = b.pixels / (Math.PI * b.a * b.b);
     if (b.b / b.a < 0.2 || fill < 0.6 || fill > 1.4) continue;
-    if (b.bbox.x0 <= 0 || b.bbox.y0 <= 0 || b.bbox.x1 >= width - 1 || b.bbox.y1 >= height - 1) { touching++; continue; }
+    if (b.bbox.x0 <= 0 || b.bbox.y0 <= 0 || b.bbox.x1 >= width - 1 || b.bbox.y1 >= height - 1) {
+      touching++;
+      continue;
+    }
     cands.push({ x: b.cx, y: b.cy, r: Math.sqrt(b.pixels / Math.PI), blob: b });
   }
 
   const lattice = growBest(cands, n, o.rows, o.cols, width, height);
   tl = now();
   const found = lattice ? [...lattice.labels.keys()].map((i) => [cands[i].x, cands[i].y] as Vec2) : [];
-  const reject = (code: GridRejectCode, reason: string, quality?: GridQuality): GridRejected => ({ ok: false, code, reason, found, quality, timingsMs: timings() });
+  const reject = (code: GridRejectCode, reason: string, quality?: GridQuality): GridRejected => ({
+    ok: false,
+    code,
+    reason,
+    found,
+    quality,
+    timingsMs: timings(),
+  });
 
   // Blur is measured on the lattice dots when there are some, else on all dot-like blobs.
   const probe = lattice && lattice.labels.size >= 4 ? [...lattice.labels.keys()].map((i) => cands[i]) : cands;
@@ -130,22 +161,48 @@ export function findCircleGrid(finder: BlobFinder, luma: Uint8Array, width: numb
   const gridComplete = !!lattice && lattice.labels.size === n && !!lattice.match;
   // A failed search with soft edges is most likely caused by the blur, so say so at a lower blur level.
   const blurLimit = quality ? Math.max(o.maxBlurPx, 0.35 * quality.dotRadiusPx) : o.maxBlurPx;
-  if (quality && (quality.blurPx > blurLimit || (!gridComplete && !lattice?.cutByEdge && touching === 0 && quality.blurPx > 0.6 * blurLimit))) {
-    return reject('blurred', `hold still — the image is blurred (edge blur ≈ ${quality.blurPx.toFixed(1)} px, limit ${blurLimit.toFixed(1)} px); steady the phone, add light or tap to focus`, quality);
+  if (
+    quality &&
+    (quality.blurPx > blurLimit || (!gridComplete && !lattice?.cutByEdge && touching === 0 && quality.blurPx > 0.6 * blurLimit))
+  ) {
+    return reject(
+      'blurred',
+      `hold still — the image is blurred (edge blur ≈ ${quality.blurPx.toFixed(1)} px, limit ${blurLimit.toFixed(1)} px); steady the phone, add light or tap to focus`,
+      quality,
+    );
   }
   if (!lattice || lattice.labels.size < Math.min(6, n)) {
-    if (touching > 0 && cands.length + touching >= n / 2) return reject('partial', 'the pattern is cut by the frame edge — move the sheet fully into view', quality);
+    if (touching > 0 && cands.length + touching >= n / 2)
+      return reject('partial', 'the pattern is cut by the frame edge — move the sheet fully into view', quality);
     return reject('noGrid', `no dot grid found — show the whole ${o.cols} × ${o.rows} dot pattern to the camera`, quality);
   }
   const got = lattice.labels.size;
   if (lattice.conflict || got > n || (got === n && !lattice.match)) {
-    return reject('ambiguous', `found ${got} dots in a lattice, expected ${o.cols} × ${o.rows} = ${n} — check the cols/rows options and keep other dot patterns out of view`, quality);
+    return reject(
+      'ambiguous',
+      `found ${got} dots in a lattice, expected ${o.cols} × ${o.rows} = ${n} — check the cols/rows options and keep other dot patterns out of view`,
+      quality,
+    );
   }
   if (got < n) {
-    if (lattice.cutByEdge || touching > 0) return reject('partial', `the pattern is cut by the frame edge (${got} of ${n} dots visible) — move the sheet fully into view`, quality);
-    return reject('incomplete', `found only ${got} of ${n} dots — avoid glare and shadows on the sheet and keep it flat and in focus`, quality);
+    if (lattice.cutByEdge || touching > 0)
+      return reject(
+        'partial',
+        `the pattern is cut by the frame edge (${got} of ${n} dots visible) — move the sheet fully into view`,
+        quality,
+      );
+    return reject(
+      'incomplete',
+      `found only ${got} of ${n} dots — avoid glare and shadows on the sheet and keep it flat and in focus`,
+      quality,
+    );
   }
-  if (quality && quality.dotRadiusPx < 2) return reject('tooSmall', `the dots are too small (radius ${quality.dotRadiusPx.toFixed(1)} px) — move the camera closer to the sheet`, quality);
+  if (quality && quality.dotRadiusPx < 2)
+    return reject(
+      'tooSmall',
+      `the dots are too small (radius ${quality.dotRadiusPx.toFixed(1)} px) — move the camera closer to the sheet`,
+      quality,
+    );
 
   const m = lattice.match!;
   const imagePoints: Vec2[] = new Array(n);
@@ -158,11 +215,20 @@ export function findCircleGrid(finder: BlobFinder, luma: Uint8Array, width: numb
     imagePoints[k] = far ? [c.x, c.y] : [ref.x, ref.y];
     dotAreasPx[k] = ref.area;
   }
-  return { ok: true, imagePoints, objectPoints: asymmetricGridObjectPoints(o.rows, o.cols, o.spacingM), quality: quality!, dotAreasPx, timingsMs: timings() };
+  return {
+    ok: true,
+    imagePoints,
+    objectPoints: asymmetricGridObjectPoints(o.rows, o.cols, o.spacingM),
+    quality: quality!,
+    dotAreasPx,
+    timingsMs: timings(),
+  };
 }
 
 const perf = (globalThis as { performance?: { now(): number } }).performance;
-function now(): number { return perf ? perf.now() : Date.now(); }
+function now(): number {
+  return perf ? perf.now() : Date.now();
+}
 
 interface Lattice {
   labels: Map<number, [number, number]>; // candidate index → lattice coords (p, q)
@@ -185,7 +251,9 @@ function nearest(cands: Cand[], k: number): number[][] {
       if (ratio > 1.8) continue;
       const d = (a.x - b.x) ** 2 + (a.y - b.y) ** 2;
       if (best.length < k || d < best[best.length - 1].d) {
-        best.push({ j, d }); best.sort((p, q) => p.d - q.d); if (best.length > k) best.pop();
+        best.push({ j, d });
+        best.sort((p, q) => p.d - q.d);
+        if (best.length > k) best.pop();
       }
     }
     out.push(best.map((b) => b.j));
@@ -205,17 +273,24 @@ function seedBasis(cands: Cand[], i: number, nn: number[]): [Vec2, Vec2] | null 
   const pairs: [number, number][] = [];
   for (let a = 0; a < 4; a++) {
     if (used.has(a)) continue;
-    let best = -1, bestS = Infinity;
+    let best = -1,
+      bestS = Infinity;
     for (let b = 0; b < 4; b++) {
       if (b === a || used.has(b)) continue;
       const s = Math.hypot(v[a][0] + v[b][0], v[a][1] + v[b][1]) / Math.max(len[a], len[b]);
-      if (s < bestS) { bestS = s; best = b; }
+      if (s < bestS) {
+        bestS = s;
+        best = b;
+      }
     }
     if (best < 0 || bestS > 0.3) return null;
-    used.add(a); used.add(best); pairs.push([a, best]);
+    used.add(a);
+    used.add(best);
+    pairs.push([a, best]);
   }
   if (pairs.length !== 2) return null;
-  const e1 = v[pairs[0][0]], e2 = v[pairs[1][0]];
+  const e1 = v[pairs[0][0]],
+    e2 = v[pairs[1][0]];
   const sin = Math.abs(e1[0] * e2[1] - e1[1] * e2[0]) / (Math.hypot(...e1) * Math.hypot(...e2));
   if (sin < 0.35) return null;
   return [e1, e2];
@@ -231,10 +306,15 @@ function growBest(cands: Cand[], n: number, rows: number, cols: number, width: n
   }
   if (seeds.length === 0) return null;
   // Try seeds nearest the centroid of all seeds first: they most likely sit inside the grid.
-  let mx = 0, my = 0;
-  for (const s of seeds) { mx += cands[s.i].x; my += cands[s.i].y; }
-  mx /= seeds.length; my /= seeds.length;
-  seeds.sort((a, b) => ((cands[a.i].x - mx) ** 2 + (cands[a.i].y - my) ** 2) - ((cands[b.i].x - mx) ** 2 + (cands[b.i].y - my) ** 2));
+  let mx = 0,
+    my = 0;
+  for (const s of seeds) {
+    mx += cands[s.i].x;
+    my += cands[s.i].y;
+  }
+  mx /= seeds.length;
+  my /= seeds.length;
+  seeds.sort((a, b) => (cands[a.i].x - mx) ** 2 + (cands[a.i].y - my) ** 2 - ((cands[b.i].x - mx) ** 2 + (cands[b.i].y - my) ** 2));
   let best: Lattice | null = null;
   const tried = new Set<number>();
   for (const s of seeds) {
@@ -244,7 +324,10 @@ function growBest(cands: Cand[], n: number, rows: number, cols: number, width: n
     for (const k of lat.labels.keys()) tried.add(k);
     if (lat.labels.size === n && !lat.conflict) {
       const m = matchPattern(cands, lat.labels, rows, cols);
-      if (m) { lat.match = m; return lat; }
+      if (m) {
+        lat.match = m;
+        return lat;
+      }
     }
     if (!best || lat.labels.size > best.labels.size) best = lat;
   }
@@ -258,10 +341,18 @@ function grow(cands: Cand[], seed: number, basis: [Vec2, Vec2], imageW: number, 
   const bases = new Map<number, [Vec2, Vec2]>();
   const nnDist = new Map<number, number>();
   const key = (p: number, q: number) => `${p},${q}`;
-  labels.set(seed, [0, 0]); at.set(key(0, 0), seed); bases.set(seed, basis);
+  labels.set(seed, [0, 0]);
+  at.set(key(0, 0), seed);
+  bases.set(seed, basis);
   const queue = [seed];
-  let conflict = false, cutByEdge = false;
-  const dirs: [number, number][] = [[1, 0], [-1, 0], [0, 1], [0, -1]];
+  let conflict = false,
+    cutByEdge = false;
+  const dirs: [number, number][] = [
+    [1, 0],
+    [-1, 0],
+    [0, 1],
+    [0, -1],
+  ];
   const taken = new Set<number>([seed]);
   while (queue.length) {
     const i = queue.shift()!;
@@ -272,15 +363,24 @@ function grow(cands: Cand[], seed: number, basis: [Vec2, Vec2], imageW: number, 
       const tk = key(p + dp, q + dq);
       const back = at.get(key(p - dp, q - dq));
       let px: number, py: number;
-      if (back !== undefined) { px = 2 * P.x - cands[back].x; py = 2 * P.y - cands[back].y; }
-      else { px = P.x + dp * e1[0] + dq * e2[0]; py = P.y + dp * e1[1] + dq * e2[1]; }
+      if (back !== undefined) {
+        px = 2 * P.x - cands[back].x;
+        py = 2 * P.y - cands[back].y;
+      } else {
+        px = P.x + dp * e1[0] + dq * e2[0];
+        py = P.y + dp * e1[1] + dq * e2[1];
+      }
       const step = Math.hypot(px - P.x, py - P.y);
-      let bj = -1, bd = (0.3 * step) ** 2;
+      let bj = -1,
+        bd = (0.3 * step) ** 2;
       for (let j = 0; j < cands.length; j++) {
         const d = (cands[j].x - px) ** 2 + (cands[j].y - py) ** 2;
         if (d < bd && j !== i) {
           const ratio = cands[j].r > P.r ? cands[j].r / P.r : P.r / cands[j].r;
-          if (ratio < 1.6) { bd = d; bj = j; }
+          if (ratio < 1.6) {
+            bd = d;
+            bj = j;
+          }
         }
       }
       const existing = at.get(tk);
@@ -291,11 +391,20 @@ function grow(cands: Cand[], seed: number, basis: [Vec2, Vec2], imageW: number, 
       const actual = Math.hypot(cands[bj].x - P.x, cands[bj].y - P.y);
       const prev = nnDist.get(i);
       nnDist.set(i, prev === undefined ? actual : Math.min(prev, actual));
-      if (existing !== undefined) { if (existing !== bj) conflict = true; continue; }
-      if (taken.has(bj)) { conflict = true; continue; }
+      if (existing !== undefined) {
+        if (existing !== bj) conflict = true;
+        continue;
+      }
+      if (taken.has(bj)) {
+        conflict = true;
+        continue;
+      }
       const v: Vec2 = [(cands[bj].x - P.x) * (dp + dq), (cands[bj].y - P.y) * (dp + dq)];
       const nb: [Vec2, Vec2] = dp !== 0 ? [v, e2] : [e1, v];
-      labels.set(bj, [p + dp, q + dq]); at.set(tk, bj); bases.set(bj, nb); taken.add(bj);
+      labels.set(bj, [p + dp, q + dq]);
+      at.set(tk, bj);
+      bases.set(bj, nb);
+      taken.add(bj);
       queue.push(bj);
     }
   }
@@ -313,33 +422,47 @@ function matchPattern(cands: Cand[], labels: Map<number, [number, number]>, rows
   const entries = [...labels.entries()];
   const n = rows * cols;
   const options: { order: number[]; first: Vec2 }[] = [];
-  for (const b1 of SUBLATTICE) for (const b2 of SUBLATTICE) {
-    const det = b1[0] * b2[1] - b1[1] * b2[0];
-    if (det !== 2 && det !== -2) continue;
-    let minX = Infinity, minY = Infinity;
-    const xy = entries.map(([, [p, q]]) => {
-      const x = p * b1[0] + q * b2[0], y = p * b1[1] + q * b2[1];
-      if (x < minX) minX = x; if (y < minY) minY = y;
-      return [x, y] as Vec2;
-    });
-    if (((minX + minY) & 1) !== 0) continue; // row 0 must start at x = 0
-    const order = new Array<number>(n).fill(-1);
-    let ok = true;
-    for (let k = 0; k < xy.length; k++) {
-      const x = xy[k][0] - minX, y = xy[k][1] - minY;
-      if (y >= rows || ((x - (y % 2)) & 1) !== 0) { ok = false; break; }
-      const j = (x - (y % 2)) / 2;
-      if (j >= cols) { ok = false; break; }
-      const idx = y * cols + j;
-      if (order[idx] !== -1) { ok = false; break; }
-      order[idx] = entries[k][0];
+  for (const b1 of SUBLATTICE)
+    for (const b2 of SUBLATTICE) {
+      const det = b1[0] * b2[1] - b1[1] * b2[0];
+      if (det !== 2 && det !== -2) continue;
+      let minX = Infinity,
+        minY = Infinity;
+      const xy = entries.map(([, [p, q]]) => {
+        const x = p * b1[0] + q * b2[0],
+          y = p * b1[1] + q * b2[1];
+        if (x < minX) minX = x;
+        if (y < minY) minY = y;
+        return [x, y] as Vec2;
+      });
+      if (((minX + minY) & 1) !== 0) continue; // row 0 must start at x = 0
+      const order = new Array<number>(n).fill(-1);
+      let ok = true;
+      for (let k = 0; k < xy.length; k++) {
+        const x = xy[k][0] - minX,
+          y = xy[k][1] - minY;
+        if (y >= rows || ((x - (y % 2)) & 1) !== 0) {
+          ok = false;
+          break;
+        }
+        const j = (x - (y % 2)) / 2;
+        if (j >= cols) {
+          ok = false;
+          break;
+        }
+        const idx = y * cols + j;
+        if (order[idx] !== -1) {
+          ok = false;
+          break;
+        }
+        order[idx] = entries[k][0];
+      }
+      if (!ok || order.includes(-1)) continue;
+      if (orientation(cands, order, rows, cols) <= 0) continue;
+      options.push({ order, first: [cands[order[0]].x, cands[order[0]].y] });
     }
-    if (!ok || order.includes(-1)) continue;
-    if (orientation(cands, order, rows, cols) <= 0) continue;
-    options.push({ order, first: [cands[order[0]].x, cands[order[0]].y] });
-  }
   if (!options.length) return null;
-  options.sort((a, b) => (a.first[1] - b.first[1]) || (a.first[0] - b.first[0]));
+  options.sort((a, b) => a.first[1] - b.first[1] || a.first[0] - b.first[0]);
   return { order: options[0].order };
 }
 
@@ -352,29 +475,42 @@ function orientation(cands: Cand[], order: number[], rows: number, cols: number)
   const o = cands[order[0]];
   const xEnd = cands[order[cols - 1]]; // row 0, last column: +X direction
   const yEnd = cands[order[(rows - 1 - ((rows - 1) % 2)) * cols]]; // last even row, column 0: +Y direction
-  const ax = [xEnd.x - o.x, xEnd.y - o.y], ay = [yEnd.x - o.x, yEnd.y - o.y];
+  const ax = [xEnd.x - o.x, xEnd.y - o.y],
+    ay = [yEnd.x - o.x, yEnd.y - o.y];
   return ax[0] * ay[1] - ax[1] * ay[0];
 }
 
 /** Edge blur, contrast and dot size measured around up to 16 dots (median over dots). */
 function measureQuality(luma: Uint8Array, width: number, height: number, stride: number, all: Cand[]): GridQuality | undefined {
-  const blur: number[] = [], contrast: number[] = [], radius: number[] = [];
+  const blur: number[] = [],
+    contrast: number[] = [],
+    radius: number[] = [];
   const step = Math.max(1, Math.floor(all.length / 16));
   for (let k = 0; k < all.length; k += step) {
     const d = all[k];
-    const h = Math.ceil(Math.min(Math.max(d.r * 2 + 4, d.r + 12), 4.2 * d.r)), h2 = h * h, hin2 = (h - 1.5) ** 2, r2 = d.r * d.r, g2 = (d.r * 1.6 + 3) ** 2;
-    const x0 = Math.max(1, Math.floor(d.x - h)), x1 = Math.min(width - 2, Math.ceil(d.x + h));
-    const y0 = Math.max(1, Math.floor(d.y - h)), y1 = Math.min(height - 2, Math.ceil(d.y + h));
-    let lo = 255, gmax2 = 0, rn = 0;
+    const h = Math.ceil(Math.min(Math.max(d.r * 2 + 4, d.r + 12), 4.2 * d.r)),
+      h2 = h * h,
+      hin2 = (h - 1.5) ** 2,
+      r2 = d.r * d.r,
+      g2 = (d.r * 1.6 + 3) ** 2;
+    const x0 = Math.max(1, Math.floor(d.x - h)),
+      x1 = Math.min(width - 2, Math.ceil(d.x + h));
+    const y0 = Math.max(1, Math.floor(d.y - h)),
+      y1 = Math.min(height - 2, Math.ceil(d.y + h));
+    let lo = 255,
+      gmax2 = 0,
+      rn = 0;
     for (let y = y0; y <= y1; y++) {
-      const dy2 = (y - d.y) * (y - d.y), row = y * stride;
+      const dy2 = (y - d.y) * (y - d.y),
+        row = y * stride;
       for (let x = x0; x <= x1; x++) {
         const rr = (x - d.x) * (x - d.x) + dy2;
         const v = luma[row + x];
         if (rr <= r2 && v < lo) lo = v;
         if (rr > hin2 && rr <= h2) RING[rn++] = v;
         if (rr <= g2) {
-          const gx = luma[row + x + 1] - luma[row + x - 1], gy = luma[row + stride + x] - luma[row - stride + x];
+          const gx = luma[row + x + 1] - luma[row + x - 1],
+            gy = luma[row + stride + x] - luma[row - stride + x];
           const g = gx * gx + gy * gy;
           if (g > gmax2) gmax2 = g;
         }
@@ -390,25 +526,33 @@ function measureQuality(luma: Uint8Array, width: number, height: number, stride:
     let rimSum = 0;
     for (let i = 0; i < rn; i++) rimSum += RING[i];
     const rimMean = rimSum / rn;
-    let m = 0, mx = 0, my = 0, mrr = 0;
+    let m = 0,
+      mx = 0,
+      my = 0,
+      mrr = 0;
     for (let y = y0; y <= y1; y++) {
       const row = y * stride;
       for (let x = x0; x <= x1; x++) {
         if ((x - d.x) * (x - d.x) + (y - d.y) * (y - d.y) > h2) continue;
         const w = rimMean - luma[row + x];
-        m += w; mx += w * x; my += w * y; mrr += w * (x * x + y * y);
+        m += w;
+        mx += w * x;
+        my += w * y;
+        mrr += w * (x * x + y * y);
       }
     }
     let sigmaMoments = 0;
     if (m > 0) {
-      const cx = mx / m, cy = my / m;
+      const cx = mx / m,
+        cy = my / m;
       const mu2 = mrr / m - cx * cx - cy * cy - 1 / 6; // minus the pixel's own box variance (2 × 1/12)
       const c0 = Math.max(c, 0.7 * paper);
       const area = m / c0;
       sigmaMoments = Math.sqrt(Math.max(0, (mu2 - area / (2 * Math.PI)) / 2));
     }
     const sigmaGradient = c / (Math.sqrt(2 * Math.PI) * (Math.sqrt(gmax2) / 2));
-    contrast.push(c); radius.push(d.r);
+    contrast.push(c);
+    radius.push(d.r);
     blur.push(Math.max(sigmaGradient, sigmaMoments));
   }
   if (!blur.length) return undefined;
@@ -423,7 +567,10 @@ function medianOfBuffer(n: number): number {
   for (let i = 0; i < n; i++) HIST[RING[i]]++;
   let acc = 0;
   const half = n >> 1;
-  for (let v = 0; v < 256; v++) { acc += HIST[v]; if (acc > half) return v; }
+  for (let v = 0; v < 256; v++) {
+    acc += HIST[v];
+    if (acc > half) return v;
+  }
   return 255;
 }
 
@@ -438,16 +585,34 @@ function median(a: number[]): number {
  * blur, shrunk until no neighbouring dot reaches in): weight = paper level − pixel (clamped at 0), paper level =
  * median of the window's rim. Linear in the pixel values, so symmetric blur does not move it. Two iterations.
  */
-function refineCentre(luma: Uint8Array, width: number, height: number, stride: number, c: Cand, others: Cand[], blurPx: number): { x: number; y: number; area: number } {
-  let x = c.x, y = c.y, area = Math.PI * c.r * c.r;
-  const a = Math.max(c.blob.a, 1), b = Math.max(Math.min(c.blob.b, a), 1);
-  const cos = Math.cos(c.blob.angle), sin = Math.sin(c.blob.angle);
+function refineCentre(
+  luma: Uint8Array,
+  width: number,
+  height: number,
+  stride: number,
+  c: Cand,
+  others: Cand[],
+  blurPx: number,
+): { x: number; y: number; area: number } {
+  let x = c.x,
+    y = c.y,
+    area = Math.PI * c.r * c.r;
+  const a = Math.max(c.blob.a, 1),
+    b = Math.max(Math.min(c.blob.b, a), 1);
+  const cos = Math.cos(c.blob.angle),
+    sin = Math.sin(c.blob.angle);
   // Window with margin m: q(dx, dy) = al·dx² + be·dx·dy + ga·dy² <= 1.
   const form = (m: number) => {
-    const iA = 1 / ((a + m) * (a + m)), iB = 1 / ((b + m) * (b + m));
-    return { al: cos * cos * iA + sin * sin * iB, be: 2 * cos * sin * (iA - iB), ga: sin * sin * iA + cos * cos * iB,
-      hx: Math.sqrt((a + m) ** 2 * cos * cos + (b + m) ** 2 * sin * sin), hy: Math.sqrt((a + m) ** 2 * sin * sin + (b + m) ** 2 * cos * cos),
-      qin: ((b + m - 1.5) / (b + m)) ** 2 };
+    const iA = 1 / ((a + m) * (a + m)),
+      iB = 1 / ((b + m) * (b + m));
+    return {
+      al: cos * cos * iA + sin * sin * iB,
+      be: 2 * cos * sin * (iA - iB),
+      ga: sin * sin * iA + cos * cos * iB,
+      hx: Math.sqrt((a + m) ** 2 * cos * cos + (b + m) ** 2 * sin * sin),
+      hy: Math.sqrt((a + m) ** 2 * sin * sin + (b + m) ** 2 * cos * cos),
+      qin: ((b + m - 1.5) / (b + m)) ** 2,
+    };
   };
   let m = 3 * blurPx + 2;
   const reach = 2 * (a + m) + 2;
@@ -457,7 +622,8 @@ function refineCentre(luma: Uint8Array, width: number, height: number, stride: n
     return near.every((o) => {
       const d = Math.hypot(o.x - c.x, o.y - c.y);
       const k = Math.max(0, (d - o.r - 1) / d); // nearest point of the neighbour's dot toward us
-      const dx = (o.x - c.x) * k, dy = (o.y - c.y) * k;
+      const dx = (o.x - c.x) * k,
+        dy = (o.y - c.y) * k;
       return f.al * dx * dx + f.be * dx * dy + f.ga * dy * dy > 1;
     });
   };
@@ -465,13 +631,19 @@ function refineCentre(luma: Uint8Array, width: number, height: number, stride: n
   // Rim samples of the window with margin mm centred at (cx0, cy0) into RING; returns their count.
   const rimOf = (mm: number, cx0: number, cy0: number): number => {
     const f = form(mm);
-    const x0 = Math.max(0, Math.floor(cx0 - f.hx)), x1 = Math.min(width - 1, Math.ceil(cx0 + f.hx));
-    const y0 = Math.max(0, Math.floor(cy0 - f.hy)), y1 = Math.min(height - 1, Math.ceil(cy0 + f.hy));
+    const x0 = Math.max(0, Math.floor(cx0 - f.hx)),
+      x1 = Math.min(width - 1, Math.ceil(cx0 + f.hx));
+    const y0 = Math.max(0, Math.floor(cy0 - f.hy)),
+      y1 = Math.min(height - 1, Math.ceil(cy0 + f.hy));
     let rn = 0;
     for (let yy = y0; yy <= y1; yy++) {
-      const row = yy * stride, dy = yy - cy0, gy = f.ga * dy * dy, by = f.be * dy;
+      const row = yy * stride,
+        dy = yy - cy0,
+        gy = f.ga * dy * dy,
+        by = f.be * dy;
       for (let xx = x0; xx <= x1; xx++) {
-        const dx = xx - cx0, d = f.al * dx * dx + by * dx + gy;
+        const dx = xx - cx0,
+          d = f.al * dx * dx + by * dx + gy;
         if (d <= 1 && d > f.qin) RING[rn++] = luma[row + xx];
       }
     }
@@ -496,24 +668,36 @@ function refineCentre(luma: Uint8Array, width: number, height: number, stride: n
       if (!rn) break;
       paper = medianOfBuffer(rn);
     }
-    const x0 = Math.max(0, Math.floor(x - f.hx)), x1 = Math.min(width - 1, Math.ceil(x + f.hx));
-    const y0 = Math.max(0, Math.floor(y - f.hy)), y1 = Math.min(height - 1, Math.ceil(y + f.hy));
-    let sw = 0, sx = 0, sy = 0, lo = 255;
+    const x0 = Math.max(0, Math.floor(x - f.hx)),
+      x1 = Math.min(width - 1, Math.ceil(x + f.hx));
+    const y0 = Math.max(0, Math.floor(y - f.hy)),
+      y1 = Math.min(height - 1, Math.ceil(y + f.hy));
+    let sw = 0,
+      sx = 0,
+      sy = 0,
+      lo = 255;
     for (let yy = y0; yy <= y1; yy++) {
-      const row = yy * stride, dy = yy - y, gy = f.ga * dy * dy, by = f.be * dy;
+      const row = yy * stride,
+        dy = yy - y,
+        gy = f.ga * dy * dy,
+        by = f.be * dy;
       for (let xx = x0; xx <= x1; xx++) {
         const dx = xx - x;
         if (f.al * dx * dx + by * dx + gy > 1) continue;
         const v = luma[row + xx];
         if (v < lo) lo = v;
         const w = paper - v;
-        if (w > 0) { sw += w; sx += w * xx; sy += w * yy; }
+        if (w > 0) {
+          sw += w;
+          sx += w * xx;
+          sy += w * yy;
+        }
       }
     }
     if (!(sw > 0)) break;
-    x = sx / sw; y = sy / sw;
+    x = sx / sw;
+    y = sy / sw;
     area = paper > lo ? sw / (paper - lo) : area;
   }
   return { x, y, area };
 }
-

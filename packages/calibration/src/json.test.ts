@@ -2,14 +2,41 @@ import { describe, expect, it } from 'vitest';
 import { calibrationToJSON, parseCalibrationJSON, type CalibrationFile } from './index.ts';
 
 const file: CalibrationFile = {
-  width: 1280, height: 720, fx: 1000.5, fy: 1001.25, cx: 640.1, cy: 360.2, k1: -0.1, k2: 0.05, p1: 0.001, p2: -0.0005, k3: 0.01,
-  rms: 0.05, views: [{ image: 'a.png', errorPx: 0.04 }], rejected: [{ image: 'b.png', reason: 'hold still — the image is blurred' }],
+  width: 1280,
+  height: 720,
+  fx: 1000.5,
+  fy: 1001.25,
+  cx: 640.1,
+  cy: 360.2,
+  k1: -0.1,
+  k2: 0.05,
+  p1: 0.001,
+  p2: -0.0005,
+  k3: 0.01,
+  rms: 0.05,
+  views: [{ image: 'a.png', errorPx: 0.04 }],
+  rejected: [{ image: 'b.png', reason: 'hold still — the image is blurred' }],
 };
 
 describe('calibration JSON', () => {
   it('writes the keys in the documented order and round-trips', () => {
     const text = calibrationToJSON(file);
-    expect(Object.keys(JSON.parse(text))).toEqual(['width', 'height', 'fx', 'fy', 'cx', 'cy', 'k1', 'k2', 'p1', 'p2', 'k3', 'rms', 'views', 'rejected']);
+    expect(Object.keys(JSON.parse(text))).toEqual([
+      'width',
+      'height',
+      'fx',
+      'fy',
+      'cx',
+      'cy',
+      'k1',
+      'k2',
+      'p1',
+      'p2',
+      'k3',
+      'rms',
+      'views',
+      'rejected',
+    ]);
     expect(parseCalibrationJSON(text)).toEqual(file);
   });
 

@@ -19,7 +19,18 @@ export interface CalibrationFile extends CameraModel {
 export function calibrationToJSON(c: CalibrationFile | CalibrationFile[], indent = 2): string {
   const plain = (x: CalibrationFile): CalibrationFile => {
     const o: CalibrationFile = {
-      width: x.width, height: x.height, fx: x.fx, fy: x.fy, cx: x.cx, cy: x.cy, k1: x.k1, k2: x.k2, p1: x.p1, p2: x.p2, k3: x.k3, rms: x.rms,
+      width: x.width,
+      height: x.height,
+      fx: x.fx,
+      fy: x.fy,
+      cx: x.cx,
+      cy: x.cy,
+      k1: x.k1,
+      k2: x.k2,
+      p1: x.p1,
+      p2: x.p2,
+      k3: x.k3,
+      rms: x.rms,
       views: (x.views ?? []).map((v) => ({ image: v.image, errorPx: v.errorPx })),
       rejected: (x.rejected ?? []).map((r) => ({ image: r.image, reason: r.reason })),
     };
@@ -33,8 +44,20 @@ export function calibrationToJSON(c: CalibrationFile | CalibrationFile[], indent
 /** The file form of an entry the one reader read (rms 0 and empty lists when the file does not say; a view count gives no list). */
 function asFile(e: CalibrationEntry): CalibrationFile {
   const out: CalibrationFile = {
-    width: e.width, height: e.height, fx: e.fx, fy: e.fy, cx: e.cx, cy: e.cy, k1: e.k1, k2: e.k2, p1: e.p1, p2: e.p2, k3: e.k3,
-    rms: e.rms ?? 0, views: Array.isArray(e.views) ? e.views : [], rejected: e.rejected ?? [],
+    width: e.width,
+    height: e.height,
+    fx: e.fx,
+    fy: e.fy,
+    cx: e.cx,
+    cy: e.cy,
+    k1: e.k1,
+    k2: e.k2,
+    p1: e.p1,
+    p2: e.p2,
+    k3: e.k3,
+    rms: e.rms ?? 0,
+    views: Array.isArray(e.views) ? e.views : [],
+    rejected: e.rejected ?? [],
   };
   if (e.std) out.std = e.std;
   if (e.grid) out.grid = e.grid;
@@ -59,14 +82,22 @@ export function parseCalibrationList(text: string | unknown): CalibrationFile[] 
 
 /** Builds the exportable file from a calibration result; `rejected` lists images not used (dropped outliers are added). */
 export function calibrationFileFromResult(
-  r: { camera: CameraModel; rms: number; views: { index: number; name?: string; errorPx: number }[]; dropped: { index: number; name?: string; reason: string }[]; std: CalibrationFile['std'] },
+  r: {
+    camera: CameraModel;
+    rms: number;
+    views: { index: number; name?: string; errorPx: number }[];
+    dropped: { index: number; name?: string; reason: string }[];
+    std: CalibrationFile['std'];
+  },
   rejected: { image: string; reason: string }[] = [],
   grid?: CalibrationFile['grid'],
 ): CalibrationFile {
   return {
-    ...r.camera, rms: r.rms,
+    ...r.camera,
+    rms: r.rms,
     views: r.views.map((v) => ({ image: v.name ?? `view ${v.index}`, errorPx: v.errorPx })),
     rejected: [...rejected, ...r.dropped.map((d) => ({ image: d.name ?? `view ${d.index}`, reason: d.reason }))],
-    std: r.std, grid,
+    std: r.std,
+    grid,
   };
 }

@@ -20,7 +20,10 @@ export function loadOpenCV(module?: unknown): Promise<OpenCV> {
     loading = (async () => {
       const cv: any = module ?? (await import('./opencv-module.ts')).openCvModule();
       await new Promise<void>((resolve, reject) => {
-        if (typeof cv.Mat === 'function') { resolve(); return; }
+        if (typeof cv.Mat === 'function') {
+          resolve();
+          return;
+        }
         const previous = cv.onRuntimeInitialized;
         cv.onAbort = (what: unknown) => reject(new Error(`opencv.js failed to initialise: ${String(what)}`));
         cv.onRuntimeInitialized = () => {
@@ -31,7 +34,9 @@ export function loadOpenCV(module?: unknown): Promise<OpenCV> {
       delete cv.then;
       return cv;
     })();
-    loading.catch(() => { loading = null; });
+    loading.catch(() => {
+      loading = null;
+    });
   }
   return loading;
 }

@@ -33,7 +33,9 @@ export class FakeSocket implements MinimalSocket {
   }
 
   deliver(data: unknown): void {
-    this.onmessage?.({ data: typeof data === 'string' || data instanceof Uint8Array || data instanceof ArrayBuffer ? data : JSON.stringify(data) });
+    this.onmessage?.({
+      data: typeof data === 'string' || data instanceof Uint8Array || data instanceof ArrayBuffer ? data : JSON.stringify(data),
+    });
   }
 
   hubClose(code = 1006, reason = ''): void {

@@ -17,10 +17,22 @@ beforeEach(() => {
   links = [];
   messages = [];
   slot = 'r0c1';
-  const hello = (): Hello => ({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: 'join', deviceId: 'phone-1', ...(slot ? { slot } : {}) });
+  const hello = (): Hello => ({
+    type: 'hello',
+    protocolVersion: PROTOCOL_VERSION,
+    role: 'camera',
+    token: 'join',
+    deviceId: 'phone-1',
+    ...(slot ? { slot } : {}),
+  });
   socket = new HubSocket({
-    url: 'wss://127.0.0.1/ws', createSocket: factory.createSocket, direction: 'hubToCamera', hello,
-    backoff: { initialMs: 500, maxMs: 8000, jitter: 0 }, onLink: (l) => links.push(l), onMessage: (m) => messages.push(m),
+    url: 'wss://127.0.0.1/ws',
+    createSocket: factory.createSocket,
+    direction: 'hubToCamera',
+    hello,
+    backoff: { initialMs: 500, maxMs: 8000, jitter: 0 },
+    onLink: (l) => links.push(l),
+    onMessage: (m) => messages.push(m),
   });
 });
 afterEach(() => {
@@ -32,7 +44,9 @@ describe('HubSocket', () => {
   it('says the hello of each attempt, opens on welcome and backs off 500, 1000, 2000 ms between failed attempts', async () => {
     socket.start();
     factory.sockets[0].open();
-    expect(factory.sockets[0].messages).toEqual([{ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: 'join', deviceId: 'phone-1', slot: 'r0c1' }]);
+    expect(factory.sockets[0].messages).toEqual([
+      { type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: 'join', deviceId: 'phone-1', slot: 'r0c1' },
+    ]);
     factory.sockets[0].hubClose(1006);
     slot = undefined;
     expect(links.at(-1)).toMatchObject({ kind: 'waiting', delayMs: 500, code: 1006, attempt: 1 });
@@ -78,9 +92,13 @@ describe('HubSocket', () => {
   it('a message that fails validation is reported and the link stays', async () => {
     const invalid: string[] = [];
     const s = new HubSocket({
-      url: 'wss://127.0.0.1/ws', createSocket: factory.createSocket, direction: 'hubToConsumer',
+      url: 'wss://127.0.0.1/ws',
+      createSocket: factory.createSocket,
+      direction: 'hubToConsumer',
       hello: () => ({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'dashboard', token: 'admin' }),
-      onLink: () => {}, onMessage: () => {}, onInvalid: (f) => invalid.push(f.code),
+      onLink: () => {},
+      onMessage: () => {},
+      onInvalid: (f) => invalid.push(f.code),
     });
     s.start();
     factory.sockets[0].open();

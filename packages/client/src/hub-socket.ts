@@ -197,7 +197,14 @@ export class HubSocket<D extends HubDirection> {
       this.#connect();
     }, delayMs);
     const now = this.#o.now?.() ?? Date.now();
-    this.#setLink({ kind: 'waiting', retryAtMs: now + delayMs, delayMs, reason, ...(code === undefined ? {} : { code }), attempt: this.#attempt });
+    this.#setLink({
+      kind: 'waiting',
+      retryAtMs: now + delayMs,
+      delayMs,
+      reason,
+      ...(code === undefined ? {} : { code }),
+      attempt: this.#attempt,
+    });
   }
 
   /** A fatal error: the socket stops for good, until start() or reconnectNow(). */

@@ -5,7 +5,8 @@ export const MAX_MARKER_ID = 1_000_000;
 
 /** The targetId of coded marker `id` (e.g. 3 → 'm3'), for `subscribe` / the `targets` option. */
 export function markerTargetId(id: number): string {
-  if (!Number.isInteger(id) || id < 0 || id > MAX_MARKER_ID) throw new TypeError(`markerTargetId: id must be an integer in 0..${MAX_MARKER_ID}, got ${String(id)}`);
+  if (!Number.isInteger(id) || id < 0 || id > MAX_MARKER_ID)
+    throw new TypeError(`markerTargetId: id must be an integer in 0..${MAX_MARKER_ID}, got ${String(id)}`);
   return `m${id}`;
 }
 

@@ -3,13 +3,34 @@ import { PROTOCOL_VERSION, type Poses } from '@roundel/protocol';
 import { backoffDelayMs, DEFAULT_BACKOFF, RoundelClient, type ClientError, type RoundelClientEvents } from './index.ts';
 import { fakeSocketFactory, type FakeSocket } from './fake-socket.test-util.ts';
 
-const welcome = (sessionId = 's1') => ({ type: 'welcome', protocolVersion: PROTOCOL_VERSION, role: 'robot', sessionId, serverTimeMs: 1_000_000 });
+const welcome = (sessionId = 's1') => ({
+  type: 'welcome',
+  protocolVersion: PROTOCOL_VERSION,
+  role: 'robot',
+  sessionId,
+  serverTimeMs: 1_000_000,
+});
 const poses: Poses = {
   type: 'poses',
   timeMs: 1_000_500,
   targets: [
-    { targetId: 't0', position: [1, 2, 0], velocity: [0.1, 0, 0], covariance: [1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6], cameras: ['r0c0'], latencyMs: 12 },
-    { targetId: 't1', position: [3, 1, 0], velocity: [0, 0, 0], covariance: [1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6], cameras: ['r0c1'], latencyMs: 9, timeMs: 1_000_490 },
+    {
+      targetId: 't0',
+      position: [1, 2, 0],
+      velocity: [0.1, 0, 0],
+      covariance: [1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6],
+      cameras: ['r0c0'],
+      latencyMs: 12,
+    },
+    {
+      targetId: 't1',
+      position: [3, 1, 0],
+      velocity: [0, 0, 0],
+      covariance: [1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6],
+      cameras: ['r0c1'],
+      latencyMs: 9,
+      timeMs: 1_000_490,
+    },
   ],
 };
 
@@ -23,7 +44,14 @@ let factory: ReturnType<typeof fakeSocketFactory>;
 let clients: RoundelClient[] = [];
 
 function makeClient(extra: Partial<ConstructorParameters<typeof RoundelClient>[0]> = {}): RoundelClient {
-  const c = new RoundelClient({ url: 'wss://127.0.0.1:8443/ws', token: 'read-1', role: 'robot', createSocket: factory.createSocket, backoff: { jitter: 0 }, ...extra });
+  const c = new RoundelClient({
+    url: 'wss://127.0.0.1:8443/ws',
+    token: 'read-1',
+    role: 'robot',
+    createSocket: factory.createSocket,
+    backoff: { jitter: 0 },
+    ...extra,
+  });
   clients.push(c);
   return c;
 }
@@ -72,7 +100,10 @@ describe('RoundelClient with a fake socket', () => {
     const s = await accept();
     s.deliver(poses);
     expect(all).toEqual([poses]);
-    expect(each.map((p) => [p.targetId, p.timeMs])).toEqual([['t0', 1_000_500], ['t1', 1_000_490]]);
+    expect(each.map((p) => [p.targetId, p.timeMs])).toEqual([
+      ['t0', 1_000_500],
+      ['t1', 1_000_490],
+    ]);
     expect(client.getPose('t0')?.position).toEqual([1, 2, 0]);
   });
 
@@ -99,7 +130,12 @@ describe('RoundelClient with a fake socket', () => {
     s.deliver('x'.repeat(10_001));
     s.onmessage?.({ data: 42 }); // neither text nor binary
     expect(errors.map((e) => e.code)).toEqual(['badJson', 'badJson', 'badMessage', 'unknownType', 'tooLarge', 'badJson']);
-    expect(errors[2]).toEqual({ code: 'badMessage', message: 'targets.0.position.1: expected number, received string', ref: 'poses', source: 'inbound' });
+    expect(errors[2]).toEqual({
+      code: 'badMessage',
+      message: 'targets.0.position.1: expected number, received string',
+      ref: 'poses',
+      source: 'inbound',
+    });
     expect(errors.every((e) => e.source === 'inbound')).toBe(true);
     s.deliver(poses);
     expect(each).toHaveLength(2);
@@ -159,7 +195,10 @@ describe('RoundelClient with a fake socket', () => {
     expect(s2.messages.map((m) => m.type)).toEqual(['hello']);
     s2.deliver(welcome('s2'));
     expect(s2.messages[1]).toEqual({ type: 'subscribe', targets: ['t1', 't2'] });
-    expect(connected.map((c) => [c.sessionId, c.reconnects])).toEqual([['s1', 0], ['s2', 1]]);
+    expect(connected.map((c) => [c.sessionId, c.reconnects])).toEqual([
+      ['s1', 0],
+      ['s2', 1],
+    ]);
     expect(client.sessionId).toBe('s2');
   });
 
@@ -286,7 +325,9 @@ describe('RoundelClient with a fake socket', () => {
     expect(() => new RoundelClient({ ...base, role: 'camera' as 'robot' })).toThrow(/role must be 'robot' or 'dashboard'/);
     expect(() => new RoundelClient({ ...base, createSocket: undefined as never })).toThrow(/createSocket must be a function/);
     expect(() => new RoundelClient({ ...base, backoff: { factor: 0.5 } })).toThrow(/backoff.factor must be a number >= 1, got 0.5/);
-    expect(() => new RoundelClient({ ...base, backoff: { initialMs: 500, maxMs: 100 } })).toThrow(/backoff.maxMs must be a number >= initialMs/);
+    expect(() => new RoundelClient({ ...base, backoff: { initialMs: 500, maxMs: 100 } })).toThrow(
+      /backoff.maxMs must be a number >= initialMs/,
+    );
     expect(() => new RoundelClient({ ...base, backoff: { jitter: 2 } })).toThrow(/backoff.jitter must be a fraction 0..1/);
     expect(() => new RoundelClient({ ...base, pingIntervalMs: -1 })).toThrow(/pingIntervalMs must be a number >= 0/);
     expect(() => new RoundelClient({ ...base, targets: 'some' as 'all' })).toThrow(/targets must be 'all' or an array/);

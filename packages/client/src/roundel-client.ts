@@ -205,7 +205,8 @@ export class RoundelClient extends Emitter<RoundelClientEvents> {
    */
   send(message: ConsumerToHub): boolean {
     const checked = ConsumerToHub.safeParse(message);
-    if (!checked.success) throw new TypeError(`RoundelClient.send: ${checked.error.issues[0]?.path.join('.')}: ${checked.error.issues[0]?.message}`);
+    if (!checked.success)
+      throw new TypeError(`RoundelClient.send: ${checked.error.issues[0]?.path.join('.')}: ${checked.error.issues[0]?.message}`);
     return this.#socket.send(checked.data);
   }
 
@@ -234,7 +235,12 @@ export class RoundelClient extends Emitter<RoundelClientEvents> {
         this.#state = 'open';
         this.#sendSubscribe();
         this.#sendPing();
-        this.emit('connected', { sessionId: l.sessionId, role: l.welcome.role, serverTimeMs: l.welcome.serverTimeMs, reconnects: this.#socket.reconnects });
+        this.emit('connected', {
+          sessionId: l.sessionId,
+          role: l.welcome.role,
+          serverTimeMs: l.welcome.serverTimeMs,
+          reconnects: this.#socket.reconnects,
+        });
         return;
       case 'waiting':
         this.#state = 'reconnecting';
@@ -333,12 +339,16 @@ function nonNegative(name: string, value: number | undefined, fallback: number):
 
 function checkTargets(targets: Targets, what: string): Targets {
   const r = Subscribe.shape.targets.safeParse(targets);
-  if (!r.success) throw new TypeError(`RoundelClient: ${what} must be 'all' or an array of target ids (letters, digits, _), got ${JSON.stringify(targets)}`);
+  if (!r.success)
+    throw new TypeError(
+      `RoundelClient: ${what} must be 'all' or an array of target ids (letters, digits, _), got ${JSON.stringify(targets)}`,
+    );
   return r.data;
 }
 
 function checkStreams(streams: Stream[]): Stream[] {
   const r = Subscribe.shape.streams.safeParse(streams);
-  if (!r.success || r.data === undefined) throw new TypeError(`RoundelClient: streams must be an array of 'poses' | 'cameras' | 'events', got ${JSON.stringify(streams)}`);
+  if (!r.success || r.data === undefined)
+    throw new TypeError(`RoundelClient: streams must be an array of 'poses' | 'cameras' | 'events', got ${JSON.stringify(streams)}`);
   return r.data;
 }

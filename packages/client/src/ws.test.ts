@@ -26,7 +26,16 @@ async function startHub() {
       if (!r.ok) return socket.send(JSON.stringify({ type: 'error', code: r.code, message: r.message }));
       const m = r.message;
       conn.received.push(m);
-      if (m.type === 'hello') socket.send(JSON.stringify({ type: 'welcome', protocolVersion: PROTOCOL_VERSION, role: m.role, sessionId: `s${connections.length}`, serverTimeMs: Date.now() }));
+      if (m.type === 'hello')
+        socket.send(
+          JSON.stringify({
+            type: 'welcome',
+            protocolVersion: PROTOCOL_VERSION,
+            role: m.role,
+            sessionId: `s${connections.length}`,
+            serverTimeMs: Date.now(),
+          }),
+        );
       if (m.type === 'ping') socket.send(JSON.stringify({ type: 'pong', clientTimeMs: m.clientTimeMs, serverTimeMs: Date.now() + 1000 }));
       if (m.type === 'subscribe') {
         const targets = m.targets === 'all' ? ['t0', 't1'] : m.targets;

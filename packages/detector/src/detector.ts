@@ -4,9 +4,35 @@
 import { defaultOptions, mergeOptions, type DetectorOptions, type DetectorOptionsPatch } from './options.ts';
 import { decodeIds } from './ids.ts';
 import {
-  BF, P_BLOCK_RADIUS, P_BLUR_CORR, P_CIRC_TOL, P_CONC_TOL, P_MAX_DIRTY, P_MAX_OUTER, P_MAX_RMS, P_MIN_CONTRAST,
-  P_MIN_INLIERS, P_MIN_OUTER, P_MIN_ROUND, P_MIN_SCORE, P_RATIO, P_RATIO_TOL, P_RAYS, P_TRACK_RAYS, PARAM_SLOTS, PRF,
-  REJECT_CODES, RF, ST_CAND, ST_FAST_OK, ST_FAST_REFIT, ST_FILLED, ST_REFINED, ST_REJ0, ST_SEEDS, ST_VISITED,
+  BF,
+  P_BLOCK_RADIUS,
+  P_BLUR_CORR,
+  P_CIRC_TOL,
+  P_CONC_TOL,
+  P_MAX_DIRTY,
+  P_MAX_OUTER,
+  P_MAX_RMS,
+  P_MIN_CONTRAST,
+  P_MIN_INLIERS,
+  P_MIN_OUTER,
+  P_MIN_ROUND,
+  P_MIN_SCORE,
+  P_RATIO,
+  P_RATIO_TOL,
+  P_RAYS,
+  P_TRACK_RAYS,
+  PARAM_SLOTS,
+  PRF,
+  REJECT_CODES,
+  RF,
+  ST_CAND,
+  ST_FAST_OK,
+  ST_FAST_REFIT,
+  ST_FILLED,
+  ST_REFINED,
+  ST_REJ0,
+  ST_SEEDS,
+  ST_VISITED,
 } from './layout.ts';
 import type { Blob, DetectionDebug, DetectionResult, DetectionStats, Detector, Explanation, FindBlobsOptions } from './types.ts';
 import { instantiateCore, type CoreExports } from './wasm.ts';
@@ -79,8 +105,12 @@ class RoundelDetector implements Detector {
     this.opts = opts;
   }
 
-  get options(): DetectorOptions { return { ...this.opts, ids: { ...this.opts.ids } }; }
-  get memoryBytes(): number { return this.ex.memory.buffer.byteLength; }
+  get options(): DetectorOptions {
+    return { ...this.opts, ids: { ...this.opts.ids } };
+  }
+  get memoryBytes(): number {
+    return this.ex.memory.buffer.byteLength;
+  }
 
   setOptions(o: DetectorOptionsPatch): void {
     const next = mergeOptions(this.opts, o);
@@ -100,27 +130,50 @@ class RoundelDetector implements Detector {
     const n = w * h;
     const align = (x: number) => (x + 15) & ~15;
     let p = align(this.ex.heapBase());
-    const parP = p; p += PARAM_SLOTS * 8;
-    const scrP = p; p = align(p + this.ex.scratchBytes());
-    const resP = p; p = align(p + this.opts.maxTargets * RF * 8);
-    const blobP = p; p = align(p + MAX_BLOBS * BF * 8);
-    const probeP = p; p = align(p + MAX_PROBES * PRF * 8);
-    const blkP = p; p = align(p + this.ex.blockBytes(w, h));
-    const lumaP = p; p = align(p + i420Bytes(w, h) + 64); // luma plane, then room for I420 chroma (frameBuffer)
-    const labelP = p; p = align(p + n + 32);
-    const queueP = p; p = align(p + 4 * n + 16);
-    const rgbaP = p; if (rgba) p = align(p + 4 * n + 16);
+    const parP = p;
+    p += PARAM_SLOTS * 8;
+    const scrP = p;
+    p = align(p + this.ex.scratchBytes());
+    const resP = p;
+    p = align(p + this.opts.maxTargets * RF * 8);
+    const blobP = p;
+    p = align(p + MAX_BLOBS * BF * 8);
+    const probeP = p;
+    p = align(p + MAX_PROBES * PRF * 8);
+    const blkP = p;
+    p = align(p + this.ex.blockBytes(w, h));
+    const lumaP = p;
+    p = align(p + i420Bytes(w, h) + 64); // luma plane, then room for I420 chroma (frameBuffer)
+    const labelP = p;
+    p = align(p + n + 32);
+    const queueP = p;
+    p = align(p + 4 * n + 16);
+    const rgbaP = p;
+    if (rgba) p = align(p + 4 * n + 16);
     const need = p;
     const mem = this.ex.memory;
     if (mem.buffer.byteLength < need) {
       const pages = Math.ceil((need - mem.buffer.byteLength) / 65536);
-      try { mem.grow(pages); } catch { throw new Error(`detector: cannot grow wasm memory to ${need} bytes for a ${w}x${h} frame`); }
+      try {
+        mem.grow(pages);
+      } catch {
+        throw new Error(`detector: cannot grow wasm memory to ${need} bytes for a ${w}x${h} frame`);
+      }
     }
     this.u8 = new Uint8Array(mem.buffer);
     this.f64 = new Float64Array(mem.buffer);
     this.i32 = new Int32Array(mem.buffer);
-    this.w = w; this.h = h; this.capRGBA = rgba ? n : 0;
-    this.lumaP = lumaP; this.labelP = labelP; this.blkP = blkP; this.resP = resP; this.blobP = blobP; this.parP = parP; this.probeP = probeP; this.rgbaP = rgbaP;
+    this.w = w;
+    this.h = h;
+    this.capRGBA = rgba ? n : 0;
+    this.lumaP = lumaP;
+    this.labelP = labelP;
+    this.blkP = blkP;
+    this.resP = resP;
+    this.blobP = blobP;
+    this.parP = parP;
+    this.probeP = probeP;
+    this.rgbaP = rgbaP;
     this.writeParams();
     this.ex.setLayout(w, h, lumaP, labelP, queueP, blkP, resP, this.opts.maxTargets, blobP, MAX_BLOBS, parP, scrP);
     this.tracks = [];
@@ -192,7 +245,8 @@ class RoundelDetector implements Detector {
     const o = this.opts;
     const t1 = now();
     ex.beginFrame();
-    const W = this.w, H = this.h;
+    const W = this.w,
+      H = this.h;
     // 1. tracked targets: the fill-free fast path from the predicted ellipses, 2. windows around the missed ones
     const tracks = o.track ? this.tracks : [];
     const windowFills = searchTracks(ex, tracks, o);
@@ -221,14 +275,25 @@ class RoundelDetector implements Detector {
     if (o.ids.enabled) decodeIds(this.u8.subarray(this.lumaP, this.lumaP + W * H), W, H, targets, o.ids, o);
     const t5 = o.ids.enabled ? now() : tIds;
     this.frame++;
-    const st = this.i32, sp = ex.statsPtr() >> 2;
+    const st = this.i32,
+      sp = ex.statsPtr() >> 2;
     const rejections: Record<number, number> = {};
     for (let k = 0; k < REJECT_CODES; k++) if (st[sp + ST_REJ0 + k] > 0) rejections[k] = st[sp + ST_REJ0 + k];
     const stats: DetectionStats = {
-      width: W, height: H, pixelsVisited: st[sp + ST_VISITED], pixelsFilled: st[sp + ST_FILLED], segments: st[sp + ST_SEEDS], candidates: st[sp + ST_CAND],
+      width: W,
+      height: H,
+      pixelsVisited: st[sp + ST_VISITED],
+      pixelsFilled: st[sp + ST_FILLED],
+      segments: st[sp + ST_SEEDS],
+      candidates: st[sp + ST_CAND],
       refined: st[sp + ST_REFINED],
       timingsMs: { total: t5 - t0, copy: t1 - t0, track: t2 - t1, prescan: t3 - t2, scan: t4 - t3, ids: t5 - tIds },
-      fullScan, tracked: tracks.length, trackedFound, trackedFast: st[sp + ST_FAST_OK], trackedRefits: st[sp + ST_FAST_REFIT], rejections,
+      fullScan,
+      tracked: tracks.length,
+      trackedFound,
+      trackedFast: st[sp + ST_FAST_OK],
+      trackedRefits: st[sp + ST_FAST_REFIT],
+      rejections,
     };
     const result: DetectionResult = { targets, stats };
     if (o.debug) result.debug = this.debugBuffers(fullScan);
@@ -236,29 +301,44 @@ class RoundelDetector implements Detector {
   }
 
   private debugBuffers(fullScan: boolean): DetectionDebug {
-    const bw = this.ex.blockGridWidth(), bh = this.ex.blockGridHeight(), bn = bw * bh;
+    const bw = this.ex.blockGridWidth(),
+      bh = this.ex.blockGridHeight(),
+      bn = bw * bh;
     const n = this.w * this.h;
     const labelled = new Uint8Array(n);
     const epoch = this.ex.labelEpoch();
-    const lab = this.u8, lb = this.labelP;
+    const lab = this.u8,
+      lb = this.labelP;
     for (let i = 0; i < n; i++) labelled[i] = lab[lb + i] === epoch ? 1 : 0;
     return {
       thresholdMap: fullScan ? this.u8.slice(this.blkP + 4 * bn, this.blkP + 5 * bn) : new Uint8Array(bn),
       contrastMap: fullScan ? this.u8.slice(this.blkP + 5 * bn, this.blkP + 6 * bn) : new Uint8Array(bn),
-      blocksWide: bw, blocksHigh: bh, labelled,
+      blocksWide: bw,
+      blocksHigh: bh,
+      labelled,
     };
   }
 
-  explain(luma: Uint8Array, width: number, height: number, points: { u: number; v: number; rPx: number }[], stride: number = width): Explanation[] {
+  explain(
+    luma: Uint8Array,
+    width: number,
+    height: number,
+    points: { u: number; v: number; rPx: number }[],
+    stride: number = width,
+  ): Explanation[] {
     checkSize(width, height);
     checkBuffer('luma', luma, width, height, stride, 1, 'stride');
-    if (!Array.isArray(points) || points.length > MAX_PROBES) throw new Error(`explain: points must be an array of at most ${MAX_PROBES} { u, v, rPx }`);
+    if (!Array.isArray(points) || points.length > MAX_PROBES)
+      throw new Error(`explain: points must be an array of at most ${MAX_PROBES} { u, v, rPx }`);
     for (const [i, q] of points.entries()) {
-      if (!q || ![q.u, q.v, q.rPx].every(Number.isFinite) || !(q.rPx > 0)) throw new Error(`explain: point ${i} needs finite u, v and rPx > 0`);
+      if (!q || ![q.u, q.v, q.rPx].every(Number.isFinite) || !(q.rPx > 0))
+        throw new Error(`explain: point ${i} needs finite u, v and rPx > 0`);
     }
     this.prepare(width, height, false);
     this.copyLuma(luma, width, height, stride);
-    const ex = this.ex, f = this.f64, b = this.probeP >> 3;
+    const ex = this.ex,
+      f = this.f64,
+      b = this.probeP >> 3;
     writeProbes(f, b, points);
     ex.beginFrame();
     ex.setProbes(this.probeP, points.length);
@@ -273,16 +353,19 @@ class RoundelDetector implements Detector {
     checkBuffer('luma', luma, width, height, stride, 1, 'stride');
     const dark = opts.dark ?? true;
     const minPixels = opts.minPixels ?? 8;
-    const maxPixels = opts.maxPixels ?? Math.floor(width * height / 4);
+    const maxPixels = opts.maxPixels ?? Math.floor((width * height) / 4);
     const threshold = opts.threshold ?? 'auto';
     const maxBlobs = opts.maxBlobs ?? MAX_BLOBS;
     if (typeof dark !== 'boolean') throw new Error(`findBlobs option dark must be a boolean, got ${String(dark)}`);
-    if (!Number.isInteger(minPixels) || minPixels < 1) throw new Error(`findBlobs option minPixels must be an integer >= 1, got ${String(minPixels)}`);
-    if (!Number.isInteger(maxPixels) || maxPixels < minPixels) throw new Error(`findBlobs option maxPixels must be an integer >= minPixels (${minPixels}), got ${String(maxPixels)}`);
+    if (!Number.isInteger(minPixels) || minPixels < 1)
+      throw new Error(`findBlobs option minPixels must be an integer >= 1, got ${String(minPixels)}`);
+    if (!Number.isInteger(maxPixels) || maxPixels < minPixels)
+      throw new Error(`findBlobs option maxPixels must be an integer >= minPixels (${minPixels}), got ${String(maxPixels)}`);
     if (threshold !== 'auto' && (typeof threshold !== 'number' || !Number.isInteger(threshold) || threshold < 1 || threshold > 255)) {
       throw new Error(`findBlobs option threshold must be 'auto' or an integer in [1, 255], got ${String(threshold)}`);
     }
-    if (!Number.isInteger(maxBlobs) || maxBlobs < 1 || maxBlobs > MAX_BLOBS) throw new Error(`findBlobs option maxBlobs must be an integer in [1, ${MAX_BLOBS}], got ${String(maxBlobs)}`);
+    if (!Number.isInteger(maxBlobs) || maxBlobs < 1 || maxBlobs > MAX_BLOBS)
+      throw new Error(`findBlobs option maxBlobs must be an integer in [1, ${MAX_BLOBS}], got ${String(maxBlobs)}`);
     this.prepare(width, height, false);
     this.copyLuma(luma, width, height, stride);
     const ex = this.ex;

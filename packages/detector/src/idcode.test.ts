@@ -2,7 +2,16 @@ import { describe, expect, it } from 'vitest';
 import { canonicalRotation } from '@roundel/scene';
 import { idCodes } from '@roundel/sheets';
 import {
-  canonicalCode, codeBand, codeOfId, codePeriod, lookupCode, makeIdSet, manchesterSymbols, rotateCode, rotationalDistance, selfDistance,
+  canonicalCode,
+  codeBand,
+  codeOfId,
+  codePeriod,
+  lookupCode,
+  makeIdSet,
+  manchesterSymbols,
+  rotateCode,
+  rotationalDistance,
+  selfDistance,
 } from './idcode.ts';
 
 describe('necklace codes', () => {

@@ -12,12 +12,15 @@ export const BAND_INNER_FRACTION = 0.44;
 export const BAND_OUTER_FRACTION = 0.56;
 
 function checkBits(bits: number): void {
-  if (!Number.isInteger(bits) || bits < 3 || bits > MAX_CODE_BITS) throw new Error(`bits: expected an integer in 3..${MAX_CODE_BITS}, got ${bits}`);
+  if (!Number.isInteger(bits) || bits < 3 || bits > MAX_CODE_BITS)
+    throw new Error(`bits: expected an integer in 3..${MAX_CODE_BITS}, got ${bits}`);
 }
 
 /** Radii (m) of the code band of a marker: the white Manchester segments lie between bandInnerM and bandOuterM. */
 export function codeBand(innerDiameterM = 0.05, outerDiameterM = 0.122): { bandInnerM: number; bandOuterM: number; midM: number } {
-  const ri = innerDiameterM / 2, ro = outerDiameterM / 2, w = ro - ri;
+  const ri = innerDiameterM / 2,
+    ro = outerDiameterM / 2,
+    w = ro - ri;
   return { bandInnerM: ri + BAND_INNER_FRACTION * w, bandOuterM: ri + BAND_OUTER_FRACTION * w, midM: ri + 0.5 * w };
 }
 
@@ -30,7 +33,10 @@ export function rotateCode(value: number, r: number, bits: number): number {
 
 export function popcount(x: number): number {
   let c = 0;
-  while (x) { x &= x - 1; c++; }
+  while (x) {
+    x &= x - 1;
+    c++;
+  }
   return c;
 }
 
@@ -42,10 +48,14 @@ export function codePeriod(value: number, bits: number): number {
 
 /** Canonical form = minimal rotation; `rotation` r with rotateCode(value, r) === canonical (smallest such r). */
 export function canonicalCode(value: number, bits: number): { canonical: number; rotation: number } {
-  let best = Infinity, rot = 0;
+  let best = Infinity,
+    rot = 0;
   for (let r = 0; r < bits; r++) {
     const v = rotateCode(value, r, bits);
-    if (v < best) { best = v; rot = r; }
+    if (v < best) {
+      best = v;
+      rot = r;
+    }
   }
   return { canonical: best, rotation: rot };
 }
@@ -69,7 +79,8 @@ export function manchesterSymbols(value: number, bits: number): Uint8Array {
   const s = new Uint8Array(2 * bits);
   for (let k = 0; k < bits; k++) {
     const b = (value >>> k) & 1;
-    s[2 * k] = b; s[2 * k + 1] = 1 - b;
+    s[2 * k] = b;
+    s[2 * k + 1] = 1 - b;
   }
   return s;
 }
@@ -93,7 +104,8 @@ const cache = new Map<string, IdSet>();
  */
 export function makeIdSet(bits = DEFAULT_CODE_BITS, minHamming = 1): IdSet {
   checkBits(bits);
-  if (!Number.isInteger(minHamming) || minHamming < 1 || minHamming > bits) throw new Error(`minHamming: expected an integer in 1..${bits}, got ${minHamming}`);
+  if (!Number.isInteger(minHamming) || minHamming < 1 || minHamming > bits)
+    throw new Error(`minHamming: expected an integer in 1..${bits}, got ${minHamming}`);
   const key = `${bits}/${minHamming}`;
   const hit = cache.get(key);
   if (hit) return hit;
@@ -110,7 +122,8 @@ export function makeIdSet(bits = DEFAULT_CODE_BITS, minHamming = 1): IdSet {
 
 /** The code value (canonical) of an ID; throws a clear error for an ID outside the set. */
 export function codeOfId(set: IdSet, id: number): number {
-  if (!Number.isInteger(id) || id < 0 || id >= set.codes.length) throw new Error(`id: expected an integer in 0..${set.codes.length - 1} (${set.bits} bits, Hamming ${set.minHamming}), got ${id}`);
+  if (!Number.isInteger(id) || id < 0 || id >= set.codes.length)
+    throw new Error(`id: expected an integer in 0..${set.codes.length - 1} (${set.bits} bits, Hamming ${set.minHamming}), got ${id}`);
   return set.codes[id];
 }
 

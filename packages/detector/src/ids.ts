@@ -2,7 +2,14 @@
 // (decode.ts), and the pose helpers that use the code's geometry (pose-solution choice, yaw in the marker plane).
 // Pure TypeScript: no DOM, no Node. Layout and method: README-ids.md.
 import {
-  codePoseResiduals, codeYawInPlane, completeDecodeOptions, decodeChecked, type CodeGeometry, type DecodeOptions, type DecodeReason, type PlanePose,
+  codePoseResiduals,
+  codeYawInPlane,
+  completeDecodeOptions,
+  decodeChecked,
+  type CodeGeometry,
+  type DecodeOptions,
+  type DecodeReason,
+  type PlanePose,
 } from './decode.ts';
 import { DEFAULT_CODE_BITS, MAX_CODE_BITS, makeIdSet, type IdSet } from './idcode.ts';
 
@@ -21,7 +28,11 @@ export interface IdOptions {
 }
 
 export const defaultIdOptions: Readonly<IdOptions> = Object.freeze({
-  enabled: true, bits: DEFAULT_CODE_BITS, minHamming: 1, minRadiusPx: 20, minConfidence: 0.5,
+  enabled: true,
+  bits: DEFAULT_CODE_BITS,
+  minHamming: 1,
+  minRadiusPx: 20,
+  minConfidence: 0.5,
 });
 
 const idRules: Record<Exclude<keyof IdOptions, 'enabled'>, { min: number; max: number; integer?: boolean }> = {
@@ -35,7 +46,9 @@ const idRules: Record<Exclude<keyof IdOptions, 'enabled'>, { min: number; max: n
 export function mergeIdOptions(base: IdOptions, patch: unknown): IdOptions {
   if (patch === undefined) return { ...base };
   if (patch === null || typeof patch !== 'object' || Array.isArray(patch)) {
-    throw new Error(`detector option ids must be an object { enabled?, bits?, minHamming?, minRadiusPx?, minConfidence? }, got ${JSON.stringify(patch)}`);
+    throw new Error(
+      `detector option ids must be an object { enabled?, bits?, minHamming?, minRadiusPx?, minConfidence? }, got ${JSON.stringify(patch)}`,
+    );
   }
   const out: IdOptions = { ...base };
   for (const [key, value] of Object.entries(patch as Record<string, unknown>)) {
@@ -47,14 +60,25 @@ export function mergeIdOptions(base: IdOptions, patch: unknown): IdOptions {
     }
     const rule = idRules[key as keyof typeof idRules];
     if (!rule) throw new Error(`unknown detector option "ids.${key}"; known: enabled, ${Object.keys(idRules).join(', ')}`);
-    if (typeof value !== 'number' || !Number.isFinite(value) || value < rule.min || value > rule.max || (rule.integer && !Number.isInteger(value))) {
-      throw new Error(`detector option ids.${key} must be ${rule.integer ? 'an integer' : 'a number'} in [${rule.min}, ${rule.max}], got ${String(value)}`);
+    if (
+      typeof value !== 'number' ||
+      !Number.isFinite(value) ||
+      value < rule.min ||
+      value > rule.max ||
+      (rule.integer && !Number.isInteger(value))
+    ) {
+      throw new Error(
+        `detector option ids.${key} must be ${rule.integer ? 'an integer' : 'a number'} in [${rule.min}, ${rule.max}], got ${String(value)}`,
+      );
     }
     (out as unknown as Record<string, number>)[key] = value;
   }
-  if (out.minHamming > out.bits) throw new Error(`detector option ids.minHamming (${out.minHamming}) must be at most ids.bits (${out.bits})`);
+  if (out.minHamming > out.bits)
+    throw new Error(`detector option ids.minHamming (${out.minHamming}) must be at most ids.bits (${out.bits})`);
   if (out.enabled && makeIdSet(out.bits, out.minHamming).codes.length === 0) {
-    throw new Error(`detector option ids: ${out.bits} bits at Hamming distance ${out.minHamming} give no IDs; lower ids.minHamming or raise ids.bits`);
+    throw new Error(
+      `detector option ids: ${out.bits} bits at Hamming distance ${out.minHamming} give no IDs; lower ids.minHamming or raise ids.bits`,
+    );
   }
   return out;
 }
@@ -76,15 +100,24 @@ export interface IdFields {
 interface DecodableTarget extends IdFields {
   outer: { cx: number; cy: number; a: number; b: number; angle: number };
   inner: { cx: number; cy: number; a: number; b: number; angle: number };
-  ringBrightness: number; discBrightness: number;
+  ringBrightness: number;
+  discBrightness: number;
 }
 
 /** Decodes every target in place (id, idConfidence, idReason, yaw, code). `luma` is width x height, row stride `stride`. */
-export function decodeIds(luma: Uint8Array, width: number, height: number, targets: DecodableTarget[], ids: IdOptions,
-  marker: { innerDiameterM: number; outerDiameterM: number }, stride = width): void {
+export function decodeIds(
+  luma: Uint8Array,
+  width: number,
+  height: number,
+  targets: DecodableTarget[],
+  ids: IdOptions,
+  marker: { innerDiameterM: number; outerDiameterM: number },
+  stride = width,
+): void {
   if (targets.length === 0) return;
   const opts = decodeOptionsFor(ids, marker, stride);
-  if (luma.length < stride * (height - 1) + width) throw new Error(`decodeIds: luma has ${luma.length} bytes, too short for ${width}x${height} with stride ${stride}`);
+  if (luma.length < stride * (height - 1) + width)
+    throw new Error(`decodeIds: luma has ${luma.length} bytes, too short for ${width}x${height} with stride ${stride}`);
   for (const t of targets) {
     const d = decodeChecked(luma, width, height, t, opts);
     t.id = d.id;
@@ -107,7 +140,14 @@ function decodeOptionsFor(ids: IdOptions, marker: { innerDiameterM: number; oute
     const idSet: IdSet = makeIdSet(ids.bits, ids.minHamming);
     lastDecode = {
       key,
-      opts: completeDecodeOptions({ idSet, innerDiameterM: marker.innerDiameterM, outerDiameterM: marker.outerDiameterM, minOuterRadiusPx: ids.minRadiusPx, minConfidence: ids.minConfidence, stride }),
+      opts: completeDecodeOptions({
+        idSet,
+        innerDiameterM: marker.innerDiameterM,
+        outerDiameterM: marker.outerDiameterM,
+        minOuterRadiusPx: ids.minRadiusPx,
+        minConfidence: ids.minConfidence,
+        stride,
+      }),
     };
   }
   return lastDecode.opts;
@@ -161,13 +201,22 @@ const vec3 = (p: ArrayLike<number>): [number, number, number] => [p[0], p[1], p[
  * markers, whose two solutions are mirror images a few degrees either side of the line of sight). Without a decoded
  * code only the inner-ellipse cue is used. yawRad: the code's yaw in the resolved plane.
  */
-export function resolvePoseByCode(target: IdFields, primary: PlanePose, alternative: PlanePose, camera: CodeCamera, opts: ResolvePoseOptions = {}): ResolvedPose {
-  const sd = opts.discriminationSigmaPx ?? 0.03, wc = opts.codeWeight ?? 0.5, k = opts.softness ?? 0.5;
+export function resolvePoseByCode(
+  target: IdFields,
+  primary: PlanePose,
+  alternative: PlanePose,
+  camera: CodeCamera,
+  opts: ResolvePoseOptions = {},
+): ResolvedPose {
+  const sd = opts.discriminationSigmaPx ?? 0.03,
+    wc = opts.codeWeight ?? 0.5,
+    k = opts.softness ?? 0.5;
   if (!(sd > 0)) throw new Error(`discriminationSigmaPx: expected a number > 0 px, got ${sd}`);
   if (!(wc >= 0)) throw new Error(`codeWeight: expected a number >= 0, got ${wc}`);
   if (!(k > 0)) throw new Error(`softness: expected a number > 0 (Infinity = pick one), got ${k}`);
   const g = target.id !== null && target.id !== undefined ? target.code : undefined;
-  let llr = 0, residualsPx: [number, number] | null = null;
+  let llr = 0,
+    residualsPx: [number, number] | null = null;
   if (g) {
     const [r0, r1] = codePoseResiduals(g, [primary, alternative], camera.project, camera.unproject);
     residualsPx = [r0, r1];

@@ -3,8 +3,16 @@
 
 export { defaultOptions, type DetectorOptions, type DetectorOptionsPatch } from './options.ts';
 export {
-  rejectionReasons, type Blob, type DetectionDebug, type DetectionResult, type DetectionStats, type Detector, type Ellipse,
-  type Explanation, type FindBlobsOptions, type Target,
+  rejectionReasons,
+  type Blob,
+  type DetectionDebug,
+  type DetectionResult,
+  type DetectionStats,
+  type Detector,
+  type Ellipse,
+  type Explanation,
+  type FindBlobsOptions,
+  type Target,
 } from './types.ts';
 export { createDetector, i420Bytes, maxFramePixels } from './detector.ts';
 // Marker IDs (README-ids.md): code sets, decoding, and the pose/yaw helpers that use a decoded code.

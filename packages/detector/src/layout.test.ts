@@ -11,12 +11,20 @@ const bytes = () => new Uint8Array(readFileSync(detectorWasmUrl));
 
 async function builtLayout(wasm: Uint8Array) {
   const module = await WebAssembly.compile(wasm as Uint8Array<ArrayBuffer>);
-  const instance = await WebAssembly.instantiate(module, { env: { abort: () => { throw new Error('abort'); } } });
+  const instance = await WebAssembly.instantiate(module, {
+    env: {
+      abort: () => {
+        throw new Error('abort');
+      },
+    },
+  });
   return exportedLayout(instance.exports);
 }
 
 function leb(b: Uint8Array, at: number): [value: number, next: number] {
-  let v = 0, shift = 0, p = at;
+  let v = 0,
+    shift = 0,
+    p = at;
   for (;;) {
     const x = b[p++];
     v |= (x & 0x7f) << shift;
@@ -50,7 +58,8 @@ function withGlobal(wasm: Uint8Array, name: string, value: number): Uint8Array {
   // global section (6): entries of valtype, mutability, init expression (i32.const v, end); no imported globals
   [n, p] = leb(out, sections.get(6)!);
   for (let k = 0; k < n; k++) {
-    const valtype = out[p], op = out[p + 2];
+    const valtype = out[p],
+      op = out[p + 2];
     if (k === index) {
       expect([valtype, op, out[p + 4]]).toEqual([0x7f, 0x41, 0x0b]); // i32, i32.const <one byte>, end
       expect(value).toBeLessThan(64);
@@ -81,7 +90,8 @@ describe('record layout (src/layout.ts)', () => {
     const { R_SCORE, ...withoutScore } = built;
     expect(R_SCORE).toBe(L.R_SCORE);
     expect(layoutMismatches({ ...built, B_MEAN: 7, PR_CODE: 5 })).toEqual([
-      'B_MEAN is 7 in detector.wasm, 6 in src/layout.ts', 'PR_CODE is 5 in detector.wasm, 4 in src/layout.ts',
+      'B_MEAN is 7 in detector.wasm, 6 in src/layout.ts',
+      'PR_CODE is 5 in detector.wasm, 4 in src/layout.ts',
     ]);
     expect(layoutMismatches(withoutScore)).toEqual(['R_SCORE missing from detector.wasm']);
     expect(layoutMismatches({ ...built, R_EXTRA: 31 })).toEqual(['R_EXTRA in detector.wasm is not in src/layout.ts']);
@@ -93,8 +103,17 @@ describe('record layout (src/layout.ts)', () => {
   });
 
   it('fields are distinct and inside their record; stats and parameter slots fit their regions', () => {
-    const group = (prefix: RegExp) => Object.entries(wrapperLayout).filter(([k]) => prefix.test(k)).map(([, v]) => v);
-    for (const [prefix, size] of [[/^R_/, L.RF], [/^B_/, L.BF], [/^PR_/, L.PRF], [/^P_/, L.PARAM_SLOTS], [/^ST_(?!REJ0)/, L.ST_REJ0]] as const) {
+    const group = (prefix: RegExp) =>
+      Object.entries(wrapperLayout)
+        .filter(([k]) => prefix.test(k))
+        .map(([, v]) => v);
+    for (const [prefix, size] of [
+      [/^R_/, L.RF],
+      [/^B_/, L.BF],
+      [/^PR_/, L.PRF],
+      [/^P_/, L.PARAM_SLOTS],
+      [/^ST_(?!REJ0)/, L.ST_REJ0],
+    ] as const) {
       const fields = group(prefix);
       expect(fields.length).toBeGreaterThan(0);
       expect(new Set(fields).size).toBe(fields.length);
@@ -106,7 +125,11 @@ describe('record layout (src/layout.ts)', () => {
     }
     expect(L.ST_REJ0 + L.REJECT_CODES).toBeLessThanOrEqual(L.STATS_SLOTS);
     // every rejection code has its words (and only those codes do), besides "accepted"
-    expect(Object.keys(rejectionReasons).map(Number).sort((a, b) => a - b)).toEqual([L.PROBE_ACCEPTED, ...Array.from({ length: L.REJECT_CODES }, (_, k) => k)]);
+    expect(
+      Object.keys(rejectionReasons)
+        .map(Number)
+        .sort((a, b) => a - b),
+    ).toEqual([L.PROBE_ACCEPTED, ...Array.from({ length: L.REJECT_CODES }, (_, k) => k)]);
   });
 
   it('the wasm core reads and writes records only through the layout constants (no literal f64 offsets)', () => {

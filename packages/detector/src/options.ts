@@ -142,7 +142,13 @@ export function mergeOptions(base: DetectorOptions, patch: DetectorOptionsPatch 
       if (typeof value !== 'boolean') throw new Error(`detector option ${key} must be a boolean, got ${String(value)}`);
     } else {
       const range = `${rule.integer ? 'an integer' : 'a number'} in [${rule.min}, ${rule.max}]`;
-      if (typeof value !== 'number' || !Number.isFinite(value) || value < rule.min || value > rule.max || (rule.integer && !Number.isInteger(value))) {
+      if (
+        typeof value !== 'number' ||
+        !Number.isFinite(value) ||
+        value < rule.min ||
+        value > rule.max ||
+        (rule.integer && !Number.isInteger(value))
+      ) {
         throw new Error(`detector option ${key} must be ${range}, got ${String(value)}`);
       }
     }

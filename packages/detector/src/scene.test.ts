@@ -6,7 +6,8 @@ import { randomMarkerScene, renderScene } from '@roundel/scene';
 import { createDetector, detectorWasmUrl, type Detector } from './index.ts';
 import { median, quantile } from './test-utils.ts';
 
-const W = 960, H = 540;
+const W = 960,
+  H = 540;
 const camera = { width: W, height: H, fx: 0.9 * W, fy: 0.9 * W, cx: W / 2 - 0.5, cy: H / 2 - 0.5, k1: -0.1, k2: 0.02, p1: 0, p2: 0, k3: 0 };
 let det: Detector;
 
@@ -25,7 +26,9 @@ const degradations: Record<string, object> = {
 
 describe('rendered scenes', () => {
   it('finds the markers among distractors under degradations, with sub-pixel centres', () => {
-    let tp = 0, total = 0, fp = 0;
+    let tp = 0,
+      total = 0,
+      fp = 0;
     const centreErr: number[] = [];
     Object.values(degradations).forEach((d, s) => {
       const scene = randomMarkerScene({ camera, count: 12, distractors: 20, maxTiltDeg: 60, seed: 40 + s });
@@ -35,15 +38,27 @@ describe('rendered scenes', () => {
       for (const t of frame.truth) {
         if (!t.visible) continue;
         total++;
-        let best = -1, bd = Infinity;
+        let best = -1,
+          bd = Infinity;
         r.targets.forEach((g, i) => {
           const dd = Math.hypot(g.outer.cx - t.outerEllipsePx.cx, g.outer.cy - t.outerEllipsePx.cy);
-          if (dd < bd) { bd = dd; best = i; }
+          if (dd < bd) {
+            bd = dd;
+            best = i;
+          }
         });
-        if (best >= 0 && bd < 2) { tp++; used.add(best); centreErr.push(bd); }
+        if (best >= 0 && bd < 2) {
+          tp++;
+          used.add(best);
+          centreErr.push(bd);
+        }
       }
       r.targets.forEach((g, i) => {
-        if (!used.has(i) && !frame.truth.some((t) => Math.hypot(g.outer.cx - t.outerEllipsePx.cx, g.outer.cy - t.outerEllipsePx.cy) < t.outerRadiusPx)) fp++;
+        if (
+          !used.has(i) &&
+          !frame.truth.some((t) => Math.hypot(g.outer.cx - t.outerEllipsePx.cx, g.outer.cy - t.outerEllipsePx.cy) < t.outerRadiusPx)
+        )
+          fp++;
       });
     });
     expect(tp / total).toBeGreaterThanOrEqual(0.95);

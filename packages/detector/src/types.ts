@@ -5,7 +5,13 @@ import type { DetectorOptions, DetectorOptionsPatch } from './options.ts';
 import type { IdFields } from './ids.ts';
 
 /** Ellipse in pixels: semi-axes a >= b > 0, angle of the a axis from +u toward +v, radians in (-pi/2, pi/2]. */
-export interface Ellipse { cx: number; cy: number; a: number; b: number; angle: number }
+export interface Ellipse {
+  cx: number;
+  cy: number;
+  a: number;
+  b: number;
+  angle: number;
+}
 
 /** One detected marker; with options.ids (default on) also id (number | null = unknown), idConfidence, idReason, yaw, code. */
 export interface Target extends IdFields {
@@ -18,7 +24,8 @@ export interface Target extends IdFields {
   /** Pixel count of the white disc segment. */
   innerPixels: number;
   /** Mean grey of the ring and of the disc segments, 0..255. */
-  ringBrightness: number; discBrightness: number;
+  ringBrightness: number;
+  discBrightness: number;
   /** Grey threshold the segmentation used, 0..255. */
   threshold: number;
   /** 0..1, higher = more marker-like (area ratio, edge fit, inliers, concentricity). */
@@ -32,40 +39,55 @@ export interface Target extends IdFields {
 }
 
 export interface DetectionStats {
-  width: number; height: number;
+  width: number;
+  height: number;
   /** Pixels whose class a flood fill evaluated (each at most four times, usually once). */
   pixelsVisited: number;
   /** Pixels labelled by fills. */
   pixelsFilled: number;
   /** Dark segments filled / reaching the inner-disc test / reaching refinement. */
-  segments: number; candidates: number; refined: number;
+  segments: number;
+  candidates: number;
+  refined: number;
   /** Per-stage wall time, ms: copy (frame into wasm), track (tracked targets), prescan (threshold map), scan (full scan incl. refinement), ids (ID decoding), total. */
   timingsMs: { total: number; copy: number; track: number; prescan: number; scan: number; ids: number };
   /** Whether the full-frame scan ran this frame. */
   fullScan: boolean;
   /** Tracks searched / found in their windows. */
-  tracked: number; trackedFound: number;
+  tracked: number;
+  trackedFound: number;
   /** Tracks found by the fast path (refined from the predicted ellipses, no fills) / of those, refined a second time because the prediction was off by > 0.5 px. */
-  trackedFast: number; trackedRefits: number;
+  trackedFast: number;
+  trackedRefits: number;
   /** Candidate rejections by reason code (see README). */
   rejections: Record<number, number>;
 }
 
 export interface DetectionDebug {
   /** Local threshold per 16x16 block (row-major, blocksWide x blocksHigh); only after a full scan. */
-  thresholdMap: Uint8Array; contrastMap: Uint8Array; blocksWide: number; blocksHigh: number;
+  thresholdMap: Uint8Array;
+  contrastMap: Uint8Array;
+  blocksWide: number;
+  blocksHigh: number;
   /** 1 where a pixel was labelled this frame by any fill, or (before a full scan after tracking) inside a target already found (packed width x height). */
   labelled: Uint8Array;
 }
 
-export interface DetectionResult { targets: Target[]; stats: DetectionStats; debug?: DetectionDebug }
+export interface DetectionResult {
+  targets: Target[];
+  stats: DetectionStats;
+  debug?: DetectionDebug;
+}
 
 export interface Blob {
   /** Centre (sub-pixel: edge-refined ellipse centre when `refined`, else the pixel centroid). */
-  cx: number; cy: number;
+  cx: number;
+  cy: number;
   pixels: number;
   /** Semi-axes and angle (edge fit when refined, else 2*sqrt(covariance eigenvalues)). */
-  a: number; b: number; angle: number;
+  a: number;
+  b: number;
+  angle: number;
   /** Mean grey of the blob's pixels. */
   mean: number;
   bbox: { x0: number; y0: number; x1: number; y1: number };
@@ -77,7 +99,8 @@ export interface FindBlobsOptions {
   /** true (default): dark blobs on a bright background; false: bright blobs. */
   dark?: boolean;
   /** Pixel-count range of reported blobs; default 8 .. 1/4 of the frame. */
-  minPixels?: number; maxPixels?: number;
+  minPixels?: number;
+  maxPixels?: number;
   /** 'auto' (default) = local threshold map; a number = one global grey threshold (pixels below are dark). */
   threshold?: 'auto' | number;
   /** Stop after this many blobs; default 4096. */
@@ -96,10 +119,34 @@ export interface Explanation {
 
 /** What each rejection code (stats.rejections, explain()) means. */
 export const rejectionReasons: Readonly<Record<number, string>> = Object.freeze({
-  [-1]: 'accepted', 0: 'small', 1: 'large', 2: 'box', 3: 'centre not white', 4: 'disc not enclosed', 5: 'coarse ratio', 6: 'contrast',
-  7: 'circularity', 8: 'disc circularity', 9: 'concentricity', 10: 'outer inliers', 11: 'inner inliers', 12: 'outer RMS', 13: 'inner RMS',
-  14: 'ratio', 15: 'refined concentricity', 16: 'inner not similar', 17: 'score', 18: 'results full', 19: 'cut by tracking window',
-  20: 'outer edge', 21: 'outer fit', 22: 'inner edge', 23: 'inner fit', 24: 'dirty margin', 25: 'duplicate', 26: 'blurred letter',
+  [-1]: 'accepted',
+  0: 'small',
+  1: 'large',
+  2: 'box',
+  3: 'centre not white',
+  4: 'disc not enclosed',
+  5: 'coarse ratio',
+  6: 'contrast',
+  7: 'circularity',
+  8: 'disc circularity',
+  9: 'concentricity',
+  10: 'outer inliers',
+  11: 'inner inliers',
+  12: 'outer RMS',
+  13: 'inner RMS',
+  14: 'ratio',
+  15: 'refined concentricity',
+  16: 'inner not similar',
+  17: 'score',
+  18: 'results full',
+  19: 'cut by tracking window',
+  20: 'outer edge',
+  21: 'outer fit',
+  22: 'inner edge',
+  23: 'inner fit',
+  24: 'dirty margin',
+  25: 'duplicate',
+  26: 'blurred letter',
 });
 
 export interface Detector {

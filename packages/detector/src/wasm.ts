@@ -6,18 +6,65 @@ import * as layout from './layout.ts';
 /** The wasm core's exported functions (assembly/index.ts) and memory; the layout globals are read by checkLayout. */
 export interface CoreExports {
   memory: { buffer: ArrayBuffer; grow(pages: number): number };
-  heapBase(): number; scratchBytes(): number;
-  setLayout(w: number, h: number, luma: number, label: number, queue: number, blk: number, res: number, rescap: number,
-    blob: number, blobcap: number, params: number, scratch: number): void;
-  blockBytes(w: number, h: number): number; beginFrame(): void; resultCount(): number; blobResultCount(): number; labelEpoch(): number;
-  lumaFromRGBA(rgba: number): void; invertLuma(): void; blockStats(): void;
-  blockGridWidth(): number; blockGridHeight(): number;
-  scanFull(): number; newLabelEpoch(): void; labelFound(growPx: number): number;
-  trackFast(ocx: number, ocy: number, oa: number, ob: number, oang: number, icx: number, icy: number, ia: number, ib: number, iang: number, thr: number): number;
-  trackRecentre(ocx: number, ocy: number, oa: number, ob: number, oang: number, icx: number, icy: number, ia: number, ib: number, iang: number, thr: number): number;
+  heapBase(): number;
+  scratchBytes(): number;
+  setLayout(
+    w: number,
+    h: number,
+    luma: number,
+    label: number,
+    queue: number,
+    blk: number,
+    res: number,
+    rescap: number,
+    blob: number,
+    blobcap: number,
+    params: number,
+    scratch: number,
+  ): void;
+  blockBytes(w: number, h: number): number;
+  beginFrame(): void;
+  resultCount(): number;
+  blobResultCount(): number;
+  labelEpoch(): number;
+  lumaFromRGBA(rgba: number): void;
+  invertLuma(): void;
+  blockStats(): void;
+  blockGridWidth(): number;
+  blockGridHeight(): number;
+  scanFull(): number;
+  newLabelEpoch(): void;
+  labelFound(growPx: number): number;
+  trackFast(
+    ocx: number,
+    ocy: number,
+    oa: number,
+    ob: number,
+    oang: number,
+    icx: number,
+    icy: number,
+    ia: number,
+    ib: number,
+    iang: number,
+    thr: number,
+  ): number;
+  trackRecentre(
+    ocx: number,
+    ocy: number,
+    oa: number,
+    ob: number,
+    oang: number,
+    icx: number,
+    icy: number,
+    ia: number,
+    ib: number,
+    iang: number,
+    thr: number,
+  ): number;
   searchTrack(cx: number, cy: number, reach: number, x0: number, y0: number, x1: number, y1: number, thr: number): number;
   searchRegion(x0: number, y0: number, x1: number, y1: number, thr: number): number;
-  scanBlobs(thr: number, minPix: number, maxPix: number): number; statsPtr(): number;
+  scanBlobs(thr: number, minPix: number, maxPix: number): number;
+  statsPtr(): number;
   setProbes(p: number, n: number): void;
 }
 
@@ -32,7 +79,9 @@ interface WasmApi {
 export type Layout = Readonly<Record<string, number>>;
 
 /** src/layout.ts as a name → value table. */
-export const wrapperLayout: Layout = Object.freeze(Object.fromEntries(Object.entries(layout).filter(([, v]) => typeof v === 'number')) as Record<string, number>);
+export const wrapperLayout: Layout = Object.freeze(
+  Object.fromEntries(Object.entries(layout).filter(([, v]) => typeof v === 'number')) as Record<string, number>,
+);
 
 /** The wasm globals among a module's exports (name → value): the layout it was built with. */
 export function exportedLayout(exports: object): Layout {
@@ -64,11 +113,19 @@ export async function instantiateCore(wasm: ArrayBuffer | ArrayBufferView | obje
   if (wasm instanceof ArrayBuffer || ArrayBuffer.isView(wasm)) module = await WA.compile(wasm as ArrayBuffer);
   else if (wasm instanceof WA.Module) module = wasm;
   else throw new Error('createDetector: wasm must be the detector.wasm bytes (ArrayBuffer / Uint8Array) or a WebAssembly.Module');
-  const instance = await WA.instantiate(module, { env: { abort: () => { throw new Error('detector.wasm aborted'); } } });
+  const instance = await WA.instantiate(module, {
+    env: {
+      abort: () => {
+        throw new Error('detector.wasm aborted');
+      },
+    },
+  });
   const exports = instance.exports as object;
   const bad = layoutMismatches(exportedLayout(exports));
   if (bad.length > 0) {
-    throw new Error(`createDetector: detector.wasm was built from another record layout (${bad.join('; ')}); rebuild it (npm run build:wasm)`);
+    throw new Error(
+      `createDetector: detector.wasm was built from another record layout (${bad.join('; ')}); rebuild it (npm run build:wasm)`,
+    );
   }
   return exports as CoreExports;
 }

@@ -45,7 +45,12 @@ describe('camera model', () => {
   });
 
   it('undistortPixel inverts projectPoint (ray recovered to < 1e-9)', () => {
-    for (const p of [[0.6, 0.35, 1], [-0.62, -0.34, 1], [0.1, 0.2, 1], [0, 0, 1]] as [number, number, number][]) {
+    for (const p of [
+      [0.6, 0.35, 1],
+      [-0.62, -0.34, 1],
+      [0.1, 0.2, 1],
+      [0, 0, 1],
+    ] as [number, number, number][]) {
       const [u, v] = projectPoint(strong, p);
       const [x, y] = undistortPixel(strong, u, v);
       expect(Math.hypot(x - p[0], y - p[1])).toBeLessThan(1e-9);

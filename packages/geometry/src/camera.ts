@@ -38,8 +38,10 @@ export function validateCamera(c: CameraModel): CameraModel {
   for (const f of ['fx', 'fy'] as const) {
     if (!(c[f] > 0)) throw new Error(`camera.${f} must be > 0 pixels (got ${c[f]})`);
   }
-  if (c.cx < -c.width || c.cx > 2 * c.width) throw new Error(`camera.cx must be in [-width, 2·width] = [${-c.width}, ${2 * c.width}] pixels (got ${c.cx})`);
-  if (c.cy < -c.height || c.cy > 2 * c.height) throw new Error(`camera.cy must be in [-height, 2·height] = [${-c.height}, ${2 * c.height}] pixels (got ${c.cy})`);
+  if (c.cx < -c.width || c.cx > 2 * c.width)
+    throw new Error(`camera.cx must be in [-width, 2·width] = [${-c.width}, ${2 * c.width}] pixels (got ${c.cx})`);
+  if (c.cy < -c.height || c.cy > 2 * c.height)
+    throw new Error(`camera.cy must be in [-height, 2·height] = [${-c.height}, ${2 * c.height}] pixels (got ${c.cy})`);
   return c;
 }
 
@@ -47,10 +49,7 @@ export function validateCamera(c: CameraModel): CameraModel {
 export function distortNormalized(cam: CameraModel, x: number, y: number): Vec2 {
   const r2 = x * x + y * y;
   const radial = 1 + r2 * (cam.k1 + r2 * (cam.k2 + r2 * cam.k3));
-  return [
-    x * radial + 2 * cam.p1 * x * y + cam.p2 * (r2 + 2 * x * x),
-    y * radial + cam.p1 * (r2 + 2 * y * y) + 2 * cam.p2 * x * y,
-  ];
+  return [x * radial + 2 * cam.p1 * x * y + cam.p2 * (r2 + 2 * x * x), y * radial + cam.p1 * (r2 + 2 * y * y) + 2 * cam.p2 * x * y];
 }
 
 const scratch = new Float64Array(6);
@@ -100,7 +99,10 @@ export function undistortPixel(cam: CameraModel, u: number, v: number): Vec2 {
   distortWithJacobian(cam, x, y, r);
   let rx = r[0] - xd;
   let ry = r[1] - yd;
-  let j00 = r[2], j01 = r[3], j10 = r[4], j11 = r[5];
+  let j00 = r[2],
+    j01 = r[3],
+    j10 = r[4],
+    j11 = r[5];
   let err2 = (rx * cam.fx) ** 2 + (ry * cam.fy) ** 2;
   for (let iter = 0; iter < 60 && err2 > tolPx2; iter++) {
     const det = j00 * j11 - j01 * j10;

@@ -34,15 +34,23 @@ export function projectCircle(
       const t = (2 * Math.PI * i) / samples;
       const c = Math.cos(t) * radiusM;
       const s = Math.sin(t) * radiusM;
-      pts.push(projectPoint(cam, [centre[0] + c * u1[0] + s * u2[0], centre[1] + c * u1[1] + s * u2[1], centre[2] + c * u1[2] + s * u2[2]]));
+      pts.push(
+        projectPoint(cam, [centre[0] + c * u1[0] + s * u2[0], centre[1] + c * u1[1] + s * u2[1], centre[2] + c * u1[2] + s * u2[2]]),
+      );
     }
     return fitEllipse(pts);
   }
   // Pixel = K·[r·u1  r·u2  C]·(s, t, 1) maps the unit circle s² + t² = 1; its conic is H⁻ᵀ·diag(1, 1, −1)·H⁻¹.
   const M = [
-    radiusM * u1[0], radiusM * u2[0], centre[0],
-    radiusM * u1[1], radiusM * u2[1], centre[1],
-    radiusM * u1[2], radiusM * u2[2], centre[2],
+    radiusM * u1[0],
+    radiusM * u2[0],
+    centre[0],
+    radiusM * u1[1],
+    radiusM * u2[1],
+    centre[1],
+    radiusM * u1[2],
+    radiusM * u2[2],
+    centre[2],
   ];
   const K = [cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1];
   const H = new Array<number>(9).fill(0);

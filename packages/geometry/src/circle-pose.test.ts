@@ -18,7 +18,12 @@ function angle(a: Vec3, b: Vec3): number {
 /** Marker centres spread over the frame at distance d (as z), with various tilts and azimuths. */
 function cases(): { centre: Vec3; normal: Vec3; d: number; tiltDeg: number }[] {
   const out = [];
-  const spots: [number, number][] = [[0, 0], [0.25, -0.15], [-0.3, 0.2], [0.45, 0.25]];
+  const spots: [number, number][] = [
+    [0, 0],
+    [0.25, -0.15],
+    [-0.3, 0.2],
+    [0.45, 0.25],
+  ];
   let k = 0;
   for (const d of [0.5, 1, 2, 4]) {
     for (const tiltDeg of [0, 15, 30, 45, 60]) {
@@ -71,7 +76,11 @@ describe('ellipseToPose without distortion (exact ellipses)', () => {
     for (const d of [0.5, 1, 1.5, 2]) {
       for (const tiltDeg of [15, 20, 30, 45, 60, 70]) {
         for (let az = 0; az < 12; az++) {
-          for (const [sx, sy] of [[0, 0], [0.4, 0.2], [-0.5, -0.3]]) {
+          for (const [sx, sy] of [
+            [0, 0],
+            [0.4, 0.2],
+            [-0.5, -0.3],
+          ]) {
             const centre: Vec3 = [sx * d, sy * d, d];
             const normal = tiltedNormal(centre, tiltDeg * deg, (az * Math.PI) / 6);
             const outer = projectCircleExact(cam720, centre, normal, OUTER / 2);
@@ -181,7 +190,11 @@ describe('ellipseToPose with lens distortion', () => {
       const tilted = [0, 0, 0]; // d >= 1 m and tilt >= 20°
       for (const d of [0.5, 1, 2, 4]) {
         for (const tiltDeg of [0, 20, 45, 60]) {
-          for (const [sx, sy] of [[0, 0], [0.45, 0.25], [-0.5, 0.3]]) {
+          for (const [sx, sy] of [
+            [0, 0],
+            [0.45, 0.25],
+            [-0.5, 0.3],
+          ]) {
             const centre: Vec3 = [sx * d, sy * d, d];
             const normal = tiltedNormal(centre, tiltDeg * deg, 0.7 + d);
             const outer = projectCircleFitted(cam, centre, normal, OUTER / 2);

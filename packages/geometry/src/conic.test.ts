@@ -38,13 +38,20 @@ describe('conics', () => {
 
   it('fitEllipse on noisy points stays within 0.05 px', () => {
     let seed = 7;
-    const rnd = () => ((seed = (seed * 16807) % 2147483647) / 2147483647) - 0.5;
+    const rnd = () => (seed = (seed * 16807) % 2147483647) / 2147483647 - 0.5;
     const pts: Vec2[] = sampleEllipse(e, 400).map(([x, y]) => [x + 0.1 * rnd(), y + 0.1 * rnd()]);
     expectEllipse(fitEllipse(pts), { ...e }, 0.05);
   });
 
   it('rejects too few points and non-ellipses', () => {
-    expect(() => fitConic([[0, 0], [1, 1], [2, 2], [3, 3]])).toThrow(/at least 5 points/);
+    expect(() =>
+      fitConic([
+        [0, 0],
+        [1, 1],
+        [2, 2],
+        [3, 3],
+      ]),
+    ).toThrow(/at least 5 points/);
     expect(() => conicToEllipse([1, 0, 0, 0, -1, 0, 0, 0, -1])).toThrow(/not an ellipse/);
   });
 });

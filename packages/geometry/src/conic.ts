@@ -74,7 +74,7 @@ function cubicRoots(b: number, c: number, d: number): number[] {
   const disc = (q * q) / 4 + (p * p * p) / 27;
   if (p < 0 && disc <= 0) {
     const m = 2 * Math.sqrt(-p / 3);
-    const arg = Math.max(-1, Math.min(1, ((3 * q) / (p * m)) ));
+    const arg = Math.max(-1, Math.min(1, (3 * q) / (p * m)));
     const th = Math.acos(arg) / 3;
     return [0, 1, 2].map((k) => m * Math.cos(th - (2 * Math.PI * k) / 3) + shift);
   }
@@ -131,7 +131,20 @@ export function fitConic(points: Vec2[]): Mat3 {
   const S2 = new Array<number>(9).fill(0);
   const S3 = new Array<number>(9).fill(0);
   // Accumulate the distinct monomials of degree 0..4 once; the scatter blocks are rearrangements of them.
-  let x1 = 0, y1 = 0, x2 = 0, xy = 0, y2 = 0, x3 = 0, x2y = 0, xy2 = 0, y3 = 0, x4 = 0, x3y = 0, x2y2 = 0, xy3 = 0, y4 = 0;
+  let x1 = 0,
+    y1 = 0,
+    x2 = 0,
+    xy = 0,
+    y2 = 0,
+    x3 = 0,
+    x2y = 0,
+    xy2 = 0,
+    y3 = 0,
+    x4 = 0,
+    x3y = 0,
+    x2y2 = 0,
+    xy3 = 0,
+    y4 = 0;
   for (const [px, py] of points) {
     const x = (px - mx) * s;
     const y = (py - my) * s;
@@ -172,8 +185,7 @@ export function fitConic(points: Vec2[]): Mat3 {
   const M = [Mr[6] / 2, Mr[7] / 2, Mr[8] / 2, -Mr[3], -Mr[4], -Mr[5], Mr[0] / 2, Mr[1] / 2, Mr[2] / 2];
   const tr = M[0] + M[4] + M[8];
   const minors = M[0] * M[4] - M[1] * M[3] + M[0] * M[8] - M[2] * M[6] + M[4] * M[8] - M[5] * M[7];
-  const det =
-    M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
+  const det = M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
   let best: number[] | null = null;
   let bestScore = 0;
   for (const lambda of cubicRoots(-tr, minors, -det)) {

@@ -58,8 +58,25 @@ describe('2D fits', () => {
   it('rejects bad input', () => {
     expect(() => fitRigid2D([[0, 0]], [[1, 1]])).toThrow(/at least 2 point pairs/);
     expect(() => fitRigid2D(a, a.slice(1))).toThrow(/same length/);
-    expect(() => fitSimilarity2D([[1, 1], [1, 1]], [[0, 0], [1, 1]])).toThrow(/identical/);
-    expect(() => fitRigid2D(a, a, a.map(() => -1))).toThrow(/w\[0\]/);
+    expect(() =>
+      fitSimilarity2D(
+        [
+          [1, 1],
+          [1, 1],
+        ],
+        [
+          [0, 0],
+          [1, 1],
+        ],
+      ),
+    ).toThrow(/identical/);
+    expect(() =>
+      fitRigid2D(
+        a,
+        a,
+        a.map(() => -1),
+      ),
+    ).toThrow(/w\[0\]/);
   });
 });
 
@@ -77,7 +94,11 @@ describe('fitRigid3D', () => {
     expect(rotationAngleBetween(f.R, R)).toBeLessThan(1e-9);
     expect(Math.hypot(f.t[0] - t[0], f.t[1] - t[1], f.t[2] - t[2])).toBeLessThan(1e-9);
     expect(f.rms).toBeLessThan(1e-9);
-    const tri: Vec3[] = [[0, 0, 0], [1, 0, 0], [0, 2, 0]];
+    const tri: Vec3[] = [
+      [0, 0, 0],
+      [1, 0, 0],
+      [0, 2, 0],
+    ];
     const g = fitRigid3D(tri, tri.map(apply));
     expect(rotationAngleBetween(g.R, R)).toBeLessThan(1e-9);
   });
@@ -95,7 +116,12 @@ describe('fitRigid3D', () => {
   });
 
   it('rejects collinear points', () => {
-    const line: Vec3[] = [[0, 0, 0], [1, 1, 1], [2, 2, 2], [3, 3, 3]];
+    const line: Vec3[] = [
+      [0, 0, 0],
+      [1, 1, 1],
+      [2, 2, 2],
+      [3, 3, 3],
+    ];
     expect(() => fitRigid3D(line, line.map(apply))).toThrow(/collinear/);
   });
 });

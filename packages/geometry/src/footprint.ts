@@ -12,12 +12,19 @@ const MAX_RANGE_M = 30;
  * The first four points of the result with perEdge = 1 are the image corners top-left, top-right, bottom-right, bottom-left.
  */
 export function floorFootprint(cam: CameraModel, worldFromCamera: Pose3, perEdge = 1): [number, number][] {
-  const w = cam.width - 0.5, h = cam.height - 0.5;
-  const corners: [number, number][] = [[-0.5, -0.5], [w, -0.5], [w, h], [-0.5, h]];
+  const w = cam.width - 0.5,
+    h = cam.height - 0.5;
+  const corners: [number, number][] = [
+    [-0.5, -0.5],
+    [w, -0.5],
+    [w, h],
+    [-0.5, h],
+  ];
   const out: [number, number][] = [];
   const t = worldFromCamera.t;
   for (let k = 0; k < 4; k++) {
-    const [u0, v0] = corners[k], [u1, v1] = corners[(k + 1) % 4];
+    const [u0, v0] = corners[k],
+      [u1, v1] = corners[(k + 1) % 4];
     for (let i = 0; i < perEdge; i++) {
       const s = i / perEdge;
       const [x, y] = undistortPixel(cam, u0 + (u1 - u0) * s, v0 + (v1 - v0) * s);

@@ -59,7 +59,16 @@ describe('rotateVariance', () => {
 
 describe('fuseGaussian', () => {
   it('inverse-variance weights per axis', () => {
-    const f = fuseGaussian([[0, 0, 0], [1, 2, 3]], [[1, 1, 4], [1, 3, 4]]);
+    const f = fuseGaussian(
+      [
+        [0, 0, 0],
+        [1, 2, 3],
+      ],
+      [
+        [1, 1, 4],
+        [1, 3, 4],
+      ],
+    );
     close3(f.mean, [0.5, 0.5, 1.5]);
     close3(f.variance, [0.5, 0.75, 2]);
     const one = fuseGaussian([[1, 2, 3]], [[0.1, 0.2, 0.3]]);

@@ -17,8 +17,16 @@ const gauss = () => Math.sqrt(-2 * Math.log(rnd())) * Math.cos(2 * Math.PI * rnd
 
 describe('homographyDLT', () => {
   it('recovers a known homography exactly from 4 points', () => {
-    const src: Vec2[] = [[0, 0], [1000, 20], [980, 700], [10, 690]];
-    const H = homographyDLT(src, src.map((p) => applyHomography(Htrue, p)));
+    const src: Vec2[] = [
+      [0, 0],
+      [1000, 20],
+      [980, 700],
+      [10, 690],
+    ];
+    const H = homographyDLT(
+      src,
+      src.map((p) => applyHomography(Htrue, p)),
+    );
     expect(maxEntryDiff(H, Htrue)).toBeLessThan(1e-10);
   });
 
@@ -35,7 +43,18 @@ describe('homographyDLT', () => {
       return Math.hypot(a[0] - b[0], a[1] - b[1]);
     };
     expect(err([640, 360])).toBeLessThan(0.15);
-    expect(Math.max(...([[0, 0], [1280, 0], [0, 720], [1280, 720]] as Vec2[]).map(err))).toBeLessThan(0.5);
+    expect(
+      Math.max(
+        ...(
+          [
+            [0, 0],
+            [1280, 0],
+            [0, 720],
+            [1280, 720],
+          ] as Vec2[]
+        ).map(err),
+      ),
+    ).toBeLessThan(0.5);
   });
 
   it('invert3 inverts it', () => {
@@ -47,16 +66,71 @@ describe('homographyDLT', () => {
   });
 
   it('rejects too few, mismatched or degenerate points', () => {
-    expect(() => homographyDLT([[0, 0], [1, 0], [0, 1]], [[0, 0], [1, 0], [0, 1]])).toThrow(/at least 4 point pairs/);
+    expect(() =>
+      homographyDLT(
+        [
+          [0, 0],
+          [1, 0],
+          [0, 1],
+        ],
+        [
+          [0, 0],
+          [1, 0],
+          [0, 1],
+        ],
+      ),
+    ).toThrow(/at least 4 point pairs/);
     expect(() => homographyDLT([[0, 0]], [])).toThrow(/same length/);
-    expect(() => homographyDLT([[0, 0], [1, 0], [2, 0], [0, 1]], [[0, 0], [1, 0], [2, 0], [0, 1]])).toThrow(/degenerate/);
-    expect(() => homographyDLT([[0, NaN], [1, 0], [2, 0], [0, 1]], [[0, 0], [1, 0], [2, 0], [0, 1]])).toThrow(/src\[0\]/);
+    expect(() =>
+      homographyDLT(
+        [
+          [0, 0],
+          [1, 0],
+          [2, 0],
+          [0, 1],
+        ],
+        [
+          [0, 0],
+          [1, 0],
+          [2, 0],
+          [0, 1],
+        ],
+      ),
+    ).toThrow(/degenerate/);
+    expect(() =>
+      homographyDLT(
+        [
+          [0, NaN],
+          [1, 0],
+          [2, 0],
+          [0, 1],
+        ],
+        [
+          [0, 0],
+          [1, 0],
+          [2, 0],
+          [0, 1],
+        ],
+      ),
+    ).toThrow(/src\[0\]/);
   });
 });
 
 describe('planar mode', () => {
   // A camera 2.5 m above the floor looking down, slightly tilted; floor frame z = 0, y along image −v.
-  const cam: CameraModel = { width: 1280, height: 720, fx: 1000, fy: 1000, cx: 639.5, cy: 359.5, k1: -0.25, k2: 0.08, p1: 0.0005, p2: -0.0004, k3: 0 };
+  const cam: CameraModel = {
+    width: 1280,
+    height: 720,
+    fx: 1000,
+    fy: 1000,
+    cx: 639.5,
+    cy: 359.5,
+    k1: -0.25,
+    k2: 0.08,
+    p1: 0.0005,
+    p2: -0.0004,
+    k3: 0,
+  };
   // cameraFromFloor: floor x → image right, floor y → image up (−v), floor z → toward the camera (−optical z).
   const Rbase = [1, 0, 0, 0, -1, 0, 0, 0, -1];
   const R = rotationFromYawPitchRoll(0.1, 0.12, -0.08);
@@ -74,7 +148,12 @@ describe('planar mode', () => {
   const Hgt = 1.2;
 
   it('orders the four outermost markers by the CLI rule and maps image → floor within 1e-9 m', () => {
-    const corners: Vec2[] = [[0, 0], [W, 0], [0, Hgt], [W, Hgt]];
+    const corners: Vec2[] = [
+      [0, 0],
+      [W, 0],
+      [0, Hgt],
+      [W, Hgt],
+    ];
     const extra: Vec2 = [W / 2, Hgt / 2];
     // Shuffled input with an interior marker that must be ignored.
     const input = [corners[3], extra, corners[0], corners[2], corners[1]].map(([x, y]) => {
@@ -99,7 +178,14 @@ describe('planar mode', () => {
   });
 
   it('without undistortion the same floor mapping is millimetres off in the middle', () => {
-    const pts = ([[0, 0], [W, 0], [0, Hgt], [W, Hgt]] as Vec2[]).map(([x, y]) => projectPoint(cam, floorToCamera(x, y)));
+    const pts = (
+      [
+        [0, 0],
+        [W, 0],
+        [0, Hgt],
+        [W, Hgt],
+      ] as Vec2[]
+    ).map(([x, y]) => projectPoint(cam, floorToCamera(x, y)));
     const plane = planeFromFourMarkers(pts, W, Hgt);
     const [u, v] = projectPoint(cam, floorToCamera(W / 2, Hgt / 2));
     const f = imageToFloor(null, plane.H, u, v);
@@ -107,8 +193,40 @@ describe('planar mode', () => {
   });
 
   it('rejects bad input', () => {
-    expect(() => planeFromFourMarkers([[0, 0], [1, 0], [0, 1]], 1, 1)).toThrow(/at least 4 markers/);
-    expect(() => planeFromFourMarkers([[0, 0], [1, 0], [0, 1], [1, 1]], 0, 1)).toThrow(/widthM/);
-    expect(() => planeFromFourMarkers([[0, 0], [0, 0], [0, 0], [0, 0]], 1, 1)).toThrow(/four distinct corner markers/);
+    expect(() =>
+      planeFromFourMarkers(
+        [
+          [0, 0],
+          [1, 0],
+          [0, 1],
+        ],
+        1,
+        1,
+      ),
+    ).toThrow(/at least 4 markers/);
+    expect(() =>
+      planeFromFourMarkers(
+        [
+          [0, 0],
+          [1, 0],
+          [0, 1],
+          [1, 1],
+        ],
+        0,
+        1,
+      ),
+    ).toThrow(/widthM/);
+    expect(() =>
+      planeFromFourMarkers(
+        [
+          [0, 0],
+          [0, 0],
+          [0, 0],
+          [0, 0],
+        ],
+        1,
+        1,
+      ),
+    ).toThrow(/four distinct corner markers/);
   });
 });

@@ -46,7 +46,8 @@ export function applyHomography(H: Mat3, p: Vec2): Vec2 {
 export function homographyDLT(src: Vec2[], dst: Vec2[]): Mat3 {
   checkPoints(src, 'src');
   checkPoints(dst, 'dst');
-  if (src.length !== dst.length) throw new Error(`homographyDLT: src and dst must have the same length (got ${src.length} and ${dst.length})`);
+  if (src.length !== dst.length)
+    throw new Error(`homographyDLT: src and dst must have the same length (got ${src.length} and ${dst.length})`);
   if (src.length < 4) throw new Error(`homographyDLT: need at least 4 point pairs (got ${src.length})`);
   const Ts = normalizer(src);
   const Td = normalizer(dst);
@@ -109,14 +110,18 @@ export function planeFromFourMarkers(pixelsUndistorted: Vec2[], widthM: number, 
     argmax((p) => -p[0] - p[1]),
     argmax((p) => p[0] - p[1]),
   ];
-  if (new Set(order).size !== 4) throw new Error('planeFromFourMarkers: could not pick four distinct corner markers (they must form a convex quadrilateral)');
+  if (new Set(order).size !== 4)
+    throw new Error('planeFromFourMarkers: could not pick four distinct corner markers (they must form a convex quadrilateral)');
   const floor: Vec2[] = [
     [0, 0],
     [widthM, 0],
     [0, heightM],
     [widthM, heightM],
   ];
-  const H = homographyDLT(order.map((i) => pixelsUndistorted[i]), floor);
+  const H = homographyDLT(
+    order.map((i) => pixelsUndistorted[i]),
+    floor,
+  );
   return { H, order, toFloor: (p: Vec2) => applyHomography(H, p) };
 }
 

@@ -53,17 +53,11 @@ export function mul3(a: Mat3, b: Mat3): Mat3 {
 }
 
 export function mulVec3(m: Mat3, v: Vec3): Vec3 {
-  return [
-    m[0] * v[0] + m[1] * v[1] + m[2] * v[2],
-    m[3] * v[0] + m[4] * v[1] + m[5] * v[2],
-    m[6] * v[0] + m[7] * v[1] + m[8] * v[2],
-  ];
+  return [m[0] * v[0] + m[1] * v[1] + m[2] * v[2], m[3] * v[0] + m[4] * v[1] + m[5] * v[2], m[6] * v[0] + m[7] * v[1] + m[8] * v[2]];
 }
 
 export function det3(m: Mat3): number {
-  return (
-    m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) + m[2] * (m[3] * m[7] - m[4] * m[6])
-  );
+  return m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) + m[2] * (m[3] * m[7] - m[4] * m[6]);
 }
 
 /** Adjugate (transpose of the cofactor matrix): adj(M) = det(M)·M⁻¹, defined even for singular M. */
@@ -173,7 +167,11 @@ export function svd3(m: Mat3): { U: Mat3; S: Vec3; V: Mat3 } {
       // Rank-deficient: any unit vector orthogonal to the columns so far.
       let best: Vec3 = [1, 0, 0];
       let bestN = -1;
-      for (const e of [[1, 0, 0], [0, 1, 0], [0, 0, 1]] as Vec3[]) {
+      for (const e of [
+        [1, 0, 0],
+        [0, 1, 0],
+        [0, 0, 1],
+      ] as Vec3[]) {
         let x = e;
         for (const c of cols) x = sub3(x, scale3(c, dot3(x, c)));
         const nx = norm3(x);

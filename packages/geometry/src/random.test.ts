@@ -3,7 +3,9 @@ import { mulberry32 } from './random.ts';
 
 describe('mulberry32', () => {
   it('replays the same sequence from the same seed, and another from another seed', () => {
-    const a = mulberry32(42), b = mulberry32(42), c = mulberry32(43);
+    const a = mulberry32(42),
+      b = mulberry32(42),
+      c = mulberry32(43);
     const xs = Array.from({ length: 5 }, a);
     expect(Array.from({ length: 5 }, b)).toEqual(xs);
     expect(Array.from({ length: 5 }, c)).not.toEqual(xs);

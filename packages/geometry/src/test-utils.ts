@@ -3,7 +3,19 @@ import type { CameraModel, Ellipse, Vec3 } from './types.ts';
 import { planeAxes, projectCircle } from './circle-image.ts';
 import { normalize3 } from './linalg.ts';
 
-export const cam720: CameraModel = { width: 1280, height: 720, fx: 1000, fy: 1000, cx: 639.5, cy: 359.5, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0 };
+export const cam720: CameraModel = {
+  width: 1280,
+  height: 720,
+  fx: 1000,
+  fy: 1000,
+  cx: 639.5,
+  cy: 359.5,
+  k1: 0,
+  k2: 0,
+  p1: 0,
+  p2: 0,
+  k3: 0,
+};
 
 /** Exact image ellipse of a circle (the camera must have no distortion). */
 export function projectCircleExact(cam: CameraModel, centre: Vec3, normal: Vec3, radiusM: number): Ellipse {

@@ -3,9 +3,11 @@ import { z } from 'zod';
 /** Meaning of every stable error code; SPEC.md and server/README.md list the same text. */
 export const ERROR_CODE_DESCRIPTIONS = {
   badJson: 'The frame is not valid UTF-8 JSON.',
-  badMessage: 'The JSON does not match the schema of its `type`; `message` names the path of the first problem, e.g. "targets.0.ellipse.a: expected number, received string".',
+  badMessage:
+    'The JSON does not match the schema of its `type`; `message` names the path of the first problem, e.g. "targets.0.ellipse.a: expected number, received string".',
   unknownType: 'The `type` is not a message this side accepts in this direction.',
-  forbidden: "The message exists but this connection's role may not send it (e.g. a robot sending `setGrid`, a camera sending `subscribe`).",
+  forbidden:
+    "The message exists but this connection's role may not send it (e.g. a robot sending `setGrid`, a camera sending `subscribe`).",
   notAuthenticated: 'A message other than `hello` arrived before a successful `hello`; the hub replies and closes.',
   badToken: 'The token in `hello` is missing, malformed, expired or not valid for the requested role (or slot).',
   duplicateHello: 'A second `hello` on an authenticated connection; ignored, the connection stays.',
@@ -23,8 +25,10 @@ export const ERROR_CODE_DESCRIPTIONS = {
   badSettings: 'A settings change was rejected (values out of range, or inconsistent such as inner ≥ outer diameter).',
   badWorldFrame: 'The world frame cannot be computed (e.g. the four markers are not all visible).',
   recordingFailed: 'Recording could not be started or stopped (e.g. the data directory is not writable).',
-  overBudget: "A camera's frames cost more hub time per second than its budget, or a frame carried more targets than `detector.maxTargets`; its frames are dropped (or trimmed to the best-scored targets) until it is back under budget. Other cameras are not affected.",
-  badDeviceSecret: "The `hello` names a deviceId the hub knows, without that device's secret (from its first `welcome`); a deviceId alone proves nothing, so the connected phone keeps its slot. Sent then closed.",
+  overBudget:
+    "A camera's frames cost more hub time per second than its budget, or a frame carried more targets than `detector.maxTargets`; its frames are dropped (or trimmed to the best-scored targets) until it is back under budget. Other cameras are not affected.",
+  badDeviceSecret:
+    "The `hello` names a deviceId the hub knows, without that device's secret (from its first `welcome`); a deviceId alone proves nothing, so the connected phone keeps its slot. Sent then closed.",
   internal: 'The hub failed while handling a valid message; the connection and the hub carry on.',
 } as const;
 

@@ -13,7 +13,8 @@ function validMessage(r: () => number): Record<string, unknown> {
     const b = 1 + r() * 50;
     const t: Record<string, unknown> = {
       ellipse: { cx: r() * 640, cy: r() * 480, a: b * (1 + r()), b, angle: (r() - 0.5) * Math.PI },
-      u: r() * 640, v: r() * 480,
+      u: r() * 640,
+      v: r() * 480,
       positionCam: r() < 0.2 ? null : [r() - 0.5, r() - 0.5, 1 + r()],
       normalCam: r() < 0.2 ? null : [0, 0, -1],
       stdM: r() < 0.2 ? null : [r() * 0.01, r() * 0.01, r() * 0.1],
@@ -25,7 +26,15 @@ function validMessage(r: () => number): Record<string, unknown> {
     if (r() < 0.3) t.yaw = (r() - 0.5) * 7;
     return t;
   });
-  return { type: 'detections', frameId: Math.floor(r() * 1e6), captureTimeMs: 1.7e12 + r() * 1e6, frameWidth: 640, frameHeight: 480, processingMs: r() * 30, targets };
+  return {
+    type: 'detections',
+    frameId: Math.floor(r() * 1e6),
+    captureTimeMs: 1.7e12 + r() * 1e6,
+    frameWidth: 640,
+    frameHeight: 480,
+    processingMs: r() * 30,
+    targets,
+  };
 }
 
 /** Every path (as key lists) to a leaf or container in a JSON value. */
@@ -37,8 +46,35 @@ function paths(v: unknown, prefix: (string | number)[] = []): (string | number)[
 }
 
 const REPLACEMENTS: unknown[] = [
-  null, true, 'x', '1', [], {}, [1, 2, 3], [1, 2, 3, 4], [1, 2], 0, -0, -1, 1, 0.5, 1.5, -1e-12, 1 + 1e-12, 2 ** 53, 2 ** 53 - 1,
-  1e300, -1e300, 16384, 16385, 1000001, Math.PI / 2, Math.PI / 2 + 2e-9, -Math.PI / 2 - 2e-9, '__delete__', '__extra__',
+  null,
+  true,
+  'x',
+  '1',
+  [],
+  {},
+  [1, 2, 3],
+  [1, 2, 3, 4],
+  [1, 2],
+  0,
+  -0,
+  -1,
+  1,
+  0.5,
+  1.5,
+  -1e-12,
+  1 + 1e-12,
+  2 ** 53,
+  2 ** 53 - 1,
+  1e300,
+  -1e300,
+  16384,
+  16385,
+  1000001,
+  Math.PI / 2,
+  Math.PI / 2 + 2e-9,
+  -Math.PI / 2 - 2e-9,
+  '__delete__',
+  '__extra__',
 ];
 
 function mutate(msg: unknown, path: (string | number)[], rep: unknown): unknown {
@@ -88,7 +124,8 @@ describe('fastParseDetections', () => {
 
   it('never accepts a mutated message Zod rejects (every field × wrong types, limits, missing and extra items)', () => {
     const r = rng(2);
-    let declined = 0, accepted = 0;
+    let declined = 0,
+      accepted = 0;
     for (let k = 0; k < 4; k++) {
       const m = validMessage(r);
       for (const p of paths(m)) {
@@ -100,7 +137,8 @@ describe('fastParseDetections', () => {
             // Whatever the fast path declines, Zod alone decides: parseMessage must match it exactly.
             const z = Detections.safeParse(mutated);
             const pm = parseMessage('cameraToHub', JSON.stringify(mutated) ?? 'null');
-            if (mutated && typeof mutated === 'object' && !Array.isArray(mutated) && (mutated as { type?: unknown }).type === 'detections') expect(pm.ok).toBe(z.success);
+            if (mutated && typeof mutated === 'object' && !Array.isArray(mutated) && (mutated as { type?: unknown }).type === 'detections')
+              expect(pm.ok).toBe(z.success);
           }
         }
       }
@@ -121,7 +159,7 @@ describe('fastParseDetections', () => {
     const m = validMessage(rng(4));
     const ok = parseMessage('cameraToHub', JSON.stringify(m));
     expect(ok).toEqual({ ok: true, message: Detections.parse(m) });
-    const bad = parseMessage('cameraToHub', JSON.stringify({ ...m, targets: [{ ...(m.targets as object[])[0] ?? {}, score: 'high' }] }));
+    const bad = parseMessage('cameraToHub', JSON.stringify({ ...m, targets: [{ ...((m.targets as object[])[0] ?? {}), score: 'high' }] }));
     expect(bad.ok).toBe(false);
     if (!bad.ok) expect(bad.code).toBe('badMessage');
   });

@@ -13,7 +13,19 @@ const sameKeys = (shape: object, keys: string[]) => Object.keys(shape).join() ==
  */
 export const FAST_DETECTIONS_ENABLED =
   sameKeys(Detections.shape, ['type', 'frameId', 'captureTimeMs', 'frameWidth', 'frameHeight', 'processingMs', 'targets']) &&
-  sameKeys(DetectedTarget.shape, ['ellipse', 'u', 'v', 'positionCam', 'normalCam', 'stdM', 'edgeDistances', 'score', 'id', 'idConfidence', 'yaw']) &&
+  sameKeys(DetectedTarget.shape, [
+    'ellipse',
+    'u',
+    'v',
+    'positionCam',
+    'normalCam',
+    'stdM',
+    'edgeDistances',
+    'score',
+    'id',
+    'idConfidence',
+    'yaw',
+  ]) &&
   sameKeys(Ellipse.shape, ['cx', 'cy', 'a', 'b', 'angle']) &&
   sameKeys(EdgeDistances.shape, ['left', 'right', 'top', 'bottom']);
 
@@ -28,7 +40,9 @@ const isInt = (v: unknown): v is number => typeof v === 'number' && Number.isSaf
 
 function vec3(v: unknown, minZero: boolean): [number, number, number] | undefined {
   if (!Array.isArray(v) || v.length !== 3) return undefined;
-  const x = v[0], y = v[1], z = v[2];
+  const x = v[0],
+    y = v[1],
+    z = v[2];
   if (!isNum(x) || !isNum(y) || !isNum(z)) return undefined;
   if (minZero && (x < 0 || y < 0 || z < 0)) return undefined;
   return [x, y, z];
@@ -54,7 +68,14 @@ function target(t: unknown): Detections['targets'][number] | undefined {
   const { left, right, top, bottom } = d;
   if (!isNum(left) || !isNum(right) || !isNum(top) || !isNum(bottom)) return undefined;
   const out: Detections['targets'][number] = {
-    ellipse: { cx, cy, a, b, angle }, u, v, positionCam, normalCam, stdM, edgeDistances: { left, right, top, bottom }, score,
+    ellipse: { cx, cy, a, b, angle },
+    u,
+    v,
+    positionCam,
+    normalCam,
+    stdM,
+    edgeDistances: { left, right, top, bottom },
+    score,
   };
   const { id, idConfidence, yaw } = t;
   if (id !== undefined) {
@@ -80,7 +101,8 @@ export function fastParseDetections(value: unknown): Detections | undefined {
   if (!FAST_DETECTIONS_ENABLED || !isObj(value) || value.type !== 'detections') return undefined;
   const { frameId, captureTimeMs, frameWidth, frameHeight, processingMs, targets } = value;
   if (!isInt(frameId) || frameId < 0 || !isNum(captureTimeMs) || !isNum(processingMs) || processingMs < 0) return undefined;
-  if (!isInt(frameWidth) || frameWidth < 1 || frameWidth > 16384 || !isInt(frameHeight) || frameHeight < 1 || frameHeight > 16384) return undefined;
+  if (!isInt(frameWidth) || frameWidth < 1 || frameWidth > 16384 || !isInt(frameHeight) || frameHeight < 1 || frameHeight > 16384)
+    return undefined;
   if (!Array.isArray(targets) || targets.length > MAX_TARGETS) return undefined;
   const out: Detections['targets'] = new Array(targets.length);
   for (let i = 0; i < targets.length; i++) {

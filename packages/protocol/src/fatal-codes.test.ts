@@ -5,7 +5,8 @@ import { FATAL_HELLO_ERRORS, FATAL_SESSION_ERRORS, isFatalError } from './fatal-
 describe('fatal error codes', () => {
   it('a refused hello stops every role; a camera also stops for an unprovable device or a slot not in the grid', () => {
     for (const role of ['camera', 'dashboard', 'robot'] as const) {
-      for (const code of ['badToken', 'clientTooOld', 'serverTooOld', 'notAuthenticated', 'forbidden'] as const) expect(isFatalError(role, code, false)).toBe(true);
+      for (const code of ['badToken', 'clientTooOld', 'serverTooOld', 'notAuthenticated', 'forbidden'] as const)
+        expect(isFatalError(role, code, false)).toBe(true);
       expect(isFatalError(role, 'rateLimited', false)).toBe(false);
     }
     expect(isFatalError('camera', 'badDeviceSecret', false)).toBe(true);

@@ -139,7 +139,9 @@ export type CalibrationMessage = z.infer<typeof CalibrationMessage>;
 export const DeviceReport = z.object({
   type: z.literal('deviceReport'),
   results: z
-    .array(z.object({ width: z.number().int().min(1), height: z.number().int().min(1), fps: z.number().min(0), msPerFrame: z.number().min(0) }))
+    .array(
+      z.object({ width: z.number().int().min(1), height: z.number().int().min(1), fps: z.number().min(0), msPerFrame: z.number().min(0) }),
+    )
     .max(64),
   userAgent: z.string().max(512).optional(),
 });
@@ -150,7 +152,10 @@ export type DeviceReport = z.infer<typeof DeviceReport>;
 export const Subscribe = z.object({
   type: z.literal('subscribe'),
   targets: z.union([z.literal('all'), z.array(TargetId).max(1000)]),
-  streams: z.array(z.enum(['poses', 'cameras', 'events'])).max(3).optional(),
+  streams: z
+    .array(z.enum(['poses', 'cameras', 'events']))
+    .max(3)
+    .optional(),
 });
 export type Subscribe = z.infer<typeof Subscribe>;
 
@@ -176,7 +181,11 @@ export const Recording = z.object({
   type: z.literal('recording'),
   requestId: requestId(),
   action: z.enum(['start', 'stop']),
-  formats: z.array(z.enum(['csv', 'mcap'])).min(1).max(2).optional(),
+  formats: z
+    .array(z.enum(['csv', 'mcap']))
+    .min(1)
+    .max(2)
+    .optional(),
 });
 export type Recording = z.infer<typeof Recording>;
 
@@ -199,7 +208,11 @@ export const CancelRegistration = z.object({ type: z.literal('cancelRegistration
 export type CancelRegistration = z.infer<typeof CancelRegistration>;
 
 /** A new join token (and QR code) for one slot, or for `any`; the old one is refused from now on. */
-export const RotateJoinToken = z.object({ type: z.literal('rotateJoinToken'), requestId: requestId(), slot: z.union([SlotId, z.literal('any')]) });
+export const RotateJoinToken = z.object({
+  type: z.literal('rotateJoinToken'),
+  requestId: requestId(),
+  slot: z.union([SlotId, z.literal('any')]),
+});
 export type RotateJoinToken = z.infer<typeof RotateJoinToken>;
 
 /** A new read token; robots and rosbridge clients holding the old one are disconnected and refused. */
@@ -266,7 +279,17 @@ export const Cameras = z.object({
   cameras: z.array(CameraInfo).max(4096),
   /** Recent camera joins the hub refused (slotTaken, noFreeSlot, unknownSlot), newest last, so the dashboard can say which phone to move. */
   rejected: z
-    .array(z.object({ deviceId: DeviceId, slot: SlotId.optional(), name: z.string().max(128).optional(), code: ErrorCode, message: z.string().max(2000), timeMs: timeMs(), heldBy: DeviceId.nullable().optional() }))
+    .array(
+      z.object({
+        deviceId: DeviceId,
+        slot: SlotId.optional(),
+        name: z.string().max(128).optional(),
+        code: ErrorCode,
+        message: z.string().max(2000),
+        timeMs: timeMs(),
+        heldBy: DeviceId.nullable().optional(),
+      }),
+    )
     .max(100)
     .optional(),
 });
@@ -333,23 +356,70 @@ export const HubToCamera = z.discriminatedUnion('type', [Welcome, ErrorMessage, 
 export type HubToCamera = z.infer<typeof HubToCamera>;
 
 export const ConsumerToHub = z.discriminatedUnion('type', [
-  Hello, Subscribe, Ping, SetGrid, MoveCamera, SetSettings, SetWorldFrame, Recording, StartRegistration, AcceptRegistration, CancelRegistration,
-  RotateJoinToken, RotateReadToken,
+  Hello,
+  Subscribe,
+  Ping,
+  SetGrid,
+  MoveCamera,
+  SetSettings,
+  SetWorldFrame,
+  Recording,
+  StartRegistration,
+  AcceptRegistration,
+  CancelRegistration,
+  RotateJoinToken,
+  RotateReadToken,
 ]);
 export type ConsumerToHub = z.infer<typeof ConsumerToHub>;
 
-export const HubToConsumer = z.discriminatedUnion('type', [Welcome, ErrorMessage, Pong, Ack, Poses, Cameras, EventMessage, Config, RegistrationMessage]);
+export const HubToConsumer = z.discriminatedUnion('type', [
+  Welcome,
+  ErrorMessage,
+  Pong,
+  Ack,
+  Poses,
+  Cameras,
+  EventMessage,
+  Config,
+  RegistrationMessage,
+]);
 export type HubToConsumer = z.infer<typeof HubToConsumer>;
 
 /** Everything a client may send, for the hub's first read before the role is known. */
 export const ClientToHub = z.discriminatedUnion('type', [
-  Hello, Ping, Detections, Status, CalibrationMessage, DeviceReport, Subscribe, SetGrid, MoveCamera, SetSettings, SetWorldFrame, Recording,
-  StartRegistration, AcceptRegistration, CancelRegistration, RotateJoinToken, RotateReadToken,
+  Hello,
+  Ping,
+  Detections,
+  Status,
+  CalibrationMessage,
+  DeviceReport,
+  Subscribe,
+  SetGrid,
+  MoveCamera,
+  SetSettings,
+  SetWorldFrame,
+  Recording,
+  StartRegistration,
+  AcceptRegistration,
+  CancelRegistration,
+  RotateJoinToken,
+  RotateReadToken,
 ]);
 export type ClientToHub = z.infer<typeof ClientToHub>;
 
 /** Consumer messages only the dashboard (admin token) may send; a robot sending one gets `forbidden`. */
-export const ADMIN_MESSAGE_TYPES = ['setGrid', 'moveCamera', 'setSettings', 'setWorldFrame', 'recording', 'startRegistration', 'acceptRegistration', 'cancelRegistration', 'rotateJoinToken', 'rotateReadToken'] as const;
+export const ADMIN_MESSAGE_TYPES = [
+  'setGrid',
+  'moveCamera',
+  'setSettings',
+  'setWorldFrame',
+  'recording',
+  'startRegistration',
+  'acceptRegistration',
+  'cancelRegistration',
+  'rotateJoinToken',
+  'rotateReadToken',
+] as const;
 export type AdminMessageType = (typeof ADMIN_MESSAGE_TYPES)[number];
 export function isAdminMessage(m: { type: string }): boolean {
   return (ADMIN_MESSAGE_TYPES as readonly string[]).includes(m.type);

@@ -51,7 +51,24 @@ const detections: Detections = {
 
 function directionOf(type: string) {
   if (['detections', 'status', 'calibration', 'deviceReport'].includes(type)) return 'cameraToHub' as const;
-  if (['hello', 'ping', 'subscribe', 'setGrid', 'moveCamera', 'setSettings', 'setWorldFrame', 'recording', 'startRegistration', 'acceptRegistration', 'cancelRegistration', 'rotateJoinToken', 'rotateReadToken'].includes(type)) return 'clientToHub' as const;
+  if (
+    [
+      'hello',
+      'ping',
+      'subscribe',
+      'setGrid',
+      'moveCamera',
+      'setSettings',
+      'setWorldFrame',
+      'recording',
+      'startRegistration',
+      'acceptRegistration',
+      'cancelRegistration',
+      'rotateJoinToken',
+      'rotateReadToken',
+    ].includes(type)
+  )
+    return 'clientToHub' as const;
   if (['pause', 'resume', 'settings', 'slotAssigned'].includes(type)) return 'hubToCamera' as const;
   return 'hubToConsumer' as const;
 }
@@ -140,7 +157,15 @@ describe('parseMessage', () => {
   });
 
   it('garbage → badJson, never throws', () => {
-    const garbage: (string | Uint8Array)[] = ['', '{', '{"type":', 'nul', '\u0000\u0001', new Uint8Array([0xff, 0xfe, 0xfd]), new Uint8Array([0x7b, 0xc3])];
+    const garbage: (string | Uint8Array)[] = [
+      '',
+      '{',
+      '{"type":',
+      'nul',
+      '\u0000\u0001',
+      new Uint8Array([0xff, 0xfe, 0xfd]),
+      new Uint8Array([0x7b, 0xc3]),
+    ];
     for (const g of garbage) expect(parseMessage('consumerToHub', g)).toMatchObject({ ok: false, code: 'badJson' });
     let seed = 12345;
     for (let i = 0; i < 2000; i++) {
@@ -159,7 +184,7 @@ describe('parseMessage', () => {
     expect(parseMessage('hubToConsumer', '{"type":7}')).toMatchObject({ message: 'type: expected string, received number' });
   });
 
-  it('unknown type → unknownType; another role\'s message → forbidden', () => {
+  it("unknown type → unknownType; another role's message → forbidden", () => {
     expect(parseMessage('cameraToHub', '{"type":"teleport"}')).toMatchObject({ ok: false, code: 'unknownType', ref: 'teleport' });
     expect(parseMessage('hubToCamera', '{"type":"poses","timeMs":1,"targets":[]}')).toMatchObject({ code: 'unknownType' });
     expect(parseMessage('cameraToHub', '{"type":"subscribe","targets":"all"}')).toMatchObject({ code: 'forbidden', ref: 'subscribe' });
@@ -172,13 +197,18 @@ describe('parseMessage', () => {
   it('checks protocolVersion in hello and welcome before the rest of the schema', () => {
     const hello = { type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'robot', token: 'r' };
     expect(parseMessage('consumerToHub', JSON.stringify(hello)).ok).toBe(true);
-    expect(parseMessage('consumerToHub', JSON.stringify({ ...hello, protocolVersion: PROTOCOL_VERSION - 1, role: 'nonsense' })))
-      .toMatchObject({ ok: false, code: 'clientTooOld' });
-    expect(parseMessage('consumerToHub', JSON.stringify({ ...hello, protocolVersion: PROTOCOL_VERSION + 1 })))
-      .toMatchObject({ ok: false, code: 'serverTooOld' });
+    expect(
+      parseMessage('consumerToHub', JSON.stringify({ ...hello, protocolVersion: PROTOCOL_VERSION - 1, role: 'nonsense' })),
+    ).toMatchObject({ ok: false, code: 'clientTooOld' });
+    expect(parseMessage('consumerToHub', JSON.stringify({ ...hello, protocolVersion: PROTOCOL_VERSION + 1 }))).toMatchObject({
+      ok: false,
+      code: 'serverTooOld',
+    });
     const welcome = { type: 'welcome', protocolVersion: PROTOCOL_VERSION + 1, role: 'robot', sessionId: 's', serverTimeMs: 0 };
     expect(parseMessage('hubToConsumer', JSON.stringify(welcome))).toMatchObject({ code: 'clientTooOld' });
-    expect(parseMessage('hubToConsumer', JSON.stringify({ ...welcome, protocolVersion: PROTOCOL_VERSION - 1 }))).toMatchObject({ code: 'serverTooOld' });
+    expect(parseMessage('hubToConsumer', JSON.stringify({ ...welcome, protocolVersion: PROTOCOL_VERSION - 1 }))).toMatchObject({
+      code: 'serverTooOld',
+    });
     // A client built for version 2 talking to this hub: the option overrides this side's version.
     expect(parseMessage('consumerToHub', JSON.stringify(hello), { protocolVersion: 2 })).toMatchObject({ code: 'clientTooOld' });
   });
@@ -232,7 +262,12 @@ describe('values', () => {
   it('admin messages and error builder', () => {
     expect(isAdminMessage({ type: 'setGrid' })).toBe(true);
     expect(isAdminMessage({ type: 'subscribe' })).toBe(false);
-    expect(errorMessage('rateLimited', 'slow down', 'detections')).toEqual({ type: 'error', code: 'rateLimited', message: 'slow down', ref: 'detections' });
+    expect(errorMessage('rateLimited', 'slow down', 'detections')).toEqual({
+      type: 'error',
+      code: 'rateLimited',
+      message: 'slow down',
+      ref: 'detections',
+    });
     expect(parseMessage('hubToCamera', JSON.stringify(errorMessage('internal', 'x'))).ok).toBe(true);
   });
 });
@@ -240,7 +275,12 @@ describe('values', () => {
 describe('computeEdgeDistances', () => {
   it('measures from the ellipse extent to the frame edges in px', async () => {
     const { computeEdgeDistances } = await import('./index.ts');
-    expect(computeEdgeDistances({ cx: 100, cy: 50, a: 20, b: 10, angle: 0 }, 640, 480)).toEqual({ left: 80.5, right: 519.5, top: 40.5, bottom: 419.5 });
+    expect(computeEdgeDistances({ cx: 100, cy: 50, a: 20, b: 10, angle: 0 }, 640, 480)).toEqual({
+      left: 80.5,
+      right: 519.5,
+      top: 40.5,
+      bottom: 419.5,
+    });
     const r = computeEdgeDistances({ cx: 100, cy: 50, a: 20, b: 10, angle: Math.PI / 2 }, 640, 480);
     expect(r.left).toBeCloseTo(90.5, 9);
     expect(r.top).toBeCloseTo(30.5, 9);

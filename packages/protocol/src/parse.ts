@@ -83,10 +83,7 @@ export function parseMessage<D extends Direction>(
 }
 
 /** Size check and JSON.parse shared with parseRosbridge. */
-export function decodeJson(
-  raw: string | ArrayBuffer | Uint8Array,
-  maxBytes: number,
-): { ok: true; value: unknown } | ParseFailure {
+export function decodeJson(raw: string | ArrayBuffer | Uint8Array, maxBytes: number): { ok: true; value: unknown } | ParseFailure {
   let text: string;
   try {
     if (typeof raw === 'string') {

@@ -68,7 +68,8 @@ export function detectionsProblem(
     }
   }
   if (!range(d.processingMs, 0, l.maxProcessingMs)) return `processingMs: ${d.processingMs} is outside 0–${l.maxProcessingMs} ms`;
-  const w = d.frameWidth, h = d.frameHeight;
+  const w = d.frameWidth,
+    h = d.frameHeight;
   const diag = Math.hypot(w, h);
   const inU = (x: number) => range(x, -0.5, w - 0.5);
   const inV = (x: number) => range(x, -0.5, h - 0.5);
@@ -76,7 +77,8 @@ export function detectionsProblem(
     const t = d.targets[i];
     const at = `targets.${i}`;
     const e = t.ellipse;
-    if (!inU(e.cx) || !inV(e.cy)) return `${at}.ellipse: centre (${e.cx}, ${e.cy}) is outside the ${w}×${h} frame (-0.5–${w - 0.5}, -0.5–${h - 0.5})`;
+    if (!inU(e.cx) || !inV(e.cy))
+      return `${at}.ellipse: centre (${e.cx}, ${e.cy}) is outside the ${w}×${h} frame (-0.5–${w - 0.5}, -0.5–${h - 0.5})`;
     if (!(e.a <= diag)) return `${at}.ellipse.a: ${e.a} px is outside 0–${diag.toFixed(0)} px (the frame diagonal)`;
     if (!inU(t.u) || !inV(t.v)) return `${at}.u, v: (${t.u}, ${t.v}) is outside the ${w}×${h} frame (-0.5–${w - 0.5}, -0.5–${h - 0.5})`;
     const ed = t.edgeDistances;
@@ -92,11 +94,13 @@ export function detectionsProblem(
     const n = t.normalCam;
     if (n) {
       const len = Math.hypot(n[0], n[1], n[2]);
-      if (!range(len, 1 - l.normalTolerance, 1 + l.normalTolerance)) return `${at}.normalCam: length ${len} is outside ${1 - l.normalTolerance}–${1 + l.normalTolerance} (a unit normal)`;
+      if (!range(len, 1 - l.normalTolerance, 1 + l.normalTolerance))
+        return `${at}.normalCam: length ${len} is outside ${1 - l.normalTolerance}–${1 + l.normalTolerance} (a unit normal)`;
     }
     const s = t.stdM;
     if (s) {
-      for (let k = 0; k < 3; k++) if (!range(s[k], l.minStdM, l.maxStdM)) return `${at}.stdM.${k}: ${s[k]} m is outside ${l.minStdM}–${l.maxStdM} m`;
+      for (let k = 0; k < 3; k++)
+        if (!range(s[k], l.minStdM, l.maxStdM)) return `${at}.stdM.${k}: ${s[k]} m is outside ${l.minStdM}–${l.maxStdM} m`;
     }
     if (t.yaw !== undefined && !range(t.yaw, -2 * Math.PI, 2 * Math.PI)) return `${at}.yaw: ${t.yaw} rad is outside ±2π`;
   }
@@ -106,16 +110,20 @@ export function detectionsProblem(
 /** Why a pose must not leave the hub (a non-finite or absurd number), or null when it may. */
 export function poseProblem(p: Pose, nowMs: number, l = POSE_LIMITS): string | null {
   for (let k = 0; k < 3; k++) {
-    if (!range(p.position[k], -l.maxWorldM, l.maxWorldM)) return `${p.targetId}.position.${k}: ${p.position[k]} is outside ±${l.maxWorldM} m`;
-    if (!range(p.velocity[k], -l.maxSpeedMps, l.maxSpeedMps)) return `${p.targetId}.velocity.${k}: ${p.velocity[k]} is outside ±${l.maxSpeedMps} m/s`;
+    if (!range(p.position[k], -l.maxWorldM, l.maxWorldM))
+      return `${p.targetId}.position.${k}: ${p.position[k]} is outside ±${l.maxWorldM} m`;
+    if (!range(p.velocity[k], -l.maxSpeedMps, l.maxSpeedMps))
+      return `${p.targetId}.velocity.${k}: ${p.velocity[k]} is outside ±${l.maxSpeedMps} m/s`;
   }
   if (p.covariance.length !== 9) return `${p.targetId}.covariance: ${p.covariance.length} entries, expected 9`;
   for (let k = 0; k < 9; k++) {
     const c = p.covariance[k];
-    if (!range(c, k % 4 === 0 ? 0 : -l.maxVarianceM2, l.maxVarianceM2)) return `${p.targetId}.covariance.${k}: ${c} is outside ${k % 4 === 0 ? 0 : -l.maxVarianceM2}–${l.maxVarianceM2} m²`;
+    if (!range(c, k % 4 === 0 ? 0 : -l.maxVarianceM2, l.maxVarianceM2))
+      return `${p.targetId}.covariance.${k}: ${c} is outside ${k % 4 === 0 ? 0 : -l.maxVarianceM2}–${l.maxVarianceM2} m²`;
   }
   if (!range(p.latencyMs, 0, l.maxAgeMs)) return `${p.targetId}.latencyMs: ${p.latencyMs} is outside 0–${l.maxAgeMs} ms`;
-  if (p.timeMs !== undefined && !range(p.timeMs - nowMs, -l.maxAgeMs, l.maxAgeMs)) return `${p.targetId}.timeMs: ${p.timeMs} is more than ${l.maxAgeMs} ms from the hub clock`;
+  if (p.timeMs !== undefined && !range(p.timeMs - nowMs, -l.maxAgeMs, l.maxAgeMs))
+    return `${p.targetId}.timeMs: ${p.timeMs} is more than ${l.maxAgeMs} ms from the hub clock`;
   if (p.yaw !== undefined && !fin(p.yaw)) return `${p.targetId}.yaw: ${p.yaw} is not finite`;
   if (p.idConfidence !== undefined && !range(p.idConfidence, 0, 1)) return `${p.targetId}.idConfidence: ${p.idConfidence} is outside 0–1`;
   return null;

@@ -23,10 +23,19 @@ const pose: Pose = {
 describe('rosbridge', () => {
   it('parses what roslib 2 sends for Topic.subscribe / unsubscribe', () => {
     // Frames captured from roslib 2.1 (Topic.subscribe, Topic.unsubscribe, Ros.getTopics) against a ws server.
-    const sub = '{"op":"subscribe","id":"subscribe:/roundel/t0/pose:3c1d1724-b94d-4511-a81a-626d2ea9f5b8","type":"geometry_msgs/PoseStamped","topic":"/roundel/t0/pose","compression":"none","throttle_rate":0,"queue_length":0}';
+    const sub =
+      '{"op":"subscribe","id":"subscribe:/roundel/t0/pose:3c1d1724-b94d-4511-a81a-626d2ea9f5b8","type":"geometry_msgs/PoseStamped","topic":"/roundel/t0/pose","compression":"none","throttle_rate":0,"queue_length":0}';
     expect(parseRosbridge(sub)).toEqual({ ok: true, message: JSON.parse(sub) });
-    expect(parseRosbridge('{"op":"unsubscribe","id":"subscribe:/roundel/t0/pose:3c1d1724-b94d-4511-a81a-626d2ea9f5b8","topic":"/roundel/t0/pose"}').ok).toBe(true);
-    expect(parseRosbridge('{"op":"call_service","id":"call_service:rosapi/topics:d22e2148-ad34-4f2f-920e-947b72f71d82","service":"rosapi/topics","args":{}}').ok).toBe(true);
+    expect(
+      parseRosbridge(
+        '{"op":"unsubscribe","id":"subscribe:/roundel/t0/pose:3c1d1724-b94d-4511-a81a-626d2ea9f5b8","topic":"/roundel/t0/pose"}',
+      ).ok,
+    ).toBe(true);
+    expect(
+      parseRosbridge(
+        '{"op":"call_service","id":"call_service:rosapi/topics:d22e2148-ad34-4f2f-920e-947b72f71d82","service":"rosapi/topics","args":{}}',
+      ).ok,
+    ).toBe(true);
     expect(parseRosbridge('{"op":"set_level","level":"error"}').ok).toBe(true);
   });
 

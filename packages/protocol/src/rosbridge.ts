@@ -70,7 +70,13 @@ export type RosStatus = z.infer<typeof RosStatus>;
 
 /** What a rosbridge client may send to the hub. */
 export const RosbridgeToHub = z.discriminatedUnion('op', [
-  RosSubscribe, RosUnsubscribe, RosAdvertise, RosUnadvertise, RosPublish, RosCallService, RosSetLevel,
+  RosSubscribe,
+  RosUnsubscribe,
+  RosAdvertise,
+  RosUnadvertise,
+  RosPublish,
+  RosCallService,
+  RosSetLevel,
 ]);
 export type RosbridgeToHub = z.infer<typeof RosbridgeToHub>;
 
@@ -123,7 +129,12 @@ export function parsePoseTopic(topicName: string): string | null {
 }
 
 /** ROS time; both spellings: ROS 2 `sec`/`nanosec`, ROS 1 `secs`/`nsecs`. */
-export interface RosTime { sec: number; nanosec: number; secs: number; nsecs: number }
+export interface RosTime {
+  sec: number;
+  nanosec: number;
+  secs: number;
+  nsecs: number;
+}
 
 export interface PoseStampedMsg {
   header: { stamp: RosTime; frame_id: string };

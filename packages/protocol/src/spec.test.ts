@@ -43,7 +43,10 @@ describe('SPEC.md', () => {
           const r = (protocol as unknown as Record<string, z.ZodType>)[name].safeParse(value);
           return r.success ? null : `${name}: ${protocol.formatIssue(r.error.issues)}`;
         });
-        expect(errors.some((e) => e === null), `${s.heading}: ${errors.join('; ')}`).toBe(true);
+        expect(
+          errors.some((e) => e === null),
+          `${s.heading}: ${errors.join('; ')}`,
+        ).toBe(true);
         checked++;
       }
     }
@@ -52,10 +55,11 @@ describe('SPEC.md', () => {
 
   it('has an example for every message type, and it parses through parseMessage in its direction', () => {
     const byType = new Map<string, unknown[]>();
-    for (const s of sections()) for (const e of s.examples) {
-      const v = JSON.parse(e);
-      if (v && typeof v === 'object' && typeof v.type === 'string') byType.set(v.type, [...(byType.get(v.type) ?? []), v]);
-    }
+    for (const s of sections())
+      for (const e of s.examples) {
+        const v = JSON.parse(e);
+        if (v && typeof v === 'object' && typeof v.type === 'string') byType.set(v.type, [...(byType.get(v.type) ?? []), v]);
+      }
     for (const type of Object.keys(protocol.MESSAGE_SCHEMAS)) {
       expect(byType.get(type)?.length ?? 0, `no example for ${type}`).toBeGreaterThan(0);
       for (const v of byType.get(type)!) {

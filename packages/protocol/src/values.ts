@@ -65,7 +65,10 @@ export const Ellipse = z
     cy: finite(),
     a: positive(),
     b: positive(),
-    angle: z.number().min(-Math.PI / 2 - ANGLE_EPS).max(Math.PI / 2 + ANGLE_EPS),
+    angle: z
+      .number()
+      .min(-Math.PI / 2 - ANGLE_EPS)
+      .max(Math.PI / 2 + ANGLE_EPS),
   })
   .refine((e) => e.a >= e.b * (1 - 1e-9), { message: 'expected b <= a', path: ['b'] });
 export type Ellipse = z.infer<typeof Ellipse>;
@@ -240,10 +243,15 @@ export const GridConfig = z
     cols: z.number().int().min(1).max(32),
     spacingM: z.tuple([z.number().min(0).max(1000), z.number().min(0).max(1000)]).optional(),
     /** Per-slot floor offsets, each coordinate within ±WORLD_LIMITS.maxOffsetM. */
-    offsetsM: z.record(SlotId, z.tuple([
-      z.number().min(-WORLD_LIMITS.maxOffsetM).max(WORLD_LIMITS.maxOffsetM),
-      z.number().min(-WORLD_LIMITS.maxOffsetM).max(WORLD_LIMITS.maxOffsetM),
-    ])).optional(),
+    offsetsM: z
+      .record(
+        SlotId,
+        z.tuple([
+          z.number().min(-WORLD_LIMITS.maxOffsetM).max(WORLD_LIMITS.maxOffsetM),
+          z.number().min(-WORLD_LIMITS.maxOffsetM).max(WORLD_LIMITS.maxOffsetM),
+        ]),
+      )
+      .optional(),
     /** Height of the cameras' centres above the floor, metres, when all are mounted alike (optional). */
     cameraHeightM: z.number().min(0).max(1000).optional(),
   })
@@ -252,10 +260,12 @@ export const GridConfig = z
     path: ['spacingM'],
   })
   .refine(
-    (g) => !g.offsetsM || Object.keys(g.offsetsM).every((id) => {
-      const s = parseSlotId(id);
-      return s !== null && s.row < g.rows && s.col < g.cols;
-    }),
+    (g) =>
+      !g.offsetsM ||
+      Object.keys(g.offsetsM).every((id) => {
+        const s = parseSlotId(id);
+        return s !== null && s.row < g.rows && s.col < g.cols;
+      }),
     { message: 'expected offsetsM keys inside rows × cols', path: ['offsetsM'] },
   );
 export type GridConfig = z.infer<typeof GridConfig>;
@@ -285,14 +295,24 @@ export function slotOffsetM(grid: GridConfig, slot: string): [number, number] {
 export const WorldFrame = z.object({
   source: z.enum(['originCamera', 'fourMarkers', 'manual']),
   originSlot: SlotId,
-  sizeM: z.tuple([z.number().min(WORLD_LIMITS.minMarkerSpanM).max(WORLD_LIMITS.maxOffsetM), z.number().min(WORLD_LIMITS.minMarkerSpanM).max(WORLD_LIMITS.maxOffsetM)]).optional(),
+  sizeM: z
+    .tuple([
+      z.number().min(WORLD_LIMITS.minMarkerSpanM).max(WORLD_LIMITS.maxOffsetM),
+      z.number().min(WORLD_LIMITS.minMarkerSpanM).max(WORLD_LIMITS.maxOffsetM),
+    ])
+    .optional(),
   targetIds: z.tuple([TargetId, TargetId, TargetId, TargetId]).optional(),
   /** |theta| ≤ 2π rad, |tx|, |ty| ≤ WORLD_LIMITS.maxOffsetM. */
-  transform: z.object({
-    theta: z.number().min(-2 * Math.PI - ANGLE_EPS).max(2 * Math.PI + ANGLE_EPS),
-    tx: z.number().min(-WORLD_LIMITS.maxOffsetM).max(WORLD_LIMITS.maxOffsetM),
-    ty: z.number().min(-WORLD_LIMITS.maxOffsetM).max(WORLD_LIMITS.maxOffsetM),
-  }).optional(),
+  transform: z
+    .object({
+      theta: z
+        .number()
+        .min(-2 * Math.PI - ANGLE_EPS)
+        .max(2 * Math.PI + ANGLE_EPS),
+      tx: z.number().min(-WORLD_LIMITS.maxOffsetM).max(WORLD_LIMITS.maxOffsetM),
+      ty: z.number().min(-WORLD_LIMITS.maxOffsetM).max(WORLD_LIMITS.maxOffsetM),
+    })
+    .optional(),
 });
 export type WorldFrame = z.infer<typeof WorldFrame>;
 
@@ -356,7 +376,9 @@ export const CameraInfo = z.object({
   /** Its last `deviceReport`: fps and ms per frame by resolution. */
   deviceReport: z
     .object({
-      results: z.array(z.object({ width: z.number().int().min(1), height: z.number().int().min(1), fps: nonNegative(), msPerFrame: nonNegative() })).max(64),
+      results: z
+        .array(z.object({ width: z.number().int().min(1), height: z.number().int().min(1), fps: nonNegative(), msPerFrame: nonNegative() }))
+        .max(64),
       userAgent: z.string().max(512).optional(),
       receivedMs: finite(),
     })

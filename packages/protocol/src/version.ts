@@ -1,9 +1,7 @@
 /** The one protocol version; each side sends it first (`hello` from clients, `welcome` from the hub). */
 export const PROTOCOL_VERSION = 1;
 
-export type VersionCheck =
-  | { ok: true }
-  | { ok: false; code: 'clientTooOld' | 'serverTooOld'; message: string };
+export type VersionCheck = { ok: true } | { ok: false; code: 'clientTooOld' | 'serverTooOld'; message: string };
 
 /**
  * Compares a client's and the hub's protocol versions. Versions must match exactly; the named reason

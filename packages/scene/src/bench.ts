@@ -3,8 +3,15 @@ import { makeCamera } from './camera.ts';
 import { randomMarkerScene } from './random-scene.ts';
 import { renderScene, type RenderOptions } from './render.ts';
 
-const rows: string[] = ['| size | markers | distractors | options | first ms | warm wall ms (median of 5) | warm CPU ms (median) |', '|---|---|---|---|---|---|---|'];
-for (const [w, h] of [[640, 480], [1280, 720], [1920, 1080]] as const) {
+const rows: string[] = [
+  '| size | markers | distractors | options | first ms | warm wall ms (median of 5) | warm CPU ms (median) |',
+  '|---|---|---|---|---|---|---|',
+];
+for (const [w, h] of [
+  [640, 480],
+  [1280, 720],
+  [1920, 1080],
+] as const) {
   const camera = { ...makeCamera(w, h, { hfovDeg: 65 }), k1: -0.08, k2: 0.01 };
   for (const [count, extra, label] of [
     [20, {}, 'plain'],
@@ -12,9 +19,11 @@ for (const [w, h] of [[640, 480], [1280, 720], [1920, 1080]] as const) {
     [50, { floorTexture: true, noiseSigma: 3 }, 'floor+noise'],
   ] as [number, Partial<RenderOptions>, string][]) {
     const scene = randomMarkerScene({ camera, count, distractors: 10, seed: 1 });
-    const times: number[] = [], cpu: number[] = [];
+    const times: number[] = [],
+      cpu: number[] = [];
     for (let r = 0; r < 6; r++) {
-      const t0 = performance.now(), c0 = process.cpuUsage();
+      const t0 = performance.now(),
+        c0 = process.cpuUsage();
       renderScene({ ...scene, ...extra });
       const c = process.cpuUsage(c0);
       times.push(performance.now() - t0);

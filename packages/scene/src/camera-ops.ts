@@ -19,7 +19,8 @@ export function unsharpMask(img: Float32Array, w: number, h: number, radiusPx: n
 /** Overshoot of unsharpMask on a pixel-aligned step of height 1, next to the step: amount·Σ_{q≥1} k_q. */
 export function unsharpOvershoot(radiusPx: number, amount: number): number {
   const r = Math.max(1, Math.ceil(3 * radiusPx));
-  let sum = 0, tail = 0;
+  let sum = 0,
+    tail = 0;
   for (let q = -r; q <= r; q++) {
     const k = Math.exp(-(q * q) / (2 * radiusPx * radiusPx));
     sum += k;
@@ -47,11 +48,17 @@ export function demosaicBilinear(m: Float32Array, w: number, h: number): Float32
   if (w < 2 || h < 2) throw new Error(`demosaicBilinear: need at least 2x2 pixels, got ${w}x${h}`);
   const out = [new Float32Array(w * h), new Float32Array(w * h), new Float32Array(w * h)];
   for (let y = 0; y < h; y++) {
-    const ru = (y === 0 ? 1 : y - 1) * w, rd = (y === h - 1 ? h - 2 : y + 1) * w, r0 = y * w;
+    const ru = (y === 0 ? 1 : y - 1) * w,
+      rd = (y === h - 1 ? h - 2 : y + 1) * w,
+      r0 = y * w;
     for (let x = 0; x < w; x++) {
-      const xl = x === 0 ? 1 : x - 1, xr = x === w - 1 ? w - 2 : x + 1;
-      const p = r0 + x, c = bayerChannel(x, y), v = m[p];
-      const horiz = (m[r0 + xl] + m[r0 + xr]) / 2, vert = (m[ru + x] + m[rd + x]) / 2;
+      const xl = x === 0 ? 1 : x - 1,
+        xr = x === w - 1 ? w - 2 : x + 1;
+      const p = r0 + x,
+        c = bayerChannel(x, y),
+        v = m[p];
+      const horiz = (m[r0 + xl] + m[r0 + xr]) / 2,
+        vert = (m[ru + x] + m[rd + x]) / 2;
       if (c === 1) {
         out[1][p] = v;
         const redRow = (y & 1) === 0;
@@ -79,7 +86,12 @@ export function lumaOfRGB(r: ArrayLike<number>, g: ArrayLike<number>, b: ArrayLi
 
 function encodeRGB(r: ArrayLike<number>, g: ArrayLike<number>, b: ArrayLike<number>, w: number, h: number, q: number): Uint8Array {
   const rgba = Buffer.alloc(w * h * 4);
-  for (let p = 0; p < w * h; p++) { rgba[p * 4] = r[p]; rgba[p * 4 + 1] = g[p]; rgba[p * 4 + 2] = b[p]; rgba[p * 4 + 3] = 255; }
+  for (let p = 0; p < w * h; p++) {
+    rgba[p * 4] = r[p];
+    rgba[p * 4 + 1] = g[p];
+    rgba[p * 4 + 2] = b[p];
+    rgba[p * 4 + 3] = 255;
+  }
   return jpeg.encode({ data: rgba, width: w, height: h }, q).data;
 }
 
@@ -100,37 +112,67 @@ export function jpeg420RoundTrip(rgb: Uint8Array[], w: number, h: number, qualit
   const Y = new Uint8Array(n);
   for (let p = 0; p < n; p++) Y[p] = Math.round(0.299 * R[p] + 0.587 * G[p] + 0.114 * B[p]);
   const yDec = decodeRGBA(encodeRGB(Y, Y, Y, w, h, quality));
-  const hw = Math.ceil(w / 2), hh = Math.ceil(h / 2);
-  const hr = new Uint8Array(hw * hh), hg = new Uint8Array(hw * hh), hb = new Uint8Array(hw * hh);
-  for (let j = 0; j < hh; j++) for (let i = 0; i < hw; i++) {
-    let sr = 0, sg = 0, sb = 0, c = 0;
-    for (let dy = 0; dy < 2; dy++) for (let dx = 0; dx < 2; dx++) {
-      const x = 2 * i + dx, y = 2 * j + dy;
-      if (x >= w || y >= h) continue;
-      const p = y * w + x;
-      sr += R[p]; sg += G[p]; sb += B[p]; c++;
+  const hw = Math.ceil(w / 2),
+    hh = Math.ceil(h / 2);
+  const hr = new Uint8Array(hw * hh),
+    hg = new Uint8Array(hw * hh),
+    hb = new Uint8Array(hw * hh);
+  for (let j = 0; j < hh; j++)
+    for (let i = 0; i < hw; i++) {
+      let sr = 0,
+        sg = 0,
+        sb = 0,
+        c = 0;
+      for (let dy = 0; dy < 2; dy++)
+        for (let dx = 0; dx < 2; dx++) {
+          const x = 2 * i + dx,
+            y = 2 * j + dy;
+          if (x >= w || y >= h) continue;
+          const p = y * w + x;
+          sr += R[p];
+          sg += G[p];
+          sb += B[p];
+          c++;
+        }
+      const q = j * hw + i;
+      hr[q] = Math.round(sr / c);
+      hg[q] = Math.round(sg / c);
+      hb[q] = Math.round(sb / c);
     }
-    const q = j * hw + i;
-    hr[q] = Math.round(sr / c); hg[q] = Math.round(sg / c); hb[q] = Math.round(sb / c);
-  }
   const cDec = decodeRGBA(encodeRGB(hr, hg, hb, hw, hh, quality));
-  const cb = new Float32Array(hw * hh), cr = new Float32Array(hw * hh);
+  const cb = new Float32Array(hw * hh),
+    cr = new Float32Array(hw * hh);
   for (let q = 0; q < hw * hh; q++) {
-    const r = cDec[q * 4], g = cDec[q * 4 + 1], b = cDec[q * 4 + 2];
+    const r = cDec[q * 4],
+      g = cDec[q * 4 + 1],
+      b = cDec[q * 4 + 2];
     cb[q] = -0.168736 * r - 0.331264 * g + 0.5 * b;
     cr[q] = 0.5 * r - 0.418688 * g - 0.081312 * b;
   }
   const out = [new Uint8Array(n), new Uint8Array(n), new Uint8Array(n)];
   const clip = (v: number): number => (v <= 0 ? 0 : v >= 255 ? 255 : Math.round(v));
   for (let y = 0; y < h; y++) {
-    const fy = Math.min(hh - 1, Math.max(0, (y - 0.5) / 2)), y0 = Math.floor(fy), y1 = Math.min(hh - 1, y0 + 1), ty = fy - y0;
+    const fy = Math.min(hh - 1, Math.max(0, (y - 0.5) / 2)),
+      y0 = Math.floor(fy),
+      y1 = Math.min(hh - 1, y0 + 1),
+      ty = fy - y0;
     for (let x = 0; x < w; x++) {
-      const fx = Math.min(hw - 1, Math.max(0, (x - 0.5) / 2)), x0 = Math.floor(fx), x1 = Math.min(hw - 1, x0 + 1), tx = fx - x0;
-      const a = y0 * hw + x0, b = y0 * hw + x1, c = y1 * hw + x0, d = y1 * hw + x1;
-      const w00 = (1 - tx) * (1 - ty), w10 = tx * (1 - ty), w01 = (1 - tx) * ty, w11 = tx * ty;
+      const fx = Math.min(hw - 1, Math.max(0, (x - 0.5) / 2)),
+        x0 = Math.floor(fx),
+        x1 = Math.min(hw - 1, x0 + 1),
+        tx = fx - x0;
+      const a = y0 * hw + x0,
+        b = y0 * hw + x1,
+        c = y1 * hw + x0,
+        d = y1 * hw + x1;
+      const w00 = (1 - tx) * (1 - ty),
+        w10 = tx * (1 - ty),
+        w01 = (1 - tx) * ty,
+        w11 = tx * ty;
       const Cb = w00 * cb[a] + w10 * cb[b] + w01 * cb[c] + w11 * cb[d];
       const Cr = w00 * cr[a] + w10 * cr[b] + w01 * cr[c] + w11 * cr[d];
-      const p = y * w + x, yy = yDec[p * 4];
+      const p = y * w + x,
+        yy = yDec[p * 4];
       out[0][p] = clip(yy + 1.402 * Cr);
       out[1][p] = clip(yy - 0.344136 * Cb - 0.714136 * Cr);
       out[2][p] = clip(yy + 1.772 * Cb);
@@ -162,35 +204,66 @@ export function rollingShutterTime(m: LayerMotion, v0: number, height: number): 
  * motion blur along the velocity and, with a line time, the rolling-shutter skew (a vertical edge leans by
  * vx·lineTime px per row).
  */
-export function compositeMovingLayer(base: Float32Array[], prem: Float32Array[], alpha: Float32Array, w: number, h: number, m: LayerMotion): void {
+export function compositeMovingLayer(
+  base: Float32Array[],
+  prem: Float32Array[],
+  alpha: Float32Array,
+  w: number,
+  h: number,
+  m: LayerMotion,
+): void {
   const [vx, vy] = m.velocityPxPerS;
-  const E = m.exposureMs * 1e-3, L = (m.lineTimeUs ?? 0) * 1e-6;
+  const E = m.exposureMs * 1e-3,
+    L = (m.lineTimeUs ?? 0) * 1e-6;
   const travel = Math.hypot(vx, vy) * E;
   const n = travel > 1e-6 ? Math.ceil(travel * 4) + 1 : 1;
-  let bx0 = w, by0 = h, bx1 = -1, by1 = -1;
-  for (let y = 0; y < h; y++) for (let x = 0; x < w; x++) if (alpha[y * w + x] > 0) {
-    if (x < bx0) bx0 = x; if (x > bx1) bx1 = x; if (y < by0) by0 = y; if (y > by1) by1 = y;
-  }
+  let bx0 = w,
+    by0 = h,
+    bx1 = -1,
+    by1 = -1;
+  for (let y = 0; y < h; y++)
+    for (let x = 0; x < w; x++)
+      if (alpha[y * w + x] > 0) {
+        if (x < bx0) bx0 = x;
+        if (x > bx1) bx1 = x;
+        if (y < by0) by0 = y;
+        if (y > by1) by1 = y;
+      }
   if (bx1 < 0) return;
   const nc = base.length;
   const acc = new Float64Array(nc);
   // Bilinear taps of one sample point, transparent outside the layer's bbox.
-  const tapIdx = new Int32Array(4), tapW = new Float64Array(4);
+  const tapIdx = new Int32Array(4),
+    tapW = new Float64Array(4);
   const taps = (sx: number, sy: number): void => {
-    const x0 = Math.floor(sx), y0 = Math.floor(sy), tx = sx - x0, ty = sy - y0;
+    const x0 = Math.floor(sx),
+      y0 = Math.floor(sy),
+      tx = sx - x0,
+      ty = sy - y0;
     let k = 0;
-    for (let dy = 0; dy < 2; dy++) for (let dx = 0; dx < 2; dx++, k++) {
-      const x = x0 + dx, y = y0 + dy;
-      const wgt = (dx ? tx : 1 - tx) * (dy ? ty : 1 - ty);
-      if (x < bx0 || x > bx1 || y < by0 || y > by1 || wgt === 0) { tapW[k] = 0; tapIdx[k] = 0; } else { tapW[k] = wgt; tapIdx[k] = y * w + x; }
-    }
+    for (let dy = 0; dy < 2; dy++)
+      for (let dx = 0; dx < 2; dx++, k++) {
+        const x = x0 + dx,
+          y = y0 + dy;
+        const wgt = (dx ? tx : 1 - tx) * (dy ? ty : 1 - ty);
+        if (x < bx0 || x > bx1 || y < by0 || y > by1 || wgt === 0) {
+          tapW[k] = 0;
+          tapIdx[k] = 0;
+        } else {
+          tapW[k] = wgt;
+          tapIdx[k] = y * w + x;
+        }
+      }
   };
   for (let j = 0; j < h; j++) {
     const tj = (j - (h - 1) / 2) * L;
-    const ta = tj - E / 2, tb = tj + E / 2;
-    const sy0 = j - vy * tb, sy1 = j - vy * ta;
+    const ta = tj - E / 2,
+      tb = tj + E / 2;
+    const sy0 = j - vy * tb,
+      sy1 = j - vy * ta;
     if (Math.max(sy0, sy1) < by0 - 1 || Math.min(sy0, sy1) > by1 + 1) continue;
-    const xa = Math.max(0, Math.floor(bx0 + Math.min(vx * ta, vx * tb)) - 1), xb = Math.min(w - 1, Math.ceil(bx1 + Math.max(vx * ta, vx * tb)) + 1);
+    const xa = Math.max(0, Math.floor(bx0 + Math.min(vx * ta, vx * tb)) - 1),
+      xb = Math.min(w - 1, Math.ceil(bx1 + Math.max(vx * ta, vx * tb)) + 1);
     for (let i = xa; i <= xb; i++) {
       let a = 0;
       acc.fill(0);

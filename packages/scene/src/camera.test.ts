@@ -4,13 +4,26 @@ import { createRng } from './random.ts';
 import { rotationFromTiltYaw, facingCamera, column } from './pose.ts';
 import type { CameraModel } from './types.ts';
 
-const cam: CameraModel = { width: 1280, height: 720, fx: 900, fy: 905, cx: 641.2, cy: 358.7, k1: -0.3, k2: 0.11, p1: 0.0009, p2: -0.0011, k3: -0.02 };
+const cam: CameraModel = {
+  width: 1280,
+  height: 720,
+  fx: 900,
+  fy: 905,
+  cx: 641.2,
+  cy: 358.7,
+  k1: -0.3,
+  k2: 0.11,
+  p1: 0.0009,
+  p2: -0.0011,
+  k3: -0.02,
+};
 
 describe('camera model', () => {
   it('undistortPixel inverts the forward model to 1e-6 px over the frame', () => {
     const rng = createRng(3);
     for (let k = 0; k < 2000; k++) {
-      const u = rng.uniform(-0.5, 1279.5), v = rng.uniform(-0.5, 719.5);
+      const u = rng.uniform(-0.5, 1279.5),
+        v = rng.uniform(-0.5, 719.5);
       const [x, y] = undistortPixel(cam, u, v);
       const [xd, yd] = distortNormalized(cam, x, y);
       expect(Math.abs(cam.fx * xd + cam.cx - u) + Math.abs(cam.fy * yd + cam.cy - v)).toBeLessThan(1e-6);
@@ -23,7 +36,10 @@ describe('camera model', () => {
     const rng = createRng(4);
     let worst = 0;
     for (let k = 0; k < 2000; k++) {
-      const i = rng.int(0, 1279), j = rng.int(0, 719), fx = rng(), fy = rng();
+      const i = rng.int(0, 1279),
+        j = rng.int(0, 719),
+        fx = rng(),
+        fy = rng();
       const at = (di: number, dj: number, c: number): number => g.xy[((j + dj) * g.cols + i + di) * 2 + c];
       const x = (1 - fy) * ((1 - fx) * at(0, 0, 0) + fx * at(1, 0, 0)) + fy * ((1 - fx) * at(0, 1, 0) + fx * at(1, 1, 0));
       const y = (1 - fy) * ((1 - fx) * at(0, 0, 1) + fx * at(1, 0, 1)) + fy * ((1 - fx) * at(0, 1, 1) + fx * at(1, 1, 1));
@@ -51,13 +67,17 @@ describe('pose helpers', () => {
 
   it('facingCamera points the normal along the line of sight', () => {
     const p: [number, number, number] = [0.4, -0.3, 1.2];
-    const n = column(facingCamera(p), 2), d = Math.hypot(...p);
+    const n = column(facingCamera(p), 2),
+      d = Math.hypot(...p);
     for (let k = 0; k < 3; k++) expect(n[k]).toBeCloseTo(p[k] / d, 12);
   });
 
   it('the PRNG is deterministic per seed', () => {
-    const a = createRng(9), b = createRng(9), c = createRng(10);
-    const sa = [a(), a(), a.gauss()], sb = [b(), b(), b.gauss()];
+    const a = createRng(9),
+      b = createRng(9),
+      c = createRng(10);
+    const sa = [a(), a(), a.gauss()],
+      sb = [b(), b(), b.gauss()];
     expect(sa).toEqual(sb);
     expect(c()).not.toBe(sa[0]);
   });

@@ -4,13 +4,15 @@ const CAMERA_FIELDS = ['width', 'height', 'fx', 'fy', 'cx', 'cy', 'k1', 'k2', 'p
 
 /** Throws an Error naming the bad field; returns the camera unchanged. */
 export function validateCamera(camera: CameraModel): CameraModel {
-  if (camera === null || typeof camera !== 'object') throw new Error('camera: expected an object {width, height, fx, fy, cx, cy, k1, k2, p1, p2, k3}');
+  if (camera === null || typeof camera !== 'object')
+    throw new Error('camera: expected an object {width, height, fx, fy, cx, cy, k1, k2, p1, p2, k3}');
   for (const f of CAMERA_FIELDS) {
     const v = camera[f];
     if (typeof v !== 'number' || !Number.isFinite(v)) throw new Error(`camera.${f}: expected a finite number, got ${String(v)}`);
   }
   for (const f of ['width', 'height'] as const) {
-    if (!Number.isInteger(camera[f]) || camera[f] < 2 || camera[f] > 16384) throw new Error(`camera.${f}: expected an integer in 2..16384, got ${camera[f]}`);
+    if (!Number.isInteger(camera[f]) || camera[f] < 2 || camera[f] > 16384)
+      throw new Error(`camera.${f}: expected an integer in 2..16384, got ${camera[f]}`);
   }
   if (camera.fx <= 0 || camera.fy <= 0) throw new Error(`camera.fx/fy: expected > 0, got ${camera.fx}, ${camera.fy}`);
   return camera;
@@ -21,9 +23,17 @@ export function makeCamera(width: number, height: number, opts: Partial<CameraMo
   const hfov = ((opts.hfovDeg ?? 60) * Math.PI) / 180;
   const f = width / 2 / Math.tan(hfov / 2);
   return validateCamera({
-    width, height, fx: opts.fx ?? f, fy: opts.fy ?? opts.fx ?? f,
-    cx: opts.cx ?? (width - 1) / 2, cy: opts.cy ?? (height - 1) / 2,
-    k1: opts.k1 ?? 0, k2: opts.k2 ?? 0, p1: opts.p1 ?? 0, p2: opts.p2 ?? 0, k3: opts.k3 ?? 0,
+    width,
+    height,
+    fx: opts.fx ?? f,
+    fy: opts.fy ?? opts.fx ?? f,
+    cx: opts.cx ?? (width - 1) / 2,
+    cy: opts.cy ?? (height - 1) / 2,
+    k1: opts.k1 ?? 0,
+    k2: opts.k2 ?? 0,
+    p1: opts.p1 ?? 0,
+    p2: opts.p2 ?? 0,
+    k3: opts.k3 ?? 0,
   });
 }
 
@@ -31,10 +41,7 @@ export function makeCamera(width: number, height: number, opts: Partial<CameraMo
 export function distortNormalized(cam: CameraModel, x: number, y: number): Vec2 {
   const r2 = x * x + y * y;
   const radial = 1 + r2 * (cam.k1 + r2 * (cam.k2 + r2 * cam.k3));
-  return [
-    x * radial + 2 * cam.p1 * x * y + cam.p2 * (r2 + 2 * x * x),
-    y * radial + cam.p1 * (r2 + 2 * y * y) + 2 * cam.p2 * x * y,
-  ];
+  return [x * radial + 2 * cam.p1 * x * y + cam.p2 * (r2 + 2 * x * x), y * radial + cam.p1 * (r2 + 2 * y * y) + 2 * cam.p2 * x * y];
 }
 
 /** Camera-frame point → distorted pixel; [NaN, NaN] when the point is not in front of the camera. */
@@ -51,7 +58,8 @@ export function projectPoint(cam: CameraModel, p: Vec3): Vec2 {
 export function undistortNormalized(cam: CameraModel, xd: number, yd: number, x0 = xd, y0 = yd): Vec2 {
   const { k1, k2, k3, p1, p2 } = cam;
   if (k1 === 0 && k2 === 0 && k3 === 0 && p1 === 0 && p2 === 0) return [xd, yd];
-  let x = x0, y = y0;
+  let x = x0,
+    y = y0;
   for (let it = 0; it < 60; it++) {
     const r2 = x * x + y * y;
     const radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
@@ -64,8 +72,10 @@ export function undistortNormalized(cam: CameraModel, xd: number, yd: number, x0
     const d = radial + 2 * y * y * dR + 6 * p1 * y + 2 * p2 * x;
     const det = a * d - b * c;
     if (!(det > 1e-9)) return [NaN, NaN];
-    const sx = (d * fx - b * fy) / det, sy = (a * fy - c * fx) / det;
-    x -= sx; y -= sy;
+    const sx = (d * fx - b * fy) / det,
+      sy = (a * fy - c * fx) / det;
+    x -= sx;
+    y -= sy;
     if (Math.abs(sx) + Math.abs(sy) < 1e-14) break;
   }
   const [cx, cy] = distortNormalized(cam, x, y);
@@ -94,7 +104,11 @@ export function maxValidRadius(cam: CameraModel): number {
 }
 
 /** Undistorted rays at pixel corners (u = i - 0.5, v = j - 0.5), i in 0..W, j in 0..H, interleaved (x, y); NaN = invalid. */
-export interface UndistortionGrid { cols: number; rows: number; xy: Float64Array }
+export interface UndistortionGrid {
+  cols: number;
+  rows: number;
+  xy: Float64Array;
+}
 
 const gridCache = new Map<string, UndistortionGrid>();
 const GRID_CACHE_SIZE = 4;
@@ -108,18 +122,27 @@ export function cameraKey(c: CameraModel): string {
 export function undistortionGrid(cam: CameraModel): UndistortionGrid {
   const key = cameraKey(cam);
   const hit = gridCache.get(key);
-  if (hit) { gridCache.delete(key); gridCache.set(key, hit); return hit; }
-  const cols = cam.width + 1, rows = cam.height + 1;
+  if (hit) {
+    gridCache.delete(key);
+    gridCache.set(key, hit);
+    return hit;
+  }
+  const cols = cam.width + 1,
+    rows = cam.height + 1;
   const xy = new Float64Array(cols * rows * 2);
   for (let j = 0; j < rows; j++) {
-    let px = NaN, py = NaN;
+    let px = NaN,
+      py = NaN;
     for (let i = 0; i < cols; i++) {
-      const xd = (i - 0.5 - cam.cx) / cam.fx, yd = (j - 0.5 - cam.cy) / cam.fy;
+      const xd = (i - 0.5 - cam.cx) / cam.fx,
+        yd = (j - 0.5 - cam.cy) / cam.fy;
       let r = Number.isFinite(px) ? undistortNormalized(cam, xd, yd, px, py) : undistortNormalized(cam, xd, yd);
       if (!Number.isFinite(r[0]) && Number.isFinite(px)) r = undistortNormalized(cam, xd, yd);
-      px = r[0]; py = r[1];
+      px = r[0];
+      py = r[1];
       const k = (j * cols + i) * 2;
-      xy[k] = px; xy[k + 1] = py;
+      xy[k] = px;
+      xy[k + 1] = py;
     }
   }
   const grid = { cols, rows, xy };

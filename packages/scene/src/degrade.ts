@@ -3,32 +3,46 @@ import type { Rng } from './random.ts';
 
 /** Multiplies by a linear illumination ramp from `fromGain` to `toGain` along direction `angleRad` (0 = left → right). */
 export function applyLinearGradient(img: Float32Array, w: number, h: number, fromGain: number, toGain: number, angleRad = 0): void {
-  const dx = Math.cos(angleRad), dy = Math.sin(angleRad);
+  const dx = Math.cos(angleRad),
+    dy = Math.sin(angleRad);
   // Project the four corners to find the ramp's extent.
   const ps = [0, (w - 1) * dx, (h - 1) * dy, (w - 1) * dx + (h - 1) * dy];
-  const lo = Math.min(...ps), hi = Math.max(...ps), span = hi - lo || 1;
-  for (let j = 0; j < h; j++) for (let i = 0; i < w; i++) {
-    const t = (i * dx + j * dy - lo) / span;
-    img[j * w + i] *= fromGain + (toGain - fromGain) * t;
-  }
+  const lo = Math.min(...ps),
+    hi = Math.max(...ps),
+    span = hi - lo || 1;
+  for (let j = 0; j < h; j++)
+    for (let i = 0; i < w; i++) {
+      const t = (i * dx + j * dy - lo) / span;
+      img[j * w + i] *= fromGain + (toGain - fromGain) * t;
+    }
 }
 
 /** Multiplies by a radial illumination: `centreGain` at `centrePx`, `edgeGain` at distance `radiusPx` and beyond (smooth). */
-export function applyRadialLight(img: Float32Array, w: number, h: number, centrePx: Vec2, radiusPx: number, centreGain: number, edgeGain: number): void {
-  for (let j = 0; j < h; j++) for (let i = 0; i < w; i++) {
-    const r = Math.min(1, Math.hypot(i - centrePx[0], j - centrePx[1]) / radiusPx);
-    const s = r * r * (3 - 2 * r);
-    img[j * w + i] *= centreGain + (edgeGain - centreGain) * s;
-  }
+export function applyRadialLight(
+  img: Float32Array,
+  w: number,
+  h: number,
+  centrePx: Vec2,
+  radiusPx: number,
+  centreGain: number,
+  edgeGain: number,
+): void {
+  for (let j = 0; j < h; j++)
+    for (let i = 0; i < w; i++) {
+      const r = Math.min(1, Math.hypot(i - centrePx[0], j - centrePx[1]) / radiusPx);
+      const s = r * r * (3 - 2 * r);
+      img[j * w + i] *= centreGain + (edgeGain - centreGain) * s;
+    }
 }
 
 /** Vignetting: multiplies by 1 - strength·(d / halfDiagonal)², d from (cx, cy); clamped at 0. */
 export function applyVignette(img: Float32Array, w: number, h: number, strength: number, cx: number, cy: number): void {
-  const r2max = ((w / 2) ** 2 + (h / 2) ** 2);
-  for (let j = 0; j < h; j++) for (let i = 0; i < w; i++) {
-    const f = 1 - (strength * ((i - cx) ** 2 + (j - cy) ** 2)) / r2max;
-    img[j * w + i] *= f > 0 ? f : 0;
-  }
+  const r2max = (w / 2) ** 2 + (h / 2) ** 2;
+  for (let j = 0; j < h; j++)
+    for (let i = 0; i < w; i++) {
+      const f = 1 - (strength * ((i - cx) ** 2 + (j - cy) ** 2)) / r2max;
+      img[j * w + i] *= f > 0 ? f : 0;
+    }
 }
 
 function convolveRows(src: Float32Array, dst: Float32Array, w: number, h: number, k: Float64Array, r: number): void {
@@ -91,24 +105,34 @@ export function lineMotionBlur(img: Float32Array, w: number, h: number, dxPx: nu
   const kmap = new Map<string, number>();
   for (let s = 0; s < n; s++) {
     const t = n === 1 ? 0 : s / (n - 1) - 0.5;
-    const x = t * dxPx, y = t * dyPx;
-    const x0 = Math.floor(x), y0 = Math.floor(y), fx = x - x0, fy = y - y0;
+    const x = t * dxPx,
+      y = t * dyPx;
+    const x0 = Math.floor(x),
+      y0 = Math.floor(y),
+      fx = x - x0,
+      fy = y - y0;
     const add = (ox: number, oy: number, wgt: number): void => {
       if (wgt <= 0) return;
       const key = `${ox},${oy}`;
       kmap.set(key, (kmap.get(key) ?? 0) + wgt / n);
     };
-    add(x0, y0, (1 - fx) * (1 - fy)); add(x0 + 1, y0, fx * (1 - fy));
-    add(x0, y0 + 1, (1 - fx) * fy); add(x0 + 1, y0 + 1, fx * fy);
+    add(x0, y0, (1 - fx) * (1 - fy));
+    add(x0 + 1, y0, fx * (1 - fy));
+    add(x0, y0 + 1, (1 - fx) * fy);
+    add(x0 + 1, y0 + 1, fx * fy);
   }
-  const taps = [...kmap.entries()].map(([key, wgt]) => { const [ox, oy] = key.split(',').map(Number); return { ox, oy, wgt }; });
+  const taps = [...kmap.entries()].map(([key, wgt]) => {
+    const [ox, oy] = key.split(',').map(Number);
+    return { ox, oy, wgt };
+  });
   const src = img.slice();
   img.fill(0);
   for (const { ox, oy, wgt } of taps) {
     for (let j = 0; j < h; j++) {
       let y = j + oy;
       y = y < 0 ? 0 : y >= h ? h - 1 : y;
-      const srow = y * w, drow = j * w;
+      const srow = y * w,
+        drow = j * w;
       for (let i = 0; i < w; i++) {
         let x = i + ox;
         x = x < 0 ? 0 : x >= w ? w - 1 : x;
@@ -140,8 +164,12 @@ function inverseNormal(p: number): number {
     return (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
   }
   if (p > 1 - pl) return -inverseNormal(1 - p);
-  const q = p - 0.5, r = q * q;
-  return ((((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q) / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
+  const q = p - 0.5,
+    r = q * q;
+  return (
+    ((((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q) /
+    (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1)
+  );
 }
 
 /** Additive Gaussian read noise σ (grey levels) plus optional shot noise with variance shotNoise·value; deterministic given rng. */

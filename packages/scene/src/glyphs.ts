@@ -33,11 +33,13 @@ export const GLYPHS: Record<string, Primitive[]> = {
 export const GLYPH_ADVANCE = 0.8;
 
 function segDist(px: number, py: number, x0: number, y0: number, x1: number, y1: number): number {
-  const dx = x1 - x0, dy = y1 - y0;
+  const dx = x1 - x0,
+    dy = y1 - y0;
   const l2 = dx * dx + dy * dy;
   let t = l2 > 0 ? ((px - x0) * dx + (py - y0) * dy) / l2 : 0;
   t = t < 0 ? 0 : t > 1 ? 1 : t;
-  const ex = px - x0 - t * dx, ey = py - y0 - t * dy;
+  const ex = px - x0 - t * dx,
+    ey = py - y0 - t * dy;
   return Math.sqrt(ex * ex + ey * ey);
 }
 
@@ -57,9 +59,11 @@ export function glyphInk(prims: Primitive[], x: number, y: number, halfStroke: n
     let d: number;
     if (p.t === 'seg') d = segDist(x, y, p.x0, p.y0, p.x1, p.y1);
     else {
-      const qx = (x - p.cx) / p.rx, qy = (y - p.cy) / p.ry;
+      const qx = (x - p.cx) / p.rx,
+        qy = (y - p.cy) / p.ry;
       const q = Math.sqrt(qx * qx + qy * qy);
-      const gx = (x - p.cx) / (p.rx * p.rx), gy = (y - p.cy) / (p.ry * p.ry);
+      const gx = (x - p.cx) / (p.rx * p.rx),
+        gy = (y - p.cy) / (p.ry * p.ry);
       const gl = q > 1e-9 ? Math.sqrt(gx * gx + gy * gy) / q : 1 / Math.min(p.rx, p.ry);
       d = Math.abs(q - 1) / gl;
       if (d > halfStroke * 1.5) continue; // far from the full ellipse, hence from the arc
@@ -67,8 +71,10 @@ export function glyphInk(prims: Primitive[], x: number, y: number, halfStroke: n
         let th = Math.atan2(qy, qx);
         if (th < p.from) th += 2 * Math.PI;
         if (!(th >= p.from && th <= p.to)) {
-          const ax = x - p.cx - p.rx * Math.cos(p.from), ay = y - p.cy - p.ry * Math.sin(p.from);
-          const bx = x - p.cx - p.rx * Math.cos(p.to), by = y - p.cy - p.ry * Math.sin(p.to);
+          const ax = x - p.cx - p.rx * Math.cos(p.from),
+            ay = y - p.cy - p.ry * Math.sin(p.from);
+          const bx = x - p.cx - p.rx * Math.cos(p.to),
+            by = y - p.cy - p.ry * Math.sin(p.to);
           d = Math.sqrt(Math.min(ax * ax + ay * ay, bx * bx + by * by));
         }
       }

@@ -8,7 +8,12 @@ import { renderScene } from './render.ts';
 import { makeCamera } from './camera.ts';
 
 const dir = mkdtempSync(join(tmpdir(), 'roundel-scene-'));
-const frame = renderScene({ camera: makeCamera(320, 240), objects: [{ kind: 'roundel', position: [0, 0, 0.6], R: [1, 0, 0, 0, 1, 0, 0, 0, 1] }], noiseSigma: 3, seed: 2 });
+const frame = renderScene({
+  camera: makeCamera(320, 240),
+  objects: [{ kind: 'roundel', position: [0, 0, 0.6], R: [1, 0, 0, 0, 1, 0, 0, 0, 1] }],
+  noiseSigma: 3,
+  seed: 2,
+});
 
 describe('PNG', () => {
   it('round-trips an 8-bit greyscale image through pngjs', () => {
@@ -77,7 +82,10 @@ describe('Y4M', () => {
     const path = join(dir, 'b.y4m');
     const buf = new Uint8Array(320 * 240);
     async function* gen(): AsyncGenerator<Uint8Array> {
-      for (let k = 0; k < 40; k++) { buf.fill(k); yield buf; }
+      for (let k = 0; k < 40; k++) {
+        buf.fill(k);
+        yield buf;
+      }
     }
     await writeY4M(path, gen(), 320, 240, 15);
     const data = readFileSync(path);
@@ -89,9 +97,12 @@ describe('Y4M', () => {
   it('limitedRange maps grey 0..255 to Y 16..235', async () => {
     const path = join(dir, 'd.y4m');
     const f = new Uint8Array(320 * 240);
-    f[0] = 0; f[1] = 255; f[2] = 128;
+    f[0] = 0;
+    f[1] = 255;
+    f[2] = 128;
     await writeY4M(path, [f], 320, 240, 30, { limitedRange: true });
-    const data = readFileSync(path), o = y4mHeader(320, 240, 30).length + 6;
+    const data = readFileSync(path),
+      o = y4mHeader(320, 240, 30).length + 6;
     expect([data[o], data[o + 1], data[o + 2]]).toEqual([16, 235, 126]);
   });
 

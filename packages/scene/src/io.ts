@@ -4,8 +4,10 @@ import jpeg from 'jpeg-js';
 import type { RenderedFrame } from './types.ts';
 
 function checkImage(fn: string, luma: Uint8Array, w: number, h: number): void {
-  if (!Number.isInteger(w) || !Number.isInteger(h) || w < 1 || h < 1) throw new Error(`${fn}: width/height must be positive integers, got ${w}x${h}`);
-  if (!(luma instanceof Uint8Array) || luma.length < w * h) throw new Error(`${fn}: luma must be a Uint8Array of at least width*height = ${w * h} bytes, got ${luma?.length}`);
+  if (!Number.isInteger(w) || !Number.isInteger(h) || w < 1 || h < 1)
+    throw new Error(`${fn}: width/height must be positive integers, got ${w}x${h}`);
+  if (!(luma instanceof Uint8Array) || luma.length < w * h)
+    throw new Error(`${fn}: luma must be a Uint8Array of at least width*height = ${w * h} bytes, got ${luma?.length}`);
 }
 
 /** 8-bit greyscale PNG (colour type 0). */
@@ -35,7 +37,10 @@ export function encodeJPEG(luma: Uint8Array, w: number, h: number, quality = 85)
   const rgba = Buffer.alloc(w * h * 4);
   for (let p = 0; p < w * h; p++) {
     const v = luma[p];
-    rgba[p * 4] = v; rgba[p * 4 + 1] = v; rgba[p * 4 + 2] = v; rgba[p * 4 + 3] = 255;
+    rgba[p * 4] = v;
+    rgba[p * 4 + 1] = v;
+    rgba[p * 4 + 2] = v;
+    rgba[p * 4 + 3] = 255;
   }
   return jpeg.encode({ data: rgba, width: w, height: h }, quality).data;
 }
@@ -45,7 +50,9 @@ export function decodeJPEG(buf: Uint8Array): { width: number; height: number; lu
   const img = jpeg.decode(buf, { useTArray: true, formatAsRGBA: true });
   const luma = new Uint8Array(img.width * img.height);
   for (let p = 0; p < luma.length; p++) {
-    const r = img.data[p * 4], g = img.data[p * 4 + 1], b = img.data[p * 4 + 2];
+    const r = img.data[p * 4],
+      g = img.data[p * 4 + 1],
+      b = img.data[p * 4 + 2];
     luma[p] = Math.round(0.299 * r + 0.587 * g + 0.114 * b);
   }
   return { width: img.width, height: img.height, luma };
@@ -68,7 +75,8 @@ function fpsRatio(fps: number): string {
 
 /** YUV4MPEG2 stream header, e.g. "YUV4MPEG2 W640 H480 F30:1 Ip A1:1 C420jpeg\n". */
 export function y4mHeader(w: number, h: number, fps = 30): string {
-  if (!Number.isInteger(w) || !Number.isInteger(h) || w < 2 || h < 2 || w % 2 || h % 2) throw new Error(`y4m: width and height must be even integers >= 2, got ${w}x${h}`);
+  if (!Number.isInteger(w) || !Number.isInteger(h) || w < 2 || h < 2 || w % 2 || h % 2)
+    throw new Error(`y4m: width and height must be even integers >= 2, got ${w}x${h}`);
   return `YUV4MPEG2 W${w} H${h} F${fpsRatio(fps)} Ip A1:1 C420jpeg\n`;
 }
 
@@ -84,7 +92,8 @@ export interface Y4MOptions {
 
 /** Streams grey frames to a .y4m file (chroma planes 128) without holding the video in memory. */
 export class Y4MWriter {
-  readonly width: number; readonly height: number;
+  readonly width: number;
+  readonly height: number;
   frames = 0;
   private readonly stream: WriteStream;
   private readonly chroma: Buffer;
@@ -94,14 +103,23 @@ export class Y4MWriter {
   private readonly lut = new Uint8Array(256);
 
   /** `limitedRange` maps grey 0..255 to Y 16..235 so a page that sees Chromium's BT.601 limited-range RGB gets the original grey values back. */
-  constructor(readonly path: string, width: number, height: number, fps = 30, opts: Y4MOptions = {}) {
+  constructor(
+    readonly path: string,
+    width: number,
+    height: number,
+    fps = 30,
+    opts: Y4MOptions = {},
+  ) {
     const header = y4mHeader(width, height, fps);
-    this.width = width; this.height = height;
+    this.width = width;
+    this.height = height;
     this.limitedRange = !!opts.limitedRange;
     for (let v = 0; v < 256; v++) this.lut[v] = Math.round(16 + (v * 219) / 255);
     this.chroma = Buffer.alloc((width * height) / 2, 128);
     this.stream = createWriteStream(path);
-    this.stream.on('error', (e) => { this.error = e; });
+    this.stream.on('error', (e) => {
+      this.error = e;
+    });
     this.stream.write(header);
   }
 
@@ -117,16 +135,23 @@ export class Y4MWriter {
     this.stream.write(y);
     const ok = this.stream.write(this.chroma);
     this.frames++;
-    if (!ok) await new Promise<void>((resolve, reject) => {
-      const onErr = (e: Error): void => reject(e);
-      this.stream.once('error', onErr);
-      this.stream.once('drain', () => { this.stream.off('error', onErr); resolve(); });
-    });
+    if (!ok)
+      await new Promise<void>((resolve, reject) => {
+        const onErr = (e: Error): void => reject(e);
+        this.stream.once('error', onErr);
+        this.stream.once('drain', () => {
+          this.stream.off('error', onErr);
+          resolve();
+        });
+      });
   }
 
   async close(): Promise<void> {
     await new Promise<void>((resolve, reject) => {
-      if (this.error) { reject(this.error); return; }
+      if (this.error) {
+        reject(this.error);
+        return;
+      }
       this.stream.once('error', reject);
       this.stream.end(() => resolve());
     });
@@ -135,7 +160,12 @@ export class Y4MWriter {
 
 /** Writes all frames (Iterable or AsyncIterable of grey Uint8Arrays) to a .y4m file; returns the frame count and bytes written. */
 export async function writeY4M(
-  path: string, frames: Iterable<Uint8Array> | AsyncIterable<Uint8Array>, w: number, h: number, fps = 30, opts: Y4MOptions = {},
+  path: string,
+  frames: Iterable<Uint8Array> | AsyncIterable<Uint8Array>,
+  w: number,
+  h: number,
+  fps = 30,
+  opts: Y4MOptions = {},
 ): Promise<{ frames: number; bytes: number }> {
   const writer = new Y4MWriter(path, w, h, fps, opts);
   try {

@@ -3,8 +3,21 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { afterAll, describe, expect, it } from 'vitest';
 import {
-  cameraTruth, customScene, gridScene, lineScene, makeRig, phaseFrames, readFrameStamp, renderMultiCamScene, sceneTruth,
-  toOriginFrame, Trajectory, trueFloorPoseInOriginFrame, worldToCamera, writeFrameStamp, type MultiCamScene,
+  cameraTruth,
+  customScene,
+  gridScene,
+  lineScene,
+  makeRig,
+  phaseFrames,
+  readFrameStamp,
+  renderMultiCamScene,
+  sceneTruth,
+  toOriginFrame,
+  Trajectory,
+  trueFloorPoseInOriginFrame,
+  worldToCamera,
+  writeFrameStamp,
+  type MultiCamScene,
 } from './multicam.ts';
 import { y4mHeader } from './io.ts';
 
@@ -82,7 +95,12 @@ describe('trajectory', () => {
 });
 
 describe('scenes', () => {
-  const seesWhole = (scene: MultiCamScene, f: number) => scene.rig.cameras.map((c) => cameraTruth(scene, c, sceneTruth(scene, f)).filter((t) => t.inFrame).map((t) => t.target));
+  const seesWhole = (scene: MultiCamScene, f: number) =>
+    scene.rig.cameras.map((c) =>
+      cameraTruth(scene, c, sceneTruth(scene, f))
+        .filter((t) => t.inFrame)
+        .map((t) => t.target),
+    );
 
   it('line of three: the wand holds still in both overlaps, the crossing visits every camera out and back', () => {
     const scene = lineScene({ cameras: 3, seed: 3 });
@@ -91,7 +109,10 @@ describe('scenes', () => {
     expect(w0).toBe(0);
     expect(c0).toBe(w1);
     // still frames seen whole by both cameras of each overlap during the wand
-    for (const pair of [[0, 1], [1, 2]]) {
+    for (const pair of [
+      [0, 1],
+      [1, 2],
+    ]) {
       let still = 0;
       for (let f = w0; f < w1; f++) {
         const seen = seesWhole(scene, f);
@@ -103,7 +124,10 @@ describe('scenes', () => {
     const visits: number[] = [];
     for (let f = c0; f < c1; f++) {
       const seen = seesWhole(scene, f);
-      expect(seen.some((s) => s.length > 0), `frame ${f} seen`).toBe(true);
+      expect(
+        seen.some((s) => s.length > 0),
+        `frame ${f} seen`,
+      ).toBe(true);
       const only = seen.flatMap((s, k) => (s.length ? [k] : []));
       if (only.length === 1 && visits.at(-1) !== only[0]) visits.push(only[0]);
     }
@@ -132,7 +156,8 @@ describe('scenes', () => {
 
 describe('frame stamp', () => {
   it('round-trips every index through the chroma plane and rejects a plane without one', () => {
-    const cw = 320, u = new Uint8Array(cw * 240).fill(128);
+    const cw = 320,
+      u = new Uint8Array(cw * 240).fill(128);
     expect(readFrameStamp(u, cw)).toBe(-1);
     for (const i of [0, 1, 2, 255, 256, 1234, 65535]) {
       writeFrameStamp(u, cw, i);
@@ -152,7 +177,10 @@ describe('renderMultiCamScene', () => {
     const r = renderMultiCamScene(scene, dir);
     const ms = Date.now() - t0;
     expect(r.cached).toBe(false);
-    const W = 320, H = 240, frameBytes = 6 + W * H * 1.5, header = y4mHeader(W, H, 10).length;
+    const W = 320,
+      H = 240,
+      frameBytes = 6 + W * H * 1.5,
+      header = y4mHeader(W, H, 10).length;
     for (const cam of rig.cameras) {
       const buf = readFileSync(r.videos[cam.slot].y4m);
       expect(buf.subarray(0, header).toString()).toBe(y4mHeader(W, H, 10));

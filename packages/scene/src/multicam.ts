@@ -69,7 +69,8 @@ export function makeRig(o: RigOptions): Rig {
   const spacingM: [number, number] = o.spacingM ?? [round3(footprintM[0] * (1 - ov)), round3(footprintM[1] * (1 - ov))];
   if (!(spacingM[0] > 0 && spacingM[1] > 0)) throw new Error(`rig: spacingM must be positive, got ${spacingM}`);
   const pe = o.placementErrors === false ? { maxYawDeg: 0, maxPositionM: 0 } : (o.placementErrors ?? {});
-  const maxYaw = pe.maxYawDeg ?? 1, maxPos = pe.maxPositionM ?? 0.01;
+  const maxYaw = pe.maxYawDeg ?? 1,
+    maxPos = pe.maxPositionM ?? 0.01;
   if (!(maxYaw >= 0 && maxYaw <= 10)) throw new Error(`rig: placementErrors.maxYawDeg must be in [0, 10], got ${maxYaw}`);
   if (!(maxPos >= 0 && maxPos <= 0.2)) throw new Error(`rig: placementErrors.maxPositionM must be in [0, 0.2] m, got ${maxPos}`);
   const rng = createRng((('seed' in pe ? pe.seed : undefined) ?? 1) * 7919 + 13);
@@ -77,12 +78,19 @@ export function makeRig(o: RigOptions): Rig {
   for (let r = 0; r < o.rows; r++)
     for (let c = 0; c < o.cols; c++) {
       const yawDeg = rng.uniform(-maxYaw, maxYaw);
-      const rad = maxPos * Math.sqrt(rng.uniform(0, 1)), dir = rng.uniform(0, 2 * Math.PI);
+      const rad = maxPos * Math.sqrt(rng.uniform(0, 1)),
+        dir = rng.uniform(0, 2 * Math.PI);
       const error = { yawDeg, dxM: rad * Math.cos(dir), dyM: rad * Math.sin(dir) };
       const nominalM: Vec3 = [c * spacingM[0], -r * spacingM[1], heightM];
       cameras.push({
-        slot: `r${r}c${c}`, row: r, col: c, model, nominalM,
-        positionM: [nominalM[0] + error.dxM, nominalM[1] + error.dyM, heightM], yawRad: (yawDeg * Math.PI) / 180, error,
+        slot: `r${r}c${c}`,
+        row: r,
+        col: c,
+        model,
+        nominalM,
+        positionM: [nominalM[0] + error.dxM, nominalM[1] + error.dyM, heightM],
+        yawRad: (yawDeg * Math.PI) / 180,
+        error,
       });
     }
   return { rows: o.rows, cols: o.cols, heightM, spacingM, footprintM, cameras };
@@ -92,7 +100,8 @@ const round3 = (x: number) => Math.round(x * 1000) / 1000;
 
 /** `world ← camera` rotation (row-major) of a downward camera with yaw: Rz(yaw) · diag(1, −1, −1). */
 export function worldFromCameraR(yawRad: number): number[] {
-  const c = Math.cos(yawRad), s = Math.sin(yawRad);
+  const c = Math.cos(yawRad),
+    s = Math.sin(yawRad);
   return [c, s, 0, s, -c, 0, 0, 0, -1];
 }
 
@@ -110,8 +119,10 @@ export function worldToCamera(cam: RigCamera, p: Vec3): Vec3 {
 export function toOriginFrame(rig: Rig, p: Vec2, originSlot = 'r0c0'): Vec2 {
   const o = rig.cameras.find((c) => c.slot === originSlot);
   if (!o) throw new Error(`rig: no camera in ${originSlot}`);
-  const c = Math.cos(o.yawRad), s = Math.sin(o.yawRad);
-  const dx = p[0] - o.positionM[0], dy = p[1] - o.positionM[1];
+  const c = Math.cos(o.yawRad),
+    s = Math.sin(o.yawRad);
+  const dx = p[0] - o.positionM[0],
+    dy = p[1] - o.positionM[1];
   return [c * dx + s * dy + o.nominalM[0], -s * dx + c * dy + o.nominalM[1]];
 }
 
@@ -128,7 +139,11 @@ export function trueFloorPoseInOriginFrame(rig: Rig, slot: string, originSlot = 
 // ---------------------------------------------------------------- robot-like trajectories
 
 /** One leg: drive (turning in place first) to `to` at up to `speedMps`, then wait `holdS`. */
-export interface Leg { to: Vec2; speedMps?: number; holdS?: number }
+export interface Leg {
+  to: Vec2;
+  speedMps?: number;
+  holdS?: number;
+}
 
 export interface TrajectoryOptions {
   start: Vec2;
@@ -146,11 +161,30 @@ export interface TrajectoryOptions {
 }
 
 /** Anything that moves a marker: pose as a function of scene seconds. */
-export interface Motion { readonly durationS: number; at(tS: number): TrajectorySample }
+export interface Motion {
+  readonly durationS: number;
+  at(tS: number): TrajectorySample;
+}
 
-export interface TrajectorySample { x: number; y: number; headingRad: number; speedMps: number }
+export interface TrajectorySample {
+  x: number;
+  y: number;
+  headingRad: number;
+  speedMps: number;
+}
 
-interface Seg { t0: number; t1: number; kind: 'hold' | 'turn' | 'move'; from: Vec2; to: Vec2; h0: number; h1: number; len: number; vmax: number; acc: number }
+interface Seg {
+  t0: number;
+  t1: number;
+  kind: 'hold' | 'turn' | 'move';
+  from: Vec2;
+  to: Vec2;
+  h0: number;
+  h1: number;
+  len: number;
+  vmax: number;
+  acc: number;
+}
 
 /**
  * A differential-drive robot: stands, turns in place toward the next waypoint, drives there on a trapezoidal speed
@@ -161,7 +195,9 @@ export class Trajectory implements Motion {
   private readonly segs: Seg[] = [];
 
   constructor(o: TrajectoryOptions) {
-    const speed = o.speedMps ?? 0.2, acc = o.accelMps2 ?? 0.5, turn = o.turnRateRadps ?? Math.PI / 2;
+    const speed = o.speedMps ?? 0.2,
+      acc = o.accelMps2 ?? 0.5,
+      turn = o.turnRateRadps ?? Math.PI / 2;
     if (!(speed > 0 && speed <= 5)) throw new Error(`trajectory: speedMps must be in (0, 5] m/s, got ${speed}`);
     if (!(acc > 0)) throw new Error(`trajectory: accelMps2 must be > 0, got ${acc}`);
     if (!(turn > 0)) throw new Error(`trajectory: turnRateRadps must be > 0, got ${turn}`);
@@ -169,7 +205,10 @@ export class Trajectory implements Motion {
     let p: Vec2 = [...o.start];
     const firstTo = o.legs.find((l) => Math.hypot(l.to[0] - p[0], l.to[1] - p[1]) > 1e-9)?.to;
     let h = o.headingRad ?? (firstTo ? Math.atan2(firstTo[1] - p[1], firstTo[0] - p[0]) : 0);
-    const push = (s: Omit<Seg, 't0' | 't1'>, dur: number) => { this.segs.push({ ...s, t0: t, t1: t + dur }); t += dur; };
+    const push = (s: Omit<Seg, 't0' | 't1'>, dur: number) => {
+      this.segs.push({ ...s, t0: t, t1: t + dur });
+      t += dur;
+    };
     if (o.startHoldS) push({ kind: 'hold', from: p, to: p, h0: h, h1: h, len: 0, vmax: 0, acc }, o.startHoldS);
     o.legs.forEach((leg, i) => {
       if (!leg.to.every(Number.isFinite)) throw new Error(`trajectory: legs[${i}].to must be two finite numbers`);
@@ -179,7 +218,8 @@ export class Trajectory implements Motion {
       if (len > 1e-9) {
         const target = Math.atan2(leg.to[1] - p[1], leg.to[0] - p[0]);
         const dh = Math.atan2(Math.sin(target - h), Math.cos(target - h));
-        if (Math.abs(dh) > 1e-6 && (o.turnInPlace ?? true)) push({ kind: 'turn', from: p, to: p, h0: h, h1: h + dh, len: 0, vmax: 0, acc }, Math.abs(dh) / turn);
+        if (Math.abs(dh) > 1e-6 && (o.turnInPlace ?? true))
+          push({ kind: 'turn', from: p, to: p, h0: h, h1: h + dh, len: 0, vmax: 0, acc }, Math.abs(dh) / turn);
         if (o.turnInPlace ?? true) h += dh;
         // trapezoid (or triangle when the leg is too short to reach v)
         const vmax = Math.min(v, Math.sqrt(acc * len));
@@ -197,18 +237,31 @@ export class Trajectory implements Motion {
   at(tS: number): TrajectorySample {
     const t = Math.min(Math.max(tS, 0), this.durationS);
     let s = this.segs[this.segs.length - 1];
-    for (const x of this.segs) if (t < x.t1) { s = x; break; }
+    for (const x of this.segs)
+      if (t < x.t1) {
+        s = x;
+        break;
+      }
     const dt = Math.min(t - s.t0, s.t1 - s.t0);
     if (s.kind === 'hold') return { x: s.from[0], y: s.from[1], headingRad: s.h1, speedMps: 0 };
     if (s.kind === 'turn') {
       const f = s.t1 > s.t0 ? dt / (s.t1 - s.t0) : 1;
       return { x: s.from[0], y: s.from[1], headingRad: s.h0 + f * (s.h1 - s.h0), speedMps: 0 };
     }
-    const ta = s.vmax / s.acc, T = s.t1 - s.t0;
+    const ta = s.vmax / s.acc,
+      T = s.t1 - s.t0;
     let d: number, v: number;
-    if (dt < ta) { d = 0.5 * s.acc * dt * dt; v = s.acc * dt; }
-    else if (dt < T - ta) { d = 0.5 * s.vmax * ta + s.vmax * (dt - ta); v = s.vmax; }
-    else { const r = T - dt; d = s.len - 0.5 * s.acc * r * r; v = s.acc * r; }
+    if (dt < ta) {
+      d = 0.5 * s.acc * dt * dt;
+      v = s.acc * dt;
+    } else if (dt < T - ta) {
+      d = 0.5 * s.vmax * ta + s.vmax * (dt - ta);
+      v = s.vmax;
+    } else {
+      const r = T - dt;
+      d = s.len - 0.5 * s.acc * r * r;
+      v = s.acc * r;
+    }
     const f = Math.min(1, d / s.len);
     return { x: s.from[0] + f * (s.to[0] - s.from[0]), y: s.from[1] + f * (s.to[1] - s.from[1]), headingRad: s.h0, speedMps: v };
   }
@@ -222,7 +275,11 @@ export interface SceneTarget {
   visibleS?: [number, number];
 }
 
-export interface Phase { name: string; fromS: number; toS: number }
+export interface Phase {
+  name: string;
+  fromS: number;
+  toS: number;
+}
 
 export interface MultiCamScene {
   name: string;
@@ -276,7 +333,11 @@ function wandLegs(centre: Vec2, acrossX: boolean, halfAcross: number, halfAlong:
   for (let i = 0; i < n; i++) {
     const along = -halfAlong + (2 * halfAlong * i) / (n - 1);
     const across = i % 2 ? halfAcross : -halfAcross;
-    legs.push({ to: acrossX ? [centre[0] + across, centre[1] + along] : [centre[0] + along, centre[1] + across], speedMps: WAND_SPEED_MPS, holdS });
+    legs.push({
+      to: acrossX ? [centre[0] + across, centre[1] + along] : [centre[0] + along, centre[1] + across],
+      speedMps: WAND_SPEED_MPS,
+      holdS,
+    });
   }
   // and back over the same spots (a there-and-back wand cancels any timing bias between the two cameras)
   for (let i = n - 2; i >= 0; i--) legs.push({ ...legs[i] });
@@ -287,7 +348,9 @@ function wandLegs(centre: Vec2, acrossX: boolean, halfAcross: number, halfAlong:
  * The wand: held still 2 s at each spot and moved briskly between spots (0.6 m/s, 1.5 m/s²), so that well over half of
  * every overlap's observation pairs are of a still marker.
  */
-const WAND_HOLD_S = 2, WAND_SPEED_MPS = 0.6, WAND_ACCEL_MPS2 = 1.5;
+const WAND_HOLD_S = 2,
+  WAND_SPEED_MPS = 0.6,
+  WAND_ACCEL_MPS2 = 1.5;
 
 /** Seconds the markers stand still after the crossing, so the phones' videos do not loop while the run is evaluated. */
 const TAIL_S = 3;
@@ -299,7 +362,8 @@ function checkFps(fps: number): number {
 
 /** A scene from its parts (phases must cover the video; its length is the latest phase end). */
 export function customScene(name: string, rig: Rig, targets: SceneTarget[], phases: Phase[], o: SceneOptions = {}): MultiCamScene {
-  if (!/^[A-Za-z0-9_-]{1,40}$/.test(name)) throw new Error(`scene: name must be 1-40 letters, digits, '-' or '_', got ${JSON.stringify(name)}`);
+  if (!/^[A-Za-z0-9_-]{1,40}$/.test(name))
+    throw new Error(`scene: name must be 1-40 letters, digits, '-' or '_', got ${JSON.stringify(name)}`);
   if (!phases.length) throw new Error('scene: phases must not be empty');
   return baseScene(name, rig, o, targets, phases);
 }
@@ -308,20 +372,32 @@ function baseScene(name: string, rig: Rig, o: SceneOptions, targets: SceneTarget
   const fps = checkFps(o.fps ?? 15);
   const durationS = Math.max(...phases.map((p) => p.toS));
   for (const [slot, lag] of Object.entries(o.videoLagS ?? {})) {
-    if (!rig.cameras.some((c) => c.slot === slot)) throw new Error(`scene: videoLagS key ${JSON.stringify(slot)} is not a camera of the rig`);
+    if (!rig.cameras.some((c) => c.slot === slot))
+      throw new Error(`scene: videoLagS key ${JSON.stringify(slot)} is not a camera of the rig`);
     if (!(lag >= 0 && lag <= 2)) throw new Error(`scene: videoLagS.${slot} must be in [0, 2] s, got ${lag}`);
   }
   return {
-    name, rig, fps, frames: Math.ceil(durationS * fps), targets, phases,
-    outerDiameterM: 0.122, innerDiameterM: 0.05, markerHeightM: 0,
-    noiseSigma: o.noiseSigma ?? 1.5, supersample: o.supersample ?? 4, background: 110, seed: o.seed ?? 1,
+    name,
+    rig,
+    fps,
+    frames: Math.ceil(durationS * fps),
+    targets,
+    phases,
+    outerDiameterM: 0.122,
+    innerDiameterM: 0.05,
+    markerHeightM: 0,
+    noiseSigma: o.noiseSigma ?? 1.5,
+    supersample: o.supersample ?? 4,
+    background: 110,
+    seed: o.seed ?? 1,
     ...(o.videoLagS && Object.keys(o.videoLagS).length ? { videoLagS: { ...o.videoLagS } } : {}),
   };
 }
 
 /** The stop-and-go wand through every overlap of a line rig (1 × K), starting with a 2 s hold under the first camera. */
 export function lineWand(rig: Rig): Trajectory {
-  const [sx] = rig.spacingM, [fw, fh] = rig.footprintM;
+  const [sx] = rig.spacingM,
+    [fw, fh] = rig.footprintM;
   const legs: Leg[] = [];
   for (let c = 0; c + 1 < rig.cols; c++) legs.push(...wandLegs([(c + 0.5) * sx, 0], true, (fw - sx) * 0.22, fh * 0.3, WAND_HOLD_S, 3));
   return new Trajectory({ start: [0, 0], startHoldS: 2, legs, speedMps: WAND_SPEED_MPS, accelMps2: WAND_ACCEL_MPS2, turnInPlace: false });
@@ -332,7 +408,10 @@ export function stepsMotion(points: Vec2[], dwellS: number): Motion {
   if (!points.length || !(dwellS > 0)) throw new Error('stepsMotion: needs at least one point and dwellS > 0');
   return {
     durationS: points.length * dwellS,
-    at: (t) => { const p = points[Math.min(points.length - 1, Math.max(0, Math.floor(t / dwellS)))]; return { x: p[0], y: p[1], headingRad: 0, speedMps: 0 }; },
+    at: (t) => {
+      const p = points[Math.min(points.length - 1, Math.max(0, Math.floor(t / dwellS)))];
+      return { x: p[0], y: p[1], headingRad: 0, speedMps: 0 };
+    },
   };
 }
 
@@ -344,17 +423,22 @@ export function lineScene(o: SceneOptions & { cameras?: number } = {}): MultiCam
   const K = o.cameras ?? 3;
   if (!Number.isInteger(K) || K < 2 || K > 8) throw new Error(`lineScene: cameras must be an integer in [2, 8], got ${K}`);
   const rig = makeRig({ rows: 1, cols: K, ...o.rig, placementErrors: o.rig?.placementErrors ?? { seed: o.seed ?? 1 } });
-  const [sx] = rig.spacingM, [fw, fh] = rig.footprintM;
+  const [sx] = rig.spacingM,
+    [fw, fh] = rig.footprintM;
   const v = o.speedMps ?? 0.3;
   if (o.passes !== undefined) {
-    if (!Number.isInteger(o.passes) || o.passes < 1 || o.passes > 20) throw new Error(`lineScene: passes must be an integer in [1, 20], got ${o.passes}`);
+    if (!Number.isInteger(o.passes) || o.passes < 1 || o.passes > 20)
+      throw new Error(`lineScene: passes must be an integer in [1, 20], got ${o.passes}`);
     // from under the first camera's far side to the last camera's and back, each pass on its own line across the row
-    const x0 = -fw * 0.3, x1 = (K - 1) * sx + fw * 0.3, w = fh * 0.18;
+    const x0 = -fw * 0.3,
+      x1 = (K - 1) * sx + fw * 0.3,
+      w = fh * 0.18;
     const lineY = (p: number) => (Math.floor(p / 2) % 2 ? -w : w) * (p % 2 ? -1 : 1);
     const legsOf = (from: number, n: number): Leg[] => {
       const legs: Leg[] = [];
       for (let p = from; p < from + n; p++) {
-        const y = lineY(p), prevY = p ? lineY(p - 1) : w;
+        const y = lineY(p),
+          prevY = p ? lineY(p - 1) : w;
         if (y !== prevY) legs.push({ to: [p % 2 ? x1 : x0, y] });
         legs.push({ to: [p % 2 ? x0 : x1, y], holdS: 0.5 });
       }
@@ -362,17 +446,31 @@ export function lineScene(o: SceneOptions & { cameras?: number } = {}): MultiCam
     };
     const passes = new Trajectory({ start: [x0, w], startHoldS: 2, legs: legsOf(0, o.passes), speedMps: v, accelMps2: 1 });
     const last = passes.at(passes.durationS);
-    const next = new Trajectory({ start: [last.x, last.y], headingRad: last.headingRad, legs: legsOf(o.passes, 1), speedMps: v, accelMps2: 1 });
-    const tp = passes.durationS, tc = tp + next.durationS;
-    return baseScene(`line${K}p${o.passes}`, rig, o, [{ trajectory: chain(passes, next) }], [
-      { name: 'preroll', fromS: 0, toS: 2 },
-      { name: 'wand', fromS: 0, toS: tp },
-      { name: 'crossing', fromS: tp, toS: tc },
-      { name: 'tail', fromS: tc, toS: tc + TAIL_S },
-    ]);
+    const next = new Trajectory({
+      start: [last.x, last.y],
+      headingRad: last.headingRad,
+      legs: legsOf(o.passes, 1),
+      speedMps: v,
+      accelMps2: 1,
+    });
+    const tp = passes.durationS,
+      tc = tp + next.durationS;
+    return baseScene(
+      `line${K}p${o.passes}`,
+      rig,
+      o,
+      [{ trajectory: chain(passes, next) }],
+      [
+        { name: 'preroll', fromS: 0, toS: 2 },
+        { name: 'wand', fromS: 0, toS: tp },
+        { name: 'crossing', fromS: tp, toS: tc },
+        { name: 'tail', fromS: tc, toS: tc + TAIL_S },
+      ],
+    );
   }
   const wand = lineWand(rig);
-  const endX = (K - 1) * sx + fw * 0.22, weave = fh * 0.18;
+  const endX = (K - 1) * sx + fw * 0.22,
+    weave = fh * 0.18;
   // out weaving through every overlap at cruise speed (stopping under camera centres), back on the other side
   // from the last overlap to the far end, back to the first camera's far side, and forward again to the second camera:
   // every overlap is crossed in both directions
@@ -381,13 +479,20 @@ export function lineScene(o: SceneOptions & { cameras?: number } = {}): MultiCam
   crossLegs.push({ to: [-fw * 0.2, 0], holdS: 0.5 }, { to: [sx, 0], holdS: 1 });
   const last = wand.at(wand.durationS);
   const cross = new Trajectory({ start: [last.x, last.y], headingRad: last.headingRad, legs: crossLegs, speedMps: v });
-  const tw = wand.durationS, tc = tw + cross.durationS;
-  return baseScene(`line${K}`, rig, o, [{ trajectory: chain(wand, cross) }], [
-    { name: 'preroll', fromS: 0, toS: 2 },
-    { name: 'wand', fromS: 0, toS: tw },
-    { name: 'crossing', fromS: tw, toS: tc },
-    { name: 'tail', fromS: tc, toS: tc + TAIL_S },
-  ]);
+  const tw = wand.durationS,
+    tc = tw + cross.durationS;
+  return baseScene(
+    `line${K}`,
+    rig,
+    o,
+    [{ trajectory: chain(wand, cross) }],
+    [
+      { name: 'preroll', fromS: 0, toS: 2 },
+      { name: 'wand', fromS: 0, toS: tw },
+      { name: 'crossing', fromS: tw, toS: tc },
+      { name: 'tail', fromS: tc, toS: tc + TAIL_S },
+    ],
+  );
 }
 
 /**
@@ -396,22 +501,35 @@ export function lineScene(o: SceneOptions & { cameras?: number } = {}): MultiCam
  */
 export function gridScene(o: SceneOptions = {}): MultiCamScene {
   const rig = makeRig({ rows: 2, cols: 2, ...o.rig, placementErrors: o.rig?.placementErrors ?? { seed: o.seed ?? 1 } });
-  const [sx, sy] = rig.spacingM, [fw, fh] = rig.footprintM;
-  const ovx = fw - sx, ovy = fh - sy;
+  const [sx, sy] = rig.spacingM,
+    [fw, fh] = rig.footprintM;
+  const ovx = fw - sx,
+    ovy = fh - sy;
   // a "+" through the vertical strip every column pair shares and the horizontal strip every row pair shares; the
   // centre spot is seen by all four cameras
-  const ax = ovx * 0.22, ay = ovy * 0.22, ly = fh * 0.3, lx = fw * 0.3;
-  const hold = WAND_HOLD_S, v0 = WAND_SPEED_MPS;
+  const ax = ovx * 0.22,
+    ay = ovy * 0.22,
+    ly = fh * 0.3,
+    lx = fw * 0.3;
+  const hold = WAND_HOLD_S,
+    v0 = WAND_SPEED_MPS;
   const spots: Vec2[] = [
-    [sx / 2 - ax, ly], [sx / 2 + ax, 0], [sx / 2 - ax, -sy / 2 + ay], // down the vertical strip…
-    [sx / 2 + ax, -sy], [sx / 2 - ax, -sy - ly],
-    [sx + lx, -sy / 2 - ay], [sx, -sy / 2 + ay], [sx / 2 + ax, -sy / 2 - ay], // …then along the horizontal one
-    [0, -sy / 2 + ay], [-lx, -sy / 2 - ay],
+    [sx / 2 - ax, ly],
+    [sx / 2 + ax, 0],
+    [sx / 2 - ax, -sy / 2 + ay], // down the vertical strip…
+    [sx / 2 + ax, -sy],
+    [sx / 2 - ax, -sy - ly],
+    [sx + lx, -sy / 2 - ay],
+    [sx, -sy / 2 + ay],
+    [sx / 2 + ax, -sy / 2 - ay], // …then along the horizontal one
+    [0, -sy / 2 + ay],
+    [-lx, -sy / 2 - ay],
     [sx / 2, -sy / 2], // and the four-camera centre
   ];
   const v = o.speedMps ?? 0.35;
   if (o.passes !== undefined) {
-    if (!Number.isInteger(o.passes) || o.passes < 1 || o.passes > 20) throw new Error(`gridScene: passes must be an integer in [1, 20], got ${o.passes}`);
+    if (!Number.isInteger(o.passes) || o.passes < 1 || o.passes > 20)
+      throw new Error(`gridScene: passes must be an integer in [1, 20], got ${o.passes}`);
     // two robots lap the square through the camera centres on opposite sides (every side crosses one overlap), a lap
     // each pass: alternately the other way round, and every second lap a little inside / outside the square
     const w = Math.min(ovx, ovy, fh * 0.15);
@@ -419,53 +537,97 @@ export function gridScene(o: SceneOptions = {}): MultiCamScene {
       const legs: Leg[] = [];
       for (let p = from; p < from + n; p++) {
         const d = Math.floor(p / 2) % 2 ? w : -w;
-        const sq: Vec2[] = [[-d, d], [sx + d, d], [sx + d, -sy - d], [-d, -sy - d]];
+        const sq: Vec2[] = [
+          [-d, d],
+          [sx + d, d],
+          [sx + d, -sy - d],
+          [-d, -sy - d],
+        ];
         const order = p % 2 ? [3, 2, 1, 0] : [1, 2, 3, 0];
         for (const k of order) legs.push({ to: sq[(startAt + k) % 4] });
         legs[legs.length - 1].holdS = 0.5;
       }
       return legs;
     };
-    const mk = (startAt: number, from: number, n: number, start: Vec2, hold = 0) => new Trajectory({ start, startHoldS: hold, legs: lapLegs(startAt, from, n), speedMps: v, accelMps2: 1 });
-    const corner = (k: number): Vec2 => [[w, -w], [sx - w, -w], [sx - w, -sy + w], [w, -sy + w]][k] as Vec2;
-    const a1 = mk(0, 0, o.passes, corner(0), 2), b1 = mk(2, 0, o.passes, corner(2), 2);
-    const ea = a1.at(a1.durationS), eb = b1.at(b1.durationS);
-    const a2 = mk(0, o.passes, 1, [ea.x, ea.y]), b2 = mk(2, o.passes, 1, [eb.x, eb.y]);
-    const tp = Math.max(a1.durationS, b1.durationS), tc = tp + Math.max(a2.durationS, b2.durationS);
-    return baseScene(`grid2x2p${o.passes}`, rig, o, [
-      { trajectory: chain(a1, a2) }, { trajectory: chain(b1, b2) },
-    ], [
-      { name: 'preroll', fromS: 0, toS: 2 },
-      { name: 'wand', fromS: 0, toS: tp },
-      { name: 'crossing', fromS: tp, toS: tc },
-      { name: 'tail', fromS: tc, toS: tc + TAIL_S },
-    ]);
+    const mk = (startAt: number, from: number, n: number, start: Vec2, hold = 0) =>
+      new Trajectory({ start, startHoldS: hold, legs: lapLegs(startAt, from, n), speedMps: v, accelMps2: 1 });
+    const corner = (k: number): Vec2 =>
+      [
+        [w, -w],
+        [sx - w, -w],
+        [sx - w, -sy + w],
+        [w, -sy + w],
+      ][k] as Vec2;
+    const a1 = mk(0, 0, o.passes, corner(0), 2),
+      b1 = mk(2, 0, o.passes, corner(2), 2);
+    const ea = a1.at(a1.durationS),
+      eb = b1.at(b1.durationS);
+    const a2 = mk(0, o.passes, 1, [ea.x, ea.y]),
+      b2 = mk(2, o.passes, 1, [eb.x, eb.y]);
+    const tp = Math.max(a1.durationS, b1.durationS),
+      tc = tp + Math.max(a2.durationS, b2.durationS);
+    return baseScene(
+      `grid2x2p${o.passes}`,
+      rig,
+      o,
+      [{ trajectory: chain(a1, a2) }, { trajectory: chain(b1, b2) }],
+      [
+        { name: 'preroll', fromS: 0, toS: 2 },
+        { name: 'wand', fromS: 0, toS: tp },
+        { name: 'crossing', fromS: tp, toS: tc },
+        { name: 'tail', fromS: tc, toS: tc + TAIL_S },
+      ],
+    );
   }
-  const wand = new Trajectory({ start: [0, 0], startHoldS: 2, legs: spots.map((to) => ({ to, speedMps: v0, holdS: hold })), speedMps: v0, accelMps2: WAND_ACCEL_MPS2, turnInPlace: false });
+  const wand = new Trajectory({
+    start: [0, 0],
+    startHoldS: 2,
+    legs: spots.map((to) => ({ to, speedMps: v0, holdS: hold })),
+    speedMps: v0,
+    accelMps2: WAND_ACCEL_MPS2,
+    turnInPlace: false,
+  });
   const tw = wand.durationS;
   // the square through the four camera centres: every side crosses one overlap
-  const corners: Vec2[] = [[0, 0], [sx, 0], [sx, -sy], [0, -sy]];
+  const corners: Vec2[] = [
+    [0, 0],
+    [sx, 0],
+    [sx, -sy],
+    [0, -sy],
+  ];
   const loop = (startAt: number): { start: Vec2; legs: Leg[] } => {
     const seq = [1, 2, 3, 4].map((k) => corners[(startAt + k) % 4]);
     const back = [3, 2, 1, 0].map((k) => corners[(startAt + k) % 4]);
-    return { start: corners[startAt], legs: [...seq.slice(0, 3).map((to) => ({ to })), { to: seq[3], holdS: 1 }, ...back.slice(0, 3).map((to) => ({ to })), { to: back[3], holdS: 1 }] };
+    return {
+      start: corners[startAt],
+      legs: [
+        ...seq.slice(0, 3).map((to) => ({ to })),
+        { to: seq[3], holdS: 1 },
+        ...back.slice(0, 3).map((to) => ({ to })),
+        { to: back[3], holdS: 1 },
+      ],
+    };
   };
   // robot A drives from where the wand ended to its start corner; B stands on the opposite corner until A sets off,
   // then both go round the square (always on opposite sides, so they never meet) and back
-  const la = loop(0), lb = loop(2);
+  const la = loop(0),
+    lb = loop(2);
   const end = wand.at(tw);
   const crossA = new Trajectory({ start: [end.x, end.y], legs: [{ to: la.start, holdS: 1 }, ...la.legs], speedMps: v });
   const crossB = new Trajectory({ start: lb.start, startHoldS: crossA.durationS - lbDuration(lb, v), legs: lb.legs, speedMps: v });
   const T = tw + crossA.durationS;
-  return baseScene('grid2x2', rig, o, [
-    { trajectory: chain(wand, crossA) },
-    { trajectory: shifted(crossB, tw), visibleS: [tw, T + TAIL_S] },
-  ], [
-    { name: 'preroll', fromS: 0, toS: 2 },
-    { name: 'wand', fromS: 0, toS: tw },
-    { name: 'crossing', fromS: tw, toS: T },
-    { name: 'tail', fromS: T, toS: T + TAIL_S },
-  ]);
+  return baseScene(
+    'grid2x2',
+    rig,
+    o,
+    [{ trajectory: chain(wand, crossA) }, { trajectory: shifted(crossB, tw), visibleS: [tw, T + TAIL_S] }],
+    [
+      { name: 'preroll', fromS: 0, toS: 2 },
+      { name: 'wand', fromS: 0, toS: tw },
+      { name: 'crossing', fromS: tw, toS: T },
+      { name: 'tail', fromS: T, toS: T + TAIL_S },
+    ],
+  );
 }
 
 function lbDuration(l: { start: Vec2; legs: Leg[] }, v: number): number {
@@ -532,17 +694,24 @@ export function sceneTruthAtS(scene: MultiCamScene, t: number): MarkerTruth[] {
 
 /** What one camera sees of the markers at a frame. */
 export function cameraTruth(scene: MultiCamScene, cam: RigCamera, markers: MarkerTruth[]): CameraMarkerTruth[] {
-  const m = cam.model, r = scene.outerDiameterM / 2;
+  const m = cam.model,
+    r = scene.outerDiameterM / 2;
   const out: CameraMarkerTruth[] = [];
   for (const mk of markers) {
     const c = worldToCamera(cam, [mk.world[0], mk.world[1], scene.markerHeightM]);
     if (!(c[2] > 0)) continue;
     const centrePx = projectPoint(m, c);
-    let minU = Infinity, maxU = -Infinity, minV = Infinity, maxV = -Infinity;
+    let minU = Infinity,
+      maxU = -Infinity,
+      minV = Infinity,
+      maxV = -Infinity;
     for (let k = 0; k < 32; k++) {
       const a = (k / 32) * 2 * Math.PI;
       const q = projectPoint(m, worldToCamera(cam, [mk.world[0] + r * Math.cos(a), mk.world[1] + r * Math.sin(a), scene.markerHeightM]));
-      minU = Math.min(minU, q[0]); maxU = Math.max(maxU, q[0]); minV = Math.min(minV, q[1]); maxV = Math.max(maxV, q[1]);
+      minU = Math.min(minU, q[0]);
+      maxU = Math.max(maxU, q[0]);
+      minV = Math.min(minV, q[1]);
+      maxV = Math.max(maxV, q[1]);
     }
     const edgePx = { left: minU, right: m.width - 1 - maxU, top: minV, bottom: m.height - 1 - maxV };
     const inFrame = Math.min(edgePx.left, edgePx.right, edgePx.top, edgePx.bottom) >= 0;
@@ -573,11 +742,13 @@ export function stampCellWidth(chromaWidth: number): number {
 
 /** Writes the stamp of `index` (0..65535) into a chroma plane (`chromaWidth` wide, at least 4 rows). */
 export function writeFrameStamp(u: Uint8Array, chromaWidth: number, index: number): void {
-  if (!Number.isInteger(index) || index < 0 || index > 0xffff) throw new Error(`frame stamp: index must be an integer in [0, 65535], got ${index}`);
+  if (!Number.isInteger(index) || index < 0 || index > 0xffff)
+    throw new Error(`frame stamp: index must be an integer in [0, 65535], got ${index}`);
   const cw = stampCellWidth(chromaWidth);
   const bits = index | (stampCheck(index) << 16);
   for (let row = 0; row < FRAME_STAMP.rows; row++)
-    for (let b = 0; b < FRAME_STAMP.bits; b++) u.fill((bits >> b) & 1 ? FRAME_STAMP.one : FRAME_STAMP.zero, row * chromaWidth + b * cw, row * chromaWidth + (b + 1) * cw);
+    for (let b = 0; b < FRAME_STAMP.bits; b++)
+      u.fill((bits >> b) & 1 ? FRAME_STAMP.one : FRAME_STAMP.zero, row * chromaWidth + b * cw, row * chromaWidth + (b + 1) * cw);
 }
 
 /** Reads a stamp from a chroma plane with `stride` bytes per row; -1 when there is none (check byte wrong). */
@@ -609,7 +780,9 @@ export interface RenderedScene {
 function sceneKey(scene: MultiCamScene): string {
   const samples: number[] = [];
   for (let f = 0; f < scene.frames; f += 7) for (const m of sceneTruth(scene, f)) samples.push(m.world[0], m.world[1], m.headingRad);
-  const h = createHash('sha256').update(JSON.stringify({ ...scene, targets: scene.targets.length, samples, v: 2 })).digest('hex');
+  const h = createHash('sha256')
+    .update(JSON.stringify({ ...scene, targets: scene.targets.length, samples, v: 2 }))
+    .digest('hex');
   return h.slice(0, 16);
 }
 
@@ -619,37 +792,79 @@ function objectsFor(scene: MultiCamScene, cam: RigCamera, markers: MarkerTruth[]
   const Rwc = worldFromCameraR(cam.yawRad);
   for (const s of seen) {
     const mk = markers.find((m) => m.target === s.target)!;
-    const c = Math.cos(mk.headingRad), si = Math.sin(mk.headingRad);
+    const c = Math.cos(mk.headingRad),
+      si = Math.sin(mk.headingRad);
     // plane axes in the world: x = heading, y = z × x with z pointing down (away from the camera), normal down
-    const axes: Vec3[] = [[c, si, 0], [si, -c, 0], [0, 0, -1]];
+    const axes: Vec3[] = [
+      [c, si, 0],
+      [si, -c, 0],
+      [0, 0, -1],
+    ];
     // columns in the camera frame: Rwcᵀ · axis
     const colsCam = axes.map((a) => [0, 1, 2].map((k) => Rwc[k] * a[0] + Rwc[3 + k] * a[1] + Rwc[6 + k] * a[2]));
-    const R = [colsCam[0][0], colsCam[1][0], colsCam[2][0], colsCam[0][1], colsCam[1][1], colsCam[2][1], colsCam[0][2], colsCam[1][2], colsCam[2][2]];
-    objects.push({ kind: 'roundel', position: worldToCamera(cam, [mk.world[0], mk.world[1], scene.markerHeightM]), R, outerDiameterM: scene.outerDiameterM, innerDiameterM: scene.innerDiameterM });
+    const R = [
+      colsCam[0][0],
+      colsCam[1][0],
+      colsCam[2][0],
+      colsCam[0][1],
+      colsCam[1][1],
+      colsCam[2][1],
+      colsCam[0][2],
+      colsCam[1][2],
+      colsCam[2][2],
+    ];
+    objects.push({
+      kind: 'roundel',
+      position: worldToCamera(cam, [mk.world[0], mk.world[1], scene.markerHeightM]),
+      R,
+      outerDiameterM: scene.outerDiameterM,
+      innerDiameterM: scene.innerDiameterM,
+    });
   }
   return objects;
 }
 
 /** Pixel boxes [x0, x1) × [y0, y1) around each marker's paper square (merged where they overlap), clipped to the frame. */
-function patchBoxes(scene: MultiCamScene, cam: RigCamera, markers: MarkerTruth[], seen: CameraMarkerTruth[]): { x0: number; y0: number; x1: number; y1: number }[] {
-  const m = cam.model, half = (scene.outerDiameterM * 1.3 * Math.SQRT2) / 2;
+function patchBoxes(
+  scene: MultiCamScene,
+  cam: RigCamera,
+  markers: MarkerTruth[],
+  seen: CameraMarkerTruth[],
+): { x0: number; y0: number; x1: number; y1: number }[] {
+  const m = cam.model,
+    half = (scene.outerDiameterM * 1.3 * Math.SQRT2) / 2;
   let boxes: { x0: number; y0: number; x1: number; y1: number }[] = [];
   for (const s of seen) {
     const mk = markers.find((x) => x.target === s.target)!;
-    let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
+    let x0 = Infinity,
+      y0 = Infinity,
+      x1 = -Infinity,
+      y1 = -Infinity;
     for (let k = 0; k < 32; k++) {
       const a = (k / 32) * 2 * Math.PI;
-      const q = projectPoint(m, worldToCamera(cam, [mk.world[0] + half * 1.08 * Math.cos(a), mk.world[1] + half * 1.08 * Math.sin(a), scene.markerHeightM]));
-      x0 = Math.min(x0, q[0]); x1 = Math.max(x1, q[0]); y0 = Math.min(y0, q[1]); y1 = Math.max(y1, q[1]);
+      const q = projectPoint(
+        m,
+        worldToCamera(cam, [mk.world[0] + half * 1.08 * Math.cos(a), mk.world[1] + half * 1.08 * Math.sin(a), scene.markerHeightM]),
+      );
+      x0 = Math.min(x0, q[0]);
+      x1 = Math.max(x1, q[0]);
+      y0 = Math.min(y0, q[1]);
+      y1 = Math.max(y1, q[1]);
     }
-    boxes.push({ x0: Math.max(0, Math.floor(x0) - 3), y0: Math.max(0, Math.floor(y0) - 3), x1: Math.min(m.width, Math.ceil(x1) + 4), y1: Math.min(m.height, Math.ceil(y1) + 4) });
+    boxes.push({
+      x0: Math.max(0, Math.floor(x0) - 3),
+      y0: Math.max(0, Math.floor(y0) - 3),
+      x1: Math.min(m.width, Math.ceil(x1) + 4),
+      y1: Math.min(m.height, Math.ceil(y1) + 4),
+    });
   }
   boxes = boxes.filter((b) => b.x1 > b.x0 && b.y1 > b.y0);
   for (let merged = true; merged;) {
     merged = false;
     for (let i = 0; i < boxes.length && !merged; i++)
       for (let j = i + 1; j < boxes.length && !merged; j++) {
-        const a = boxes[i], b = boxes[j];
+        const a = boxes[i],
+          b = boxes[j];
         if (a.x0 < b.x1 && b.x0 < a.x1 && a.y0 < b.y1 && b.y0 < a.y1) {
           boxes[i] = { x0: Math.min(a.x0, b.x0), y0: Math.min(a.y0, b.y0), x1: Math.max(a.x1, b.x1), y1: Math.max(a.y1, b.y1) };
           boxes.splice(j, 1);
@@ -666,7 +881,9 @@ function touches(scene: MultiCamScene, cam: RigCamera, markers: MarkerTruth[]): 
   const near = new Set(cameraTruth(big, cam, markers).map((t) => t.target));
   const exact = cameraTruth(scene, cam, markers);
   // markers whose paper is in view but whose ring is not still need rendering
-  for (const t of near) if (!exact.some((e) => e.target === t)) exact.push({ ...cameraTruth(big, cam, markers).find((x) => x.target === t)!, inFrame: false, partly: false });
+  for (const t of near)
+    if (!exact.some((e) => e.target === t))
+      exact.push({ ...cameraTruth(big, cam, markers).find((x) => x.target === t)!, inFrame: false, partly: false });
   return exact;
 }
 
@@ -688,7 +905,8 @@ export function renderMultiCamScene(scene: MultiCamScene, cacheDir: string, log?
   let rendered = 0;
   for (const cam of scene.rig.cameras) {
     const m = cam.model;
-    if (m.width % 2 || m.height % 2) throw new Error(`renderMultiCamScene: width and height must be even for 4:2:0 video, got ${m.width}×${m.height}`);
+    if (m.width % 2 || m.height % 2)
+      throw new Error(`renderMultiCamScene: width and height must be even for 4:2:0 video, got ${m.width}×${m.height}`);
     const tmp = `${videos[cam.slot].y4m}.part`;
     const fd = openSync(tmp, 'w');
     writeSync(fd, y4mHeader(m.width, m.height, scene.fps));
@@ -705,7 +923,14 @@ export function renderMultiCamScene(scene: MultiCamScene, cacheDir: string, log?
       const seen = touches(scene, cam, shown);
       // the empty floor: a few noise realisations, reused; markers are ray-cast only in patches around them
       const k = f % 6;
-      if (!empty[k]) empty[k] = renderScene({ camera: m, objects: [], background: scene.background, noiseSigma: scene.noiseSigma, seed: scene.seed * 977 + k * 13 + cam.row * 5 + cam.col + 1 }).luma;
+      if (!empty[k])
+        empty[k] = renderScene({
+          camera: m,
+          objects: [],
+          background: scene.background,
+          noiseSigma: scene.noiseSigma,
+          seed: scene.seed * 977 + k * 13 + cam.row * 5 + cam.col + 1,
+        }).luma;
       let luma = empty[k];
       if (seen.length) {
         luma = frameBuf;
@@ -714,8 +939,16 @@ export function renderMultiCamScene(scene: MultiCamScene, cacheDir: string, log?
         for (const box of patchBoxes(scene, cam, shown, seen)) {
           // a crop of the camera: same model with the principal point shifted, so patch pixel (i, j) is image pixel (x0 + i, y0 + j)
           const crop: CameraModel = { ...m, width: box.x1 - box.x0, height: box.y1 - box.y0, cx: m.cx - box.x0, cy: m.cy - box.y0 };
-          const patch = renderScene({ camera: crop, objects, background: scene.background, supersample: scene.supersample, noiseSigma: scene.noiseSigma, seed: scene.seed * 100003 + f * 31 + cam.row * 7 + cam.col + 1 }).luma;
-          for (let j = 0; j < crop.height; j++) luma.set(patch.subarray(j * crop.width, (j + 1) * crop.width), (box.y0 + j) * m.width + box.x0);
+          const patch = renderScene({
+            camera: crop,
+            objects,
+            background: scene.background,
+            supersample: scene.supersample,
+            noiseSigma: scene.noiseSigma,
+            seed: scene.seed * 100003 + f * 31 + cam.row * 7 + cam.col + 1,
+          }).luma;
+          for (let j = 0; j < crop.height; j++)
+            luma.set(patch.subarray(j * crop.width, (j + 1) * crop.width), (box.y0 + j) * m.width + box.x0);
         }
         rendered++;
       }
@@ -727,19 +960,46 @@ export function renderMultiCamScene(scene: MultiCamScene, cacheDir: string, log?
     }
     closeSync(fd);
     renameSync(tmp, videos[cam.slot].y4m);
-    writeFileSync(videos[cam.slot].truth, JSON.stringify({
-      slot: cam.slot, camera: m, fps: scene.fps, frames: scene.frames, nominalM: cam.nominalM, positionM: cam.positionM, yawRad: cam.yawRad, error: cam.error,
-      truthInHubFrame: trueFloorPoseInOriginFrame(scene.rig, cam.slot), perFrame,
-    }));
+    writeFileSync(
+      videos[cam.slot].truth,
+      JSON.stringify({
+        slot: cam.slot,
+        camera: m,
+        fps: scene.fps,
+        frames: scene.frames,
+        nominalM: cam.nominalM,
+        positionM: cam.positionM,
+        yawRad: cam.yawRad,
+        error: cam.error,
+        truthInHubFrame: trueFloorPoseInOriginFrame(scene.rig, cam.slot),
+        perFrame,
+      }),
+    );
     log?.(`rendered ${scene.name} ${cam.slot}: ${scene.frames} frames`);
   }
-  writeFileSync(join(dir, 'truth.json'), JSON.stringify({
-    name: scene.name, fps: scene.fps, frames: scene.frames, phases: scene.phases, heightM: scene.rig.heightM, spacingM: scene.rig.spacingM,
-    outerDiameterM: scene.outerDiameterM, innerDiameterM: scene.innerDiameterM,
-    worldFrame: 'world: the rendered floor; hub: the origin camera r0c0 floor frame (x = image u, y = −image v) at its nominal position',
-    cameras: scene.rig.cameras.map((c) => ({ slot: c.slot, nominalM: c.nominalM, positionM: c.positionM, yawRad: c.yawRad, error: c.error, truthInHubFrame: trueFloorPoseInOriginFrame(scene.rig, c.slot) })),
-    truth,
-  }));
+  writeFileSync(
+    join(dir, 'truth.json'),
+    JSON.stringify({
+      name: scene.name,
+      fps: scene.fps,
+      frames: scene.frames,
+      phases: scene.phases,
+      heightM: scene.rig.heightM,
+      spacingM: scene.rig.spacingM,
+      outerDiameterM: scene.outerDiameterM,
+      innerDiameterM: scene.innerDiameterM,
+      worldFrame: 'world: the rendered floor; hub: the origin camera r0c0 floor frame (x = image u, y = −image v) at its nominal position',
+      cameras: scene.rig.cameras.map((c) => ({
+        slot: c.slot,
+        nominalM: c.nominalM,
+        positionM: c.positionM,
+        yawRad: c.yawRad,
+        error: c.error,
+        truthInHubFrame: trueFloorPoseInOriginFrame(scene.rig, c.slot),
+      })),
+      truth,
+    }),
+  );
   writeFileSync(done, String(Date.now()));
   return { scene, dir, videos, truth, cached: false, renderMs: Date.now() - t0, framesRendered: rendered };
 }

@@ -6,7 +6,8 @@ const small = makeCamera(320, 240, { hfovDeg: 60 });
 
 describe('photoScene', () => {
   test('deterministic for a seed; one to three known conditions; the truth is the frame truth', () => {
-    const a = photoScene(11, { camera: small }), b = photoScene(11, { camera: small });
+    const a = photoScene(11, { camera: small }),
+      b = photoScene(11, { camera: small });
     expect(Buffer.compare(Buffer.from(a.frame.luma), Buffer.from(b.frame.luma))).toBe(0);
     expect(a.conditions).toEqual(b.conditions);
     expect(a.conditions.length).toBeGreaterThanOrEqual(1);
@@ -27,7 +28,10 @@ describe('photoScene', () => {
   test('forced conditions are applied: tiny markers are 4–7 px, guide circles and cut-outs add their objects', () => {
     const tiny = photoScene(3, { camera: small, conditions: ['tiny'] });
     expect(tiny.conditions).toEqual(['tiny']);
-    for (const t of tiny.truth) { expect(t.outerRadiusPx).toBeGreaterThan(3.5); expect(t.outerRadiusPx).toBeLessThan(7.5); }
+    for (const t of tiny.truth) {
+      expect(t.outerRadiusPx).toBeGreaterThan(3.5);
+      expect(t.outerRadiusPx).toBeLessThan(7.5);
+    }
     const guide = photoScene(3, { camera: small, conditions: ['guideCircle'], markers: 1, distractors: 0 });
     expect(guide.options.objects.filter((o) => o.kind === 'ring').length).toBe(1);
     const body = photoScene(3, { camera: small, conditions: ['robotBody', 'jpeg420'], markers: 1, distractors: 0 });

@@ -9,7 +9,16 @@ import { validateCamera } from './camera.ts';
 import { prepareObject } from './objects.ts';
 import { computeTruth } from './truth.ts';
 import { addNoise, applyLinearGradient, applyRadialLight, applyVignette, gaussianBlur, lineMotionBlur, quantize } from './degrade.ts';
-import { bayerMosaic, compositeMovingLayer, demosaicBilinear, jpeg420RoundTrip, lumaOfRGB, rollingShutterTime, unsharpMask, type LayerMotion } from './camera-ops.ts';
+import {
+  bayerMosaic,
+  compositeMovingLayer,
+  demosaicBilinear,
+  jpeg420RoundTrip,
+  lumaOfRGB,
+  rollingShutterTime,
+  unsharpMask,
+  type LayerMotion,
+} from './camera-ops.ts';
 import { jpegRoundTrip } from './io.ts';
 import { createRng } from './random.ts';
 import { checkTone, srgbToLinear, toneFunction, type ToneCurve } from './tone.ts';
@@ -20,9 +29,16 @@ export interface PhotoOptions {
   camera: CameraModel;
   objects: ScenePlanar[];
   /** Scene as in renderScene: background grey (110), floor texture, default ink / paper (25 / 230), supersampling. */
-  background?: number; floorTexture?: boolean; floorDistanceM?: number; ink?: number; paper?: number; supersample?: number; adaptive?: boolean;
+  background?: number;
+  floorTexture?: boolean;
+  floorDistanceM?: number;
+  ink?: number;
+  paper?: number;
+  supersample?: number;
+  adaptive?: boolean;
   /** Print contrast: every grey level g of the scene becomes mid + (g − mid)·contrast before it is lit (default 1, mid 128). */
-  contrast?: number; contrastMid?: number;
+  contrast?: number;
+  contrastMid?: number;
   /**
    * Colour of objects by index in `objects`: [r, g, b] multiplies that object's linear reflectance per channel
    * (normalised so 0.299 r + 0.587 g + 0.114 b = 1, so its luma stays its grey; channels clip at 255). Colours
@@ -50,9 +66,11 @@ export interface PhotoOptions {
   /** RGGB Bayer mosaic of the (clipped) light and bilinear demosaic (default false). */
   bayer?: boolean;
   /** Output-domain gain and offset, after the tone curve (as renderScene's gain/offset). */
-  gain?: number; offset?: number;
+  gain?: number;
+  offset?: number;
   /** Output-referred noise: Gaussian sigma and shot-noise variance per grey level, added after the tone curve (defaults 0). */
-  noiseSigma?: number; shotNoise?: number;
+  noiseSigma?: number;
+  shotNoise?: number;
   /** Unsharp-mask sharpening on the output (radius = Gaussian sigma, px). */
   sharpen?: { radiusPx: number; amount: number };
   /** JPEG quality 1..100 (default none). Three-channel frames are stored with 4:2:0 chroma, grey ones as grey JPEG. */
@@ -70,7 +88,8 @@ const LUMA: RGB = [0.299, 0.587, 0.114];
 
 function check(name: string, v: number | undefined, dflt: number, lo: number, hi: number): number {
   const x = v ?? dflt;
-  if (typeof x !== 'number' || !Number.isFinite(x) || x < lo || x > hi) throw new Error(`renderPhoto: ${name} must be a number in ${lo}..${hi}, got ${String(v)}`);
+  if (typeof x !== 'number' || !Number.isFinite(x) || x < lo || x > hi)
+    throw new Error(`renderPhoto: ${name} must be a number in ${lo}..${hi}, got ${String(v)}`);
   return x;
 }
 
@@ -78,20 +97,31 @@ function check(name: string, v: number | undefined, dflt: number, lo: number, hi
 export function renderPhoto(opts: PhotoOptions): PhotoFrame {
   const tone = checkTone(opts.tone ?? 'none', 'renderPhoto: tone');
   const linear = tone !== 'none';
-  const contrast = check('contrast', opts.contrast, 1, 0, 10), mid = check('contrastMid', opts.contrastMid, 128, 0, 255);
+  const contrast = check('contrast', opts.contrast, 1, 0, 10),
+    mid = check('contrastMid', opts.contrastMid, 128, 0, 255);
   const exposure = check('exposure', opts.exposure, 1, 0, 100);
   const blur = check('blurSigmaPx', opts.blurSigmaPx, 0, 0, 100);
-  const gain = check('gain', opts.gain, 1, 0, 100), offset = check('offset', opts.offset, 0, -255, 255);
-  const noise = check('noiseSigma', opts.noiseSigma, 0, 0, 255), shot = check('shotNoise', opts.shotNoise, 0, 0, 100);
+  const gain = check('gain', opts.gain, 1, 0, 100),
+    offset = check('offset', opts.offset, 0, -255, 255);
+  const noise = check('noiseSigma', opts.noiseSigma, 0, 0, 255),
+    shot = check('shotNoise', opts.shotNoise, 0, 0, 100);
   const vig = check('vignette', opts.vignette, 0, 0, 1);
   if (opts.jpegQuality !== undefined) check('jpegQuality', opts.jpegQuality, 85, 1, 100);
-  if (opts.bloom) { check('bloom.overexposure', opts.bloom.overexposure, 1, 1, 100); check('bloom.sigmaPx', opts.bloom.sigmaPx, 0, 0, 100); }
-  if (opts.sharpen) { check('sharpen.radiusPx', opts.sharpen.radiusPx, 1, 0.1, 50); check('sharpen.amount', opts.sharpen.amount, 0, 0, 10); }
+  if (opts.bloom) {
+    check('bloom.overexposure', opts.bloom.overexposure, 1, 1, 100);
+    check('bloom.sigmaPx', opts.bloom.sigmaPx, 0, 0, 100);
+  }
+  if (opts.sharpen) {
+    check('sharpen.radiusPx', opts.sharpen.radiusPx, 1, 0.1, 50);
+    check('sharpen.amount', opts.sharpen.amount, 0, 0, 10);
+  }
   const tints = new Map<number, RGB>();
   for (const [k, c] of Object.entries(opts.colours ?? {})) {
     const i = Number(k);
-    if (!Number.isInteger(i) || i < 0 || i >= opts.objects.length) throw new Error(`renderPhoto: colours: ${k} is not an index into objects (0..${opts.objects.length - 1})`);
-    if (!Array.isArray(c) || c.length !== 3 || !c.every((x) => Number.isFinite(x) && x >= 0)) throw new Error(`renderPhoto: colours[${k}] must be [r, g, b] >= 0, got ${JSON.stringify(c)}`);
+    if (!Number.isInteger(i) || i < 0 || i >= opts.objects.length)
+      throw new Error(`renderPhoto: colours: ${k} is not an index into objects (0..${opts.objects.length - 1})`);
+    if (!Array.isArray(c) || c.length !== 3 || !c.every((x) => Number.isFinite(x) && x >= 0))
+      throw new Error(`renderPhoto: colours[${k}] must be [r, g, b] >= 0, got ${JSON.stringify(c)}`);
     const l = LUMA[0] * c[0] + LUMA[1] * c[1] + LUMA[2] * c[2];
     if (!(l > 0)) throw new Error(`renderPhoto: colours[${k}] must not be black`);
     tints.set(i, [c[0] / l, c[1] / l, c[2] / l]);
@@ -103,49 +133,78 @@ export function renderPhoto(opts: PhotoOptions): PhotoFrame {
     const v = contrast === 1 ? g : Math.min(255, Math.max(0, mid + (g - mid) * contrast));
     return linear ? 255 * srgbToLinear(v / 255) : v;
   };
-  const mapFor = (c: number) => (g: number, idx: number): number => {
-    const t = nc === 3 ? tints.get(idx) : undefined;
-    const v = level(g);
-    return t ? Math.min(255, v * t[c]) : v;
-  };
+  const mapFor =
+    (c: number) =>
+    (g: number, idx: number): number => {
+      const t = nc === 3 ? tints.get(idx) : undefined;
+      const v = level(g);
+      return t ? Math.min(255, v * t[c]) : v;
+    };
   const keyBase = `${linear ? 'lin' : 'grey'}|${contrast}|${mid}`;
   const scene = {
-    camera: cam, background: opts.background, floorTexture: opts.floorTexture, floorDistanceM: opts.floorDistanceM,
-    ink: opts.ink, paper: opts.paper, supersample: opts.supersample, adaptive: opts.adaptive, seed: opts.seed,
+    camera: cam,
+    background: opts.background,
+    floorTexture: opts.floorTexture,
+    floorDistanceM: opts.floorDistanceM,
+    ink: opts.ink,
+    paper: opts.paper,
+    supersample: opts.supersample,
+    adaptive: opts.adaptive,
+    seed: opts.seed,
   };
-  const W = cam.width, H = cam.height;
+  const W = cam.width,
+    H = cam.height;
   const motion = opts.motion;
   const moving = new Set(motion?.objects ?? []);
-  for (const i of moving) if (!Number.isInteger(i) || i < 0 || i >= opts.objects.length) throw new Error(`renderPhoto: motion.objects: ${i} is not an index into objects`);
+  for (const i of moving)
+    if (!Number.isInteger(i) || i < 0 || i >= opts.objects.length)
+      throw new Error(`renderPhoto: motion.objects: ${i} is not an index into objects`);
   const hidden = (o: ScenePlanar): ScenePlanar => ({ ...o, position: [0, 0, -1] });
   const staticObjects = moving.size ? opts.objects.map((o, i) => (moving.has(i) ? hidden(o) : o)) : opts.objects;
   // Without motion the full scene's render is a plane (luma or G); with motion the static part is rendered instead and the truth alone is computed.
   const full = moving.size ? null : renderReflectanceFrame({ ...scene, objects: opts.objects }, mapFor(1), keyBase);
   const planes: Float32Array[] = [];
   for (let c = 0; c < nc; c++) {
-    if (full && (nc === 1 || c === 1)) { planes.push(full.img); continue; }
+    if (full && (nc === 1 || c === 1)) {
+      planes.push(full.img);
+      continue;
+    }
     planes.push(renderReflectanceFrame({ ...scene, objects: staticObjects }, mapFor(c), keyBase).img);
   }
-  const { truth, grids } = full ?? computeTruth(validateCamera(cam), opts.objects, opts.objects.map((o, k) => prepareObject(o, k, opts.ink ?? 25, opts.paper ?? 230)));
+  const { truth, grids } =
+    full ??
+    computeTruth(
+      validateCamera(cam),
+      opts.objects,
+      opts.objects.map((o, k) => prepareObject(o, k, opts.ink ?? 25, opts.paper ?? 230)),
+    );
   if (motion && moving.size) {
     const v = motion.velocityPxPerS;
-    if (!Array.isArray(v) || v.length !== 2 || !v.every(Number.isFinite)) throw new Error('renderPhoto: motion.velocityPxPerS must be [vu, vv] px/s');
+    if (!Array.isArray(v) || v.length !== 2 || !v.every(Number.isFinite))
+      throw new Error('renderPhoto: motion.velocityPxPerS must be [vu, vv] px/s');
     check('motion.exposureMs', motion.exposureMs, 0, 0, 1000);
     check('motion.lineTimeUs', motion.lineTimeUs, 0, 0, 1000);
     const layerObjects = opts.objects.map((o, i) => (moving.has(i) ? o : hidden(o)));
-    const layerMap = (c: number) => { const m = mapFor(c); return (g: number, idx: number) => (idx < 0 ? g : m(g, idx)); };
+    const layerMap = (c: number) => {
+      const m = mapFor(c);
+      return (g: number, idx: number) => (idx < 0 ? g : m(g, idx));
+    };
     const layer = { ...scene, objects: layerObjects, floorTexture: false };
     const on0: Float32Array[] = [];
     for (let c = 0; c < nc; c++) on0.push(renderReflectanceFrame({ ...layer, background: 0 }, layerMap(c), `layer|${c}`).img);
     const on255 = renderReflectanceFrame({ ...layer, background: 255 }, layerMap(nc === 3 ? 1 : 0), 'layer255').img;
     const g0 = on0[nc === 3 ? 1 : 0];
     const alpha = new Float32Array(W * H);
-    for (let p = 0; p < alpha.length; p++) { const a = 1 - (on255[p] - g0[p]) / 255; alpha[p] = a < 1e-6 ? 0 : a > 1 ? 1 : a; }
+    for (let p = 0; p < alpha.length; p++) {
+      const a = 1 - (on255[p] - g0[p]) / 255;
+      alpha[p] = a < 1e-6 ? 0 : a > 1 ? 1 : a;
+    }
     compositeMovingLayer(planes, on0, alpha, W, H, motion);
     for (const tr of truth) {
       if (!moving.has(tr.index)) continue;
       const t = rollingShutterTime(motion, tr.centrePx[1], H);
-      const du = v[0] * t, dv = v[1] * t;
+      const du = v[0] * t,
+        dv = v[1] * t;
       tr.centrePx = [tr.centrePx[0] + du, tr.centrePx[1] + dv];
       tr.outerEllipsePx = { ...tr.outerEllipsePx, cx: tr.outerEllipsePx.cx + du, cy: tr.outerEllipsePx.cy + dv };
       tr.innerEllipsePx = { ...tr.innerEllipsePx, cx: tr.innerEllipsePx.cx + du, cy: tr.innerEllipsePx.cy + dv };
@@ -156,7 +215,15 @@ export function renderPhoto(opts: PhotoOptions): PhotoFrame {
     if (opts.gradient) applyLinearGradient(img, W, H, opts.gradient.fromGain, opts.gradient.toGain, opts.gradient.angleRad ?? 0);
     if (opts.radialLight) {
       const rl = opts.radialLight;
-      applyRadialLight(img, W, H, rl.centrePx ?? [(W - 1) / 2, (H - 1) / 2], rl.radiusPx ?? Math.hypot(W, H) / 2, rl.centreGain, rl.edgeGain);
+      applyRadialLight(
+        img,
+        W,
+        H,
+        rl.centrePx ?? [(W - 1) / 2, (H - 1) / 2],
+        rl.radiusPx ?? Math.hypot(W, H) / 2,
+        rl.centreGain,
+        rl.edgeGain,
+      );
     }
     if (vig > 0) applyVignette(img, W, H, vig, cam.cx, cam.cy);
     if (opts.lineBlur) lineMotionBlur(img, W, H, opts.lineBlur.dxPx, opts.lineBlur.dyPx);
@@ -172,12 +239,16 @@ export function renderPhoto(opts: PhotoOptions): PhotoFrame {
   if (opts.bayer) out = demosaicBilinear(bayerMosaic(planes, W, H), W, H);
   if (linear) {
     // 16-bit lookup table over 0..255 with linear interpolation (max error < 1e-3 grey levels).
-    const f = toneFunction(tone), N = 65536, lut = new Float32Array(N + 1);
+    const f = toneFunction(tone),
+      N = 65536,
+      lut = new Float32Array(N + 1);
     for (let k = 0; k <= N; k++) lut[k] = 255 * f(k / N);
-    for (const img of out) for (let p = 0; p < img.length; p++) {
-      const x = (img[p] < 0 ? 0 : img[p]) * (N / 255), k = Math.floor(x);
-      img[p] = k >= N ? lut[N] : lut[k] + (lut[k + 1] - lut[k]) * (x - k);
-    }
+    for (const img of out)
+      for (let p = 0; p < img.length; p++) {
+        const x = (img[p] < 0 ? 0 : img[p]) * (N / 255),
+          k = Math.floor(x);
+        img[p] = k >= N ? lut[N] : lut[k] + (lut[k + 1] - lut[k]) * (x - k);
+      }
   }
   const rng = createRng(opts.seed ?? 1);
   for (const img of out) {

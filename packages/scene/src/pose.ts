@@ -3,7 +3,8 @@ import type { Vec3 } from './types.ts';
 /** Row-major 3x3 product a·b. */
 export function mat3Mul(a: number[], b: number[]): number[] {
   const r = new Array<number>(9);
-  for (let i = 0; i < 3; i++) for (let j = 0; j < 3; j++) r[i * 3 + j] = a[i * 3] * b[j] + a[i * 3 + 1] * b[3 + j] + a[i * 3 + 2] * b[6 + j];
+  for (let i = 0; i < 3; i++)
+    for (let j = 0; j < 3; j++) r[i * 3 + j] = a[i * 3] * b[j] + a[i * 3 + 1] * b[3 + j] + a[i * 3 + 2] * b[6 + j];
   return r;
 }
 
@@ -11,12 +12,22 @@ export function mat3Mul(a: number[], b: number[]): number[] {
 export function axisAngle(axis: Vec3, angleRad: number): number[] {
   const n = Math.hypot(axis[0], axis[1], axis[2]);
   if (!(n > 0)) throw new Error('axisAngle: axis must be non-zero');
-  const x = axis[0] / n, y = axis[1] / n, z = axis[2] / n;
-  const c = Math.cos(angleRad), s = Math.sin(angleRad), t = 1 - c;
+  const x = axis[0] / n,
+    y = axis[1] / n,
+    z = axis[2] / n;
+  const c = Math.cos(angleRad),
+    s = Math.sin(angleRad),
+    t = 1 - c;
   return [
-    t * x * x + c, t * x * y - s * z, t * x * z + s * y,
-    t * x * y + s * z, t * y * y + c, t * y * z - s * x,
-    t * x * z - s * y, t * y * z + s * x, t * z * z + c,
+    t * x * x + c,
+    t * x * y - s * z,
+    t * x * z + s * y,
+    t * x * y + s * z,
+    t * y * y + c,
+    t * y * z - s * x,
+    t * x * z - s * y,
+    t * y * z + s * x,
+    t * z * z + c,
   ];
 }
 

@@ -7,7 +7,8 @@ import type { ScenePlanar } from './types.ts';
 
 const I = [1, 0, 0, 0, 1, 0, 0, 0, 1];
 const cam = makeCamera(300, 300, { fx: 500, fy: 500 });
-const C = 149.5, R = 50; // outer radius 50 px at z = 0.61 m
+const C = 149.5,
+  R = 50; // outer radius 50 px at z = 0.61 m
 const m: ScenePlanar = { kind: 'roundel', position: [0, 0, (500 * 0.061) / R], R: I };
 const render = (objects: ScenePlanar[]) => renderPhoto({ camera: cam, objects, background: 110, supersample: 4 }).luma;
 /** Grey along the ray at angle 0 (to the right) at radius r px. */
@@ -16,7 +17,8 @@ const right = (luma: Uint8Array, r: number) => luma[Math.round(C) * 300 + Math.r
 describe('print helpers', () => {
   test('inkSpread keeps the centre and moves both printed edges by the same distance', () => {
     const s = inkSpread(m, -0.1);
-    const dOuter = (s.outerDiameterM! - 0.122) / 2, dInner = (0.05 - s.innerDiameterM!) / 2;
+    const dOuter = (s.outerDiameterM! - 0.122) / 2,
+      dInner = (0.05 - s.innerDiameterM!) / 2;
     expect(dOuter).toBeCloseTo(dInner, 12);
     expect(s.innerDiameterM! / s.outerDiameterM!).toBeCloseTo((0.05 / 0.122) * 0.9, 12);
     expect(s.position).toEqual(m.position);

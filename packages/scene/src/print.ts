@@ -32,8 +32,10 @@ function pushed(m: ScenePlanar, dM: number): Vec3 {
  */
 export function inkSpread(m: ScenePlanar, ratioChange: number): ScenePlanar {
   needRoundel(m, 'inkSpread');
-  if (!(Number.isFinite(ratioChange) && Math.abs(ratioChange) <= 0.3)) throw new Error(`inkSpread: ratioChange must be in -0.3..0.3, got ${ratioChange}`);
-  const R = outerOf(m) / 2, r = innerOf(m) / 2;
+  if (!(Number.isFinite(ratioChange) && Math.abs(ratioChange) <= 0.3))
+    throw new Error(`inkSpread: ratioChange must be in -0.3..0.3, got ${ratioChange}`);
+  const R = outerOf(m) / 2,
+    r = innerOf(m) / 2;
   const target = (r / R) * (1 + ratioChange);
   const s = (r - target * R) / (1 + target);
   const paperM = m.paperM ?? 1.3 * outerOf(m);
@@ -52,14 +54,19 @@ export function cutOut(m: ScenePlanar, marginFactor = 1): ScenePlanar {
  * sizeFactor·outer, 2 mm behind the marker in its plane. Returns [body, marker]; give the body a colour with
  * renderPhoto's `colours`.
  */
-export function onRobotBody(m: ScenePlanar, opts: { grey: number; sizeFactor?: number; shape?: 'disc' | 'square' }): [ScenePlanar, ScenePlanar] {
+export function onRobotBody(
+  m: ScenePlanar,
+  opts: { grey: number; sizeFactor?: number; shape?: 'disc' | 'square' },
+): [ScenePlanar, ScenePlanar] {
   needRoundel(m, 'onRobotBody');
   const f = opts.sizeFactor ?? 2;
   if (!(f >= 1.05 && f <= 10)) throw new Error(`onRobotBody: sizeFactor must be in 1.05..10, got ${f}`);
-  const size = f * outerOf(m), position = pushed(m, 0.002);
-  const body: ScenePlanar = (opts.shape ?? 'disc') === 'disc'
-    ? { kind: 'disc', position, R: m.R, outerDiameterM: size, ink: opts.grey, paperM: 0 }
-    : { kind: 'paper', position, R: m.R, widthM: size, heightM: size, grey: opts.grey };
+  const size = f * outerOf(m),
+    position = pushed(m, 0.002);
+  const body: ScenePlanar =
+    (opts.shape ?? 'disc') === 'disc'
+      ? { kind: 'disc', position, R: m.R, outerDiameterM: size, ink: opts.grey, paperM: 0 }
+      : { kind: 'paper', position, R: m.R, widthM: size, heightM: size, grey: opts.grey };
   return [body, cutOut(m, 1)];
 }
 
@@ -71,12 +78,22 @@ export function onRobotBody(m: ScenePlanar, opts: { grey: number; sizeFactor?: n
  */
 export function withGuideCircle(m: ScenePlanar, radiusFactor = 1.2, widthFactor = 0.012): [ScenePlanar, ScenePlanar] {
   needRoundel(m, 'withGuideCircle');
-  if (!(radiusFactor >= 1.05 && radiusFactor <= 1.5)) throw new Error(`withGuideCircle: radiusFactor must be in 1.05..1.5, got ${radiusFactor}`);
+  if (!(radiusFactor >= 1.05 && radiusFactor <= 1.5))
+    throw new Error(`withGuideCircle: radiusFactor must be in 1.05..1.5, got ${radiusFactor}`);
   if (!(widthFactor > 0 && widthFactor <= 0.05)) throw new Error(`withGuideCircle: widthFactor must be in (0, 0.05], got ${widthFactor}`);
-  const D = outerOf(m), rg = (radiusFactor * D) / 2, w = widthFactor * D;
+  const D = outerOf(m),
+    rg = (radiusFactor * D) / 2,
+    w = widthFactor * D;
   const paperM = Math.max(m.paperM ?? 1.3 * D, 2 * rg + w + 0.15 * D);
   const guide: ScenePlanar = {
-    kind: 'ring', position: pushed(m, 0.0005), R: m.R, outerDiameterM: 2 * rg + w, innerDiameterM: 2 * rg - w, paperM, ink: m.ink, paper: m.paper,
+    kind: 'ring',
+    position: pushed(m, 0.0005),
+    R: m.R,
+    outerDiameterM: 2 * rg + w,
+    innerDiameterM: 2 * rg - w,
+    paperM,
+    ink: m.ink,
+    paper: m.paper,
   };
   return [cutOut(m, 1), guide];
 }
@@ -86,14 +103,24 @@ export function withGuideCircle(m: ScenePlanar, radiusFactor = 1.2, widthFactor 
  * lying on the marker's paper 0.5 mm in front of it, its long edge tangent to the ring's outer edge at plane angle
  * `angleRad` (gap gapFactor·outer, default 0.002). Returns [marker, clutter].
  */
-export function touchingClutter(m: ScenePlanar, opts: { grey: number; angleRad: number; depthFactor?: number; lengthFactor?: number; gapFactor?: number }): [ScenePlanar, ScenePlanar] {
+export function touchingClutter(
+  m: ScenePlanar,
+  opts: { grey: number; angleRad: number; depthFactor?: number; lengthFactor?: number; gapFactor?: number },
+): [ScenePlanar, ScenePlanar] {
   needRoundel(m, 'touchingClutter');
-  const D = outerOf(m), depth = (opts.depthFactor ?? 0.5) * D, len = (opts.lengthFactor ?? 1.5) * D, gap = (opts.gapFactor ?? 0.002) * D;
-  const c = Math.cos(opts.angleRad), s = Math.sin(opts.angleRad);
-  const ex: Vec3 = [m.R[0], m.R[3], m.R[6]], ey: Vec3 = [m.R[1], m.R[4], m.R[7]], n: Vec3 = [m.R[2], m.R[5], m.R[8]];
+  const D = outerOf(m),
+    depth = (opts.depthFactor ?? 0.5) * D,
+    len = (opts.lengthFactor ?? 1.5) * D,
+    gap = (opts.gapFactor ?? 0.002) * D;
+  const c = Math.cos(opts.angleRad),
+    s = Math.sin(opts.angleRad);
+  const ex: Vec3 = [m.R[0], m.R[3], m.R[6]],
+    ey: Vec3 = [m.R[1], m.R[4], m.R[7]],
+    n: Vec3 = [m.R[2], m.R[5], m.R[8]];
   const ax: Vec3 = [c * ex[0] + s * ey[0], c * ex[1] + s * ey[1], c * ex[2] + s * ey[2]];
   const ay: Vec3 = [-s * ex[0] + c * ey[0], -s * ex[1] + c * ey[1], -s * ex[2] + c * ey[2]];
-  const d = D / 2 + gap + depth / 2, base = pushed(m, -0.0005);
+  const d = D / 2 + gap + depth / 2,
+    base = pushed(m, -0.0005);
   const position: Vec3 = [base[0] + d * ax[0], base[1] + d * ax[1], base[2] + d * ax[2]];
   const R = [ax[0], ay[0], n[0], ax[1], ay[1], n[1], ax[2], ay[2], n[2]];
   return [m, { kind: 'paper', position, R, widthM: depth, heightM: len, grey: opts.grey }];

@@ -19,10 +19,15 @@ export function createRng(seed = 1): Rng {
   rng.uniform = (lo, hi) => lo + (hi - lo) * next();
   rng.int = (lo, hi) => lo + Math.floor(next() * (hi - lo + 1));
   rng.gauss = () => {
-    if (!Number.isNaN(spare)) { const v = spare; spare = NaN; return v; }
+    if (!Number.isNaN(spare)) {
+      const v = spare;
+      spare = NaN;
+      return v;
+    }
     let u = 0;
     while (u <= 1e-300) u = next();
-    const r = Math.sqrt(-2 * Math.log(u)), th = 2 * Math.PI * next();
+    const r = Math.sqrt(-2 * Math.log(u)),
+      th = 2 * Math.PI * next();
     spare = r * Math.sin(th);
     return r * Math.cos(th);
   };

@@ -3,9 +3,7 @@ import { cameraKey, maxValidRadius, undistortionGrid, validateCamera, type Undis
 import { prepareObject, type PreparedObject } from './objects.ts';
 export { castRay } from './objects.ts';
 import { createRng } from './random.ts';
-import {
-  addNoise, applyLinearGradient, applyRadialLight, applyVignette, gaussianBlur, lineMotionBlur, quantize,
-} from './degrade.ts';
+import { addNoise, applyLinearGradient, applyRadialLight, applyVignette, gaussianBlur, lineMotionBlur, quantize } from './degrade.ts';
 import { jpegRoundTrip } from './io.ts';
 import { computeTruth } from './truth.ts';
 
@@ -19,13 +17,15 @@ export interface RenderOptions {
   /** Distance of the textured background plane, m (default 3). */
   floorDistanceM?: number;
   /** Default black-ink and white-paper grey levels (25, 230). */
-  ink?: number; paper?: number;
+  ink?: number;
+  paper?: number;
   /** Sub-samples per axis inside objects' image bounding boxes (default 4 → 16 samples; 1..16). */
   supersample?: number;
   /** Skip supersampling pixels whose corners and centre see the same value, for objects whose smallest feature spans >= 3 px (default true; exact up to sub-pixel slivers of curved edges). */
   adaptive?: boolean;
   /** Scales reflectances about contrastMid (default 1 = unchanged; 0.3 = low-contrast print). */
-  contrast?: number; contrastMid?: number;
+  contrast?: number;
+  contrastMid?: number;
   /** Linear multiplicative illumination, e.g. { fromGain: 0.3, toGain: 1.2, angleRad: 0 }. */
   gradient?: { fromGain: number; toGain: number; angleRad?: number };
   /** Radial multiplicative illumination (spotlight); centre defaults to the image centre, radius to the half diagonal. */
@@ -37,7 +37,8 @@ export interface RenderOptions {
   /** Vignetting strength 0..1: gain 1 - v·(d/halfDiagonal)² around (cx, cy) (default 0). */
   vignette?: number;
   /** Exposure: out = gain·in + offset before noise and clipping (defaults 1, 0). */
-  gain?: number; offset?: number;
+  gain?: number;
+  offset?: number;
   /** Alias of gain (used when gain is not given). */
   exposure?: number;
   /** Gaussian read noise sigma, grey levels (default 0). */
@@ -61,14 +62,18 @@ function mappedPattern(p: PreparedObject['pattern'], map: LevelMap, index: numbe
     const v = p(x, y);
     if (v < 0) return v;
     let m = memo.get(v);
-    if (m === undefined) { m = map(v, index); memo.set(v, m); }
+    if (m === undefined) {
+      m = map(v, index);
+      memo.set(v, m);
+    }
     return m;
   };
 }
 
 function num(name: string, v: number | undefined, dflt: number, lo: number, hi: number): number {
   const x = v ?? dflt;
-  if (typeof x !== 'number' || !Number.isFinite(x) || x < lo || x > hi) throw new Error(`renderScene: ${name} must be a number in ${lo}..${hi}, got ${String(v)}`);
+  if (typeof x !== 'number' || !Number.isFinite(x) || x < lo || x > hi)
+    throw new Error(`renderScene: ${name} must be a number in ${lo}..${hi}, got ${String(v)}`);
   return x;
 }
 
@@ -80,10 +85,16 @@ function hash2(ix: number, iy: number, seed: number): number {
 }
 
 function valueNoise(x: number, y: number, seed: number): number {
-  const ix = Math.floor(x), iy = Math.floor(y);
-  let fx = x - ix, fy = y - iy;
-  fx = fx * fx * (3 - 2 * fx); fy = fy * fy * (3 - 2 * fy);
-  const a = hash2(ix, iy, seed), b = hash2(ix + 1, iy, seed), c = hash2(ix, iy + 1, seed), d = hash2(ix + 1, iy + 1, seed);
+  const ix = Math.floor(x),
+    iy = Math.floor(y);
+  let fx = x - ix,
+    fy = y - iy;
+  fx = fx * fx * (3 - 2 * fx);
+  fy = fy * fy * (3 - 2 * fy);
+  const a = hash2(ix, iy, seed),
+    b = hash2(ix + 1, iy, seed),
+    c = hash2(ix, iy + 1, seed),
+    d = hash2(ix + 1, iy + 1, seed);
   return a + (b - a) * fx + (c - a) * fy + (a - b - c + d) * fx * fy;
 }
 
@@ -97,7 +108,9 @@ export function floorTextureValue(X: number, Y: number, seed: number): number {
 }
 
 function distortPx(cam: CameraModel, X: number, Y: number, Z: number, out: Float64Array, k: number): void {
-  const xn = X / Z, yn = Y / Z, r2 = xn * xn + yn * yn;
+  const xn = X / Z,
+    yn = Y / Z,
+    r2 = xn * xn + yn * yn;
   const radial = 1 + r2 * (cam.k1 + r2 * (cam.k2 + r2 * cam.k3));
   out[k] = cam.fx * (xn * radial + 2 * cam.p1 * xn * yn + cam.p2 * (r2 + 2 * xn * xn)) + cam.cx;
   out[k + 1] = cam.fy * (yn * radial + cam.p1 * (r2 + 2 * yn * yn) + 2 * cam.p2 * xn * yn) + cam.cy;
@@ -107,37 +120,69 @@ function distortPx(cam: CameraModel, X: number, Y: number, Z: number, out: Float
  * Conservative pixel bbox [x0, y0, x1, y1] (inclusive, clipped) of an object from its projected outline, or null
  * if it cannot be seen; `minScalePxPerM` is the smallest singular value of the plane→image Jacobian on the outline.
  */
-export function objectBBox(cam: CameraModel, o: PreparedObject, rValid: number, marginPx = 2): { bbox: [number, number, number, number]; minScalePxPerM: number } | null {
+export function objectBBox(
+  cam: CameraModel,
+  o: PreparedObject,
+  rValid: number,
+  marginPx = 2,
+): { bbox: [number, number, number, number]; minScalePxPerM: number } | null {
   const N = 32;
-  let u0 = Infinity, v0 = Infinity, u1 = -Infinity, v1 = -Infinity, minScale = Infinity;
-  let full = false, anyFront = false;
-  const q = new Float64Array(6), dl = 1e-4 * Math.max(o.halfW, o.halfH);
+  let u0 = Infinity,
+    v0 = Infinity,
+    u1 = -Infinity,
+    v1 = -Infinity,
+    minScale = Infinity;
+  let full = false,
+    anyFront = false;
+  const q = new Float64Array(6),
+    dl = 1e-4 * Math.max(o.halfW, o.halfH);
   const visit = (x: number, y: number): void => {
-    const X = o.c[0] + x * o.ex[0] + y * o.ey[0], Y = o.c[1] + x * o.ex[1] + y * o.ey[1], Z = o.c[2] + x * o.ex[2] + y * o.ey[2];
-    if (!(Z > 1e-6)) { full = true; return; }
+    const X = o.c[0] + x * o.ex[0] + y * o.ey[0],
+      Y = o.c[1] + x * o.ex[1] + y * o.ey[1],
+      Z = o.c[2] + x * o.ex[2] + y * o.ey[2];
+    if (!(Z > 1e-6)) {
+      full = true;
+      return;
+    }
     anyFront = true;
     const r2 = (X * X + Y * Y) / (Z * Z);
-    if (r2 > rValid * rValid) { full = true; return; }
+    if (r2 > rValid * rValid) {
+      full = true;
+      return;
+    }
     distortPx(cam, X, Y, Z, q, 0);
     distortPx(cam, X + dl * o.ex[0], Y + dl * o.ex[1], Z + dl * o.ex[2], q, 2);
     distortPx(cam, X + dl * o.ey[0], Y + dl * o.ey[1], Z + dl * o.ey[2], q, 4);
-    const a = (q[2] - q[0]) / dl, c = (q[3] - q[1]) / dl, b = (q[4] - q[0]) / dl, d = (q[5] - q[1]) / dl;
-    const S = a * a + b * b + c * c + d * d, det = a * d - b * c;
+    const a = (q[2] - q[0]) / dl,
+      c = (q[3] - q[1]) / dl,
+      b = (q[4] - q[0]) / dl,
+      d = (q[5] - q[1]) / dl;
+    const S = a * a + b * b + c * c + d * d,
+      det = a * d - b * c;
     const smin = Math.sqrt(Math.max(0, (S - Math.sqrt(Math.max(0, S * S - 4 * det * det))) / 2));
     if (smin < minScale) minScale = smin;
-    const u = q[0], v = q[1];
-    if (u < u0) u0 = u; if (u > u1) u1 = u; if (v < v0) v0 = v; if (v > v1) v1 = v;
+    const u = q[0],
+      v = q[1];
+    if (u < u0) u0 = u;
+    if (u > u1) u1 = u;
+    if (v < v0) v0 = v;
+    if (v > v1) v1 = v;
   };
   for (let k = 0; k <= N; k++) {
     const t = -1 + (2 * k) / N;
-    visit(t * o.halfW, -o.halfH); visit(t * o.halfW, o.halfH);
-    visit(-o.halfW, t * o.halfH); visit(o.halfW, t * o.halfH);
+    visit(t * o.halfW, -o.halfH);
+    visit(t * o.halfW, o.halfH);
+    visit(-o.halfW, t * o.halfH);
+    visit(o.halfW, t * o.halfH);
   }
   if (!anyFront) return null;
-  const W = cam.width, H = cam.height;
+  const W = cam.width,
+    H = cam.height;
   if (full) return { bbox: [0, 0, W - 1, H - 1], minScalePxPerM: 0 };
-  const x0 = Math.max(0, Math.floor(u0 - marginPx)), y0 = Math.max(0, Math.floor(v0 - marginPx));
-  const x1 = Math.min(W - 1, Math.ceil(u1 + marginPx)), y1 = Math.min(H - 1, Math.ceil(v1 + marginPx));
+  const x0 = Math.max(0, Math.floor(u0 - marginPx)),
+    y0 = Math.max(0, Math.floor(v0 - marginPx));
+  const x1 = Math.min(W - 1, Math.ceil(u1 + marginPx)),
+    y1 = Math.min(H - 1, Math.ceil(v1 + marginPx));
   if (x0 > x1 || y0 > y1) return null;
   return { bbox: [x0, y0, x1, y1], minScalePxPerM: minScale };
 }
@@ -151,36 +196,66 @@ const floorCache = new Map<string, Float32Array>();
 function floorImage(cam: CameraModel, grid: UndistortionGrid, floorZ: number, seed: number, map?: LevelMap, mapKey = ''): Float32Array {
   const key = `${cameraKey(cam)}|${floorZ}|${seed}|${mapKey}`;
   const hitImg = floorCache.get(key);
-  if (hitImg) { floorCache.delete(key); floorCache.set(key, hitImg); return hitImg; }
-  const W = cam.width, H = cam.height, g = grid.xy, gc = grid.cols * 2;
-  const img = new Float32Array(W * H);
-  for (let j = 0; j < H; j++) for (let i = 0; i < W; i++) {
-    const b = j * gc + i * 2;
-    const x = (g[b] + g[b + 2] + g[b + gc] + g[b + gc + 2]) / 4, y = (g[b + 1] + g[b + 3] + g[b + gc + 1] + g[b + gc + 3]) / 4;
-    const fv = x === x ? floorTextureValue(x * floorZ, y * floorZ, seed) : NaN;
-    img[j * W + i] = map && fv === fv ? map(fv, -1) : fv;
+  if (hitImg) {
+    floorCache.delete(key);
+    floorCache.set(key, hitImg);
+    return hitImg;
   }
+  const W = cam.width,
+    H = cam.height,
+    g = grid.xy,
+    gc = grid.cols * 2;
+  const img = new Float32Array(W * H);
+  for (let j = 0; j < H; j++)
+    for (let i = 0; i < W; i++) {
+      const b = j * gc + i * 2;
+      const x = (g[b] + g[b + 2] + g[b + gc] + g[b + gc + 2]) / 4,
+        y = (g[b + 1] + g[b + 3] + g[b + gc + 1] + g[b + gc + 3]) / 4;
+      const fv = x === x ? floorTextureValue(x * floorZ, y * floorZ, seed) : NaN;
+      img[j * W + i] = map && fv === fv ? map(fv, -1) : fv;
+    }
   floorCache.set(key, img);
   if (floorCache.size > 4) floorCache.delete(floorCache.keys().next().value as string);
   return img;
 }
 
 /** Area-averaged reflectance image (float grey levels) of the scene. */
-function renderReflectance(cam: CameraModel, objs: PreparedObject[], o: {
-  background: number; floor: boolean; floorZ: number; ss: number; seed: number; adaptive: boolean; map?: LevelMap; mapKey?: string;
-}): Float32Array {
-  const W = cam.width, H = cam.height;
+function renderReflectance(
+  cam: CameraModel,
+  objs: PreparedObject[],
+  o: {
+    background: number;
+    floor: boolean;
+    floorZ: number;
+    ss: number;
+    seed: number;
+    adaptive: boolean;
+    map?: LevelMap;
+    mapKey?: string;
+  },
+): Float32Array {
+  const W = cam.width,
+    H = cam.height;
   const grid = undistortionGrid(cam);
-  const g = grid.xy, gc = grid.cols * 2;
+  const g = grid.xy,
+    gc = grid.cols * 2;
   const rValid = maxValidRadius(cam);
   const nObj = objs.length;
-  const bx0 = new Int32Array(nObj), by0 = new Int32Array(nObj), bx1 = new Int32Array(nObj), by1 = new Int32Array(nObj);
-  const tilesX = Math.ceil(W / TILE), tilesY = Math.ceil(H / TILE);
+  const bx0 = new Int32Array(nObj),
+    by0 = new Int32Array(nObj),
+    bx1 = new Int32Array(nObj),
+    by1 = new Int32Array(nObj);
+  const tilesX = Math.ceil(W / TILE),
+    tilesY = Math.ceil(H / TILE);
   const tiles: number[][] = Array.from({ length: tilesX * tilesY }, () => []);
   const adaptive = new Uint8Array(nObj);
   for (let k = 0; k < nObj; k++) {
     const res = objectBBox(cam, objs[k], rValid);
-    if (!res) { bx0[k] = 1; bx1[k] = 0; continue; }
+    if (!res) {
+      bx0[k] = 1;
+      bx1[k] = 0;
+      continue;
+    }
     const bb = res.bbox;
     [bx0[k], by0[k], bx1[k], by1[k]] = bb;
     adaptive[k] = o.adaptive && objs[k].featureM * res.minScalePxPerM >= ADAPTIVE_MIN_FEATURE_PX ? 1 : 0;
@@ -194,14 +269,19 @@ function renderReflectance(cam: CameraModel, objs: PreparedObject[], o: {
     if (!adaptive[k]) continue;
     const ob = objs[k];
     for (const [vx, vy] of ob.vertices) {
-      const X = ob.c[0] + vx * ob.ex[0] + vy * ob.ey[0], Y = ob.c[1] + vx * ob.ex[1] + vy * ob.ey[1], Z = ob.c[2] + vx * ob.ex[2] + vy * ob.ey[2];
+      const X = ob.c[0] + vx * ob.ex[0] + vy * ob.ey[0],
+        Y = ob.c[1] + vx * ob.ex[1] + vy * ob.ey[1],
+        Z = ob.c[2] + vx * ob.ex[2] + vy * ob.ey[2];
       if (!(Z > 1e-6)) continue;
       distortPx(cam, X, Y, Z, qv, 0);
-      const iu = Math.round(qv[0]), iv = Math.round(qv[1]);
-      for (let dj = -1; dj <= 1; dj++) for (let di = -1; di <= 1; di++) {
-        const x = iu + di, y = iv + dj;
-        if (x >= 0 && x < W && y >= 0 && y < H) forceFull[y * W + x] = 1;
-      }
+      const iu = Math.round(qv[0]),
+        iv = Math.round(qv[1]);
+      for (let dj = -1; dj <= 1; dj++)
+        for (let di = -1; di <= 1; di++) {
+          const x = iu + di,
+            y = iv + dj;
+          if (x >= 0 && x < W && y >= 0 && y < H) forceFull[y * W + x] = 1;
+        }
     }
   }
   // Flattened per-object data for the hot loop.
@@ -219,29 +299,42 @@ function renderReflectance(cam: CameraModel, objs: PreparedObject[], o: {
   const fFull = fracs(ss);
   const { floor, floorZ, seed } = o;
   const background = levelMap ? levelMap(o.background, -1) : o.background;
-  const floorValue = levelMap ? (x: number, y: number): number => levelMap(floorTextureValue(x, y, seed), -1) : (x: number, y: number): number => floorTextureValue(x, y, seed);
+  const floorValue = levelMap
+    ? (x: number, y: number): number => levelMap(floorTextureValue(x, y, seed), -1)
+    : (x: number, y: number): number => floorTextureValue(x, y, seed);
   // Values at pixel corners, computed once and shared by the 4 pixels around each corner (NaN = not yet).
   const floorImg = floor ? floorImage(cam, grid, floorZ, seed, levelMap, o.mapKey) : null;
   const corner = new Float32Array(grid.cols * grid.rows).fill(NaN);
   const cornerHit = new Int32Array(grid.cols * grid.rows);
-  let m = 0, hit = -1;
+  let m = 0,
+    hit = -1;
   const sample = (x: number, y: number): number => {
-    let bestT = Infinity, val = -1;
+    let bestT = Infinity,
+      val = -1;
     hit = -1;
     for (let q = 0; q < m; q++) {
-      const k = act[q], p = k * 12;
+      const k = act[q],
+        p = k * 12;
       const nd = P[p] * x + P[p + 1] * y + P[p + 2];
       if (nd === 0) continue;
       const t = P[p + 3] / nd;
       if (!(t > 0) || t >= bestT) continue;
       const v = pats[k](t * (P[p + 4] * x + P[p + 5] * y + P[p + 6]) - P[p + 7], t * (P[p + 8] * x + P[p + 9] * y + P[p + 10]) - P[p + 11]);
-      if (v >= 0) { bestT = t; val = v; hit = k; }
+      if (v >= 0) {
+        bestT = t;
+        val = v;
+        hit = k;
+      }
     }
     return val >= 0 ? val : floor ? floorValue(x * floorZ, y * floorZ) : background;
   };
   const cornerValue = (ci: number): number => {
     let v = corner[ci];
-    if (v !== v) { v = sample(g[ci * 2], g[ci * 2 + 1]); corner[ci] = v; cornerHit[ci] = hit; }
+    if (v !== v) {
+      v = sample(g[ci * 2], g[ci * 2 + 1]);
+      corner[ci] = v;
+      cornerHit[ci] = hit;
+    }
     return v;
   };
 
@@ -253,7 +346,10 @@ function renderReflectance(cam: CameraModel, objs: PreparedObject[], o: {
       let canSkip = true;
       for (let q = 0; q < list.length; q++) {
         const k = list[q];
-        if (i >= bx0[k] && i <= bx1[k] && j >= by0[k] && j <= by1[k]) { act[m++] = k; if (!adaptive[k]) canSkip = false; }
+        if (i >= bx0[k] && i <= bx1[k] && j >= by0[k] && j <= by1[k]) {
+          act[m++] = k;
+          if (!adaptive[k]) canSkip = false;
+        }
       }
       if (m === 0) {
         const fv = floorImg ? floorImg[j * W + i] : background;
@@ -261,25 +357,43 @@ function renderReflectance(cam: CameraModel, objs: PreparedObject[], o: {
         continue;
       }
       const b = j * gc + i * 2;
-      const x00 = g[b], y00 = g[b + 1], x10 = g[b + 2], y10 = g[b + 3];
-      const x01 = g[b + gc], y01 = g[b + gc + 1], x11 = g[b + gc + 2], y11 = g[b + gc + 3];
-      if (!(x00 === x00 && x10 === x10 && x01 === x01 && x11 === x11)) { out[j * W + i] = background; continue; }
+      const x00 = g[b],
+        y00 = g[b + 1],
+        x10 = g[b + 2],
+        y10 = g[b + 3];
+      const x01 = g[b + gc],
+        y01 = g[b + gc + 1],
+        x11 = g[b + gc + 2],
+        y11 = g[b + gc + 3];
+      if (!(x00 === x00 && x10 === x10 && x01 === x01 && x11 === x11)) {
+        out[j * W + i] = background;
+        continue;
+      }
       if (canSkip && forceFull[j * W + i] === 0) {
         const ci = j * grid.cols + i;
-        const c0 = cornerValue(ci), c1 = cornerValue(ci + 1), c2 = cornerValue(ci + grid.cols), c3 = cornerValue(ci + grid.cols + 1);
+        const c0 = cornerValue(ci),
+          c1 = cornerValue(ci + 1),
+          c2 = cornerValue(ci + grid.cols),
+          c3 = cornerValue(ci + grid.cols + 1);
         const h0 = cornerHit[ci];
         if (h0 === cornerHit[ci + 1] && h0 === cornerHit[ci + grid.cols] && h0 === cornerHit[ci + grid.cols + 1]) {
           const vc = sample((x00 + x10 + x01 + x11) / 4, (y00 + y10 + y01 + y11) / 4);
           // Same object everywhere and a flat pattern, or background everywhere (the floor texture is smooth at pixel scale).
-          if (hit === h0 && (h0 < 0 || (c0 === c1 && c0 === c2 && c0 === c3 && c0 === vc))) { out[j * W + i] = h0 < 0 && floorImg ? floorImg[j * W + i] : vc; continue; }
+          if (hit === h0 && (h0 < 0 || (c0 === c1 && c0 === c2 && c0 === c3 && c0 === vc))) {
+            out[j * W + i] = h0 < 0 && floorImg ? floorImg[j * W + i] : vc;
+            continue;
+          }
         }
       }
-      const fr = fFull, n = fr.length;
+      const fr = fFull,
+        n = fr.length;
       let acc = 0;
       for (let sy = 0; sy < n; sy++) {
         const fy = fr[sy];
-        const xa = x00 + (x01 - x00) * fy, ya = y00 + (y01 - y00) * fy;
-        const xb = x10 + (x11 - x10) * fy, yb = y10 + (y11 - y10) * fy;
+        const xa = x00 + (x01 - x00) * fy,
+          ya = y00 + (y01 - y00) * fy;
+        const xb = x10 + (x11 - x10) * fy,
+          yb = y10 + (y11 - y10) * fy;
         for (let sx = 0; sx < n; sx++) {
           const fx = fr[sx];
           acc += sample(xa + (xb - xa) * fx, ya + (yb - ya) * fx);
@@ -292,7 +406,11 @@ function renderReflectance(cam: CameraModel, objs: PreparedObject[], o: {
 }
 
 interface SceneSetup {
-  cam: CameraModel; objs: PreparedObject[]; ink: number; paper: number; seed: number;
+  cam: CameraModel;
+  objs: PreparedObject[];
+  ink: number;
+  paper: number;
+  seed: number;
   ro: { background: number; floor: boolean; floorZ: number; ss: number; seed: number; adaptive: boolean };
 }
 
@@ -300,7 +418,8 @@ function setupScene(opts: RenderOptions): SceneSetup {
   if (opts === null || typeof opts !== 'object') throw new Error('renderScene: expected an options object');
   const cam = validateCamera(opts.camera);
   if (!Array.isArray(opts.objects)) throw new Error('renderScene: objects must be an array of ScenePlanar');
-  const ink = num('ink', opts.ink, 25, 0, 255), paper = num('paper', opts.paper, 230, 0, 255);
+  const ink = num('ink', opts.ink, 25, 0, 255),
+    paper = num('paper', opts.paper, 230, 0, 255);
   const background = num('background', opts.background, 110, 0, 255);
   const ss = num('supersample', opts.supersample, 4, 1, 16);
   if (!Number.isInteger(ss)) throw new Error(`renderScene: supersample must be an integer in 1..16, got ${ss}`);
@@ -312,7 +431,8 @@ function setupScene(opts: RenderOptions): SceneSetup {
 
 /** Area-averaged reflectance of a scene before any degradation, as floats, with its truth. */
 export interface ReflectanceFrame {
-  width: number; height: number;
+  width: number;
+  height: number;
   /** Row-major float image (grey levels, or whatever `levelMap` returns), stride = width. */
   img: Float32Array;
   truth: RenderedFrame['truth'];
@@ -335,25 +455,36 @@ export function renderReflectanceFrame(opts: RenderOptions, levelMap?: LevelMap,
 /** Renders a grey frame of planar objects with exact ground truth (see README for conventions). */
 export function renderScene(opts: RenderOptions): RenderedFrame {
   const { cam, objs, ink, paper, seed, ro } = setupScene(opts);
-  const contrast = num('contrast', opts.contrast, 1, 0, 10), mid = num('contrastMid', opts.contrastMid, 128, 0, 255);
+  const contrast = num('contrast', opts.contrast, 1, 0, 10),
+    mid = num('contrastMid', opts.contrastMid, 128, 0, 255);
   const blur = num('blurSigmaPx', opts.blurSigmaPx, 0, 0, 100);
   const vig = num('vignette', opts.vignette, 0, 0, 1);
-  const gain = num(opts.gain !== undefined ? 'gain' : 'exposure', opts.gain ?? opts.exposure, 1, 0, 100), offset = num('offset', opts.offset, 0, -255, 255);
-  const noise = num('noiseSigma', opts.noiseSigma, 0, 0, 255), shot = num('shotNoise', opts.shotNoise, 0, 0, 100);
+  const gain = num(opts.gain !== undefined ? 'gain' : 'exposure', opts.gain ?? opts.exposure, 1, 0, 100),
+    offset = num('offset', opts.offset, 0, -255, 255);
+  const noise = num('noiseSigma', opts.noiseSigma, 0, 0, 255),
+    shot = num('shotNoise', opts.shotNoise, 0, 0, 100);
   if (opts.jpegQuality !== undefined) num('jpegQuality', opts.jpegQuality, 85, 1, 100);
-  const W = cam.width, H = cam.height;
+  const W = cam.width,
+    H = cam.height;
   let img: Float32Array;
   const mb = opts.motionBlur;
   if (mb && 'velocityMps' in mb) {
     const steps = num('motionBlur.steps', mb.steps, 8, 1, 64);
     const expS = num('motionBlur.exposureMs', mb.exposureMs, 0, 0, 1e5) / 1000;
     const v = mb.velocityMps;
-    if (!Array.isArray(v) || v.length !== 3 || !v.every(Number.isFinite)) throw new Error('renderScene: motionBlur.velocityMps must be [vx, vy, vz] m/s');
+    if (!Array.isArray(v) || v.length !== 3 || !v.every(Number.isFinite))
+      throw new Error('renderScene: motionBlur.velocityMps must be [vx, vy, vz] m/s');
     img = new Float32Array(W * H);
     for (let s = 0; s < steps; s++) {
       const dt = (steps === 1 ? 0 : s / (steps - 1) - 0.5) * expS;
-      const moved = opts.objects.map((ob, k) => prepareObject(
-        { ...ob, position: [ob.position[0] + v[0] * dt, ob.position[1] + v[1] * dt, ob.position[2] + v[2] * dt] }, k, ink, paper));
+      const moved = opts.objects.map((ob, k) =>
+        prepareObject(
+          { ...ob, position: [ob.position[0] + v[0] * dt, ob.position[1] + v[1] * dt, ob.position[2] + v[2] * dt] },
+          k,
+          ink,
+          paper,
+        ),
+      );
       const sub = renderReflectance(cam, moved, ro);
       for (let p = 0; p < img.length; p++) img[p] += sub[p] / steps;
     }
@@ -363,14 +494,29 @@ export function renderScene(opts: RenderOptions): RenderedFrame {
   if (contrast !== 1) for (let p = 0; p < img.length; p++) img[p] = mid + (img[p] - mid) * contrast;
   if (opts.gradient) {
     const gr = opts.gradient;
-    applyLinearGradient(img, W, H, num('gradient.fromGain', gr.fromGain, 1, 0, 100), num('gradient.toGain', gr.toGain, 1, 0, 100), gr.angleRad ?? 0);
+    applyLinearGradient(
+      img,
+      W,
+      H,
+      num('gradient.fromGain', gr.fromGain, 1, 0, 100),
+      num('gradient.toGain', gr.toGain, 1, 0, 100),
+      gr.angleRad ?? 0,
+    );
   }
   if (opts.radialLight) {
     const rl = opts.radialLight;
-    applyRadialLight(img, W, H, rl.centrePx ?? [(W - 1) / 2, (H - 1) / 2], num('radialLight.radiusPx', rl.radiusPx, Math.hypot(W, H) / 2, 1e-3, 1e6),
-      num('radialLight.centreGain', rl.centreGain, 1, 0, 100), num('radialLight.edgeGain', rl.edgeGain, 1, 0, 100));
+    applyRadialLight(
+      img,
+      W,
+      H,
+      rl.centrePx ?? [(W - 1) / 2, (H - 1) / 2],
+      num('radialLight.radiusPx', rl.radiusPx, Math.hypot(W, H) / 2, 1e-3, 1e6),
+      num('radialLight.centreGain', rl.centreGain, 1, 0, 100),
+      num('radialLight.edgeGain', rl.edgeGain, 1, 0, 100),
+    );
   }
-  if (mb && 'dxPx' in mb) lineMotionBlur(img, W, H, num('motionBlur.dxPx', mb.dxPx, 0, -1000, 1000), num('motionBlur.dyPx', mb.dyPx, 0, -1000, 1000));
+  if (mb && 'dxPx' in mb)
+    lineMotionBlur(img, W, H, num('motionBlur.dxPx', mb.dxPx, 0, -1000, 1000), num('motionBlur.dyPx', mb.dyPx, 0, -1000, 1000));
   if (blur > 0) gaussianBlur(img, W, H, blur);
   if (vig > 0) applyVignette(img, W, H, vig, cam.cx, cam.cy);
   if (gain !== 1 || offset !== 0) for (let p = 0; p < img.length; p++) img[p] = img[p] * gain + offset;

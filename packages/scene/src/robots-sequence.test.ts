@@ -1,7 +1,12 @@
 import { describe, expect, it } from 'vitest';
 import { robotsSequence } from './index.ts';
 
-const robots = [{ id: 1, code: 0b00000111 }, { id: 7, code: 0b00011011 }, { id: 12, code: 0b00101011 }, { id: 23, code: 0b01010111 }];
+const robots = [
+  { id: 1, code: 0b00000111 },
+  { id: 7, code: 0b00011011 },
+  { id: 12, code: 0b00101011 },
+  { id: 23, code: 0b01010111 },
+];
 
 describe('robotsSequence', () => {
   it('four robots stay in view, never closer than 0.25 m, head where they drive, and are drawn where the truth says', () => {

@@ -15,15 +15,21 @@ export interface RobotsSequenceOptions {
   /** Code bits (default 8). */
   bits?: number;
   /** Frames in the sequence (default 3000) and frame rate (default 30). */
-  frames?: number; fps?: number;
+  frames?: number;
+  fps?: number;
   /** Image size (default 960 x 540) and horizontal field of view, degrees (default 60). */
-  width?: number; height?: number; hfovDeg?: number;
+  width?: number;
+  height?: number;
+  hfovDeg?: number;
   /** Camera height above the floor (default 2.0 m) and height of the marker on each robot (default 0.15 m). */
-  cameraHeightM?: number; markerHeightM?: number;
+  cameraHeightM?: number;
+  markerHeightM?: number;
   /** Exposure time for motion blur, ms (default 16), rendered as this many sub-frames (default 3). */
-  exposureMs?: number; blurSteps?: number;
+  exposureMs?: number;
+  blurSteps?: number;
   /** Optical blur sigma, px (default 0.7), read noise sigma, grey levels (default 2). */
-  blurSigmaPx?: number; noiseSigma?: number;
+  blurSigmaPx?: number;
+  noiseSigma?: number;
   /** Supersampling per axis (default 2). */
   supersample?: number;
   seed?: number;
@@ -36,19 +42,29 @@ export interface RobotTruth {
   /** Direction of travel = heading about world z, rad; the marker's zero phase points along it. */
   headingRad: number;
   /** World velocity, m/s, and turn rate, rad/s. */
-  velocityMps: Vec3; turnRateRadPerS: number;
+  velocityMps: Vec3;
+  turnRateRadPerS: number;
   /** Projected marker centre, px. */
   centrePx: [number, number];
 }
 
-export interface RobotsFrame { index: number; timeMs: number; width: number; height: number; luma: Uint8Array; robots: RobotTruth[] }
+export interface RobotsFrame {
+  index: number;
+  timeMs: number;
+  width: number;
+  height: number;
+  luma: Uint8Array;
+  robots: RobotTruth[];
+}
 
 /** Camera above the world origin looking straight down: camera x = world x, camera y = −world y, camera z = −world z. */
 export const ROBOTS_CAMERA_R: readonly number[] = Object.freeze([1, 0, 0, 0, -1, 0, 0, 0, -1]);
 
-const OUTER_M = 0.122, INNER_M = 0.05;
+const OUTER_M = 0.122,
+  INNER_M = 0.05;
 /** Robot body footprint (m), drawn as a dark plate under the marker's paper square. */
-const BODY_W = 0.26, BODY_L = 0.2;
+const BODY_W = 0.26,
+  BODY_L = 0.2;
 
 /** All robots drive on one figure-eight (the crossing is its centre), a fraction of a lap apart, each with its own slow speed changes. */
 const LAP_S = 18;
@@ -56,7 +72,9 @@ const OFFSETS = [0, 0.3, 0.8, 1.55].map((f) => f * Math.PI);
 
 /** Position (unit figure-eight: x = sin θ, y = sin 2θ) and its time derivative for robot k at time tS (s). */
 export function robotPose(k: number, tS: number): { x: number; y: number; dx: number; dy: number } {
-  const w = (2 * Math.PI) / LAP_S, nu = 0.11 + 0.03 * k, eps = 0.15;
+  const w = (2 * Math.PI) / LAP_S,
+    nu = 0.11 + 0.03 * k,
+    eps = 0.15;
   const th = w * tS + OFFSETS[k % OFFSETS.length] + eps * Math.sin(nu * tS + 1.7 * k);
   const dth = w + eps * nu * Math.cos(nu * tS + 1.7 * k);
   return { x: Math.sin(th), y: Math.sin(2 * th), dx: Math.cos(th) * dth, dy: 2 * Math.cos(2 * th) * dth };
@@ -66,7 +84,8 @@ export interface RobotsSequence {
   camera: CameraModel;
   /** World pose of the camera (world ← camera): R = ROBOTS_CAMERA_R, t = [0, 0, cameraHeightM]. */
   worldFromCamera: { R: number[]; t: Vec3 };
-  frames: number; fps: number;
+  frames: number;
+  fps: number;
   truth(index: number): RobotTruth[];
   render(index: number): RobotsFrame;
   /** Smallest distance between two robots over the sequence, m (they never overlap). */
@@ -88,20 +107,28 @@ export function robotsSequence(opts: RobotsSequenceOptions): RobotsSequence {
   const bits = num('bits', opts.bits, 8, 3, 16, true);
   for (const r of opts.robots) {
     if (!Number.isInteger(r.id) || r.id < 0) throw new Error(`robotsSequence: robot id must be an integer >= 0, got ${String(r.id)}`);
-    if (!Number.isInteger(r.code) || r.code < 0 || r.code >= 1 << bits) throw new Error(`robotsSequence: robot code must be an integer in 0..${(1 << bits) - 1}, got ${String(r.code)}`);
+    if (!Number.isInteger(r.code) || r.code < 0 || r.code >= 1 << bits)
+      throw new Error(`robotsSequence: robot code must be an integer in 0..${(1 << bits) - 1}, got ${String(r.code)}`);
   }
-  const frames = num('frames', opts.frames, 3000, 1, 1e6, true), fps = num('fps', opts.fps, 30, 1, 1000);
-  const W = num('width', opts.width, 960, 64, 8192, true), H = num('height', opts.height, 540, 64, 8192, true);
-  const camH = num('cameraHeightM', opts.cameraHeightM, 2, 0.3, 100), mH = num('markerHeightM', opts.markerHeightM, 0.15, 0, camH - 0.2);
-  const expMs = num('exposureMs', opts.exposureMs, 16, 0, 1000), steps = num('blurSteps', opts.blurSteps, 3, 1, 64, true);
-  const blur = num('blurSigmaPx', opts.blurSigmaPx, 0.7, 0, 10), noise = num('noiseSigma', opts.noiseSigma, 2, 0, 50);
-  const ss = num('supersample', opts.supersample, 2, 1, 8, true), seed = num('seed', opts.seed, 1, 0, 2 ** 31, true);
+  const frames = num('frames', opts.frames, 3000, 1, 1e6, true),
+    fps = num('fps', opts.fps, 30, 1, 1000);
+  const W = num('width', opts.width, 960, 64, 8192, true),
+    H = num('height', opts.height, 540, 64, 8192, true);
+  const camH = num('cameraHeightM', opts.cameraHeightM, 2, 0.3, 100),
+    mH = num('markerHeightM', opts.markerHeightM, 0.15, 0, camH - 0.2);
+  const expMs = num('exposureMs', opts.exposureMs, 16, 0, 1000),
+    steps = num('blurSteps', opts.blurSteps, 3, 1, 64, true);
+  const blur = num('blurSigmaPx', opts.blurSigmaPx, 0.7, 0, 10),
+    noise = num('noiseSigma', opts.noiseSigma, 2, 0, 50);
+  const ss = num('supersample', opts.supersample, 2, 1, 8, true),
+    seed = num('seed', opts.seed, 1, 0, 2 ** 31, true);
   const camera = makeCamera(W, H, { hfovDeg: opts.hfovDeg ?? 60 });
   const depth = camH - mH;
   const toCam = (x: number, y: number, z: number): Vec3 => [x, -y, camH - z];
 
   // The figure-eight fills the floor area the camera sees at marker height (keeping a robot-sized margin).
-  const sx = ((W / 2) / camera.fx) * depth - 0.17, sy = ((H / 2) / camera.fy) * depth - 0.17;
+  const sx = (W / 2 / camera.fx) * depth - 0.17,
+    sy = (H / 2 / camera.fy) * depth - 0.17;
   const pose = (k: number, tS: number) => {
     const p = robotPose(k, tS);
     return { x: p.x * sx, y: p.y * sy, vx: p.dx * sx, vy: p.dy * sy, heading: Math.atan2(p.dy * sy, p.dx * sx) };
@@ -113,15 +140,27 @@ export function robotsSequence(opts: RobotsSequenceOptions): RobotsSequence {
       const p = pose(k, tS);
       const c = projectPoint(camera, toCam(p.x, p.y, mH));
       // turn rate of the scaled path
-      const dt = 1e-3, q = pose(k, tS + dt);
+      const dt = 1e-3,
+        q = pose(k, tS + dt);
       let dh = q.heading - p.heading;
       dh = ((dh + 3 * Math.PI) % (2 * Math.PI)) - Math.PI;
-      return { id: r.id, position: [p.x, p.y, mH], headingRad: p.heading, velocityMps: [p.vx, p.vy, 0], turnRateRadPerS: dh / dt, centrePx: [c[0], c[1]] };
+      return {
+        id: r.id,
+        position: [p.x, p.y, mH],
+        headingRad: p.heading,
+        velocityMps: [p.vx, p.vy, 0],
+        turnRateRadPerS: dh / dt,
+        centrePx: [c[0], c[1]],
+      };
     });
   };
 
   // Each robot: a dark body plate and, 5 mm above it, the coded roundel on its white paper square, zero phase along the heading.
-  const rotZ = (yawCam: number): number[] => { const c = Math.cos(yawCam), s = Math.sin(yawCam); return [c, -s, 0, s, c, 0, 0, 0, 1]; };
+  const rotZ = (yawCam: number): number[] => {
+    const c = Math.cos(yawCam),
+      s = Math.sin(yawCam);
+    return [c, -s, 0, s, c, 0, 0, 0, 1];
+  };
   const codes: RoundelCode[] = opts.robots.map((r) => ({ bits, value: r.code, id: r.id, phaseRad: 0 }));
   // a code value that is not canonical is printed rotated: its zero phase is then `rotation` bits away from plane x
   const phaseOffsets = opts.robots.map((r) => (canonicalRotation(r.code, bits).rotation * 2 * Math.PI) / bits);
@@ -149,44 +188,72 @@ export function robotsSequence(opts: RobotsSequenceOptions): RobotsSequence {
   const gauss = new Float32Array(1 << 16);
   const grng = createRng(seed * 31 + 5);
   for (let i = 0; i < gauss.length; i += 2) {
-    const r = Math.sqrt(-2 * Math.log(1 - grng())), a = 2 * Math.PI * grng();
-    gauss[i] = noise * r * Math.cos(a); gauss[i + 1] = noise * r * Math.sin(a);
+    const r = Math.sqrt(-2 * Math.log(1 - grng())),
+      a = 2 * Math.PI * grng();
+    gauss[i] = noise * r * Math.cos(a);
+    gauss[i + 1] = noise * r * Math.sin(a);
   }
 
   const render = (index: number): RobotsFrame => {
-    if (!Number.isInteger(index) || index < 0 || index >= frames) throw new Error(`robotsSequence.render: index must be an integer in 0..${frames - 1}, got ${String(index)}`);
+    if (!Number.isInteger(index) || index < 0 || index >= frames)
+      throw new Error(`robotsSequence.render: index must be an integer in 0..${frames - 1}, got ${String(index)}`);
     const tS = index / fps;
     const img = Float32Array.from(floorBlurred);
     // boxes around every robot over the exposure (body corners, plus the blur's reach), merged where they overlap
     const margin = 3 + 2 * blurMargin;
     let boxes: { box: [number, number, number, number]; robots: number[] }[] = opts.robots.map((_, k) => {
-      let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
+      let x0 = Infinity,
+        y0 = Infinity,
+        x1 = -Infinity,
+        y1 = -Infinity;
       for (const dtS of [-expMs / 2000, expMs / 2000]) {
         const p = pose(k, tS + dtS);
         const r = 0.5 * Math.hypot(BODY_W, BODY_L);
-        for (const [dx, dy] of [[-1, -1], [1, -1], [1, 1], [-1, 1]]) {
+        for (const [dx, dy] of [
+          [-1, -1],
+          [1, -1],
+          [1, 1],
+          [-1, 1],
+        ]) {
           const [u, v] = projectPoint(camera, toCam(p.x + dx * r, p.y + dy * r, mH));
-          x0 = Math.min(x0, u); y0 = Math.min(y0, v); x1 = Math.max(x1, u); y1 = Math.max(y1, v);
+          x0 = Math.min(x0, u);
+          y0 = Math.min(y0, v);
+          x1 = Math.max(x1, u);
+          y1 = Math.max(y1, v);
         }
       }
-      const box: [number, number, number, number] = [Math.max(0, Math.floor(x0) - margin), Math.max(0, Math.floor(y0) - margin), Math.min(W - 1, Math.ceil(x1) + margin), Math.min(H - 1, Math.ceil(y1) + margin)];
+      const box: [number, number, number, number] = [
+        Math.max(0, Math.floor(x0) - margin),
+        Math.max(0, Math.floor(y0) - margin),
+        Math.min(W - 1, Math.ceil(x1) + margin),
+        Math.min(H - 1, Math.ceil(y1) + margin),
+      ];
       return { box, robots: [k] };
     });
     for (let merged = true; merged;) {
       merged = false;
-      outer: for (let i = 0; i < boxes.length; i++) for (let j = i + 1; j < boxes.length; j++) {
-        const a = boxes[i].box, b = boxes[j].box;
-        if (a[0] <= b[2] && b[0] <= a[2] && a[1] <= b[3] && b[1] <= a[3]) {
-          boxes[i] = { box: [Math.min(a[0], b[0]), Math.min(a[1], b[1]), Math.max(a[2], b[2]), Math.max(a[3], b[3])], robots: [...boxes[i].robots, ...boxes[j].robots] };
-          boxes.splice(j, 1);
-          merged = true;
-          break outer;
+      outer: for (let i = 0; i < boxes.length; i++)
+        for (let j = i + 1; j < boxes.length; j++) {
+          const a = boxes[i].box,
+            b = boxes[j].box;
+          if (a[0] <= b[2] && b[0] <= a[2] && a[1] <= b[3] && b[1] <= a[3]) {
+            boxes[i] = {
+              box: [Math.min(a[0], b[0]), Math.min(a[1], b[1]), Math.max(a[2], b[2]), Math.max(a[3], b[3])],
+              robots: [...boxes[i].robots, ...boxes[j].robots],
+            };
+            boxes.splice(j, 1);
+            merged = true;
+            break outer;
+          }
         }
-      }
     }
     boxes = boxes.filter((b) => b.box[2] > b.box[0] && b.box[3] > b.box[1]);
-    for (const { box: [x0, y0, x1, y1], robots: inBox } of boxes) {
-      const cw = x1 - x0 + 1, ch = y1 - y0 + 1;
+    for (const {
+      box: [x0, y0, x1, y1],
+      robots: inBox,
+    } of boxes) {
+      const cw = x1 - x0 + 1,
+        ch = y1 - y0 + 1;
       const crop: CameraModel = { ...camera, width: cw, height: ch, cx: camera.cx - x0, cy: camera.cy - y0 };
       const acc = new Float32Array(cw * ch);
       const cover = new Uint8Array(cw * ch);
@@ -209,7 +276,9 @@ export function robotsSequence(opts: RobotsSequenceOptions): RobotsSequence {
     const luma = new Uint8Array(W * H);
     let h = (Math.imul(index + 1, 0x9e3779b1) ^ seed) >>> 0;
     for (let p = 0; p < img.length; p++) {
-      h ^= h << 13; h ^= h >>> 17; h ^= h << 5;
+      h ^= h << 13;
+      h ^= h >>> 17;
+      h ^= h << 5;
       const v = img[p] + gauss[(h >>> 0) & 0xffff];
       luma[p] = v < 0 ? 0 : v > 255 ? 255 : Math.round(v);
     }
@@ -219,7 +288,9 @@ export function robotsSequence(opts: RobotsSequenceOptions): RobotsSequence {
   let minSep = Infinity;
   for (let i = 0; i < frames; i += 3) {
     const t = truth(i);
-    for (let a = 0; a < t.length; a++) for (let b = a + 1; b < t.length; b++) minSep = Math.min(minSep, Math.hypot(t[a].position[0] - t[b].position[0], t[a].position[1] - t[b].position[1]));
+    for (let a = 0; a < t.length; a++)
+      for (let b = a + 1; b < t.length; b++)
+        minSep = Math.min(minSep, Math.hypot(t[a].position[0] - t[b].position[0], t[a].position[1] - t[b].position[1]));
   }
   return { camera, worldFromCamera: { R: [...ROBOTS_CAMERA_R], t: [0, 0, camH] }, frames, fps, truth, render, minSeparationM: minSep };
 }

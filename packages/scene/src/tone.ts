@@ -34,11 +34,15 @@ export function toneFunction(t: ToneCurve): (lin: number) => number {
   checkTone(t);
   if (t === 'none') return (x) => (x < 0 ? 0 : x > 1 ? 1 : x);
   if (t === 'srgb') return (x) => linearToSrgb(x < 0 ? 0 : x > 1 ? 1 : x);
-  if ('gamma' in t) { const g = 1 / t.gamma; return (x) => (x <= 0 ? 0 : x >= 1 ? 1 : x ** g); }
+  if ('gamma' in t) {
+    const g = 1 / t.gamma;
+    return (x) => (x <= 0 ? 0 : x >= 1 ? 1 : x ** g);
+  }
   const c = t.filmic;
   return (x) => {
     const s = linearToSrgb(x < 0 ? 0 : x > 1 ? 1 : x);
-    const a = s ** c, b = (1 - s) ** c;
+    const a = s ** c,
+      b = (1 - s) ** c;
     return a + b > 0 ? a / (a + b) : 0;
   };
 }
@@ -46,14 +50,20 @@ export function toneFunction(t: ToneCurve): (lin: number) => number {
 /** Inverse of toneFunction by bisection (for tests and for predicting where an edge's mid-level falls in linear light). */
 export function inverseTone(t: ToneCurve, out: number): number {
   const f = toneFunction(t);
-  let lo = 0, hi = 1;
-  for (let k = 0; k < 60; k++) { const m = (lo + hi) / 2; if (f(m) < out) lo = m; else hi = m; }
+  let lo = 0,
+    hi = 1;
+  for (let k = 0; k < 60; k++) {
+    const m = (lo + hi) / 2;
+    if (f(m) < out) lo = m;
+    else hi = m;
+  }
   return (lo + hi) / 2;
 }
 
 /** Standard normal CDF (Abramowitz & Stegun 7.1.26, |error| < 1.5e-7). */
 export function normalCdf(x: number): number {
-  const z = Math.abs(x) / Math.SQRT2, t = 1 / (1 + 0.3275911 * z);
+  const z = Math.abs(x) / Math.SQRT2,
+    t = 1 / (1 + 0.3275911 * z);
   const erf = 1 - t * (0.254829592 + t * (-0.284496736 + t * (1.421413741 + t * (-1.453152027 + t * 1.061405429)))) * Math.exp(-z * z);
   return x >= 0 ? 0.5 * (1 + erf) : 0.5 * (1 - erf);
 }
@@ -66,13 +76,21 @@ export function normalCdf(x: number): number {
  * thinner). This is what bloom (exposure > 1) and a tone curve do to the apparent ring radii.
  */
 export function blurredEdgeShiftPx(o: { dark: number; bright: number; sigmaPx: number; exposure?: number; tone?: ToneCurve }): number {
-  const tone = o.tone ?? 'none', f = toneFunction(tone), g = o.exposure ?? 1;
+  const tone = o.tone ?? 'none',
+    f = toneFunction(tone),
+    g = o.exposure ?? 1;
   const lin = (v: number): number => (tone === 'none' ? v / 255 : srgbToLinear(v / 255));
-  const k = lin(o.dark) * g, a = lin(o.bright) * g;
+  const k = lin(o.dark) * g,
+    a = lin(o.bright) * g;
   const out = (x: number): number => f(Math.min(1, k + (a - k) * normalCdf(x / o.sigmaPx)));
   const midOut = (out(-1e9) + out(1e9)) / 2;
   // out is increasing in x (bright side at +x); find out(x) = midOut
-  let lo = -10 * o.sigmaPx, hi = 10 * o.sigmaPx;
-  for (let it = 0; it < 80; it++) { const m = (lo + hi) / 2; if (out(m) < midOut) lo = m; else hi = m; }
+  let lo = -10 * o.sigmaPx,
+    hi = 10 * o.sigmaPx;
+  for (let it = 0; it < 80; it++) {
+    const m = (lo + hi) / 2;
+    if (out(m) < midOut) lo = m;
+    else hi = m;
+  }
   return -(lo + hi) / 2;
 }

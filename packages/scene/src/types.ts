@@ -3,8 +3,7 @@
 import type { CameraModel, Ellipse, Vec2, Vec3 } from '@roundel/geometry';
 export type { CameraModel, Ellipse, Vec2, Vec3 };
 
-export type PlanarKind =
-  | 'roundel' | 'ring' | 'disc' | 'holedSquare' | 'strokes' | 'circleGrid' | 'occluder' | 'paper' | 'checker';
+export type PlanarKind = 'roundel' | 'ring' | 'disc' | 'holedSquare' | 'strokes' | 'circleGrid' | 'occluder' | 'paper' | 'checker';
 
 /**
  * A planar object posed in the CAMERA frame. `R` is 3x3 row-major; its columns are the plane's x axis,
@@ -25,7 +24,8 @@ export interface RoundelCode {
   /** Rotation of the code in the plane, rad (default 0). */
   phaseRad?: number;
   /** Band radii, m (default: [0.44, 0.56] of the ring width from the inner edge). */
-  bandInnerM?: number; bandOuterM?: number;
+  bandInnerM?: number;
+  bandOuterM?: number;
 }
 
 export interface ScenePlanar {
@@ -59,7 +59,8 @@ export interface ScenePlanar {
   /** strokes: stroke width, m (default 0.15 x letterHeightM). */
   strokeWidthM?: number;
   /** circleGrid: rows and columns of the OpenCV asymmetric circles grid (default 4 x 11). */
-  rows?: number; cols?: number;
+  rows?: number;
+  cols?: number;
   /** circleGrid: OpenCV spacing s (dot (i, j) at ((2j + i%2) s, i s)), m (default 0.02). */
   spacingM?: number;
   /** circleGrid: dot diameter, m (default 0.5 x spacingM); must be < 1.41 x spacingM. */
@@ -67,7 +68,8 @@ export interface ScenePlanar {
   /** circleGrid: white margin around the outermost dots, m (default spacingM). */
   marginM?: number;
   /** occluder / paper / checker: rectangle size, m (default 0.1 x 0.1). */
-  widthM?: number; heightM?: number;
+  widthM?: number;
+  heightM?: number;
   /** occluder: grey level (default 70). paper: grey level (default = paper). */
   grey?: number;
   /** checker: square side, m (default 0.02). */
@@ -83,7 +85,8 @@ export interface TruthMarker {
   position: Vec3;
   /** Unit plane normal pointing from the marker toward the camera (normal . position < 0). */
   normal: Vec3;
-  outerDiameterM: number; innerDiameterM: number;
+  outerDiameterM: number;
+  innerDiameterM: number;
   distanceM: number;
   /** Whole outer circle inside the frame (pixel centres 0..W-1, 0..H-1) and not occluded. */
   visible: boolean;
@@ -114,7 +117,11 @@ export interface TruthMarker {
 }
 
 export interface TruthCircleGrid {
-  index: number; rows: number; cols: number; spacingM: number; dotDiameterM: number;
+  index: number;
+  rows: number;
+  cols: number;
+  spacingM: number;
+  dotDiameterM: number;
   /** OpenCV object points ((2j + i%2) s, i s, 0) in row-major order (i = row, j = col). */
   objectPointsM: Vec3[];
   /** Distorted pixel projections of the dot centres, same order. */
@@ -126,7 +133,8 @@ export interface TruthCircleGrid {
 }
 
 export interface RenderedFrame {
-  width: number; height: number;
+  width: number;
+  height: number;
   /** Row-major grey image, stride = width. */
   luma: Uint8Array;
   /** One entry per 'roundel' object, in object order. */

@@ -15,7 +15,10 @@ describe('ID marker sheets', () => {
     for (const value of idCodes(8, 1)) {
       const sectors = codeSectors(value, 8, 0, 0, 40, 45) as Sector[];
       let total = 0;
-      for (const s of sectors) { expect(s.a1).toBeGreaterThan(s.a0); total += s.a1 - s.a0; }
+      for (const s of sectors) {
+        expect(s.a1).toBeGreaterThan(s.a0);
+        total += s.a1 - s.a0;
+      }
       expect(total).toBeCloseTo(Math.PI, 12); // half the segments are white
       for (let m = 0; m < 16; m++) {
         const a = ((m + 0.5) * Math.PI) / 8;
@@ -41,7 +44,10 @@ describe('ID marker sheets', () => {
     // a chosen subset, Hamming 2
     const two = idMarkerSheet({ bits: 8, minHamming: 2, ids: [0, 15], outerDiameterM: 0.061, innerDiameterM: 0.025 });
     expect(two.length).toBe(1);
-    expect(two[0].shapes.filter((s) => s.kind === 'text' && /^ID \d+$/.test(s.text)).map((s) => (s as { text: string }).text)).toEqual(['ID 0', 'ID 15']);
+    expect(two[0].shapes.filter((s) => s.kind === 'text' && /^ID \d+$/.test(s.text)).map((s) => (s as { text: string }).text)).toEqual([
+      'ID 0',
+      'ID 15',
+    ]);
     expect(() => idMarkerSheet({ minHamming: 2, ids: [16] })).toThrow(/ids: expected integers in 0\.\.15/);
   });
 });

@@ -16,7 +16,14 @@ export interface IdMarkerSheetOptions extends MarkerSheetOptions {
 
 export const defaultIdMarkerSheet: IdMarkerSheetOptions = { ...defaultMarkerSheet, bits: 8, minHamming: 1, bandFractions: [0.44, 0.56] };
 
-const popcount = (x: number): number => { let c = 0; while (x) { x &= x - 1; c++; } return c; };
+const popcount = (x: number): number => {
+  let c = 0;
+  while (x) {
+    x &= x - 1;
+    c++;
+  }
+  return c;
+};
 const rot = (v: number, r: number, n: number): number => (r === 0 ? v : ((v >>> r) | (v << (n - r))) & ((1 << n) - 1));
 
 /**
@@ -25,7 +32,8 @@ const rot = (v: number, r: number, n: number): number => (r === 0 ? v : ((v >>> 
  */
 export function idCodes(bits = 8, minHamming = 1): number[] {
   if (!Number.isInteger(bits) || bits < 3 || bits > 16) throw new Error(`bits: expected an integer in 3..16, got ${bits}`);
-  if (!Number.isInteger(minHamming) || minHamming < 1 || minHamming > bits) throw new Error(`minHamming: expected an integer in 1..${bits}, got ${minHamming}`);
+  if (!Number.isInteger(minHamming) || minHamming < 1 || minHamming > bits)
+    throw new Error(`minHamming: expected an integer in 1..${bits}, got ${minHamming}`);
   const codes: number[] = [];
   const dist = (a: number, b: number, self: boolean): number => {
     let d = bits;
@@ -43,14 +51,22 @@ export function idCodes(bits = 8, minHamming = 1): number[] {
 
 /** White sectors (runs of white Manchester segments) of a code: bit k → segments 2k, 2k+1 = (black, white) for 1, (white, black) for 0. */
 export function codeSectors(value: number, bits: number, cx: number, cy: number, r0: number, r1: number): Shape[] {
-  const segs = 2 * bits, da = (2 * Math.PI) / segs;
-  const white = (m: number): boolean => { const k = (m % segs) >> 1, b = (value >>> k) & 1; return (m % 2 === 0) === (b === 0); };
+  const segs = 2 * bits,
+    da = (2 * Math.PI) / segs;
+  const white = (m: number): boolean => {
+    const k = (m % segs) >> 1,
+      b = (value >>> k) & 1;
+    return (m % 2 === 0) === (b === 0);
+  };
   let start = 0;
   while (white(start)) start++; // start a run search at a black segment so runs never wrap
   const out: Shape[] = [];
   let m = start + 1;
   while (m < start + segs) {
-    if (!white(m)) { m++; continue; }
+    if (!white(m)) {
+      m++;
+      continue;
+    }
     let e = m;
     while (e + 1 < start + segs && white(e + 1)) e++;
     out.push({ kind: 'sector', cx, cy, r0, r1, a0: m * da, a1: (e + 1) * da });
@@ -65,11 +81,16 @@ export function idMarkerSheet(options: Partial<IdMarkerSheetOptions> = {}): Page
   const codes = idCodes(o.bits, o.minHamming);
   const ids = o.ids ?? codes.map((_, i) => i);
   if (!Array.isArray(ids) || ids.length < 1) throw new Error('ids: expected at least one ID');
-  for (const id of ids) if (!Number.isInteger(id) || id < 0 || id >= codes.length) throw new Error(`ids: expected integers in 0..${codes.length - 1} (${o.bits} bits, Hamming ${o.minHamming}), got ${id}`);
+  for (const id of ids)
+    if (!Number.isInteger(id) || id < 0 || id >= codes.length)
+      throw new Error(`ids: expected integers in 0..${codes.length - 1} (${o.bits} bits, Hamming ${o.minHamming}), got ${id}`);
   const [f0, f1] = o.bandFractions;
   if (!(f0 > 0 && f0 < f1 && f1 < 1)) throw new Error(`bandFractions: expected 0 < f0 < f1 < 1, got ${f0}, ${f1}`);
   const pages = markerSheet({ ...o, count: ids.length });
-  const ri = (o.innerDiameterM * 1000) / 2, ro = (o.outerDiameterM * 1000) / 2, w = ro - ri, side = 2 * ro * o.paperFactor;
+  const ri = (o.innerDiameterM * 1000) / 2,
+    ro = (o.outerDiameterM * 1000) / 2,
+    w = ro - ri,
+    side = 2 * ro * o.paperFactor;
   const setLabel = `${o.bits} bits, Hamming ${o.minHamming}`;
   const retitle = (t: string): string => t.replace('Roundel markers', `Roundel ID markers (${setLabel})`).replace(' (actual size)', '');
   let next = 0;
@@ -91,4 +112,3 @@ export function idMarkerSheet(options: Partial<IdMarkerSheetOptions> = {}): Page
     return { ...p, title: retitle(p.title), shapes };
   });
 }
-

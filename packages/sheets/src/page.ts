@@ -1,5 +1,10 @@
 /** A page drawn in millimetres, origin top-left, y down. */
-export interface Page { widthMm: number; heightMm: number; title: string; shapes: Shape[] }
+export interface Page {
+  widthMm: number;
+  heightMm: number;
+  title: string;
+  shapes: Shape[];
+}
 
 export type Shape =
   /** Filled disc (black unless `white`). */
@@ -40,8 +45,15 @@ export function textWidthEm(text: string): number {
  */
 export function scaleBar(x: number, y: number): { shapes: Shape[]; heightMm: number } {
   const shapes: Shape[] = [{ kind: 'bar', x, y, w: 100, h: 1.5 }];
-  for (let k = 0; k <= 10; k++) shapes.push({ kind: 'line', x1: x + 10 * k, y1: y + 1.5, x2: x + 10 * k, y2: y + (k % 5 === 0 ? 5 : 3.5), strokeMm: 0.25 });
-  shapes.push({ kind: 'text', x, y: y + 9, sizeMm: 2.8, text: '100 mm scale bar: if it does not measure 100 mm, print again at 100 % (actual size)' });
+  for (let k = 0; k <= 10; k++)
+    shapes.push({ kind: 'line', x1: x + 10 * k, y1: y + 1.5, x2: x + 10 * k, y2: y + (k % 5 === 0 ? 5 : 3.5), strokeMm: 0.25 });
+  shapes.push({
+    kind: 'text',
+    x,
+    y: y + 9,
+    sizeMm: 2.8,
+    text: '100 mm scale bar: if it does not measure 100 mm, print again at 100 % (actual size)',
+  });
   return { shapes, heightMm: 10 };
 }
 

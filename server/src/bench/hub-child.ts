@@ -16,7 +16,9 @@ const hubDir = resolve(process.env.BENCH_HUB_DIR ?? fileURLToPath(new URL('../..
 const { createHub } = (await import(pathToFileURL(join(hubDir, 'server/src/index.ts')).href)) as { createHub: typeof CreateHub };
 // The port's file: server/src/coord/port.ts since the one-port refactor, server/src/coordination.ts before it (baselines).
 const portFile = existsSync(join(hubDir, 'server/src/coord/port.ts')) ? 'server/src/coord/port.ts' : 'server/src/coordination.ts';
-const { createCoordinator } = (await import(pathToFileURL(join(hubDir, portFile)).href)) as { createCoordinator: (i: CoordinatorInit) => CoordinatorPort };
+const { createCoordinator } = (await import(pathToFileURL(join(hubDir, portFile)).href)) as {
+  createCoordinator: (i: CoordinatorInit) => CoordinatorPort;
+};
 
 const dataDir = mkdtempSync(join(tmpdir(), 'roundel-bench-'));
 const adminToken = 'bench-admin-token-0123456789';
@@ -32,7 +34,10 @@ const unsent: number[] = [];
 let trackedRobot: WebSocket | null = null;
 const seen = new WeakSet<WebSocket>();
 
-type Proto = { emit(this: WebSocket, event: string | symbol, ...args: unknown[]): boolean; send(this: WebSocket, data: unknown, ...rest: unknown[]): void };
+type Proto = {
+  emit(this: WebSocket, event: string | symbol, ...args: unknown[]): boolean;
+  send(this: WebSocket, data: unknown, ...rest: unknown[]): void;
+};
 const proto = WebSocket.prototype as unknown as Proto;
 const emit0 = proto.emit;
 proto.emit = function (event, ...args) {
@@ -43,7 +48,9 @@ proto.emit = function (event, ...args) {
       seen.add(this);
       try {
         if (trackedRobot === null && (JSON.parse(String(args[0])) as { role?: string }).role === 'robot') trackedRobot = this;
-      } catch { /* not JSON: the hub will refuse it */ }
+      } catch {
+        /* not JSON: the hub will refuse it */
+      }
     }
   }
   return emit0.call(this, event, ...args);
@@ -73,8 +80,17 @@ function timed(init: CoordinatorInit): CoordinatorPort {
 const pct = (xs: number[], p: number) => (xs.length ? xs[Math.min(xs.length - 1, Math.floor((p / 100) * xs.length))] : NaN);
 
 createHub({
-  port: 0, host: '127.0.0.1', dataDir, adminToken, readToken, logLevel: 'error', tls: process.env.BENCH_TLS !== '0',
-  cameraRatePerS: 1000, consumerRatePerS: 1000, maxBufferedBytes: 64 * 1024 * 1024, coordinator: timed,
+  port: 0,
+  host: '127.0.0.1',
+  dataDir,
+  adminToken,
+  readToken,
+  logLevel: 'error',
+  tls: process.env.BENCH_TLS !== '0',
+  cameraRatePerS: 1000,
+  consumerRatePerS: 1000,
+  maxBufferedBytes: 64 * 1024 * 1024,
+  coordinator: timed,
 })
   .then((hub) => {
     let cpu0 = process.cpuUsage();
@@ -99,9 +115,18 @@ createHub({
         const mem = process.memoryUsage();
         const h = addedMs.sort((a, b) => a - b);
         process.send!({
-          type: 'usage', cpuPct: (100 * (cpu.user + cpu.system)) / wallUs, cpuUsPerMessage: (cpu.user + cpu.system) / Math.max(1, hub.stats.messagesIn - messages0), messages: hub.stats.messagesIn - messages0, rss: mem.rss, heapUsed: mem.heapUsed, stats: hub.stats,
-          handlerP50: pct(h, 50), handlerP99: pct(h, 99), handlerCount: h.length,
-          loopP50: loop.percentile(50) / 1e6, loopP99: loop.percentile(99) / 1e6,
+          type: 'usage',
+          cpuPct: (100 * (cpu.user + cpu.system)) / wallUs,
+          cpuUsPerMessage: (cpu.user + cpu.system) / Math.max(1, hub.stats.messagesIn - messages0),
+          messages: hub.stats.messagesIn - messages0,
+          rss: mem.rss,
+          heapUsed: mem.heapUsed,
+          stats: hub.stats,
+          handlerP50: pct(h, 50),
+          handlerP99: pct(h, 99),
+          handlerCount: h.length,
+          loopP50: loop.percentile(50) / 1e6,
+          loopP99: loop.percentile(99) / 1e6,
         });
       } else if (m.type === 'close') {
         await hub.close();

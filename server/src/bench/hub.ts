@@ -11,145 +11,104 @@ import { cpus, loadavg } from 'node:os';
 import { monitorEventLoopDelay } from 'node:perf_hooks';
 import { fileURLToPath } from 'node:url';
 import { parseArgs } from 'node:util';
-import { computeEdgeDistances, PROTOCOL_VERSION, type Detections, type GridConfig, slotId } from '@roundel/protocol';
+import { PROTOCOL_VERSION } from '@roundel/protocol';
 import WebSocket from 'ws';
-import { Coordinator } from '../coord/index.ts';
+import { detections, FPS, gridFor, percentile, type Row, runCoordinator, slotOf, WARMUP_MS } from './hub-load.ts';
 
-const FPS = 30;
-/** Frames are sent this long before measuring starts (tracks confirmed, JIT warm). */
-const WARMUP_MS = 2000;
-const HEIGHT_M = 2;
-const SPACING: [number, number] = [2.2, 1.6];
-const CAM = { width: 640, height: 480, fx: 500, fy: 500, cx: 319.5, cy: 239.5 };
-
-interface Row { mode: string; cameras: number; cpuPct: number; usPerMsg: number; p50: number; p99: number; max: number; loopLagP99: number; e2eP50: number; e2eP99: number; rssMB: number; heapMB: number; poses: number; notes: string }
-
-function gridFor(n: number): GridConfig {
-  const cols = Math.min(32, Math.ceil(Math.sqrt(n)));
-  const rows = Math.ceil(n / cols);
-  if (rows > 32) throw new Error(`--sizes: at most 1024 cameras (32 × 32 grid), got ${n}`);
-  return { rows, cols, spacingM: SPACING, cameraHeightM: HEIGHT_M };
+interface Ready {
+  type: 'ready';
+  wsUrl: string;
+  adminToken: string;
+  readToken: string;
 }
-
-const slotOf = (i: number, g: GridConfig) => slotId(Math.floor(i / g.cols), i % g.cols);
-
-/** What camera i reports at time tMs: its own target circling 5 cm around the centre of its view. */
-function detections(i: number, frameId: number, tMs: number): Detections {
-  const a = (2 * Math.PI * tMs) / 4000 + i;
-  const x = 0.05 * Math.cos(a) + 0.3 * Math.sin(i), y = 0.05 * Math.sin(a);
-  const u = (CAM.fx * x) / HEIGHT_M + CAM.cx, v = (CAM.fy * y) / HEIGHT_M + CAM.cy, r = (CAM.fx * 0.061) / HEIGHT_M;
-  const ellipse = { cx: u, cy: v, a: r, b: r, angle: 0 };
-  return {
-    type: 'detections', frameId, captureTimeMs: tMs, frameWidth: CAM.width, frameHeight: CAM.height, processingMs: 0,
-    targets: [{
-      ellipse, u, v, positionCam: [x, y, HEIGHT_M], normalCam: [0, 0, -1], stdM: [0.0004, 0.0004, 0.013],
-      edgeDistances: computeEdgeDistances(ellipse, CAM.width, CAM.height), score: 0.95,
-    }],
-  };
-}
-
-function percentile(sorted: number[], p: number): number {
-  if (!sorted.length) return NaN;
-  return sorted[Math.min(sorted.length - 1, Math.floor((p / 100) * sorted.length))];
-}
-
-// ------------------------------------------------------------------ coordinator only
-
-function runCoordinator(n: number, seconds: number): Row {
-  const grid = gridFor(n);
-  const coord = new Coordinator({ grid, now: () => 0 });
-  for (let i = 0; i < n; i++) coord.addCamera(slotOf(i, grid));
-  const phase = Array.from({ length: n }, (_, i) => ((i * 7919) % 1000) / 1000 * (1000 / FPS));
-  const frames = Math.round((seconds + 1) * FPS);
-  const warm = FPS;
-  // Pass 1 builds the messages only; pass 2 also runs the coordinator and serialises the poses message. CPU = difference.
-  const pass = (withCoordinator: boolean) => {
-    const lat: number[] = [];
-    let poses = 0;
-    let cpu0 = process.cpuUsage();
-    for (let f = 0; f < frames; f++) {
-      if (f === warm) cpu0 = process.cpuUsage();
-      const base = 1_000_000 + (f * 1000) / FPS;
-      for (let i = 0; i < n; i++) {
-        const t = base + phase[i];
-        const msg = detections(i, f, t);
-        if (!withCoordinator) continue;
-        const t0 = performance.now();
-        const r = coord.onDetections(slotOf(i, grid), msg, t + 1);
-        if (r.poses.length) JSON.stringify({ type: 'poses', timeMs: t + 1, targets: r.poses });
-        const dt = performance.now() - t0;
-        if (f >= warm) { lat.push(dt); poses += r.poses.length; }
-      }
-      if (withCoordinator && f % 3 === 0) coord.tick(base);
-    }
-    const c = process.cpuUsage(cpu0);
-    return { cpuMs: (c.user + c.system) / 1000, lat, poses };
-  };
-  const baseline = pass(false);
-  const full = pass(true);
-  const lat = full.lat.sort((a, b) => a - b);
-  const mem = process.memoryUsage();
-  return {
-    mode: 'coordinator only', cameras: n, cpuPct: (100 * Math.max(0, full.cpuMs - baseline.cpuMs)) / (seconds * 1000), usPerMsg: (1000 * Math.max(0, full.cpuMs - baseline.cpuMs)) / Math.max(1, full.lat.length), p50: percentile(lat, 50), p99: percentile(lat, 99), max: lat[lat.length - 1],
-    loopLagP99: NaN, e2eP50: NaN, e2eP99: NaN,
-    rssMB: mem.rss / 2 ** 20, heapMB: mem.heapUsed / 2 ** 20, poses: full.poses,
-    notes: `${coord.tracks().length} tracks; ${seconds} s of frames replayed as fast as possible; CPU = (run − message building) / ${seconds} s; latency = onDetections + JSON of the poses message; no sockets`,
-  };
-}
-
-// ------------------------------------------------------------------ real hub over sockets
-
-interface Ready { type: 'ready'; wsUrl: string; adminToken: string; readToken: string }
 
 /** Opens a socket and waits for `welcome`. After that, messages are parsed only if `onMessage` is given; `onRaw` gets the text. */
-function connect(url: string, hello: object, onMessage?: (m: { type: string; [k: string]: unknown }) => void, onRaw?: (raw: string) => void): Promise<WebSocket> {
+function connect(
+  url: string,
+  hello: object,
+  onMessage?: (m: { type: string; [k: string]: unknown }) => void,
+  onRaw?: (raw: string) => void,
+): Promise<WebSocket> {
   return new Promise((resolve, reject) => {
     const ws = new WebSocket(url, { rejectUnauthorized: false, perMessageDeflate: false });
     let done = false;
     ws.on('open', () => ws.send(JSON.stringify(hello)));
     ws.on('message', (data) => {
-      if (done && !onMessage) { onRaw?.(String(data)); return; }
+      if (done && !onMessage) {
+        onRaw?.(String(data));
+        return;
+      }
       const raw = String(data);
       const m = JSON.parse(raw);
-      if (!done && m.type === 'welcome') { done = true; resolve(ws); }
-      else if (!done && m.type === 'error') { done = true; reject(new Error(`${m.code}: ${m.message}`)); }
+      if (!done && m.type === 'welcome') {
+        done = true;
+        resolve(ws);
+      } else if (!done && m.type === 'error') {
+        done = true;
+        reject(new Error(`${m.code}: ${m.message}`));
+      }
       onMessage?.(m);
       onRaw?.(raw);
     });
-    ws.on('error', (e) => { if (!done) { done = true; reject(e); } });
+    ws.on('error', (e) => {
+      if (!done) {
+        done = true;
+        reject(e);
+      }
+    });
   });
 }
 
 function request<T>(child: ReturnType<typeof fork>, msg: object, reply: string): Promise<T> {
   return new Promise((resolve) => {
-    const h = (m: { type: string }) => { if (m.type === reply) { child.off('message', h); resolve(m as T); } };
+    const h = (m: { type: string }) => {
+      if (m.type === reply) {
+        child.off('message', h);
+        resolve(m as T);
+      }
+    };
     child.on('message', h);
     child.send(msg);
   });
 }
 
-const debug = (s: string) => { if (process.env.BENCH_DEBUG) console.error(`[bench] ${s}`); };
+const debug = (s: string) => {
+  if (process.env.BENCH_DEBUG) console.error(`[bench] ${s}`);
+};
 
 async function runHub(n: number, seconds: number, hubDir?: string): Promise<Row> {
   const grid = gridFor(n);
-  const child = fork(fileURLToPath(new URL('./hub-child.ts', import.meta.url)), [], { execArgv: ['--import', 'tsx', ...(process.env.BENCH_PROF ? ['--cpu-prof', `--cpu-prof-dir=${process.env.BENCH_PROF}`] : [])], stdio: ['ignore', 'inherit', 'inherit', 'ipc'], env: { ...process.env, ...(hubDir ? { BENCH_HUB_DIR: hubDir } : {}) } });
+  const child = fork(fileURLToPath(new URL('./hub-child.ts', import.meta.url)), [], {
+    execArgv: ['--import', 'tsx', ...(process.env.BENCH_PROF ? ['--cpu-prof', `--cpu-prof-dir=${process.env.BENCH_PROF}`] : [])],
+    stdio: ['ignore', 'inherit', 'inherit', 'ipc'],
+    env: { ...process.env, ...(hubDir ? { BENCH_HUB_DIR: hubDir } : {}) },
+  });
   child.on('exit', (code, sig) => debug(`hub process exited: ${code} ${sig}`));
   const ready = await new Promise<Ready>((resolve, reject) => {
-    child.once('message', (m: Ready | { type: 'failed'; message: string }) => (m.type === 'ready' ? resolve(m) : reject(new Error(m.message))));
+    child.once('message', (m: Ready | { type: 'failed'; message: string }) =>
+      m.type === 'ready' ? resolve(m) : reject(new Error(m.message)),
+    );
     child.once('exit', (code) => reject(new Error(`hub process exited with ${code}`)));
   });
   try {
     debug(`hub ready at ${ready.wsUrl}`);
     // Dashboard: sets the grid and stays attached (default streams).
     let acked: () => void = () => {};
-    const ackP = new Promise<void>((r) => { acked = r; });
+    const ackP = new Promise<void>((r) => {
+      acked = r;
+    });
     // The dashboard's messages (config, cameras, events, poses) are not parsed: only acks and errors are looked for.
     let dashLastMs = performance.now();
-    const dash = await connect(ready.wsUrl, { type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'dashboard', token: ready.adminToken }, undefined, (raw) => {
-      dashLastMs = performance.now();
-      if (raw.startsWith('{"type":"ack"') && raw.includes('"requestId":"grid"')) acked();
-      if (raw.startsWith('{"type":"error"')) console.error(`dashboard got ${raw.slice(0, 300)}`);
-    });
+    const dash = await connect(
+      ready.wsUrl,
+      { type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'dashboard', token: ready.adminToken },
+      undefined,
+      (raw) => {
+        dashLastMs = performance.now();
+        if (raw.startsWith('{"type":"ack"') && raw.includes('"requestId":"grid"')) acked();
+        if (raw.startsWith('{"type":"error"')) console.error(`dashboard got ${raw.slice(0, 300)}`);
+      },
+    );
     dash.send(JSON.stringify({ type: 'setGrid', requestId: 'grid', grid }));
     await ackP;
     debug('grid set');
@@ -159,7 +118,16 @@ async function runHub(n: number, seconds: number, hubDir?: string): Promise<Row>
     for (let i = 0; i < n; i += 50) {
       const batch = [];
       for (let k = i; k < Math.min(n, i + 50); k++)
-        batch.push(connect(ready.wsUrl, { type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: ready.adminToken, deviceId: `bench-${k}`, slot: slotOf(k, grid) }));
+        batch.push(
+          connect(ready.wsUrl, {
+            type: 'hello',
+            protocolVersion: PROTOCOL_VERSION,
+            role: 'camera',
+            token: ready.adminToken,
+            deviceId: `bench-${k}`,
+            slot: slotOf(k, grid),
+          }),
+        );
       cams.push(...(await Promise.all(batch)));
     }
     debug(`${cams.length} cameras connected`);
@@ -169,24 +137,43 @@ async function runHub(n: number, seconds: number, hubDir?: string): Promise<Row>
     // frame's capture time (camera clock + offset, same machine here), so it names the frame it came from.
     const pending: { captureMs: number; sentPerf: number }[][] = Array.from({ length: n }, () => []);
     const lat: number[] = [];
-    let measuring = false, received = 0, unmatched = 0;
+    let measuring = false,
+      received = 0,
+      unmatched = 0;
     let pongAt: ((t: number) => void) | null = null;
-    const robot = await connect(ready.wsUrl, { type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'robot', token: ready.readToken }, (m) => {
-      if (m.type === 'pong') { pongAt?.(performance.now()); return; }
-      if (m.type !== 'poses') return;
-      const now = performance.now();
-      for (const p of m.targets as { cameras: string[]; timeMs: number }[]) {
-        const i = slotIndex.get(p.cameras[p.cameras.length - 1]);
-        if (i === undefined) continue;
-        const q = pending[i];
-        let best = -1;
-        for (let k = 0; k < q.length; k++) if (Math.abs(q[k].captureMs - p.timeMs) < 1000 / FPS / 2) { best = k; break; }
-        if (best < 0) { unmatched++; continue; }
-        const sent = q[best].sentPerf;
-        q.splice(0, best + 1);
-        if (measuring) { lat.push(now - sent); received++; }
-      }
-    });
+    const robot = await connect(
+      ready.wsUrl,
+      { type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'robot', token: ready.readToken },
+      (m) => {
+        if (m.type === 'pong') {
+          pongAt?.(performance.now());
+          return;
+        }
+        if (m.type !== 'poses') return;
+        const now = performance.now();
+        for (const p of m.targets as { cameras: string[]; timeMs: number }[]) {
+          const i = slotIndex.get(p.cameras[p.cameras.length - 1]);
+          if (i === undefined) continue;
+          const q = pending[i];
+          let best = -1;
+          for (let k = 0; k < q.length; k++)
+            if (Math.abs(q[k].captureMs - p.timeMs) < 1000 / FPS / 2) {
+              best = k;
+              break;
+            }
+          if (best < 0) {
+            unmatched++;
+            continue;
+          }
+          const sent = q[best].sentPerf;
+          q.splice(0, best + 1);
+          if (measuring) {
+            lat.push(now - sent);
+            received++;
+          }
+        }
+      },
+    );
     robot.send(JSON.stringify({ type: 'subscribe', targets: 'all' }));
     debug('robot subscribed');
     // A second robot following one target only.
@@ -196,9 +183,12 @@ async function runHub(n: number, seconds: number, hubDir?: string): Promise<Row>
     const settleStart = performance.now();
     while (performance.now() - dashLastMs < 1000 && performance.now() - settleStart < 120_000) await new Promise((r) => setTimeout(r, 100));
     // …and until it answers pings at once three times in a row (joins also write files with fsync, which blocks it).
-    for (let quick = 0; quick < 3 && performance.now() - settleStart < 180_000; ) {
+    for (let quick = 0; quick < 3 && performance.now() - settleStart < 180_000;) {
       const t0 = performance.now();
-      const t1 = await new Promise<number>((r) => { pongAt = r; robot.send(JSON.stringify({ type: 'ping', clientTimeMs: Date.now() })); });
+      const t1 = await new Promise<number>((r) => {
+        pongAt = r;
+        robot.send(JSON.stringify({ type: 'ping', clientTimeMs: Date.now() }));
+      });
       quick = t1 - t0 < 20 ? quick + 1 : 0;
       await new Promise((r) => setTimeout(r, 200));
     }
@@ -211,7 +201,8 @@ async function runHub(n: number, seconds: number, hubDir?: string): Promise<Row>
     const frame = new Array<number>(n).fill(0);
     const start = performance.now();
     const epochOffset = Date.now() - start;
-    let lateSends = 0, sent = 0;
+    let lateSends = 0,
+      sent = 0;
     const loadCpu0 = process.cpuUsage();
     const load0 = loadavg()[0];
     await new Promise<void>((resolve) => {
@@ -228,7 +219,10 @@ async function runHub(n: number, seconds: number, hubDir?: string): Promise<Row>
         let nextDue = Infinity;
         for (let i = 0; i < n; i++) {
           const due = phase[i] + frame[i] * periodMs;
-          if (due > el) { if (due < nextDue) nextDue = due; continue; }
+          if (due > el) {
+            if (due < nextDue) nextDue = due;
+            continue;
+          }
           if (el - due > periodMs) lateSends++;
           const t = performance.now();
           // Pose FIFO: each frame yields one pose of camera i's target, in order; drop entries older than 1 s (no pose came).
@@ -251,8 +245,17 @@ async function runHub(n: number, seconds: number, hubDir?: string): Promise<Row>
     const loadCpu = process.cpuUsage(loadCpu0);
     debug('run done');
     const usage = await request<{
-      cpuPct: number; cpuUsPerMessage: number; messages: number; rss: number; heapUsed: number; stats: { droppedPoses: number; internalErrors: number };
-      handlerP50: number; handlerP99: number; handlerCount: number; loopP50: number; loopP99: number;
+      cpuPct: number;
+      cpuUsPerMessage: number;
+      messages: number;
+      rss: number;
+      heapUsed: number;
+      stats: { droppedPoses: number; internalErrors: number };
+      handlerP50: number;
+      handlerP99: number;
+      handlerCount: number;
+      loopP50: number;
+      loopP99: number;
     }>(child, { type: 'usage' }, 'usage');
     // NaN crosses the IPC channel as null.
     for (const k of ['handlerP50', 'handlerP99', 'loopP50', 'loopP99'] as const) usage[k] = usage[k] ?? NaN;
@@ -260,9 +263,19 @@ async function runHub(n: number, seconds: number, hubDir?: string): Promise<Row>
     lat.sort((a, b) => a - b);
     const loadPct = (100 * (loadCpu.user + loadCpu.system)) / ((WARMUP_MS / 1000 + seconds) * 1e6);
     return {
-      mode: `${hubDir ? `baseline hub (${hubDir})` : 'real hub'}, ${process.env.BENCH_TLS === '0' ? 'ws' : 'wss'} sockets`, cameras: n, cpuPct: usage.cpuPct, usPerMsg: usage.cpuUsPerMessage, p50: usage.handlerP50, p99: usage.handlerP99, max: NaN,
-      loopLagP99: Math.max(0, usage.loopP99 - 1), e2eP50: percentile(lat, 50), e2eP99: percentile(lat, 99),
-      rssMB: usage.rss / 2 ** 20, heapMB: usage.heapUsed / 2 ** 20, poses: usage.handlerCount,
+      mode: `${hubDir ? `baseline hub (${hubDir})` : 'real hub'}, ${process.env.BENCH_TLS === '0' ? 'ws' : 'wss'} sockets`,
+      cameras: n,
+      cpuPct: usage.cpuPct,
+      usPerMsg: usage.cpuUsPerMessage,
+      p50: usage.handlerP50,
+      p99: usage.handlerP99,
+      max: NaN,
+      loopLagP99: Math.max(0, usage.loopP99 - 1),
+      e2eP50: percentile(lat, 50),
+      e2eP99: percentile(lat, 99),
+      rssMB: usage.rss / 2 ** 20,
+      heapMB: usage.heapUsed / 2 ** 20,
+      poses: usage.handlerCount,
       notes: `${sent} frames sent, ${usage.messages} messages received by the hub, ${received} poses matched at the robot (${unmatched} not), ${usage.stats.droppedPoses} poses dropped, ${lateSends} late sends, load generator ${loadPct.toFixed(0)}% CPU, machine load avg ${load0.toFixed(1)}`,
     };
   } finally {
@@ -273,11 +286,20 @@ async function runHub(n: number, seconds: number, hubDir?: string): Promise<Row>
 }
 
 async function main(): Promise<void> {
-  const { values } = parseArgs({ options: { sizes: { type: 'string' }, seconds: { type: 'string' }, mode: { type: 'string' }, plain: { type: 'boolean' }, baseline: { type: 'string' } } });
+  const { values } = parseArgs({
+    options: {
+      sizes: { type: 'string' },
+      seconds: { type: 'string' },
+      mode: { type: 'string' },
+      plain: { type: 'boolean' },
+      baseline: { type: 'string' },
+    },
+  });
   // --plain: the hub without TLS (ws://), to separate TLS cost from the hub's own.
   if (values.plain) process.env.BENCH_TLS = '0';
   const sizes = (values.sizes ?? '100,500,1000').split(',').map(Number);
-  if (!sizes.every((s) => Number.isInteger(s) && s >= 1 && s <= 1024)) throw new Error(`--sizes must be integers 1..1024, got ${values.sizes}`);
+  if (!sizes.every((s) => Number.isInteger(s) && s >= 1 && s <= 1024))
+    throw new Error(`--sizes must be integers 1..1024, got ${values.sizes}`);
   const seconds = Number(values.seconds ?? 10);
   if (!(seconds >= 1 && seconds <= 600)) throw new Error(`--seconds must be 1..600, got ${values.seconds}`);
   const mode = values.mode ?? 'both';
@@ -291,18 +313,37 @@ async function main(): Promise<void> {
   console.error(`machine before the runs: ${idleLag}`);
   const rows: Row[] = [];
   for (const n of sizes) {
-    if (mode !== 'hub') { rows.push(runCoordinator(n, seconds)); report(rows[rows.length - 1]); }
+    if (mode !== 'hub') {
+      rows.push(runCoordinator(n, seconds));
+      report(rows[rows.length - 1]);
+    }
     // --baseline DIR: the same run against another checkout's hub first (e.g. a copy made before a change), for ratios.
-    if (mode !== 'coord' && values.baseline) { rows.push(await runHub(n, seconds, values.baseline)); report(rows[rows.length - 1]); }
-    if (mode !== 'coord') { rows.push(await runHub(n, seconds)); report(rows[rows.length - 1]); }
+    if (mode !== 'coord' && values.baseline) {
+      rows.push(await runHub(n, seconds, values.baseline));
+      report(rows[rows.length - 1]);
+    }
+    if (mode !== 'coord') {
+      rows.push(await runHub(n, seconds));
+      report(rows[rows.length - 1]);
+    }
   }
-  console.log(`\nmachine: ${cpus().length} cores; before the runs ${idleLag}; load average at the end ${loadavg().map((x) => x.toFixed(1)).join(' ')} (1/5/15 min)`);
-  console.log(`\nhub bench: ${seconds} s per run at ${FPS} Hz per camera, one target per camera, 1 dashboard + 2 robots attached (hub mode)\n`);
+  console.log(
+    `\nmachine: ${cpus().length} cores; before the runs ${idleLag}; load average at the end ${loadavg()
+      .map((x) => x.toFixed(1))
+      .join(' ')} (1/5/15 min)`,
+  );
+  console.log(
+    `\nhub bench: ${seconds} s per run at ${FPS} Hz per camera, one target per camera, 1 dashboard + 2 robots attached (hub mode)\n`,
+  );
   const f = (x: number, d = 3) => (Number.isFinite(x) ? x.toFixed(d) : 'n/a');
-  console.log('| mode | cameras | hub CPU % (1 core = 100) | hub CPU µs per message | added p50 ms | added p99 ms | event-loop lag p99 ms | end-to-end p50 ms | end-to-end p99 ms | RSS MB | heap MB | poses | notes |');
+  console.log(
+    '| mode | cameras | hub CPU % (1 core = 100) | hub CPU µs per message | added p50 ms | added p99 ms | event-loop lag p99 ms | end-to-end p50 ms | end-to-end p99 ms | RSS MB | heap MB | poses | notes |',
+  );
   console.log('|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|');
   for (const r of rows)
-    console.log(`| ${r.mode} | ${r.cameras} | ${r.cpuPct.toFixed(1)} | ${f(r.usPerMsg, 0)} | ${f(r.p50)} | ${f(r.p99)} | ${f(r.loopLagP99, 1)} | ${f(r.e2eP50, 1)} | ${f(r.e2eP99, 1)} | ${r.rssMB.toFixed(0)} | ${r.heapMB.toFixed(0)} | ${r.poses} | ${r.notes} |`);
+    console.log(
+      `| ${r.mode} | ${r.cameras} | ${r.cpuPct.toFixed(1)} | ${f(r.usPerMsg, 0)} | ${f(r.p50)} | ${f(r.p99)} | ${f(r.loopLagP99, 1)} | ${f(r.e2eP50, 1)} | ${f(r.e2eP99, 1)} | ${r.rssMB.toFixed(0)} | ${r.heapMB.toFixed(0)} | ${r.poses} | ${r.notes} |`,
+    );
   console.log(`
 Goal: 500 cameras with p99 ≤ 5 ms on one core.
 added (hub mode) = receipt of a detections message in the hub (ws 'message' event) → ws.send of the poses message carrying
@@ -312,10 +353,15 @@ receives the pose, both in the load-generator process (includes its own scheduli
 }
 
 function report(r: Row): void {
-  console.error(`${r.mode} ${r.cameras}: cpu ${r.cpuPct.toFixed(1)}% (${r.usPerMsg.toFixed(0)} µs/message) added p50 ${r.p50.toFixed(3)} p99 ${r.p99.toFixed(3)} ms, loop lag p99 ${r.loopLagP99.toFixed(1)} ms, e2e p50 ${r.e2eP50.toFixed(1)} p99 ${r.e2eP99.toFixed(1)} ms, rss ${r.rssMB.toFixed(0)} MB (${r.notes})`);
+  console.error(
+    `${r.mode} ${r.cameras}: cpu ${r.cpuPct.toFixed(1)}% (${r.usPerMsg.toFixed(0)} µs/message) added p50 ${r.p50.toFixed(3)} p99 ${r.p99.toFixed(3)} ms, loop lag p99 ${r.loopLagP99.toFixed(1)} ms, e2e p50 ${r.e2eP50.toFixed(1)} p99 ${r.e2eP99.toFixed(1)} ms, rss ${r.rssMB.toFixed(0)} MB (${r.notes})`,
+  );
 }
 
-main().then(() => process.exit(0), (e: Error) => {
-  console.error(`bench:hub: ${e.message}`);
-  process.exit(1);
-});
+main().then(
+  () => process.exit(0),
+  (e: Error) => {
+    console.error(`bench:hub: ${e.message}`);
+    process.exit(1);
+  },
+);

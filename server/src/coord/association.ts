@@ -20,7 +20,14 @@ const SHADOW_WINDOW_MS = 100;
  * Sets det.track (undefined: a new track) for each detection of one camera frame. Returns [plain, coded] pairs:
  * plain tracks found to be a duplicate of a coded track (merge them away).
  */
-export function associate(core: CoordCore, dets: Det[], captureMs: number, slot: Slot | undefined, camSlot: string, reportedMs = captureMs): [Track, Track][] {
+export function associate(
+  core: CoordCore,
+  dets: Det[],
+  captureMs: number,
+  slot: Slot | undefined,
+  camSlot: string,
+  reportedMs = captureMs,
+): [Track, Track][] {
   const merges: [Track, Track][] = [];
   if (!dets.length) return merges;
   const gate = core.settingsValue.fusion.matchRadiusM;
@@ -75,7 +82,10 @@ export function associate(core: CoordCore, dets: Det[], captureMs: number, slot:
       const g = t.group;
       if (!g.meas.length || Math.abs(g.timeMs - captureMs) > SHADOW_WINDOW_MS || g.meas.some((m) => m.slot === camSlot)) return;
       const d2 = predictedD2(t, captureMs, z);
-      if (d2 <= bestD2) { bestD2 = d2; best = t; }
+      if (d2 <= bestD2) {
+        bestD2 = d2;
+        best = t;
+      }
     });
     if (best) {
       det.track = best;
@@ -89,7 +99,10 @@ export function associate(core: CoordCore, dets: Det[], captureMs: number, slot:
     const t = core.tracksByMarker.get(det.id);
     if (!t || used.has(t)) continue;
     const d = Math.hypot(t.state.position[0] - det.z[0], t.state.position[1] - det.z[1], t.state.position[2] - det.z[2]);
-    if (t.lost || d < 5 * gate) { det.track = t; used.add(t); }
+    if (t.lost || d < 5 * gate) {
+      det.track = t;
+      used.add(t);
+    }
   }
   // Recovery: a detection nothing explains goes to the nearest lost track of the same kind (the target reappeared
   // elsewhere): an ID read to a track of that marker, an unread detection to an unmarked track. A read ID never
@@ -104,9 +117,15 @@ export function associate(core: CoordCore, dets: Det[], captureMs: number, slot:
       if (!t.lost || used.has(t)) continue;
       if (trackMarker(t) !== det.id) continue;
       const d = Math.hypot(t.state.position[0] - det.z[0], t.state.position[1] - det.z[1], t.state.position[2] - det.z[2]);
-      if (d < bestD) { bestD = d; best = t; }
+      if (d < bestD) {
+        bestD = d;
+        best = t;
+      }
     }
-    if (best) { det.track = best; used.add(best); }
+    if (best) {
+      det.track = best;
+      used.add(best);
+    }
   }
   return merges;
 }
@@ -116,14 +135,17 @@ export function ownViewD2(t: Track, camSlot: string, timeMs: number, z: Vec3): n
   const list = t.views?.get(camSlot);
   const last = list?.at(-1);
   if (!list || !last || timeMs - last.timeMs > OWN_VIEW_MS || timeMs < last.timeMs) return Infinity;
-  let vx = 0, vy = 0;
+  let vx = 0,
+    vy = 0;
   const before = list.length > 1 ? list[list.length - 2] : undefined;
   if (before && last.timeMs - before.timeMs > 0 && last.timeMs - before.timeMs <= OWN_VIEW_MS) {
     vx = (last.z[0] - before.z[0]) / (last.timeMs - before.timeMs);
     vy = (last.z[1] - before.z[1]) / (last.timeMs - before.timeMs);
   }
   const dt = timeMs - last.timeMs;
-  const px = last.z[0] + vx * dt - z[0], py = last.z[1] + vy * dt - z[1], pz = last.z[2] - z[2];
+  const px = last.z[0] + vx * dt - z[0],
+    py = last.z[1] + vy * dt - z[1],
+    pz = last.z[2] - z[2];
   return px * px + py * py + pz * pz;
 }
 
@@ -133,7 +155,10 @@ export function predictedSpread(core: CoordCore, t: Track, timeMs: number): numb
   if (!(dt > 0.05)) return 0;
   const q = core.settingsValue.fusion.accelNoiseMps2 ** 2;
   let grow = 0;
-  for (let k = 0; k < 2; k++) { const [, b, c] = t.state.cov[k]; grow += 2 * dt * b + dt * dt * c + (q * dt ** 3) / 3; }
+  for (let k = 0; k < 2; k++) {
+    const [, b, c] = t.state.cov[k];
+    grow += 2 * dt * b + dt * dt * c + (q * dt ** 3) / 3;
+  }
   return Math.min(9 * grow, 3 * core.settingsValue.fusion.matchRadiusM ** 2);
 }
 
@@ -151,18 +176,25 @@ export function predictedD2(t: Track, timeMs: number, z: Vec3): number {
 /** Calls f for each track last seen by the slot or the 8 around it (every track when there is no slot). */
 export function forNearbyTracks(core: CoordCore, slot: Slot | undefined, f: (t: Track) => void): void {
   if (!slot) for (const t of core.trackList) f(t);
-  else for (const id of slot.around) {
-    const set = core.tracksBySlot.get(id);
-    if (set) for (const t of set) f(t);
-  }
+  else
+    for (const id of slot.around) {
+      const set = core.tracksBySlot.get(id);
+      if (set) for (const t of set) f(t);
+    }
 }
-
 
 /** Plain tracks association found to duplicate a coded one are merged away (event `renamed` when one was published). */
 export function mergeDuplicates(core: CoordCore, cam: Camera, merges: [Track, Track][], receiveTimeMs: number, out: StepResult): void {
   for (const [plain, coded] of merges) {
     if (plain.confirmed)
-      event(out, receiveTimeMs, 'renamed', cam, `${plain.id} merged into ${coded.id}: one marker, seen by ${cam.slot} without its ID and by ${coded.lastSlot} with it`, [plain.id, coded.id]);
+      event(
+        out,
+        receiveTimeMs,
+        'renamed',
+        cam,
+        `${plain.id} merged into ${coded.id}: one marker, seen by ${cam.slot} without its ID and by ${coded.lastSlot} with it`,
+        [plain.id, coded.id],
+      );
     forgetTrack(core, plain);
     core.trackList = core.trackList.filter((x) => x !== plain);
   }
@@ -177,7 +209,8 @@ export function markApart(core: CoordCore, dets: Det[]): void {
     for (let j = i + 1; j < dets.length; j++) {
       const b = dets[j].track;
       if (!b || b === a || b.pixelOnly || !dets[j].z) continue;
-      const pa = a.state.position, pb = b.state.position;
+      const pa = a.state.position,
+        pb = b.state.position;
       if (Math.hypot(pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]) > 2 * gate) continue;
       (a.apart ??= new WeakSet()).add(b);
       (b.apart ??= new WeakSet()).add(a);

@@ -3,7 +3,15 @@
 import type { CameraModel, HandoffEvent, HandoffEventKind, Status } from '@roundel/protocol';
 import { ClockSync, type ClockSample } from './clock-sync.ts';
 import { appliedLag } from './measure.ts';
-import { type Camera, type CameraStatus, type CoordCore, type CoordEvent, CoordinatorError, emptyResult, type StepResult } from './types.ts';
+import {
+  type Camera,
+  type CameraStatus,
+  type CoordCore,
+  type CoordEvent,
+  CoordinatorError,
+  emptyResult,
+  type StepResult,
+} from './types.ts';
 
 /** After a command, a camera's status that disagrees is assumed to predate it for this long, ms. */
 const STATUS_GRACE_MS = 1000;
@@ -25,13 +33,24 @@ export function cameraOf(core: CoordCore, slot: string): Camera {
 /** A camera joined (or reconnected) in `slot`; it starts running (searching). */
 export function addCamera(core: CoordCore, slot: string, cameraModel?: CameraModel): StepResult {
   if (typeof slot !== 'string' || !slot) throw new Error('addCamera: slot must be a non-empty string');
-  if (!core.slots.has(slot)) throw new CoordinatorError('unknownSlot', `slot ${slot} is not in the ${core.gridValue.rows} × ${core.gridValue.cols} grid`);
+  if (!core.slots.has(slot))
+    throw new CoordinatorError('unknownSlot', `slot ${slot} is not in the ${core.gridValue.rows} × ${core.gridValue.cols} grid`);
   const old = core.cameras.get(slot);
   if (old) clearView(core, old);
   core.lag.forgetCamera(slot); // a new session: its capture pipeline (and lag) starts afresh
   const cam: Camera = {
-    slot, model: cameraModel ?? old?.model, commanded: 'active', reportedState: null, online: true, misses: 0,
-    lastMessageMs: core.now(), inView: new Map(), clock: old?.clock ?? new ClockSync(), fullClockSamples: old?.fullClockSamples ?? false, lastCommandMs: -Infinity, pixelInView: 0,
+    slot,
+    model: cameraModel ?? old?.model,
+    commanded: 'active',
+    reportedState: null,
+    online: true,
+    misses: 0,
+    lastMessageMs: core.now(),
+    inView: new Map(),
+    clock: old?.clock ?? new ClockSync(),
+    fullClockSamples: old?.fullClockSamples ?? false,
+    lastCommandMs: -Infinity,
+    pixelInView: 0,
   };
   core.cameras.set(slot, cam);
   const out = emptyResult();
@@ -89,7 +108,10 @@ export function cameraStates(core: CoordCore): CameraStatus[] {
       commanded: cam.commanded,
       reportedState: cam.reportedState,
       connected: cam.online,
-      fps: st?.fps, msPerFrame: st?.msPerFrame, battery: st?.battery, resolution: st?.resolution,
+      fps: st?.fps,
+      msPerFrame: st?.msPerFrame,
+      battery: st?.battery,
+      resolution: st?.resolution,
       worldFromCamera: core.slots.get(cam.slot)?.worldFromCamera ?? null,
       targetsInView: cam.inView.size,
       targetIds,
@@ -125,7 +147,15 @@ export function eventRaw(out: StepResult, timeMs: number, kind: HandoffEventKind
   out.events.push({ timeMs, kind, slot, reason, targets });
 }
 
-export function command(core: CoordCore, out: StepResult, timeMs: number, cam: Camera, type: 'pause' | 'resume', reason: string, targets: string[]): void {
+export function command(
+  core: CoordCore,
+  out: StepResult,
+  timeMs: number,
+  cam: Camera,
+  type: 'pause' | 'resume',
+  reason: string,
+  targets: string[],
+): void {
   cam.commanded = type === 'pause' ? 'paused' : 'active';
   cam.lastCommandMs = timeMs;
   cam.misses = 0;

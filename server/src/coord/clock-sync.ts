@@ -1,7 +1,12 @@
 // Camera clock → hub clock, NTP-style: the offset of the minimum-round-trip sample in a sliding window.
 
 /** One ping exchange. t0 = camera send, t1 = hub receive, t2 = hub send, t3 = camera receive (camera times in camera clock). */
-export interface ClockSample { clientSendMs: number; serverReceiveMs: number; serverSendMs: number; clientReceiveMs: number }
+export interface ClockSample {
+  clientSendMs: number;
+  serverReceiveMs: number;
+  serverSendMs: number;
+  clientReceiveMs: number;
+}
 
 export interface ClockSyncOptions {
   /** Ping samples kept (default 16); the one with the smallest round trip wins. */
@@ -34,9 +39,9 @@ export class ClockSync {
   addSample(s: ClockSample): { offsetMs: number; rttMs: number } {
     for (const k of ['clientSendMs', 'serverReceiveMs', 'serverSendMs', 'clientReceiveMs'] as const)
       if (!Number.isFinite(s[k])) throw new Error(`clock sample ${k} must be a finite number`);
-    const rttMs = (s.clientReceiveMs - s.clientSendMs) - (s.serverSendMs - s.serverReceiveMs);
+    const rttMs = s.clientReceiveMs - s.clientSendMs - (s.serverSendMs - s.serverReceiveMs);
     if (rttMs < 0) throw new Error(`clock sample has a negative round trip (${rttMs} ms): clientReceiveMs before clientSendMs?`);
-    const offsetMs = ((s.serverReceiveMs - s.clientSendMs) + (s.serverSendMs - s.clientReceiveMs)) / 2;
+    const offsetMs = (s.serverReceiveMs - s.clientSendMs + (s.serverSendMs - s.clientReceiveMs)) / 2;
     const sample = { offsetMs, rttMs };
     this.samples.push(sample);
     if (this.samples.length > this.windowSize) this.samples.shift();
@@ -61,7 +66,9 @@ export class ClockSync {
     }
   }
 
-  get synced(): boolean { return this.best !== undefined || this.oneWayCount > 0; }
+  get synced(): boolean {
+    return this.best !== undefined || this.oneWayCount > 0;
+  }
 
   /** hub − camera, ms (0 before any sample). */
   get offsetMs(): number {
@@ -71,7 +78,11 @@ export class ClockSync {
   }
 
   /** Round trip of the winning sample, ms (NaN when only one-way samples exist); the offset error is at most half of it. */
-  get rttMs(): number { return this.best ? this.best.rttMs : NaN; }
+  get rttMs(): number {
+    return this.best ? this.best.rttMs : NaN;
+  }
 
-  toHubTime(cameraMs: number): number { return cameraMs + this.offsetMs; }
+  toHubTime(cameraMs: number): number {
+    return cameraMs + this.offsetMs;
+  }
 }

@@ -4,13 +4,26 @@ import { buildSlots, ClockSync, Coordinator, CoordinatorError, createCoordinator
 import { initState, predict, update } from './kalman.ts';
 import { DEFAULT_COORDINATOR_SETTINGS } from './settings.ts';
 
-const W = 640, H = 480;
+const W = 640,
+  H = 480;
 
-function target(positionCam: [number, number, number], stdM: [number, number, number] = [0.001, 0.001, 0.01], extra: Partial<DetectedTarget> = {}): DetectedTarget {
-  const u = (500 * positionCam[0]) / positionCam[2] + 319.5, v = (500 * positionCam[1]) / positionCam[2] + 239.5;
+function target(
+  positionCam: [number, number, number],
+  stdM: [number, number, number] = [0.001, 0.001, 0.01],
+  extra: Partial<DetectedTarget> = {},
+): DetectedTarget {
+  const u = (500 * positionCam[0]) / positionCam[2] + 319.5,
+    v = (500 * positionCam[1]) / positionCam[2] + 239.5;
   return {
-    ellipse: { cx: u, cy: v, a: 15, b: 15, angle: 0 }, u, v, positionCam, normalCam: [0, 0, -1], stdM,
-    edgeDistances: computeEdgeDistances({ cx: u, cy: v, a: 15, b: 15, angle: 0 }, W, H), score: 0.9, ...extra,
+    ellipse: { cx: u, cy: v, a: 15, b: 15, angle: 0 },
+    u,
+    v,
+    positionCam,
+    normalCam: [0, 0, -1],
+    stdM,
+    edgeDistances: computeEdgeDistances({ cx: u, cy: v, a: 15, b: 15, angle: 0 }, W, H),
+    score: 0.9,
+    ...extra,
   };
 }
 
@@ -28,7 +41,9 @@ describe('world mapping', () => {
     transformPoint(s.worldFromCamera, [0.1, 0.2, 2]).forEach((v, i) => expect(v).toBeCloseTo([2.3, -1.8, 0][i], 12));
     expect(s.edgeNeighbours).toEqual({ left: 'r1c0', top: 'r0c1' });
     expect(s.cornerNeighbours).toEqual({ 'top+left': 'r0c0' });
-    expect(buildSlots({ rows: 1, cols: 3, spacingM: [1, 1], offsetsM: { r0c2: [2.5, 0.1] } }).get('r0c2')!.worldFromCamera.t).toEqual([2.5, 0.1, 2]);
+    expect(buildSlots({ rows: 1, cols: 3, spacingM: [1, 1], offsetsM: { r0c2: [2.5, 0.1] } }).get('r0c2')!.worldFromCamera.t).toEqual([
+      2.5, 0.1, 2,
+    ]);
   });
 
   it('applies the world frame transform and explicit registrations', () => {
@@ -44,9 +59,13 @@ describe('world mapping', () => {
   });
 
   it('rejects bad grids with the field named', () => {
-    expect(() => new Coordinator({ grid: { rows: 0, cols: 2, spacingM: [1, 1] } })).toThrow('grid.rows must be an integer in [1, 32], got 0');
+    expect(() => new Coordinator({ grid: { rows: 0, cols: 2, spacingM: [1, 1] } })).toThrow(
+      'grid.rows must be an integer in [1, 32], got 0',
+    );
     expect(() => new Coordinator({ grid: { rows: 1, cols: 2 } as never })).toThrow(/grid.offsetsM.r0c0 is missing/);
-    expect(() => new Coordinator({ grid: { rows: 1, cols: 2, spacingM: [1, 1], offsetsM: { r3c0: [0, 0] } } })).toThrow(/offsetsM key "r3c0"/);
+    expect(() => new Coordinator({ grid: { rows: 1, cols: 2, spacingM: [1, 1], offsetsM: { r3c0: [0, 0] } } })).toThrow(
+      /offsetsM key "r3c0"/,
+    );
   });
 });
 
@@ -98,7 +117,12 @@ describe('fusion and tracking', () => {
       const t = 1000 + i * 33;
       c.onDetections('r0c0', dets(i, t, [target([0, 0, 2]), target([0.5, 0, 2]), target([-0.5, 0.2, 2], undefined, { id: 7 })]), t + 5);
     }
-    expect(c.tracks().map((t) => t.targetId).sort()).toEqual(['m7', 't1', 't2']);
+    expect(
+      c
+        .tracks()
+        .map((t) => t.targetId)
+        .sort(),
+    ).toEqual(['m7', 't1', 't2']);
     // A one-frame blip stays tentative and disappears.
     c.onDetections('r0c0', dets(5, 1200, [target([0.9, 0.3, 2])]), 1205);
     expect(c.tracks().filter((t) => !t.confirmed)).toHaveLength(1);
@@ -106,7 +130,12 @@ describe('fusion and tracking', () => {
     expect(c.tracks().filter((t) => !t.confirmed)).toHaveLength(0);
     // Lost after lostTimeoutMs, dropped after dropTrackAfterMs.
     const lost = c.tick(1140 + 1001);
-    expect(lost.events.filter((e) => e.kind === 'lost').map((e) => e.targets[0]).sort()).toEqual(['m7', 't1', 't2']);
+    expect(
+      lost.events
+        .filter((e) => e.kind === 'lost')
+        .map((e) => e.targets[0])
+        .sort(),
+    ).toEqual(['m7', 't1', 't2']);
     expect(c.tracks().every((t) => t.lost)).toBe(true);
     c.tick(1140 + 5001);
     expect(c.tracks()).toEqual([]);
@@ -152,7 +181,9 @@ describe('ClockSync', () => {
     expect(cs.rttMs).toBe(10);
     expect(cs.offsetMs).toBe(1000);
     expect(cs.toHubTime(5)).toBe(1005);
-    expect(() => cs.addSample({ clientSendMs: 10, serverReceiveMs: 0, serverSendMs: 0, clientReceiveMs: 5 })).toThrow(/negative round trip/);
+    expect(() => cs.addSample({ clientSendMs: 10, serverReceiveMs: 0, serverSendMs: 0, clientReceiveMs: 5 })).toThrow(
+      /negative round trip/,
+    );
     expect(() => new ClockSync({ windowSize: 0 })).toThrow(/windowSize must be an integer/);
   });
 
@@ -184,13 +215,26 @@ describe('cameras and errors', () => {
   it('names unknown cameras, unknown slots and bad settings with codes the transport maps to error codes', () => {
     const c = new Coordinator({ grid, now: () => 0 });
     expect(() => c.onDetections('nope', dets(0, 0, []), 0)).toThrow(CoordinatorError);
-    try { c.onDetections('nope', dets(0, 0, []), 0); } catch (e) { expect((e as CoordinatorError).code).toBe('unknownCamera'); }
+    try {
+      c.onDetections('nope', dets(0, 0, []), 0);
+    } catch (e) {
+      expect((e as CoordinatorError).code).toBe('unknownCamera');
+    }
     c.addCamera('r0c0');
     // cameras are named by slot: the hub decides who holds one (slots.ts, slotTaken); a second join is a reconnect
     expect(c.addCamera('r0c0').events[0]).toMatchObject({ kind: 'join', slot: 'r0c0', reason: 'reconnected in r0c0' });
-    try { c.addCamera('r9c0'); expect.unreachable(); } catch (e) { expect((e as CoordinatorError).code).toBe('unknownSlot'); }
-    expect(() => new Coordinator({ grid, settings: { tracking: { confirmHits: 0 } } })).toThrow('settings.tracking.confirmHits must be an integer in [1, 1000], got 0');
-    expect(() => c.setSettings({ handoff: { neighbourhood: 6 as 4 } })).toThrow('settings.handoff.neighbourhood must be one of 4, 8, got 6');
+    try {
+      c.addCamera('r9c0');
+      expect.unreachable();
+    } catch (e) {
+      expect((e as CoordinatorError).code).toBe('unknownSlot');
+    }
+    expect(() => new Coordinator({ grid, settings: { tracking: { confirmHits: 0 } } })).toThrow(
+      'settings.tracking.confirmHits must be an integer in [1, 1000], got 0',
+    );
+    expect(() => c.setSettings({ handoff: { neighbourhood: 6 as 4 } })).toThrow(
+      'settings.handoff.neighbourhood must be one of 4, 8, got 6',
+    );
     expect(c.settings).toEqual(DEFAULT_COORDINATOR_SETTINGS);
   });
 
@@ -211,10 +255,19 @@ describe('cameras and errors', () => {
 
   it('exposes the CoordinatorPort shape the transport uses (cameras named by slot)', () => {
     const port = createCoordinator({
-      grid, registrations: {}, now: () => 0,
-      settings: { detector: {} as never, handoff: { ...DEFAULT_COORDINATOR_SETTINGS.handoff, pauseAfterMisses: 2 }, fusion: { ...DEFAULT_COORDINATOR_SETTINGS.fusion } },
+      grid,
+      registrations: {},
+      now: () => 0,
+      settings: {
+        detector: {} as never,
+        handoff: { ...DEFAULT_COORDINATOR_SETTINGS.handoff, pauseAfterMisses: 2 },
+        fusion: { ...DEFAULT_COORDINATOR_SETTINGS.fusion },
+      },
     });
-    expect(port.onCameraJoin('r0c0', { deviceId: 'phone-1', calibration: null }, 0).events[0]).toMatchObject({ kind: 'join', camera: 'r0c0' });
+    expect(port.onCameraJoin('r0c0', { deviceId: 'phone-1', calibration: null }, 0).events[0]).toMatchObject({
+      kind: 'join',
+      camera: 'r0c0',
+    });
     port.onCameraJoin('r0c1', { deviceId: 'phone-2', calibration: null }, 0);
     const cmds = [];
     for (let i = 0; i < 6; i++) {
@@ -245,14 +298,20 @@ describe('pipeline stages', () => {
     const c = new Coordinator({ grid, now: () => 0 });
     c.addCamera('r0c0');
     c.addCamera('r0c1');
-    expect(c.onStatus('r0c1', { type: 'status', state: 'paused', fps: 0, msPerFrame: 0, resolution: { width: W, height: H } }, 10).events[0]).toMatchObject({ kind: 'pause', slot: 'r0c1' });
+    expect(
+      c.onStatus('r0c1', { type: 'status', state: 'paused', fps: 0, msPerFrame: 0, resolution: { width: W, height: H } }, 10).events[0],
+    ).toMatchObject({ kind: 'pause', slot: 'r0c1' });
     const cmds = [];
     // the centre stays 240 px from the right edge (beyond 0.15 × 640 = 96 px); the reported extent approaches it
     for (const [i, right] of [120, 110, 100, 90].entries()) {
       const t = target([0, 0, 2]);
-      cmds.push(...c.onDetections('r0c0', dets(i, 1000 + i * 33, [{ ...t, edgeDistances: { ...t.edgeDistances, right } }]), 1005 + i * 33).commands);
+      cmds.push(
+        ...c.onDetections('r0c0', dets(i, 1000 + i * 33, [{ ...t, edgeDistances: { ...t.edgeDistances, right } }]), 1005 + i * 33).commands,
+      );
     }
-    expect(cmds).toEqual([{ slot: 'r0c1', message: { type: 'resume', reason: 't1 approaching the right edge of r0c0 (90.0 px < 96.0 px)' } }]);
+    expect(cmds).toEqual([
+      { slot: 'r0c1', message: { type: 'resume', reason: 't1 approaching the right edge of r0c0 (90.0 px < 96.0 px)' } },
+    ]);
   });
 
   it('holdAllCameras keeps every camera running; released, the hand-off policy pauses again', () => {

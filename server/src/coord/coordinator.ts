@@ -14,14 +14,28 @@ import { frameTimes, measure } from './measure.ts';
 import { type CoordinatorSettings, type CoordinatorSettingsPatch, DEFAULT_COORDINATOR_SETTINGS, mergeSettings } from './settings.ts';
 import { forgetTrack, moveCameraViews, trackInfos, updateTracks } from './track.ts';
 import {
-  type CameraStatus, type CoordCore, CoordinatorError, type CoordinatorOptions, emptyResult, type FrameStage, type StepResult, type Track,
+  type CameraStatus,
+  type CoordCore,
+  CoordinatorError,
+  type CoordinatorOptions,
+  emptyResult,
+  type FrameStage,
+  type StepResult,
+  type Track,
   type TrackInfo,
 } from './types.ts';
 
 export { toHandoffEvent } from './cameras.ts';
 export {
-  type CameraCommand, type CameraStatus, type CoordCameraState, type CoordEvent, CoordinatorError, type CoordinatorOptions, type FrameStage,
-  type StepResult, type TrackInfo,
+  type CameraCommand,
+  type CameraStatus,
+  type CoordCameraState,
+  type CoordEvent,
+  CoordinatorError,
+  type CoordinatorOptions,
+  type FrameStage,
+  type StepResult,
+  type TrackInfo,
 } from './types.ts';
 
 function checkedSettings(base: CoordinatorSettings, patch: CoordinatorSettingsPatch | undefined): CoordinatorSettings {
@@ -51,16 +65,35 @@ export class Coordinator {
     const settingsValue = checkedSettings(DEFAULT_COORDINATOR_SETTINGS, options.settings);
     const gridValue = checkedGrid(options.grid);
     this.core = {
-      settingsValue, gridValue, worldFromGrid: undefined, worldFrameValue: undefined, registered: new Map(), slots: buildSlots(gridValue),
-      cameras: new Map(), trackList: [], tracksBySlot: new Map(), tracksByMarker: new Map(), nextTrackNumber: 1, nextTentative: 1,
-      nextPixelTrack: 1, pixelTargets: 0, holdAll: false, now: options.now ?? Date.now, lag: new LagEstimator(), lagInUse: new Map(),
+      settingsValue,
+      gridValue,
+      worldFromGrid: undefined,
+      worldFrameValue: undefined,
+      registered: new Map(),
+      slots: buildSlots(gridValue),
+      cameras: new Map(),
+      trackList: [],
+      tracksBySlot: new Map(),
+      tracksByMarker: new Map(),
+      nextTrackNumber: 1,
+      nextTentative: 1,
+      nextPixelTrack: 1,
+      pixelTargets: 0,
+      holdAll: false,
+      now: options.now ?? Date.now,
+      lag: new LagEstimator(),
+      lagInUse: new Map(),
     };
   }
 
   // ------------------------------------------------------------------ configuration
 
-  get settings(): CoordinatorSettings { return mergeSettings(this.core.settingsValue, undefined); }
-  get grid(): GridConfig { return this.core.gridValue; }
+  get settings(): CoordinatorSettings {
+    return mergeSettings(this.core.settingsValue, undefined);
+  }
+  get grid(): GridConfig {
+    return this.core.gridValue;
+  }
 
   /** Change any subset of settings; throws CoordinatorError('badSettings') naming the bad value (nothing changes then). */
   setSettings(patch: CoordinatorSettingsPatch): CoordinatorSettings {
@@ -80,18 +113,22 @@ export class Coordinator {
   setWorldFrame(worldFrame: WorldFrame): void {
     if (!worldFrame || typeof worldFrame !== 'object') throw new CoordinatorError('badWorldFrame', 'worldFrame must be an object');
     const t = worldFrame.transform;
-    if (t && ![t.theta, t.tx, t.ty].every(Number.isFinite)) throw new CoordinatorError('badWorldFrame', 'worldFrame.transform must have finite theta, tx, ty');
+    if (t && ![t.theta, t.tx, t.ty].every(Number.isFinite))
+      throw new CoordinatorError('badWorldFrame', 'worldFrame.transform must have finite theta, tx, ty');
     this.core.worldFromGrid = t ? pose2To3(t) : undefined;
     this.core.worldFrameValue = worldFrame;
     this.core.slots = buildSlots(this.core.gridValue, this.core.worldFromGrid, this.core.registered);
   }
 
-  get worldFrame(): WorldFrame | undefined { return this.core.worldFrameValue; }
+  get worldFrame(): WorldFrame | undefined {
+    return this.core.worldFrameValue;
+  }
 
   /** Registered pose `world ← camera` of a slot (4 markers in view or automatic registration); null returns it to the grid layout. */
   setSlotPose(slotId: string, worldFromCamera: Pose3 | null): void {
     const core = this.core;
-    if (!core.slots.has(slotId)) throw new CoordinatorError('unknownSlot', `slot ${slotId} is not in the ${core.gridValue.rows} × ${core.gridValue.cols} grid`);
+    if (!core.slots.has(slotId))
+      throw new CoordinatorError('unknownSlot', `slot ${slotId} is not in the ${core.gridValue.rows} × ${core.gridValue.cols} grid`);
     const registered = new Map(core.registered);
     if (worldFromCamera) registered.set(slotId, worldFromCamera);
     else registered.delete(slotId);
@@ -114,18 +151,26 @@ export class Coordinator {
     cameras.cameraOf(this.core, slot).seededLag = lag ?? undefined;
   }
 
-  slotPose(slotId: string): Pose3 | null { return this.core.slots.get(slotId)?.worldFromCamera ?? null; }
+  slotPose(slotId: string): Pose3 | null {
+    return this.core.slots.get(slotId)?.worldFromCamera ?? null;
+  }
 
   /** While on, the hand-off policy pauses no camera (every camera runs while a registration collects); off: it decides again. */
-  holdAllCameras(on: boolean): void { this.core.holdAll = on; }
+  holdAllCameras(on: boolean): void {
+    this.core.holdAll = on;
+  }
 
   /** The stage that sees every camera frame after association (automatic registration); null removes it. */
-  setFrameStage(stage: FrameStage | null): void { this.frameStage = stage; }
+  setFrameStage(stage: FrameStage | null): void {
+    this.frameStage = stage;
+  }
 
   // ------------------------------------------------------------------ cameras
 
   /** A camera joined (or reconnected) in `slot`; it starts running (searching). */
-  addCamera(slot: string, cameraModel?: CameraModel): StepResult { return cameras.addCamera(this.core, slot, cameraModel); }
+  addCamera(slot: string, cameraModel?: CameraModel): StepResult {
+    return cameras.addCamera(this.core, slot, cameraModel);
+  }
 
   /** The camera in `slot` left (socket closed or moved away): its neighbours cover for the targets it saw. */
   removeCamera(slot: string): StepResult {
@@ -148,15 +193,23 @@ export class Coordinator {
   }
 
   /** Clock of a camera (camera clock → hub clock). */
-  clockOf(slot: string): ClockSync { return cameras.cameraOf(this.core, slot).clock; }
+  clockOf(slot: string): ClockSync {
+    return cameras.cameraOf(this.core, slot).clock;
+  }
 
   /** A full ping exchange (camera send/receive times from the camera, hub times from the hub). */
-  addClockSample(slot: string, sample: ClockSample): { offsetMs: number; rttMs: number } { return cameras.addClockSample(this.core, slot, sample); }
+  addClockSample(slot: string, sample: ClockSample): { offsetMs: number; rttMs: number } {
+    return cameras.addClockSample(this.core, slot, sample);
+  }
 
   /** A camera `ping` received at hub time `receiveTimeMs` (one-way bound on the offset until full samples exist). */
-  onPing(slot: string, clientTimeMs: number, receiveTimeMs: number): StepResult { return cameras.onPing(this.core, slot, clientTimeMs, receiveTimeMs); }
+  onPing(slot: string, clientTimeMs: number, receiveTimeMs: number): StepResult {
+    return cameras.onPing(this.core, slot, clientTimeMs, receiveTimeMs);
+  }
 
-  onStatus(slot: string, status: Status, receiveTimeMs: number): StepResult { return cameras.onStatus(this.core, slot, status, receiveTimeMs); }
+  onStatus(slot: string, status: Status, receiveTimeMs: number): StepResult {
+    return cameras.onStatus(this.core, slot, status, receiveTimeMs);
+  }
 
   // ------------------------------------------------------------------ the pipeline
 
@@ -225,10 +278,16 @@ export class Coordinator {
 
   // ------------------------------------------------------------------ state
 
-  cameraStates(): CameraStatus[] { return cameras.cameraStates(this.core); }
+  cameraStates(): CameraStatus[] {
+    return cameras.cameraStates(this.core);
+  }
 
-  tracks(): TrackInfo[] { return trackInfos(this.core); }
+  tracks(): TrackInfo[] {
+    return trackInfos(this.core);
+  }
 
   /** Number of cameras that are online and running. */
-  activeCount(): number { return cameras.activeCount(this.core); }
+  activeCount(): number {
+    return cameras.activeCount(this.core);
+  }
 }

@@ -8,10 +8,15 @@ import type { Vec2 } from '@roundel/geometry';
 export type { Vec2 };
 
 /** Planar pose of a camera's floor frame in the origin camera's floor (grid) frame: p = R(theta)·q + [tx, ty]. */
-export interface FloorPose { theta: number; tx: number; ty: number }
+export interface FloorPose {
+  theta: number;
+  tx: number;
+  ty: number;
+}
 
 export function rot(theta: number, q: Vec2): Vec2 {
-  const c = Math.cos(theta), s = Math.sin(theta);
+  const c = Math.cos(theta),
+    s = Math.sin(theta);
   return [c * q[0] - s * q[1], s * q[0] + c * q[1]];
 }
 
@@ -43,20 +48,24 @@ export function floorPoseOf(p: Pose3): FloorPose {
 
 /** Pose3 `grid ← camera` of a camera looking straight down from `heightM` with floor pose `p`. */
 export function pose3Of(p: FloorPose, heightM: number): Pose3 {
-  const c = Math.cos(p.theta), s = Math.sin(p.theta);
+  const c = Math.cos(p.theta),
+    s = Math.sin(p.theta);
   const Rz = [c, -s, 0, s, c, 0, 0, 0, 1];
   const R = new Array<number>(9);
-  for (let i = 0; i < 3; i++) for (let j = 0; j < 3; j++) {
-    let v = 0;
-    for (let k = 0; k < 3; k++) v += Rz[i * 3 + k] * DOWNWARD_R[k * 3 + j];
-    R[i * 3 + j] = v;
-  }
+  for (let i = 0; i < 3; i++)
+    for (let j = 0; j < 3; j++) {
+      let v = 0;
+      for (let k = 0; k < 3; k++) v += Rz[i * 3 + k] * DOWNWARD_R[k * 3 + j];
+      R[i * 3 + j] = v;
+    }
   return { R, t: [p.tx, p.ty, heightM] };
 }
 
 /** Floor point of a detection in the camera's floor frame (origin below the camera, x = image u, y = −image v): the bearing of positionCam (or of the pixel, with a model) cut with the floor `heightM` below. */
 export function floorPointOfDetection(
-  t: Detections['targets'][number], heightM: number, model?: CameraModel,
+  t: Detections['targets'][number],
+  heightM: number,
+  model?: CameraModel,
 ): { q: Vec2; varM2: number } | null {
   let dir: [number, number, number] | null = null;
   if (t.positionCam && t.positionCam[2] > 0) dir = [t.positionCam[0], t.positionCam[1], t.positionCam[2]];

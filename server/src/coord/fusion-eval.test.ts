@@ -10,7 +10,10 @@ import type { CoordinatorSettingsPatch } from './settings.ts';
 const FPS = 30;
 
 /** Overlap strips of a 1 × 3 line (default camera and spacing), shrunk by the marker's detection margin. */
-const OVERLAPS = [{ name: 'r0c0|r0c1', a: 'r0c0', b: 'r0c1', x0: 0.99, x1: 1.21 }, { name: 'r0c1|r0c2', a: 'r0c1', b: 'r0c2', x0: 3.19, x1: 3.41 }];
+const OVERLAPS = [
+  { name: 'r0c0|r0c1', a: 'r0c0', b: 'r0c1', x0: 0.99, x1: 1.21 },
+  { name: 'r0c1|r0c2', a: 'r0c1', b: 'r0c2', x0: 3.19, x1: 3.41 },
+];
 
 function record(seed: number): { world: SimWorld; msgs: SimMessage[] } {
   const { path, periodS } = loopPath(lineWandPoints(3), 0.5);
@@ -30,13 +33,19 @@ function replay(world: SimWorld, msgs: SimMessage[], slots: string[], settings?:
   let fusedMoments = 0;
   for (const m of msgs) {
     if (!slots.includes(m.slotId)) continue;
-    const r = m.message.type === 'detections' ? coord.onDetections(m.slotId, m.message, m.receiveTimeMs) : coord.onStatus(m.slotId, m.message, m.receiveTimeMs);
+    const r =
+      m.message.type === 'detections'
+        ? coord.onDetections(m.slotId, m.message, m.receiveTimeMs)
+        : coord.onStatus(m.slotId, m.message, m.receiveTimeMs);
     for (const p of r.poses) {
       const t = world.truth(p.timeMs ?? m.receiveTimeMs)[0]!;
       const ov = OVERLAPS.find((o) => t[0] >= o.x0 && t[0] <= o.x1);
       if (!ov) continue;
       const e = Math.hypot(p.position[0] - t[0], p.position[1] - t[1]);
-      if (p.cameras.length > 1) { fusedMoments++; fusedOnly.get(ov.name)!.push(e); }
+      if (p.cameras.length > 1) {
+        fusedMoments++;
+        fusedOnly.get(ov.name)!.push(e);
+      }
       byOverlap.get(ov.name)!.push(e);
     }
   }
@@ -46,7 +55,10 @@ function replay(world: SimWorld, msgs: SimMessage[], slots: string[], settings?:
 const mm = (m: number) => (m * 1000).toFixed(2);
 
 describe('fusion in overlaps vs the best single camera', () => {
-  for (const [label, settings] of [['Kalman filter (default accelNoise 2 m/s²)', undefined], ['filter nearly off (accelNoise 1000 m/s²: published ≈ measurement)', { fusion: { accelNoiseMps2: 1000 } }]] as const) {
+  for (const [label, settings] of [
+    ['Kalman filter (default accelNoise 2 m/s²)', undefined],
+    ['filter nearly off (accelNoise 1000 m/s²: published ≈ measurement)', { fusion: { accelNoiseMps2: 1000 } }],
+  ] as const) {
     it(`fused median error is below the best single camera's in every overlap — ${label}`, () => {
       const { world, msgs } = record(21);
       const all = replay(world, msgs, ['r0c0', 'r0c1', 'r0c2'], settings);
@@ -59,7 +71,9 @@ describe('fusion in overlaps vs the best single camera', () => {
         const med = { fused: percentile(fused, 50), a: percentile(a, 50), b: percentile(b, 50) };
         const best = Math.min(med.a, med.b);
         const two = all.fusedOnly.get(o.name)!;
-        lines.push(`  ${o.name}: every published pose median ${mm(med.fused)} mm p99 ${mm(percentile(fused, 99))} mm (n=${fused.length}), the fused ones (2 views) ${mm(percentile(two, 50))} mm p99 ${mm(percentile(two, 99))} (n=${two.length}); ${o.a} alone ${mm(med.a)} mm p99 ${mm(percentile(a, 99))} (n=${a.length}); ${o.b} alone ${mm(med.b)} mm p99 ${mm(percentile(b, 99))} (n=${b.length}); fused/best = ${(med.fused / best).toFixed(2)}`);
+        lines.push(
+          `  ${o.name}: every published pose median ${mm(med.fused)} mm p99 ${mm(percentile(fused, 99))} mm (n=${fused.length}), the fused ones (2 views) ${mm(percentile(two, 50))} mm p99 ${mm(percentile(two, 99))} (n=${two.length}); ${o.a} alone ${mm(med.a)} mm p99 ${mm(percentile(a, 99))} (n=${a.length}); ${o.b} alone ${mm(med.b)} mm p99 ${mm(percentile(b, 99))} (n=${b.length}); fused/best = ${(med.fused / best).toFixed(2)}`,
+        );
         expect(fused.length).toBeGreaterThan(100);
         expect(med.fused).toBeLessThan(best);
         expect(percentile(two, 50)).toBeLessThan(best);

@@ -31,7 +31,8 @@ export const DOWNWARD_R: readonly number[] = Object.freeze([1, 0, 0, 0, -1, 0, 0
 
 /** Pose2 in the floor plane as a Pose3 (rotation about z). */
 export function pose2To3(p: Pose2): Pose3 {
-  const c = Math.cos(p.theta), s = Math.sin(p.theta);
+  const c = Math.cos(p.theta),
+    s = Math.sin(p.theta);
   return { R: [c, -s, 0, s, c, 0, 0, 0, 1], t: [p.tx, p.ty, 0] };
 }
 
@@ -53,8 +54,10 @@ export function validateGrid(grid: GridConfig): GridConfig {
   if (grid.cameraHeightM !== undefined) checkNumber('cameraHeightM', grid.cameraHeightM, 0, 1000);
   for (const [slot, off] of Object.entries(grid.offsetsM ?? {})) {
     const p = parseSlotId(slot);
-    if (!p || p.row >= grid.rows || p.col >= grid.cols) throw new Error(`grid.offsetsM key "${slot}" must be a slot inside ${grid.rows} × ${grid.cols} (like r0c1)`);
-    if (!Array.isArray(off) || off.length !== 2 || !off.every(Number.isFinite)) throw new Error(`grid.offsetsM.${slot} must be [x, y] in metres`);
+    if (!p || p.row >= grid.rows || p.col >= grid.cols)
+      throw new Error(`grid.offsetsM key "${slot}" must be a slot inside ${grid.rows} × ${grid.cols} (like r0c1)`);
+    if (!Array.isArray(off) || off.length !== 2 || !off.every(Number.isFinite))
+      throw new Error(`grid.offsetsM.${slot} must be [x, y] in metres`);
   }
   if (grid.spacingM === undefined)
     for (let r = 0; r < grid.rows; r++)
@@ -88,8 +91,14 @@ export function buildSlots(grid: GridConfig, worldFromGrid?: Pose3, registered?:
       if (inside(r - 1, c)) edgeNeighbours.top = slotId(r - 1, c);
       if (inside(r + 1, c)) edgeNeighbours.bottom = slotId(r + 1, c);
       const cornerNeighbours: Record<string, string> = {};
-      for (const [dr, v] of [[-1, 'top'], [1, 'bottom']] as const)
-        for (const [dc, u] of [[-1, 'left'], [1, 'right']] as const)
+      for (const [dr, v] of [
+        [-1, 'top'],
+        [1, 'bottom'],
+      ] as const)
+        for (const [dc, u] of [
+          [-1, 'left'],
+          [1, 'right'],
+        ] as const)
           if (inside(r + dr, c + dc)) cornerNeighbours[`${v}+${u}`] = slotId(r + dr, c + dc);
       const corners = Object.entries(cornerNeighbours).map(([k, nb]) => {
         const [vertical, horizontal] = k.split('+') as [Edge, Edge];
@@ -104,7 +113,8 @@ export function buildSlots(grid: GridConfig, worldFromGrid?: Pose3, registered?:
 
 /** Grid distance between slots: Chebyshev for 8-neighbourhood, Manhattan for 4 (ring number during recovery). */
 export function ringDistance(a: Slot, b: Slot, neighbourhood: 4 | 8): number {
-  const dr = Math.abs(a.row - b.row), dc = Math.abs(a.col - b.col);
+  const dr = Math.abs(a.row - b.row),
+    dc = Math.abs(a.col - b.col);
   return neighbourhood === 8 ? Math.max(dr, dc) : dr + dc;
 }
 

@@ -48,7 +48,6 @@ export function coverFor(core: CoordCore, cam: Camera, targets: string[], nowMs:
   }
 }
 
-
 export function handoff(core: CoordCore, cam: Camera, slot: Slot, msg: Detections, dets: Det[], nowMs: number, out: StepResult): void {
   const h = core.settingsValue.handoff;
   const keepLen = h.approachFrames + 1;
@@ -68,7 +67,10 @@ export function handoff(core: CoordCore, cam: Camera, slot: Slot, msg: Detection
     for (const [t, iv] of cam.inView) {
       if (!t.pixelOnly || taken.has(t)) continue;
       const dd = Math.hypot(iv.u - d.u, iv.v - d.v);
-      if (dd < bestD) { bestD = dd; best = t; }
+      if (dd < bestD) {
+        bestD = dd;
+        best = t;
+      }
     }
     d.track = best ?? pixelTrack(`${cam.slot}_px${core.nextPixelTrack++}`);
     taken.add(d.track);
@@ -79,7 +81,13 @@ export function handoff(core: CoordCore, cam: Camera, slot: Slot, msg: Detection
   const next = new Map<Track, InView>();
   for (const d of dets) {
     if (!d.track || next.has(d.track)) continue;
-    const iv = cam.inView.get(d.track) ?? { history: { left: [], right: [], top: [], bottom: [] }, u: 0, v: 0, frameWidth: 0, frameHeight: 0 };
+    const iv = cam.inView.get(d.track) ?? {
+      history: { left: [], right: [], top: [], bottom: [] },
+      u: 0,
+      v: 0,
+      frameWidth: 0,
+      frameHeight: 0,
+    };
     iv.u = d.u;
     iv.v = d.v;
     iv.frameWidth = msg.frameWidth;
@@ -97,12 +105,22 @@ export function handoff(core: CoordCore, cam: Camera, slot: Slot, msg: Detection
       const nb = slot.edgeNeighbours[e];
       if (!nb || !isNear(iv, e, h.edgeThreshold) || !isApproaching(iv, e, h.approachFrames)) continue;
       const hs = iv.history[e];
-      resumeSlot(core, nb, nowMs, out, `${label} approaching the ${e} edge of ${slot.slotId} (${hs[hs.length - 1].toFixed(1)} px < ${edgeLimitPx(iv, e, h.edgeThreshold).toFixed(1)} px)`, about);
+      resumeSlot(
+        core,
+        nb,
+        nowMs,
+        out,
+        `${label} approaching the ${e} edge of ${slot.slotId} (${hs[hs.length - 1].toFixed(1)} px < ${edgeLimitPx(iv, e, h.edgeThreshold).toFixed(1)} px)`,
+        about,
+      );
     }
     if (h.neighbourhood === 8)
       for (const c of slot.corners) {
-        if (isNear(iv, c.vertical, h.edgeThreshold) && isNear(iv, c.horizontal, h.edgeThreshold) &&
-          (isApproaching(iv, c.vertical, h.approachFrames) || isApproaching(iv, c.horizontal, h.approachFrames)))
+        if (
+          isNear(iv, c.vertical, h.edgeThreshold) &&
+          isNear(iv, c.horizontal, h.edgeThreshold) &&
+          (isApproaching(iv, c.vertical, h.approachFrames) || isApproaching(iv, c.horizontal, h.approachFrames))
+        )
           resumeSlot(core, c.slotId, nowMs, out, `${label} approaching the ${c.vertical}-${c.horizontal} corner of ${slot.slotId}`, about);
       }
   }
@@ -139,8 +157,7 @@ export function isWanted(core: CoordCore, slot: Slot): boolean {
     const nb = slot.edgeNeighbours[e];
     if (nb && sees(nb, OPPOSITE[e], null)) return true;
   }
-  if (h.neighbourhood === 8)
-    for (const c of slot.corners) if (sees(c.slotId, OPPOSITE[c.vertical], OPPOSITE[c.horizontal])) return true;
+  if (h.neighbourhood === 8) for (const c of slot.corners) if (sees(c.slotId, OPPOSITE[c.vertical], OPPOSITE[c.horizontal])) return true;
   return false;
 }
 
@@ -158,7 +175,10 @@ export function resumeRing(core: CoordCore, t: Track, ring: number, nowMs: numbe
     if (!slot || !cam.online || cam.commanded === 'active') continue;
     const d = last ? ringDistance(last, slot, nh) : 0;
     if (last && d > ring) continue;
-    const why = ring === 1 ? `recovering ${t.id}: neighbour of ${t.lastSlot}, where it was last seen` : `recovering ${t.id}: widening to ring ${ring} around ${t.lastSlot}`;
+    const why =
+      ring === 1
+        ? `recovering ${t.id}: neighbour of ${t.lastSlot}, where it was last seen`
+        : `recovering ${t.id}: widening to ring ${ring} around ${t.lastSlot}`;
     command(core, out, nowMs, cam, 'resume', why, [t.id]);
   }
 }

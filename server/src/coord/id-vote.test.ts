@@ -3,15 +3,23 @@ import { describe, expect, it } from 'vitest';
 import { Coordinator } from './index.ts';
 import { DEFAULT_ID_VOTE_SETTINGS, IdVote } from './id-vote.ts';
 
-const W = 640, H = 480;
+const W = 640,
+  H = 480;
 const grid = { rows: 1, cols: 2, spacingM: [2, 2] as [number, number], cameraHeightM: 2 };
 
 /** A target below a downward camera at camera-frame (x, y, 2) with an optional ID read and in-plane yaw. */
 function target(x: number, y: number, read?: { id: number; conf?: number; yaw?: number }): DetectedTarget {
-  const u = 500 * x / 2 + 319.5, v = 500 * y / 2 + 239.5;
+  const u = (500 * x) / 2 + 319.5,
+    v = (500 * y) / 2 + 239.5;
   const t: DetectedTarget = {
-    ellipse: { cx: u, cy: v, a: 15, b: 15, angle: 0 }, u, v, positionCam: [x, y, 2], normalCam: [0, 0, -1], stdM: [0.001, 0.001, 0.01],
-    edgeDistances: computeEdgeDistances({ cx: u, cy: v, a: 15, b: 15, angle: 0 }, W, H), score: 0.9,
+    ellipse: { cx: u, cy: v, a: 15, b: 15, angle: 0 },
+    u,
+    v,
+    positionCam: [x, y, 2],
+    normalCam: [0, 0, -1],
+    stdM: [0.001, 0.001, 0.01],
+    edgeDistances: computeEdgeDistances({ cx: u, cy: v, a: 15, b: 15, angle: 0 }, W, H),
+    score: 0.9,
   };
   if (read) {
     t.id = read.id;
@@ -21,8 +29,15 @@ function target(x: number, y: number, read?: { id: number; conf?: number; yaw?: 
   return t;
 }
 
-const dets = (frameId: number, captureTimeMs: number, targets: DetectedTarget[]): Detections =>
-  ({ type: 'detections', frameId, captureTimeMs, frameWidth: W, frameHeight: H, processingMs: 5, targets });
+const dets = (frameId: number, captureTimeMs: number, targets: DetectedTarget[]): Detections => ({
+  type: 'detections',
+  frameId,
+  captureTimeMs,
+  frameWidth: W,
+  frameHeight: H,
+  processingMs: 5,
+  targets,
+});
 
 const angleDiff = (a: number, b: number) => Math.abs(((a - b + 3 * Math.PI) % (2 * Math.PI)) - Math.PI);
 
@@ -64,7 +79,8 @@ describe('marker IDs in the hub', () => {
     for (let i = 0; i < 100; i++) {
       const t = 1000 + i * 33;
       // robot 1 moves +x, robot 5 moves −x, 6 cm apart in y: they pass at frame 50
-      const x1 = -0.5 + 0.02 * i, x5 = 0.5 - 0.02 * i;
+      const x1 = -0.5 + 0.02 * i,
+        x5 = 0.5 - 0.02 * i;
       const near = Math.abs(x1 - x5) < 0.12;
       const r1 = near ? (i % 2 ? { id: 5, conf: 0.7 } : undefined) : { id: 1 };
       const r5 = near ? (i % 2 ? { id: 1, conf: 0.7 } : undefined) : { id: 5 };
@@ -134,7 +150,8 @@ describe('marker IDs in the hub', () => {
     for (let i = 0; i < 300; i++) v.add(3, 0.9, i * 33, s);
     expect(v.decide(s, () => false)).toBe(3);
     v.id = 3;
-    let t = 300 * 33, switchedAfterMs = -1;
+    let t = 300 * 33,
+      switchedAfterMs = -1;
     for (let i = 0; i < 400 && switchedAfterMs < 0; i++, t += 33) {
       v.add(4, 0.9, t, s);
       if (v.decide(s, () => false) === 4) switchedAfterMs = t - 300 * 33;
@@ -142,7 +159,11 @@ describe('marker IDs in the hub', () => {
     // log2(5) ≈ 2.3 half-lives of nothing but ID 4 (4x the votes), not a frame or two
     expect(switchedAfterMs).toBeGreaterThan(2500);
     expect(switchedAfterMs).toBeLessThan(8000);
-    expect(() => new Coordinator({ grid, settings: { tracking: { idSwitchRatio: 0.5 } } })).toThrow('settings.tracking.idSwitchRatio must be a number in [1, 1000000], got 0.5');
-    expect(() => new Coordinator({ grid, settings: { tracking: { idVoteHalfLifeMs: 0 } } })).toThrow(/idVoteHalfLifeMs must be a number in \[1, 3600000\]/);
+    expect(() => new Coordinator({ grid, settings: { tracking: { idSwitchRatio: 0.5 } } })).toThrow(
+      'settings.tracking.idSwitchRatio must be a number in [1, 1000000], got 0.5',
+    );
+    expect(() => new Coordinator({ grid, settings: { tracking: { idVoteHalfLifeMs: 0 } } })).toThrow(
+      /idVoteHalfLifeMs must be a number in \[1, 3600000\]/,
+    );
   });
 });

@@ -13,7 +13,10 @@ export interface IdVoteSettings {
 }
 
 export const DEFAULT_ID_VOTE_SETTINGS: Readonly<IdVoteSettings> = Object.freeze({
-  idVoteHalfLifeMs: 2000, idConfirmVotes: 1.5, idLeadRatio: 2, idSwitchRatio: 4,
+  idVoteHalfLifeMs: 2000,
+  idConfirmVotes: 1.5,
+  idLeadRatio: 2,
+  idSwitchRatio: 4,
 });
 
 export class IdVote {
@@ -47,14 +50,21 @@ export class IdVote {
   }
 
   /** Current (decayed at the last read) votes of an ID. */
-  votesFor(id: number): number { return this.votes.get(id) ?? 0; }
+  votesFor(id: number): number {
+    return this.votes.get(id) ?? 0;
+  }
 
   /** The ID with the most votes, its votes and the runner-up's. */
   leader(): { id: number; votes: number; runnerUp: number } | null {
-    let best: number | undefined, bv = 0, second = 0;
+    let best: number | undefined,
+      bv = 0,
+      second = 0;
     for (const [id, v] of this.votes) {
-      if (v > bv) { second = bv; bv = v; best = id; }
-      else if (v > second) second = v;
+      if (v > bv) {
+        second = bv;
+        bv = v;
+        best = id;
+      } else if (v > second) second = v;
     }
     return best === undefined ? null : { id: best, votes: bv, runnerUp: second };
   }

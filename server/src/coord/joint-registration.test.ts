@@ -6,7 +6,7 @@ import { runPasses } from './passes-harness.ts';
 import { JointRegistration } from './joint-registration.ts';
 import { SimWorld, waypointsPath } from '../sim/index.ts';
 
-describe('registration from the robot\'s passes, a late phone corrected', () => {
+describe("registration from the robot's passes, a late phone corrected", () => {
   it('1 × 3 line, overlap 1.5 marker diameters, 1 m/s, tape up to 1.5° / 5 cm, r0c1 67 ms late: ready from its passes; the next pass ≤ 5 mm median under every camera', () => {
     const r = runPasses({ overlapDiameters: 1.5, speedMps: 1, lagsMs: { r0c1: 67 }, seed: 3 });
     expect(r.passesToRegister, r.refusals.join('; ')).not.toBeNull();
@@ -60,23 +60,54 @@ describe('guard rails', () => {
   function feed(world: SimWorld, seconds: number, rewrite?: (slot: string, m: Detections) => Detections) {
     const reg = new JointRegistration({ grid: world.grid() });
     for (let f = 0; f < seconds * world.fps; f++)
-      for (const m of world.step()) if (m.message.type === 'detections') {
-        const msg = rewrite ? rewrite(m.slotId, m.message) : m.message;
-        reg.observe(m.slotId, msg, msg.captureTimeMs);
-      }
+      for (const m of world.step())
+        if (m.message.type === 'detections') {
+          const msg = rewrite ? rewrite(m.slotId, m.message) : m.message;
+          reg.observe(m.slotId, msg, msg.captureTimeMs);
+        }
     return reg.progress();
   }
-  const back = (speed: number) => waypointsPath([[-0.6, 0.2], [3.0, 0.2], [3.0, -0.2], [-0.6, -0.2], [-0.6, 0.25], [3.0, 0.25]], speed, 0.5);
+  const back = (speed: number) =>
+    waypointsPath(
+      [
+        [-0.6, 0.2],
+        [3.0, 0.2],
+        [3.0, -0.2],
+        [-0.6, -0.2],
+        [-0.6, 0.25],
+        [3.0, 0.25],
+      ],
+      speed,
+      0.5,
+    );
 
   it('refuses a camera that would move further than tape can be off, saying so', () => {
-    const world = new SimWorld({ rows: 1, cols: 2, spacingM: [2.0, 1.6], seed: 2, noiseModel: 'geometry', targets: [{ path: back(0.5) }], placementErrors: { perSlot: { r0c0: { yawDeg: 0, dxM: 0, dyM: 0 }, r0c1: { yawDeg: 0.5, dxM: 0.2, dyM: 0 } } } });
+    const world = new SimWorld({
+      rows: 1,
+      cols: 2,
+      spacingM: [2.0, 1.6],
+      seed: 2,
+      noiseModel: 'geometry',
+      targets: [{ path: back(0.5) }],
+      placementErrors: { perSlot: { r0c0: { yawDeg: 0, dxM: 0, dyM: 0 }, r0c1: { yawDeg: 0.5, dxM: 0.2, dyM: 0 } } },
+    });
     const r = feed(world, 25);
     expect(r.ready).toBe(false);
-    expect(r.refusals.join(' ')).toMatch(/r0c1 would turn .* and move 2\d\d mm from where the grid puts it, more than tape placement can be off/);
+    expect(r.refusals.join(' ')).toMatch(
+      /r0c1 would turn .* and move 2\d\d mm from where the grid puts it, more than tape placement can be off/,
+    );
   });
 
   it('is never ready from views the model does not explain (a camera whose frame times jitter by ±60 ms)', () => {
-    const world = new SimWorld({ rows: 1, cols: 2, spacingM: [2.3, 1.6], seed: 3, noiseModel: 'geometry', targets: [{ path: back(0.8) }], placementErrors: { seed: 4, maxYawDeg: 1, maxPositionM: 0.03 } });
+    const world = new SimWorld({
+      rows: 1,
+      cols: 2,
+      spacingM: [2.3, 1.6],
+      seed: 3,
+      noiseModel: 'geometry',
+      targets: [{ path: back(0.8) }],
+      placementErrors: { seed: 4, maxYawDeg: 1, maxPositionM: 0.03 },
+    });
     let k = 0;
     const r = feed(world, 25, (slot, m) => (slot === 'r0c1' ? { ...m, captureTimeMs: m.captureTimeMs + ((k++ * 7919) % 121) - 60 } : m));
     expect(r.ready).toBe(false);
@@ -84,6 +115,5 @@ describe('guard rails', () => {
     // the predicted uncertainty stays far above what is needed
     const yawStd = Number(/not ready: r0c1 yaw known to ±([\d.]+)°/.exec(r.refusals.join(' '))?.[1]);
     expect(yawStd).toBeGreaterThan(0.1); // needs ±0.066°
-
   });
 });

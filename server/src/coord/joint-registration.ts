@@ -5,10 +5,11 @@
 // rails refuse what the residuals, the uncertainty or the lag model say is worse than the grid, in words; each overlap
 // says in plain words what is missing. Pure: times are hub-clock ms given by the caller.
 import type { CameraModel, Detections, GridConfig } from '@roundel/protocol';
-import { type Pose3, solveLinear } from '@roundel/geometry';
+import type { Pose3 } from '@roundel/geometry';
 import { buildSlots, DEFAULT_CAMERA_HEIGHT_M } from './grid.ts';
 import { type FloorPose, floorPointOfDetection, floorPoseOf, pose3Of } from './registration.ts';
-import { type CamParams, fitSegmentLine, type Segment, type SegView, solveJoint, type SolveResult, viewWorld, type Vec2 } from './joint-solve.ts';
+import { buildSegments, type View } from './joint-segments.ts';
+import { type CamParams, type Segment, type SegView, solveJoint, type SolveResult, viewWorld, type Vec2 } from './joint-solve.ts';
 
 export interface JointRegistrationOptions {
   grid: GridConfig;
@@ -48,8 +49,11 @@ export interface JointCamera {
   worldFromCamera: Pose3;
   lagMs: number;
   /** Predicted 1-σ errors from the information matrix (scaled by the fit's χ²/dof). */
-  yawStdDeg: number; posStdM: number; lagStdMs: number;
-  deltaYawDeg: number; deltaM: Vec2;
+  yawStdDeg: number;
+  posStdM: number;
+  lagStdMs: number;
+  deltaYawDeg: number;
+  deltaM: Vec2;
   views: number;
   ready: boolean;
   /** Why not ('' when ready), in words. */
@@ -57,9 +61,13 @@ export interface JointCamera {
 }
 
 export interface JointOverlap {
-  a: string; b: string;
+  a: string;
+  b: string;
   /** Segments (overlap views or hand-offs) used; moving ones by direction of travel, still ones. */
-  segments: number; forward: number; backward: number; still: number;
+  segments: number;
+  forward: number;
+  backward: number;
+  still: number;
   ready: boolean;
   /** What to do, in plain words ('' when nothing is missing). */
   guidance: string;
@@ -69,20 +77,17 @@ export interface JointResult {
   originSlot: string;
   cameras: JointCamera[];
   overlaps: JointOverlap[];
-  rmsM: number; chi2PerDof: number; inliers: number; outliers: number;
+  rmsM: number;
+  chi2PerDof: number;
+  inliers: number;
+  outliers: number;
   /** Every camera ready and no guard rail against it. */
   ready: boolean;
   /** Why the result must not be accepted, in words (empty when ready). */
   refusals: string[];
 }
 
-interface View { tMs: number; q: Vec2; varM2: number; track: string }
-
 const DEG = Math.PI / 180;
-/** Each camera's views in a segment must lie on a constant-velocity line to this RMS, m … */
-const STRAIGHT_RMS_M = 0.004;
-/** … and accelerate by less than this (a quadratic fit), m/s². */
-const STEADY_ACCEL_MPS2 = 0.15;
 
 export class JointRegistration {
   readonly originSlot: string;
@@ -103,23 +108,36 @@ export class JointRegistration {
     const slots = buildSlots(options.grid);
     this.heightM = options.grid.cameraHeightM ?? DEFAULT_CAMERA_HEIGHT_M;
     this.originSlot = options.originSlot ?? 'r0c0';
-    if (!slots.has(this.originSlot)) throw new Error(`originSlot ${this.originSlot} is not a slot of the ${options.grid.rows} × ${options.grid.cols} grid`);
+    if (!slots.has(this.originSlot))
+      throw new Error(`originSlot ${this.originSlot} is not a slot of the ${options.grid.rows} × ${options.grid.cols} grid`);
     const wanted = options.slots ?? [...slots.keys()];
-    for (const id of wanted) if (!slots.has(id)) throw new Error(`slots: ${id} is not a slot of the ${options.grid.rows} × ${options.grid.cols} grid`);
+    for (const id of wanted)
+      if (!slots.has(id)) throw new Error(`slots: ${id} is not a slot of the ${options.grid.rows} × ${options.grid.cols} grid`);
     this.slotIds = [...slots.keys()].filter((id) => id === this.originSlot || wanted.includes(id));
     const num = (name: keyof JointRegistrationOptions, def: number, min: number, max: number): number => {
       const v = options[name] ?? def;
-      if (typeof v !== 'number' || !Number.isFinite(v) || v < min || v > max) throw new Error(`${name} must be a number in [${min}, ${max}], got ${JSON.stringify(v)}`);
+      if (typeof v !== 'number' || !Number.isFinite(v) || v < min || v > max)
+        throw new Error(`${name} must be a number in [${min}, ${max}], got ${JSON.stringify(v)}`);
       return v;
     };
     this.o = {
-      maxYawStdDeg: num('maxYawStdDeg', 0.066, 1e-4, 10), maxPosStdM: num('maxPosStdM', 0.00166, 1e-5, 1), maxLagStdMs: num('maxLagStdMs', 3.3, 0.01, 1000),
-      maxPlacementYawDeg: num('maxPlacementYawDeg', 3, 0.01, 180), maxPlacementM: num('maxPlacementM', 0.12, 0.001, 10), maxLagMs: num('maxLagMs', 500, 1, 10_000),
-      maxResidualM: num('maxResidualM', 0.008, 1e-4, 1), halfWindowMs: num('halfWindowMs', 1000, 20, 2000), maxGapMs: num('maxGapMs', 350, 0, 2000),
-      matchRadiusM: num('matchRadiusM', 0.35, 0.01, 10), maxViewsPerSlot: num('maxViewsPerSlot', 30_000, 100, 1e7), accelSigmaMps2: num('accelSigmaMps2', 0.01, 0.001, 100), timeJitterMs: num('timeJitterMs', 5, 0, 1000),
+      maxYawStdDeg: num('maxYawStdDeg', 0.066, 1e-4, 10),
+      maxPosStdM: num('maxPosStdM', 0.00166, 1e-5, 1),
+      maxLagStdMs: num('maxLagStdMs', 3.3, 0.01, 1000),
+      maxPlacementYawDeg: num('maxPlacementYawDeg', 3, 0.01, 180),
+      maxPlacementM: num('maxPlacementM', 0.12, 0.001, 10),
+      maxLagMs: num('maxLagMs', 500, 1, 10_000),
+      maxResidualM: num('maxResidualM', 0.008, 1e-4, 1),
+      halfWindowMs: num('halfWindowMs', 1000, 20, 2000),
+      maxGapMs: num('maxGapMs', 350, 0, 2000),
+      matchRadiusM: num('matchRadiusM', 0.35, 0.01, 10),
+      maxViewsPerSlot: num('maxViewsPerSlot', 30_000, 100, 1e7),
+      accelSigmaMps2: num('accelSigmaMps2', 0.01, 0.001, 100),
+      timeJitterMs: num('timeJitterMs', 5, 0, 1000),
     };
     this.start = this.slotIds.map((id) => {
-      const s = slots.get(id)!, init = options.initialPoses?.[id];
+      const s = slots.get(id)!,
+        init = options.initialPoses?.[id];
       const p = init ? floorPoseOf(init) : { theta: 0, tx: s.offsetM[0], ty: s.offsetM[1] };
       return { ...p, lagS: (options.initialLagsMs?.[id] ?? 0) / 1000 };
     });
@@ -127,7 +145,8 @@ export class JointRegistration {
     const index = new Map(this.slotIds.map((id, i) => [id, i]));
     for (const id of this.slotIds)
       for (const nb of slots.get(id)!.around) {
-        const i = index.get(id)!, j = index.get(nb);
+        const i = index.get(id)!,
+          j = index.get(nb);
         if (j !== undefined && i < j) this.overlapsList.push([i, j]);
       }
     this.views = this.slotIds.map(() => []);
@@ -138,7 +157,8 @@ export class JointRegistration {
   observe(slotId: string, msg: Detections, captureHubMs: number, model?: CameraModel): void {
     const i = this.slotIds.indexOf(slotId);
     if (i < 0 || !Number.isFinite(captureHubMs)) return;
-    const list = this.views[i], open = this.open[i];
+    const list = this.views[i],
+      open = this.open[i];
     const taken = new Set<string>();
     for (const t of msg.targets) {
       const f = floorPointOfDetection(t, this.heightM, model);
@@ -147,12 +167,16 @@ export class JointRegistration {
       if (t.id !== undefined) track = `m${t.id}`;
       else {
         // plain marker: continue the nearest open tracklet of this camera (a marker moves < 2 m/s), else a new one
-        let best = '', bestD = Infinity;
+        let best = '',
+          bestD = Infinity;
         for (const [k, v] of open) {
           const dt = (captureHubMs - v.tMs) / 1000;
           if (taken.has(k) || dt <= 0 || dt > 0.3) continue;
           const d = Math.hypot(f.q[0] - v.q[0], f.q[1] - v.q[1]);
-          if (d < 0.05 + 2 * dt && d < bestD) { bestD = d; best = k; }
+          if (d < 0.05 + 2 * dt && d < bestD) {
+            bestD = d;
+            best = k;
+          }
         }
         track = best || `${slotId}#${this.nextTracklet++}`;
         taken.add(track);
@@ -177,7 +201,9 @@ export class JointRegistration {
     this.last = undefined;
   }
 
-  progress(): JointResult { return this.dirty || !this.last ? this.solve() : this.last; }
+  progress(): JointResult {
+    return this.dirty || !this.last ? this.solve() : this.last;
+  }
 
   /** `grid ← camera` poses of a ready result (throws naming the refusals otherwise when `requireReady`). */
   poses(r: JointResult = this.progress()): Record<string, Pose3> {
@@ -189,113 +215,33 @@ export class JointRegistration {
     return Object.fromEntries(r.cameras.map((c) => [c.slot, c.lagMs]));
   }
 
-  private segments(params: CamParams[]): Segment[] {
-    const W = this.o.halfWindowMs / 1000, gap = this.o.maxGapMs / 1000;
-    const out: Segment[] = [];
-    for (const [ia, ib] of this.overlapsList) {
-      const byTrack = (i: number) => {
-        const m = new Map<string, SegView[]>();
-        for (const v of this.views[i]) {
-          let l = m.get(v.track);
-          if (!l) m.set(v.track, (l = []));
-          l.push({ cam: i, tS: v.tMs / 1000, q: v.q, varM2: v.varM2, inlier: true });
-        }
-        return m;
-      };
-      const A = byTrack(ia), B = byTrack(ib);
-      for (const [ka, va] of A)
-        for (const [kb, vb] of B) {
-          if ((ka.startsWith('m') || kb.startsWith('m')) && ka !== kb) continue;
-          const wt = (v: SegView) => v.tS - params[v.cam].lagS;
-          if (wt(va[0]) > wt(vb[vb.length - 1]) + gap || wt(vb[0]) > wt(va[va.length - 1]) + gap) continue;
-          const all = [...va, ...vb].sort((x, y) => wt(x) - wt(y));
-          const times = all.map(wt);
-          // the views within ±half of t: a binary search narrows the range, the exact test decides (O(log n), not O(n),
-          // per window: a coded marker's one track can hold every view of a long collection)
-          const near = (t: number, half: number): SegView[] => {
-            const first = (x: number) => { let a = 0, b = times.length; while (a < b) { const m = (a + b) >> 1; if (times[m] < x) a = m + 1; else b = m; } return a; };
-            return all.slice(first(t - half - 1e-6), first(t + half + 1e-6)).filter((v) => Math.abs(wt(v) - t) <= half);
-          };
-          // candidate windows centred on each view: score = fewer of the two cameras' views in it
-          const cand: { c: number; score: number }[] = [];
-          let lo = 0, hi = 0; const cnt = [0, 0];
-          for (let c = 0; c < all.length; c++) {
-            const t = wt(all[c]);
-            while (hi < all.length && wt(all[hi]) <= t + W) { cnt[all[hi].cam === ia ? 0 : 1]++; hi++; }
-            while (wt(all[lo]) < t - W) { cnt[all[lo].cam === ia ? 0 : 1]--; lo++; }
-            const score = Math.min(cnt[0], cnt[1]);
-            if (score >= 3) cand.push({ c, score });
-          }
-          cand.sort((x, y) => y.score - x.score);
-          const picked: number[] = [];
-          for (const { c } of cand) {
-            const t = wt(all[c]);
-            if (picked.some((p) => Math.abs(p - t) < 2 * W)) continue;
-            // the window shrinks (to 250 ms at least) until the marker moves on a straight line at constant speed in
-            // it (a robot turning, accelerating or braking near the hand-off); a window that never does is not used
-            let half = W, vs = near(t, half), steady = false;
-            for (;;) {
-              if (this.steady(vs, params, t)) { steady = true; break; }
-              if (half <= 0.25) break;
-              half = Math.max(0.25, half * 0.7);
-              vs = near(t, half);
-            }
-            if (!steady) continue;
-            if (vs.filter((v) => v.cam === ia).length < 3 || vs.filter((v) => v.cam === ib).length < 3) continue;
-            // the two cameras must agree on where the marker is at the window's centre (plain markers: the same one;
-            // two robots that pass one after the other are not), each camera's views carried there along their own line
-            const at = (cam: number): Vec2 => {
-              const seg: Segment = { views: vs.filter((v) => v.cam === cam), tcS: t, p0: [0, 0], v: [0, 0], overlap: '' };
-              fitSegmentLine(seg, params);
-              return seg.p0;
-            };
-            const pa = at(ia), pb = at(ib);
-            if (!(Math.hypot(pa[0] - pb[0], pa[1] - pb[1]) <= this.o.matchRadiusM)) continue;
-            picked.push(t);
-            out.push({ views: vs.map((v) => ({ ...v, inlier: true })), tcS: t, p0: [0, 0], v: [0, 0], overlap: `${this.slotIds[ia]}|${this.slotIds[ib]}` });
-          }
-        }
-    }
-    return out;
-  }
-
-  /**
-   * Each camera's views of the window lie on a straight line at constant speed (little acceleration in a quadratic fit,
-   * a small residual from a line). Checked per camera: before the fit, two cameras disagree by their placement and lag.
-   */
-  private steady(vs: SegView[], params: CamParams[], tc: number): boolean {
-    for (const cam of new Set(vs.map((v) => v.cam))) {
-      const pts = vs.filter((v) => v.cam === cam).map((v) => { const w = viewWorld(params[v.cam], v); return { x: w.x, tau: w.tS - tc }; });
-      if (pts.length < 5) continue; // too few to tell (the other camera's views decide)
-      const A = new Array<number>(9).fill(0), bx = [0, 0, 0], by = [0, 0, 0];
-      for (const { x, tau } of pts) {
-        const f = [1, tau, tau * tau];
-        for (let i = 0; i < 3; i++) { bx[i] += f[i] * x[0]; by[i] += f[i] * x[1]; for (let j = 0; j < 3; j++) A[i * 3 + j] += f[i] * f[j]; }
-      }
-      let cx: number[], cy: number[];
-      try { cx = solveLinear(A, bx, 3); cy = solveLinear(A, by, 3); } catch { return false; }
-      if (2 * Math.hypot(cx[2], cy[2]) > STEADY_ACCEL_MPS2) return false;
-      const n = A[0], st = A[1], stt = A[4], den = n * stt - st * st;
-      if (!(den > 0)) continue;
-      let ss = 0;
-      for (const k of [0, 1]) {
-        const b = k ? by : bx, v = (n * b[1] - st * b[0]) / den, p0 = (b[0] - v * st) / n;
-        for (const { x, tau } of pts) ss += (x[k] - p0 - v * tau) ** 2;
-      }
-      if (Math.sqrt(ss / pts.length) > STRAIGHT_RMS_M) return false;
-    }
-    return true;
-  }
-
   solve(): JointResult {
     const o = this.o;
     const free = this.slotIds.map((id) => id !== this.originSlot);
-    const solveOpts = { accelSigma: o.accelSigmaMps2, timeJitterS: o.timeJitterMs / 1000, priorYaw: 3 * DEG, priorPos: 0.1, priorLag: 0.5, outlierK: 4, minRejectM: 0.002 };
+    const solveOpts = {
+      accelSigma: o.accelSigmaMps2,
+      timeJitterS: o.timeJitterMs / 1000,
+      priorYaw: 3 * DEG,
+      priorPos: 0.1,
+      priorLag: 0.5,
+      outlierK: 4,
+      minRejectM: 0.002,
+    };
     let sol: SolveResult | undefined;
     let segs: Segment[] = [];
     let est = this.est.map((p) => ({ ...p }));
     for (let round = 0; round < 3; round++) {
-      segs = this.segments(est);
+      segs = buildSegments(
+        {
+          overlaps: this.overlapsList,
+          views: this.views,
+          slotIds: this.slotIds,
+          halfWindowMs: o.halfWindowMs,
+          maxGapMs: o.maxGapMs,
+          matchRadiusM: o.matchRadiusM,
+        },
+        est,
+      );
       try {
         sol = solveJoint(segs, est, this.start, free, solveOpts);
       } catch {
@@ -304,7 +250,9 @@ export class JointRegistration {
         segs = [];
         break;
       }
-      const moved = sol.params.some((p, i) => Math.abs(p.lagS - est[i].lagS) > 0.002 || Math.hypot(p.tx - est[i].tx, p.ty - est[i].ty) > 0.01);
+      const moved = sol.params.some(
+        (p, i) => Math.abs(p.lagS - est[i].lagS) > 0.002 || Math.hypot(p.tx - est[i].tx, p.ty - est[i].ty) > 0.01,
+      );
       est = sol.params;
       if (!moved) break;
     }
@@ -313,64 +261,115 @@ export class JointRegistration {
     const minLag = Math.min(...est.map((p) => p.lagS));
     const chi2PerDof = s.chi2 / s.dof;
     const cameras: JointCamera[] = this.slotIds.map((slot, i) => {
-      const p = est[i], c = s.cov[i], st = this.start[i];
-      const yawStdDeg = c ? Math.sqrt(c[0]) / DEG : 0, posStdM = c ? Math.sqrt(c[5] + c[10]) : 0, lagStdMs = c ? Math.sqrt(c[15]) * 1000 : 0;
-      const deltaYawDeg = (p.theta - st.theta) / DEG, deltaM: Vec2 = [p.tx - st.tx, p.ty - st.ty];
+      const p = est[i],
+        c = s.cov[i],
+        st = this.start[i];
+      const yawStdDeg = c ? Math.sqrt(c[0]) / DEG : 0,
+        posStdM = c ? Math.sqrt(c[5] + c[10]) : 0,
+        lagStdMs = c ? Math.sqrt(c[15]) * 1000 : 0;
+      const deltaYawDeg = (p.theta - st.theta) / DEG,
+        deltaM: Vec2 = [p.tx - st.tx, p.ty - st.ty];
       const why: string[] = [];
       const views = this.views[i].length;
       if (!views) why.push(`${slot} has seen no marker yet`);
       else if (free[i]) {
         if (yawStdDeg > o.maxYawStdDeg) why.push(`yaw known to ±${yawStdDeg.toFixed(3)}° (needs ±${o.maxYawStdDeg}°)`);
-        if (posStdM > o.maxPosStdM) why.push(`position known to ±${(posStdM * 1000).toFixed(1)} mm (needs ±${(o.maxPosStdM * 1000).toFixed(1)} mm)`);
+        if (posStdM > o.maxPosStdM)
+          why.push(`position known to ±${(posStdM * 1000).toFixed(1)} mm (needs ±${(o.maxPosStdM * 1000).toFixed(1)} mm)`);
         if (lagStdMs > o.maxLagStdMs) why.push(`lag known to ±${lagStdMs.toFixed(1)} ms (needs ±${o.maxLagStdMs} ms)`);
       }
       return {
-        slot, pose: { theta: p.theta, tx: p.tx, ty: p.ty }, worldFromCamera: pose3Of(p, this.heightM), lagMs: (p.lagS - minLag) * 1000,
-        yawStdDeg, posStdM, lagStdMs, deltaYawDeg, deltaM, views, ready: why.length === 0, reason: why.join('; '),
+        slot,
+        pose: { theta: p.theta, tx: p.tx, ty: p.ty },
+        worldFromCamera: pose3Of(p, this.heightM),
+        lagMs: (p.lagS - minLag) * 1000,
+        yawStdDeg,
+        posStdM,
+        lagStdMs,
+        deltaYawDeg,
+        deltaM,
+        views,
+        ready: why.length === 0,
+        reason: why.join('; '),
       };
     });
     const refusals: string[] = [];
     for (const c of cameras) {
       if (Math.abs(c.deltaYawDeg) > o.maxPlacementYawDeg || Math.hypot(...c.deltaM) > o.maxPlacementM)
-        refusals.push(`${c.slot} would turn ${c.deltaYawDeg.toFixed(2)}° and move ${(Math.hypot(...c.deltaM) * 1000).toFixed(0)} mm from where the grid puts it, more than tape placement can be off (${o.maxPlacementYawDeg}°, ${(o.maxPlacementM * 1000).toFixed(0)} mm): check the grid's spacing and the camera's slot, or the views were of different markers; the grid is kept`);
-      if (Math.abs(c.lagMs) > o.maxLagMs) refusals.push(`${c.slot} would be ${c.lagMs.toFixed(0)} ms late, beyond the ${o.maxLagMs} ms a camera pipeline can be: the lag model does not fit; the grid is kept`);
+        refusals.push(
+          `${c.slot} would turn ${c.deltaYawDeg.toFixed(2)}° and move ${(Math.hypot(...c.deltaM) * 1000).toFixed(0)} mm from where the grid puts it, more than tape placement can be off (${o.maxPlacementYawDeg}°, ${(o.maxPlacementM * 1000).toFixed(0)} mm): check the grid's spacing and the camera's slot, or the views were of different markers; the grid is kept`,
+        );
+      if (Math.abs(c.lagMs) > o.maxLagMs)
+        refusals.push(
+          `${c.slot} would be ${c.lagMs.toFixed(0)} ms late, beyond the ${o.maxLagMs} ms a camera pipeline can be: the lag model does not fit; the grid is kept`,
+        );
     }
     if (s.inliers && s.rmsM > o.maxResidualM)
-      refusals.push(`the cameras still disagree by ${(s.rmsM * 1000).toFixed(1)} mm RMS after fitting every pose and lag (limit ${(o.maxResidualM * 1000).toFixed(1)} mm): something the model does not know (a camera that moved or is tilted, a wrong marker match) — it would be worse than the grid`);
+      refusals.push(
+        `the cameras still disagree by ${(s.rmsM * 1000).toFixed(1)} mm RMS after fitting every pose and lag (limit ${(o.maxResidualM * 1000).toFixed(1)} mm): something the model does not know (a camera that moved or is tilted, a wrong marker match) — it would be worse than the grid`,
+      );
     if (s.inliers && s.outliers > 0.2 * (s.inliers + s.outliers))
       refusals.push(`${s.outliers} of ${s.inliers + s.outliers} views disagree with the fit (over 20 %): it is not trusted`);
     const notReady = cameras.filter((c) => !c.ready);
-    const overlaps: JointOverlap[] = this.overlapsList.map(([ia, ib]) => {
-      const key = `${this.slotIds[ia]}|${this.slotIds[ib]}`;
-      const diagonal = Math.abs(est[ia].tx - est[ib].tx) > 0.05 && Math.abs(est[ia].ty - est[ib].ty) > 0.05;
-      const mine = segs.filter((g) => g.overlap === key);
-      let forward = 0, backward = 0, still = 0;
-      const dir = [est[ib].tx - est[ia].tx, est[ib].ty - est[ia].ty];
-      for (const g of mine) {
-        const sp = Math.hypot(g.v[0], g.v[1]);
-        if (sp < 0.03) still++;
-        else if (g.v[0] * dir[0] + g.v[1] * dir[1] >= 0) forward++;
-        else backward++;
-      }
-      const cams = [cameras[ia], cameras[ib]];
-      const pending = cams.filter((c) => !c.ready);
-      let guidance = '';
-      if (pending.length) {
-        const moving = forward + backward;
-        if (!mine.length) guidance = diagonal ? '' : `drive a robot through ${key} (no crossing seen there yet)`;
-        else if (still === 0 && (forward === 0 || backward === 0) && pending.some((c) => c.lagStdMs > o.maxLagStdMs))
-          guidance = `drive through ${key} the other way too, or stop a marker in this overlap for 2 s (until then a lag and an offset along the travel look alike)`;
-        else {
-          const ratio = Math.max(...pending.map((c) => Math.max(c.yawStdDeg / o.maxYawStdDeg, c.posStdM / o.maxPosStdM, c.lagStdMs / o.maxLagStdMs)));
-          const passes = Math.max(1, moving / 2);
-          const more = Math.max(1, Math.ceil(passes * (ratio * ratio - 1)));
-          guidance = `drive through ${key} ${more === 1 ? 'once more' : `${more} more times`} (${pending.map((c) => `${c.slot}: ${c.reason}`).join('; ')})`;
+    const overlaps: JointOverlap[] = this.overlapsList
+      .map(([ia, ib]) => {
+        const key = `${this.slotIds[ia]}|${this.slotIds[ib]}`;
+        const diagonal = Math.abs(est[ia].tx - est[ib].tx) > 0.05 && Math.abs(est[ia].ty - est[ib].ty) > 0.05;
+        const mine = segs.filter((g) => g.overlap === key);
+        let forward = 0,
+          backward = 0,
+          still = 0;
+        const dir = [est[ib].tx - est[ia].tx, est[ib].ty - est[ia].ty];
+        for (const g of mine) {
+          const sp = Math.hypot(g.v[0], g.v[1]);
+          if (sp < 0.03) still++;
+          else if (g.v[0] * dir[0] + g.v[1] * dir[1] >= 0) forward++;
+          else backward++;
         }
-      }
-      return { a: this.slotIds[ia], b: this.slotIds[ib], segments: mine.length, forward, backward, still, ready: !pending.length && mine.length > 0, guidance };
-    }).filter((x) => x.segments > 0 || x.guidance !== '');
-    if (notReady.length) refusals.unshift(`not ready: ${notReady.map((c) => `${c.slot} ${c.reason}`).join('; ')} (fit: ${(s.rmsM * 1000).toFixed(2)} mm RMS over ${s.inliers} views in ${segs.length} crossings, χ²/dof ${chi2PerDof.toFixed(2)})`);
-    this.last = { originSlot: this.originSlot, cameras, overlaps, rmsM: s.rmsM, chi2PerDof, inliers: s.inliers, outliers: s.outliers, ready: refusals.length === 0, refusals };
+        const cams = [cameras[ia], cameras[ib]];
+        const pending = cams.filter((c) => !c.ready);
+        let guidance = '';
+        if (pending.length) {
+          const moving = forward + backward;
+          if (!mine.length) guidance = diagonal ? '' : `drive a robot through ${key} (no crossing seen there yet)`;
+          else if (still === 0 && (forward === 0 || backward === 0) && pending.some((c) => c.lagStdMs > o.maxLagStdMs))
+            guidance = `drive through ${key} the other way too, or stop a marker in this overlap for 2 s (until then a lag and an offset along the travel look alike)`;
+          else {
+            const ratio = Math.max(
+              ...pending.map((c) => Math.max(c.yawStdDeg / o.maxYawStdDeg, c.posStdM / o.maxPosStdM, c.lagStdMs / o.maxLagStdMs)),
+            );
+            const passes = Math.max(1, moving / 2);
+            const more = Math.max(1, Math.ceil(passes * (ratio * ratio - 1)));
+            guidance = `drive through ${key} ${more === 1 ? 'once more' : `${more} more times`} (${pending.map((c) => `${c.slot}: ${c.reason}`).join('; ')})`;
+          }
+        }
+        return {
+          a: this.slotIds[ia],
+          b: this.slotIds[ib],
+          segments: mine.length,
+          forward,
+          backward,
+          still,
+          ready: !pending.length && mine.length > 0,
+          guidance,
+        };
+      })
+      .filter((x) => x.segments > 0 || x.guidance !== '');
+    if (notReady.length)
+      refusals.unshift(
+        `not ready: ${notReady.map((c) => `${c.slot} ${c.reason}`).join('; ')} (fit: ${(s.rmsM * 1000).toFixed(2)} mm RMS over ${s.inliers} views in ${segs.length} crossings, χ²/dof ${chi2PerDof.toFixed(2)})`,
+      );
+    this.last = {
+      originSlot: this.originSlot,
+      cameras,
+      overlaps,
+      rmsM: s.rmsM,
+      chi2PerDof,
+      inliers: s.inliers,
+      outliers: s.outliers,
+      ready: refusals.length === 0,
+      refusals,
+    };
     this.dirty = false;
     return this.last;
   }

@@ -17,17 +17,29 @@ import type { Vec2 } from '@roundel/geometry';
 export type { Vec2 };
 
 /** Floor pose `grid ← camera`: p = R(θ)·q + (tx, ty), and lag, s. */
-export interface CamParams { theta: number; tx: number; ty: number; lagS: number }
+export interface CamParams {
+  theta: number;
+  tx: number;
+  ty: number;
+  lagS: number;
+}
 
 /** One view: camera index into the solve's camera list, reported time (s), floor point in the camera's floor frame, variance (m²). */
-export interface SegView { cam: number; tS: number; q: Vec2; varM2: number; inlier: boolean }
+export interface SegView {
+  cam: number;
+  tS: number;
+  q: Vec2;
+  varM2: number;
+  inlier: boolean;
+}
 
 export interface Segment {
   views: SegView[];
   /** Window centre, world time (s). */
   tcS: number;
   /** Nuisance: position at tcS and velocity, world floor frame. */
-  p0: Vec2; v: Vec2;
+  p0: Vec2;
+  v: Vec2;
   /** The overlap it belongs to ('a|b') and the track it follows. */
   overlap: string;
 }
@@ -38,23 +50,32 @@ export interface SolveOptions {
   /** Jitter of the reported frame times, s (1 σ): it moves a view along the marker's velocity only. */
   timeJitterS: number;
   /** Prior σ of each free camera's yaw (rad), position (m) and lag (s) about its starting value. */
-  priorYaw: number; priorPos: number; priorLag: number;
+  priorYaw: number;
+  priorPos: number;
+  priorLag: number;
   /** Views beyond this many robust σ of the residual are outliers (never below minRejectM). */
-  outlierK: number; minRejectM: number;
+  outlierK: number;
+  minRejectM: number;
 }
 
 export interface SolveResult {
   params: CamParams[];
   /** Covariance of the free cameras' (θ, tx, ty, L) (4×4 each, row-major), scaled by the a-posteriori variance factor χ²/dof. */
   cov: (number[] | null)[];
-  chi2: number; dof: number;
+  chi2: number;
+  dof: number;
   /** RMS residual of the inlier views, m. */
   rmsM: number;
-  inliers: number; outliers: number;
+  inliers: number;
+  outliers: number;
   iterations: number;
 }
 
-const rot = (th: number, q: Vec2): Vec2 => { const c = Math.cos(th), s = Math.sin(th); return [c * q[0] - s * q[1], s * q[0] + c * q[1]]; };
+const rot = (th: number, q: Vec2): Vec2 => {
+  const c = Math.cos(th),
+    s = Math.sin(th);
+  return [c * q[0] - s * q[1], s * q[0] + c * q[1]];
+};
 
 /** World floor point and world time (s) of a view under camera params. */
 export function viewWorld(p: CamParams, v: SegView): { x: Vec2; tS: number } {
@@ -64,16 +85,31 @@ export function viewWorld(p: CamParams, v: SegView): { x: Vec2; tS: number } {
 
 /** Least-squares line (p0 at tc, v) through a segment's inlier views under the params (weights 1/var). */
 export function fitSegmentLine(seg: Segment, params: CamParams[]): void {
-  let sw = 0, st = 0, stt = 0; const sx = [0, 0], stx = [0, 0];
+  let sw = 0,
+    st = 0,
+    stt = 0;
+  const sx = [0, 0],
+    stx = [0, 0];
   for (const v of seg.views) {
     if (!v.inlier) continue;
-    const w = 1 / v.varM2, { x, tS } = viewWorld(params[v.cam], v), tau = tS - seg.tcS;
-    sw += w; st += w * tau; stt += w * tau * tau;
-    for (let k = 0; k < 2; k++) { sx[k] += w * x[k]; stx[k] += w * tau * x[k]; }
+    const w = 1 / v.varM2,
+      { x, tS } = viewWorld(params[v.cam], v),
+      tau = tS - seg.tcS;
+    sw += w;
+    st += w * tau;
+    stt += w * tau * tau;
+    for (let k = 0; k < 2; k++) {
+      sx[k] += w * x[k];
+      stx[k] += w * tau * x[k];
+    }
   }
   const den = sw * stt - st * st;
   if (!(sw > 0)) return;
-  if (!(den > 1e-12 * sw * sw)) { seg.p0 = [sx[0] / sw, sx[1] / sw]; seg.v = [0, 0]; return; }
+  if (!(den > 1e-12 * sw * sw)) {
+    seg.p0 = [sx[0] / sw, sx[1] / sw];
+    seg.v = [0, 0];
+    return;
+  }
   for (let k = 0; k < 2; k++) {
     const vk = (sw * stx[k] - st * sx[k]) / den;
     seg.v[k] = vk;
@@ -87,7 +123,8 @@ export function fitSegmentLine(seg: Segment, params: CamParams[]): void {
  */
 export function solveJoint(segments: Segment[], start: CamParams[], prior: CamParams[], free: boolean[], o: SolveOptions): SolveResult {
   const params = start.map((p) => ({ ...p }));
-  const idx: number[] = []; let nf = 0;
+  const idx: number[] = [];
+  let nf = 0;
   for (let i = 0; i < params.length; i++) idx.push(free[i] ? nf++ : -1);
   const n = nf * 4;
   const priorW = [1 / o.priorYaw ** 2, 1 / o.priorPos ** 2, 1 / o.priorPos ** 2, 1 / o.priorLag ** 2];
@@ -97,36 +134,45 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
   // 2 × 2 weight of a view: its variance across the track, and along it that plus frame-time jitter × speed
   const weightOf = (s: Segment, v: SegView, p: CamParams): [number, number, number] => {
     const tau = v.tS - p.lagS - s.tcS;
-    const across = v.varM2 + (o.accelSigma * tau * tau / 2) ** 2;
+    const across = v.varM2 + ((o.accelSigma * tau * tau) / 2) ** 2;
     const sp2 = s.v[0] * s.v[0] + s.v[1] * s.v[1];
     const along = across + o.timeJitterS ** 2 * sp2;
     if (!(sp2 > 1e-8)) return [1 / across, 0, 1 / across];
-    const ux = s.v[0] ** 2 / sp2, uy = s.v[1] ** 2 / sp2, uxy = (s.v[0] * s.v[1]) / sp2;
-    const wa = 1 / across, wl = 1 / along;
+    const ux = s.v[0] ** 2 / sp2,
+      uy = s.v[1] ** 2 / sp2,
+      uxy = (s.v[0] * s.v[1]) / sp2;
+    const wa = 1 / across,
+      wl = 1 / along;
     // W = wa (I − u uᵀ) + wl u uᵀ
     return [wa * (1 - ux) + wl * ux, (wl - wa) * uxy, wa * (1 - uy) + wl * uy];
   };
-  const quad = (W: [number, number, number], a: number[], b: number[]) => a[0] * (W[0] * b[0] + W[1] * b[1]) + a[1] * (W[1] * b[0] + W[2] * b[1]);
+  const quad = (W: [number, number, number], a: number[], b: number[]) =>
+    a[0] * (W[0] * b[0] + W[1] * b[1]) + a[1] * (W[1] * b[0] + W[2] * b[1]);
   const step = (): number => {
-    const H = new Array<number>(n * n).fill(0), g = new Array<number>(n).fill(0);
+    const H = new Array<number>(n * n).fill(0),
+      g = new Array<number>(n).fill(0);
     const back: { s: Segment; Hss: number[]; Hsc: Map<number, number[]>; gs: number[] }[] = [];
     for (const s of segments) {
-      const Hss = new Array<number>(16).fill(0), gs = [0, 0, 0, 0];
+      const Hss = new Array<number>(16).fill(0),
+        gs = [0, 0, 0, 0];
       const Hsc = new Map<number, number[]>(); // camera column block c → 4×4 (segment rows × camera cols)
       const Hcc = new Map<string, number[]>();
       const gc = new Map<number, number[]>();
       for (const v of s.views) {
         if (!v.inlier) continue;
-        const p = params[v.cam], ci = idx[v.cam];
+        const p = params[v.cam],
+          ci = idx[v.cam];
         const w = weightOf(s, v, p);
-        const rq = rot(p.theta, v.q), tau = v.tS - p.lagS - s.tcS;
+        const rq = rot(p.theta, v.q),
+          tau = v.tS - p.lagS - s.tcS;
         const r: Vec2 = [rq[0] + p.tx - s.p0[0] - s.v[0] * tau, rq[1] + p.ty - s.p0[1] - s.v[1] * tau];
         // ∂r/∂(p0x, p0y, vx, vy) per axis k: [−δ, −τδ]
         const Js = (k: number) => [k === 0 ? -1 : 0, k === 1 ? -1 : 0, k === 0 ? -tau : 0, k === 1 ? -tau : 0];
         // ∂r/∂(θ, tx, ty, L): [(−rq_y, rq_x), δ, δ, +v]
         const Jc = (k: number) => [k === 0 ? -rq[1] : rq[0], k === 0 ? 1 : 0, k === 1 ? 1 : 0, s.v[k]];
         // columns of J (rows: the two floor axes) for the segment's and the camera's parameters
-        const JS = [Js(0), Js(1)], JC = [Jc(0), Jc(1)];
+        const JS = [Js(0), Js(1)],
+          JC = [Jc(0), Jc(1)];
         const col = (J: number[][], a: number) => [J[0][a], J[1][a]];
         for (let a = 0; a < 4; a++) {
           const ja = col(JS, a);
@@ -134,13 +180,19 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
           for (let b = 0; b < 4; b++) Hss[a * 4 + b] += quad(w, ja, col(JS, b));
         }
         if (ci >= 0) {
-          let sc = Hsc.get(ci); if (!sc) Hsc.set(ci, (sc = new Array<number>(16).fill(0)));
-          let cc = Hcc.get(`${ci}`); if (!cc) Hcc.set(`${ci}`, (cc = new Array<number>(16).fill(0)));
-          let gcc = gc.get(ci); if (!gcc) gc.set(ci, (gcc = [0, 0, 0, 0]));
+          let sc = Hsc.get(ci);
+          if (!sc) Hsc.set(ci, (sc = new Array<number>(16).fill(0)));
+          let cc = Hcc.get(`${ci}`);
+          if (!cc) Hcc.set(`${ci}`, (cc = new Array<number>(16).fill(0)));
+          let gcc = gc.get(ci);
+          if (!gcc) gc.set(ci, (gcc = [0, 0, 0, 0]));
           for (let a = 0; a < 4; a++) {
             const ca = col(JC, a);
             gcc[a] += quad(w, ca, r);
-            for (let b = 0; b < 4; b++) { sc[a * 4 + b] += quad(w, col(JS, a), col(JC, b)); cc[a * 4 + b] += quad(w, ca, col(JC, b)); }
+            for (let b = 0; b < 4; b++) {
+              sc[a * 4 + b] += quad(w, col(JS, a), col(JC, b));
+              cc[a * 4 + b] += quad(w, ca, col(JC, b));
+            }
           }
         }
       }
@@ -158,7 +210,14 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
       for (const c of cams) {
         const sc = Hsc.get(c)!;
         const cols: number[][] = [];
-        for (let b = 0; b < 4; b++) cols.push(solveLinear(Hss, [0, 1, 2, 3].map((a) => sc[a * 4 + b]), 4));
+        for (let b = 0; b < 4; b++)
+          cols.push(
+            solveLinear(
+              Hss,
+              [0, 1, 2, 3].map((a) => sc[a * 4 + b]),
+              4,
+            ),
+          );
         X.set(c, cols);
       }
       const y = solveLinear(Hss, gs, 4);
@@ -166,50 +225,76 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
         const sc1 = Hsc.get(c1)!;
         for (const c2 of cams) {
           const X2 = X.get(c2)!;
-          for (let a = 0; a < 4; a++) for (let b = 0; b < 4; b++) {
-            let s2 = 0;
-            for (let k = 0; k < 4; k++) s2 += sc1[k * 4 + a] * X2[b][k];
-            H[(c1 * 4 + a) * n + c2 * 4 + b] -= s2;
-          }
+          for (let a = 0; a < 4; a++)
+            for (let b = 0; b < 4; b++) {
+              let s2 = 0;
+              for (let k = 0; k < 4; k++) s2 += sc1[k * 4 + a] * X2[b][k];
+              H[(c1 * 4 + a) * n + c2 * 4 + b] -= s2;
+            }
         }
-        for (let a = 0; a < 4; a++) { let s2 = 0; for (let k = 0; k < 4; k++) s2 += sc1[k * 4 + a] * y[k]; g[c1 * 4 + a] -= s2; }
+        for (let a = 0; a < 4; a++) {
+          let s2 = 0;
+          for (let k = 0; k < 4; k++) s2 += sc1[k * 4 + a] * y[k];
+          g[c1 * 4 + a] -= s2;
+        }
       }
       back.push({ s, Hss, Hsc, gs });
     }
     for (let i = 0; i < params.length; i++) {
-      const c = idx[i]; if (c < 0) continue;
-      const p = params[i], q = prior[i];
+      const c = idx[i];
+      if (c < 0) continue;
+      const p = params[i],
+        q = prior[i];
       const d = [p.theta - q.theta, p.tx - q.tx, p.ty - q.ty, p.lagS - q.lagS];
-      for (let a = 0; a < 4; a++) { H[(c * 4 + a) * n + c * 4 + a] += priorW[a]; g[c * 4 + a] += priorW[a] * d[a]; }
+      for (let a = 0; a < 4; a++) {
+        H[(c * 4 + a) * n + c * 4 + a] += priorW[a];
+        g[c * 4 + a] += priorW[a] * d[a];
+      }
     }
     Hred = H;
     const dc = n ? solveLinear(H, g, n) : [];
     let biggest = 0;
     for (let i = 0; i < params.length; i++) {
-      const c = idx[i]; if (c < 0) continue;
+      const c = idx[i];
+      if (c < 0) continue;
       const p = params[i];
       // a trust region: at most 1°, 5 cm and 50 ms per step (a wrong match far off cannot throw the fit away at once)
-      const k = Math.min(1, (1 * Math.PI / 180) / Math.abs(dc[c * 4] || 1e-30), 0.05 / Math.abs(dc[c * 4 + 1] || 1e-30), 0.05 / Math.abs(dc[c * 4 + 2] || 1e-30), 0.05 / Math.abs(dc[c * 4 + 3] || 1e-30));
+      const k = Math.min(
+        1,
+        (1 * Math.PI) / 180 / Math.abs(dc[c * 4] || 1e-30),
+        0.05 / Math.abs(dc[c * 4 + 1] || 1e-30),
+        0.05 / Math.abs(dc[c * 4 + 2] || 1e-30),
+        0.05 / Math.abs(dc[c * 4 + 3] || 1e-30),
+      );
       for (let a = 0; a < 4; a++) dc[c * 4 + a] *= k;
-      p.theta -= dc[c * 4]; p.tx -= dc[c * 4 + 1]; p.ty -= dc[c * 4 + 2]; p.lagS -= dc[c * 4 + 3];
+      p.theta -= dc[c * 4];
+      p.tx -= dc[c * 4 + 1];
+      p.ty -= dc[c * 4 + 2];
+      p.lagS -= dc[c * 4 + 3];
       biggest = Math.max(biggest, Math.abs(dc[c * 4]) * 2, Math.abs(dc[c * 4 + 1]), Math.abs(dc[c * 4 + 2]), Math.abs(dc[c * 4 + 3]) * 0.5);
     }
     for (const { s, Hss, Hsc, gs } of back) {
       const rhs = [...gs];
       for (const [c, sc] of Hsc) for (let a = 0; a < 4; a++) for (let b = 0; b < 4; b++) rhs[a] -= sc[a * 4 + b] * dc[c * 4 + b];
       const ds = solveLinear(Hss, rhs, 4);
-      s.p0[0] -= ds[0]; s.p0[1] -= ds[1]; s.v[0] -= ds[2]; s.v[1] -= ds[3];
+      s.p0[0] -= ds[0];
+      s.p0[1] -= ds[1];
+      s.v[0] -= ds[2];
+      s.v[1] -= ds[3];
     }
     return biggest;
   };
   const residuals = () => {
     // r: the residual's length, m; m2: its squared Mahalanobis length under the view's weight
     const out: { v: SegView; r: number; m2: number }[] = [];
-    for (const s of segments) for (const v of s.views) {
-      const p = params[v.cam], { x, tS } = viewWorld(p, v), tau = tS - s.tcS;
-      const d = [x[0] - s.p0[0] - s.v[0] * tau, x[1] - s.p0[1] - s.v[1] * tau];
-      out.push({ v, r: Math.hypot(d[0], d[1]), m2: quad(weightOf(s, v, p), d, d) });
-    }
+    for (const s of segments)
+      for (const v of s.views) {
+        const p = params[v.cam],
+          { x, tS } = viewWorld(p, v),
+          tau = tS - s.tcS;
+        const d = [x[0] - s.p0[0] - s.v[0] * tau, x[1] - s.p0[1] - s.v[1] * tau];
+        out.push({ v, r: Math.hypot(d[0], d[1]), m2: quad(weightOf(s, v, p), d, d) });
+      }
     return out;
   };
   for (let round = 0; round < 3; round++) {
@@ -219,20 +304,33 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
     }
     // robust rejection: normalised residuals beyond outlierK · 1.4826 · MAD (and beyond minRejectM)
     const res = residuals();
-    const norm = res.filter((x) => x.v.inlier).map((x) => Math.sqrt(x.m2)).sort((a, b) => a - b);
+    const norm = res
+      .filter((x) => x.v.inlier)
+      .map((x) => Math.sqrt(x.m2))
+      .sort((a, b) => a - b);
     const mad = norm.length ? norm[norm.length >> 1] : 0;
     let changed = false;
     for (const x of res) {
       const keep = x.r <= o.minRejectM || Math.sqrt(x.m2) <= o.outlierK * 1.4826 * mad;
-      if (keep !== x.v.inlier) { x.v.inlier = keep; changed = true; }
+      if (keep !== x.v.inlier) {
+        x.v.inlier = keep;
+        changed = true;
+      }
     }
     if (!changed) break;
     for (const s of segments) fitSegmentLine(s, params);
   }
   if (n && !Hred.length) step();
   const res = residuals();
-  let chi2 = 0, inl = 0, ss = 0;
-  for (const x of res) if (x.v.inlier) { chi2 += x.m2; ss += x.r * x.r; inl++; }
+  let chi2 = 0,
+    inl = 0,
+    ss = 0;
+  for (const x of res)
+    if (x.v.inlier) {
+      chi2 += x.m2;
+      ss += x.r * x.r;
+      inl++;
+    }
   const dof = Math.max(1, 2 * inl - 4 * segments.length - n);
   // a-posteriori variance factor: the views' stated variances (their stdM) are a model; with enough degrees of freedom
   // the residuals say how good they really are (never below a hundredth of the stated variance)
@@ -241,10 +339,12 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
   if (n) {
     // columns of H⁻¹ for each free camera's block
     for (let i = 0; i < params.length; i++) {
-      const c = idx[i]; if (c < 0) continue;
+      const c = idx[i];
+      if (c < 0) continue;
       const block = new Array<number>(16).fill(0);
       for (let b = 0; b < 4; b++) {
-        const e = new Array<number>(n).fill(0); e[c * 4 + b] = 1;
+        const e = new Array<number>(n).fill(0);
+        e[c * 4 + b] = 1;
         const col = solveLinear(Hred, e, n);
         for (let a = 0; a < 4; a++) block[a * 4 + b] = col[c * 4 + a] * scale;
       }

@@ -30,11 +30,7 @@ export function predict(s: CvState, timeMs: number, q: number): CvState {
     const [a, b, c] = s.cov[k];
     out.position[k] = s.position[k] + s.velocity[k] * dt;
     out.velocity[k] = s.velocity[k];
-    out.cov.push([
-      a + 2 * dt * b + dt2 * c + q * dt2 * dt / 3,
-      b + dt * c + q * dt2 / 2,
-      c + q * dt,
-    ]);
+    out.cov.push([a + 2 * dt * b + dt2 * c + (q * dt2 * dt) / 3, b + dt * c + (q * dt2) / 2, c + q * dt]);
   }
   return out;
 }

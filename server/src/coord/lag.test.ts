@@ -6,14 +6,32 @@ import { Coordinator } from './index.ts';
 import { LagEstimator } from './lag.ts';
 
 type V2 = [number, number];
-const SQUARE: V2[] = [[0, 0], [2.2, 0], [2.2, -1.6], [0, -1.6], [0, 0]];
-const SQUARE_B: V2[] = [[2.2, -1.6], [0, -1.6], [0, 0], [2.2, 0], [2.2, -1.6]];
+const SQUARE: V2[] = [
+  [0, 0],
+  [2.2, 0],
+  [2.2, -1.6],
+  [0, -1.6],
+  [0, 0],
+];
+const SQUARE_B: V2[] = [
+  [2.2, -1.6],
+  [0, -1.6],
+  [0, 0],
+  [2.2, 0],
+  [2.2, -1.6],
+];
 const twice = (p: V2[]): V2[] => [...p, ...p.slice(1)];
 
 /** Lags the hub reports after a 2 × 2 run with two robots going round, cameras registered at their true poses. */
 function gridLags(lagSlot: string, lagMs: number, seed: number): Record<string, number | null> {
   const world = new SimWorld({
-    rows: 2, cols: 2, fps: 15, seed, noiseModel: 'geometry', placementErrors: { seed: seed + 10 }, sceneLagMs: { [lagSlot]: lagMs },
+    rows: 2,
+    cols: 2,
+    fps: 15,
+    seed,
+    noiseModel: 'geometry',
+    placementErrors: { seed: seed + 10 },
+    sceneLagMs: { [lagSlot]: lagMs },
     targets: [{ path: waypointsPath(twice(SQUARE), 0.35, 1) }, { path: waypointsPath(twice(SQUARE_B), 0.35, 1) }],
   });
   const coord = new Coordinator({ grid: world.grid(), now: () => world.timeMs });
@@ -24,7 +42,11 @@ function gridLags(lagSlot: string, lagMs: number, seed: number): Record<string, 
 
 describe('lag of a camera behind its neighbours', () => {
   it('names the late camera of a registered 2 × 2 grid with its lag within 10 ms, and puts the others within 10 ms of 0', () => {
-    for (const [slot, lag, seed] of [['r0c0', 167, 1], ['r1c1', 80, 2], ['r0c1', 0, 3]] as const) {
+    for (const [slot, lag, seed] of [
+      ['r0c0', 167, 1],
+      ['r1c1', 80, 2],
+      ['r0c1', 0, 3],
+    ] as const) {
       const lags = gridLags(slot, lag, seed);
       for (const [s, l] of Object.entries(lags)) {
         expect(l, `${s} (${slot} ${lag} ms late)`).not.toBeNull();
@@ -46,8 +68,14 @@ describe('lag of a camera behind its neighbours', () => {
     };
     for (const lagMs of [0, 120]) {
       const world = new SimWorld({
-        rows: 1, cols: 2, fps: 15, seed: 4, noiseModel: 'geometry', sceneLagMs: { r0c1: lagMs },
-        placementErrors: { perSlot: { r0c0: { yawDeg: 0, dxM: 0, dyM: 0 }, r0c1: { yawDeg: 0, dxM: 0.02, dyM: 0 } } }, targets: [{ path: held }],
+        rows: 1,
+        cols: 2,
+        fps: 15,
+        seed: 4,
+        noiseModel: 'geometry',
+        sceneLagMs: { r0c1: lagMs },
+        placementErrors: { perSlot: { r0c0: { yawDeg: 0, dxM: 0, dyM: 0 }, r0c1: { yawDeg: 0, dxM: 0.02, dyM: 0 } } },
+        targets: [{ path: held }],
       });
       const coord = new Coordinator({ grid: world.grid(), now: () => world.timeMs });
       driveCoordinator(world, coord, { frames: 15 * 34 });
@@ -58,7 +86,14 @@ describe('lag of a camera behind its neighbours', () => {
   });
 
   it('reports nothing without moving views in an overlap, and forgets a camera that leaves', () => {
-    const world = new SimWorld({ rows: 1, cols: 2, fps: 15, seed: 5, sceneLagMs: { r0c1: 100 }, targets: [{ path: lineCrossingPath([0.4, 0], [1.8, 0], 0.35) }] });
+    const world = new SimWorld({
+      rows: 1,
+      cols: 2,
+      fps: 15,
+      seed: 5,
+      sceneLagMs: { r0c1: 100 },
+      targets: [{ path: lineCrossingPath([0.4, 0], [1.8, 0], 0.35) }],
+    });
     const coord = new Coordinator({ grid: world.grid(), now: () => world.timeMs });
     expect(coord.cameraStates().every((c) => c.lag === null)).toBe(true);
     driveCoordinator(world, coord, { frames: 15 * 30 });

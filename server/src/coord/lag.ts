@@ -12,37 +12,64 @@
 import type { Vec3 } from '@roundel/geometry';
 
 /** A view of a target by one camera: hub time, world position (floor x, y used). */
-export interface LagView { timeMs: number; z: Vec3 }
+export interface LagView {
+  timeMs: number;
+  z: Vec3;
+}
 
 /** One camera's lag behind the least late camera it is connected with through overlaps, ms, and its standard deviation. */
-export interface CameraLag { ms: number; stdMs: number }
+export interface CameraLag {
+  ms: number;
+  stdMs: number;
+}
 
 /** Another camera's view at t is compared with a line through this camera's views within ± this of t, ms. */
 const LINE_HALF_MS = 150;
 
 /** Least-squares line through the floor positions of `views` within ±halfMs of t (at least 3, one on each side): position at t and velocity, m/s. */
 function lineAt(views: readonly LagView[], t: number, halfMs: number): { z: Vec3; v: [number, number] } | null {
-  let n = 0, st = 0, stt = 0, sx = 0, sy = 0, stx = 0, sty = 0, before = false, after = false;
+  let n = 0,
+    st = 0,
+    stt = 0,
+    sx = 0,
+    sy = 0,
+    stx = 0,
+    sty = 0,
+    before = false,
+    after = false;
   for (const w of views) {
     const dt = (w.timeMs - t) / 1000;
     if (Math.abs(dt) * 1000 > halfMs) continue;
     if (dt < 0) before = true;
     if (dt > 0) after = true;
-    n++; st += dt; stt += dt * dt; sx += w.z[0]; sy += w.z[1]; stx += dt * w.z[0]; sty += dt * w.z[1];
+    n++;
+    st += dt;
+    stt += dt * dt;
+    sx += w.z[0];
+    sy += w.z[1];
+    stx += dt * w.z[0];
+    sty += dt * w.z[1];
   }
   if (n < 3 || !before || !after) return null;
   const den = n * stt - st * st;
   if (!(den > 1e-12)) return null;
-  const vx = (n * stx - st * sx) / den, vy = (n * sty - st * sy) / den;
+  const vx = (n * stx - st * sx) / den,
+    vy = (n * sty - st * sy) / den;
   return { z: [(sx - vx * st) / n, (sy - vy * st) / n, 0], v: [vx, vy] };
 }
 
 /** Forgetting sums of one pair (one orientation: first id minus second id). */
 interface PairFit {
   /** Still views: count, Σ r. */
-  nStill: number; sStill: [number, number];
+  nStill: number;
+  sStill: [number, number];
   /** Moving views: count, Σ|r|², Σ v·r, Σ|v|², Σ r, Σ v. */
-  n: number; rr: number; vr: number; vv: number; r: [number, number]; v: [number, number];
+  n: number;
+  rr: number;
+  vr: number;
+  vv: number;
+  r: [number, number];
+  v: [number, number];
 }
 
 /** Per-sample forgetting of a pair's sums: about the last 200 samples count. */
@@ -91,14 +118,16 @@ export class LagEstimator {
   addSample(a: string, view: LagView, b: string, bz: Vec3, bv: [number, number]): boolean {
     if (a === b) return false;
     this.cached = null;
-    const rx0 = view.z[0] - bz[0], ry0 = view.z[1] - bz[1];
+    const rx0 = view.z[0] - bz[0],
+      ry0 = view.z[1] - bz[1];
     if (!(Math.hypot(rx0, ry0) <= MAX_RESIDUAL_M)) return false;
     const speed = Math.hypot(bv[0], bv[1]);
     if (!Number.isFinite(speed) || (speed > STILL_MPS && speed < MIN_SPEED_MPS)) return false;
     // one orientation per pair (first id < second id): a sample of (b, a) has r, and so the lag difference and d, negated
     const flip = a > b;
     const key = flip ? `${b}\u0000${a}` : `${a}\u0000${b}`;
-    const rx = flip ? -rx0 : rx0, ry = flip ? -ry0 : ry0;
+    const rx = flip ? -rx0 : rx0,
+      ry = flip ? -ry0 : ry0;
     let f = this.fits.get(key);
     if (!f) this.fits.set(key, (f = { nStill: 0, sStill: [0, 0], n: 0, rr: 0, vr: 0, vv: 0, r: [0, 0], v: [0, 0] }));
     if (speed <= STILL_MPS) {
@@ -145,7 +174,8 @@ export class LagEstimator {
     for (const [key, f] of this.fits) {
       if (f.n < MIN_SAMPLES || !(f.vv > 0)) continue;
       const d = f.nStill >= MIN_STILL ? [f.sStill[0] / f.nStill, f.sStill[1] / f.nStill] : [0, 0];
-      const dv = d[0] * f.v[0] + d[1] * f.v[1], dr = d[0] * f.r[0] + d[1] * f.r[1];
+      const dv = d[0] * f.v[0] + d[1] * f.v[1],
+        dr = d[0] * f.r[0] + d[1] * f.r[1];
       const lagS = (dv - f.vr) / f.vv;
       // Σ |r − d + v·lag|², expanded over the sums
       const sse = f.rr + f.n * (d[0] * d[0] + d[1] * d[1]) + lagS * lagS * f.vv - 2 * dr + 2 * lagS * f.vr - 2 * lagS * dv;
@@ -160,8 +190,12 @@ export class LagEstimator {
     const x = new Map([...adj.keys()].map((n) => [n, 0]));
     for (let it = 0; it < 100; it++)
       for (const [n, l] of adj) {
-        let sw = 0, s = 0;
-        for (const { m, d, w } of l) { sw += w; s += w * (x.get(m)! + d); }
+        let sw = 0,
+          s = 0;
+        for (const { m, d, w } of l) {
+          sw += w;
+          s += w * (x.get(m)! + d);
+        }
         x.set(n, s / sw);
       }
     const out = new Map<string, CameraLag>();
@@ -171,7 +205,11 @@ export class LagEstimator {
       const group = [start];
       seen.add(start);
       for (let k = 0; k < group.length; k++)
-        for (const { m } of adj.get(group[k])!) if (!seen.has(m)) { seen.add(m); group.push(m); }
+        for (const { m } of adj.get(group[k])!)
+          if (!seen.has(m)) {
+            seen.add(m);
+            group.push(m);
+          }
       const base = Math.min(...group.map((n) => x.get(n)!));
       for (const n of group) out.set(n, { ms: x.get(n)! - base, stdMs: 1 / Math.sqrt(adj.get(n)!.reduce((s, e) => s + e.w, 0)) });
     }

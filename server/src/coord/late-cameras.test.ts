@@ -7,14 +7,32 @@ import { driveCoordinator, SimWorld, waypointsPath } from '../sim/index.ts';
 import { Coordinator } from './index.ts';
 
 type V2 = [number, number];
-const SQUARE: V2[] = [[0, 0], [2.2, 0], [2.2, -1.6], [0, -1.6], [0, 0]];
-const SQUARE_B: V2[] = [[2.2, -1.6], [0, -1.6], [0, 0], [2.2, 0], [2.2, -1.6]];
+const SQUARE: V2[] = [
+  [0, 0],
+  [2.2, 0],
+  [2.2, -1.6],
+  [0, -1.6],
+  [0, 0],
+];
+const SQUARE_B: V2[] = [
+  [2.2, -1.6],
+  [0, -1.6],
+  [0, 0],
+  [2.2, 0],
+  [2.2, -1.6],
+];
 const twice = (p: V2[]): V2[] => [...p, ...p.slice(1)];
 
 function run(lagSlot: string, lagMs: number, noiseModel: 'simple' | 'geometry', seed: number) {
   const fps = 15;
   const world = new SimWorld({
-    rows: 2, cols: 2, fps, seed, noiseModel, placementErrors: { seed: seed + 10 }, sceneLagMs: { [lagSlot]: lagMs },
+    rows: 2,
+    cols: 2,
+    fps,
+    seed,
+    noiseModel,
+    placementErrors: { seed: seed + 10 },
+    sceneLagMs: { [lagSlot]: lagMs },
     targets: [{ path: waypointsPath(twice(SQUARE), 0.35, 1) }, { path: waypointsPath(twice(SQUARE_B), 0.35, 1) }],
   });
   const coord = new Coordinator({ grid: world.grid(), now: () => world.timeMs });
@@ -27,7 +45,11 @@ function run(lagSlot: string, lagMs: number, noiseModel: 'simple' | 'geometry', 
   }
   let gapMs = 0;
   for (const ts of times.values()) for (let i = 1; i < ts.length; i++) gapMs = Math.max(gapMs, ts[i] - ts[i - 1]);
-  return { tracks: [...times.keys()], gapFrames: Math.round(gapMs / (1000 / fps)) - 1, overlapPoses: log.poses.filter((p) => (p.cameras?.length ?? 0) > 1).length };
+  return {
+    tracks: [...times.keys()],
+    gapFrames: Math.round(gapMs / (1000 / fps)) - 1,
+    overlapPoses: log.poses.filter((p) => (p.cameras?.length ?? 0) > 1).length,
+  };
 }
 
 describe('a camera whose frames show the world late', () => {
@@ -35,7 +57,10 @@ describe('a camera whose frames show the world late', () => {
   // camera's own views were followed, 0.2 s was enough to split tracks (10 of 12 such runs at 250 ms)
   for (const slot of ['r0c0', 'r0c1', 'r1c0', 'r1c1'])
     it(`${slot} 250 ms late: still one track per target, no gap longer than one frame`, () => {
-      for (const [noise, seed] of [['simple', 1], ['geometry', 2]] as const) {
+      for (const [noise, seed] of [
+        ['simple', 1],
+        ['geometry', 2],
+      ] as const) {
         const r = run(slot, 250, noise, seed);
         expect(r.tracks, `${noise} noise`).toHaveLength(2);
         expect(r.gapFrames, `${noise} noise`).toBeLessThanOrEqual(1);
@@ -44,35 +69,71 @@ describe('a camera whose frames show the world late', () => {
     });
 });
 
-describe('the simulator\'s late cameras', () => {
+describe("the simulator's late cameras", () => {
   it('rejects a lag for a slot outside the grid or a lag that is not a number, naming it', () => {
-    const targets = [{ path: waypointsPath([[0, 0], [1, 0]], 0.3) }];
-    expect(() => new SimWorld({ rows: 1, cols: 2, targets, sceneLagMs: { r0c2: 100 } })).toThrow('sim: sceneLagMs key "r0c2" is not a slot of the 1 × 2 grid');
-    expect(() => new SimWorld({ rows: 1, cols: 2, targets, sceneLagMs: { r0c1: Number.NaN } })).toThrow('sim: sceneLagMs.r0c1 must be a number of ms in [-10000, 10000], got NaN');
+    const targets = [
+      {
+        path: waypointsPath(
+          [
+            [0, 0],
+            [1, 0],
+          ],
+          0.3,
+        ),
+      },
+    ];
+    expect(() => new SimWorld({ rows: 1, cols: 2, targets, sceneLagMs: { r0c2: 100 } })).toThrow(
+      'sim: sceneLagMs key "r0c2" is not a slot of the 1 × 2 grid',
+    );
+    expect(() => new SimWorld({ rows: 1, cols: 2, targets, sceneLagMs: { r0c1: Number.NaN } })).toThrow(
+      'sim: sceneLagMs.r0c1 must be a number of ms in [-10000, 10000], got NaN',
+    );
   });
 
-  it('renders a late camera\'s view from the world as it was lagMs before its capture time', () => {
-    const path = waypointsPath([[0, 0], [2, 0]], 0.5);
+  it("renders a late camera's view from the world as it was lagMs before its capture time", () => {
+    const path = waypointsPath(
+      [
+        [0, 0],
+        [2, 0],
+      ],
+      0.5,
+    );
     const late = new SimWorld({ rows: 1, cols: 1, randomPhase: false, noisePx: 0, targets: [{ path }], sceneLagMs: { r0c0: 200 } });
     const onTime = new SimWorld({ rows: 1, cols: 1, randomPhase: false, noisePx: 0, targets: [{ path }] });
-    const d = late.detect(late.cameras[0], late.startTimeMs + 1000, 5), e = onTime.detect(onTime.cameras[0], onTime.startTimeMs + 800, 5);
+    const d = late.detect(late.cameras[0], late.startTimeMs + 1000, 5),
+      e = onTime.detect(onTime.cameras[0], onTime.startTimeMs + 800, 5);
     expect(d.targets[0].u).toBeCloseTo(e.targets[0].u, 9);
     expect(d.captureTimeMs).toBe(e.captureTimeMs + 200);
   });
 });
 
 describe('a frame that reaches the hub after a later frame of another camera', () => {
-  const W = 640, H = 480;
+  const W = 640,
+    H = 480;
   const at = (x: number, y: number): DetectedTarget => {
     // a camera 2 m above the floor looking straight down at world (x, y) from its own nadir (0, 0) or (2, 0)
-    const u = (500 * x) / 2 + 319.5, v = (500 * -y) / 2 + 239.5;
+    const u = (500 * x) / 2 + 319.5,
+      v = (500 * -y) / 2 + 239.5;
     return {
-      ellipse: { cx: u, cy: v, a: 15, b: 15, angle: 0 }, u, v, positionCam: [x, -y, 2], normalCam: [0, 0, -1], stdM: [0.002, 0.002, 0.01],
-      edgeDistances: computeEdgeDistances({ cx: u, cy: v, a: 15, b: 15, angle: 0 }, W, H), score: 0.9,
+      ellipse: { cx: u, cy: v, a: 15, b: 15, angle: 0 },
+      u,
+      v,
+      positionCam: [x, -y, 2],
+      normalCam: [0, 0, -1],
+      stdM: [0.002, 0.002, 0.01],
+      edgeDistances: computeEdgeDistances({ cx: u, cy: v, a: 15, b: 15, angle: 0 }, W, H),
+      score: 0.9,
     };
   };
-  const msg = (frameId: number, captureTimeMs: number, t: DetectedTarget): Detections =>
-    ({ type: 'detections', frameId, captureTimeMs, frameWidth: W, frameHeight: H, processingMs: 5, targets: [t] });
+  const msg = (frameId: number, captureTimeMs: number, t: DetectedTarget): Detections => ({
+    type: 'detections',
+    frameId,
+    captureTimeMs,
+    frameWidth: W,
+    frameHeight: H,
+    processingMs: 5,
+    targets: [t],
+  });
 
   it('is fused into the estimate, moved forward along the velocity, instead of being dropped', () => {
     let now = 0;
@@ -81,7 +142,8 @@ describe('a frame that reaches the hub after a later frame of another camera', (
     c.addCamera('r0c1');
     const v = 0.5; // m/s along world x, through the overlap around x = 1
     const xAt = (ms: number) => 0.8 + (v * (ms - 10_000)) / 1000;
-    let late = 0, fusedWithLate = 0;
+    let late = 0,
+      fusedWithLate = 0;
     for (let i = 0; i < 20; i++) {
       const tA = 10_000 + i * 66.7;
       now = tA + 10;

@@ -15,8 +15,15 @@ export class TimedMcapWriter {
   private readonly inFile = { schemas: new Set<number>(), channels: new Set<number>() };
   private readonly chunkIndexes: McapTypes.ChunkIndex[] = [];
   private readonly stats: McapTypes.Statistics = {
-    messageCount: 0n, schemaCount: 0, channelCount: 0, attachmentCount: 0, metadataCount: 0, chunkCount: 0,
-    messageStartTime: 0n, messageEndTime: 0n, channelMessageCounts: new Map(),
+    messageCount: 0n,
+    schemaCount: 0,
+    channelCount: 0,
+    attachmentCount: 0,
+    metadataCount: 0,
+    chunkCount: 0,
+    messageStartTime: 0n,
+    messageEndTime: 0n,
+    channelMessageCounts: new Map(),
   };
 
   constructor(private readonly out: IWritable) {}
@@ -72,8 +79,12 @@ export class TimedMcapWriter {
     const data = this.chunk.buffer.slice();
     const chunkStartOffset = this.out.position();
     const chunkLength = this.records.writeChunk({
-      messageStartTime: this.chunk.messageStartTime, messageEndTime: this.chunk.messageEndTime,
-      uncompressedSize: BigInt(data.byteLength), uncompressedCrc: 0, compression: '', records: data,
+      messageStartTime: this.chunk.messageStartTime,
+      messageEndTime: this.chunk.messageEndTime,
+      uncompressedSize: BigInt(data.byteLength),
+      uncompressedCrc: 0,
+      compression: '',
+      records: data,
     });
     const indexStart = chunkStartOffset + chunkLength;
     let messageIndexLength = 0n;
@@ -83,8 +94,15 @@ export class TimedMcapWriter {
       messageIndexLength += this.records.writeMessageIndex(index);
     }
     this.chunkIndexes.push({
-      messageStartTime: this.chunk.messageStartTime, messageEndTime: this.chunk.messageEndTime, chunkStartOffset, chunkLength,
-      messageIndexOffsets, messageIndexLength, compression: '', compressedSize: BigInt(data.byteLength), uncompressedSize: BigInt(data.byteLength),
+      messageStartTime: this.chunk.messageStartTime,
+      messageEndTime: this.chunk.messageEndTime,
+      chunkStartOffset,
+      chunkLength,
+      messageIndexOffsets,
+      messageIndexLength,
+      compression: '',
+      compressedSize: BigInt(data.byteLength),
+      uncompressedSize: BigInt(data.byteLength),
     });
     this.stats.chunkCount++;
     this.chunk.reset();

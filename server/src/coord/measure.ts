@@ -17,22 +17,33 @@ export function worldYaw(R: number[], yawPlane: number, normalCam: readonly numb
   const n = normalCam ?? [R[6], R[7], R[8]];
   const ln = Math.hypot(n[0], n[1], n[2]);
   if (!(ln > 0)) return undefined;
-  const n0 = n[0] / ln, n1 = n[1] / ln, n2 = n[2] / ln;
-  let x0 = 1 - n0 * n0, x1 = -n0 * n1, x2 = -n0 * n2;
+  const n0 = n[0] / ln,
+    n1 = n[1] / ln,
+    n2 = n[2] / ln;
+  let x0 = 1 - n0 * n0,
+    x1 = -n0 * n1,
+    x2 = -n0 * n2;
   const lx = Math.hypot(x0, x1, x2);
   if (lx < 1e-9) return undefined;
-  x0 /= lx; x1 /= lx; x2 /= lx;
-  const y0 = x1 * n2 - x2 * n1, y1 = x2 * n0 - x0 * n2, y2 = x0 * n1 - x1 * n0;
-  const c = Math.cos(yawPlane), sn = Math.sin(yawPlane);
+  x0 /= lx;
+  x1 /= lx;
+  x2 /= lx;
+  const y0 = x1 * n2 - x2 * n1,
+    y1 = x2 * n0 - x0 * n2,
+    y2 = x0 * n1 - x1 * n0;
+  const c = Math.cos(yawPlane),
+    sn = Math.sin(yawPlane);
   const d = [c * x0 + sn * y0, c * x1 + sn * y1, c * x2 + sn * y2];
-  const wx = R[0] * d[0] + R[1] * d[1] + R[2] * d[2], wy = R[3] * d[0] + R[4] * d[1] + R[5] * d[2];
+  const wx = R[0] * d[0] + R[1] * d[1] + R[2] * d[2],
+    wy = R[3] * d[0] + R[4] * d[1] + R[5] * d[2];
   return Math.hypot(wx, wy) > 1e-6 ? Math.atan2(wy, wx) : undefined;
 }
 
 /** Ray through pixel (u, v) (no distortion correction) to the floor z = 0 of the world. */
 export function floorPoint(slot: Slot, model: CameraModel, u: number, v: number): Vec3 | null {
   const dir: Vec3 = [(u - model.cx) / model.fx, (v - model.cy) / model.fy, 1];
-  const R = slot.worldFromCamera.R, t = slot.worldFromCamera.t;
+  const R = slot.worldFromCamera.R,
+    t = slot.worldFromCamera.t;
   const dz = R[6] * dir[0] + R[7] * dir[1] + R[8] * dir[2];
   if (Math.abs(dz) < 1e-9) return null;
   const k = -t[2] / dz;
@@ -44,10 +55,15 @@ export function floorPoint(slot: Slot, model: CameraModel, u: number, v: number)
  * A camera's lag and where it comes from; `apply`: it corrects the capture times. The overlaps' measurement is only
  * applied to a registered camera: before registration a placement offset along the travel reads as a lag.
  */
-export function appliedLag(core: CoordCore, cam: Camera, lags: Map<string, CameraLag>): { lag: CameraLag; source: 'overlaps' | 'registration'; apply: boolean } | null {
+export function appliedLag(
+  core: CoordCore,
+  cam: Camera,
+  lags: Map<string, CameraLag>,
+): { lag: CameraLag; source: 'overlaps' | 'registration'; apply: boolean } | null {
   const m = lags.get(cam.slot);
   const ok = (l: CameraLag) => l.stdMs <= APPLY_LAG_MAX_STD_MS && l.ms >= Math.max(MIN_APPLIED_LAG_MS, 3 * l.stdMs);
-  if (m && m.stdMs <= APPLY_LAG_MAX_STD_MS && (core.registered.has(cam.slot) || !cam.seededLag)) return { lag: m, source: 'overlaps', apply: ok(m) && core.registered.has(cam.slot) };
+  if (m && m.stdMs <= APPLY_LAG_MAX_STD_MS && (core.registered.has(cam.slot) || !cam.seededLag))
+    return { lag: m, source: 'overlaps', apply: ok(m) && core.registered.has(cam.slot) };
   if (cam.seededLag) return { lag: cam.seededLag, source: 'registration', apply: ok(cam.seededLag) };
   return m ? { lag: m, source: 'overlaps', apply: false } : null;
 }
@@ -57,7 +73,12 @@ export function appliedLag(core: CoordCore, cam: Camera, lags: Map<string, Camer
  * camera's applied lag taken off: the frame shows the world `lagMs` before the time it reports). Fusion and the filter
  * use captureMs; poses are published predicted forward to reportedMs (so a late camera's poses neither lag nor stall).
  */
-export function frameTimes(core: CoordCore, cam: Camera, msg: Detections, receiveTimeMs: number): { reportedMs: number; captureMs: number; lagMs: number } {
+export function frameTimes(
+  core: CoordCore,
+  cam: Camera,
+  msg: Detections,
+  receiveTimeMs: number,
+): { reportedMs: number; captureMs: number; lagMs: number } {
   if (!cam.fullClockSamples) cam.clock.addOneWay(msg.captureTimeMs + msg.processingMs, receiveTimeMs);
   const reportedMs = cam.clock.toHubTime(msg.captureTimeMs);
   const applied = appliedLag(core, cam, core.lag.lags());

@@ -6,16 +6,25 @@ import { describe, expect, it } from 'vitest';
 import { driveCoordinator, SimWorld, type SimOptions, stillPath, waypointsPath } from '../sim/index.ts';
 import { Coordinator, toHandoffEvent } from './index.ts';
 
-const W = 640, H = 480;
+const W = 640,
+  H = 480;
 const grid = { rows: 1, cols: 2, spacingM: [2.2, 1.6] as [number, number], cameraHeightM: 2 };
 
 /** A detection of a floor point (world x, y) by a downward camera at (slotXM, 0, 2). */
 function seen(slotXM: number, world: [number, number], extra: Partial<DetectedTarget> = {}): DetectedTarget {
   const p: [number, number, number] = [world[0] - slotXM, -world[1], 2];
-  const u = (500 * p[0]) / p[2] + 319.5, v = (500 * p[1]) / p[2] + 239.5;
+  const u = (500 * p[0]) / p[2] + 319.5,
+    v = (500 * p[1]) / p[2] + 239.5;
   return {
-    ellipse: { cx: u, cy: v, a: 15, b: 15, angle: 0 }, u, v, positionCam: p, normalCam: [0, 0, -1], stdM: [0.002, 0.002, 0.01],
-    edgeDistances: computeEdgeDistances({ cx: u, cy: v, a: 15, b: 15, angle: 0 }, W, H), score: 0.9, ...extra,
+    ellipse: { cx: u, cy: v, a: 15, b: 15, angle: 0 },
+    u,
+    v,
+    positionCam: p,
+    normalCam: [0, 0, -1],
+    stdM: [0.002, 0.002, 0.01],
+    edgeDistances: computeEdgeDistances({ cx: u, cy: v, a: 15, b: 15, angle: 0 }, W, H),
+    score: 0.9,
+    ...extra,
   };
 }
 
@@ -27,7 +36,11 @@ const near = (p: Pose, at: [number, number], r: number) => Math.hypot(p.position
 
 // The dashboard-registration suite's 1 × 3 line: r0c1 and r0c2 are not where the tape grid says.
 const PLACEMENT: NonNullable<SimOptions['placementErrors']> = {
-  perSlot: { r0c0: { yawDeg: 0, dxM: 0, dyM: 0 }, r0c1: { yawDeg: 1.2, dxM: 0.04, dyM: -0.03 }, r0c2: { yawDeg: -0.6, dxM: -0.02, dyM: 0.04 } },
+  perSlot: {
+    r0c0: { yawDeg: 0, dxM: 0, dyM: 0 },
+    r0c1: { yawDeg: 1.2, dxM: 0.04, dyM: -0.03 },
+    r0c2: { yawDeg: -0.6, dxM: -0.02, dyM: 0.04 },
+  },
 };
 
 describe('one marker, one track', () => {
@@ -37,19 +50,64 @@ describe('one marker, one track', () => {
   // once as t1 at m3's spot and renamed m3 a frame later, which left a second track at m3 on the dashboard.
   for (const gapMs of [600, 1500, 3000])
     it(`a lost plain track is not recovered by a coded marker's detection (new scene ${gapMs} ms after the old one)`, () => {
-      const w1 = new SimWorld({ rows: 1, cols: 3, seed: 3, placementErrors: PLACEMENT, targets: [{ path: waypointsPath([[0, 0], [1.1, 0.2], [2.2, -0.2]], 0.5) }] });
+      const w1 = new SimWorld({
+        rows: 1,
+        cols: 3,
+        seed: 3,
+        placementErrors: PLACEMENT,
+        targets: [
+          {
+            path: waypointsPath(
+              [
+                [0, 0],
+                [1.1, 0.2],
+                [2.2, -0.2],
+              ],
+              0.5,
+            ),
+          },
+        ],
+      });
       let now = w1.timeMs;
       const coord = new Coordinator({ grid: w1.grid(), now: () => now });
-      const before = driveCoordinator(w1, coord, { frames: 120, onFrame: (_f, t) => { now = t; } });
+      const before = driveCoordinator(w1, coord, {
+        frames: 120,
+        onFrame: (_f, t) => {
+          now = t;
+        },
+      });
       expect([...new Set(before.poses.map((p) => p.targetId))]).toEqual(['t1']);
       for (const c of w1.cameras) coord.removeCamera(c.slotId);
-      const M3: [number, number] = [0.5, 0.3], PLAIN: [number, number] = [-0.6, -0.4];
+      const M3: [number, number] = [0.5, 0.3],
+        PLAIN: [number, number] = [-0.6, -0.4];
       const w2 = new SimWorld({
-        rows: 1, cols: 3, seed: 5, startTimeMs: w1.timeMs + gapMs, placementErrors: PLACEMENT,
-        targets: [{ path: stillPath(M3), id: 3 }, { path: stillPath(PLAIN) }, { path: waypointsPath([[1.6, -0.4], [2.8, -0.4]], 0.4), id: 12 }],
+        rows: 1,
+        cols: 3,
+        seed: 5,
+        startTimeMs: w1.timeMs + gapMs,
+        placementErrors: PLACEMENT,
+        targets: [
+          { path: stillPath(M3), id: 3 },
+          { path: stillPath(PLAIN) },
+          {
+            path: waypointsPath(
+              [
+                [1.6, -0.4],
+                [2.8, -0.4],
+              ],
+              0.4,
+            ),
+            id: 12,
+          },
+        ],
       });
       for (let t = w1.timeMs; t < w2.startTimeMs; t += 50) coord.tick((now = t));
-      const after = driveCoordinator(w2, coord, { frames: 120, onFrame: (_f, t) => { now = t; } });
+      const after = driveCoordinator(w2, coord, {
+        frames: 120,
+        onFrame: (_f, t) => {
+          now = t;
+        },
+      });
       const atM3 = after.poses.filter((p) => near(p, M3, 0.3));
       expect(atM3.length).toBeGreaterThan(100);
       expect([...new Set(atM3.map((p) => p.targetId))]).toEqual(['m3']);
@@ -57,7 +115,13 @@ describe('one marker, one track', () => {
       // the plain roundel and m12 each under one name (the plain one may carry on the lost wand track's t1)
       expect(new Set(after.poses.filter((p) => near(p, PLAIN, 0.3)).map((p) => p.targetId)).size).toBe(1);
       expect(new Set(after.poses.filter((p) => p.position[0] > 1.3).map((p) => p.targetId))).toEqual(new Set(['m12']));
-      expect(coord.tracks().filter((t) => !t.lost && t.confirmed).map((t) => t.targetId).sort()).toEqual(expect.arrayContaining(['m12', 'm3']));
+      expect(
+        coord
+          .tracks()
+          .filter((t) => !t.lost && t.confirmed)
+          .map((t) => t.targetId)
+          .sort(),
+      ).toEqual(expect.arrayContaining(['m12', 'm3']));
     });
 
   it('a coded marker appearing where a plain track was just lost starts its own m<id> track', () => {
@@ -109,7 +173,12 @@ describe('one marker, one track', () => {
     c.addCamera('r0c0');
     let f = 0;
     // m3 at (0.62, 0.3) and a plain marker at (0.50, 0.3) for 1 s; then m3 is hidden for 1.5 s (lost)
-    for (; f < 30; f++) c.onDetections('r0c0', frame(f, 1000 + f * 33, [seen(0, [0.62, 0.3], { id: 3, idConfidence: 0.9 }), seen(0, [0.5, 0.3])]), 1006 + f * 33);
+    for (; f < 30; f++)
+      c.onDetections(
+        'r0c0',
+        frame(f, 1000 + f * 33, [seen(0, [0.62, 0.3], { id: 3, idConfidence: 0.9 }), seen(0, [0.5, 0.3])]),
+        1006 + f * 33,
+      );
     for (let k = 0; k < 45; k++, f++) {
       const t = 1000 + f * 33;
       c.onDetections('r0c0', frame(f, t, [seen(0, [0.5, 0.3])]), t + 6);
@@ -141,21 +210,40 @@ describe('one marker, one track', () => {
     }
     expect(new Set(poses.map((p) => p.targetId))).toEqual(new Set(['m3']));
     expect(poses.filter((p) => p.cameras.length === 2).length).toBeGreaterThan(60);
-    expect(c.tracks().filter((t) => !t.lost).map((t) => t.targetId)).toEqual(['m3']);
+    expect(
+      c
+        .tracks()
+        .filter((t) => !t.lost)
+        .map((t) => t.targetId),
+    ).toEqual(['m3']);
     expect(events.filter((e) => /merged/.test(e))).toEqual([]); // the duplicate was never published, so no event
   });
 
   it('the same with the seeded simulator: r0c1 misplaced by 10 cm and 2°, without ID reads', () => {
     const w = new SimWorld({
-      rows: 1, cols: 3, seed: 7, placementErrors: { perSlot: { r0c0: { yawDeg: 0, dxM: 0, dyM: 0 }, r0c1: { yawDeg: 2, dxM: 0.07, dyM: -0.07 }, r0c2: { yawDeg: 0, dxM: 0, dyM: 0 } } },
+      rows: 1,
+      cols: 3,
+      seed: 7,
+      placementErrors: {
+        perSlot: { r0c0: { yawDeg: 0, dxM: 0, dyM: 0 }, r0c1: { yawDeg: 2, dxM: 0.07, dyM: -0.07 }, r0c2: { yawDeg: 0, dxM: 0, dyM: 0 } },
+      },
       targets: [{ path: stillPath([1.1, 0.3]), id: 3 }],
     });
     const step = w.step.bind(w);
-    w.step = () => step().map((m) => (m.message.type !== 'detections' || m.slotId !== 'r0c1' ? m
-      : { ...m, message: { ...m.message, targets: m.message.targets.map(({ id: _id, ...t }) => t) } }));
+    w.step = () =>
+      step().map((m) =>
+        m.message.type !== 'detections' || m.slotId !== 'r0c1'
+          ? m
+          : { ...m, message: { ...m.message, targets: m.message.targets.map(({ id: _id, ...t }) => t) } },
+      );
     let now = w.timeMs;
     const coord = new Coordinator({ grid: w.grid(), now: () => now });
-    const log = driveCoordinator(w, coord, { frames: 300, onFrame: (_f, t) => { now = t; } });
+    const log = driveCoordinator(w, coord, {
+      frames: 300,
+      onFrame: (_f, t) => {
+        now = t;
+      },
+    });
     expect(new Set(log.poses.map((p) => p.targetId))).toEqual(new Set(['m3']));
     expect(log.poses.filter((p) => p.cameras.length === 2).length).toBeGreaterThan(250);
   });
@@ -193,7 +281,9 @@ describe('one marker, one track', () => {
       events.push(...out.events.map(toHandoffEvent));
     }
     const renamed = events.filter((e) => e.kind === 'renamed');
-    expect(renamed).toEqual([expect.objectContaining({ targetId: 't1', renamedTo: 'm3', camera: 'r0c0', reason: expect.stringContaining('marker ID 3') })]);
+    expect(renamed).toEqual([
+      expect.objectContaining({ targetId: 't1', renamedTo: 'm3', camera: 'r0c0', reason: expect.stringContaining('marker ID 3') }),
+    ]);
     const firstM3 = poses.findIndex((p) => p.targetId === 'm3');
     expect(firstM3).toBeGreaterThan(0);
     expect(poses.slice(0, firstM3).every((p) => p.targetId === 't1')).toBe(true);

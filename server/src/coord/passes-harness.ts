@@ -9,13 +9,15 @@ import { JointRegistration, type JointResult } from './joint-registration.ts';
 import { percentile, trueFloorPose } from './registration-harness.ts';
 
 export interface PassRunOptions {
-  rows?: number; cols?: number;
+  rows?: number;
+  cols?: number;
   /** Neighbouring footprints overlap by this many marker diameters (0.122 m). */
   overlapDiameters: number;
   speedMps: number;
   /** Slot → how late its frames show the world, ms. */
   lagsMs: Record<string, number>;
-  maxYawDeg?: number; maxPositionM?: number;
+  maxYawDeg?: number;
+  maxPositionM?: number;
   seed?: number;
   /** Passes (one end to end each) before giving up (default 6). */
   maxPasses?: number;
@@ -52,13 +54,17 @@ export interface PassRunResult {
 const MARKER_D = 0.122;
 
 export function runPasses(o: PassRunOptions): PassRunResult {
-  const rows = o.rows ?? 1, cols = o.cols ?? 3, fps = o.fps ?? 30;
+  const rows = o.rows ?? 1,
+    cols = o.cols ?? 3,
+    fps = o.fps ?? 30;
   // default sim camera: 640 px at f = 500 from 2 m → 2.56 m × 1.92 m footprint
   const spacing: [number, number] = [2.56 - o.overlapDiameters * MARKER_D, 1.92 - o.overlapDiameters * MARKER_D];
   const maxPasses = o.maxPasses ?? 6;
   // one pass: from the first camera's far side to the last camera's (and the next one back), a little to one side each
   // way; in a 2 × 2 grid each pass also crosses between the rows at its ends
-  const x0 = -0.7, x1 = (cols - 1) * spacing[0] + 0.7, weaveM = o.weaveM ?? 0.3;
+  const x0 = -0.7,
+    x1 = (cols - 1) * spacing[0] + 0.7,
+    weaveM = o.weaveM ?? 0.3;
   const pts: Vec2[] = [];
   const passS: number[] = [0];
   if (rows === 1) {
@@ -66,13 +72,15 @@ export function runPasses(o: PassRunOptions): PassRunResult {
     for (let p = 1; p <= maxPasses + 1; p++) {
       // pass p runs from one end to the other, alternately on either side of the cameras' line
       const y = (Math.floor((p - 1) / 2) % 2 ? -weaveM : weaveM) * (p % 2 ? 1 : -1);
-      const from = p % 2 ? x0 : x1, to = p % 2 ? x1 : x0;
+      const from = p % 2 ? x0 : x1,
+        to = p % 2 ? x1 : x0;
       pts.push([from, y], [to, y]);
     }
   } else {
     // a grid: each pass is a lap round the cameras' centres (through every edge overlap once), alternately inside and
     // outside the square by weaveM
-    const sx = (cols - 1) * spacing[0], sy = (rows - 1) * spacing[1];
+    const sx = (cols - 1) * spacing[0],
+      sy = (rows - 1) * spacing[1];
     for (let p = 1; p <= maxPasses + 1; p++) {
       const w = p % 2 ? -weaveM : weaveM;
       pts.push([-w, w], [sx + w, w], [sx + w, -sy - w], [-w, -sy - w]);
@@ -88,14 +96,22 @@ export function runPasses(o: PassRunOptions): PassRunResult {
   // a second robot half a lap ahead (grids only): it drives on the other side of the square
   if (rows > 1 && (o.robots ?? 1) > 1) targets.push({ path: (t: number) => path(t + lapS / 2) });
   const world = new SimWorld({
-    rows, cols, spacingM: spacing, fps, seed: o.seed ?? 1, noiseModel: o.noiseModel ?? 'geometry',
+    rows,
+    cols,
+    spacingM: spacing,
+    fps,
+    seed: o.seed ?? 1,
+    noiseModel: o.noiseModel ?? 'geometry',
     placementErrors: { maxYawDeg: o.maxYawDeg ?? 1.5, maxPositionM: o.maxPositionM ?? 0.05, seed: (o.seed ?? 1) + 100 },
-    sceneLagMs: o.lagsMs, targets,
+    sceneLagMs: o.lagsMs,
+    targets,
   });
   const coord = new Coordinator({ grid: world.grid(), now: () => world.timeMs });
   for (const c of world.cameras) coord.addCamera(c.slotId, c.model);
   const reg = new JointRegistration({ grid: world.grid() });
-  let accepted: JointResult | null = null, passesToRegister: number | null = null, last: JointResult | null = null;
+  let accepted: JointResult | null = null,
+    passesToRegister: number | null = null,
+    last: JointResult | null = null;
   let evalPass = -1;
   const evalPoses: (Pose & { errorM: number })[] = [];
   const allIds = new Set<string>();
@@ -143,8 +159,11 @@ export function runPasses(o: PassRunOptions): PassRunResult {
     const applied = states.find((s) => s.slot === cam.slotId)?.lag;
     const trueLag = (o.lagsMs[c.slot] ?? 0) - minLag;
     return {
-      slot: c.slot, yawDeg: (Math.atan2(Math.sin(c.pose.theta - t.theta), Math.cos(c.pose.theta - t.theta)) * 180) / Math.PI,
-      posM: Math.hypot(c.pose.tx - t.tx, c.pose.ty - t.ty), lagMs: c.lagMs - trueLag, appliedLagMs: applied ? applied.ms - trueLag : null,
+      slot: c.slot,
+      yawDeg: (Math.atan2(Math.sin(c.pose.theta - t.theta), Math.cos(c.pose.theta - t.theta)) * 180) / Math.PI,
+      posM: Math.hypot(c.pose.tx - t.tx, c.pose.ty - t.ty),
+      lagMs: c.lagMs - trueLag,
+      appliedLagMs: applied ? applied.ms - trueLag : null,
     };
   });
   const stats = (xs: number[]) => ({ n: xs.length, median: percentile(xs, 50), p99: percentile(xs, 99) });
@@ -152,9 +171,17 @@ export function runPasses(o: PassRunOptions): PassRunResult {
   for (const p of evalPoses) for (const c of p.cameras ?? []) (bySlot[c] ??= []).push(p.errorM);
   const times = evalPoses.map((p) => p.timeMs!).sort((a, b) => a - b);
   let gap = 0;
-  for (let i = 1; i < times.length; i++) gap = Math.max(gap, Math.round((times[i] - times[i - 1]) * fps / 1000) - 1);
+  for (let i = 1; i < times.length; i++) gap = Math.max(gap, Math.round(((times[i] - times[i - 1]) * fps) / 1000) - 1);
   return {
-    passesToRegister, result, errors, world: Object.fromEntries(Object.entries(bySlot).map(([k, v]) => [k, stats(v)])),
-    all: stats(evalPoses.map((p) => p.errorM)), trackIds: [...new Set(evalPoses.map((p) => p.targetId))], allTrackIds: [...allIds], gapFrames: gap, poses: evalPoses, refusals: result.refusals,
+    passesToRegister,
+    result,
+    errors,
+    world: Object.fromEntries(Object.entries(bySlot).map(([k, v]) => [k, stats(v)])),
+    all: stats(evalPoses.map((p) => p.errorM)),
+    trackIds: [...new Set(evalPoses.map((p) => p.targetId))],
+    allTrackIds: [...allIds],
+    gapFrames: gap,
+    poses: evalPoses,
+    refusals: result.refusals,
   };
 }

@@ -1,6 +1,21 @@
 // The one seam between the hub (transport) and the Coordinator: cameras are named by their slot id, outputs are wire
 // messages (poses, pause/resume by slot, hand-off events). Every method is required; the hub calls each directly.
-import type { CameraInfo, Calibration, Detections, GridConfig, HandoffEvent, HubSettings, Pause, Pose, Pose2, Pose3, RegistrationMessage, Resume, Status, WorldFrame } from '@roundel/protocol';
+import type {
+  CameraInfo,
+  Calibration,
+  Detections,
+  GridConfig,
+  HandoffEvent,
+  HubSettings,
+  Pause,
+  Pose,
+  Pose2,
+  Pose3,
+  RegistrationMessage,
+  Resume,
+  Status,
+  WorldFrame,
+} from '@roundel/protocol';
 import type { ClockSample } from './clock-sync.ts';
 import { Coordinator, type StepResult, toHandoffEvent } from './coordinator.ts';
 import { buildSlots } from './grid.ts';
@@ -79,12 +94,15 @@ export interface CoordinatorPort {
 /** worldFromCamera of every slot from the grid and registrations alone (no world-frame transform). */
 export function slotPoses(grid: GridConfig, registrations: Record<string, Pose3>): Map<string, Pose3> {
   const out = new Map<string, Pose3>();
-  for (const [id, s] of buildSlots(grid, undefined, new Map(Object.entries(registrations)))) out.set(id, { R: s.worldFromCamera.R, t: s.worldFromCamera.t });
+  for (const [id, s] of buildSlots(grid, undefined, new Map(Object.entries(registrations))))
+    out.set(id, { R: s.worldFromCamera.R, t: s.worldFromCamera.t });
   return out;
 }
 
 const wire = (r: StepResult): CoordOutput => ({
-  poses: r.poses, commands: r.commands.map((c) => ({ cameraId: c.slot, message: c.message })), events: r.events.map(toHandoffEvent),
+  poses: r.poses,
+  commands: r.commands.map((c) => ({ cameraId: c.slot, message: c.message })),
+  events: r.events.map(toHandoffEvent),
 });
 
 /** The real Coordinator behind the hub's port; automatic registration is its frame stage. */
@@ -146,7 +164,11 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
     setCameraLag: (slot, lag) => {
       if (hasCamera(slot)) c.setCameraLag(slot, lag);
     },
-    tracks: () => c.tracks().filter((t) => t.confirmed && !t.lost).map((t) => ({ targetId: t.targetId, position: [t.position[0], t.position[1], t.position[2]] })),
+    tracks: () =>
+      c
+        .tracks()
+        .filter((t) => t.confirmed && !t.lost)
+        .map((t) => ({ targetId: t.targetId, position: [t.position[0], t.position[1], t.position[2]] })),
     registrationRequest: (m) => registration.handle(m),
     cancelRegistration: () => registration.cancel(),
   };

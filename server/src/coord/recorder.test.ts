@@ -8,13 +8,40 @@ import { Coordinator } from './index.ts';
 import { CSV_HEADER, MCAP_POSES_TOPIC, Recorder } from './recorder.ts';
 
 const dirs: string[] = [];
-afterAll(async () => { for (const d of dirs) await rm(d, { recursive: true, force: true }); });
+afterAll(async () => {
+  for (const d of dirs) await rm(d, { recursive: true, force: true });
+});
 
 describe('Recorder', () => {
   it('writes every published pose to CSV and MCAP; both read back with the same count', async () => {
     const dir = await mkdtemp(join(tmpdir(), 'roundel-rec-'));
     dirs.push(dir);
-    const world = new SimWorld({ rows: 1, cols: 2, targets: [{ path: waypointsPath([[0, 0], [2.2, 0]], 0.5, 0.5) }, { path: waypointsPath([[2.2, 0.3], [0.5, 0.3]], 0.4, 0.5) }] });
+    const world = new SimWorld({
+      rows: 1,
+      cols: 2,
+      targets: [
+        {
+          path: waypointsPath(
+            [
+              [0, 0],
+              [2.2, 0],
+            ],
+            0.5,
+            0.5,
+          ),
+        },
+        {
+          path: waypointsPath(
+            [
+              [2.2, 0.3],
+              [0.5, 0.3],
+            ],
+            0.4,
+            0.5,
+          ),
+        },
+      ],
+    });
     const coord = new Coordinator({ grid: world.grid(), now: () => world.timeMs });
     const rec = new Recorder({ dir, baseName: 'run1', now: () => world.timeMs });
     const paths = await rec.start();
@@ -24,7 +51,11 @@ describe('Recorder', () => {
     const orig = coord.onDetections.bind(coord);
     coord.onDetections = (id, msg, t) => {
       const r = orig(id, msg, t);
-      if (r.poses.length) { rec.record(t, r.poses); published += r.poses.length; publishes++; }
+      if (r.poses.length) {
+        rec.record(t, r.poses);
+        published += r.poses.length;
+        publishes++;
+      }
       return r;
     };
     driveCoordinator(world, coord, { frames: 30 * 5 });
@@ -62,20 +93,52 @@ describe('Recorder', () => {
       },
     });
     const topics = [...reader.channelsById.values()].map((c) => c.topic).sort();
-    expect(topics).toEqual(['/roundel/cameras', '/roundel/events', MCAP_POSES_TOPIC, '/roundel/scene', '/roundel/t1/pose', '/roundel/t1/pose_stamped', '/roundel/t2/pose', '/roundel/t2/pose_stamped', '/roundel/targets', '/tf']);
-    expect([...reader.schemasById.values()].map((s) => `${s.name} ${s.encoding}`).sort()).toEqual([
-      'foxglove.FrameTransforms jsonschema', 'foxglove.PoseInFrame jsonschema', 'foxglove.PosesInFrame jsonschema', 'foxglove.SceneUpdate jsonschema',
-      'geometry_msgs/msg/PoseStamped ros2msg', 'roundel.Cameras jsonschema', 'roundel.HandoffEvent jsonschema', 'roundel.Poses jsonschema',
+    expect(topics).toEqual([
+      '/roundel/cameras',
+      '/roundel/events',
+      MCAP_POSES_TOPIC,
+      '/roundel/scene',
+      '/roundel/t1/pose',
+      '/roundel/t1/pose_stamped',
+      '/roundel/t2/pose',
+      '/roundel/t2/pose_stamped',
+      '/roundel/targets',
+      '/tf',
     ]);
-    let poseMsgs = 0, perTarget = 0, cdr = 0, all = 0;
+    expect([...reader.schemasById.values()].map((s) => `${s.name} ${s.encoding}`).sort()).toEqual([
+      'foxglove.FrameTransforms jsonschema',
+      'foxglove.PoseInFrame jsonschema',
+      'foxglove.PosesInFrame jsonschema',
+      'foxglove.SceneUpdate jsonschema',
+      'geometry_msgs/msg/PoseStamped ros2msg',
+      'roundel.Cameras jsonschema',
+      'roundel.HandoffEvent jsonschema',
+      'roundel.Poses jsonschema',
+    ]);
+    let poseMsgs = 0,
+      perTarget = 0,
+      cdr = 0,
+      all = 0;
     const dec = new TextDecoder();
     for await (const m of reader.readMessages()) {
       const ch = reader.channelsById.get(m.channelId)!;
-      if (ch.messageEncoding === 'cdr') { cdr++; continue; }
+      if (ch.messageEncoding === 'cdr') {
+        cdr++;
+        continue;
+      }
       const data = JSON.parse(dec.decode(m.data));
-      if (ch.topic === MCAP_POSES_TOPIC) { poseMsgs++; expect(data.type).toBe('poses'); expect(data.targets.length).toBeGreaterThan(0); }
-      else if (ch.topic === '/roundel/targets') { all++; expect(data.poses.length).toBeGreaterThan(0); }
-      else { perTarget++; expect(data.frame_id).toBe('world'); expect(typeof data.pose.position.x).toBe('number'); }
+      if (ch.topic === MCAP_POSES_TOPIC) {
+        poseMsgs++;
+        expect(data.type).toBe('poses');
+        expect(data.targets.length).toBeGreaterThan(0);
+      } else if (ch.topic === '/roundel/targets') {
+        all++;
+        expect(data.poses.length).toBeGreaterThan(0);
+      } else {
+        perTarget++;
+        expect(data.frame_id).toBe('world');
+        expect(typeof data.pose.position.x).toBe('number');
+      }
     }
     await fh.close();
     expect(poseMsgs).toBe(publishes);
@@ -87,7 +150,7 @@ describe('Recorder', () => {
     const stream = new McapStreamReader();
     stream.append(await readFile(paths.mcapPath!));
     let n = 0;
-    for (let rec2; (rec2 = stream.nextRecord()); ) if (rec2.type === 'Message') n++;
+    for (let rec2; (rec2 = stream.nextRecord());) if (rec2.type === 'Message') n++;
     expect(n).toBe(2 * publishes + 2 * published);
   });
 

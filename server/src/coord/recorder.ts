@@ -50,7 +50,9 @@ class FileWritable implements IWritable {
     this.pos += BigInt(buffer.byteLength);
     return undefined;
   }
-  position(): bigint { return this.pos; }
+  position(): bigint {
+    return this.pos;
+  }
 }
 
 const csvNum = (x: number) => (Number.isFinite(x) ? String(x) : '');
@@ -58,9 +60,13 @@ const csvNum = (x: number) => (Number.isFinite(x) ? String(x) : '');
 export function poseToCsvRow(p: Pose, timeMs: number): string {
   const c = p.covariance;
   return [
-    csvNum(p.timeMs ?? timeMs), p.targetId,
-    ...p.position.map(csvNum), ...p.velocity.map(csvNum), ...Array.from({ length: 9 }, (_, i) => csvNum(c[i] ?? NaN)),
-    p.cameras.join(';'), csvNum(p.latencyMs),
+    csvNum(p.timeMs ?? timeMs),
+    p.targetId,
+    ...p.position.map(csvNum),
+    ...p.velocity.map(csvNum),
+    ...Array.from({ length: 9 }, (_, i) => csvNum(c[i] ?? NaN)),
+    p.cameras.join(';'),
+    csvNum(p.latencyMs),
   ].join(',');
 }
 
@@ -87,12 +93,15 @@ export class Recorder {
   constructor(opts: RecorderOptions) {
     if (!opts || typeof opts.dir !== 'string' || !opts.dir) throw new Error('Recorder: options.dir must be a directory path');
     const formats = opts.formats ?? ['csv', 'mcap'];
-    if (!formats.length || formats.some((f) => f !== 'csv' && f !== 'mcap')) throw new Error(`Recorder: formats must be a non-empty subset of ['csv', 'mcap']`);
+    if (!formats.length || formats.some((f) => f !== 'csv' && f !== 'mcap'))
+      throw new Error(`Recorder: formats must be a non-empty subset of ['csv', 'mcap']`);
     this.opts = { ...opts, formats };
     this.now = opts.now ?? Date.now;
   }
 
-  get active(): boolean { return this.csv !== undefined || this.mcap !== undefined; }
+  get active(): boolean {
+    return this.csv !== undefined || this.mcap !== undefined;
+  }
 
   async start(): Promise<{ csvPath: string | null; mcapPath: string | null }> {
     if (this.active) throw new Error('Recorder: already recording; stop() first');
@@ -174,7 +183,10 @@ export class Recorder {
   /** Current size and duration (MCAP bytes are those written so far; chunks are flushed as they fill). */
   status(): { active: boolean; poses: number; csvBytes: number; mcapBytes: number; durationMs: number } {
     return {
-      active: this.active, poses: this.count, csvBytes: this.csvBytes, mcapBytes: Number(this.mcapWritable?.position() ?? 0n),
+      active: this.active,
+      poses: this.count,
+      csvBytes: this.csvBytes,
+      mcapBytes: Number(this.mcapWritable?.position() ?? 0n),
       durationMs: this.active ? this.now() - this.startMs : 0,
     };
   }
@@ -185,7 +197,9 @@ export class Recorder {
     if (this.chunkTimer) clearInterval(this.chunkTimer);
     this.chunkTimer = undefined;
     await this.chain;
-    const csv = this.csv, mcap = this.mcap, mcapFile = this.mcapFile;
+    const csv = this.csv,
+      mcap = this.mcap,
+      mcapFile = this.mcapFile;
     this.csv = undefined;
     this.mcap = undefined;
     this.mcapFile = undefined;
@@ -195,15 +209,21 @@ export class Recorder {
     await mcapFile?.close();
     if (this.failure) throw new Error(`Recorder: writing failed: ${this.failure.message}`);
     return {
-      csvPath: this.csvPath, mcapPath: this.mcapPath, poses: this.count,
+      csvPath: this.csvPath,
+      mcapPath: this.mcapPath,
+      poses: this.count,
       csvBytes: this.csvPath ? (await stat(this.csvPath)).size : 0,
       mcapBytes: this.mcapPath ? (await stat(this.mcapPath)).size : 0,
-      startMs: this.startMs, endMs, durationMs: endMs - this.startMs,
+      startMs: this.startMs,
+      endMs,
+      durationMs: endMs - this.startMs,
     };
   }
 
   private enqueue(fn: () => Promise<void>): void {
-    this.chain = this.chain.then(fn).catch((e: Error) => { this.failure ??= e; });
+    this.chain = this.chain.then(fn).catch((e: Error) => {
+      this.failure ??= e;
+    });
   }
 
   /** Ends the open MCAP chunk when it spans MCAP_CHUNK_MS of log time, and notes when a new one opens. */

@@ -37,13 +37,21 @@ export function lineWandPoints(cols: number, spacingX = 2.2): Vec2[] {
 /** Wanding path through every overlap of a 2 × 2 grid (spacing 2.2 × 1.6 m), the four-camera corner included. */
 export function grid2x2WandPoints(sx = 2.2, sy = 1.6): Vec2[] {
   return [
-    [0, 0], ...zigzagAcrossX(sx / 2, 0, 0.55), [sx, 0],
-    ...zigzagAcrossY(sx, -sy / 2, 0.8), [sx, -sy],
-    ...zigzagAcrossX(sx / 2, -sy, 0.55).reverse(), [0, -sy],
+    [0, 0],
+    ...zigzagAcrossX(sx / 2, 0, 0.55),
+    [sx, 0],
+    ...zigzagAcrossY(sx, -sy / 2, 0.8),
+    [sx, -sy],
+    ...zigzagAcrossX(sx / 2, -sy, 0.55).reverse(),
+    [0, -sy],
     ...zigzagAcrossY(0, -sy / 2, 0.8).reverse(),
     // The corner all four see: a small zigzag.
-    [sx / 2 - 0.09, -sy / 2 + 0.07], [sx / 2 + 0.09, -sy / 2 + 0.07], [sx / 2 - 0.09, -sy / 2], [sx / 2 + 0.09, -sy / 2],
-    [sx / 2 - 0.09, -sy / 2 - 0.07], [sx / 2 + 0.09, -sy / 2 - 0.07],
+    [sx / 2 - 0.09, -sy / 2 + 0.07],
+    [sx / 2 + 0.09, -sy / 2 + 0.07],
+    [sx / 2 - 0.09, -sy / 2],
+    [sx / 2 + 0.09, -sy / 2],
+    [sx / 2 - 0.09, -sy / 2 - 0.07],
+    [sx / 2 + 0.09, -sy / 2 - 0.07],
   ];
 }
 
@@ -59,10 +67,16 @@ export interface WandRun {
 export function trueFloorPose(world: SimWorld, slotId: string, originSlot = 'r0c0'): FloorPose {
   const o = world.cameras.find((c) => c.slotId === originSlot)!;
   const cam = world.cameras.find((c) => c.slotId === slotId)!;
-  const c = Math.cos(o.yawRad), s = Math.sin(o.yawRad);
-  const dx = cam.positionM[0] - o.positionM[0], dy = cam.positionM[1] - o.positionM[1];
+  const c = Math.cos(o.yawRad),
+    s = Math.sin(o.yawRad);
+  const dx = cam.positionM[0] - o.positionM[0],
+    dy = cam.positionM[1] - o.positionM[1];
   const theta = cam.yawRad - o.yawRad;
-  return { theta: Math.atan2(Math.sin(theta), Math.cos(theta)), tx: c * dx + s * dy + o.nominalPositionM[0], ty: -s * dx + c * dy + o.nominalPositionM[1] };
+  return {
+    theta: Math.atan2(Math.sin(theta), Math.cos(theta)),
+    tx: c * dx + s * dy + o.nominalPositionM[0],
+    ty: -s * dx + c * dy + o.nominalPositionM[1],
+  };
 }
 
 export interface DriveRegistrationOptions {

@@ -27,7 +27,11 @@ afterEach(async () => {
 describe('automatic registration through the real hub', () => {
   it('start → collect → accept stores the registered poses (recovering the placement error) and reports progress to the dashboard', async () => {
     const world = new SimWorld({
-      rows: 1, cols: 2, seed: 4, startTimeMs: Date.now() + 1500, placementErrors: { maxYawDeg: 1, maxPositionM: 0.01, seed: 6 },
+      rows: 1,
+      cols: 2,
+      seed: 4,
+      startTimeMs: Date.now() + 1500,
+      placementErrors: { maxYawDeg: 1, maxPositionM: 0.01, seed: 6 },
       targets: [{ path: waypointsPath(lineWandPoints(2), 1, 0.3) }],
     });
     const progress: RegistrationMessage[] = [];
@@ -52,7 +56,9 @@ describe('automatic registration through the real hub', () => {
     dash.send(JSON.stringify({ type: 'setGrid', requestId: 'g', grid: world.grid() }));
     await g;
     const commands: string[] = [];
-    const cams = world.cameras.map((c) => new WsCamera(world, c, { url: hub.wsUrl, token: ADMIN, onCommand: (type) => commands.push(`${type} ${c.slotId}`) }));
+    const cams = world.cameras.map(
+      (c) => new WsCamera(world, c, { url: hub.wsUrl, token: ADMIN, onCommand: (type) => commands.push(`${type} ${c.slotId}`) }),
+    );
     await Promise.all(cams.map((c) => c.connect()));
     // Accepting before anything was collected is refused, naming what is missing.
     dash.send(JSON.stringify({ type: 'acceptRegistration', requestId: 'a0' }));
@@ -81,9 +87,13 @@ describe('automatic registration through the real hub', () => {
     expect(final.ready).toBe(true);
     const ov = final.overlaps[0];
     const pose = final.cameras.find((c) => c.slot === 'r0c1')!.worldFromCamera;
-    const got = floorPoseOf(pose), truth = trueFloorPose(world, 'r0c1');
-    const yawErrDeg = Math.abs(got.theta - truth.theta) * 180 / Math.PI, posErrM = Math.hypot(got.tx - truth.tx, got.ty - truth.ty);
-    console.log(`hub registration: ${ov.pairs} pairs (${ov.inliers} inliers), spread ${(ov.spreadM * 1000).toFixed(0)} mm, residual ${((ov.residualRmsM ?? NaN) * 1000).toFixed(2)} mm; r0c1 error yaw ${yawErrDeg.toFixed(4)}°, position ${(posErrM * 1000).toFixed(2)} mm`);
+    const got = floorPoseOf(pose),
+      truth = trueFloorPose(world, 'r0c1');
+    const yawErrDeg = (Math.abs(got.theta - truth.theta) * 180) / Math.PI,
+      posErrM = Math.hypot(got.tx - truth.tx, got.ty - truth.ty);
+    console.log(
+      `hub registration: ${ov.pairs} pairs (${ov.inliers} inliers), spread ${(ov.spreadM * 1000).toFixed(0)} mm, residual ${((ov.residualRmsM ?? NaN) * 1000).toFixed(2)} mm; r0c1 error yaw ${yawErrDeg.toFixed(4)}°, position ${(posErrM * 1000).toFixed(2)} mm`,
+    );
     expect(yawErrDeg).toBeLessThan(0.2);
     expect(posErrM).toBeLessThan(0.005);
     // Stored as the slot's registration: persisted and in the config the dashboard sees.

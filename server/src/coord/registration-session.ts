@@ -1,6 +1,14 @@
 // One automatic-registration run as the hub sees it: frames in, throttled `registration` progress messages out,
 // and on accept the `world ← camera` poses to store as the slots' registrations. Pure (clock injected).
-import type { AcceptRegistration, CancelRegistration, Detections, GridConfig, Pose2, RegistrationMessage, StartRegistration } from '@roundel/protocol';
+import type {
+  AcceptRegistration,
+  CancelRegistration,
+  Detections,
+  GridConfig,
+  Pose2,
+  RegistrationMessage,
+  StartRegistration,
+} from '@roundel/protocol';
 import { pose2To3 } from './grid.ts';
 import { composePose, invertPose, type Pose3 } from '@roundel/geometry';
 import { Registration, type RegistrationResult } from './registration.ts';
@@ -26,13 +34,30 @@ export interface RegistrationSessionOptions {
 export function toRegistrationMessage(r: RegistrationResult, state: RegistrationMessage['state']): RegistrationMessage {
   const num = (x: number) => (Number.isFinite(x) ? x : null);
   return {
-    type: 'registration', timeMs: r.timeMs, state, originSlot: r.originSlot, ready: r.ready, outliers: r.outliers,
+    type: 'registration',
+    timeMs: r.timeMs,
+    state,
+    originSlot: r.originSlot,
+    ready: r.ready,
+    outliers: r.outliers,
     overlaps: r.overlaps.map((o) => ({
-      a: o.a, b: o.b, pairs: o.pairs, inliers: o.inliers, spreadM: o.spreadM, residualRmsM: num(o.residualRmsM), yawStdDeg: num(o.yawStdDeg),
-      ready: o.ready, reason: o.reason.slice(0, 500),
+      a: o.a,
+      b: o.b,
+      pairs: o.pairs,
+      inliers: o.inliers,
+      spreadM: o.spreadM,
+      residualRmsM: num(o.residualRmsM),
+      yawStdDeg: num(o.yawStdDeg),
+      ready: o.ready,
+      reason: o.reason.slice(0, 500),
     })),
     cameras: r.cameras.map((c) => ({
-      slot: c.slot, registered: c.registered, deltaYawDeg: c.deltaYawDeg, deltaM: [c.deltaM[0], c.deltaM[1]], residualRmsM: num(c.residualRmsM), pairs: c.pairs,
+      slot: c.slot,
+      registered: c.registered,
+      deltaYawDeg: c.deltaYawDeg,
+      deltaM: [c.deltaM[0], c.deltaM[1]],
+      residualRmsM: num(c.residualRmsM),
+      pairs: c.pairs,
       worldFromCamera: c.worldFromCamera,
     })),
   };
@@ -75,10 +100,18 @@ export class RegistrationSession {
     this.worldFromGrid = o.worldTransform ? pose2To3(o.worldTransform) : undefined;
     const gridFromWorld = this.worldFromGrid ? invertPose(this.worldFromGrid) : undefined;
     const initialPoses: Record<string, Pose3> = {};
-    for (const [slot, pose] of Object.entries(o.registrations ?? {})) initialPoses[slot] = gridFromWorld ? composePose(gridFromWorld, pose) : pose;
+    for (const [slot, pose] of Object.entries(o.registrations ?? {}))
+      initialPoses[slot] = gridFromWorld ? composePose(gridFromWorld, pose) : pose;
     this.intervalMs = o.progressIntervalMs ?? 500;
     this.now = o.now;
-    this.registration = new Registration({ grid: o.grid, slots: o.slots, initialPoses, minPairs: o.minPairs, minSpreadM: o.minSpreadM, now: o.now });
+    this.registration = new Registration({
+      grid: o.grid,
+      slots: o.slots,
+      initialPoses,
+      minPairs: o.minPairs,
+      minSpreadM: o.minSpreadM,
+      now: o.now,
+    });
     this.joint = new JointRegistration({ grid: o.grid, slots: o.slots, initialPoses });
   }
 
@@ -89,16 +122,21 @@ export class RegistrationSession {
       if (!c.registered) continue;
       const moved = Math.hypot(c.deltaM[0], c.deltaM[1]);
       if (Math.abs(c.deltaYawDeg) > 3 || moved > 0.12)
-        out.push(`${c.slot} would turn ${c.deltaYawDeg.toFixed(2)}° and move ${(moved * 1000).toFixed(0)} mm from where the grid puts it, more than tape placement can be off (3°, 120 mm): the grid is kept`);
+        out.push(
+          `${c.slot} would turn ${c.deltaYawDeg.toFixed(2)}° and move ${(moved * 1000).toFixed(0)} mm from where the grid puts it, more than tape placement can be off (3°, 120 mm): the grid is kept`,
+        );
     }
     for (const c of j.cameras)
       if (c.ready && Math.abs(c.lagMs) > WAND_MAX_LAG_MS)
-        out.push(`${c.slot}'s frames show the world ${c.lagMs.toFixed(0)} ± ${c.lagStdMs.toFixed(0)} ms late, so the wand paired views that far apart: drive through the overlaps until the fit with lags is ready`);
+        out.push(
+          `${c.slot}'s frames show the world ${c.lagMs.toFixed(0)} ± ${c.lagStdMs.toFixed(0)} ms late, so the wand paired views that far apart: drive through the overlaps until the fit with lags is ready`,
+        );
     return out;
   }
 
   /** What accept would store, or why not. */
-  private decision(): { kind: 'joint'; j: JointResult } | { kind: 'wand'; r: RegistrationResult } | { kind: 'none'; why: string; refused?: boolean } {
+  private decision():
+    { kind: 'joint'; j: JointResult } | { kind: 'wand'; r: RegistrationResult } | { kind: 'none'; why: string; refused?: boolean } {
     const j = this.joint.progress();
     if (j.ready) return { kind: 'joint', j };
     const r = this.registration.progress();
@@ -108,9 +146,15 @@ export class RegistrationSession {
       return { kind: 'none', why: no.join('; '), refused: true };
     }
     const missing = r.cameras.filter((c) => !c.registered).map((c) => c.slot);
-    const wandWhy = r.overlaps.filter((o) => !o.ready).map((o) => `${o.a}|${o.b}: ${o.reason}`).join('; ');
+    const wandWhy = r.overlaps
+      .filter((o) => !o.ready)
+      .map((o) => `${o.a}|${o.b}: ${o.reason}`)
+      .join('; ');
     const passWhy = [...j.refusals, ...j.overlaps.filter((o) => o.guidance).map((o) => o.guidance)].join('; ');
-    return { kind: 'none', why: `${missing.join(', ')} not registered (${wandWhy}); from the robots' passes: ${passWhy || 'nothing seen yet'}` };
+    return {
+      kind: 'none',
+      why: `${missing.join(', ')} not registered (${wandWhy}); from the robots' passes: ${passWhy || 'nothing seen yet'}`,
+    };
   }
 
   /** A camera frame (capture time in hub clock): collected only (cheap); the solves run in `tick`. */
@@ -137,16 +181,27 @@ export class RegistrationSession {
     const j = this.joint.progress();
     for (const o of m.overlaps) {
       const jo = j.overlaps.find((x) => x.a === o.a && x.b === o.b);
-      if (jo?.ready) { o.ready = true; o.reason = ''; }
+      if (jo?.ready) {
+        o.ready = true;
+        o.reason = '';
+      }
       // once robots have driven through an overlap, say what the fit from passes still needs there
       else if (!m.ready && !o.ready && jo?.guidance && jo.segments > 0) o.reason = `${jo.guidance}; or wand: ${o.reason}`.slice(0, 500);
       // a wand result the guard rails refuse: every overlap it used says why
-      if (d.kind === 'none' && d.refused && o.ready && !jo?.ready) { o.ready = false; o.reason = d.why.slice(0, 500); }
+      if (d.kind === 'none' && d.refused && o.ready && !jo?.ready) {
+        o.ready = false;
+        o.reason = d.why.slice(0, 500);
+      }
     }
     if (d.kind === 'joint')
       m.cameras = d.j.cameras.map((c) => ({
-        slot: c.slot, registered: true, deltaYawDeg: c.deltaYawDeg, deltaM: [c.deltaM[0], c.deltaM[1]], residualRmsM: Number.isFinite(d.j.rmsM) ? d.j.rmsM : null,
-        pairs: c.views, worldFromCamera: c.worldFromCamera,
+        slot: c.slot,
+        registered: true,
+        deltaYawDeg: c.deltaYawDeg,
+        deltaM: [c.deltaM[0], c.deltaM[1]],
+        residualRmsM: Number.isFinite(d.j.rmsM) ? d.j.rmsM : null,
+        pairs: c.views,
+        worldFromCamera: c.worldFromCamera,
       }));
     // Report poses in the world frame, as they will be stored.
     if (this.worldFromGrid) for (const c of m.cameras) c.worldFromCamera = composePose(this.worldFromGrid, c.worldFromCamera);
@@ -199,14 +254,21 @@ export function createRegistrationControl(deps: RegistrationHubDeps) {
     if (s) deps.broadcast(msg ?? s.message(state));
   };
   return {
-    get active(): boolean { return session !== null; },
+    get active(): boolean {
+      return session !== null;
+    },
     handle(m: RegistrationRequest): string | null {
       if (m.type === 'startRegistration') {
         const slots = m.slots ?? deps.cameraSlots();
         try {
           session = new RegistrationSession({
-            grid: deps.grid(), slots, registrations: deps.registrations(), worldTransform: deps.worldTransform(),
-            minPairs: m.minPairs, minSpreadM: m.minSpreadM, now: deps.now,
+            grid: deps.grid(),
+            slots,
+            registrations: deps.registrations(),
+            worldTransform: deps.worldTransform(),
+            minPairs: m.minPairs,
+            minSpreadM: m.minSpreadM,
+            now: deps.now,
           });
         } catch (err) {
           return `startRegistration: ${(err as Error).message}`;
@@ -216,7 +278,10 @@ export function createRegistrationControl(deps: RegistrationHubDeps) {
         return null;
       }
       if (!session) return `${m.type}: no registration is running (send startRegistration first)`;
-      if (m.type === 'cancelRegistration') { end('cancelled'); return null; }
+      if (m.type === 'cancelRegistration') {
+        end('cancelled');
+        return null;
+      }
       try {
         const { poses, lags, message } = session.accept();
         deps.store(poses);
@@ -238,6 +303,8 @@ export function createRegistrationControl(deps: RegistrationHubDeps) {
       if (out) deps.broadcast(out);
     },
     /** The grid changed: a running registration no longer applies. */
-    cancel(): void { if (session) end('cancelled'); },
+    cancel(): void {
+      if (session) end('cancelled');
+    },
   };
 }

@@ -52,12 +52,30 @@ export interface RegistrationResult {
   iterations: number;
 }
 
-export interface Pair { a: Vec2; b: Vec2; w: number; timeMs: number; inlier: boolean }
+export interface Pair {
+  a: Vec2;
+  b: Vec2;
+  w: number;
+  timeMs: number;
+  inlier: boolean;
+}
 
-export interface Overlap { a: string; b: string; pairs: Pair[]; pairFit?: FloorPose & { rms: number }; residualRmsM: number }
+export interface Overlap {
+  a: string;
+  b: string;
+  pairs: Pair[];
+  pairFit?: FloorPose & { rms: number };
+  residualRmsM: number;
+}
 
 /** The solve's thresholds (RegistrationOptions with defaults applied). */
-export interface SolveOptions { minPairs: number; minSpreadM: number; outlierK: number; minRejectM: number; maxResidualM: number }
+export interface SolveOptions {
+  minPairs: number;
+  minSpreadM: number;
+  outlierK: number;
+  minRejectM: number;
+  maxResidualM: number;
+}
 
 /** What a solve reads from the Registration. */
 export interface SolveInput {
@@ -83,12 +101,20 @@ export function solveRegistration(reg: SolveInput): { result: RegistrationResult
     for (let iter = 0; iter < 4; iter++) {
       const inl = ov.pairs.filter((p) => p.inlier);
       if (inl.length < 3) break;
-      const f = fitRigid2D(inl.map((p) => p.b), inl.map((p) => p.a), inl.map((p) => p.w));
+      const f = fitRigid2D(
+        inl.map((p) => p.b),
+        inl.map((p) => p.a),
+        inl.map((p) => p.w),
+      );
       ov.pairFit = { theta: f.theta, tx: f.tx, ty: f.ty, rms: f.rms };
       const res = ov.pairs.map((p) => dist(apply(ov.pairFit!, p.b), p.a));
       const limit = Math.max(o.minRejectM, o.outlierK * 1.4826 * median(res.filter((_, i) => ov.pairs[i].inlier)));
       let changed = false;
-      ov.pairs.forEach((p, i) => { const inl2 = res[i] <= limit; if (inl2 !== p.inlier) changed = true; p.inlier = inl2; });
+      ov.pairs.forEach((p, i) => {
+        const inl2 = res[i] <= limit;
+        if (inl2 !== p.inlier) changed = true;
+        p.inlier = inl2;
+      });
       if (!changed) break;
     }
     ov.residualRmsM = rmsOf(ov.pairs.filter((p) => p.inlier).map((p) => dist(apply(ov.pairFit!, p.b), p.a)));
@@ -123,13 +149,17 @@ export function solveRegistration(reg: SolveInput): { result: RegistrationResult
     for (let it = 0; it < 10; it++) {
       iterations++;
       const n = free.length * 3;
-      const H = new Float64Array(n * n), g = new Float64Array(n);
+      const H = new Float64Array(n * n),
+        g = new Float64Array(n);
       for (const ov of used) {
-        const PA = est.get(ov.a)!, PB = est.get(ov.b)!;
-        const ia = index.get(ov.a), ib = index.get(ov.b);
+        const PA = est.get(ov.a)!,
+          PB = est.get(ov.b)!;
+        const ia = index.get(ov.a),
+          ib = index.get(ov.b);
         for (const p of ov.pairs) {
           if (!p.inlier) continue;
-          const ra = rot(PA.theta, p.a), rb = rot(PB.theta, p.b);
+          const ra = rot(PA.theta, p.a),
+            rb = rot(PB.theta, p.b);
           const r: Vec2 = [ra[0] + PA.tx - rb[0] - PB.tx, ra[1] + PA.ty - rb[1] - PB.ty];
           // d r / d(theta, tx, ty) for A: [-(Ra)_y, 1, 0; (Ra)_x, 0, 1]; for B the negative with Rb.
           const J: { i: number; c: [number, number] }[] = [];
@@ -143,10 +173,15 @@ export function solveRegistration(reg: SolveInput): { result: RegistrationResult
       }
       for (let i = 0; i < n; i++) H[i * n + i] += 1e-9 * (H[i * n + i] + 1);
       let d: number[];
-      try { d = solveLinear(Array.from(H), Array.from(g), n); } catch { break; } // singular: keep the estimate
+      try {
+        d = solveLinear(Array.from(H), Array.from(g), n);
+      } catch {
+        break;
+      } // singular: keep the estimate
       let step = 0;
       for (const id of free) {
-        const k = index.get(id)! * 3, p = est.get(id)!;
+        const k = index.get(id)! * 3,
+          p = est.get(id)!;
         est.set(id, { theta: wrap(p.theta - d[k]), tx: p.tx - d[k + 1], ty: p.ty - d[k + 2] });
         step = Math.max(step, Math.abs(d[k]) * 2, Math.abs(d[k + 1]), Math.abs(d[k + 2]));
       }
@@ -157,17 +192,23 @@ export function solveRegistration(reg: SolveInput): { result: RegistrationResult
     for (const ov of used) {
       const res = ov.pairs.map((p) => dist(apply(est.get(ov.a)!, p.a), apply(est.get(ov.b)!, p.b)));
       const limit = Math.max(o.minRejectM, o.outlierK * 1.4826 * median(res.filter((_, i) => ov.pairs[i].inlier)));
-      ov.pairs.forEach((p, i) => { const k = res[i] <= limit; if (k !== p.inlier) changed = true; p.inlier = k; });
+      ov.pairs.forEach((p, i) => {
+        const k = res[i] <= limit;
+        if (k !== p.inlier) changed = true;
+        p.inlier = k;
+      });
     }
     if (!changed) break;
   }
   for (const ov of reg.overlaps.values()) {
     outliers += ov.pairs.filter((p) => !p.inlier).length;
-    if (used.includes(ov)) ov.residualRmsM = rmsOf(ov.pairs.filter((p) => p.inlier).map((p) => dist(apply(est.get(ov.a)!, p.a), apply(est.get(ov.b)!, p.b))));
+    if (used.includes(ov))
+      ov.residualRmsM = rmsOf(ov.pairs.filter((p) => p.inlier).map((p) => dist(apply(est.get(ov.a)!, p.a), apply(est.get(ov.b)!, p.b))));
   }
 
   const cameras: CameraRegistration[] = reg.slotIds.map((id) => {
-    const p = est.get(id)!, i0 = reg.initial.get(id)!;
+    const p = est.get(id)!,
+      i0 = reg.initial.get(id)!;
     const res: number[] = [];
     let pairs = 0;
     for (const ov of used) {
@@ -179,15 +220,25 @@ export function solveRegistration(reg: SolveInput): { result: RegistrationResult
       }
     }
     return {
-      slot: id, pose: { ...p }, worldFromCamera: pose3Of(p, reg.heightM),
-      deltaYawDeg: (wrap(p.theta - i0.theta) * 180) / Math.PI, deltaM: [p.tx - i0.tx, p.ty - i0.ty],
-      residualRmsM: rmsOf(res), pairs, registered: registered.has(id),
+      slot: id,
+      pose: { ...p },
+      worldFromCamera: pose3Of(p, reg.heightM),
+      deltaYawDeg: (wrap(p.theta - i0.theta) * 180) / Math.PI,
+      deltaM: [p.tx - i0.tx, p.ty - i0.ty],
+      residualRmsM: rmsOf(res),
+      pairs,
+      registered: registered.has(id),
     };
   });
   const overlaps = [...reg.overlaps.values()].map((ov) => overlapState(ov, o));
   const result: RegistrationResult = {
-    timeMs: reg.now(), originSlot: reg.originSlot, overlaps, cameras,
-    ready: cameras.every((c) => c.registered), outliers, iterations,
+    timeMs: reg.now(),
+    originSlot: reg.originSlot,
+    overlaps,
+    cameras,
+    ready: cameras.every((c) => c.registered),
+    outliers,
+    iterations,
   };
   return { result, estimate: est };
 }
@@ -199,16 +250,27 @@ export function overlapState(ov: Overlap, o: SolveOptions): OverlapProgress {
   let yawStdDeg = NaN;
   if (ov.pairFit && inl.length > 1) {
     const sigma = Math.max(ov.residualRmsM, 1e-5) / Math.SQRT2;
-    yawStdDeg = (sigma / (sp.rms * Math.sqrt(inl.length)) * 180) / Math.PI;
+    yawStdDeg = ((sigma / (sp.rms * Math.sqrt(inl.length))) * 180) / Math.PI;
   }
   let reason = '';
   if (ov.pairs.length < o.minPairs) reason = `${ov.pairs.length} of ${o.minPairs} pairs`;
-  else if (sp.rms < o.minSpreadM) reason = `points too close together (spread ${(sp.rms * 1000).toFixed(1)} mm < ${(o.minSpreadM * 1000).toFixed(0)} mm): move the marker across the overlap`;
+  else if (sp.rms < o.minSpreadM)
+    reason = `points too close together (spread ${(sp.rms * 1000).toFixed(1)} mm < ${(o.minSpreadM * 1000).toFixed(0)} mm): move the marker across the overlap`;
   else if (!ov.pairFit) reason = 'no fit';
-  else if (!(ov.residualRmsM <= o.maxResidualM)) reason = `residual ${(ov.residualRmsM * 1000).toFixed(1)} mm > ${(o.maxResidualM * 1000).toFixed(1)} mm`;
+  else if (!(ov.residualRmsM <= o.maxResidualM))
+    reason = `residual ${(ov.residualRmsM * 1000).toFixed(1)} mm > ${(o.maxResidualM * 1000).toFixed(1)} mm`;
   return {
-    a: ov.a, b: ov.b, pairs: ov.pairs.length, inliers: inl.length, spreadM: sp.rms, spreadMinorM: sp.minor, spreadMajorM: sp.major,
-    residualRmsM: ov.residualRmsM, yawStdDeg, ready: reason === '', reason,
+    a: ov.a,
+    b: ov.b,
+    pairs: ov.pairs.length,
+    inliers: inl.length,
+    spreadM: sp.rms,
+    spreadMinorM: sp.minor,
+    spreadMajorM: sp.major,
+    residualRmsM: ov.residualRmsM,
+    yawStdDeg,
+    ready: reason === '',
+    reason,
   };
 }
 
@@ -219,7 +281,9 @@ function median(xs: number[]): number {
   return s.length % 2 ? s[m] : (s[m - 1] + s[m]) / 2;
 }
 
-function dist(a: Vec2, b: Vec2): number { return Math.hypot(a[0] - b[0], a[1] - b[1]); }
+function dist(a: Vec2, b: Vec2): number {
+  return Math.hypot(a[0] - b[0], a[1] - b[1]);
+}
 
 function rmsOf(xs: number[]): number {
   if (!xs.length) return NaN;
@@ -231,13 +295,29 @@ function rmsOf(xs: number[]): number {
 /** Spread of the pairs' points (in a's floor frame): RMS radius and principal standard deviations. */
 function spreadOf(pairs: Pair[]): { rms: number; minor: number; major: number } {
   if (!pairs.length) return { rms: 0, minor: 0, major: 0 };
-  let mx = 0, my = 0;
-  for (const p of pairs) { mx += p.a[0]; my += p.a[1]; }
-  mx /= pairs.length; my /= pairs.length;
-  let xx = 0, yy = 0, xy = 0;
-  for (const p of pairs) { const dx = p.a[0] - mx, dy = p.a[1] - my; xx += dx * dx; yy += dy * dy; xy += dx * dy; }
-  xx /= pairs.length; yy /= pairs.length; xy /= pairs.length;
-  const tr = xx + yy, det = xx * yy - xy * xy;
-  const disc = Math.sqrt(Math.max(0, tr * tr / 4 - det));
+  let mx = 0,
+    my = 0;
+  for (const p of pairs) {
+    mx += p.a[0];
+    my += p.a[1];
+  }
+  mx /= pairs.length;
+  my /= pairs.length;
+  let xx = 0,
+    yy = 0,
+    xy = 0;
+  for (const p of pairs) {
+    const dx = p.a[0] - mx,
+      dy = p.a[1] - my;
+    xx += dx * dx;
+    yy += dy * dy;
+    xy += dx * dy;
+  }
+  xx /= pairs.length;
+  yy /= pairs.length;
+  xy /= pairs.length;
+  const tr = xx + yy,
+    det = xx * yy - xy * xy;
+  const disc = Math.sqrt(Math.max(0, (tr * tr) / 4 - det));
   return { rms: Math.sqrt(tr), minor: Math.sqrt(Math.max(0, tr / 2 - disc)), major: Math.sqrt(tr / 2 + disc) };
 }

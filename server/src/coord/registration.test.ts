@@ -3,7 +3,13 @@ import { describe, expect, it } from 'vitest';
 import { type Detections, RegistrationMessage } from '@roundel/protocol';
 import { stillPath } from '../sim/index.ts';
 import {
-  driveRegistration, grid2x2WandPoints, lineWandPoints, loopPath, percentile, setupWand, trueFloorPose,
+  driveRegistration,
+  grid2x2WandPoints,
+  lineWandPoints,
+  loopPath,
+  percentile,
+  setupWand,
+  trueFloorPose,
 } from './registration-harness.ts';
 import { RegistrationNotReadyError, RegistrationSession } from './registration-session.ts';
 import { floorPoseOf, pose3Of, Registration } from './registration.ts';
@@ -15,30 +21,59 @@ const mm = (m: number) => (m * 1000).toFixed(2);
 /** Wands one loop (there and back), checks the recovered poses, accepts them, runs the loop again; returns the numbers. */
 function wandAndAccept(rows: number, cols: number, seed: number) {
   const { path, periodS } = loopPath(rows === 1 ? lineWandPoints(cols) : grid2x2WandPoints(), 0.5);
-  const run = setupWand({ rows, cols, seed, targets: [{ path }], clockOffsetSpreadMs: 400, placementErrors: { maxYawDeg: 1, maxPositionM: 0.01, seed: seed * 7 + 1 } });
+  const run = setupWand({
+    rows,
+    cols,
+    seed,
+    targets: [{ path }],
+    clockOffsetSpreadMs: 400,
+    placementErrors: { maxYawDeg: 1, maxPositionM: 0.01, seed: seed * 7 + 1 },
+  });
   const frames = Math.ceil(periodS * FPS);
   const before = driveRegistration(run, { frames });
   const result = run.reg.solve();
   const errors = result.cameras.map((c) => {
     const t = trueFloorPose(run.world, c.slot);
-    return { slot: c.slot, yawDeg: Math.abs(deg(c.pose.theta - t.theta)), posM: Math.hypot(c.pose.tx - t.tx, c.pose.ty - t.ty), placedYawDeg: deg(run.world.cameras.find((x) => x.slotId === c.slot)!.yawRad) };
+    return {
+      slot: c.slot,
+      yawDeg: Math.abs(deg(c.pose.theta - t.theta)),
+      posM: Math.hypot(c.pose.tx - t.tx, c.pose.ty - t.ty),
+      placedYawDeg: deg(run.world.cameras.find((x) => x.slotId === c.slot)!.yawRad),
+    };
   });
   // Accept: the hub stores these as the slots' registered poses.
   for (const [slot, pose] of Object.entries(run.reg.poses(result))) run.coord.setSlotPose(slot, pose);
   const after = driveRegistration(run, { frames, collect: false });
-  const stats = (xs: { errorM: number }[]) => ({ median: percentile(xs.map((p) => p.errorM), 50), p99: percentile(xs.map((p) => p.errorM), 99) });
+  const stats = (xs: { errorM: number }[]) => ({
+    median: percentile(
+      xs.map((p) => p.errorM),
+      50,
+    ),
+    p99: percentile(
+      xs.map((p) => p.errorM),
+      99,
+    ),
+  });
   return { result, errors, before: stats(before), after: stats(after) };
 }
 
 function report(name: string, r: ReturnType<typeof wandAndAccept>): void {
-  const lines = [`${name}: registration ${r.result.ready ? 'ready' : 'NOT ready'}, ${r.result.outliers} outliers rejected, ${r.result.iterations} GN iterations`];
+  const lines = [
+    `${name}: registration ${r.result.ready ? 'ready' : 'NOT ready'}, ${r.result.outliers} outliers rejected, ${r.result.iterations} GN iterations`,
+  ];
   for (const o of r.result.overlaps)
-    lines.push(`  overlap ${o.a}|${o.b}: ${o.pairs} pairs (${o.inliers} inliers), spread ${mm(o.spreadM)} mm, residual ${mm(o.residualRmsM)} mm, yaw σ ${o.yawStdDeg.toFixed(4)}°, ${o.ready ? 'ready' : o.reason}`);
+    lines.push(
+      `  overlap ${o.a}|${o.b}: ${o.pairs} pairs (${o.inliers} inliers), spread ${mm(o.spreadM)} mm, residual ${mm(o.residualRmsM)} mm, yaw σ ${o.yawStdDeg.toFixed(4)}°, ${o.ready ? 'ready' : o.reason}`,
+    );
   for (const e of r.errors) {
     const c = r.result.cameras.find((x) => x.slot === e.slot)!;
-    lines.push(`  ${e.slot}: placed yaw ${e.placedYawDeg.toFixed(3)}°, recovered Δyaw ${c.deltaYawDeg.toFixed(3)}° Δ(${mm(c.deltaM[0])}, ${mm(c.deltaM[1])}) mm; error yaw ${e.yawDeg.toFixed(4)}°, position ${mm(e.posM)} mm; residual ${mm(c.residualRmsM)} mm over ${c.pairs} pairs`);
+    lines.push(
+      `  ${e.slot}: placed yaw ${e.placedYawDeg.toFixed(3)}°, recovered Δyaw ${c.deltaYawDeg.toFixed(3)}° Δ(${mm(c.deltaM[0])}, ${mm(c.deltaM[1])}) mm; error yaw ${e.yawDeg.toFixed(4)}°, position ${mm(e.posM)} mm; residual ${mm(c.residualRmsM)} mm over ${c.pairs} pairs`,
+    );
   }
-  lines.push(`  world error of the fused track: before median ${mm(r.before.median)} mm p99 ${mm(r.before.p99)} mm → after median ${mm(r.after.median)} mm p99 ${mm(r.after.p99)} mm`);
+  lines.push(
+    `  world error of the fused track: before median ${mm(r.before.median)} mm p99 ${mm(r.before.p99)} mm → after median ${mm(r.after.median)} mm p99 ${mm(r.after.p99)} mm`,
+  );
   console.log(lines.join('\n'));
 }
 
@@ -69,19 +104,34 @@ describe('automatic registration (wanding)', () => {
 
   it('rejects outlier observations (k · MAD) and still recovers the poses', () => {
     const { path, periodS } = loopPath(lineWandPoints(2), 0.5);
-    const run = setupWand({ rows: 1, cols: 2, seed: 5, targets: [{ path }], placementErrors: { maxYawDeg: 1, maxPositionM: 0.01, seed: 9 } });
-    let n = 0, corrupted = 0;
+    const run = setupWand({
+      rows: 1,
+      cols: 2,
+      seed: 5,
+      targets: [{ path }],
+      placementErrors: { maxYawDeg: 1, maxPositionM: 0.01, seed: 9 },
+    });
+    let n = 0,
+      corrupted = 0;
     const corrupt = (slot: string, msg: Detections): Detections => {
       if (slot !== 'r0c1' || !msg.targets.length || n++ % 15 !== 7) return msg;
       corrupted++;
       // A wrong detection 5–15 cm off (a reflection, a bad ellipse): same message otherwise.
-      return { ...msg, targets: msg.targets.map((t) => ({ ...t, positionCam: t.positionCam && [t.positionCam[0] + 0.05 + 0.1 * ((n * 37) % 11) / 11, t.positionCam[1] - 0.06, t.positionCam[2]] })) };
+      return {
+        ...msg,
+        targets: msg.targets.map((t) => ({
+          ...t,
+          positionCam: t.positionCam && [t.positionCam[0] + 0.05 + (0.1 * ((n * 37) % 11)) / 11, t.positionCam[1] - 0.06, t.positionCam[2]],
+        })),
+      };
     };
     driveRegistration(run, { frames: Math.ceil(periodS * FPS), corrupt });
     const res = run.reg.solve();
     const c = res.cameras.find((x) => x.slot === 'r0c1')!;
     const t = trueFloorPose(run.world, 'r0c1');
-    console.log(`outliers: ${corrupted} corrupted frames of r0c1, ${res.outliers} pairs rejected; error yaw ${Math.abs(deg(c.pose.theta - t.theta)).toFixed(4)}°, position ${mm(Math.hypot(c.pose.tx - t.tx, c.pose.ty - t.ty))} mm`);
+    console.log(
+      `outliers: ${corrupted} corrupted frames of r0c1, ${res.outliers} pairs rejected; error yaw ${Math.abs(deg(c.pose.theta - t.theta)).toFixed(4)}°, position ${mm(Math.hypot(c.pose.tx - t.tx, c.pose.ty - t.ty))} mm`,
+    );
     expect(corrupted).toBeGreaterThan(10);
     // Each corrupted frame spoils about two pairs (as the point and as an interpolation end).
     expect(res.outliers).toBeGreaterThanOrEqual(corrupted);
@@ -129,27 +179,38 @@ describe('automatic registration (wanding)', () => {
   it('a hub session: throttled progress messages that parse, accept refused until ready, poses in the world frame', () => {
     const { path, periodS } = loopPath(lineWandPoints(2), 0.5);
     const run = setupWand({ rows: 1, cols: 2, seed: 8, targets: [{ path }], placementErrors: { seed: 3 } });
-    const theta = 0.3, tx = 1, ty = -2;
+    const theta = 0.3,
+      tx = 1,
+      ty = -2;
     run.coord.setWorldFrame({ source: 'originCamera', originSlot: 'r0c0', transform: { theta, tx, ty } });
-    const session = new RegistrationSession({ grid: run.world.grid(), slots: ['r0c0', 'r0c1'], worldTransform: { theta, tx, ty }, now: () => run.world.timeMs });
+    const session = new RegistrationSession({
+      grid: run.world.grid(),
+      slots: ['r0c0', 'r0c1'],
+      worldTransform: { theta, tx, ty },
+      now: () => run.world.timeMs,
+    });
     const sent: RegistrationMessage[] = [];
     // The hub feeds the session from its detections handler and asks for progress in its tick; here the harness's registration is replaced by the session's.
     const frames = Math.ceil(periodS * FPS);
     let f = 0;
-    for (; f < 20; f++) for (const m of run.world.step()) if (m.message.type === 'detections') {
-      run.coord.onDetections(m.slotId, m.message, m.receiveTimeMs);
-      session.observe(m.slotId, m.message, run.coord.clockOf(m.slotId).toHubTime(m.message.captureTimeMs));
-      const out = session.tick();
-      if (out) sent.push(out);
-    }
+    for (; f < 20; f++)
+      for (const m of run.world.step())
+        if (m.message.type === 'detections') {
+          run.coord.onDetections(m.slotId, m.message, m.receiveTimeMs);
+          session.observe(m.slotId, m.message, run.coord.clockOf(m.slotId).toHubTime(m.message.captureTimeMs));
+          const out = session.tick();
+          if (out) sent.push(out);
+        }
     expect(() => session.accept()).toThrow(RegistrationNotReadyError);
     expect(() => session.accept()).toThrow(/r0c1 not registered \(r0c0\|r0c1: 0 of 40 pairs\)/);
-    for (; f < frames; f++) for (const m of run.world.step()) if (m.message.type === 'detections') {
-      run.coord.onDetections(m.slotId, m.message, m.receiveTimeMs);
-      session.observe(m.slotId, m.message, run.coord.clockOf(m.slotId).toHubTime(m.message.captureTimeMs));
-      const out = session.tick();
-      if (out) sent.push(out);
-    }
+    for (; f < frames; f++)
+      for (const m of run.world.step())
+        if (m.message.type === 'detections') {
+          run.coord.onDetections(m.slotId, m.message, m.receiveTimeMs);
+          session.observe(m.slotId, m.message, run.coord.clockOf(m.slotId).toHubTime(m.message.captureTimeMs));
+          const out = session.tick();
+          if (out) sent.push(out);
+        }
     expect(sent.length).toBeGreaterThan(periodS * 1.5);
     expect(sent.length).toBeLessThan(periodS * 2 + 2);
     for (const m of sent) expect(RegistrationMessage.safeParse(JSON.parse(JSON.stringify(m))).success).toBe(true);

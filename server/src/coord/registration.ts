@@ -42,8 +42,12 @@ export interface RegistrationOptions {
 }
 
 /** One camera's view of a marker at a hub time, in the camera's floor frame. */
-interface Obs { timeMs: number; q: Vec2; varM2: number; key: string }
-
+interface Obs {
+  timeMs: number;
+  q: Vec2;
+  varM2: number;
+  key: string;
+}
 
 const HISTORY_MS = 2000;
 
@@ -72,14 +76,17 @@ export class Registration {
     const slots = buildSlots(options.grid);
     this.heightM = options.grid.cameraHeightM ?? DEFAULT_CAMERA_HEIGHT_M;
     this.originSlot = options.originSlot ?? 'r0c0';
-    if (!slots.has(this.originSlot)) throw new Error(`originSlot ${this.originSlot} is not a slot of the ${options.grid.rows} × ${options.grid.cols} grid`);
+    if (!slots.has(this.originSlot))
+      throw new Error(`originSlot ${this.originSlot} is not a slot of the ${options.grid.rows} × ${options.grid.cols} grid`);
     const wanted = options.slots ?? [...slots.keys()];
-    for (const id of wanted) if (!slots.has(id)) throw new Error(`slots: ${id} is not a slot of the ${options.grid.rows} × ${options.grid.cols} grid`);
+    for (const id of wanted)
+      if (!slots.has(id)) throw new Error(`slots: ${id} is not a slot of the ${options.grid.rows} × ${options.grid.cols} grid`);
     if (!wanted.includes(this.originSlot)) wanted.unshift(this.originSlot);
     this.slotIds = [...slots.keys()].filter((id) => wanted.includes(id));
     const num = (name: keyof RegistrationOptions, def: number, min: number, max: number): number => {
       const v = options[name] ?? def;
-      if (typeof v !== 'number' || !Number.isFinite(v) || v < min || v > max) throw new Error(`${name} must be a number in [${min}, ${max}], got ${JSON.stringify(v)}`);
+      if (typeof v !== 'number' || !Number.isFinite(v) || v < min || v > max)
+        throw new Error(`${name} must be a number in [${min}, ${max}], got ${JSON.stringify(v)}`);
       return v;
     };
     this.o = {
@@ -99,7 +106,10 @@ export class Registration {
       const s = slots.get(id)!;
       const init = options.initialPoses?.[id];
       this.initial.set(id, init ? floorPoseOf(init) : { theta: 0, tx: s.offsetM[0], ty: s.offsetM[1] });
-      this.neighbours.set(id, s.around.filter((n) => n !== id && this.slotIds.includes(n)));
+      this.neighbours.set(
+        id,
+        s.around.filter((n) => n !== id && this.slotIds.includes(n)),
+      );
       this.history.set(id, []);
     }
     for (const id of this.slotIds)
@@ -137,7 +147,8 @@ export class Registration {
   /** Unidentified markers (key '') are the same one when their floor points under the starting poses are within matchRadiusM. */
   private pairWith(slot: string, obs: Obs & { waiting?: Set<string> }, nb: string): void {
     const hist = this.history.get(nb)!;
-    const initS = this.initial.get(slot)!, initN = this.initial.get(nb)!;
+    const initS = this.initial.get(slot)!,
+      initN = this.initial.get(nb)!;
     const pS = apply(initS, obs.q);
     const same = (x: Obs) => {
       if (obs.key || x.key) return x.key === obs.key;
@@ -157,9 +168,11 @@ export class Registration {
       q = [before.q[0] + f * (after.q[0] - before.q[0]), before.q[1] + f * (after.q[1] - before.q[1])];
       varM2 = (1 - f) * before.varM2 + f * after.varM2;
     } else if (before && obs.timeMs - before.timeMs <= this.o.windowMs) {
-      q = before.q; varM2 = before.varM2;
+      q = before.q;
+      varM2 = before.varM2;
     } else if (after && after.timeMs - obs.timeMs <= this.o.windowMs) {
-      q = after.q; varM2 = after.varM2;
+      q = after.q;
+      varM2 = after.varM2;
     }
     if (!q) {
       // No later neighbour frame yet: wait for it (observe() retries when it arrives).
@@ -173,7 +186,8 @@ export class Registration {
     done.add(nb);
     const [a, b] = this.order.get(slot)! < this.order.get(nb)! ? [slot, nb] : [nb, slot];
     const ov = this.overlaps.get(`${a}|${b}`)!;
-    const pair: Pair = a === slot ? { a: obs.q, b: q, w: 0, timeMs: obs.timeMs, inlier: true } : { a: q, b: obs.q, w: 0, timeMs: obs.timeMs, inlier: true };
+    const pair: Pair =
+      a === slot ? { a: obs.q, b: q, w: 0, timeMs: obs.timeMs, inlier: true } : { a: q, b: obs.q, w: 0, timeMs: obs.timeMs, inlier: true };
     pair.w = 1 / Math.max(obs.varM2 + varM2, 1e-12);
     ov.pairs.push(pair);
     if (ov.pairs.length > this.o.maxPairsPerOverlap) ov.pairs.shift();
@@ -189,19 +203,31 @@ export class Registration {
   /** Forget every observation (start again). */
   reset(): void {
     for (const h of this.history.values()) h.length = 0;
-    for (const ov of this.overlaps.values()) { ov.pairs = []; ov.pairFit = undefined; ov.residualRmsM = NaN; }
+    for (const ov of this.overlaps.values()) {
+      ov.pairs = [];
+      ov.pairFit = undefined;
+      ov.residualRmsM = NaN;
+    }
     this.estimate = new Map(this.initial);
     this.dirty = true;
     this.last = undefined;
   }
 
   /** Progress and the current solution (solves again only when new pairs arrived). */
-  progress(): RegistrationResult { return this.dirty || !this.last ? this.solve() : this.last; }
+  progress(): RegistrationResult {
+    return this.dirty || !this.last ? this.solve() : this.last;
+  }
 
   /** Pairwise robust fits, chaining from the origin, then Gauss-Newton over all cameras; returns the report. */
   solve(): RegistrationResult {
     const { result, estimate } = solveRegistration({
-      o: this.o, overlaps: this.overlaps, initial: this.initial, originSlot: this.originSlot, slotIds: this.slotIds, heightM: this.heightM, now: this.now,
+      o: this.o,
+      overlaps: this.overlaps,
+      initial: this.initial,
+      originSlot: this.originSlot,
+      slotIds: this.slotIds,
+      heightM: this.heightM,
+      now: this.now,
     });
     this.estimate = estimate;
     this.last = result;

@@ -18,13 +18,37 @@ export interface TrackingSettings extends IdVoteSettings {
   idWaitHits: number;
 }
 
-export interface CoordinatorSettings { handoff: HandoffSettings; fusion: FusionSettings; tracking: TrackingSettings }
-export interface CoordinatorSettingsPatch { handoff?: HandoffSettingsPatch; fusion?: FusionSettingsPatch; tracking?: Partial<TrackingSettings> }
+export interface CoordinatorSettings {
+  handoff: HandoffSettings;
+  fusion: FusionSettings;
+  tracking: TrackingSettings;
+}
+export interface CoordinatorSettingsPatch {
+  handoff?: HandoffSettingsPatch;
+  fusion?: FusionSettingsPatch;
+  tracking?: Partial<TrackingSettings>;
+}
 
 export const DEFAULT_COORDINATOR_SETTINGS: CoordinatorSettings = Object.freeze({
-  handoff: Object.freeze({ edgeThreshold: 0.15, approachFrames: 3, pauseAfterMisses: 15, lostTimeoutMs: 1000, recoverWidenMs: 2000, neighbourhood: 8 as 4 | 8, minActiveCameras: 1 }),
+  handoff: Object.freeze({
+    edgeThreshold: 0.15,
+    approachFrames: 3,
+    pauseAfterMisses: 15,
+    lostTimeoutMs: 1000,
+    recoverWidenMs: 2000,
+    neighbourhood: 8 as 4 | 8,
+    minActiveCameras: 1,
+  }),
   fusion: Object.freeze({ matchRadiusM: 0.15, simultaneityMs: 20, accelNoiseMps2: 2, dropTrackAfterMs: 5000 }),
-  tracking: Object.freeze({ offlineTimeoutMs: 5000, expectedTargets: 0, confirmHits: 3, tentativeTimeoutMs: 300, defaultStdM: 0.01, idWaitHits: 15, ...DEFAULT_ID_VOTE_SETTINGS }),
+  tracking: Object.freeze({
+    offlineTimeoutMs: 5000,
+    expectedTargets: 0,
+    confirmHits: 3,
+    tentativeTimeoutMs: 300,
+    defaultStdM: 0.01,
+    idWaitHits: 15,
+    ...DEFAULT_ID_VOTE_SETTINGS,
+  }),
 });
 
 type Rule = { min: number; max: number; integer?: boolean; oneOf?: number[] };
@@ -73,11 +97,19 @@ export function mergeSettings(base: CoordinatorSettings, patch: CoordinatorSetti
       if (value === undefined) continue;
       const rule = rules[key];
       if (!rule) throw new Error(`settings.${group}.${key} is not a setting (known: ${Object.keys(rules).join(', ')})`);
-      const range = rule.oneOf ? `one of ${rule.oneOf.join(', ')}` : `${rule.integer ? 'an integer' : 'a number'} in [${rule.min}, ${rule.max}]`;
-      if (typeof value !== 'number' || !Number.isFinite(value) || value < rule.min || value > rule.max ||
-        (rule.integer && !Number.isInteger(value)) || (rule.oneOf && !rule.oneOf.includes(value)))
+      const range = rule.oneOf
+        ? `one of ${rule.oneOf.join(', ')}`
+        : `${rule.integer ? 'an integer' : 'a number'} in [${rule.min}, ${rule.max}]`;
+      if (
+        typeof value !== 'number' ||
+        !Number.isFinite(value) ||
+        value < rule.min ||
+        value > rule.max ||
+        (rule.integer && !Number.isInteger(value)) ||
+        (rule.oneOf && !rule.oneOf.includes(value))
+      )
         throw new Error(`settings.${group}.${key} must be ${range}, got ${JSON.stringify(value)}`);
-      ((out as unknown as Record<string, Record<string, number>>)[group])[key] = value;
+      (out as unknown as Record<string, Record<string, number>>)[group][key] = value;
     }
   }
   return out;

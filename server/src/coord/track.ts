@@ -18,11 +18,22 @@ const VIEW_HISTORY_MS = 400;
 /** A published yaw without a new reading is held this long, ms. */
 const YAW_HOLD_MS = 500;
 
-
 export function pixelTrack(id: string): Track {
   return {
-    id, confirmed: false, hits: 0, vote: new IdVote(), yawTimeMs: -Infinity, base: undefined, state: initState(0, [0, 0, 0], [1, 1, 1]), group: { timeMs: 0, meas: [] },
-    lastReceiveMs: 0, lastSlot: '', lost: false, lostAtMs: 0, ring: 0, pixelOnly: true,
+    id,
+    confirmed: false,
+    hits: 0,
+    vote: new IdVote(),
+    yawTimeMs: -Infinity,
+    base: undefined,
+    state: initState(0, [0, 0, 0], [1, 1, 1]),
+    group: { timeMs: 0, meas: [] },
+    lastReceiveMs: 0,
+    lastSlot: '',
+    lost: false,
+    lostAtMs: 0,
+    ring: 0,
+    pixelOnly: true,
   };
 }
 
@@ -31,8 +42,13 @@ export function pixelTrack(id: string): Track {
  * track). Pushes the poses of the confirmed tracks it updated, and their events.
  */
 export function updateTracks(
-  core: CoordCore, cam: Camera, slot: Slot | undefined, dets: Det[],
-  times: { reportedMs: number; captureMs: number; lagMs: number }, receiveTimeMs: number, out: StepResult,
+  core: CoordCore,
+  cam: Camera,
+  slot: Slot | undefined,
+  dets: Det[],
+  times: { reportedMs: number; captureMs: number; lagMs: number },
+  receiveTimeMs: number,
+  out: StepResult,
 ): void {
   const s = core.settingsValue;
   const { reportedMs, captureMs, lagMs } = times;
@@ -43,9 +59,19 @@ export function updateTracks(
     const m: Measurement = { slot: cam.slot, z: d.z, r: d.r, timeMs: captureMs };
     if (!track) {
       track = {
-        id: `tentative${core.nextTentative++}`, confirmed: false, hits: 0, vote: new IdVote(), yawTimeMs: -Infinity, base: undefined,
-        state: initState(captureMs, d.z, d.r), group: { timeMs: captureMs, meas: [] }, lastReceiveMs: receiveTimeMs,
-        lastSlot: '', lost: false, lostAtMs: 0, ring: 0,
+        id: `tentative${core.nextTentative++}`,
+        confirmed: false,
+        hits: 0,
+        vote: new IdVote(),
+        yawTimeMs: -Infinity,
+        base: undefined,
+        state: initState(captureMs, d.z, d.r),
+        group: { timeMs: captureMs, meas: [] },
+        lastReceiveMs: receiveTimeMs,
+        lastSlot: '',
+        lost: false,
+        lostAtMs: 0,
+        ring: 0,
       };
       core.trackList.push(track);
     }
@@ -68,9 +94,14 @@ export function updateTracks(
         return !!holder && holder !== track && !holder.lost;
       });
       if (voted !== track.markerId && voted !== undefined) {
-        const before = track.id, wasConfirmed = track.confirmed;
+        const before = track.id,
+          wasConfirmed = track.confirmed;
         setMarker(core, track, voted);
-        if (wasConfirmed && track.id !== before) event(out, receiveTimeMs, 'renamed', cam, `${before} reads marker ID ${voted}: published as ${track.id} from now on`, [before, track.id]);
+        if (wasConfirmed && track.id !== before)
+          event(out, receiveTimeMs, 'renamed', cam, `${before} reads marker ID ${voted}: published as ${track.id} from now on`, [
+            before,
+            track.id,
+          ]);
         if (d.yawWorld !== undefined) m.yaw = d.yawWorld;
       }
     }
@@ -100,9 +131,17 @@ export function updateTracks(
       if (track.markerId !== undefined) {
         pose.markerId = track.markerId;
         pose.idConfidence = track.vote.share(track.markerId);
-        let sx = 0, sy = 0;
-        for (const x of track.group.meas) if (x.yaw !== undefined) { sx += Math.cos(x.yaw); sy += Math.sin(x.yaw); }
-        if (sx !== 0 || sy !== 0) { track.yaw = Math.atan2(sy, sx); track.yawTimeMs = track.group.timeMs; }
+        let sx = 0,
+          sy = 0;
+        for (const x of track.group.meas)
+          if (x.yaw !== undefined) {
+            sx += Math.cos(x.yaw);
+            sy += Math.sin(x.yaw);
+          }
+        if (sx !== 0 || sy !== 0) {
+          track.yaw = Math.atan2(sy, sx);
+          track.yawTimeMs = track.group.timeMs;
+        }
         if (track.yaw !== undefined && st.timeMs - track.yawTimeMs <= YAW_HOLD_MS) pose.yaw = track.yaw;
       }
       out.poses.push(pose);
@@ -136,13 +175,17 @@ export function addMeasurement(core: CoordCore, track: Track, m: Measurement, q:
   }
   g.meas.push(m);
   const vel = track.base ? track.base.velocity : [0, 0, 0];
-  let z = m.z, r = m.r;
+  let z = m.z,
+    r = m.r;
   if (g.meas.length > 1) {
     const means: Vec3[] = g.meas.map((x) => {
       const dt = (x.timeMs - g.timeMs) / 1000;
       return [x.z[0] - vel[0] * dt, x.z[1] - vel[1] * dt, x.z[2] - vel[2] * dt];
     });
-    const f = fuseGaussian(means, g.meas.map((x) => x.r));
+    const f = fuseGaussian(
+      means,
+      g.meas.map((x) => x.r),
+    );
     z = f.mean;
     r = f.variance;
   }
@@ -184,8 +227,13 @@ export function moveCameraViews(core: CoordCore, slot: string, delta: Pose3): vo
     for (const st of [t.state, t.base]) {
       if (!st) continue;
       st.position = move(st.position);
-      const v = st.velocity, R = delta.R;
-      st.velocity = [R[0] * v[0] + R[1] * v[1] + R[2] * v[2], R[3] * v[0] + R[4] * v[1] + R[5] * v[2], R[6] * v[0] + R[7] * v[1] + R[8] * v[2]];
+      const v = st.velocity,
+        R = delta.R;
+      st.velocity = [
+        R[0] * v[0] + R[1] * v[1] + R[2] * v[2],
+        R[3] * v[0] + R[4] * v[1] + R[5] * v[2],
+        R[6] * v[0] + R[7] * v[1] + R[8] * v[2],
+      ];
     }
   }
 }
@@ -231,8 +279,16 @@ export function isPlain(t: Track): boolean {
 
 export function trackInfos(core: CoordCore): TrackInfo[] {
   return core.trackList.map((t) => ({
-    targetId: t.id, markerId: t.markerId, confirmed: t.confirmed, lost: t.lost, hits: t.hits, timeMs: t.state.timeMs,
-    position: [...t.state.position] as Vec3, velocity: [...t.state.velocity] as Vec3, covariance: positionCovariance(t.state),
-    lastCamera: t.lastSlot, lastSeenMs: t.lastReceiveMs,
+    targetId: t.id,
+    markerId: t.markerId,
+    confirmed: t.confirmed,
+    lost: t.lost,
+    hits: t.hits,
+    timeMs: t.state.timeMs,
+    position: [...t.state.position] as Vec3,
+    velocity: [...t.state.velocity] as Vec3,
+    covariance: positionCovariance(t.state),
+    lastCamera: t.lastSlot,
+    lastSeenMs: t.lastReceiveMs,
   }));
 }

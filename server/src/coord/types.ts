@@ -10,7 +10,10 @@ import type { CvState } from './kalman.ts';
 import type { CoordinatorSettings, CoordinatorSettingsPatch } from './settings.ts';
 
 /** A message for the camera in `slot`; send `message` as is. */
-export interface CameraCommand { slot: string; message: Pause | Resume }
+export interface CameraCommand {
+  slot: string;
+  message: Pause | Resume;
+}
 
 /** A decision or camera change. Wire form: toHandoffEvent(e). */
 export interface CoordEvent {
@@ -23,7 +26,11 @@ export interface CoordEvent {
   targets: string[];
 }
 
-export interface StepResult { poses: Pose[]; commands: CameraCommand[]; events: CoordEvent[] }
+export interface StepResult {
+  poses: Pose[];
+  commands: CameraCommand[];
+  events: CoordEvent[];
+}
 
 export type CoordCameraState = 'searching' | 'active' | 'paused' | 'offline';
 
@@ -90,7 +97,10 @@ export interface FrameStage {
 
 /** An error the transport maps to a protocol error code. */
 export class CoordinatorError extends Error {
-  constructor(readonly code: 'unknownCamera' | 'unknownSlot' | 'badGrid' | 'badSettings' | 'badWorldFrame', message: string) {
+  constructor(
+    readonly code: 'unknownCamera' | 'unknownSlot' | 'badGrid' | 'badSettings' | 'badWorldFrame',
+    message: string,
+  ) {
     super(message);
     this.name = 'CoordinatorError';
   }
@@ -127,12 +137,26 @@ export interface Camera {
 
 /** One detection of the current frame while it is processed; yawWorld: the code's zero phase about world z, rad. */
 export interface Det {
-  z: Vec3 | null; r: Vec3; id?: number; conf?: number; yawWorld?: number; u: number; v: number;
-  edges: Record<Edge, number>; track?: Track; duplicate?: boolean;
+  z: Vec3 | null;
+  r: Vec3;
+  id?: number;
+  conf?: number;
+  yawWorld?: number;
+  u: number;
+  v: number;
+  edges: Record<Edge, number>;
+  track?: Track;
+  duplicate?: boolean;
 }
 
 /** yaw: world heading of this view when its ID read agreed with the track's marker ID. */
-export interface Measurement { slot: string; z: Vec3; r: Vec3; timeMs: number; yaw?: number }
+export interface Measurement {
+  slot: string;
+  z: Vec3;
+  r: Vec3;
+  timeMs: number;
+  yaw?: number;
+}
 
 export interface Track {
   /** Public id once confirmed (t1, t2, … or m<markerId>), internal id before. */

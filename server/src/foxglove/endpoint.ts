@@ -6,8 +6,22 @@ import type { IncomingMessage } from 'node:http';
 import type { WebSocket } from 'ws';
 import type { CameraInfo, HandoffEvent, Pose } from '@roundel/protocol';
 import {
-  CAMERAS_TOPIC, EVENTS_TOPIC, POSES_TOPIC, SCENE_TOPIC, TARGETS_TOPIC, TF_TOPIC, fixedChannels, frameTransforms, jsonBytes, nsOf,
-  poseInFrame, poseStampedCdr, posesInFrame, posesMessage, sceneUpdate, targetChannels,
+  CAMERAS_TOPIC,
+  EVENTS_TOPIC,
+  POSES_TOPIC,
+  SCENE_TOPIC,
+  TARGETS_TOPIC,
+  TF_TOPIC,
+  fixedChannels,
+  frameTransforms,
+  jsonBytes,
+  nsOf,
+  poseInFrame,
+  poseStampedCdr,
+  posesInFrame,
+  posesMessage,
+  sceneUpdate,
+  targetChannels,
 } from './channels.ts';
 
 // A CommonJS package whose named exports Node's ESM loader cannot see (under tsx `import { FoxgloveServer }` fails).
@@ -45,7 +59,8 @@ export class FoxgloveEndpoint {
     this.server.on('subscribe', (id) => {
       this.subscribed.add(id);
       // A new subscriber to a state channel gets the current state now, not in up to STATE_PERIOD_MS.
-      if (id === this.fixed.get(CAMERAS_TOPIC) || id === this.fixed.get(SCENE_TOPIC) || id === this.fixed.get(TF_TOPIC)) setImmediate(() => this.sendState());
+      if (id === this.fixed.get(CAMERAS_TOPIC) || id === this.fixed.get(SCENE_TOPIC) || id === this.fixed.get(TF_TOPIC))
+        setImmediate(() => this.sendState());
     });
     this.server.on('unsubscribe', (id) => this.subscribed.delete(id));
     this.server.on('error', () => undefined);
@@ -114,7 +129,14 @@ export class FoxgloveEndpoint {
       this.send(jsonId, t, () => jsonBytes(poseInFrame(p, timeMs)));
       this.send(cdrId, t, () => poseStampedCdr(p, timeMs));
     }
-    this.send(this.fixed.get(TARGETS_TOPIC), timeMs, () => jsonBytes(posesInFrame([...this.latest.values()].filter((p) => timeMs - (p.timeMs ?? timeMs) < 1000), timeMs)));
+    this.send(this.fixed.get(TARGETS_TOPIC), timeMs, () =>
+      jsonBytes(
+        posesInFrame(
+          [...this.latest.values()].filter((p) => timeMs - (p.timeMs ?? timeMs) < 1000),
+          timeMs,
+        ),
+      ),
+    );
     this.send(this.fixed.get(POSES_TOPIC), timeMs, () => jsonBytes(posesMessage(poses, timeMs)));
   }
 

@@ -36,7 +36,10 @@ describe('the Foxglove layout in docs/', () => {
     for (const ref of refs) {
       const topic = [...channels.keys()].filter((t) => ref === t || ref.startsWith(`${t}.`)).sort((a, b) => b.length - a.length)[0];
       expect(topic, ref).toBeDefined();
-      const fields = ref.slice(topic.length + 1).split('.').filter(Boolean);
+      const fields = ref
+        .slice(topic.length + 1)
+        .split('.')
+        .filter(Boolean);
       expect(hasPath(channels.get(topic)!, fields), ref).toBe(true);
     }
   });
@@ -45,7 +48,10 @@ describe('the Foxglove layout in docs/', () => {
     const leaves: string[] = [];
     const walk = (n: unknown) => {
       if (typeof n === 'string') leaves.push(n);
-      else if (n && typeof n === 'object') { walk((n as { first: unknown }).first); walk((n as { second: unknown }).second); }
+      else if (n && typeof n === 'object') {
+        walk((n as { first: unknown }).first);
+        walk((n as { second: unknown }).second);
+      }
     };
     walk(layout.layout);
     expect(leaves.sort()).toEqual(Object.keys(layout.configById).sort());

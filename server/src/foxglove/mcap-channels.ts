@@ -3,8 +3,23 @@
 import type { McapTypes } from '@mcap/core';
 import type { CameraInfo, HandoffEvent, Pose } from '@roundel/protocol';
 import {
-  CAMERAS_TOPIC, EVENTS_TOPIC, POSES_TOPIC, SCENE_TOPIC, TARGETS_TOPIC, TF_TOPIC, fixedChannels, frameTransforms, jsonBytes, nsOf,
-  poseInFrame, poseStampedCdr, posesInFrame, posesMessage, sceneUpdate, targetChannels, type ChannelSpec,
+  CAMERAS_TOPIC,
+  EVENTS_TOPIC,
+  POSES_TOPIC,
+  SCENE_TOPIC,
+  TARGETS_TOPIC,
+  TF_TOPIC,
+  fixedChannels,
+  frameTransforms,
+  jsonBytes,
+  nsOf,
+  poseInFrame,
+  poseStampedCdr,
+  posesInFrame,
+  posesMessage,
+  sceneUpdate,
+  targetChannels,
+  type ChannelSpec,
 } from './channels.ts';
 
 const enc = new TextEncoder();

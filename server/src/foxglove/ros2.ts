@@ -20,8 +20,10 @@ function ros2msgText(name: string): string {
   const all = ros2jazzy as unknown as Definitions;
   const text = stringify(withDependencies(name, all).map((n) => all[n]) as never);
   // rosmsg-msgs-common writes the header stamp as the ROS 1 primitive `time`; ROS 2 names it builtin_interfaces/Time.
-  return text.replace(/^time stamp$/m, 'builtin_interfaces/Time stamp')
-    + '\n================================================================================\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n';
+  return (
+    text.replace(/^time stamp$/m, 'builtin_interfaces/Time stamp') +
+    '\n================================================================================\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n'
+  );
 }
 
 export const POSE_STAMPED_ROS2 = 'geometry_msgs/msg/PoseStamped';
@@ -31,5 +33,8 @@ const writer = new MessageWriter(parse(POSE_STAMPED_ROS2MSG, { ros2: true }));
 
 /** CDR bytes of a PoseStamped (the protocol's toPoseStamped output; ROS 1 stamp spellings are dropped). */
 export function encodePoseStamped(m: PoseStampedMsg): Uint8Array {
-  return writer.writeMessage({ header: { stamp: { sec: m.header.stamp.sec, nanosec: m.header.stamp.nanosec }, frame_id: m.header.frame_id }, pose: m.pose });
+  return writer.writeMessage({
+    header: { stamp: { sec: m.header.stamp.sec, nanosec: m.header.stamp.nanosec }, frame_id: m.header.frame_id },
+    pose: m.pose,
+  });
 }

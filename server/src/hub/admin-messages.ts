@@ -2,8 +2,16 @@
 // moves, settings, world frame, recording, token rotation, automatic registration).
 import { join as joinPath } from 'node:path';
 import {
-  DetectorSettings, HubSettings, gridSlotIds, isAdminMessage, withDefaults,
-  type ConsumerToHub, type GridConfig, type HubSettings as HubSettingsT, type Settings, type WorldFrame,
+  DetectorSettings,
+  HubSettings,
+  gridSlotIds,
+  isAdminMessage,
+  withDefaults,
+  type ConsumerToHub,
+  type GridConfig,
+  type HubSettings as HubSettingsT,
+  type Settings,
+  type WorldFrame,
 } from '@roundel/protocol';
 import { Recorder } from '../coord/index.ts';
 import { idSettingsProblem } from '../detector-settings.ts';
@@ -20,7 +28,8 @@ type Msg<T extends ConsumerToHub['type']> = Extract<ConsumerToHub, { type: T }>;
 
 export function onConsumerMessage(ctx: HubContext, s: Session, m: ConsumerToHub): void {
   if (m.type === 'hello') return sendError(ctx, s, 'duplicateHello', 'this connection is already authenticated; hello ignored', 'hello');
-  if (isAdminMessage(m) && !s.admin) return sendError(ctx, s, 'forbidden', `"${m.type}" needs the admin token; this connection is a ${s.role}`, m.type);
+  if (isAdminMessage(m) && !s.admin)
+    return sendError(ctx, s, 'forbidden', `"${m.type}" needs the admin token; this connection is a ${s.role}`, m.type);
   switch (m.type) {
     case 'ping':
       return sendJson(ctx, s, { type: 'pong', clientTimeMs: m.clientTimeMs, serverTimeMs: ctx.now() });
@@ -76,7 +85,9 @@ function moveCamera(ctx: HubContext, s: Session, m: Msg<'moveCamera'>): void {
     const slot = mv.slot;
     cs.slot = slot;
     sendJson(ctx, cs, { type: 'slotAssigned', slot, worldFromCamera: currentSlotPoses(ctx).get(slot) ?? null });
-    coord(ctx, 'onCameraJoin', () => coordinator.onCameraJoin(slot, { deviceId: mv.deviceId, calibration: latestCalibration(ctx, mv.deviceId) }, now()));
+    coord(ctx, 'onCameraJoin', () =>
+      coordinator.onCameraJoin(slot, { deviceId: mv.deviceId, calibration: latestCalibration(ctx, mv.deviceId) }, now()),
+    );
   }
   ack(ctx, s, 'moveCamera', m.requestId);
   broadcastConfig(ctx);
@@ -93,7 +104,13 @@ function setSettings(ctx: HubContext, s: Session, m: Msg<'setSettings'>): void {
   const d = DetectorSettings.safeParse(next.detector);
   const all = HubSettings.safeParse(next);
   if (!d.success || !all.success) {
-    return sendError(ctx, s, 'badSettings', d.success ? 'settings rejected' : `detector: ${d.error.issues.map((i) => `${i.path.join('.')}: ${i.message}`).join('; ')}`, 'setSettings');
+    return sendError(
+      ctx,
+      s,
+      'badSettings',
+      d.success ? 'settings rejected' : `detector: ${d.error.issues.map((i) => `${i.path.join('.')}: ${i.message}`).join('; ')}`,
+      'setSettings',
+    );
   }
   const idProblem = idSettingsProblem(next.detector);
   if (idProblem) return sendError(ctx, s, 'badSettings', idProblem, 'setSettings');
@@ -111,7 +128,8 @@ function setSettings(ctx: HubContext, s: Session, m: Msg<'setSettings'>): void {
 }
 
 function rotateJoinToken(ctx: HubContext, s: Session, m: Msg<'rotateJoinToken'>): void {
-  if (m.slot !== 'any' && !ctx.slots.has(m.slot)) return sendError(ctx, s, 'unknownSlot', `slot ${m.slot} is not in the grid`, 'rotateJoinToken');
+  if (m.slot !== 'any' && !ctx.slots.has(m.slot))
+    return sendError(ctx, s, 'unknownSlot', `slot ${m.slot} is not in the grid`, 'rotateJoinToken');
   ctx.joinTokens.rotate(m.slot);
   ctx.persist.save('tokens');
   ctx.log.info(`join token of ${m.slot} rotated; its old QR code is refused from now on`);
@@ -124,19 +142,35 @@ function rotateReadToken(ctx: HubContext, s: Session, m: Msg<'rotateReadToken'>)
   ctx.state.tokens.readToken = ctx.readToken;
   ctx.persist.save('tokens');
   let closed = 0;
-  for (const c of ctx.sessions.consumers) if (c.viaReadToken) { closed++; refuse(ctx, c, 'badToken', 'the read token was revoked; connect again with the new one'); }
-  for (const ws of ctx.readTokenSockets) { closed++; ws.close(1008, 'badToken: the read token was revoked'); }
+  for (const c of ctx.sessions.consumers)
+    if (c.viaReadToken) {
+      closed++;
+      refuse(ctx, c, 'badToken', 'the read token was revoked; connect again with the new one');
+    }
+  for (const ws of ctx.readTokenSockets) {
+    closed++;
+    ws.close(1008, 'badToken: the read token was revoked');
+  }
   ctx.readTokenSockets.clear();
-  ctx.log.info(`read token rotated: ${closed} robot and rosbridge connections holding the old one were closed${ctx.o.readToken ? ' (--read-token wins again at the next start)' : ''}`);
+  ctx.log.info(
+    `read token rotated: ${closed} robot and rosbridge connections holding the old one were closed${ctx.o.readToken ? ' (--read-token wins again at the next start)' : ''}`,
+  );
   ack(ctx, s, 'rotateReadToken', m.requestId);
   broadcastConfig(ctx);
 }
 
-async function onRecording(ctx: HubContext, s: Session, action: 'start' | 'stop', formats: ('csv' | 'mcap')[], requestId?: string): Promise<void> {
+async function onRecording(
+  ctx: HubContext,
+  s: Session,
+  action: 'start' | 'stop',
+  formats: ('csv' | 'mcap')[],
+  requestId?: string,
+): Promise<void> {
   const { recording, log } = ctx;
   try {
     if (action === 'start') {
-      if (recording.recorder) return sendError(ctx, s, 'recordingFailed', `already recording to ${recording.path}; stop first`, 'recording');
+      if (recording.recorder)
+        return sendError(ctx, s, 'recordingFailed', `already recording to ${recording.path}; stop first`, 'recording');
       const rec = new Recorder({ dir: joinPath(ctx.o.dataDir, 'recordings'), formats, now: ctx.now });
       recording.recorder = rec;
       const paths = await rec.start();
@@ -180,7 +214,8 @@ function setGrid(ctx: HubContext, s: Session, grid: GridConfig, requestId?: stri
   // Cameras whose slot disappeared get the next free one.
   for (const cs of ctx.sessions.cameras.values()) {
     if (cs.deviceId && slots.slotOf(cs.deviceId) === null) reassign(ctx, cs);
-    else if (cs.slot) sendJson(ctx, cs, { type: 'slotAssigned', slot: cs.slot, worldFromCamera: currentSlotPoses(ctx).get(cs.slot) ?? null });
+    else if (cs.slot)
+      sendJson(ctx, cs, { type: 'slotAssigned', slot: cs.slot, worldFromCamera: currentSlotPoses(ctx).get(cs.slot) ?? null });
   }
   state.slots = slots.toJSON();
   ctx.persist.save('slots');
@@ -191,7 +226,8 @@ function setGrid(ctx: HubContext, s: Session, grid: GridConfig, requestId?: stri
 
 function setWorldFrame(ctx: HubContext, s: Session, requested: WorldFrame, requestId?: string): void {
   const { state, coordinator } = ctx;
-  if (!ctx.slots.has(requested.originSlot)) return sendError(ctx, s, 'badWorldFrame', `originSlot ${requested.originSlot} is not in the grid`, 'setWorldFrame');
+  if (!ctx.slots.has(requested.originSlot))
+    return sendError(ctx, s, 'badWorldFrame', `originSlot ${requested.originSlot} is not in the grid`, 'setWorldFrame');
   const current = state.worldFrame.transform ?? { theta: 0, tx: 0, ty: 0 };
   const r = resolveWorldFrame(requested, state.grid, current, coordinator.tracks());
   if (!r.ok) return sendError(ctx, s, 'badWorldFrame', r.message, 'setWorldFrame');

@@ -43,7 +43,8 @@ function admitDashboard(ctx: HubContext, s: Session, base: WelcomeBase, isAdmin:
 }
 
 function admitRobot(ctx: HubContext, s: Session, hello: Hello, base: WelcomeBase, isAdmin: boolean): void {
-  if (!isAdmin && !tokenEquals(hello.token, ctx.readToken)) return refuse(ctx, s, 'badToken', 'a robot needs the read token (or the admin token)');
+  if (!isAdmin && !tokenEquals(hello.token, ctx.readToken))
+    return refuse(ctx, s, 'badToken', 'a robot needs the read token (or the admin token)');
   s.role = 'robot';
   s.admin = isAdmin;
   s.viaReadToken = !isAdmin;
@@ -54,8 +55,23 @@ function admitRobot(ctx: HubContext, s: Session, hello: Hello, base: WelcomeBase
 }
 
 /** A refused camera join, for the dashboard's banners (cameras.rejected). */
-function rejectCamera(ctx: HubContext, s: Session, hello: Hello, deviceId: string, code: 'badDeviceSecret' | 'slotTaken' | 'noFreeSlot' | 'unknownSlot', message: string): void {
-  ctx.rejections.add({ deviceId, slot: hello.slot, name: hello.name, code, message, timeMs: ctx.now(), heldBy: hello.slot ? ctx.slots.ownerOf(hello.slot) : undefined });
+function rejectCamera(
+  ctx: HubContext,
+  s: Session,
+  hello: Hello,
+  deviceId: string,
+  code: 'badDeviceSecret' | 'slotTaken' | 'noFreeSlot' | 'unknownSlot',
+  message: string,
+): void {
+  ctx.rejections.add({
+    deviceId,
+    slot: hello.slot,
+    name: hello.name,
+    code,
+    message,
+    timeMs: ctx.now(),
+    heldBy: hello.slot ? ctx.slots.ownerOf(hello.slot) : undefined,
+  });
   markCamerasDirty(ctx);
   refuse(ctx, s, code, message);
 }
@@ -64,11 +80,18 @@ function rejectCamera(ctx: HubContext, s: Session, hello: Hello, deviceId: strin
  * A deviceId proves nothing by itself: a known device must show the secret it got at its first join. Returns the
  * secret's digest to keep (and a new secret to hand out), or null when the hello was refused.
  */
-function deviceSecret(ctx: HubContext, s: Session, hello: Hello, deviceId: string, isAdmin: boolean): { known: string | undefined; sha256: string | undefined; newSecret?: string } | null {
+function deviceSecret(
+  ctx: HubContext,
+  s: Session,
+  hello: Hello,
+  deviceId: string,
+  isAdmin: boolean,
+): { known: string | undefined; sha256: string | undefined; newSecret?: string } | null {
   const known = hello.deviceId !== undefined ? ctx.state.devices[deviceId]?.secretSha256 : undefined;
   const secretOk = known !== undefined && hello.deviceSecret !== undefined && tokenEquals(secretDigest(hello.deviceSecret), known);
   if (known !== undefined && !secretOk && !isAdmin) {
-    const message = `deviceId ${deviceId.slice(0, 64)} belongs to a phone that joined before, and this hello ${hello.deviceSecret === undefined ? 'has no' : 'has the wrong'} deviceSecret; ` +
+    const message =
+      `deviceId ${deviceId.slice(0, 64)} belongs to a phone that joined before, and this hello ${hello.deviceSecret === undefined ? 'has no' : 'has the wrong'} deviceSecret; ` +
       'that phone keeps its slot (a phone that lost its storage joins again with a new deviceId)';
     rejectCamera(ctx, s, hello, deviceId, 'badDeviceSecret', message);
     return null;
@@ -85,7 +108,14 @@ function admitCamera(ctx: HubContext, s: Session, hello: Hello, base: WelcomeBas
   const slotToken = hello.slot !== undefined && tokenEquals(hello.token, ctx.joinTokens.get(hello.slot));
   const anyToken = tokenEquals(hello.token, ctx.joinTokens.get('any'));
   if (!isAdmin && !slotToken && !anyToken) {
-    return refuse(ctx, s, 'badToken', hello.slot ? `the token is not the join token of slot ${hello.slot}` : 'a camera needs a join token (scan a join QR code on the dashboard)');
+    return refuse(
+      ctx,
+      s,
+      'badToken',
+      hello.slot
+        ? `the token is not the join token of slot ${hello.slot}`
+        : 'a camera needs a join token (scan a join QR code on the dashboard)',
+    );
   }
   const deviceId = hello.deviceId ?? `anonymous-${s.id}`;
   const secret = deviceSecret(ctx, s, hello, deviceId, isAdmin);
@@ -123,7 +153,9 @@ function admitCamera(ctx: HubContext, s: Session, hello: Hello, base: WelcomeBas
   const cal = latestCalibration(ctx, deviceId);
   if (cal) welcome.calibration = cal;
   sendJson(ctx, s, welcome);
-  ctx.log.info(`camera ${deviceId} joined slot ${joined.slot}${joined.previous && joined.previous !== joined.slot ? ` (was ${joined.previous})` : ''}`);
+  ctx.log.info(
+    `camera ${deviceId} joined slot ${joined.slot}${joined.previous && joined.previous !== joined.slot ? ` (was ${joined.previous})` : ''}`,
+  );
   coord(ctx, 'onCameraJoin', () => ctx.coordinator.onCameraJoin(joined.slot, { deviceId, calibration: cal }, now()));
   broadcastConfigSoon(ctx);
   markCamerasDirty(ctx);
@@ -144,7 +176,9 @@ export function reassign(ctx: HubContext, s: Session): void {
   }
   s.slot = r.slot;
   sendJson(ctx, s, { type: 'slotAssigned', slot: r.slot, worldFromCamera: currentSlotPoses(ctx).get(r.slot) ?? null });
-  coord(ctx, 'onCameraJoin', () => ctx.coordinator.onCameraJoin(r.slot, { deviceId, calibration: latestCalibration(ctx, deviceId) }, ctx.now()));
+  coord(ctx, 'onCameraJoin', () =>
+    ctx.coordinator.onCameraJoin(r.slot, { deviceId, calibration: latestCalibration(ctx, deviceId) }, ctx.now()),
+  );
 }
 
 /** A camera's socket closed (or a newer one of the same device replaced it). */

@@ -32,7 +32,12 @@ export function onCameraFrame(ctx: HubContext, s: Session, data: Buffer, isBinar
   if (data.length > maxFrameBytes && data.length <= o.maxMessageBytes) {
     stats.overBudgetFrames++;
     if (budget.shouldTell(startPerf)) {
-      sendError(ctx, s, 'overBudget', `a ${data.length}-byte frame is larger than ${maxTargets} targets (detector.maxTargets) need (${maxFrameBytes} bytes); dropped unread`);
+      sendError(
+        ctx,
+        s,
+        'overBudget',
+        `a ${data.length}-byte frame is larger than ${maxTargets} targets (detector.maxTargets) need (${maxFrameBytes} bytes); dropped unread`,
+      );
     }
     return;
   }
@@ -43,7 +48,12 @@ export function onCameraFrame(ctx: HubContext, s: Session, data: Buffer, isBinar
   } finally {
     const endPerf = performance.now();
     if (budget.spend(endPerf, endPerf - startPerf) && budget.shouldTell(endPerf)) {
-      sendError(ctx, s, 'overBudget', `this camera's messages took ${Math.round(budget.usedInWindowMs)} ms of the hub's time in the last second (budget ${o.cameraBudgetMsPerS} ms/s); its frames are dropped for the rest of this second. Lower detector.maxTargets or the frame rate`);
+      sendError(
+        ctx,
+        s,
+        'overBudget',
+        `this camera's messages took ${Math.round(budget.usedInWindowMs)} ms of the hub's time in the last second (budget ${o.cameraBudgetMsPerS} ms/s); its frames are dropped for the rest of this second. Lower detector.maxTargets or the frame rate`,
+      );
     }
   }
 }
@@ -78,9 +88,18 @@ function syncedOffsetMs(ctx: HubContext, s: Session): number | null {
  * to the hub clock its first accepted message showed, within ±captureWindowMs: one frame dated far ahead or behind
  * would otherwise shift the coordinator's one-way clock estimate and every later pose's time and latency.
  */
-function sendTimeProblem(ctx: HubContext, s: Session, synced: boolean, field: string, sendMs: number, receiveMs: number, shown = sendMs): string | null {
+function sendTimeProblem(
+  ctx: HubContext,
+  s: Session,
+  synced: boolean,
+  field: string,
+  sendMs: number,
+  receiveMs: number,
+  shown = sendMs,
+): string | null {
   const l = ctx.o.plausibility;
-  if (!(Math.abs(sendMs - receiveMs) <= l.maxClockSkewMs)) return `${field}: ${shown} is more than ${l.maxClockSkewMs} ms from the hub clock (${receiveMs})`;
+  if (!(Math.abs(sendMs - receiveMs) <= l.maxClockSkewMs))
+    return `${field}: ${shown} is more than ${l.maxClockSkewMs} ms from the hub clock (${receiveMs})`;
   if (synced) return null;
   const offset = receiveMs - sendMs;
   if (s.sendOffsetMs === null) {
@@ -99,7 +118,13 @@ function onPing(ctx: HubContext, s: Session, m: Msg<'ping'>, receiveMs: number):
   const pingProblem = sendTimeProblem(ctx, s, syncedOffsetMs(ctx, s) !== null, 'ping: clientTimeMs', m.clientTimeMs, receiveMs);
   if (pingProblem) return sendError(ctx, s, 'badMessage', `${pingProblem}; not used for clock sync`, 'ping');
   if (m.lastPong && !(Math.abs(m.lastPong.clientSendMs - receiveMs) <= o.plausibility.maxClockSkewMs)) {
-    return sendError(ctx, s, 'badMessage', `ping: lastPong.clientSendMs ${m.lastPong.clientSendMs} is more than ${o.plausibility.maxClockSkewMs} ms from the hub clock`, 'ping');
+    return sendError(
+      ctx,
+      s,
+      'badMessage',
+      `ping: lastPong.clientSendMs ${m.lastPong.clientSendMs} is more than ${o.plausibility.maxClockSkewMs} ms from the hub clock`,
+      'ping',
+    );
   }
   const slot = s.slot;
   if (slot) coord(ctx, 'onPing', () => coordinator.onPing(slot, m.clientTimeMs, receiveMs));
@@ -109,7 +134,12 @@ function onPing(ctx: HubContext, s: Session, m: Msg<'ping'>, receiveMs: number):
   const lp = m.lastPong;
   if (!slot) return;
   try {
-    const sample = coordinator.onClockSample(slot, { clientSendMs: lp.clientSendMs, serverReceiveMs: lp.serverTimeMs, serverSendMs: lp.serverTimeMs, clientReceiveMs: lp.clientReceiveMs });
+    const sample = coordinator.onClockSample(slot, {
+      clientSendMs: lp.clientSendMs,
+      serverReceiveMs: lp.serverTimeMs,
+      serverSendMs: lp.serverTimeMs,
+      clientReceiveMs: lp.clientReceiveMs,
+    });
     ctx.clockDrift.add(s.deviceId as string, lp.serverTimeMs, sample);
   } catch (err) {
     ctx.stats.internalErrors++;
@@ -121,7 +151,8 @@ function onDetections(ctx: HubContext, s: Session, m: Msg<'detections'>, receive
   const { stats } = ctx;
   let d = m;
   const offsetMs = syncedOffsetMs(ctx, s);
-  const problem = detectionsProblem(d, receiveMs, offsetMs, ctx.o.plausibility) ??
+  const problem =
+    detectionsProblem(d, receiveMs, offsetMs, ctx.o.plausibility) ??
     sendTimeProblem(ctx, s, offsetMs !== null, 'captureTimeMs', d.captureTimeMs + d.processingMs, receiveMs, d.captureTimeMs);
   if (problem) {
     stats.implausibleFrames++;
@@ -132,7 +163,13 @@ function onDetections(ctx: HubContext, s: Session, m: Msg<'detections'>, receive
     const kept = [...d.targets].sort((a, b) => b.score - a.score).slice(0, cap);
     stats.trimmedTargets += d.targets.length - cap;
     if (s.budget?.shouldTell(performance.now())) {
-      sendError(ctx, s, 'overBudget', `detections: frame ${d.frameId} has ${d.targets.length} targets; the hub uses the ${cap} best scored (detector.maxTargets = ${cap})`, 'detections');
+      sendError(
+        ctx,
+        s,
+        'overBudget',
+        `detections: frame ${d.frameId} has ${d.targets.length} targets; the hub uses the ${cap} best scored (detector.maxTargets = ${cap})`,
+        'detections',
+      );
     }
     d = { ...d, targets: kept };
   }
@@ -164,11 +201,23 @@ function onStatus(ctx: HubContext, s: Session, rt: CameraRuntime | undefined, m:
 function onCalibration(ctx: HubContext, s: Session, rt: CameraRuntime | undefined, m: Msg<'calibration'>): void {
   const c = m.calibration;
   if (c.cx < 0 || c.cx > c.width || c.cy < 0 || c.cy > c.height) {
-    return sendError(ctx, s, 'badCalibration', `principal point (${c.cx}, ${c.cy}) lies outside the ${c.width}×${c.height} frame`, 'calibration');
+    return sendError(
+      ctx,
+      s,
+      'badCalibration',
+      `principal point (${c.cx}, ${c.cy}) lies outside the ${c.width}×${c.height} frame`,
+      'calibration',
+    );
   }
   const res = rt?.status?.resolution;
   if (res && (res.width !== c.width || res.height !== c.height) && (res.width !== c.height || res.height !== c.width)) {
-    return sendError(ctx, s, 'badCalibration', `calibration is for ${c.width}×${c.height} but the camera streams ${res.width}×${res.height}`, 'calibration');
+    return sendError(
+      ctx,
+      s,
+      'badCalibration',
+      `calibration is for ${c.width}×${c.height} but the camera streams ${res.width}×${res.height}`,
+      'calibration',
+    );
   }
   const deviceId = s.deviceId as string;
   ctx.state.calibrations[deviceId] = { ...ctx.state.calibrations[deviceId], [`${c.width}x${c.height}`]: c };

@@ -16,7 +16,9 @@ export function onConnection(ctx: HubContext, ws: WebSocket): void {
   ctx.sessions.all.add(s);
   ctx.stats.connections++;
   s.helloTimer = setTimeout(() => refuse(ctx, s, 'notAuthenticated', `no hello within ${ctx.o.helloTimeoutMs} ms`), ctx.o.helloTimeoutMs);
-  ws.on('message', (data, isBinary) => onMessage(ctx, s, Buffer.isBuffer(data) ? data : Array.isArray(data) ? Buffer.concat(data) : Buffer.from(data), isBinary));
+  ws.on('message', (data, isBinary) =>
+    onMessage(ctx, s, Buffer.isBuffer(data) ? data : Array.isArray(data) ? Buffer.concat(data) : Buffer.from(data), isBinary),
+  );
   ws.on('error', (err) => ctx.log.debug(`socket error: ${errorText(err)}`));
   ws.on('close', () => {
     if (s.helloTimer) clearTimeout(s.helloTimer);
@@ -34,7 +36,13 @@ export function onMessage(ctx: HubContext, s: Session, data: Buffer, isBinary: b
   if (s.role === null) return beforeHello(ctx, s, data, isBinary);
   const verdict = (s.limiter as RateLimiter).check(receiveMs);
   if (verdict !== 'pass') {
-    if (verdict === 'reply') sendError(ctx, s, 'rateLimited', `more than ${s.role === 'camera' ? o.cameraRatePerS : o.consumerRatePerS} messages per second; dropping messages`);
+    if (verdict === 'reply')
+      sendError(
+        ctx,
+        s,
+        'rateLimited',
+        `more than ${s.role === 'camera' ? o.cameraRatePerS : o.consumerRatePerS} messages per second; dropping messages`,
+      );
     else if (verdict === 'close') refuse(ctx, s, 'rateLimited', 'sustained flooding; closing the connection');
     return;
   }

@@ -34,8 +34,16 @@ export interface HubStats {
 
 export function newStats(): HubStats {
   return {
-    connections: 0, messagesIn: 0, errorsSent: {}, posesSent: 0, droppedPoses: 0, internalErrors: 0,
-    guardedPoses: 0, implausibleFrames: 0, overBudgetFrames: 0, trimmedTargets: 0,
+    connections: 0,
+    messagesIn: 0,
+    errorsSent: {},
+    posesSent: 0,
+    droppedPoses: 0,
+    internalErrors: 0,
+    guardedPoses: 0,
+    implausibleFrames: 0,
+    overBudgetFrames: 0,
+    trimmedTargets: 0,
   };
 }
 

@@ -16,7 +16,9 @@ import { cameraInfos, configMessage, joinUrlFor } from './snapshots.ts';
 /** Base URLs for a `?host=` the user gave (with or without a port), else the hub's LAN addresses. */
 function baseUrls(ctx: HubContext, host: string | null): string[] {
   const scheme = ctx.o.tls ? 'https' : 'http';
-  return host ? [`${scheme}://${host.includes(':') && !host.startsWith('[') ? host : `${host}:${ctx.boundPort}`}`] : hubUrls(scheme, ctx.o.host, ctx.boundPort);
+  return host
+    ? [`${scheme}://${host.includes(':') && !host.startsWith('[') ? host : `${host}:${ctx.boundPort}`}`]
+    : hubUrls(scheme, ctx.o.host, ctx.boundPort);
 }
 
 export function routeContext(ctx: HubContext, tls: TlsMaterial | null, caFingerprint: string | null): RouteContext {
@@ -31,17 +33,32 @@ export function routeContext(ctx: HubContext, tls: TlsMaterial | null, caFingerp
       const urls = baseUrls(ctx, host).map((b) => joinUrlFor(ctx, slot, b));
       return { slot, url: urls[0], urls, token: ctx.joinTokens.get(slot) };
     },
-    configSnapshot: () => ({ ...configMessage(ctx), calibrations: state.calibrations, registrations: state.registrations, cameras: cameraInfos(ctx) }),
+    configSnapshot: () => ({
+      ...configMessage(ctx),
+      calibrations: state.calibrations,
+      registrations: state.registrations,
+      cameras: cameraInfos(ctx),
+    }),
     calibrations: () => state.calibrations,
-    sheetDefaults: () => ({ outerDiameterM: state.settings.detector.outerDiameterM, innerDiameterM: state.settings.detector.innerDiameterM, idBits: state.settings.detector.idBits, idMinHamming: state.settings.detector.idMinHamming }),
+    sheetDefaults: () => ({
+      outerDiameterM: state.settings.detector.outerDiameterM,
+      innerDiameterM: state.settings.detector.innerDiameterM,
+      idBits: state.settings.detector.idBits,
+      idMinHamming: state.settings.detector.idMinHamming,
+    }),
     health: () => ({ ok: true, protocolVersion: PROTOCOL_VERSION, uptimeS: Math.round((ctx.now() - ctx.startedMs) / 1000) }),
-    recordings: { dir: joinPath(o.dataDir, 'recordings'), activePath: () => (ctx.recording.active ? ctx.recording.path ?? null : null) },
+    recordings: { dir: joinPath(o.dataDir, 'recordings'), activePath: () => (ctx.recording.active ? (ctx.recording.path ?? null) : null) },
     trustUrls: (host: string | null) => baseUrls(ctx, host).map((b) => `${b.replace(/\/$/, '')}/trust`),
   };
 }
 
 /** The server (HTTPS with TLS material, else HTTP) serving the routes; upgrades go to `onUpgrade`. */
-export function createServer(ctx: HubContext, routes: RouteContext, tls: TlsMaterial | null, onUpgrade: (req: IncomingMessage, socket: import('node:stream').Duplex, head: Buffer) => void): Server {
+export function createServer(
+  ctx: HubContext,
+  routes: RouteContext,
+  tls: TlsMaterial | null,
+  onUpgrade: (req: IncomingMessage, socket: import('node:stream').Duplex, head: Buffer) => void,
+): Server {
   const requestHandler = (req: IncomingMessage, res: ServerResponse) => {
     handleRequest(req, res, routes).catch((err) => {
       ctx.log.error(`HTTP ${req.method} ${req.url} failed: ${errorText(err)}`);
@@ -62,7 +79,13 @@ export function createServer(ctx: HubContext, routes: RouteContext, tls: TlsMate
 export function listen(server: Server, port: number, host: string): Promise<number> {
   return new Promise<number>((resolvePromise, reject) => {
     const onError = (err: NodeJS.ErrnoException) => {
-      reject(new Error(err.code === 'EADDRINUSE' ? `port ${port} on ${host} is in use; choose another with --port (0–65535)` : `cannot listen on ${host}:${port}: ${err.message}`));
+      reject(
+        new Error(
+          err.code === 'EADDRINUSE'
+            ? `port ${port} on ${host} is in use; choose another with --port (0–65535)`
+            : `cannot listen on ${host}:${port}: ${err.message}`,
+        ),
+      );
     };
     server.once('error', onError);
     server.listen(port, host, () => {

@@ -73,8 +73,12 @@ function registrationHooks(hub: () => HubContext): RegistrationHooks {
     registrations: () => hub().state.registrations,
     worldTransform: () => hub().state.worldFrame.transform,
     cameraSlots: () => cameraSlots(hub().sessions),
-    broadcast: (m) => { for (const d of dashboards(hub().sessions)) sendJson(hub(), d, m); },
-    resumeAll: (reason) => { for (const cs of hub().sessions.cameras.values()) sendJson(hub(), cs, { type: 'resume', reason }); },
+    broadcast: (m) => {
+      for (const d of dashboards(hub().sessions)) sendJson(hub(), d, m);
+    },
+    resumeAll: (reason) => {
+      for (const cs of hub().sessions.cameras.values()) sendJson(hub(), cs, { type: 'resume', reason });
+    },
     store: (poses) => {
       const ctx = hub();
       Object.assign(ctx.state.registrations, poses);
@@ -105,9 +109,19 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
   const stats = newStats();
 
   const ctx: HubContext = {
-    o, log, now, startedMs: now(), state,
+    o,
+    log,
+    now,
+    startedMs: now(),
+    state,
     persist: new Persistence(store, state, log),
-    coordinator: makeCoordinator({ grid: state.grid, registrations: state.registrations, settings: state.settings, now, registration: registrationHooks(() => ctx) }),
+    coordinator: makeCoordinator({
+      grid: state.grid,
+      registrations: state.registrations,
+      settings: state.settings,
+      now,
+      registration: registrationHooks(() => ctx),
+    }),
     slots: new SlotTable(state.grid, state.slots),
     adminToken: o.adminToken ?? state.tokens.adminToken,
     readToken: o.readToken ?? state.tokens.readToken,
@@ -120,9 +134,28 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     clockDrift: new ClockDrift(),
     rejections: new JoinRejections(),
     recording: { active: false, formats: [], path: undefined, recorder: null, stateMs: -Infinity },
-    outbox: { pendingPoses: new Map(), pendingSincePerf: 0, flushImmediate: null, lastGuardLogMs: -Infinity, camerasDirty: false, camerasTimer: null, configTimer: null },
-    rosbridge: new RosbridgeEndpoint({ maxMessageBytes: o.maxMessageBytes, ratePerS: o.consumerRatePerS, maxBufferedBytes: o.maxBufferedBytes, now, onDroppedPose: () => stats.droppedPoses++ }),
-    foxglove: new FoxgloveEndpoint({ now, cameras: () => cameraInfos(ctx), maxBufferedBytes: o.maxBufferedBytes, onDroppedPose: () => stats.droppedPoses++ }),
+    outbox: {
+      pendingPoses: new Map(),
+      pendingSincePerf: 0,
+      flushImmediate: null,
+      lastGuardLogMs: -Infinity,
+      camerasDirty: false,
+      camerasTimer: null,
+      configTimer: null,
+    },
+    rosbridge: new RosbridgeEndpoint({
+      maxMessageBytes: o.maxMessageBytes,
+      ratePerS: o.consumerRatePerS,
+      maxBufferedBytes: o.maxBufferedBytes,
+      now,
+      onDroppedPose: () => stats.droppedPoses++,
+    }),
+    foxglove: new FoxgloveEndpoint({
+      now,
+      cameras: () => cameraInfos(ctx),
+      maxBufferedBytes: o.maxBufferedBytes,
+      onDroppedPose: () => stats.droppedPoses++,
+    }),
     boundPort: 0,
     closed: false,
   };
@@ -188,7 +221,9 @@ export async function createHub(options: CreateHubOptions = {}): Promise<Hub> {
     foxgloveUrl: url.replace(/^http/, 'ws') + '/foxglove',
     lanUrls: hubUrls(scheme, o.host, ctx.boundPort),
     adminToken: ctx.adminToken,
-    get readToken() { return ctx.readToken; },
+    get readToken() {
+      return ctx.readToken;
+    },
     dataDir: o.dataDir,
     caCert: tls?.caCert ?? null,
     tls: o.tls,

@@ -99,7 +99,11 @@ export function flushPoses(ctx: HubContext): void {
 }
 
 /** Sends poses waiting, then `text` to every open socket of `sessions` (one serialisation for all). */
-function broadcast(ctx: HubContext, sessions: Iterable<{ ws: { readyState: number; OPEN: number; send(t: string): void } }>, text: string): void {
+function broadcast(
+  ctx: HubContext,
+  sessions: Iterable<{ ws: { readyState: number; OPEN: number; send(t: string): void } }>,
+  text: string,
+): void {
   flushPoses(ctx);
   for (const s of sessions) if (s.ws.readyState === s.ws.OPEN) s.ws.send(text);
 }
@@ -111,7 +115,11 @@ export function logEvent(ctx: HubContext, e: HandoffEvent): void {
   flushPoses(ctx);
   ctx.foxglove.publishEvent(e);
   if (ctx.recording.active) ctx.recording.recorder?.recordEvent(e);
-  broadcast(ctx, dashboards(ctx.sessions).filter((s) => s.streams.has('events')), JSON.stringify({ type: 'event', event: e } satisfies EventMessage));
+  broadcast(
+    ctx,
+    dashboards(ctx.sessions).filter((s) => s.streams.has('events')),
+    JSON.stringify({ type: 'event', event: e } satisfies EventMessage),
+  );
 }
 
 /** Sends `cameras` to dashboards at most 5 times a second. */

@@ -62,8 +62,21 @@ export function newSessionTables(): SessionTables {
 /** A socket that has not said hello yet. */
 export function newSession(ws: WebSocket): Session {
   return {
-    id: randomUUID(), ws, role: null, admin: false, deviceId: null, slot: null, limiter: null, helloTimer: null, viaReadToken: false, budget: null,
-    sendOffsetMs: null, targets: 'all', targetsKey: '*', streams: new Set(), closing: false,
+    id: randomUUID(),
+    ws,
+    role: null,
+    admin: false,
+    deviceId: null,
+    slot: null,
+    limiter: null,
+    helloTimer: null,
+    viaReadToken: false,
+    budget: null,
+    sendOffsetMs: null,
+    targets: 'all',
+    targetsKey: '*',
+    streams: new Set(),
+    closing: false,
   };
 }
 

@@ -1,6 +1,16 @@
 // The hub's state as messages: `config` (grid, slots, world frame, settings, recording) and `cameras` (every camera
 // the hub knows, with its health). Built on demand from the one owner of each part; nothing here is kept.
-import { gridSlotIds, slotOffsetM, type Calibration, type CameraInfo, type CameraSettings, type Cameras, type Config, type Pose3, type SlotInfo } from '@roundel/protocol';
+import {
+  gridSlotIds,
+  slotOffsetM,
+  type Calibration,
+  type CameraInfo,
+  type CameraSettings,
+  type Cameras,
+  type Config,
+  type Pose3,
+  type SlotInfo,
+} from '@roundel/protocol';
 import { slotPoses } from '../coord/port.ts';
 import { hubUrls } from '../lan.ts';
 import type { HubContext } from './context.ts';
@@ -49,7 +59,7 @@ export function cameraInfos(ctx: HubContext): CameraInfo[] {
       state: !connected ? 'offline' : (slot && coordStates.get(slot)) || rt?.status?.state || 'searching',
       connected,
       calibration,
-      worldFromCamera: slot ? poses.get(slot) ?? null : null,
+      worldFromCamera: slot ? (poses.get(slot) ?? null) : null,
       targetsInView: (connected && slot && inView.get(slot)) || 0,
       lastSeenMs: rt?.lastSeenMs ?? state.devices[deviceId]?.lastSeenMs ?? null,
     };
@@ -67,14 +77,17 @@ export function cameraInfos(ctx: HubContext): CameraInfo[] {
     if (clock) info.clock = clock;
     const lag = slot ? lags.get(slot) : undefined;
     if (lag) info.lag = lag;
-    if (calibration === null && rt?.status && state.calibrations[deviceId] && Object.keys(state.calibrations[deviceId]).length > 0) info.calibrationLost = true;
+    if (calibration === null && rt?.status && state.calibrations[deviceId] && Object.keys(state.calibrations[deviceId]).length > 0)
+      info.calibrationLost = true;
     return info;
   });
 }
 
 export function camerasMessage(ctx: HubContext): Cameras {
   const rejected = ctx.rejections.recent(ctx.now());
-  return rejected.length ? { type: 'cameras', timeMs: ctx.now(), cameras: cameraInfos(ctx), rejected } : { type: 'cameras', timeMs: ctx.now(), cameras: cameraInfos(ctx) };
+  return rejected.length
+    ? { type: 'cameras', timeMs: ctx.now(), cameras: cameraInfos(ctx), rejected }
+    : { type: 'cameras', timeMs: ctx.now(), cameras: cameraInfos(ctx) };
 }
 
 /** The hub's first base URL for other devices (a LAN address). */
@@ -102,5 +115,13 @@ export function configMessage(ctx: HubContext): Config {
   }));
   const rec: Config['recording'] = { active: recording.active, formats: recording.formats };
   if (recording.path) rec.path = recording.path;
-  return { type: 'config', grid: state.grid, slots: slotInfos, worldFrame: state.worldFrame, settings: state.settings, recording: rec, readToken: ctx.readToken };
+  return {
+    type: 'config',
+    grid: state.grid,
+    slots: slotInfos,
+    worldFrame: state.worldFrame,
+    settings: state.settings,
+    recording: rec,
+    readToken: ctx.readToken,
+  };
 }

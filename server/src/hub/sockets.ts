@@ -55,7 +55,12 @@ export function createSocketServers(ctx: HubContext, onConnection: (ws: WebSocke
   const maxPayload = Math.max(o.maxMessageBytes * 4, 1024 * 1024);
   const wss = new WebSocketServer({ noServer: true, maxPayload, perMessageDeflate: false });
   const rosWss = new WebSocketServer({ noServer: true, maxPayload, perMessageDeflate: false });
-  const foxWss = new WebSocketServer({ noServer: true, maxPayload: 64 * 1024, perMessageDeflate: false, handleProtocols: ctx.foxglove.handleProtocols });
+  const foxWss = new WebSocketServer({
+    noServer: true,
+    maxPayload: 64 * 1024,
+    perMessageDeflate: false,
+    handleProtocols: ctx.foxglove.handleProtocols,
+  });
   foxWss.on('connection', (ws: WebSocket, req: IncomingMessage) => {
     stats.connections++;
     ws.on('error', (err) => log.debug(`foxglove socket error: ${errorText(err)}`));
@@ -107,8 +112,12 @@ export function createSocketServers(ctx: HubContext, onConnection: (ws: WebSocke
       const name = url.pathname.slice(1);
       const token = requestToken(req, url);
       if (!tokenEquals(token, ctx.readToken) && !tokenEquals(token, ctx.adminToken)) {
-        const body = token ? `badToken: the ${name} endpoint needs ?token=<read token>\n` : `notAuthenticated: the ${name} endpoint needs ?token=<read token>\n`;
-        socket.end(`HTTP/1.1 401 Unauthorized\r\nContent-Type: text/plain\r\nContent-Length: ${Buffer.byteLength(body)}\r\nConnection: close\r\n\r\n${body}`);
+        const body = token
+          ? `badToken: the ${name} endpoint needs ?token=<read token>\n`
+          : `notAuthenticated: the ${name} endpoint needs ?token=<read token>\n`;
+        socket.end(
+          `HTTP/1.1 401 Unauthorized\r\nContent-Type: text/plain\r\nContent-Length: ${Buffer.byteLength(body)}\r\nConnection: close\r\n\r\n${body}`,
+        );
         return;
       }
       const target = name === 'rosbridge' ? rosWss : foxWss;

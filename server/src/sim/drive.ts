@@ -36,9 +36,10 @@ export function driveCoordinator(world: SimWorld, coord: Coordinator, opts: Driv
   for (let f = 0; f < opts.frames; f++) {
     opts.onFrame?.(f, world.timeMs);
     for (const m of world.step()) {
-      const r = m.message.type === 'detections'
-        ? coord.onDetections(m.slotId, m.message, m.receiveTimeMs)
-        : coord.onStatus(m.slotId, m.message, m.receiveTimeMs);
+      const r =
+        m.message.type === 'detections'
+          ? coord.onDetections(m.slotId, m.message, m.receiveTimeMs)
+          : coord.onStatus(m.slotId, m.message, m.receiveTimeMs);
       handle(r, m.receiveTimeMs, f);
     }
     handle(coord.tick(world.timeMs), world.timeMs, f);

@@ -22,10 +22,12 @@ function maxGapMs(log: DriveLog, targetId: string): number {
 }
 
 function errorsM(world: SimWorld, log: DriveLog, targetId: string, index: number): number[] {
-  return log.poses.filter((p) => p.targetId === targetId).map((p) => {
-    const t = world.truth(p.timeMs!)[index]!;
-    return Math.hypot(p.position[0] - t[0], p.position[1] - t[1]);
-  });
+  return log.poses
+    .filter((p) => p.targetId === targetId)
+    .map((p) => {
+      const t = world.truth(p.timeMs!)[index]!;
+      return Math.hypot(p.position[0] - t[0], p.position[1] - t[1]);
+    });
 }
 
 const median = (xs: number[]) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
@@ -33,7 +35,23 @@ const median = (xs: number[]) => [...xs].sort((a, b) => a - b)[Math.floor(xs.len
 describe('hand-off (thesis chapter 5/6 scenarios)', () => {
   it('a target crossing two cameras and back gives exactly the expected resume/pause commands and one continuous track', () => {
     // r0c0 centre → r0c1 centre → r0c0 centre at 0.5 m/s, starting after 1 s.
-    const { world, coord } = setup({ rows: 1, cols: 2, targets: [{ path: waypointsPath([[0, 0], [2.2, 0], [0, 0]], 0.5, 1) }] });
+    const { world, coord } = setup({
+      rows: 1,
+      cols: 2,
+      targets: [
+        {
+          path: waypointsPath(
+            [
+              [0, 0],
+              [2.2, 0],
+              [0, 0],
+            ],
+            0.5,
+            1,
+          ),
+        },
+      ],
+    });
     const log = driveCoordinator(world, coord, { frames: 30 * 11 });
     expect(seq(log)).toEqual(['pause r0c1', 'resume r0c1', 'pause r0c0', 'resume r0c0', 'pause r0c1']);
     expect(log.commands[1].reason).toMatch(/t1 approaching the right edge of r0c0/);
@@ -54,7 +72,22 @@ describe('hand-off (thesis chapter 5/6 scenarios)', () => {
 
   it('never pauses the last active camera, even when the target leaves the grid where there is no neighbour', () => {
     // Leaves r0c0 through its left edge (no camera there) and never comes back.
-    const { world, coord } = setup({ rows: 1, cols: 2, targets: [{ path: waypointsPath([[0, 0], [-2, 0]], 0.8, 1) }] });
+    const { world, coord } = setup({
+      rows: 1,
+      cols: 2,
+      targets: [
+        {
+          path: waypointsPath(
+            [
+              [0, 0],
+              [-2, 0],
+            ],
+            0.8,
+            1,
+          ),
+        },
+      ],
+    });
     const log = driveCoordinator(world, coord, { frames: 30 * 6 });
     expect(log.commands.filter((c) => c.slot === 'r0c0' && c.type === 'pause')).toEqual([]);
     expect(log.minActive).toBeGreaterThanOrEqual(1);
@@ -64,7 +97,22 @@ describe('hand-off (thesis chapter 5/6 scenarios)', () => {
     expect(seq(log)).toContain('resume r0c1');
 
     // A single camera is never paused either.
-    const one = setup({ rows: 1, cols: 1, targets: [{ path: waypointsPath([[0, 0], [-2, 0]], 0.8, 1) }] });
+    const one = setup({
+      rows: 1,
+      cols: 1,
+      targets: [
+        {
+          path: waypointsPath(
+            [
+              [0, 0],
+              [-2, 0],
+            ],
+            0.8,
+            1,
+          ),
+        },
+      ],
+    });
     const log1 = driveCoordinator(one.world, one.coord, { frames: 30 * 4 });
     expect(log1.commands).toEqual([]);
   });
@@ -101,7 +149,12 @@ describe('hand-off (thesis chapter 5/6 scenarios)', () => {
     expect(recovered).toBeDefined();
     expect(recovered.slot).toBe('r0c3');
     expect(recovered.targets).toEqual(['t1']);
-    expect(log.commands.slice(6).map((c) => `${c.type} ${c.slot}`).sort()).toEqual(['pause r0c0', 'pause r0c1', 'pause r0c2']);
+    expect(
+      log.commands
+        .slice(6)
+        .map((c) => `${c.type} ${c.slot}`)
+        .sort(),
+    ).toEqual(['pause r0c0', 'pause r0c1', 'pause r0c2']);
     // Same track id after recovery, positions at the new place.
     const last = log.poses[log.poses.length - 1];
     expect(last.targetId).toBe('t1');
@@ -111,10 +164,29 @@ describe('hand-off (thesis chapter 5/6 scenarios)', () => {
 
   it('two targets crossing different edges at once resume both neighbours and pause the middle camera only when both left', () => {
     const { world, coord } = setup({
-      rows: 1, cols: 3,
+      rows: 1,
+      cols: 3,
       targets: [
-        { path: waypointsPath([[2.2, 0.3], [0, 0.3]], 0.5, 1) },
-        { path: waypointsPath([[2.2, -0.3], [4.4, -0.3]], 0.5, 1) },
+        {
+          path: waypointsPath(
+            [
+              [2.2, 0.3],
+              [0, 0.3],
+            ],
+            0.5,
+            1,
+          ),
+        },
+        {
+          path: waypointsPath(
+            [
+              [2.2, -0.3],
+              [4.4, -0.3],
+            ],
+            0.5,
+            1,
+          ),
+        },
       ],
     });
     const log = driveCoordinator(world, coord, { frames: 30 * 7 });
@@ -135,7 +207,25 @@ describe('hand-off (thesis chapter 5/6 scenarios)', () => {
   });
 
   it('resumes through a corner with the 8-neighbourhood', () => {
-    const { world, coord } = setup({ rows: 2, cols: 2, targets: [{ path: waypointsPath([[0, 0], [2.2, -1.6]], 0.5, 1) }] }, { handoff: { neighbourhood: 8 } });
+    const { world, coord } = setup(
+      {
+        rows: 2,
+        cols: 2,
+        targets: [
+          {
+            path: waypointsPath(
+              [
+                [0, 0],
+                [2.2, -1.6],
+              ],
+              0.5,
+              1,
+            ),
+          },
+        ],
+      },
+      { handoff: { neighbourhood: 8 } },
+    );
     const log = driveCoordinator(world, coord, { frames: 30 * 8 });
     expect(log.commands.some((c) => c.type === 'resume' && c.slot === 'r1c1' && /corner/.test(c.reason))).toBe(true);
     expect(maxGapMs(log, 't1')).toBeLessThanOrEqual(2 * FRAME_MS + 1);
@@ -144,7 +234,24 @@ describe('hand-off (thesis chapter 5/6 scenarios)', () => {
   });
 
   it('hands off in pixels for uncalibrated cameras (no positionCam, no model): same commands, no poses', () => {
-    const { world, coord } = setup({ rows: 1, cols: 2, uncalibrated: true, targets: [{ path: waypointsPath([[0, 0], [2.2, 0], [0, 0]], 0.5, 1) }] });
+    const { world, coord } = setup({
+      rows: 1,
+      cols: 2,
+      uncalibrated: true,
+      targets: [
+        {
+          path: waypointsPath(
+            [
+              [0, 0],
+              [2.2, 0],
+              [0, 0],
+            ],
+            0.5,
+            1,
+          ),
+        },
+      ],
+    });
     // No camera model given either.
     for (const c of world.cameras) coord.addCamera(c.slotId);
     const log = driveCoordinator(world, coord, { frames: 30 * 11, addCameras: false });
@@ -156,10 +263,27 @@ describe('hand-off (thesis chapter 5/6 scenarios)', () => {
   });
 
   it('applies settings changed at run time and rejects bad ones with a clear error', () => {
-    const { world, coord } = setup({ rows: 1, cols: 2, targets: [{ path: waypointsPath([[0, 0], [2.2, 0]], 0.5, 1) }] });
+    const { world, coord } = setup({
+      rows: 1,
+      cols: 2,
+      targets: [
+        {
+          path: waypointsPath(
+            [
+              [0, 0],
+              [2.2, 0],
+            ],
+            0.5,
+            1,
+          ),
+        },
+      ],
+    });
     const log = driveCoordinator(world, coord, {
       frames: 30 * 6,
-      onFrame: (f) => { if (f === 1) coord.setSettings({ handoff: { edgeThreshold: 0.3, pauseAfterMisses: 5 } }); },
+      onFrame: (f) => {
+        if (f === 1) coord.setSettings({ handoff: { edgeThreshold: 0.3, pauseAfterMisses: 5 } });
+      },
     });
     expect(seq(log).slice(0, 3)).toEqual(['pause r0c1', 'resume r0c1', 'pause r0c0']);
     // pauseAfterMisses 5: the first pause comes 5 frames after start-up, not 15.
@@ -170,7 +294,9 @@ describe('hand-off (thesis chapter 5/6 scenarios)', () => {
     expect(px).toBeGreaterThan(170);
 
     expect(() => coord.setSettings({ handoff: { edgeThreshold: 2 } })).toThrow(CoordinatorError);
-    expect(() => coord.setSettings({ handoff: { edgeThreshold: 2 } })).toThrow('settings.handoff.edgeThreshold must be a number in [0, 0.5], got 2');
+    expect(() => coord.setSettings({ handoff: { edgeThreshold: 2 } })).toThrow(
+      'settings.handoff.edgeThreshold must be a number in [0, 0.5], got 2',
+    );
     expect(() => coord.setSettings({ handoff: { approachFrames: 1.5 } })).toThrow(/approachFrames must be an integer/);
     expect(() => coord.setSettings({ fusion: { nope: 1 } as never })).toThrow(/settings.fusion.nope is not a setting/);
     expect(coord.settings.handoff.edgeThreshold).toBe(0.3);

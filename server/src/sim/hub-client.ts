@@ -2,7 +2,14 @@
 // experiments and tests that drive a real hub over real sockets. One connection, no reconnect (a test must see a drop);
 // the reconnecting client is @roundel/client's HubSocket. Messages are typed with the protocol's.
 import WebSocket from 'ws';
-import { PROTOCOL_VERSION, type ClientToHub, type ConsumerToHub, type Hello, type HubToCamera, type HubToConsumer } from '@roundel/protocol';
+import {
+  PROTOCOL_VERSION,
+  type ClientToHub,
+  type ConsumerToHub,
+  type Hello,
+  type HubToCamera,
+  type HubToConsumer,
+} from '@roundel/protocol';
 
 /** What a hub sends: to a camera, or to a dashboard or robot. */
 export type HubMessage = HubToConsumer | HubToCamera;
@@ -27,7 +34,11 @@ export class HubClient {
     ws.on('message', (d) => {
       const m = fromHub(d);
       this.messages.push(m);
-      for (const w of [...this.waiters]) if (w.pred(m)) { this.waiters.splice(this.waiters.indexOf(w), 1); w.resolve(m); }
+      for (const w of [...this.waiters])
+        if (w.pred(m)) {
+          this.waiters.splice(this.waiters.indexOf(w), 1);
+          w.resolve(m);
+        }
     });
     ws.on('error', () => {});
   }
@@ -36,7 +47,10 @@ export class HubClient {
   static async hello(wsUrl: string, hello: HelloFields): Promise<HubClient> {
     const ws = new WebSocket(wsUrl, { rejectUnauthorized: false });
     const c = new HubClient(ws);
-    await new Promise<void>((resolve, reject) => { ws.once('open', () => resolve()); ws.once('error', reject); });
+    await new Promise<void>((resolve, reject) => {
+      ws.once('open', () => resolve());
+      ws.once('error', reject);
+    });
     c.send({ type: 'hello', protocolVersion: PROTOCOL_VERSION, ...hello });
     return c;
   }
@@ -48,7 +62,9 @@ export class HubClient {
     return c;
   }
 
-  send(m: ClientToHub): void { if (this.ws.readyState === WebSocket.OPEN) this.ws.send(JSON.stringify(m)); }
+  send(m: ClientToHub): void {
+    if (this.ws.readyState === WebSocket.OPEN) this.ws.send(JSON.stringify(m));
+  }
 
   /** The first message matching `pred` (already received, unless onlyNew, or arriving within timeoutMs). */
   next<T extends HubMessage>(pred: (m: HubMessage) => m is T, timeoutMs?: number, onlyNew?: boolean): Promise<T>;
@@ -57,8 +73,17 @@ export class HubClient {
     const have = onlyNew ? undefined : this.messages.find(pred);
     if (have) return Promise.resolve(have);
     return new Promise((resolve, reject) => {
-      const t = setTimeout(() => reject(new Error(`timed out waiting for the hub; got ${this.messages.map((m) => m.type).join(',')}`)), timeoutMs);
-      this.waiters.push({ pred, resolve: (m) => { clearTimeout(t); resolve(m); } });
+      const t = setTimeout(
+        () => reject(new Error(`timed out waiting for the hub; got ${this.messages.map((m) => m.type).join(',')}`)),
+        timeoutMs,
+      );
+      this.waiters.push({
+        pred,
+        resolve: (m) => {
+          clearTimeout(t);
+          resolve(m);
+        },
+      });
     });
   }
 
@@ -67,18 +92,28 @@ export class HubClient {
     const requestId = `r${++this.requests}`;
     const from = this.messages.length;
     this.send({ ...m, requestId } as ConsumerToHub);
-    const r = await this.next((x) => this.messages.indexOf(x) >= from && ((x.type === 'ack' && x.requestId === requestId) || (x.type === 'error' && x.ref === m.type)));
+    const r = await this.next(
+      (x) =>
+        this.messages.indexOf(x) >= from && ((x.type === 'ack' && x.requestId === requestId) || (x.type === 'error' && x.ref === m.type)),
+    );
     if (r.type === 'error') throw new Error(`${m.type}: ${r.code} ${r.message}`);
   }
 
-  close(): void { this.ws.close(); }
+  close(): void {
+    this.ws.close();
+  }
 }
 
 /**
  * A dashboard or robot socket that has said hello with `role` and `token` and been welcomed; every message (the welcome
  * too) goes to onMessage. Rejects with the hub's error when it refuses the hello.
  */
-export function connectClient(wsUrl: string, token: string, role: 'dashboard' | 'robot', onMessage: (m: HubToConsumer) => void): Promise<WebSocket> {
+export function connectClient(
+  wsUrl: string,
+  token: string,
+  role: 'dashboard' | 'robot',
+  onMessage: (m: HubToConsumer) => void,
+): Promise<WebSocket> {
   return new Promise((resolve, reject) => {
     const ws = new WebSocket(wsUrl, { rejectUnauthorized: false });
     ws.on('open', () => ws.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role, token } satisfies Hello)));

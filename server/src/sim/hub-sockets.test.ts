@@ -5,7 +5,18 @@ import { join } from 'node:path';
 import type { CameraInfo, Pose } from '@roundel/protocol';
 import { afterEach, beforeEach, describe, expect, it } from 'vitest';
 import { createHub, createLogger, type Hub } from '../index.ts';
-import { connectClient, type HubMessage, lineCrossingPath, occluded, playRealtime, SimWorld, stillPath, switchPath, waypointsPath, WsCamera } from './index.ts';
+import {
+  connectClient,
+  type HubMessage,
+  lineCrossingPath,
+  occluded,
+  playRealtime,
+  SimWorld,
+  stillPath,
+  switchPath,
+  waypointsPath,
+  WsCamera,
+} from './index.ts';
 
 const ADMIN = 'sim-test-admin-token-0123456789';
 let hub: Hub;
@@ -22,9 +33,16 @@ afterEach(async () => {
   rmSync(dataDir, { recursive: true, force: true });
 });
 
-const client = (role: 'dashboard' | 'robot', token: string, onMessage: (m: HubMessage) => void) => connectClient(hub.wsUrl, token, role, onMessage);
+const client = (role: 'dashboard' | 'robot', token: string, onMessage: (m: HubMessage) => void) =>
+  connectClient(hub.wsUrl, token, role, onMessage);
 
-interface Run { commands: string[]; poses: Pose[]; events: { kind: string; camera: string; targetId?: string }[]; errors: string[]; cameras: CameraInfo[] }
+interface Run {
+  commands: string[];
+  poses: Pose[];
+  events: { kind: string; camera: string; targetId?: string }[];
+  errors: string[];
+  cameras: CameraInfo[];
+}
 
 /** Sets the grid (and settings) from a dashboard, connects a robot and the world's cameras, plays `ms` of real time. */
 async function run(world: SimWorld, ms: number, handoff?: Record<string, number>): Promise<Run> {
@@ -45,14 +63,21 @@ async function run(world: SimWorld, ms: number, handoff?: Record<string, number>
     dash.send(JSON.stringify({ type: 'setSettings', requestId: 's', handoff }));
     await a;
   }
-  const robot = await client('robot', hub.readToken, (m) => { if (m.type === 'poses') out.poses.push(...(m.targets as Pose[])); });
+  const robot = await client('robot', hub.readToken, (m) => {
+    if (m.type === 'poses') out.poses.push(...(m.targets as Pose[]));
+  });
   robot.send(JSON.stringify({ type: 'subscribe', targets: 'all' }));
-  const cams = world.cameras.map((c) => new WsCamera(world, c, { url: hub.wsUrl, token: ADMIN, onCommand: (type) => out.commands.push(`${type} ${c.slotId}`) }));
+  const cams = world.cameras.map(
+    (c) => new WsCamera(world, c, { url: hub.wsUrl, token: ADMIN, onCommand: (type) => out.commands.push(`${type} ${c.slotId}`) }),
+  );
   await Promise.all(cams.map((c) => c.connect()));
   await new Promise((r) => setTimeout(r, Math.max(0, world.startTimeMs - Date.now())));
   await playRealtime(world, cams, ms);
   await new Promise((r) => setTimeout(r, 200));
-  for (const c of cams) { c.close(); out.errors.push(...c.errors); }
+  for (const c of cams) {
+    c.close();
+    out.errors.push(...c.errors);
+  }
   robot.close();
   dash.close();
   return out;
@@ -63,20 +88,45 @@ const sorted = (xs: string[]) => [...xs].sort();
 describe('hand-off through the real hub', () => {
   it('a target crossing two cameras and back: exactly the expected pause/resume messages reach the phones, one continuous track reaches the robot', async () => {
     // 1 m/s (twice the Coordinator-only test) to keep the run short: r0c0 centre → r0c1 centre → back.
-    const world = new SimWorld({ rows: 1, cols: 2, startTimeMs: Date.now() + 1500, targets: [{ path: waypointsPath([[0, 0], [2.2, 0], [0, 0]], 1, 0.5) }] });
+    const world = new SimWorld({
+      rows: 1,
+      cols: 2,
+      startTimeMs: Date.now() + 1500,
+      targets: [
+        {
+          path: waypointsPath(
+            [
+              [0, 0],
+              [2.2, 0],
+              [0, 0],
+            ],
+            1,
+            0.5,
+          ),
+        },
+      ],
+    });
 
     let acked!: () => void;
-    const gridSet = new Promise<void>((r) => { acked = r; });
-    const dash = await client('dashboard', ADMIN, (m) => { if (m.type === 'ack' && m.requestId === 'g') acked(); });
+    const gridSet = new Promise<void>((r) => {
+      acked = r;
+    });
+    const dash = await client('dashboard', ADMIN, (m) => {
+      if (m.type === 'ack' && m.requestId === 'g') acked();
+    });
     dash.send(JSON.stringify({ type: 'setGrid', requestId: 'g', grid: world.grid() }));
     await gridSet;
 
     const poses: Pose[] = [];
-    const robot = await client('robot', hub.readToken, (m) => { if (m.type === 'poses') poses.push(...(m.targets as Pose[])); });
+    const robot = await client('robot', hub.readToken, (m) => {
+      if (m.type === 'poses') poses.push(...(m.targets as Pose[]));
+    });
     robot.send(JSON.stringify({ type: 'subscribe', targets: 'all' }));
 
     const commands: string[] = [];
-    const cams = world.cameras.map((c) => new WsCamera(world, c, { url: hub.wsUrl, token: ADMIN, onCommand: (type) => commands.push(`${type} ${c.slotId}`) }));
+    const cams = world.cameras.map(
+      (c) => new WsCamera(world, c, { url: hub.wsUrl, token: ADMIN, onCommand: (type) => commands.push(`${type} ${c.slotId}`) }),
+    );
     await Promise.all(cams.map((c) => c.connect()));
     await new Promise((r) => setTimeout(r, Math.max(0, world.startTimeMs - Date.now())));
     await playRealtime(world, cams, 6_500);
@@ -95,15 +145,26 @@ describe('hand-off through the real hub', () => {
     expect(gap).toBeLessThanOrEqual(2 * (1000 / 30) + 5);
     expect(poses.length).toBeGreaterThan(30 * 6);
     // Positions follow the truth (hub clock = sim clock here).
-    const err = poses.map((p) => { const t = world.truth(p.timeMs!)[0]!; return Math.hypot(p.position[0] - t[0], p.position[1] - t[1]); }).sort((a, b) => a - b);
+    const err = poses
+      .map((p) => {
+        const t = world.truth(p.timeMs!)[0]!;
+        return Math.hypot(p.position[0] - t[0], p.position[1] - t[1]);
+      })
+      .sort((a, b) => a - b);
     expect(err[Math.floor(err.length / 2)]).toBeLessThan(0.01);
     expect(poses.some((p) => p.cameras.length === 2)).toBe(true);
     expect(logLines.filter((l) => /error/i.test(l))).toEqual([]);
   }, 30_000);
 
-  it('tells the dashboard which camera\'s frames show the world late, and by how much', async () => {
+  it("tells the dashboard which camera's frames show the world late, and by how much", async () => {
     // a robot going back and forth through the overlap at 0.35 m/s; r0c1's frames show the world 120 ms late
-    const world = new SimWorld({ rows: 1, cols: 2, startTimeMs: Date.now() + 1500, sceneLagMs: { r0c1: 120 }, targets: [{ path: lineCrossingPath([0.8, 0], [1.4, 0], 0.35) }] });
+    const world = new SimWorld({
+      rows: 1,
+      cols: 2,
+      startTimeMs: Date.now() + 1500,
+      sceneLagMs: { r0c1: 120 },
+      targets: [{ path: lineCrossingPath([0.8, 0], [1.4, 0], 0.35) }],
+    });
     const r = await run(world, 8_000);
     expect(r.errors).toEqual([]);
     const lag = Object.fromEntries(r.cameras.map((c) => [c.slot, c.lag]));
@@ -131,8 +192,31 @@ describe('hand-off through the real hub', () => {
 
   it('two targets crossing different edges at once resume both neighbours; the last active camera is never paused', async () => {
     const world = new SimWorld({
-      rows: 1, cols: 3, startTimeMs: Date.now() + 2500,
-      targets: [{ path: waypointsPath([[2.2, 0.3], [0, 0.3]], 1, 0.5) }, { path: waypointsPath([[2.2, -0.3], [4.4, -0.3]], 1, 0.5) }],
+      rows: 1,
+      cols: 3,
+      startTimeMs: Date.now() + 2500,
+      targets: [
+        {
+          path: waypointsPath(
+            [
+              [2.2, 0.3],
+              [0, 0.3],
+            ],
+            1,
+            0.5,
+          ),
+        },
+        {
+          path: waypointsPath(
+            [
+              [2.2, -0.3],
+              [4.4, -0.3],
+            ],
+            1,
+            0.5,
+          ),
+        },
+      ],
     });
     const r = await run(world, 4_000);
     expect(r.errors).toEqual([]);

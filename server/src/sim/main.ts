@@ -28,7 +28,8 @@ const HELP = `Usage: npm run sim -- --hub URL --token TOKEN [options]
 function num(name: string, v: string | undefined, def: number, min: number, max: number, integer = false): number {
   if (v === undefined) return def;
   const n = Number(v);
-  if (!Number.isFinite(n) || n < min || n > max || (integer && !Number.isInteger(n))) throw new Error(`--${name} must be ${integer ? 'an integer' : 'a number'} from ${min} to ${max}, got ${JSON.stringify(v)}`);
+  if (!Number.isFinite(n) || n < min || n > max || (integer && !Number.isInteger(n)))
+    throw new Error(`--${name} must be ${integer ? 'an integer' : 'a number'} from ${min} to ${max}, got ${JSON.stringify(v)}`);
   return n;
 }
 
@@ -39,8 +40,13 @@ async function setGrid(url: string, token: string, grid: SetGrid['grid']): Promi
     ws.on('message', (data) => {
       const m = JSON.parse(String(data));
       if (m.type === 'welcome') ws.send(JSON.stringify({ type: 'setGrid', requestId: 'sim', grid } satisfies SetGrid));
-      else if (m.type === 'ack' && m.requestId === 'sim') { ws.close(); resolve(); }
-      else if (m.type === 'error') { ws.close(); reject(new Error(`setGrid refused: ${m.code}: ${m.message}`)); }
+      else if (m.type === 'ack' && m.requestId === 'sim') {
+        ws.close();
+        resolve();
+      } else if (m.type === 'error') {
+        ws.close();
+        reject(new Error(`setGrid refused: ${m.code}: ${m.message}`));
+      }
     });
     ws.on('error', reject);
   });
@@ -49,12 +55,27 @@ async function setGrid(url: string, token: string, grid: SetGrid['grid']): Promi
 async function main(): Promise<void> {
   const { values } = parseArgs({
     options: {
-      hub: { type: 'string' }, token: { type: 'string' }, rows: { type: 'string' }, cols: { type: 'string' }, targets: { type: 'string' },
-      path: { type: 'string' }, speed: { type: 'string' }, spacing: { type: 'string' }, height: { type: 'string' }, fps: { type: 'string' },
-      duration: { type: 'string' }, 'set-grid': { type: 'boolean' }, ids: { type: 'boolean' }, quiet: { type: 'boolean' }, help: { type: 'boolean', short: 'h' },
+      hub: { type: 'string' },
+      token: { type: 'string' },
+      rows: { type: 'string' },
+      cols: { type: 'string' },
+      targets: { type: 'string' },
+      path: { type: 'string' },
+      speed: { type: 'string' },
+      spacing: { type: 'string' },
+      height: { type: 'string' },
+      fps: { type: 'string' },
+      duration: { type: 'string' },
+      'set-grid': { type: 'boolean' },
+      ids: { type: 'boolean' },
+      quiet: { type: 'boolean' },
+      help: { type: 'boolean', short: 'h' },
     },
   });
-  if (values.help) { process.stdout.write(HELP); return; }
+  if (values.help) {
+    process.stdout.write(HELP);
+    return;
+  }
   if (!values.hub || !values.token) throw new Error('--hub and --token are required (see --help)');
   const rows = num('rows', values.rows, 1, 1, 32, true);
   const cols = num('cols', values.cols, 3, 1, 32, true);
@@ -64,21 +85,34 @@ async function main(): Promise<void> {
   const fps = num('fps', values.fps, 30, 1, 240);
   const duration = values.duration === undefined ? Infinity : num('duration', values.duration, 0, 0.1, 1e7);
   const spacing = (values.spacing ?? '2.2,1.6').split(',').map(Number) as [number, number];
-  if (spacing.length !== 2 || !spacing.every((x) => Number.isFinite(x) && x > 0)) throw new Error(`--spacing must be X,Y in metres, got ${values.spacing}`);
+  if (spacing.length !== 2 || !spacing.every((x) => Number.isFinite(x) && x > 0))
+    throw new Error(`--spacing must be X,Y in metres, got ${values.spacing}`);
   const kind = values.path ?? 'mixed';
   if (!['line', 'eight', 'walk', 'mixed'].includes(kind)) throw new Error(`--path must be line, eight, walk or mixed, got ${kind}`);
 
-  const maxX = (cols - 1) * spacing[0], minY = -(rows - 1) * spacing[1];
+  const maxX = (cols - 1) * spacing[0],
+    minY = -(rows - 1) * spacing[1];
   const paths: Path[] = [];
   for (let i = 0; i < nTargets; i++) {
     const k = kind === 'mixed' ? (['line', 'eight', 'walk'] as const)[i % 3] : kind;
     const row = i % rows;
     const y = -row * spacing[1] + 0.3 * ((i % 3) - 1);
     if (k === 'line') paths.push(lineCrossingPath([0, y], [maxX, y], speed));
-    else if (k === 'eight') paths.push(figureEightPath([maxX / 2, minY / 2], Math.max(maxX / 2, 0.5), Math.max(-minY / 2, 0.5), (4 * Math.max(maxX, 1)) / speed, i));
+    else if (k === 'eight')
+      paths.push(
+        figureEightPath([maxX / 2, minY / 2], Math.max(maxX / 2, 0.5), Math.max(-minY / 2, 0.5), (4 * Math.max(maxX, 1)) / speed, i),
+      );
     else paths.push(randomWalkPath(i + 1, { minX: -0.8, maxX: maxX + 0.8, minY: minY - 0.6, maxY: 0.6 }, speed));
   }
-  const world = new SimWorld({ rows, cols, spacingM: spacing, heightM: height, fps, targets: paths.map((path, i) => (values.ids ? { path, id: i } : { path })), startTimeMs: Date.now() });
+  const world = new SimWorld({
+    rows,
+    cols,
+    spacingM: spacing,
+    heightM: height,
+    fps,
+    targets: paths.map((path, i) => (values.ids ? { path, id: i } : { path })),
+    startTimeMs: Date.now(),
+  });
   if (values['set-grid']) await setGrid(values.hub, values.token, world.grid());
 
   const log = values.quiet ? undefined : (l: string) => console.log(`${new Date().toISOString().slice(11, 23)} ${l}`);
@@ -88,7 +122,9 @@ async function main(): Promise<void> {
 
   const t0 = Date.now();
   let stop = false;
-  process.on('SIGINT', () => { stop = true; });
+  process.on('SIGINT', () => {
+    stop = true;
+  });
   try {
     await playRealtime(world, cams, duration * 1000, () => stop);
   } catch (e) {
@@ -97,7 +133,9 @@ async function main(): Promise<void> {
   }
   for (const c of cams) c.close();
   const paused = world.cameras.filter((c) => c.paused).map((c) => c.slotId);
-  console.log(`sim: done after ${((Date.now() - t0) / 1000).toFixed(1)} s; ${cams.reduce((a, c) => a + c.sent, 0)} messages sent; paused now: ${paused.join(', ') || 'none'}`);
+  console.log(
+    `sim: done after ${((Date.now() - t0) / 1000).toFixed(1)} s; ${cams.reduce((a, c) => a + c.sent, 0)} messages sent; paused now: ${paused.join(', ') || 'none'}`,
+  );
 }
 
 main().catch((e: Error) => {

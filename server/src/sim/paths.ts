@@ -51,7 +51,12 @@ export function figureEightPath(centre: Vec2, halfWidthM: number, halfHeightM: n
 }
 
 /** Deterministic random walk inside [minX, maxX] × [minY, maxY], speed about `speedMps`, heading changes smoothly. */
-export function randomWalkPath(seed: number, bounds: { minX: number; maxX: number; minY: number; maxY: number }, speedMps: number, start?: Vec2): Path {
+export function randomWalkPath(
+  seed: number,
+  bounds: { minX: number; maxX: number; minY: number; maxY: number },
+  speedMps: number,
+  start?: Vec2,
+): Path {
   const rand = mulberry32(seed);
   const stepS = 0.01;
   const pts: Vec2[] = [start ?? [(bounds.minX + bounds.maxX) / 2, (bounds.minY + bounds.maxY) / 2]];
@@ -62,8 +67,14 @@ export function randomWalkPath(seed: number, bounds: { minX: number; maxX: numbe
       heading += (rand() - 0.5) * 0.3;
       let nx = x + Math.cos(heading) * speedMps * stepS;
       let ny = y + Math.sin(heading) * speedMps * stepS;
-      if (nx < bounds.minX || nx > bounds.maxX) { heading = Math.PI - heading; nx = Math.min(bounds.maxX, Math.max(bounds.minX, nx)); }
-      if (ny < bounds.minY || ny > bounds.maxY) { heading = -heading; ny = Math.min(bounds.maxY, Math.max(bounds.minY, ny)); }
+      if (nx < bounds.minX || nx > bounds.maxX) {
+        heading = Math.PI - heading;
+        nx = Math.min(bounds.maxX, Math.max(bounds.minX, nx));
+      }
+      if (ny < bounds.minY || ny > bounds.maxY) {
+        heading = -heading;
+        ny = Math.min(bounds.maxY, Math.max(bounds.minY, ny));
+      }
       pts.push([nx, ny]);
     }
   };
@@ -91,7 +102,6 @@ export function stillPath(p: Vec2): Path {
   return () => [p[0], p[1]];
 }
 
-
 /**
  * A robot's path: straight segments through `points`, each driven from a stop to a stop on a trapezoidal speed profile
  * (accelerate at `accelMps2` to `speedMps`, cruise, brake), as a differential-drive robot that turns in place does.
@@ -106,7 +116,8 @@ export function robotPath(points: Vec2[], speedMps: number, accelMps2: number, s
   for (let i = 1; i < points.length; i++) {
     const len = Math.hypot(points[i][0] - points[i - 1][0], points[i][1] - points[i - 1][1]);
     // peak speed v (cruise when the segment is long enough), time to reach it ta
-    const v = Math.min(speedMps, Math.sqrt(len * accelMps2)), ta = v / accelMps2;
+    const v = Math.min(speedMps, Math.sqrt(len * accelMps2)),
+      ta = v / accelMps2;
     const dur = len > 0 ? 2 * ta + (len - v * ta) / v : 0;
     segs.push({ t0: t, dur, len, v, ta });
     t += dur;
@@ -120,7 +131,10 @@ export function robotPath(points: Vec2[], speedMps: number, accelMps2: number, s
       let d: number;
       if (u < s.ta) d = 0.5 * accelMps2 * u * u;
       else if (u < s.dur - s.ta) d = 0.5 * s.v * s.ta + s.v * (u - s.ta);
-      else { const r = s.dur - u; d = s.len - 0.5 * accelMps2 * r * r; }
+      else {
+        const r = s.dur - u;
+        d = s.len - 0.5 * accelMps2 * r * r;
+      }
       const f = s.len > 0 ? d / s.len : 1;
       return [points[i][0] + f * (points[i + 1][0] - points[i][0]), points[i][1] + f * (points[i + 1][1] - points[i][1])];
     }

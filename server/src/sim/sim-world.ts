@@ -1,95 +1,19 @@
 // Virtual cameras in a grid looking straight down at targets moving on the floor; each produces what a phone would send.
-import { computeEdgeDistances, parseSlotId, slotId as slotIdOf, type CameraModel, type Detections, type DetectedTarget, type GridConfig, type Pause, type Resume, type Status } from '@roundel/protocol';
+import {
+  computeEdgeDistances,
+  parseSlotId,
+  slotId as slotIdOf,
+  type Detections,
+  type DetectedTarget,
+  type GridConfig,
+  type Pause,
+  type Resume,
+  type Status,
+} from '@roundel/protocol';
 import { mulberry32 } from '@roundel/geometry';
-import type { Path } from './paths.ts';
+import { DEFAULT_SIM_CAMERA, type SimCamera, type SimMessage, type SimOptions, type SimTarget } from './sim-types.ts';
 
-export interface SimTarget {
-  path: Path;
-  /** Marker id the phone would decode (omit for plain roundels). */
-  id?: number;
-}
-
-export interface SimOptions {
-  rows: number;
-  cols: number;
-  /** Distance between neighbouring cameras [x, y], metres (default [2.2, 1.6]: 0.36 m / 0.32 m overlap with the default camera). */
-  spacingM?: [number, number];
-  /** Camera height above the floor, metres (default 2). */
-  heightM?: number;
-  /** Camera model of every camera (default 640 × 480, f = 500 px, no distortion: 2.56 m × 1.92 m footprint at 2 m). */
-  camera?: CameraModel;
-  targets: SimTarget[];
-  /** Frames per second of each running camera (default 30). */
-  fps?: number;
-  /** 1-sigma pixel noise on the centre (default 0.1 px). */
-  noisePx?: number;
-  /** Marker outer diameter, metres (default 0.122). */
-  outerDiameterM?: number;
-  /** Per-frame probability that a visible target is missed (default 0). */
-  missRate?: number;
-  /** Camera clocks are offset from the hub by up to ± this, ms (default 0 = synchronised). */
-  clockOffsetSpreadMs?: number;
-  /** Frames of different cameras are captured at random phases within a frame (default true). */
-  randomPhase?: boolean;
-  /** Processing time per frame, ms (default 5), and network delay camera → hub, ms (default 1). */
-  processingMs?: number;
-  networkMs?: number;
-  /** Paused cameras send `status` this often, ms (default 1000). */
-  statusIntervalMs?: number;
-  /** Hub clock at t = 0, ms (default 1_000_000). */
-  startTimeMs?: number;
-  seed?: number;
-  /** Cameras report no camera-frame position (positionCam/stdM null), as an uncalibrated phone does (default false). */
-  uncalibrated?: boolean;
-  /** Cameras start paused instead of searching (default false). */
-  startPaused?: boolean;
-  /** Slots left empty (no camera). */
-  omitSlots?: string[];
-  /**
-   * Unknown placement errors: each camera's TRUE pose differs from the nominal grid by a yaw (about the vertical) and a
-   * floor offset; detections are rendered from the true poses while grid() stays nominal. Random (own seed) unless
-   * `perSlot` gives them.
-   */
-  placementErrors?: { maxYawDeg?: number; maxPositionM?: number; seed?: number; perSlot?: Record<string, { yawDeg: number; dxM: number; dyM: number }> };
-  /**
-   * 'simple' (default): centre pixel noise `noisePx`, range noise from the marker's size. 'geometry': the detector's
-   * predicted-error model (@roundel/geometry ellipseToPose stdM) with `edgeNoisePx` per edge pixel — range and bearing
-   * errors grow with the distance, so off-centre (oblique) views are worse; stdM reports the same prediction.
-   */
-  noiseModel?: 'simple' | 'geometry';
-  /** 1-σ noise of each edge pixel for noiseModel 'geometry' (default 0.3 px). */
-  edgeNoisePx?: number;
-  /**
-   * Per slot: its frames show the world this many ms before the capture time they report (a camera whose timestamps run
-   * late: a pipeline latency the phone does not know of, or a fake camera's file player that fell behind).
-   */
-  sceneLagMs?: Record<string, number>;
-}
-
-export interface SimCamera {
-  cameraId: string;
-  slotId: string;
-  row: number;
-  col: number;
-  /** TRUE world position of the camera centre; the camera looks straight down (image u = world x, image v = world −y, rotated by yawRad). */
-  positionM: [number, number, number];
-  /** TRUE yaw about the vertical, radians (0 = nominal orientation). */
-  yawRad: number;
-  /** Position the grid (the hub) assumes. */
-  nominalPositionM: [number, number, number];
-  model: CameraModel;
-  paused: boolean;
-  clockOffsetMs: number;
-  phaseMs: number;
-  frameId: number;
-  lastStatusMs: number;
-  statusDue: boolean;
-}
-
-/** One message a virtual camera sends, with the hub time at which the hub receives it. */
-export interface SimMessage { cameraId: string; slotId: string; receiveTimeMs: number; message: Detections | Status }
-
-export const DEFAULT_SIM_CAMERA: CameraModel = Object.freeze({ width: 640, height: 480, fx: 500, fy: 500, cx: 319.5, cy: 239.5, k1: 0, k2: 0, p1: 0, p2: 0, k3: 0 });
+export { DEFAULT_SIM_CAMERA, type SimCamera, type SimMessage, type SimOptions, type SimTarget };
 
 export class SimWorld {
   readonly cameras: SimCamera[] = [];
@@ -105,7 +29,8 @@ export class SimWorld {
 
   constructor(opts: SimOptions) {
     for (const k of ['rows', 'cols'] as const)
-      if (!Number.isInteger(opts[k]) || opts[k] < 1 || opts[k] > 32) throw new Error(`sim: ${k} must be an integer in [1, 32], got ${opts[k]}`);
+      if (!Number.isInteger(opts[k]) || opts[k] < 1 || opts[k] > 32)
+        throw new Error(`sim: ${k} must be an integer in [1, 32], got ${opts[k]}`);
     this.opts = opts;
     this.fps = opts.fps ?? 30;
     if (!(this.fps > 0 && this.fps <= 240)) throw new Error(`sim: fps must be in (0, 240], got ${this.fps}`);
@@ -117,7 +42,8 @@ export class SimWorld {
       const at = parseSlotId(slot);
       if (!at || at.row >= opts.rows || at.col >= opts.cols)
         throw new Error(`sim: sceneLagMs key "${slot}" is not a slot of the ${opts.rows} × ${opts.cols} grid`);
-      if (typeof lag !== 'number' || !Number.isFinite(lag) || Math.abs(lag) > 10_000) throw new Error(`sim: sceneLagMs.${slot} must be a number of ms in [-10000, 10000], got ${lag}`);
+      if (typeof lag !== 'number' || !Number.isFinite(lag) || Math.abs(lag) > 10_000)
+        throw new Error(`sim: sceneLagMs.${slot} must be a number of ms in [-10000, 10000], got ${lag}`);
     }
     this.rand = mulberry32(opts.seed ?? 1);
     const model = opts.camera ?? DEFAULT_SIM_CAMERA;
@@ -133,16 +59,25 @@ export class SimWorld {
         let err = { yawDeg: 0, dxM: 0, dyM: 0 };
         if (pe?.perSlot?.[slotId]) err = pe.perSlot[slotId];
         else if (pe) {
-          const maxYaw = pe.maxYawDeg ?? 1, maxPos = (pe.maxPositionM ?? 0.01) / Math.SQRT2;
+          const maxYaw = pe.maxYawDeg ?? 1,
+            maxPos = (pe.maxPositionM ?? 0.01) / Math.SQRT2;
           err = { yawDeg: (peRand() * 2 - 1) * maxYaw, dxM: (peRand() * 2 - 1) * maxPos, dyM: (peRand() * 2 - 1) * maxPos };
         }
         const cam: SimCamera = {
-          cameraId: `sim-${slotId}`, slotId, row: r, col: c,
-          positionM: [nominal[0] + err.dxM, nominal[1] + err.dyM, nominal[2]], yawRad: (err.yawDeg * Math.PI) / 180, nominalPositionM: nominal, model,
+          cameraId: `sim-${slotId}`,
+          slotId,
+          row: r,
+          col: c,
+          positionM: [nominal[0] + err.dxM, nominal[1] + err.dyM, nominal[2]],
+          yawRad: (err.yawDeg * Math.PI) / 180,
+          nominalPositionM: nominal,
+          model,
           paused: opts.startPaused ?? false,
           clockOffsetMs: spread ? (this.rand() * 2 - 1) * spread : 0,
           phaseMs: (opts.randomPhase ?? true) ? this.rand() * this.frameMs : 0,
-          frameId: 0, lastStatusMs: -Infinity, statusDue: true,
+          frameId: 0,
+          lastStatusMs: -Infinity,
+          statusDue: true,
         };
         this.cameras.push(cam);
         this.byId.set(cam.cameraId, cam);
@@ -157,7 +92,8 @@ export class SimWorld {
   /** TRUE `world ← camera` pose of a camera (R row-major, camera optical frame: x right, y down, z forward). */
   trueWorldFromCamera(cameraId: string): { R: number[]; t: [number, number, number] } {
     const cam = this.camera(cameraId);
-    const c = Math.cos(cam.yawRad), s = Math.sin(cam.yawRad);
+    const c = Math.cos(cam.yawRad),
+      s = Math.sin(cam.yawRad);
     // Rz(yaw) · diag(1, −1, −1)
     return { R: [c, s, 0, s, -c, 0, 0, 0, -1], t: [...cam.positionM] };
   }
@@ -169,10 +105,12 @@ export class SimWorld {
   truthInOriginFrame(timeMs: number, originSlot = 'r0c0'): ([number, number] | null)[] {
     const o = this.cameras.find((c) => c.slotId === originSlot);
     if (!o) throw new Error(`sim: no camera in ${originSlot}`);
-    const c = Math.cos(o.yawRad), s = Math.sin(o.yawRad);
+    const c = Math.cos(o.yawRad),
+      s = Math.sin(o.yawRad);
     return this.truth(timeMs).map((p) => {
       if (!p) return null;
-      const dx = p[0] - o.positionM[0], dy = p[1] - o.positionM[1];
+      const dx = p[0] - o.positionM[0],
+        dy = p[1] - o.positionM[1];
       return [c * dx + s * dy + o.nominalPositionM[0], -s * dx + c * dy + o.nominalPositionM[1]];
     });
   }
@@ -185,8 +123,12 @@ export class SimWorld {
   }
 
   /** Hub time of the start of the current frame. */
-  get timeMs(): number { return this.startTimeMs + this.frame * this.frameMs; }
-  get frameIndex(): number { return this.frame; }
+  get timeMs(): number {
+    return this.startTimeMs + this.frame * this.frameMs;
+  }
+  get frameIndex(): number {
+    return this.frame;
+  }
 
   /** True target positions at hub time `timeMs` (null = hidden). */
   truth(timeMs: number): ([number, number] | null)[] {
@@ -196,8 +138,14 @@ export class SimWorld {
   /** A camera obeys a hub command (from its next frame on); it reports its new state in a status message. */
   apply(id: string, message: Pause | Resume | { type: string }): void {
     const cam = this.camera(id);
-    if (message.type === 'pause' && !cam.paused) { cam.paused = true; cam.statusDue = true; }
-    if (message.type === 'resume' && cam.paused) { cam.paused = false; cam.statusDue = true; }
+    if (message.type === 'pause' && !cam.paused) {
+      cam.paused = true;
+      cam.statusDue = true;
+    }
+    if (message.type === 'resume' && cam.paused) {
+      cam.paused = false;
+      cam.statusDue = true;
+    }
   }
 
   /** Advance one frame period; returns every message sent in it, sorted by hub receive time. */
@@ -215,7 +163,12 @@ export class SimWorld {
         out.push({ cameraId: cam.cameraId, slotId: cam.slotId, receiveTimeMs: captureHubMs + net, message: this.status(cam) });
       }
       if (cam.paused) continue;
-      out.push({ cameraId: cam.cameraId, slotId: cam.slotId, receiveTimeMs: captureHubMs + proc + net, message: this.detect(cam, captureHubMs, proc) });
+      out.push({
+        cameraId: cam.cameraId,
+        slotId: cam.slotId,
+        receiveTimeMs: captureHubMs + proc + net,
+        message: this.detect(cam, captureHubMs, proc),
+      });
     }
     this.frame++;
     out.sort((a, b) => a.receiveTimeMs - b.receiveTimeMs);
@@ -224,13 +177,18 @@ export class SimWorld {
 
   private status(cam: SimCamera): Status {
     return {
-      type: 'status', state: cam.paused ? 'paused' : 'active', fps: cam.paused ? 0 : this.fps, msPerFrame: cam.paused ? 0 : (this.opts.processingMs ?? 5),
-      resolution: { width: cam.model.width, height: cam.model.height }, battery: { level: 0.8, charging: false },
+      type: 'status',
+      state: cam.paused ? 'paused' : 'active',
+      fps: cam.paused ? 0 : this.fps,
+      msPerFrame: cam.paused ? 0 : (this.opts.processingMs ?? 5),
+      resolution: { width: cam.model.width, height: cam.model.height },
+      battery: { level: 0.8, charging: false },
     };
   }
 
   private gauss(): number {
-    const u = 1 - this.rand(), v = this.rand();
+    const u = 1 - this.rand(),
+      v = this.rand();
     return Math.sqrt(-2 * Math.log(u)) * Math.cos(2 * Math.PI * v);
   }
 
@@ -250,17 +208,29 @@ export class SimWorld {
     const e1n = Math.hypot(u[2], u[0]);
     const e1: [number, number, number] = [u[2] / e1n, 0, -u[0] / e1n];
     const e2: [number, number, number] = [u[1] * e1[2] - u[2] * e1[1], u[2] * e1[0] - u[0] * e1[2], u[0] * e1[1] - u[1] * e1[0]];
-    const g0 = this.gauss() * sRange, g1 = this.gauss() * sLat, g2 = this.gauss() * sLat;
+    const g0 = this.gauss() * sRange,
+      g1 = this.gauss() * sLat,
+      g2 = this.gauss() * sLat;
     const pos: [number, number, number] = [0, 1, 2].map((k) => P[k] + g0 * u[k] + g1 * e1[k] + g2 * e2[k]) as [number, number, number];
     const std = [0, 1, 2].map((k) => Math.sqrt(sRange ** 2 * u[k] ** 2 + sLat ** 2 * (1 - u[k] ** 2))) as [number, number, number];
-    const uu = (m.fx * pos[0]) / pos[2] + m.cx, vv = (m.fy * pos[1]) / pos[2] + m.cy;
+    const uu = (m.fx * pos[0]) / pos[2] + m.cx,
+      vv = (m.fy * pos[1]) / pos[2] + m.cy;
     const ellipse = { cx: uu, cy: vv, a: rPx, b: rPx, angle: 0 };
     const t: DetectedTarget = {
-      ellipse, u: uu, v: vv,
-      positionCam: pos, normalCam: [0, 0, -1], stdM: std,
-      edgeDistances: computeEdgeDistances(ellipse, m.width, m.height), score: 0.95,
+      ellipse,
+      u: uu,
+      v: vv,
+      positionCam: pos,
+      normalCam: [0, 0, -1],
+      stdM: std,
+      edgeDistances: computeEdgeDistances(ellipse, m.width, m.height),
+      score: 0.95,
     };
-    if (this.opts.uncalibrated) { t.positionCam = null; t.stdM = null; t.normalCam = null; }
+    if (this.opts.uncalibrated) {
+      t.positionCam = null;
+      t.stdM = null;
+      t.normalCam = null;
+    }
     const id = this.opts.targets[index].id;
     if (id !== undefined) t.id = id;
     return t;
@@ -276,40 +246,57 @@ export class SimWorld {
     truth.forEach((p, i) => {
       if (!p) return;
       // Camera frame of a downward camera yawed by yawRad: x = c·dx + s·dy, y = s·dx − c·dy, z = height (marker on the floor).
-      const dx = p[0] - cam.positionM[0], dy = p[1] - cam.positionM[1];
-      const cy = Math.cos(cam.yawRad), sy = Math.sin(cam.yawRad);
-      const x = cy * dx + sy * dy, y = sy * dx - cy * dy, z = cam.positionM[2];
+      const dx = p[0] - cam.positionM[0],
+        dy = p[1] - cam.positionM[1];
+      const cy = Math.cos(cam.yawRad),
+        sy = Math.sin(cam.yawRad);
+      const x = cy * dx + sy * dy,
+        y = sy * dx - cy * dy,
+        z = cam.positionM[2];
       const rPx = (m.fx * radiusM) / z;
-      const u0 = (m.fx * x) / z + m.cx, v0 = (m.fy * y) / z + m.cy;
+      const u0 = (m.fx * x) / z + m.cx,
+        v0 = (m.fy * y) / z + m.cy;
       const margin = 2;
-      if (u0 - rPx - margin < -0.5 || u0 + rPx + margin > m.width - 0.5 || v0 - rPx - margin < -0.5 || v0 + rPx + margin > m.height - 0.5) return;
+      if (u0 - rPx - margin < -0.5 || u0 + rPx + margin > m.width - 0.5 || v0 - rPx - margin < -0.5 || v0 + rPx + margin > m.height - 0.5)
+        return;
       if (this.opts.missRate && this.rand() < this.opts.missRate) return;
       if (this.opts.noiseModel === 'geometry') {
         targets.push(this.geometryTarget(cam, [x, y, z], rPx, i));
         return;
       }
-      const u = u0 + noise * this.gauss(), v = v0 + noise * this.gauss();
+      const u = u0 + noise * this.gauss(),
+        v = v0 + noise * this.gauss();
       const sLat = (z * Math.max(noise, 1e-3)) / m.fx;
       const sZ = (z * Math.max(noise, 1e-3)) / rPx;
       const zN = z + sZ * this.gauss();
       const ellipse = { cx: u, cy: v, a: rPx, b: rPx, angle: 0 };
       const t: DetectedTarget = {
         ellipse,
-        u, v,
+        u,
+        v,
         positionCam: [((u - m.cx) * zN) / m.fx, ((v - m.cy) * zN) / m.fy, zN],
         normalCam: [0, 0, -1],
         stdM: [sLat, sLat, sZ],
         edgeDistances: computeEdgeDistances(ellipse, m.width, m.height),
         score: 0.95,
       };
-      if (this.opts.uncalibrated) { t.positionCam = null; t.stdM = null; t.normalCam = null; }
+      if (this.opts.uncalibrated) {
+        t.positionCam = null;
+        t.stdM = null;
+        t.normalCam = null;
+      }
       const id = this.opts.targets[i].id;
       if (id !== undefined) t.id = id;
       targets.push(t);
     });
     return {
-      type: 'detections', frameId: cam.frameId++, captureTimeMs: captureHubMs + cam.clockOffsetMs,
-      frameWidth: m.width, frameHeight: m.height, processingMs, targets,
+      type: 'detections',
+      frameId: cam.frameId++,
+      captureTimeMs: captureHubMs + cam.clockOffsetMs,
+      frameWidth: m.width,
+      frameHeight: m.height,
+      processingMs,
+      targets,
     };
   }
 }

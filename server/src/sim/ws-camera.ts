@@ -32,10 +32,18 @@ export class WsCamera {
   sent = 0;
   errors: string[] = [];
   /** Given by the hub at the first welcome; kept per hub URL and device for later WsCameras of the same phone. */
-  private get deviceSecret(): string | undefined { return secrets.get(`${this.opts.url} ${this.cam.cameraId}`); }
-  private set deviceSecret(v: string | undefined) { if (v) secrets.set(`${this.opts.url} ${this.cam.cameraId}`, v); }
+  private get deviceSecret(): string | undefined {
+    return secrets.get(`${this.opts.url} ${this.cam.cameraId}`);
+  }
+  private set deviceSecret(v: string | undefined) {
+    if (v) secrets.set(`${this.opts.url} ${this.cam.cameraId}`, v);
+  }
 
-  constructor(private readonly world: SimWorld, cam: SimCamera, private readonly opts: WsCameraOptions) {
+  constructor(
+    private readonly world: SimWorld,
+    cam: SimCamera,
+    private readonly opts: WsCameraOptions,
+  ) {
     this.cam = cam;
   }
 
@@ -46,7 +54,15 @@ export class WsCamera {
       this.ws = ws;
       let settled = false;
       ws.on('open', () => {
-        const hello: Hello = { type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: this.opts.token, deviceId: this.cam.cameraId, slot: this.cam.slotId, name: `sim ${this.cam.slotId}` };
+        const hello: Hello = {
+          type: 'hello',
+          protocolVersion: PROTOCOL_VERSION,
+          role: 'camera',
+          token: this.opts.token,
+          deviceId: this.cam.cameraId,
+          slot: this.cam.slotId,
+          name: `sim ${this.cam.slotId}`,
+        };
         // Like the camera app's storage: the secret of the first welcome proves the deviceId on every reconnect.
         if (this.deviceSecret) hello.deviceSecret = this.deviceSecret;
         ws.send(JSON.stringify(hello));
@@ -63,27 +79,44 @@ export class WsCamera {
         if (m.type === 'welcome') {
           this.ready = true;
           if (m.deviceSecret) this.deviceSecret = m.deviceSecret;
-          if (m.slot && m.slot !== this.cam.slotId) this.opts.log?.(`${this.cam.cameraId}: hub put me in ${m.slot}, not ${this.cam.slotId}`);
-          if (!settled) { settled = true; resolve(); }
+          if (m.slot && m.slot !== this.cam.slotId)
+            this.opts.log?.(`${this.cam.cameraId}: hub put me in ${m.slot}, not ${this.cam.slotId}`);
+          if (!settled) {
+            settled = true;
+            resolve();
+          }
         } else if (m.type === 'error') {
           this.errors.push(`${m.code}: ${m.message}`);
           this.opts.log?.(`${this.cam.cameraId}: error ${m.code}: ${m.message}`);
-          if (!settled) { settled = true; reject(new Error(`${this.cam.slotId}: ${m.code}: ${m.message}`)); }
+          if (!settled) {
+            settled = true;
+            reject(new Error(`${this.cam.slotId}: ${m.code}: ${m.message}`));
+          }
         } else if (m.type === 'pause' || m.type === 'resume') {
           this.world.apply(this.cam.cameraId, m);
           this.opts.onCommand?.(m.type, m.reason);
           this.opts.log?.(`${this.cam.slotId}: ${m.type} (${m.reason})`);
         }
       });
-      ws.on('error', (e) => { if (!settled) { settled = true; reject(e); } });
+      ws.on('error', (e) => {
+        if (!settled) {
+          settled = true;
+          reject(e);
+        }
+      });
       ws.on('close', (code, reason) => {
         this.ready = false;
-        if (!settled) { settled = true; reject(new Error(`${this.cam.slotId}: closed ${code} ${String(reason)}`)); }
+        if (!settled) {
+          settled = true;
+          reject(new Error(`${this.cam.slotId}: closed ${code} ${String(reason)}`));
+        }
       });
     });
   }
 
-  get open(): boolean { return this.ready && this.ws?.readyState === WebSocket.OPEN; }
+  get open(): boolean {
+    return this.ready && this.ws?.readyState === WebSocket.OPEN;
+  }
 
   /** Sends one message (checked against the protocol schema in debug builds of the sim only). */
   send(message: CameraToHub): void {
@@ -92,16 +125,25 @@ export class WsCamera {
     this.sent++;
   }
 
-  ping(clientTimeMs: number): void { this.send({ type: 'ping', clientTimeMs }); }
+  ping(clientTimeMs: number): void {
+    this.send({ type: 'ping', clientTimeMs });
+  }
 
-  close(): void { this.ws?.close(); }
+  close(): void {
+    this.ws?.close();
+  }
 }
 
 /**
  * Plays `world` in real time over `cams` for `durationMs`: each message is sent when its hub receive time has come
  * (world time = wall clock; build the world with startTimeMs: Date.now()). Pings every second.
  */
-export async function playRealtime(world: SimWorld, cams: WsCamera[], durationMs: number, shouldStop: () => boolean = () => false): Promise<void> {
+export async function playRealtime(
+  world: SimWorld,
+  cams: WsCamera[],
+  durationMs: number,
+  shouldStop: () => boolean = () => false,
+): Promise<void> {
   const byId = new Map(cams.map((c) => [c.cam.cameraId, c]));
   const t0 = Date.now();
   let lastPing = 0;

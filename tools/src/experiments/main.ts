@@ -15,7 +15,13 @@ const USAGE = `usage: npm run experiments -- [--out DIR] [--quick] [--no-browser
   --no-browser   skip the camera app in Chromium (Table 6.2's camera row)
   --seed N       placement-error seed of the precision scene (default 2)`;
 
-export interface Options { out: string; quick: boolean; browser: boolean; seed: number; replot?: boolean }
+export interface Options {
+  out: string;
+  quick: boolean;
+  browser: boolean;
+  seed: number;
+  replot?: boolean;
+}
 
 export function parseArgs(argv: string[]): Options {
   const o: Options = { out: 'report', quick: false, browser: true, seed: 2 };
@@ -40,55 +46,110 @@ export function parseArgs(argv: string[]): Options {
 }
 
 const COLOURS: Record<string, string> = { r0c0: '#1f77b4', r0c1: '#d62728', both: '#2ca02c' };
-const f1 = (x: number) => x.toFixed(1), f2 = (x: number) => x.toFixed(2);
-const pct = (xs: number[], p: number) => { const s = [...xs].sort((a, b) => a - b); return s[Math.min(s.length - 1, Math.max(0, Math.ceil((p / 100) * s.length) - 1))] ?? NaN; };
+const f1 = (x: number) => x.toFixed(1),
+  f2 = (x: number) => x.toFixed(2);
+const pct = (xs: number[], p: number) => {
+  const s = [...xs].sort((a, b) => a - b);
+  return s[Math.min(s.length - 1, Math.max(0, Math.ceil((p / 100) * s.length) - 1))] ?? NaN;
+};
 
 function table62(rows: TimingRow[], browser: BrowserRow[]): string {
   const head = `| | ${rows.map((r) => `${r.width} × ${r.height}`).join(' | ')} |\n|---|${rows.map(() => '---').join('|')}|\n`;
-  const cam = `| Camera app in Chromium (fake camera at 30 fps), fps processed | ${rows.map((r) => { const b = browser.find((x) => x.width === r.width && x.height === r.height); return b ? `${f1(b.fps)} (${f2(b.msPerFrame.median)} ms/frame)` : '–'; }).join(' | ')} |\n`;
+  const cam = `| Camera app in Chromium (fake camera at 30 fps), fps processed | ${rows
+    .map((r) => {
+      const b = browser.find((x) => x.width === r.width && x.height === r.height);
+      return b ? `${f1(b.fps)} (${f2(b.msPerFrame.median)} ms/frame)` : '–';
+    })
+    .join(' | ')} |\n`;
   const files = `| Rendered frames, Node + wasm (detect + locate), tracking: fps mean ± σ (median ms) | ${rows.map((r) => `${r.fps.mean.toFixed(0)} ± ${r.fps.std.toFixed(0)} (${f2(r.msPerFrame.median)} ms)`).join(' | ')} |\n`;
   const search = `| Same frames, tracking off (every frame searched): fps mean ± σ (median ms) | ${rows.map((r) => `${r.searchFps.mean.toFixed(0)} ± ${r.searchFps.std.toFixed(0)} (${f2(r.searchMs.median)} ms)`).join(' | ')} |\n`;
   return head + cam + files + search;
 }
 
 function fig61(rows: TimingRow[]): string {
-  return bars(rows.map((r) => ({
-    label: `${r.width}×${r.height}`,
-    bars: [
-      { name: 'smooth motion (tracked)', colour: '#1f77b4', mean: r.msPerFrame.mean, std: r.msPerFrame.std },
-      { name: 'jumpy: frame of the jump (every 4th)', colour: '#d62728', mean: r.jumpMs.mean, std: r.jumpMs.std },
-      { name: 'jumpy: the frame after it', colour: '#ff9896', mean: r.afterJumpMs.mean, std: r.afterJumpMs.std },
-      { name: 'jumpy: the other two', colour: '#9467bd', mean: r.trackedMs.mean, std: r.trackedMs.std },
-      { name: 'every frame searched (tracking off)', colour: '#7f7f7f', mean: r.searchMs.mean, std: r.searchMs.std },
-    ],
-  })), { title: 'Fig 6.1 — processing time with interrupted tracking', xLabel: 'resolution', yLabel: 'ms per frame (mean ± σ)' });
+  return bars(
+    rows.map((r) => ({
+      label: `${r.width}×${r.height}`,
+      bars: [
+        { name: 'smooth motion (tracked)', colour: '#1f77b4', mean: r.msPerFrame.mean, std: r.msPerFrame.std },
+        { name: 'jumpy: frame of the jump (every 4th)', colour: '#d62728', mean: r.jumpMs.mean, std: r.jumpMs.std },
+        { name: 'jumpy: the frame after it', colour: '#ff9896', mean: r.afterJumpMs.mean, std: r.afterJumpMs.std },
+        { name: 'jumpy: the other two', colour: '#9467bd', mean: r.trackedMs.mean, std: r.trackedMs.std },
+        { name: 'every frame searched (tracking off)', colour: '#7f7f7f', mean: r.searchMs.mean, std: r.searchMs.std },
+      ],
+    })),
+    { title: 'Fig 6.1 — processing time with interrupted tracking', xLabel: 'resolution', yLabel: 'ms per frame (mean ± σ)' },
+  );
 }
 
 function fig62(h: HandoffRun): string {
-  const series: Series[] = ['r0c0', 'r0c1'].map((slot) => ({ name: `camera ${slot}`, colour: COLOURS[slot], style: 'dots', radius: 2.2, points: h.frames.filter((f) => f.slot === slot).map((f) => [f.order, f.ms] as [number, number]) }));
+  const series: Series[] = ['r0c0', 'r0c1'].map((slot) => ({
+    name: `camera ${slot}`,
+    colour: COLOURS[slot],
+    style: 'dots',
+    radius: 2.2,
+    points: h.frames.filter((f) => f.slot === slot).map((f) => [f.order, f.ms] as [number, number]),
+  }));
   const orderAt = (t: number) => h.frames.findIndex((f) => f.atMs >= t);
-  const marks = h.events.filter((e) => e.kind === 'pause' || e.kind === 'resume').map((e) => ({ x: Math.max(0, orderAt(e.timeMs)), label: `${e.kind} ${e.camera}`, colour: e.kind === 'resume' ? '#2ca02c' : '#999' }));
-  return chart(series, { title: 'Fig 6.2 — processing time per frame, in order of arrival at the hub', xLabel: 'frame (arrival order at the hub)', yLabel: 'detect + locate, ms', marks, width: 900 });
+  const marks = h.events
+    .filter((e) => e.kind === 'pause' || e.kind === 'resume')
+    .map((e) => ({ x: Math.max(0, orderAt(e.timeMs)), label: `${e.kind} ${e.camera}`, colour: e.kind === 'resume' ? '#2ca02c' : '#999' }));
+  return chart(series, {
+    title: 'Fig 6.2 — processing time per frame, in order of arrival at the hub',
+    xLabel: 'frame (arrival order at the hub)',
+    yLabel: 'detect + locate, ms',
+    marks,
+    width: 900,
+  });
 }
 
 function fig63(p: PrecisionRun, which: 'nominal' | 'registered'): string {
   const nodes = p.registered.nodes.length && which === 'registered' ? p.registered.nodes : p.nominal.nodes;
   const scale = 20;
-  const series: Series[] = ['r0c0', 'r0c1'].map((slot) => ({ name: `camera ${slot} (errors ×${scale})`, colour: COLOURS[slot], radius: 1.8, points: nodes.filter((n) => n.slot === slot).map((n) => n.truth) }));
-  const arrows = nodes.map((n) => ({ from: n.truth, to: [n.truth[0] + scale * (n.measured[0] - n.truth[0]), n.truth[1] + scale * (n.measured[1] - n.truth[1])] as [number, number], colour: COLOURS[n.slot] }));
-  return chart(series, { title: `Fig 6.3 — error at each floor-grid node (${which === 'nominal' ? 'nominal camera placement' : 'after automatic registration'})`, xLabel: 'x, m (hub frame)', yLabel: 'y, m', equal: true, arrows, width: 900, height: 480 });
+  const series: Series[] = ['r0c0', 'r0c1'].map((slot) => ({
+    name: `camera ${slot} (errors ×${scale})`,
+    colour: COLOURS[slot],
+    radius: 1.8,
+    points: nodes.filter((n) => n.slot === slot).map((n) => n.truth),
+  }));
+  const arrows = nodes.map((n) => ({
+    from: n.truth,
+    to: [n.truth[0] + scale * (n.measured[0] - n.truth[0]), n.truth[1] + scale * (n.measured[1] - n.truth[1])] as [number, number],
+    colour: COLOURS[n.slot],
+  }));
+  return chart(series, {
+    title: `Fig 6.3 — error at each floor-grid node (${which === 'nominal' ? 'nominal camera placement' : 'after automatic registration'})`,
+    xLabel: 'x, m (hub frame)',
+    yLabel: 'y, m',
+    equal: true,
+    arrows,
+    width: 900,
+    height: 480,
+  });
 }
 
 function fig64(p: PrecisionRun): string {
   const pts = (line: PrecisionRun['nominal']['line'], key: string) => {
     const out: Series[] = [];
     const light: Record<string, string> = { [COLOURS.r0c0]: '#9ecae1', [COLOURS.r0c1]: '#fc9272', [COLOURS.both]: '#a1d99b' };
-    for (const [name, pred, colour] of [['r0c0 only', (s: string[]) => s.join() === 'r0c0', COLOURS.r0c0], ['r0c1 only', (s: string[]) => s.join() === 'r0c1', COLOURS.r0c1], ['both (fused)', (s: string[]) => s.length > 1, COLOURS.both]] as const)
-      out.push({ name: `${key}: ${name}`, colour: key === 'nominal grid' ? light[colour] : colour, radius: key === 'nominal grid' ? 1.5 : 2.2, points: line.filter((x) => pred(x.slots)).map((x) => [x.x, x.acrossM * 1000] as [number, number]) });
+    for (const [name, pred, colour] of [
+      ['r0c0 only', (s: string[]) => s.join() === 'r0c0', COLOURS.r0c0],
+      ['r0c1 only', (s: string[]) => s.join() === 'r0c1', COLOURS.r0c1],
+      ['both (fused)', (s: string[]) => s.length > 1, COLOURS.both],
+    ] as const)
+      out.push({
+        name: `${key}: ${name}`,
+        colour: key === 'nominal grid' ? light[colour] : colour,
+        radius: key === 'nominal grid' ? 1.5 : 2.2,
+        points: line.filter((x) => pred(x.slots)).map((x) => [x.x, x.acrossM * 1000] as [number, number]),
+      });
     return out;
   };
   return chart([...pts(p.nominal.line, 'nominal grid'), ...pts(p.registered.line, 'registered')], {
-    title: 'Fig 6.4 — marker dragged along a straight line through two cameras: distance from the line', xLabel: 'x, m (hub frame)', yLabel: 'distance from the true line, mm', width: 900,
+    title: 'Fig 6.4 — marker dragged along a straight line through two cameras: distance from the line',
+    xLabel: 'x, m (hub frame)',
+    yLabel: 'distance from the true line, mm',
+    width: 900,
   });
 }
 
@@ -97,7 +158,11 @@ function growth(nodes: PrecisionRun['nominal']['nodes']): string {
   const d = (n: (typeof nodes)[number]) => Math.hypot(n.truth[0], n.truth[1]);
   const s = [...nodes].sort((a, b) => d(a) - d(b));
   const half = Math.floor(s.length / 2);
-  const med = (xs: typeof nodes) => pct(xs.map((x) => x.errorM * 1000), 50);
+  const med = (xs: typeof nodes) =>
+    pct(
+      xs.map((x) => x.errorM * 1000),
+      50,
+    );
   return `median ${f2(med(s.slice(0, half)))} mm on the nodes nearer the origin, ${f2(med(s.slice(half)))} mm on the farther half`;
 }
 
@@ -105,14 +170,31 @@ function grows(nodes: PrecisionRun['nominal']['nodes']): boolean {
   const d = (n: (typeof nodes)[number]) => Math.hypot(n.truth[0], n.truth[1]);
   const s = [...nodes].sort((a, b) => d(a) - d(b));
   const half = Math.floor(s.length / 2);
-  return pct(s.slice(half).map((x) => x.errorM), 50) > pct(s.slice(0, half).map((x) => x.errorM), 50);
+  return (
+    pct(
+      s.slice(half).map((x) => x.errorM),
+      50,
+    ) >
+    pct(
+      s.slice(0, half).map((x) => x.errorM),
+      50,
+    )
+  );
 }
 
 function stats(xs: number[]): string {
   return `median ${f2(pct(xs, 50))} mm, p95 ${f2(pct(xs, 95))} mm, max ${f2(Math.max(...xs))} mm (${xs.length})`;
 }
 
-function writeReport(dir: string, o: Options, timing: TimingRow[], browser: BrowserRow[], h: HandoffRun, p: PrecisionRun, elapsedS: number): void {
+function writeReport(
+  dir: string,
+  o: Options,
+  timing: TimingRow[],
+  browser: BrowserRow[],
+  h: HandoffRun,
+  p: PrecisionRun,
+  elapsedS: number,
+): void {
   mkdirSync(dir, { recursive: true });
   writeFileSync(join(dir, 'fig6-1-interrupted.svg'), fig61(timing));
   writeFileSync(join(dir, 'fig6-2-handoff.svg'), fig62(h));
@@ -122,10 +204,16 @@ function writeReport(dir: string, o: Options, timing: TimingRow[], browser: Brow
   const jumpRatio = timing.map((r) => r.jumpMs.mean / r.msPerFrame.mean);
   const peaks = h.frames.filter((f) => f.fullScan);
   const resumes = h.events.filter((e) => e.kind === 'resume');
-  const afterResume = peaks.filter((f) => resumes.some((e) => e.camera === f.slot && f.atMs >= e.timeMs && f.atMs - e.timeMs < 1500)).length;
+  const afterResume = peaks.filter((f) =>
+    resumes.some((e) => e.camera === f.slot && f.atMs >= e.timeMs && f.atMs - e.timeMs < 1500),
+  ).length;
   const err = (n: PrecisionRun['nominal']['nodes'], slot?: string) => n.filter((x) => !slot || x.slot === slot).map((x) => x.errorM * 1000);
-  const centre = (n: PrecisionRun['nominal']['nodes'], inner: boolean) => n.filter((x) => (x.centreDistFrac < 0.5) === inner).map((x) => x.errorM * 1000);
-  const lineOffset = (line: PrecisionRun['nominal']['line'], slot: string) => { const ys = line.filter((x) => x.slots.join() === slot).map((x) => x.acrossM * 1000); return ys.length ? ys.reduce((a, b) => a + b, 0) / ys.length : NaN; };
+  const centre = (n: PrecisionRun['nominal']['nodes'], inner: boolean) =>
+    n.filter((x) => x.centreDistFrac < 0.5 === inner).map((x) => x.errorM * 1000);
+  const lineOffset = (line: PrecisionRun['nominal']['line'], slot: string) => {
+    const ys = line.filter((x) => x.slots.join() === slot).map((x) => x.acrossM * 1000);
+    return ys.length ? ys.reduce((a, b) => a + b, 0) / ys.length : NaN;
+  };
   const lineSpread = (line: PrecisionRun['nominal']['line']) => line.map((x) => Math.abs(x.acrossM * 1000));
   const md = `# Roundel — the thesis's experiments, re-run
 
@@ -159,7 +247,16 @@ the time of a smoothly tracked frame (${timing.map((r) => `${f2(r.jumpMs.mean)} 
 starts where the marker was, misses, and falls back to scanning the image — the thesis's effect, growing with the
 resolution and with a large σ. The frame after a jump is slow too (${timing.map((r) => f2(r.afterJumpMs.mean)).join(' / ')} ms): the detector's
 constant-velocity prediction extrapolates the jump and misses once more. The other two frames of each group of four take
-${timing.map((r) => f2(r.trackedMs.mean)).join(' / ')} ms, ${timing.every((r) => r.trackedMs.mean > 1.5 * r.msPerFrame.mean) ? 'more than smooth tracking' : 'about as long as smooth tracking'}${timing.filter((r) => r.trackedMs.mean > r.searchMs.mean).length ? `; at ${timing.filter((r) => r.trackedMs.mean > r.searchMs.mean).map((r) => `${r.width}×${r.height}`).join(', ')} even more than searching every frame with tracking off (grey) — a finding for the detector's tracking fallback, not a property of the experiment` : ''}.
+${timing.map((r) => f2(r.trackedMs.mean)).join(' / ')} ms, ${timing.every((r) => r.trackedMs.mean > 1.5 * r.msPerFrame.mean) ? 'more than smooth tracking' : 'about as long as smooth tracking'}${
+    timing.filter((r) => r.trackedMs.mean > r.searchMs.mean).length
+      ? `; at ${timing
+          .filter((r) => r.trackedMs.mean > r.searchMs.mean)
+          .map((r) => `${r.width}×${r.height}`)
+          .join(
+            ', ',
+          )} even more than searching every frame with tracking off (grey) — a finding for the detector's tracking fallback, not a property of the experiment`
+      : ''
+  }.
 
 ## Figure 6.2 — processing time around hand-offs
 
@@ -197,7 +294,7 @@ four markers: errors within about a centimetre, growing with the distance from t
 transform's error accumulates) and towards the frame edges (an imperfect lens model), and systematically large in the
 worse-calibrated camera.
 *Here:* the origin camera (r0c0) defines the frame, so its errors are only the detector's; the second camera's nominal
-errors come from the yaw and offset the grid does not know (${growth(p.nominal.nodes.filter((n) => n.slot === 'r0c1'))}${grows(p.nominal.nodes.filter((n) => n.slot === 'r0c1')) ? ': they grow with the distance from the origin, like the thesis\'s accumulating transform error' : ': the yaw turns the view about that camera\'s own centre, so the error field rotates across its view (see the arrows) instead of growing steadily from the origin as the thesis\'s four-marker transform error did'}).
+errors come from the yaw and offset the grid does not know (${growth(p.nominal.nodes.filter((n) => n.slot === 'r0c1'))}${grows(p.nominal.nodes.filter((n) => n.slot === 'r0c1')) ? ": they grow with the distance from the origin, like the thesis's accumulating transform error" : ": the yaw turns the view about that camera's own centre, so the error field rotates across its view (see the arrows) instead of growing steadily from the origin as the thesis's four-marker transform error did"}).
 Automatic registration removes it (${growth(p.registered.nodes.filter((n) => n.slot === 'r0c1'))}). With an exact lens model the edge
 effect is small: compare the centre and outer columns.
 
@@ -218,7 +315,10 @@ offset); after automatic registration both cameras lie on the line within a frac
 poses in the overlap lie between them.
 `;
   writeFileSync(join(dir, 'index.md'), md);
-  writeFileSync(join(dir, 'data.json'), JSON.stringify({ options: o, elapsedS, timing, browser, handoff: h, precision: { ...p, scene: undefined } }, null, 1));
+  writeFileSync(
+    join(dir, 'data.json'),
+    JSON.stringify({ options: o, elapsedS, timing, browser, handoff: h, precision: { ...p, scene: undefined } }, null, 1),
+  );
 }
 
 async function main(): Promise<void> {

@@ -23,7 +23,8 @@ export class Y4MReader {
     readSync(this.fd, head, 0, 256, 0);
     const nl = head.indexOf(10);
     const header = head.subarray(0, nl).toString('latin1');
-    const w = /W(\d+)/.exec(header), h = /H(\d+)/.exec(header);
+    const w = /W(\d+)/.exec(header),
+      h = /H(\d+)/.exec(header);
     if (!header.startsWith('YUV4MPEG2') || !w || !h) throw new Error(`${path}: not a YUV4MPEG2 file`);
     this.width = Number(w[1]);
     this.height = Number(h[1]);
@@ -41,7 +42,9 @@ export class Y4MReader {
     return this.buf;
   }
 
-  close(): void { closeSync(this.fd); }
+  close(): void {
+    closeSync(this.fd);
+  }
 }
 
 /** Detector targets → protocol targets, as the camera app's worker does (true-centre pixel, camera-frame pose, edges). */
@@ -49,19 +52,40 @@ export function toDetected(targets: readonly Target[], cam: CameraModel, outerDi
   return targets.map((t) => {
     const o = t.outer;
     const ellipse = { cx: o.cx, cy: o.cy, a: Math.max(o.a, o.b), b: Math.min(o.a, o.b), angle: 0 };
-    const d: DetectedTarget = { ellipse, u: o.cx, v: o.cy, positionCam: null, normalCam: null, stdM: null, edgeDistances: computeEdgeDistances(ellipse, cam.width, cam.height), score: Math.min(1, Math.max(0, t.score)) };
+    const d: DetectedTarget = {
+      ellipse,
+      u: o.cx,
+      v: o.cy,
+      positionCam: null,
+      normalCam: null,
+      stdM: null,
+      edgeDistances: computeEdgeDistances(ellipse, cam.width, cam.height),
+      score: Math.min(1, Math.max(0, t.score)),
+    };
     try {
       const p = ellipseToPose(cam, t.outer, outerDiameterM, { inner: t.inner, innerDiameterM });
       if (p.position.every(Number.isFinite)) {
-        d.u = p.centrePx[0]; d.v = p.centrePx[1]; d.positionCam = p.position; d.normalCam = p.normal;
+        d.u = p.centrePx[0];
+        d.v = p.centrePx[1];
+        d.positionCam = p.position;
+        d.normalCam = p.normal;
         d.stdM = p.stdM.every((x) => Number.isFinite(x) && x >= 0) ? p.stdM : null;
       }
-    } catch { /* keep the 2D detection */ }
+    } catch {
+      /* keep the 2D detection */
+    }
     return d;
   });
 }
 
-export interface NodePhoneFrame { frame: number; slot: string; processingMs: number; targets: number; fullScan: boolean; sentAtMs: number }
+export interface NodePhoneFrame {
+  frame: number;
+  slot: string;
+  processingMs: number;
+  targets: number;
+  fullScan: boolean;
+  sentAtMs: number;
+}
 
 /** One simulated phone on a real hub socket. */
 export class NodePhone {
@@ -71,13 +95,31 @@ export class NodePhone {
   private ws: WebSocket | null = null;
   private lastStatusMs = 0;
 
-  constructor(readonly slot: string, readonly video: Y4MReader, readonly detector: Detector, readonly camera: CameraModel, private readonly o: { wsUrl: string; token: string; outerDiameterM: number; innerDiameterM: number }) {}
+  constructor(
+    readonly slot: string,
+    readonly video: Y4MReader,
+    readonly detector: Detector,
+    readonly camera: CameraModel,
+    private readonly o: { wsUrl: string; token: string; outerDiameterM: number; innerDiameterM: number },
+  ) {}
 
   async connect(): Promise<void> {
     const ws = new WebSocket(this.o.wsUrl, { rejectUnauthorized: false, perMessageDeflate: false });
     this.ws = ws;
     await new Promise<void>((resolve, reject) => {
-      ws.on('open', () => ws.send(JSON.stringify({ type: 'hello', protocolVersion: PROTOCOL_VERSION, role: 'camera', token: this.o.token, deviceId: `node-${this.slot}`, slot: this.slot, name: `node phone ${this.slot}` })));
+      ws.on('open', () =>
+        ws.send(
+          JSON.stringify({
+            type: 'hello',
+            protocolVersion: PROTOCOL_VERSION,
+            role: 'camera',
+            token: this.o.token,
+            deviceId: `node-${this.slot}`,
+            slot: this.slot,
+            name: `node phone ${this.slot}`,
+          }),
+        ),
+      );
       ws.on('message', (d) => {
         const m = JSON.parse(String(d)) as { type: string; reason?: string; code?: string; message?: string };
         if (m.type === 'welcome') resolve();
@@ -95,7 +137,15 @@ export class NodePhone {
 
   private status(): void {
     this.lastStatusMs = Date.now();
-    this.ws?.send(JSON.stringify({ type: 'status', state: this.paused ? 'paused' : 'active', fps: this.paused ? 0 : 15, msPerFrame: 2, resolution: { width: this.camera.width, height: this.camera.height } }));
+    this.ws?.send(
+      JSON.stringify({
+        type: 'status',
+        state: this.paused ? 'paused' : 'active',
+        fps: this.paused ? 0 : 15,
+        msPerFrame: 2,
+        resolution: { width: this.camera.width, height: this.camera.height },
+      }),
+    );
   }
 
   /** A phone that captures nothing still reports its state once a second (the hub takes silence as offline). */
@@ -112,10 +162,21 @@ export class NodePhone {
     const r = this.detector.detect(luma, this.video.width, this.video.height);
     const targets = toDetected(r.targets, this.camera, this.o.outerDiameterM, this.o.innerDiameterM);
     const processingMs = performance.now() - t0;
-    const msg: Detections = { type: 'detections', frameId: i, captureTimeMs, frameWidth: this.video.width, frameHeight: this.video.height, processingMs, targets };
+    const msg: Detections = {
+      type: 'detections',
+      frameId: i,
+      captureTimeMs,
+      frameWidth: this.video.width,
+      frameHeight: this.video.height,
+      processingMs,
+      targets,
+    };
     this.ws.send(JSON.stringify(msg));
     this.log.push({ frame: i, slot: this.slot, processingMs, targets: targets.length, fullScan: r.stats.fullScan, sentAtMs: Date.now() });
   }
 
-  close(): void { this.ws?.close(); this.video.close(); }
+  close(): void {
+    this.ws?.close();
+    this.video.close();
+  }
 }

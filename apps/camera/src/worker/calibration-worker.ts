@@ -1,6 +1,13 @@
 // The calibration worker: finds the circle-grid sheet in the newest camera frame, auto-captures sharp views in new
 // poses, reports coverage, and solves with opencv.js (loaded here only, on first need, never on the tracking path).
-import { calibrateCamera, calibrationCoverage, findCircleGrid, loadOpenCV, type CalibrationView, type GridResult } from '@roundel/calibration';
+import {
+  calibrateCamera,
+  calibrationCoverage,
+  findCircleGrid,
+  loadOpenCV,
+  type CalibrationView,
+  type GridResult,
+} from '@roundel/calibration';
 import { createDetector, type Detector } from '@roundel/detector';
 import { homographyDLT } from '@roundel/geometry';
 import { compileWasm } from './compile-wasm.ts';
@@ -118,7 +125,11 @@ async function compute(): Promise<void> {
   try {
     await ensureOpenCV();
     const t0 = performance.now();
-    const r = await calibrateCamera(views.map((v) => ({ imagePoints: v.imagePoints, objectPoints: v.objectPoints, dotAreasPx: v.dotAreasPx, name: v.name })), size.width, size.height);
+    const r = await calibrateCamera(
+      views.map((v) => ({ imagePoints: v.imagePoints, objectPoints: v.objectPoints, dotAreasPx: v.dotAreasPx, name: v.name })),
+      size.width,
+      size.height,
+    );
     const result: CalResult = {
       camera: r.camera,
       rms: r.rms,
@@ -234,7 +245,8 @@ function rgbaToGrey(rgba: Uint8ClampedArray, w: number, h: number): Uint8Array {
 
 async function onBitmap(bitmap: ImageBitmap): Promise<void> {
   try {
-    const w = bitmap.width, h = bitmap.height;
+    const w = bitmap.width,
+      h = bitmap.height;
     processLuma(rgbaToGrey(drawRGBA(bitmap, w, h), w, h), w, h, w);
   } catch (err) {
     post({ type: 'error', message: `frame failed: ${errText(err)}`, fatal: false });
@@ -254,10 +266,16 @@ function corners(points: [number, number][]): [number, number][] {
 
 /** Sheet normal in the camera frame from the plane-to-image homography, with an approximate lens (f = 0.8 × the larger side). */
 function sheetNormal(v: CalibrationView, width: number, height: number): [number, number, number] {
-  const f = 0.8 * Math.max(width, height), cx = (width - 1) / 2, cy = (height - 1) / 2;
+  const f = 0.8 * Math.max(width, height),
+    cx = (width - 1) / 2,
+    cy = (height - 1) / 2;
   const img = v.imagePoints.map(([u, w]) => [(u - cx) / f, (w - cy) / f] as [number, number]);
-  const H = homographyDLT(v.objectPoints.map((p) => [p[0], p[1]] as [number, number]), img) as number[];
-  const r1 = [H[0], H[3], H[6]], r2 = [H[1], H[4], H[7]];
+  const H = homographyDLT(
+    v.objectPoints.map((p) => [p[0], p[1]] as [number, number]),
+    img,
+  ) as number[];
+  const r1 = [H[0], H[3], H[6]],
+    r2 = [H[1], H[4], H[7]];
   let n: [number, number, number] = [r1[1] * r2[2] - r1[2] * r2[1], r1[2] * r2[0] - r1[0] * r2[2], r1[0] * r2[1] - r1[1] * r2[0]];
   const len = Math.hypot(...n);
   n = [n[0] / len, n[1] / len, n[2] / len];
@@ -268,11 +286,18 @@ function summary(points: [number, number][], normal: [number, number, number], b
   const c = corners(points);
   let area = 0;
   for (let i = 0; i < 4; i++) {
-    const [x0, y0] = c[i], [x1, y1] = c[(i + 1) % 4];
+    const [x0, y0] = c[i],
+      [x1, y1] = c[(i + 1) % 4];
     area += x0 * y1 - x1 * y0;
   }
-  const cx = points.reduce((s, p) => s + p[0], 0) / points.length, cy = points.reduce((s, p) => s + p[1], 0) / points.length;
-  return { centrePx: [cx, cy], sizePx: Math.sqrt(Math.abs(area) / 2), tiltDeg: (Math.acos(Math.min(1, normal[2])) * 180) / Math.PI, blurPx };
+  const cx = points.reduce((s, p) => s + p[0], 0) / points.length,
+    cy = points.reduce((s, p) => s + p[1], 0) / points.length;
+  return {
+    centrePx: [cx, cy],
+    sizePx: Math.sqrt(Math.abs(area) / 2),
+    tiltDeg: (Math.acos(Math.min(1, normal[2])) * 180) / Math.PI,
+    blurPx,
+  };
 }
 
 /** True when some captured view has nearly the same centre, scale and tilt (so this view would add little). */
@@ -289,7 +314,12 @@ function samePose(s: CalViewSummary, n: [number, number, number], width: number,
 
 function coverage(width: number, height: number): CalCoverage {
   const c = calibrationCoverage(views, width, height);
-  return { cells: c.cells.map((x) => ({ x0: x.x0, y0: x.y0, x1: x.x1, y1: x.y1, views: x.views, covered: x.covered })), tilts: c.tilts, missing: c.missing, complete: c.complete };
+  return {
+    cells: c.cells.map((x) => ({ x0: x.x0, y0: x.y0, x1: x.x1, y1: x.y1, views: x.views, covered: x.covered })),
+    tilts: c.tilts,
+    missing: c.missing,
+    complete: c.complete,
+  };
 }
 
 function processLuma(luma: Uint8Array, width: number, height: number, stride: number): void {
@@ -314,9 +344,16 @@ function processLuma(luma: Uint8Array, width: number, height: number, stride: nu
   if (r.ok) {
     points = r.imagePoints.map((p) => [p[0], p[1]]);
     const c = corners(points);
-    const motion = previousCorners ? Math.max(...c.map((p, i) => Math.hypot(p[0] - previousCorners![i][0], p[1] - previousCorners![i][1]))) : Infinity;
+    const motion = previousCorners
+      ? Math.max(...c.map((p, i) => Math.hypot(p[0] - previousCorners![i][0], p[1] - previousCorners![i][1])))
+      : Infinity;
     previousCorners = c;
-    const view: CalibrationView = { imagePoints: r.imagePoints, objectPoints: r.objectPoints, dotAreasPx: r.dotAreasPx, name: `view ${views.length + 1}` };
+    const view: CalibrationView = {
+      imagePoints: r.imagePoints,
+      objectPoints: r.objectPoints,
+      dotAreasPx: r.dotAreasPx,
+      name: `view ${views.length + 1}`,
+    };
     const n = sheetNormal(view, width, height);
     const s = summary(points, n, r.quality.blurPx);
     const forced = captureNow;
@@ -330,14 +367,27 @@ function processLuma(luma: Uint8Array, width: number, height: number, stride: nu
       viewSize = { width, height };
       captured = true;
       // warm opencv.js up in the background once there is something to solve
-      if (views.length === 3) void ensureOpenCV().catch((err) => post({ type: 'error', message: `opencv.js failed to load: ${errText(err)}`, fatal: false }));
+      if (views.length === 3)
+        void ensureOpenCV().catch((err) => post({ type: 'error', message: `opencv.js failed to load: ${errText(err)}`, fatal: false }));
     }
   } else {
     previousCorners = null;
     points = r.found.map((p) => [p[0], p[1]]);
   }
   post({
-    type: 'grid', width, height, ok: r.ok, reason: r.ok ? '' : r.reason, code: r.ok ? 'ok' : r.code, points, cols: grid.cols,
-    blurPx: r.quality?.blurPx ?? null, skip, captured, views: views.map((v) => v.summary), coverage: coverage(width, height), gridMs,
+    type: 'grid',
+    width,
+    height,
+    ok: r.ok,
+    reason: r.ok ? '' : r.reason,
+    code: r.ok ? 'ok' : r.code,
+    points,
+    cols: grid.cols,
+    blurPx: r.quality?.blurPx ?? null,
+    skip,
+    captured,
+    views: views.map((v) => v.summary),
+    coverage: coverage(width, height),
+    gridMs,
   });
 }

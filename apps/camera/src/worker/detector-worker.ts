@@ -2,6 +2,7 @@
 import { createDetector, i420Bytes, type Detector, type DetectionResult } from '@roundel/detector';
 import { defaultCameraModel, type CameraModel } from '@roundel/geometry';
 import { cameraForFrame, locateTargets } from './locate.ts';
+import { benchFrames } from './bench-frames.ts';
 import { compileWasm } from './compile-wasm.ts';
 import type { DetectorPatch, FrameResult, LocateSettings, PageToWorker, WorkerCounters, WorkerToPage } from './messages.ts';
 
@@ -77,56 +78,9 @@ function handle(m: PageToWorker): void {
       stopStream();
       return;
     case 'benchFrames':
-      return benchFrames(m.sizes, m.frames);
+      if (!detector) return post({ type: 'error', message: 'benchFrames: detector not ready', fatal: false });
+      return post({ type: 'benchResult', results: benchFrames(detector, locate, m.sizes, m.frames) });
   }
-}
-
-// ---------------------------------------------------------------- device report on recorded (synthetic) frames
-
-/** Five printed rings on paper over a grey floor, shifted by `shiftPx` so tracking has to follow them. */
-function syntheticFrame(w: number, h: number, shiftPx: number): Uint8Array {
-  const img = new Uint8Array(w * h).fill(110);
-  const R = 0.06 * h, r = R * (locate.innerDiameterM / locate.outerDiameterM), half = 0.65 * R;
-  const centres = [[0.5, 0.5], [0.2, 0.25], [0.8, 0.25], [0.2, 0.75], [0.8, 0.75]].map(([x, y]) => [x * w + shiftPx, y * h + 0.37 * shiftPx]);
-  for (const [cx, cy] of centres) {
-    const x0 = Math.max(0, Math.floor(cx - 1.3 * R)), x1 = Math.min(w - 1, Math.ceil(cx + 1.3 * R));
-    const y0 = Math.max(0, Math.floor(cy - 1.3 * R)), y1 = Math.min(h - 1, Math.ceil(cy + 1.3 * R));
-    for (let y = y0; y <= y1; y++) for (let x = x0; x <= x1; x++) {
-      if (Math.abs(x - cx) > 2 * half || Math.abs(y - cy) > 2 * half) continue;
-      // 4×4 supersampling for sub-pixel edges
-      let ink = 0;
-      for (let sy = 0; sy < 4; sy++) for (let sx = 0; sx < 4; sx++) {
-        const d = Math.hypot(x - 0.375 + sx * 0.25 - cx, y - 0.375 + sy * 0.25 - cy);
-        if (d > r && d < R) ink++;
-      }
-      img[y * w + x] = Math.round(225 - (ink / 16) * 195);
-    }
-  }
-  return img;
-}
-
-function benchFrames(sizes: [number, number][], frames: number): void {
-  if (!detector) return post({ type: 'error', message: 'benchFrames: detector not ready', fatal: false });
-  const results: { width: number; height: number; fps: number; msPerFrame: number; targets: number }[] = [];
-  for (const [w, h] of sizes) {
-    let found = 0;
-    const set = [0, 3, 6, 9].map((s) => syntheticFrame(w, h, s));
-    const cam = defaultCameraModel(w, h);
-    const ms: number[] = [];
-    detector.reset();
-    for (let i = 0; i < frames + 3; i++) {
-      const t0 = performance.now();
-      const r = detector.detect(set[i % set.length], w, h, w);
-      locateTargets(r.targets, cam, locate, w, h);
-      found = r.targets.length;
-      if (i >= 3) ms.push(performance.now() - t0); // the first frames warm up the JIT and the buffers
-    }
-    ms.sort((a, b) => a - b);
-    const med = ms[ms.length >> 1];
-    results.push({ width: w, height: h, fps: med > 0 ? Math.min(1000, 1000 / med) : 1000, msPerFrame: med, targets: found });
-  }
-  detector.reset();
-  post({ type: 'benchResult', results });
 }
 
 // ---------------------------------------------------------------- newest-frame queue (MediaStreamTrackProcessor path)
@@ -199,10 +153,11 @@ channel.port1.onmessage = () => {
   yielded = null;
   f?.();
 };
-const yieldTask = () => new Promise<void>((resolve) => {
-  yielded = resolve;
-  channel.port2.postMessage(0);
-});
+const yieldTask = () =>
+  new Promise<void>((resolve) => {
+    yielded = resolve;
+    channel.port2.postMessage(0);
+  });
 
 async function processLoop(r: ReadableStreamDefaultReader<VideoFrame>): Promise<void> {
   while (reader === r) {
@@ -260,7 +215,8 @@ async function processVideoFrame(frame: VideoFrame): Promise<void> {
   if (!detector) return;
   const t0 = performance.now();
   const rect = frame.visibleRect ?? { x: 0, y: 0, width: frame.codedWidth, height: frame.codedHeight };
-  const w = rect.width, h = rect.height;
+  const w = rect.width,
+    h = rect.height;
   const format = frame.format ?? 'unknown';
   const capture = captureTimeMs(frame.timestamp);
   let result: DetectionResult;
@@ -308,10 +264,19 @@ function inPlaceLayout(d: Detector, format: 'I420' | 'NV12', w: number, h: numbe
   if (plane.length < i420Bytes(w, h)) return null;
   const key = `${format} ${w}x${h}`;
   if (planeLayout?.key !== key) {
-    const cw = Math.ceil(w / 2), ch = Math.ceil(h / 2);
-    const layout: PlaneLayout[] = format === 'I420'
-      ? [{ offset: 0, stride: w }, { offset: w * h, stride: cw }, { offset: w * h + cw * ch, stride: cw }]
-      : [{ offset: 0, stride: w }, { offset: w * h, stride: 2 * cw }];
+    const cw = Math.ceil(w / 2),
+      ch = Math.ceil(h / 2);
+    const layout: PlaneLayout[] =
+      format === 'I420'
+        ? [
+            { offset: 0, stride: w },
+            { offset: w * h, stride: cw },
+            { offset: w * h + cw * ch, stride: cw },
+          ]
+        : [
+            { offset: 0, stride: w },
+            { offset: w * h, stride: 2 * cw },
+          ];
     planeLayout = { key, layout };
   }
   return { plane, layout: planeLayout.layout };
@@ -351,7 +316,8 @@ async function onBitmap(bitmap: ImageBitmap, capture: number): Promise<void> {
     }
     processing = true;
     const t0 = performance.now();
-    const w = bitmap.width, h = bitmap.height;
+    const w = bitmap.width,
+      h = bitmap.height;
     const rgba = drawToRGBA(bitmap, w, h);
     const t1 = performance.now();
     finish(detector.detectRGBA(rgba, w, h), t0, t1, capture, w, h, 'bitmap', 'rgba');
@@ -366,7 +332,16 @@ async function onBitmap(bitmap: ImageBitmap, capture: number): Promise<void> {
 
 // ---------------------------------------------------------------- results
 
-function finish(result: DetectionResult, t0: number, t1: number, capture: number, w: number, h: number, pixelFormat: string, path: FrameResult['path']): void {
+function finish(
+  result: DetectionResult,
+  t0: number,
+  t1: number,
+  capture: number,
+  w: number,
+  h: number,
+  pixelFormat: string,
+  path: FrameResult['path'],
+): void {
   const t2 = performance.now();
   const cal = cameraForFrame(calibration, w, h);
   const targets = locateTargets(result.targets, cal ?? defaultCameraModel(w, h), locate, w, h);

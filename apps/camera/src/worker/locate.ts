@@ -31,10 +31,19 @@ const clampAngle = (a: number) => {
  */
 export function locateTargets(targets: Target[], cam: CameraModel, s: LocateSettings, width: number, height: number): DetectedTarget[] {
   const out: DetectedTarget[] = [];
-  const codeCamera = { project: (p: [number, number, number]) => projectPoint(cam, p), unproject: (u: number, v: number) => undistortPixel(cam, u, v) };
+  const codeCamera = {
+    project: (p: [number, number, number]) => projectPoint(cam, p),
+    unproject: (u: number, v: number) => undistortPixel(cam, u, v),
+  };
   for (const t of targets) {
     const o = t.outer;
-    const ellipse = { cx: o.cx, cy: o.cy, a: Math.max(o.a, o.b), b: Math.min(o.a, o.b), angle: clampAngle(o.a >= o.b ? o.angle : o.angle + Math.PI / 2) };
+    const ellipse = {
+      cx: o.cx,
+      cy: o.cy,
+      a: Math.max(o.a, o.b),
+      b: Math.min(o.a, o.b),
+      angle: clampAngle(o.a >= o.b ? o.angle : o.angle + Math.PI / 2),
+    };
     const d: DetectedTarget = {
       ellipse,
       u: o.cx,
@@ -52,7 +61,11 @@ export function locateTargets(targets: Target[], cam: CameraModel, s: LocateSett
       if (t.yaw !== undefined) d.yaw = t.yaw; // image angle until the pose gives the plane's
     }
     try {
-      const p = ellipseToPose(cam, ellipse, s.outerDiameterM, { inner: t.inner, innerDiameterM: s.innerDiameterM, pixelNoisePx: s.pixelNoisePx });
+      const p = ellipseToPose(cam, ellipse, s.outerDiameterM, {
+        inner: t.inner,
+        innerDiameterM: s.innerDiameterM,
+        pixelNoisePx: s.pixelNoisePx,
+      });
       if (p.position.every(Number.isFinite) && p.centrePx.every(Number.isFinite)) {
         const r = resolvePoseByCode(t, p, p.alternative, codeCamera, { discriminationPx: p.discriminationPx });
         // the centre's pixel, weighted like the plane (the two solutions' centres differ by a fraction of a pixel)

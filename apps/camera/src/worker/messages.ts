@@ -112,7 +112,14 @@ export interface CalViewSummary {
   blurPx: number;
 }
 
-export interface CalCoverageCell { x0: number; y0: number; x1: number; y1: number; views: number; covered: boolean }
+export interface CalCoverageCell {
+  x0: number;
+  y0: number;
+  x1: number;
+  y1: number;
+  views: number;
+  covered: boolean;
+}
 
 export interface CalCoverage {
   cells: CalCoverageCell[];
@@ -151,10 +158,12 @@ export type CalWorkerToPage =
   /** Every processed frame: the grid or why not, and the views so far. */
   | {
       type: 'grid';
-      width: number; height: number;
+      width: number;
+      height: number;
       ok: boolean;
       /** Sentence for the user when not ok ('' when ok), and the stable code. */
-      reason: string; code: string;
+      reason: string;
+      code: string;
       /** Dots found (all of them when ok, in grid order), px. */
       points: [number, number][];
       cols: number;

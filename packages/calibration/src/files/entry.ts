@@ -33,11 +33,15 @@ export function fail(where: string, msg: string): never {
 export function checkCamera(c: Record<string, unknown>, where: string): CameraModel {
   for (const k of CAMERA_KEYS) {
     const v = c[k];
-    if (typeof v !== 'number' || !Number.isFinite(v)) fail(`${where}.${k}`, `expected a finite number, got ${JSON.stringify(v) ?? 'nothing'}`);
+    if (typeof v !== 'number' || !Number.isFinite(v))
+      fail(`${where}.${k}`, `expected a finite number, got ${JSON.stringify(v) ?? 'nothing'}`);
   }
   const n = c as unknown as CameraModel;
-  for (const k of ['width', 'height'] as const) if (!Number.isInteger(n[k]) || n[k] < 8 || n[k] > 16384) fail(`${where}.${k}`, `expected an integer image size in 8..16384 px, got ${n[k]}`);
-  for (const k of ['fx', 'fy'] as const) if (!(n[k] > 0) || n[k] > 1e6) fail(`${where}.${k}`, `expected a positive focal length in px (at most 1e6), got ${n[k]}`);
+  for (const k of ['width', 'height'] as const)
+    if (!Number.isInteger(n[k]) || n[k] < 8 || n[k] > 16384)
+      fail(`${where}.${k}`, `expected an integer image size in 8..16384 px, got ${n[k]}`);
+  for (const k of ['fx', 'fy'] as const)
+    if (!(n[k] > 0) || n[k] > 1e6) fail(`${where}.${k}`, `expected a positive focal length in px (at most 1e6), got ${n[k]}`);
   if (n.cx < 0 || n.cx > n.width) fail(`${where}.cx`, `expected a principal point inside the image (0..${n.width} px), got ${n.cx}`);
   if (n.cy < 0 || n.cy > n.height) fail(`${where}.cy`, `expected a principal point inside the image (0..${n.height} px), got ${n.cy}`);
   const limits = { k1: 100, k2: 1000, p1: 1, p2: 1, k3: 10000 } as const;
@@ -53,8 +57,15 @@ export function fiveCoefficients(d: number[], where: string): Pick<CameraModel, 
   if (d.length !== 0 && d.length !== 4 && d.length !== 5 && d.length !== 8 && d.length !== 12 && d.length !== 14) {
     fail(where, `expected 4, 5, 8, 12 or 14 distortion coefficients (k1 k2 p1 p2 k3 …), got ${d.length}`);
   }
-  const extra = d.slice(5).map((v, i) => [v, i] as const).filter(([v]) => v !== 0);
-  if (extra.length) fail(where, `coefficients beyond k3 (the rational/thin-prism/tilted models) must be 0, got ${extra.map(([v, i]) => `#${i + 6} = ${v}`).join(', ')}: only k1 k2 p1 p2 k3 are supported`);
+  const extra = d
+    .slice(5)
+    .map((v, i) => [v, i] as const)
+    .filter(([v]) => v !== 0);
+  if (extra.length)
+    fail(
+      where,
+      `coefficients beyond k3 (the rational/thin-prism/tilted models) must be 0, got ${extra.map(([v, i]) => `#${i + 6} = ${v}`).join(', ')}: only k1 k2 p1 p2 k3 are supported`,
+    );
   return { k1: d[0] ?? 0, k2: d[1] ?? 0, p1: d[2] ?? 0, p2: d[3] ?? 0, k3: d[4] ?? 0 };
 }
 
@@ -62,7 +73,8 @@ export function fiveCoefficients(d: number[], where: string): Pick<CameraModel, 
 export function fromK(k: number[], where: string): Pick<CameraModel, 'fx' | 'fy' | 'cx' | 'cy'> {
   if (k.length !== 9) fail(where, `expected a 3x3 camera matrix (9 numbers), got ${k.length}`);
   if (Math.abs(k[1]) > 1e-9 * Math.abs(k[0])) fail(where, `a skew of ${k[1]} (K[0][1]) is not supported; expected 0`);
-  if (k[3] !== 0 || k[6] !== 0 || k[7] !== 0 || Math.abs(k[8] - 1) > 1e-12) fail(where, `expected K = [fx 0 cx; 0 fy cy; 0 0 1], got ${JSON.stringify(k)}`);
+  if (k[3] !== 0 || k[6] !== 0 || k[7] !== 0 || Math.abs(k[8] - 1) > 1e-12)
+    fail(where, `expected K = [fx 0 cx; 0 fy cy; 0 0 1], got ${JSON.stringify(k)}`);
   return { fx: k[0], fy: k[4], cx: k[2], cy: k[5] };
 }
 

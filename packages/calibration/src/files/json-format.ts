@@ -6,12 +6,14 @@ function parseEntry(x: unknown, where: string): CalibrationEntry {
   const o = x as Record<string, unknown>;
   const out: CalibrationEntry = checkCamera(o, where);
   if (o.rms !== undefined) {
-    if (typeof o.rms !== 'number' || !(o.rms >= 0) || o.rms > 100) fail(`${where}.rms`, `expected an RMS error in 0..100 px, got ${JSON.stringify(o.rms)}`);
+    if (typeof o.rms !== 'number' || !(o.rms >= 0) || o.rms > 100)
+      fail(`${where}.rms`, `expected an RMS error in 0..100 px, got ${JSON.stringify(o.rms)}`);
     out.rms = o.rms;
   }
   if (o.views !== undefined) {
     if (typeof o.views === 'number') {
-      if (!Number.isInteger(o.views) || o.views < 0 || o.views > 10000) fail(`${where}.views`, `expected a count of views in 0..10000 or a list of {image, errorPx}, got ${o.views}`);
+      if (!Number.isInteger(o.views) || o.views < 0 || o.views > 10000)
+        fail(`${where}.views`, `expected a count of views in 0..10000 or a list of {image, errorPx}, got ${o.views}`);
       out.views = o.views;
     } else if (Array.isArray(o.views)) {
       out.views = o.views.map((v, i) => {
@@ -24,36 +26,48 @@ function parseEntry(x: unknown, where: string): CalibrationEntry {
     } else fail(`${where}.views`, `expected a count of views or a list of {image, errorPx}, got ${JSON.stringify(o.views)}`);
   }
   if (o.createdAt !== undefined) {
-    if (typeof o.createdAt !== 'string' || Number.isNaN(Date.parse(o.createdAt))) fail(`${where}.createdAt`, `expected an ISO 8601 date, got ${JSON.stringify(o.createdAt)}`);
+    if (typeof o.createdAt !== 'string' || Number.isNaN(Date.parse(o.createdAt)))
+      fail(`${where}.createdAt`, `expected an ISO 8601 date, got ${JSON.stringify(o.createdAt)}`);
     out.createdAt = o.createdAt;
   }
   if (o.rejected !== undefined) {
     if (!Array.isArray(o.rejected)) fail(`${where}.rejected`, 'expected a list of {image, reason}');
     out.rejected = o.rejected.map((v, i) => {
       const e = v as Record<string, unknown>;
-      if (!e || typeof e !== 'object' || typeof e.image !== 'string' || typeof e.reason !== 'string') fail(`${where}.rejected[${i}]`, 'expected {image: string, reason: string}');
+      if (!e || typeof e !== 'object' || typeof e.image !== 'string' || typeof e.reason !== 'string')
+        fail(`${where}.rejected[${i}]`, 'expected {image: string, reason: string}');
       return { image: e.image, reason: e.reason };
     });
   }
   if (o.std !== undefined) {
     const s = o.std as Record<string, unknown>;
-    if (!s || typeof s !== 'object' || Array.isArray(s)) fail(`${where}.std`, 'expected an object of standard deviations {fx, fy, cx, cy, k1, k2, p1, p2, k3}');
+    if (!s || typeof s !== 'object' || Array.isArray(s))
+      fail(`${where}.std`, 'expected an object of standard deviations {fx, fy, cx, cy, k1, k2, p1, p2, k3}');
     const std: Record<string, number> = {};
     for (const k of CAMERA_KEYS.slice(2)) {
-      if (typeof s[k] !== 'number' || !Number.isFinite(s[k]) || (s[k] as number) < 0) fail(`${where}.std.${k}`, `expected a non-negative number, got ${JSON.stringify(s[k])}`);
+      if (typeof s[k] !== 'number' || !Number.isFinite(s[k]) || (s[k] as number) < 0)
+        fail(`${where}.std.${k}`, `expected a non-negative number, got ${JSON.stringify(s[k])}`);
       std[k] = s[k] as number;
     }
     out.std = std as CalibrationEntry['std'];
   }
   if (o.grid !== undefined) {
     const g = o.grid as Record<string, unknown>;
-    if (!g || typeof g !== 'object' || !Number.isInteger(g.cols) || !Number.isInteger(g.rows) || typeof g.spacingM !== 'number' || !(g.spacingM > 0)) {
+    if (
+      !g ||
+      typeof g !== 'object' ||
+      !Number.isInteger(g.cols) ||
+      !Number.isInteger(g.rows) ||
+      typeof g.spacingM !== 'number' ||
+      !(g.spacingM > 0)
+    ) {
       fail(`${where}.grid`, `expected {cols, rows, spacingM}, got ${JSON.stringify(o.grid)}`);
     }
     out.grid = { cols: g.cols as number, rows: g.rows as number, spacingM: g.spacingM as number };
   }
   if (o.cameraName !== undefined) {
-    if (typeof o.cameraName !== 'string' || o.cameraName.length > 128) fail(`${where}.cameraName`, 'expected a name of at most 128 characters');
+    if (typeof o.cameraName !== 'string' || o.cameraName.length > 128)
+      fail(`${where}.cameraName`, 'expected a name of at most 128 characters');
     out.cameraName = o.cameraName;
   }
   return out;
@@ -82,5 +96,11 @@ export function writeJsonCalibrations(entries: CalibrationEntry | readonly Calib
     for (const k of ['rms', 'views', 'createdAt', 'rejected', 'std', 'grid', 'cameraName'] as const) if (x[k] !== undefined) o[k] = x[k];
     return o;
   };
-  return JSON.stringify(Array.isArray(entries) ? (entries as readonly CalibrationEntry[]).map(ordered) : ordered(entries as CalibrationEntry), null, indent) + '\n';
+  return (
+    JSON.stringify(
+      Array.isArray(entries) ? (entries as readonly CalibrationEntry[]).map(ordered) : ordered(entries as CalibrationEntry),
+      null,
+      indent,
+    ) + '\n'
+  );
 }

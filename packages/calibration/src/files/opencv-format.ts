@@ -18,8 +18,10 @@ function matrix(node: unknown, where: string): number[] {
   else if (typeof m.data === 'string') data = m.data.trim().split(/\s+/).filter(Boolean);
   else fail(`${where}.data`, 'expected the matrix numbers');
   const out = data.map((v, i) => finiteAt(v, `${where}.data[${i}]`));
-  const rows = Number(m.rows), cols = Number(m.cols);
-  if (m.rows !== undefined && m.cols !== undefined && rows * cols !== out.length) fail(where, `rows × cols = ${rows} × ${cols} but data holds ${out.length} numbers`);
+  const rows = Number(m.rows),
+    cols = Number(m.cols);
+  if (m.rows !== undefined && m.cols !== undefined && rows * cols !== out.length)
+    fail(where, `rows × cols = ${rows} × ${cols} but data holds ${out.length} numbers`);
   return out;
 }
 
@@ -37,17 +39,25 @@ function pick(o: Record<string, unknown>, names: string[]): unknown {
 /** A FileStorage mapping (from YAML or XML) → one entry. */
 function fromStorage(o: Record<string, unknown>, where: string): CalibrationEntry {
   const kNode = pick(o, K_NAMES);
-  if (kNode === undefined) fail(where, `no camera matrix: expected one of ${K_NAMES.join(', ')} (keys present: ${Object.keys(o).join(', ') || 'none'})`);
+  if (kNode === undefined)
+    fail(where, `no camera matrix: expected one of ${K_NAMES.join(', ')} (keys present: ${Object.keys(o).join(', ') || 'none'})`);
   const dNode = pick(o, D_NAMES);
   if (dNode === undefined) fail(where, `no distortion coefficients: expected one of ${D_NAMES.join(', ')}`);
   let width: unknown = o.image_width ?? o.imageWidth ?? o.width;
   let height: unknown = o.image_height ?? o.imageHeight ?? o.height;
   const size = o.image_size ?? o.imageSize;
   if ((width === undefined || height === undefined) && size !== undefined) [width, height] = matrix(size, `${where}.image_size`);
-  if (width === undefined || height === undefined) fail(where, 'no image size: expected image_width and image_height (or image_size [w, h]); a camera matrix means nothing without the resolution it was made at');
+  if (width === undefined || height === undefined)
+    fail(
+      where,
+      'no image size: expected image_width and image_height (or image_size [w, h]); a camera matrix means nothing without the resolution it was made at',
+    );
   const k = fromK(matrix(kNode, `${where}.camera_matrix`), `${where}.camera_matrix`);
   const d = fiveCoefficients(matrix(dNode, `${where}.distortion_coefficients`), `${where}.distortion_coefficients`);
-  const out: CalibrationEntry = checkCamera({ width: finiteAt(width, `${where}.image_width`), height: finiteAt(height, `${where}.image_height`), ...k, ...d }, where);
+  const out: CalibrationEntry = checkCamera(
+    { width: finiteAt(width, `${where}.image_width`), height: finiteAt(height, `${where}.image_height`), ...k, ...d },
+    where,
+  );
   const rms = o.avg_reprojection_error ?? o.rms;
   if (rms !== undefined) {
     const r = finiteAt(rms, `${where}.avg_reprojection_error`);
@@ -71,7 +81,8 @@ function yamlMapping(text: string, what: string): Record<string, unknown> {
   const doc = parseDocument(text.replace(/^\uFEFF?%YAML:\d\.\d[^\n]*\n/, ''), { uniqueKeys: false });
   if (doc.errors.length) throw new Error(`${what}: not valid YAML (${doc.errors[0].message.split('\n')[0]})`);
   const x = doc.toJS({ maxAliasCount: 100 }) as unknown;
-  if (!x || typeof x !== 'object' || Array.isArray(x)) throw new Error(`${what}: expected a YAML mapping of named values, got ${Array.isArray(x) ? 'a list' : JSON.stringify(x)}`);
+  if (!x || typeof x !== 'object' || Array.isArray(x))
+    throw new Error(`${what}: expected a YAML mapping of named values, got ${Array.isArray(x) ? 'a list' : JSON.stringify(x)}`);
   return x as Record<string, unknown>;
 }
 
@@ -87,7 +98,15 @@ export function readOpenCvXml(text: string): CalibrationEntry[] {
     throw new Error(`OpenCV XML: not valid XML (${(e as Error).message.split('\n')[0]})`);
   }
   const root = x.opencv_storage;
-  if (!root || typeof root !== 'object') throw new Error(`OpenCV XML: expected an <opencv_storage> root element, got ${Object.keys(x).filter((k) => !k.startsWith('?')).map((k) => `<${k}>`).join(', ') || 'none'}`);
+  if (!root || typeof root !== 'object')
+    throw new Error(
+      `OpenCV XML: expected an <opencv_storage> root element, got ${
+        Object.keys(x)
+          .filter((k) => !k.startsWith('?'))
+          .map((k) => `<${k}>`)
+          .join(', ') || 'none'
+      }`,
+    );
   return [fromStorage(root as Record<string, unknown>, 'OpenCV XML')];
 }
 

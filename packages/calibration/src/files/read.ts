@@ -26,11 +26,19 @@ export function detectCalibrationFormat(text: string): CalibrationFormat {
 /** Reads a calibration file of any known format (`format` forces one). Throws an Error naming the format and the field. */
 export function readCalibrationFile(text: string, format?: CalibrationFormat): CalibrationFileContents {
   if (typeof text !== 'string') throw new Error('calibration: expected the file as text');
-  if (format !== undefined && !CALIBRATION_FORMATS.includes(format)) throw new Error(`calibration: unknown format "${String(format)}"; expected one of ${CALIBRATION_FORMATS.join(', ')}`);
+  if (format !== undefined && !CALIBRATION_FORMATS.includes(format))
+    throw new Error(`calibration: unknown format "${String(format)}"; expected one of ${CALIBRATION_FORMATS.join(', ')}`);
   if (text.trim() === '') throw new Error('calibration: the file is empty');
   const f = format ?? detectCalibrationFormat(text);
   const body = text.replace(/^\uFEFF/, '');
-  const entries = f === 'json' ? readJsonCalibrations(body) : f === 'opencv-yaml' ? readOpenCvYaml(body) : f === 'opencv-xml' ? readOpenCvXml(body) : readRosYaml(body);
+  const entries =
+    f === 'json'
+      ? readJsonCalibrations(body)
+      : f === 'opencv-yaml'
+        ? readOpenCvYaml(body)
+        : f === 'opencv-xml'
+          ? readOpenCvXml(body)
+          : readRosYaml(body);
   return { format: f, entries };
 }
 
@@ -40,10 +48,16 @@ const size = (e: { width: number; height: number }) => `${e.width}x${e.height}`;
  * The entry for a stream of `resolution`; without one, the only entry. When nothing matches, the error lists the
  * sizes the file has and says whether one has the same aspect ratio (recalibrate, or stream at that size).
  */
-export function pickCalibration<T extends { width: number; height: number }>(entries: readonly T[], resolution?: { width: number; height: number }): T {
+export function pickCalibration<T extends { width: number; height: number }>(
+  entries: readonly T[],
+  resolution?: { width: number; height: number },
+): T {
   if (entries.length === 0) throw new Error('calibration: the file holds no calibration');
   if (!resolution) {
-    if (entries.length > 1) throw new Error(`calibration: the file holds ${entries.length} calibrations (${entries.map(size).join(', ')}); pass the resolution to pick one`);
+    if (entries.length > 1)
+      throw new Error(
+        `calibration: the file holds ${entries.length} calibrations (${entries.map(size).join(', ')}); pass the resolution to pick one`,
+      );
     return entries[0];
   }
   const m = entries.find((e) => e.width === resolution.width && e.height === resolution.height);
@@ -61,11 +75,16 @@ export function pickCalibration<T extends { width: number; height: number }>(ent
 export function writeCalibrationFile(entries: readonly CalibrationEntry[], format: CalibrationFormat): string {
   if (entries.length === 0) throw new Error('calibration: nothing to write');
   switch (format) {
-    case 'json': return writeJsonCalibrations(entries.length === 1 ? entries[0] : entries);
-    case 'opencv-yaml': return writeOpenCvYaml(entries);
-    case 'opencv-xml': return writeOpenCvXml(entries);
-    case 'ros-yaml': return writeRosYaml(entries);
-    default: throw new Error(`calibration: unknown format "${String(format)}"; expected one of ${CALIBRATION_FORMATS.join(', ')}`);
+    case 'json':
+      return writeJsonCalibrations(entries.length === 1 ? entries[0] : entries);
+    case 'opencv-yaml':
+      return writeOpenCvYaml(entries);
+    case 'opencv-xml':
+      return writeOpenCvXml(entries);
+    case 'ros-yaml':
+      return writeRosYaml(entries);
+    default:
+      throw new Error(`calibration: unknown format "${String(format)}"; expected one of ${CALIBRATION_FORMATS.join(', ')}`);
   }
 }
 
@@ -81,10 +100,40 @@ export const CALIBRATION_FILE_TYPES: Record<CalibrationFormat, { suffix: string;
  * What a camera uploads (the hub's `calibration` message fields): the 11 numbers, rms (0 when the file does not
  * say), the view count (1 when the file does not say) and createdAt (`nowIso` when absent).
  */
-export function calibrationMessageFields(e: CalibrationEntry, nowIso: string): { width: number; height: number; fx: number; fy: number; cx: number; cy: number; k1: number; k2: number; p1: number; p2: number; k3: number; rms: number; views: number; createdAt: string } {
+export function calibrationMessageFields(
+  e: CalibrationEntry,
+  nowIso: string,
+): {
+  width: number;
+  height: number;
+  fx: number;
+  fy: number;
+  cx: number;
+  cy: number;
+  k1: number;
+  k2: number;
+  p1: number;
+  p2: number;
+  k3: number;
+  rms: number;
+  views: number;
+  createdAt: string;
+} {
   const views = typeof e.views === 'number' ? e.views : e.views?.length;
   return {
-    width: e.width, height: e.height, fx: e.fx, fy: e.fy, cx: e.cx, cy: e.cy, k1: e.k1, k2: e.k2, p1: e.p1, p2: e.p2, k3: e.k3,
-    rms: e.rms ?? 0, views: views && views > 0 ? views : 1, createdAt: e.createdAt ?? nowIso,
+    width: e.width,
+    height: e.height,
+    fx: e.fx,
+    fy: e.fy,
+    cx: e.cx,
+    cy: e.cy,
+    k1: e.k1,
+    k2: e.k2,
+    p1: e.p1,
+    p2: e.p2,
+    k3: e.k3,
+    rms: e.rms ?? 0,
+    views: views && views > 0 ? views : 1,
+    createdAt: e.createdAt ?? nowIso,
   };
 }

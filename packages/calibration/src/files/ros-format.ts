@@ -11,15 +11,18 @@ function rosMatrix(o: Record<string, unknown>, key: string, rows: number, cols: 
   const node = o[key];
   if (node === undefined) fail(`ROS camera_info.${key}`, 'missing');
   const m = node as Record<string, unknown>;
-  if (!m || typeof m !== 'object' || !Array.isArray(m.data)) fail(`ROS camera_info.${key}`, `expected {rows, cols, data: [...]}, got ${JSON.stringify(node)}`);
+  if (!m || typeof m !== 'object' || !Array.isArray(m.data))
+    fail(`ROS camera_info.${key}`, `expected {rows, cols, data: [...]}, got ${JSON.stringify(node)}`);
   const data = (m.data as unknown[]).map((v, i) => {
-    if (typeof v !== 'number' || !Number.isFinite(v)) fail(`ROS camera_info.${key}.data[${i}]`, `expected a finite number, got ${JSON.stringify(v)}`);
+    if (typeof v !== 'number' || !Number.isFinite(v))
+      fail(`ROS camera_info.${key}.data[${i}]`, `expected a finite number, got ${JSON.stringify(v)}`);
     return v;
   });
   if (m.rows !== undefined && m.cols !== undefined && Number(m.rows) * Number(m.cols) !== data.length) {
     fail(`ROS camera_info.${key}`, `rows × cols = ${String(m.rows)} × ${String(m.cols)} but data holds ${data.length} numbers`);
   }
-  if (cols !== null && data.length !== rows * cols) fail(`ROS camera_info.${key}`, `expected ${rows}x${cols} = ${rows * cols} numbers, got ${data.length}`);
+  if (cols !== null && data.length !== rows * cols)
+    fail(`ROS camera_info.${key}`, `expected ${rows}x${cols} = ${rows * cols} numbers, got ${data.length}`);
   return data;
 }
 
@@ -29,7 +32,10 @@ export function readRosYaml(text: string): CalibrationEntry[] {
   for (const k of ['image_width', 'image_height']) if (o[k] === undefined) fail(`${where}.${k}`, 'missing');
   const model = o.distortion_model ?? 'plumb_bob';
   if (typeof model !== 'string' || !MODELS.includes(model)) {
-    fail(`${where}.distortion_model`, `"${String(model)}" is not supported; expected plumb_bob (or rational_polynomial with k4 = k5 = k6 = 0) — equidistant (fisheye) lenses need another model`);
+    fail(
+      `${where}.distortion_model`,
+      `"${String(model)}" is not supported; expected plumb_bob (or rational_polynomial with k4 = k5 = k6 = 0) — equidistant (fisheye) lenses need another model`,
+    );
   }
   const k = fromK(rosMatrix(o, 'camera_matrix', 3, 3), `${where}.camera_matrix`);
   const d = fiveCoefficients(rosMatrix(o, 'distortion_coefficients', 1, null), `${where}.distortion_coefficients`);
@@ -37,7 +43,11 @@ export function readRosYaml(text: string): CalibrationEntry[] {
   if (o.rectification_matrix !== undefined) {
     const r = rosMatrix(o, 'rectification_matrix', 3, 3);
     const identity = [1, 0, 0, 0, 1, 0, 0, 0, 1];
-    if (r.some((v, i) => Math.abs(v - identity[i]) > 1e-9)) fail(`${where}.rectification_matrix`, 'is not the identity: a stereo-rectified camera is not supported (its poses would be in the rectified frame)');
+    if (r.some((v, i) => Math.abs(v - identity[i]) > 1e-9))
+      fail(
+        `${where}.rectification_matrix`,
+        'is not the identity: a stereo-rectified camera is not supported (its poses would be in the rectified frame)',
+      );
   }
   if (typeof o.camera_name === 'string' && o.camera_name) out.cameraName = o.camera_name;
   return [out];
@@ -52,10 +62,12 @@ export function writeRosYaml(entries: readonly CalibrationEntry[]): string {
   if (entries.length !== 1) throw new Error(`ROS camera_info holds one camera; export one resolution (got ${entries.length})`);
   const e = entries[0] as CalibrationEntry & CameraModel;
   const name = (e.cameraName ?? 'roundel_camera').replace(/[^A-Za-z0-9_]/g, '_');
-  return `image_width: ${e.width}\nimage_height: ${e.height}\ncamera_name: ${name}\n`
-    + block('camera_matrix', 3, 3, kOf(e))
-    + `distortion_model: plumb_bob\n`
-    + block('distortion_coefficients', 1, 5, dOf(e))
-    + block('rectification_matrix', 3, 3, [1, 0, 0, 0, 1, 0, 0, 0, 1])
-    + block('projection_matrix', 3, 4, [e.fx, 0, e.cx, 0, 0, e.fy, e.cy, 0, 0, 0, 1, 0]);
+  return (
+    `image_width: ${e.width}\nimage_height: ${e.height}\ncamera_name: ${name}\n` +
+    block('camera_matrix', 3, 3, kOf(e)) +
+    `distortion_model: plumb_bob\n` +
+    block('distortion_coefficients', 1, 5, dOf(e)) +
+    block('rectification_matrix', 3, 3, [1, 0, 0, 0, 1, 0, 0, 0, 1]) +
+    block('projection_matrix', 3, 4, [e.fx, 0, e.cx, 0, 0, e.fy, e.cy, 0, 0, 0, 1, 0])
+  );
 }
