@@ -2,7 +2,7 @@
 // or the 11-key form), OpenCV FileStorage YAML/XML, ROS camera_info YAML.
 import { readFileSync } from 'node:fs';
 import { readCalibrationFile } from '@roundel/calibration';
-import type { CameraModel } from '@roundel/geometry';
+import { cameraModelOf, type CameraModel } from '@roundel/geometry';
 
 /** Loads a calibration file of any format (every entry); throws an Error starting with the file name. */
 export function loadCalibrationFile(path: string): CameraModel[] {
@@ -13,19 +13,7 @@ export function loadCalibrationFile(path: string): CameraModel[] {
     throw new Error(`${path}: cannot read calibration (${(e as NodeJS.ErrnoException).code ?? String(e)})`);
   }
   try {
-    return readCalibrationFile(text).entries.map((e) => ({
-      width: e.width,
-      height: e.height,
-      fx: e.fx,
-      fy: e.fy,
-      cx: e.cx,
-      cy: e.cy,
-      k1: e.k1,
-      k2: e.k2,
-      p1: e.p1,
-      p2: e.p2,
-      k3: e.k3,
-    }));
+    return readCalibrationFile(text).entries.map(cameraModelOf);
   } catch (e) {
     throw new Error(`${path}: ${(e as Error).message}`);
   }

@@ -1,3 +1,4 @@
+import { cameraModelOf } from '@roundel/geometry';
 import type { CameraModel } from './types.ts';
 import { pickCalibration, readCalibrationFile, writeJsonCalibrations, type CalibrationEntry } from './files/index.ts';
 
@@ -44,17 +45,7 @@ export function calibrationToJSON(c: CalibrationFile | CalibrationFile[], indent
 /** The file form of an entry the one reader read (rms 0 and empty lists when the file does not say; a view count gives no list). */
 function asFile(e: CalibrationEntry): CalibrationFile {
   const out: CalibrationFile = {
-    width: e.width,
-    height: e.height,
-    fx: e.fx,
-    fy: e.fy,
-    cx: e.cx,
-    cy: e.cy,
-    k1: e.k1,
-    k2: e.k2,
-    p1: e.p1,
-    p2: e.p2,
-    k3: e.k3,
+    ...cameraModelOf(e),
     rms: e.rms ?? 0,
     views: Array.isArray(e.views) ? e.views : [],
     rejected: e.rejected ?? [],

@@ -151,3 +151,9 @@ export function undistortPixelToPixel(cam: CameraModel, u: number, v: number): V
   const [x, y] = undistortPixel(cam, u, v);
   return [cam.fx * x + cam.cx, cam.fy * y + cam.cy];
 }
+
+/** The eleven fields of a camera model, without whatever else an object that has them carries (rms, views, dates). */
+export function cameraModelOf(c: CameraModel): CameraModel {
+  const { width, height, fx, fy, cx, cy, k1, k2, p1, p2, k3 } = c;
+  return { width, height, fx, fy, cx, cy, k1, k2, p1, p2, k3 };
+}

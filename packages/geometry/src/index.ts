@@ -9,6 +9,7 @@ export {
   normalizedToPixel,
   undistortPixel,
   undistortPixelToPixel,
+  cameraModelOf,
 } from './camera.ts';
 export { ellipseToConic, conicToEllipse, sampleEllipse, fitConic, fitEllipse } from './conic.ts';
 export { ellipseToPose, circleCandidates, normalizedConic, type CirclePose, type EllipseToPoseOptions } from './circle-pose.ts';
