@@ -14,8 +14,8 @@ import type { createHub as CreateHub } from '../index.ts';
 
 const hubDir = resolve(process.env.BENCH_HUB_DIR ?? fileURLToPath(new URL('../../..', import.meta.url)));
 const { createHub } = (await import(pathToFileURL(join(hubDir, 'server/src/index.ts')).href)) as { createHub: typeof CreateHub };
-// The port's file: server/src/coord/port.ts since the one-port refactor, server/src/coordination.ts before it (baselines).
-const portFile = existsSync(join(hubDir, 'server/src/coord/port.ts')) ? 'server/src/coord/port.ts' : 'server/src/coordination.ts';
+// The port's file: server/src/coordination.ts before the one-port refactor (baselines), server/src/coord/port.ts since.
+const portFile = existsSync(join(hubDir, 'server/src/coordination.ts')) ? 'server/src/coordination.ts' : 'server/src/coord/port.ts';
 const { createCoordinator } = (await import(pathToFileURL(join(hubDir, portFile)).href)) as {
   createCoordinator: (i: CoordinatorInit) => CoordinatorPort;
 };
