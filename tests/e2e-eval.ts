@@ -74,9 +74,8 @@ export function poseErrors(run: E2ERun, poses: RobotPose[]): PoseError[] {
     const p = rp.pose,
       t = p.timeMs ?? NaN;
     const cams = p.cameras ?? [];
-    const ss = [worldSceneS(run, t)].filter((x): x is number => x !== null);
-    if (!ss.length) continue;
-    const sceneS = ss.reduce((a, b) => a + b, 0) / ss.length;
+    const sceneS = worldSceneS(run, t);
+    if (sceneS === null) continue;
     let best = Infinity,
       target = -1;
     for (const m of truthAt(run, sceneS)) {

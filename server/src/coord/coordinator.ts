@@ -192,6 +192,11 @@ export class Coordinator {
     cameras.cameraOf(this.core, slot).model = model ?? undefined;
   }
 
+  /** Whether a camera is in `slot` (joined and not removed). */
+  hasCamera(slot: string): boolean {
+    return this.core.cameras.has(slot);
+  }
+
   /** Clock of a camera (camera clock → hub clock). */
   clockOf(slot: string): ClockSync {
     return cameras.cameraOf(this.core, slot).clock;

@@ -110,7 +110,6 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
   const c = new Coordinator({ grid: init.grid, settings: { handoff: init.settings.handoff, fusion: init.settings.fusion }, now: init.now });
   for (const [slot, pose] of Object.entries(init.registrations)) c.setSlotPose(slot, pose);
   const hooks = init.registration;
-  const hasCamera = (slot: string) => c.cameraStates().some((x) => x.slot === slot);
   const registration = createRegistrationControl({
     grid: () => hooks?.grid() ?? init.grid,
     registrations: () => hooks?.registrations() ?? init.registrations,
@@ -125,7 +124,7 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
     },
     store: (poses) => hooks?.store(poses),
     storeLags: (lags) => {
-      for (const [slot, lag] of Object.entries(lags)) if (hasCamera(slot)) c.setCameraLag(slot, lag);
+      for (const [slot, lag] of Object.entries(lags)) if (c.hasCamera(slot)) c.setCameraLag(slot, lag);
     },
   });
   c.setFrameStage(registration);
@@ -146,12 +145,8 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
     onPing: (slot, clientTimeMs, receiveTimeMs) => void c.onPing(slot, clientTimeMs, receiveTimeMs),
     onClockSample: (slot, sample) => c.addClockSample(slot, sample),
     cameraClock: (slot) => {
-      let k: ReturnType<Coordinator['clockOf']>;
-      try {
-        k = c.clockOf(slot);
-      } catch {
-        return null; // no camera in that slot (called per message: no scan of the camera table)
-      }
+      if (!c.hasCamera(slot)) return null;
+      const k = c.clockOf(slot);
       return { offsetMs: k.offsetMs, rttMs: Number.isFinite(k.rttMs) ? k.rttMs : null };
     },
     onStatus: (slot, status, receiveTimeMs) => wire(c.onStatus(slot, status, receiveTimeMs)),
@@ -162,7 +157,7 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
     cameraLags: () => new Map(c.cameraStates().flatMap((x) => (x.lag ? [[x.slot, x.lag] as const] : []))),
     targetsInView: () => new Map(c.cameraStates().map((x) => [x.slot, x.targetsInView])),
     setCameraLag: (slot, lag) => {
-      if (hasCamera(slot)) c.setCameraLag(slot, lag);
+      if (c.hasCamera(slot)) c.setCameraLag(slot, lag);
     },
     tracks: () =>
       c

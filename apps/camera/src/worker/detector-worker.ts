@@ -1,4 +1,5 @@
 // The detector worker: reads VideoFrames (or fallback ImageBitmaps), always processes the newest one, and posts results.
+import { DEFAULT_DETECTOR_SETTINGS } from '@roundel/protocol';
 import { createDetector, i420Bytes, type Detector, type DetectionResult } from '@roundel/detector';
 import { defaultCameraModel, type CameraModel } from '@roundel/geometry';
 import { cameraForFrame, locateTargets } from './locate.ts';
@@ -10,7 +11,12 @@ const scope = self as unknown as DedicatedWorkerGlobalScope;
 const post = (m: WorkerToPage, transfer: Transferable[] = []) => scope.postMessage(m, transfer);
 
 let detector: Detector | null = null;
-let locate: LocateSettings = { outerDiameterM: 0.122, innerDiameterM: 0.05, pixelNoisePx: 0.1 };
+// Until init: the protocol's defaults (the page sends the hub's settings with init).
+let locate: LocateSettings = {
+  outerDiameterM: DEFAULT_DETECTOR_SETTINGS.outerDiameterM,
+  innerDiameterM: DEFAULT_DETECTOR_SETTINGS.innerDiameterM,
+  pixelNoisePx: DEFAULT_DETECTOR_SETTINGS.pixelNoisePx,
+};
 let calibration: CameraModel | null = null;
 let paused = false;
 const counters: WorkerCounters = { framesRead: 0, processed: 0, skippedStale: 0, skippedPaused: 0, sourceDropped: 0, paused: false };
