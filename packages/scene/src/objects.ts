@@ -196,6 +196,12 @@ export function prepareObject(o: ScenePlanar, index: number, inkDefault: number,
       const ro2 = (outer / 2) ** 2,
         ri2 = (inner / 2) ** 2,
         hp = paperM / 2;
+      const bend = o.bendRadiusM === undefined ? 0 : positive('bendRadiusM', o.bendRadiusM, 0, index);
+      if (bend > 0 && bend < (paperM > 0 ? hp : outer / 2)) {
+        throw new Error(
+          `objects[${index}].bendRadiusM: must be at least half the print's width (${paperM > 0 ? hp : outer / 2} m), got ${bend}`,
+        );
+      }
       halfW = halfH = paperM > 0 ? hp : outer / 2;
       featureM = Math.min((outer - inner) / 2, inner > 0 ? inner : Infinity, paperM > 0 ? Math.max((paperM - outer) / 2, 1e-9) : Infinity);
       rect(hp, hp);
@@ -210,19 +216,23 @@ export function prepareObject(o: ScenePlanar, index: number, inkDefault: number,
           if (r2 > ro2) return paperM > 0 ? paper : -1;
           return r2 >= ri2 && !inBand(x, y, r2) ? ink : paper;
         };
-        break;
+      } else
+        pattern =
+          paperM > 0
+            ? (x, y) => {
+                if (x > hp || x < -hp || y > hp || y < -hp) return -1;
+                const r2 = x * x + y * y;
+                return r2 <= ro2 && r2 >= ri2 ? ink : paper;
+              }
+            : (x, y) => {
+                const r2 = x * x + y * y;
+                return r2 > ro2 ? -1 : r2 >= ri2 ? ink : paper;
+              };
+      if (bend > 0) {
+        // the print's coordinate across the bend from the plane's: s = r asin(x / r); beyond the cylinder's side nothing
+        const flat = pattern;
+        pattern = (x, y) => (Math.abs(x) >= bend ? -1 : flat(bend * Math.asin(x / bend), y));
       }
-      pattern =
-        paperM > 0
-          ? (x, y) => {
-              if (x > hp || x < -hp || y > hp || y < -hp) return -1;
-              const r2 = x * x + y * y;
-              return r2 <= ro2 && r2 >= ri2 ? ink : paper;
-            }
-          : (x, y) => {
-              const r2 = x * x + y * y;
-              return r2 > ro2 ? -1 : r2 >= ri2 ? ink : paper;
-            };
       break;
     }
     case 'disc': {

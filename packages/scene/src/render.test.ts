@@ -380,3 +380,30 @@ describe('makeCamera', () => {
     expect(c.cx).toBe(639.5);
   });
 });
+
+describe('a roundel bent over a cylinder (bendRadiusM)', () => {
+  /** Half-widths (px) of the dark ring's outer edge along the image row and column through the centre pixel. */
+  function outerHalfWidths(bendRadiusM?: number): [number, number] {
+    const o: ScenePlanar = { kind: 'roundel', position: [0, 0, 1], R: I, paperM: 0.15, bendRadiusM };
+    const f = renderScene({ camera: cam640, objects: [o], supersample: 4, background: 120 });
+    const dark = (x: number, y: number) => f.luma[y * 640 + x] < 128;
+    let ux = 0,
+      uy = 0;
+    for (let x = 320; x < 640 && (dark(x, 240) || x < 340); x++) if (dark(x, 240)) ux = x - 319.5;
+    for (let y = 240; y < 480 && (dark(320, y) || y < 260); y++) if (dark(320, y)) uy = y - 239.5;
+    return [ux, uy];
+  }
+  it('squeezes the print across the bend by r sin(s / r) and leaves it along the axis; rejects a radius under half the print', () => {
+    const [fx, fy] = outerHalfWidths();
+    const [bx, by] = outerHalfWidths(0.08);
+    // flat: the 61 mm outer radius at 1 m and fx 600 is 36.6 px both ways (to the last dark pixel's centre: within 1.5 px)
+    expect(Math.abs(fx - 36.6)).toBeLessThan(1.5);
+    expect(Math.abs(fy - 36.6)).toBeLessThan(1.5);
+    expect(by).toBe(fy);
+    // bent: 0.08 sin(0.061 / 0.08) = 55.2 mm across the bend, 33.1 px
+    expect(Math.abs(bx - fx * ((0.08 / 0.061) * Math.sin(0.061 / 0.08)))).toBeLessThan(1);
+    expect(fx - bx).toBeGreaterThan(2.5);
+    const objects: ScenePlanar[] = [{ kind: 'roundel', position: [0, 0, 1], R: I, paperM: 0.2, bendRadiusM: 0.05 }];
+    expect(() => renderScene({ camera: cam640, objects })).toThrow(/bendRadiusM/);
+  });
+});

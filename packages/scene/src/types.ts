@@ -46,6 +46,13 @@ export interface ScenePlanar {
   paperM?: number;
   /** roundel: optional identity code in the ring (absent = plain roundel, rendering unchanged). */
   code?: RoundelCode;
+  /**
+   * roundel / ring: the print bent over a cylinder of this radius, m, whose axis is the object's y axis (a sheet stuck
+   * on a robot's round top): the print's arc length s across the bend is seen at x = r·sin(s / r) in the object's
+   * plane (its depth change is not drawn), so the outer circle is squeezed across the bend more than the inner one.
+   * Absent = flat.
+   */
+  bendRadiusM?: number;
   /** holedSquare: side of the black square, m (default 0.1). */
   sideM?: number;
   /** holedSquare: 'round' (default) or 'square' white hole. */
