@@ -16,7 +16,7 @@ import { fLeak, fSI, fSx, fSxx, fSxy, fSy, fSyy, fX0, fX1, fY0, fY1, fill, fillU
 import { innerRoundness, mA, mAng, mB, mCx, mCy, momentsEllipse } from './ellipse';
 import { raysN } from './rays';
 import {
-  eSigma, rClipped, rCrowded, refineRing, rawSim, rI_a, rI_ang, rI_b, rI_cx, rI_cy, rI_inl, rI_rms, rO_a, rO_ang, rO_b,
+  crowdedAroundRefined, eSigma, rClipped, rCrowded, rawInnerRounder, refineRing, rawSim, rI_a, rI_ang, rI_b, rI_cx, rI_cy, rI_inl, rI_rms, rO_a, rO_ang, rO_b,
   rO_cx, rO_cy, rO_inl, rO_rms,
 } from './refine';
 import { probeBeforeFill, probeN, probeOffer, probeSegment } from './probes';
@@ -140,6 +140,18 @@ export function isDuplicate(cx: f64, cy: f64, a: f64): bool {
   return false;
 }
 
+/**
+ * How far from concentric circles (1 - innerRoundness) a ring whose inner edge reads rounder than its outer one may be,
+ * when no ink stands on two opposite sides of it: a print bent over a robot's round top. A bend of angle t at the outer
+ * edge squeezes the outer circle across the bend by sin(t)/t and the inner one much less, so the inner edge mapped into
+ * the outer's unit-circle frame has roundness (sin(t)/t) / (sin(kt)/(kt)); a sheet wrapped over a quarter of a cylinder
+ * (t = pi/2 x 122/159 = 1.21 at the outer edge, k = 0.41) reads 0.81, a real robot's marker 0.82. Bold letters read so
+ * too, but they are taller than wide with thick stems, which makes their inner edge less round than the outer, and a
+ * wide one in a word has its neighbours on both sides (crowdedAroundRefined). An inner edge less round than the outer
+ * one keeps the strict test.
+ */
+const BENT_PRINT_SIM: f64 = 0.19;
+
 /** How much thinner than expected (log of the diameter ratio) a ring may read, beyond the fit's noise: ink spread on a resolved ring, little more than the blur correction's residual on a small one. */
 function thinnerAllowance(ri: f64, bl: f64): f64 {
   const base = par(P_RATIO_TOL) * (rClipped ? 1.5 : 1);
@@ -206,7 +218,10 @@ export function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32
   const similar = innerRoundness(rO_a, rO_b, rO_ang, rI_a, rI_b, rI_ang);
   // projected concentric circles: mapped into the outer ellipse's unit-circle frame, the inner edge is
   // a circle (a bold "o" of constant stroke width is not); judged before the blur correction
-  if (1 - rawSim > (rClipped ? 0.1 : 0.015) + 0.25 / ri) return rejectIf(countRej, 16);
+  // (with 0.25 px of either axis for the pixel grid, and a twentieth of the blur, whose smear moves a small disc's edge
+  // by a part of sigma that differs around it)
+  const simTol = (rClipped ? 0.1 : 0.015) + (0.25 + 0.05 * eSigma) / ri;
+  if (1 - rawSim > simTol && (!rawInnerRounder || 1 - rawSim > simTol + BENT_PRINT_SIM || crowdedAroundRefined())) return rejectIf(countRej, 16);
   const sRatio = 1 - rerr / tolR;
   const sFit = Math.max(0.0, 1 - (rO_rms / (maxRms * ro + 0.15) + rI_rms / (maxRms * ri + 0.15)) * 0.5);
   const sInl = Math.min(rO_inl, rI_inl);

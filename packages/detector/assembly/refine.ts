@@ -6,7 +6,7 @@ import { P_BLUR_CORR, P_MAX_DIRTY, P_MIN_CONTRAST, P_RAYS, P_TRACK_RAYS } from '
 import { MAXRAYS, S_COS, S_ES, S_ES2, S_EV, S_EX, S_EY, S_SIN, S_TMP, par, sf, ssf } from './memory';
 import { eA, eAng, eB, eCx, eCy, eInl, eRms, fitEllipse, innerRoundness, medianTmp, setFitIterations } from './ellipse';
 import { crossQ, crossR, pqHi, pqLo, profCross, profile, profileQ } from './profiles';
-import { ensureRays, rayEllipseCS, rayLastMin, rayMax, rayMin, rayStride, rsMin } from './rays';
+import { ensureRays, rayEllipseCS, rayLastMin, rayMax, rayMin, raysN, rayStride, rsMin } from './rays';
 
 /** Set while searching tracked windows: the refinement then uses P_TRACK_RAYS rays. */
 let trackMode: bool = false;
@@ -19,6 +19,8 @@ let trackMode: bool = false;
 // the last refinement's output: both ellipses (rO_, rI_: centre, axes, angle, RMS residual, inlier fraction),
 // the ring and disc levels, the blur estimate, and what the candidate tests read from it
 export let rawSim: f64 = 1;
+/** The inner edge's axis ratio above the outer's before the blur correction (a tilted print bent over a robot's top can read so). */
+export let rawInnerRounder: bool = false;
 export let rRingLevel: f64 = 0; // mean ring / disc levels seen by the rays
 export let rDiscLevel: f64 = 0;
 export let rClipped: bool = false; // levels saturated on many rays: edges biased, ratio test relaxed
@@ -103,8 +105,9 @@ export function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f
     // (its window scales down on small rings, whose printed margin — 0.3 of the radius on our sheets — is only 2 px wide)
     // (not judged where the ring is under 6 px from the centre: its ~2 px margin is then mostly the blur of the ring's own edge and of the paper's)
     const mg = ro >= 6 ? rayMax(cx, cy, dx, dy, ro + Math.max(0.9, Math.min(1.2, 0.15 * ro)), ro + Math.max(1.3, 0.2 * ro), 5) : -1;
-    // ink as dark as the ring itself there (a neighbouring letter is; a coloured robot body or a grey margin is not)
-    if (mg >= 0 && rayLastMin - ring < 0.6 * (Math.max(paper, disc) - ring)) dirty++;
+    // ink there: under 45 % of the way from the ring's level to the paper's (a neighbouring letter's ink is; a coloured
+    // robot body, a grey margin, or a floor the blur of a narrow margin runs into is not)
+    if (mg >= 0 && rayLastMin - ring < 0.45 * (Math.max(paper, disc) - ring)) dirty++;
     if (checkNear) store<u8>(INK_NEAR + <usize>k, <u8>(rayMin(cx, cy, dx, dy, ro + Math.max(1.5, 0.25 * ro), ro + Math.max(3.0, 1.0 * ro), 8) >= 0 && rsMin - ring < 0.5 * (Math.max(paper, disc) - ring) ? 1 : 0));
     if (paper >= 250 || disc >= 250 || ring <= 3) clipped++;
     const hw = 2.0 + 0.1 * w;
@@ -137,20 +140,41 @@ export function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f
   if (nOut >= (n >> 1) && <f64>dirty > par(P_MAX_DIRTY) * <f64>n && <f64>dirty < 0.75 * <f64>n) return 24;
   // crowded: ink on two roughly opposite sides (within 45 degrees of opposite), as the letters left and right of an "o"
   // have; a board's edge or a robot's body on one side is not
-  for (let k = 0; k < n && !crowded && checkNear; k++) {
+  if (checkNear) crowded = inkOnOppositeSides(n);
+  rCrowded = crowded;
+  return fitBoth(n, nOut, nIn, lvN, ringSum, discSum, clipped, sigN, cx, cy, 1);
+}
+
+/** Whether INK_NEAR (one flag per ray of n) has ink on two rays within 45 degrees of opposite. */
+function inkOnOppositeSides(n: i32): bool {
+  const span = n >> 3;
+  for (let k = 0; k < n; k++) {
     if (load<u8>(INK_NEAR + <usize>k) == 0) continue;
-    const span = n >> 3;
     for (let j = -span; j <= span; j++) {
       let q = k + (n >> 1) + j;
       q = q >= n ? q - n : q < 0 ? q + n : q;
-      if (load<u8>(INK_NEAR + <usize>q) != 0) {
-        crowded = true;
-        break;
-      }
+      if (load<u8>(INK_NEAR + <usize>q) != 0) return true;
     }
   }
-  rCrowded = crowded;
-  return fitBoth(n, nOut, nIn, lvN, ringSum, discSum, clipped, sigN, cx, cy, 1);
+  return false;
+}
+
+/**
+ * Ink within a radius of the refined outer edge (rO_) on two roughly opposite sides, judged on the rays of the last
+ * refineRing against its mean ring and disc levels: what refineRing's crowded test sees, for rings of any size, asked
+ * only where a test needs it.
+ */
+export function crowdedAroundRefined(): bool {
+  const n = raysN;
+  const ring = rRingLevel, light = rDiscLevel;
+  const oc = Math.cos(rO_ang), os = Math.sin(rO_ang);
+  for (let k = 0; k < n; k++) {
+    const dx = sf(S_COS, k), dy = sf(S_SIN, k);
+    const ro = rayEllipseCS(rO_cx, rO_cy, dx, dy, rO_cx, rO_cy, rO_a, rO_b, oc, os);
+    const ink = ro > 0 && rayMin(rO_cx, rO_cy, dx, dy, ro + Math.max(1.5, 0.25 * ro), ro + Math.max(3.0, 1.0 * ro), 8) >= 0 && rsMin - ring < 0.5 * (light - ring);
+    store<u8>(INK_NEAR + <usize>k, <u8>(ink ? 1 : 0));
+  }
+  return inkOnOppositeSides(n);
 }
 
 /** Shared end of refineRing / refineFast: fits the outer and inner edge points, corrects both for blur. */
@@ -184,6 +208,7 @@ function fitBoth(n: i32, nOut: i32, nIn: i32, lvN: i32, ringSum: f64, discSum: f
   rI_rms = eRms;
   rI_inl = <f64>eInl / <f64>nInner;
   rawSim = innerRoundness(rO_a, rO_b, rO_ang, rI_a, rI_b, rI_ang);
+  rawInnerRounder = rI_b * rO_a > rO_b * rI_a;
   // blur: the 50% level set of a blurred convex edge moves inward by sigma^2 * curvature / 2
   eSigma = 0;
   if (sigN >= 8) {

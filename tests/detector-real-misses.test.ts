@@ -1,0 +1,143 @@
+// One rendered case per miss that the real photographs of ../shared/real-images showed (issue 12), each against exact
+// truth: what ended the segment there in the real image is named in each case.
+import { readFileSync } from 'node:fs';
+import { beforeAll, describe, expect, test } from 'vitest';
+import { createDetector, detectorWasmUrl, type Detector } from '@roundel/detector';
+import { ellipseToPose } from '@roundel/geometry';
+import { facingCamera, makeCamera, renderPhoto, type CameraModel, type PhotoOptions, type ScenePlanar, type Vec3 } from '@roundel/scene';
+
+const OUTER = 0.122,
+  INNER = 0.05;
+const deg = Math.PI / 180;
+
+let det: Detector;
+beforeAll(async () => {
+  det = await createDetector(readFileSync(detectorWasmUrl), { outerDiameterM: OUTER, innerDiameterM: INNER, track: false });
+});
+
+const at = (cam: CameraModel, u: number, v: number, z: number): Vec3 => [((u - cam.cx) / cam.fx) * z, ((v - cam.cy) / cam.fy) * z, z];
+function marker(cam: CameraModel, u: number, v: number, radiusPx: number, tiltDeg: number, axis: number, paperM?: number): ScenePlanar {
+  const p = at(cam, u, v, (cam.fx * OUTER) / 2 / radiusPx);
+  return {
+    kind: 'roundel',
+    position: p,
+    R: facingCamera(p, tiltDeg * deg, axis, 0.4),
+    outerDiameterM: OUTER,
+    innerDiameterM: INNER,
+    paperM,
+  };
+}
+
+/** Every visible marker of the frame: found within tolPx of its true centre? No false detection. */
+function detectFrame(opts: PhotoOptions, seed: number): { found: number; visible: number; falses: number; worstPx: number } {
+  const frame = renderPhoto({ supersample: 4, seed, ...opts });
+  det.reset();
+  const r = det.detect(frame.luma, frame.width, frame.height);
+  const centres = r.targets.map((t) => ellipseToPose(opts.camera, t.outer, OUTER, { inner: t.inner, innerDiameterM: INNER }).centrePx);
+  const used = new Set<number>();
+  let found = 0,
+    worstPx = 0;
+  const visible = frame.truth.filter((t) => t.visible);
+  for (const tr of visible) {
+    let best = -1,
+      bestD = Infinity;
+    centres.forEach((c, i) => {
+      const d = Math.hypot(c[0] - tr.centrePx[0], c[1] - tr.centrePx[1]);
+      if (!used.has(i) && d < bestD) [best, bestD] = [i, d];
+    });
+    if (best >= 0 && bestD < 0.5 * tr.outerRadiusPx) {
+      used.add(best);
+      found++;
+      worstPx = Math.max(worstPx, bestD);
+    }
+  }
+  return { found, visible: visible.length, falses: r.targets.length - used.size, worstPx };
+}
+
+describe('real-image misses, rendered', () => {
+  const cam = makeCamera(640, 480, { fx: 600, fy: 600, cx: 320, cy: 240 });
+
+  // TiiJeiJ8/WhyConID-py img_test.jpg: a small robot's marker, tilted (outer axes 0.65), soft (edge sigma 2.8 px), whose
+  // inner edge reads rounder (0.78) than concentric circles allow: 1 - roundness 0.18 where 0.03 passed (16, inner not
+  // similar). A print bent over a robot's round top reads so: the bend squeezes the outer circle more than the inner.
+  test.each([0.08, 0.1])('a tilted, soft print bent over a cylinder of radius %s m: found, centre within 1 px', (bendRadiusM) => {
+    const m = marker(cam, 320, 240, 29, 50, 1.97);
+    const r = detectFrame(
+      {
+        camera: cam,
+        objects: [{ ...m, paperM: OUTER * 1.25, bendRadiusM }],
+        background: 175,
+        blurSigmaPx: 2.4,
+        noiseSigma: 1.5,
+        jpegQuality: 80,
+      },
+      5,
+    );
+    expect(r.found, 'the bent print').toBe(1);
+    expect(r.falses).toBe(0);
+    expect(r.worstPx).toBeLessThan(1);
+  });
+
+  // The same image, before that: the marker sits on the robot's white top, off its centre, so its white margin is narrow
+  // on one side, and the blur runs it into the beige floor (half-way between ink and paper) there: 24, dirty margin.
+  test.each([1.2, 2.4])(
+    'a cut-out ring off the centre of a white robot top on a beige floor, blur %s px: found, centre within 0.5 px',
+    (blurSigmaPx) => {
+      const p = at(cam, 320, 240, (cam.fx * OUTER) / 2 / 29);
+      const R = facingCamera(p, 35 * deg, 1.9, 0.4);
+      const ex: Vec3 = [R[0], R[3], R[6]],
+        n: Vec3 = [R[2], R[5], R[8]];
+      const top: ScenePlanar = {
+        kind: 'disc',
+        position: [0, 1, 2].map((i) => p[i] + 0.1 * OUTER * ex[i] + 0.002 * n[i]) as Vec3,
+        R,
+        outerDiameterM: 1.3 * OUTER,
+        ink: 235,
+        paperM: 0,
+      };
+      const ring: ScenePlanar = { kind: 'roundel', position: p, R, outerDiameterM: OUTER, innerDiameterM: INNER, paperM: 0 };
+      const r = detectFrame({ camera: cam, objects: [top, ring], background: 130, blurSigmaPx, noiseSigma: 1.5, jpegQuality: 85 }, 3);
+      expect(r.found, 'the ring on the robot top').toBe(1);
+      expect(r.falses).toBe(0);
+      expect(r.worstPx).toBeLessThan(0.5);
+    },
+  );
+
+  // jiseongyoo/Finding-Concentric-Contrasting-Circles fiveCCC frames: webcam targets of 5-6.5 px outer radius, soft and
+  // smeared by a hand-held board, JPEG. Two died on the shape test (16: at r_in 3 px the blur moves the inner edge by a
+  // part of sigma that differs around it, a few hundredths of roundness beyond the pixel grid's allowance).
+  test('tiny webcam targets (r 5.5-7.2 px), lens blur 0.7 px, smeared 3 px, JPEG 70: at least 95 of 96 found, none false', () => {
+    let found = 0,
+      visible = 0,
+      falses = 0;
+    for (let f = 0; f < 8; f++) {
+      const objects: ScenePlanar[] = [];
+      for (let i = 0; i < 6; i++)
+        for (let j = 0; j < 2; j++)
+          objects.push(
+            marker(cam, 60 + 100 * i, 100 + 200 * j + 13 * f, 5.5 + 0.25 * i + 0.4 * j, 10 + 5 * ((f + i) % 6), 0.5 * i + f, OUTER * 1.6),
+          );
+      const a = 0.7 * f + 0.3;
+      const r = detectFrame(
+        {
+          camera: cam,
+          objects,
+          background: 120,
+          floorTexture: true,
+          blurSigmaPx: 0.7,
+          noiseSigma: 2,
+          jpegQuality: 70,
+          lineBlur: { dxPx: 3 * Math.cos(a), dyPx: 3 * Math.sin(a) },
+        },
+        11 + f,
+      );
+      found += r.found;
+      visible += r.visible;
+      falses += r.falses;
+    }
+    console.log(`tiny smeared targets: ${found} of ${visible} found, ${falses} false`);
+    expect(visible).toBe(96);
+    expect(found).toBeGreaterThanOrEqual(95);
+    expect(falses).toBe(0);
+  });
+});
