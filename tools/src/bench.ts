@@ -1,5 +1,6 @@
 // `npm run bench`: detector speed on rendered cluttered frames (Node + wasm, one core), as a table of medians and p95s.
-import { readFileSync } from 'node:fs';
+import { existsSync, readFileSync } from 'node:fs';
+import { join, resolve } from 'node:path';
 import { performance } from 'node:perf_hooks';
 import { pathToFileURL } from 'node:url';
 import { createDetector, decodeIds, defaultIdOptions, detectorWasmUrl, makeIdSet, type Target } from '@roundel/detector';
@@ -13,6 +14,7 @@ import {
   type ScenePlanar,
   type Vec3,
 } from '@roundel/scene';
+import { numberArg } from './cli-args.ts';
 import { locateTargets } from './locate.ts';
 
 const OUTER = 0.122,
@@ -24,9 +26,23 @@ const resolutions: [number, number][] = [
 ];
 const counts = [0, 1, 20, 50];
 const SEQUENCE = 5; // frames per scene (coprime with the periodic full scan); markers move a few pixels between them
-const args = new Set(process.argv.slice(2));
-const quick = args.has('--quick');
-const ROUNDS = quick ? 5 : 25; // passes over each sequence
+let quick = false; // --quick: 5 rounds (passes over each sequence) instead of 25, fewer ID-decoding repetitions
+
+const usage = `usage: npm run bench -- [options]
+
+Detector speed on rendered cluttered frames (640x480 to 1920x1080, 0 to 50 markers among distractors), cold (every
+frame a full scan) and tracking, then the cost of ID decoding per target.
+
+options:
+  --quick               5 rounds instead of 25
+  --rounds N            passes over each 5-frame sequence (default 25)
+  --mode M              cold, tracking or both (default both)
+  --baseline DIR        also time the detector of another checkout DIR (its packages/detector wrapper and
+                        build/detector.wasm; build it there first) on the same frames, interleaved frame by frame,
+                        and print per row the ratio of the median times (this / baseline) and the median ratio
+                        per mode; e.g. git worktree add ../base 65fcf37 && (cd ../base && npm ci && npm run build:wasm)
+  --baseline-wasm FILE  the same with this checkout's wrapper and another detector.wasm (same record layout)
+  -h, --help            this text`;
 
 function quantile(xs: number[], q: number): number {
   const s = [...xs].sort((a, b) => a - b);
@@ -88,56 +104,157 @@ export function sequence(cam: CameraModel, count: number, seed: number) {
   return frames;
 }
 
-async function main() {
+/** What the bench needs of a detector: this checkout's, or another checkout's wrapper with its own wasm. */
+interface BenchDetector {
+  detect(luma: Uint8Array, width: number, height: number): { targets: unknown[]; stats: { pixelsVisited: number } };
+  reset(): void;
+}
+type DetectorFactory = (o: { outerDiameterM: number; innerDiameterM: number; track: boolean }) => Promise<BenchDetector>;
+
+/**
+ * The baseline of `--baseline DIR` (DIR's own packages/detector wrapper and build/detector.wasm, so a checkout from
+ * before a wrapper change still loads) or `--baseline-wasm FILE` (this checkout's wrapper with FILE).
+ */
+async function loadBaseline(dir: string, wasmFile: string): Promise<{ name: string; create: DetectorFactory }> {
+  if (wasmFile) {
+    if (!existsSync(wasmFile)) throw new Error(`--baseline-wasm: no file ${wasmFile}`);
+    const bytes = readFileSync(wasmFile);
+    return { name: wasmFile, create: (o) => createDetector(bytes, o) };
+  }
+  const entry = join(resolve(dir), 'packages', 'detector', 'src', 'index.ts');
+  const wasmPath = join(resolve(dir), 'packages', 'detector', 'build', 'detector.wasm');
+  if (!existsSync(entry)) throw new Error(`--baseline: ${dir} is not a Roundel checkout (no ${entry})`);
+  if (!existsSync(wasmPath)) throw new Error(`--baseline: no ${wasmPath}; build it in that checkout first (npm ci && npm run build:wasm)`);
+  const mod = (await import(pathToFileURL(entry).href)) as {
+    createDetector?: (wasm: Uint8Array, o: object) => Promise<BenchDetector>;
+  };
+  if (typeof mod.createDetector !== 'function') throw new Error(`--baseline: ${entry} exports no createDetector`);
+  const bytes = readFileSync(wasmPath);
+  const create = mod.createDetector;
+  return { name: dir, create: (o) => create(bytes, o) };
+}
+
+function parseArgs(argv: string[]) {
+  let baselineDir = '',
+    baselineWasm = '',
+    rounds = 0,
+    modes: ('cold' | 'tracking')[] = ['cold', 'tracking'],
+    quick = false,
+    help = false;
+  for (let i = 0; i < argv.length; i++) {
+    const a = argv[i];
+    const value = () => {
+      if (i + 1 >= argv.length) throw new Error(`${a} needs a value`);
+      return argv[++i];
+    };
+    if (a === '-h' || a === '--help') help = true;
+    else if (a === '--quick') quick = true;
+    else if (a === '--baseline') baselineDir = value();
+    else if (a === '--baseline-wasm') baselineWasm = value();
+    else if (a === '--rounds') {
+      rounds = numberArg(a, value());
+      if (!Number.isInteger(rounds) || rounds < 1 || rounds > 1000) throw new Error(`--rounds: expected an integer 1..1000, got ${rounds}`);
+    } else if (a === '--mode') {
+      const v = value();
+      if (v !== 'cold' && v !== 'tracking' && v !== 'both')
+        throw new Error(`--mode: expected cold, tracking or both, got ${JSON.stringify(v)}`);
+      modes = v === 'both' ? ['cold', 'tracking'] : [v];
+    } else if (a === '--') continue;
+    else throw new Error(`unknown option ${a} (see --help)`);
+  }
+  if (baselineDir && baselineWasm) throw new Error('--baseline and --baseline-wasm: give one of them');
+  return { baselineDir, baselineWasm, rounds: rounds || (quick ? 5 : 25), modes, quick, help };
+}
+
+async function main(argv: string[]): Promise<number> {
+  const opt = parseArgs(argv);
+  if (opt.help) return (process.stdout.write(usage + '\n'), 0);
+  quick = opt.quick;
+  const ROUNDS = opt.rounds;
   const wasm = readFileSync(detectorWasmUrl);
+  const base = opt.baselineDir || opt.baselineWasm ? await loadBaseline(opt.baselineDir, opt.baselineWasm) : undefined;
   const rows: string[][] = [];
-  const header = ['resolution', 'markers', 'mode', 'found', 'median ms', 'p95 ms', 'fps', 'cpu median ms', '+locate ms', 'Mpx visited'];
+  const header = base
+    ? [
+        'resolution',
+        'markers',
+        'mode',
+        'found',
+        'base found',
+        'median ms',
+        'base median ms',
+        'ratio',
+        'cpu ratio',
+        'Mpx visited',
+        'base Mpx',
+      ]
+    : ['resolution', 'markers', 'mode', 'found', 'median ms', 'p95 ms', 'fps', 'cpu median ms', '+locate ms', 'Mpx visited'];
+  const ratios: Record<string, number[]> = { cold: [], tracking: [] };
   process.stderr.write('rendering frames and timing; this takes a minute or two\n');
   for (const [w, h] of resolutions) {
     const cam = makeCamera(w, h, { hfovDeg: 62 });
     for (const count of counts) {
       const frames = sequence(cam, count, w + count);
-      for (const mode of ['cold', 'tracking'] as const) {
-        const det = await createDetector(wasm, { outerDiameterM: OUTER, innerDiameterM: INNER, track: mode === 'tracking' });
-        const times: number[] = [];
+      for (const mode of opt.modes) {
+        const o = { outerDiameterM: OUTER, innerDiameterM: INNER, track: mode === 'tracking' };
+        const subjects: BenchDetector[] = [await createDetector(wasm, o)];
+        if (base) subjects.push(await base.create(o));
+        const times = subjects.map((): number[] => []);
+        const cpuTimes = subjects.map((): number[] => []);
+        const found = subjects.map(() => 0);
         const locateTimes: number[] = [];
-        const cpuTimes: number[] = [];
-        let found = 0,
-          visited = 0,
-          n = 0;
+        const visited = subjects.map(() => 0);
+        let n = 0;
         // Warm up: the first pass of each mode is not timed (it also establishes the tracking state).
-        for (const f of frames) det.detect(f.luma, f.width, f.height);
+        for (const det of subjects) for (const f of frames) det.detect(f.luma, f.width, f.height);
         for (let round = 0; round < ROUNDS; round++) {
           for (const f of frames) {
-            if (mode === 'cold') det.reset();
-            const c0 = process.cpuUsage();
-            const t0 = performance.now();
-            const r = det.detect(f.luma, f.width, f.height);
-            const t1 = performance.now();
-            const c1 = process.cpuUsage(c0);
-            cpuTimes.push((c1.user + c1.system) / 1000);
-            locateTargets(cam, r.targets, OUTER, INNER);
-            const t2 = performance.now();
-            times.push(t1 - t0);
-            locateTimes.push(t2 - t1);
-            found += r.targets.length;
-            visited += r.stats.pixelsVisited;
+            // Interleaved: each frame is timed on every detector in turn, the order alternating by round, so a
+            // busy spell of the machine falls on both.
+            for (let k = 0; k < subjects.length; k++) {
+              const s = (k + round) % subjects.length;
+              const det = subjects[s];
+              if (mode === 'cold') det.reset();
+              const c0 = process.cpuUsage();
+              const t0 = performance.now();
+              const r = det.detect(f.luma, f.width, f.height);
+              const t1 = performance.now();
+              const c1 = process.cpuUsage(c0);
+              times[s].push(t1 - t0);
+              cpuTimes[s].push((c1.user + c1.system) / 1000);
+              found[s] += r.targets.length;
+              visited[s] += r.stats.pixelsVisited;
+              if (s === 0) {
+                locateTargets(cam, r.targets as Target[], OUTER, INNER);
+                locateTimes.push(performance.now() - t1);
+              }
+            }
             n++;
           }
         }
-        const med = quantile(times, 0.5);
-        rows.push([
-          `${w}x${h}`,
-          String(count),
-          mode,
-          `${(found / n).toFixed(1)}/${count}`,
-          med.toFixed(3),
-          quantile(times, 0.95).toFixed(3),
-          (1000 / med).toFixed(0),
-          quantile(cpuTimes, 0.5).toFixed(3),
-          quantile(locateTimes, 0.5).toFixed(3),
-          (visited / n / 1e6).toFixed(3),
-        ]);
+        const med = quantile(times[0], 0.5);
+        const cells = [`${w}x${h}`, String(count), mode, `${(found[0] / n).toFixed(1)}/${count}`];
+        if (base) {
+          const baseMed = quantile(times[1], 0.5);
+          ratios[mode].push(med / baseMed);
+          cells.push(
+            `${(found[1] / n).toFixed(1)}/${count}`,
+            med.toFixed(3),
+            baseMed.toFixed(3),
+            (med / baseMed).toFixed(3),
+            (quantile(cpuTimes[0], 0.5) / quantile(cpuTimes[1], 0.5)).toFixed(3),
+          );
+        } else
+          cells.push(
+            med.toFixed(3),
+            quantile(times[0], 0.95).toFixed(3),
+            (1000 / med).toFixed(0),
+            quantile(cpuTimes[0], 0.5).toFixed(3),
+            quantile(locateTimes, 0.5).toFixed(3),
+          );
+        cells.push((visited[0] / n / 1e6).toFixed(3));
+        if (base) cells.push((visited[1] / n / 1e6).toFixed(3));
+        rows.push(cells);
         process.stderr.write('.');
       }
     }
@@ -148,10 +265,19 @@ async function main() {
   console.log(line(header));
   console.log('|' + widths.map((wd) => '-'.repeat(wd + 2)).join('|') + '|');
   for (const r of rows) console.log(line(r));
+  if (base) {
+    console.log(`\nratio = this checkout's median ms / the baseline's (${base.name}), same frames, interleaved; < 1 is faster.`);
+    for (const mode of opt.modes)
+      console.log(
+        `median ratio, ${mode}: ${quantile(ratios[mode], 0.5).toFixed(3)} (rows ${Math.min(...ratios[mode]).toFixed(3)}..${Math.max(...ratios[mode]).toFixed(3)})`,
+      );
+    return 0;
+  }
   console.log(
     `\nNode ${process.version}, one thread; ${ROUNDS} rounds × ${SEQUENCE} frames per row; times are detect() only (wall clock; "cpu" is this process's CPU time, steadier on a busy machine; ID decoding is on by default and included — these markers are plain, so it stops at its contrast check), "+locate" is ellipse → pose for all targets.`,
   );
   console.log('\n' + (await benchIdDecoding(wasm)));
+  return 0;
 }
 
 /**
@@ -216,8 +342,11 @@ export async function benchIdDecoding(wasm: Uint8Array): Promise<string> {
 }
 
 if (process.argv[1] && import.meta.url === pathToFileURL(process.argv[1]).href) {
-  main().catch((e) => {
-    console.error(e);
-    process.exitCode = 1;
-  });
+  main(process.argv.slice(2)).then(
+    (code) => (process.exitCode = code),
+    (e: unknown) => {
+      console.error(e instanceof Error ? e.message : e);
+      process.exitCode = 1;
+    },
+  );
 }
