@@ -3,7 +3,7 @@
 // frame's epoch and sums the segment's moments in closed form (i64).
 
 import { ST_FILLED, ST_VISITED } from '../src/layout';
-import { BN, BW, H, W, blkP, lab, labelBase, labelP, lumaP, pix, queueP, setLab, stAdd } from './memory';
+import { BN, BW, H, W, blkP, lab, labelBase, labelP, lumaP, pix, queueP, stAdd } from './memory';
 import { effThr } from './threshold';
 
 // the last fill's outputs: moments relative to its reference pixel, intensity sum, bounding box, leak flag
@@ -102,40 +102,54 @@ export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32
     const y = <i32>(q >> 16);
     const row = y * W;
     if (lab(row + x) >= labelBase) continue;
-    // extend the run left and right, 16 pixels at a time, labelling as we go
-    let si: i64 = <i64>pix(row + x);
-    setLab(row + x, label);
+    // extend the run left and right, 16 pixels at a time, labelling as we go; the chunk holding x is
+    // classified once for both directions (x itself is in the run whatever its class: the caller seeded it)
     const tRow = blkP + <usize>(2 * BN + (y >> 4) * BW);
-    let xl = x;
-    while (xl > cx0) {
-      const xs = xl - 1;
-      const c0 = xs & ~15;
-      const lane = xs - c0;
-      const t = chunkThr(tRow, c0, thr, useMap);
-      // lanes lo..lane qualify, lo - 1 does not (or is left of the window)
-      const stop = ~chunkQual(row, c0, t, dark) & ((2 << lane) - 1);
-      let lo = stop == 0 ? 0 : 32 - <i32>clz(stop);
-      if (c0 + lo < cx0) lo = cx0 - c0;
-      if (lo > lane) break;
-      const rm = v128.andnot(loMask(lane + 1), loMask(lo));
-      vsum = i32x4.add(vsum, labelLanes(row + c0, rm, epochV));
-      xl = c0 + lo;
-      if (lo > 0) break;
+    const cx = x & ~15;
+    const lx = x - cx;
+    const q0 = chunkQual(row, cx, chunkThr(tRow, cx, thr, useMap), dark) | (1 << lx);
+    // lanes lo..lx qualify, lo - 1 does not (or is left of the window)
+    const stop0 = ~q0 & ((2 << lx) - 1);
+    let lo0 = stop0 == 0 ? 0 : 32 - <i32>clz(stop0);
+    if (cx + lo0 < cx0) lo0 = cx0 - cx;
+    // lanes lx..hi0 qualify (and are inside the window)
+    let len0 = <i32>ctz(~(q0 >> lx));
+    if (len0 > cx1 - x + 1) len0 = cx1 - x + 1;
+    const hi0 = lx + len0 - 1;
+    vsum = i32x4.add(vsum, labelLanes(row + cx, v128.andnot(loMask(hi0 + 1), loMask(lo0)), epochV));
+    let xl = cx + lo0;
+    if (lo0 == 0) {
+      while (xl > cx0) {
+        const xs = xl - 1;
+        const c0 = xs & ~15;
+        const lane = xs - c0;
+        const t = chunkThr(tRow, c0, thr, useMap);
+        const stop = ~chunkQual(row, c0, t, dark) & ((2 << lane) - 1);
+        let lo = stop == 0 ? 0 : 32 - <i32>clz(stop);
+        if (c0 + lo < cx0) lo = cx0 - c0;
+        if (lo > lane) break;
+        const rm = v128.andnot(loMask(lane + 1), loMask(lo));
+        vsum = i32x4.add(vsum, labelLanes(row + c0, rm, epochV));
+        xl = c0 + lo;
+        if (lo > 0) break;
+      }
     }
-    let xr = x;
-    while (xr < cx1) {
-      const xs = xr + 1;
-      const c0 = xs & ~15;
-      const lane = xs - c0;
-      const t = chunkThr(tRow, c0, thr, useMap);
-      const qm = chunkQual(row, c0, t, dark) >> lane;
-      let len = <i32>ctz(~qm);
-      if (len > cx1 - xs + 1) len = cx1 - xs + 1;
-      if (len <= 0) break;
-      const rm = v128.andnot(loMask(lane + len), loMask(lane));
-      vsum = i32x4.add(vsum, labelLanes(row + c0, rm, epochV));
-      xr = xs + len - 1;
-      if (lane + len < 16) break;
+    let xr = cx + hi0;
+    if (hi0 == 15) {
+      while (xr < cx1) {
+        const xs = xr + 1;
+        const c0 = xs & ~15;
+        const lane = xs - c0;
+        const t = chunkThr(tRow, c0, thr, useMap);
+        const qm = chunkQual(row, c0, t, dark) >> lane;
+        let len = <i32>ctz(~qm);
+        if (len > cx1 - xs + 1) len = cx1 - xs + 1;
+        if (len <= 0) break;
+        const rm = v128.andnot(loMask(lane + len), loMask(lane));
+        vsum = i32x4.add(vsum, labelLanes(row + c0, rm, epochV));
+        xr = xs + len - 1;
+        if (lane + len < 16) break;
+      }
     }
     visited += xr - xl + 3;
     const len = xr - xl + 1;
@@ -149,7 +163,6 @@ export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32
     sY += dy * <i64>len;
     sYY += dy * dy * <i64>len;
     sXY += dy * sd;
-    sI += si;
     if (xl < x0) x0 = xl;
     if (xr > x1) x1 = xr;
     if (y < y0) y0 = y;
