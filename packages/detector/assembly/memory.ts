@@ -41,7 +41,7 @@ export let parP: usize = 0;
 export let scrP: usize = 0;
 export let labelBase: i32 = 1;
 export let nextLabel: i32 = 1;
-/** The full scan's seed blocks, ordered (u32 block indices, 4 x BN bytes after the 6 block planes). */
+/** The full scan's seed blocks, ordered (u32 block indices, 4 x BN bytes after the 7 block planes). */
 export let seedListP: usize = 0;
 
 @inline export function stAdd(i: i32, v: i32): void {
@@ -80,7 +80,7 @@ export let seedListP: usize = 0;
   store<f64>(scrP + <usize>off + (<usize>k << 3), v);
 }
 
-// block planes: 0 min, 1 max, 2 tmp min, 3 tmp max, 4 threshold, 5 contrast
+// block planes: 0 min, 1 max, 2 tmp min, 3 tmp max, 4 threshold, 5 contrast, 6 own contrast (threshold.ts)
 @inline export function bp(plane: i32, b: i32): usize {
   return blkP + <usize>(plane * BN + b);
 }
@@ -117,7 +117,7 @@ export function setRegions(w: i32, h: i32, luma: usize, label: usize, queue: usi
   BW = (w + 15) >> 4;
   BH = (h + 15) >> 4;
   BN = BW * BH;
-  seedListP = (blkP + <usize>(6 * BN) + 15) & ~(<usize>15);
+  seedListP = (blkP + <usize>(7 * BN) + 15) & ~(<usize>15);
   resP = res;
   resCap = rescap;
   blobP = blob;
@@ -137,9 +137,9 @@ export function heapBase(): usize {
   return __heap_base;
 }
 
-/** Bytes the block region needs for a w x h frame: 6 block planes and the seed-block list. */
+/** Bytes the block region needs for a w x h frame: 7 block planes and the seed-block list. */
 export function blockBytes(w: i32, h: i32): i32 {
-  return 10 * ((w + 15) >> 4) * ((h + 15) >> 4) + 32;
+  return 11 * ((w + 15) >> 4) * ((h + 15) >> 4) + 32;
 }
 
 export function blockGridWidth(): i32 {

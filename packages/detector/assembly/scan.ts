@@ -1,5 +1,6 @@
 // The full scan: seeds on every SEED_ROWS-th row of the blocks that hold structure, blocks in seed order
-// (darkest threshold first, a counting sort), 16 pixels per v128 compare; 1-pixel specks rejected without a fill.
+// (darkest threshold first, then the flat blocks lightest first; a counting sort), 16 pixels per v128 compare;
+// 1-pixel specks rejected without a fill.
 
 import { ST_FILLED, ST_SEEDS, ST_VISITED } from '../src/layout';
 import { BN, BW, H, S_HIST, W, bp, lab, labelBase, labelP, lumaP, pix, resCap, resCount, scrP, seedListP, setLab, stAdd, takeLabel } from './memory';
@@ -25,8 +26,13 @@ export function scanFull(): i32 {
   // only when they touch a seed row. Seeds start only in blocks with structure (not noise), block by block, the
   // darkest threshold first (a counting sort): a ring printed on a grey sheet held against a white wall is filled at
   // the ring's own threshold before a fill from the sheet's edge, whose threshold takes the sheet for ink, can swallow
-  // it; the blocks that take their seed's threshold come last, at their own midpoint. The order is the same in every
-  // orientation of the frame but for ties.
+  // it. The blocks that take their seed's threshold ("flat": a weaker contrast beside a stronger one) come last, at
+  // their own midpoint, and only where the block's own pixels hold an edge of structure contrast (one whose pixels
+  // span less holds only the noise beside the stronger edge, not a ring's edge), the lightest first: the darkest-first
+  // fills have already cut ink and rings out at their own thresholds, and a flat region taken whole at its lightest
+  // midpoint is one fill of long runs where each lower threshold first would leave the next seed a perforated rest
+  // (about a third of a textured frame's runs, the cost of the full scan). The order is the same in every orientation
+  // of the frame but for ties.
   const n = sortSeedBlocks(minC);
   const list = seedListP;
   for (let k = 0; k < n; k++) {
@@ -53,22 +59,22 @@ export function scanFull(): i32 {
 }
 
 /**
- * Lists (u32 at seedListP) the blocks whose contrast reaches minC, ordered by their
- * seed threshold: blocks with their own threshold first, then those that take their seed's (by their own midpoint);
- * ties in block order. Returns how many.
+ * Lists (u32 at seedListP) the seed blocks (seedBlock), ordered by their seed threshold: blocks with their own threshold
+ * first, darkest first, then those that take their seed's, by their own midpoint, lightest first; ties in block order.
+ * Returns how many.
  */
 function sortSeedBlocks(minC: i32): i32 {
   const hist = scrP + S_HIST;
   memory.fill(hist, 0, 513 * 4);
   for (let b = 0; b < BN; b++) {
-    if (<i32>load<u8>(bp(5, b)) < minC) continue;
+    if (!seedBlock(b, minC)) continue;
     const key = seedKey(b);
     store<i32>(hist + (<usize>(key + 1) << 2), load<i32>(hist + (<usize>(key + 1) << 2)) + 1);
   }
   for (let k = 1; k <= 512; k++) store<i32>(hist + (<usize>k << 2), load<i32>(hist + (<usize>k << 2)) + load<i32>(hist + (<usize>(k - 1) << 2)));
   const n = load<i32>(hist + (512 << 2));
   for (let b = 0; b < BN; b++) {
-    if (<i32>load<u8>(bp(5, b)) < minC) continue;
+    if (!seedBlock(b, minC)) continue;
     const key = seedKey(b);
     const at = load<i32>(hist + (<usize>key << 2));
     store<u32>(seedListP + (<usize>at << 2), <u32>b);
@@ -77,9 +83,15 @@ function sortSeedBlocks(minC: i32): i32 {
   return n;
 }
 
+/** Whether block b starts seeds: its contrast reaches minC and it keeps its own threshold or its own pixels' max - min reaches minC. */
+@inline function seedBlock(b: i32, minC: i32): bool {
+  return <i32>load<u8>(bp(5, b)) >= minC && (load<u8>(bp(2, b)) != 0 || <i32>load<u8>(bp(6, b)) >= minC);
+}
+
+/** Seed order key 0..511: the own threshold (1..255), or 256 + (255 - midpoint) for a flat block. */
 @inline function seedKey(b: i32): i32 {
   const te = <i32>load<u8>(bp(2, b));
-  return te != 0 ? te : 256 + <i32>load<u8>(bp(4, b));
+  return te != 0 ? te : 511 - <i32>load<u8>(bp(4, b));
 }
 
 /** Whether the dark seed (x, y) is a 1-pixel segment (no 4-neighbour qualifies as fill() would judge it): the common noise speck. */

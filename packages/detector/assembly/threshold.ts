@@ -20,7 +20,7 @@ import { BH, BN, BW, H, W, blkP, bp, lumaP, par, pix, S_HIST, scrP } from './mem
   return <i32>i8x16.extract_lane_u(m, 0);
 }
 
-// block planes: 0 min, 1 max, 2 tmp min, 3 tmp max, 4 threshold, 5 contrast
+// block planes: 0 min, 1 max, 2 tmp min, 3 tmp max, 4 threshold, 5 contrast, 6 the block's own max - min
 
 /** Computes the coarse local threshold map: threshold = (min+max)/2 and contrast = max-min over (2r+1)^2 blocks. */
 export function blockStats(): void {
@@ -59,6 +59,12 @@ export function blockStats(): void {
     }
   }
   measureNoiseFloor();
+  // plane 6: the block's own contrast (max - min of its 16x16 pixels; the full scan seeds a flat block only from it)
+  {
+    let i = 0;
+    for (; i + 16 <= BN; i += 16) v128.store(bp(6, i), i8x16.sub(v128.load(bp(1, i)), v128.load(bp(0, i))));
+    for (; i < BN; i++) store<u8>(bp(6, i), <u8>(<i32>load<u8>(bp(1, i)) - <i32>load<u8>(bp(0, i))));
+  }
   // separable (2r+1) min/max: horizontal into planes 2/3, vertical into 0/1 (16 blocks at a time)
   for (let by = 0; by < BH; by++) {
     rowFilter(bp(0, by * BW), bp(2, by * BW), BW, r, false);
