@@ -153,10 +153,9 @@ describe('one rendered case per real-image failure mode', () => {
       0.15,
     );
   });
-  // Known miss (issue 12 open): the ring's segment merges with a surround lighter than ink but darker than the
-  // threshold between ink and paper. A retry at a darker threshold found it but tripled the cold scan; this test
-  // fails (and so reports) as soon as the detector finds it.
-  test.fails('known miss: cut-out ring on a coloured robot body (mid-grey red disc right at the ring), centre within 0.2 px', () => {
+  // The ring's segment merges with a surround lighter than ink but darker than the threshold between ink and paper;
+  // the darker retry (candidate.ts: retryDarker) splits it off.
+  test('cut-out ring on a coloured robot body (mid-grey red disc right at the ring), centre within 0.2 px', () => {
     const [body, m] = onRobotBody(marker(cam720, 640, 360, 40, 25), { grey: 110, sizeFactor: 2.2, shape: 'disc' });
     expectFound(
       'cut-out on a coloured robot',
@@ -164,10 +163,9 @@ describe('one rendered case per real-image failure mode', () => {
       0.2,
     );
   });
-  // Known miss (issue 12 open): the ring's segment merges with a surround lighter than ink but darker than the
-  // threshold between ink and paper. A retry at a darker threshold found it but tripled the cold scan; this test
-  // fails (and so reports) as soon as the detector finds it.
-  test.fails('known miss: cut-out ring with no margin straight on the cluttered floor, centre within 0.2 px', () => {
+  // The ring's segment merges with a surround lighter than ink but darker than the threshold between ink and paper;
+  // the darker retry (candidate.ts: retryDarker) splits it off.
+  test('cut-out ring with no margin straight on the cluttered floor, centre within 0.2 px', () => {
     expectFound(
       'no margin on the floor',
       { camera: cam720, objects: [cutOut(marker(cam720, 640, 360, 40, 15), 1)], floorTexture: true, background: 150 },
@@ -181,10 +179,9 @@ describe('one rendered case per real-image failure mode', () => {
       0.15,
     );
   });
-  // Known miss (issue 12 open): the ring's segment merges with a surround lighter than ink but darker than the
-  // threshold between ink and paper. A retry at a darker threshold found it but tripled the cold scan; this test
-  // fails (and so reports) as soon as the detector finds it.
-  test.fails('known miss: ring touching dark clutter on one side, centre within 0.3 px', () => {
+  // The ring's segment merges with a surround lighter than ink but darker than the threshold between ink and paper;
+  // the darker retry (candidate.ts: retryDarker) splits it off.
+  test('ring touching dark clutter on one side, centre within 0.3 px', () => {
     expectFound(
       'touching clutter',
       { camera: cam720, objects: touchingClutter(marker(cam720, 640, 360, 40, 15), { grey: 35, angleRad: 0.4 }), floorTexture: true },

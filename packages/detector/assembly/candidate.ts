@@ -8,11 +8,12 @@ import {
   R_COARSE_CX, R_COARSE_CY, R_DISC_BRIGHTNESS, R_INNER_A, R_INNER_ANGLE, R_INNER_B, R_INNER_CX, R_INNER_CY,
   R_INNER_INLIERS, R_INNER_PIXELS, R_INNER_RMS, R_LABEL, R_OUTER_A, R_OUTER_ANGLE, R_OUTER_B, R_OUTER_CX, R_OUTER_CY,
   R_OUTER_INLIERS, R_OUTER_PIXELS, R_OUTER_RMS, R_RING_BRIGHTNESS, R_ROUNDNESS, R_ROUNDNESS_CORRECTED, R_SCORE,
-  R_THRESHOLD, ST_ACCEPT, ST_CAND, ST_REFINED, ST_REJ0, ST_SEEDS,
+  R_THRESHOLD, ST_ACCEPT, ST_CAND, ST_FILLED, ST_REFINED, ST_REJ0, ST_SEEDS,
 } from '../src/layout';
-import { H, W, lab, labelBase, par, pix, recordAdded, recordAt, resCap, resCount, stAdd, takeLabel } from './memory';
+import { H, LABEL_LEVELS, W, lab, labelBase, par, pix, raiseLabelLevel, recordAdded, recordAt, resCap, resCount, stAdd, stAt, takeLabel } from './memory';
 import { effThr } from './threshold';
-import { fLeak, fSI, fSx, fSxx, fSxy, fSy, fSyy, fX0, fX1, fY0, fY1, fill, fillUseMap } from './fill';
+import { capMapThreshold, fHoles, fillCap, fLeak, fSI, fSx, fSxx, fSxy, fSy, fSyy, fX0, fX1, fY0, fY1, fill, fillUseMap } from './fill';
+import { darkSplit, holeSeeds, rowSeeds, splitDarkPixels } from './split';
 import { innerRoundness, mA, mAng, mB, mCx, mCy, momentsEllipse } from './ellipse';
 import { raysN } from './rays';
 import {
@@ -53,17 +54,96 @@ let lastRej: i32 = -1;
 /** Fills the dark segment at (sx, sy) with threshold thr and, if it is a roundel, appends a record. */
 export function tryRing(sx: i32, sy: i32, thr: i32): bool {
   lastRej = -1;
-  const ok = tryRingSegment(sx, sy, thr);
+  const ok = tryRingSegment(sx, sy, thr, retryLevel > 0 ? retryDiscThr : thr);
   if (probeN > 0) probeOffer(ok ? PROBE_ACCEPTED : lastRej);
-  return ok;
+  if (ok || !fillUseMap || !mergedRejection(lastRej)) return ok;
+  return retryDarker(thr);
 }
 
-function tryRingSegment(sx: i32, sy: i32, thr: i32): bool {
+// the dark segment tryRingSegment filled last: pixel count, intensity sum, box (what a retry splits)
+let segN: i32 = 0;
+let segSI: i64 = 0;
+let segHoles: i32 = 0;
+let segX0: i32 = 0, segY0: i32 = 0, segX1: i32 = 0, segY1: i32 = 0;
+/** Darker retries under way (0: the scan's own fills; at most LABEL_LEVELS - 1). */
+let retryLevel: i32 = 0;
+/** During retries: the threshold of the scan's segment they split (their discs are classified as the scan's fills were). */
+let retryDiscThr: i32 = 0;
+/** During retries: the most pixels a retry's dark fill takes (the split's core, with room for the sampling's error). */
+let retryMaxPixels: i32 = 0;
+
+/** Whether a segment ended by this rejection may be a ring merged with its surroundings: too large, box, centre not white, disc not enclosed, coarse ratio, circularity. */
+@inline function mergedRejection(code: i32): bool {
+  return code == 1 || code == 2 || code == 3 || code == 4 || code == 5 || code == 7;
+}
+
+/**
+ * A ring cut out to its edge on a grey robot body, laid on a floor or touching dark clutter joins, at a threshold
+ * set between the ink and the white disc, one dark segment with what it touches, and that segment fails the coarse
+ * tests. When the segment splits into a dark core and the rest (split.ts: darkSplit), every pixel of it darker than
+ * the split on the scan's seed rows seeds a ring at that one threshold, the segment's own label taken as free and
+ * the fills labelled one level up (memory.ts: a pixel is filled at most once per level and frame, so a frame costs
+ * at most one more fill of its darkest pixels per level); a core that fails the same way (a ring and dark clutter
+ * merged at the first split) is split once more. Full scans only (the map classifies the first fill).
+ */
+function retryDarker(thr: i32): bool {
+  // a ring's white disc is a hole in any segment that holds the ring
+  if (retryLevel >= LABEL_LEVELS - 1 || segHoles == 0 || <f64>segN < 2 * par(P_MIN_OUTER)) return false;
+  const x0 = segX0, y0 = segY0, x1 = segX1, y1 = segY1;
+  // a segment that ended before its disc fill (too large, box, centre) left its rings' discs unfilled: seeds need an
+  // unfilled disc (a marker found, a segment tested on its own, has its disc filled); after a disc fill, any disc
+  const discFree = lastRej <= 3;
+  const label = labelBase;
+  const t = darkSplit(x0, y0, x1, y1, thr, fillCap, label, <i32>par(P_MIN_CONTRAST) >> 1, <f64>segSI / <f64>segN, retryLevel == 0 ? <i32>par(P_MIN_CONTRAST) >> 1 : 0);
+  if (t < 0 || splitDarkPixels < par(P_MIN_OUTER)) return false;
+  const cap = fillCap;
+  if (retryLevel == 0) retryDiscThr = thr;
+  const maxPixels = retryMaxPixels;
+  retryMaxPixels = min(segN, <i32>(2 * splitDarkPixels) + 1024);
+  // the retry's fills take only pixels the split segment's fill took (dark at its block's threshold, or at the seed's
+  // in flat blocks) and darker than t
+  capMapThreshold(t);
+  const tf = min(t, thr);
+  raiseLabelLevel(1);
+  retryLevel++;
+  let found = false;
+  // the retry's fills (dark, discs, and the splits of their cores) take the split's core at most once each: more
+  // means they ran into other segments of the scan (a floor's patches, each a segment, touching): the split ends
+  const filled0 = stAt(ST_FILLED), budget = 2 * retryMaxPixels;
+  for (let y = (y0 + 3) & ~3; y <= y1 && resCount < resCap && stAt(ST_FILLED) - filled0 <= budget; y += 4) {
+    const row = y * W;
+    const n = holeSeeds(y, x0, x1, t, label, retryDiscThr, discFree);
+    for (let k = 0; k < n; k++) {
+      const x = load<i32>(rowSeeds + (<usize>k << 2));
+      // (dark at both: a disc pixel of the scan's fills, light at its block's threshold, is no seed)
+      if (lab(row + x) >= labelBase || pix(row + x) >= min(effThr(x, y, tf), t)) continue;
+      if (tryRing(x, y, tf)) found = true;
+      if (resCount >= resCap || stAt(ST_FILLED) - filled0 > budget) break;
+    }
+  }
+  retryLevel--;
+  raiseLabelLevel(-1);
+  capMapThreshold(cap);
+  retryMaxPixels = maxPixels;
+  return found;
+}
+
+/** tryRing on one segment: the dark fill at thr, its disc classified with discThr (the scan's threshold in a retry). */
+function tryRingSegment(sx: i32, sy: i32, thr: i32, discThr: i32): bool {
   stAdd(ST_SEEDS, 1);
   const ringLabel = takeLabel();
   probeBeforeFill();
-  const nR = fill(sx, sy, thr, true, ringLabel, sx, sy, confX0, confY0, confX1, confY1, false, 0x7fffffff);
+  // (a retry's fill stops beyond what can be the split segment's core: it ran into another segment of the scan)
+  const nR = fill(sx, sy, thr, true, ringLabel, sx, sy, confX0, confY0, confX1, confY1, retryLevel > 0, retryLevel > 0 ? retryMaxPixels : 0x7fffffff);
   probeSegment(sx, sy, nR);
+  segN = nR;
+  segSI = fSI;
+  segHoles = fHoles;
+  segX0 = fX0;
+  segY0 = fY0;
+  segX1 = fX1;
+  segY1 = fY1;
+  if (retryLevel > 0 && fLeak) return reject(1);
   if (<f64>nR < par(P_MIN_OUTER)) return reject(0);
   if (<f64>nR > par(P_MAX_OUTER)) return reject(1);
   const bx0 = fX0, by0 = fY0, bx1 = fX1, by1 = fY1;
@@ -83,10 +163,13 @@ function tryRingSegment(sx: i32, sy: i32, thr: i32): bool {
   const iy = <i32>Math.round(rcy);
   if (ix <= bx0 || ix >= bx1 || iy <= by0 || iy >= by1) return reject(3);
   const ci = iy * W + ix;
-  if (lab(ci) >= labelBase || pix(ci) < (fillUseMap ? effThr(ix, iy, thr) : thr)) return reject(3);
+  if (lab(ci) >= labelBase || pix(ci) < (fillUseMap ? effThr(ix, iy, discThr) : discThr)) return reject(3);
   stAdd(ST_CAND, 1);
   const discLabel = takeLabel();
-  const nD = fill(ix, iy, thr, false, discLabel, sx, sy, bx0, by0, bx1, by1, true, nR);
+  const cap = fillCap;
+  capMapThreshold(255);
+  const nD = fill(ix, iy, discThr, false, discLabel, sx, sy, bx0, by0, bx1, by1, true, nR);
+  capMapThreshold(cap);
   if (fLeak) return reject(4);
   const dSx = fSx, dSy = fSy, dSxx = fSxx, dSyy = fSyy, dSxy = fSxy, dSI = fSI;
   const nT = nR + nD;

@@ -18,19 +18,29 @@ export let fY0: i32 = 0;
 export let fX1: i32 = 0;
 export let fY1: i32 = 0;
 export let fLeak: bool = false;
+/** Runs the last fill reached twice (its queue held them from two sides): of a whole segment, its holes (Euler). */
+export let fHoles: i32 = 0;
 
 /** When set, fills classify each pixel with its own block's threshold (effThr); else with the seed's. */
 export let fillUseMap: bool = false;
+
+/** With the map, the most a block's own threshold classifies with (255: no cap; a darker retry's threshold, candidate.ts). */
+export let fillCap: i32 = 255;
 
 /** Sets how the next fills classify pixels: each by its own block's threshold (the full scan, blobs with the map), or by the seed's. */
 @inline export function classifyByMap(on: bool): void {
   fillUseMap = on;
 }
 
+/** Caps the block thresholds the next fills with the map classify with at cap (255: none). */
+@inline export function capMapThreshold(cap: i32): void {
+  fillCap = cap;
+}
+
 /** Whether pixel i at (x, y) is unlabelled this frame and on the fill's side of its threshold. */
 @inline export function qual(x: i32, y: i32, i: i32, thr: i32, dark: bool, useMap: bool): bool {
   if (lab(i) >= labelBase) return false;
-  return (pix(i) < (useMap ? effThr(x, y, thr) : thr)) == dark;
+  return (pix(i) < (useMap ? min(effThr(x, y, thr), fillCap) : thr)) == dark;
 }
 
 /** 6 * (1^2 + ... + n^2), valid for every integer n (then sum over [a, b] = (P(b) - P(a - 1)) / 6). */
@@ -54,15 +64,15 @@ const LOMASK = memory.data<u8>([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 
 @inline function chunkQual(row: i32, c0: i32, t: i32, dark: bool): i32 {
   let q = i8x16.bitmask(i8x16.lt_u(v128.load(lumaP + <usize>(row + c0)), i8x16.splat(<i8>t)));
   if (!dark) q = ~q & 0xffff;
-  return q & ~i8x16.bitmask(i8x16.eq(v128.load(labelP + <usize>(row + c0)), i8x16.splat(<i8>labelBase)));
+  return q & ~i8x16.bitmask(i8x16.ge_u(v128.load(labelP + <usize>(row + c0)), i8x16.splat(<i8>labelBase)));
 }
 
-/** The threshold of the 16-pixel chunk at column c0 of a row whose block thresholds start at tRow: its block's own with useMap (unless flat), else thr. */
-@inline function chunkThr(tRow: usize, c0: i32, thr: i32, useMap: bool): i32 {
+/** The threshold of the 16-pixel chunk at column c0 of a row whose block thresholds start at tRow: its block's own (at most fillCap) with useMap (unless flat), else thr. */
+@inline function chunkThr(tRow: usize, c0: i32, thr: i32, useMap: bool, cap: i32): i32 {
   let t = thr;
   if (useMap) {
     const e = <i32>load<u8>(tRow + <usize>(c0 >> 4));
-    if (e != 0) t = e;
+    if (e != 0) t = min(e, cap);
   }
   return t;
 }
@@ -84,6 +94,7 @@ const LOMASK = memory.data<u8>([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 
 export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32, ry: i32,
   cx0: i32, cy0: i32, cx1: i32, cy1: i32, stopAtBorder: bool, maxCount: i32): i32 {
   const useMap = fillUseMap;
+  const tCap = fillCap;
   let n = 0;
   let sX: i64 = 0, sY: i64 = 0, sXX: i64 = 0, sYY: i64 = 0, sXY: i64 = 0, sI: i64 = 0;
   let vsum = i32x4.splat(0);
@@ -91,6 +102,7 @@ export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32
   let sp = 0;
   const cap = W * H;
   let visited = 0;
+  let holes = 0;
   const epochV = i8x16.splat(<i8>labelBase);
   fLeak = false;
   store<u32>(queueP, <u32>sx | (<u32>sy << 16));
@@ -101,7 +113,10 @@ export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32
     const x = <i32>(q & 0xffff);
     const y = <i32>(q >> 16);
     const row = y * W;
-    if (lab(row + x) >= labelBase) continue;
+    if (lab(row + x) >= labelBase) {
+      holes++;
+      continue;
+    }
     // extend the run left and right, 16 pixels at a time, labelling as we go
     let si: i64 = <i64>pix(row + x);
     setLab(row + x, label);
@@ -111,7 +126,7 @@ export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32
       const xs = xl - 1;
       const c0 = xs & ~15;
       const lane = xs - c0;
-      const t = chunkThr(tRow, c0, thr, useMap);
+      const t = chunkThr(tRow, c0, thr, useMap, tCap);
       // lanes lo..lane qualify, lo - 1 does not (or is left of the window)
       const stop = ~chunkQual(row, c0, t, dark) & ((2 << lane) - 1);
       let lo = stop == 0 ? 0 : 32 - <i32>clz(stop);
@@ -127,7 +142,7 @@ export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32
       const xs = xr + 1;
       const c0 = xs & ~15;
       const lane = xs - c0;
-      const t = chunkThr(tRow, c0, thr, useMap);
+      const t = chunkThr(tRow, c0, thr, useMap, tCap);
       const qm = chunkQual(row, c0, t, dark) >> lane;
       let len = <i32>ctz(~qm);
       if (len > cx1 - xs + 1) len = cx1 - xs + 1;
@@ -167,7 +182,7 @@ export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32
       visited += xr - xl + 1;
       let prev = 0; // whether the pixel left of the chunk qualified (and is in range)
       for (let c0 = xl & ~15; c0 <= xr; c0 += 16) {
-        const t = chunkThr(tnRow, c0, thr, useMap);
+        const t = chunkThr(tnRow, c0, thr, useMap, tCap);
         let qm = chunkQual(nrow, c0, t, dark);
         if (c0 < xl) qm &= ~((1 << (xl - c0)) - 1);
         if (xr - c0 < 15) qm &= (1 << (xr - c0 + 1)) - 1;
@@ -195,6 +210,7 @@ export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32
   fSyy = sYY;
   fSxy = sXY;
   fSI = sI;
+  fHoles = holes;
   fX0 = x0;
   fY0 = y0;
   fX1 = x1;

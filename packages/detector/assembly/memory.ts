@@ -49,6 +49,11 @@ export let seedListP: usize = 0;
   store<i32>(p, load<i32>(p) + v);
 }
 
+/** Counter i of this frame's stats. */
+@inline export function stAt(i: i32): i32 {
+  return load<i32>(scrP + S_STATS + (<usize>i << 2));
+}
+
 @inline export function par(i: i32): f64 {
   return load<f64>(parP + (<usize>i << 3));
 }
@@ -57,7 +62,16 @@ export let seedListP: usize = 0;
   return <i32>load<u8>(lumaP + <usize>i);
 }
 
-// label plane: one byte per pixel holding the frame epoch (labelBase, 1..255) when filled this frame
+// label plane: one byte per pixel holding the frame epoch (labelBase, 1..255) when filled this frame; the darker
+// retries of a merged segment (candidate.ts) label with the epoch + 1 and + 2 (LABEL_LEVELS in all): every level
+// counts as filled this frame, and a retry's fills take only the pixels below its own level
+export const LABEL_LEVELS: i32 = 3;
+
+/** Raises (or, with d < 0, lowers back) the level the next fills label with and treat as filled. */
+@inline export function raiseLabelLevel(d: i32): void {
+  labelBase += d;
+}
+
 @inline export function lab(i: i32): i32 {
   return <i32>load<u8>(labelP + <usize>i);
 }
@@ -154,8 +168,8 @@ export function blockGridHeight(): i32 {
 export function beginFrame(): void {
   const n = W * H;
   if (nextLabel > 0x7ff00000 - n - 16) nextLabel = 1;
-  labelBase++;
-  if (labelBase > 255) {
+  labelBase += LABEL_LEVELS;
+  if (labelBase > 256 - LABEL_LEVELS) {
     memory.fill(labelP, 0, <usize>n + 16);
     labelBase = 1;
   }
@@ -166,8 +180,8 @@ export function beginFrame(): void {
 
 /** Forgets this frame's labels (results and counters stay): the full scan after failed track searches then sees every pixel, as a cold scan does. */
 export function newLabelEpoch(): void {
-  labelBase++;
-  if (labelBase > 255) {
+  labelBase += LABEL_LEVELS;
+  if (labelBase > 256 - LABEL_LEVELS) {
     memory.fill(labelP, 0, <usize>(W * H) + 16);
     labelBase = 1;
   }

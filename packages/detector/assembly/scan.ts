@@ -41,7 +41,7 @@ export function scanFull(): i32 {
       let m: i32;
       if (bx < fullBW) {
         m = i8x16.bitmask(i8x16.lt_u(v128.load(lumaP + <usize>(row + x0)), i8x16.splat(<i8>t)));
-        if (m != 0) m &= ~i8x16.bitmask(i8x16.eq(v128.load(labelP + <usize>(row + x0)), i8x16.splat(<i8>labelBase)));
+        if (m != 0) m &= ~i8x16.bitmask(i8x16.ge_u(v128.load(labelP + <usize>(row + x0)), i8x16.splat(<i8>labelBase)));
       } else {
         m = 0;
         for (let x = x0; x < W; x++) if (pix(row + x) < t) m |= 1 << (x - x0);

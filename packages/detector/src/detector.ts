@@ -309,7 +309,7 @@ class RoundelDetector implements Detector {
     const epoch = this.ex.labelEpoch();
     const lab = this.u8,
       lb = this.labelP;
-    for (let i = 0; i < n; i++) labelled[i] = lab[lb + i] === epoch ? 1 : 0;
+    for (let i = 0; i < n; i++) labelled[i] = lab[lb + i] >= epoch ? 1 : 0;
     return {
       thresholdMap: fullScan ? this.u8.slice(this.blkP + 4 * bn, this.blkP + 5 * bn) : new Uint8Array(bn),
       contrastMap: fullScan ? this.u8.slice(this.blkP + 5 * bn, this.blkP + 6 * bn) : new Uint8Array(bn),

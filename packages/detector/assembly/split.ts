@@ -1,0 +1,230 @@
+// The grey level that splits a merged dark segment into its dark core and what it merged with (a ring cut out on a
+// grey robot body, laid on a floor, touching clutter): a sampled histogram of the segment's pixels and the
+// intermeans (Ridler-Calvard) threshold from its darkest level up; and the seeds below it on the scan's seed rows.
+
+import { BN, BW, S_ES, S_HIST, S_TMP, W, blkP, bp, lab, lumaP, labelP, pix, scrP } from './memory';
+
+/** Samples below the split (scaled to pixels: every other pixel of every 8th row) the last darkSplit saw. */
+export let splitDarkPixels: f64 = 0;
+
+// darkSplit's histogram: cumulative counts (i32 at S_HIST, by grey level), sums and squares (f64 at S_TMP, S_ES, from lo)
+let hLo: i32 = 0;
+// the classes of the last intermeans / classes call: count, mean and spread of the dark one, mean of the light one
+let imC0: i32 = 0;
+let imM0: f64 = 0, imM1: f64 = 0, imS0: f64 = 0;
+
+@inline function cumC(v: i32): i32 {
+  return v < hLo ? 0 : load<i32>(scrP + S_HIST + (<usize>v << 2));
+}
+@inline function cumA(v: i32): f64 {
+  return v < hLo ? 0 : load<f64>(scrP + S_TMP + (<usize>(v - hLo) << 3));
+}
+@inline function cumQ(v: i32): f64 {
+  return v < hLo ? 0 : load<f64>(scrP + S_ES + (<usize>(v - hLo) << 3));
+}
+
+/** The classes [lo, t) and [t, hi) of the histogram into imC0, imM0, imS0, imM1; false when one is empty. */
+function classes(lo: i32, t: i32, hi: i32): bool {
+  const c0 = cumC(t - 1) - cumC(lo - 1), c1 = cumC(hi - 1) - cumC(t - 1);
+  if (c0 <= 0 || c1 <= 0) return false;
+  const a0 = cumA(t - 1) - cumA(lo - 1), q0 = cumQ(t - 1) - cumQ(lo - 1);
+  imC0 = c0;
+  imM0 = a0 / <f64>c0;
+  imM1 = (cumA(hi - 1) - cumA(t - 1)) / <f64>c1;
+  imS0 = Math.sqrt(Math.max(0.0, q0 / <f64>c0 - imM0 * imM0));
+  return true;
+}
+
+/**
+ * The intermeans (Ridler-Calvard) threshold of the histogram's levels [lo, hi) from t, or -1 when its classes do
+ * not separate: means less than gap apart, or than four times the dark class's spread (plus 2 levels).
+ */
+function intermeans(lo: i32, hi: i32, t: i32, gap: i32): i32 {
+  for (let it = 0; it < 8; it++) {
+    if (t <= lo || t >= hi || !classes(lo, t, hi)) return -1;
+    const tn = <i32>Math.round(0.5 * (imM0 + imM1));
+    if (tn == t) break;
+    t = tn;
+  }
+  if (t <= lo || t >= hi || !classes(lo, t, hi)) return -1;
+  if (imM1 - imM0 < <f64>gap || imM1 - imM0 < 4 * imS0 + 2) return -1;
+  return t;
+}
+
+/** The darkest grey within block b's neighbourhood (from the threshold map: its threshold less half its contrast). */
+@inline function blockMin(b: i32): i32 {
+  return <i32>load<u8>(bp(4, b)) - ((<i32>load<u8>(bp(5, b)) + 1) >> 1);
+}
+
+/**
+ * The threshold that splits the pixels labelled `label` in the box [x0, x1] x [y0, y1] (a segment of mean grey `mean`,
+ * seeded at thr, classified with block thresholds capped at cap) into a dark core and the rest, or -1 when they do not
+ * split. The histogram is taken
+ * on every other pixel of every 8th row, in the blocks whose neighbourhood holds a grey at least gap below the mean (where a
+ * core can be: a small ring in a large segment keeps its share of the samples); the split is the intermeans
+ * (Ridler-Calvard) threshold started halfway from the darkest level to the mean, kept only when the two means are
+ * more than four times the core's own spread (plus 2 levels) apart, at least gap levels, and it is at least gap / 2
+ * below thr. The refinement's scratch tables hold the cumulative sums (no refinement runs during a split).
+ */
+export function darkSplit(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32, cap: i32, label: i32, gap: i32, mean: f64, surroundGap: i32): i32 {
+  // where a core can be: blocks whose neighbourhood holds a grey at least gap below the segment's mean; the threshold
+  // that classified the segment there: the highest of theirs (their own, at most cap, else the seed's)
+  const coreMax = <i32>(mean - <f64>gap);
+  let tc = -1, bmin = 255;
+  for (let by = y0 >> 4; by <= y1 >> 4; by++)
+    for (let bx = x0 >> 4; bx <= x1 >> 4; bx++) {
+      const b = by * BW + bx;
+      const bm = blockMin(b);
+      if (bm > coreMax) continue;
+      bmin = min(bmin, bm);
+      const e = <i32>load<u8>(bp(2, b));
+      tc = max(tc, e != 0 ? min(e, cap) : thr);
+    }
+  if (tc < 2 * gap) return -1;
+  thr = tc;
+  const hist = scrP + S_HIST;
+  memory.fill(hist, 0, <usize>thr << 2);
+  const full = W & ~15;
+  const tv = i8x16.splat(<i8>thr), lv = i8x16.splat(<i8>label);
+  let n = 0, sum = 0, lo = 255;
+  for (let y = (y0 + 7) & ~7; y <= y1; y += 8) {
+    const row = y * W;
+    const bRow = (y >> 4) * BW;
+    for (let c0 = x0 & ~15; c0 <= x1; c0 += 16) {
+      if (blockMin(bRow + (c0 >> 4)) > coreMax) continue;
+      let m: i32;
+      if (c0 + 16 <= full) {
+        m = i8x16.bitmask(v128.and(i8x16.lt_u(v128.load(lumaP + <usize>(row + c0)), tv), i8x16.eq(v128.load(labelP + <usize>(row + c0)), lv)));
+      } else {
+        m = 0;
+        for (let x = c0; x < min(W, c0 + 16); x++) if (pix(row + x) < thr && lab(row + x) == label) m |= 1 << (x - c0);
+      }
+      m &= (c0 < x0 ? ~((1 << (x0 - c0)) - 1) : -1) & (x1 - c0 < 15 ? (1 << (x1 - c0 + 1)) - 1 : 0xffff) & 0x5555;
+      while (m != 0) {
+        const v = pix(row + c0 + ctz(m));
+        m &= m - 1;
+        const p = hist + (<usize>v << 2);
+        store<i32>(p, load<i32>(p) + 1);
+        n++;
+        sum += v;
+        if (v < lo) lo = v;
+      }
+    }
+  }
+  if (n < 8 || <f64>sum / <f64>n - <f64>lo < <f64>gap) return -1;
+  // cumulative counts (in place), sums and squares of levels from lo
+  const cs = scrP + S_TMP, cq = scrP + S_ES;
+  let c: i32 = 0, a: f64 = 0, q: f64 = 0;
+  hLo = lo;
+  for (let v = lo; v < thr; v++) {
+    const k = load<i32>(hist + (<usize>v << 2));
+    c += k;
+    a += <f64>(k * v);
+    q += <f64>k * <f64>v * <f64>v;
+    store<i32>(hist + (<usize>v << 2), c);
+    store<f64>(cs + (<usize>(v - lo) << 3), a);
+    store<f64>(cq + (<usize>(v - lo) << 3), q);
+  }
+  // the darkest mode that separates: the intermeans split of all, then of its dark side while that splits again
+  let t = intermeans(lo, thr, (lo + <i32>(<f64>sum / <f64>n) + 1) >> 1, gap);
+  if (t < 0) return -1;
+  for (let k = 0; k < 4; k++) {
+    const t2 = intermeans(lo, t, (lo + <i32>imM0 + 1) >> 1, gap);
+    if (t2 < 0) break;
+    t = t2;
+  }
+  if (t > thr - (gap >> 1)) return -1;
+  // the core below t and all the rest up to thr
+  classes(lo, t, thr);
+  const m0 = imM0, m1 = imM1;
+  splitDarkPixels = <f64>(16 * imC0);
+  // Splitting a scan's segment (surroundGap > 0): what the core merged with is clearly darker than the threshold (not
+  // pixels on it by noise), and the threshold is one a ring of this core sets with a white disc, (ink + white) / 2
+  // <= (m0 + 255) / 2 (a light floor below white paper, its darker patches the core, is no ring).
+  if (surroundGap > 0 && (<f64>thr - m1 < <f64>surroundGap || <f64>(2 * thr - 255 - gap) > m0)) return -1;
+  // the core is the ink: the darkest grey of its blocks' neighbourhoods (a floor's darker patches beside a letter
+  // printed on it are not)
+  if (m0 - <f64>bmin > <f64>gap + 2 * imS0) return -1;
+  return t;
+}
+
+/** Most pixels of blur between a ring's ink (below the split) and its white disc that holeSeeds bridges. */
+const HOLE_GAP: i32 = 6;
+/** Most seeds holeSeeds returns for one row. */
+const MAX_ROW_SEEDS: i32 = 256;
+/** holeSeeds' answer: the seeds' columns (i32). */
+export const rowSeeds = memory.data(MAX_ROW_SEEDS * 4);
+
+/**
+ * The seeds of a split on row y between x0 and x1: each pixel darker than t labelled `label` (the split segment's)
+ * that ends, within HOLE_GAP pixels, a run of pixels as light as the scan classified its white discs (its block's
+ * own threshold, else discThr; with discFree, not filled at the split segment's level or above: no disc fill of an
+ * earlier segment, a marker found, took it) which began within HOLE_GAP pixels of another such dark pixel: a ring's
+ * ink on both sides of its disc. A ring's dark core has such a row wherever its disc spans a seed row; a disc, a bar or the
+ * floor's texture rarely does. Returns how many (at most MAX_ROW_SEEDS, columns in rowSeeds).
+ */
+export function holeSeeds(y: i32, x0: i32, x1: i32, t: i32, label: i32, discThr: i32, discFree: bool): i32 {
+  const row = y * W;
+  const tRow = blkP + <usize>(2 * BN + (y >> 4) * BW);
+  const full = W & ~15;
+  let n = 0;
+  let cls = 0; // class of the pixel before the next: 0 other, 1 light, 2 core
+  let coreEnd = -1000; // last core pixel
+  let lightEnd = -1000; // last pixel of the last light run
+  let lightOk = false; // that run began within HOLE_GAP of a core pixel
+  let prevC = 0, prevL = 0;
+  const bRow = (y >> 4) * BW;
+  for (let c0 = x0 & ~15; c0 <= x1; c0 += 16) {
+    // a block whose neighbourhood holds nothing darker than t (from the threshold map) holds no core: skip it
+    if (blockMin(bRow + (c0 >> 4)) >= t) {
+      cls = 0;
+      coreEnd = -1000;
+      lightOk = false;
+      prevC = 0;
+      prevL = 0;
+      continue;
+    }
+    const e = <i32>load<u8>(tRow + <usize>(c0 >> 4));
+    const tl = e != 0 ? e : discThr;
+    let cm: i32, lm: i32;
+    if (c0 + 16 <= full) {
+      const lv = v128.load(lumaP + <usize>(row + c0));
+      cm = i8x16.bitmask(v128.and(i8x16.lt_u(lv, i8x16.splat(<i8>t)), i8x16.eq(v128.load(labelP + <usize>(row + c0)), i8x16.splat(<i8>label))));
+      lm = i8x16.bitmask(i8x16.ge_u(lv, i8x16.splat(<i8>tl)));
+      if (discFree) lm &= ~i8x16.bitmask(i8x16.ge_u(v128.load(labelP + <usize>(row + c0)), i8x16.splat(<i8>label)));
+    } else {
+      cm = 0;
+      lm = 0;
+      for (let x = c0; x < min(W, c0 + 16); x++) {
+        const v = pix(row + x);
+        if (v < t && lab(row + x) == label) cm |= 1 << (x - c0);
+        if (v >= tl && !(discFree && lab(row + x) >= label)) lm |= 1 << (x - c0);
+      }
+    }
+    const inBox = (c0 < x0 ? ~((1 << (x0 - c0)) - 1) : -1) & (x1 - c0 < 15 ? (1 << (x1 - c0 + 1)) - 1 : 0xffff);
+    cm &= inBox;
+    lm &= inBox & ~cm;
+    // class changes within the chunk (against the last pixel of the one before)
+    let ev = ((cm ^ ((cm << 1) | prevC)) | (lm ^ ((lm << 1) | prevL))) & 0xffff;
+    prevC = (cm >> 15) & 1;
+    prevL = (lm >> 15) & 1;
+    while (ev != 0) {
+      const l = ctz(ev);
+      ev &= ev - 1;
+      const x = c0 + l;
+      const nc = (cm >> l) & 1 ? 2 : (lm >> l) & 1 ? 1 : 0;
+      if (cls == 2) coreEnd = x - 1;
+      else if (cls == 1) lightEnd = x - 1;
+      if (nc == 1) lightOk = x - coreEnd - 1 <= HOLE_GAP;
+      else if (nc == 2) {
+        if (lightOk && x - lightEnd - 1 <= HOLE_GAP && n < MAX_ROW_SEEDS) {
+          store<i32>(rowSeeds + (<usize>n << 2), x);
+          n++;
+        }
+        lightOk = false;
+      }
+      cls = nc;
+    }
+  }
+  return n;
+}
