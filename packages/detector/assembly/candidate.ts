@@ -17,7 +17,7 @@ import { darkSplit, holeSeeds, rowSeeds, splitDarkPixels } from './split';
 import { innerRoundness, mA, mAng, mB, mCx, mCy, momentsEllipse } from './ellipse';
 import { raysN } from './rays';
 import {
-  eSigma, rClipped, rCrowded, refineRing, rawSim, rI_a, rI_ang, rI_b, rI_cx, rI_cy, rI_inl, rI_rms, rO_a, rO_ang, rO_b,
+  eSigma, rClipped, rCrowded, refineRing, setDirtyBelow, rawSim, rI_a, rI_ang, rI_b, rI_cx, rI_cy, rI_inl, rI_rms, rO_a, rO_ang, rO_b,
   rO_cx, rO_cy, rO_inl, rO_rms,
 } from './refine';
 import { probeBeforeFill, probeN, probeOffer, probeSegment } from './probes';
@@ -69,12 +69,18 @@ let segX0: i32 = 0, segY0: i32 = 0, segX1: i32 = 0, segY1: i32 = 0;
 let retryLevel: i32 = 0;
 /** During retries: the threshold of the scan's segment they split (their discs are classified as the scan's fills were). */
 let retryDiscThr: i32 = 0;
+/** The first retry's split (restored as the margin test's ink level when a second one ends). */
+let retryOuterT: i32 = 0;
 /** During retries: the most pixels a retry's dark fill takes (the split's core, with room for the sampling's error). */
 let retryMaxPixels: i32 = 0;
 
-/** Whether a segment ended by this rejection may be a ring merged with its surroundings: too large, box, centre not white, disc not enclosed, coarse ratio, circularity. */
+/**
+ * Whether a segment ended by this rejection may be a ring merged with its surroundings: too large, box, centre not
+ * white, disc not enclosed, coarse ratio, circularity, concentricity, or (clutter on one side pulling the coarse
+ * ellipse) too few rays or too rough an outer edge in refinement.
+ */
 @inline function mergedRejection(code: i32): bool {
-  return code == 1 || code == 2 || code == 3 || code == 4 || code == 5 || code == 7;
+  return (code >= 1 && code <= 5) || (code >= 7 && code <= 13);
 }
 
 /**
@@ -99,6 +105,7 @@ function retryDarker(thr: i32): bool {
   const cap = fillCap;
   if (retryLevel == 0) retryDiscThr = thr;
   const maxPixels = retryMaxPixels;
+  if (retryLevel == 0) retryOuterT = t;
   retryMaxPixels = min(segN, <i32>(2 * splitDarkPixels) + 1024);
   // the retry's fills take only pixels the split segment's fill took (dark at its block's threshold, or at the seed's
   // in flat blocks) and darker than t
@@ -106,6 +113,7 @@ function retryDarker(thr: i32): bool {
   const tf = min(t, thr);
   raiseLabelLevel(1);
   retryLevel++;
+  setDirtyBelow(<f64>t);
   let found = false;
   // the retry's fills (dark, discs, and the splits of their cores) take the split's core at most once each: more
   // means they ran into other segments of the scan (a floor's patches, each a segment, touching): the split ends
@@ -122,6 +130,7 @@ function retryDarker(thr: i32): bool {
     }
   }
   retryLevel--;
+  setDirtyBelow(retryLevel > 0 ? <f64>retryOuterT : -1);
   raiseLabelLevel(-1);
   capMapThreshold(cap);
   retryMaxPixels = maxPixels;

@@ -12,6 +12,14 @@ import { ensureRays, rayEllipseCS, rayLastMin, rayMax, rayMin, rayStride, rsMin 
 let trackMode: bool = false;
 
 /** Whether the next refinements are of tracked targets (P_TRACK_RAYS rays) or of the cold scan's candidates (P_RAYS). */
+/** When >= 0, the margin test's ink is what is darker than this (a darker retry's split, candidate.ts), not what is nearly as dark as the ring. */
+let dirtyBelow: f64 = -1;
+
+/** Sets the margin test's ink level (-1: as dark as the ring, relative to the paper). */
+@inline export function setDirtyBelow(v: f64): void {
+  dirtyBelow = v;
+}
+
 @inline export function setTrackMode(on: bool): void {
   trackMode = on;
 }
@@ -104,7 +112,8 @@ export function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f
     // (not judged where the ring is under 6 px from the centre: its ~2 px margin is then mostly the blur of the ring's own edge and of the paper's)
     const mg = ro >= 6 ? rayMax(cx, cy, dx, dy, ro + Math.max(0.9, Math.min(1.2, 0.15 * ro)), ro + Math.max(1.3, 0.2 * ro), 5) : -1;
     // ink as dark as the ring itself there (a neighbouring letter is; a coloured robot body or a grey margin is not)
-    if (mg >= 0 && rayLastMin - ring < 0.6 * (Math.max(paper, disc) - ring)) dirty++;
+    // (a ring split off what it merged with, candidate.ts: ink darker than the split, not the floor or body it lies on)
+    if (mg >= 0 && (dirtyBelow >= 0 ? rayLastMin < dirtyBelow : rayLastMin - ring < 0.6 * (Math.max(paper, disc) - ring))) dirty++;
     if (checkNear) store<u8>(INK_NEAR + <usize>k, <u8>(rayMin(cx, cy, dx, dy, ro + Math.max(1.5, 0.25 * ro), ro + Math.max(3.0, 1.0 * ro), 8) >= 0 && rsMin - ring < 0.5 * (Math.max(paper, disc) - ring) ? 1 : 0));
     if (paper >= 250 || disc >= 250 || ring <= 3) clipped++;
     const hw = 2.0 + 0.1 * w;

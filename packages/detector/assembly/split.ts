@@ -67,9 +67,9 @@ function intermeans(lo: i32, hi: i32, t: i32, gap: i32): i32 {
  * below thr. The refinement's scratch tables hold the cumulative sums (no refinement runs during a split).
  */
 export function darkSplit(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32, cap: i32, label: i32, gap: i32, mean: f64, surroundGap: i32): i32 {
-  // where a core can be: blocks whose neighbourhood holds a grey at least gap below the segment's mean; the threshold
+  // where a core can be: blocks whose neighbourhood holds a grey at least gap / 2 below the segment's mean; the threshold
   // that classified the segment there: the highest of theirs (their own, at most cap, else the seed's)
-  const coreMax = <i32>(mean - <f64>gap);
+  const coreMax = <i32>(mean - <f64>(gap >> 1));
   let tc = -1, bmin = 255;
   for (let by = y0 >> 4; by <= y1 >> 4; by++)
     for (let bx = x0 >> 4; bx <= x1 >> 4; bx++) {
@@ -111,7 +111,7 @@ export function darkSplit(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32, cap: i32
       }
     }
   }
-  if (n < 8 || <f64>sum / <f64>n - <f64>lo < <f64>gap) return -1;
+  if (n < 8 || <f64>sum / <f64>n - <f64>lo < <f64>(gap >> 1)) return -1;
   // cumulative counts (in place), sums and squares of levels from lo
   const cs = scrP + S_TMP, cq = scrP + S_ES;
   let c: i32 = 0, a: f64 = 0, q: f64 = 0;
@@ -126,10 +126,10 @@ export function darkSplit(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32, cap: i32
     store<f64>(cq + (<usize>(v - lo) << 3), q);
   }
   // the darkest mode that separates: the intermeans split of all, then of its dark side while that splits again
-  let t = intermeans(lo, thr, (lo + <i32>(<f64>sum / <f64>n) + 1) >> 1, gap);
+  let t = intermeans(lo, thr, (lo + <i32>(<f64>sum / <f64>n) + 1) >> 1, gap >> 1);
   if (t < 0) return -1;
   for (let k = 0; k < 4; k++) {
-    const t2 = intermeans(lo, t, (lo + <i32>imM0 + 1) >> 1, gap);
+    const t2 = intermeans(lo, t, (lo + <i32>imM0 + 1) >> 1, gap >> 1);
     if (t2 < 0) break;
     t = t2;
   }
@@ -139,9 +139,8 @@ export function darkSplit(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32, cap: i32
   const m0 = imM0, m1 = imM1;
   splitDarkPixels = <f64>(16 * imC0);
   // Splitting a scan's segment (surroundGap > 0): what the core merged with is clearly darker than the threshold (not
-  // pixels on it by noise), and the threshold is one a ring of this core sets with a white disc, (ink + white) / 2
-  // <= (m0 + 255) / 2 (a light floor below white paper, its darker patches the core, is no ring).
-  if (surroundGap > 0 && (<f64>thr - m1 < <f64>surroundGap || <f64>(2 * thr - 255 - gap) > m0)) return -1;
+  // pixels on it by noise).
+  if (surroundGap > 0 && <f64>thr - m1 < <f64>surroundGap) return -1;
   // the core is the ink: the darkest grey of its blocks' neighbourhoods (a floor's darker patches beside a letter
   // printed on it are not)
   if (m0 - <f64>bmin > <f64>gap + 2 * imS0) return -1;
