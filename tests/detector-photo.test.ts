@@ -266,6 +266,69 @@ describe('one rendered case per real-image failure mode', () => {
   });
 });
 
+// Rings with no white margin (issue 12): cut out on robot bodies of many greys, touching clutter at several greys and
+// angles, laid on the patterned floor, at radii 12-60 px; and what must stay rejected when it lies there the same way.
+describe('no white margin: variants', () => {
+  const cam = makeCamera(960, 600, { fx: 800, fy: 800, cx: 480.3, cy: 299.6, k1: -0.06 });
+  const place = (radiusPx: number, tiltDeg: number, innerM = INNER): ScenePlanar => {
+    const p = at(cam, 480, 300, (cam.fx * OUTER) / 2 / radiusPx);
+    return { kind: 'roundel', position: p, R: facingCamera(p, tiltDeg * deg, 0.7, 0.4), outerDiameterM: OUTER, innerDiameterM: innerM };
+  };
+  const variant = (objects: ScenePlanar[], extra: Partial<PhotoOptions> = {}): PhotoOptions => ({
+    camera: cam,
+    objects,
+    supersample: 2,
+    noiseSigma: 1.5,
+    seed: 5,
+    floorTexture: true,
+    ...extra,
+  });
+  // (a body of grey ~150 under a 25 / 230 print sits on the refined margin test's own limit, 0.6 of the ring's
+  // contrast, and is missed on part of its rays; not a merged segment: the scan's own threshold separates it)
+  test.each([60, 90, 120, 180])('cut out on a robot body of grey %i, radius 12, 25 and 60 px, centre within 0.2 px', (grey) => {
+    for (const r of [12, 25, 60])
+      expectFound(`body ${grey}, radius ${r}`, variant(onRobotBody(place(r, 25), { grey, sizeFactor: 2.2 })), 0.2);
+  });
+  // (clutter darker than the ink itself is a known miss: the darkest core is the clutter)
+  test.each([35, 60, 90])('touching clutter of grey %i at four angles, centre within 0.3 px', (grey) => {
+    for (const angleRad of [0.4, 1.9, 3.5, 5.0])
+      expectFound(`clutter ${grey} at ${angleRad} rad`, variant(touchingClutter(place(35, 15), { grey, angleRad })), 0.3);
+  });
+  test('cut out to its edge on the patterned floor, radius 12, 25 and 60 px, centre within 0.2 px', () => {
+    for (const r of [12, 25, 60]) expectFound(`floor, radius ${r}`, variant([cutOut(place(r, 15), 1)]), 0.2);
+  });
+  test('touching a dark bar on its own paper (on a plain background), radius 12, 25 and 60 px, centre within 0.3 px', () => {
+    for (const r of [12, 25, 60])
+      expectFound(
+        `bar on the paper, radius ${r}`,
+        variant(touchingClutter(place(r, 15), { grey: 35, angleRad: 1.0, lengthFactor: 0.8, depthFactor: 0.2 }), {
+          floorTexture: false,
+          background: 200,
+        }),
+        0.3,
+      );
+  });
+  test('still rejected the same way: wrong-ratio rings (0.30, 0.60) cut out on the floor and on a body, letters and discs printed on the floor', () => {
+    const scenes: PhotoOptions[] = [];
+    for (const ratio of [0.3, 0.6])
+      for (const r of [15, 30, 55]) {
+        scenes.push(variant([cutOut(place(r, 20, OUTER * ratio), 1)]));
+        scenes.push(variant(onRobotBody(place(r, 20, OUTER * ratio), { grey: 100, sizeFactor: 2.2 })));
+      }
+    const p = at(cam, 480, 300, 0.9);
+    for (const text of ['OCe8', 'o0Oo'])
+      for (const letterHeightM of [0.03, 0.06])
+        scenes.push(variant([{ kind: 'strokes', position: p, R: facingCamera(p, 0.2, 1, 0), text, letterHeightM, paperM: 0 }]));
+    for (const d of [0.03, 0.06])
+      scenes.push(variant([{ kind: 'disc', position: p, R: facingCamera(p, 0.3, 1, 0), outerDiameterM: d, paperM: 0 }]));
+    for (const opts of scenes) {
+      const frame = renderPhoto(opts);
+      det.reset();
+      expect(det.detect(frame.luma, frame.width, frame.height).targets.length).toBe(0);
+    }
+  });
+});
+
 describe('combined degradations (motion blur, blur, noise, JPEG, low contrast, gain, strong light; one to three at once)', () => {
   test('recall >= 93 % (issue target 95 %) at precision >= 99 %, by condition', () => {
     const cam = makeCamera(800, 600, { hfovDeg: 62, k1: -0.1, k2: 0.03 });

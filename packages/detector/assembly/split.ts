@@ -158,8 +158,9 @@ export const rowSeeds = memory.data(MAX_ROW_SEEDS * 4);
  * The seeds of a split on row y between x0 and x1: each pixel darker than t labelled `label` (the split segment's)
  * that ends, within HOLE_GAP pixels, a run of pixels as light as the scan classified its white discs (its block's
  * own threshold, else discThr; with discFree, not filled at the split segment's level or above: no disc fill of an
- * earlier segment, a marker found, took it) which began within HOLE_GAP pixels of another such dark pixel: a ring's
- * ink on both sides of its disc. A ring's dark core has such a row wherever its disc spans a seed row; a disc, a bar or the
+ * earlier segment, a marker found, took it) which began within HOLE_GAP pixels of another such dark pixel, the two
+ * dark runs as a ring's chord has them (ringChord): a ring's ink on both sides of its disc. The seed is the first
+ * pixel of the second dark run. A ring's dark core has such a row wherever its disc spans a seed row; a disc, a bar or the
  * floor's texture rarely does. Returns how many (at most MAX_ROW_SEEDS, columns in rowSeeds).
  */
 export function holeSeeds(y: i32, x0: i32, x1: i32, t: i32, label: i32, discThr: i32, discFree: bool): i32 {
@@ -168,17 +169,25 @@ export function holeSeeds(y: i32, x0: i32, x1: i32, t: i32, label: i32, discThr:
   const full = W & ~15;
   let n = 0;
   let cls = 0; // class of the pixel before the next: 0 other, 1 light, 2 core
-  let coreEnd = -1000; // last core pixel
-  let lightEnd = -1000; // last pixel of the last light run
-  let lightOk = false; // that run began within HOLE_GAP of a core pixel
+  let coreStart = -1000, coreEnd = -1000; // the current or last core run
+  let lightStart = -1000, lightEnd = -1000; // the last light run
+  let lightOk = false; // that run began within HOLE_GAP of a core run
+  let lightWL = 0; // the core run before it
+  let pending = false; // a core run began within HOLE_GAP after such a light run: judged when it ends
+  let pendWL = 0, pendL = 0;
   let prevC = 0, prevL = 0;
   const bRow = (y >> 4) * BW;
-  for (let c0 = x0 & ~15; c0 <= x1; c0 += 16) {
-    // a block whose neighbourhood holds nothing darker than t (from the threshold map) holds no core: skip it
-    if (blockMin(bRow + (c0 >> 4)) >= t) {
+  for (let c0 = x0 & ~15; c0 <= x1 + 16; c0 += 16) {
+    // past the box, or a block whose neighbourhood holds nothing darker than t (from the threshold map): no core
+    if (c0 > x1 || blockMin(bRow + (c0 >> 4)) >= t) {
+      if (cls == 2 && pending && ringChord(pendWL, c0 - coreStart, pendL) && n < MAX_ROW_SEEDS) {
+        store<i32>(rowSeeds + (<usize>n << 2), coreStart);
+        n++;
+      }
       cls = 0;
       coreEnd = -1000;
       lightOk = false;
+      pending = false;
       prevC = 0;
       prevL = 0;
       continue;
@@ -212,18 +221,39 @@ export function holeSeeds(y: i32, x0: i32, x1: i32, t: i32, label: i32, discThr:
       ev &= ev - 1;
       const x = c0 + l;
       const nc = (cm >> l) & 1 ? 2 : (lm >> l) & 1 ? 1 : 0;
-      if (cls == 2) coreEnd = x - 1;
-      else if (cls == 1) lightEnd = x - 1;
-      if (nc == 1) lightOk = x - coreEnd - 1 <= HOLE_GAP;
-      else if (nc == 2) {
-        if (lightOk && x - lightEnd - 1 <= HOLE_GAP && n < MAX_ROW_SEEDS) {
-          store<i32>(rowSeeds + (<usize>n << 2), x);
+      if (cls == 2) {
+        // a core run ends: the second flank of a hole?
+        coreEnd = x - 1;
+        if (pending && ringChord(pendWL, x - coreStart, pendL) && n < MAX_ROW_SEEDS) {
+          store<i32>(rowSeeds + (<usize>n << 2), coreStart);
           n++;
         }
+        pending = false;
+      } else if (cls == 1) lightEnd = x - 1;
+      if (nc == 1) {
+        lightStart = x;
+        lightOk = x - coreEnd - 1 <= HOLE_GAP;
+        lightWL = coreEnd - coreStart + 1;
+      } else if (nc == 2) {
+        pending = lightOk && x - lightEnd - 1 <= HOLE_GAP;
+        pendWL = lightWL;
+        pendL = lightEnd - lightStart + 1;
+        coreStart = x;
         lightOk = false;
       }
       cls = nc;
     }
   }
   return n;
+}
+
+/**
+ * Whether ink runs of wL and wR pixels on both sides of a light run of l pixels can be a chord through a ring and its
+ * disc: every chord of two concentric circles crosses the ring in two equal lengths (so does its perspective image,
+ * nearly), each at least (D_out / D_in - 1) / 2 of the disc's chord, less what blur and the low split take off a
+ * small ring (a quarter of it less a pixel is kept).
+ */
+@inline function ringChord(wL: i32, wR: i32, l: i32): bool {
+  const lo = min(wL, wR), hi = max(wL, wR);
+  return <f64>(hi - lo) <= 0.35 * <f64>hi + 2 && <f64>lo >= 0.25 * <f64>l - 1;
 }
