@@ -81,6 +81,9 @@ export function darkSplit(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32, cap: i32
       tc = max(tc, e != 0 ? min(e, cap) : thr);
     }
   if (tc < 2 * gap) return -1;
+  // (what the core merged with is about as light as the segment, or lighter: on the threshold, the test at the end
+  // fails; a light floor taken for dark below white paper is the common case, and needs no histogram)
+  if (surroundGap > 0 && <f64>tc - mean < <f64>surroundGap) return -1;
   thr = tc;
   const hist = scrP + S_HIST;
   memory.fill(hist, 0, <usize>thr << 2);
