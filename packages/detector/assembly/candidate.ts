@@ -15,6 +15,7 @@ import { effThr } from './threshold';
 import { fLeak, fSI, fSx, fSxx, fSxy, fSy, fSyy, fX0, fX1, fY0, fY1, fill, fillUseMap } from './fill';
 import { innerRoundness, mA, mAng, mB, mCx, mCy, momentsEllipse } from './ellipse';
 import { raysN } from './rays';
+import { mLen } from './motion';
 import {
   eSigma, rClipped, rCrowded, refineRing, rawSim, rI_a, rI_ang, rI_b, rI_cx, rI_cy, rI_inl, rI_rms, rO_a, rO_ang, rO_b,
   rO_cx, rO_cy, rO_inl, rO_rms,
@@ -206,7 +207,9 @@ export function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32
   const similar = innerRoundness(rO_a, rO_b, rO_ang, rI_a, rI_b, rI_ang);
   // projected concentric circles: mapped into the outer ellipse's unit-circle frame, the inner edge is
   // a circle (a bold "o" of constant stroke width is not); judged before the blur correction
-  if (1 - rawSim > (rClipped ? 0.1 : 0.015) + 0.25 / ri) return rejectIf(countRej, 16);
+  // (a directional blur changes the inner edge's roundness by up to its curvature shift over r_in, mLen^2 / (28 r_in^2),
+  // which refineRing's correction removes only to first order: motion.ts)
+  if (1 - rawSim > (rClipped ? 0.1 : 0.015) + 0.25 / ri + (mLen * mLen) / (28 * ri * ri)) return rejectIf(countRej, 16);
   const sRatio = 1 - rerr / tolR;
   const sFit = Math.max(0.0, 1 - (rO_rms / (maxRms * ro + 0.15) + rI_rms / (maxRms * ri + 0.15)) * 0.5);
   const sInl = Math.min(rO_inl, rI_inl);

@@ -91,7 +91,7 @@ function solveSym5(a00: f64, a01: f64, a02: f64, a03: f64, a04: f64, a11: f64, a
 }
 
 /** k-th smallest of the first n values at S_TMP (quickselect; reorders them). */
-function selectTmp(n: i32, k: i32): f64 {
+export function selectTmp(n: i32, k: i32): f64 {
   let lo = 0;
   let hi = n - 1;
   while (lo < hi) {

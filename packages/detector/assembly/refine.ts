@@ -6,7 +6,8 @@ import { P_BLUR_CORR, P_MAX_DIRTY, P_MIN_CONTRAST, P_RAYS, P_TRACK_RAYS } from '
 import { MAXRAYS, S_COS, S_ES, S_ES2, S_EV, S_EX, S_EY, S_SIN, S_TMP, par, sf, ssf } from './memory';
 import { eA, eAng, eB, eCx, eCy, eInl, eRms, fitEllipse, innerRoundness, medianTmp, setFitIterations } from './ellipse';
 import { crossQ, crossR, pqHi, pqLo, profCross, profile, profileQ } from './profiles';
-import { ensureRays, rayEllipseCS, rayLastMin, rayMax, rayMin, rayStride, rsMin } from './rays';
+import { ensureRays, rayEllipseCS, rayLastMin, rayMax, rayMin, rayStride, rsMin, sample } from './rays';
+import { clearMotion, estimateMotion, motionShiftPoints, mLen, mSigma0, noteLevels, noteSlope, projLen, restoreOuterPoints, saveOuterPoints, trueDisc, trueRing } from './motion';
 
 /** Set while searching tracked windows: the refinement then uses P_TRACK_RAYS rays. */
 let trackMode: bool = false;
@@ -57,81 +58,116 @@ export let eSigma: f64 = 0;
   return sigN;
 }
 
+// refineRing's per-ray accumulators (castRay adds to them)
+let aOut = 0, aIn = 0, aLvN = 0, aSigN = 0, aDirty = 0, aClipped = 0;
+let aRingSum: f64 = 0, aDiscSum: f64 = 0;
+
 /**
- * Casts rays from the coarse centre; per ray, samples the disc, ring and paper levels and short profiles
- * across the inner and outer edges, finds the level crossings at (ring+paper)/2 and (ring+disc)/2, and
- * fits both ellipses; then corrects both for blur. Returns a rejection code (0 = ok).
+ * One ray of refineRing: samples the disc, ring and paper levels and short profiles across the inner and outer
+ * edges, finds the level crossings at (ring+paper)/2 and (ring+disc)/2 (edge points into S_EX/S_EY/S_EV and S_ES).
+ * First pass (second = false): the ray's own levels, edge widths on every other ray. Second pass (after
+ * estimateMotion found a directional blur): where the blur washed the ring or the disc out, their true levels, and the
+ * paper beyond the blur's reach (motion.ts).
+ */
+function castRay(k: i32, cx: f64, cy: f64, oa: f64, ob: f64, oc: f64, os: f64, icx: f64, icy: f64, ia: f64, ib: f64, ic: f64, is: f64,
+  minC: f64, checkNear: bool, doSig: bool, second: bool): void {
+  const dx = sf(S_COS, k);
+  const dy = sf(S_SIN, k);
+  ssf(S_EV, k, 0);
+  ssf(S_ES, k, 0);
+  if (!second) noteLevels(k, -1, -1);
+  const ro = rayEllipseCS(cx, cy, dx, dy, cx, cy, oa, ob, oc, os);
+  const ri = rayEllipseCS(cx, cy, dx, dy, icx, icy, ia, ib, ic, is);
+  if (ro <= 0 || ri <= 0 || ro - ri < 1.0) return;
+  const w = ro - ri;
+  let ring = rayMin(cx, cy, dx, dy, ri + 0.3 * w, ri + 0.7 * w, 3);
+  if (ring < 0) return;
+  let disc = rayMax(cx, cy, dx, dy, ri * 0.2, ri * 0.6, 3);
+  // how far the blur reaches along this ray (second pass), px
+  let ext: f64 = 0;
+  if (second) {
+    const lp = projLen(dx, dy);
+    ring = trueRing(ring, lp, w);
+    disc = trueDisc(disc, lp, ri);
+    ext = Math.min(0.5 * lp, ro);
+  } else noteLevels(k, ring, disc);
+  if (disc >= 0) {
+    aRingSum += ring;
+    aDiscSum += disc;
+    aLvN++;
+  }
+  const po = Math.max(2.0, 0.4 * w);
+  let paper = rayMax(cx, cy, dx, dy, ro + 1 + ext, ro + po + ext, 4);
+  // the paper margin just outside the ring must be clear (text next to a bold "o" is not)
+  // (its window scales down on small rings, whose printed margin — 0.3 of the radius on our sheets — is only 2 px wide)
+  // (not judged where the ring is under 6 px from the centre: its ~2 px margin is then mostly the blur of the ring's own edge and of the paper's)
+  const mg = ro >= 6 ? rayMax(cx, cy, dx, dy, ro + Math.max(0.9, Math.min(1.2, 0.15 * ro)), ro + Math.max(1.3, 0.2 * ro), 5) : -1;
+  // ink as dark as the ring itself there (a neighbouring letter is; a coloured robot body or a grey margin is not)
+  if (mg >= 0 && rayLastMin - ring < 0.6 * (Math.max(paper, disc) - ring)) aDirty++;
+  if (checkNear) store<u8>(INK_NEAR + <usize>k, <u8>(rayMin(cx, cy, dx, dy, ro + Math.max(1.5, 0.25 * ro), ro + Math.max(3.0, 1.0 * ro), 8) >= 0 && rsMin - ring < 0.5 * (Math.max(paper, disc) - ring) ? 1 : 0));
+  if (paper >= 250 || disc >= 250 || ring <= 3) aClipped++;
+  const hw = 2.0 + 0.1 * w;
+  // outer edge
+  if (paper >= 0) {
+    if (disc > paper) paper = Math.min(disc, paper + 0.25 * (paper - ring));
+    if (paper - ring >= minC && profile(cx, cy, dx, dy, Math.max(ri + 0.5 * w, ro - hw), ro + Math.min(hw, po))) {
+      if (profCross(0.5 * (ring + paper), true, ro)) {
+        const r50 = crossR;
+        ssf(S_EX, k, cx + dx * r50);
+        ssf(S_EY, k, cy + dy * r50);
+        ssf(S_EV, k, 1);
+        aOut++;
+        if (doSig) aSigN = edgeWidth(ring, paper, true, r50, aSigN);
+        if (!second) noteSlope(k, edgeSlope(cx, cy, dx, dy, r50));
+      }
+    }
+  }
+  // inner edge (stored in S_ES as radius; coordinates recomputed below)
+  if (disc >= 0 && disc - ring >= minC && profile(cx, cy, dx, dy, Math.max(ri * 0.3, ri - hw), Math.min(ri + hw, ri + 0.5 * w))) {
+    if (profCross(0.5 * (ring + disc), false, ri)) {
+      const r50 = crossR;
+      ssf(S_ES, k, r50);
+      aIn++;
+      if (doSig) aSigN = edgeWidth(disc, ring, false, r50, aSigN);
+      if (!second) noteSlope(k, -edgeSlope(cx, cy, dx, dy, r50));
+    }
+  }
+}
+
+/** Slope of the luma along the ray across r (grey / px, over r - 1 .. r + 1); 0 where a sample leaves the frame. */
+@inline function edgeSlope(cx: f64, cy: f64, dx: f64, dy: f64, r: f64): f64 {
+  const a = sample(cx + dx * (r - 1), cy + dy * (r - 1)), b = sample(cx + dx * (r + 1), cy + dy * (r + 1));
+  return a < 0 || b < 0 ? 0 : 0.5 * (b - a);
+}
+
+/**
+ * Casts rays from the coarse centre (castRay) and fits both ellipses; then corrects both for blur. When the edge
+ * widths show a directional (motion) blur, casts them again with the levels that blur leaves true (motion.ts).
+ * Returns a rejection code (0 = ok).
  */
 export function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy: f64, ia: f64, ib: f64, iang: f64): i32 {
   const n = <i32>par(trackMode ? P_TRACK_RAYS : P_RAYS);
   ensureRays(n);
   const minC = par(P_MIN_CONTRAST) * 0.5;
-  let nOut = 0;
-  let nIn = 0;
-  let lvN = 0;
-  let ringSum: f64 = 0, discSum: f64 = 0;
-  let sigN = 0;
-  let dirty = 0;
-  let crowded = false;
   // ink near the ring matters only to the small-ring allowance of the ratio test (r_in under 4 px)
   const checkNear = Math.sqrt(ia * ib) < 4.5;
-  let clipped = 0;
   const oc = Math.cos(oang), os = Math.sin(oang), ic = Math.cos(iang), is = Math.sin(iang);
   // edge widths for the blur estimate: 16+ rays are plenty for its median (every other ray from 32 rays on)
   const sigMask = n >= 32 ? 1 : 0;
-  for (let k = 0; k < n; k++) {
-    const doSig = (k & sigMask) == 0;
-    const dx = sf(S_COS, k);
-    const dy = sf(S_SIN, k);
-    ssf(S_EV, k, 0);
-    ssf(S_ES, k, 0);
-    const ro = rayEllipseCS(cx, cy, dx, dy, cx, cy, oa, ob, oc, os);
-    const ri = rayEllipseCS(cx, cy, dx, dy, icx, icy, ia, ib, ic, is);
-    if (ro <= 0 || ri <= 0 || ro - ri < 1.0) continue;
-    const w = ro - ri;
-    const ring = rayMin(cx, cy, dx, dy, ri + 0.3 * w, ri + 0.7 * w, 3);
-    if (ring < 0) continue;
-    const disc = rayMax(cx, cy, dx, dy, ri * 0.2, ri * 0.6, 3);
-    if (disc >= 0) {
-      ringSum += ring;
-      discSum += disc;
-      lvN++;
-    }
-    const po = Math.max(2.0, 0.4 * w);
-    let paper = rayMax(cx, cy, dx, dy, ro + 1, ro + po, 4);
-    // the paper margin just outside the ring must be clear (text next to a bold "o" is not)
-    // (its window scales down on small rings, whose printed margin — 0.3 of the radius on our sheets — is only 2 px wide)
-    // (not judged where the ring is under 6 px from the centre: its ~2 px margin is then mostly the blur of the ring's own edge and of the paper's)
-    const mg = ro >= 6 ? rayMax(cx, cy, dx, dy, ro + Math.max(0.9, Math.min(1.2, 0.15 * ro)), ro + Math.max(1.3, 0.2 * ro), 5) : -1;
-    // ink as dark as the ring itself there (a neighbouring letter is; a coloured robot body or a grey margin is not)
-    if (mg >= 0 && rayLastMin - ring < 0.6 * (Math.max(paper, disc) - ring)) dirty++;
-    if (checkNear) store<u8>(INK_NEAR + <usize>k, <u8>(rayMin(cx, cy, dx, dy, ro + Math.max(1.5, 0.25 * ro), ro + Math.max(3.0, 1.0 * ro), 8) >= 0 && rsMin - ring < 0.5 * (Math.max(paper, disc) - ring) ? 1 : 0));
-    if (paper >= 250 || disc >= 250 || ring <= 3) clipped++;
-    const hw = 2.0 + 0.1 * w;
-    // outer edge
-    if (paper >= 0) {
-      if (disc > paper) paper = Math.min(disc, paper + 0.25 * (paper - ring));
-      if (paper - ring >= minC && profile(cx, cy, dx, dy, Math.max(ri + 0.5 * w, ro - hw), ro + Math.min(hw, po))) {
-        if (profCross(0.5 * (ring + paper), true, ro)) {
-          const r50 = crossR;
-          ssf(S_EX, k, cx + dx * r50);
-          ssf(S_EY, k, cy + dy * r50);
-          ssf(S_EV, k, 1);
-          nOut++;
-          if (doSig) sigN = edgeWidth(ring, paper, true, r50, sigN);
-        }
-      }
-    }
-    // inner edge (stored in S_ES as radius; coordinates recomputed below)
-    if (disc >= 0 && disc - ring >= minC && profile(cx, cy, dx, dy, Math.max(ri * 0.3, ri - hw), Math.min(ri + hw, ri + 0.5 * w))) {
-      if (profCross(0.5 * (ring + disc), false, ri)) {
-        const r50 = crossR;
-        ssf(S_ES, k, r50);
-        nIn++;
-        if (doSig) sigN = edgeWidth(disc, ring, false, r50, sigN);
-      }
-    }
+  aOut = 0; aIn = 0; aLvN = 0; aSigN = 0; aDirty = 0; aClipped = 0;
+  aRingSum = 0; aDiscSum = 0;
+  clearMotion();
+  for (let k = 0; k < n; k++) castRay(k, cx, cy, oa, ob, oc, os, icx, icy, ia, ib, ic, is, minC, checkNear, (k & sigMask) == 0, false);
+  estimateMotion(n);
+  if (mLen > 0) {
+    const sigN = aSigN;
+    aOut = 0; aIn = 0; aLvN = 0; aDirty = 0; aClipped = 0;
+    aRingSum = 0; aDiscSum = 0;
+    for (let k = 0; k < n; k++) castRay(k, cx, cy, oa, ob, oc, os, icx, icy, ia, ib, ic, is, minC, checkNear, false, true);
+    aSigN = sigN;
   }
+  const nOut = aOut, dirty = aDirty;
+  let crowded = false;
   // Ink on part of the surround is a letter's neighbours (text around an "o"); ink on nearly all of it is a printed
   // guide circle or a ring cut out to its edge on a dark body, which a marker may have.
   if (nOut >= (n >> 1) && <f64>dirty > par(P_MAX_DIRTY) * <f64>n && <f64>dirty < 0.75 * <f64>n) return 24;
@@ -150,7 +186,7 @@ export function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f
     }
   }
   rCrowded = crowded;
-  return fitBoth(n, nOut, nIn, lvN, ringSum, discSum, clipped, sigN, cx, cy, 1);
+  return fitBoth(n, nOut, aIn, aLvN, aRingSum, aDiscSum, aClipped, aSigN, cx, cy, 1);
 }
 
 /** Shared end of refineRing / refineFast: fits the outer and inner edge points, corrects both for blur. */
@@ -169,6 +205,7 @@ function fitBoth(n: i32, nOut: i32, nIn: i32, lvN: i32, ringSum: f64, discSum: f
   rO_inl = <f64>eInl / <f64>n;
   const nInner = n / innerStride;
   if (nIn < (nInner >> 1)) return 22;
+  if (mLen > 0) saveOuterPoints(n);
   for (let k = 0; k < n; k++) {
     const r = sf(S_ES, k);
     ssf(S_EV, k, r > 0 ? 1.0 : 0.0);
@@ -183,13 +220,36 @@ function fitBoth(n: i32, nOut: i32, nIn: i32, lvN: i32, ringSum: f64, discSum: f
   rI_ang = eAng;
   rI_rms = eRms;
   rI_inl = <f64>eInl / <f64>nInner;
+  // directional blur: move both edges' points by its curvature shift and fit again (motion.ts)
+  if (mLen > 0) {
+    motionShiftPoints(n, rI_cx, rI_cy, rI_a, rI_b, rI_ang);
+    if (!fitEllipse(n, 0.3)) return 23;
+    rI_cx = eCx;
+    rI_cy = eCy;
+    rI_a = eA;
+    rI_b = eB;
+    rI_ang = eAng;
+    rI_rms = eRms;
+    rI_inl = <f64>eInl / <f64>nInner;
+    restoreOuterPoints(n);
+    motionShiftPoints(n, rO_cx, rO_cy, rO_a, rO_b, rO_ang);
+    if (!fitEllipse(n, 0.3)) return 21;
+    rO_cx = eCx;
+    rO_cy = eCy;
+    rO_a = eA;
+    rO_b = eB;
+    rO_ang = eAng;
+    rO_rms = eRms;
+    rO_inl = <f64>eInl / <f64>n;
+  }
   rawSim = innerRoundness(rO_a, rO_b, rO_ang, rI_a, rI_b, rI_ang);
   // blur: the 50% level set of a blurred convex edge moves inward by sigma^2 * curvature / 2
   eSigma = 0;
   if (sigN >= 8) {
     for (let k = 0; k < sigN; k++) ssf(S_TMP, k, sf(S_ES2, k));
-    const sg = medianTmp(sigN) / 1.6832;
-    eSigma = sg;
+    eSigma = medianTmp(sigN) / 1.6832;
+    // (with a directional blur, the fits above kept only the points it did not move: what is left is the isotropic part)
+    const sg = mLen > 0 ? mSigma0 : eSigma;
     const k0 = par(P_BLUR_CORR);
     if (k0 >= 0) {
       const s2 = Math.max(0.0, sg * sg - k0);
@@ -283,6 +343,7 @@ export function refineFast(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f
   }
   setFitIterations(2, 1);
   rCrowded = false;
+  clearMotion();
   const code = fitBoth(n, nOut, nIn, lvN, ringSum, discSum, clipped, sigN, cx, cy, 2);
   setFitIterations(4, 3);
   return code;

@@ -1,0 +1,169 @@
+// Motion blur of a ring under refinement: directional, so it is measured per direction, not as one median over rays
+// (which reads it too short along the motion and too long across it). A linear blur of length L along m spreads an
+// edge whose normal is n over L |n.m| and leaves edges along m sharp; on a ring narrower than that it also greys the
+// ring's dark core (and, on a small disc, the disc) and smears ink up to L |n.m| / 2 beyond the edge. What it does not
+// do is move a straight edge's crossing of the mid-level between the TRUE ink and paper levels, as long as it does
+// not reach the ring's other edge. So refineRing casts its rays again when it finds such a blur: with the true levels
+// where the blur greyed them and the paper sampled beyond the blur's reach; then each edge point is moved out by the
+// tangential part of the blur's curvature shift, kappa (t.m)^2 L^2 / 28 (a box's median shift is L^2/32, the mean
+// shift of a blur that also spreads the edge's normal L^2/24), and both ellipses are fitted again.
+
+import { MAXRAYS, S_EV, S_EX, S_EY, S_TMP, scrP, sf, ssf } from './memory';
+import { medianTmp, selectTmp } from './ellipse';
+
+/** Per ray of the first pass: the ring and disc levels (-1: none). */
+const LV_RING = memory.data(MAXRAYS * 8);
+const LV_DISC = memory.data(MAXRAYS * 8);
+/** Edge slopes of the first pass (grey levels per px across each edge point) and their rays. */
+const SL_V = memory.data(2 * MAXRAYS * 8);
+const SL_K = memory.data(2 * MAXRAYS * 4);
+let slN = 0;
+
+/** Blur length (px) along (mDx, mDy) found by the last estimateMotion; 0 = no directional blur. */
+export let mLen: f64 = 0;
+export let mDx: f64 = 1;
+export let mDy: f64 = 0;
+/** Isotropic part of the edge widths, as a Gaussian sigma (px), when mLen > 0. */
+export let mSigma0: f64 = 0;
+/** True ink and paper levels of the ring (a low / high quantile over the rays), when mLen > 0. */
+export let ringTrue: f64 = 0;
+export let discTrue: f64 = 0;
+
+@inline export function noteLevels(k: i32, ring: f64, disc: f64): void {
+  store<f64>(LV_RING + (<usize>k << 3), ring);
+  store<f64>(LV_DISC + (<usize>k << 3), disc);
+}
+
+/** Notes the slope (grey / px, > 0) across an edge point of ray k. */
+@inline export function noteSlope(k: i32, slope: f64): void {
+  if (slN < 2 * MAXRAYS && slope > 0) {
+    store<f64>(SL_V + (<usize>slN << 3), slope);
+    store<i32>(SL_K + (<usize>slN << 2), k);
+    slN++;
+  }
+}
+
+/** Forgets the directional blur (refineFast) and the slopes (each refineRing's first pass starts with this). */
+@inline export function clearMotion(): void {
+  mLen = 0;
+  slN = 0;
+}
+
+/** q-quantile (0..1) of the first-pass levels at lv (values < 0 skipped); -1 when there are none. */
+function levelQuantile(lv: usize, n: i32, q: f64): f64 {
+  let m = 0;
+  for (let k = 0; k < n; k++) {
+    const v = load<f64>(lv + (<usize>k << 3));
+    if (v >= 0) ssf(S_TMP, m++, v);
+  }
+  return m == 0 ? -1 : selectTmp(m, min(m - 1, <i32>(q * <f64>m)));
+}
+
+/**
+ * From the first pass (n rays; levels per ray, slopes per edge point): the ring's true levels, and the directional
+ * part of its blur. A blur whose profile across an edge has length E (a box of length L: E = L; a Gaussian: E =
+ * sqrt(2 pi) sigma) gives that edge a slope C / E at its mid-level, C the true contrast, as long as the blur does not
+ * reach across the ring (E / 2 under its width). The lengths E = C / slope are binned by the direction of their ray
+ * modulo 180 degrees into four bins; their squared medians E2(theta) ~ E0^2 + (L cos(theta - alpha))^2 give L and
+ * alpha. Sets mLen (0 when the blur is not clearly directional).
+ */
+export function estimateMotion(n: i32): void {
+  mLen = 0;
+  if (slN < 16) return;
+  const rT = levelQuantile(LV_RING, n, 0.25);
+  const dT = levelQuantile(LV_DISC, n, 0.75);
+  if (rT < 0 || dT < 0 || dT - rT < 8) return;
+  ringTrue = rT;
+  discTrue = dT;
+  const c = dT - rT;
+  const step = (2 * Math.PI) / <f64>n;
+  let m0: f64 = 0, m1: f64 = 0, m2: f64 = 0, m3: f64 = 0;
+  for (let b = 0; b < 4; b++) {
+    let m = 0;
+    for (let j = 0; j < slN; j++) {
+      const k = load<i32>(SL_K + (<usize>j << 2));
+      if ((<i32>Math.round((<f64>k * step) / (Math.PI / 4)) & 3) != b) continue;
+      const e = c / load<f64>(SL_V + (<usize>j << 3));
+      ssf(S_TMP, m++, e * e);
+    }
+    if (m < 3) return;
+    const md = medianTmp(m);
+    if (b == 0) m0 = md;
+    else if (b == 1) m1 = md;
+    else if (b == 2) m2 = md;
+    else m3 = md;
+  }
+  const mean = 0.25 * (m0 + m1 + m2 + m3);
+  const ca = 0.5 * (m0 - m2), sa = 0.5 * (m1 - m3);
+  // (a bin spans +-22.5 degrees: its median sees about 0.9 of the cos(2 theta) amplitude)
+  const amp = Math.sqrt(ca * ca + sa * sa) / 0.9;
+  const lmin = Math.max(0.0, mean - amp);
+  const ex = 2 * amp;
+  // directional: a blur of 3 px or more along one direction, and its excess at least half the isotropic part
+  if (ex < 9 || ex < 0.5 * lmin) return;
+  const al = 0.5 * Math.atan2(sa, ca);
+  mDx = Math.cos(al);
+  mDy = Math.sin(al);
+  mLen = Math.sqrt(ex);
+  mSigma0 = Math.sqrt(lmin) / 2.5066;
+}
+
+/** Whether ray (dx, dy), whose ring is w wide, may have its ring level washed out by the blur. */
+@inline export function projLen(dx: f64, dy: f64): f64 {
+  return mLen * Math.abs(dx * mDx + dy * mDy);
+}
+
+/** The ray's ring level, or the true one where the blur along it (lp px) is longer than 0.8 of the ring's width w: it leaves no dark core. */
+@inline export function trueRing(ring: f64, lp: f64, w: f64): f64 {
+  return lp > 0.8 * w ? ringTrue : ring;
+}
+
+/** The ray's disc level, or the true one where the blur along it (lp px) may reach the disc's level samples (at 0.2 r_in .. 0.6 r_in). */
+@inline export function trueDisc(disc: f64, lp: f64, ri: f64): f64 {
+  return disc >= 0 && lp > 1.2 * ri ? discTrue : disc;
+}
+
+const SAVE_X = memory.data(MAXRAYS * 8);
+const SAVE_Y = memory.data(MAXRAYS * 8);
+const SAVE_V = memory.data(MAXRAYS * 8);
+
+/** Keeps the outer edge points (S_EX/S_EY/S_EV) while the inner ones are fitted. */
+export function saveOuterPoints(n: i32): void {
+  memory.copy(SAVE_X, scrP + <usize>S_EX, <usize>n << 3);
+  memory.copy(SAVE_Y, scrP + <usize>S_EY, <usize>n << 3);
+  memory.copy(SAVE_V, scrP + <usize>S_EV, <usize>n << 3);
+}
+
+export function restoreOuterPoints(n: i32): void {
+  memory.copy(scrP + <usize>S_EX, SAVE_X, <usize>n << 3);
+  memory.copy(scrP + <usize>S_EY, SAVE_Y, <usize>n << 3);
+  memory.copy(scrP + <usize>S_EV, SAVE_V, <usize>n << 3);
+}
+
+/**
+ * Moves each valid edge point at S_EX/S_EY (n of them, flags S_EV) out along the normal of the ellipse fitted to
+ * them (centre cx, cy, semi-axes a, b, angle ang) by the curvature shift of the directional blur,
+ * kappa (t.m)^2 mLen^2 / 28 (t the unit tangent there, kappa the curvature).
+ */
+export function motionShiftPoints(n: i32, cx: f64, cy: f64, a: f64, b: f64, ang: f64): void {
+  const c = Math.cos(ang), s = Math.sin(ang);
+  const l2 = (mLen * mLen) / 28;
+  for (let k = 0; k < n; k++) {
+    if (sf(S_EV, k) <= 0) continue;
+    const px = sf(S_EX, k) - cx, py = sf(S_EY, k) - cy;
+    const u = px * c + py * s, v = -px * s + py * c;
+    const t = Math.atan2(v / b, u / a);
+    const ct = Math.cos(t), st = Math.sin(t);
+    // tangent (-a sin t, b cos t) and outward normal (b cos t, a sin t) in the ellipse frame, then rotated
+    const tl = Math.sqrt(a * a * st * st + b * b * ct * ct);
+    const tu = (-a * st) / tl, tv = (b * ct) / tl;
+    const nu = (b * ct) / tl, nv = (a * st) / tl;
+    const tx = tu * c - tv * s, ty = tu * s + tv * c;
+    const nx = nu * c - nv * s, ny = nu * s + nv * c;
+    const kap = (a * b) / (tl * tl * tl);
+    const tm = tx * mDx + ty * mDy;
+    const d = kap * tm * tm * l2;
+    ssf(S_EX, k, sf(S_EX, k) + nx * d);
+    ssf(S_EY, k, sf(S_EY, k) + ny * d);
+  }
+}
