@@ -15,7 +15,7 @@ import { effThr } from './threshold';
 import { fLeak, fSI, fSx, fSxx, fSxy, fSy, fSyy, fX0, fX1, fY0, fY1, fill, fillUseMap } from './fill';
 import { innerRoundness, mA, mAng, mB, mCx, mCy, momentsEllipse } from './ellipse';
 import { raysN } from './rays';
-import { mLen } from './motion';
+import { edgeNoisePx, mLen, mSigma0 } from './motion';
 import {
   eSigma, rClipped, rCrowded, refineRing, rawSim, rI_a, rI_ang, rI_b, rI_cx, rI_cy, rI_inl, rI_rms, rO_a, rO_ang, rO_b,
   rO_cx, rO_cy, rO_inl, rO_rms,
@@ -174,8 +174,13 @@ export function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32
   const ro = Math.sqrt(rO_a * rO_b);
   const ri = Math.sqrt(rI_a * rI_b);
   const maxRms = par(P_MAX_RMS);
-  if (rO_rms > maxRms * ro + 0.15) return rejectIf(countRej, 12);
-  if (rI_rms > maxRms * ri + 0.15) return rejectIf(countRej, 13);
+  // (a directional blur's curvature shift is concentrated near the points where the motion is tangent to the edge,
+  // where refineRing's first-order correction spreads it: the fit keeps up to about half of it, mLen^2 / (56 r))
+  // (and an edge point scatters by the image's noise over the edge's slope, edgeNoisePx: under noise, low contrast and
+  // blur a ring's fit keeps about that much RMS, twice it with margin)
+  const mo = (mLen * mLen) / 56, nz = 2 * edgeNoisePx;
+  if (rO_rms > maxRms * ro + 0.15 + mo / ro + nz) return rejectIf(countRej, 12);
+  if (rI_rms > maxRms * ri + 0.15 + mo / ri + nz) return rejectIf(countRej, 13);
   const rr = (ri * ri) / (ro * ro);
   // Diameter ratio from the sub-pixel edges (each at its ray's own mid-level), as a log error. Real prints read thinner
   // or thicker than drawn: ink spread and the tone curve make the ring look wider by up to ~15 % of the ratio (so a
@@ -195,9 +200,12 @@ export function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32
   // such marker in the evaluation sets is at least 60 grey levels and 0.54 of the disc's brightness darker than its
   // disc; the blurred letters that passed every other test were 20-80 levels and 0.14-0.44 of it, blurred by 0.15-0.17
   // of their radius.
+  // Under a directional (motion) blur the blur that greys the core across the ring is its isotropic part (the median
+  // edge width reads the motion too): a print keeps its core dark across the motion.
   const ringContrast = discB - ringB;
-  if (eSigma > 0.12 * ro && ringContrast < 1.5 * par(P_MIN_CONTRAST)) return rejectIf(countRej, 26);
-  if (eSigma > 0.14 * ro && ringContrast < 0.4 * discB) return rejectIf(countRej, 26);
+  const coreBlur = mLen > 0 ? mSigma0 : eSigma;
+  if (coreBlur > 0.12 * ro && ringContrast < 1.5 * par(P_MIN_CONTRAST)) return rejectIf(countRej, 26);
+  if (coreBlur > 0.14 * ro && ringContrast < 0.4 * discB) return rejectIf(countRej, 26);
   const concR = Math.sqrt((rI_cx - rO_cx) * (rI_cx - rO_cx) + (rI_cy - rO_cy) * (rI_cy - rO_cy));
   if (concR > par(P_CONC_TOL) * rO_a + 0.5) return rejectIf(countRej, 15);
   // shapes should agree: similar axis ratio
@@ -211,7 +219,7 @@ export function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32
   // which refineRing's correction removes only to first order: motion.ts)
   if (1 - rawSim > (rClipped ? 0.1 : 0.015) + 0.25 / ri + (mLen * mLen) / (28 * ri * ri)) return rejectIf(countRej, 16);
   const sRatio = 1 - rerr / tolR;
-  const sFit = Math.max(0.0, 1 - (rO_rms / (maxRms * ro + 0.15) + rI_rms / (maxRms * ri + 0.15)) * 0.5);
+  const sFit = Math.max(0.0, 1 - (rO_rms / (maxRms * ro + 0.15 + mo / ro + nz) + rI_rms / (maxRms * ri + 0.15 + mo / ri + nz)) * 0.5);
   const sInl = Math.min(rO_inl, rI_inl);
   const sConc = Math.max(0.0, 1 - concR / (par(P_CONC_TOL) * rO_a + 0.5));
   const score = Math.pow(Math.max(1e-6, sRatio * sFit * sInl * sConc), 0.25);

@@ -47,6 +47,7 @@ export let discTrue: f64 = 0;
 @inline export function clearMotion(): void {
   mLen = 0;
   slN = 0;
+  edgeNoisePx = 0;
 }
 
 /** q-quantile (0..1) of the first-pass levels at lv (values < 0 skipped); -1 when there are none. */
@@ -166,4 +167,30 @@ export function motionShiftPoints(n: i32, cx: f64, cy: f64, a: f64, b: f64, ang:
     ssf(S_EX, k, sf(S_EX, k) + nx * d);
     ssf(S_EY, k, sf(S_EY, k) + ny * d);
   }
+}
+
+/** Expected noise of an edge point (px) in the last refineRing: the image's noise over the median edge slope; 0 after clearMotion (refineFast). */
+export let edgeNoisePx: f64 = 0;
+
+/**
+ * Sets edgeNoisePx from the first pass: the image noise from the differences of neighbouring rays' ring and disc levels
+ * (the light's slow change around the ring cancels in them; 1.4826 median / sqrt 2), over the median slope of the edge
+ * points. A level crossing moves by noise / slope: under noise, low contrast and blur an edge point scatters that much.
+ */
+export function estimateEdgeNoise(n: i32): void {
+  edgeNoisePx = 0;
+  if (slN < 8) return;
+  let m = 0;
+  for (let k = 0; k < n; k++) {
+    const q = k + 1 < n ? k + 1 : 0;
+    const r0 = load<f64>(LV_RING + (<usize>k << 3)), r1 = load<f64>(LV_RING + (<usize>q << 3));
+    if (r0 >= 0 && r1 >= 0) ssf(S_TMP, m++, Math.abs(r1 - r0));
+    const d0 = load<f64>(LV_DISC + (<usize>k << 3)), d1 = load<f64>(LV_DISC + (<usize>q << 3));
+    if (d0 >= 0 && d1 >= 0) ssf(S_TMP, m++, Math.abs(d1 - d0));
+  }
+  if (m < 8) return;
+  const sn = (1.4826 * medianTmp(m)) / Math.SQRT2;
+  for (let j = 0; j < slN; j++) ssf(S_TMP, j, load<f64>(SL_V + (<usize>j << 3)));
+  const sl = medianTmp(slN);
+  if (sl > 0) edgeNoisePx = sn / sl;
 }
