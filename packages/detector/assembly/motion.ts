@@ -109,9 +109,24 @@ export function estimateMotion(n: i32): void {
   mSigma0 = Math.sqrt(lmin) / 2.5066;
 }
 
-/** Whether ray (dx, dy), whose ring is w wide, may have its ring level washed out by the blur. */
+/** The blur's length along ray (dx, dy), px. */
 @inline export function projLen(dx: f64, dy: f64): f64 {
   return mLen * Math.abs(dx * mDx + dy * mDy);
+}
+
+/**
+ * How far beyond the edge, along ray (dx, dy) from the ellipse's centre, the blur smears ink out of the ring: half its
+ * length across the edge, (L/2) |n.m|, over n.u (the ray meets a tilted ellipse's edge obliquely); at most r. The
+ * ellipse's angle has cosine c and sine s; r is where the ray meets it.
+ */
+@inline export function smearReach(dx: f64, dy: f64, r: f64, a: f64, b: f64, c: f64, s: f64): f64 {
+  const u = (dx * c + dy * s) * r, v = (-dx * s + dy * c) * r;
+  const gu = u / (a * a), gv = v / (b * b);
+  const nx = gu * c - gv * s, ny = gu * s + gv * c;
+  const nl = Math.sqrt(nx * nx + ny * ny);
+  if (!(nl > 0)) return 0;
+  const nu = (nx * dx + ny * dy) / nl;
+  return Math.min(r, (0.5 * mLen * Math.abs(nx * mDx + ny * mDy)) / nl / Math.max(0.3, nu));
 }
 
 /** The ray's ring level, or the true one where the blur along it (lp px) is longer than 0.8 of the ring's width w: it leaves no dark core. */

@@ -7,7 +7,7 @@ import { MAXRAYS, S_COS, S_ES, S_ES2, S_EV, S_EX, S_EY, S_SIN, S_TMP, par, sf, s
 import { eA, eAng, eB, eCx, eCy, eInl, eRms, fitEllipse, innerRoundness, medianTmp, setFitIterations } from './ellipse';
 import { crossQ, crossR, pqHi, pqLo, profCross, profile, profileQ } from './profiles';
 import { ensureRays, rayEllipseCS, rayLastMin, rayMax, rayMin, rayStride, rsMin, sample } from './rays';
-import { clearMotion, estimateEdgeNoise, estimateMotion, motionShiftPoints, mLen, mSigma0, noteLevels, noteSlope, projLen, restoreOuterPoints, saveOuterPoints, trueDisc, trueRing } from './motion';
+import { clearMotion, estimateEdgeNoise, estimateMotion, motionShiftPoints, mLen, mSigma0, noteLevels, noteSlope, projLen, smearReach, restoreOuterPoints, saveOuterPoints, trueDisc, trueRing } from './motion';
 
 /** Set while searching tracked windows: the refinement then uses P_TRACK_RAYS rays. */
 let trackMode: bool = false;
@@ -89,7 +89,7 @@ function castRay(k: i32, cx: f64, cy: f64, oa: f64, ob: f64, oc: f64, os: f64, i
     const lp = projLen(dx, dy);
     ring = trueRing(ring, lp, w);
     disc = trueDisc(disc, lp, ri);
-    ext = Math.min(0.5 * lp, ro);
+    ext = smearReach(dx, dy, ro, oa, ob, oc, os);
   } else noteLevels(k, ring, disc);
   if (disc >= 0) {
     aRingSum += ring;
@@ -101,8 +101,9 @@ function castRay(k: i32, cx: f64, cy: f64, oa: f64, ob: f64, oc: f64, os: f64, i
   // the paper margin just outside the ring must be clear (text next to a bold "o" is not)
   // (its window scales down on small rings, whose printed margin — 0.3 of the radius on our sheets — is only 2 px wide)
   // (not judged where the ring is under 6 px from the centre: its ~2 px margin is then mostly the blur of the ring's own edge and of the paper's)
-  // (second pass: beyond the directional blur's reach, ext, which smears the ring's own ink that far out along the motion)
-  const mg = ro >= 6 ? rayMax(cx, cy, dx, dy, ro + ext + Math.max(0.9, Math.min(1.2, 0.15 * ro)), ro + ext + Math.max(1.3, 0.2 * ro), 5) : -1;
+  // (second pass: beyond the directional blur's reach, ext, which smears the ring's own ink that far out along the
+  // motion; not judged where that reach is over 0.15 of the radius: the ring's own smear then covers a printed margin)
+  const mg = ro >= 6 && ext <= 0.15 * ro ? rayMax(cx, cy, dx, dy, ro + ext + Math.max(0.9, Math.min(1.2, 0.15 * ro)), ro + ext + Math.max(1.3, 0.2 * ro), 5) : -1;
   // ink as dark as the ring itself there (a neighbouring letter is; a coloured robot body or a grey margin is not)
   if (mg >= 0 && rayLastMin - ring < 0.6 * (Math.max(paper, disc) - ring)) aDirty++;
   if (checkNear) store<u8>(INK_NEAR + <usize>k, <u8>(rayMin(cx, cy, dx, dy, ro + Math.max(1.5, 0.25 * ro), ro + Math.max(3.0, 1.0 * ro), 8) >= 0 && rsMin - ring < 0.5 * (Math.max(paper, disc) - ring) ? 1 : 0));
