@@ -1,7 +1,8 @@
-// `npm run eval:detector [-- --frames N --seed S --sets clean,cluttered,empty,photo --photo-pool tone,inkSpread,… --photo-max 1..6 --out DIR --dump-falses DIR --dump-misses DIR --features FILE.jsonl]`: recall, precision and accuracy of detect + locate on a freshly
+// `npm run eval:detector [-- --frames N --seed S --sets clean,cluttered,empty,photo --photo-pool tone,inkSpread,… --photo-max 1..6 --out DIR --dump-falses DIR --dump-misses DIR --features FILE.jsonl --wasm FILE]`: recall, precision and accuracy of detect + locate on a freshly
 // rendered, randomised data set (clean, cluttered-degraded and marker-free frames, and photographs: @roundel/scene's photoScene
 // with one to three camera / print conditions or combined degradations per frame), printed as a table against the targets;
-// the photo set adds tables by condition and by marker radius.
+// the photo set adds tables by condition and by marker radius. --wasm runs another build of the detector module (e.g. the
+// previous commit's, for a before/after table on the same frames).
 import { appendFileSync, mkdirSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { createDetector, detectorWasmUrl } from '@roundel/detector';
@@ -45,6 +46,7 @@ const PHOTO_MAX = Number(opt('--photo-max', '3'));
 for (const c of PHOTO_POOL ?? [])
   if (!ALL_CONDITIONS.includes(c)) throw new Error(`--photo-pool: unknown condition "${c}" (choose from ${ALL_CONDITIONS.join(', ')})`);
 const FEATURES = argv.includes('--features') ? opt('--features', '') : '';
+const WASM = argv.includes('--wasm') ? opt('--wasm', '') : '';
 for (const s of SETS) if (!KINDS.includes(s)) throw new Error(`--sets: unknown set "${s}" (choose from ${KINDS.join(', ')})`);
 let missedInFrame = false;
 
@@ -191,7 +193,7 @@ const q = (xs: number[], p: number) => {
 };
 
 async function main() {
-  const det = await createDetector(readFileSync(detectorWasmUrl), { outerDiameterM: OUTER, innerDiameterM: INNER, track: false });
+  const det = await createDetector(readFileSync(WASM || detectorWasmUrl), { outerDiameterM: OUTER, innerDiameterM: INNER, track: false });
   const rng = createRng(SEED);
   const sets = { clean: tally(), cluttered: tally(), empty: tally(), photo: tally() };
   const byCondition = new Map<string, Tally>();

@@ -192,7 +192,8 @@ export function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32
   const rerr = Math.abs(lerr);
   const bl = eSigma / ri;
   const nInO = Math.max(1.0, rO_inl * <f64>raysN), nInI = Math.max(1.0, rI_inl * <f64>raysN * 0.5);
-  const noise = 3 * Math.sqrt((rO_rms * rO_rms) / (nInO * ro * ro) + (rI_rms * rI_rms) / (nInI * ri * ri)) + 0.1 / ri;
+  const fitNoise = 3 * Math.sqrt((rO_rms * rO_rms) / (nInO * ro * ro) + (rI_rms * rI_rms) / (nInI * ri * ri));
+  const noise = fitNoise + 0.1 / ri;
   const tolR = noise + (lerr < 0 ? thinnerAllowance(ri, bl) : thickerAllowance(ri, bl, ringB, discB));
   if (rerr > tolR) return rejectIf(countRej, 14);
   // A ring blurred by more than an eighth of its radius that is still barely darker than its disc is a blurred round
@@ -216,8 +217,8 @@ export function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32
   // projected concentric circles: mapped into the outer ellipse's unit-circle frame, the inner edge is
   // a circle (a bold "o" of constant stroke width is not); judged before the blur correction
   // (a directional blur changes the inner edge's roundness by up to its curvature shift over r_in, mLen^2 / (28 r_in^2),
-  // which refineRing's correction removes only to first order: motion.ts)
-  if (1 - rawSim > (rClipped ? 0.1 : 0.015) + 0.25 / ri + (mLen * mLen) / (28 * ri * ri)) return rejectIf(countRej, 16);
+  // which refineRing's correction removes only to first order: motion.ts; and the fits' own noise, 3 x their RMS over r sqrt(inliers), as in the ratio test)
+  if (1 - rawSim > (rClipped ? 0.1 : 0.015) + 0.25 / ri + (mLen * mLen) / (28 * ri * ri) + fitNoise) return rejectIf(countRej, 16);
   const sRatio = 1 - rerr / tolR;
   const sFit = Math.max(0.0, 1 - (rO_rms / (maxRms * ro + 0.15 + mo / ro + nz) + rI_rms / (maxRms * ri + 0.15 + mo / ri + nz)) * 0.5);
   const sInl = Math.min(rO_inl, rI_inl);
