@@ -177,8 +177,9 @@ export function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32
   // (a directional blur's curvature shift is concentrated near the points where the motion is tangent to the edge,
   // where refineRing's first-order correction spreads it: the fit keeps up to about half of it, mLen^2 / (56 r))
   // (and an edge point scatters by the image's noise over the edge's slope, edgeNoisePx: under noise, low contrast and
-  // blur a ring's fit keeps about that much RMS, twice it with margin)
-  const mo = (mLen * mLen) / 56, nz = 2 * edgeNoisePx;
+  // blur a resolved ring's fit keeps about that much RMS, twice it with margin; not on rings of r_in under 4 px, whose
+  // few pixels make both the noise estimate and the fit coarse: their own allowances are in the ratio test)
+  const mo = (mLen * mLen) / 56, nz = ri >= 4 ? 2 * edgeNoisePx : 0;
   if (rO_rms > maxRms * ro + 0.15 + mo / ro + nz) return rejectIf(countRej, 12);
   if (rI_rms > maxRms * ri + 0.15 + mo / ri + nz) return rejectIf(countRej, 13);
   const rr = (ri * ri) / (ro * ro);
