@@ -120,7 +120,7 @@ function castRay(k: i32, cx: f64, cy: f64, oa: f64, ob: f64, oc: f64, os: f64, i
         ssf(S_EV, k, 1);
         aOut++;
         if (doSig) aSigN = edgeWidth(ring, paper, true, r50, aSigN);
-        if (doSig) noteSlope(k, edgeSlope(cx, cy, dx, dy, r50));
+        if (!second) noteSlope(k, edgeSlope(cx, cy, dx, dy, r50));
       }
     }
   }
@@ -131,7 +131,7 @@ function castRay(k: i32, cx: f64, cy: f64, oa: f64, ob: f64, oc: f64, os: f64, i
       ssf(S_ES, k, r50);
       aIn++;
       if (doSig) aSigN = edgeWidth(disc, ring, false, r50, aSigN);
-      if (doSig) noteSlope(k, -edgeSlope(cx, cy, dx, dy, r50));
+      if (!second) noteSlope(k, -edgeSlope(cx, cy, dx, dy, r50));
     }
   }
 }
