@@ -179,7 +179,9 @@ export function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32
   // (and an edge point scatters by the image's noise over the edge's slope, edgeNoisePx: under noise, low contrast and
   // blur a resolved ring's fit keeps about that much RMS, twice it with margin; not on rings of r_in under 4 px, whose
   // few pixels make both the noise estimate and the fit coarse: their own allowances are in the ratio test)
-  const mo = (mLen * mLen) / 56, nz = ri >= 4 ? 2 * edgeNoisePx : 0;
+  // (computed only for a ring the plain limits would reject)
+  const mo = (mLen * mLen) / 56;
+  const nz = ri >= 4 && (rO_rms > maxRms * ro + 0.15 + mo / ro || rI_rms > maxRms * ri + 0.15 + mo / ri) ? 2 * edgeNoisePx() : 0;
   if (rO_rms > maxRms * ro + 0.15 + mo / ro + nz) return rejectIf(countRej, 12);
   if (rI_rms > maxRms * ri + 0.15 + mo / ri + nz) return rejectIf(countRej, 13);
   const rr = (ri * ri) / (ro * ro);

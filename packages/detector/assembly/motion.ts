@@ -18,6 +18,8 @@ const LV_DISC = memory.data(MAXRAYS * 8);
 const SL_V = memory.data(2 * MAXRAYS * 8);
 const SL_K = memory.data(2 * MAXRAYS * 4);
 let slN = 0;
+/** Rays of the first pass (levels at LV_RING / LV_DISC). */
+let lvN = 0;
 
 /** Blur length (px) along (mDx, mDy) found by the last estimateMotion; 0 = no directional blur. */
 export let mLen: f64 = 0;
@@ -47,7 +49,6 @@ export let discTrue: f64 = 0;
 @inline export function clearMotion(): void {
   mLen = 0;
   slN = 0;
-  edgeNoisePx = 0;
 }
 
 /** q-quantile (0..1) of the first-pass levels at lv (values < 0 skipped); -1 when there are none. */
@@ -70,6 +71,7 @@ function levelQuantile(lv: usize, n: i32, q: f64): f64 {
  */
 export function estimateMotion(n: i32): void {
   mLen = 0;
+  lvN = n;
   if (slN < 16) return;
   const rT = levelQuantile(LV_RING, n, 0.25);
   const dT = levelQuantile(LV_DISC, n, 0.75);
@@ -184,17 +186,14 @@ export function motionShiftPoints(n: i32, cx: f64, cy: f64, a: f64, b: f64, ang:
   }
 }
 
-/** Expected noise of an edge point (px) in the last refineRing: the image's noise over the median edge slope; 0 after clearMotion (refineFast). */
-export let edgeNoisePx: f64 = 0;
-
 /**
- * Sets edgeNoisePx from the first pass: the image noise from the differences of neighbouring rays' ring and disc levels
+ * Expected noise of an edge point (px) in the last refineRing, from its first pass (0 after clearMotion: refineFast): the image noise from the differences of neighbouring rays' ring and disc levels
  * (the light's slow change around the ring cancels in them; 1.4826 median / sqrt 2), over the median slope of the edge
  * points. A level crossing moves by noise / slope: under noise, low contrast and blur an edge point scatters that much.
  */
-export function estimateEdgeNoise(n: i32): void {
-  edgeNoisePx = 0;
-  if (slN < 8) return;
+export function edgeNoisePx(): f64 {
+  const n = lvN;
+  if (slN < 8) return 0;
   let m = 0;
   for (let k = 0; k < n; k++) {
     const q = k + 1 < n ? k + 1 : 0;
@@ -203,9 +202,9 @@ export function estimateEdgeNoise(n: i32): void {
     const d0 = load<f64>(LV_DISC + (<usize>k << 3)), d1 = load<f64>(LV_DISC + (<usize>q << 3));
     if (d0 >= 0 && d1 >= 0) ssf(S_TMP, m++, Math.abs(d1 - d0));
   }
-  if (m < 8) return;
+  if (m < 8) return 0;
   const sn = (1.4826 * medianTmp(m)) / Math.SQRT2;
   for (let j = 0; j < slN; j++) ssf(S_TMP, j, load<f64>(SL_V + (<usize>j << 3)));
   const sl = medianTmp(slN);
-  if (sl > 0) edgeNoisePx = sn / sl;
+  return sl > 0 ? sn / sl : 0;
 }

@@ -7,7 +7,7 @@ import { MAXRAYS, S_COS, S_ES, S_ES2, S_EV, S_EX, S_EY, S_SIN, S_TMP, par, sf, s
 import { eA, eAng, eB, eCx, eCy, eInl, eRms, fitEllipse, innerRoundness, medianTmp, setFitIterations } from './ellipse';
 import { crossQ, crossR, pqHi, pqLo, profCross, profile, profileQ } from './profiles';
 import { ensureRays, rayEllipseCS, rayLastMin, rayMax, rayMin, rayStride, rsMin, sample } from './rays';
-import { clearMotion, estimateEdgeNoise, estimateMotion, motionShiftPoints, mLen, mSigma0, noteLevels, noteSlope, projLen, smearReach, restoreOuterPoints, saveOuterPoints, trueDisc, trueRing } from './motion';
+import { clearMotion, estimateMotion, motionShiftPoints, mLen, mSigma0, noteLevels, noteSlope, projLen, smearReach, restoreOuterPoints, saveOuterPoints, trueDisc, trueRing } from './motion';
 
 /** Set while searching tracked windows: the refinement then uses P_TRACK_RAYS rays. */
 let trackMode: bool = false;
@@ -161,7 +161,6 @@ export function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f
   clearMotion();
   for (let k = 0; k < n; k++) castRay(k, cx, cy, oa, ob, oc, os, icx, icy, ia, ib, ic, is, minC, checkNear, (k & sigMask) == 0, false);
   estimateMotion(n);
-  estimateEdgeNoise(n);
   if (mLen > 0) {
     const sigN = aSigN;
     aOut = 0; aIn = 0; aLvN = 0; aDirty = 0; aClipped = 0;
