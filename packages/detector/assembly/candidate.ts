@@ -16,6 +16,7 @@ import { capMapThreshold, fHoles, fillCap, fLeak, fSI, fSx, fSxx, fSxy, fSy, fSy
 import { darkSplit, holeSeeds, rowSeeds, splitDarkPixels } from './split';
 import { innerRoundness, mA, mAng, mB, mCx, mCy, momentsEllipse } from './ellipse';
 import { raysN } from './rays';
+import { edgeNoisePx, mLen, mSigma0 } from './motion';
 import {
   crowdedAroundRefined, eSigma, rClipped, rCrowded, rawInnerRounder, refineRing, setDirtyBelow, rawSim, rI_a, rI_ang, rI_b, rI_cx, rI_cy, rI_inl, rI_rms, rO_a, rO_ang, rO_b,
   rO_cx, rO_cy, rO_inl, rO_rms,
@@ -277,8 +278,16 @@ export function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32
   const ro = Math.sqrt(rO_a * rO_b);
   const ri = Math.sqrt(rI_a * rI_b);
   const maxRms = par(P_MAX_RMS);
-  if (rO_rms > maxRms * ro + 0.15) return rejectIf(countRej, 12);
-  if (rI_rms > maxRms * ri + 0.15) return rejectIf(countRej, 13);
+  // (a directional blur's curvature shift is concentrated near the points where the motion is tangent to the edge,
+  // where refineRing's first-order correction spreads it: the fit keeps up to about half of it, mLen^2 / (56 r))
+  // (and an edge point scatters by the image's noise over the edge's slope, edgeNoisePx: under noise, low contrast and
+  // blur a resolved ring's fit keeps about that much RMS, twice it with margin; not on rings of r_in under 4 px, whose
+  // few pixels make both the noise estimate and the fit coarse: their own allowances are in the ratio test)
+  // (computed only for a ring the plain limits would reject)
+  const mo = (mLen * mLen) / 56;
+  const nz = ri >= 4 && (rO_rms > maxRms * ro + 0.15 + mo / ro || rI_rms > maxRms * ri + 0.15 + mo / ri) ? 2 * edgeNoisePx() : 0;
+  if (rO_rms > maxRms * ro + 0.15 + mo / ro + nz) return rejectIf(countRej, 12);
+  if (rI_rms > maxRms * ri + 0.15 + mo / ri + nz) return rejectIf(countRej, 13);
   const rr = (ri * ri) / (ro * ro);
   // Diameter ratio from the sub-pixel edges (each at its ray's own mid-level), as a log error. Real prints read thinner
   // or thicker than drawn: ink spread and the tone curve make the ring look wider by up to ~15 % of the ratio (so a
@@ -290,7 +299,8 @@ export function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32
   const rerr = Math.abs(lerr);
   const bl = eSigma / ri;
   const nInO = Math.max(1.0, rO_inl * <f64>raysN), nInI = Math.max(1.0, rI_inl * <f64>raysN * 0.5);
-  const noise = 3 * Math.sqrt((rO_rms * rO_rms) / (nInO * ro * ro) + (rI_rms * rI_rms) / (nInI * ri * ri)) + 0.1 / ri;
+  const fitNoise = 3 * Math.sqrt((rO_rms * rO_rms) / (nInO * ro * ro) + (rI_rms * rI_rms) / (nInI * ri * ri));
+  const noise = fitNoise + 0.1 / ri;
   const tolR = noise + (lerr < 0 ? thinnerAllowance(ri, bl) : thickerAllowance(ri, bl, ringB, discB));
   if (rerr > tolR) return rejectIf(countRej, 14);
   // A ring blurred by more than an eighth of its radius that is still barely darker than its disc is a blurred round
@@ -298,9 +308,12 @@ export function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32
   // such marker in the evaluation sets is at least 60 grey levels and 0.54 of the disc's brightness darker than its
   // disc; the blurred letters that passed every other test were 20-80 levels and 0.14-0.44 of it, blurred by 0.15-0.17
   // of their radius.
+  // Under a directional (motion) blur the blur that greys the core across the ring is its isotropic part (the median
+  // edge width reads the motion too): a print keeps its core dark across the motion.
   const ringContrast = discB - ringB;
-  if (eSigma > 0.12 * ro && ringContrast < 1.5 * par(P_MIN_CONTRAST)) return rejectIf(countRej, 26);
-  if (eSigma > 0.14 * ro && ringContrast < 0.4 * discB) return rejectIf(countRej, 26);
+  const coreBlur = mLen > 0 ? mSigma0 : eSigma;
+  if (coreBlur > 0.12 * ro && ringContrast < 1.5 * par(P_MIN_CONTRAST)) return rejectIf(countRej, 26);
+  if (coreBlur > 0.14 * ro && ringContrast < 0.4 * discB) return rejectIf(countRej, 26);
   const concR = Math.sqrt((rI_cx - rO_cx) * (rI_cx - rO_cx) + (rI_cy - rO_cy) * (rI_cy - rO_cy));
   if (concR > par(P_CONC_TOL) * rO_a + 0.5) return rejectIf(countRej, 15);
   // shapes should agree: similar axis ratio
@@ -310,12 +323,12 @@ export function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32
   const similar = innerRoundness(rO_a, rO_b, rO_ang, rI_a, rI_b, rI_ang);
   // projected concentric circles: mapped into the outer ellipse's unit-circle frame, the inner edge is
   // a circle (a bold "o" of constant stroke width is not); judged before the blur correction
-  // (with 0.25 px of either axis for the pixel grid, and a twentieth of the blur, whose smear moves a small disc's edge
-  // by a part of sigma that differs around it)
-  const simTol = (rClipped ? 0.1 : 0.015) + (0.25 + 0.05 * eSigma) / ri;
+  // (a directional blur changes the inner edge's roundness by up to its curvature shift over r_in, mLen^2 / (28 r_in^2),
+  // which refineRing's correction removes only to first order: motion.ts; and the fits' own noise, 3 x their RMS over r sqrt(inliers), as in the ratio test)
+  const simTol = (rClipped ? 0.1 : 0.015) + 0.25 / ri + (mLen * mLen) / (28 * ri * ri) + fitNoise;
   if (1 - rawSim > simTol && (!rawInnerRounder || 1 - rawSim > simTol + BENT_PRINT_SIM || crowdedAroundRefined())) return rejectIf(countRej, 16);
   const sRatio = 1 - rerr / tolR;
-  const sFit = Math.max(0.0, 1 - (rO_rms / (maxRms * ro + 0.15) + rI_rms / (maxRms * ri + 0.15)) * 0.5);
+  const sFit = Math.max(0.0, 1 - (rO_rms / (maxRms * ro + 0.15 + mo / ro + nz) + rI_rms / (maxRms * ri + 0.15 + mo / ri + nz)) * 0.5);
   const sInl = Math.min(rO_inl, rI_inl);
   const sConc = Math.max(0.0, 1 - concR / (par(P_CONC_TOL) * rO_a + 0.5));
   const score = Math.pow(Math.max(1e-6, sRatio * sFit * sInl * sConc), 0.25);
