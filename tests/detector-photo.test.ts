@@ -330,7 +330,7 @@ describe('no white margin: variants', () => {
 });
 
 describe('combined degradations (motion blur, blur, noise, JPEG, low contrast, gain, strong light; one to three at once)', () => {
-  test('recall >= 93 % (issue target 95 %) at precision >= 99 %, by condition', () => {
+  test('recall >= 95 % at precision >= 99 %, by condition', () => {
     const cam = makeCamera(800, 600, { hfovDeg: 62, k1: -0.1, k2: 0.03 });
     const byCond = new Map<string, { n: number; found: number }>();
     let visible = 0,
@@ -359,9 +359,9 @@ describe('combined degradations (motion blur, blur, noise, JPEG, low contrast, g
     );
     for (const [c, e] of byCond) console.log(`  ${c.padEnd(12)} ${((100 * e.found) / e.n).toFixed(1)} % (${e.found}/${e.n})`);
     expect(visible).toBeGreaterThanOrEqual(100);
-    // Issue 12 asks 95 %; measured 94.2 % (98/104): what is left are 10-20 px rings under 3-12 px of motion blur
-    // (dirty margin, inner fit). This bound keeps what was reached (82.7 % before the threshold map and retries).
-    expect(recall).toBeGreaterThanOrEqual(0.93);
+    // Issue 12's target; measured 97.1 % (101/104) with the directional blur (motion.ts), 94.2 % before it. Other seeds
+    // of the same conditions give 93-96 %: eval:detector --sets photo --photo-pool with the seven conditions.
+    expect(recall).toBeGreaterThanOrEqual(0.95);
     expect(precision).toBeGreaterThanOrEqual(0.99);
   });
 });

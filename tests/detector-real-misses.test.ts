@@ -4,7 +4,17 @@ import { readFileSync } from 'node:fs';
 import { beforeAll, describe, expect, test } from 'vitest';
 import { createDetector, detectorWasmUrl, type Detector } from '@roundel/detector';
 import { ellipseToPose } from '@roundel/geometry';
-import { facingCamera, makeCamera, renderPhoto, type CameraModel, type PhotoOptions, type ScenePlanar, type Vec3 } from '@roundel/scene';
+import {
+  COMBINED_CONDITIONS,
+  facingCamera,
+  makeCamera,
+  photoScene,
+  renderPhoto,
+  type CameraModel,
+  type PhotoOptions,
+  type ScenePlanar,
+  type Vec3,
+} from '@roundel/scene';
 
 const OUTER = 0.122,
   INNER = 0.05;
@@ -139,5 +149,55 @@ describe('real-image misses, rendered', () => {
     expect(visible).toBe(96);
     expect(found).toBeGreaterThanOrEqual(95);
     expect(falses).toBe(0);
+  });
+});
+
+// Real webcam and phone frames of other black-ring targets (ring boards, a landing pad: inner / outer 0.5-0.63, with the
+// detector set to their pattern) were found half as often as the default roundel: the same frames, drawn with each
+// pattern, under the hard set's combined degradations, must give the same recall.
+describe('other patterns, set by outerDiameterM / innerDiameterM', () => {
+  test('inner/outer 0.50 and 0.625 under combined degradations: recall >= 90 % and within 6 points of 50/122 on the same scenes, none false', async () => {
+    const cam = makeCamera(960, 540, { fx: 800, fy: 800, cx: 481.2, cy: 268.9, k1: -0.05 });
+    const recall: number[] = [];
+    for (const [outer, inner] of [
+      [0.122, 0.05],
+      [0.2, 0.1],
+      [0.16, 0.1],
+    ]) {
+      const d = await createDetector(readFileSync(detectorWasmUrl), { outerDiameterM: outer, innerDiameterM: inner, track: false });
+      let found = 0,
+        visible = 0,
+        falses = 0;
+      for (let s = 0; s < 12; s++) {
+        const ps = photoScene(7100 + s, {
+          camera: cam,
+          pool: [...COMBINED_CONDITIONS],
+          maxConditions: 3,
+          outerDiameterM: outer,
+          innerDiameterM: inner,
+        });
+        const fr = renderPhoto(ps.options);
+        const r = d.detect(fr.luma, fr.width, fr.height);
+        const used = new Set<number>();
+        for (const t of fr.truth.filter((x) => x.visible)) {
+          visible++;
+          const j = r.targets.findIndex(
+            (g, k) => !used.has(k) && Math.hypot(g.outer.cx - t.centrePx[0], g.outer.cy - t.centrePx[1]) < 0.5 * t.outerRadiusPx,
+          );
+          if (j >= 0) {
+            used.add(j);
+            found++;
+          }
+        }
+        falses += r.targets.length - used.size;
+      }
+      console.log(`pattern ${inner}/${outer} (ratio ${(inner / outer).toFixed(3)}): ${found} of ${visible} found, ${falses} false`);
+      recall.push(found / visible);
+      expect(falses).toBe(0);
+    }
+    for (const r of recall) {
+      expect(r).toBeGreaterThanOrEqual(0.9);
+      expect(Math.abs(r - recall[0])).toBeLessThanOrEqual(0.06);
+    }
   });
 });

@@ -18,7 +18,7 @@ import { innerRoundness, mA, mAng, mB, mCx, mCy, momentsEllipse } from './ellips
 import { raysN } from './rays';
 import { edgeNoisePx, mLen, mSigma0 } from './motion';
 import {
-  crowdedAroundRefined, eSigma, rClipped, rCrowded, rawInnerRounder, refineRing, setDirtyBelow, rawSim, rI_a, rI_ang, rI_b, rI_cx, rI_cy, rI_inl, rI_rms, rO_a, rO_ang, rO_b,
+  crowdedAroundRefined, eSigma, rClipped, rCrowded, rInkCrushed, rawInnerRounder, refineRing, setDirtyBelow, rawSim, rI_a, rI_ang, rI_b, rI_cx, rI_cy, rI_inl, rI_rms, rO_a, rO_ang, rO_b,
   rO_cx, rO_cy, rO_inl, rO_rms,
 } from './refine';
 import { probeBeforeFill, probeN, probeOffer, probeSegment } from './probes';
@@ -247,7 +247,8 @@ const BENT_PRINT_SIM: f64 = 0.19;
 
 /** How much thinner than expected (log of the diameter ratio) a ring may read, beyond the fit's noise: ink spread on a resolved ring, little more than the blur correction's residual on a small one. */
 function thinnerAllowance(ri: f64, bl: f64): f64 {
-  const base = par(P_RATIO_TOL) * (rClipped ? 1.5 : 1);
+  // (a clipped paper moves the edges into the ink, the other way: only ink crushed to black widens the ring)
+  const base = par(P_RATIO_TOL) * (rClipped && rInkCrushed ? 1.5 : 1);
   return (ri >= 4 ? base : 0.1 * base) + 0.3 * bl * bl;
 }
 
@@ -260,7 +261,11 @@ function thinnerAllowance(ri: f64, bl: f64): f64 {
  */
 function thickerAllowance(ri: f64, bl: f64, ringB: f64, discB: f64): f64 {
   const base = par(P_RATIO_TOL);
-  if (rClipped) return 1.5 * base;
+  // Clipped paper (over-exposure, gain, bloom) moves both edges into the ink: the level half-way between ink and the
+  // clipped paper lies below the unclipped step's middle, by up to 1.15 sigma when the paper is clipped at a quarter
+  // of its level (the normal quantile of 1/8). On a resolved ring that shift, over r_in and r_out (r_out ~ r_in / sqrt
+  // of the expected area ratio), comes on top of the print's own allowance; never more than 1.5 x base, as on small rings.
+  if (rClipped) return ri >= 4 ? Math.min(1.5 * base, 0.7 * base + 1.2 * bl * (1 + Math.sqrt(par(P_RATIO)))) : 1.5 * base;
   if (ri >= 4) return 0.7 * base;
   if (rCrowded) return 0;
   const core = Math.min(1.0, Math.max(0.0, ((discB - ringB) / Math.max(1.0, discB) - 0.4) / 0.3));

@@ -32,6 +32,8 @@ export let rawSim: f64 = 1;
 export let rawInnerRounder: bool = false;
 export let rRingLevel: f64 = 0; // mean ring / disc levels seen by the rays
 export let rDiscLevel: f64 = 0;
+/** Of the clipped levels, the ink crushed to black on many rays (edges pushed into the paper: the ring reads thicker). */
+export let rInkCrushed: bool = false;
 export let rClipped: bool = false; // levels saturated on many rays: edges biased, ratio test relaxed
 const INK_NEAR = memory.data(MAXRAYS);
 export let rCrowded: bool = false; // ink near the ring (within its radius of it) on two opposite sides: it may be a letter in a word
@@ -69,7 +71,7 @@ export let eSigma: f64 = 0;
 }
 
 // refineRing's per-ray accumulators (castRay adds to them)
-let aOut = 0, aIn = 0, aLvN = 0, aSigN = 0, aDirty = 0, aClipped = 0;
+let aOut = 0, aIn = 0, aLvN = 0, aSigN = 0, aDirty = 0, aClipped = 0, aCrushed = 0;
 let aRingSum: f64 = 0, aDiscSum: f64 = 0;
 
 /**
@@ -120,6 +122,7 @@ function castRay(k: i32, cx: f64, cy: f64, oa: f64, ob: f64, oc: f64, os: f64, i
   if (mg >= 0 && (dirtyBelow >= 0 ? rayLastMin < dirtyBelow : rayLastMin - ring < 0.45 * (Math.max(paper, disc) - ring))) aDirty++;
   if (checkNear) store<u8>(INK_NEAR + <usize>k, <u8>(rayMin(cx, cy, dx, dy, ro + Math.max(1.5, 0.25 * ro), ro + Math.max(3.0, 1.0 * ro), 8) >= 0 && rsMin - ring < 0.5 * (Math.max(paper, disc) - ring) ? 1 : 0));
   if (paper >= 250 || disc >= 250 || ring <= 3) aClipped++;
+  if (ring <= 3) aCrushed++;
   const hw = 2.0 + 0.1 * w;
   // outer edge
   if (paper >= 0) {
@@ -168,14 +171,14 @@ export function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f
   const oc = Math.cos(oang), os = Math.sin(oang), ic = Math.cos(iang), is = Math.sin(iang);
   // edge widths for the blur estimate: 16+ rays are plenty for its median (every other ray from 32 rays on)
   const sigMask = n >= 32 ? 1 : 0;
-  aOut = 0; aIn = 0; aLvN = 0; aSigN = 0; aDirty = 0; aClipped = 0;
+  aOut = 0; aIn = 0; aLvN = 0; aSigN = 0; aDirty = 0; aClipped = 0; aCrushed = 0;
   aRingSum = 0; aDiscSum = 0;
   clearMotion();
   for (let k = 0; k < n; k++) castRay(k, cx, cy, oa, ob, oc, os, icx, icy, ia, ib, ic, is, minC, checkNear, (k & sigMask) == 0, false);
   estimateMotion(n);
   if (mLen > 0) {
     const sigN = aSigN;
-    aOut = 0; aIn = 0; aLvN = 0; aDirty = 0; aClipped = 0;
+    aOut = 0; aIn = 0; aLvN = 0; aDirty = 0; aClipped = 0; aCrushed = 0;
     aRingSum = 0; aDiscSum = 0;
     for (let k = 0; k < n; k++) castRay(k, cx, cy, oa, ob, oc, os, icx, icy, ia, ib, ic, is, minC, checkNear, false, true);
     aSigN = sigN;
@@ -189,6 +192,7 @@ export function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f
   // have; a board's edge or a robot's body on one side is not
   if (checkNear) crowded = inkOnOppositeSides(n);
   rCrowded = crowded;
+  rInkCrushed = aCrushed * 3 > n;
   return fitBoth(n, nOut, aIn, aLvN, aRingSum, aDiscSum, aClipped, aSigN, cx, cy, 1);
 }
 
@@ -379,6 +383,7 @@ export function refineFast(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f
   }
   setFitIterations(2, 1);
   rCrowded = false;
+  rInkCrushed = true;
   clearMotion();
   const code = fitBoth(n, nOut, nIn, lvN, ringSum, discSum, clipped, sigN, cx, cy, 2);
   setFitIterations(4, 3);
