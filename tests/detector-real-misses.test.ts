@@ -2,7 +2,7 @@
 // truth: what ended the segment there in the real image is named in each case.
 import { readFileSync } from 'node:fs';
 import { beforeAll, describe, expect, test } from 'vitest';
-import { createDetector, detectorWasmUrl, type Detector } from '@roundel/detector';
+import { createDetector, detectorWasmUrl, type Detector, type Target } from '@roundel/detector';
 import { ellipseToPose } from '@roundel/geometry';
 import {
   COMBINED_CONDITIONS,
@@ -13,6 +13,7 @@ import {
   type CameraModel,
   type PhotoOptions,
   type ScenePlanar,
+  type TruthMarker,
   type Vec3,
 } from '@roundel/scene';
 
@@ -38,16 +39,20 @@ function marker(cam: CameraModel, u: number, v: number, radiusPx: number, tiltDe
   };
 }
 
-/** Every visible marker of the frame: found within tolPx of its true centre? No false detection. */
-function detectFrame(opts: PhotoOptions, seed: number): { found: number; visible: number; falses: number; worstPx: number } {
-  const frame = renderPhoto({ supersample: 4, seed, ...opts });
-  det.reset();
-  const r = det.detect(frame.luma, frame.width, frame.height);
-  const centres = r.targets.map((t) => ellipseToPose(opts.camera, t.outer, OUTER, { inner: t.inner, innerDiameterM: INNER }).centrePx);
+interface Score {
+  found: number;
+  visible: number;
+  falses: number;
+  worstPx: number;
+}
+
+/** Every visible truth marker matched to the nearest unused detection (its projected centre, for a pattern outerM/innerM) within half its radius; the rest are false. */
+function score(cam: CameraModel, truth: TruthMarker[], targets: Target[], outerM: number, innerM: number): Score {
+  const centres = targets.map((t) => ellipseToPose(cam, t.outer, outerM, { inner: t.inner, innerDiameterM: innerM }).centrePx);
   const used = new Set<number>();
   let found = 0,
     worstPx = 0;
-  const visible = frame.truth.filter((t) => t.visible);
+  const visible = truth.filter((t) => t.visible);
   for (const tr of visible) {
     let best = -1,
       bestD = Infinity;
@@ -61,7 +66,14 @@ function detectFrame(opts: PhotoOptions, seed: number): { found: number; visible
       worstPx = Math.max(worstPx, bestD);
     }
   }
-  return { found, visible: visible.length, falses: r.targets.length - used.size, worstPx };
+  return { found, visible: visible.length, falses: targets.length - used.size, worstPx };
+}
+
+/** Renders a photo of the default pattern and scores a cold detection of it. */
+function detectFrame(opts: PhotoOptions, seed: number): Score {
+  const frame = renderPhoto({ supersample: 4, seed, ...opts });
+  det.reset();
+  return score(opts.camera, frame.truth, det.detect(frame.luma, frame.width, frame.height).targets, OUTER, INNER);
 }
 
 describe('real-image misses, rendered', () => {
@@ -177,19 +189,10 @@ describe('other patterns, set by outerDiameterM / innerDiameterM', () => {
           innerDiameterM: inner,
         });
         const fr = renderPhoto(ps.options);
-        const r = d.detect(fr.luma, fr.width, fr.height);
-        const used = new Set<number>();
-        for (const t of fr.truth.filter((x) => x.visible)) {
-          visible++;
-          const j = r.targets.findIndex(
-            (g, k) => !used.has(k) && Math.hypot(g.outer.cx - t.centrePx[0], g.outer.cy - t.centrePx[1]) < 0.5 * t.outerRadiusPx,
-          );
-          if (j >= 0) {
-            used.add(j);
-            found++;
-          }
-        }
-        falses += r.targets.length - used.size;
+        const sc = score(cam, fr.truth, d.detect(fr.luma, fr.width, fr.height).targets, outer, inner);
+        found += sc.found;
+        visible += sc.visible;
+        falses += sc.falses;
       }
       console.log(`pattern ${inner}/${outer} (ratio ${(inner / outer).toFixed(3)}): ${found} of ${visible} found, ${falses} false`);
       recall.push(found / visible);

@@ -120,7 +120,7 @@ function castRay(k: i32, cx: f64, cy: f64, oa: f64, ob: f64, oc: f64, os: f64, i
   // robot body, a grey margin, or a floor the blur of a narrow margin runs into is not)
   // (a ring split off what it merged with, candidate.ts: ink darker than the split, not the floor or body it lies on)
   if (mg >= 0 && (dirtyBelow >= 0 ? rayLastMin < dirtyBelow : rayLastMin - ring < 0.45 * (Math.max(paper, disc) - ring))) aDirty++;
-  if (checkNear) store<u8>(INK_NEAR + <usize>k, <u8>(rayMin(cx, cy, dx, dy, ro + Math.max(1.5, 0.25 * ro), ro + Math.max(3.0, 1.0 * ro), 8) >= 0 && rsMin - ring < 0.5 * (Math.max(paper, disc) - ring) ? 1 : 0));
+  if (checkNear) store<u8>(INK_NEAR + <usize>k, <u8>(inkNear(cx, cy, dx, dy, ro, ring, Math.max(paper, disc)) ? 1 : 0));
   if (paper >= 250 || disc >= 250 || ring <= 3) aClipped++;
   if (ring <= 3) aCrushed++;
   const hw = 2.0 + 0.1 * w;
@@ -196,6 +196,11 @@ export function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f
   return fitBoth(n, nOut, aIn, aLvN, aRingSum, aDiscSum, aClipped, aSigN, cx, cy, 1);
 }
 
+/** Ink on the ray (from (ox, oy) along (dx, dy)) within a radius beyond its outer edge at ro: darker than half-way from the ring's level to the light one. */
+@inline function inkNear(ox: f64, oy: f64, dx: f64, dy: f64, ro: f64, ring: f64, light: f64): bool {
+  return rayMin(ox, oy, dx, dy, ro + Math.max(1.5, 0.25 * ro), ro + Math.max(3.0, 1.0 * ro), 8) >= 0 && rsMin - ring < 0.5 * (light - ring);
+}
+
 /** Whether INK_NEAR (one flag per ray of n) has ink on two rays within 45 degrees of opposite. */
 function inkOnOppositeSides(n: i32): bool {
   const span = n >> 3;
@@ -222,10 +227,31 @@ export function crowdedAroundRefined(): bool {
   for (let k = 0; k < n; k++) {
     const dx = sf(S_COS, k), dy = sf(S_SIN, k);
     const ro = rayEllipseCS(rO_cx, rO_cy, dx, dy, rO_cx, rO_cy, rO_a, rO_b, oc, os);
-    const ink = ro > 0 && rayMin(rO_cx, rO_cy, dx, dy, ro + Math.max(1.5, 0.25 * ro), ro + Math.max(3.0, 1.0 * ro), 8) >= 0 && rsMin - ring < 0.5 * (light - ring);
-    store<u8>(INK_NEAR + <usize>k, <u8>(ink ? 1 : 0));
+    store<u8>(INK_NEAR + <usize>k, <u8>(ro > 0 && inkNear(rO_cx, rO_cy, dx, dy, ro, ring, light) ? 1 : 0));
   }
   return inkOnOppositeSides(n);
+}
+
+/** The last fitEllipse as the outer edge's ellipse (rO_), its inliers as a fraction of n rays. */
+@inline function takeOuterFit(n: i32): void {
+  rO_cx = eCx;
+  rO_cy = eCy;
+  rO_a = eA;
+  rO_b = eB;
+  rO_ang = eAng;
+  rO_rms = eRms;
+  rO_inl = <f64>eInl / <f64>n;
+}
+
+/** The last fitEllipse as the inner edge's ellipse (rI_), its inliers as a fraction of n rays. */
+@inline function takeInnerFit(n: i32): void {
+  rI_cx = eCx;
+  rI_cy = eCy;
+  rI_a = eA;
+  rI_b = eB;
+  rI_ang = eAng;
+  rI_rms = eRms;
+  rI_inl = <f64>eInl / <f64>n;
 }
 
 /** Shared end of refineRing / refineFast: fits the outer and inner edge points, corrects both for blur. */
@@ -235,13 +261,7 @@ function fitBoth(n: i32, nOut: i32, nIn: i32, lvN: i32, ringSum: f64, discSum: f
   if (nOut < (n >> 1)) return 20;
   rClipped = clipped * 3 > n;
   if (!fitEllipse(n, 0.3)) return 21;
-  rO_cx = eCx;
-  rO_cy = eCy;
-  rO_a = eA;
-  rO_b = eB;
-  rO_ang = eAng;
-  rO_rms = eRms;
-  rO_inl = <f64>eInl / <f64>n;
+  takeOuterFit(n);
   const nInner = n / innerStride;
   if (nIn < (nInner >> 1)) return 22;
   if (mLen > 0) saveOuterPoints(n);
@@ -252,34 +272,16 @@ function fitBoth(n: i32, nOut: i32, nIn: i32, lvN: i32, ringSum: f64, discSum: f
     ssf(S_EY, k, cy + sf(S_SIN, k) * r);
   }
   if (!fitEllipse(n, 0.3)) return 23;
-  rI_cx = eCx;
-  rI_cy = eCy;
-  rI_a = eA;
-  rI_b = eB;
-  rI_ang = eAng;
-  rI_rms = eRms;
-  rI_inl = <f64>eInl / <f64>nInner;
+  takeInnerFit(nInner);
   // directional blur: move both edges' points by its curvature shift and fit again (motion.ts)
   if (mLen > 0) {
     motionShiftPoints(n, rI_cx, rI_cy, rI_a, rI_b, rI_ang);
     if (!fitEllipse(n, 0.3)) return 23;
-    rI_cx = eCx;
-    rI_cy = eCy;
-    rI_a = eA;
-    rI_b = eB;
-    rI_ang = eAng;
-    rI_rms = eRms;
-    rI_inl = <f64>eInl / <f64>nInner;
+    takeInnerFit(nInner);
     restoreOuterPoints(n);
     motionShiftPoints(n, rO_cx, rO_cy, rO_a, rO_b, rO_ang);
     if (!fitEllipse(n, 0.3)) return 21;
-    rO_cx = eCx;
-    rO_cy = eCy;
-    rO_a = eA;
-    rO_b = eB;
-    rO_ang = eAng;
-    rO_rms = eRms;
-    rO_inl = <f64>eInl / <f64>n;
+    takeOuterFit(n);
   }
   rawSim = innerRoundness(rO_a, rO_b, rO_ang, rI_a, rI_b, rI_ang);
   rawInnerRounder = rI_b * rO_a > rO_b * rI_a;
