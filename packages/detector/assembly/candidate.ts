@@ -121,7 +121,7 @@ function retryDarker(thr: i32): bool {
   const filled0 = stAt(ST_FILLED), budget = 2 * retryMaxPixels;
   for (let y = (y0 + 3) & ~3; y <= y1 && resCount < resCap && stAt(ST_FILLED) - filled0 <= budget; y += 4) {
     const row = y * W;
-    const n = holeSeeds(y, x0, x1, t, label, retryDiscThr, discFree);
+    const n = holeSeeds(y, x0, y0, x1, y1, t, label, retryDiscThr, discFree);
     for (let k = 0; k < n; k++) {
       const x = load<i32>(rowSeeds + (<usize>k << 2));
       // (dark at both: a disc pixel of the scan's fills, light at its block's threshold, is no seed)

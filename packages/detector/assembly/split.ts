@@ -158,15 +158,19 @@ const MAX_ROW_SEEDS: i32 = 256;
 export const rowSeeds = memory.data(MAX_ROW_SEEDS * 4);
 
 /**
- * The seeds of a split on row y between x0 and x1: each pixel darker than t labelled `label` (the split segment's)
+ * The seeds of a split on row y between x0 and x1 (of its segment's box, rows y0..y1): each pixel darker than t labelled `label` (the split segment's)
  * that ends, within HOLE_GAP pixels, a run of pixels as light as the scan classified its white discs (its block's
  * own threshold, else discThr; with discFree, not filled at the split segment's level or above: no disc fill of an
  * earlier segment, a marker found, took it) which began within HOLE_GAP pixels of another such dark pixel, the two
  * dark runs as a ring's chord has them (ringChord): a ring's ink on both sides of its disc. The seed is the first
- * pixel of the second dark run. A ring's dark core has such a row wherever its disc spans a seed row; a disc, a bar or the
- * floor's texture rarely does. Returns how many (at most MAX_ROW_SEEDS, columns in rowSeeds).
+ * pixel of the second dark run, kept when the column through the light run's middle crosses ink the same way
+ * (crossChord). A ring's dark core has such a row wherever its disc spans a seed row; a disc, a bar or the floor's
+ * texture rarely does (a floor's dark patches read ring-like along one row often enough that, filled, they were most
+ * of a textured frame's retries; along the column too, seldom). Chunks where nothing can seed (no core pixel, no ink
+ * run within HOLE_GAP before them, no light run under way beside one) are passed after one compare. Returns how many
+ * (at most MAX_ROW_SEEDS, columns in rowSeeds).
  */
-export function holeSeeds(y: i32, x0: i32, x1: i32, t: i32, label: i32, discThr: i32, discFree: bool): i32 {
+export function holeSeeds(y: i32, x0: i32, y0: i32, x1: i32, y1: i32, t: i32, label: i32, discThr: i32, discFree: bool): i32 {
   const row = y * W;
   const tRow = blkP + <usize>(2 * BN + (y >> 4) * BW);
   const full = W & ~15;
@@ -177,13 +181,13 @@ export function holeSeeds(y: i32, x0: i32, x1: i32, t: i32, label: i32, discThr:
   let lightOk = false; // that run began within HOLE_GAP of a core run
   let lightWL = 0; // the core run before it
   let pending = false; // a core run began within HOLE_GAP after such a light run: judged when it ends
-  let pendWL = 0, pendL = 0;
+  let pendWL = 0, pendL = 0, pendMid = 0;
   let prevC = 0, prevL = 0;
   const bRow = (y >> 4) * BW;
   for (let c0 = x0 & ~15; c0 <= x1 + 16; c0 += 16) {
     // past the box, or a block whose neighbourhood holds nothing darker than t (from the threshold map): no core
     if (c0 > x1 || blockMin(bRow + (c0 >> 4)) >= t) {
-      if (cls == 2 && pending && ringChord(pendWL, c0 - coreStart, pendL) && n < MAX_ROW_SEEDS) {
+      if (cls == 2 && pending && ringChord(pendWL, c0 - coreStart, pendL) && n < MAX_ROW_SEEDS && crossChord(pendMid, y, y0, y1, t, label, discThr, discFree)) {
         store<i32>(rowSeeds + (<usize>n << 2), coreStart);
         n++;
       }
@@ -195,25 +199,38 @@ export function holeSeeds(y: i32, x0: i32, x1: i32, t: i32, label: i32, discThr:
       prevL = 0;
       continue;
     }
+    const inBox = (c0 < x0 ? ~((1 << (x0 - c0)) - 1) : -1) & (x1 - c0 < 15 ? (1 << (x1 - c0 + 1)) - 1 : 0xffff);
+    const fullChunk = c0 + 16 <= full;
+    let cm: i32 = 0;
+    if (fullChunk) {
+      cm = i8x16.bitmask(v128.and(i8x16.lt_u(v128.load(lumaP + <usize>(row + c0)), i8x16.splat(<i8>t)), i8x16.eq(v128.load(labelP + <usize>(row + c0)), i8x16.splat(<i8>label))));
+    } else {
+      for (let x = c0; x < min(W, c0 + 16); x++) if (pix(row + x) < t && lab(row + x) == label) cm |= 1 << (x - c0);
+    }
+    cm &= inBox;
+    // no core here, no core run under way or ended within HOLE_GAP, no light run under way that began beside one: a
+    // light run that begins in this chunk begins too far from ink to be a disc, one that ends here was none: nothing
+    // in this chunk can seed (the state after it is that of a chunk of other pixels)
+    if (cm == 0 && cls != 2 && !(cls == 1 && lightOk) && c0 - coreEnd - 1 > HOLE_GAP) {
+      cls = 0;
+      lightOk = false;
+      pending = false;
+      prevC = 0;
+      prevL = 0;
+      continue;
+    }
     const e = <i32>load<u8>(tRow + <usize>(c0 >> 4));
     const tl = e != 0 ? e : discThr;
-    let cm: i32, lm: i32;
-    if (c0 + 16 <= full) {
-      const lv = v128.load(lumaP + <usize>(row + c0));
-      cm = i8x16.bitmask(v128.and(i8x16.lt_u(lv, i8x16.splat(<i8>t)), i8x16.eq(v128.load(labelP + <usize>(row + c0)), i8x16.splat(<i8>label))));
-      lm = i8x16.bitmask(i8x16.ge_u(lv, i8x16.splat(<i8>tl)));
+    let lm: i32 = 0;
+    if (fullChunk) {
+      lm = i8x16.bitmask(i8x16.ge_u(v128.load(lumaP + <usize>(row + c0)), i8x16.splat(<i8>tl)));
       if (discFree) lm &= ~i8x16.bitmask(i8x16.ge_u(v128.load(labelP + <usize>(row + c0)), i8x16.splat(<i8>label)));
     } else {
-      cm = 0;
-      lm = 0;
       for (let x = c0; x < min(W, c0 + 16); x++) {
         const v = pix(row + x);
-        if (v < t && lab(row + x) == label) cm |= 1 << (x - c0);
         if (v >= tl && !(discFree && lab(row + x) >= label)) lm |= 1 << (x - c0);
       }
     }
-    const inBox = (c0 < x0 ? ~((1 << (x0 - c0)) - 1) : -1) & (x1 - c0 < 15 ? (1 << (x1 - c0 + 1)) - 1 : 0xffff);
-    cm &= inBox;
     lm &= inBox & ~cm;
     // class changes within the chunk (against the last pixel of the one before)
     let ev = ((cm ^ ((cm << 1) | prevC)) | (lm ^ ((lm << 1) | prevL))) & 0xffff;
@@ -227,7 +244,7 @@ export function holeSeeds(y: i32, x0: i32, x1: i32, t: i32, label: i32, discThr:
       if (cls == 2) {
         // a core run ends: the second flank of a hole?
         coreEnd = x - 1;
-        if (pending && ringChord(pendWL, x - coreStart, pendL) && n < MAX_ROW_SEEDS) {
+        if (pending && ringChord(pendWL, x - coreStart, pendL) && n < MAX_ROW_SEEDS && crossChord(pendMid, y, y0, y1, t, label, discThr, discFree)) {
           store<i32>(rowSeeds + (<usize>n << 2), coreStart);
           n++;
         }
@@ -241,6 +258,7 @@ export function holeSeeds(y: i32, x0: i32, x1: i32, t: i32, label: i32, discThr:
         pending = lightOk && x - lightEnd - 1 <= HOLE_GAP;
         pendWL = lightWL;
         pendL = lightEnd - lightStart + 1;
+        pendMid = (lightStart + lightEnd) >> 1;
         coreStart = x;
         lightOk = false;
       }
@@ -248,6 +266,54 @@ export function holeSeeds(y: i32, x0: i32, x1: i32, t: i32, label: i32, discThr:
     }
   }
   return n;
+}
+
+/** holeSeeds' class of pixel (x, y): 2 core (darker than t, labelled label), 1 light (as holeSeeds' light runs), 0 other. */
+@inline function seedClass(x: i32, y: i32, t: i32, label: i32, discThr: i32, discFree: bool): i32 {
+  const i = y * W + x;
+  const v = pix(i), l = lab(i);
+  if (v < t && l == label) return 2;
+  const e = <i32>load<u8>(blkP + <usize>(2 * BN + (y >> 4) * BW + (x >> 4)));
+  return v >= (e != 0 ? e : discThr) && !(discFree && l >= label) ? 1 : 0;
+}
+
+// the last crossWalk's answers: ink run length (0: none) and how far the light reached
+let cwInk: i32 = 0, cwLight: i32 = 0;
+
+/** From the light pixel (x, y) along the column in direction dy (inside rows y0..y1): the light and the ink beyond it (cwLight, cwInk). */
+function crossWalk(x: i32, y: i32, dy: i32, y0: i32, y1: i32, t: i32, label: i32, discThr: i32, discFree: bool): void {
+  cwInk = 0;
+  cwLight = 0;
+  let yy = y + dy, other = 0, d = 1;
+  while (yy >= y0 && yy <= y1) {
+    const c = seedClass(x, yy, t, label, discThr, discFree);
+    if (c == 2) break;
+    if (c == 1) {
+      other = 0;
+      cwLight = d;
+    } else if (++other > HOLE_GAP) return;
+    yy += dy;
+    d++;
+  }
+  while (yy >= y0 && yy <= y1 && seedClass(x, yy, t, label, discThr, discFree) == 2) {
+    cwInk++;
+    yy += dy;
+  }
+}
+
+/**
+ * Whether the column through the light pixel (x, y) (the middle of a row's light run between two ink runs) crosses the
+ * same ring: ink on both sides of the light within HOLE_GAP pixels, the two runs as a ring's chord has them (every line
+ * through a ring's disc crosses its ink twice in nearly equal lengths). A floor's texture that reads ring-like along
+ * one row rarely does along the column too.
+ */
+function crossChord(x: i32, y: i32, y0: i32, y1: i32, t: i32, label: i32, discThr: i32, discFree: bool): bool {
+  crossWalk(x, y, -1, y0, y1, t, label, discThr, discFree);
+  const wU = cwInk, lU = cwLight;
+  if (wU == 0) return false;
+  crossWalk(x, y, 1, y0, y1, t, label, discThr, discFree);
+  if (cwInk == 0) return false;
+  return ringChord(wU, cwInk, lU + cwLight + 1);
 }
 
 /**
