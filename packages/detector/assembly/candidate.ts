@@ -13,7 +13,7 @@ import {
 import { H, LABEL_LEVELS, W, lab, labelBase, par, pix, raiseLabelLevel, recordAdded, recordAt, resCap, resCount, stAdd, stAt, takeLabel } from './memory';
 import { effThr } from './threshold';
 import { capMapThreshold, fHoles, fillCap, fLeak, fSI, fSx, fSxx, fSxy, fSy, fSyy, fX0, fX1, fY0, fY1, fill, fillUseMap } from './fill';
-import { darkSplit, holeSeeds, rowSeeds, splitDarkPixels } from './split';
+import { darkSplit, holeSeeds, rowSeedArea, rowSeeds, splitDarkPixels } from './split';
 import { innerRoundness, mA, mAng, mB, mCx, mCy, momentsEllipse } from './ellipse';
 import { raysN } from './rays';
 import { edgeNoisePx, mLen, mSigma0 } from './motion';
@@ -74,6 +74,13 @@ let retryDiscThr: i32 = 0;
 let retryOuterT: i32 = 0;
 /** During retries: the most pixels a retry's dark fill takes (the split's core, with room for the sampling's error). */
 let retryMaxPixels: i32 = 0;
+/**
+ * During retries: the most pixels the next seed's dark fill takes, from the ink area its chords predict (split.ts:
+ * chordArea; a ring read 0.95-1.2 of it in the rendered cut-out cases): SEED_AREA_SLACK times that and 64 pixels. A
+ * fill beyond it is not that ring alone (a floor's patch, a ring merged with more of the floor), and stops.
+ */
+let seedMaxPixels: i32 = 0x7fffffff;
+const SEED_AREA_SLACK: f64 = 1.6;
 
 /**
  * Whether a segment ended by this rejection may be a ring merged with its surroundings: too large, box, centre not
@@ -126,6 +133,7 @@ function retryDarker(thr: i32): bool {
       const x = load<i32>(rowSeeds + (<usize>k << 2));
       // (dark at both: a disc pixel of the scan's fills, light at its block's threshold, is no seed)
       if (lab(row + x) >= labelBase || pix(row + x) >= min(effThr(x, y, tf), t)) continue;
+      seedMaxPixels = <i32>Math.min(<f64>0x7fffffff, SEED_AREA_SLACK * <f64>load<i32>(rowSeedArea + (<usize>k << 2)) + 64);
       if (tryRing(x, y, tf)) found = true;
       if (resCount >= resCap || stAt(ST_FILLED) - filled0 > budget) break;
     }
@@ -144,7 +152,7 @@ function tryRingSegment(sx: i32, sy: i32, thr: i32, discThr: i32): bool {
   const ringLabel = takeLabel();
   probeBeforeFill();
   // (a retry's fill stops beyond what can be the split segment's core: it ran into another segment of the scan)
-  const nR = fill(sx, sy, thr, true, ringLabel, sx, sy, confX0, confY0, confX1, confY1, retryLevel > 0, retryLevel > 0 ? retryMaxPixels : 0x7fffffff);
+  const nR = fill(sx, sy, thr, true, ringLabel, sx, sy, confX0, confY0, confX1, confY1, retryLevel > 0, retryLevel > 0 ? min(retryMaxPixels, seedMaxPixels) : 0x7fffffff);
   probeSegment(sx, sy, nR);
   segN = nR;
   segSI = fSI;

@@ -156,6 +156,8 @@ const HOLE_GAP: i32 = 6;
 const MAX_ROW_SEEDS: i32 = 256;
 /** holeSeeds' answer: the seeds' columns (i32). */
 export const rowSeeds = memory.data(MAX_ROW_SEEDS * 4);
+/** The ink area (pixels) each seed's two chords predict for its ring (i32, beside rowSeeds; crossChord). */
+export const rowSeedArea = memory.data(MAX_ROW_SEEDS * 4);
 
 /**
  * The seeds of a split on row y between x0 and x1 (of its segment's box, rows y0..y1): each pixel darker than t labelled `label` (the split segment's)
@@ -184,10 +186,25 @@ export function holeSeeds(y: i32, x0: i32, y0: i32, x1: i32, y1: i32, t: i32, la
   let pendWL = 0, pendL = 0, pendMid = 0;
   let prevC = 0, prevL = 0;
   const bRow = (y >> 4) * BW;
+  const tv = i8x16.splat(<i8>t), lv = i8x16.splat(<i8>label);
   for (let c0 = x0 & ~15; c0 <= x1 + 16; c0 += 16) {
+    // Idle (no core run under way or ended within HOLE_GAP, no light run that began beside one under way or ended
+    // within HOLE_GAP): a chunk without core changes nothing that can seed (a light run that begins in it begins too
+    // far from ink to be a disc), so the next chunk with a core pixel is found with one compare a chunk (the blocks
+    // whose neighbourhood holds nothing darker than t have none), and the state there is that of a chunk of other pixels.
+    if (cls != 2 && c0 - coreEnd - 1 > HOLE_GAP && !(lightOk && (cls == 1 || c0 - lightEnd - 1 <= HOLE_GAP))) {
+      while (c0 <= x1 && coreMask(row, c0, x0, x1, full, tv, lv, t, label) == 0) c0 += 16;
+      if (c0 > x1) break;
+      cls = 0;
+      lightOk = false;
+      pending = false;
+      prevC = 0;
+      prevL = 0;
+    }
     // past the box, or a block whose neighbourhood holds nothing darker than t (from the threshold map): no core
     if (c0 > x1 || blockMin(bRow + (c0 >> 4)) >= t) {
       if (cls == 2 && pending && ringChord(pendWL, c0 - coreStart, pendL) && n < MAX_ROW_SEEDS && crossChord(pendMid, y, y0, y1, t, label, discThr, discFree)) {
+        store<i32>(rowSeedArea + (<usize>n << 2), chordArea(max(pendWL, c0 - coreStart), pendL));
         store<i32>(rowSeeds + (<usize>n << 2), coreStart);
         n++;
       }
@@ -201,30 +218,13 @@ export function holeSeeds(y: i32, x0: i32, y0: i32, x1: i32, y1: i32, t: i32, la
     }
     const inBox = (c0 < x0 ? ~((1 << (x0 - c0)) - 1) : -1) & (x1 - c0 < 15 ? (1 << (x1 - c0 + 1)) - 1 : 0xffff);
     const fullChunk = c0 + 16 <= full;
-    let cm: i32 = 0;
-    if (fullChunk) {
-      cm = i8x16.bitmask(v128.and(i8x16.lt_u(v128.load(lumaP + <usize>(row + c0)), i8x16.splat(<i8>t)), i8x16.eq(v128.load(labelP + <usize>(row + c0)), i8x16.splat(<i8>label))));
-    } else {
-      for (let x = c0; x < min(W, c0 + 16); x++) if (pix(row + x) < t && lab(row + x) == label) cm |= 1 << (x - c0);
-    }
-    cm &= inBox;
-    // no core here, no core run under way or ended within HOLE_GAP, no light run under way that began beside one: a
-    // light run that begins in this chunk begins too far from ink to be a disc, one that ends here was none: nothing
-    // in this chunk can seed (the state after it is that of a chunk of other pixels)
-    if (cm == 0 && cls != 2 && !(cls == 1 && lightOk) && c0 - coreEnd - 1 > HOLE_GAP) {
-      cls = 0;
-      lightOk = false;
-      pending = false;
-      prevC = 0;
-      prevL = 0;
-      continue;
-    }
+    const cm = coreMask(row, c0, x0, x1, full, tv, lv, t, label);
     const e = <i32>load<u8>(tRow + <usize>(c0 >> 4));
     const tl = e != 0 ? e : discThr;
     let lm: i32 = 0;
     if (fullChunk) {
       lm = i8x16.bitmask(i8x16.ge_u(v128.load(lumaP + <usize>(row + c0)), i8x16.splat(<i8>tl)));
-      if (discFree) lm &= ~i8x16.bitmask(i8x16.ge_u(v128.load(labelP + <usize>(row + c0)), i8x16.splat(<i8>label)));
+      if (discFree) lm &= ~i8x16.bitmask(i8x16.ge_u(v128.load(labelP + <usize>(row + c0)), lv));
     } else {
       for (let x = c0; x < min(W, c0 + 16); x++) {
         const v = pix(row + x);
@@ -245,6 +245,7 @@ export function holeSeeds(y: i32, x0: i32, y0: i32, x1: i32, y1: i32, t: i32, la
         // a core run ends: the second flank of a hole?
         coreEnd = x - 1;
         if (pending && ringChord(pendWL, x - coreStart, pendL) && n < MAX_ROW_SEEDS && crossChord(pendMid, y, y0, y1, t, label, discThr, discFree)) {
+          store<i32>(rowSeedArea + (<usize>n << 2), chordArea(max(pendWL, x - coreStart), pendL));
           store<i32>(rowSeeds + (<usize>n << 2), coreStart);
           n++;
         }
@@ -268,6 +269,18 @@ export function holeSeeds(y: i32, x0: i32, y0: i32, x1: i32, y1: i32, t: i32, la
   return n;
 }
 
+/** The core lanes (darker than t, labelled label; tv, lv: both splat) of the 16-pixel chunk at column c0 of the row at offset row, inside [x0, x1]. */
+@inline function coreMask(row: i32, c0: i32, x0: i32, x1: i32, full: i32, tv: v128, lv: v128, t: i32, label: i32): i32 {
+  let cm: i32 = 0;
+  if (c0 + 16 <= full) {
+    cm = i8x16.bitmask(v128.and(i8x16.lt_u(v128.load(lumaP + <usize>(row + c0)), tv), i8x16.eq(v128.load(labelP + <usize>(row + c0)), lv)));
+  } else {
+    for (let x = c0; x < min(W, c0 + 16); x++) if (pix(row + x) < t && lab(row + x) == label) cm |= 1 << (x - c0);
+  }
+  if (cm == 0) return 0;
+  return cm & (c0 < x0 ? ~((1 << (x0 - c0)) - 1) : -1) & (x1 - c0 < 15 ? (1 << (x1 - c0 + 1)) - 1 : 0xffff);
+}
+
 /** holeSeeds' class of pixel (x, y): 2 core (darker than t, labelled label), 1 light (as holeSeeds' light runs), 0 other. */
 @inline function seedClass(x: i32, y: i32, t: i32, label: i32, discThr: i32, discFree: bool): i32 {
   const i = y * W + x;
@@ -279,6 +292,21 @@ export function holeSeeds(y: i32, x0: i32, y0: i32, x1: i32, y1: i32, t: i32, la
 
 // the last crossWalk's answers: ink run length (0: none) and how far the light reached
 let cwInk: i32 = 0, cwLight: i32 = 0;
+/** The last crossChord's column: its longer ink run and its light run. */
+let ccInk: i32 = 0, ccLight: i32 = 0;
+
+/**
+ * The ink area of the ring whose chord (row and crossChord's column) crosses ink of w and light of l pixels: a line
+ * crossing concentric circles at a half-chord a = l / 2 in the disc and a + w in the ink has r_out^2 - r_in^2 =
+ * (a + w)^2 - a^2 whatever its distance from the centre; on an ellipse each direction reads the area scaled by its
+ * stretch squared over the axes' product, so the geometric mean of the row's and the column's estimate is the area
+ * (exactly for an axis-aligned ellipse, up to 1.25 x more at a 60-degree tilt).
+ */
+function chordArea(w: i32, l: i32): i32 {
+  const a = 0.5 * <f64>l, av = 0.5 * <f64>ccLight;
+  const row = (a + <f64>w) * (a + <f64>w) - a * a, col = (av + <f64>ccInk) * (av + <f64>ccInk) - av * av;
+  return <i32>Math.min(1e9, Math.PI * Math.sqrt(row * col));
+}
 
 /** From the light pixel (x, y) along the column in direction dy (inside rows y0..y1): the light and the ink beyond it (cwLight, cwInk). */
 function crossWalk(x: i32, y: i32, dy: i32, y0: i32, y1: i32, t: i32, label: i32, discThr: i32, discFree: bool): void {
@@ -313,6 +341,8 @@ function crossChord(x: i32, y: i32, y0: i32, y1: i32, t: i32, label: i32, discTh
   if (wU == 0) return false;
   crossWalk(x, y, 1, y0, y1, t, label, discThr, discFree);
   if (cwInk == 0) return false;
+  ccInk = max(wU, cwInk);
+  ccLight = lU + cwLight + 1;
   return ringChord(wU, cwInk, lU + cwLight + 1);
 }
 
