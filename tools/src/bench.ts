@@ -37,6 +37,10 @@ options:
   --quick               5 rounds instead of 25
   --rounds N            passes over each 5-frame sequence (default 25)
   --mode M              cold, tracking or both (default both)
+  --best-of K           cold rows: time each frame K times on each detector (interleaved) and keep its fastest
+                        time, so a busy spell of a shared machine is not taken for the detector's cost; the medians
+                        are then over frames of these (default 1; tracking rows time each frame once, as a
+                        second pass over a frame would start from the tracks of the first)
   --baseline DIR        also time the detector of another checkout DIR (its packages/detector wrapper and
                         build/detector.wasm; build it there first) on the same frames, interleaved frame by frame,
                         and print per row the ratio of the median times (this / baseline) and the median ratio
@@ -138,6 +142,7 @@ function parseArgs(argv: string[]) {
   let baselineDir = '',
     baselineWasm = '',
     rounds = 0,
+    bestOf = 1,
     modes: ('cold' | 'tracking')[] = ['cold', 'tracking'],
     quick = false,
     help = false;
@@ -154,6 +159,9 @@ function parseArgs(argv: string[]) {
     else if (a === '--rounds') {
       rounds = numberArg(a, value());
       if (!Number.isInteger(rounds) || rounds < 1 || rounds > 1000) throw new Error(`--rounds: expected an integer 1..1000, got ${rounds}`);
+    } else if (a === '--best-of') {
+      bestOf = numberArg(a, value());
+      if (!Number.isInteger(bestOf) || bestOf < 1 || bestOf > 100) throw new Error(`--best-of: expected an integer 1..100, got ${bestOf}`);
     } else if (a === '--mode') {
       const v = value();
       if (v !== 'cold' && v !== 'tracking' && v !== 'both')
@@ -163,7 +171,7 @@ function parseArgs(argv: string[]) {
     else throw new Error(`unknown option ${a} (see --help)`);
   }
   if (baselineDir && baselineWasm) throw new Error('--baseline and --baseline-wasm: give one of them');
-  return { baselineDir, baselineWasm, rounds: rounds || (quick ? 5 : 25), modes, quick, help };
+  return { baselineDir, baselineWasm, rounds: rounds || (quick ? 5 : 25), bestOf, modes, quick, help };
 }
 
 async function main(argv: string[]): Promise<number> {
@@ -211,23 +219,33 @@ async function main(argv: string[]): Promise<number> {
           for (const f of frames) {
             // Interleaved: each frame is timed on every detector in turn, the order alternating by round, so a
             // busy spell of the machine falls on both.
-            for (let k = 0; k < subjects.length; k++) {
-              const s = (k + round) % subjects.length;
-              const det = subjects[s];
-              if (mode === 'cold') det.reset();
-              const c0 = process.cpuUsage();
-              const t0 = performance.now();
-              const r = det.detect(f.luma, f.width, f.height);
-              const t1 = performance.now();
-              const c1 = process.cpuUsage(c0);
-              times[s].push(t1 - t0);
-              cpuTimes[s].push((c1.user + c1.system) / 1000);
-              found[s] += r.targets.length;
-              visited[s] += r.stats.pixelsVisited;
-              if (s === 0) {
-                locateTargets(cam, r.targets as Target[], OUTER, INNER);
-                locateTimes.push(performance.now() - t1);
+            // (cold: best of opt.bestOf, each repetition over every detector in turn)
+            const best = subjects.map(() => Infinity),
+              bestCpu = subjects.map(() => Infinity);
+            const reps = mode === 'cold' ? opt.bestOf : 1;
+            for (let rep = 0; rep < reps; rep++)
+              for (let k = 0; k < subjects.length; k++) {
+                const s = (k + round + rep) % subjects.length;
+                const det = subjects[s];
+                if (mode === 'cold') det.reset();
+                const c0 = process.cpuUsage();
+                const t0 = performance.now();
+                const r = det.detect(f.luma, f.width, f.height);
+                const t1 = performance.now();
+                const c1 = process.cpuUsage(c0);
+                best[s] = Math.min(best[s], t1 - t0);
+                bestCpu[s] = Math.min(bestCpu[s], (c1.user + c1.system) / 1000);
+                if (rep > 0) continue;
+                found[s] += r.targets.length;
+                visited[s] += r.stats.pixelsVisited;
+                if (s === 0) {
+                  locateTargets(cam, r.targets as Target[], OUTER, INNER);
+                  locateTimes.push(performance.now() - t1);
+                }
               }
+            for (let s = 0; s < subjects.length; s++) {
+              times[s].push(best[s]);
+              cpuTimes[s].push(bestCpu[s]);
             }
             n++;
           }
@@ -266,7 +284,10 @@ async function main(argv: string[]): Promise<number> {
   console.log('|' + widths.map((wd) => '-'.repeat(wd + 2)).join('|') + '|');
   for (const r of rows) console.log(line(r));
   if (base) {
-    console.log(`\nratio = this checkout's median ms / the baseline's (${base.name}), same frames, interleaved; < 1 is faster.`);
+    console.log(
+      `\nratio = this checkout's median ms / the baseline's (${base.name}), same frames, interleaved; < 1 is faster.` +
+        (opt.bestOf > 1 ? ` Cold rows: the fastest of ${opt.bestOf} timings of each frame.` : ''),
+    );
     for (const mode of opt.modes)
       console.log(
         `median ratio, ${mode}: ${quantile(ratios[mode], 0.5).toFixed(3)} (rows ${Math.min(...ratios[mode]).toFixed(3)}..${Math.max(...ratios[mode]).toFixed(3)})`,
