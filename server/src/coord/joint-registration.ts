@@ -9,7 +9,18 @@ import type { Pose3 } from '@roundel/geometry';
 import { buildSlots, DEFAULT_CAMERA_HEIGHT_M } from './grid.ts';
 import { type FloorPose, floorPointOfDetection, floorPoseOf, pose3Of } from './registration.ts';
 import { buildSegments, type View } from './joint-segments.ts';
-import { type CamParams, type Segment, type SegView, solveJoint, type SolveResult, viewWorld, type Vec2 } from './joint-solve.ts';
+import {
+  type CamParams,
+  type Segment,
+  type SegView,
+  solveJoint,
+  type SolveResult,
+  viewWorld,
+  type Vec2,
+  type YawTie,
+} from './joint-solve.ts';
+import { buildYawTies, headingNoise } from './joint-yaw.ts';
+import { worldYaw } from './measure.ts';
 
 export interface JointRegistrationOptions {
   grid: GridConfig;
@@ -81,6 +92,9 @@ export interface JointResult {
   chi2PerDof: number;
   inliers: number;
   outliers: number;
+  /** Coded markers' heading ties (two cameras reading one marker's heading at once) used and rejected as misreads. */
+  yawTies: number;
+  yawOutliers: number;
   /** Every camera ready and no guard rail against it. */
   ready: boolean;
   /** Why the result must not be accepted, in words (empty when ready). */
@@ -88,6 +102,8 @@ export interface JointResult {
 }
 
 const DEG = Math.PI / 180;
+/** A camera's floor frame seen from the camera looking straight down: x = image u, y = −image v, z up. */
+const FLOOR_FROM_CAMERA = [1, 0, 0, 0, -1, 0, 0, 0, -1];
 
 export class JointRegistration {
   readonly originSlot: string;
@@ -182,6 +198,11 @@ export class JointRegistration {
         taken.add(track);
       }
       const v: View = { tMs: captureHubMs, q: f.q, varM2: f.varM2, track };
+      // a coded marker's heading in this camera's floor frame (its nominal looking-down pose, as floorPointOfDetection)
+      if (t.id !== undefined && t.yaw !== undefined) {
+        const h = worldYaw(FLOOR_FROM_CAMERA, t.yaw, t.normalCam ?? null);
+        if (h !== undefined) v.yaw = h;
+      }
       if (!track.startsWith('m')) open.set(track, v);
       let k = list.length;
       while (k > 0 && list[k - 1].tMs > v.tMs) k--;
@@ -229,7 +250,9 @@ export class JointRegistration {
     };
     let sol: SolveResult | undefined;
     let segs: Segment[] = [];
+    let ties: YawTie[] = [];
     let est = this.est.map((p) => ({ ...p }));
+    const yawNoise = this.views.map((l) => headingNoise(l));
     for (let round = 0; round < 3; round++) {
       segs = buildSegments(
         {
@@ -242,8 +265,9 @@ export class JointRegistration {
         },
         est,
       );
+      ties = buildYawTies({ overlaps: this.overlapsList, views: this.views, noise: yawNoise, timeJitterS: solveOpts.timeJitterS }, est);
       try {
-        sol = solveJoint(segs, est, this.start, free, solveOpts);
+        sol = solveJoint(segs, est, this.start, free, solveOpts, ties);
       } catch {
         // degenerate views (nothing but one instant): solve again without them next time; report the prior for now
         sol = solveJoint([], est, this.start, free, solveOpts);
@@ -367,6 +391,8 @@ export class JointRegistration {
       chi2PerDof,
       inliers: s.inliers,
       outliers: s.outliers,
+      yawTies: s.yawTies,
+      yawOutliers: s.yawOutliers,
       ready: refusals.length === 0,
       refusals,
     };

@@ -9,6 +9,8 @@ export interface View {
   q: Vec2;
   varM2: number;
   track: string;
+  /** A coded marker's heading in the camera's floor frame, rad (joint-yaw.ts ties cameras' yaws with it). */
+  yaw?: number;
 }
 
 /** Each camera's views in a segment must lie on a constant-velocity line to this RMS, m … */

@@ -44,6 +44,18 @@ export interface Segment {
   overlap: string;
 }
 
+/**
+ * A coded marker's heading read by cameras a and b at one world time: θ_b − θ_a = d (joint-yaw.ts), with the variance
+ * of that difference, rad².
+ */
+export interface YawTie {
+  a: number;
+  b: number;
+  d: number;
+  varRad2: number;
+  inlier: boolean;
+}
+
 export interface SolveOptions {
   /** White acceleration of the marker within a segment, m/s² (1 σ). */
   accelSigma: number;
@@ -68,8 +80,15 @@ export interface SolveResult {
   rmsM: number;
   inliers: number;
   outliers: number;
+  /** Heading ties used and rejected; RMS of the used ones' residuals, rad. */
+  yawTies: number;
+  yawOutliers: number;
+  yawRmsRad: number;
   iterations: number;
 }
+
+/** A heading tie this close is never an outlier, rad (0.1°). */
+const MIN_REJECT_YAW = (0.1 * Math.PI) / 180;
 
 const rot = (th: number, q: Vec2): Vec2 => {
   const c = Math.cos(th),
@@ -121,7 +140,14 @@ export function fitSegmentLine(seg: Segment, params: CamParams[]): void {
  * Gauss-Newton over the free cameras' (θ, tx, ty, L) and every segment's (p0, v), segments eliminated per block.
  * `free[i]` = camera i is solved (false: fixed, e.g. the origin). `prior` = the starting params the prior pulls to.
  */
-export function solveJoint(segments: Segment[], start: CamParams[], prior: CamParams[], free: boolean[], o: SolveOptions): SolveResult {
+export function solveJoint(
+  segments: Segment[],
+  start: CamParams[],
+  prior: CamParams[],
+  free: boolean[],
+  o: SolveOptions,
+  ties: YawTie[] = [],
+): SolveResult {
   const params = start.map((p) => ({ ...p }));
   const idx: number[] = [];
   let nf = 0;
@@ -240,6 +266,26 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
       }
       back.push({ s, Hss, Hsc, gs });
     }
+    // heading ties: r = θ_b − θ_a − d, ∂r/∂θ_b = 1, ∂r/∂θ_a = −1; weighted on the views' footing (tieScale)
+    for (const t of ties) {
+      if (!t.inlier || !tieScale) continue;
+      const w = tieScale / t.varRad2,
+        r = tieResidual(t),
+        ca = idx[t.a],
+        cb = idx[t.b];
+      if (ca >= 0) {
+        H[ca * 4 * n + ca * 4] += w;
+        g[ca * 4] -= w * r;
+      }
+      if (cb >= 0) {
+        H[cb * 4 * n + cb * 4] += w;
+        g[cb * 4] += w * r;
+      }
+      if (ca >= 0 && cb >= 0) {
+        H[ca * 4 * n + cb * 4] -= w;
+        H[cb * 4 * n + ca * 4] -= w;
+      }
+    }
     for (let i = 0; i < params.length; i++) {
       const c = idx[i];
       if (c < 0) continue;
@@ -284,6 +330,10 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
     }
     return biggest;
   };
+  const tieResidual = (t: YawTie) => {
+    const r = params[t.b].theta - params[t.a].theta - t.d;
+    return r - 2 * Math.PI * Math.round(r / (2 * Math.PI));
+  };
   const residuals = () => {
     // r: the residual's length, m; m2: its squared Mahalanobis length under the view's weight
     const out: { v: SegView; r: number; m2: number }[] = [];
@@ -297,11 +347,44 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
       }
     return out;
   };
-  for (let round = 0; round < 3; round++) {
+  // The views' stated variances are a model (the residuals often say they are 10× better or worse); the ties' come from
+  // the reads' own scatter. So the ties join once the views' variance factor is known (a first round without them),
+  // weighted by it: each kind then counts for what it is really worth.
+  let tieScale = 0;
+  const viewFactor = (): number => {
+    let c2 = 0,
+      k = 0;
+    for (const x of residuals())
+      if (x.v.inlier) {
+        c2 += x.m2;
+        k++;
+      }
+    const d = 2 * k - 4 * segments.length - n;
+    return d >= 30 ? Math.max(1e-4, c2 / d) : 1;
+  };
+  // … and the ties' own factor, from their residuals (the reads' noise as the cameras estimated it, and what misreads
+  // left in it): with enough of them, each kind's weight follows its own scatter
+  const tieFactor = (): number => {
+    let c2 = 0,
+      k = 0;
+    for (const t of ties)
+      if (t.inlier) {
+        const r = tieResidual(t);
+        c2 += (r * r) / t.varRad2;
+        k++;
+      }
+    return k >= 30 ? Math.max(0.01, c2 / k) : 1;
+  };
+  for (let round = 0; round < 5; round++) {
     for (let it = 0; it < 12; it++) {
       iterations++;
       if (step() < 1e-10) break;
     }
+    // the ties' factor can only be read once they took part in the fit (before that their residuals are the prior's)
+    const joined = tieScale > 0 || !ties.length,
+      before = tieScale;
+    if (ties.length) tieScale = viewFactor() / (joined ? tieFactor() : 1);
+    const settled = joined && Math.abs(tieScale - before) <= 0.1 * before;
     // robust rejection: normalised residuals beyond outlierK · 1.4826 · MAD (and beyond minRejectM)
     const res = residuals();
     const norm = res
@@ -317,7 +400,21 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
         changed = true;
       }
     }
-    if (!changed) break;
+    // the same for the heading ties (a misread or a mismatched marker), never below a tenth of a degree
+    const tieNorm = ties
+      .filter((t) => t.inlier)
+      .map((t) => Math.abs(tieResidual(t)) / Math.sqrt(t.varRad2))
+      .sort((a, b) => a - b);
+    const tieMad = tieNorm.length ? tieNorm[tieNorm.length >> 1] : 0;
+    for (const t of ties) {
+      const r = Math.abs(tieResidual(t));
+      const keep = r <= MIN_REJECT_YAW || r / Math.sqrt(t.varRad2) <= o.outlierK * 1.4826 * tieMad;
+      if (keep !== t.inlier) {
+        t.inlier = keep;
+        changed = true;
+      }
+    }
+    if (!changed && settled) break;
     for (const s of segments) fitSegmentLine(s, params);
   }
   if (n && !Hred.length) step();
@@ -331,7 +428,16 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
       ss += x.r * x.r;
       inl++;
     }
-  const dof = Math.max(1, 2 * inl - 4 * segments.length - n);
+  let tieIn = 0,
+    tieSs = 0;
+  for (const t of ties)
+    if (t.inlier) {
+      const r = tieResidual(t);
+      chi2 += (tieScale * r * r) / t.varRad2;
+      tieSs += r * r;
+      tieIn++;
+    }
+  const dof = Math.max(1, 2 * inl + tieIn - 4 * segments.length - n);
   // a-posteriori variance factor: the views' stated variances (their stdM) are a model; with enough degrees of freedom
   // the residuals say how good they really are (never below a hundredth of the stated variance)
   const scale = dof >= 30 ? Math.max(0.01, chi2 / dof) : Math.max(1, chi2 / dof);
@@ -351,5 +457,17 @@ export function solveJoint(segments: Segment[], start: CamParams[], prior: CamPa
       cov[i] = block;
     }
   }
-  return { params, cov, chi2, dof, rmsM: inl ? Math.sqrt(ss / inl) : NaN, inliers: inl, outliers: res.length - inl, iterations };
+  return {
+    params,
+    cov,
+    chi2,
+    dof,
+    rmsM: inl ? Math.sqrt(ss / inl) : NaN,
+    inliers: inl,
+    outliers: res.length - inl,
+    yawTies: tieIn,
+    yawOutliers: ties.length - tieIn,
+    yawRmsRad: tieIn ? Math.sqrt(tieSs / tieIn) : NaN,
+    iterations,
+  };
 }

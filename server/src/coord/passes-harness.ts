@@ -3,7 +3,7 @@
 // and resumed). The hub's JointRegistration collects every frame; after each pass, once it says ready, its poses and
 // lags are accepted into the Coordinator; the next pass measures the world error under every camera.
 import type { Pose } from '@roundel/protocol';
-import { robotPath, SimWorld, type Vec2 } from '../sim/index.ts';
+import { robotPath, SimWorld, type SimTarget, type Vec2 } from '../sim/index.ts';
 import { Coordinator } from './coordinator.ts';
 import { JointRegistration, type JointResult } from './joint-registration.ts';
 import { percentile, trueFloorPose } from './registration-harness.ts';
@@ -29,6 +29,8 @@ export interface PassRunOptions {
   robots?: number;
   /** Each pass runs this far to one side of the cameras' line, alternately (default 0.3 m). */
   weaveM?: number;
+  /** The robots carry coded markers (ids from this one up; their headings tie the cameras' yaws), or plain roundels (default). */
+  markerId?: number;
 }
 
 export interface PassRunResult {
@@ -92,9 +94,10 @@ export function runPasses(o: PassRunOptions): PassRunResult {
   const ends = rows === 1 ? (i: number) => pts[i][0] !== pts[i - 1][0] : (i: number) => i % 4 === 0;
   for (let i = 1; i < pts.length; i++) if (ends(i)) passS.push(arriveS[i]);
   const lapS = passS[1] - 1;
-  const targets = [{ path }];
+  const code = (k: number) => (o.markerId === undefined ? {} : { id: o.markerId + k });
+  const targets: SimTarget[] = [{ path, ...code(0) }];
   // a second robot half a lap ahead (grids only): it drives on the other side of the square
-  if (rows > 1 && (o.robots ?? 1) > 1) targets.push({ path: (t: number) => path(t + lapS / 2) });
+  if (rows > 1 && (o.robots ?? 1) > 1) targets.push({ path: (t: number) => path(t + lapS / 2), ...code(1) });
   const world = new SimWorld({
     rows,
     cols,

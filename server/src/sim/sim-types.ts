@@ -6,6 +6,11 @@ export interface SimTarget {
   path: Path;
   /** Marker id the phone would decode (omit for plain roundels). */
   id?: number;
+  /**
+   * A coded marker's heading on the floor, world radians: it faces its direction of travel, and this while it stands
+   * still (default 0). The phone reports it as the detection's `yaw` (with `yawNoiseDeg`); plain roundels have none.
+   */
+  headingRad?: number;
 }
 
 export interface SimOptions {
@@ -22,6 +27,8 @@ export interface SimOptions {
   fps?: number;
   /** 1-sigma pixel noise on the centre (default 0.1 px). */
   noisePx?: number;
+  /** 1-sigma noise of a coded marker's reported heading (`yaw`), degrees (default 0.5). */
+  yawNoiseDeg?: number;
   /** Marker outer diameter, metres (default 0.122). */
   outerDiameterM?: number;
   /** Per-frame probability that a visible target is missed (default 0). */

@@ -24,6 +24,8 @@ export class SimWorld {
   readonly spacingM: [number, number];
   private readonly opts: SimOptions;
   private readonly rand: () => number;
+  /** Its own stream for coded markers' heading noise (the plain markers' noise stays as it was without coded ones). */
+  private readonly yawRand: () => number;
   private frame = 0;
   private byId = new Map<string, SimCamera>();
 
@@ -46,6 +48,7 @@ export class SimWorld {
         throw new Error(`sim: sceneLagMs.${slot} must be a number of ms in [-10000, 10000], got ${lag}`);
     }
     this.rand = mulberry32(opts.seed ?? 1);
+    this.yawRand = mulberry32((opts.seed ?? 1) + 0x9e37);
     const model = opts.camera ?? DEFAULT_SIM_CAMERA;
     const omit = new Set(opts.omitSlots ?? []);
     const pe = opts.placementErrors;
@@ -196,7 +199,7 @@ export class SimWorld {
    * A detection with the geometry package's error model: σ_range = d·2σ/(a·√N) along the line of sight, σ_lat = d·σ·√(2/N)/f
    * across it (σ = edgeNoisePx, a = radius px, N = perimeter px, d = distance); stdM = √diag of that covariance.
    */
-  private geometryTarget(cam: SimCamera, P: [number, number, number], rPx: number, index: number): DetectedTarget {
+  private geometryTarget(cam: SimCamera, P: [number, number, number], rPx: number): DetectedTarget {
     const m = cam.model;
     const sigma = this.opts.edgeNoisePx ?? 0.3;
     const d = Math.hypot(P[0], P[1], P[2]);
@@ -231,8 +234,31 @@ export class SimWorld {
       t.stdM = null;
       t.normalCam = null;
     }
-    const id = this.opts.targets[index].id;
-    if (id !== undefined) t.id = id;
+    return t;
+  }
+
+  /**
+   * A coded target's id, and its heading as the phone reports it (`yaw`: the angle in the camera's image axes, x right,
+   * y down, of its zero-phase direction): it faces its direction of travel, `headingRad` while still.
+   */
+  private coded(t: DetectedTarget, cam: SimCamera, index: number, sceneMs: number): DetectedTarget {
+    const target = this.opts.targets[index];
+    if (target.id === undefined) return t;
+    t.id = target.id;
+    const s = (sceneMs - this.startTimeMs) / 1000;
+    const a = target.path(s - 0.02),
+      b = target.path(s + 0.02);
+    const moving = a && b && Math.hypot(b[0] - a[0], b[1] - a[1]) > 0.04 * 0.01;
+    const h = moving ? Math.atan2(b[1] - a[1], b[0] - a[0]) : (target.headingRad ?? 0);
+    // world direction → the camera frame of a downward camera yawed by yawRad (as for points in detect())
+    const c = Math.cos(cam.yawRad),
+      sn = Math.sin(cam.yawRad);
+    const dx = Math.cos(h),
+      dy = Math.sin(h);
+    const u1 = 1 - this.yawRand(),
+      u2 = this.yawRand();
+    const noise = ((this.opts.yawNoiseDeg ?? 0.5) * Math.PI) / 180;
+    t.yaw = Math.atan2(sn * dx - c * dy, c * dx + sn * dy) + noise * Math.sqrt(-2 * Math.log(u1)) * Math.cos(2 * Math.PI * u2);
     return t;
   }
 
@@ -242,7 +268,8 @@ export class SimWorld {
     const noise = this.opts.noisePx ?? 0.1;
     const radiusM = (this.opts.outerDiameterM ?? 0.122) / 2;
     const targets: DetectedTarget[] = [];
-    const truth = this.truth(captureHubMs - (this.opts.sceneLagMs?.[cam.slotId] ?? 0));
+    const sceneMs = captureHubMs - (this.opts.sceneLagMs?.[cam.slotId] ?? 0);
+    const truth = this.truth(sceneMs);
     truth.forEach((p, i) => {
       if (!p) return;
       // Camera frame of a downward camera yawed by yawRad: x = c·dx + s·dy, y = s·dx − c·dy, z = height (marker on the floor).
@@ -261,7 +288,7 @@ export class SimWorld {
         return;
       if (this.opts.missRate && this.rand() < this.opts.missRate) return;
       if (this.opts.noiseModel === 'geometry') {
-        targets.push(this.geometryTarget(cam, [x, y, z], rPx, i));
+        targets.push(this.coded(this.geometryTarget(cam, [x, y, z], rPx), cam, i, sceneMs));
         return;
       }
       const u = u0 + noise * this.gauss(),
@@ -285,9 +312,7 @@ export class SimWorld {
         t.stdM = null;
         t.normalCam = null;
       }
-      const id = this.opts.targets[i].id;
-      if (id !== undefined) t.id = id;
-      targets.push(t);
+      targets.push(this.coded(t, cam, i, sceneMs));
     });
     return {
       type: 'detections',
