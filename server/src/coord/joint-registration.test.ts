@@ -67,6 +67,12 @@ describe('guard rails', () => {
         }
     return reg.progress();
   }
+  const LAP: [number, number][] = [
+    [-0.6, 0.2],
+    [3.0, 0.2],
+    [3.0, -0.2],
+    [-0.6, -0.2],
+  ];
   const back = (speed: number) =>
     waypointsPath(
       [
@@ -98,6 +104,42 @@ describe('guard rails', () => {
     );
   });
 
+  it('refuses a registration over a lag that changed while collecting (a phone that got busy), naming the camera; steady, the same drive is accepted', () => {
+    const drive = (change: number) => {
+      const world = new SimWorld({
+        rows: 1,
+        cols: 2,
+        spacingM: [2.2, 1.6],
+        seed: 6,
+        noiseModel: 'geometry',
+        // six crossings, three each way
+        targets: [
+          {
+            path: waypointsPath(
+              [0, 1, 2].flatMap(() => LAP),
+              0.8,
+              0.5,
+            ),
+          },
+        ],
+        placementErrors: { seed: 8, maxYawDeg: 1, maxPositionM: 0.03 },
+        sceneLagMs: { r0c1: 40 },
+      });
+      // from the middle of the drive on, r0c1's frames show the world `change` ms later still
+      const half = world.startTimeMs + 14_000;
+      return feed(world, 30, (slot, m) =>
+        slot === 'r0c1' && m.captureTimeMs > half ? { ...m, captureTimeMs: m.captureTimeMs + change } : m,
+      );
+    };
+    const steady = drive(0);
+    expect(steady.ready, steady.refusals.join('; ')).toBe(true);
+    const r = drive(35);
+    expect(r.ready).toBe(false);
+    expect(r.refusals.join(' ')).toMatch(
+      /r0c1's frames got later while collecting: 4\d ms behind in the first half of the crossings, 7\d ms in the second/,
+    );
+  });
+
   it('is never ready from views the model does not explain (a camera whose frame times jitter by ±60 ms)', () => {
     const world = new SimWorld({
       rows: 1,
@@ -111,9 +153,10 @@ describe('guard rails', () => {
     let k = 0;
     const r = feed(world, 25, (slot, m) => (slot === 'r0c1' ? { ...m, captureTimeMs: m.captureTimeMs + ((k++ * 7919) % 121) - 60 } : m));
     expect(r.ready).toBe(false);
-    // jittered views do not lie on a constant-velocity track (those windows are dropped) and what is left fits badly:
-    // the predicted uncertainty stays far above what is needed
-    const yawStd = Number(/not ready: r0c1 yaw known to ±([\d.]+)°/.exec(r.refusals.join(' '))?.[1]);
-    expect(yawStd).toBeGreaterThan(0.1); // needs ±0.066°
+    // jittered views do not lie on a constant-velocity track (those windows are dropped); in what is left the fit reads
+    // the jitter from its residuals, so the predicted uncertainty stays above what is needed, and the residual says why
+    expect(r.timeJitterMs).toBeGreaterThan(10);
+    expect(r.refusals[0]).toMatch(/^not ready: r0c1 .*known to ±/);
+    expect(r.refusals.join(' ')).toMatch(/the cameras still disagree by [\d.]+ mm RMS/);
   });
 });

@@ -20,6 +20,7 @@ import {
   type YawTie,
 } from './joint-solve.ts';
 import { buildYawTies, headingNoise } from './joint-yaw.ts';
+import { lagDrifts } from './joint-lag-drift.ts';
 import { worldYaw } from './measure.ts';
 
 export interface JointRegistrationOptions {
@@ -48,7 +49,9 @@ export interface JointRegistrationOptions {
   matchRadiusM?: number;
   /** Views kept per camera (default 30000, about 17 min at 30 fps). */
   maxViewsPerSlot?: number;
-  /** Jitter of the phones' reported frame times, ms (1 σ, default 5): it moves a view along the track only. */
+  /** Crossings solved per overlap, the newest (default 80): a solve runs in the hub's tick, so its cost is bounded however long the collection ran. */
+  maxSegmentsPerOverlap?: number;
+  /** Jitter of the phones' reported frame times, ms (1 σ, default 5): it moves a view along the track only. Where the fit starts: the solve reads the jitter (and how good the views' stated variances are) from its own residuals. */
   timeJitterMs?: number;
   /** Marker acceleration within a segment, m/s² (1 σ, default 0.01: a robot at cruise). */
   accelSigmaMps2?: number;
@@ -92,6 +95,9 @@ export interface JointResult {
   chi2PerDof: number;
   inliers: number;
   outliers: number;
+  /** The noise the residuals show: frame-time jitter, ms, and the factor on the views' stated variances across the track. */
+  timeJitterMs: number;
+  acrossFactor: number;
   /** Coded markers' heading ties (two cameras reading one marker's heading at once) used and rejected as misreads. */
   yawTies: number;
   yawOutliers: number;
@@ -102,6 +108,21 @@ export interface JointResult {
 }
 
 const DEG = Math.PI / 180;
+
+/** The newest `max` segments of each overlap (by window time), in their order. */
+function newestPerOverlap(segs: Segment[], max: number): Segment[] {
+  const count = new Map<string, number>();
+  for (const g of segs) count.set(g.overlap, (count.get(g.overlap) ?? 0) + 1);
+  if ([...count.values()].every((c) => c <= max)) return segs;
+  const keep = new Set<Segment>();
+  for (const key of count.keys())
+    segs
+      .filter((g) => g.overlap === key)
+      .sort((a, b) => b.tcS - a.tcS)
+      .slice(0, max)
+      .forEach((g) => keep.add(g));
+  return segs.filter((g) => keep.has(g));
+}
 /** A camera's floor frame seen from the camera looking straight down: x = image u, y = −image v, z up. */
 const FLOOR_FROM_CAMERA = [1, 0, 0, 0, -1, 0, 0, 0, -1];
 
@@ -148,6 +169,7 @@ export class JointRegistration {
       maxGapMs: num('maxGapMs', 350, 0, 2000),
       matchRadiusM: num('matchRadiusM', 0.35, 0.01, 10),
       maxViewsPerSlot: num('maxViewsPerSlot', 30_000, 100, 1e7),
+      maxSegmentsPerOverlap: num('maxSegmentsPerOverlap', 80, 4, 10_000),
       accelSigmaMps2: num('accelSigmaMps2', 0.01, 0.001, 100),
       timeJitterMs: num('timeJitterMs', 5, 0, 1000),
     };
@@ -245,6 +267,7 @@ export class JointRegistration {
       priorYaw: 3 * DEG,
       priorPos: 0.1,
       priorLag: 0.5,
+      estimateNoise: true,
       outlierK: 4,
       minRejectM: 0.002,
     };
@@ -265,6 +288,7 @@ export class JointRegistration {
         },
         est,
       );
+      segs = newestPerOverlap(segs, o.maxSegmentsPerOverlap);
       ties = buildYawTies({ overlaps: this.overlapsList, views: this.views, noise: yawNoise, timeJitterS: solveOpts.timeJitterS }, est);
       try {
         sol = solveJoint(segs, est, this.start, free, solveOpts, ties);
@@ -332,9 +356,21 @@ export class JointRegistration {
       refusals.push(
         `the cameras still disagree by ${(s.rmsM * 1000).toFixed(1)} mm RMS after fitting every pose and lag (limit ${(o.maxResidualM * 1000).toFixed(1)} mm): something the model does not know (a camera that moved or is tilted, a wrong marker match) — it would be worse than the grid`,
       );
+    if (s.inliers && !s.converged)
+      refusals.push(
+        `the fit did not settle within its steps: views that pull it different ways (two markers taken for one, a camera that moved); it is not trusted`,
+      );
     if (s.inliers && s.outliers > 0.2 * (s.inliers + s.outliers))
       refusals.push(`${s.outliers} of ${s.inliers + s.outliers} views disagree with the fit (over 20 %): it is not trusted`);
     const notReady = cameras.filter((c) => !c.ready);
+    // only a result that would otherwise be accepted pays for the two half solves
+    if (!notReady.length && !refusals.length) {
+      const minMs = minLag * 1000;
+      for (const d of lagDrifts(segs, est, this.start, free, solveOpts))
+        refusals.push(
+          `${this.slotIds[d.cam]}'s frames ${d.secondMs > d.firstMs ? 'got later' : 'got earlier'} while collecting: ${(d.firstMs - minMs).toFixed(0)} ms behind in the first half of the crossings, ${(d.secondMs - minMs).toFixed(0)} ms in the second (±${d.stdMs.toFixed(1)} ms). No one lag fits, so its position would be off along the travel: restart the registration once the phone runs steadily (a busy or overheating phone, a camera app that restarted)`,
+        );
+    }
     const overlaps: JointOverlap[] = this.overlapsList
       .map(([ia, ib]) => {
         const key = `${this.slotIds[ia]}|${this.slotIds[ib]}`;
@@ -381,7 +417,7 @@ export class JointRegistration {
       .filter((x) => x.segments > 0 || x.guidance !== '');
     if (notReady.length)
       refusals.unshift(
-        `not ready: ${notReady.map((c) => `${c.slot} ${c.reason}`).join('; ')} (fit: ${(s.rmsM * 1000).toFixed(2)} mm RMS over ${s.inliers} views in ${segs.length} crossings, χ²/dof ${chi2PerDof.toFixed(2)})`,
+        `not ready: ${notReady.map((c) => `${c.slot} ${c.reason}`).join('; ')} (fit: ${(s.rmsM * 1000).toFixed(2)} mm RMS over ${s.inliers} views in ${segs.length} crossings, frame times jitter ±${(s.timeJitterS * 1000).toFixed(1)} ms, χ²/dof ${chi2PerDof.toFixed(2)})`,
       );
     this.last = {
       originSlot: this.originSlot,
@@ -391,6 +427,8 @@ export class JointRegistration {
       chi2PerDof,
       inliers: s.inliers,
       outliers: s.outliers,
+      timeJitterMs: s.timeJitterS * 1000,
+      acrossFactor: s.acrossFactor,
       yawTies: s.yawTies,
       yawOutliers: s.yawOutliers,
       ready: refusals.length === 0,

@@ -65,6 +65,8 @@ export interface SolveOptions {
   priorYaw: number;
   priorPos: number;
   priorLag: number;
+  /** Read the views' noise (the stated variances' factor across the track, the frame-time jitter along it) from the residuals. */
+  estimateNoise?: boolean;
   /** Views beyond this many robust σ of the residual are outliers (never below minRejectM). */
   outlierK: number;
   minRejectM: number;
@@ -80,6 +82,11 @@ export interface SolveResult {
   rmsM: number;
   inliers: number;
   outliers: number;
+  /** The last Gauss-Newton step moved no camera by more than SETTLED (0.1 mm, 0.006°, 0.05 ms). */
+  converged: boolean;
+  /** The noise model the fit ended with: factor on the stated variances across the track, frame-time jitter, s. */
+  acrossFactor: number;
+  timeJitterS: number;
   /** Heading ties used and rejected; RMS of the used ones' residuals, rad. */
   yawTies: number;
   yawOutliers: number;
@@ -87,6 +94,17 @@ export interface SolveResult {
   iterations: number;
 }
 
+/** The frame-time jitter read from the residuals stays within these, s (no phone stamps its frames better than 0.5 ms). */
+const MIN_JITTER_S = 0.0005;
+const MAX_JITTER_S = 0.1;
+/** Views of a marker slower than this tell nothing of the jitter, m/s. */
+const MIN_JITTER_SPEED = 0.2;
+/** Gauss-Newton stops when no step moves a camera by more than this (m, or rad / 2, or s × 2): a micrometre. */
+const CONVERGED = 1e-6;
+/** Gauss-Newton steps per solve at most (a solve runs in the hub's tick: its cost must stay bounded); a fit still moving
+ * by more than SETTLED after them has not converged. */
+const MAX_ITERATIONS = 30;
+const SETTLED = 1e-4;
 /** A heading tie this close is never an outlier, rad (0.1°). */
 const MIN_REJECT_YAW = (0.1 * Math.PI) / 180;
 
@@ -158,11 +176,18 @@ export function solveJoint(
   let iterations = 0;
   let Hred: number[] = [];
   // 2 × 2 weight of a view: its variance across the track, and along it that plus frame-time jitter × speed
-  const weightOf = (s: Segment, v: SegView, p: CamParams): [number, number, number] => {
+  // the noise model: the views' stated variance × acrossF across the track, plus the frame-time jitter × speed along it;
+  // both are read from the residuals when o.estimateNoise (the stated values are where they start)
+  let acrossF = 1,
+    jitterS = o.timeJitterS;
+  const acrossVar = (s: Segment, v: SegView, p: CamParams) => {
     const tau = v.tS - p.lagS - s.tcS;
-    const across = v.varM2 + ((o.accelSigma * tau * tau) / 2) ** 2;
+    return acrossF * (v.varM2 + ((o.accelSigma * tau * tau) / 2) ** 2);
+  };
+  const weightOf = (s: Segment, v: SegView, p: CamParams): [number, number, number] => {
+    const across = acrossVar(s, v, p);
     const sp2 = s.v[0] * s.v[0] + s.v[1] * s.v[1];
-    const along = across + o.timeJitterS ** 2 * sp2;
+    const along = across + jitterS ** 2 * sp2;
     if (!(sp2 > 1e-8)) return [1 / across, 0, 1 / across];
     const ux = s.v[0] ** 2 / sp2,
       uy = s.v[1] ** 2 / sp2,
@@ -182,44 +207,65 @@ export function solveJoint(
       const Hss = new Array<number>(16).fill(0),
         gs = [0, 0, 0, 0];
       const Hsc = new Map<number, number[]>(); // camera column block c → 4×4 (segment rows × camera cols)
-      const Hcc = new Map<string, number[]>();
+      const Hcc = new Map<number, number[]>();
       const gc = new Map<number, number[]>();
+      // per view: r = R(θ)q + t − p0 − v·τ; the segment's columns JS = ∂r/∂(p0x, p0y, vx, vy), the camera's JC =
+      // ∂r/∂(θ, tx, ty, L) (two rows each, one per floor axis), accumulated as JᵀW r and JᵀW J without temporaries
+      const S = new Float64Array(8),
+        C = new Float64Array(8),
+        WS = new Float64Array(8),
+        WC = new Float64Array(8);
       for (const v of s.views) {
         if (!v.inlier) continue;
         const p = params[v.cam],
           ci = idx[v.cam];
         const w = weightOf(s, v, p);
-        const rq = rot(p.theta, v.q),
+        const c = Math.cos(p.theta),
+          sn = Math.sin(p.theta);
+        const rq0 = c * v.q[0] - sn * v.q[1],
+          rq1 = sn * v.q[0] + c * v.q[1],
           tau = v.tS - p.lagS - s.tcS;
-        const r: Vec2 = [rq[0] + p.tx - s.p0[0] - s.v[0] * tau, rq[1] + p.ty - s.p0[1] - s.v[1] * tau];
-        // ∂r/∂(p0x, p0y, vx, vy) per axis k: [−δ, −τδ]
-        const Js = (k: number) => [k === 0 ? -1 : 0, k === 1 ? -1 : 0, k === 0 ? -tau : 0, k === 1 ? -tau : 0];
-        // ∂r/∂(θ, tx, ty, L): [(−rq_y, rq_x), δ, δ, +v]
-        const Jc = (k: number) => [k === 0 ? -rq[1] : rq[0], k === 0 ? 1 : 0, k === 1 ? 1 : 0, s.v[k]];
-        // columns of J (rows: the two floor axes) for the segment's and the camera's parameters
-        const JS = [Js(0), Js(1)],
-          JC = [Jc(0), Jc(1)];
-        const col = (J: number[][], a: number) => [J[0][a], J[1][a]];
+        const r0 = rq0 + p.tx - s.p0[0] - s.v[0] * tau,
+          r1 = rq1 + p.ty - s.p0[1] - s.v[1] * tau;
+        // column k of JS is (S[2k], S[2k+1]); of JC (C[2k], C[2k+1])
+        S.fill(0);
+        S[0] = -1;
+        S[3] = -1;
+        S[4] = -tau;
+        S[7] = -tau;
+        C[0] = -rq1;
+        C[1] = rq0;
+        C[2] = 1;
+        C[3] = 0;
+        C[4] = 0;
+        C[5] = 1;
+        C[6] = s.v[0];
+        C[7] = s.v[1];
+        const wr0 = w[0] * r0 + w[1] * r1,
+          wr1 = w[1] * r0 + w[2] * r1;
         for (let a = 0; a < 4; a++) {
-          const ja = col(JS, a);
-          gs[a] += quad(w, ja, r);
-          for (let b = 0; b < 4; b++) Hss[a * 4 + b] += quad(w, ja, col(JS, b));
+          WS[2 * a] = w[0] * S[2 * a] + w[1] * S[2 * a + 1];
+          WS[2 * a + 1] = w[1] * S[2 * a] + w[2] * S[2 * a + 1];
+          gs[a] += S[2 * a] * wr0 + S[2 * a + 1] * wr1;
         }
+        for (let a = 0; a < 4; a++) for (let b = 0; b < 4; b++) Hss[a * 4 + b] += S[2 * a] * WS[2 * b] + S[2 * a + 1] * WS[2 * b + 1];
         if (ci >= 0) {
           let sc = Hsc.get(ci);
           if (!sc) Hsc.set(ci, (sc = new Array<number>(16).fill(0)));
-          let cc = Hcc.get(`${ci}`);
-          if (!cc) Hcc.set(`${ci}`, (cc = new Array<number>(16).fill(0)));
+          let cc = Hcc.get(ci);
+          if (!cc) Hcc.set(ci, (cc = new Array<number>(16).fill(0)));
           let gcc = gc.get(ci);
           if (!gcc) gc.set(ci, (gcc = [0, 0, 0, 0]));
           for (let a = 0; a < 4; a++) {
-            const ca = col(JC, a);
-            gcc[a] += quad(w, ca, r);
-            for (let b = 0; b < 4; b++) {
-              sc[a * 4 + b] += quad(w, col(JS, a), col(JC, b));
-              cc[a * 4 + b] += quad(w, ca, col(JC, b));
-            }
+            WC[2 * a] = w[0] * C[2 * a] + w[1] * C[2 * a + 1];
+            WC[2 * a + 1] = w[1] * C[2 * a] + w[2] * C[2 * a + 1];
+            gcc[a] += C[2 * a] * wr0 + C[2 * a + 1] * wr1;
           }
+          for (let a = 0; a < 4; a++)
+            for (let b = 0; b < 4; b++) {
+              sc[a * 4 + b] += S[2 * a] * WC[2 * b] + S[2 * a + 1] * WC[2 * b + 1];
+              cc[a * 4 + b] += C[2 * a] * WC[2 * b] + C[2 * a + 1] * WC[2 * b + 1];
+            }
         }
       }
       // a segment whose views share one time fixes no velocity: a tiny prior (v = its current value) keeps it solvable
@@ -375,11 +421,59 @@ export function solveJoint(
       }
     return k >= 30 ? Math.max(0.01, c2 / k) : 1;
   };
-  for (let round = 0; round < 5; round++) {
+  /**
+   * The views' noise from their residuals: across the track it says how good the stated variances are (acrossF), along
+   * a moving track what is left beyond that is the frame times' jitter × speed. Returns whether the model moved by more
+   * than a tenth.
+   */
+  const estimateNoise = (): boolean => {
+    let c2 = 0,
+      k = 0,
+      jw = 0,
+      js = 0;
+    for (const s of segments) {
+      const sp2 = s.v[0] * s.v[0] + s.v[1] * s.v[1],
+        sp = Math.sqrt(sp2);
+      for (const v of s.views) {
+        if (!v.inlier) continue;
+        const p = params[v.cam],
+          { x, tS } = viewWorld(p, v),
+          tau = tS - s.tcS;
+        const d = [x[0] - s.p0[0] - s.v[0] * tau, x[1] - s.p0[1] - s.v[1] * tau];
+        const a = acrossVar(s, v, p) / acrossF;
+        if (sp < 0.05) {
+          c2 += (d[0] * d[0] + d[1] * d[1]) / a / 2;
+          k++;
+          continue;
+        }
+        const al = (d[0] * s.v[0] + d[1] * s.v[1]) / sp,
+          ac = (d[1] * s.v[0] - d[0] * s.v[1]) / sp;
+        c2 += (ac * ac) / a;
+        k++;
+        if (sp >= MIN_JITTER_SPEED) {
+          jw += 1;
+          js += (al * al - acrossF * a) / sp2;
+        }
+      }
+    }
+    // each segment's line takes 2 of its 2·n coordinates' freedom per axis; the cameras a few more
+    const frac = Math.max(0.25, 1 - (4 * segments.length + n) / Math.max(1, 2 * k));
+    if (k < 30) return false;
+    const f = Math.max(1e-4, c2 / (k * frac));
+    const j = jw >= 30 ? Math.min(MAX_JITTER_S, Math.max(MIN_JITTER_S, Math.sqrt(Math.max(0, js / (jw * frac))))) : jitterS;
+    const moved = Math.abs(f - acrossF) > 0.1 * acrossF || Math.abs(j - jitterS) > 0.1 * jitterS;
+    acrossF = f;
+    jitterS = j;
+    return moved;
+  };
+  let lastStep = Infinity;
+  for (let round = 0; round < 5 && iterations < MAX_ITERATIONS; round++) {
     for (let it = 0; it < 12; it++) {
       iterations++;
-      if (step() < 1e-10) break;
+      lastStep = step();
+      if (lastStep < CONVERGED || iterations >= MAX_ITERATIONS) break;
     }
+    const remodelled = o.estimateNoise ? estimateNoise() : false;
     // the ties' factor can only be read once they took part in the fit (before that their residuals are the prior's)
     const joined = tieScale > 0 || !ties.length,
       before = tieScale;
@@ -414,7 +508,7 @@ export function solveJoint(
         changed = true;
       }
     }
-    if (!changed && settled) break;
+    if (!changed && settled && !remodelled) break;
     for (const s of segments) fitSegmentLine(s, params);
   }
   if (n && !Hred.length) step();
@@ -465,6 +559,9 @@ export function solveJoint(
     rmsM: inl ? Math.sqrt(ss / inl) : NaN,
     inliers: inl,
     outliers: res.length - inl,
+    converged: lastStep < SETTLED,
+    acrossFactor: acrossF,
+    timeJitterS: jitterS,
     yawTies: tieIn,
     yawOutliers: ties.length - tieIn,
     yawRmsRad: tieIn ? Math.sqrt(tieSs / tieIn) : NaN,
