@@ -4,6 +4,7 @@ import type { CameraInfo } from '@roundel/protocol';
 import type { App } from './app.ts';
 import { $, esc } from './dom.ts';
 import { STATE_COLOURS } from './palette.ts';
+import { lagNote } from './lag-note.ts';
 
 /** Round trip above this (ms) makes the offset uncertain by half of it. */
 const CLOCK_RTT_WARN_MS = 100;
@@ -45,7 +46,7 @@ export function renderCameras(app: App): void {
           `${c.clock.rttMs !== null ? `, RTT ${c.clock.rttMs.toFixed(1)} ms` : ''}${c.clock.driftMsPerMin !== null ? `, ${c.clock.driftMsPerMin.toFixed(1)} ms/min` : ''}</span>`
         : '—';
       const lag = c.lag
-        ? `<br><span class="lag${c.lag.ms > LAG_WARN_MS ? ' warn' : ''}" title="how late its frames show the world behind the least late camera it overlaps with (measured in the overlaps, or solved with its registration). The hub corrects it once the camera is registered: its capture times are moved back by this, and its poses carry the time its frames show">frames ${c.lag.ms.toFixed(0)} ± ${Math.max(1, c.lag.stdMs).toFixed(0)} ms late${c.lag.ms >= 3 ? ', corrected once registered' : ''}</span>`
+        ? `<br><span class="lag${c.lag.ms > LAG_WARN_MS ? ' warn' : ''}" title="how late its frames show the world behind the least late camera it overlaps with (measured in the overlaps, or solved with its registration). The hub corrects it once the camera is registered: its capture times are moved back by this, and its poses carry the time its frames show">frames ${c.lag.ms.toFixed(0)} ± ${Math.max(1, c.lag.stdMs).toFixed(0)} ms late${lagNote(c.lag)}</span>`
         : '';
       const report = c.deviceReport?.results.length
         ? `<span class="device-report">${c.deviceReport.results.map((r) => `${r.width}×${r.height}: ${r.fps.toFixed(0)} fps (${r.msPerFrame.toFixed(1)} ms)`).join('<br>')}</span>`

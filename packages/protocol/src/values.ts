@@ -395,10 +395,19 @@ export const CameraInfo = z.object({
   /** It had a calibration (at some resolution) but has none at the one it streams now. */
   calibrationLost: z.boolean().optional(),
   /**
-   * How late its frames show the world behind the least late camera it overlaps with (ms, ± standard deviation), from
-   * views of a moving target in the overlaps; absent until there are some. A diagnostic: capture times are not changed.
+   * How late its frames show the world behind the least late camera it overlaps with (ms, ± standard deviation): from
+   * views of a moving target in the overlaps, or solved with its registration (`source`); absent until there is one.
+   * `corrected`: the hub takes it off the camera's capture times (once the camera is registered, and the lag is
+   * clearly above noise); otherwise it is only shown.
    */
-  lag: z.object({ ms: finite(), stdMs: nonNegative() }).optional(),
+  lag: z
+    .object({
+      ms: finite(),
+      stdMs: nonNegative(),
+      source: z.enum(['overlaps', 'registration']).optional(),
+      corrected: z.boolean().optional(),
+    })
+    .optional(),
 });
 export type CameraInfo = z.infer<typeof CameraInfo>;
 

@@ -1,6 +1,7 @@
 // How late each camera's frames show the world relative to the capture times it reports (an unreported capture
 // latency, a fake camera's file player that fell behind), estimated from views of one moving target by two cameras at
-// once. A diagnostic: the hub reports it per camera (CameraInfo.lag) and does not change capture times with it.
+// once, continuously. The hub reports it per camera (CameraInfo.lag) and, once the camera is registered, takes it off
+// the camera's capture times (measure.ts appliedLag).
 //
 // Model, per pair of cameras (a, b) seeing one target: a's floor position at time t is p(t − La), b's is p(t − Lb), so
 // a's view minus b's position at t is r ≈ −v·(La − Lb) + d, with v the target's velocity (both from a line through

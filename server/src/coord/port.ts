@@ -154,7 +154,16 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
     setWorldFrame: (wf) => c.setWorldFrame(wf),
     slotPose: (slot) => c.slotPose(slot),
     cameraStates: () => new Map(c.cameraStates().map((x) => [x.slot, x.state])),
-    cameraLags: () => new Map(c.cameraStates().flatMap((x) => (x.lag ? [[x.slot, x.lag] as const] : []))),
+    cameraLags: () =>
+      new Map(
+        c
+          .cameraStates()
+          .flatMap((x) =>
+            x.lag
+              ? [[x.slot, { ...x.lag, ...(x.lagSource ? { source: x.lagSource } : {}), corrected: x.lagApplied === true }] as const]
+              : [],
+          ),
+      ),
     targetsInView: () => new Map(c.cameraStates().map((x) => [x.slot, x.targetsInView])),
     setCameraLag: (slot, lag) => {
       if (c.hasCamera(slot)) c.setCameraLag(slot, lag);
