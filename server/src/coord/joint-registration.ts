@@ -57,6 +57,13 @@ export interface JointRegistrationOptions {
   accelSigmaMps2?: number;
 }
 
+/** The data of one solve, structured-cloneable. */
+export interface JointSnapshot {
+  version: number;
+  views: View[][];
+  est: CamParams[];
+}
+
 export interface JointCamera {
   slot: string;
   pose: FloorPose;
@@ -232,7 +239,51 @@ export class JointRegistration {
     }
     for (const [k, v] of open) if (captureHubMs - v.tMs > 1000) open.delete(k);
     if (list.length > this.o.maxViewsPerSlot) list.splice(0, list.length - this.o.maxViewsPerSlot);
-    if (msg.targets.length) this.dirty = true;
+    if (msg.targets.length) {
+      this.dirty = true;
+      this.version++;
+    }
+  }
+
+  /** Views added since construction (a snapshot names the data a result was solved on), and the latest result's. */
+  private version = 0;
+  private solvedVersion = -1;
+
+  /** What a solve needs, to solve elsewhere (a worker thread): the views (shared arrays copied), the estimate to start from. */
+  snapshot(): JointSnapshot {
+    return { version: this.version, views: this.views.map((l) => l.slice()), est: this.est.map((p) => ({ ...p })) };
+  }
+
+  /** Takes a snapshot's views and estimate (in a worker: a JointRegistration made with the same options). */
+  load(s: JointSnapshot): void {
+    if (s.views.length !== this.views.length)
+      throw new Error(`snapshot has ${s.views.length} cameras' views, this registration ${this.views.length}`);
+    for (let i = 0; i < s.views.length; i++) this.views[i] = s.views[i];
+    this.est = s.est.map((p) => ({ ...p }));
+    this.dirty = true;
+  }
+
+  /** A result solved elsewhere on `snapshot(version)`: kept as the latest; still dirty when views came since. */
+  adopt(r: JointResult, est: CamParams[], version: number): void {
+    if (this.last && version < this.solvedVersion) return; // solved here on newer views meanwhile
+    this.solvedVersion = version;
+    this.last = r;
+    this.est = est.map((p) => ({ ...p }));
+    this.dirty = version !== this.version;
+  }
+
+  /** The estimate a solve ends with (to hand back from a worker). */
+  estimate(): CamParams[] {
+    return this.est.map((p) => ({ ...p }));
+  }
+
+  /** The latest result without solving (undefined before the first). */
+  latest(): JointResult | undefined {
+    return this.last;
+  }
+
+  get stale(): boolean {
+    return this.dirty;
   }
 
   /** Forget every view and start from the starting poses again. */
@@ -241,6 +292,7 @@ export class JointRegistration {
     for (const m of this.open) m.clear();
     this.est = this.start.map((p) => ({ ...p }));
     this.dirty = true;
+    this.version++;
     this.last = undefined;
   }
 
@@ -260,6 +312,7 @@ export class JointRegistration {
 
   solve(): JointResult {
     const o = this.o;
+    this.solvedVersion = this.version;
     const free = this.slotIds.map((id) => id !== this.originSlot);
     const solveOpts = {
       accelSigma: o.accelSigmaMps2,

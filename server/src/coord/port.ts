@@ -51,6 +51,8 @@ export interface RegistrationHooks {
   resumeAll(reason: string): void;
   /** Accepted poses become the slots' registrations (the hub persists them and hands them back through setGrid). */
   store(poses: Record<string, Pose3>): void;
+  /** Something the user should know that is no error of theirs (the hub's log). */
+  warn?(message: string): void;
 }
 
 /** The hub's view of the Coordinator; cameras are named by their slot id. */
@@ -123,6 +125,8 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
       if (on) hooks?.resumeAll('automatic registration: every camera runs');
     },
     store: (poses) => hooks?.store(poses),
+    // the hub's registrations solve their fit from passes in a worker thread, off its event loop
+    background: { warn: (m) => hooks?.warn?.(m) },
     storeLags: (lags) => {
       for (const [slot, lag] of Object.entries(lags)) if (c.hasCamera(slot)) c.setCameraLag(slot, lag);
     },

@@ -12,7 +12,8 @@ import type {
 import { pose2To3 } from './grid.ts';
 import { composePose, invertPose, type Pose3 } from '@roundel/geometry';
 import { Registration, type RegistrationResult } from './registration.ts';
-import { JointRegistration, type JointResult } from './joint-registration.ts';
+import { JointRegistration, type JointRegistrationOptions, type JointResult } from './joint-registration.ts';
+import { BackgroundJointSolver } from './joint-background.ts';
 import type { CameraLag } from './lag.ts';
 
 export interface RegistrationSessionOptions {
@@ -28,6 +29,8 @@ export interface RegistrationSessionOptions {
   /** Progress messages at most this often, ms (default 500). */
   progressIntervalMs?: number;
   now: () => number;
+  /** Solve the fit from passes in a worker thread (joint-background.ts), with where to say it could not; default: in line. */
+  background?: { warn: (message: string) => void };
 }
 
 /** Wire form of a result (NaN → null). */
@@ -95,6 +98,7 @@ export class RegistrationSession {
   private lastSentMs = -Infinity;
   /** How long the last progress took (injected clock), ms. */
   private lastSolveMs = 0;
+  private readonly background: BackgroundJointSolver | null;
 
   constructor(o: RegistrationSessionOptions) {
     this.worldFromGrid = o.worldTransform ? pose2To3(o.worldTransform) : undefined;
@@ -112,7 +116,19 @@ export class RegistrationSession {
       minSpreadM: o.minSpreadM,
       now: o.now,
     });
-    this.joint = new JointRegistration({ grid: o.grid, slots: o.slots, initialPoses });
+    const jointOptions: JointRegistrationOptions = { grid: o.grid, slots: o.slots, initialPoses };
+    this.joint = new JointRegistration(jointOptions);
+    this.background = o.background ? new BackgroundJointSolver(this.joint, jointOptions, o.background.warn) : null;
+  }
+
+  /** The fit from passes as it stands: the worker's latest result, or solved here. */
+  private jointResult(): JointResult {
+    return this.background ? this.background.result() : this.joint.progress();
+  }
+
+  /** The session is over: its worker (if any) ends. */
+  close(): void {
+    this.background?.close();
   }
 
   /** Why the wand result must not be accepted (empty: nothing against it). */
@@ -137,7 +153,7 @@ export class RegistrationSession {
   /** What accept would store, or why not. */
   private decision():
     { kind: 'joint'; j: JointResult } | { kind: 'wand'; r: RegistrationResult } | { kind: 'none'; why: string; refused?: boolean } {
-    const j = this.joint.progress();
+    const j = this.jointResult();
     if (j.ready) return { kind: 'joint', j };
     const r = this.registration.progress();
     if (r.ready) {
@@ -166,6 +182,7 @@ export class RegistrationSession {
   /** The coordinator's tick: a progress message when one is due (the solves run here, throttled by SOLVE_SHARE), else null. */
   tick(): RegistrationMessage | null {
     const t = this.now();
+    this.background?.kick(); // a solve in the worker whenever the last one is back (it never blocks the tick)
     if (t - this.lastSentMs < Math.max(this.intervalMs, SOLVE_SHARE * this.lastSolveMs)) return null;
     const m = this.message('collecting');
     const done = this.now();
@@ -178,7 +195,7 @@ export class RegistrationSession {
     const m = toRegistrationMessage(this.registration.progress(), state);
     const d = this.decision();
     m.ready = d.kind !== 'none';
-    const j = this.joint.progress();
+    const j = this.jointResult();
     for (const o of m.overlaps) {
       const jo = j.overlaps.find((x) => x.a === o.a && x.b === o.b);
       if (jo?.ready) {
@@ -240,6 +257,8 @@ export interface RegistrationHubDeps {
   store: (poses: Record<string, Pose3>) => void;
   /** Lags solved with accepted poses (slot → ms behind the least late camera), applied to capture times. */
   storeLags?: (lags: Record<string, CameraLag>) => void;
+  /** Solve the fit from passes in a worker thread (the hub), with where to say it could not. */
+  background?: { warn: (message: string) => void };
 }
 
 export type RegistrationRequest = StartRegistration | AcceptRegistration | CancelRegistration;
@@ -250,6 +269,7 @@ export function createRegistrationControl(deps: RegistrationHubDeps) {
   const end = (state: 'accepted' | 'cancelled', msg?: RegistrationMessage) => {
     const s = session;
     session = null;
+    s?.close();
     deps.holdCameras(false);
     if (s) deps.broadcast(msg ?? s.message(state));
   };
@@ -261,6 +281,7 @@ export function createRegistrationControl(deps: RegistrationHubDeps) {
       if (m.type === 'startRegistration') {
         const slots = m.slots ?? deps.cameraSlots();
         try {
+          session?.close(); // a new start replaces a running one
           session = new RegistrationSession({
             grid: deps.grid(),
             slots,
@@ -269,6 +290,7 @@ export function createRegistrationControl(deps: RegistrationHubDeps) {
             minPairs: m.minPairs,
             minSpreadM: m.minSpreadM,
             now: deps.now,
+            ...(deps.background ? { background: deps.background } : {}),
           });
         } catch (err) {
           return `startRegistration: ${(err as Error).message}`;

@@ -79,6 +79,7 @@ function registrationHooks(hub: () => HubContext): RegistrationHooks {
     resumeAll: (reason) => {
       for (const cs of hub().sessions.cameras.values()) sendJson(hub(), cs, { type: 'resume', reason });
     },
+    warn: (message) => hub().log.warn(message),
     store: (poses) => {
       const ctx = hub();
       Object.assign(ctx.state.registrations, poses);

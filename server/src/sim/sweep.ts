@@ -1,4 +1,4 @@
-// npm run sim:sweep [-- --lags 0,67,150 --overlaps 1.2,1.5,2,4 --speeds 0.2,0.5,1,1.5 --seeds 1 --grid]
+// npm run sim:sweep [-- --lags 0,67,150 --overlaps 1.2,1.5,2,4 --speeds 0.2,0.5,1,1.5 --seeds 1 --grid --coded]
 // Registration from the robot's own passes in the simulator (server/src/coord/passes-harness.ts): a 1 × 3 line (or
 // 2 × 2 grid) 2 m up, placed by tape (up to 1.5°, 5 cm), the middle phone (r0c1) late; one robot drives end to end
 // through every overlap under the hand-off policy. Prints, per lag × overlap × speed: passes needed before the
@@ -14,11 +14,14 @@ const { values } = parseArgs({
     speeds: { type: 'string' },
     seeds: { type: 'string' },
     grid: { type: 'boolean' },
+    coded: { type: 'boolean' },
     help: { type: 'boolean', short: 'h' },
   },
 });
 if (values.help) {
-  console.log('Usage: npm run sim:sweep -- [--lags 0,67,150] [--overlaps 1.2,1.5,2,4] [--speeds 0.2,0.5,1,1.5] [--seeds 1] [--grid]');
+  console.log(
+    "Usage: npm run sim:sweep -- [--lags 0,67,150] [--overlaps 1.2,1.5,2,4] [--speeds 0.2,0.5,1,1.5] [--seeds 1] [--grid] [--coded]\n  --coded: the robots carry coded markers (their headings tie the cameras' yaws)",
+  );
   process.exit(0);
 }
 const list = (name: string, v: string | undefined, def: number[], min: number, max: number): number[] => {
@@ -36,9 +39,10 @@ const overlaps = list('overlaps', values.overlaps, [1.2, 1.5, 2, 4], 1, 10);
 const speeds = list('speeds', values.speeds, [0.2, 0.5, 1, 1.5], 0.05, 3);
 const seeds = list('seeds', values.seeds, [1], 1, 1e6);
 const grid = values.grid ?? false;
+const coded = values.coded ?? false;
 const mm = (x: number) => (Number.isFinite(x) ? (x * 1000).toFixed(1) : '–');
 console.log(
-  `${grid ? '2 × 2 grid, two passes per row' : '1 × 3 line'}, 2 m up, tape errors up to 1.5° / 5 cm, r0c1 late; geometry noise model, 30 fps; ${seeds.length} seed(s) per cell`,
+  `${grid ? '2 × 2 grid, two passes per row' : '1 × 3 line'}, 2 m up, tape errors up to 1.5° / 5 cm, r0c1 late; ${coded ? 'coded markers' : 'plain roundels'}; geometry noise model, 30 fps; ${seeds.length} seed(s) per cell`,
 );
 console.log(
   '| r0c1 lag, ms | overlap, marker diameters | speed, m/s | passes to register | worst yaw error, ° | worst position error, mm | worst lag error, ms | world error median / p99, mm | under r0c1, median / p99, mm | track ids | largest gap, frames |',
@@ -48,7 +52,15 @@ for (const lag of lags)
   for (const ov of overlaps)
     for (const v of speeds)
       for (const seed of seeds) {
-        const r = runPasses({ rows: grid ? 2 : 1, cols: grid ? 2 : 3, overlapDiameters: ov, speedMps: v, lagsMs: { r0c1: lag }, seed });
+        const r = runPasses({
+          rows: grid ? 2 : 1,
+          cols: grid ? 2 : 3,
+          overlapDiameters: ov,
+          speedMps: v,
+          lagsMs: { r0c1: lag },
+          seed,
+          ...(coded ? { markerId: 1 } : {}),
+        });
         const yaw = Math.max(...r.errors.map((e) => Math.abs(e.yawDeg))),
           pos = Math.max(...r.errors.map((e) => e.posM));
         const lagErr = Math.max(...r.errors.map((e) => Math.abs(e.lagMs)));

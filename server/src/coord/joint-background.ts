@@ -1,0 +1,86 @@
+// Registration from passes solved off the hub's event loop: the hub collects views (cheap) in its JointRegistration;
+// `kick()` hands a snapshot to a worker thread (joint-worker.ts) when new views came and no solve is running, and the
+// result is adopted when it comes back. Until the first one, and wherever a worker cannot start, it solves in line.
+import { Worker } from 'node:worker_threads';
+import type { JointRegistration, JointRegistrationOptions, JointResult } from './joint-registration.ts';
+import type { CamParams } from './joint-solve.ts';
+
+interface Reply {
+  version: number;
+  result?: JointResult;
+  est?: CamParams[];
+  error?: string;
+}
+
+export class BackgroundJointSolver {
+  private worker: Worker | null = null;
+  private busy = false;
+  private failed = false;
+  private closed = false;
+
+  constructor(
+    private readonly joint: JointRegistration,
+    private readonly options: JointRegistrationOptions,
+    private readonly warn: (message: string) => void = () => {},
+  ) {}
+
+  /** The latest result: the worker's, or one solved here when there is none yet (few views: cheap). */
+  result(): JointResult {
+    const r = this.joint.latest();
+    if (r && (!this.joint.stale || !this.failed)) return r;
+    return this.joint.progress();
+  }
+
+  /** A solve of the views so far, in the worker, unless one is running or nothing changed. */
+  kick(): void {
+    if (this.closed || this.busy || !this.joint.stale) return;
+    if (this.failed || !this.start()) {
+      this.joint.progress();
+      return;
+    }
+    this.busy = true;
+    this.worker!.postMessage(this.joint.snapshot());
+  }
+
+  /** Ends the worker (the session is over). */
+  close(): void {
+    this.closed = true;
+    void this.worker?.terminate();
+    this.worker = null;
+  }
+
+  private start(): boolean {
+    if (this.worker) return true;
+    try {
+      // the hub runs its TypeScript through tsx; the worker registers it too (joint-worker-boot.mjs)
+      const w = new Worker(new URL('./joint-worker-boot.mjs', import.meta.url), { workerData: this.options });
+      w.unref(); // a registration left running never holds the hub's process open
+      w.on('message', (m: Reply) => {
+        this.busy = false;
+        if (m.error || !m.result || !m.est) {
+          this.warn(`registration from passes: the solve failed in its worker (${m.error ?? 'no result'}); solving in line`);
+          this.fallBack();
+          return;
+        }
+        if (!this.closed) this.joint.adopt(m.result, m.est, m.version);
+      });
+      w.on('error', (err) => {
+        this.warn(`registration from passes: its worker thread stopped (${err.message}); solving in line`);
+        this.fallBack();
+      });
+      this.worker = w;
+      return true;
+    } catch (err) {
+      this.warn(`registration from passes: no worker thread (${(err as Error).message}); solving in line`);
+      this.failed = true;
+      return false;
+    }
+  }
+
+  private fallBack(): void {
+    this.failed = true;
+    this.busy = false;
+    void this.worker?.terminate();
+    this.worker = null;
+  }
+}
