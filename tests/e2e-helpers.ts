@@ -66,6 +66,33 @@ export function playbackDelays(run: E2ERun, fromMs: number, toMs: number): { max
   return { maxSpreadMs, delays };
 }
 
+/**
+ * How unevenly each phone's fake camera stamps its frames, ms: the RMS of its frames' capture times (epoch) about a
+ * straight line through them against their scene index, over [fromMs, toMs]. A real camera stamps at the sensor;
+ * Chromium's file player stamps when its timer fires, and on a busy machine that jitters — to the registration it is
+ * time jitter, a view moved along the track by speed × it.
+ */
+export function stampJitterMs(run: E2ERun, fromMs: number, toMs: number): Record<string, number> {
+  return Object.fromEntries(
+    run.phones.map((p) => {
+      const fs = p.frames.filter((f) => f.gen === run.gen[p.slot] && f.captureEpochMs >= fromMs && f.captureEpochMs <= toMs);
+      if (fs.length < 10) return [p.slot, NaN];
+      const n = fs.length,
+        mx = fs.reduce((a, f) => a + f.index, 0) / n,
+        my = fs.reduce((a, f) => a + f.captureEpochMs, 0) / n;
+      let sxy = 0,
+        sxx = 0;
+      for (const f of fs) {
+        sxy += (f.index - mx) * (f.captureEpochMs - my);
+        sxx += (f.index - mx) ** 2;
+      }
+      const b = sxx > 0 ? sxy / sxx : 0;
+      const ss = fs.reduce((a, f) => a + (f.captureEpochMs - my - b * (f.index - mx)) ** 2, 0);
+      return [p.slot, Math.sqrt(ss / Math.max(1, n - 2))];
+    }),
+  );
+}
+
 /** What the hub and the phones' videos did while registration collected (logged at the wand phase's end). */
 function collectionReport(run: E2ERun, fromMs: number, toMs: number): string {
   const { maxSpreadMs, delays } = playbackDelays(run, fromMs, toMs);
@@ -76,8 +103,11 @@ function collectionReport(run: E2ERun, fromMs: number, toMs: number): string {
         `${slot} ${xs.length ? `${Math.min(...xs).toFixed(0)}/${percentile(xs, 50).toFixed(0)}/${Math.max(...xs).toFixed(0)}` : '-'}`,
     )
     .join(', ');
+  const jitter = Object.entries(stampJitterMs(run, fromMs, toMs))
+    .map(([slot, j]) => `${slot} ${j.toFixed(1)}`)
+    .join(', ');
   return (
-    `while collecting: phones' playback behind the least late (min/median/max) ${late} ms, scene-time spread up to ${maxSpreadMs.toFixed(0)} ms; ` +
+    `while collecting: phones' playback behind the least late (min/median/max) ${late} ms, scene-time spread up to ${maxSpreadMs.toFixed(0)} ms, frame stamps jitter (RMS) ${jitter} ms; ` +
     `hub: ${st.messagesIn} messages in, ${st.overBudgetFrames} frames over budget, ${st.implausibleFrames} implausible, errors sent ${JSON.stringify(st.errorsSent)}`
   );
 }

@@ -59,7 +59,11 @@ export interface YawTie {
 export interface SolveOptions {
   /** White acceleration of the marker within a segment, m/s² (1 σ). */
   accelSigma: number;
-  /** Jitter of the reported frame times, s (1 σ): it moves a view along the marker's velocity only. */
+  /**
+   * Jitter of the reported frame times, s (1 σ): it moves a view along the marker's velocity only. With estimateNoise
+   * the least the fit assumes: residuals can say it is worse, never better (a few crossings' along-track errors are
+   * not independent per view, and the fit must not believe them finer than a phone's stamps are known to be).
+   */
   timeJitterS: number;
   /** Prior σ of each free camera's yaw (rad), position (m) and lag (s) about its starting value. */
   priorYaw: number;
@@ -94,8 +98,7 @@ export interface SolveResult {
   iterations: number;
 }
 
-/** The frame-time jitter read from the residuals stays within these, s (no phone stamps its frames better than 0.5 ms). */
-const MIN_JITTER_S = 0.0005;
+/** The frame-time jitter read from the residuals stays under this, s. */
 const MAX_JITTER_S = 0.1;
 /** Views of a marker slower than this tell nothing of the jitter, m/s. */
 const MIN_JITTER_SPEED = 0.2;
@@ -460,7 +463,7 @@ export function solveJoint(
     const frac = Math.max(0.25, 1 - (4 * segments.length + n) / Math.max(1, 2 * k));
     if (k < 30) return false;
     const f = Math.max(1e-4, c2 / (k * frac));
-    const j = jw >= 30 ? Math.min(MAX_JITTER_S, Math.max(MIN_JITTER_S, Math.sqrt(Math.max(0, js / (jw * frac))))) : jitterS;
+    const j = jw >= 30 ? Math.min(MAX_JITTER_S, Math.max(o.timeJitterS, Math.sqrt(Math.max(0, js / (jw * frac))))) : jitterS;
     const moved = Math.abs(f - acrossF) > 0.1 * acrossF || Math.abs(j - jitterS) > 0.1 * jitterS;
     acrossF = f;
     jitterS = j;
