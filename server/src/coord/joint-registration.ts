@@ -9,7 +9,19 @@ import type { Pose3 } from '@roundel/geometry';
 import { buildSlots, DEFAULT_CAMERA_HEIGHT_M } from './grid.ts';
 import { type FloorPose, floorPointOfDetection, floorPoseOf, pose3Of } from './registration.ts';
 import { buildSegments, type View } from './joint-segments.ts';
-import { type CamParams, type Segment, type SegView, solveJoint, type SolveResult, viewWorld, type Vec2 } from './joint-solve.ts';
+import {
+  type CamParams,
+  type Segment,
+  type SegView,
+  solveJoint,
+  type SolveResult,
+  viewWorld,
+  type Vec2,
+  type YawTie,
+} from './joint-solve.ts';
+import { buildYawTies, headingNoise } from './joint-yaw.ts';
+import { lagDrifts } from './joint-lag-drift.ts';
+import { worldYaw } from './measure.ts';
 
 export interface JointRegistrationOptions {
   grid: GridConfig;
@@ -37,10 +49,19 @@ export interface JointRegistrationOptions {
   matchRadiusM?: number;
   /** Views kept per camera (default 30000, about 17 min at 30 fps). */
   maxViewsPerSlot?: number;
-  /** Jitter of the phones' reported frame times, ms (1 σ, default 5): it moves a view along the track only. */
+  /** Crossings solved per overlap, the newest (default 80): a solve runs in the hub's tick, so its cost is bounded however long the collection ran. */
+  maxSegmentsPerOverlap?: number;
+  /** Jitter of the phones' reported frame times, ms (1 σ, default 5): it moves a view along the track only. Where the fit starts: the solve reads the jitter (and how good the views' stated variances are) from its own residuals. */
   timeJitterMs?: number;
   /** Marker acceleration within a segment, m/s² (1 σ, default 0.01: a robot at cruise). */
   accelSigmaMps2?: number;
+}
+
+/** The data of one solve, structured-cloneable. */
+export interface JointSnapshot {
+  version: number;
+  views: View[][];
+  est: CamParams[];
 }
 
 export interface JointCamera {
@@ -81,6 +102,12 @@ export interface JointResult {
   chi2PerDof: number;
   inliers: number;
   outliers: number;
+  /** The noise the residuals show: frame-time jitter, ms, and the factor on the views' stated variances across the track. */
+  timeJitterMs: number;
+  acrossFactor: number;
+  /** Coded markers' heading ties (two cameras reading one marker's heading at once) used and rejected as misreads. */
+  yawTies: number;
+  yawOutliers: number;
   /** Every camera ready and no guard rail against it. */
   ready: boolean;
   /** Why the result must not be accepted, in words (empty when ready). */
@@ -88,6 +115,23 @@ export interface JointResult {
 }
 
 const DEG = Math.PI / 180;
+
+/** The newest `max` segments of each overlap (by window time), in their order. */
+function newestPerOverlap(segs: Segment[], max: number): Segment[] {
+  const count = new Map<string, number>();
+  for (const g of segs) count.set(g.overlap, (count.get(g.overlap) ?? 0) + 1);
+  if ([...count.values()].every((c) => c <= max)) return segs;
+  const keep = new Set<Segment>();
+  for (const key of count.keys())
+    segs
+      .filter((g) => g.overlap === key)
+      .sort((a, b) => b.tcS - a.tcS)
+      .slice(0, max)
+      .forEach((g) => keep.add(g));
+  return segs.filter((g) => keep.has(g));
+}
+/** A camera's floor frame seen from the camera looking straight down: x = image u, y = −image v, z up. */
+const FLOOR_FROM_CAMERA = [1, 0, 0, 0, -1, 0, 0, 0, -1];
 
 export class JointRegistration {
   readonly originSlot: string;
@@ -132,6 +176,7 @@ export class JointRegistration {
       maxGapMs: num('maxGapMs', 350, 0, 2000),
       matchRadiusM: num('matchRadiusM', 0.35, 0.01, 10),
       maxViewsPerSlot: num('maxViewsPerSlot', 30_000, 100, 1e7),
+      maxSegmentsPerOverlap: num('maxSegmentsPerOverlap', 80, 4, 10_000),
       accelSigmaMps2: num('accelSigmaMps2', 0.01, 0.001, 100),
       timeJitterMs: num('timeJitterMs', 5, 0, 1000),
     };
@@ -182,6 +227,11 @@ export class JointRegistration {
         taken.add(track);
       }
       const v: View = { tMs: captureHubMs, q: f.q, varM2: f.varM2, track };
+      // a coded marker's heading in this camera's floor frame (its nominal looking-down pose, as floorPointOfDetection)
+      if (t.id !== undefined && t.yaw !== undefined) {
+        const h = worldYaw(FLOOR_FROM_CAMERA, t.yaw, t.normalCam ?? null);
+        if (h !== undefined) v.yaw = h;
+      }
       if (!track.startsWith('m')) open.set(track, v);
       let k = list.length;
       while (k > 0 && list[k - 1].tMs > v.tMs) k--;
@@ -189,7 +239,51 @@ export class JointRegistration {
     }
     for (const [k, v] of open) if (captureHubMs - v.tMs > 1000) open.delete(k);
     if (list.length > this.o.maxViewsPerSlot) list.splice(0, list.length - this.o.maxViewsPerSlot);
-    if (msg.targets.length) this.dirty = true;
+    if (msg.targets.length) {
+      this.dirty = true;
+      this.version++;
+    }
+  }
+
+  /** Views added since construction (a snapshot names the data a result was solved on), and the latest result's. */
+  private version = 0;
+  private solvedVersion = -1;
+
+  /** What a solve needs, to solve elsewhere (a worker thread): the views (shared arrays copied), the estimate to start from. */
+  snapshot(): JointSnapshot {
+    return { version: this.version, views: this.views.map((l) => l.slice()), est: this.est.map((p) => ({ ...p })) };
+  }
+
+  /** Takes a snapshot's views and estimate (in a worker: a JointRegistration made with the same options). */
+  load(s: JointSnapshot): void {
+    if (s.views.length !== this.views.length)
+      throw new Error(`snapshot has ${s.views.length} cameras' views, this registration ${this.views.length}`);
+    for (let i = 0; i < s.views.length; i++) this.views[i] = s.views[i];
+    this.est = s.est.map((p) => ({ ...p }));
+    this.dirty = true;
+  }
+
+  /** A result solved elsewhere on `snapshot(version)`: kept as the latest; still dirty when views came since. */
+  adopt(r: JointResult, est: CamParams[], version: number): void {
+    if (this.last && version < this.solvedVersion) return; // solved here on newer views meanwhile
+    this.solvedVersion = version;
+    this.last = r;
+    this.est = est.map((p) => ({ ...p }));
+    this.dirty = version !== this.version;
+  }
+
+  /** The estimate a solve ends with (to hand back from a worker). */
+  estimate(): CamParams[] {
+    return this.est.map((p) => ({ ...p }));
+  }
+
+  /** The latest result without solving (undefined before the first). */
+  latest(): JointResult | undefined {
+    return this.last;
+  }
+
+  get stale(): boolean {
+    return this.dirty;
   }
 
   /** Forget every view and start from the starting poses again. */
@@ -198,6 +292,7 @@ export class JointRegistration {
     for (const m of this.open) m.clear();
     this.est = this.start.map((p) => ({ ...p }));
     this.dirty = true;
+    this.version++;
     this.last = undefined;
   }
 
@@ -217,6 +312,7 @@ export class JointRegistration {
 
   solve(): JointResult {
     const o = this.o;
+    this.solvedVersion = this.version;
     const free = this.slotIds.map((id) => id !== this.originSlot);
     const solveOpts = {
       accelSigma: o.accelSigmaMps2,
@@ -224,12 +320,15 @@ export class JointRegistration {
       priorYaw: 3 * DEG,
       priorPos: 0.1,
       priorLag: 0.5,
+      estimateNoise: true,
       outlierK: 4,
       minRejectM: 0.002,
     };
     let sol: SolveResult | undefined;
     let segs: Segment[] = [];
+    let ties: YawTie[] = [];
     let est = this.est.map((p) => ({ ...p }));
+    const yawNoise = this.views.map((l) => headingNoise(l));
     for (let round = 0; round < 3; round++) {
       segs = buildSegments(
         {
@@ -242,8 +341,10 @@ export class JointRegistration {
         },
         est,
       );
+      segs = newestPerOverlap(segs, o.maxSegmentsPerOverlap);
+      ties = buildYawTies({ overlaps: this.overlapsList, views: this.views, noise: yawNoise, timeJitterS: solveOpts.timeJitterS }, est);
       try {
-        sol = solveJoint(segs, est, this.start, free, solveOpts);
+        sol = solveJoint(segs, est, this.start, free, solveOpts, ties);
       } catch {
         // degenerate views (nothing but one instant): solve again without them next time; report the prior for now
         sol = solveJoint([], est, this.start, free, solveOpts);
@@ -308,9 +409,21 @@ export class JointRegistration {
       refusals.push(
         `the cameras still disagree by ${(s.rmsM * 1000).toFixed(1)} mm RMS after fitting every pose and lag (limit ${(o.maxResidualM * 1000).toFixed(1)} mm): something the model does not know (a camera that moved or is tilted, a wrong marker match) — it would be worse than the grid`,
       );
+    if (s.inliers && !s.converged)
+      refusals.push(
+        `the fit did not settle within its steps: views that pull it different ways (two markers taken for one, a camera that moved); it is not trusted`,
+      );
     if (s.inliers && s.outliers > 0.2 * (s.inliers + s.outliers))
       refusals.push(`${s.outliers} of ${s.inliers + s.outliers} views disagree with the fit (over 20 %): it is not trusted`);
     const notReady = cameras.filter((c) => !c.ready);
+    // only a result that would otherwise be accepted pays for the two half solves
+    if (!notReady.length && !refusals.length) {
+      const minMs = minLag * 1000;
+      for (const d of lagDrifts(segs, est, this.start, free, solveOpts))
+        refusals.push(
+          `${this.slotIds[d.cam]}'s frames ${d.secondMs > d.firstMs ? 'got later' : 'got earlier'} while collecting: ${(d.firstMs - minMs).toFixed(0)} ms behind in the first half of the crossings, ${(d.secondMs - minMs).toFixed(0)} ms in the second (±${d.stdMs.toFixed(1)} ms). No one lag fits, so its position would be off along the travel: restart the registration once the phone runs steadily (a busy or overheating phone, a camera app that restarted)`,
+        );
+    }
     const overlaps: JointOverlap[] = this.overlapsList
       .map(([ia, ib]) => {
         const key = `${this.slotIds[ia]}|${this.slotIds[ib]}`;
@@ -357,7 +470,7 @@ export class JointRegistration {
       .filter((x) => x.segments > 0 || x.guidance !== '');
     if (notReady.length)
       refusals.unshift(
-        `not ready: ${notReady.map((c) => `${c.slot} ${c.reason}`).join('; ')} (fit: ${(s.rmsM * 1000).toFixed(2)} mm RMS over ${s.inliers} views in ${segs.length} crossings, χ²/dof ${chi2PerDof.toFixed(2)})`,
+        `not ready: ${notReady.map((c) => `${c.slot} ${c.reason}`).join('; ')} (fit: ${(s.rmsM * 1000).toFixed(2)} mm RMS over ${s.inliers} views in ${segs.length} crossings, frame times jitter ±${(s.timeJitterS * 1000).toFixed(1)} ms, χ²/dof ${chi2PerDof.toFixed(2)})`,
       );
     this.last = {
       originSlot: this.originSlot,
@@ -367,6 +480,10 @@ export class JointRegistration {
       chi2PerDof,
       inliers: s.inliers,
       outliers: s.outliers,
+      timeJitterMs: s.timeJitterS * 1000,
+      acrossFactor: s.acrossFactor,
+      yawTies: s.yawTies,
+      yawOutliers: s.yawOutliers,
       ready: refusals.length === 0,
       refusals,
     };
