@@ -4,132 +4,22 @@
 // "Ready" comes from the solve's predicted uncertainty (its information matrix) per camera, not from counts; guard
 // rails refuse what the residuals, the uncertainty or the lag model say is worse than the grid, in words; each overlap
 // says in plain words what is missing. Pure: times are hub-clock ms given by the caller.
-import type { CameraModel, Detections, GridConfig } from '@roundel/protocol';
+import type { CameraModel, Detections } from '@roundel/protocol';
 import type { Pose3 } from '@roundel/geometry';
 import { buildSlots, DEFAULT_CAMERA_HEIGHT_M } from './grid.ts';
-import { type FloorPose, floorPointOfDetection, floorPoseOf, pose3Of } from './registration.ts';
-import { buildSegments, type View } from './joint-segments.ts';
-import {
-  type CamParams,
-  type Segment,
-  type SegView,
-  solveJoint,
-  type SolveResult,
-  viewWorld,
-  type Vec2,
-  type YawTie,
-} from './joint-solve.ts';
+import { floorPointOfDetection, floorPoseOf, pose3Of } from './registration.ts';
+import { buildSegments, newestPerOverlap, type View } from './joint-segments.ts';
+import { type CamParams, type Segment, solveJoint, type SolveResult, type Vec2, type YawTie } from './joint-solve.ts';
 import { buildYawTies, headingNoise } from './joint-yaw.ts';
 import { lagDrifts } from './joint-lag-drift.ts';
+import { guardRails, lagDriftRefusal, overlapGuidance } from './joint-guidance.ts';
 import { worldYaw } from './measure.ts';
 
-export interface JointRegistrationOptions {
-  grid: GridConfig;
-  slots?: string[];
-  originSlot?: string;
-  /** Starting poses `grid ← camera` (e.g. the registrations in use); default the grid layout. */
-  initialPoses?: Record<string, Pose3>;
-  /** Starting lags, ms (e.g. the ones in use). */
-  initialLagsMs?: Record<string, number>;
-  /** Ready when every camera's predicted 1-σ yaw, position and lag errors are at most these (default 0.066°, 1.66 mm, 3.3 ms: 3 σ inside 0.2°, 5 mm, 10 ms). */
-  maxYawStdDeg?: number;
-  maxPosStdM?: number;
-  maxLagStdMs?: number;
-  /** How far tape can put a camera from its grid place (default 3°, 0.12 m): a result that moves one further is refused. */
-  maxPlacementYawDeg?: number;
-  maxPlacementM?: number;
-  /** A lag beyond ±this is refused, ms (default 500). */
-  maxLagMs?: number;
-  /** The fit's inlier RMS residual must stay under this, m (default 0.008). */
-  maxResidualM?: number;
-  /** Half length of a segment's window, ms (default 1000: a robot at cruise keeps its velocity; the views far from the hand-off give the lever arm for yaw), views of the other camera at most this far apart bridge a hand-off, ms (default 350). */
-  halfWindowMs?: number;
-  maxGapMs?: number;
-  /** Unidentified markers of two cameras are one when their floor points are closer, m (default 0.35). */
-  matchRadiusM?: number;
-  /** Views kept per camera (default 30000, about 17 min at 30 fps). */
-  maxViewsPerSlot?: number;
-  /** Crossings solved per overlap, the newest (default 80): a solve runs in the hub's tick, so its cost is bounded however long the collection ran. */
-  maxSegmentsPerOverlap?: number;
-  /** Jitter of the phones' reported frame times, ms (1 σ, default 5): it moves a view along the track only. Where the fit starts: the solve reads the jitter (and how good the views' stated variances are) from its own residuals. */
-  timeJitterMs?: number;
-  /** Marker acceleration within a segment, m/s² (1 σ, default 0.01: a robot at cruise). */
-  accelSigmaMps2?: number;
-}
-
-/** The data of one solve, structured-cloneable. */
-export interface JointSnapshot {
-  version: number;
-  views: View[][];
-  est: CamParams[];
-}
-
-export interface JointCamera {
-  slot: string;
-  pose: FloorPose;
-  worldFromCamera: Pose3;
-  lagMs: number;
-  /** Predicted 1-σ errors from the information matrix (scaled by the fit's χ²/dof). */
-  yawStdDeg: number;
-  posStdM: number;
-  lagStdMs: number;
-  deltaYawDeg: number;
-  deltaM: Vec2;
-  views: number;
-  ready: boolean;
-  /** Why not ('' when ready), in words. */
-  reason: string;
-}
-
-export interface JointOverlap {
-  a: string;
-  b: string;
-  /** Segments (overlap views or hand-offs) used; moving ones by direction of travel, still ones. */
-  segments: number;
-  forward: number;
-  backward: number;
-  still: number;
-  ready: boolean;
-  /** What to do, in plain words ('' when nothing is missing). */
-  guidance: string;
-}
-
-export interface JointResult {
-  originSlot: string;
-  cameras: JointCamera[];
-  overlaps: JointOverlap[];
-  rmsM: number;
-  chi2PerDof: number;
-  inliers: number;
-  outliers: number;
-  /** The noise the residuals show: frame-time jitter, ms, and the factor on the views' stated variances across the track. */
-  timeJitterMs: number;
-  acrossFactor: number;
-  /** Coded markers' heading ties (two cameras reading one marker's heading at once) used and rejected as misreads. */
-  yawTies: number;
-  yawOutliers: number;
-  /** Every camera ready and no guard rail against it. */
-  ready: boolean;
-  /** Why the result must not be accepted, in words (empty when ready). */
-  refusals: string[];
-}
+export type { JointCamera, JointOverlap, JointRegistrationOptions, JointResult, JointSnapshot } from './joint-types.ts';
+import type { JointCamera, JointRegistrationOptions, JointResult, JointSnapshot } from './joint-types.ts';
 
 const DEG = Math.PI / 180;
 
-/** The newest `max` segments of each overlap (by window time), in their order. */
-function newestPerOverlap(segs: Segment[], max: number): Segment[] {
-  const count = new Map<string, number>();
-  for (const g of segs) count.set(g.overlap, (count.get(g.overlap) ?? 0) + 1);
-  if ([...count.values()].every((c) => c <= max)) return segs;
-  const keep = new Set<Segment>();
-  for (const key of count.keys())
-    segs
-      .filter((g) => g.overlap === key)
-      .sort((a, b) => b.tcS - a.tcS)
-      .slice(0, max)
-      .forEach((g) => keep.add(g));
-  return segs.filter((g) => keep.has(g));
-}
 /** A camera's floor frame seen from the camera looking straight down: x = image u, y = −image v, z up. */
 const FLOOR_FROM_CAMERA = [1, 0, 0, 0, -1, 0, 0, 0, -1];
 
@@ -394,80 +284,13 @@ export class JointRegistration {
         reason: why.join('; '),
       };
     });
-    const refusals: string[] = [];
-    for (const c of cameras) {
-      if (Math.abs(c.deltaYawDeg) > o.maxPlacementYawDeg || Math.hypot(...c.deltaM) > o.maxPlacementM)
-        refusals.push(
-          `${c.slot} would turn ${c.deltaYawDeg.toFixed(2)}° and move ${(Math.hypot(...c.deltaM) * 1000).toFixed(0)} mm from where the grid puts it, more than tape placement can be off (${o.maxPlacementYawDeg}°, ${(o.maxPlacementM * 1000).toFixed(0)} mm): check the grid's spacing and the camera's slot, or the views were of different markers; the grid is kept`,
-        );
-      if (Math.abs(c.lagMs) > o.maxLagMs)
-        refusals.push(
-          `${c.slot} would be ${c.lagMs.toFixed(0)} ms late, beyond the ${o.maxLagMs} ms a camera pipeline can be: the lag model does not fit; the grid is kept`,
-        );
-    }
-    if (s.inliers && s.rmsM > o.maxResidualM)
-      refusals.push(
-        `the cameras still disagree by ${(s.rmsM * 1000).toFixed(1)} mm RMS after fitting every pose and lag (limit ${(o.maxResidualM * 1000).toFixed(1)} mm): something the model does not know (a camera that moved or is tilted, a wrong marker match) — it would be worse than the grid`,
-      );
-    if (s.inliers && !s.converged)
-      refusals.push(
-        `the fit did not settle within its steps: views that pull it different ways (two markers taken for one, a camera that moved); it is not trusted`,
-      );
-    if (s.inliers && s.outliers > 0.2 * (s.inliers + s.outliers))
-      refusals.push(`${s.outliers} of ${s.inliers + s.outliers} views disagree with the fit (over 20 %): it is not trusted`);
+    const refusals = guardRails(cameras, s, o);
     const notReady = cameras.filter((c) => !c.ready);
     // only a result that would otherwise be accepted pays for the two half solves
-    if (!notReady.length && !refusals.length) {
-      const minMs = minLag * 1000;
+    if (!notReady.length && !refusals.length)
       for (const d of lagDrifts(segs, est, this.start, free, solveOpts))
-        refusals.push(
-          `${this.slotIds[d.cam]}'s frames ${d.secondMs > d.firstMs ? 'got later' : 'got earlier'} while collecting: ${(d.firstMs - minMs).toFixed(0)} ms behind in the first half of the crossings, ${(d.secondMs - minMs).toFixed(0)} ms in the second (±${d.stdMs.toFixed(1)} ms). No one lag fits, so its position would be off along the travel: restart the registration once the phone runs steadily (a busy or overheating phone, a camera app that restarted)`,
-        );
-    }
-    const overlaps: JointOverlap[] = this.overlapsList
-      .map(([ia, ib]) => {
-        const key = `${this.slotIds[ia]}|${this.slotIds[ib]}`;
-        const diagonal = Math.abs(est[ia].tx - est[ib].tx) > 0.05 && Math.abs(est[ia].ty - est[ib].ty) > 0.05;
-        const mine = segs.filter((g) => g.overlap === key);
-        let forward = 0,
-          backward = 0,
-          still = 0;
-        const dir = [est[ib].tx - est[ia].tx, est[ib].ty - est[ia].ty];
-        for (const g of mine) {
-          const sp = Math.hypot(g.v[0], g.v[1]);
-          if (sp < 0.03) still++;
-          else if (g.v[0] * dir[0] + g.v[1] * dir[1] >= 0) forward++;
-          else backward++;
-        }
-        const cams = [cameras[ia], cameras[ib]];
-        const pending = cams.filter((c) => !c.ready);
-        let guidance = '';
-        if (pending.length) {
-          const moving = forward + backward;
-          if (!mine.length) guidance = diagonal ? '' : `drive a robot through ${key} (no crossing seen there yet)`;
-          else if (still === 0 && (forward === 0 || backward === 0) && pending.some((c) => c.lagStdMs > o.maxLagStdMs))
-            guidance = `drive through ${key} the other way too, or stop a marker in this overlap for 2 s (until then a lag and an offset along the travel look alike)`;
-          else {
-            const ratio = Math.max(
-              ...pending.map((c) => Math.max(c.yawStdDeg / o.maxYawStdDeg, c.posStdM / o.maxPosStdM, c.lagStdMs / o.maxLagStdMs)),
-            );
-            const passes = Math.max(1, moving / 2);
-            const more = Math.max(1, Math.ceil(passes * (ratio * ratio - 1)));
-            guidance = `drive through ${key} ${more === 1 ? 'once more' : `${more} more times`} (${pending.map((c) => `${c.slot}: ${c.reason}`).join('; ')})`;
-          }
-        }
-        return {
-          a: this.slotIds[ia],
-          b: this.slotIds[ib],
-          segments: mine.length,
-          forward,
-          backward,
-          still,
-          ready: !pending.length && mine.length > 0,
-          guidance,
-        };
-      })
-      .filter((x) => x.segments > 0 || x.guidance !== '');
+        refusals.push(lagDriftRefusal(this.slotIds[d.cam], d, minLag * 1000));
+    const overlaps = overlapGuidance(this.overlapsList, this.slotIds, segs, est, cameras, o);
     if (notReady.length)
       refusals.unshift(
         `not ready: ${notReady.map((c) => `${c.slot} ${c.reason}`).join('; ')} (fit: ${(s.rmsM * 1000).toFixed(2)} mm RMS over ${s.inliers} views in ${segs.length} crossings, frame times jitter ±${(s.timeJitterS * 1000).toFixed(1)} ms, χ²/dof ${chi2PerDof.toFixed(2)})`,

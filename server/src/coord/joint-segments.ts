@@ -177,3 +177,18 @@ function isSteady(vs: SegView[], params: CamParams[], tc: number): boolean {
   }
   return true;
 }
+
+/** The newest `max` segments of each overlap (by window time), in their order. */
+export function newestPerOverlap(segs: Segment[], max: number): Segment[] {
+  const count = new Map<string, number>();
+  for (const g of segs) count.set(g.overlap, (count.get(g.overlap) ?? 0) + 1);
+  if ([...count.values()].every((c) => c <= max)) return segs;
+  const keep = new Set<Segment>();
+  for (const key of count.keys())
+    segs
+      .filter((g) => g.overlap === key)
+      .sort((a, b) => b.tcS - a.tcS)
+      .slice(0, max)
+      .forEach((g) => keep.add(g));
+  return segs.filter((g) => keep.has(g));
+}

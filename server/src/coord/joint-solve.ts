@@ -12,150 +12,30 @@
 // The origin camera is fixed (its pose and its lag 0: world time is its time). A weak prior on the starting (grid)
 // pose keeps cameras without data solvable; their standard deviations then stay at the prior's.
 import { solveLinear } from '@roundel/geometry';
+import {
+  type CamParams,
+  fitSegmentLine,
+  type Segment,
+  type SegView,
+  type SolveOptions,
+  type SolveResult,
+  type Vec2,
+  viewWorld,
+  type YawTie,
+} from './joint-model.ts';
 
-import type { Vec2 } from '@roundel/geometry';
-export type { Vec2 };
+import { readNoise } from './joint-noise.ts';
+import { rejectTies, tieResidualOf, tieVarianceFactor } from './joint-yaw.ts';
 
-/** Floor pose `grid ← camera`: p = R(θ)·q + (tx, ty), and lag, s. */
-export interface CamParams {
-  theta: number;
-  tx: number;
-  ty: number;
-  lagS: number;
-}
+export { fitSegmentLine, viewWorld } from './joint-model.ts';
+export type { CamParams, Segment, SegView, SolveOptions, SolveResult, Vec2, YawTie } from './joint-model.ts';
 
-/** One view: camera index into the solve's camera list, reported time (s), floor point in the camera's floor frame, variance (m²). */
-export interface SegView {
-  cam: number;
-  tS: number;
-  q: Vec2;
-  varM2: number;
-  inlier: boolean;
-}
-
-export interface Segment {
-  views: SegView[];
-  /** Window centre, world time (s). */
-  tcS: number;
-  /** Nuisance: position at tcS and velocity, world floor frame. */
-  p0: Vec2;
-  v: Vec2;
-  /** The overlap it belongs to ('a|b') and the track it follows. */
-  overlap: string;
-}
-
-/**
- * A coded marker's heading read by cameras a and b at one world time: θ_b − θ_a = d (joint-yaw.ts), with the variance
- * of that difference, rad².
- */
-export interface YawTie {
-  a: number;
-  b: number;
-  d: number;
-  varRad2: number;
-  inlier: boolean;
-}
-
-export interface SolveOptions {
-  /** White acceleration of the marker within a segment, m/s² (1 σ). */
-  accelSigma: number;
-  /**
-   * Jitter of the reported frame times, s (1 σ): it moves a view along the marker's velocity only. With estimateNoise
-   * the least the fit assumes: residuals can say it is worse, never better (a few crossings' along-track errors are
-   * not independent per view, and the fit must not believe them finer than a phone's stamps are known to be).
-   */
-  timeJitterS: number;
-  /** Prior σ of each free camera's yaw (rad), position (m) and lag (s) about its starting value. */
-  priorYaw: number;
-  priorPos: number;
-  priorLag: number;
-  /** Read the views' noise (the stated variances' factor across the track, the frame-time jitter along it) from the residuals. */
-  estimateNoise?: boolean;
-  /** Views beyond this many robust σ of the residual are outliers (never below minRejectM). */
-  outlierK: number;
-  minRejectM: number;
-}
-
-export interface SolveResult {
-  params: CamParams[];
-  /** Covariance of the free cameras' (θ, tx, ty, L) (4×4 each, row-major), scaled by the a-posteriori variance factor χ²/dof. */
-  cov: (number[] | null)[];
-  chi2: number;
-  dof: number;
-  /** RMS residual of the inlier views, m. */
-  rmsM: number;
-  inliers: number;
-  outliers: number;
-  /** The last Gauss-Newton step moved no camera by more than SETTLED (0.1 mm, 0.006°, 0.05 ms). */
-  converged: boolean;
-  /** The noise model the fit ended with: factor on the stated variances across the track, frame-time jitter, s. */
-  acrossFactor: number;
-  timeJitterS: number;
-  /** Heading ties used and rejected; RMS of the used ones' residuals, rad. */
-  yawTies: number;
-  yawOutliers: number;
-  yawRmsRad: number;
-  iterations: number;
-}
-
-/** The frame-time jitter read from the residuals stays under this, s. */
-const MAX_JITTER_S = 0.1;
-/** Views of a marker slower than this tell nothing of the jitter, m/s. */
-const MIN_JITTER_SPEED = 0.2;
 /** Gauss-Newton stops when no step moves a camera by more than this (m, or rad / 2, or s × 2): a micrometre. */
 const CONVERGED = 1e-6;
 /** Gauss-Newton steps per solve at most (a solve runs in the hub's tick: its cost must stay bounded); a fit still moving
  * by more than SETTLED after them has not converged. */
 const MAX_ITERATIONS = 30;
 const SETTLED = 1e-4;
-/** A heading tie this close is never an outlier, rad (0.1°). */
-const MIN_REJECT_YAW = (0.1 * Math.PI) / 180;
-
-const rot = (th: number, q: Vec2): Vec2 => {
-  const c = Math.cos(th),
-    s = Math.sin(th);
-  return [c * q[0] - s * q[1], s * q[0] + c * q[1]];
-};
-
-/** World floor point and world time (s) of a view under camera params. */
-export function viewWorld(p: CamParams, v: SegView): { x: Vec2; tS: number } {
-  const r = rot(p.theta, v.q);
-  return { x: [r[0] + p.tx, r[1] + p.ty], tS: v.tS - p.lagS };
-}
-
-/** Least-squares line (p0 at tc, v) through a segment's inlier views under the params (weights 1/var). */
-export function fitSegmentLine(seg: Segment, params: CamParams[]): void {
-  let sw = 0,
-    st = 0,
-    stt = 0;
-  const sx = [0, 0],
-    stx = [0, 0];
-  for (const v of seg.views) {
-    if (!v.inlier) continue;
-    const w = 1 / v.varM2,
-      { x, tS } = viewWorld(params[v.cam], v),
-      tau = tS - seg.tcS;
-    sw += w;
-    st += w * tau;
-    stt += w * tau * tau;
-    for (let k = 0; k < 2; k++) {
-      sx[k] += w * x[k];
-      stx[k] += w * tau * x[k];
-    }
-  }
-  const den = sw * stt - st * st;
-  if (!(sw > 0)) return;
-  if (!(den > 1e-12 * sw * sw)) {
-    seg.p0 = [sx[0] / sw, sx[1] / sw];
-    seg.v = [0, 0];
-    return;
-  }
-  for (let k = 0; k < 2; k++) {
-    const vk = (sw * stx[k] - st * sx[k]) / den;
-    seg.v[k] = vk;
-    seg.p0[k] = (sx[k] - vk * st) / sw;
-  }
-}
 
 /**
  * Gauss-Newton over the free cameras' (θ, tx, ty, L) and every segment's (p0, v), segments eliminated per block.
@@ -379,10 +259,7 @@ export function solveJoint(
     }
     return biggest;
   };
-  const tieResidual = (t: YawTie) => {
-    const r = params[t.b].theta - params[t.a].theta - t.d;
-    return r - 2 * Math.PI * Math.round(r / (2 * Math.PI));
-  };
+  const tieResidual = (t: YawTie) => tieResidualOf(t, params);
   const residuals = () => {
     // r: the residual's length, m; m2: its squared Mahalanobis length under the view's weight
     const out: { v: SegView; r: number; m2: number }[] = [];
@@ -413,61 +290,13 @@ export function solveJoint(
   };
   // … and the ties' own factor, from their residuals (the reads' noise as the cameras estimated it, and what misreads
   // left in it): with enough of them, each kind's weight follows its own scatter
-  const tieFactor = (): number => {
-    let c2 = 0,
-      k = 0;
-    for (const t of ties)
-      if (t.inlier) {
-        const r = tieResidual(t);
-        c2 += (r * r) / t.varRad2;
-        k++;
-      }
-    return k >= 30 ? Math.max(0.01, c2 / k) : 1;
-  };
-  /**
-   * The views' noise from their residuals: across the track it says how good the stated variances are (acrossF), along
-   * a moving track what is left beyond that is the frame times' jitter × speed. Returns whether the model moved by more
-   * than a tenth.
-   */
+  const tieFactor = () => tieVarianceFactor(ties, params);
   const estimateNoise = (): boolean => {
-    let c2 = 0,
-      k = 0,
-      jw = 0,
-      js = 0;
-    for (const s of segments) {
-      const sp2 = s.v[0] * s.v[0] + s.v[1] * s.v[1],
-        sp = Math.sqrt(sp2);
-      for (const v of s.views) {
-        if (!v.inlier) continue;
-        const p = params[v.cam],
-          { x, tS } = viewWorld(p, v),
-          tau = tS - s.tcS;
-        const d = [x[0] - s.p0[0] - s.v[0] * tau, x[1] - s.p0[1] - s.v[1] * tau];
-        const a = acrossVar(s, v, p) / acrossF;
-        if (sp < 0.05) {
-          c2 += (d[0] * d[0] + d[1] * d[1]) / a / 2;
-          k++;
-          continue;
-        }
-        const al = (d[0] * s.v[0] + d[1] * s.v[1]) / sp,
-          ac = (d[1] * s.v[0] - d[0] * s.v[1]) / sp;
-        c2 += (ac * ac) / a;
-        k++;
-        if (sp >= MIN_JITTER_SPEED) {
-          jw += 1;
-          js += (al * al - acrossF * a) / sp2;
-        }
-      }
-    }
-    // each segment's line takes 2 of its 2·n coordinates' freedom per axis; the cameras a few more
-    const frac = Math.max(0.25, 1 - (4 * segments.length + n) / Math.max(1, 2 * k));
-    if (k < 30) return false;
-    const f = Math.max(1e-4, c2 / (k * frac));
-    const j = jw >= 30 ? Math.min(MAX_JITTER_S, Math.max(o.timeJitterS, Math.sqrt(Math.max(0, js / (jw * frac))))) : jitterS;
-    const moved = Math.abs(f - acrossF) > 0.1 * acrossF || Math.abs(j - jitterS) > 0.1 * jitterS;
-    acrossF = f;
-    jitterS = j;
-    return moved;
+    const r = readNoise(segments, params, n, acrossF, jitterS, o);
+    if (!r) return false;
+    acrossF = r.acrossF;
+    jitterS = r.jitterS;
+    return r.moved;
   };
   let lastStep = Infinity;
   for (let round = 0; round < 5 && iterations < MAX_ITERATIONS; round++) {
@@ -497,20 +326,7 @@ export function solveJoint(
         changed = true;
       }
     }
-    // the same for the heading ties (a misread or a mismatched marker), never below a tenth of a degree
-    const tieNorm = ties
-      .filter((t) => t.inlier)
-      .map((t) => Math.abs(tieResidual(t)) / Math.sqrt(t.varRad2))
-      .sort((a, b) => a - b);
-    const tieMad = tieNorm.length ? tieNorm[tieNorm.length >> 1] : 0;
-    for (const t of ties) {
-      const r = Math.abs(tieResidual(t));
-      const keep = r <= MIN_REJECT_YAW || r / Math.sqrt(t.varRad2) <= o.outlierK * 1.4826 * tieMad;
-      if (keep !== t.inlier) {
-        t.inlier = keep;
-        changed = true;
-      }
-    }
+    if (rejectTies(ties, params, o.outlierK)) changed = true;
     if (!changed && settled && !remodelled) break;
     for (const s of segments) fitSegmentLine(s, params);
   }
@@ -538,22 +354,7 @@ export function solveJoint(
   // a-posteriori variance factor: the views' stated variances (their stdM) are a model; with enough degrees of freedom
   // the residuals say how good they really are (never below a hundredth of the stated variance)
   const scale = dof >= 30 ? Math.max(0.01, chi2 / dof) : Math.max(1, chi2 / dof);
-  const cov: (number[] | null)[] = params.map(() => null);
-  if (n) {
-    // columns of H⁻¹ for each free camera's block
-    for (let i = 0; i < params.length; i++) {
-      const c = idx[i];
-      if (c < 0) continue;
-      const block = new Array<number>(16).fill(0);
-      for (let b = 0; b < 4; b++) {
-        const e = new Array<number>(n).fill(0);
-        e[c * 4 + b] = 1;
-        const col = solveLinear(Hred, e, n);
-        for (let a = 0; a < 4; a++) block[a * 4 + b] = col[c * 4 + a] * scale;
-      }
-      cov[i] = block;
-    }
-  }
+  const cov = cameraCovariances(Hred, idx, scale);
   return {
     params,
     cov,
@@ -570,4 +371,20 @@ export function solveJoint(
     yawRmsRad: tieIn ? Math.sqrt(tieSs / tieIn) : NaN,
     iterations,
   };
+}
+
+/** Each free camera's 4 × 4 block of H⁻¹ (row-major), × the a-posteriori variance factor; null for a fixed camera. */
+function cameraCovariances(H: number[], idx: number[], scale: number): (number[] | null)[] {
+  const n = Math.round(Math.sqrt(H.length));
+  return idx.map((c) => {
+    if (c < 0 || !n) return null;
+    const block = new Array<number>(16).fill(0);
+    for (let b = 0; b < 4; b++) {
+      const e = new Array<number>(n).fill(0);
+      e[c * 4 + b] = 1;
+      const col = solveLinear(H, e, n);
+      for (let a = 0; a < 4; a++) block[a * 4 + b] = col[c * 4 + a] * scale;
+    }
+    return block;
+  });
 }

@@ -2,7 +2,7 @@
 // neighbouring cameras seeing it at the same world time agree on it only at the right relative yaw: θ_b − θ_a =
 // ψ_a − ψ_b (ψ: the heading each camera reads in its own floor frame). One simultaneous view fixes the relative yaw that
 // position views of a short overlap (or a still marker) leave loose. Pure: times are hub-clock ms.
-import type { CamParams, YawTie } from './joint-solve.ts';
+import type { CamParams, YawTie } from './joint-model.ts';
 import type { View } from './joint-segments.ts';
 
 /** A view of the other camera bridges this camera's view when their world times are at most this far apart, ms. */
@@ -127,4 +127,44 @@ export function buildYawTies(input: YawTieInput, params: CamParams[]): YawTie[] 
     for (let k = first; k < ties.length; k++) ties[k].varRad2 += n * SHARED_YAW_STD ** 2;
   }
   return ties;
+}
+
+/** A heading tie this close is never an outlier, rad (0.1°). */
+const MIN_REJECT_YAW = (0.1 * Math.PI) / 180;
+
+/** θ_b − θ_a − d under the params, wrapped to ±π, rad. */
+export function tieResidualOf(t: YawTie, params: CamParams[]): number {
+  return wrapAngle(params[t.b].theta - params[t.a].theta - t.d);
+}
+
+/** The ties' own variance factor from their residuals (their reads' noise as the cameras estimated it): 1 with under 30. */
+export function tieVarianceFactor(ties: YawTie[], params: CamParams[]): number {
+  let c2 = 0,
+    k = 0;
+  for (const t of ties)
+    if (t.inlier) {
+      const r = tieResidualOf(t, params);
+      c2 += (r * r) / t.varRad2;
+      k++;
+    }
+  return k >= 30 ? Math.max(0.01, c2 / k) : 1;
+}
+
+/** Marks misread ties (a misread or a mismatched marker) beyond outlierK robust σ, never within 0.1°; true when any changed. */
+export function rejectTies(ties: YawTie[], params: CamParams[], outlierK: number): boolean {
+  const norm = ties
+    .filter((t) => t.inlier)
+    .map((t) => Math.abs(tieResidualOf(t, params)) / Math.sqrt(t.varRad2))
+    .sort((a, b) => a - b);
+  const mad = norm.length ? norm[norm.length >> 1] : 0;
+  let changed = false;
+  for (const t of ties) {
+    const r = Math.abs(tieResidualOf(t, params));
+    const keep = r <= MIN_REJECT_YAW || r / Math.sqrt(t.varRad2) <= outlierK * 1.4826 * mad;
+    if (keep !== t.inlier) {
+      t.inlier = keep;
+      changed = true;
+    }
+  }
+  return changed;
 }
