@@ -69,10 +69,46 @@ describe('motion blur as long as the ring is wide, on 10–20 px rings', () => {
     });
 });
 
+describe('motion blur longer than the white disc is wide (2 r_in = 7.4 px and 9 px)', () => {
+  // The disc's middle never gets back to white and, along the motion, the ring never gets to black: the straight-edge
+  // picture of the blur no longer says where the level crossings are. The model of the blurred ring does (motionfit.ts);
+  // before it these rings failed the inner-similarity (16) and inner-inlier (11) tests.
+  const cases: [number, number][] = [
+    [9, 8],
+    [11, 10],
+  ];
+  for (const [r, len] of cases)
+    test(`radius ${r} px, blur ${len} px at 0°, 50° and 110°: found, centre within 0.3 px, diameter ratio within 10 %`, () => {
+      for (const angle of [0, 50, 110]) {
+        const frame = renderPhoto({
+          camera: cam,
+          objects: [placed(r)],
+          background: 150,
+          supersample: 3,
+          noiseSigma: 1,
+          seed: r * 100 + angle,
+          lineBlur: blur(len, angle),
+        });
+        det.reset();
+        const res = det.detect(frame.luma, frame.width, frame.height);
+        const tr = frame.truth[0];
+        const why = `r ${r} blur ${len} at ${angle}°: ${res.targets.length} targets, rejections ${JSON.stringify(res.stats.rejections)}`;
+        expect(res.targets.length, why).toBe(1);
+        const t = res.targets[0];
+        const c = ellipseToPose(cam, t.outer, OUTER, { inner: t.inner, innerDiameterM: INNER }).centrePx;
+        const err = Math.hypot(c[0] - tr.centrePx[0], c[1] - tr.centrePx[1]);
+        const ratio = Math.sqrt((t.inner.a * t.inner.b) / (t.outer.a * t.outer.b)) / (INNER / OUTER);
+        console.log(`${why}: centre error ${err.toFixed(3)} px, ratio ${ratio.toFixed(3)}`);
+        expect(err, why).toBeLessThan(0.3);
+        expect(Math.abs(ratio - 1), why).toBeLessThan(0.1);
+      }
+    });
+});
+
 describe('what is not a marker stays rejected under the same blur', () => {
-  test('rings of inner/outer 0.30 and 0.60 and a round letter "O", 12–20 px, blur 8–12 px: no detection', () => {
+  test('rings of inner/outer 0.30 and 0.60 and a round letter "O", 9–20 px, blur 8–12 px: no detection', () => {
     const objs: ScenePlanar[] = [];
-    for (const r of [12, 20]) {
+    for (const r of [9, 12, 20]) {
       objs.push(placed(r, { kind: 'ring', outerDiameterM: OUTER, innerDiameterM: OUTER * 0.3, paperM: 0.16 } as Partial<ScenePlanar>));
       objs.push(placed(r, { kind: 'ring', outerDiameterM: OUTER, innerDiameterM: OUTER * 0.6, paperM: 0.16 } as Partial<ScenePlanar>));
       objs.push(placed(r, { kind: 'strokes', text: 'O', letterHeightM: OUTER, paperM: 0.03 } as Partial<ScenePlanar>));

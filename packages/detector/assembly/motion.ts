@@ -1,14 +1,12 @@
 // Motion blur of a ring under refinement: directional, so it is measured per direction, not as one median over rays
 // (which reads it too short along the motion and too long across it). A linear blur of length L along m spreads an
 // edge whose normal is n over L |n.m| and leaves edges along m sharp; on a ring narrower than that it also greys the
-// ring's dark core (and, on a small disc, the disc) and smears ink up to L |n.m| / 2 beyond the edge. What it does not
-// do is move a straight edge's crossing of the mid-level between the TRUE ink and paper levels, as long as it does
-// not reach the ring's other edge. So refineRing casts its rays again when it finds such a blur: with the true levels
-// where the blur greyed them and the paper sampled beyond the blur's reach; then each edge point is moved out by the
-// tangential part of the blur's curvature shift, kappa (t.m)^2 L^2 / 28 (a box's median shift is L^2/32, the mean
-// shift of a blur that also spreads the edge's normal L^2/24), and both ellipses are fitted again.
+// ring's dark core (and, on a small disc, the disc) and smears ink up to L |n.m| / 2 beyond the edge. So refineRing
+// casts its rays again when it finds such a blur: with the true levels where the blur greyed them and the paper
+// sampled beyond the blur's reach; then a model of the blurred ring (motionfit.ts) tells how far the blur moved each
+// edge point, and both ellipses are fitted again.
 
-import { MAXRAYS, S_EV, S_EX, S_EY, S_TMP, scrP, sf, ssf } from './memory';
+import { MAXRAYS, S_TMP, ssf } from './memory';
 import { medianTmp, selectTmp } from './ellipse';
 
 /** Per ray of the first pass: the ring and disc levels (-1: none). */
@@ -139,51 +137,6 @@ export function estimateMotion(n: i32): void {
 /** The ray's disc level, or the true one where the blur along it (lp px) may reach the disc's level samples (at 0.2 r_in .. 0.6 r_in). */
 @inline export function trueDisc(disc: f64, lp: f64, ri: f64): f64 {
   return disc >= 0 && lp > 1.2 * ri ? discTrue : disc;
-}
-
-const SAVE_X = memory.data(MAXRAYS * 8);
-const SAVE_Y = memory.data(MAXRAYS * 8);
-const SAVE_V = memory.data(MAXRAYS * 8);
-
-/** Keeps the outer edge points (S_EX/S_EY/S_EV) while the inner ones are fitted. */
-export function saveOuterPoints(n: i32): void {
-  memory.copy(SAVE_X, scrP + <usize>S_EX, <usize>n << 3);
-  memory.copy(SAVE_Y, scrP + <usize>S_EY, <usize>n << 3);
-  memory.copy(SAVE_V, scrP + <usize>S_EV, <usize>n << 3);
-}
-
-export function restoreOuterPoints(n: i32): void {
-  memory.copy(scrP + <usize>S_EX, SAVE_X, <usize>n << 3);
-  memory.copy(scrP + <usize>S_EY, SAVE_Y, <usize>n << 3);
-  memory.copy(scrP + <usize>S_EV, SAVE_V, <usize>n << 3);
-}
-
-/**
- * Moves each valid edge point at S_EX/S_EY (n of them, flags S_EV) out along the normal of the ellipse fitted to
- * them (centre cx, cy, semi-axes a, b, angle ang) by the curvature shift of the directional blur,
- * kappa (t.m)^2 mLen^2 / 28 (t the unit tangent there, kappa the curvature).
- */
-export function motionShiftPoints(n: i32, cx: f64, cy: f64, a: f64, b: f64, ang: f64): void {
-  const c = Math.cos(ang), s = Math.sin(ang);
-  const l2 = (mLen * mLen) / 28;
-  for (let k = 0; k < n; k++) {
-    if (sf(S_EV, k) <= 0) continue;
-    const px = sf(S_EX, k) - cx, py = sf(S_EY, k) - cy;
-    const u = px * c + py * s, v = -px * s + py * c;
-    const t = Math.atan2(v / b, u / a);
-    const ct = Math.cos(t), st = Math.sin(t);
-    // tangent (-a sin t, b cos t) and outward normal (b cos t, a sin t) in the ellipse frame, then rotated
-    const tl = Math.sqrt(a * a * st * st + b * b * ct * ct);
-    const tu = (-a * st) / tl, tv = (b * ct) / tl;
-    const nu = (b * ct) / tl, nv = (a * st) / tl;
-    const tx = tu * c - tv * s, ty = tu * s + tv * c;
-    const nx = nu * c - nv * s, ny = nu * s + nv * c;
-    const kap = (a * b) / (tl * tl * tl);
-    const tm = tx * mDx + ty * mDy;
-    const d = kap * tm * tm * l2;
-    ssf(S_EX, k, sf(S_EX, k) + nx * d);
-    ssf(S_EY, k, sf(S_EY, k) + ny * d);
-  }
 }
 
 /**

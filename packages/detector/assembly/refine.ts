@@ -7,10 +7,13 @@ import { MAXRAYS, S_COS, S_ES, S_ES2, S_EV, S_EX, S_EY, S_SIN, S_TMP, par, sf, s
 import { eA, eAng, eB, eCx, eCy, eInl, eRms, fitEllipse, innerRoundness, medianTmp, setFitIterations } from './ellipse';
 import { crossQ, crossR, pqHi, pqLo, profCross, profile, profileQ } from './profiles';
 import { ensureRays, rayEllipseCS, rayLastMin, rayMax, rayMin, raysN, rayStride, rsMin, sample } from './rays';
-import { clearMotion, estimateMotion, motionShiftPoints, mLen, mSigma0, noteLevels, noteSlope, projLen, smearReach, restoreOuterPoints, saveOuterPoints, trueDisc, trueRing } from './motion';
+import { mfClear, mfExpected, mfInner, mfOuter, mfPaper, mfPoints, mfSetEllipses, mfWindows } from './motionfit';
+import { clearMotion, estimateMotion, mLen, mSigma0, noteLevels, noteSlope, projLen, smearReach, trueDisc, trueRing } from './motion';
 
 /** Set while searching tracked windows: the refinement then uses P_TRACK_RAYS rays. */
 let trackMode: bool = false;
+/** Rounds of the blurred-ring model's correction of the edge points under a directional blur (motionfit.ts). */
+const MODEL_ROUNDS = 3;
 
 /** Whether the next refinements are of tracked targets (P_TRACK_RAYS rays) or of the cold scan's candidates (P_RAYS). */
 /** When >= 0, the margin test's ink is what is darker than this (a darker retry's split, candidate.ts), not what is nearly as dark as the ring. */
@@ -88,6 +91,7 @@ function castRay(k: i32, cx: f64, cy: f64, oa: f64, ob: f64, oc: f64, os: f64, i
   ssf(S_EV, k, 0);
   ssf(S_ES, k, 0);
   if (!second) noteLevels(k, -1, -1);
+  else mfClear(k);
   const ro = rayEllipseCS(cx, cy, dx, dy, cx, cy, oa, ob, oc, os);
   const ri = rayEllipseCS(cx, cy, dx, dy, icx, icy, ia, ib, ic, is);
   if (ro <= 0 || ri <= 0 || ro - ri < 1.0) return;
@@ -124,15 +128,18 @@ function castRay(k: i32, cx: f64, cy: f64, oa: f64, ob: f64, oc: f64, os: f64, i
   if (paper >= 250 || disc >= 250 || ring <= 3) aClipped++;
   if (ring <= 3) aCrushed++;
   const hw = 2.0 + 0.1 * w;
+  if (second) mfWindows(k, Math.max(ri + 0.5 * w, ro - hw), ro + Math.min(hw, po), Math.max(ri * 0.3, ri - hw), Math.min(ri + hw, ri + 0.5 * w));
   // outer edge
   if (paper >= 0) {
     if (disc > paper) paper = Math.min(disc, paper + 0.25 * (paper - ring));
+    if (second) mfPaper(k, paper);
     if (paper - ring >= minC && profile(cx, cy, dx, dy, Math.max(ri + 0.5 * w, ro - hw), ro + Math.min(hw, po))) {
       if (profCross(0.5 * (ring + paper), true, ro)) {
         const r50 = crossR;
         ssf(S_EX, k, cx + dx * r50);
         ssf(S_EY, k, cy + dy * r50);
         ssf(S_EV, k, 1);
+        if (second) mfOuter(k, r50, 0.5 * (ring + paper));
         aOut++;
         if (doSig) aSigN = edgeWidth(ring, paper, true, r50, aSigN);
         if (!second) noteSlope(k, edgeSlope(cx, cy, dx, dy, r50));
@@ -144,6 +151,7 @@ function castRay(k: i32, cx: f64, cy: f64, oa: f64, ob: f64, oc: f64, os: f64, i
     if (profCross(0.5 * (ring + disc), false, ri)) {
       const r50 = crossR;
       ssf(S_ES, k, r50);
+      if (second) mfInner(k, r50, 0.5 * (ring + disc));
       aIn++;
       if (doSig) aSigN = edgeWidth(disc, ring, false, r50, aSigN);
       if (!second) noteSlope(k, -edgeSlope(cx, cy, dx, dy, r50));
@@ -264,7 +272,6 @@ function fitBoth(n: i32, nOut: i32, nIn: i32, lvN: i32, ringSum: f64, discSum: f
   takeOuterFit(n);
   const nInner = n / innerStride;
   if (nIn < (nInner >> 1)) return 22;
-  if (mLen > 0) saveOuterPoints(n);
   for (let k = 0; k < n; k++) {
     const r = sf(S_ES, k);
     ssf(S_EV, k, r > 0 ? 1.0 : 0.0);
@@ -273,15 +280,29 @@ function fitBoth(n: i32, nOut: i32, nIn: i32, lvN: i32, ringSum: f64, discSum: f
   }
   if (!fitEllipse(n, 0.3)) return 23;
   takeInnerFit(nInner);
-  // directional blur: move both edges' points by its curvature shift and fit again (motion.ts)
+  // directional blur: move both edges' points by what the blurred ring's model says the blur moved them, and fit
+  // again, a few rounds over (motionfit.ts)
   if (mLen > 0) {
-    motionShiftPoints(n, rI_cx, rI_cy, rI_a, rI_b, rI_ang);
-    if (!fitEllipse(n, 0.3)) return 23;
-    takeInnerFit(nInner);
-    restoreOuterPoints(n);
-    motionShiftPoints(n, rO_cx, rO_cy, rO_a, rO_b, rO_ang);
-    if (!fitEllipse(n, 0.3)) return 21;
-    takeOuterFit(n);
+    // (the inner edge's points along the motion lie where a disc as long as the blur would put them: its fit starts
+    // from the outer ellipse's shape at its own size and centre, where the model's disc level is the paper's white)
+    const sc = Math.sqrt((rI_a * rI_b) / (rO_a * rO_b));
+    rI_a = rO_a * sc;
+    rI_b = rO_b * sc;
+    rI_ang = rO_ang;
+    for (let it = 0; it < MODEL_ROUNDS; it++) {
+      mfSetEllipses(rO_cx, rO_cy, rO_a, rO_b, rO_ang, rI_cx, rI_cy, rI_a, rI_b, rI_ang);
+      mfPoints(n, cx, cy, true);
+      const expO = mfExpected;
+      if (!fitEllipse(n, 0.3)) return 21;
+      takeOuterFit(max(expO, n >> 1));
+      mfSetEllipses(rO_cx, rO_cy, rO_a, rO_b, rO_ang, rI_cx, rI_cy, rI_a, rI_b, rI_ang);
+      mfPoints(n, cx, cy, false);
+      const expI = mfExpected;
+      if (!fitEllipse(n, 0.3)) return 23;
+      // (inliers of the rays on which the model has a crossing within the profile: a blur longer than the disc leaves
+      // none along the motion; each ray's inner edge counts here, not every other one)
+      takeInnerFit(max(expI, n >> 1));
+    }
   }
   rawSim = innerRoundness(rO_a, rO_b, rO_ang, rI_a, rI_b, rI_ang);
   rawInnerRounder = rI_b * rO_a > rO_b * rI_a;
