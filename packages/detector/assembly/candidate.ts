@@ -329,8 +329,10 @@ export function acceptRefined(nR: f64, nD: f64, ringB: f64, discB: f64, thr: i32
   // projected concentric circles: mapped into the outer ellipse's unit-circle frame, the inner edge is
   // a circle (a bold "o" of constant stroke width is not); judged before the blur correction
   // (a directional blur changes the inner edge's roundness by up to its curvature shift over r_in, mLen^2 / (28 r_in^2),
-  // which refineRing's correction removes only to first order: motion.ts; and the fits' own noise, 3 x their RMS over r sqrt(inliers), as in the ratio test)
-  const simTol = (rClipped ? 0.1 : 0.015) + 0.25 / ri + (mLen * mLen) / (28 * ri * ri) + fitNoise;
+  // which refineRing's correction removes only to first order: motion.ts; and the fits' own noise: 1 - b/a is twice
+  // the amplitude of the edge's cos 2(theta) term over r, and that amplitude, fitted from the same points as the radius,
+  // scatters sqrt 2 times as much as the radius does, so 2 sqrt 2 x the ratio test's 3 x RMS over r sqrt(inliers))
+  const simTol = (rClipped ? 0.1 : 0.015) + 0.25 / ri + (mLen * mLen) / (28 * ri * ri) + 2 * Math.SQRT2 * fitNoise;
   if (1 - rawSim > simTol && (!rawInnerRounder || 1 - rawSim > simTol + BENT_PRINT_SIM || crowdedAroundRefined())) return rejectIf(countRej, 16);
   const sRatio = 1 - rerr / tolR;
   const sFit = Math.max(0.0, 1 - (rO_rms / (maxRms * ro + 0.15 + mo / ro + nz) + rI_rms / (maxRms * ri + 0.15 + mo / ri + nz)) * 0.5);
