@@ -76,21 +76,30 @@ let iCx: f64 = 0, iCy: f64 = 0, iA: f64 = 1, iB: f64 = 1, iC: f64 = 1, iS: f64 =
 /** Fraction of the blur segment centred at (x, y) inside the ellipse (centre ex, ey; semi-axes a, b; angle cos c, sin s). */
 @inline function segInside(x: f64, y: f64, ex: f64, ey: f64, a: f64, b: f64, c: f64, s: f64): f64 {
   const px = x - ex, py = y - ey;
-  const pu = (px * c + py * s) / a, pv = (-px * s + py * c) / b;
   const hl = 0.5 * mLen;
   const du = ((mDx * c + mDy * s) / a) * hl, dv = ((-mDx * s + mDy * c) / b) * hl;
-  // |p + t d|^2 = 1 for t in [-1, 1]
-  const qa = du * du + dv * dv, qb = pu * du + pv * dv, qc = pu * pu + pv * pv - 1;
+  return segFrac((px * c + py * s) / a, (-px * s + py * c) / b, du, dv, du * du + dv * dv);
+}
+
+/** Fraction of the segment p + t d, |t| <= 1, inside the unit circle, p = (pu, pv), d = (du, dv), qa = |d|^2. */
+@inline function segFrac(pu: f64, pv: f64, du: f64, dv: f64, qa: f64): f64 {
+  const qb = pu * du + pv * dv, qc = pu * pu + pv * pv - 1;
   const disc = qb * qb - qa * qc;
   if (disc <= 0) return 0;
   const sq = Math.sqrt(disc);
-  const t0 = Math.max(-1.0, (-qb - sq) / qa), t1 = Math.min(1.0, (-qb + sq) / qa);
-  return t1 > t0 ? 0.5 * (t1 - t0) : 0;
+  const t0 = Math.max(-qa, -qb - sq), t1 = Math.min(qa, -qb + sq);
+  return t1 > t0 ? (0.5 * (t1 - t0)) / qa : 0;
 }
 
-@inline function modelAt(x: f64, y: f64, paper: f64): f64 {
-  const fo = segInside(x, y, oCx, oCy, oA, oB, oC, oS);
-  const fi = fo > 0 ? segInside(x, y, iCx, iCy, iA, iB, iC, iS) : 0;
+// per ellipse: the blur's half-segment in its unit-circle frame (du, dv, |.|^2); per ray of modelCross: where the
+// ray starts in that frame and its step per px
+let oDu: f64 = 0, oDv: f64 = 0, oQa: f64 = 1, iDu: f64 = 0, iDv: f64 = 0, iQa: f64 = 1;
+let oU0: f64 = 0, oV0: f64 = 0, oUd: f64 = 0, oVd: f64 = 0, iU0: f64 = 0, iV0: f64 = 0, iUd: f64 = 0, iVd: f64 = 0;
+
+/** The model at radius r of the ray set up by modelCross. */
+@inline function modelAt(r: f64, paper: f64): f64 {
+  const fo = segFrac(oU0 + r * oUd, oV0 + r * oVd, oDu, oDv, oQa);
+  const fi = fo > 0 ? segFrac(iU0 + r * iUd, iV0 + r * iVd, iDu, iDv, iQa) : 0;
   return paper + (mK - paper) * fo + (mD - mK) * fi;
 }
 
@@ -168,10 +177,14 @@ function modelCross(ox: f64, oy: f64, dx: f64, dy: f64, paper: f64, level: f64, 
   const r0 = Math.max(0.0, rGuess - span) - <f64>nk * MSTEP;
   let m = <i32>((2 * span) / MSTEP) + 1 + 2 * nk;
   if (m > 256) m = 256;
-  for (let j = 0; j < m; j++) {
-    const r = r0 + <f64>j * MSTEP;
-    st(MP, j, modelAt(ox + dx * r, oy + dy * r, paper));
-  }
+  // the ray in each ellipse's unit-circle frame
+  let px = ox - oCx, py = oy - oCy;
+  oU0 = (px * oC + py * oS) / oA; oV0 = (-px * oS + py * oC) / oB;
+  oUd = (dx * oC + dy * oS) / oA; oVd = (-dx * oS + dy * oC) / oB;
+  px = ox - iCx; py = oy - iCy;
+  iU0 = (px * iC + py * iS) / iA; iV0 = (-px * iS + py * iC) / iB;
+  iUd = (dx * iC + dy * iS) / iA; iVd = (-dx * iS + dy * iC) / iB;
+  for (let j = 0; j < m; j++) st(MP, j, modelAt(r0 + <f64>j * MSTEP, paper));
   let best: f64 = -1, bestD: f64 = 1e30;
   let fp: f64 = 0;
   for (let j = nk; j < m - nk; j++) {
@@ -196,6 +209,9 @@ function modelCross(ox: f64, oy: f64, dx: f64, dy: f64, paper: f64, level: f64, 
 export function mfSetEllipses(ocx: f64, ocy: f64, oa: f64, ob: f64, oang: f64, icx: f64, icy: f64, ia: f64, ib: f64, iang: f64): void {
   oCx = ocx; oCy = ocy; oA = oa; oB = ob; oC = Math.cos(oang); oS = Math.sin(oang);
   iCx = icx; iCy = icy; iA = ia; iB = ib; iC = Math.cos(iang); iS = Math.sin(iang);
+  const hl = 0.5 * mLen;
+  oDu = ((mDx * oC + mDy * oS) / oA) * hl; oDv = ((-mDx * oS + mDy * oC) / oB) * hl; oQa = oDu * oDu + oDv * oDv;
+  iDu = ((mDx * iC + mDy * iS) / iA) * hl; iDv = ((-mDx * iS + mDy * iC) / iB) * hl; iQa = iDu * iDu + iDv * iDv;
 }
 
 /**

@@ -12,7 +12,7 @@ import { clearMotion, estimateMotion, mLen, mSigma0, noteLevels, noteSlope, proj
 
 /** Set while searching tracked windows: the refinement then uses P_TRACK_RAYS rays. */
 let trackMode: bool = false;
-/** Rounds of the blurred-ring model's correction of the edge points under a directional blur (motionfit.ts). */
+/** Most rounds of the blurred-ring model's correction of the edge points under a directional blur (motionfit.ts). */
 const MODEL_ROUNDS = 3;
 
 /** Whether the next refinements are of tracked targets (P_TRACK_RAYS rays) or of the cold scan's candidates (P_RAYS). */
@@ -290,6 +290,7 @@ function fitBoth(n: i32, nOut: i32, nIn: i32, lvN: i32, ringSum: f64, discSum: f
     rI_b = rO_b * sc;
     rI_ang = rO_ang;
     for (let it = 0; it < MODEL_ROUNDS; it++) {
+      const pa = rI_a, pb = rI_b, pcx = rI_cx, pcy = rI_cy;
       mfSetEllipses(rO_cx, rO_cy, rO_a, rO_b, rO_ang, rI_cx, rI_cy, rI_a, rI_b, rI_ang);
       mfPoints(n, cx, cy, true);
       const expO = mfExpected;
@@ -302,6 +303,8 @@ function fitBoth(n: i32, nOut: i32, nIn: i32, lvN: i32, ringSum: f64, discSum: f
       // (inliers of the rays on which the model has a crossing within the profile: a blur longer than the disc leaves
       // none along the motion; each ray's inner edge counts here, not every other one)
       takeInnerFit(max(expI, n >> 1));
+      // (converged: the inner ellipse, the slower of the two, moved under 0.02 px in its last round)
+      if (it > 0 && Math.max(Math.max(Math.abs(rI_a - pa), Math.abs(rI_b - pb)), Math.max(Math.abs(rI_cx - pcx), Math.abs(rI_cy - pcy))) < 0.02) break;
     }
   }
   rawSim = innerRoundness(rO_a, rO_b, rO_ang, rI_a, rI_b, rI_ang);
