@@ -34,7 +34,7 @@ export interface JointRegistrationOptions {
   maxViewsPerSlot?: number;
   /** Crossings solved per overlap, the newest (default 80): a solve runs in the hub's tick, so its cost is bounded however long the collection ran. */
   maxSegmentsPerOverlap?: number;
-  /** Jitter of the phones' reported frame times, ms (1 σ, default 5): it moves a view along the track only. Where the fit starts: the solve reads the jitter (and how good the views' stated variances are) from its own residuals. */
+  /** Jitter of the phones' reported frame times, ms (1 σ, default 2): it moves a view along the track only. The least the fit assumes: it reads more from its own residuals when they show it (and how good the views' stated variances are). */
   timeJitterMs?: number;
   /** Marker acceleration within a segment, m/s² (1 σ, default 0.01: a robot at cruise). */
   accelSigmaMps2?: number;
