@@ -227,6 +227,9 @@ export class RegistrationSession {
 
   /** Poses to store (world frame), lags (joint result only) and the final message; throws RegistrationNotReadyError naming what is missing. */
   accept(): { poses: Record<string, Pose3>; lags: Record<string, CameraLag>; message: RegistrationMessage } {
+    // what is stored is decided on every view collected, not on the worker's last result (views may have come since
+    // that showed the fit wrong): the one solve the hub waits for, on the user's click
+    this.joint.progress();
     const d = this.decision();
     if (d.kind === 'none') throw new RegistrationNotReadyError(`registration not ready: ${d.why}`.slice(0, 1900));
     if (d.kind === 'wand') return { poses: this.registration.poses(d.r, this.worldFromGrid), lags: {}, message: this.message('accepted') };
