@@ -73,12 +73,13 @@ export function darkSplit(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32, cap: i32
   let tc = -1, bmin = 255;
   for (let by = y0 >> 4; by <= y1 >> 4; by++)
     for (let bx = x0 >> 4; bx <= x1 >> 4; bx++) {
+      // (without a branch: whether a floor's block qualifies is as random as its texture)
       const b = by * BW + bx;
       const bm = blockMin(b);
-      if (bm > coreMax) continue;
-      bmin = min(bmin, bm);
       const e = <i32>load<u8>(bp(2, b));
-      tc = max(tc, e != 0 ? min(e, cap) : thr);
+      const ok = bm <= coreMax;
+      bmin = select(min(bmin, bm), bmin, ok);
+      tc = select(max(tc, select(min(e, cap), thr, e != 0)), tc, ok);
     }
   if (tc < 2 * gap) return -1;
   // (what the core merged with is about as light as the segment, or lighter: on the threshold, the test at the end
@@ -89,7 +90,6 @@ export function darkSplit(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32, cap: i32
   memory.fill(hist, 0, <usize>thr << 2);
   const full = W & ~15;
   const tv = i8x16.splat(<i8>thr), lv = i8x16.splat(<i8>label);
-  let n = 0, sum = 0, lo = 255;
   for (let y = (y0 + 7) & ~7; y <= y1; y += 8) {
     const row = y * W;
     const bRow = (y >> 4) * BW;
@@ -104,15 +104,20 @@ export function darkSplit(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32, cap: i32
       }
       m &= (c0 < x0 ? ~((1 << (x0 - c0)) - 1) : -1) & (x1 - c0 < 15 ? (1 << (x1 - c0 + 1)) - 1 : 0xffff) & 0x5555;
       while (m != 0) {
-        const v = pix(row + c0 + ctz(m));
+        const p = hist + (<usize>pix(row + c0 + ctz(m)) << 2);
         m &= m - 1;
-        const p = hist + (<usize>v << 2);
         store<i32>(p, load<i32>(p) + 1);
-        n++;
-        sum += v;
-        if (v < lo) lo = v;
       }
     }
+  }
+  // the samples' count, sum and darkest level, from the histogram
+  let n = 0, sum = 0, lo = 255;
+  for (let v = thr - 1; v >= 0; v--) {
+    const k = load<i32>(hist + (<usize>v << 2));
+    if (k == 0) continue;
+    n += k;
+    sum += k * v;
+    lo = v;
   }
   if (n < 8 || <f64>sum / <f64>n - <f64>lo < <f64>(gap >> 1)) return -1;
   // cumulative counts (in place), sums and squares of levels from lo
@@ -232,6 +237,19 @@ export function holeSeeds(y: i32, x0: i32, y0: i32, x1: i32, y1: i32, t: i32, la
       }
     }
     lm &= inBox & ~cm;
+    // No light pixel and no light run under way that can pair (lightOk, pending: both false): the chunk's core runs
+    // seed nothing, and only move the last core run (its start and end) and the class, read off the mask directly.
+    if (lm == 0 && !lightOk && !pending) {
+      if (cls == 1) lightEnd = c0 - 1;
+      const starts = cm & ~((cm << 1) | prevC);
+      const ends = (cm & ~(cm >> 1) & 0x7fff) | (prevC & ~cm & 1 ? 0x10000 : 0);
+      if (ends != 0) coreEnd = (ends & 0x7fff) != 0 ? c0 + 31 - <i32>clz(ends & 0x7fff) : c0 - 1;
+      if (starts != 0) coreStart = c0 + 31 - <i32>clz(starts);
+      cls = (cm >> 15) & 1 ? 2 : 0;
+      prevC = (cm >> 15) & 1;
+      prevL = 0;
+      continue;
+    }
     // class changes within the chunk (against the last pixel of the one before)
     let ev = ((cm ^ ((cm << 1) | prevC)) | (lm ^ ((lm << 1) | prevL))) & 0xffff;
     prevC = (cm >> 15) & 1;
