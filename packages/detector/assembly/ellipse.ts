@@ -1,7 +1,7 @@
 // Ellipses: from pixel moments, and fitted to edge points (a conic with A + C = 1, Sampson reweighting, robust
 // rejection of outliers by the residuals' median); the roundness of one ellipse seen through another.
 
-import { S_ED, S_EV, S_EX, S_EY, S_RES, S_TMP, sf, ssf } from './memory';
+import { S_ED, S_EV, S_EX, S_EY, S_RES, S_TMP, scrP, sf, ssf } from './memory';
 
 // momentsEllipse's output
 export let mCx: f64 = 0;
@@ -90,30 +90,55 @@ function solveSym5(a00: f64, a01: f64, a02: f64, a03: f64, a04: f64, a11: f64, a
   return true;
 }
 
-/** k-th smallest of the first n values at S_TMP (quickselect; reorders them). */
+/**
+ * k-th smallest of the first n values at S_TMP (quickselect; reorders them). Each pass parts the range about its middle
+ * value into the values below it, equal to it and above it without a branch on the data (a swap a value and a compare
+ * moved into the count: the values of rays and residuals are as random as the order the branches would guess);
+ * ranges of 12 or fewer (or a NaN's) are sorted by insertion.
+ */
 export function selectTmp(n: i32, k: i32): f64 {
+  const a = scrP + <usize>S_TMP;
   let lo = 0;
   let hi = n - 1;
-  while (lo < hi) {
-    const pv = sf(S_TMP, (lo + hi) >> 1);
-    let i = lo;
-    let j = hi;
-    while (i <= j) {
-      while (sf(S_TMP, i) < pv) i++;
-      while (sf(S_TMP, j) > pv) j--;
-      if (i <= j) {
-        const t = sf(S_TMP, i);
-        ssf(S_TMP, i, sf(S_TMP, j));
-        ssf(S_TMP, j, t);
-        i++;
-        j--;
-      }
+  while (hi - lo >= 12) {
+    const pv = load<f64>(a + (<usize>((lo + hi) >> 1) << 3));
+    // (a NaN parts nothing: the insertion sort takes the range)
+    if (pv != pv) break;
+    // [lo, s): below pv
+    let s = lo;
+    for (let i = lo; i <= hi; i++) {
+      const pi = a + (<usize>i << 3), ps = a + (<usize>s << 3);
+      const v = load<f64>(pi);
+      store<f64>(pi, load<f64>(ps));
+      store<f64>(ps, v);
+      s += <i32>(v < pv);
     }
-    if (k <= j) hi = j;
-    else if (k >= i) lo = i;
-    else break;
+    if (k < s) {
+      hi = s - 1;
+      continue;
+    }
+    // [s, e): equal to pv (none is below it now)
+    let e = s;
+    for (let i = s; i <= hi; i++) {
+      const pi = a + (<usize>i << 3), pe = a + (<usize>e << 3);
+      const v = load<f64>(pi);
+      store<f64>(pi, load<f64>(pe));
+      store<f64>(pe, v);
+      e += <i32>(v <= pv);
+    }
+    if (k < e) return pv;
+    lo = e;
   }
-  return sf(S_TMP, k);
+  for (let i = lo + 1; i <= hi; i++) {
+    const v = load<f64>(a + (<usize>i << 3));
+    let j = i - 1;
+    while (j >= lo && load<f64>(a + (<usize>j << 3)) > v) {
+      store<f64>(a + (<usize>(j + 1) << 3), load<f64>(a + (<usize>j << 3)));
+      j--;
+    }
+    store<f64>(a + (<usize>(j + 1) << 3), v);
+  }
+  return load<f64>(a + (<usize>k << 3));
 }
 
 /** Median (upper median for even n) of the first n values at S_TMP. */
