@@ -57,8 +57,8 @@ describe("registration from the robot's passes, a late phone corrected", () => {
 
 describe('guard rails', () => {
   /** Feeds a JointRegistration with a SimWorld's frames for `seconds` (every camera running). */
-  function feed(world: SimWorld, seconds: number, rewrite?: (slot: string, m: Detections) => Detections) {
-    const reg = new JointRegistration({ grid: world.grid() });
+  function feed(world: SimWorld, seconds: number, rewrite?: (slot: string, m: Detections) => Detections, estimateNoise = false) {
+    const reg = new JointRegistration({ grid: world.grid(), estimateNoise });
     for (let f = 0; f < seconds * world.fps; f++)
       for (const m of world.step())
         if (m.message.type === 'detections') {
@@ -150,13 +150,32 @@ describe('guard rails', () => {
       targets: [{ path: back(0.8) }],
       placementErrors: { seed: 4, maxYawDeg: 1, maxPositionM: 0.03 },
     });
-    let k = 0;
-    const r = feed(world, 25, (slot, m) => (slot === 'r0c1' ? { ...m, captureTimeMs: m.captureTimeMs + ((k++ * 7919) % 121) - 60 } : m));
+    const jitter = () => {
+      let k = 0;
+      return (slot: string, m: Detections) => (slot === 'r0c1' ? { ...m, captureTimeMs: m.captureTimeMs + ((k++ * 7919) % 121) - 60 } : m);
+    };
+    // jittered views do not lie on a constant-velocity track (those windows are dropped) and what is left fits badly:
+    // scaled by its χ²/dof, the predicted uncertainty stays far above what is needed
+    const r = feed(world, 25, jitter());
     expect(r.ready).toBe(false);
-    // jittered views do not lie on a constant-velocity track (those windows are dropped); in what is left the fit reads
-    // the jitter from its residuals, so the predicted uncertainty stays above what is needed, and the residual says why
-    expect(r.timeJitterMs).toBeGreaterThan(10);
     expect(r.refusals[0]).toMatch(/^not ready: r0c1 .*known to ±/);
-    expect(r.refusals.join(' ')).toMatch(/the cameras still disagree by [\d.]+ mm RMS/);
+    // with the noise read from the residuals (estimateNoise), the fit reads the jitter itself, and the residual says why
+    const n = feed(
+      new SimWorld({
+        rows: 1,
+        cols: 2,
+        spacingM: [2.3, 1.6],
+        seed: 3,
+        noiseModel: 'geometry',
+        targets: [{ path: back(0.8) }],
+        placementErrors: { seed: 4, maxYawDeg: 1, maxPositionM: 0.03 },
+      }),
+      25,
+      jitter(),
+      true,
+    );
+    expect(n.ready).toBe(false);
+    expect(n.timeJitterMs).toBeGreaterThan(10);
+    expect(n.refusals.join(' ')).toMatch(/the cameras still disagree by [\d.]+ mm RMS/);
   });
 });

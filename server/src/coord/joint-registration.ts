@@ -68,7 +68,8 @@ export class JointRegistration {
       maxViewsPerSlot: num('maxViewsPerSlot', 30_000, 100, 1e7),
       maxSegmentsPerOverlap: num('maxSegmentsPerOverlap', 80, 4, 10_000),
       accelSigmaMps2: num('accelSigmaMps2', 0.01, 0.001, 100),
-      timeJitterMs: num('timeJitterMs', 2, 0, 1000),
+      timeJitterMs: num('timeJitterMs', 5, 0, 1000),
+      estimateNoise: options.estimateNoise ?? false,
     };
     this.start = this.slotIds.map((id) => {
       const s = slots.get(id)!,
@@ -210,7 +211,7 @@ export class JointRegistration {
       priorYaw: 3 * DEG,
       priorPos: 0.1,
       priorLag: 0.5,
-      estimateNoise: true,
+      estimateNoise: o.estimateNoise,
       outlierK: 4,
       minRejectM: 0.002,
     };

@@ -34,8 +34,14 @@ export interface JointRegistrationOptions {
   maxViewsPerSlot?: number;
   /** Crossings solved per overlap, the newest (default 80): a solve runs in the hub's tick, so its cost is bounded however long the collection ran. */
   maxSegmentsPerOverlap?: number;
-  /** Jitter of the phones' reported frame times, ms (1 σ, default 2): it moves a view along the track only. The least the fit assumes: it reads more from its own residuals when they show it (and how good the views' stated variances are). */
+  /** Jitter of the phones' reported frame times, ms (1 σ, default 5): it moves a view along the track only. */
   timeJitterMs?: number;
+  /**
+   * Read the noise from the fit's residuals (joint-noise.ts: the views' variance factor across the track, the jitter
+   * along it, never below timeJitterMs) instead of scaling the stated model by χ²/dof (default false: in the browser
+   * rig it accepted fits 9–21 mm off where the stated model refused them).
+   */
+  estimateNoise?: boolean;
   /** Marker acceleration within a segment, m/s² (1 σ, default 0.01: a robot at cruise). */
   accelSigmaMps2?: number;
 }
