@@ -31,6 +31,33 @@ const blur = (lengthPx: number, angleDeg: number) => ({
 });
 
 let det: Detector;
+
+/** A ring of radius r px under a `len` px motion blur at 0°, 50° and 110°: found once, centre within 0.3 px, ratio within 10 %. */
+function expectFoundUnderBlur(r: number, len: number): void {
+  for (const angle of [0, 50, 110]) {
+    const frame = renderPhoto({
+      camera: cam,
+      objects: [placed(r)],
+      background: 150,
+      supersample: 3,
+      noiseSigma: 1,
+      seed: r * 100 + angle,
+      lineBlur: blur(len, angle),
+    });
+    det.reset();
+    const res = det.detect(frame.luma, frame.width, frame.height);
+    const tr = frame.truth[0];
+    const why = `r ${r} blur ${len} at ${angle}°: ${res.targets.length} targets, rejections ${JSON.stringify(res.stats.rejections)}`;
+    expect(res.targets.length, why).toBe(1);
+    const t = res.targets[0];
+    const c = ellipseToPose(cam, t.outer, OUTER, { inner: t.inner, innerDiameterM: INNER }).centrePx;
+    const err = Math.hypot(c[0] - tr.centrePx[0], c[1] - tr.centrePx[1]);
+    const ratio = Math.sqrt((t.inner.a * t.inner.b) / (t.outer.a * t.outer.b)) / (INNER / OUTER);
+    expect(err, why).toBeLessThan(0.3);
+    expect(Math.abs(ratio - 1), why).toBeLessThan(0.1);
+  }
+}
+
 beforeAll(async () => {
   det = await createDetector(readFileSync(detectorWasmUrl), { outerDiameterM: OUTER, innerDiameterM: INNER, track: false });
 });
@@ -44,28 +71,7 @@ describe('motion blur as long as the ring is wide, on 10–20 px rings', () => {
   ];
   for (const [r, len] of cases)
     test(`radius ${r} px, blur ${len} px at 0°, 50° and 110°: found, centre within 0.3 px, diameter ratio within 10 %`, () => {
-      for (const angle of [0, 50, 110]) {
-        const frame = renderPhoto({
-          camera: cam,
-          objects: [placed(r)],
-          background: 150,
-          supersample: 3,
-          noiseSigma: 1,
-          seed: r * 100 + angle,
-          lineBlur: blur(len, angle),
-        });
-        det.reset();
-        const res = det.detect(frame.luma, frame.width, frame.height);
-        const tr = frame.truth[0];
-        const why = `r ${r} blur ${len} at ${angle}°: ${res.targets.length} targets, rejections ${JSON.stringify(res.stats.rejections)}`;
-        expect(res.targets.length, why).toBe(1);
-        const t = res.targets[0];
-        const c = ellipseToPose(cam, t.outer, OUTER, { inner: t.inner, innerDiameterM: INNER }).centrePx;
-        const err = Math.hypot(c[0] - tr.centrePx[0], c[1] - tr.centrePx[1]);
-        const ratio = Math.sqrt((t.inner.a * t.inner.b) / (t.outer.a * t.outer.b)) / (INNER / OUTER);
-        expect(err, why).toBeLessThan(0.3);
-        expect(Math.abs(ratio - 1), why).toBeLessThan(0.1);
-      }
+      expectFoundUnderBlur(r, len);
     });
 });
 
@@ -79,29 +85,7 @@ describe('motion blur longer than the white disc is wide (2 r_in = 7.4 px and 9 
   ];
   for (const [r, len] of cases)
     test(`radius ${r} px, blur ${len} px at 0°, 50° and 110°: found, centre within 0.3 px, diameter ratio within 10 %`, () => {
-      for (const angle of [0, 50, 110]) {
-        const frame = renderPhoto({
-          camera: cam,
-          objects: [placed(r)],
-          background: 150,
-          supersample: 3,
-          noiseSigma: 1,
-          seed: r * 100 + angle,
-          lineBlur: blur(len, angle),
-        });
-        det.reset();
-        const res = det.detect(frame.luma, frame.width, frame.height);
-        const tr = frame.truth[0];
-        const why = `r ${r} blur ${len} at ${angle}°: ${res.targets.length} targets, rejections ${JSON.stringify(res.stats.rejections)}`;
-        expect(res.targets.length, why).toBe(1);
-        const t = res.targets[0];
-        const c = ellipseToPose(cam, t.outer, OUTER, { inner: t.inner, innerDiameterM: INNER }).centrePx;
-        const err = Math.hypot(c[0] - tr.centrePx[0], c[1] - tr.centrePx[1]);
-        const ratio = Math.sqrt((t.inner.a * t.inner.b) / (t.outer.a * t.outer.b)) / (INNER / OUTER);
-        console.log(`${why}: centre error ${err.toFixed(3)} px, ratio ${ratio.toFixed(3)}`);
-        expect(err, why).toBeLessThan(0.3);
-        expect(Math.abs(ratio - 1), why).toBeLessThan(0.1);
-      }
+      expectFoundUnderBlur(r, len);
     });
 });
 

@@ -141,26 +141,7 @@ describe('guard rails', () => {
   });
 
   it('is never ready from views the model does not explain (a camera whose frame times jitter by ±60 ms)', () => {
-    const world = new SimWorld({
-      rows: 1,
-      cols: 2,
-      spacingM: [2.3, 1.6],
-      seed: 3,
-      noiseModel: 'geometry',
-      targets: [{ path: back(0.8) }],
-      placementErrors: { seed: 4, maxYawDeg: 1, maxPositionM: 0.03 },
-    });
-    const jitter = () => {
-      let k = 0;
-      return (slot: string, m: Detections) => (slot === 'r0c1' ? { ...m, captureTimeMs: m.captureTimeMs + ((k++ * 7919) % 121) - 60 } : m);
-    };
-    // jittered views do not lie on a constant-velocity track (those windows are dropped) and what is left fits badly:
-    // scaled by its χ²/dof, the predicted uncertainty stays far above what is needed
-    const r = feed(world, 25, jitter());
-    expect(r.ready).toBe(false);
-    expect(r.refusals[0]).toMatch(/^not ready: r0c1 .*known to ±/);
-    // with the noise read from the residuals (estimateNoise), the fit reads the jitter itself, and the residual says why
-    const n = feed(
+    const world = () =>
       new SimWorld({
         rows: 1,
         cols: 2,
@@ -169,11 +150,18 @@ describe('guard rails', () => {
         noiseModel: 'geometry',
         targets: [{ path: back(0.8) }],
         placementErrors: { seed: 4, maxYawDeg: 1, maxPositionM: 0.03 },
-      }),
-      25,
-      jitter(),
-      true,
-    );
+      });
+    const jitter = () => {
+      let k = 0;
+      return (slot: string, m: Detections) => (slot === 'r0c1' ? { ...m, captureTimeMs: m.captureTimeMs + ((k++ * 7919) % 121) - 60 } : m);
+    };
+    // jittered views do not lie on a constant-velocity track (those windows are dropped) and what is left fits badly:
+    // scaled by its χ²/dof, the predicted uncertainty stays far above what is needed
+    const r = feed(world(), 25, jitter());
+    expect(r.ready).toBe(false);
+    expect(r.refusals[0]).toMatch(/^not ready: r0c1 .*known to ±/);
+    // with the noise read from the residuals (estimateNoise), the fit reads the jitter itself, and the residual says why
+    const n = feed(world(), 25, jitter(), true);
     expect(n.ready).toBe(false);
     expect(n.timeJitterMs).toBeGreaterThan(10);
     expect(n.refusals.join(' ')).toMatch(/the cameras still disagree by [\d.]+ mm RMS/);

@@ -3,7 +3,8 @@ import { describe, expect, it } from 'vitest';
 import type { Detections } from '@roundel/protocol';
 import { SimWorld } from '../sim/index.ts';
 import { JointRegistration } from './joint-registration.ts';
-import { headingNoise, wrapAngle } from './joint-yaw.ts';
+import { headingNoise } from './joint-yaw.ts';
+import { wrap } from './floor-pose.ts';
 import { trueFloorPose } from './registration-harness.ts';
 import type { View } from './joint-segments.ts';
 
@@ -31,7 +32,7 @@ function stillInOverlap(o: { id?: number; seconds: number; rewrite?: (slot: stri
   const r = reg.progress();
   const c = r.cameras.find((x) => x.slot === 'r0c1')!;
   const t = trueFloorPose(world, 'r0c1');
-  return { r, c, yawErrDeg: wrapAngle(c.pose.theta - t.theta) / DEG, posErrM: Math.hypot(c.pose.tx - t.tx, c.pose.ty - t.ty) };
+  return { r, c, yawErrDeg: wrap(c.pose.theta - t.theta) / DEG, posErrM: Math.hypot(c.pose.tx - t.tx, c.pose.ty - t.ty) };
 }
 
 describe("coded markers' headings tie the cameras' yaws", () => {
@@ -71,7 +72,7 @@ describe("coded markers' headings tie the cameras' yaws", () => {
     const views: View[] = [];
     // a marker turning at 20°/s, read every 33 ms with 0.8° noise, and across the ±π wrap
     for (let i = 0; i < 300; i++)
-      views.push({ tMs: i * 33, q: [0, 0], varM2: 1e-6, track: 'm1', yaw: wrapAngle(3 + 20 * DEG * i * 0.033 + 0.8 * DEG * gauss()) });
+      views.push({ tMs: i * 33, q: [0, 0], varM2: 1e-6, track: 'm1', yaw: wrap(3 + 20 * DEG * i * 0.033 + 0.8 * DEG * gauss()) });
     expect(headingNoise(views) / DEG).toBeGreaterThan(0.8 * 0.8);
     expect(headingNoise(views) / DEG).toBeLessThan(0.8 * 1.25);
     // too few reads: the default, not a guess from three

@@ -4,6 +4,7 @@
 // position views of a short overlap (or a still marker) leave loose. Pure: times are hub-clock ms.
 import type { CamParams, YawTie } from './joint-model.ts';
 import type { View } from './joint-segments.ts';
+import { wrap } from './floor-pose.ts';
 
 /** A view of the other camera bridges this camera's view when their world times are at most this far apart, ms. */
 const MAX_TIE_DT_MS = 70;
@@ -16,8 +17,6 @@ const MIN_YAW_STD = (0.05 * Math.PI) / 180;
 const SHARED_YAW_STD = (0.02 * Math.PI) / 180;
 /** Without enough of a camera's own reads to tell its noise, rad. */
 const DEFAULT_YAW_STD = (0.5 * Math.PI) / 180;
-
-export const wrapAngle = (a: number): number => a - 2 * Math.PI * Math.round(a / (2 * Math.PI));
 
 /**
  * 1-σ noise of one camera's heading reads, rad: from the second differences of consecutive reads of one marker (a
@@ -39,7 +38,7 @@ export function headingNoise(views: readonly View[]): number {
         c = l[i + 1];
       if (c.tMs - a.tMs > 200) continue;
       const w = (b.tMs - a.tMs) / (c.tMs - a.tMs || 1);
-      d2.push(Math.abs(wrapAngle(b.yaw! - a.yaw! - w * wrapAngle(c.yaw! - a.yaw!))));
+      d2.push(Math.abs(wrap(b.yaw! - a.yaw! - w * wrap(c.yaw! - a.yaw!))));
     }
   if (d2.length < 20) return DEFAULT_YAW_STD;
   d2.sort((x, y) => x - y);
@@ -61,7 +60,7 @@ function headingAt(list: readonly View[], times: readonly number[], t: number): 
   const near = (k: number) => k >= 0 && Math.abs(times[k] - t) <= MAX_TIE_DT_MS;
   if (near(before) && near(after) && times[after] > times[before]) {
     const w = (t - times[before]) / (times[after] - times[before]);
-    const d = wrapAngle(list[after].yaw! - list[before].yaw!);
+    const d = wrap(list[after].yaw! - list[before].yaw!);
     return { yaw: list[before].yaw! + w * d, rate: (d / (times[after] - times[before])) * 1000 };
   }
   const k =
@@ -116,7 +115,7 @@ export function buildYawTies(input: YawTieInput, params: CamParams[]): YawTie[] 
         ties.push({
           a: ia,
           b: ib,
-          d: wrapAngle(h.yaw - vb.yaw!),
+          d: wrap(h.yaw - vb.yaw!),
           varRad2: input.noise[ia] ** 2 + input.noise[ib] ** 2 + 2 * turn * turn,
           inlier: true,
         });
@@ -134,7 +133,7 @@ const MIN_REJECT_YAW = (0.1 * Math.PI) / 180;
 
 /** θ_b − θ_a − d under the params, wrapped to ±π, rad. */
 export function tieResidualOf(t: YawTie, params: CamParams[]): number {
-  return wrapAngle(params[t.b].theta - params[t.a].theta - t.d);
+  return wrap(params[t.b].theta - params[t.a].theta - t.d);
 }
 
 /** The ties' own variance factor from their residuals (their reads' noise as the cameras estimated it): 1 with under 30. */

@@ -189,9 +189,9 @@ export class SimWorld {
     };
   }
 
-  private gauss(): number {
-    const u = 1 - this.rand(),
-      v = this.rand();
+  private gauss(rand: () => number = this.rand): number {
+    const u = 1 - rand(),
+      v = rand();
     return Math.sqrt(-2 * Math.log(u)) * Math.cos(2 * Math.PI * v);
   }
 
@@ -255,10 +255,8 @@ export class SimWorld {
       sn = Math.sin(cam.yawRad);
     const dx = Math.cos(h),
       dy = Math.sin(h);
-    const u1 = 1 - this.yawRand(),
-      u2 = this.yawRand();
     const noise = ((this.opts.yawNoiseDeg ?? 0.5) * Math.PI) / 180;
-    t.yaw = Math.atan2(sn * dx - c * dy, c * dx + sn * dy) + noise * Math.sqrt(-2 * Math.log(u1)) * Math.cos(2 * Math.PI * u2);
+    t.yaw = Math.atan2(sn * dx - c * dy, c * dx + sn * dy) + noise * this.gauss(this.yawRand);
     return t;
   }
 
