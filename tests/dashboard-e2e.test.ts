@@ -559,7 +559,11 @@ describe('dashboard against the real hub and simulated cameras', () => {
       throw new Error(`${e.message}: the panel says "${await page.textContent(row)}"`);
     });
     const info = (await call<ReturnType<Hooks['cameras']>>(page, 'h.cameras()')).find((c) => c.deviceId === 'qr-check')!;
-    expect(Math.abs(info.clock!.offsetMs + OFFSET_MS)).toBeLessThan(5);
+    // a ping exchange knows the offset to half its round trip: on a busy machine the best one can take 10 ms
+    const bound = Math.max(5, (info.clock!.rttMs ?? 0) / 2 + 1);
+    expect(Math.abs(info.clock!.offsetMs + OFFSET_MS), `offset ${info.clock!.offsetMs} ms, best RTT ${info.clock!.rttMs} ms`).toBeLessThan(
+      bound,
+    );
     console.log(`qr-check clock at the hub: ${JSON.stringify(info.clock)}; panel says "${await page.textContent(`${row} .clock`)}"`);
     // a second phone scans r1c1's code: the hub refuses it and the dashboard says which phone to move
     const intruder = new WebSocket(hub.wsUrl, { rejectUnauthorized: false });
