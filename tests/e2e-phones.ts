@@ -8,6 +8,7 @@ import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium, type BrowserContext, type Page } from 'playwright-core';
 import { FRAME_STAMP } from '@roundel/scene';
+import { CaptureClock } from '../apps/camera/src/worker/capture-clock.ts';
 import { CHROMIUM_ARGS } from './browser-helpers.ts';
 
 export const root = fileURLToPath(new URL('..', import.meta.url));
@@ -60,7 +61,7 @@ function stampReaderScript(): string {
   const cells = FRAME_STAMP.bits,
     row = FRAME_STAMP.sampleRow;
   return `(() => {
-  const w = window; w.__stamps = []; w.__stampErrors = []; w.__gum = 0;
+  const w = window; w.__stamps = []; w.__presented = []; w.__stampErrors = []; w.__gum = 0;
   const md = navigator.mediaDevices; if (!md || !md.getUserMedia) return;
   const orig = md.getUserMedia.bind(md);
   const check = (i) => ((i & 0xff) ^ ((i >> 8) & 0xff) ^ 0xa5) & 0xff;
@@ -73,6 +74,15 @@ function stampReaderScript(): string {
     const stop = track.stop.bind(track);
     track.stop = () => { clone.stop(); stop(); };
     const reader = new w.MediaStreamTrackProcessor({ track: clone, maxBufferSize: 8 }).readable.getReader();
+    // the clone's presented frames (mediaTime, captureTime): the exact capture clock (capture-clock.ts)
+    const v = document.createElement('video'); v.muted = true; v.playsInline = true; v.srcObject = new MediaStream([clone]);
+    v.style.cssText = 'position:fixed;left:0;top:0;width:2px;height:2px;opacity:0.01;pointer-events:none';
+    (document.body || document.documentElement).appendChild(v);
+    v.play().catch(() => {});
+    if (v.requestVideoFrameCallback) {
+      const cb = (now, m) => { if (m.captureTime !== undefined) w.__presented.push([m.mediaTime, performance.timeOrigin + m.captureTime, gen]); v.requestVideoFrameCallback(cb); };
+      v.requestVideoFrameCallback(cb);
+    }
     (async () => {
       let buf = new Uint8Array(0);
       for (;;) {
@@ -107,10 +117,10 @@ export interface PhoneFrame {
 
 export class Phone {
   /** Frames seen by the stamp reader, oldest first, with their capture time on the epoch clock. */
-  frames: PhoneFrame[] = [];
-  private offsetMs = Infinity;
-  private origin = 0;
+  frames: (PhoneFrame & { ts: number })[] = [];
+  private clocks = new Map<number, CaptureClock>();
   private pulled = 0;
+  private pulledPresented = 0;
   stampErrors: string[] = [];
   constructor(
     readonly slot: string,
@@ -119,23 +129,37 @@ export class Phone {
     readonly profileDir: string,
   ) {}
 
-  /** Pulls new stamps from the page; VideoFrame timestamps (capture clock) are mapped to the epoch by their smallest arrival delay. */
+  /**
+   * Pulls new stamps from the page; VideoFrame timestamps (capture clock) are mapped to the epoch by the capture clock
+   * of their generation (the camera app's own, capture-clock.ts: the preview's presented frames paired with the stamps,
+   * else the smallest arrival delay), all frames re-mapped when it changes.
+   */
   async pull(): Promise<void> {
     const r = (await this.page.evaluate(
-      `({ s: __stamps.slice(${this.pulled}), o: performance.timeOrigin, e: __stampErrors.slice(0, 5) })`,
-    )) as { s: [number, number, number, number][]; o: number; e: string[] };
-    this.origin = r.o;
+      `({ s: __stamps.slice(${this.pulled}), p: __presented.slice(${this.pulledPresented}), o: performance.timeOrigin, e: __stampErrors.slice(0, 5) })`,
+    )) as { s: [number, number, number, number][]; p: [number, number, number][]; o: number; e: string[] };
     this.stampErrors = r.e;
     this.pulled += r.s.length;
-    let changed = false;
-    for (const [ts, , at] of r.s)
-      if (at - ts / 1000 < this.offsetMs) {
-        this.offsetMs = at - ts / 1000;
-        changed = true;
-      }
-    const conv = (ts: number) => this.origin + ts / 1000 + this.offsetMs;
-    if (changed) for (const f of this.frames) f.captureEpochMs = conv((f as PhoneFrame & { ts: number }).ts);
-    for (const [ts, index, , gen] of r.s) if (index >= 0) this.frames.push(Object.assign({ index, captureEpochMs: conv(ts), gen }, { ts }));
+    this.pulledPresented += r.p.length;
+    const clockOf = (gen: number) => {
+      let c = this.clocks.get(gen);
+      if (!c) this.clocks.set(gen, (c = new CaptureClock()));
+      return c;
+    };
+    for (const [ts, , at, gen] of r.s) clockOf(gen).noteArrival(ts, r.o + at);
+    for (const [m, cap, gen] of r.p) clockOf(gen).notePresented([[m, cap]]);
+    const conv = (ts: number, gen: number) => ts / 1000 + (this.clocks.get(gen)?.offset()?.ms ?? NaN);
+    for (const [ts, index, , gen] of r.s) if (index >= 0) this.frames.push({ index, captureEpochMs: NaN, gen, ts });
+    for (const f of this.frames) f.captureEpochMs = conv(f.ts, f.gen);
+  }
+
+  /** The judge's capture clock of the current generation: where its offset comes from, and how far the quickest arrival alone would put it, ms. */
+  clockReport(): { source: string; arrivalMinusPairedMs: number } | null {
+    const g = this.frames.at(-1)?.gen;
+    const c = g === undefined ? undefined : this.clocks.get(g);
+    const o = c?.offset();
+    if (!c || !o) return null;
+    return { source: o.source, arrivalMinusPairedMs: c.arrivalOffsetMs()! - o.ms };
   }
 
   /** Frames of the current capture generation (since the last getUserMedia). */

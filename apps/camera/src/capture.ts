@@ -1,4 +1,5 @@
 // Camera capture: getUserMedia with ideal size and rate, then frames to the worker (MediaStreamTrackProcessor, or the bitmap fallback).
+import type { Presented } from './worker/capture-clock.ts';
 import type { PageToWorker } from './worker/messages.ts';
 
 export interface CaptureRequest {
@@ -63,6 +64,7 @@ export async function startCapture(
     const processor = new Processor({ track, maxBufferSize: 4 });
     const msg: PageToWorker = { type: 'stream', readable: processor.readable };
     worker.postMessage(msg, [processor.readable as unknown as Transferable]);
+    stopFallback = presentedPump(video, worker);
     path = 'processor';
   } else {
     stopFallback = bitmapPump(video, worker);
@@ -90,6 +92,42 @@ export async function startCapture(
   return cap;
 }
 
+type FrameCallback = (now: number, meta: { captureTime?: number; mediaTime: number }) => void;
+type VideoWithRvfc = HTMLVideoElement & {
+  requestVideoFrameCallback?: (cb: FrameCallback) => number;
+  cancelVideoFrameCallback?: (id: number) => void;
+};
+
+/**
+ * The preview's presented frames (requestVideoFrameCallback's mediaTime and captureTime) to the worker, a few at a time:
+ * its capture clock pairs them with the stream's timestamps (worker/capture-clock.ts). Nothing is sent where the browser
+ * gives no captureTime. Returns the stop function.
+ */
+function presentedPump(video: HTMLVideoElement, worker: Worker): () => void {
+  const v = video as VideoWithRvfc;
+  if (!v.requestVideoFrameCallback) return () => {};
+  let stopped = false;
+  let id = 0;
+  let batch: Presented[] = [];
+  const onFrame: FrameCallback = (_now, meta) => {
+    if (stopped) return;
+    if (meta.captureTime !== undefined && Number.isFinite(meta.captureTime)) {
+      batch.push([meta.mediaTime, performance.timeOrigin + meta.captureTime]);
+      if (batch.length >= 4) {
+        const m: PageToWorker = { type: 'presented', frames: batch };
+        worker.postMessage(m);
+        batch = [];
+      }
+    }
+    id = v.requestVideoFrameCallback!(onFrame);
+  };
+  id = v.requestVideoFrameCallback(onFrame);
+  return () => {
+    stopped = true;
+    v.cancelVideoFrameCallback?.(id);
+  };
+}
+
 /** Fallback: one ImageBitmap per new video frame, at most one in flight; frames that arrive while the worker is busy are skipped. */
 export function bitmapPump(video: HTMLVideoElement, worker: Worker): () => void {
   let busy = false;
@@ -98,11 +136,7 @@ export function bitmapPump(video: HTMLVideoElement, worker: Worker): () => void 
     if (ev.data?.type === 'bitmapDone') busy = false;
   };
   worker.addEventListener('message', onDone);
-  const rvfc = (
-    video as HTMLVideoElement & {
-      requestVideoFrameCallback?: (cb: (now: number, meta: { captureTime?: number; mediaTime: number }) => void) => number;
-    }
-  ).requestVideoFrameCallback?.bind(video);
+  const rvfc = (video as VideoWithRvfc).requestVideoFrameCallback?.bind(video);
   const onFrame = async (_now?: number, meta?: { captureTime?: number }) => {
     if (stopped) return;
     schedule();

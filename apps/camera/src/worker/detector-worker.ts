@@ -5,6 +5,7 @@ import { defaultCameraModel, type CameraModel } from '@roundel/geometry';
 import { cameraForFrame, locateTargets } from './locate.ts';
 import { benchFrames } from './bench-frames.ts';
 import { compileWasm } from './compile-wasm.ts';
+import { CaptureClock } from './capture-clock.ts';
 import type { DetectorPatch, FrameResult, LocateSettings, PageToWorker, WorkerCounters, WorkerToPage } from './messages.ts';
 
 const scope = self as unknown as DedicatedWorkerGlobalScope;
@@ -19,7 +20,19 @@ let locate: LocateSettings = {
 };
 let calibration: CameraModel | null = null;
 let paused = false;
-const counters: WorkerCounters = { framesRead: 0, processed: 0, skippedStale: 0, skippedPaused: 0, sourceDropped: 0, paused: false };
+/** The current stream's capture clock (capture-clock.ts): its frames' timestamps onto the epoch clock. */
+let clock = new CaptureClock();
+
+const counters: WorkerCounters = {
+  framesRead: 0,
+  processed: 0,
+  skippedStale: 0,
+  skippedPaused: 0,
+  sourceDropped: 0,
+  paused: false,
+  clock: 'arrival',
+  clockLeadMs: null,
+};
 /** Messages that arrived before the detector was ready (streams, bitmaps) are replayed in order after init. */
 const early: PageToWorker[] = [];
 
@@ -56,6 +69,8 @@ function handle(m: PageToWorker): void {
       return void readStream(m.readable);
     case 'bitmap':
       return void onBitmap(m.bitmap, m.captureTimeMs);
+    case 'presented':
+      return void clock.notePresented(m.frames);
     case 'setPaused':
       paused = m.paused;
       counters.paused = paused;
@@ -109,7 +124,7 @@ function stopStream(): void {
 
 async function readStream(readable: ReadableStream<VideoFrame>): Promise<void> {
   stopStream();
-  arrivalOffsetMs = null; // a new stream may run on another clock
+  clock = new CaptureClock(); // a new stream may run on another clock
   const r = readable.getReader();
   reader = r;
   void processLoop(r);
@@ -122,7 +137,7 @@ async function readStream(readable: ReadableStream<VideoFrame>): Promise<void> {
       }
       counters.framesRead++;
       countGap(value.timestamp);
-      noteArrival(value.timestamp);
+      clock.noteArrival(value.timestamp, performance.timeOrigin + performance.now());
       if (paused) {
         value.close();
         counters.skippedPaused++;
@@ -197,24 +212,13 @@ function ensureBuf(n: number): Uint8Array {
   return frameBuf;
 }
 
-/**
- * Smallest (arrival − timestamp) seen, ms: maps a camera clock that is not the performance clock (Chromium's
- * capture timestamps count from boot) onto it, taking the quickest frame's delivery as zero delay.
- */
-let arrivalOffsetMs: number | null = null;
-
-function noteArrival(timestampUs: number): void {
-  const gap = performance.now() - timestampUs / 1000;
-  if (timestampUs > 0 && (arrivalOffsetMs === null || gap < arrivalOffsetMs)) arrivalOffsetMs = gap;
-}
-
 /** Capture time on the epoch clock, from the frame's own timestamp (on the performance clock, or mapped onto it). */
 function captureTimeMs(timestampUs: number): number {
-  const nowMs = performance.now();
-  const tsMs = timestampUs / 1000;
-  if (tsMs > 0 && Math.abs(nowMs - tsMs) < 10_000) return performance.timeOrigin + tsMs;
-  if (tsMs > 0 && arrivalOffsetMs !== null) return performance.timeOrigin + Math.min(nowMs, tsMs + arrivalOffsetMs);
-  return performance.timeOrigin + nowMs;
+  const r = clock.epochOf(timestampUs, performance.timeOrigin + performance.now(), performance.timeOrigin);
+  counters.clock = r.source;
+  const o = clock.offset();
+  counters.clockLeadMs = o?.source === 'presented' ? clock.arrivalOffsetMs()! - o.ms : null;
+  return r.ms;
 }
 
 async function processVideoFrame(frame: VideoFrame): Promise<void> {

@@ -1,6 +1,7 @@
 // Every message between the page and the detector worker. The worker is the only code that drives the detector.
 import type { CameraModel } from '@roundel/geometry';
 import type { DetectedTarget } from '@roundel/protocol';
+import type { ClockSource, Presented } from './capture-clock.ts';
 
 /** What the worker needs to turn an ellipse into a pose; sent at start and whenever the hub's settings change. */
 export interface LocateSettings {
@@ -30,6 +31,8 @@ export type PageToWorker =
   | { type: 'stream'; readable: ReadableStream<VideoFrame> }
   /** Fallback path: one frame as an ImageBitmap (transferred); captureTimeMs on the epoch clock. */
   | { type: 'bitmap'; bitmap: ImageBitmap; captureTimeMs: number }
+  /** Frames the preview presented (requestVideoFrameCallback: mediaTime s, captureTime on the epoch clock), for the capture clock. */
+  | { type: 'presented'; frames: Presented[] }
   /** Hub pause / resume: paused = frames are read and closed but not processed. */
   | { type: 'setPaused'; paused: boolean }
   /** The camera's current frame rate (getSettings), for counting frames the source dropped. */
@@ -88,6 +91,10 @@ export interface WorkerCounters {
   /** Frames the source dropped before the worker could read them, estimated from gaps in VideoFrame timestamps. */
   sourceDropped: number;
   paused: boolean;
+  /** How the last frame's capture time was found (capture-clock.ts). */
+  clock: ClockSource;
+  /** Once the preview's frames pair with the stream's: how much later the quickest delivery alone would stamp frames, ms. */
+  clockLeadMs: number | null;
 }
 
 export type WorkerToPage =
