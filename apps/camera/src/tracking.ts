@@ -13,6 +13,9 @@ import type { DetectorPatch, FrameResult, LocateSettings, PageToWorker, WorkerCo
 
 /** Detections are not sent while this many bytes wait in the socket (slow Wi-Fi): newest data matters, not old. */
 const MAX_BUFFERED_BYTES = 256 * 1024;
+/** Pings on joining, and their interval, ms (pingBurst). */
+const CLOCK_BURST = 8;
+const CLOCK_BURST_MS = 250;
 
 export type BenchRow = { width: number; height: number; fps: number; msPerFrame: number; targets: number };
 
@@ -48,6 +51,8 @@ export class Tracker {
   private benchResolve: ((r: BenchRow[]) => void) | null = null;
   private battery: () => Battery | undefined = () => undefined;
   private lastPingMs = NaN;
+  /** The current ping burst (a new join starts another; the old one's pings are dropped). */
+  private burstGen = 0;
   private lastPong: { clientSendMs: number; serverTimeMs: number; clientReceiveMs: number } | undefined;
 
   constructor(
@@ -128,7 +133,21 @@ export class Tracker {
     if (w.calibration) this.useCalibration(w.calibration, false);
     else if (this.calibration) this.hub.send({ type: 'calibration', calibration: this.calibration });
     this.sendStatus();
+    this.pingBurst();
+  }
+
+  /**
+   * CLOCK_BURST pings CLOCK_BURST_MS apart on joining (NTP's iburst): the hub keeps the quickest exchange's offset for
+   * minutes, so one quick exchange at the start keeps this camera's capture times steady from its first frames; the
+   * regular ping every 10 s follows the clocks' drift.
+   */
+  private pingBurst(): void {
     this.sendPing();
+    const gen = ++this.burstGen;
+    for (let k = 1; k <= CLOCK_BURST; k++)
+      setTimeout(() => {
+        if (gen === this.burstGen) this.sendPing();
+      }, k * CLOCK_BURST_MS);
   }
 
   private onHubMessage(m: HubToCamera): void {
@@ -271,6 +290,7 @@ export class Tracker {
   private sendPing(): void {
     this.lastPingMs = Date.now();
     const lastPong = this.lastPong;
+    this.lastPong = undefined; // each exchange is sent once
     this.hub.send(lastPong ? { type: 'ping', clientTimeMs: this.lastPingMs, lastPong } : { type: 'ping', clientTimeMs: this.lastPingMs });
   }
 }

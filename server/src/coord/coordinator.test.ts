@@ -187,6 +187,25 @@ describe('ClockSync', () => {
     expect(() => new ClockSync({ windowSize: 0 })).toThrow(/windowSize must be an integer/);
   });
 
+  it('keeps a quick exchange over slower later ones until its drift bound has grown past theirs', () => {
+    const cs = new ClockSync();
+    // a burst on joining: round trips 2-6 ms, the quickest (2 ms) says 1000
+    for (const [t, rtt, off] of [
+      [0, 6, 1002],
+      [250, 2, 1000],
+      [500, 4, 1001],
+    ])
+      cs.addSample({ clientSendMs: t, serverReceiveMs: t + off + rtt / 2, serverSendMs: t + off + rtt / 2, clientReceiveMs: t + rtt });
+    expect(cs.offsetMs).toBe(1000);
+    // 10 s later a busy exchange (40 ms round trip, reading 1015): the quick one still wins
+    cs.addSample({ clientSendMs: 10_000, serverReceiveMs: 11_035, serverSendMs: 11_035, clientReceiveMs: 10_040 });
+    expect(cs.offsetMs).toBe(1000);
+    // 100 s after the burst its bound is 1 + 5 ms: a fresh 8 ms exchange (bound 4 ms) takes over
+    cs.addSample({ clientSendMs: 100_000, serverReceiveMs: 101_004, serverSendMs: 101_004, clientReceiveMs: 100_008 });
+    expect(cs.offsetMs).toBe(1000);
+    expect(cs.rttMs).toBe(8);
+  });
+
   it('bounds the offset by the smallest one-way delay when only camera send times are known', () => {
     const cs = new ClockSync();
     cs.addOneWay(100, 5_107);

@@ -140,6 +140,48 @@ describe('guard rails', () => {
     );
   });
 
+  it("re-times a camera's views when the hub learns its clock better while collecting: not a lag that changed", () => {
+    // r0c1's first clock offset is 25 ms off (a slow first ping), a quicker ping corrects it in the middle of the drive
+    const drive = (retime: boolean) => {
+      const world = new SimWorld({
+        rows: 1,
+        cols: 2,
+        spacingM: [2.2, 1.6],
+        seed: 6,
+        noiseModel: 'geometry',
+        targets: [
+          {
+            path: waypointsPath(
+              [0, 1, 2].flatMap(() => LAP),
+              0.8,
+              0.5,
+            ),
+          },
+        ],
+        placementErrors: { seed: 8, maxYawDeg: 1, maxPositionM: 0.03 },
+        sceneLagMs: { r0c1: 40 },
+      });
+      const reg = new JointRegistration({ grid: world.grid() });
+      let offsetMs = 25;
+      if (retime) reg.retimeWith((slot) => (slot === 'r0c1' ? offsetMs : 0));
+      const half = world.startTimeMs + 14_000;
+      for (let f = 0; f < 30 * world.fps; f++)
+        for (const m of world.step())
+          if (m.message.type === 'detections') {
+            if (m.message.captureTimeMs > half) offsetMs = 0;
+            reg.observe(m.slotId, m.message, m.message.captureTimeMs + (m.slotId === 'r0c1' ? offsetMs : 0));
+          }
+      return reg.progress();
+    };
+    const without = drive(false);
+    expect(without.ready).toBe(false);
+    expect(without.refusals.join(' ')).toMatch(/r0c1's frames got/);
+    const r = drive(true);
+    expect(r.ready, r.refusals.join('; ')).toBe(true);
+    const c = r.cameras.find((x) => x.slot === 'r0c1')!;
+    expect(Math.abs(c.lagMs - 40)).toBeLessThan(3);
+  });
+
   it('is never ready from views the model does not explain (a camera whose frame times jitter by ±60 ms)', () => {
     const world = () =>
       new SimWorld({

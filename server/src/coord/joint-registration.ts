@@ -89,10 +89,48 @@ export class JointRegistration {
     this.open = this.slotIds.map(() => new Map());
   }
 
+  /** The cameras' clock offsets now (hub − camera, ms; retimeWith), or null: views keep the hub times they came with. */
+  private clockOffsetMs: ((slotId: string) => number | undefined) | null = null;
+
+  /**
+   * Re-times every view to its camera's clock offset as it stands at each solve (`offsetMs(slot)`, hub − camera, ms): an
+   * offset the hub learns better while collecting (a quicker ping) moves all of that camera's views alike, not only the
+   * later ones, so it does not read as a lag that changed. Main thread only (a worker solves the snapshot's times).
+   */
+  retimeWith(offsetMs: (slotId: string) => number | undefined): void {
+    this.clockOffsetMs = offsetMs;
+  }
+
+  /** Per camera, the offset its views were last re-timed to. */
+  private retimedTo: (number | undefined)[] = [];
+
+  private retime(): void {
+    const f = this.clockOffsetMs;
+    if (!f) return;
+    let moved = false;
+    for (let i = 0; i < this.slotIds.length; i++) {
+      const now = f(this.slotIds[i]);
+      if (now === undefined || !Number.isFinite(now) || now === this.retimedTo[i]) continue;
+      this.retimedTo[i] = now;
+      for (const v of this.views[i])
+        if (v.offMs !== undefined && v.offMs !== now) {
+          v.tMs += now - v.offMs;
+          v.offMs = now;
+          moved = true;
+        }
+    }
+    if (moved) {
+      this.dirty = true;
+      this.version++;
+    }
+  }
+
   /** One camera frame; `captureHubMs` its reported capture time on the hub clock (no lag applied: the solve estimates it). */
   observe(slotId: string, msg: Detections, captureHubMs: number, model?: CameraModel): void {
     const i = this.slotIds.indexOf(slotId);
     if (i < 0 || !Number.isFinite(captureHubMs)) return;
+    this.retime(); // the views so far on the offset captureHubMs was mapped with
+    const off = this.clockOffsetMs?.(slotId);
     const list = this.views[i],
       open = this.open[i];
     const taken = new Set<string>();
@@ -118,6 +156,7 @@ export class JointRegistration {
         taken.add(track);
       }
       const v: View = { tMs: captureHubMs, q: f.q, varM2: f.varM2, track };
+      if (off !== undefined && Number.isFinite(off)) v.offMs = off;
       // a coded marker's heading in this camera's floor frame (its nominal looking-down pose, as floorPointOfDetection)
       if (t.id !== undefined && t.yaw !== undefined) {
         const h = worldYaw(FLOOR_FROM_CAMERA, t.yaw, t.normalCam ?? null);
@@ -142,6 +181,7 @@ export class JointRegistration {
 
   /** What a solve needs, to solve elsewhere (a worker thread): the views (shared arrays copied), the estimate to start from. */
   snapshot(): JointSnapshot {
+    this.retime();
     return { version: this.version, views: this.views.map((l) => l.slice()), est: this.est.map((p) => ({ ...p })) };
   }
 
@@ -202,6 +242,7 @@ export class JointRegistration {
   }
 
   solve(): JointResult {
+    this.retime();
     const o = this.o;
     this.solvedVersion = this.version;
     const free = this.slotIds.map((id) => id !== this.originSlot);

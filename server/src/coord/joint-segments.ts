@@ -11,6 +11,8 @@ export interface View {
   track: string;
   /** A coded marker's heading in the camera's floor frame, rad (joint-yaw.ts ties cameras' yaws with it). */
   yaw?: number;
+  /** The camera's clock offset (hub − camera, ms) tMs was mapped with (JointRegistration.retimeWith). */
+  offMs?: number;
 }
 
 /** Each camera's views in a segment must lie on a constant-velocity line to this RMS, m … */

@@ -130,6 +130,7 @@ export function createCoordinator(init: CoordinatorInit): CoordinatorPort {
     storeLags: (lags) => {
       for (const [slot, lag] of Object.entries(lags)) if (c.hasCamera(slot)) c.setCameraLag(slot, lag);
     },
+    clockOffsetMs: (slot) => (c.hasCamera(slot) ? c.clockOf(slot).offsetMs : undefined),
   });
   c.setFrameStage(registration);
   return {

@@ -31,6 +31,8 @@ export interface RegistrationSessionOptions {
   now: () => number;
   /** Solve the fit from passes in a worker thread (joint-background.ts), with where to say it could not; default: in line. */
   background?: { warn: (message: string) => void };
+  /** Each camera's clock offset as the hub knows it now (hub − camera, ms): views are re-timed to it before each solve. */
+  clockOffsetMs?: (slot: string) => number | undefined;
 }
 
 /** Wire form of a result (NaN → null). */
@@ -118,6 +120,7 @@ export class RegistrationSession {
     });
     const jointOptions: JointRegistrationOptions = { grid: o.grid, slots: o.slots, initialPoses };
     this.joint = new JointRegistration(jointOptions);
+    if (o.clockOffsetMs) this.joint.retimeWith(o.clockOffsetMs);
     this.background = o.background ? new BackgroundJointSolver(this.joint, jointOptions, o.background.warn) : null;
   }
 
@@ -260,6 +263,8 @@ export interface RegistrationHubDeps {
   store: (poses: Record<string, Pose3>) => void;
   /** Lags solved with accepted poses (slot → ms behind the least late camera), applied to capture times. */
   storeLags?: (lags: Record<string, CameraLag>) => void;
+  /** A camera's clock offset now (hub − camera, ms; undefined without the camera): views are re-timed to it. */
+  clockOffsetMs?: (slot: string) => number | undefined;
   /** Solve the fit from passes in a worker thread (the hub), with where to say it could not. */
   background?: { warn: (message: string) => void };
 }
@@ -294,6 +299,7 @@ export function createRegistrationControl(deps: RegistrationHubDeps) {
             minSpreadM: m.minSpreadM,
             now: deps.now,
             ...(deps.background ? { background: deps.background } : {}),
+            ...(deps.clockOffsetMs ? { clockOffsetMs: deps.clockOffsetMs } : {}),
           });
         } catch (err) {
           return `startRegistration: ${(err as Error).message}`;
