@@ -8,8 +8,12 @@ import type { Camera, CoordCore, Det } from './types.ts';
 
 /** A measured lag is applied once its standard deviation is at most this, ms. */
 const APPLY_LAG_MAX_STD_MS = 8;
-/** Smaller lags (and lags under three standard deviations) are not applied: noise, not a late pipeline (10 ms is 1 cm at 1 m/s), ms. */
-const MIN_APPLIED_LAG_MS = 10;
+/**
+ * The overlaps' lag replaces a registration's once they differ by more than this (ms; the registration must put each
+ * lag within 10 ms) and this many standard deviations of their difference.
+ */
+const LAG_CHANGED_MS = 10;
+const LAG_CHANGED_SIGMAS = 4;
 
 /** Heading about world z of a detection's zero-phase direction (DetectedTarget.yaw in its marker plane). */
 export function worldYaw(R: number[], yawPlane: number, normalCam: readonly number[] | null): number | undefined {
@@ -52,8 +56,12 @@ export function floorPoint(slot: Slot, model: CameraModel, u: number, v: number)
 }
 
 /**
- * A camera's lag and where it comes from; `apply`: it corrects the capture times. The overlaps' measurement is only
- * applied to a registered camera: before registration a placement offset along the travel reads as a lag.
+ * A camera's lag and where it comes from; `apply`: it corrects the capture times. A lag a registration solved (with the
+ * poses, over every crossing) is applied while the overlaps' running measurement agrees with it; the overlaps' is
+ * applied where no registration solved one, or once it differs from the registration's by more than LAG_CHANGED_MS
+ * and LAG_CHANGED_SIGMAS of their difference (the lag changed since: a phone that got busy). The overlaps' measurement
+ * is only applied to a registered camera: before registration a placement offset along the travel reads as a lag.
+ * A lag is applied when it is known (standard deviation ≤ APPLY_LAG_MAX_STD_MS) and beyond 3 of them.
  */
 export function appliedLag(
   core: CoordCore,
@@ -61,10 +69,16 @@ export function appliedLag(
   lags: Map<string, CameraLag>,
 ): { lag: CameraLag; source: 'overlaps' | 'registration'; apply: boolean } | null {
   const m = lags.get(cam.slot);
-  const ok = (l: CameraLag) => l.stdMs <= APPLY_LAG_MAX_STD_MS && l.ms >= Math.max(MIN_APPLIED_LAG_MS, 3 * l.stdMs);
-  if (m && m.stdMs <= APPLY_LAG_MAX_STD_MS && (core.registered.has(cam.slot) || !cam.seededLag))
-    return { lag: m, source: 'overlaps', apply: ok(m) && core.registered.has(cam.slot) };
-  if (cam.seededLag) return { lag: cam.seededLag, source: 'registration', apply: ok(cam.seededLag) };
+  const known = (l: CameraLag) => l.stdMs <= APPLY_LAG_MAX_STD_MS;
+  const ok = (l: CameraLag) => known(l) && l.ms >= 3 * l.stdMs;
+  const seeded = cam.seededLag;
+  const registered = core.registered.has(cam.slot);
+  const changed =
+    m !== undefined &&
+    seeded !== undefined &&
+    Math.abs(m.ms - seeded.ms) > Math.max(LAG_CHANGED_MS, LAG_CHANGED_SIGMAS * Math.hypot(m.stdMs, seeded.stdMs));
+  if (m && known(m) && (!seeded || (registered && changed))) return { lag: m, source: 'overlaps', apply: ok(m) && registered };
+  if (seeded) return { lag: seeded, source: 'registration', apply: ok(seeded) };
   return m ? { lag: m, source: 'overlaps', apply: false } : null;
 }
 
