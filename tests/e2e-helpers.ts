@@ -47,7 +47,7 @@ export interface ScenarioResult {
   playbackDelayMs: Record<string, number>;
   playbackDelayRangeMs: Record<string, [number, number]>;
   /** Per phone: the hub's estimate of the same (CameraInfo.lag at the crossing's end; null: none). */
-  hubLag: Record<string, { ms: number; stdMs: number } | null>;
+  hubLag: Record<string, CameraInfo['lag'] | null>;
 }
 
 /**
@@ -112,6 +112,65 @@ function collectionReport(run: E2ERun, fromMs: number, toMs: number): string {
   );
 }
 
+/** Each phone's capture clock: the camera app's source, and the judge's (with how far the quickest arrival alone would map). */
+async function logClocks(run: E2ERun, log: (l: string) => void): Promise<void> {
+  // frames whose content (scene index) does not advance with their stamps: a file player that repeated or skipped one
+  const fps = run.scene.fps;
+  const content = run.phones.map((p) => {
+    const fs = p.currentGen();
+    let repeats = 0,
+      skips = 0,
+      n = 0;
+    for (let i = 1; i < fs.length; i++) {
+      const dStamp = Math.round(((fs[i].captureEpochMs - fs[i - 1].captureEpochMs) * fps) / 1000);
+      const dIndex = fs[i].index - fs[i - 1].index;
+      if (dIndex < 0) continue; // the scene restarted
+      n++;
+      if (dIndex < dStamp) repeats++;
+      else if (dIndex > dStamp) skips++;
+    }
+    return `${p.slot} ${repeats} behind / ${skips} ahead of ${n}`;
+  });
+  log(`frames whose scene index does not advance with their stamps: ${content.join(', ')}`);
+  // the hub's clock offset per camera over the run (hub − camera; all on one machine, so truly 0)
+  const offs = new Map<string, { o: number[]; r: number[] }>();
+  for (const m of run.admin.messages)
+    if (m.type === 'cameras')
+      for (const c of (m as unknown as { cameras: CameraInfo[] }).cameras) {
+        if (c.slot === null) continue;
+        const e = offs.get(c.slot) ?? { o: [], r: [] };
+        if (c.clock) {
+          e.o.push(c.clock.offsetMs);
+          if (c.clock.rttMs !== null) e.r.push(c.clock.rttMs);
+        }
+        offs.set(c.slot, e);
+      }
+  log(
+    `hub clock offsets over the run (min / max ms; best round trip min / max): ${[...offs]
+      .map(
+        ([slot, e]) =>
+          `${slot} ${Math.min(...e.o).toFixed(1)} / ${Math.max(...e.o).toFixed(1)} (${Math.min(...e.r).toFixed(1)} / ${Math.max(...e.r).toFixed(1)})`,
+      )
+      .join(', ')}`,
+  );
+  const appClocks = await Promise.all(
+    run.phones.map((p) =>
+      p
+        .hooks<{ clock: string; clockLeadMs: number | null }>('__roundel.counters')
+        .then((c) => `${c.clock}${c.clockLeadMs === null ? '' : ` (the quickest arrival alone ${c.clockLeadMs.toFixed(1)} ms later)`}`)
+        .catch(() => '?'),
+    ),
+  );
+  log(
+    `capture clocks (capture-clock.ts): ${run.phones
+      .map((p, i) => {
+        const j = p.clockReport();
+        return `${p.slot} app ${appClocks[i]}, judge ${j ? `${j.source} (the quickest arrival alone ${j.arrivalMinusPairedMs.toFixed(1)} ms later)` : 'none'}`;
+      })
+      .join('; ')}`,
+  );
+}
+
 /** Plays the scene once from frame 0: registration while the wand phase runs, accept at its end, then the crossing phase. */
 export async function runScenario(
   run: E2ERun,
@@ -155,6 +214,7 @@ export async function runScenario(
     );
     for (const p of run.phones) await p.pull();
     log(collectionReport(run, collectFromMs, Date.now()));
+    await logClocks(run, log);
     const from = run.admin.messages.length;
     await request(run.admin, { type: 'acceptRegistration' });
     const acceptEpochMs = Date.now();
@@ -171,6 +231,7 @@ export async function runScenario(
     await o.atCrossingEnd?.();
     await sleep(300);
     for (const p of run.phones) await p.pull();
+    await logClocks(run, log);
     const settleMs = (o.settleS ?? 1) * 1000;
     const crossFromMs = acceptEpochMs + settleMs;
     // end of the crossing: when the last phone showed the phase's last frame
@@ -292,11 +353,11 @@ export function report(run: E2ERun, r: ScenarioResult, checks: HandoffCheck[]): 
     `scene-time spread between the phones (their video playback drifts apart): ${[r.acceptEpochMs - 20_000, r.acceptEpochMs - 5000, r.crossFromMs, (r.crossFromMs + r.crossToMs) / 2, r.crossToMs - 500].map((t) => desync(t).toFixed(0)).join(', ')} ms (wand … crossing end)`,
   );
   lines.push(
-    `frames late behind the least late phone, hub's estimate (from the overlaps) vs measured (video playback, median over the crossing): ${run.phones
+    `frames late behind the least late phone, hub's estimate (its source; * = corrected) vs measured (video playback, median over the crossing): ${run.phones
       .map((p) => {
         const h = r.hubLag[p.slot];
         const range = r.playbackDelayRangeMs[p.slot];
-        return `${p.slot} ${h ? `${h.ms.toFixed(0)} ± ${h.stdMs.toFixed(1)}` : 'none'} vs ${(r.playbackDelayMs[p.slot] ?? NaN).toFixed(0)} (${range ? `${range[0].toFixed(0)}–${range[1].toFixed(0)}` : '-'}) ms`;
+        return `${p.slot} ${h ? `${h.ms.toFixed(0)} ± ${h.stdMs.toFixed(1)} (${h.source ?? '?'}${h.corrected ? ' *' : ''})` : 'none'} vs ${(r.playbackDelayMs[p.slot] ?? NaN).toFixed(0)} (${range ? `${range[0].toFixed(0)}–${range[1].toFixed(0)}` : '-'}) ms`;
       })
       .join(', ')}`,
   );
