@@ -155,7 +155,15 @@ type Hooks = {
   paused: boolean;
   state: string;
   errors: string[];
-  counters: { framesRead: number; processed: number; skippedPaused: number; skippedStale: number; sourceDropped: number };
+  counters: {
+    framesRead: number;
+    processed: number;
+    skippedPaused: number;
+    skippedStale: number;
+    sourceDropped: number;
+    clock: string;
+    clockLeadMs: number | null;
+  };
   settings: { handoff: { edgeThreshold: number }; detector: { outerDiameterM: number } };
   uncalibrated: boolean;
   capture: { width: number; height: number; fps: number; path: string; pixelFormat: string } | null;
@@ -224,6 +232,10 @@ describe.each([
       `${width}x${height}: hub received ${fps.toFixed(1)} detections/s, pixel format ${h1.capture?.pixelFormat}; worker read ${c1.framesRead - c0.framesRead}, ` +
         `processed ${c1.processed - c0.processed}, skipped stale ${c1.skippedStale - c0.skippedStale}, dropped by the source ${c1.sourceDropped - c0.sourceDropped} in 2 s; capture fps setting ${h1.capture?.fps}; capture → hub ${latencyMs.toFixed(1)} ms`,
     );
+    // capture times from the preview's presented frames paired with the stream's timestamps (worker/capture-clock.ts)
+    console.log(`capture clock ${c1.clock}; the quickest delivery alone would stamp ${c1.clockLeadMs?.toFixed(2)} ms later`);
+    expect(c1.clock).toBe('presented');
+    expect(c1.clockLeadMs).toBeGreaterThanOrEqual(-0.6);
     expect(latencyMs).toBeGreaterThan(0); // captureTimeMs is on the epoch clock
     expect(latencyMs).toBeLessThan(500);
     expect(fps).toBeGreaterThanOrEqual(25);
