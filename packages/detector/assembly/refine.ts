@@ -24,6 +24,21 @@ let dirtyBelow: f64 = -1;
   dirtyBelow = v;
 }
 
+/** The shortest directional blur (px) the next refineRing needs to go on past its first pass (0: none; candidate.ts: a hole tried as a disc). */
+let minMotion: f64 = 0;
+
+/** The longest directional blur (px) a refineRing measured since resetFrameMotion (candidate.ts: a full scan's). */
+export let frameMotion: f64 = 0;
+
+@inline export function resetFrameMotion(): void {
+  frameMotion = 0;
+}
+
+/** Sets the shortest directional blur the next refineRing needs (0: none). */
+@inline export function setMinMotion(v: f64): void {
+  minMotion = v;
+}
+
 @inline export function setTrackMode(on: bool): void {
   trackMode = on;
 }
@@ -184,6 +199,8 @@ export function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f
   clearMotion();
   for (let k = 0; k < n; k++) castRay(k, cx, cy, oa, ob, oc, os, icx, icy, ia, ib, ic, is, minC, checkNear, (k & sigMask) == 0, false);
   estimateMotion(n);
+  if (mLen > frameMotion) frameMotion = mLen;
+  if (mLen < minMotion) return 20;
   if (mLen > 0) {
     const sigN = aSigN;
     aOut = 0; aIn = 0; aLvN = 0; aDirty = 0; aClipped = 0; aCrushed = 0;

@@ -7,7 +7,7 @@ import { BN, BW, H, S_HIST, W, bp, lab, labelBase, labelP, lumaP, pix, resCap, r
 import { structureContrast } from './threshold';
 import { classifyByMap, fillUseMap, qual } from './fill';
 import { setTrackMode } from './refine';
-import { confX0, confX1, confY0, confY1, confine, reject, tryRing } from './candidate';
+import { beginMergedHoles, confX0, confX1, confY0, confY1, confine, reject, tryMergedHoles, tryRing } from './candidate';
 
 /** Row step of the full scan's seed rows (at most 4: see scanFull). */
 const SEED_ROWS: i32 = 4;
@@ -18,6 +18,7 @@ export function scanFull(): i32 {
   classifyByMap(true);
   setTrackMode(false);
   confine(0, 0, W - 1, H - 1);
+  beginMergedHoles();
   const minC = structureContrast;
   const fullBW = W >> 4;
   // Seeds on every SEED_ROWS-th row only: a ring spans at least 5 rows (tryRing's box test), so one of them
@@ -55,6 +56,7 @@ export function scanFull(): i32 {
       if (!trySeeds(m, x0, y, t)) return resCount - start;
     }
   }
+  tryMergedHoles();
   return resCount - start;
 }
 
