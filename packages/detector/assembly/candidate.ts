@@ -1,7 +1,7 @@
 // Candidate tests: a dark segment from a seed, its white disc, the coarse tests on both (size, box, centre,
 // enclosure, area ratio, contrast, circularity, concentricity), refinement, then the refined tests
 // (inliers, RMS, diameter ratio, blur, concentricity, roundness, score) and the target record; the darker retry of a
-// merged segment and its holes tried as discs.
+// merged segment (and noting it for holes.ts).
 
 import {
   P_CIRC_TOL, P_CONC_TOL, P_MAX_OUTER, P_MAX_RMS, P_MIN_CONTRAST, P_MIN_INLIERS, P_MIN_OUTER, P_MIN_ROUND, P_MIN_SCORE,
@@ -15,12 +15,12 @@ import { H, LABEL_LEVELS, W, lab, labelBase, par, pix, raiseLabelLevel, recordAd
 import { effThr } from './threshold';
 import { capMapThreshold, fHoles, fillCap, fLeak, fSI, fSx, fSxx, fSxy, fSy, fSyy, fX0, fX1, fY0, fY1, fill, fillUseMap } from './fill';
 import { darkSplit, holeSeeds, rowSeedArea, rowSeeds, splitDarkPixels } from './split';
-import { dcA, dcAng, dcB, dcCx, dcCy, dcDisc, dcN, dcRing, discCandidate, discSeeds, holeDiscSeeds, MAX_DISC_CHORD } from './discs';
+import { noteMerged } from './discs';
 import { innerRoundness, mA, mAng, mB, mCx, mCy, momentsEllipse } from './ellipse';
 import { raysN } from './rays';
 import { edgeNoisePx, mLen, mSigma0 } from './motion';
 import {
-  crowdedAroundRefined, eSigma, rClipped, rCrowded, rInkCrushed, rawInnerRounder, refineRing, setDirtyBelow, setMinMotion, frameMotion, resetFrameMotion, rawSim, rI_a, rI_ang, rI_b, rI_cx, rI_cy, rI_inl, rI_rms, rO_a, rO_ang, rO_b,
+  crowdedAroundRefined, eSigma, rClipped, rCrowded, rInkCrushed, rawInnerRounder, refineRing, setDirtyBelow, rawSim, rI_a, rI_ang, rI_b, rI_cx, rI_cy, rI_inl, rI_rms, rO_a, rO_ang, rO_b,
   rO_cx, rO_cy, rO_inl, rO_rms,
 } from './refine';
 import { probeBeforeFill, probeN, probeOffer, probeSegment } from './probes';
@@ -62,90 +62,9 @@ export function tryRing(sx: i32, sy: i32, thr: i32): bool {
   if (ok || !fillUseMap || !mergedRejection(lastRej)) return ok;
   const x0 = segX0, y0 = segY0, x1 = segX1, y1 = segY1, holes = segHoles, n = segN, code = lastRej;
   if (retryDarker(thr)) return true;
-  if (retryLevel == 0 && (code == 1 || code == 3) && holes > 0 && n >= max(<i32>(MERGED_MIN * par(P_MIN_OUTER)), (W * H) >> 6) && mergedN < MAX_MERGED) {
-    const q = MERGED + <usize>(mergedN * 24);
-    store<i32>(q, x0);
-    store<i32>(q, y0, 4);
-    store<i32>(q, x1, 8);
-    store<i32>(q, y1, 12);
-    store<i32>(q, thr, 16);
-    store<i32>(q, n, 20);
-    mergedN++;
-  }
+  // (its holes may be a motion-blurred ring's disc: tried when the full scan ends, holes.ts)
+  if (retryLevel == 0 && (code == 1 || code == 3) && holes > 0) noteMerged(x0, y0, x1, y1, thr, n);
   return false;
-}
-
-/** Smallest merged segment (in minOuterPixels; and a 64th of the frame) whose holes are tried as discs: a ring merged with the floor around its sheet (a frame holds few segments that large, so few scans of their boxes). */
-const MERGED_MIN: f64 = 32;
-/** The merged segments of this full scan whose holes may be tried (box, threshold, pixels: i32 x 6 each); at most 64 are that large. */
-const MAX_MERGED: i32 = 64;
-const MERGED = memory.data(MAX_MERGED * 24);
-let mergedN: i32 = 0;
-/** Shortest directional blur (px) some refinement of the frame must have measured for its merged segments' holes to be tried. */
-const MERGED_MOTION: f64 = 3;
-
-/** Starts a full scan: no merged segments noted yet, no directional blur measured. */
-export function beginMergedHoles(): void {
-  mergedN = 0;
-  resetFrameMotion();
-}
-
-/**
- * Ends a full scan: tries the holes of every merged segment noted as discs (tryHoleDiscs) when a refinement of the
- * frame measured a directional blur. A motion blur long enough to merge a ring through its margin shows on the other
- * rings, letters and distractors of the frame refined anyway (a camera's shake blurs them all); a frame whose
- * refinements show none (or that refined nothing) pays nothing for its merged segments. Returns how many targets it added.
- */
-export function tryMergedHoles(): i32 {
-  const start = resCount;
-  if (frameMotion < MERGED_MOTION) {
-    mergedN = 0;
-    return 0;
-  }
-  for (let j = 0; j < mergedN && resCount < resCap; j++) {
-    const q = MERGED + <usize>(j * 24);
-    tryHoleDiscs(load<i32>(q), load<i32>(q, 4), load<i32>(q, 8), load<i32>(q, 12), load<i32>(q, 16), load<i32>(q, 20));
-  }
-  mergedN = 0;
-  return resCount - start;
-}
-
-/**
- * The white discs enclosed by a merged segment of n pixels in the box [x0, x1] x [y0, y1] seeded at thr, each tried
- * as the disc of a ring (discs.ts: a motion-blurred small ring merged through its greyed margin with the floor around
- * its sheet): refined from the ring its disc implies, then every refined test as for a segment of its own.
- */
-function tryHoleDiscs(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32, n: i32): bool {
-  const expect = par(P_RATIO);
-  // (a disc holds at most expect / (1 - expect) of its ring's ink, twice that with blur's room; chords up to its width)
-  const maxPixels = <i32>Math.min(<f64>n, (2 * expect * <f64>n) / (1 - expect)) + 16;
-  const maxChord = min(MAX_DISC_CHORD, <i32>(2.5 * Math.sqrt(<f64>maxPixels / Math.PI)) + 2);
-  let found = false;
-  for (let y = (y0 + 3) & ~3; y <= y1 && resCount < resCap; y += 4) {
-    const m = holeDiscSeeds(y, x0, y0, x1, y1, thr, maxChord, expect);
-    for (let k = 0; k < m && resCount < resCap; k++) {
-      const q = discSeeds + <usize>(k * 12);
-      if (!discCandidate(load<i32>(q), load<i32>(q, 4), load<i32>(q, 8), thr, x0, y0, x1, y1, maxPixels, expect, par(P_CIRC_TOL), par(P_MIN_ROUND))) continue;
-      stAdd(ST_CAND, 1);
-      const discB = dcDisc, ringB = dcRing;
-      if (discB - ringB < par(P_MIN_CONTRAST)) continue;
-      const sc = 1 / Math.sqrt(expect);
-      const oa = dcA * sc, ob = dcB * sc;
-      if (isDuplicate(dcCx, dcCy, oa)) continue;
-      stAdd(ST_REFINED, 1);
-      // (only a ring the refinement finds motion-blurred: what merges a ring through its margin this way; the loops of an
-      // "8", a floor's light patch, are holes too)
-      // (its first pass must show that blur already, at 0.3 of the implied ring's radius, or it stops there)
-      setMinMotion(0.3 * Math.sqrt(oa * ob));
-      const code = refineRing(dcCx, dcCy, oa, ob, dcAng, dcCx, dcCy, dcA, dcB, dcAng);
-      setMinMotion(0);
-      if (code != 0 || mLen < 0.3 * Math.sqrt(rO_a * rO_b)) continue;
-      const nD = <f64>dcN, nR = nD * (1 / expect - 1);
-      const bx0 = <i32>Math.floor(dcCx - oa), by0 = <i32>Math.floor(dcCy - oa), bx1 = <i32>Math.ceil(dcCx + oa), by1 = <i32>Math.ceil(dcCy + oa);
-      if (acceptRefined(nR, nD, ringB, discB, thr, max(0, bx0), max(0, by0), min(W - 1, bx1), min(H - 1, by1), dcCx, dcCy, takeLabel(), true)) found = true;
-    }
-  }
-  return found;
 }
 
 // the dark segment tryRingSegment filled last: pixel count, intensity sum, box (what a retry splits)

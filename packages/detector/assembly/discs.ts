@@ -4,12 +4,45 @@
 // segment is the ring alone. Its white disc is still one, enclosed by the merged segment: a hole. On the seed rows of
 // the segment's box, every run of unfilled pixels that the segment's own pixels close on both sides, whose column
 // through its middle the segment closes too within a chord of about the same length, is such a hole; its middle seeds
-// a disc (candidate.ts: tryHoleDiscs).
+// a disc (holes.ts). The merged segments of a full scan are noted here (candidate.ts), their holes tried when it ends.
 
-import { BN, BW, H, W, blkP, bp, lab, labelBase, labelP, lumaP, pix } from './memory';
+import { P_MIN_OUTER } from '../src/layout';
+import { BN, BW, H, W, blkP, bp, lab, labelBase, labelP, lumaP, par, pix } from './memory';
 import { effThr, structureContrast } from './threshold';
 import { capMapThreshold, fill, fillCap, fLeak, fSI, fSx, fSxx, fSxy, fSy, fSyy } from './fill';
 import { mA, mAng, mB, mCx, mCy, momentsEllipse } from './ellipse';
+import { resetFrameMotion } from './refine';
+
+/** Smallest merged segment (in minOuterPixels; and a 64th of the frame) whose holes are tried as discs: a ring merged with the floor around its sheet (a frame holds few segments that large, so few scans of their boxes). */
+const MERGED_MIN: f64 = 32;
+/** The merged segments of this full scan whose holes may be tried (box, threshold, pixels: i32 x 6 each); at most 64 are that large. */
+const MAX_MERGED: i32 = 64;
+export const MERGED = memory.data(MAX_MERGED * 24);
+export let mergedN: i32 = 0;
+
+/** Starts a full scan: no merged segments noted yet, no directional blur measured. */
+export function beginMergedHoles(): void {
+  mergedN = 0;
+  resetFrameMotion();
+}
+
+/** Forgets the merged segments noted. */
+@inline export function clearMerged(): void {
+  mergedN = 0;
+}
+
+/** Notes a merged segment (box, the threshold it was seeded at, pixels) with holes, when it is large enough (MERGED_MIN). */
+export function noteMerged(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32, n: i32): void {
+  if (n < max(<i32>(MERGED_MIN * par(P_MIN_OUTER)), (W * H) >> 6) || mergedN >= MAX_MERGED) return;
+  const q = MERGED + <usize>(mergedN * 24);
+  store<i32>(q, x0);
+  store<i32>(q, y0, 4);
+  store<i32>(q, x1, 8);
+  store<i32>(q, y1, 12);
+  store<i32>(q, thr, 16);
+  store<i32>(q, n, 20);
+  mergedN++;
+}
 
 /** Most seeds holeDiscSeeds returns for one row. */
 const MAX_DISC_SEEDS: i32 = 64;

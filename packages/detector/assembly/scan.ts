@@ -7,7 +7,9 @@ import { BN, BW, H, S_HIST, W, bp, lab, labelBase, labelP, lumaP, pix, resCap, r
 import { structureContrast } from './threshold';
 import { classifyByMap, fillUseMap, qual } from './fill';
 import { setTrackMode } from './refine';
-import { beginMergedHoles, confX0, confX1, confY0, confY1, confine, reject, tryMergedHoles, tryRing } from './candidate';
+import { confX0, confX1, confY0, confY1, confine, reject, tryRing } from './candidate';
+import { beginMergedHoles } from './discs';
+import { tryMergedHoles } from './holes';
 
 /** Row step of the full scan's seed rows (at most 4: see scanFull). */
 const SEED_ROWS: i32 = 4;
