@@ -1,6 +1,7 @@
 // Candidate tests: a dark segment from a seed, its white disc, the coarse tests on both (size, box, centre,
 // enclosure, area ratio, contrast, circularity, concentricity), refinement, then the refined tests
-// (inliers, RMS, diameter ratio, blur, concentricity, roundness, score) and the target record.
+// (inliers, RMS, diameter ratio, blur, concentricity, roundness, score) and the target record; the darker retry of a
+// merged segment (and noting it for holes.ts).
 
 import {
   P_CIRC_TOL, P_CONC_TOL, P_MAX_OUTER, P_MAX_RMS, P_MIN_CONTRAST, P_MIN_INLIERS, P_MIN_OUTER, P_MIN_ROUND, P_MIN_SCORE,
@@ -14,6 +15,7 @@ import { H, LABEL_LEVELS, W, lab, labelBase, par, pix, raiseLabelLevel, recordAd
 import { effThr } from './threshold';
 import { capMapThreshold, fHoles, fillCap, fLeak, fSI, fSx, fSxx, fSxy, fSy, fSyy, fX0, fX1, fY0, fY1, fill, fillUseMap } from './fill';
 import { darkSplit, holeSeeds, rowSeedArea, rowSeeds, splitDarkPixels } from './split';
+import { noteMerged } from './discs';
 import { innerRoundness, mA, mAng, mB, mCx, mCy, momentsEllipse } from './ellipse';
 import { raysN } from './rays';
 import { edgeNoisePx, mLen, mSigma0 } from './motion';
@@ -58,7 +60,11 @@ export function tryRing(sx: i32, sy: i32, thr: i32): bool {
   const ok = tryRingSegment(sx, sy, thr, retryLevel > 0 ? retryDiscThr : thr);
   if (probeN > 0) probeOffer(ok ? PROBE_ACCEPTED : lastRej);
   if (ok || !fillUseMap || !mergedRejection(lastRej)) return ok;
-  return retryDarker(thr);
+  const x0 = segX0, y0 = segY0, x1 = segX1, y1 = segY1, holes = segHoles, n = segN, code = lastRej;
+  if (retryDarker(thr)) return true;
+  // (its holes may be a motion-blurred ring's disc: tried when the full scan ends, holes.ts)
+  if (retryLevel == 0 && (code == 1 || code == 3) && holes > 0) noteMerged(x0, y0, x1, y1, thr, n);
+  return false;
 }
 
 // the dark segment tryRingSegment filled last: pixel count, intensity sum, box (what a retry splits)
