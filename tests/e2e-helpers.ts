@@ -216,8 +216,10 @@ export async function runScenario(
     log(collectionReport(run, collectFromMs, Date.now()));
     await logClocks(run, log);
     const from = run.admin.messages.length;
-    await request(run.admin, { type: 'acceptRegistration' });
+    const askedMs = Date.now();
+    await request(run.admin, { type: 'acceptRegistration' }, 15_000);
     const acceptEpochMs = Date.now();
+    log(`acceptRegistration answered in ${acceptEpochMs - askedMs} ms (its solve on every view runs in the hub's worker thread)`);
     const accepted = (await run.admin.next(
       (m) => m.type === 'registration' && m.state === 'accepted',
       5000,

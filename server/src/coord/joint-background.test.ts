@@ -58,4 +58,55 @@ describe('BackgroundJointSolver', () => {
     bg.kick();
     expect(bg.result()).toBe(got);
   });
+
+  it('solveAll: the views collected so far solved in the worker (an accept), while a solve on fewer views was running', async () => {
+    const world = new SimWorld({
+      rows: 1,
+      cols: 2,
+      spacingM: [2.2, 1.6],
+      seed: 3,
+      noiseModel: 'geometry',
+      targets: [
+        {
+          path: waypointsPath(
+            [
+              [-0.6, 0.2],
+              [3.0, 0.2],
+              [3.0, -0.2],
+              [-0.6, -0.2],
+              [-0.6, 0.2],
+              [3.0, 0.2],
+            ],
+            0.8,
+            0.5,
+          ),
+        },
+      ],
+      sceneLagMs: { r0c1: 40 },
+    });
+    const options = { grid: world.grid() };
+    const joint = new JointRegistration(options);
+    const bg = new BackgroundJointSolver(joint, options);
+    const feed = (seconds: number) => {
+      for (let f = 0; f < seconds * world.fps; f++)
+        for (const m of world.step()) if (m.message.type === 'detections') joint.observe(m.slotId, m.message, m.message.captureTimeMs);
+    };
+    feed(8);
+    bg.kick(); // a solve on the first 8 s is in flight
+    feed(12);
+    const inLine = new JointRegistration(options);
+    inLine.load(joint.snapshot());
+    const expected = inLine.progress();
+    await bg.solveAll();
+    bg.close();
+    expect(joint.stale, 'the latest result is on every view').toBe(false);
+    const got = joint.latest()!;
+    // (the worker started from the first solve's estimate: the same optimum within its convergence, 1 µm)
+    for (const c of expected.cameras) {
+      const w = got.cameras.find((x) => x.slot === c.slot)!;
+      expect(Math.hypot(w.pose.tx - c.pose.tx, w.pose.ty - c.pose.ty)).toBeLessThan(1e-6);
+    }
+    // nothing new: resolves at once
+    await bg.solveAll();
+  });
 });

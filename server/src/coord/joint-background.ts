@@ -17,6 +17,11 @@ export class BackgroundJointSolver {
   private busy = false;
   private failed = false;
   private closed = false;
+  /** Called when the solve in flight ends (adopted, failed or the worker stopped). */
+  private waiters: (() => void)[] = [];
+  /** When the snapshot in flight, and the one of the latest adopted result, were taken (performance.now(), ms). */
+  private sentAtMs = -Infinity;
+  private adoptedAtMs = -Infinity;
 
   constructor(
     private readonly joint: JointRegistration,
@@ -39,12 +44,41 @@ export class BackgroundJointSolver {
       return;
     }
     this.busy = true;
+    this.sentAtMs = performance.now();
     this.worker!.postMessage(this.joint.snapshot());
+  }
+
+  /**
+   * Solves every view collected so far, in the worker (in line only where it cannot run): resolves once that result is
+   * the latest. The hub's event loop keeps serving cameras and robots meanwhile (an accept on a busy hub solved in line
+   * for seconds, and every camera frame in that time went over its budget).
+   */
+  async solveAll(maxAgeMs = 0): Promise<void> {
+    if (this.busy) await new Promise<void>((r) => this.waiters.push(r));
+    // (a result on views at most maxAgeMs old will do)
+    if (this.closed || !this.joint.stale || (this.joint.latest() && performance.now() - this.adoptedAtMs <= maxAgeMs)) return;
+    if (this.failed || !this.start()) {
+      this.joint.progress();
+      return;
+    }
+    this.busy = true;
+    const done = new Promise<void>((r) => this.waiters.push(r));
+    this.sentAtMs = performance.now();
+    this.worker!.postMessage(this.joint.snapshot());
+    await done;
+    if (this.failed) this.joint.progress(); // the worker gave up on it: solved here
+  }
+
+  private wake(): void {
+    const w = this.waiters;
+    this.waiters = [];
+    for (const f of w) f();
   }
 
   /** Ends the worker (the session is over). */
   close(): void {
     this.closed = true;
+    this.wake();
     void this.worker?.terminate();
     this.worker = null;
   }
@@ -62,7 +96,11 @@ export class BackgroundJointSolver {
           this.fallBack();
           return;
         }
-        if (!this.closed) this.joint.adopt(m.result, m.est, m.version);
+        if (!this.closed) {
+          this.joint.adopt(m.result, m.est, m.version);
+          this.adoptedAtMs = this.sentAtMs;
+        }
+        this.wake();
       });
       w.on('error', (err) => {
         this.warn(`registration from passes: its worker thread stopped (${err.message}); solving in line`);
@@ -82,5 +120,6 @@ export class BackgroundJointSolver {
     this.busy = false;
     void this.worker?.terminate();
     this.worker = null;
+    this.wake();
   }
 }

@@ -88,7 +88,8 @@ export interface CoordinatorPort {
   /** Confirmed tracks now (for the four-marker world frame). */
   tracks(): { targetId: string; position: [number, number, number] }[];
   /** A dashboard's startRegistration / acceptRegistration / cancelRegistration: the error to send back, or null. */
-  registrationRequest(m: RegistrationRequest): string | null;
+  /** null, or what is wrong in words; an accept answers once its solve on every view is done (in a worker: a promise). */
+  registrationRequest(m: RegistrationRequest): string | null | Promise<string | null>;
   /** The grid was replaced: a running registration no longer applies. */
   cancelRegistration(): void;
 }

@@ -91,6 +91,13 @@ export class RegistrationNotReadyError extends Error {
  * Accept takes the joint result when it is ready; the wand result only when no guard rail speaks against it (a camera
  * the joint fit finds late pairs the wand's views that far apart; a result beyond what tape placement can be off).
  */
+/**
+ * An accept takes the worker's result when its views are at most this old, ms (else it waits for a solve of them all):
+ * less than one pass of a robot (a result a whole pass older was once contradicted by that pass), and about one solve
+ * of a busy hub's worker (1-2 s at load 12 in the browser grid rig).
+ */
+const ACCEPT_MAX_AGE_MS = 3000;
+
 export class RegistrationSession {
   readonly registration: Registration;
   readonly joint: JointRegistration;
@@ -228,11 +235,21 @@ export class RegistrationSession {
     return m;
   }
 
-  /** Poses to store (world frame), lags (joint result only) and the final message; throws RegistrationNotReadyError naming what is missing. */
-  accept(): { poses: Record<string, Pose3>; lags: Record<string, CameraLag>; message: RegistrationMessage } {
-    // what is stored is decided on every view collected, not on the worker's last result (views may have come since
-    // that showed the fit wrong): the one solve the hub waits for, on the user's click
-    this.joint.progress();
+  /**
+   * Solves every view collected so far in the session's worker (null without one: accept solves in line); accept on
+   * `solved` once it resolves, and the hub's event loop never waits for the solve.
+   */
+  solveAll(): Promise<void> | null {
+    return this.background ? this.background.solveAll(ACCEPT_MAX_AGE_MS) : null;
+  }
+
+  /**
+   * Poses to store (world frame), lags (joint result only) and the final message; throws RegistrationNotReadyError naming
+   * what is missing. What is stored is decided on every view collected, not on an older result (views may have come
+   * since that showed the fit wrong): solved here, or `solved` by solveAll() just before.
+   */
+  accept(solved = false): { poses: Record<string, Pose3>; lags: Record<string, CameraLag>; message: RegistrationMessage } {
+    if (!solved || !this.joint.latest()) this.joint.progress();
     const d = this.decision();
     if (d.kind === 'none') throw new RegistrationNotReadyError(`registration not ready: ${d.why}`.slice(0, 1900));
     if (d.kind === 'wand') return { poses: this.registration.poses(d.r, this.worldFromGrid), lags: {}, message: this.message('accepted') };
@@ -285,7 +302,8 @@ export function createRegistrationControl(deps: RegistrationHubDeps) {
     get active(): boolean {
       return session !== null;
     },
-    handle(m: RegistrationRequest): string | null {
+    /** null, or what is wrong in words; an accept with a worker answers once its solve on every view is done. */
+    handle(m: RegistrationRequest): string | null | Promise<string | null> {
       if (m.type === 'startRegistration') {
         const slots = m.slots ?? deps.cameraSlots();
         try {
@@ -313,15 +331,22 @@ export function createRegistrationControl(deps: RegistrationHubDeps) {
         end('cancelled');
         return null;
       }
-      try {
-        const { poses, lags, message } = session.accept();
-        deps.store(poses);
-        if (Object.keys(lags).length) deps.storeLags?.(lags);
-        end('accepted', message);
-        return null;
-      } catch (err) {
-        return `acceptRegistration: ${(err as Error).message}`;
-      }
+      const s = session;
+      const finish = (solved: boolean): string | null => {
+        if (session !== s) return 'acceptRegistration: the registration ended while it solved (accepted, cancelled or restarted meanwhile)';
+        try {
+          const { poses, lags, message } = s.accept(solved);
+          deps.store(poses);
+          if (Object.keys(lags).length) deps.storeLags?.(lags);
+          end('accepted', message);
+          return null;
+        } catch (err) {
+          return `acceptRegistration: ${(err as Error).message}`;
+        }
+      };
+      // the solve on every view runs in the worker; the ack (or the refusal) follows it
+      const pending = s.solveAll();
+      return pending ? pending.then(() => finish(true)) : finish(false);
     },
     /** Every camera `detections` while a registration runs, with its capture time in hub clock (the Coordinator's
      * frame stage): collected only (its cost is the camera's budget). */

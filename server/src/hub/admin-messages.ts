@@ -55,8 +55,11 @@ export function onConsumerMessage(ctx: HubContext, s: Session, m: ConsumerToHub)
     case 'startRegistration':
     case 'acceptRegistration':
     case 'cancelRegistration': {
-      const problem = ctx.coordinator.registrationRequest(m);
-      return problem ? sendError(ctx, s, 'badMessage', problem, m.type) : ack(ctx, s, m.type, m.requestId);
+      const answer = (problem: string | null) =>
+        problem ? sendError(ctx, s, 'badMessage', problem, m.type) : ack(ctx, s, m.type, m.requestId);
+      const r = ctx.coordinator.registrationRequest(m);
+      if (!(r instanceof Promise)) return answer(r);
+      return void r.then(answer, (err: unknown) => answer(`${m.type}: ${String(err instanceof Error ? err.message : err)}`));
     }
   }
 }
