@@ -208,18 +208,27 @@ export async function runScenario(
   })();
   try {
     await waitForFrame(run, wandEnd, (scene.phases.find((x) => x.name === 'wand')!.toS + 40) * 1000);
+    const wandSeenMs = Date.now();
     const last = run.registrations.at(-1);
     log(
       `wand phase over: ${last ? `${last.overlaps.map((x) => `${x.a}|${x.b} ${x.pairs} pairs${x.ready ? '' : ` (${x.reason})`}`).join(', ')}` : 'no progress message'}`,
     );
-    for (const p of run.phones) await p.pull();
-    log(collectionReport(run, collectFromMs, Date.now()));
-    await logClocks(run, log);
+    // accept first (the next pass is measured from its answer), then the reports on what was collected
     const from = run.admin.messages.length;
     const askedMs = Date.now();
-    await request(run.admin, { type: 'acceptRegistration' }, 15_000);
+    const refused = await request(run.admin, { type: 'acceptRegistration' }, 15_000).then(
+      () => null,
+      (e: unknown) => e,
+    );
     const acceptEpochMs = Date.now();
-    log(`acceptRegistration answered in ${acceptEpochMs - askedMs} ms (its solve on every view runs in the hub's worker thread)`);
+    for (const p of run.phones) await p.pull();
+    log(collectionReport(run, collectFromMs, askedMs));
+    await logClocks(run, log);
+    if (refused) throw refused;
+    const sceneNow = sceneTimeAt(run, run.phones[0].slot, acceptEpochMs, true);
+    log(
+      `acceptRegistration answered in ${acceptEpochMs - askedMs} ms (its solve on every view runs in the hub's worker thread); asked ${((askedMs - wandSeenMs) / 1000).toFixed(1)} s after the wand phase ended; scene time then ${sceneNow?.toFixed(1)} s, the crossing phase ${scene.phases.find((x) => x.name === 'crossing')!.fromS}–${scene.phases.find((x) => x.name === 'crossing')!.toS} s`,
+    );
     const accepted = (await run.admin.next(
       (m) => m.type === 'registration' && m.state === 'accepted',
       5000,
