@@ -3,7 +3,7 @@ import { DEFAULT_DETECTOR_SETTINGS, DEFAULT_HANDOFF_SETTINGS, type Battery, type
 import type { HubLink } from '@roundel/client';
 import { newCalibrationHooks, type CalibrationHooks } from './calibration-screen.ts';
 import * as store from './storage.ts';
-import type { FrameResult, FrameTimings, WorkerCounters } from './worker/messages.ts';
+import { emptyCounters, type FrameResult, type FrameTimings, type WorkerCounters } from './worker/messages.ts';
 
 export interface TimingSample extends FrameTimings {
   sendMs: number;
@@ -58,16 +58,7 @@ export const hooks: RoundelHooks = {
   slot: null,
   state: 'searching',
   paused: false,
-  counters: {
-    framesRead: 0,
-    processed: 0,
-    skippedStale: 0,
-    skippedPaused: 0,
-    sourceDropped: 0,
-    paused: false,
-    clock: 'arrival',
-    clockLeadMs: null,
-  },
+  counters: emptyCounters(),
   processed: 0,
   detectionsSent: 0,
   capture: null,

@@ -87,6 +87,27 @@ describe('guard rails', () => {
       0.5,
     );
 
+  /** A 1 × 2 line, tape up to 1° / 3 cm, r0c1 40 ms late, one robot through the overlap six times (three each way). */
+  const sixCrossings = () =>
+    new SimWorld({
+      rows: 1,
+      cols: 2,
+      spacingM: [2.2, 1.6],
+      seed: 6,
+      noiseModel: 'geometry',
+      targets: [
+        {
+          path: waypointsPath(
+            [0, 1, 2].flatMap(() => LAP),
+            0.8,
+            0.5,
+          ),
+        },
+      ],
+      placementErrors: { seed: 8, maxYawDeg: 1, maxPositionM: 0.03 },
+      sceneLagMs: { r0c1: 40 },
+    });
+
   it('refuses a camera that would move further than tape can be off, saying so', () => {
     const world = new SimWorld({
       rows: 1,
@@ -106,25 +127,7 @@ describe('guard rails', () => {
 
   it('refuses a registration over a lag that changed while collecting (a phone that got busy), naming the camera; steady, the same drive is accepted', () => {
     const drive = (change: number) => {
-      const world = new SimWorld({
-        rows: 1,
-        cols: 2,
-        spacingM: [2.2, 1.6],
-        seed: 6,
-        noiseModel: 'geometry',
-        // six crossings, three each way
-        targets: [
-          {
-            path: waypointsPath(
-              [0, 1, 2].flatMap(() => LAP),
-              0.8,
-              0.5,
-            ),
-          },
-        ],
-        placementErrors: { seed: 8, maxYawDeg: 1, maxPositionM: 0.03 },
-        sceneLagMs: { r0c1: 40 },
-      });
+      const world = sixCrossings();
       // from the middle of the drive on, r0c1's frames show the world `change` ms later still
       const half = world.startTimeMs + 14_000;
       return feed(world, 30, (slot, m) =>
@@ -143,24 +146,7 @@ describe('guard rails', () => {
   it("re-times a camera's views when the hub learns its clock better while collecting: not a lag that changed", () => {
     // r0c1's first clock offset is 25 ms off (a slow first ping), a quicker ping corrects it in the middle of the drive
     const drive = (retime: boolean) => {
-      const world = new SimWorld({
-        rows: 1,
-        cols: 2,
-        spacingM: [2.2, 1.6],
-        seed: 6,
-        noiseModel: 'geometry',
-        targets: [
-          {
-            path: waypointsPath(
-              [0, 1, 2].flatMap(() => LAP),
-              0.8,
-              0.5,
-            ),
-          },
-        ],
-        placementErrors: { seed: 8, maxYawDeg: 1, maxPositionM: 0.03 },
-        sceneLagMs: { r0c1: 40 },
-      });
+      const world = sixCrossings();
       const reg = new JointRegistration({ grid: world.grid() });
       let offsetMs = 25;
       if (retime) reg.retimeWith((slot) => (slot === 'r0c1' ? offsetMs : 0));

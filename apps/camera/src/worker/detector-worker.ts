@@ -6,7 +6,15 @@ import { cameraForFrame, locateTargets } from './locate.ts';
 import { benchFrames } from './bench-frames.ts';
 import { compileWasm } from './compile-wasm.ts';
 import { CaptureClock } from './capture-clock.ts';
-import type { DetectorPatch, FrameResult, LocateSettings, PageToWorker, WorkerCounters, WorkerToPage } from './messages.ts';
+import {
+  emptyCounters,
+  type DetectorPatch,
+  type FrameResult,
+  type LocateSettings,
+  type PageToWorker,
+  type WorkerCounters,
+  type WorkerToPage,
+} from './messages.ts';
 
 const scope = self as unknown as DedicatedWorkerGlobalScope;
 const post = (m: WorkerToPage, transfer: Transferable[] = []) => scope.postMessage(m, transfer);
@@ -23,16 +31,7 @@ let paused = false;
 /** The current stream's capture clock (capture-clock.ts): its frames' timestamps onto the epoch clock. */
 let clock = new CaptureClock();
 
-const counters: WorkerCounters = {
-  framesRead: 0,
-  processed: 0,
-  skippedStale: 0,
-  skippedPaused: 0,
-  sourceDropped: 0,
-  paused: false,
-  clock: 'arrival',
-  clockLeadMs: null,
-};
+const counters: WorkerCounters = emptyCounters();
 /** Messages that arrived before the detector was ready (streams, bitmaps) are replayed in order after init. */
 const early: PageToWorker[] = [];
 

@@ -97,6 +97,20 @@ export interface WorkerCounters {
   clockLeadMs: number | null;
 }
 
+/** The counters of a worker that has read nothing yet. */
+export function emptyCounters(): WorkerCounters {
+  return {
+    framesRead: 0,
+    processed: 0,
+    skippedStale: 0,
+    skippedPaused: 0,
+    sourceDropped: 0,
+    paused: false,
+    clock: 'arrival',
+    clockLeadMs: null,
+  };
+}
+
 export type WorkerToPage =
   | { type: 'ready' }
   | { type: 'frame'; result: FrameResult; counters: WorkerCounters }
