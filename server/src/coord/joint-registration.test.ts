@@ -4,6 +4,7 @@ import { describe, expect, it } from 'vitest';
 import type { Detections } from '@roundel/protocol';
 import { runPasses } from './passes-harness.ts';
 import { JointRegistration } from './joint-registration.ts';
+import { lineScene } from '@roundel/scene';
 import { SimWorld, waypointsPath } from '../sim/index.ts';
 
 describe("registration from the robot's passes, a late phone corrected", () => {
@@ -141,6 +142,40 @@ describe('guard rails', () => {
     expect(r.refusals.join(' ')).toMatch(
       /r0c1's frames got later while collecting: 4\d ms behind in the first half of the crossings, 7\d ms in the second/,
     );
+  });
+
+  it("the browser line rig's scene 6 (three passes out, back, out): a half of the crossings that saw an overlap one way only is no lag change", () => {
+    // the halves split the six crossings 3 | 3: the first holds r0c0|r0c1 forward only, the second r0c1|r0c2 forward
+    // only, so each half knows one late camera's lag from its prior alone; tiny residuals once shrank that prior to a
+    // ±6.9 ms spread and refused every run: "19 ms behind in the first half of the crossings, 54 ms in the second"
+    const scene = lineScene({
+      cameras: 3,
+      seed: 6,
+      passes: 3,
+      speedMps: 1,
+      rig: { heightM: 2, spacingM: [2.126, 1.549], placementErrors: { maxYawDeg: 1.5, maxPositionM: 0.05, seed: 6 } },
+    });
+    const traj = scene.targets[0].trajectory;
+    const world = new SimWorld({
+      rows: 1,
+      cols: 3,
+      spacingM: scene.rig.spacingM,
+      heightM: scene.rig.heightM,
+      camera: scene.rig.cameras[0].model,
+      fps: scene.fps,
+      seed: 6,
+      noiseModel: 'geometry',
+      placementErrors: { perSlot: Object.fromEntries(scene.rig.cameras.map((c) => [c.slot, c.error])) },
+      sceneLagMs: { r0c1: 54, r0c2: 34 },
+      targets: [{ path: (t) => [traj.at(t).x, traj.at(t).y] }],
+    });
+    const r = feed(world, scene.phases.find((p) => p.name === 'wand')!.toS);
+    expect(r.ready, r.refusals.join('; ')).toBe(true);
+    for (const [slot, lag] of [
+      ['r0c1', 54],
+      ['r0c2', 34],
+    ] as const)
+      expect(Math.abs(r.cameras.find((c) => c.slot === slot)!.lagMs - lag), slot).toBeLessThan(3);
   });
 
   it("re-times a camera's views when the hub learns its clock better while collecting: not a lag that changed", () => {

@@ -352,9 +352,11 @@ export function solveJoint(
     }
   const dof = Math.max(1, 2 * inl + tieIn - 4 * segments.length - n);
   // a-posteriori variance factor: the views' stated variances (their stdM) are a model; with enough degrees of freedom
-  // the residuals say how good they really are (never below a hundredth of the stated variance)
+  // the residuals say how good they really are (never below a hundredth of the stated variance). It scales what the
+  // views know, not the prior: a direction only the prior holds (one camera's lag and its offset along the travel when
+  // it saw the marker drive one way only) keeps the prior's spread however small the residuals are
   const scale = dof >= 30 ? Math.max(0.01, chi2 / dof) : Math.max(1, chi2 / dof);
-  const cov = cameraCovariances(Hred, idx, scale);
+  const cov = cameraCovariances(Hred, idx, scale, priorW);
   return {
     params,
     cov,
@@ -373,9 +375,15 @@ export function solveJoint(
   };
 }
 
-/** Each free camera's 4 × 4 block of H⁻¹ (row-major), × the a-posteriori variance factor; null for a fixed camera. */
-function cameraCovariances(H: number[], idx: number[], scale: number): (number[] | null)[] {
-  const n = Math.round(Math.sqrt(H.length));
+/**
+ * Each free camera's 4 × 4 block of (H_views / scale + H_prior)⁻¹ (row-major), H = H_views + H_prior the normal matrix
+ * of the last step (its prior the diagonal priorW per camera) and scale the a-posteriori variance factor; null for a
+ * fixed camera.
+ */
+function cameraCovariances(Hfull: number[], idx: number[], scale: number, priorW: number[]): (number[] | null)[] {
+  const n = Math.round(Math.sqrt(Hfull.length));
+  const H = Hfull.map((x) => x / scale);
+  for (let k = 0; k < n; k++) H[k * n + k] += priorW[k % 4] * (1 - 1 / scale);
   return idx.map((c) => {
     if (c < 0 || !n) return null;
     const block = new Array<number>(16).fill(0);
@@ -383,7 +391,7 @@ function cameraCovariances(H: number[], idx: number[], scale: number): (number[]
       const e = new Array<number>(n).fill(0);
       e[c * 4 + b] = 1;
       const col = solveLinear(H, e, n);
-      for (let a = 0; a < 4; a++) block[a * 4 + b] = col[c * 4 + a] * scale;
+      for (let a = 0; a < 4; a++) block[a * 4 + b] = col[c * 4 + a];
     }
     return block;
   });
