@@ -13,6 +13,13 @@ const ID_WEIGHT = 0.1;
 /** Association also follows a camera's own views of a track when its last one is at most this old, ms. */
 const OWN_VIEW_MS = 250;
 
+/**
+ * Before registration a camera's lag is not applied, and phones show the world 30–150 ms late: at a hand-off between
+ * two cameras (one of them unregistered) a view is gated against the track's path up to this far either way in time,
+ * ms (150 ms at 1.5 m/s is 22 cm along the travel, beyond the gate: the track split at every such hand-off).
+ */
+export const UNKNOWN_LAG_SLACK_MS = 200;
+
 /** A coded track counts as seen by another camera "now" when that camera's view of it is at most this old, ms. */
 const SHADOW_WINDOW_MS = 100;
 
@@ -46,7 +53,10 @@ export function associate(
       // a few centimetres, from timing or placement, shake the shared estimate; each camera's own views stay smooth)
       // a track last updated long before this frame (a late camera's, its time corrected) has spread since: the gate
       // grows with the filter's predicted position variance (3 σ, at most to twice the gate)
-      const dPred = predictedD2(t, captureMs, z) / (gate2 + predictedSpread(core, t, captureMs));
+      const spread = gate2 + predictedSpread(core, t, captureMs);
+      let dPred = predictedD2(t, captureMs, z) / spread;
+      if (dPred > 1 && t.lastSlot !== camSlot && !(core.registered.has(camSlot) && core.registered.has(t.lastSlot)))
+        dPred = Math.min(dPred, pathD2(t, captureMs, z, UNKNOWN_LAG_SLACK_MS / 1000) / spread);
       const d2 = gate2 * Math.min(dPred, ownViewD2(t, camSlot, reportedMs, z) / gate2);
       if (d2 > gate2) return;
       const tm = det.id === undefined ? undefined : trackMarker(t);
@@ -171,6 +181,18 @@ export function predictedD2(t: Track, timeMs: number, z: Vec3): number {
   const py = st.position[1] + st.velocity[1] * dt - z[1];
   const pz = st.position[2] + st.velocity[2] * dt - z[2];
   return px * px + py * py + pz * pz;
+}
+
+/** Squared floor distance from z to the track's predicted path within ±slackS of `timeMs` (the nearest point on it), m². */
+export function pathD2(t: Track, timeMs: number, z: Vec3, slackS: number): number {
+  const st = t.state;
+  const dt = Math.max(-MAX_LATE_MS / 1000, (timeMs - st.timeMs) / 1000);
+  const dx = z[0] - (st.position[0] + st.velocity[0] * dt),
+    dy = z[1] - (st.position[1] + st.velocity[1] * dt),
+    dz = z[2] - (st.position[2] + st.velocity[2] * dt);
+  const v2 = st.velocity[0] ** 2 + st.velocity[1] ** 2;
+  const tau = v2 > 1e-6 ? Math.min(slackS, Math.max(-slackS, (dx * st.velocity[0] + dy * st.velocity[1]) / v2)) : 0;
+  return (dx - st.velocity[0] * tau) ** 2 + (dy - st.velocity[1] * tau) ** 2 + dz * dz;
 }
 
 /** Calls f for each track last seen by the slot or the 8 around it (every track when there is no slot). */

@@ -12,7 +12,7 @@ import { coverFor, handoff, resumeRing } from './handoff.ts';
 import { type CameraLag, LagEstimator } from './lag.ts';
 import { frameTimes, measure } from './measure.ts';
 import { type CoordinatorSettings, type CoordinatorSettingsPatch, DEFAULT_COORDINATOR_SETTINGS, mergeSettings } from './settings.ts';
-import { forgetTrack, moveCameraViews, trackInfos, updateTracks } from './track.ts';
+import { forgetTrack, moveCameraViews, releaseWaiting, trackInfos, updateTracks } from './track.ts';
 import {
   type CameraStatus,
   type CoordCore,
@@ -230,6 +230,7 @@ export class Coordinator {
     // Association: greedy nearest neighbour inside the gate, marker IDs weighed in; then by ID beyond it.
     mergeDuplicates(core, cam, associate(core, dets, times.captureMs, slot, slotId, times.reportedMs), receiveTimeMs, out);
     updateTracks(core, cam, slot, dets, times, receiveTimeMs, out);
+    releaseWaiting(core, slotId, new Set(dets.flatMap((d) => (d.track ? [d.track] : []))), receiveTimeMs, out);
     markApart(core, dets);
     this.frameStage?.observe(slotId, msg, times.reportedMs);
     if (slot) handoff(core, cam, slot, msg, dets, receiveTimeMs, out);
@@ -249,6 +250,7 @@ export class Coordinator {
         cameras.event(out, nowMs, 'leave', cam, `offline: no message for ${Math.round(nowMs - cam.lastMessageMs)} ms`, seen);
         coverFor(core, cam, seen, nowMs, out, 'went offline');
       }
+    releaseWaiting(core, null, new Set(), nowMs, out);
     const keep: Track[] = [];
     for (const t of core.trackList) {
       const age = nowMs - t.lastReceiveMs;

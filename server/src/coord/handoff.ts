@@ -95,6 +95,16 @@ export function handoff(core: CoordCore, cam: Camera, slot: Slot, msg: Detection
     for (const e of EDGES) pushLimited(iv.history[e], d.edges[e], keepLen);
     next.set(d.track, iv);
   }
+  // A target that left this view near an edge it shares with a neighbour is heading into that neighbour: it stays on
+  // until it sees the target (or the target is lost), however long the blind strip between the views or its lag
+  for (const [t, iv] of cam.inView) {
+    if (next.has(t) || t.pixelOnly) continue;
+    for (const e of EDGES) {
+      const nb = slot.edgeNeighbours[e];
+      if (nb && isNear(iv, e, h.edgeThreshold)) t.incoming = { slot: nb, atMs: nowMs };
+    }
+  }
+  for (const t of next.keys()) if (t.incoming?.slot === cam.slot) t.incoming = undefined;
   cam.inView = next;
 
   // Resume neighbours a target approaches.
@@ -133,6 +143,8 @@ export function handoff(core: CoordCore, cam: Camera, slot: Slot, msg: Detection
   if (core.holdAll) return; // a registration collects: every camera runs
   if (activeCount(core) - 1 < h.minActiveCameras) return; // never pause the last active camera(s)
   if (isWanted(core, slot)) return;
+  for (const t of core.trackList)
+    if (t.incoming?.slot === slot.slotId && t.confirmed && !t.lost && nowMs - t.incoming.atMs <= h.lostTimeoutMs) return;
   for (const t of core.trackList) if (t.lost && t.confirmed && inRecoveryRange(core, t, slot)) return;
   command(core, out, nowMs, cam, 'pause', `no target for ${cam.misses} frames`, []);
 }

@@ -5,6 +5,7 @@ import { computeEdgeDistances, type DetectedTarget, type Detections } from '@rou
 import { describe, expect, it } from 'vitest';
 import { driveCoordinator, SimWorld, waypointsPath } from '../sim/index.ts';
 import { Coordinator } from './index.ts';
+import { runPasses } from './passes-harness.ts';
 
 type V2 = [number, number];
 const SQUARE: V2[] = [
@@ -66,6 +67,36 @@ describe('a camera whose frames show the world late', () => {
         expect(r.gapFrames, `${noise} noise`).toBeLessThanOrEqual(1);
         expect(r.overlapPoses, `${noise} noise: fused in overlaps`).toBeGreaterThan(20);
       }
+    });
+});
+
+describe('a 150 ms-late phone in a registered line, 30 fps (the hand-off checks of the passes sweep)', () => {
+  /** Every pose of the evaluated pass in time order per track: the published times never go back. */
+  const monotonic = (poses: { targetId: string; timeMs?: number }[]) => {
+    const last = new Map<string, number>();
+    for (const p of poses) {
+      if ((last.get(p.targetId) ?? -Infinity) > p.timeMs!) return false;
+      last.set(p.targetId, p.timeMs!);
+    }
+    return true;
+  };
+  for (const [ov, v, why] of [
+    // before: the late camera handing over to an on-time one left a hole of its lag in the published times (4 frames),
+    // and before registration the unknown lag (22 cm at 1.5 m/s) put its views beyond the gate: the track split
+    [2, 1.5, 'no hole where the late camera hands over; one track through registration'],
+    // before: the late phone, resumed for the target, was paused after 15 empty frames just before it showed the
+    // target (5 of them showed the world before the resume): a 25-frame gap
+    [1.5, 1, 'the late phone the target heads into is not paused before it shows the target'],
+    // before: the target left r0c0 while the late r0c1 did not show it yet and r0c1 was paused (a 25-frame gap)
+    [1.5, 0.2, 'a camera the target heads into stays on until it sees it'],
+  ] as const)
+    it(`overlap ${ov} marker diameters at ${v} m/s: ${why}`, () => {
+      const r = runPasses({ overlapDiameters: ov, speedMps: v, lagsMs: { r0c1: 150 }, seed: 1 });
+      expect(r.passesToRegister, r.refusals.join('; ')).not.toBeNull();
+      expect(r.gapFrames).toBeLessThanOrEqual(1);
+      expect(r.allTrackIds).toHaveLength(1);
+      expect(monotonic(r.poses), 'published times never go back').toBe(true);
+      for (const slot of ['r0c0', 'r0c1', 'r0c2']) expect(r.world[slot]?.median, slot).toBeLessThanOrEqual(0.005);
     });
 });
 

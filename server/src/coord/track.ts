@@ -7,6 +7,7 @@ import { IdVote } from './id-vote.ts';
 import { initState, positionCovariance, predict, update } from './kalman.ts';
 import type { LagView } from './lag.ts';
 import type { Slot } from './grid.ts';
+import { holdFor, releaseHeld } from './reorder.ts';
 import type { Camera, CoordCore, Det, Measurement, StepResult, Track, TrackInfo } from './types.ts';
 
 /** A frame older than the track's estimate by up to this is fused into it (moved forward along the velocity), ms; older ones are dropped. */
@@ -81,7 +82,13 @@ export function updateTracks(
       track.group = { timeMs: captureMs, meas: [] };
     }
     if (d.id !== undefined && d.id === track.markerId && d.yawWorld !== undefined) m.yaw = d.yawWorld;
-    if (!addMeasurement(core, track, m, q)) continue;
+    // a view newer than what a later camera that still sees the track has sent waits for it (reorder.ts)
+    const hold = holdFor(core, track, m, receiveTimeMs);
+    if (hold) (track.held ??= []).push({ m, ...hold });
+    else {
+      releaseHeldViews(core, track, m.timeMs - s.fusion.simultaneityMs, receiveTimeMs, out);
+      if (!addMeasurement(core, track, m, q)) continue;
+    }
     recordView(core, track, cam.slot, { timeMs: reportedMs, z: d.z });
     track.hits++;
     track.lastReceiveMs = receiveTimeMs;
@@ -115,38 +122,67 @@ export function updateTracks(
       track.ring = 0;
       event(out, receiveTimeMs, 'recovered', cam, `${track.id} found again by ${cam.slot}`, [track.id]);
     }
-    if (track.confirmed) {
-      // a late camera's pose is published at the time its frame shows the world (capture − lag), never extrapolated
-      // to the time the frame reports: a prediction over 100+ ms misses every start, stop and end of acceleration
-      const st = track.state;
-      const pose: Pose = {
-        targetId: track.id,
-        position: [st.position[0], st.position[1], st.position[2]],
-        velocity: [st.velocity[0], st.velocity[1], st.velocity[2]],
-        covariance: positionCovariance(st),
-        cameras: track.group.meas.length === 1 ? [track.group.meas[0].slot] : [...new Set(track.group.meas.map((x) => x.slot))],
-        latencyMs: Math.max(0, receiveTimeMs - st.timeMs),
-        timeMs: st.timeMs,
-      };
-      if (track.markerId !== undefined) {
-        pose.markerId = track.markerId;
-        pose.idConfidence = track.vote.share(track.markerId);
-        let sx = 0,
-          sy = 0;
-        for (const x of track.group.meas)
-          if (x.yaw !== undefined) {
-            sx += Math.cos(x.yaw);
-            sy += Math.sin(x.yaw);
-          }
-        if (sx !== 0 || sy !== 0) {
-          track.yaw = Math.atan2(sy, sx);
-          track.yawTimeMs = track.group.timeMs;
-        }
-        if (track.yaw !== undefined && st.timeMs - track.yawTimeMs <= YAW_HOLD_MS) pose.yaw = track.yaw;
-      }
-      out.poses.push(pose);
+    if (track.confirmed && !hold) {
+      publishPose(track, receiveTimeMs, out);
+      releaseHeldViews(core, track, track.group.timeMs + s.fusion.simultaneityMs, receiveTimeMs, out);
     }
   }
+}
+
+/**
+ * Fuses a track's held views up to world time `upToMs` in time order (Infinity: all of them, the later camera they
+ * waited for lost the track or timed out), publishing a pose for each.
+ */
+export function releaseHeldViews(core: CoordCore, track: Track, upToMs: number, receiveTimeMs: number, out: StepResult): void {
+  const q = core.settingsValue.fusion.accelNoiseMps2 ** 2;
+  releaseHeld(track, upToMs, (m) => {
+    if (addMeasurement(core, track, m, q) && track.confirmed) publishPose(track, receiveTimeMs, out);
+  });
+}
+
+/**
+ * After a frame of `slot` (`seen`: the tracks it saw) or at a tick (`slot` null): the held views of a track whose later
+ * camera sent a frame without it, or whose wait ran out, are fused now.
+ */
+export function releaseWaiting(core: CoordCore, slot: string | null, seen: Set<Track>, nowMs: number, out: StepResult): void {
+  for (const t of core.trackList) {
+    const held = t.held;
+    if (!held?.length) continue;
+    if (held.some((h) => nowMs >= h.untilMs || (h.waitSlot === slot && !seen.has(t)))) releaseHeldViews(core, t, Infinity, nowMs, out);
+  }
+}
+
+/** The track's pose at its current moment, pushed to `out`. */
+function publishPose(track: Track, receiveTimeMs: number, out: StepResult): void {
+  // a late camera's pose is published at the time its frame shows the world (capture − lag), never extrapolated
+  // to the time the frame reports: a prediction over 100+ ms misses every start, stop and end of acceleration
+  const st = track.state;
+  const pose: Pose = {
+    targetId: track.id,
+    position: [st.position[0], st.position[1], st.position[2]],
+    velocity: [st.velocity[0], st.velocity[1], st.velocity[2]],
+    covariance: positionCovariance(st),
+    cameras: track.group.meas.length === 1 ? [track.group.meas[0].slot] : [...new Set(track.group.meas.map((x) => x.slot))],
+    latencyMs: Math.max(0, receiveTimeMs - st.timeMs),
+    timeMs: st.timeMs,
+  };
+  if (track.markerId !== undefined) {
+    pose.markerId = track.markerId;
+    pose.idConfidence = track.vote.share(track.markerId);
+    let sx = 0,
+      sy = 0;
+    for (const x of track.group.meas)
+      if (x.yaw !== undefined) {
+        sx += Math.cos(x.yaw);
+        sy += Math.sin(x.yaw);
+      }
+    if (sx !== 0 || sy !== 0) {
+      track.yaw = Math.atan2(sy, sx);
+      track.yawTimeMs = track.group.timeMs;
+    }
+    if (track.yaw !== undefined && st.timeMs - track.yawTimeMs <= YAW_HOLD_MS) pose.yaw = track.yaw;
+  }
+  out.poses.push(pose);
 }
 
 /** Adds a measurement to the track's current moment (fusing simultaneous cameras by inverse variance) and refilters. */
@@ -221,6 +257,7 @@ export function moveCameraViews(core: CoordCore, slot: string, delta: Pose3): vo
   for (const t of core.trackList) {
     const mine = t.views?.get(slot);
     if (mine) for (const v of mine) v.z = move(v.z);
+    for (const h of t.held ?? []) if (h.m.slot === slot) h.m.z = move(h.m.z);
     const g = t.group.meas;
     if (!g.length || g.some((m) => m.slot !== slot)) continue;
     for (const m of g) m.z = move(m.z);

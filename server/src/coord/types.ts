@@ -8,6 +8,7 @@ import type { CameraLag, LagEstimator, LagView } from './lag.ts';
 import type { Edge, Slot } from './grid.ts';
 import type { CvState } from './kalman.ts';
 import type { CoordinatorSettings, CoordinatorSettingsPatch } from './settings.ts';
+import type { HeldView } from './reorder.ts';
 
 /** A message for the camera in `slot`; send `message` as is. */
 export interface CameraCommand {
@@ -185,6 +186,10 @@ export interface Track {
   apart?: WeakSet<Track>;
   /** Each camera's recent views of the track at their reported capture times (association follows them, see ownViewD2; lag.ts measures lags from them). */
   views?: Map<string, LagView[]>;
+  /** The neighbour it headed into when it left a camera's view near their shared edge (kept running until it sees it). */
+  incoming?: { slot: string; atMs: number };
+  /** Views waiting for a later camera that still sees the track (reorder.ts), oldest first once released. */
+  held?: HeldView[];
 }
 
 /** The state every stage reads and changes (the Coordinator holds one). */
