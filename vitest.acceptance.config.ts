@@ -2,8 +2,9 @@ import { defineConfig } from 'vitest/config';
 
 /**
  * Acceptance runs of open work, outside `npm test` (npm run test:acceptance): real-Chromium rigs whose targets the
- * code does not meet reliably yet. Issue 15's registration from three passes of a robot (1 × 3 line, 2 × 2 grid, a late
- * phone) lives here until it passes run after run; then it moves back into tests/ and into `npm test`.
+ * code does not meet reliably yet. Issue 15's 2 × 2 grid (registration from three laps of two robots, a late phone)
+ * lives here until it passes run after run on a busy machine; then it moves into tests/ and into `npm test`, as the
+ * 1 × 3 line rig did (tests/e2e-line-passes.test.ts).
  */
 export default defineConfig({
   test: {

@@ -18,7 +18,7 @@ import {
   type E2ERun,
   type HandoffCheck,
   type ScenarioResult,
-} from '../e2e-helpers.ts';
+} from './e2e-helpers.ts';
 
 const work = mkdtempSync(join(tmpdir(), 'roundel-e2e-line-'));
 const log = (l: string) => console.log(`[e2e-line] ${l}`);
