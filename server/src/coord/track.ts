@@ -86,7 +86,7 @@ export function updateTracks(
     const hold = holdFor(core, track, m, receiveTimeMs);
     if (hold) (track.held ??= []).push({ m, ...hold });
     else {
-      releaseHeldViews(core, track, m.timeMs - s.fusion.simultaneityMs, receiveTimeMs, out);
+      releaseHeldViews(core, track, m.timeMs, receiveTimeMs, out);
       if (!addMeasurement(core, track, m, q)) continue;
     }
     recordView(core, track, cam.slot, { timeMs: reportedMs, z: d.z });
