@@ -96,7 +96,7 @@ export function handoff(core: CoordCore, cam: Camera, slot: Slot, msg: Detection
     next.set(d.track, iv);
   }
   // A target that left this view near an edge it shares with a neighbour is heading into that neighbour: it stays on
-  // until it sees the target (or the target is lost), however long the blind strip between the views or its lag
+  // while no camera sees the target (until it is lost), however long the blind strip between the views or its lag
   for (const [t, iv] of cam.inView) {
     if (next.has(t) || t.pixelOnly) continue;
     for (const e of EDGES) {
@@ -104,7 +104,7 @@ export function handoff(core: CoordCore, cam: Camera, slot: Slot, msg: Detection
       if (nb && isNear(iv, e, h.edgeThreshold)) t.incoming = { slot: nb, atMs: nowMs };
     }
   }
-  for (const t of next.keys()) if (t.incoming?.slot === cam.slot) t.incoming = undefined;
+  for (const t of next.keys()) t.incoming = undefined;
   cam.inView = next;
 
   // Resume neighbours a target approaches.

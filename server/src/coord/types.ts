@@ -186,7 +186,7 @@ export interface Track {
   apart?: WeakSet<Track>;
   /** Each camera's recent views of the track at their reported capture times (association follows them, see ownViewD2; lag.ts measures lags from them). */
   views?: Map<string, LagView[]>;
-  /** The neighbour it headed into when it left a camera's view near their shared edge (kept running until it sees it). */
+  /** The neighbour it headed into when it left a camera's view near their shared edge (kept running until a camera sees it). */
   incoming?: { slot: string; atMs: number };
   /** Views waiting for a later camera that still sees the track (reorder.ts), oldest first once released. */
   held?: HeldView[];
