@@ -6,7 +6,7 @@
 // sampled beyond the blur's reach; then a model of the blurred ring (motionfit.ts) tells how far the blur moved each
 // edge point, and both ellipses are fitted again.
 
-import { MAXRAYS, S_TMP, ssf } from './memory';
+import { MAXRAYS, S_COS, S_ES, S_EV, S_EX, S_EY, S_SIN, S_TMP, sf, ssf } from './memory';
 import { medianTmp, selectTmp } from './ellipse';
 
 /** Per ray of the first pass: the ring and disc levels (-1: none). */
@@ -25,6 +25,13 @@ export let mDx: f64 = 1;
 export let mDy: f64 = 0;
 /** Isotropic part of the edge widths, as a Gaussian sigma (px), when mLen > 0. */
 export let mSigma0: f64 = 0;
+/**
+ * When the paper (1) or the ink (-1) is clipped (0: neither), how much larger the unclipped contrast is than the one
+ * seen (>= 1), when mLen > 0: the blurred edge's ramp rises at the unclipped contrast over the blur's length and the
+ * sensor cuts it off where it clips (motionfit.ts models the clipped ramp).
+ */
+export let mClip: i32 = 0;
+export let mClipGain: f64 = 1;
 /** True ink and paper levels of the ring (a low / high quantile over the rays), when mLen > 0. */
 export let ringTrue: f64 = 0;
 export let discTrue: f64 = 0;
@@ -67,8 +74,10 @@ function levelQuantile(lv: usize, n: i32, q: f64): f64 {
  * modulo 180 degrees into four bins; their squared medians E2(theta) ~ E0^2 + (L cos(theta - alpha))^2 give L and
  * alpha. Sets mLen (0 when the blur is not clearly directional).
  */
-export function estimateMotion(n: i32): void {
+export function estimateMotion(n: i32, cx: f64, cy: f64, clip: i32): void {
   mLen = 0;
+  mClip = 0;
+  mClipGain = 1;
   lvN = n;
   if (slN < 16) return;
   const rT = levelQuantile(LV_RING, n, 0.25);
@@ -99,14 +108,73 @@ export function estimateMotion(n: i32): void {
   // (a bin spans +-22.5 degrees: its median sees about 0.9 of the cos(2 theta) amplitude)
   const amp = Math.sqrt(ca * ca + sa * sa) / 0.9;
   const lmin = Math.max(0.0, mean - amp);
-  const ex = 2 * amp;
-  // directional: a blur of 3 px or more along one direction, and its excess at least half the isotropic part
-  if (ex < 9 || ex < 0.5 * lmin) return;
+  let ex = 2 * amp;
   const al = 0.5 * Math.atan2(sa, ca);
+  // (clipped: the ramp seen is the unclipped one cut off, so C / slope reads the blur short by the clipped contrast
+  // over the unclipped one; the band's narrowing along the motion tells by how much: clippedShift)
+  let g: f64 = 1;
+  if (clip != 0 && ex >= 1) {
+    const d = <f64>clip * clippedShift(n, cx, cy, Math.cos(al), Math.sin(al));
+    const l0 = Math.sqrt(ex);
+    if (d > 0) {
+      g = (l0 + 2 * d) / l0;
+      ex *= g * g;
+    }
+  }
+  // directional: a blur of 3 px or more along one direction, and its excess at least half the isotropic part
+  if (ex < 9 || ex < 0.5 * lmin * g * g) return;
   mDx = Math.cos(al);
   mDy = Math.sin(al);
   mLen = Math.sqrt(ex);
   mSigma0 = Math.sqrt(lmin) / 2.5066;
+  if (g > 1) {
+    mClip = clip;
+    mClipGain = g;
+  }
+}
+
+/**
+ * Under a directional blur on a clipped print, how far (px) the first pass's crossings along the motion (mx, my) lie
+ * inside the ring's band beyond where the edges are (paper clipped: both edges' mid-level crossings move into the ink
+ * by d along the motion, as the ramp's top is cut off; ink crushed: into the paper): from the band's width over the
+ * outer radius per ray, (r_out - r_in) / r_out, constant around concentric projected circles, which narrows (or
+ * widens) by 2 d |cos| / r_out along the motion. Its medians on rays within 30 degrees of the motion and beyond 60
+ * degrees of it give d (negative where the band widens along the motion); 0 with too few rays.
+ */
+function clippedShift(n: i32, cx: f64, cy: f64, mx: f64, my: f64): f64 {
+  let m = 0;
+  let roSum: f64 = 0, cAl: f64 = 0;
+  for (let k = 0; k < n; k++) {
+    const ri = sf(S_ES, k);
+    if (sf(S_EV, k) == 0 || ri <= 0) continue;
+    const c = Math.abs(sf(S_COS, k) * mx + sf(S_SIN, k) * my);
+    if (c < 0.866) continue;
+    const ro = Math.hypot(sf(S_EX, k) - cx, sf(S_EY, k) - cy);
+    if (ro <= ri) continue;
+    ssf(S_TMP, m++, (ro - ri) / ro);
+    roSum += ro;
+    cAl += c;
+  }
+  if (m < 3) return 0;
+  const qAl = medianTmp(m);
+  const roAl = roSum / <f64>m, ca = cAl / <f64>m;
+  let j = 0;
+  let cX: f64 = 0;
+  for (let k = 0; k < n; k++) {
+    const ri = sf(S_ES, k);
+    if (sf(S_EV, k) == 0 || ri <= 0) continue;
+    const c = Math.abs(sf(S_COS, k) * mx + sf(S_SIN, k) * my);
+    if (c > 0.5) continue;
+    const ro = Math.hypot(sf(S_EX, k) - cx, sf(S_EY, k) - cy);
+    if (ro <= ri) continue;
+    ssf(S_TMP, j++, (ro - ri) / ro);
+    cX += c;
+  }
+  if (j < 3) return 0;
+  const qX = medianTmp(j);
+  const cx2 = cX / <f64>j;
+  // q(c) ~ q0 - 2 d c / r_out: d from the two groups' difference over their mean cosines (< 0: the band widens)
+  return ((qX - qAl) * roAl) / (2 * Math.max(0.3, ca - cx2));
 }
 
 /** The blur's length along ray (dx, dy), px. */

@@ -12,7 +12,7 @@
 
 import { MAXRAYS, S_COS, S_EV, S_EX, S_EY, S_SIN, sf, ssf } from './memory';
 import { rayEllipseCS, sample } from './rays';
-import { mDx, mDy, mLen, mSigma0, ringTrue, discTrue } from './motion';
+import { mClip, mClipGain, mDx, mDy, mLen, mSigma0, ringTrue, discTrue } from './motion';
 
 /** Per ray of the last pass with a directional blur: the measured crossing radii (0: none), the levels they were taken at, the paper level. */
 const M_RO = memory.data(MAXRAYS * 8);
@@ -96,12 +96,37 @@ let iCx: f64 = 0, iCy: f64 = 0, iA: f64 = 1, iB: f64 = 1, iC: f64 = 1, iS: f64 =
 let oDu: f64 = 0, oDv: f64 = 0, oQa: f64 = 1, iDu: f64 = 0, iDv: f64 = 0, iQa: f64 = 1;
 let oU0: f64 = 0, oV0: f64 = 0, oUd: f64 = 0, oVd: f64 = 0, iU0: f64 = 0, iV0: f64 = 0, iUd: f64 = 0, iVd: f64 = 0;
 
-/** The model at radius r of the ray set up by modelCross. */
+/** The model at radius r of the ray set up by modelCross (unclipped: its levels are mfUnclip's). */
 @inline function modelAt(r: f64, paper: f64): f64 {
   const fo = segFrac(oU0 + r * oUd, oV0 + r * oVd, oDu, oDv, oQa);
   const fi = fo > 0 ? segFrac(iU0 + r * iUd, iV0 + r * iVd, iDu, iDv, iQa) : 0;
-  return paper + (mK - paper) * fo + (mD - mK) * fi;
+  return paper + (uK - paper) * fo + (uD - uK) * fi;
 }
+
+/**
+ * The model's unclipped ink and disc levels for a ray whose paper reads `paper` (returns its unclipped paper level):
+ * on a clipped print (motion.ts: mClip) the contrast the blur ramps over is mClipGain times the one seen, above the
+ * ink where the paper clipped, below the paper where the ink did; the levels seen are clipped at clipLo .. clipHi.
+ */
+function mfUnclip(paper: f64): f64 {
+  clipLo = -1e9;
+  clipHi = 1e9;
+  uK = mK;
+  uD = mD;
+  if (mClip > 0) {
+    clipHi = Math.max(paper, mD);
+    uD = mK + (mD - mK) * mClipGain;
+    return mK + (paper - mK) * mClipGain;
+  }
+  if (mClip < 0) {
+    clipLo = mK;
+    uK = paper - (paper - mK) * mClipGain;
+  }
+  return paper;
+}
+
+/** mfUnclip's levels and clip limits. */
+let uK: f64 = 0, uD: f64 = 0, clipLo: f64 = -1e9, clipHi: f64 = 1e9;
 
 /** The model's ink and disc levels (mfLevels). */
 let mK: f64 = 0, mD: f64 = 0;
@@ -131,6 +156,8 @@ function mfLevels(pMean: f64): void {
   // the ring, sampled beyond the blur's reach, shows the white. A ring cut out on a darker body keeps its own disc level.)
   mD = Math.max(discTrue, pMean);
   const nx = -mDy, ny = mDx;
+  // (on a clipped print the samples are clipped too: the quantiles)
+  if (mClip != 0) return;
   const ic = sample5(iCx, iCy, nx, ny);
   // half-way across the ring on both sides, at right angles to the motion
   const ro = rayEllipseCS(oCx, oCy, nx, ny, oCx, oCy, oA, oB, oC, oS), ri = rayEllipseCS(oCx, oCy, nx, ny, iCx, iCy, iA, iB, iC, iS);
@@ -184,13 +211,14 @@ function modelCross(ox: f64, oy: f64, dx: f64, dy: f64, paper: f64, level: f64, 
   px = ox - iCx; py = oy - iCy;
   iU0 = (px * iC + py * iS) / iA; iV0 = (-px * iS + py * iC) / iB;
   iUd = (dx * iC + dy * iS) / iA; iVd = (-dx * iS + dy * iC) / iB;
-  for (let j = 0; j < m; j++) st(MP, j, modelAt(r0 + <f64>j * MSTEP, paper));
+  const up = mfUnclip(paper);
+  for (let j = 0; j < m; j++) st(MP, j, modelAt(r0 + <f64>j * MSTEP, up));
   let best: f64 = -1, bestD: f64 = 1e30;
   let fp: f64 = 0;
   for (let j = nk; j < m - nk; j++) {
     let v: f64 = 0;
     for (let q = -nk; q <= nk; q++) v += ld(GK, q + nk) * ld(MP, j + q);
-    v /= ws;
+    v = Math.min(clipHi, Math.max(clipLo, v / ws));
     const fv = rising ? v - level : level - v;
     if (j > nk && fp < 0 && fv >= 0) {
       const rc = r0 + MSTEP * (<f64>(j - 1) + fp / (fp - fv));

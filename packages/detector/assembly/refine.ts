@@ -198,7 +198,7 @@ export function refineRing(cx: f64, cy: f64, oa: f64, ob: f64, oang: f64, icx: f
   aRingSum = 0; aDiscSum = 0;
   clearMotion();
   for (let k = 0; k < n; k++) castRay(k, cx, cy, oa, ob, oc, os, icx, icy, ia, ib, ic, is, minC, checkNear, (k & sigMask) == 0, false);
-  estimateMotion(n);
+  estimateMotion(n, cx, cy, aClipped * 3 > n ? (aCrushed * 2 > aClipped ? -1 : 1) : 0);
   if (mLen > frameMotion) frameMotion = mLen;
   if (mLen < minMotion) return 20;
   if (mLen > 0) {
