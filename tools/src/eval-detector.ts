@@ -1,7 +1,8 @@
 // `npm run eval:detector [-- --frames N --seed S --sets clean,cluttered,empty,photo --photo-pool tone,inkSpread,… --photo-max 1..6 --out DIR --dump-falses DIR --dump-misses DIR --features FILE.jsonl --wasm FILE]`: recall, precision and accuracy of detect + locate on a freshly
 // rendered, randomised data set (clean, cluttered-degraded and marker-free frames, and photographs: @roundel/scene's photoScene
 // with one to three camera / print conditions or combined degradations per frame), printed as a table against the targets;
-// the photo set adds tables by condition and by marker radius. --wasm runs another build of the detector module (e.g. the
+// the photo set adds tables by condition and by marker radius. Each miss is listed (stderr) with the test that ended the dark
+// segment nearest to it (the rejection code, or "no segment"). --wasm runs another build of the detector module (e.g. the
 // previous commit's, for a before/after table on the same frames).
 import { appendFileSync, mkdirSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
@@ -150,6 +151,7 @@ function score(
   where: string,
   quiet = false,
   hits?: { radiusPx: number; hit: boolean }[],
+  why?: (tr: TruthMarker) => string,
 ): Located[] {
   t.frames++;
   t.detections += located.length;
@@ -171,7 +173,7 @@ function score(
       missedInFrame = true;
       const tiltDeg = (Math.acos(Math.min(1, Math.abs(tr.normal[2]))) * 180) / Math.PI;
       process.stderr.write(
-        `missed: ${where} at (${tr.centrePx[0].toFixed(1)}, ${tr.centrePx[1].toFixed(1)}) radius ${tr.outerRadiusPx.toFixed(1)} px, ${tr.distanceM.toFixed(2)} m, tilt ${tiltDeg.toFixed(0)}° to the optical axis\n`,
+        `missed: ${where} at (${tr.centrePx[0].toFixed(1)}, ${tr.centrePx[1].toFixed(1)}) radius ${tr.outerRadiusPx.toFixed(1)} px, ${tr.distanceM.toFixed(2)} m, tilt ${tiltDeg.toFixed(0)}° to the optical axis${why ? `: ${why(tr)}` : ''}\n`,
       );
       continue;
     }
@@ -227,7 +229,12 @@ async function main() {
       const located = locateTargets(cam, det.detect(frame.luma, frame.width, frame.height).targets, OUTER, INNER);
       missedInFrame = false;
       const where = `${kind} frame ${i} (${frame.width}x${frame.height}${conditions.length ? ` ${conditions.join('+')}` : ''})`;
-      const falses = score(sets[kind], frame.truth, located, where, false, kind === 'photo' ? radiusHits : undefined);
+      // (each miss with the test that ended the dark segment nearest to it: Detector.explain, a cold scan of the frame)
+      const why = (tr: TruthMarker): string => {
+        const e = det.explain(frame.luma, frame.width, frame.height, [{ u: tr.centrePx[0], v: tr.centrePx[1], rPx: tr.outerRadiusPx }])[0];
+        return e.code === null ? 'no segment' : `${e.code} ${e.reason}`;
+      };
+      const falses = score(sets[kind], frame.truth, located, where, false, kind === 'photo' ? radiusHits : undefined, why);
       for (const c of conditions) {
         if (!byCondition.has(c)) byCondition.set(c, tally());
         score(byCondition.get(c)!, frame.truth, located, where, true);
