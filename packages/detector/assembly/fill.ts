@@ -60,11 +60,13 @@ const LOMASK = memory.data<u8>([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 
   return v128.load(LOMASK + (<usize>k << 4));
 }
 
-/** Qualifying lanes (bit l = pixel c0 + l of the row at offset row) of an aligned 16-pixel chunk: unlabelled and on the fill's side of t. */
-@inline function chunkQual(row: i32, c0: i32, t: i32, dark: bool): i32 {
-  let q = i8x16.bitmask(i8x16.lt_u(v128.load(lumaP + <usize>(row + c0)), i8x16.splat(<i8>t)));
-  if (!dark) q = ~q & 0xffff;
-  return q & ~i8x16.bitmask(i8x16.ge_u(v128.load(labelP + <usize>(row + c0)), i8x16.splat(<i8>labelBase)));
+/**
+ * Qualifying lanes (bit l = pixel c0 + l of the row at offset row; mp, lp: the luma and label planes) of an aligned
+ * 16-pixel chunk: unlabelled (epochV: the label epoch, splat) and on the fill's side of t.
+ */
+@inline function chunkQual(mp: usize, lp: usize, row: i32, c0: i32, t: i32, dark: bool, epochV: v128): i32 {
+  const v = v128.load(mp + <usize>(row + c0)), tv = i8x16.splat(<i8>t);
+  return i8x16.bitmask(v128.andnot(dark ? i8x16.lt_u(v, tv) : i8x16.ge_u(v, tv), i8x16.ge_u(v128.load(lp + <usize>(row + c0)), epochV)));
 }
 
 /** The threshold of the 16-pixel chunk at column c0 of a row whose block thresholds start at tRow: its block's own (at most fillCap) with useMap (unless flat), else thr. */
@@ -78,10 +80,10 @@ const LOMASK = memory.data<u8>([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 
 }
 
 /** Labels the lanes rm of the aligned 16-pixel chunk at pixel offset i with the epoch; returns their luma summed into 4 lanes. */
-@inline function labelLanes(i: i32, rm: v128, epochV: v128): v128 {
-  const lp = labelP + <usize>i;
-  v128.store(lp, v128.bitselect(epochV, v128.load(lp), rm));
-  return i32x4.extadd_pairwise_i16x8_u(i16x8.extadd_pairwise_i8x16_u(v128.and(v128.load(lumaP + <usize>i), rm)));
+@inline function labelLanes(mp: usize, lp: usize, i: i32, rm: v128, epochV: v128): v128 {
+  const l = lp + <usize>i;
+  v128.store(l, v128.bitselect(epochV, v128.load(l), rm));
+  return i32x4.extadd_pairwise_i16x8_u(i16x8.extadd_pairwise_i8x16_u(v128.and(v128.load(mp + <usize>i), rm)));
 }
 
 /**
@@ -104,25 +106,27 @@ export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32
   let visited = 0;
   let holes = 0;
   const epochV = i8x16.splat(<i8>labelBase);
+  // (the frame's planes and geometry in locals: the loop below reads them for every run)
+  const mp = lumaP, lp = labelP, qp = queueP, w = W, tBase = blkP + <usize>(2 * BN), bw = BW, epoch = labelBase;
   fLeak = false;
-  store<u32>(queueP, <u32>sx | (<u32>sy << 16));
+  store<u32>(qp, <u32>sx | (<u32>sy << 16));
   sp = 1;
   while (sp > 0) {
     sp--;
-    const q = load<u32>(queueP + (<usize>sp << 2));
+    const q = load<u32>(qp + (<usize>sp << 2));
     const x = <i32>(q & 0xffff);
     const y = <i32>(q >> 16);
-    const row = y * W;
-    if (lab(row + x) >= labelBase) {
+    const row = y * w;
+    if (<i32>load<u8>(lp + <usize>(row + x)) >= epoch) {
       holes++;
       continue;
     }
     // extend the run left and right, 16 pixels at a time, labelling as we go; the chunk holding x is
     // classified once for both directions (x itself is in the run whatever its class: the caller seeded it)
-    const tRow = blkP + <usize>(2 * BN + (y >> 4) * BW);
+    const tRow = tBase + <usize>((y >> 4) * bw);
     const cx = x & ~15;
     const lx = x - cx;
-    const q0 = chunkQual(row, cx, chunkThr(tRow, cx, thr, useMap, tCap), dark) | (1 << lx);
+    const q0 = chunkQual(mp, lp, row, cx, chunkThr(tRow, cx, thr, useMap, tCap), dark, epochV) | (1 << lx);
     // lanes lo..lx qualify, lo - 1 does not (or is left of the window)
     const stop0 = ~q0 & ((2 << lx) - 1);
     let lo0 = stop0 == 0 ? 0 : 32 - <i32>clz(stop0);
@@ -131,7 +135,7 @@ export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32
     let len0 = <i32>ctz(~(q0 >> lx));
     if (len0 > cx1 - x + 1) len0 = cx1 - x + 1;
     const hi0 = lx + len0 - 1;
-    vsum = i32x4.add(vsum, labelLanes(row + cx, v128.andnot(loMask(hi0 + 1), loMask(lo0)), epochV));
+    vsum = i32x4.add(vsum, labelLanes(mp, lp, row + cx, v128.andnot(loMask(hi0 + 1), loMask(lo0)), epochV));
     let xl = cx + lo0;
     if (lo0 == 0) {
       while (xl > cx0) {
@@ -139,12 +143,12 @@ export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32
         const c0 = xs & ~15;
         const lane = xs - c0;
         const t = chunkThr(tRow, c0, thr, useMap, tCap);
-        const stop = ~chunkQual(row, c0, t, dark) & ((2 << lane) - 1);
+        const stop = ~chunkQual(mp, lp, row, c0, t, dark, epochV) & ((2 << lane) - 1);
         let lo = stop == 0 ? 0 : 32 - <i32>clz(stop);
         if (c0 + lo < cx0) lo = cx0 - c0;
         if (lo > lane) break;
         const rm = v128.andnot(loMask(lane + 1), loMask(lo));
-        vsum = i32x4.add(vsum, labelLanes(row + c0, rm, epochV));
+        vsum = i32x4.add(vsum, labelLanes(mp, lp, row + c0, rm, epochV));
         xl = c0 + lo;
         if (lo > 0) break;
       }
@@ -156,12 +160,12 @@ export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32
         const c0 = xs & ~15;
         const lane = xs - c0;
         const t = chunkThr(tRow, c0, thr, useMap, tCap);
-        const qm = chunkQual(row, c0, t, dark) >> lane;
+        const qm = chunkQual(mp, lp, row, c0, t, dark, epochV) >> lane;
         let len = <i32>ctz(~qm);
         if (len > cx1 - xs + 1) len = cx1 - xs + 1;
         if (len <= 0) break;
         const rm = v128.andnot(loMask(lane + len), loMask(lane));
-        vsum = i32x4.add(vsum, labelLanes(row + c0, rm, epochV));
+        vsum = i32x4.add(vsum, labelLanes(mp, lp, row + c0, rm, epochV));
         xr = xs + len - 1;
         if (lane + len < 16) break;
       }
@@ -190,13 +194,13 @@ export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32
     for (let side = 0; side < 2; side++) {
       const ny = side == 0 ? y - 1 : y + 1;
       if (ny < cy0 || ny > cy1) continue;
-      const nrow = ny * W;
-      const tnRow = blkP + <usize>(2 * BN + (ny >> 4) * BW);
+      const nrow = ny * w;
+      const tnRow = tBase + <usize>((ny >> 4) * bw);
       visited += xr - xl + 1;
       let prev = 0; // whether the pixel left of the chunk qualified (and is in range)
       for (let c0 = xl & ~15; c0 <= xr; c0 += 16) {
         const t = chunkThr(tnRow, c0, thr, useMap, tCap);
-        let qm = chunkQual(nrow, c0, t, dark);
+        let qm = chunkQual(mp, lp, nrow, c0, t, dark, epochV);
         if (c0 < xl) qm &= ~((1 << (xl - c0)) - 1);
         if (xr - c0 < 15) qm &= (1 << (xr - c0 + 1)) - 1;
         let st = qm & ~((qm << 1) | prev);
@@ -208,7 +212,7 @@ export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32
             fLeak = true;
             break;
           }
-          store<u32>(queueP + (<usize>sp << 2), <u32>(c0 + l) | (<u32>ny << 16));
+          store<u32>(qp + (<usize>sp << 2), <u32>(c0 + l) | (<u32>ny << 16));
           sp++;
         }
       }

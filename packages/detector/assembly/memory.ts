@@ -19,7 +19,8 @@ export const S_ES2: i32 = S_ES + MAXRAYS * 8;
 export const S_RES: i32 = S_ES2 + MAXRAYS * 8; // fit residuals (px)
 export const S_STATS: i32 = S_RES + MAXRAYS * 8; // i32 counters [STATS_SLOTS]
 export const S_HIST: i32 = S_STATS + STATS_SLOTS * 4; // i32 histogram [513] (noise floor, seed order)
-export const SCRATCH_BYTES: i32 = S_HIST + 513 * 4;
+export const S_HIST4: i32 = (S_HIST + 513 * 4 + 15) & ~15; // i32 [4][256]: four partial histograms (split.ts)
+export const SCRATCH_BYTES: i32 = S_HIST4 + 4 * 256 * 4;
 
 export let W: i32 = 0;
 export let H: i32 = 0;
@@ -41,7 +42,7 @@ export let parP: usize = 0;
 export let scrP: usize = 0;
 export let labelBase: i32 = 1;
 export let nextLabel: i32 = 1;
-/** The full scan's seed blocks, ordered (u32 block indices, 4 x BN bytes after the 7 block planes). */
+/** The full scan's seed blocks, ordered (u32 block indices, 4 x BN bytes after the 8 block planes). */
 export let seedListP: usize = 0;
 
 @inline export function stAdd(i: i32, v: i32): void {
@@ -94,7 +95,7 @@ export const LABEL_LEVELS: i32 = 3;
   store<f64>(scrP + <usize>off + (<usize>k << 3), v);
 }
 
-// block planes: 0 min, 1 max, 2 tmp min, 3 tmp max, 4 threshold, 5 contrast, 6 own contrast (threshold.ts)
+// block planes: 0 min, 1 max, 2 tmp min, 3 tmp max, 4 threshold, 5 contrast, 6 own contrast, 7 own min (threshold.ts)
 @inline export function bp(plane: i32, b: i32): usize {
   return blkP + <usize>(plane * BN + b);
 }
@@ -131,7 +132,7 @@ export function setRegions(w: i32, h: i32, luma: usize, label: usize, queue: usi
   BW = (w + 15) >> 4;
   BH = (h + 15) >> 4;
   BN = BW * BH;
-  seedListP = (blkP + <usize>(7 * BN) + 15) & ~(<usize>15);
+  seedListP = (blkP + <usize>(8 * BN) + 15) & ~(<usize>15);
   resP = res;
   resCap = rescap;
   blobP = blob;
@@ -151,9 +152,9 @@ export function heapBase(): usize {
   return __heap_base;
 }
 
-/** Bytes the block region needs for a w x h frame: 7 block planes and the seed-block list. */
+/** Bytes the block region needs for a w x h frame: 8 block planes and the seed-block list. */
 export function blockBytes(w: i32, h: i32): i32 {
-  return 11 * ((w + 15) >> 4) * ((h + 15) >> 4) + 32;
+  return 12 * ((w + 15) >> 4) * ((h + 15) >> 4) + 32;
 }
 
 export function blockGridWidth(): i32 {

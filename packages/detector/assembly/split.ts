@@ -2,7 +2,8 @@
 // grey robot body, laid on a floor, touching clutter): a sampled histogram of the segment's pixels and the
 // intermeans (Ridler-Calvard) threshold from its darkest level up; and the seeds below it on the scan's seed rows.
 
-import { BN, BW, S_ES, S_HIST, S_TMP, W, blkP, bp, lab, lumaP, labelP, pix, scrP } from './memory';
+import { ST_FILLED } from '../src/layout';
+import { BN, BW, S_ES, S_HIST, S_HIST4, S_TMP, W, blkP, bp, lab, lumaP, labelP, pix, scrP, stAt } from './memory';
 
 /** Samples below the split (scaled to pixels: every other pixel of every 8th row) the last darkSplit saw. */
 export let splitDarkPixels: f64 = 0;
@@ -51,6 +52,12 @@ function intermeans(lo: i32, hi: i32, t: i32, gap: i32): i32 {
   return t;
 }
 
+/** Adds bit 0 of m to level v of partial histogram k (at h4, 256 i32 each). */
+@inline function histLane(h4: usize, k: i32, v: i32, m: i32): void {
+  const p = h4 + (<usize>(k << 8) << 2) + (<usize>v << 2);
+  store<i32>(p, load<i32>(p) + (m & 1));
+}
+
 /** The darkest grey within block b's neighbourhood (from the threshold map: its threshold less half its contrast). */
 @inline function blockMin(b: i32): i32 {
   return <i32>load<u8>(bp(4, b)) - ((<i32>load<u8>(bp(5, b)) + 1) >> 1);
@@ -87,28 +94,47 @@ export function darkSplit(x0: i32, y0: i32, x1: i32, y1: i32, thr: i32, cap: i32
   if (surroundGap > 0 && <f64>tc - mean < <f64>surroundGap) return -1;
   thr = tc;
   const hist = scrP + S_HIST;
-  memory.fill(hist, 0, <usize>thr << 2);
+  // (the samples are counted into four partial histograms, one per pair of sample lanes, without a branch per sample:
+  // a floor's texture repeats grey levels, and one histogram's increments of a level wait on each other)
+  const h4 = scrP + S_HIST4;
+  memory.fill(h4, 0, 4 * 256 * 4);
   const full = W & ~15;
   const tv = i8x16.splat(<i8>thr), lv = i8x16.splat(<i8>label);
   for (let y = (y0 + 7) & ~7; y <= y1; y += 8) {
     const row = y * W;
-    const bRow = (y >> 4) * BW;
+    // (the row's pixels and labels and its blocks' planes 4 and 5 in locals)
+    const mRow = lumaP + <usize>row, lRow = labelP + <usize>row;
+    const p4 = blkP + <usize>(4 * BN + (y >> 4) * BW), p5 = p4 + <usize>BN;
     for (let c0 = x0 & ~15; c0 <= x1; c0 += 16) {
-      if (blockMin(bRow + (c0 >> 4)) > coreMax) continue;
-      let m: i32;
+      if (<i32>load<u8>(p4 + <usize>(c0 >> 4)) - ((<i32>load<u8>(p5 + <usize>(c0 >> 4)) + 1) >> 1) > coreMax) continue;
+      const edge = (c0 < x0 ? ~((1 << (x0 - c0)) - 1) : -1) & (x1 - c0 < 15 ? (1 << (x1 - c0 + 1)) - 1 : 0xffff) & 0x5555;
       if (c0 + 16 <= full) {
-        m = i8x16.bitmask(v128.and(i8x16.lt_u(v128.load(lumaP + <usize>(row + c0)), tv), i8x16.eq(v128.load(labelP + <usize>(row + c0)), lv)));
+        const v = v128.load(mRow + <usize>c0);
+        const m = i8x16.bitmask(v128.and(i8x16.lt_u(v, tv), i8x16.eq(v128.load(lRow + <usize>c0), lv))) & edge;
+        if (m == 0) continue;
+        histLane(h4, 0, i8x16.extract_lane_u(v, 0), m);
+        histLane(h4, 1, i8x16.extract_lane_u(v, 2), m >> 2);
+        histLane(h4, 2, i8x16.extract_lane_u(v, 4), m >> 4);
+        histLane(h4, 3, i8x16.extract_lane_u(v, 6), m >> 6);
+        histLane(h4, 0, i8x16.extract_lane_u(v, 8), m >> 8);
+        histLane(h4, 1, i8x16.extract_lane_u(v, 10), m >> 10);
+        histLane(h4, 2, i8x16.extract_lane_u(v, 12), m >> 12);
+        histLane(h4, 3, i8x16.extract_lane_u(v, 14), m >> 14);
       } else {
-        m = 0;
+        let m = 0;
         for (let x = c0; x < min(W, c0 + 16); x++) if (pix(row + x) < thr && lab(row + x) == label) m |= 1 << (x - c0);
-      }
-      m &= (c0 < x0 ? ~((1 << (x0 - c0)) - 1) : -1) & (x1 - c0 < 15 ? (1 << (x1 - c0 + 1)) - 1 : 0xffff) & 0x5555;
-      while (m != 0) {
-        const p = hist + (<usize>pix(row + c0 + ctz(m)) << 2);
-        m &= m - 1;
-        store<i32>(p, load<i32>(p) + 1);
+        m &= edge;
+        while (m != 0) {
+          histLane(h4, 0, pix(row + c0 + ctz(m)), 1);
+          m &= m - 1;
+        }
       }
     }
+  }
+  // (the four summed: levels below thr)
+  for (let v = 0; v < thr; v++) {
+    const q = h4 + (<usize>v << 2);
+    store<i32>(hist + (<usize>v << 2), load<i32>(q) + load<i32>(q, 1024) + load<i32>(q, 2048) + load<i32>(q, 3072));
   }
   // the samples' count, sum and darkest level, from the histogram
   let n = 0, sum = 0, lo = 255;
@@ -181,6 +207,9 @@ export function holeSeeds(y: i32, x0: i32, y0: i32, x1: i32, y1: i32, t: i32, la
   const row = y * W;
   const tRow = blkP + <usize>(2 * BN + (y >> 4) * BW);
   const full = W & ~15;
+  // (the row's pixels and labels, and its blocks' planes 4, 5 and 7, in locals)
+  const mRow = lumaP + <usize>row, lRow = labelP + <usize>row;
+  const p4 = blkP + <usize>(4 * BN + (y >> 4) * BW), p5 = p4 + <usize>BN, p7 = p4 + <usize>(3 * BN);
   let n = 0;
   let cls = 0; // class of the pixel before the next: 0 other, 1 light, 2 core
   let coreStart = -1000, coreEnd = -1000; // the current or last core run
@@ -190,15 +219,24 @@ export function holeSeeds(y: i32, x0: i32, y0: i32, x1: i32, y1: i32, t: i32, la
   let pending = false; // a core run began within HOLE_GAP after such a light run: judged when it ends
   let pendWL = 0, pendL = 0, pendMid = 0;
   let prevC = 0, prevL = 0;
-  const bRow = (y >> 4) * BW;
   const tv = i8x16.splat(<i8>t), lv = i8x16.splat(<i8>label);
   for (let c0 = x0 & ~15; c0 <= x1 + 16; c0 += 16) {
     // Idle (no core run under way or ended within HOLE_GAP, no light run that began beside one under way or ended
     // within HOLE_GAP): a chunk without core changes nothing that can seed (a light run that begins in it begins too
-    // far from ink to be a disc), so the next chunk with a core pixel is found with one compare a chunk (the blocks
-    // whose neighbourhood holds nothing darker than t have none), and the state there is that of a chunk of other pixels.
+    // far from ink to be a disc), so the next chunk with a core pixel is found with one compare a chunk, in the blocks
+    // whose own pixels hold one darker than t (16 blocks' own minima, threshold.ts plane 7, to a compare), and the
+    // state there is that of a chunk of other pixels.
     if (cls != 2 && c0 - coreEnd - 1 > HOLE_GAP && !(lightOk && (cls == 1 || c0 - lightEnd - 1 <= HOLE_GAP))) {
-      while (c0 <= x1 && coreMask(row, c0, x0, x1, full, tv, lv, t, label) == 0) c0 += 16;
+      while (c0 <= x1) {
+        const dark = i8x16.bitmask(i8x16.lt_u(v128.load(p7 + <usize>(c0 >> 4)), tv));
+        if (dark == 0) {
+          c0 += 256;
+          continue;
+        }
+        c0 += <i32>ctz(dark) << 4;
+        if (c0 > x1 || coreMask(mRow, lRow, c0, x0, x1, full, tv, lv, t, label) != 0) break;
+        c0 += 16;
+      }
       if (c0 > x1) break;
       cls = 0;
       lightOk = false;
@@ -207,7 +245,7 @@ export function holeSeeds(y: i32, x0: i32, y0: i32, x1: i32, y1: i32, t: i32, la
       prevL = 0;
     }
     // past the box, or a block whose neighbourhood holds nothing darker than t (from the threshold map): no core
-    if (c0 > x1 || blockMin(bRow + (c0 >> 4)) >= t) {
+    if (c0 > x1 || <i32>load<u8>(p4 + <usize>(c0 >> 4)) - ((<i32>load<u8>(p5 + <usize>(c0 >> 4)) + 1) >> 1) >= t) {
       if (cls == 2 && pending && ringChord(pendWL, c0 - coreStart, pendL) && n < MAX_ROW_SEEDS && crossChord(pendMid, y, y0, y1, t, label, discThr, discFree)) {
         store<i32>(rowSeedArea + (<usize>n << 2), chordArea(max(pendWL, c0 - coreStart), pendL));
         store<i32>(rowSeeds + (<usize>n << 2), coreStart);
@@ -223,13 +261,13 @@ export function holeSeeds(y: i32, x0: i32, y0: i32, x1: i32, y1: i32, t: i32, la
     }
     const inBox = (c0 < x0 ? ~((1 << (x0 - c0)) - 1) : -1) & (x1 - c0 < 15 ? (1 << (x1 - c0 + 1)) - 1 : 0xffff);
     const fullChunk = c0 + 16 <= full;
-    const cm = coreMask(row, c0, x0, x1, full, tv, lv, t, label);
+    const cm = coreMask(mRow, lRow, c0, x0, x1, full, tv, lv, t, label);
     const e = <i32>load<u8>(tRow + <usize>(c0 >> 4));
     const tl = e != 0 ? e : discThr;
     let lm: i32 = 0;
     if (fullChunk) {
-      lm = i8x16.bitmask(i8x16.ge_u(v128.load(lumaP + <usize>(row + c0)), i8x16.splat(<i8>tl)));
-      if (discFree) lm &= ~i8x16.bitmask(i8x16.ge_u(v128.load(labelP + <usize>(row + c0)), lv));
+      lm = i8x16.bitmask(i8x16.ge_u(v128.load(mRow + <usize>c0), i8x16.splat(<i8>tl)));
+      if (discFree) lm &= ~i8x16.bitmask(i8x16.ge_u(v128.load(lRow + <usize>c0), lv));
     } else {
       for (let x = c0; x < min(W, c0 + 16); x++) {
         const v = pix(row + x);
@@ -287,24 +325,27 @@ export function holeSeeds(y: i32, x0: i32, y0: i32, x1: i32, y1: i32, t: i32, la
   return n;
 }
 
-/** The core lanes (darker than t, labelled label; tv, lv: both splat) of the 16-pixel chunk at column c0 of the row at offset row, inside [x0, x1]. */
-@inline function coreMask(row: i32, c0: i32, x0: i32, x1: i32, full: i32, tv: v128, lv: v128, t: i32, label: i32): i32 {
+/** The core lanes (darker than t, labelled label; tv, lv: both splat) of the 16-pixel chunk at column c0 of the row whose pixels and labels start at mRow and lRow, inside [x0, x1]. */
+@inline function coreMask(mRow: usize, lRow: usize, c0: i32, x0: i32, x1: i32, full: i32, tv: v128, lv: v128, t: i32, label: i32): i32 {
   let cm: i32 = 0;
   if (c0 + 16 <= full) {
-    cm = i8x16.bitmask(v128.and(i8x16.lt_u(v128.load(lumaP + <usize>(row + c0)), tv), i8x16.eq(v128.load(labelP + <usize>(row + c0)), lv)));
+    cm = i8x16.bitmask(v128.and(i8x16.lt_u(v128.load(mRow + <usize>c0), tv), i8x16.eq(v128.load(lRow + <usize>c0), lv)));
   } else {
-    for (let x = c0; x < min(W, c0 + 16); x++) if (pix(row + x) < t && lab(row + x) == label) cm |= 1 << (x - c0);
+    for (let x = c0; x < min(W, c0 + 16); x++) if (<i32>load<u8>(mRow + <usize>x) < t && <i32>load<u8>(lRow + <usize>x) == label) cm |= 1 << (x - c0);
   }
   if (cm == 0) return 0;
   return cm & (c0 < x0 ? ~((1 << (x0 - c0)) - 1) : -1) & (x1 - c0 < 15 ? (1 << (x1 - c0 + 1)) - 1 : 0xffff);
 }
 
-/** holeSeeds' class of pixel (x, y): 2 core (darker than t, labelled label), 1 light (as holeSeeds' light runs), 0 other. */
-@inline function seedClass(x: i32, y: i32, t: i32, label: i32, discThr: i32, discFree: bool): i32 {
-  const i = y * W + x;
-  const v = pix(i), l = lab(i);
+/**
+ * holeSeeds' class of pixel (x, y): 2 core (darker than t, labelled label), 1 light (as holeSeeds' light runs), 0 other.
+ * (tCol: plane 2 at x's block column, blkP + 2 BN + (x >> 4); the frame's planes and geometry passed in locals)
+ */
+@inline function seedClass(mp: usize, lp: usize, w: i32, tCol: usize, bw: i32, x: i32, y: i32, t: i32, label: i32, discThr: i32, discFree: bool): i32 {
+  const i = <usize>(y * w + x);
+  const v = <i32>load<u8>(mp + i), l = <i32>load<u8>(lp + i);
   if (v < t && l == label) return 2;
-  const e = <i32>load<u8>(blkP + <usize>(2 * BN + (y >> 4) * BW + (x >> 4)));
+  const e = <i32>load<u8>(tCol + <usize>((y >> 4) * bw));
   return v >= (e != 0 ? e : discThr) && !(discFree && l >= label) ? 1 : 0;
 }
 
@@ -326,23 +367,36 @@ function chordArea(w: i32, l: i32): i32 {
   return <i32>Math.min(1e9, Math.PI * Math.sqrt(row * col));
 }
 
-/** From the light pixel (x, y) along the column in direction dy (inside rows y0..y1): the light and the ink beyond it (cwLight, cwInk). */
-function crossWalk(x: i32, y: i32, dy: i32, y0: i32, y1: i32, t: i32, label: i32, discThr: i32, discFree: bool): void {
+/**
+ * From the light pixel (x, y) along the column in direction dy (inside rows y0..y1): the light and the ink beyond it
+ * (cwLight, cwInk). With wOther >= 0 (the ink the walk the other way found, beyond lOther of light), the walk stops as
+ * soon as the two cannot be a ring's chord (ringChord fails whatever follows: the light grown too long for wOther, or
+ * this ink too much longer than wOther), with cwInk 0.
+ */
+function crossWalk(x: i32, y: i32, dy: i32, y0: i32, y1: i32, t: i32, label: i32, discThr: i32, discFree: bool, wOther: i32, lOther: i32): void {
   cwInk = 0;
   cwLight = 0;
+  const mp = lumaP, lp = labelP, w = W, tCol = blkP + <usize>(2 * BN + (x >> 4)), bw = BW;
   let yy = y + dy, other = 0, d = 1;
   while (yy >= y0 && yy <= y1) {
-    const c = seedClass(x, yy, t, label, discThr, discFree);
+    const c = seedClass(mp, lp, w, tCol, bw, x, yy, t, label, discThr, discFree);
     if (c == 2) break;
     if (c == 1) {
       other = 0;
       cwLight = d;
+      // (the ink either way is at most wOther: too little for a light run this long)
+      if (wOther >= 0 && <f64>wOther < 0.25 * <f64>(lOther + d + 1) - 1) return;
     } else if (++other > HOLE_GAP) return;
     yy += dy;
     d++;
   }
-  while (yy >= y0 && yy <= y1 && seedClass(x, yy, t, label, discThr, discFree) == 2) {
+  while (yy >= y0 && yy <= y1 && seedClass(mp, lp, w, tCol, bw, x, yy, t, label, discThr, discFree) == 2) {
     cwInk++;
+    // (longer than wOther by more than ringChord allows, and only growing)
+    if (wOther >= 0 && cwInk > wOther && <f64>(cwInk - wOther) > 0.35 * <f64>cwInk + 2) {
+      cwInk = 0;
+      return;
+    }
     yy += dy;
   }
 }
@@ -354,10 +408,69 @@ function crossWalk(x: i32, y: i32, dy: i32, y0: i32, y1: i32, t: i32, label: i32
  * one row rarely does along the column too.
  */
 function crossChord(x: i32, y: i32, y0: i32, y1: i32, t: i32, label: i32, discThr: i32, discFree: bool): bool {
-  crossWalk(x, y, -1, y0, y1, t, label, discThr, discFree);
+  // (a light pixel below one this column refused, reached from it through the light, is refused too: see ccMemo)
+  if (refusedAbove(x, y, y0, y1, t, label, discThr, discFree)) return false;
+  if (crossChordWalk(x, y, y0, y1, t, label, discThr, discFree)) return true;
+  store<i32>(ccMemo + (<usize>ccMemoNext << 3), x);
+  store<i32>(ccMemo + (<usize>ccMemoNext << 3) + 4, y);
+  ccMemoNext = (ccMemoNext + 1) & (CC_MEMO - 1);
+  ccMemoN = min(ccMemoN + 1, CC_MEMO);
+  return false;
+}
+
+/**
+ * crossChord remembers the last CC_MEMO light pixels it refused (columns, rows) while nothing was filled and it was
+ * asked with the same split (t, label, discThr, discFree, rows y0..y1): the seed rows of a letter or a floor's light
+ * patch ask about the same column again and again. A walk up from a light pixel below a refused one that reaches it
+ * through the light (gaps of at most HOLE_GAP) continues as that pixel's walk did, and the walk down from it is the
+ * rest of that pixel's walk down: the same two ink runs around a light run at least as long, which is refused again.
+ */
+const CC_MEMO: i32 = 16;
+const ccMemo = memory.data(CC_MEMO * 8);
+let ccMemoN: i32 = 0, ccMemoNext: i32 = 0;
+let ccFilled: i32 = -1, ccT: i32 = -1, ccLabel: i32 = -1, ccDisc: i32 = -1, ccFree: bool = false, ccY0: i32 = -1, ccY1: i32 = -1;
+
+/** Whether (x, y) reaches, walking up its column through the light, a pixel crossChord refused (ccMemo; reset when the split or the labels changed). */
+function refusedAbove(x: i32, y: i32, y0: i32, y1: i32, t: i32, label: i32, discThr: i32, discFree: bool): bool {
+  const filled = stAt(ST_FILLED);
+  if (filled != ccFilled || t != ccT || label != ccLabel || discThr != ccDisc || discFree != ccFree || y0 != ccY0 || y1 != ccY1) {
+    ccFilled = filled;
+    ccT = t;
+    ccLabel = label;
+    ccDisc = discThr;
+    ccFree = discFree;
+    ccY0 = y0;
+    ccY1 = y1;
+    ccMemoN = 0;
+    ccMemoNext = 0;
+    return false;
+  }
+  let top = -1;
+  for (let k = 0; k < ccMemoN; k++) {
+    const q = ccMemo + (<usize>k << 3);
+    const ry = load<i32>(q, 4);
+    if (load<i32>(q) == x && ry < y && ry > top) top = ry;
+  }
+  if (top < 0) return false;
+  // (the nearest refused pixel above; the walk up as crossWalk's light walk)
+  const mp = lumaP, lp = labelP, w = W, tCol = blkP + <usize>(2 * BN + (x >> 4)), bw = BW;
+  let other = 0;
+  for (let yy = y - 1; yy > top; yy--) {
+    const c = seedClass(mp, lp, w, tCol, bw, x, yy, t, label, discThr, discFree);
+    if (c == 2) return false;
+    if (c == 1) other = 0;
+    else if (++other > HOLE_GAP) return false;
+  }
+  return true;
+}
+
+/** crossChord's two walks. */
+function crossChordWalk(x: i32, y: i32, y0: i32, y1: i32, t: i32, label: i32, discThr: i32, discFree: bool): bool {
+  crossWalk(x, y, -1, y0, y1, t, label, discThr, discFree, -1, 0);
   const wU = cwInk, lU = cwLight;
-  if (wU == 0) return false;
-  crossWalk(x, y, 1, y0, y1, t, label, discThr, discFree);
+  // (ringChord needs both ink runs at least a quarter of all the light, less a pixel)
+  if (wU == 0 || <f64>wU < 0.25 * <f64>(lU + 1) - 1) return false;
+  crossWalk(x, y, 1, y0, y1, t, label, discThr, discFree, wU, lU);
   if (cwInk == 0) return false;
   ccInk = max(wU, cwInk);
   ccLight = lU + cwLight + 1;

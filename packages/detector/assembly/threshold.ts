@@ -20,7 +20,7 @@ import { BH, BN, BW, H, W, blkP, bp, lumaP, par, pix, S_HIST, scrP } from './mem
   return <i32>i8x16.extract_lane_u(m, 0);
 }
 
-// block planes: 0 min, 1 max, 2 tmp min, 3 tmp max, 4 threshold, 5 contrast, 6 the block's own max - min
+// block planes: 0 min, 1 max, 2 tmp min, 3 tmp max, 4 threshold, 5 contrast, 6 the block's own max - min, 7 its own min
 
 /** Computes the coarse local threshold map: threshold = (min+max)/2 and contrast = max-min over (2r+1)^2 blocks. */
 export function blockStats(): void {
@@ -40,7 +40,9 @@ export function blockStats(): void {
         p += <usize>W;
       }
       const b = by * BW + bx;
-      store<u8>(bp(0, b), <u8>hmin(mn));
+      const bmin = <u8>hmin(mn);
+      store<u8>(bp(0, b), bmin);
+      store<u8>(bp(7, b), bmin);
       store<u8>(bp(1, b), <u8>hmax(mx));
     }
     if (fullBW < BW) {
@@ -55,6 +57,7 @@ export function blockStats(): void {
       }
       const b = by * BW + fullBW;
       store<u8>(bp(0, b), <u8>mn);
+      store<u8>(bp(7, b), <u8>mn);
       store<u8>(bp(1, b), <u8>mx);
     }
   }
