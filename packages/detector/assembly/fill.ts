@@ -95,7 +95,14 @@ const LOMASK = memory.data<u8>([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 
  */
 export function fill(sx: i32, sy: i32, thr: i32, dark: bool, label: i32, rx: i32, ry: i32,
   cx0: i32, cy0: i32, cx1: i32, cy1: i32, stopAtBorder: bool, maxCount: i32): i32 {
-  const useMap = fillUseMap;
+  // (the full scan's dark fills with the map compiled on their own: no test of either flag in the loop)
+  if (dark && fillUseMap) return fillWith(sx, sy, thr, true, rx, ry, cx0, cy0, cx1, cy1, stopAtBorder, maxCount, true);
+  return fillWith(sx, sy, thr, dark, rx, ry, cx0, cy0, cx1, cy1, stopAtBorder, maxCount, fillUseMap);
+}
+
+/** fill with useMap for fillUseMap (inlined with constant flags where they are known). */
+@inline function fillWith(sx: i32, sy: i32, thr: i32, dark: bool, rx: i32, ry: i32,
+  cx0: i32, cy0: i32, cx1: i32, cy1: i32, stopAtBorder: bool, maxCount: i32, useMap: bool): i32 {
   const tCap = fillCap;
   let n = 0;
   let sX: i64 = 0, sY: i64 = 0, sXX: i64 = 0, sYY: i64 = 0, sXY: i64 = 0, sI: i64 = 0;
