@@ -5,7 +5,7 @@ import { mkdtempSync, readFileSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { chromium, type Browser } from 'playwright-core';
+import { chromium, type Browser, type Download } from 'playwright-core';
 import { afterAll, beforeAll, describe, expect, test } from 'vitest';
 import { CAMERA_KEYS, readCalibrationFile } from '@roundel/calibration';
 import { CHROMIUM_ARGS } from './browser-helpers.ts';
@@ -63,8 +63,15 @@ describe('dashboard calibration export', () => {
       ['ros-yaml', '.ros.yaml'],
     ] as const) {
       const link = page.locator(`#cameras a.cal-export[data-format="${format}"]`).first();
-      await link.scrollIntoViewIfNeeded();
-      const [download] = await Promise.all([page.waitForEvent('download'), link.click()]);
+      // a click can land while the camera table is re-rendered (a status changed): the link then is a new element and
+      // the click starts nothing; on a busy machine that happened once in a CI run, so a click without a download is
+      // tried again (up to three times)
+      let download: Download | undefined;
+      for (let attempt = 0; attempt < 3 && !download; attempt++) {
+        await link.scrollIntoViewIfNeeded();
+        [download] = await Promise.all([page.waitForEvent('download', { timeout: 10_000 }).catch(() => undefined), link.click()]);
+      }
+      if (!download) throw new Error(`no download of the ${format} calibration after three clicks`);
       expect(download.suggestedFilename()).toBe(`export-phone-1280x720${suffix}`);
       const path = join(work, `dash${suffix}`);
       await download.saveAs(path);
