@@ -7,28 +7,11 @@ import { readFileSync } from 'node:fs';
 import { beforeAll, describe, expect, test } from 'vitest';
 import { createDetector, detectorWasmUrl, type Detector } from '@roundel/detector';
 import { ellipseToPose } from '@roundel/geometry';
-import { facingCamera, makeCamera, renderPhoto, type ScenePlanar, type Vec3 } from '@roundel/scene';
+import { renderPhoto, type ScenePlanar } from '@roundel/scene';
+import { blur, cam, INNER, OUTER, placed } from './detector-blur-scene.ts';
 
-const OUTER = 0.122,
-  INNER = 0.05;
-const cam = makeCamera(320, 240, { fx: 400, fy: 400, cx: 160.3, cy: 119.7 });
-const at = (u: number, v: number, z: number): Vec3 => [((u - cam.cx) / cam.fx) * z, ((v - cam.cy) / cam.fy) * z, z];
 /** A roundel (or another object) of outer radius ≈ radiusPx at the frame's centre, tilted by 9°. */
-function placed(radiusPx: number, obj: Partial<ScenePlanar> = {}): ScenePlanar {
-  const p = at(160.3, 119.7, (cam.fx * OUTER) / 2 / radiusPx);
-  return {
-    kind: 'roundel',
-    position: p,
-    R: facingCamera(p, 0.15, 0.3, 0.2),
-    outerDiameterM: OUTER,
-    innerDiameterM: INNER,
-    ...obj,
-  } as ScenePlanar;
-}
-const blur = (lengthPx: number, angleDeg: number) => ({
-  dxPx: lengthPx * Math.cos((angleDeg * Math.PI) / 180),
-  dyPx: lengthPx * Math.sin((angleDeg * Math.PI) / 180),
-});
+const placedAtCentre = (radiusPx: number, obj: Partial<ScenePlanar> = {}): ScenePlanar => placed(160.3, 119.7, radiusPx, 0.15, 0.3, obj);
 
 let det: Detector;
 
@@ -37,7 +20,7 @@ function expectFoundUnderBlur(r: number, len: number): void {
   for (const angle of [0, 50, 110]) {
     const frame = renderPhoto({
       camera: cam,
-      objects: [placed(r)],
+      objects: [placedAtCentre(r)],
       background: 150,
       supersample: 3,
       noiseSigma: 1,
@@ -93,9 +76,13 @@ describe('what is not a marker stays rejected under the same blur', () => {
   test('rings of inner/outer 0.30 and 0.60 and a round letter "O", 9–20 px, blur 8–12 px: no detection', () => {
     const objs: ScenePlanar[] = [];
     for (const r of [9, 12, 20]) {
-      objs.push(placed(r, { kind: 'ring', outerDiameterM: OUTER, innerDiameterM: OUTER * 0.3, paperM: 0.16 } as Partial<ScenePlanar>));
-      objs.push(placed(r, { kind: 'ring', outerDiameterM: OUTER, innerDiameterM: OUTER * 0.6, paperM: 0.16 } as Partial<ScenePlanar>));
-      objs.push(placed(r, { kind: 'strokes', text: 'O', letterHeightM: OUTER, paperM: 0.03 } as Partial<ScenePlanar>));
+      objs.push(
+        placedAtCentre(r, { kind: 'ring', outerDiameterM: OUTER, innerDiameterM: OUTER * 0.3, paperM: 0.16 } as Partial<ScenePlanar>),
+      );
+      objs.push(
+        placedAtCentre(r, { kind: 'ring', outerDiameterM: OUTER, innerDiameterM: OUTER * 0.6, paperM: 0.16 } as Partial<ScenePlanar>),
+      );
+      objs.push(placedAtCentre(r, { kind: 'strokes', text: 'O', letterHeightM: OUTER, paperM: 0.03 } as Partial<ScenePlanar>));
     }
     for (const [i, obj] of objs.entries())
       for (const [len, angle] of [

@@ -9,27 +9,11 @@ import { readFileSync } from 'node:fs';
 import { beforeAll, describe, expect, test } from 'vitest';
 import { createDetector, detectorWasmUrl, type Detector } from '@roundel/detector';
 import { ellipseToPose } from '@roundel/geometry';
-import { facingCamera, makeCamera, renderPhoto, type ScenePlanar, type Vec3 } from '@roundel/scene';
+import { renderPhoto, type ScenePlanar } from '@roundel/scene';
+import { blur, cam, INNER, OUTER, placed } from './detector-blur-scene.ts';
 
-const OUTER = 0.122,
-  INNER = 0.05;
-const cam = makeCamera(320, 240, { fx: 400, fy: 400, cx: 160.3, cy: 119.7 });
-const at = (u: number, v: number, z: number): Vec3 => [((u - cam.cx) / cam.fx) * z, ((v - cam.cy) / cam.fy) * z, z];
-function placed(u: number, v: number, radiusPx: number, tilt: number, obj: Partial<ScenePlanar> = {}): ScenePlanar {
-  const p = at(u, v, (cam.fx * OUTER) / 2 / radiusPx);
-  return {
-    kind: 'roundel',
-    position: p,
-    R: facingCamera(p, tilt, 0.7, 0.2),
-    outerDiameterM: OUTER,
-    innerDiameterM: INNER,
-    ...obj,
-  } as ScenePlanar;
-}
-const blur = (lengthPx: number, angleDeg: number) => ({
-  dxPx: lengthPx * Math.cos((angleDeg * Math.PI) / 180),
-  dyPx: lengthPx * Math.sin((angleDeg * Math.PI) / 180),
-});
+const placedAt = (u: number, v: number, radiusPx: number, tilt: number, obj: Partial<ScenePlanar> = {}): ScenePlanar =>
+  placed(u, v, radiusPx, tilt, 0.7, obj);
 const render = (obj: ScenePlanar, gain: number, len: number, angle: number, seed: number) =>
   renderPhoto({
     camera: cam,
@@ -58,7 +42,7 @@ describe('a motion-blurred ring on paper the sensor clips', () => {
   for (const [r, tilt, gain, len] of cases)
     test(`radius ${r} px, tilt ${tilt} rad, gain ${gain}, blur ${len} px at 0°, 60° and 120°: found, centre within 0.06 r`, () => {
       for (const angle of [0, 60, 120]) {
-        const frame = render(placed(160.3, 119.7, r, tilt), gain, len, angle, r * 100 + angle);
+        const frame = render(placedAt(160.3, 119.7, r, tilt), gain, len, angle, r * 100 + angle);
         det.reset();
         const res = det.detect(frame.luma, frame.width, frame.height);
         const tr = frame.truth[0];
@@ -80,7 +64,7 @@ describe('a motion-blurred ring on paper the sensor clips', () => {
           [20, 1.6, 9],
         ]) {
           const frame = render(
-            placed(160.3, 119.7, r, 0.4, { kind: 'ring', innerDiameterM: OUTER * ratio, paperM: 1.3 * OUTER }),
+            placedAt(160.3, 119.7, r, 0.4, { kind: 'ring', innerDiameterM: OUTER * ratio, paperM: 1.3 * OUTER }),
             gain,
             len,
             angle,

@@ -9,28 +9,12 @@ import { readFileSync } from 'node:fs';
 import { beforeAll, describe, expect, test } from 'vitest';
 import { createDetector, detectorWasmUrl, type Detector } from '@roundel/detector';
 import { ellipseToPose } from '@roundel/geometry';
-import { facingCamera, makeCamera, renderPhoto, type ScenePlanar, type Vec3 } from '@roundel/scene';
+import { renderPhoto, type ScenePlanar } from '@roundel/scene';
+import { blur, cam, INNER, OUTER, placed } from './detector-blur-scene.ts';
 
-const OUTER = 0.122,
-  INNER = 0.05;
-const cam = makeCamera(320, 240, { fx: 400, fy: 400, cx: 160.3, cy: 119.7 });
-const at = (u: number, v: number, z: number): Vec3 => [((u - cam.cx) / cam.fx) * z, ((v - cam.cy) / cam.fy) * z, z];
 /** An object of outer radius ≈ radiusPx (for a roundel) at pixel (u, v), tilted by 12°. */
-function placed(u: number, v: number, radiusPx: number, obj: Partial<ScenePlanar> = {}): ScenePlanar {
-  const p = at(u, v, (cam.fx * OUTER) / 2 / radiusPx);
-  return {
-    kind: 'roundel',
-    position: p,
-    R: facingCamera(p, 0.2, 0.3, 0.2),
-    outerDiameterM: OUTER,
-    innerDiameterM: INNER,
-    ...obj,
-  } as ScenePlanar;
-}
-const blur = (lengthPx: number, angleDeg: number) => ({
-  dxPx: lengthPx * Math.cos((angleDeg * Math.PI) / 180),
-  dyPx: lengthPx * Math.sin((angleDeg * Math.PI) / 180),
-});
+const placedAt = (u: number, v: number, radiusPx: number, obj: Partial<ScenePlanar> = {}): ScenePlanar =>
+  placed(u, v, radiusPx, 0.2, 0.3, obj);
 
 let det: Detector;
 beforeAll(async () => {
@@ -50,7 +34,7 @@ describe('a small ring on its sheet on a dark floor, blurred through its margin'
       for (const angle of [0, 35, 80, 125]) {
         const frame = renderPhoto({
           camera: cam,
-          objects: [placed(62, 62, 26), placed(160.3, 119.7, r)],
+          objects: [placedAt(62, 62, 26), placedAt(160.3, 119.7, r)],
           background: 60,
           floorTexture: true,
           supersample: 3,
@@ -85,7 +69,7 @@ describe('a small ring on its sheet on a dark floor, blurred through its margin'
       for (const [i, o] of others.entries()) {
         const frame = renderPhoto({
           camera: cam,
-          objects: [placed(62, 62, 26), placed(160.3, 119.7, 12, o)],
+          objects: [placedAt(62, 62, 26), placedAt(160.3, 119.7, 12, o)],
           background: 60,
           floorTexture: true,
           supersample: 3,

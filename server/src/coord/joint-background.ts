@@ -39,13 +39,19 @@ export class BackgroundJointSolver {
   /** A solve of the views so far, in the worker, unless one is running or nothing changed. */
   kick(): void {
     if (this.closed || this.busy || !this.joint.stale) return;
+    this.send();
+  }
+
+  /** Sends the views so far to the worker; false when it cannot run (then they were solved here). */
+  private send(): boolean {
     if (this.failed || !this.start()) {
       this.joint.progress();
-      return;
+      return false;
     }
     this.busy = true;
     this.sentAtMs = performance.now();
     this.worker!.postMessage(this.joint.snapshot());
+    return true;
   }
 
   /**
@@ -57,15 +63,8 @@ export class BackgroundJointSolver {
     if (this.busy) await new Promise<void>((r) => this.waiters.push(r));
     // (a result on views at most maxAgeMs old will do)
     if (this.closed || !this.joint.stale || (this.joint.latest() && performance.now() - this.adoptedAtMs <= maxAgeMs)) return;
-    if (this.failed || !this.start()) {
-      this.joint.progress();
-      return;
-    }
-    this.busy = true;
-    const done = new Promise<void>((r) => this.waiters.push(r));
-    this.sentAtMs = performance.now();
-    this.worker!.postMessage(this.joint.snapshot());
-    await done;
+    if (!this.send()) return;
+    await new Promise<void>((r) => this.waiters.push(r));
     if (this.failed) this.joint.progress(); // the worker gave up on it: solved here
   }
 

@@ -86,18 +86,18 @@ export class RegistrationNotReadyError extends Error {
 }
 
 /**
- * One registration run. Every frame feeds two solvers: the wand fit (`Registration`: simultaneous pairs, counts and
- * spreads) and the joint fit from passes (`JointRegistration`: poses and lags together, ready by predicted uncertainty).
- * Accept takes the joint result when it is ready; the wand result only when no guard rail speaks against it (a camera
- * the joint fit finds late pairs the wand's views that far apart; a result beyond what tape placement can be off).
- */
-/**
  * An accept takes the worker's result when its views are at most this old, ms (else it waits for a solve of them all):
  * less than one pass of a robot (a result a whole pass older was once contradicted by that pass), and about one solve
  * of a busy hub's worker (1-2 s at load 12 in the browser grid rig).
  */
 const ACCEPT_MAX_AGE_MS = 3000;
 
+/**
+ * One registration run. Every frame feeds two solvers: the wand fit (`Registration`: simultaneous pairs, counts and
+ * spreads) and the joint fit from passes (`JointRegistration`: poses and lags together, ready by predicted uncertainty).
+ * Accept takes the joint result when it is ready; the wand result only when no guard rail speaks against it (a camera
+ * the joint fit finds late pairs the wand's views that far apart; a result beyond what tape placement can be off).
+ */
 export class RegistrationSession {
   readonly registration: Registration;
   readonly joint: JointRegistration;
